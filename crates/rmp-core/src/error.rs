@@ -1,0 +1,39 @@
+//! The error type of every fallible function in `rmp-core`.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in `rmp-core`. Each message names the problem
+/// (the link, joint, frame or argument at fault), so it can be shown as is.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RmpError {
+    /// The URDF text could not be parsed as XML / URDF.
+    #[error("malformed URDF: {0}")]
+    UrdfParse(String),
+    /// The URDF parsed but does not describe a usable robot tree.
+    #[error("invalid robot model: {0}")]
+    InvalidModel(String),
+    /// A link's mass or inertia is not physical.
+    #[error("non-physical inertia: {0}")]
+    NonPhysicalInertia(String),
+    /// An argument has the wrong length or shape.
+    #[error("wrong size: {0}")]
+    Shape(String),
+    /// An argument holds NaN / inf, a non-rigid transform, or another bad value.
+    #[error("invalid input: {0}")]
+    InvalidInput(String),
+    /// A link or frame name that the model does not have.
+    #[error("unknown frame '{0}'")]
+    UnknownFrame(String),
+    /// A joint name that the model does not have.
+    #[error("unknown joint '{0}'")]
+    UnknownJoint(String),
+    /// A physical quantity is undefined at this state (e.g. no CoP in flight).
+    #[error("undefined: {0}")]
+    Undefined(String),
+    /// An I/O failure (reading a URDF file).
+    #[error("{0}")]
+    Io(String),
+}
+
+/// Result alias of `rmp-core`.
+pub type Result<T> = std::result::Result<T, RmpError>;
