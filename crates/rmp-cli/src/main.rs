@@ -1,0 +1,2 @@
+//! `rmp-cli`: RMP reduction from the command line.
+fn main() {}
