@@ -1,0 +1,3 @@
+import rmp
+def test_import():
+    assert rmp.__version__
