@@ -1,0 +1,433 @@
+//! Streaming MCAP input with bounded memory.
+//!
+//! [`read_messages`] hands every message of the requested topics (and log-time
+//! range) to a callback, one at a time:
+//!
+//! - **Indexed** when the file has a readable summary with chunk indexes: the
+//!   summary's chunk indexes skip chunks that hold none of the requested topics
+//!   or lie outside the time range, and messages come in log-time order
+//!   (`mcap::sans_io::IndexedReader`).
+//! - **Linear scan** otherwise (no summary, no chunk index, or a damaged
+//!   footer, as in a log cut short): records are read front to back in file
+//!   order (`mcap::sans_io::MessageReader`).
+//!
+//! Memory is bounded by the largest chunk or record (capped at
+//! [`RECORD_LIMIT`]), never by the file size: each read request is also capped
+//! at [`READ_CAP`] bytes, so a record that claims a huge length makes the reader
+//! run into the end of the file instead of allocating what it claims.
+//!
+//! Damage part-way through (a truncated file, a bad chunk, a CRC mismatch) is
+//! not an error: the messages before it have been delivered, and the damage is
+//! returned in [`ReadReport::damage`] for the caller to report.
+
+use std::collections::BTreeSet;
+use std::fs::File;
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder};
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
+use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
+
+/// Largest record or (de)compressed chunk accepted: 256 MiB.
+pub const RECORD_LIMIT: usize = 256 << 20;
+/// Largest single read handed to the sans-io readers: 4 MiB.
+pub const READ_CAP: usize = 4 << 20;
+
+/// Which messages to deliver.
+#[derive(Debug, Clone, Default)]
+pub struct ReadFilter {
+    /// Topics to deliver; `None` for all.
+    pub topics: Option<BTreeSet<String>>,
+    /// Inclusive lower bound on the log time (ns).
+    pub start: Option<u64>,
+    /// Inclusive upper bound on the log time (ns).
+    pub end: Option<u64>,
+}
+
+impl ReadFilter {
+    fn accepts(&self, topic: &str, log_time: u64) -> bool {
+        self.topics.as_ref().is_none_or(|t| t.contains(topic))
+            && self.start.is_none_or(|s| log_time >= s)
+            && self.end.is_none_or(|e| log_time <= e)
+    }
+}
+
+/// One message, borrowed for the duration of the callback.
+#[derive(Debug, Clone, Copy)]
+pub struct MsgRef<'a> {
+    /// Topic.
+    pub topic: &'a str,
+    /// Schema name (e.g. `sensor_msgs/msg/JointState`), empty if schemaless.
+    pub schema_name: &'a str,
+    /// Schema encoding (e.g. `ros2msg`).
+    pub schema_encoding: &'a str,
+    /// Message encoding (e.g. `cdr`).
+    pub message_encoding: &'a str,
+    /// Log time (ns).
+    pub log_time: u64,
+    /// Serialized message.
+    pub data: &'a [u8],
+    /// 0-based index of this message among those delivered.
+    pub index: u64,
+}
+
+/// What the callback wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Keep reading.
+    Continue,
+    /// Stop reading now (not an error).
+    Stop,
+}
+
+/// How a read went.
+#[derive(Debug, Clone, Default)]
+pub struct ReadReport {
+    /// Messages delivered to the callback.
+    pub messages: u64,
+    /// Whether the summary's index was used.
+    pub indexed: bool,
+    /// The damage that ended the read early (truncation, corruption), if any.
+    pub damage: Option<String>,
+}
+
+/// Progress callback: (bytes processed, file size).
+pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
+
+/// Checks that `path` exists, is readable and starts with the MCAP magic.
+/// Returns the open file and its size.
+pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
+    let mut file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let meta = file.metadata().with_context(|| format!("cannot stat {}", path.display()))?;
+    if meta.is_dir() {
+        bail!("{} is a directory, not an MCAP file", path.display());
+    }
+    let size = meta.len();
+    let mut magic = [0u8; 8];
+    let mut got = 0;
+    while got < magic.len() {
+        let n = file.read(&mut magic[got..]).with_context(|| format!("cannot read {}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        got += n;
+    }
+    if got < magic.len() || magic != mcap::MAGIC {
+        bail!("{} is not an MCAP file (it does not start with the MCAP magic bytes)", path.display());
+    }
+    file.seek(SeekFrom::Start(0))?;
+    Ok((file, size))
+}
+
+/// Reads the summary section, or `None` if there is none or it is unreadable
+/// (as in a truncated file).
+pub fn read_summary(file: &mut File, size: u64) -> Option<mcap::Summary> {
+    let mut reader = SummaryReader::new_with_options(
+        SummaryReaderOptions::default().with_file_size(size).with_record_length_limit(RECORD_LIMIT),
+    );
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(SummaryReadEvent::ReadRequest(need)) => {
+                let buf = reader.insert(need.min(READ_CAP));
+                let n = read_retrying(file, buf).ok()?;
+                reader.notify_read(n);
+            }
+            Ok(SummaryReadEvent::SeekRequest(to)) => {
+                let pos = file.seek(to).ok()?;
+                reader.notify_seeked(pos);
+            }
+            Err(_) => return None,
+        }
+    }
+    reader.finish()
+}
+
+fn read_retrying(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+    loop {
+        match file.read(buf) {
+            Ok(n) => return Ok(n),
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Delivers the messages of `path` that pass `filter` to `on_message`, in
+/// log-time order when indexed, in file order otherwise.
+///
+/// Errors (returned as `Err`): the file cannot be opened or is not MCAP, or
+/// `on_message` failed. Damage part-way is reported in [`ReadReport::damage`].
+pub fn read_messages(
+    path: &Path,
+    filter: &ReadFilter,
+    progress: Progress<'_>,
+    mut on_message: impl FnMut(MsgRef<'_>) -> Result<Flow>,
+) -> Result<ReadReport> {
+    let (mut file, size) = open_mcap(path)?;
+    if let Some(summary) = read_summary(&mut file, size) {
+        if !summary.chunk_indexes.is_empty()
+            && summary.chunk_indexes.iter().all(|c| c.chunk_start_offset.saturating_add(c.chunk_length) <= size)
+        {
+            return read_indexed(&mut file, size, &summary, filter, progress, &mut on_message);
+        }
+    }
+    file.seek(SeekFrom::Start(0))?;
+    read_linear(&mut file, size, filter, progress, &mut on_message)
+}
+
+fn read_indexed(
+    file: &mut File,
+    size: u64,
+    summary: &mcap::Summary,
+    filter: &ReadFilter,
+    progress: Progress<'_>,
+    on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
+) -> Result<ReadReport> {
+    let mut report = ReadReport { indexed: true, ..Default::default() };
+    let mut options = IndexedReaderOptions::new().with_order(ReadOrder::LogTime).with_record_length_limit(RECORD_LIMIT);
+    if let Some(topics) = &filter.topics {
+        options = options.include_topics(topics.iter().cloned());
+    }
+    if let Some(start) = filter.start {
+        options = options.starting_at(start);
+    }
+    if let Some(end) = filter.end {
+        options = options.ending_at(end);
+    }
+    if let (Some(s), Some(e)) = (filter.start, filter.end) {
+        if s > e {
+            return Ok(report);
+        }
+    }
+    let mut reader = match IndexedReader::new_with_options(summary, options) {
+        Ok(r) => r,
+        Err(e) => {
+            report.damage = Some(format!("unusable chunk index: {e}"));
+            return Ok(report);
+        }
+    };
+    let mut buffer = Vec::new();
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
+                let end = offset.checked_add(length as u64);
+                if end.is_none_or(|e| e > size) || length > RECORD_LIMIT {
+                    report.damage = Some(format!("chunk at byte {offset} runs past the end of the file"));
+                    break;
+                }
+                buffer.resize(length, 0);
+                let read = file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(&mut buffer));
+                if let Err(e) = read {
+                    report.damage = Some(format!("cannot read chunk at byte {offset}: {e}"));
+                    break;
+                }
+                progress(offset.saturating_add(length as u64), size);
+                if let Err(e) = reader.insert_chunk_record_data(offset, &buffer) {
+                    report.damage = Some(format!("corrupt chunk at byte {offset}: {e}"));
+                    break;
+                }
+            }
+            Ok(IndexedReadEvent::Message { header, data }) => {
+                let Some(channel) = summary.channels.get(&header.channel_id) else {
+                    report.damage = Some(format!("message references unknown channel {}", header.channel_id));
+                    break;
+                };
+                let schema = channel.schema.as_deref();
+                let msg = MsgRef {
+                    topic: &channel.topic,
+                    schema_name: schema.map_or("", |s| s.name.as_str()),
+                    schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
+                    message_encoding: &channel.message_encoding,
+                    log_time: header.log_time,
+                    data,
+                    index: report.messages,
+                };
+                report.messages += 1;
+                if on_message(msg)? == Flow::Stop {
+                    return Ok(report);
+                }
+            }
+            Err(e) => {
+                report.damage = Some(format!("corrupt data: {e}"));
+                break;
+            }
+        }
+    }
+    Ok(report)
+}
+
+fn read_linear(
+    file: &mut File,
+    size: u64,
+    filter: &ReadFilter,
+    progress: Progress<'_>,
+    on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
+) -> Result<ReadReport> {
+    let mut report = ReadReport::default();
+    let mut reader = MessageReader::new_with_options(
+        LinearReaderOptions::default().with_record_length_limit(RECORD_LIMIT).with_validate_chunk_crcs(true),
+    );
+    let mut pos: u64 = 0;
+    let mut last_progress: u64 = 0;
+    while let Some(event) = reader.next_event() {
+        match event {
+            Ok(MessageReadEvent::ReadRequest(need)) => {
+                let remaining = size.saturating_sub(pos);
+                let want = need.clamp(1, READ_CAP).min(usize::try_from(remaining).unwrap_or(usize::MAX).max(1));
+                let buf = reader.insert(want);
+                let n = match read_retrying(file, buf) {
+                    Ok(n) => n,
+                    Err(e) => {
+                        reader.notify_read(0);
+                        report.damage = Some(format!("read error at byte {pos}: {e}"));
+                        break;
+                    }
+                };
+                reader.notify_read(n);
+                pos += n as u64;
+                if pos - last_progress > (1 << 20) || n == 0 {
+                    progress(pos, size);
+                    last_progress = pos;
+                }
+            }
+            Ok(MessageReadEvent::Message(message)) => {
+                if !filter.accepts(&message.channel.topic, message.log_time) {
+                    continue;
+                }
+                let schema = message.channel.schema.as_deref();
+                let msg = MsgRef {
+                    topic: &message.channel.topic,
+                    schema_name: schema.map_or("", |s| s.name.as_str()),
+                    schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
+                    message_encoding: &message.channel.message_encoding,
+                    log_time: message.log_time,
+                    data: &message.data,
+                    index: report.messages,
+                };
+                report.messages += 1;
+                if on_message(msg)? == Flow::Stop {
+                    return Ok(report);
+                }
+            }
+            Err(e) => {
+                let what = match e {
+                    mcap::McapError::UnexpectedEof => "truncated: the file ends in the middle of a record".to_string(),
+                    other => format!("corrupt data near byte {pos}: {other}"),
+                };
+                report.damage = Some(what);
+                break;
+            }
+        }
+    }
+    progress(size, size);
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+    use std::io::Write;
+
+    fn write_log(path: &Path, chunked: bool, n: u64) {
+        let f = std::io::BufWriter::new(File::create(path).unwrap());
+        let mut w = mcap::WriteOptions::new()
+            .use_chunks(chunked)
+            .chunk_size(Some(2048))
+            .compression(Some(mcap::Compression::Zstd))
+            .create(f)
+            .unwrap();
+        let s = w.add_schema("std_msgs/msg/String", "ros2msg", b"string data\n").unwrap();
+        let a = w.add_channel(s, "/a", "cdr", &BTreeMap::new()).unwrap();
+        let b = w.add_channel(s, "/b", "cdr", &BTreeMap::new()).unwrap();
+        for i in 0..n {
+            let ch = if i % 2 == 0 { a } else { b };
+            let payload = format!("message number {i:06} with some padding to fill chunks");
+            let header = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: 1000 + i, publish_time: 1000 + i };
+            w.write_to_known_channel(&header, payload.as_bytes()).unwrap();
+        }
+        w.finish().unwrap();
+    }
+
+    fn collect(path: &Path, filter: &ReadFilter) -> (Vec<(String, u64)>, ReadReport) {
+        let mut out = Vec::new();
+        let report = read_messages(path, filter, &mut |_, _| {}, |m| {
+            out.push((m.topic.to_string(), m.log_time));
+            Ok(Flow::Continue)
+        })
+        .unwrap();
+        (out, report)
+    }
+
+    #[test]
+    fn indexed_and_linear_agree_and_filter() {
+        let dir = tempfile::tempdir().unwrap();
+        for chunked in [true, false] {
+            let p = dir.path().join(format!("log{chunked}.mcap"));
+            write_log(&p, chunked, 400);
+            let filter = ReadFilter {
+                topics: Some(["/a".to_string()].into_iter().collect()),
+                start: Some(1100),
+                end: Some(1199),
+            };
+            let (got, report) = collect(&p, &filter);
+            assert_eq!(report.indexed, chunked);
+            assert!(report.damage.is_none());
+            let want: Vec<_> = (1100..=1199).filter(|t| (t - 1000) % 2 == 0).map(|t| ("/a".to_string(), t)).collect();
+            assert_eq!(got, want);
+        }
+    }
+
+    #[test]
+    fn truncated_log_yields_prefix_and_damage() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("full.mcap");
+        write_log(&p, true, 2000);
+        let bytes = std::fs::read(&p).unwrap();
+        let cut = dir.path().join("cut.mcap");
+        File::create(&cut).unwrap().write_all(&bytes[..bytes.len() * 7 / 10]).unwrap();
+        let (got, report) = collect(&cut, &ReadFilter::default());
+        assert!(!report.indexed);
+        assert!(report.damage.as_deref().unwrap_or("").contains("truncated"), "{:?}", report.damage);
+        assert!(got.len() > 1000 && got.len() < 2000, "{}", got.len());
+        // a prefix, in order, with no gaps
+        for (i, (_, t)) in got.iter().enumerate() {
+            assert_eq!(*t, 1000 + i as u64);
+        }
+    }
+
+    #[test]
+    fn not_mcap_and_huge_record_lengths() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("junk.mcap");
+        std::fs::write(&p, b"definitely not an mcap file").unwrap();
+        let err = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap_err();
+        assert!(err.to_string().contains("not an MCAP file"), "{err}");
+        // magic, then a record claiming 2^62 bytes
+        let mut bytes = mcap::MAGIC.to_vec();
+        bytes.push(0x01);
+        bytes.extend((1u64 << 62).to_le_bytes());
+        bytes.extend([0u8; 64]);
+        std::fs::write(&p, &bytes).unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
+        assert_eq!(r.messages, 0);
+        assert!(r.damage.is_some());
+        // a record claiming 200 MiB (under the limit) in a tiny file: runs into EOF
+        let mut bytes = mcap::MAGIC.to_vec();
+        bytes.push(0x01);
+        bytes.extend((200u64 << 20).to_le_bytes());
+        bytes.extend([0u8; 64]);
+        std::fs::write(&p, &bytes).unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
+        assert!(r.damage.unwrap().contains("truncated"));
+    }
+
+    #[test]
+    fn missing_file_is_an_error() {
+        let err = read_messages(Path::new("/nonexistent/x.mcap"), &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue))
+            .unwrap_err();
+        assert!(format!("{err:#}").contains("cannot open /nonexistent/x.mcap"));
+    }
+}

@@ -1,0 +1,450 @@
+//! The ROS 2 messages `rmp-cli` reads and writes, in their CDR wire format.
+//!
+//! ROS 2 (rosbag2 with the `cdr` message encoding) stores each message as a
+//! 4-byte encapsulation header (`00 01 00 00` for little-endian plain CDR,
+//! `00 00 00 00` for big-endian) followed by the CDR body, whose alignment is
+//! counted from the end of that header.
+//!
+//! Decoding goes through the `cdr-encoding` crate (the CDR layer of RustDDS),
+//! which works on a borrowed slice: every string and sequence length is checked
+//! against the bytes that remain before anything is borrowed, and sequences
+//! carry no size hint, so a corrupt length of 4 G elements fails with
+//! "unexpected end of input" after at most `remaining / element_size` elements
+//! instead of allocating gigabytes. Strings are copied
+//! out only after their length has been checked (cdr-encoding hands strings to
+//! serde with `visit_str`, so they cannot be borrowed).
+
+use anyhow::{bail, Context, Result};
+use byteorder::{BigEndian, LittleEndian};
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::ser::{SerializeTuple, Serializer};
+use serde::{Deserialize, Serialize};
+
+/// ROS 2 type names (the MCAP schema names written by rosbag2).
+pub mod type_names {
+    /// `sensor_msgs/msg/JointState`
+    pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
+    /// `tf2_msgs/msg/TFMessage`
+    pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
+    /// `geometry_msgs/msg/PoseStamped`
+    pub const POSE_STAMPED: &str = "geometry_msgs/msg/PoseStamped";
+    /// `nav_msgs/msg/Odometry`
+    pub const ODOMETRY: &str = "nav_msgs/msg/Odometry";
+    /// `std_msgs/msg/String`
+    pub const STRING: &str = "std_msgs/msg/String";
+}
+
+/// Normalises a ROS type name: `sensor_msgs/JointState` (ROS 1 style, as some
+/// writers emit it) becomes `sensor_msgs/msg/JointState`.
+pub fn normalize_type_name(name: &str) -> String {
+    let parts: Vec<&str> = name.split('/').collect();
+    if parts.len() == 2 {
+        format!("{}/msg/{}", parts[0], parts[1])
+    } else {
+        name.to_string()
+    }
+}
+
+/// `builtin_interfaces/msg/Time`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    /// Seconds (signed, as in ROS 2).
+    pub sec: i32,
+    /// Nanoseconds within the second, `0..1e9`.
+    pub nanosec: u32,
+}
+
+impl Time {
+    /// From nanoseconds since the epoch (saturating at the i32 range of ROS 2).
+    pub fn from_nanos(ns: u64) -> Self {
+        let sec = (ns / 1_000_000_000).min(i32::MAX as u64) as i32;
+        Time { sec, nanosec: (ns % 1_000_000_000) as u32 }
+    }
+
+    /// Nanoseconds, or `None` for a zero stamp (unset) or an invalid one
+    /// (negative seconds, `nanosec >= 1e9`).
+    pub fn to_nanos(self) -> Option<u64> {
+        if self.sec < 0 || self.nanosec >= 1_000_000_000 || (self.sec == 0 && self.nanosec == 0) {
+            return None;
+        }
+        Some(self.sec as u64 * 1_000_000_000 + u64::from(self.nanosec))
+    }
+}
+
+/// `std_msgs/msg/Header`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// Stamp.
+    pub stamp: Time,
+    /// Frame id.
+    pub frame_id: String,
+}
+
+/// `sensor_msgs/msg/JointState`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct JointState {
+    /// Header.
+    pub header: Header,
+    /// Joint names.
+    pub name: Vec<String>,
+    /// Positions (rad or m).
+    pub position: Vec<f64>,
+    /// Velocities; empty when not measured.
+    pub velocity: Vec<f64>,
+    /// Efforts; empty when not measured.
+    pub effort: Vec<f64>,
+}
+
+/// `geometry_msgs/msg/Vector3` (and `Point`, same layout).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Vector3 {
+    /// x
+    pub x: f64,
+    /// y
+    pub y: f64,
+    /// z
+    pub z: f64,
+}
+
+/// `geometry_msgs/msg/Quaternion`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quaternion {
+    /// x
+    pub x: f64,
+    /// y
+    pub y: f64,
+    /// z
+    pub z: f64,
+    /// w
+    pub w: f64,
+}
+
+impl Default for Quaternion {
+    fn default() -> Self {
+        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+    }
+}
+
+/// `geometry_msgs/msg/Transform`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Transform {
+    /// Translation.
+    pub translation: Vector3,
+    /// Rotation.
+    pub rotation: Quaternion,
+}
+
+/// `geometry_msgs/msg/TransformStamped`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TransformStamped {
+    /// Header; `frame_id` is the parent frame.
+    pub header: Header,
+    /// The child frame.
+    pub child_frame_id: String,
+    /// parent_from_child.
+    pub transform: Transform,
+}
+
+/// `tf2_msgs/msg/TFMessage`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TfMessage {
+    /// Transforms.
+    pub transforms: Vec<TransformStamped>,
+}
+
+/// `geometry_msgs/msg/Pose`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// Position (`geometry_msgs/Point`).
+    pub position: Vector3,
+    /// Orientation.
+    pub orientation: Quaternion,
+}
+
+/// `geometry_msgs/msg/PoseStamped`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseStamped {
+    /// Header; `frame_id` is the world frame.
+    pub header: Header,
+    /// world_from_base.
+    pub pose: Pose,
+}
+
+/// A fixed `float64[36]` covariance (serde derives stop at 32 elements).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Covariance36(pub [f64; 36]);
+
+impl Default for Covariance36 {
+    fn default() -> Self {
+        Covariance36([0.0; 36])
+    }
+}
+
+impl Serialize for Covariance36 {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        let mut t = s.serialize_tuple(36)?;
+        for v in &self.0 {
+            t.serialize_element(v)?;
+        }
+        t.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Covariance36 {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Covariance36;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("36 float64")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Covariance36, A::Error> {
+                let mut out = [0.0; 36];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                }
+                Ok(Covariance36(out))
+            }
+        }
+        d.deserialize_tuple(36, V)
+    }
+}
+
+/// `geometry_msgs/msg/PoseWithCovariance`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseWithCovariance {
+    /// Pose.
+    pub pose: Pose,
+    /// Row-major 6x6 covariance.
+    pub covariance: Covariance36,
+}
+
+/// `geometry_msgs/msg/Twist`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Twist {
+    /// Linear velocity.
+    pub linear: Vector3,
+    /// Angular velocity.
+    pub angular: Vector3,
+}
+
+/// `geometry_msgs/msg/TwistWithCovariance`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TwistWithCovariance {
+    /// Twist.
+    pub twist: Twist,
+    /// Row-major 6x6 covariance.
+    pub covariance: Covariance36,
+}
+
+/// `nav_msgs/msg/Odometry`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Odometry {
+    /// Header; `frame_id` is the world (odom) frame.
+    pub header: Header,
+    /// The base frame.
+    pub child_frame_id: String,
+    /// world_from_base.
+    pub pose: PoseWithCovariance,
+    /// Twist in the child frame.
+    pub twist: TwistWithCovariance,
+}
+
+/// The part of `nav_msgs/msg/Odometry` that `reduce` needs: the twist is
+/// re-derived from the poses, so it is not decoded.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct OdometryPose {
+    /// Header.
+    pub header: Header,
+    /// The base frame.
+    pub child_frame_id: String,
+    /// Pose (the covariance that follows is not read).
+    pub pose: Pose,
+}
+
+/// `std_msgs/msg/String`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RosString {
+    /// The text.
+    pub data: String,
+}
+
+/// Decodes one CDR-encoded ROS 2 message (with its encapsulation header).
+///
+/// Errors name the problem (short buffer, unsupported encapsulation, a length
+/// running past the end of the message).
+pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
+    if bytes.len() < 4 {
+        bail!("CDR message of {} bytes is shorter than its 4-byte encapsulation header", bytes.len());
+    }
+    let (head, body) = bytes.split_at(4);
+    let value = match (head[0], head[1]) {
+        (0x00, 0x01) => cdr_encoding::from_bytes::<T, LittleEndian>(body),
+        (0x00, 0x00) => cdr_encoding::from_bytes::<T, BigEndian>(body),
+        (a, b) => bail!(
+            "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
+        ),
+    };
+    let (value, _consumed) = value.context("corrupt CDR")?;
+    Ok(value)
+}
+
+/// Encodes a message as little-endian plain CDR with its encapsulation header.
+pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
+    let mut out = vec![0x00, 0x01, 0x00, 0x00];
+    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, value).context("CDR encoding")?;
+    Ok(out)
+}
+
+/// The `ros2msg` schema texts for the messages `simulate` writes, in the
+/// concatenated form rosbag2 stores (dependencies after `====` separators).
+pub mod schemas {
+    const HEADER: &str = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n";
+    const TIME: &str = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
+    const SEP: &str = "================================================================================\n";
+
+    /// `sensor_msgs/msg/JointState`.
+    pub fn joint_state() -> String {
+        format!(
+            "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n{SEP}{HEADER}{SEP}{TIME}"
+        )
+    }
+
+    /// `tf2_msgs/msg/TFMessage`.
+    pub fn tf_message() -> String {
+        format!(
+            "geometry_msgs/TransformStamped[] transforms\n{SEP}MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\nTransform transform\n{SEP}{HEADER}{SEP}{TIME}{SEP}MSG: geometry_msgs/Transform\nVector3 translation\nQuaternion rotation\n{SEP}MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n{SEP}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+        )
+    }
+
+    /// `geometry_msgs/msg/PoseStamped`.
+    pub fn pose_stamped() -> String {
+        format!(
+            "std_msgs/Header header\nPose pose\n{SEP}{HEADER}{SEP}{TIME}{SEP}MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n{SEP}MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n{SEP}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n"
+        )
+    }
+
+    /// `nav_msgs/msg/Odometry`.
+    pub fn odometry() -> String {
+        format!(
+            "std_msgs/Header header\nstring child_frame_id\ngeometry_msgs/PoseWithCovariance pose\ngeometry_msgs/TwistWithCovariance twist\n{SEP}{HEADER}{SEP}{TIME}{SEP}MSG: geometry_msgs/PoseWithCovariance\nPose pose\nfloat64[36] covariance\n{SEP}MSG: geometry_msgs/Pose\nPoint position\nQuaternion orientation\n{SEP}MSG: geometry_msgs/Point\nfloat64 x\nfloat64 y\nfloat64 z\n{SEP}MSG: geometry_msgs/Quaternion\nfloat64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n{SEP}MSG: geometry_msgs/TwistWithCovariance\nTwist twist\nfloat64[36] covariance\n{SEP}MSG: geometry_msgs/Twist\nVector3 linear\nVector3 angular\n{SEP}MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+        )
+    }
+
+    /// `std_msgs/msg/String`.
+    pub fn string() -> String {
+        "string data\n".to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bytes of a JointState laid out by hand from the CDR rules (not by the
+    /// encoder under test): header stamp 1.5 s, frame "a", names ["j1"],
+    /// position [2.0], no velocity/effort.
+    fn hand_made_joint_state() -> Vec<u8> {
+        let mut b = vec![0x00, 0x01, 0x00, 0x00];
+        b.extend(1i32.to_le_bytes()); // sec            @0
+        b.extend(500_000_000u32.to_le_bytes()); // nanosec @4
+        b.extend(2u32.to_le_bytes()); // frame_id len   @8
+        b.extend(b"a\0"); //                            @12..14
+        b.extend([0, 0]); // pad to 16
+        b.extend(1u32.to_le_bytes()); // name count     @16
+        b.extend(3u32.to_le_bytes()); // "j1" len       @20
+        b.extend(b"j1\0"); //                           @24..27
+        b.extend([0]); // pad to 28
+        b.extend(1u32.to_le_bytes()); // position count @28
+        b.extend(2.0f64.to_le_bytes()); // aligned 8    @32
+        b.extend(0u32.to_le_bytes()); // velocity count @40
+        b.extend(0u32.to_le_bytes()); // effort count   @44
+        b
+    }
+
+    #[test]
+    fn decodes_hand_made_joint_state() {
+        let bytes = hand_made_joint_state();
+        let js: JointState = decode(&bytes).unwrap();
+        assert_eq!(js.header.stamp, Time { sec: 1, nanosec: 500_000_000 });
+        assert_eq!(js.header.frame_id, "a");
+        assert_eq!(js.name, vec!["j1"]);
+        assert_eq!(js.position, vec![2.0]);
+        assert!(js.velocity.is_empty());
+        // and the encoder reproduces the hand-made bytes exactly
+        assert_eq!(encode(&js).unwrap(), bytes);
+    }
+
+    #[test]
+    fn huge_lengths_fail_without_allocating() {
+        // name count = 0xFFFF_FFFF with a few bytes left
+        let mut bytes = hand_made_joint_state();
+        bytes[4 + 16..4 + 20].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert!(decode::<JointState>(&bytes).is_err());
+        // string length = 0xFFFF_FFF0
+        let mut bytes = hand_made_joint_state();
+        bytes[4 + 20..4 + 24].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+        assert!(decode::<JointState>(&bytes).is_err());
+        // position count huge
+        let mut bytes = hand_made_joint_state();
+        bytes[4 + 28..4 + 32].copy_from_slice(&0x7FFF_FFFFu32.to_le_bytes());
+        assert!(decode::<JointState>(&bytes).is_err());
+        // truncated anywhere: an error, never a panic
+        let full = hand_made_joint_state();
+        for n in 0..full.len() {
+            assert!(decode::<JointState>(&full[..n]).is_err(), "prefix {n}");
+        }
+    }
+
+    #[test]
+    fn big_endian_and_bad_encapsulation() {
+        let js = JointState { name: vec!["x".into()], position: vec![1.25], ..Default::default() };
+        let mut be = vec![0x00, 0x00, 0x00, 0x00];
+        cdr_encoding::to_writer::<_, BigEndian, _>(&mut be, &js).unwrap();
+        let back: JointState = decode(&be).unwrap();
+        assert_eq!(back.position, vec![1.25]);
+        be[1] = 0x07; // XCDR2
+        assert!(decode::<JointState>(&be).is_err());
+    }
+
+    #[test]
+    fn tf_pose_odometry_round_trip() {
+        let tf = TfMessage {
+            transforms: vec![TransformStamped {
+                header: Header { stamp: Time { sec: 3, nanosec: 7 }, frame_id: "world".into() },
+                child_frame_id: "pelvis".into(),
+                transform: Transform {
+                    translation: Vector3 { x: 1.0, y: 2.0, z: 3.0 },
+                    rotation: Quaternion { x: 0.0, y: 0.0, z: 0.6, w: 0.8 },
+                },
+            }],
+        };
+        let b = encode(&tf).unwrap();
+        assert_eq!(decode::<TfMessage>(&b).unwrap(), tf);
+
+        let odom = Odometry {
+            header: Header { stamp: Time { sec: 1, nanosec: 2 }, frame_id: "odom".into() },
+            child_frame_id: "base".into(),
+            pose: PoseWithCovariance {
+                pose: Pose { position: Vector3 { x: 4.0, y: 5.0, z: 6.0 }, orientation: Quaternion::default() },
+                covariance: Covariance36([0.5; 36]),
+            },
+            twist: TwistWithCovariance::default(),
+        };
+        let b = encode(&odom).unwrap();
+        let prefix: OdometryPose = decode(&b).unwrap();
+        assert_eq!(prefix.pose, odom.pose.pose);
+        assert_eq!(prefix.child_frame_id, "base");
+        assert_eq!(decode::<Odometry>(&b).unwrap(), odom);
+    }
+
+    #[test]
+    fn time_conversions() {
+        assert_eq!(Time::from_nanos(1_500_000_001).to_nanos(), Some(1_500_000_001));
+        assert_eq!(Time::default().to_nanos(), None);
+        assert_eq!(Time { sec: -1, nanosec: 0 }.to_nanos(), None);
+        assert_eq!(Time { sec: 1, nanosec: 1_000_000_000 }.to_nanos(), None);
+        assert_eq!(normalize_type_name("sensor_msgs/JointState"), type_names::JOINT_STATE);
+        assert_eq!(normalize_type_name(type_names::JOINT_STATE), type_names::JOINT_STATE);
+    }
+}
