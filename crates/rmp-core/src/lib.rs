@@ -6,10 +6,28 @@
 //! that chapter.
 //!
 //! Conventions: twists and wrenches are angular-first (`[omega; v]`, `[m; f]`),
-//! SI units, the base velocity is the body twist `T0^-1 dT0/dt`.
+//! SI units, the base velocity is the body twist `T0^-1 dT0/dt`, the joint
+//! vector `q` follows [`Model::joint_names`].
+//!
+//! ```
+//! use rmp_core::{algorithm::center_of_mass, Model, Se3, Workspace};
+//! let model = Model::humanoid();
+//! let mut ws = Workspace::new(&model);        // allocate once
+//! let q = vec![0.0; model.nq()];
+//! let com = center_of_mass(&model, &mut ws, &q, &Se3::identity()).unwrap();
+//! assert!(com.z < 0.0 && com.z > -0.3);       // a little below the pelvis
+//! ```
 #![warn(missing_docs)]
 
+pub mod algorithm;
+pub mod data;
 pub mod error;
+pub mod model;
 pub mod pendulum;
+pub mod spatial;
 
+pub use algorithm::InertiaFrame;
+pub use data::Workspace;
 pub use error::{Result, RmpError};
+pub use model::{BaseKind, Model};
+pub use spatial::{Se3, SpatialInertia, Twist, Wrench};

@@ -1,0 +1,87 @@
+//! Link (frame) Jacobians (eqs. 13-16) and the CoM Jacobian.
+
+use nalgebra::{Matrix3xX, Matrix6xX};
+
+use super::crb_inertia::{crb_inertia_from_kinematics, subtree_inertias, InertiaFrame};
+use super::kinematics::forward_kinematics;
+use crate::model::Model;
+use crate::spatial::{angular, linear, skew, Se3};
+use crate::{Result, RmpError, Workspace};
+
+/// The body Jacobian `J_i = [Ad_{G_i^-1}, J_{i,q}]` (eqs. 13-14) of a frame:
+/// `v_i = J_i [v0; qdot]` (eq. 16) is the frame's body twist, angular-first.
+///
+/// Column `j` of `J_{i,q}` is the recursion of eq. 15 unrolled,
+/// `J_{i,j} = Ad_{(G_i^-1 G_j)} s_j` for the joints `j` on the path from the
+/// base to `i` (zero elsewhere). With a fixed base the first six columns are 0.
+///
+/// # Errors
+/// As [`forward_kinematics`].
+pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
+    forward_kinematics(model, ws, q, base)?;
+    let frame = model.frames().get(frame).ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
+    let world_from_frame = frame_pose_of(ws, frame.body, &frame.body_from_frame);
+    ws.jacobian.fill(0.0);
+    if model.is_floating() {
+        // Ad_{G_i^-1}: the base body twist seen in the frame.
+        let frame_from_base = world_from_frame.inverse_compose(base).adjoint();
+        ws.jacobian.fixed_view_mut::<6, 6>(0, 0).copy_from(&frame_from_base);
+    }
+    let mut body = Some(frame.body);
+    while let Some(k) = body {
+        if let Some((col, factor)) = model.body_column(k) {
+            let column = world_from_frame.inverse_act_twist(&ws.world_screw[k]) * factor;
+            let mut dst = ws.jacobian.column_mut(6 + col);
+            dst += column;
+        }
+        body = model.bodies()[k].parent;
+    }
+    Ok(&ws.jacobian)
+}
+
+fn frame_pose_of(ws: &Workspace, body: usize, body_from_frame: &Se3) -> Se3 {
+    ws.world_from_body[body] * *body_from_frame
+}
+
+/// The CoM Jacobian `d r_G / d[v0; q]` (3 x (6+n)), world coordinates.
+///
+/// Joint column `j`: `(omega_j x h_j + M_j v_j) / M`, where `[omega_j; v_j]` is
+/// joint `j`'s world screw and `(M_j, h_j)` the mass and first moment of the
+/// subtree it moves. Base columns: `[-S(r_G - p0) R0, R0]` (zero if fixed).
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
+pub fn com_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix3xX<f64>> {
+    forward_kinematics(model, ws, q, base)?;
+    let total = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
+    if total.mass <= 0.0 {
+        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+    }
+    subtree_inertias(model, ws);
+    ws.com_jacobian.fill(0.0);
+    if model.is_floating() {
+        let r = base.rotation;
+        let lever = -skew(&(total.com() - base.translation)) * r;
+        ws.com_jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&lever);
+        ws.com_jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&r);
+    }
+    for k in 1..model.bodies().len() {
+        if let Some((col, factor)) = model.body_column(k) {
+            let (screw, sub) = (&ws.world_screw[k], &ws.subtree_inertia[k]);
+            let rate = angular(screw).cross(&sub.first_moment) + linear(screw) * sub.mass;
+            let mut dst = ws.com_jacobian.column_mut(6 + col);
+            dst += rate * (factor / total.mass);
+        }
+    }
+    Ok(&ws.com_jacobian)
+}
+
+/// The body Jacobian of a frame by name; see [`frame_jacobian`].
+///
+/// # Errors
+/// [`RmpError::UnknownFrame`], or as [`forward_kinematics`].
+pub fn frame_jacobian_by_name<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, name: &str) -> Result<&'w Matrix6xX<f64>> {
+    let id = model.frame_id(name)?;
+    frame_jacobian(model, ws, q, base, id)
+}
+

@@ -1,0 +1,55 @@
+//! Forward kinematics: `T_i = T_p(i) H_i exp(s_i q_i)` (section 3.1).
+
+use crate::model::Model;
+use crate::spatial::Se3;
+use crate::{Result, RmpError, Workspace};
+
+/// Computes every body pose `T_i` (world), `G_i = T0^-1 T_i` (base) and each
+/// joint's world screw `Ad_{T_i} s_i`, for joint vector `q` and base pose `T0`.
+///
+/// # Errors
+/// [`RmpError::Shape`] if `q` has the wrong length or the workspace belongs
+/// to another model; [`RmpError::InvalidInput`] for NaN/inf in `q` or `base`.
+///
+/// # Example
+/// ```
+/// use rmp_core::{algorithm::forward_kinematics, Model, Se3, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// forward_kinematics(&model, &mut ws, &vec![0.0; model.nq()], &Se3::identity()).unwrap();
+/// let sole = rmp_core::algorithm::frame_pose(&model, &ws, model.frame_id("left_sole").unwrap());
+/// assert!((sole.translation.z + 0.68).abs() < 1e-9); // the soles are 0.68 m below the pelvis
+/// ```
+pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> Result<()> {
+    check_workspace(model, ws)?;
+    model.check_q(q)?;
+    if !base.is_finite() {
+        return Err(RmpError::InvalidInput("base pose contains NaN or inf".into()));
+    }
+    ws.world_from_body[0] = *base;
+    ws.base_from_body[0] = Se3::identity();
+    ws.parent_from_body[0] = Se3::identity();
+    for (i, body) in model.bodies().iter().enumerate().skip(1) {
+        let parent = body.parent.unwrap_or(0);
+        let local = body.parent_from_body(model.body_joint_value(i, q));
+        ws.parent_from_body[i] = local;
+        ws.base_from_body[i] = ws.base_from_body[parent] * local;
+        ws.world_from_body[i] = ws.world_from_body[parent] * local;
+        ws.world_screw[i] = ws.world_from_body[i].act_twist(&body.screw);
+    }
+    Ok(())
+}
+
+/// The world pose of a frame, from the last [`forward_kinematics`].
+pub fn frame_pose(model: &Model, ws: &Workspace, frame: usize) -> Se3 {
+    let f = &model.frames()[frame];
+    ws.world_from_body[f.body] * f.body_from_frame
+}
+
+/// Rejects a workspace created for another model.
+pub(crate) fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
+    if ws.world_from_body.len() != model.bodies().len() || ws.connection.ncols() != model.nq() {
+        return Err(RmpError::Shape("the workspace was created for another model".into()));
+    }
+    Ok(())
+}

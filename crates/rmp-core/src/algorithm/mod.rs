@@ -1,0 +1,15 @@
+//! The algorithms, one per file. Each has the shape
+//! `fn algo(model, workspace, inputs) -> Result<&output>`: inputs are checked
+//! up front, results live in the [`Workspace`](crate::Workspace).
+
+pub mod crb_inertia;
+pub mod ellipsoid;
+pub mod jacobian;
+pub mod kinematics;
+pub mod momentum;
+
+pub use crb_inertia::{center_of_mass, crb_inertia, InertiaFrame};
+pub use ellipsoid::{equimomental_ellipsoid, Ellipsoid};
+pub use jacobian::{com_jacobian, frame_jacobian};
+pub use kinematics::{forward_kinematics, frame_pose};
+pub use momentum::{centroidal_momentum_matrix, mechanical_connection, spatial_momentum};

@@ -1,0 +1,109 @@
+//! Spatial momentum (eq. 17), the mechanical connection `A(q)` and the
+//! centroidal momentum matrix.
+
+use nalgebra::{Cholesky, Matrix6xX, Vector6};
+
+use super::crb_inertia::{crb_inertia_from_kinematics, subtree_inertias, InertiaFrame};
+use super::kinematics::forward_kinematics;
+use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
+use crate::{Model, Result, RmpError, Workspace};
+
+/// A momentum about the world origin moved to the point `c`: `k_c = k_O - c x l`.
+#[inline]
+fn about_point(h: &Wrench, c: &nalgebra::Vector3<f64>) -> Wrench {
+    let l = linear(h);
+    stack(&(angular(h) - c.cross(&l)), &l)
+}
+
+/// Checks the length and finiteness of a velocity-like argument.
+pub(crate) fn check_vector(name: &str, v: &[f64], len: usize) -> Result<()> {
+    if v.len() != len {
+        return Err(RmpError::Shape(format!("{name} must have length {len}, got {}", v.len())));
+    }
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(RmpError::InvalidInput(format!("{name}[{i}] is not finite")));
+    }
+    Ok(())
+}
+
+/// The spatial momentum of the robot about and along the base frame,
+/// `0h = sum_i 0I_i 0v_i = 0I (v0 + A qdot)` (eq. 17), for base body twist
+/// `v0` and joint rates `qdot`.
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Shape`] / [`RmpError::InvalidInput`] for `qdot`.
+pub fn spatial_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, v0: &Twist, qdot: &[f64]) -> Result<Wrench> {
+    forward_kinematics(model, ws, q, base)?;
+    check_vector("qdot", qdot, model.nq())?;
+    if v0.iter().any(|x| !x.is_finite()) {
+        return Err(RmpError::InvalidInput("base twist is not finite".into()));
+    }
+    subtree_inertias(model, ws);
+    let mut world = Wrench::zeros();
+    if model.is_floating() {
+        world += ws.subtree_inertia[0].momentum(&base.act_twist(v0));
+    }
+    for k in 1..model.bodies().len() {
+        if let Some((col, factor)) = model.body_column(k) {
+            world += ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * (factor * qdot[col]);
+        }
+    }
+    Ok(base.inverse().act_wrench(&world))
+}
+
+/// The centroidal momentum matrix `A_G` (6 x (6+n)): `h_G = [k_G; l] = A_G [v0; qdot]`,
+/// the momentum about the CoM with world axes. Joint column `j` is the
+/// momentum of joint `j`'s subtree moving with its unit screw, moved to the CoM.
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
+pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix6xX<f64>> {
+    forward_kinematics(model, ws, q, base)?;
+    let total = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
+    if total.mass <= 0.0 {
+        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+    }
+    let c = total.com();
+    subtree_inertias(model, ws);
+    ws.jacobian.fill(0.0);
+    if model.is_floating() {
+        let ad = base.adjoint();
+        for k in 0..6 {
+            let h = about_point(&total.momentum(&ad.column(k).into_owned()), &c);
+            ws.jacobian.set_column(k, &h);
+        }
+    }
+    for k in 1..model.bodies().len() {
+        if let Some((col, factor)) = model.body_column(k) {
+            let h = about_point(&ws.subtree_inertia[k].momentum(&ws.world_screw[k]), &c) * factor;
+            let mut dst = ws.jacobian.column_mut(6 + col);
+            dst += h;
+        }
+    }
+    Ok(&ws.jacobian)
+}
+
+/// The mechanical connection `A(q)` (6 x n) of eq. 17: `0h = 0I (v0 + A qdot)`,
+/// i.e. `A = 0I^-1 [0I_j 0s_j]` with `0I_j` the base-frame inertia of the
+/// subtree below joint `j` and `0s_j` its screw in base coordinates.
+/// It depends on `q` only.
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Undefined`] when `0I` is singular.
+pub fn mechanical_connection<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w Matrix6xX<f64>> {
+    // With T0 = 1 the world frame is the base frame.
+    forward_kinematics(model, ws, q, &Se3::identity())?;
+    subtree_inertias(model, ws);
+    let base_inertia: SpatialInertia = ws.subtree_inertia[0];
+    let chol = Cholesky::new(base_inertia.matrix())
+        .ok_or_else(|| RmpError::Undefined("the CRB inertia is singular, so A(q) is undefined".into()))?;
+    ws.connection.fill(0.0);
+    for k in 1..model.bodies().len() {
+        if let Some((col, factor)) = model.body_column(k) {
+            let h: Vector6<f64> = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * factor;
+            let mut dst = ws.connection.column_mut(col);
+            dst += chol.solve(&h);
+        }
+    }
+    Ok(&ws.connection)
+}

@@ -1,0 +1,53 @@
+//! [`Workspace`]: every buffer an algorithm needs, allocated once per model
+//! (Pinocchio's `Data`). Algorithms write into it and return references to it;
+//! after [`Workspace::new`] no algorithm allocates.
+
+use nalgebra::{Dyn, Matrix3xX, Matrix6xX, OMatrix, U9};
+
+use crate::model::Model;
+use crate::spatial::{Se3, SpatialInertia, Twist};
+
+/// A `9 x k` matrix: rows are the strung-out 9-vector of eq. 24.
+pub type Matrix9xX = OMatrix<f64, U9, Dyn>;
+
+/// Mutable per-configuration state of the algorithms, sized for one [`Model`].
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// `H_i exp(s_i q_i)`: body `i` in its parent's frame.
+    pub parent_from_body: Vec<Se3>,
+    /// `G_i = T0^-1 T_i`: body `i` in the base frame.
+    pub base_from_body: Vec<Se3>,
+    /// `T_i`: body `i` in the world.
+    pub world_from_body: Vec<Se3>,
+    /// `Ad_{T_i} s_i`: each body's joint screw in world coordinates.
+    pub world_screw: Vec<Twist>,
+    /// Composite inertia of the subtree rooted at each body, about the world origin.
+    pub subtree_inertia: Vec<SpatialInertia>,
+    /// Output of the 6-row Jacobians (link Jacobian, centroidal momentum matrix), `6 x (6+n)`.
+    pub jacobian: Matrix6xX<f64>,
+    /// Output of the CoM Jacobian, `3 x (6+n)`.
+    pub com_jacobian: Matrix3xX<f64>,
+    /// Output of the mechanical connection `A(q)`, `6 x n`.
+    pub connection: Matrix6xX<f64>,
+    /// Output of the CRB inertia Jacobian, `9 x (6+n)`.
+    pub crb_inertia_jacobian: Matrix9xX,
+}
+
+impl Workspace {
+    /// Allocates every buffer for `model`.
+    pub fn new(model: &Model) -> Self {
+        let nb = model.bodies().len();
+        let nv = model.nv();
+        Self {
+            parent_from_body: vec![Se3::identity(); nb],
+            base_from_body: vec![Se3::identity(); nb],
+            world_from_body: vec![Se3::identity(); nb],
+            world_screw: vec![Twist::zeros(); nb],
+            subtree_inertia: vec![SpatialInertia::zero(); nb],
+            jacobian: Matrix6xX::zeros(nv),
+            com_jacobian: Matrix3xX::zeros(nv),
+            connection: Matrix6xX::zeros(model.nq()),
+            crb_inertia_jacobian: Matrix9xX::zeros(nv),
+        }
+    }
+}

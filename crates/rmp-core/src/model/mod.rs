@@ -1,0 +1,264 @@
+//! The robot model: an immutable kinematic tree of rigid bodies built once from
+//! a URDF (chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
+//! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
+
+mod urdf;
+
+use std::collections::HashMap;
+
+use crate::spatial::{exp_so3, Se3, SpatialInertia, Twist};
+use crate::{Result, RmpError};
+
+/// Whether the base link (link 0) may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BaseKind {
+    /// A free-floating base: its pose `T0` and body twist `v0` are inputs, and
+    /// the first six Jacobian columns are the base body twist.
+    #[default]
+    Floating,
+    /// A base fixed in the world at the pose `T0`: base Jacobian columns are zero.
+    Fixed,
+}
+
+/// How a body's joint value follows the joint vector `q`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointCoordinate {
+    /// The base link: no joint.
+    Root,
+    /// The joint is `q[index]`.
+    Active(usize),
+    /// A URDF mimic joint: `multiplier * q[leader] + offset`; not in `q`.
+    Mimic {
+        /// Index in `q` of the leader joint.
+        leader: usize,
+        /// Gear ratio.
+        multiplier: f64,
+        /// Offset (rad or m).
+        offset: f64,
+    },
+}
+
+/// One rigid body of the reduced tree: a link with a movable parent joint (or
+/// the base link) together with every link welded to it by fixed joints.
+#[derive(Debug, Clone)]
+pub struct Body {
+    /// URDF name of the link that carries the body frame.
+    pub name: String,
+    /// Parent body index (`None` for the base link 0). Parents come first.
+    pub parent: Option<usize>,
+    /// URDF name of the joint to the parent (empty for the base link).
+    pub joint_name: String,
+    /// `H_i`: the body frame in its parent's frame at `q_i = 0` (eq. 15).
+    pub parent_from_joint: Se3,
+    /// `s_i`: the joint screw in the body frame, angular-first (`[a; 0]`
+    /// revolute, `[0; a]` prismatic, `a` a unit axis).
+    pub screw: Twist,
+    /// Which coordinate drives this joint.
+    pub coordinate: JointCoordinate,
+    /// Whether the joint is prismatic (else revolute).
+    pub prismatic: bool,
+    /// Spatial inertia about and along the body frame, welded links included.
+    pub inertia: SpatialInertia,
+}
+
+impl Body {
+    /// `H_i exp(s_i q_i)`: the body frame in its parent's frame at joint value `qi`.
+    #[inline]
+    pub fn parent_from_body(&self, qi: f64) -> Se3 {
+        let axis = if self.prismatic { self.screw.fixed_rows::<3>(3) } else { self.screw.fixed_rows::<3>(0) };
+        let axis = axis.into_owned();
+        let h = &self.parent_from_joint;
+        if self.prismatic {
+            Se3::new(h.rotation, h.translation + h.rotation * (axis * qi))
+        } else {
+            Se3::new(h.rotation * exp_so3(&(axis * qi)), h.translation)
+        }
+    }
+}
+
+/// A named frame rigidly attached to a body: every URDF link is one, including
+/// links welded by fixed joints (e.g. Talos' `left_sole_link`).
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// URDF link name.
+    pub name: String,
+    /// Index of the body it is attached to.
+    pub body: usize,
+    /// Its pose in the body frame.
+    pub body_from_frame: Se3,
+}
+
+/// A joint of the joint vector `q`.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// URDF joint name.
+    pub name: String,
+    /// Index of the body it moves.
+    pub body: usize,
+    /// Lower limit (rad or m); `-inf` when unlimited (continuous joints).
+    pub lower: f64,
+    /// Upper limit; `+inf` when unlimited.
+    pub upper: f64,
+}
+
+/// An immutable robot model: bodies in topological order (parents first), the
+/// joints of `q` in that order, and named frames.
+#[derive(Debug, Clone)]
+pub struct Model {
+    name: String,
+    base_kind: BaseKind,
+    bodies: Vec<Body>,
+    joints: Vec<Joint>,
+    frames: Vec<Frame>,
+    frame_index: HashMap<String, usize>,
+    joint_index: HashMap<String, usize>,
+    total_mass: f64,
+}
+
+/// The shipped humanoid's URDF (28 joints, sole frames `left_sole`, `right_sole`).
+pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
+
+impl Model {
+    /// Builds a model from URDF text.
+    ///
+    /// Joint order (`q`): movable, non-mimic joints in depth-first pre-order of
+    /// the tree from the URDF root, children in URDF declaration order.
+    ///
+    /// # Errors
+    /// [`RmpError::UrdfParse`] for malformed XML; [`RmpError::InvalidModel`]
+    /// for a tree that is not one (missing links, cycles, several roots,
+    /// duplicate names, unsupported joints, zero axes);
+    /// [`RmpError::NonPhysicalInertia`] for a bad `<inertial>`.
+    ///
+    /// # Example
+    /// ```
+    /// use rmp_core::{Model, BaseKind};
+    /// let model = Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, BaseKind::Floating).unwrap();
+    /// assert_eq!(model.nq(), 28);
+    /// ```
+    pub fn from_urdf_str(xml: &str, base_kind: BaseKind) -> Result<Self> {
+        urdf::build(xml, base_kind)
+    }
+
+    /// Reads and builds a model from a URDF file.
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str`].
+    pub fn from_urdf_file(path: impl AsRef<std::path::Path>, base_kind: BaseKind) -> Result<Self> {
+        let path = path.as_ref();
+        let xml = std::fs::read_to_string(path)
+            .map_err(|e| RmpError::Io(format!("cannot read URDF '{}': {e}", path.display())))?;
+        Self::from_urdf_str(&xml, base_kind)
+    }
+
+    /// The shipped humanoid, floating base.
+    pub fn humanoid() -> Self {
+        // The shipped URDF is tested to build; failing here is a packaging bug.
+        Self::from_urdf_str(HUMANOID_URDF, BaseKind::Floating).unwrap_or_else(|e| unreachable!("shipped URDF: {e}"))
+    }
+
+    pub(crate) fn assemble(name: String, base_kind: BaseKind, bodies: Vec<Body>, joints: Vec<Joint>, frames: Vec<Frame>) -> Self {
+        let frame_index = frames.iter().enumerate().map(|(i, f)| (f.name.clone(), i)).collect();
+        let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
+        let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
+        Self { name, base_kind, bodies, joints, frames, frame_index, joint_index, total_mass }
+    }
+
+    /// The URDF robot name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Floating or fixed base.
+    pub fn base_kind(&self) -> BaseKind {
+        self.base_kind
+    }
+    /// True for a floating base.
+    pub fn is_floating(&self) -> bool {
+        self.base_kind == BaseKind::Floating
+    }
+    /// `n`, the length of `q`.
+    pub fn nq(&self) -> usize {
+        self.joints.len()
+    }
+    /// `6 + n`, the number of Jacobian columns (base body twist, then `qdot`).
+    pub fn nv(&self) -> usize {
+        6 + self.joints.len()
+    }
+    /// Total mass `M`.
+    pub fn total_mass(&self) -> f64 {
+        self.total_mass
+    }
+    /// Bodies in topological order; body 0 is the base link.
+    pub fn bodies(&self) -> &[Body] {
+        &self.bodies
+    }
+    /// The joints of `q`, in order.
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+    /// Every named frame (all URDF links).
+    pub fn frames(&self) -> &[Frame] {
+        &self.frames
+    }
+    /// Names of the joints of `q`, in order.
+    pub fn joint_names(&self) -> impl ExactSizeIterator<Item = &str> {
+        self.joints.iter().map(|j| j.name.as_str())
+    }
+    /// Names of the bodies (links carrying a movable joint, and the base link).
+    pub fn link_names(&self) -> impl ExactSizeIterator<Item = &str> {
+        self.bodies.iter().map(|b| b.name.as_str())
+    }
+    /// Names of every frame: every URDF link, welded ones included.
+    pub fn frame_names(&self) -> impl ExactSizeIterator<Item = &str> {
+        self.frames.iter().map(|f| f.name.as_str())
+    }
+    /// Index of a frame by name.
+    ///
+    /// # Errors
+    /// [`RmpError::UnknownFrame`].
+    pub fn frame_id(&self, name: &str) -> Result<usize> {
+        self.frame_index.get(name).copied().ok_or_else(|| RmpError::UnknownFrame(name.to_string()))
+    }
+    /// Index in `q` of a joint by name.
+    ///
+    /// # Errors
+    /// [`RmpError::UnknownJoint`] (also for fixed and mimic joints).
+    pub fn joint_id(&self, name: &str) -> Result<usize> {
+        self.joint_index.get(name).copied().ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
+    }
+    /// The joint value of body `i` (`q_i` of eq. 15, mimic joints resolved).
+    #[inline]
+    pub fn body_joint_value(&self, i: usize, q: &[f64]) -> f64 {
+        match self.bodies[i].coordinate {
+            JointCoordinate::Root => 0.0,
+            JointCoordinate::Active(j) => q[j],
+            JointCoordinate::Mimic { leader, multiplier, offset } => multiplier * q[leader] + offset,
+        }
+    }
+    /// The column of `q` that body `i`'s joint moves, with its rate factor.
+    #[inline]
+    pub fn body_column(&self, i: usize) -> Option<(usize, f64)> {
+        match self.bodies[i].coordinate {
+            JointCoordinate::Root => None,
+            JointCoordinate::Active(j) => Some((j, 1.0)),
+            JointCoordinate::Mimic { leader, multiplier, .. } => Some((leader, multiplier)),
+        }
+    }
+
+    /// Checks that `q` has length `nq` and finite entries.
+    ///
+    /// # Errors
+    /// [`RmpError::Shape`] or [`RmpError::InvalidInput`].
+    pub fn check_q(&self, q: &[f64]) -> Result<()> {
+        if q.len() != self.nq() {
+            return Err(RmpError::Shape(format!("q must have length {}, got {}", self.nq(), q.len())));
+        }
+        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+            return Err(RmpError::InvalidInput(format!("q[{i}] ({}) is not finite", self.joints[i].name)));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;
