@@ -2,11 +2,16 @@
 //! `fn algo(model, workspace, inputs) -> Result<&output>`: inputs are checked
 //! up front, results live in the [`Workspace`](crate::Workspace).
 
+pub mod centroidal_momentum;
+pub mod cop;
 pub mod crb_inertia;
+pub mod crb_inertia_jacobian;
 pub mod ellipsoid;
 pub mod jacobian;
 pub mod kinematics;
 pub mod momentum;
+pub mod rmp_state;
+pub mod shaping;
 
 pub use crb_inertia::{center_of_mass, crb_inertia, InertiaFrame};
 pub use ellipsoid::{equimomental_ellipsoid, Ellipsoid};
