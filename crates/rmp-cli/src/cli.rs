@@ -1,0 +1,214 @@
+//! The command line, declared in one place (clap derive).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Exit codes, shown by `--help` (and documented in the README).
+pub const EXIT_CODES: &str = "\
+Exit codes:
+  0  success
+  1  error: missing or unreadable file, not an MCAP file, no joint states,
+     missing joints, unusable URDF, nothing could be reduced (one line on stderr)
+  2  usage error (bad or missing arguments)
+  3  the log is truncated or corrupt part-way: everything readable before the
+     damage was reduced and written, and a warning says \"truncated\" and how
+     many messages were recovered";
+
+/// Reaction Mass Pendulum (RMP) reduction of humanoid robots: URDF models and
+/// ROS 2 MCAP logs.
+#[derive(Debug, Parser)]
+#[command(name = "rmp-cli", version, about, long_about = None, after_help = EXIT_CODES)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Summarize a robot model and its RMP at the zero pose.
+    #[command(after_help = EXIT_CODES)]
+    Inspect(InspectArgs),
+    /// Reduce a ROS 2 MCAP log to an RMP trajectory (MCAP for Foxglove, or CSV).
+    #[command(after_help = REDUCE_HELP)]
+    Reduce(ReduceArgs),
+    /// Write a synthetic rosbag2-style MCAP log of the shipped humanoid doing a
+    /// sumo-style motion (the demo log).
+    #[command(after_help = EXIT_CODES)]
+    Simulate(SimulateArgs),
+}
+
+/// `rmp-cli inspect`.
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// URDF file; the shipped humanoid when omitted.
+    pub urdf: Option<PathBuf>,
+    /// Treat the URDF root link as fixed in the world (default: floating base).
+    #[arg(long)]
+    pub fixed_base: bool,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Output formats of `reduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// MCAP (zstd): `/rmp/state` JSON, `/rmp/scene` foxglove.SceneUpdate, metadata.
+    Mcap,
+    /// CSV: one row per sample, header first.
+    Csv,
+}
+
+const REDUCE_HELP: &str = "\
+Input: a ROS 2 rosbag2 MCAP (cdr). Joint states: sensor_msgs/msg/JointState,
+matched by name. Base pose: /tf (tf2_msgs/msg/TFMessage, chain from the world
+frame to the base frame, /tf_static included), or --base-topic with a
+geometry_msgs/msg/PoseStamped or nav_msgs/msg/Odometry; interpolated at each
+joint-state time by C2 quintic Hermite splines (position, and quaternion
+components renormalized). Samples more than 2 pose periods outside the pose
+stream, or inside a gap of more than 4 periods, are skipped and reported.
+Robot: --urdf, else the log's /robot_description (std_msgs/msg/String).
+
+Times: sample times are the header stamps (the log time when a stamp is zero).
+--start/--end filter on log time, inclusive: an integer is nanoseconds
+(1700000000123456789 or 1700000000123456789ns); a number with a decimal point
+or an 's' suffix is seconds (1700000000.5, 12s); 'ms' and 'us' suffixes work too.
+
+Derivatives: joint velocity from JointState.velocity when present, else 3-point
+central differences on the (non-uniform) sample times; joint accelerations,
+the base body twist and its rate by central differences (one-sided at the ends
+and next to gaps of more than 5 sample periods). A sample with NaN or inf is
+skipped and counted.
+
+Output: OUT defaults to LOG with the extension .rmp.mcap or .rmp.csv; it is
+written to a temporary file in the same directory and renamed at the end, so a
+failed run leaves nothing behind.
+
+Exit codes:
+  0  success
+  1  error: missing or unreadable file, not an MCAP file, no joint states,
+     missing joints, unusable URDF, nothing could be reduced (one line on stderr)
+  2  usage error (bad or missing arguments)
+  3  the log is truncated or corrupt part-way: everything readable before the
+     damage was reduced and written, and a warning says \"truncated\" and how
+     many messages were recovered";
+
+/// `rmp-cli reduce`.
+#[derive(Debug, Args)]
+pub struct ReduceArgs {
+    /// The ROS 2 MCAP log.
+    pub log: PathBuf,
+    /// Robot URDF; default: the log's /robot_description.
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Output file (default: LOG with extension .rmp.mcap or .rmp.csv).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Output format (default: from the OUT extension, else mcap).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Joint-state topic.
+    #[arg(long, default_value = "/joint_states")]
+    pub joints_topic: String,
+    /// Base-pose topic: PoseStamped, Odometry or TFMessage (default: /tf).
+    #[arg(long)]
+    pub base_topic: Option<String>,
+    /// Base frame in /tf (default: the URDF root link).
+    #[arg(long)]
+    pub base_frame: Option<String>,
+    /// World frame in /tf (default: the root of the tf tree above the base frame,
+    /// normally `world` or `odom`).
+    #[arg(long)]
+    pub world_frame: Option<String>,
+    /// The robot's base is fixed at the world origin: no base pose needed.
+    #[arg(long)]
+    pub fixed_base: bool,
+    /// Ground height along +z in the world frame, for the CoP (m).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub ground_height: f64,
+    /// First log time to reduce (inclusive); see the time formats below.
+    #[arg(long, value_parser = parse_time)]
+    pub start: Option<u64>,
+    /// Last log time to reduce (inclusive).
+    #[arg(long, value_parser = parse_time)]
+    pub end: Option<u64>,
+    /// No progress bar and no summary line (warnings and errors still print).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `rmp-cli simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Output MCAP file.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Duration (s).
+    #[arg(long, default_value_t = 4.0)]
+    pub duration: f64,
+    /// Joint-state rate (Hz).
+    #[arg(long, default_value_t = 100.0)]
+    pub joint_rate: f64,
+    /// /tf rate (Hz), deliberately different from the joint-state rate.
+    #[arg(long, default_value_t = 60.0)]
+    pub tf_rate: f64,
+    /// Time of the first sample (ns since the epoch).
+    #[arg(long, default_value_t = 1_700_000_000_000_000_000)]
+    pub start_time: u64,
+}
+
+/// Parses a time for `--start/--end`: integer nanoseconds (optional `ns`), or
+/// seconds with a decimal point or an `s` suffix, or `ms`/`us` suffixes.
+pub fn parse_time(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let (number, scale): (&str, f64) = if let Some(n) = t.strip_suffix("ns") {
+        (n, 1.0)
+    } else if let Some(n) = t.strip_suffix("us") {
+        (n, 1e3)
+    } else if let Some(n) = t.strip_suffix("ms") {
+        (n, 1e6)
+    } else if let Some(n) = t.strip_suffix('s') {
+        (n, 1e9)
+    } else if t.contains(['.', 'e', 'E']) {
+        (t, 1e9)
+    } else {
+        (t, 1.0)
+    };
+    let number = number.trim();
+    if scale == 1.0 && !number.contains(['.', 'e', 'E']) {
+        return number.parse::<u64>().map_err(|e| format!("'{text}' is not a time in nanoseconds: {e}"));
+    }
+    let value: f64 = number.parse().map_err(|e| format!("'{text}' is not a number: {e}"))?;
+    let ns = value * scale;
+    if !ns.is_finite() || ns < 0.0 || ns > u64::MAX as f64 {
+        return Err(format!("'{text}' is not a time between 0 and {} ns", u64::MAX));
+    }
+    Ok(ns.round() as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times() {
+        assert_eq!(parse_time("1700000000123456789"), Ok(1_700_000_000_123_456_789));
+        assert_eq!(parse_time("15ns"), Ok(15));
+        assert_eq!(parse_time("1.5"), Ok(1_500_000_000));
+        assert_eq!(parse_time("12s"), Ok(12_000_000_000));
+        assert_eq!(parse_time("250ms"), Ok(250_000_000));
+        assert_eq!(parse_time("3us"), Ok(3_000));
+        assert!(parse_time("-1").is_err());
+        assert!(parse_time("abc").is_err());
+        assert!(parse_time("1e400").is_err());
+    }
+
+    #[test]
+    fn clap_definition_is_consistent() {
+        use clap::CommandFactory;
+        Cli::command().debug_assert();
+    }
+}

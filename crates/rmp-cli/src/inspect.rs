@@ -1,0 +1,116 @@
+//! `rmp-cli inspect [URDF] [--fixed-base] [--json]`: a model summary and its
+//! RMP at the zero pose.
+
+use std::fmt::Write as _;
+
+use anyhow::{Context, Result};
+use rmp_core::algorithm::{center_of_mass, crb_inertia, equimomental_ellipsoid};
+use rmp_core::{BaseKind, InertiaFrame, Model, Se3, Workspace};
+use serde_json::json;
+
+use crate::cli::InspectArgs;
+use crate::exit::Status;
+
+/// Loads the model named on the command line (or the shipped humanoid).
+pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool) -> Result<Model> {
+    let kind = if fixed_base { BaseKind::Fixed } else { BaseKind::Floating };
+    match path {
+        None => Ok(if fixed_base {
+            Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, kind).context("shipped humanoid")?
+        } else {
+            Model::humanoid()
+        }),
+        Some(p) => {
+            let xml = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let xml = String::from_utf8(xml).map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", p.display()))?;
+            Model::from_urdf_str(&xml, kind).with_context(|| format!("{}", p.display()))
+        }
+    }
+}
+
+/// Runs `inspect`.
+pub fn run(args: &InspectArgs) -> Result<Status> {
+    let model = load_model(args.urdf.as_deref(), args.fixed_base)?;
+    let mut ws = Workspace::new(&model);
+    let q = vec![0.0; model.nq()];
+    let base = Se3::identity();
+    let centroidal = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)
+        .context("centroidal inertia at the zero pose")?;
+    let com = center_of_mass(&model, &mut ws, &q, &base).context("CoM at the zero pose")?;
+    let inertia = centroidal.rotational_at_com();
+    let ellipsoid = equimomental_ellipsoid(&model, &mut ws, &q, &base).context("ellipsoid at the zero pose")?;
+    let base_kind = if model.is_floating() { "floating" } else { "fixed" };
+
+    if args.json {
+        let joints: Vec<_> = model
+            .joints()
+            .iter()
+            .map(|j| json!({"name": j.name, "lower": finite_or_null(j.lower), "upper": finite_or_null(j.upper)}))
+            .collect();
+        let r = ellipsoid.rotation;
+        let out = json!({
+            "name": model.name(),
+            "base": base_kind,
+            "links": model.link_names().collect::<Vec<_>>(),
+            "frames": model.frame_names().collect::<Vec<_>>(),
+            "joints": joints,
+            "total_mass": model.total_mass(),
+            "zero_pose": {
+                "com": [com.x, com.y, com.z],
+                "centroidal_inertia": [[inertia[(0,0)], inertia[(0,1)], inertia[(0,2)]],
+                                       [inertia[(1,0)], inertia[(1,1)], inertia[(1,2)]],
+                                       [inertia[(2,0)], inertia[(2,1)], inertia[(2,2)]]],
+                "ellipsoid": {
+                    "semi_axes": [ellipsoid.semi_axes.x, ellipsoid.semi_axes.y, ellipsoid.semi_axes.z],
+                    "axes": [[r[(0,0)], r[(1,0)], r[(2,0)]], [r[(0,1)], r[(1,1)], r[(2,1)]], [r[(0,2)], r[(1,2)], r[(2,2)]]],
+                }
+            }
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+        return Ok(Status::Ok);
+    }
+
+    let mut s = String::new();
+    let source = args.urdf.as_ref().map_or_else(|| "shipped humanoid".to_string(), |p| p.display().to_string());
+    writeln!(s, "model: {} ({source}), {base_kind} base", model.name())?;
+    writeln!(s, "  links:      {} bodies, {} frames", model.link_names().len(), model.frame_names().len())?;
+    writeln!(s, "  joints:     {} in q", model.nq())?;
+    writeln!(s, "  total mass: {:.4} kg", model.total_mass())?;
+    writeln!(s, "  q order:")?;
+    for (i, j) in model.joints().iter().enumerate() {
+        writeln!(s, "    {i:3} {:<28} [{}, {}]", j.name, fmt_limit(j.lower), fmt_limit(j.upper))?;
+    }
+    writeln!(s, "RMP at the zero pose (q = 0, base frame at the world origin):")?;
+    writeln!(s, "  CoM (m):                       [{:9.5}, {:9.5}, {:9.5}]", com.x, com.y, com.z)?;
+    writeln!(s, "  centroidal inertia (kg m^2, world axes):")?;
+    for r in 0..3 {
+        writeln!(s, "    [{:11.6}, {:11.6}, {:11.6}]", inertia[(r, 0)], inertia[(r, 1)], inertia[(r, 2)])?;
+    }
+    let a = ellipsoid.semi_axes;
+    writeln!(s, "  ellipsoid semi-axes (m):       [{:9.5}, {:9.5}, {:9.5}]", a.x, a.y, a.z)?;
+    writeln!(s, "  principal axes (world):")?;
+    for k in 0..3 {
+        let c = ellipsoid.rotation.column(k);
+        writeln!(s, "    a{}: [{:8.5}, {:8.5}, {:8.5}]", k + 1, c.x, c.y, c.z)?;
+    }
+    print!("{s}");
+    Ok(Status::Ok)
+}
+
+fn finite_or_null(x: f64) -> serde_json::Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn fmt_limit(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else if x > 0.0 {
+        "inf".into()
+    } else {
+        "-inf".into()
+    }
+}
