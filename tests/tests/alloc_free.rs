@@ -1,0 +1,82 @@
+//! Real-time safety: no algorithm allocates on the heap after
+//! `Workspace::new` (a counting global allocator proves it).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use nalgebra::DVector;
+use rmp_core::algorithm::*;
+use rmp_core::{InertiaFrame, Model, Se3, Twist, Workspace};
+
+struct CountingAllocator;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Heap allocations made by `f` on this thread.
+fn allocations(f: impl FnOnce()) -> usize {
+    ALLOCATIONS.with(|n| n.set(0));
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    ALLOCATIONS.with(Cell::get)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
+}
+
+#[test]
+fn per_configuration_algorithms_do_not_allocate() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let q: Vec<f64> = (0..model.nq()).map(|i| 0.1 * (i as f64).sin()).collect();
+    let qdot: Vec<f64> = (0..model.nq()).map(|i| 0.2 * (i as f64).cos()).collect();
+    let base = rmp_core::spatial::exp_se3(&Twist::new(0.1, 0.2, 0.3, 0.0, 0.1, 0.7));
+    let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
+    let sole = model.frame_id("left_sole").unwrap();
+    let dir = DVector::from_element(model.nv(), 0.1);
+    let mut sink = 0.0;
+    let n = allocations(|| {
+        forward_kinematics(&model, &mut ws, &q, &base).unwrap();
+        sink += frame_pose(&model, &ws, sole).translation.x;
+        for frame in [InertiaFrame::World, InertiaFrame::Base, InertiaFrame::Centroidal] {
+            sink += crb_inertia(&model, &mut ws, &q, &base, frame).unwrap().mass;
+        }
+        sink += center_of_mass(&model, &mut ws, &q, &base).unwrap().x;
+        sink += frame_jacobian(&model, &mut ws, &q, &base, sole).unwrap()[(0, 0)];
+        sink += com_jacobian(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
+        sink += centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
+        sink += mechanical_connection(&model, &mut ws, &q).unwrap()[(0, 0)];
+        sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
+        sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
+        sink += dir[0];
+    });
+    assert_eq!(n, 0, "heap allocations in the hot path");
+    assert!(sink.is_finite());
+    let _ = Se3::identity();
+}
