@@ -1,9 +1,22 @@
-//! Python bindings of `rmp-core` (`import rmp`).
+//! Python bindings of `rmp-core`: the compiled module `rmp._rmp`, re-exported
+//! by the `rmp` package (`python/rmp/__init__.py`, typed in `__init__.pyi`).
+//!
+//! numpy in, numpy out. Arguments are validated before any work; Rust errors
+//! become `ValueError` (`FileNotFoundError` for a missing URDF file) carrying
+//! the core's message; panics are caught at the boundary and never surface as
+//! `PanicException`; the algorithms run with the GIL released.
+#![warn(missing_docs)]
+
+mod convert;
+mod errors;
+mod model;
+
 use pyo3::prelude::*;
 
-/// The compiled core of the `rmp` Python package.
+/// The compiled core of the `rmp` package (import `rmp`, not this).
 #[pymodule]
 fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<model::PyModel>()?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from oracle import load_robot, random_base
+from oracle import Robot, load_robot, random_base
 
 #: Every robot the cross-checks run on.
 ROBOT_NAMES = ["talos_reduced", "simple_humanoid", "humanoid"]

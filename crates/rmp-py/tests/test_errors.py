@@ -60,7 +60,7 @@ BAD_URDFS = [
     ("cycle_below_root",
      robot(link("base"), link("a"), link("b"), joint("j0", "base", "a"), joint("j1", "a", "b"),
            joint("j2", "b", "a")),
-     [r"cycle|loop|parent"]),
+     [r"cycle|loop|parent|two joints"]),
     ("several_roots", robot(link("base"), link("l1"), link("island_link"), joint("j1", "base", "l1")),
      [r"root"]),
     ("duplicate_link", robot(link("base"), link("l1"), link("l1"), joint("j1", "base", "l1")),

@@ -1,2 +1,25 @@
-from ._rmp import *  # noqa: F401,F403
-from ._rmp import __version__  # noqa: F401
+"""rmp: the Reaction Mass Pendulum (Lee & Goswami) reduced model of humanoid robots.
+
+A robot loaded from URDF is reduced at each instant to a CoP, a CoM and the
+equimomental ellipsoid of its centroidal composite-rigid-body (CRB) inertia.
+
+Conventions
+-----------
+* Twists and wrenches are angular-first: ``v = [w; v]``, ``f = [m; f]``.
+* Spatial inertia about a frame: ``[[I, m S(c)], [-m S(c), m 1]]`` (eq. 9).
+* ``base`` is the 4x4 homogeneous transform world-from-base ``T0``; the base
+  velocity is the body twist ``T0^-1 dT0/dt``.
+* ``q`` holds the movable 1-dof joints in ``Model.joint_names`` order.
+* SI units, radians.
+
+Example
+-------
+>>> import numpy as np, rmp
+>>> m = rmp.Model.humanoid()
+>>> q = np.zeros(m.nq)
+>>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
+"""
+
+from ._rmp import Model, __version__
+
+__all__ = ["Model", "__version__"]

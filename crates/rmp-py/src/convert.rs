@@ -1,0 +1,136 @@
+//! numpy <-> Rust at the boundary: every argument is validated here (dtype,
+//! shape, finiteness, rigidity) before any work, with messages that name the
+//! argument, e.g. `q must have shape (28,), got (3,)`.
+
+use nalgebra::{Dim, Matrix, Matrix4, RawStorage, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use rmp_core::Se3;
+
+/// Formats a shape the way numpy prints it: `(3,)`, `(4, 4)`, `()`.
+pub fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Any array-like of real numbers as a float64 array (a copy only when needed).
+///
+/// Rejects `None`, complex / string / object arrays and ragged sequences with a
+/// `ValueError` naming `name`.
+pub fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+    if obj.is_none() {
+        return Err(PyValueError::new_err(format!("{name} must be an array of floats, got None")));
+    }
+    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+        let dtype = arr.dtype();
+        // b: bool, i/u: integers, f: floats. Everything else would need a lossy cast.
+        if !matches!(dtype.kind(), b'b' | b'i' | b'u' | b'f') {
+            return Err(PyValueError::new_err(format!(
+                "{name} must hold real numbers, got an array of dtype {}",
+                dtype.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into())
+            )));
+        }
+    }
+    match obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>() {
+        Ok(arr) => Ok(arr),
+        Err(err) => Err(PyValueError::new_err(format!("{name} must be an array of floats: {err}"))),
+    }
+}
+
+fn not_finite(name: &str, index: &str, value: f64) -> PyErr {
+    PyValueError::new_err(format!("{name}{index} is not finite ({value})"))
+}
+
+/// A 1-d float vector of length `len`, finite.
+pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
+    let arr = float_array(obj, name)?;
+    let shape = arr.shape();
+    if shape != [len] {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({len},), got {}",
+            shape_str(shape)
+        )));
+    }
+    let view = arr.as_array();
+    let out: Vec<f64> = view.iter().copied().collect();
+    if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+        return Err(not_finite(name, &format!("[{i}]"), out[i]));
+    }
+    Ok(out)
+}
+
+/// A fixed-size float vector (`[f64; N]`), finite.
+#[allow(dead_code)] // used by the issue-3/4 bindings
+pub fn array<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let v = vector(obj, name, N)?;
+    let mut out = [0.0; N];
+    out.copy_from_slice(&v);
+    Ok(out)
+}
+
+/// A `rows x cols` float matrix, finite, row-major.
+pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
+    let arr = float_array(obj, name)?;
+    let shape = arr.shape();
+    if shape != [rows, cols] {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({rows}, {cols}), got {}",
+            shape_str(shape)
+        )));
+    }
+    let view = arr.as_array();
+    let mut out = Vec::with_capacity(rows * cols);
+    for (k, x) in view.iter().enumerate() {
+        if !x.is_finite() {
+            return Err(not_finite(name, &format!("[{}, {}]", k / cols, k % cols), *x));
+        }
+        out.push(*x);
+    }
+    Ok(out)
+}
+
+/// A 4x4 homogeneous transform (world from frame): finite, last row
+/// `[0, 0, 0, 1]`, rotation block orthonormal with det +1.
+pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
+    let m = matrix(obj, name, 4, 4)?;
+    let m = Matrix4::from_row_slice(&m);
+    Se3::from_matrix(&m).map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
+}
+
+/// A 3x3 matrix, finite.
+#[allow(dead_code)]
+pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::Matrix3<f64>> {
+    let m = matrix(obj, name, 3, 3)?;
+    Ok(nalgebra::Matrix3::from_row_slice(&m))
+}
+
+/// A 3-vector, finite.
+#[allow(dead_code)]
+pub fn vector3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
+    Ok(Vector3::from(array::<3>(obj, name)?))
+}
+
+/// Any nalgebra matrix as a new 2-d numpy array (C order).
+pub fn to_numpy2<'py, R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
+    py: Python<'py>,
+    m: &Matrix<f64, R, C, S>,
+) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+/// A slice as a new 1-d numpy array.
+pub fn to_numpy1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}
+
+/// The 4x4 matrix of a transform.
+pub fn pose_to_numpy<'py>(py: Python<'py>, t: &Se3) -> Bound<'py, PyArray2<f64>> {
+    to_numpy2(py, &t.to_matrix())
+}

@@ -1,0 +1,300 @@
+//! `rmp.Model`: an immutable robot model with its workspace.
+//!
+//! Every method validates its numpy arguments first (see [`crate::convert`]),
+//! then runs the `rmp-core` algorithm with the GIL released, inside
+//! [`crate::errors::guard`] so that a Rust panic can never reach Python as a
+//! `PanicException`.
+
+use std::path::PathBuf;
+use std::sync::{Mutex, TryLockError};
+
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyValueError};
+use pyo3::prelude::*;
+use rmp_core::algorithm::{self, InertiaFrame};
+use rmp_core::{BaseKind, Model, RmpError, Se3, Workspace};
+
+use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
+use crate::errors::guard;
+
+/// A robot model loaded from URDF: a tree of rigid bodies with a floating (or
+/// fixed) base, the joint vector ``q`` of its movable 1-dof joints in
+/// :attr:`joint_names` order, and named frames for every URDF link.
+///
+/// Conventions: twists and wrenches are angular-first (``[w; v]``, ``[m; f]``);
+/// ``base`` is the 4x4 homogeneous transform world-from-base; the base
+/// velocity is the body twist ``T0^-1 dT0/dt``; SI units, radians.
+///
+/// Create one with :meth:`from_urdf`, :meth:`from_urdf_string` or
+/// :meth:`humanoid`. A model is immutable and thread-safe; it owns a
+/// workspace, and calls from several threads at once each get their own.
+#[pyclass(module = "rmp", name = "Model", frozen)]
+pub struct PyModel {
+    model: Model,
+    ws: Mutex<Workspace>,
+}
+
+impl PyModel {
+    fn new(model: Model) -> Self {
+        let ws = Mutex::new(Workspace::new(&model));
+        Self { model, ws }
+    }
+
+    /// Runs `f` on the model and a workspace with the GIL released; panics and
+    /// core errors become Python exceptions.
+    fn run<R, F>(&self, py: Python<'_>, f: F) -> PyResult<R>
+    where
+        R: Send,
+        F: FnOnce(&Model, &mut Workspace) -> Result<R, RmpError> + Send,
+    {
+        let (model, ws) = (&self.model, &self.ws);
+        py.detach(|| {
+            guard(|| match ws.try_lock() {
+                Ok(mut guard) => f(model, &mut guard),
+                // A previous call panicked mid-way: every algorithm overwrites
+                // what it reads, so the workspace is still usable.
+                Err(TryLockError::Poisoned(poisoned)) => {
+                    ws.clear_poison();
+                    f(model, &mut poisoned.into_inner())
+                }
+                // Another thread is using it: this call gets its own.
+                Err(TryLockError::WouldBlock) => f(model, &mut Workspace::new(model)),
+            })
+        })
+    }
+
+    fn q(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        vector(obj, "q", self.model.nq())
+    }
+
+    fn load(xml: &str, floating_base: bool) -> PyResult<Self> {
+        let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
+        guard(|| Model::from_urdf_str(xml, kind)).map(Self::new)
+    }
+}
+
+fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
+    frame.parse::<InertiaFrame>().map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+#[pymethods]
+impl PyModel {
+    // ---- construction --------------------------------------------------
+
+    /// Loads a robot from a URDF file.
+    ///
+    /// Args:
+    ///     path: the URDF file (``str`` or ``os.PathLike``).
+    ///     floating_base: a free-floating base (default) or one fixed in the world.
+    ///
+    /// Returns:
+    ///     Model: the robot.
+    ///
+    /// Raises:
+    ///     FileNotFoundError: the file does not exist.
+    ///     ValueError: the URDF is malformed or not a physical robot tree; the
+    ///         message names the link, joint or value at fault.
+    #[staticmethod]
+    #[pyo3(signature = (path, floating_base = true))]
+    fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool) -> PyResult<Self> {
+        if !path.exists() {
+            return Err(PyFileNotFoundError::new_err(format!("URDF file not found: '{}'", path.display())));
+        }
+        if path.is_dir() {
+            return Err(PyIsADirectoryError::new_err(format!("'{}' is a directory, not a URDF file", path.display())));
+        }
+        let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
+        let model = py.detach(|| guard(|| Model::from_urdf_file(&path, kind)))?;
+        Ok(Self::new(model))
+    }
+
+    /// Builds a robot from URDF text.
+    ///
+    /// Args:
+    ///     xml: the URDF document.
+    ///     floating_base: a free-floating base (default) or one fixed in the world.
+    ///
+    /// Raises:
+    ///     ValueError: malformed XML, unknown joint type, missing parent or child
+    ///         link, a cycle, several roots, duplicate names, negative or NaN
+    ///         mass, an inertia that is not positive definite or violates the
+    ///         triangle inequality, a zero joint axis; the message names it.
+    #[staticmethod]
+    #[pyo3(signature = (xml, floating_base = true))]
+    fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool) -> PyResult<Self> {
+        let xml = xml.to_owned();
+        py.detach(move || Self::load(&xml, floating_base))
+    }
+
+    /// The humanoid shipped with rmp (28 joints, floating base, sole frames
+    /// ``left_sole`` and ``right_sole``); needs no file or download.
+    #[staticmethod]
+    fn humanoid() -> PyResult<Self> {
+        guard(|| Ok(Model::humanoid())).map(Self::new)
+    }
+
+    // ---- properties ----------------------------------------------------
+
+    /// The URDF robot name.
+    #[getter]
+    fn name(&self) -> String {
+        self.model.name().to_string()
+    }
+
+    /// Whether the base floats freely (``from_urdf(..., floating_base=True)``).
+    #[getter]
+    fn floating_base(&self) -> bool {
+        self.model.is_floating()
+    }
+
+    /// Names of the joints of ``q``, in order: the movable 1-dof joints
+    /// (revolute, continuous, prismatic; not mimic joints), depth-first from
+    /// the URDF root.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.model.joint_names().map(str::to_string).collect()
+    }
+
+    /// Names of the bodies: the base link, then every link with a movable
+    /// parent joint (links welded by fixed joints are merged into their body).
+    #[getter]
+    fn link_names(&self) -> Vec<String> {
+        self.model.link_names().map(str::to_string).collect()
+    }
+
+    /// Names of every frame :meth:`frame_pose` accepts: every URDF link,
+    /// welded ones included (e.g. Talos' ``left_sole_link``).
+    #[getter]
+    fn frame_names(&self) -> Vec<String> {
+        self.model.frame_names().map(str::to_string).collect()
+    }
+
+    /// ``n``, the length of ``q``.
+    #[getter]
+    fn nq(&self) -> usize {
+        self.model.nq()
+    }
+
+    /// Total mass ``M`` (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.model.total_mass()
+    }
+
+    /// URDF joint limits, shape ``(nq, 2)``: ``[lower, upper]`` per joint of
+    /// ``q`` (``-inf, inf`` for continuous joints).
+    #[getter]
+    fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let joints = self.model.joints();
+        let m = nalgebra::DMatrix::from_fn(joints.len(), 2, |i, j| if j == 0 { joints[i].lower } else { joints[i].upper });
+        to_numpy2(py, &m)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "rmp.Model('{}', nq={}, bodies={}, frames={}, total_mass={:.3}, floating_base={})",
+            self.model.name(),
+            self.model.nq(),
+            self.model.bodies().len(),
+            self.model.frames().len(),
+            self.model.total_mass(),
+            if self.model.is_floating() { "True" } else { "False" }
+        )
+    }
+
+    // ---- crb_inertia ---------------------------------------------------
+
+    /// The CoM ``r_G`` in world coordinates, shape ``(3,)``.
+    ///
+    /// Args:
+    ///     q: joint vector, shape ``(nq,)``, in :attr:`joint_names` order.
+    ///     base: world-from-base 4x4 homogeneous transform.
+    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let c = self.run(py, |m, ws| algorithm::center_of_mass(m, ws, &q, &base))?;
+        Ok(to_numpy1(py, c.as_slice()))
+    }
+
+    /// The composite-rigid-body inertia (eq. 12), 6x6, angular-first
+    /// ``[[I, m S(c)], [-m S(c), m 1]]`` (eq. 9).
+    ///
+    /// Args:
+    ///     q: joint vector, shape ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     frame: ``"world"`` (about the world origin, world axes), ``"base"``
+    ///         (about and along the base frame) or ``"centroidal"`` (about the
+    ///         CoM, world axes: block-diagonal ``diag(I_G, M 1)``).
+    #[pyo3(signature = (q, base, frame = "world"))]
+    fn crb_inertia<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let frame = parse_frame(frame)?;
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let inertia = self.run(py, |m, ws| algorithm::crb_inertia(m, ws, &q, &base, frame))?;
+        Ok(to_numpy2(py, &inertia.matrix()))
+    }
+
+    // ---- kinematics ----------------------------------------------------
+
+    /// The world pose (4x4) of a link or frame (any name of
+    /// :attr:`frame_names` or :attr:`link_names`).
+    ///
+    /// Raises:
+    ///     ValueError: unknown frame name, or bad ``q`` / ``base``.
+    fn frame_pose<'py>(&self, py: Python<'py>, name: &str, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let t: Se3 = self.run(py, |m, ws| {
+            algorithm::forward_kinematics(m, ws, &q, &base)?;
+            Ok(algorithm::frame_pose(m, ws, id))
+        })?;
+        Ok(pose_to_numpy(py, &t))
+    }
+
+    // ---- jacobian ------------------------------------------------------
+
+    /// The CoM Jacobian, shape ``(3, 6 + nq)``: ``dr_G/dt = J [v0; qdot]``,
+    /// columns ``[base body twist (angular-first); qdot]`` (base columns zero
+    /// for a fixed base).
+    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let jac = self.run(py, |m, ws| algorithm::com_jacobian(m, ws, &q, &base).map(|j| j.clone()))?;
+        Ok(to_numpy2(py, &jac))
+    }
+
+    // ---- momentum ------------------------------------------------------
+
+    /// The centroidal momentum matrix ``A_G``, shape ``(6, 6 + nq)``:
+    /// ``h_G = [k_G; l] = A_G [v0; qdot]``, the momentum about the CoM with
+    /// world axes (rows: angular, then linear), ``v0`` the base body twist.
+    fn centroidal_momentum_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let a = self.run(py, |m, ws| algorithm::centroidal_momentum_matrix(m, ws, &q, &base).map(|j| j.clone()))?;
+        Ok(to_numpy2(py, &a))
+    }
+
+    /// The mechanical connection ``A(q)``, shape ``(6, nq)``, of eq. 17:
+    /// ``0h = 0I (v0 + A qdot)``, with ``0h`` and ``0I`` the momentum and CRB
+    /// inertia about and along the base frame. ``-A qdot`` is the base twist
+    /// that keeps the total momentum zero. Depends on ``q`` only.
+    fn mechanical_connection<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.q(q)?;
+        let a = self.run(py, |m, ws| algorithm::mechanical_connection(m, ws, &q).map(|j| j.clone()))?;
+        Ok(to_numpy2(py, &a))
+    }
+
+    // ---- ellipsoid -----------------------------------------------------
+
+    /// The equimomental ellipsoid of the centroidal CRB inertia (eq. 18): the
+    /// uniform solid ellipsoid of mass ``M`` centred at the CoM with the robot's
+    /// rotational inertia, ``sigma_i = M (a_j^2 + a_k^2) / 5``.
+    ///
+    /// Returns:
+    ///     (semi_axes, rotation): ``semi_axes`` shape ``(3,)`` sorted
+    ///     decreasing; ``rotation`` 3x3 right-handed, its columns the principal
+    ///     axes in world coordinates (the first two pointing to ``z >= 0``).
+    #[allow(clippy::type_complexity)]
+    fn equimomental_ellipsoid<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let e = self.run(py, |m, ws| algorithm::equimomental_ellipsoid(m, ws, &q, &base))?;
+        Ok((to_numpy1(py, e.semi_axes.as_slice()), to_numpy2(py, &e.rotation)))
+    }
+}

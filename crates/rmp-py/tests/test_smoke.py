@@ -1,3 +1,0 @@
-import rmp
-def test_import():
-    assert rmp.__version__
