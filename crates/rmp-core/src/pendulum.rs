@@ -4,6 +4,9 @@
 //!   coordinates `(theta, alpha, r_l, r)`, forces `(tau_theta, tau, f_l, f)`
 //!   (eqs. 19-23, with the typos of the printed eq. 19 and of the printed
 //!   balance torque corrected; the derivation is in its module docs).
+//! - [`Rmp3d`]: the 3D RMP of Table 1 with its own Lagrangian dynamics,
+//!   11 coordinates `(r_1, r_2, r_3, α, β, γ, r_l, θ, φ, x_CoP, y_CoP)`; the CoP
+//!   is a kinematic input of its forward dynamics (the leg is massless).
 //!
 //! Every model here has the same API shape: `mass_matrix`, `bias_forces`,
 //! `inverse_dynamics`, `forward_dynamics` (which fails instead of dividing by
@@ -11,11 +14,14 @@
 //! fixed-step RK4 `simulate` that returns a [`Trajectory`].
 //!
 //! Conventions: SI units, angles in radians, gravity `g > 0` pulls along
-//! world `-y` (2D); the CoP is the world origin.
+//! world `-y` in 2D (the CoP is the origin) and `-z` in 3D (the CoP is on the
+//! ground `z = 0`).
 
 pub mod reaction_wheel;
+pub mod rmp3d;
 
 pub use reaction_wheel::ReactionWheelPendulum;
+pub use rmp3d::{Matrix11, Rmp3d};
 
 use crate::RmpError;
 
@@ -182,6 +188,43 @@ fn integrate<const N: usize>(
         traj.energy.push(energy(&x, &v));
     }
     Ok(traj)
+}
+
+/// Helpers shared by the tests of the pendulum models.
+#[cfg(test)]
+mod test_util {
+    /// SplitMix64, for seeded random states without a dependency.
+    pub(super) struct Rng(pub(super) u64);
+
+    impl Rng {
+        /// Uniform in `[lo, hi)`.
+        pub(super) fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// `|a - b| <= tol (1 + max(|a|, |b|))`.
+    pub(super) fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+    }
+
+    /// f'(0) by central differences with one Richardson step (error O(h⁴)).
+    pub(super) fn d1(f: impl Fn(f64) -> f64, h: f64) -> f64 {
+        let c = |h: f64| (f(h) - f(-h)) / (2.0 * h);
+        (4.0 * c(0.5 * h) - c(h)) / 3.0
+    }
+
+    /// f''(0) by central differences with one Richardson step (error O(h⁴)).
+    pub(super) fn d2(f: impl Fn(f64) -> f64, h: f64) -> f64 {
+        let f0 = f(0.0);
+        let c = |h: f64| (f(h) - 2.0 * f0 + f(-h)) / (h * h);
+        (4.0 * c(0.5 * h) - c(h)) / 3.0
+    }
 }
 
 #[cfg(test)]

@@ -303,6 +303,7 @@ impl ReactionWheelPendulum {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_util::{close, d1, d2, Rng};
     use super::*;
     use nalgebra::Vector4;
 
@@ -313,33 +314,17 @@ mod tests {
         ReactionWheelPendulum::new(M, G).unwrap()
     }
 
-    /// SplitMix64, for seeded random states without a dependency.
-    struct Rng(u64);
-    impl Rng {
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
-        }
-        /// A random state with r_l in [0.5, 1.2] and r in [0.1, 0.4].
-        fn state(&mut self) -> ([f64; 4], [f64; 4], [f64; 4]) {
-            let x = [
-                self.uniform(0.2, 2.9),
-                self.uniform(-3.0, 3.0),
-                self.uniform(0.5, 1.2),
-                self.uniform(0.1, 0.4),
-            ];
-            let xd = std::array::from_fn(|_| self.uniform(-2.0, 2.0));
-            let xdd = std::array::from_fn(|_| self.uniform(-5.0, 5.0));
-            (x, xd, xdd)
-        }
-    }
-
-    fn close(a: f64, b: f64, tol: f64) -> bool {
-        (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+    /// A random state with r_l in [0.5, 1.2] and r in [0.1, 0.4].
+    fn random_state(rng: &mut Rng) -> ([f64; 4], [f64; 4], [f64; 4]) {
+        let x = [
+            rng.uniform(0.2, 2.9),
+            rng.uniform(-3.0, 3.0),
+            rng.uniform(0.5, 1.2),
+            rng.uniform(0.1, 0.4),
+        ];
+        let xd = std::array::from_fn(|_| rng.uniform(-2.0, 2.0));
+        let xdd = std::array::from_fn(|_| rng.uniform(-5.0, 5.0));
+        (x, xd, xdd)
     }
 
     /// Point masses straight from the geometry of the problem statement (not
@@ -359,19 +344,6 @@ mod tests {
         std::array::from_fn(|i| q[i] + qd[i] * t + 0.5 * qdd[i] * t * t)
     }
 
-    /// f'(0) by central differences with one Richardson step (error O(h⁴)).
-    fn d1(f: impl Fn(f64) -> f64, h: f64) -> f64 {
-        let c = |h: f64| (f(h) - f(-h)) / (2.0 * h);
-        (4.0 * c(0.5 * h) - c(h)) / 3.0
-    }
-
-    /// f''(0) by central differences with one Richardson step (error O(h⁴)).
-    fn d2(f: impl Fn(f64) -> f64, h: f64) -> f64 {
-        let f0 = f(0.0);
-        let c = |h: f64| (f(h) - 2.0 * f0 + f(-h)) / (h * h);
-        (4.0 * c(0.5 * h) - c(h)) / 3.0
-    }
-
     #[test]
     fn inverse_dynamics_matches_newton_on_the_point_masses() {
         // Newton: m a_k = F_k + m g_vec for each point mass; the generalized
@@ -381,7 +353,7 @@ mod tests {
         let model = rwp();
         let mut worst = 0.0f64;
         for _ in 0..50 {
-            let (q, qd, qdd) = rng.state();
+            let (q, qd, qdd) = random_state(&mut rng);
             let mut expected = [0.0; 4];
             for (i, e) in expected.iter_mut().enumerate() {
                 for k in 0..2 {
@@ -473,7 +445,7 @@ mod tests {
         let model = rwp();
         let mut worst = 0.0f64;
         for _ in 0..50 {
-            let (q, qd, qdd) = rng.state();
+            let (q, qd, qdd) = random_state(&mut rng);
             let expected = euler_lagrange(lagrangian, &q, &qd, &qdd);
             let got = model.inverse_dynamics(&q, &qd, &qdd);
             for i in 0..4 {
@@ -494,7 +466,7 @@ mod tests {
         let mut rng = Rng(3);
         let model = rwp();
         for _ in 0..20 {
-            let (q, qd, _) = rng.state();
+            let (q, qd, _) = random_state(&mut rng);
             let pot: f64 = masses(&q).iter().map(|p| (M / 2.0) * G * p[1]).sum();
             let t_cartesian = lagrangian(&q, &qd) + pot;
             assert!(close(model.kinetic_energy(&q, &qd), t_cartesian, 1e-12));
@@ -515,7 +487,7 @@ mod tests {
                 + 0.5 * M * q[3] * q[3] * (qd[0] * qd[0] + qd[1] * qd[1])
                 - M * G * q[2] * q[0].sin()
         };
-        let (q, qd, qdd) = rng.state();
+        let (q, qd, qdd) = random_state(&mut rng);
         let from_printed = euler_lagrange(printed_lagrangian, &q, &qd, &qdd);
         let tau_23 = M * q[3] * q[3] * (qdd[0] + qdd[1]) + 2.0 * M * q[3] * qd[3] * (qd[0] + qd[1]);
         assert!((from_printed[1] - tau_23).abs() > 1e-2 * tau_23.abs().max(1.0));
@@ -526,7 +498,7 @@ mod tests {
         let mut rng = Rng(4);
         let model = rwp();
         for _ in 0..100 {
-            let (x, xd, xdd) = rng.state();
+            let (x, xd, xdd) = random_state(&mut rng);
             let [theta, _, r_l, r] = x;
             let [theta_d, alpha_d, r_l_d, r_d] = xd;
             let [theta_dd, alpha_dd, r_l_dd, r_dd] = xdd;
@@ -559,7 +531,7 @@ mod tests {
         let mut rng = Rng(5);
         let model = rwp();
         for _ in 0..30 {
-            let (q, qd, qdd) = rng.state();
+            let (q, qd, qdd) = random_state(&mut rng);
             let h = 1e-5;
             let vel = |t: f64| -> [f64; 4] { std::array::from_fn(|i| qd[i] + qdd[i] * t) };
             let k = |t: f64, f: &dyn Fn(&[f64; 4], &[f64; 4]) -> f64| {
@@ -607,7 +579,7 @@ mod tests {
         let mut rng = Rng(6);
         let model = rwp();
         for _ in 0..200 {
-            let (x, xd, xdd) = rng.state();
+            let (x, xd, xdd) = random_state(&mut rng);
             let forces = model.inverse_dynamics(&x, &xd, &xdd);
             let back = model.forward_dynamics(&x, &xd, &forces).unwrap();
             for i in 0..4 {
