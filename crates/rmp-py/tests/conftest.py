@@ -6,12 +6,13 @@ import pytest
 from oracle import Robot, load_robot, random_base
 
 #: Every robot the cross-checks run on.
-ROBOT_NAMES = ["talos_reduced", "simple_humanoid", "humanoid"]
+ROBOT_NAMES = ["talos_reduced", "simple_humanoid", "humanoid", "features"]
 
 
 @pytest.fixture(params=ROBOT_NAMES)
 def robot(request) -> Robot:
-    """Each robot in turn (talos_reduced, simple_humanoid, the shipped humanoid)."""
+    """Each robot in turn: talos_reduced, simple_humanoid, the shipped humanoid and
+    the synthetic ``features`` robot (tests/data/features.urdf)."""
     return load_robot(request.param)
 
 

@@ -39,6 +39,9 @@ RTOL = 1e-9
 
 REPO = Path(__file__).resolve().parents[3]
 HUMANOID_URDF = REPO / "crates" / "rmp-core" / "models" / "humanoid.urdf"
+#: A synthetic robot with every URDF feature rmp supports (continuous,
+#: prismatic, tilted axes, welded links, a mimic joint).
+FEATURES_URDF = Path(__file__).resolve().parent / "data" / "features.urdf"
 
 #: URDF robots of example-robot-data used by the suite: name -> path inside its
 #: ``robots`` directory.
@@ -230,10 +233,14 @@ def load_robot(name: str) -> Robot:
         assert HUMANOID_URDF.is_file(), f"shipped humanoid URDF missing at {HUMANOID_URDF}"
         model = rmp.Model.humanoid()
         urdf = HUMANOID_URDF
+    elif name == "features":
+        urdf = FEATURES_URDF
+        model = rmp.Model.from_urdf(str(urdf))
     else:
         urdf = erd_urdf(name)
         model = rmp.Model.from_urdf(str(urdf), floating_base=True)
-    pmodel = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+    # mimic=True: Pinocchio models URDF mimic joints as followers (JointModelMimic)
+    pmodel = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer(), True)
     return Robot(name=name, urdf=urdf, model=model, pmodel=pmodel)
 
 

@@ -46,3 +46,27 @@ def test_com_jacobian_finite_difference(talos, rng):
             dq[k - 6] = h
             d = (model.com(q + dq, base) - model.com(q - dq, base)) / (2 * h)
         assert_close(jac[:, k], d, rtol=1e-6, what=f"column {k}")
+
+
+def test_com_jacobian_fixed_base(robot, rng):
+    """A fixed base: the base columns vanish and the joint columns are those of
+    Pinocchio's fixed-base model placed at ``base``. Pinocchio leaves the root
+    link's mass out of a fixed-base model (it is welded to the universe); rmp
+    counts the whole robot, so the Jacobian scales by ``M_pin / M``."""
+    import rmp
+    from oracle import random_base
+
+    fixed = rmp.Model.from_urdf(str(robot.urdf), floating_base=False)
+    assert not fixed.floating_base and fixed.joint_names == robot.model.joint_names
+    assert fixed.total_mass == robot.model.total_mass
+    pfixed = pin.buildModelFromUrdf(str(robot.urdf), True)  # (path, mimic)
+    pd = pfixed.createData()
+    scale = pin.computeTotalMass(pfixed) / fixed.total_mass
+    for _ in range(3):
+        q, base = robot.random_q(rng), random_base(rng)
+        qf = robot.pin_q(q, base)[7:]  # the same joints without the free flyer
+        ours = fixed.com_jacobian(q, base)
+        assert ours.shape == (3, 6 + robot.nq)
+        assert np.all(ours[:, :6] == 0.0)
+        ref = scale * base[:3, :3] @ pin.jacobianCenterOfMass(pfixed, pd, qf)[:, robot.idx_v - 6]
+        assert_close(ours[:, 6:], ref, what=f"{robot.name} fixed-base CoM Jacobian")
