@@ -6,8 +6,10 @@
 //! [`cli::EXIT_CODES`].
 
 mod cli;
+mod diff;
 mod exit;
 mod inspect;
+mod interp;
 mod mcap_in;
 mod ros_msgs;
 
