@@ -2,7 +2,9 @@
 //! (Pinocchio's `Data`). Algorithms write into it and return references to it;
 //! after [`Workspace::new`] no algorithm allocates.
 
-use nalgebra::{Dyn, Matrix3xX, Matrix6xX, OMatrix, U9};
+use nalgebra::{DMatrix, Dyn, Matrix3xX, Matrix6xX, OMatrix, U9};
+
+use crate::algorithm::crb_inertia_jacobian::MAX_CONTACTS;
 
 use crate::model::Model;
 use crate::spatial::{Se3, SpatialInertia, Twist};
@@ -23,6 +25,10 @@ pub struct Workspace {
     pub world_screw: Vec<Twist>,
     /// Composite inertia of the subtree rooted at each body, about the world origin.
     pub subtree_inertia: Vec<SpatialInertia>,
+    /// `V_i`: each body's world (spatial) twist, from the momentum passes.
+    pub world_twist: Vec<Twist>,
+    /// `dV_i/dt`: each body's world (spatial) acceleration, from the momentum-rate pass.
+    pub world_acceleration: Vec<Twist>,
     /// Output of the 6-row Jacobians (link Jacobian, centroidal momentum matrix), `6 x (6+n)`.
     pub jacobian: Matrix6xX<f64>,
     /// Output of the CoM Jacobian, `3 x (6+n)`.
@@ -31,6 +37,13 @@ pub struct Workspace {
     pub connection: Matrix6xX<f64>,
     /// Output of the CRB inertia Jacobian, `9 x (6+n)`.
     pub crb_inertia_jacobian: Matrix9xX,
+    /// The CRB inertia Jacobian with contacts, as a function of `qdot`, `9 x n`.
+    pub reduced_crb_inertia_jacobian: Matrix9xX,
+    /// `B` with `v0 = B qdot` keeping the first contact still (eq. 33), `6 x n`.
+    pub base_elimination: Matrix6xX<f64>,
+    /// Contact closure rows `C` (`C qdot = 0`), `6 MAX_CONTACTS x n`; the
+    /// algorithms use the top rows.
+    pub contact_constraint: DMatrix<f64>,
 }
 
 impl Workspace {
@@ -44,10 +57,15 @@ impl Workspace {
             world_from_body: vec![Se3::identity(); nb],
             world_screw: vec![Twist::zeros(); nb],
             subtree_inertia: vec![SpatialInertia::zero(); nb],
+            world_twist: vec![Twist::zeros(); nb],
+            world_acceleration: vec![Twist::zeros(); nb],
             jacobian: Matrix6xX::zeros(nv),
             com_jacobian: Matrix3xX::zeros(nv),
             connection: Matrix6xX::zeros(model.nq()),
             crb_inertia_jacobian: Matrix9xX::zeros(nv),
+            reduced_crb_inertia_jacobian: Matrix9xX::zeros(model.nq()),
+            base_elimination: Matrix6xX::zeros(model.nq()),
+            contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nq()),
         }
     }
 }

@@ -1,1 +1,261 @@
-//! (being written)
+//! The CRB inertia Jacobian (section 5.1, eqs. 24-28) and its contact cases
+//! (section 5.2, eqs. 29-37).
+//!
+//! The strung-out 9-vector is `(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)`.
+//! A subtree of world inertia `(m, h, Ibar)` moving with world twist `[w; v]`
+//! changes at the rate `dI = -(ad*_V I + I ad_V)` (eq. 27), i.e.
+//! `dh = w x h + m v` and `dIbar = S(w) Ibar - Ibar S(w) - S(v) S(h) - S(h) S(v)`;
+//! joint `j` moves exactly the subtree below it with its world screw, so one
+//! backward pass over subtree inertias gives every column in O(n).
+
+use nalgebra::{DMatrix, Matrix3, SVector, Vector3, SVD};
+
+use super::crb_inertia::{subtree_inertias, InertiaFrame};
+use super::kinematics::{forward_kinematics, frame_pose};
+use crate::data::Matrix9xX;
+use crate::spatial::{angular, linear, skew, Se3, SpatialInertia, Twist};
+use crate::{Model, Result, RmpError, Workspace};
+
+/// A column of the 9 x k Jacobian.
+pub type Vector9 = SVector<f64, 9>;
+
+/// The rate of the strung-out inertia of `sub` (world frame) moving with world twist `v`.
+fn inertia_rate(sub: &SpatialInertia, v: &Twist) -> Vector9 {
+    let (w, lin) = (angular(v), linear(v));
+    let (sw, sv, sh) = (skew(&w), skew(&lin), skew(&sub.first_moment));
+    let dh = w.cross(&sub.first_moment) + lin * sub.mass;
+    strung(&(sw * sub.rotational - sub.rotational * sw - sv * sh - sh * sv), &dh)
+}
+
+fn strung(rot: &Matrix3<f64>, h: &Vector3<f64>) -> Vector9 {
+    Vector9::from_column_slice(&[rot[(0, 0)], rot[(0, 1)], rot[(0, 2)], rot[(1, 1)], rot[(1, 2)], rot[(2, 2)], h.x, h.y, h.z])
+}
+
+/// The CRB inertia Jacobian `J_I = [J_I,0, J_I,q]` (9 x (6+n), eqs. 24-27):
+/// `d(strung I) = J_I,0 (T0^-1 dT0) + J_I,q dq` in `frame`.
+///
+/// - `World`: the 9-vector of the CRB inertia about the world origin.
+/// - `Centroidal`: rotational inertia about the CoM with world axes; the last
+///   three rows stay `m c` in world (so they equal `M` times the CoM Jacobian, eq. 28).
+/// - `Base`: about and along the base frame; the base columns vanish.
+///
+/// With a fixed base the base columns are zero in every frame.
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Undefined`] for the centroidal frame of a massless robot.
+pub fn crb_inertia_jacobian<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+) -> Result<&'w Matrix9xX> {
+    // In the base frame, FK with T0 = 1 makes the world frame the base frame.
+    let fk_base = if frame == InertiaFrame::Base { Se3::identity() } else { *base };
+    forward_kinematics(model, ws, q, &fk_base)?;
+    subtree_inertias(model, ws);
+    let total = ws.subtree_inertia[0];
+    if frame == InertiaFrame::Centroidal && total.mass <= 0.0 {
+        return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
+    }
+    // d(I_G) = d(Ibar) + (S(dh) S(h) + S(h) S(dh)) / M, with the total h.
+    let sh_total = skew(&total.first_moment);
+    let column = |sub: &SpatialInertia, v: &Twist| {
+        let mut col = inertia_rate(sub, v);
+        if frame == InertiaFrame::Centroidal {
+            let dh = Vector3::new(col[6], col[7], col[8]);
+            let sdh = skew(&dh);
+            let corr = (sdh * sh_total + sh_total * sdh) / total.mass;
+            col += strung(&corr, &Vector3::zeros());
+        }
+        col
+    };
+    let jac = &mut ws.crb_inertia_jacobian;
+    jac.fill(0.0);
+    if model.is_floating() && frame != InertiaFrame::Base {
+        for k in 0..6 {
+            let v = base.act_twist(&Twist::from_fn(|i, _| if i == k { 1.0 } else { 0.0 }));
+            jac.set_column(k, &column(&total, &v));
+        }
+    }
+    for k in 1..model.bodies().len() {
+        if let Some((col, factor)) = model.body_column(k) {
+            let c = column(&ws.subtree_inertia[k], &ws.world_screw[k]) * factor;
+            let mut dst = jac.column_mut(6 + col);
+            dst += c;
+        }
+    }
+    Ok(&ws.crb_inertia_jacobian)
+}
+
+/// Most contacts a [`Workspace`] holds buffers for (feet and hands).
+pub const MAX_CONTACTS: usize = 4;
+
+fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
+    if contacts.len() > MAX_CONTACTS {
+        return Err(RmpError::InvalidInput(format!("at most {MAX_CONTACTS} contacts are supported, got {}", contacts.len())));
+    }
+    for (i, &c) in contacts.iter().enumerate() {
+        if c >= model.frames().len() {
+            return Err(RmpError::UnknownFrame(format!("#{c}")));
+        }
+        if contacts[..i].contains(&c) {
+            return Err(RmpError::InvalidInput(format!("contact '{}' is listed twice", model.frames()[c].name)));
+        }
+    }
+    Ok(())
+}
+
+/// Fills `ws.base_elimination` with `B = -Ad_{G_c} J_{c,q}` (eq. 33) for the
+/// first contact (the base twist that keeps it still, `v0 = B qdot`), and the
+/// rows of `ws.contact_constraint` with `J_{ci,0} B + J_{ci,q}` for the other
+/// contacts (all contacts with a fixed base). Returns the number of rows.
+fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize]) -> Result<usize> {
+    check_contacts(model, contacts)?;
+    let n = model.nq();
+    ws.base_elimination.fill(0.0);
+    let mut constrained = contacts;
+    if model.is_floating() {
+        if let Some((&first, rest)) = contacts.split_first() {
+            super::jacobian::frame_jacobian(model, ws, q, base, first)?;
+            let g = base.inverse_compose(&frame_pose(model, ws, first)).adjoint();
+            ws.base_elimination.gemm(-1.0, &g, &ws.jacobian.columns(6, n), 0.0);
+            constrained = rest;
+        }
+    }
+    for (i, &c) in constrained.iter().enumerate() {
+        super::jacobian::frame_jacobian(model, ws, q, base, c)?;
+        let mut rows = ws.contact_constraint.view_mut((6 * i, 0), (6, n));
+        rows.copy_from(&ws.jacobian.columns(6, n));
+        if model.is_floating() {
+            rows.gemm(1.0, &ws.jacobian.fixed_columns::<6>(0), &ws.base_elimination, 1.0);
+        }
+    }
+    Ok(6 * constrained.len())
+}
+
+/// The CRB inertia Jacobian with `contacts` (frame indices) held fixed in the
+/// world, as a function of the joint rates only (9 x n):
+/// - no contact: the joint block `J_I,q` (the base is then free: see
+///   [`crb_inertia_jacobian`] for the full 9 x (6+n) matrix);
+/// - one contact (single support, eqs. 32-35): `J_I,q + J_I,0 B` with the
+///   base twist `v0 = B qdot = -Ad_{G_c} J_{c,q} qdot` that keeps the contact still;
+/// - more contacts (double support): the same with the base eliminated
+///   through the first contact; the others constrain `qdot` to the columns of
+///   [`contact_nullspace`], and `J N` is the reduced Jacobian.
+///
+/// # Errors
+/// As [`crb_inertia_jacobian`]; [`RmpError::UnknownFrame`] / [`RmpError::InvalidInput`]
+/// for bad or repeated contacts, or more than [`MAX_CONTACTS`].
+pub fn crb_inertia_jacobian_with_contacts<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+    contacts: &[usize],
+) -> Result<&'w Matrix9xX> {
+    crb_inertia_jacobian(model, ws, q, base, frame)?;
+    contact_rows(model, ws, q, base, contacts)?;
+    let n = model.nq();
+    ws.reduced_crb_inertia_jacobian.copy_from(&ws.crb_inertia_jacobian.columns(6, n));
+    ws.reduced_crb_inertia_jacobian.gemm(1.0, &ws.crb_inertia_jacobian.fixed_columns::<6>(0), &ws.base_elimination, 1.0);
+    Ok(&ws.reduced_crb_inertia_jacobian)
+}
+
+/// The contact closure constraint `C qdot = 0` (rows: the body twists of the
+/// contacts after the first, with the base eliminated through the first),
+/// `6 (m - 1) x n` (`6 m x n` with a fixed base). It lives in the workspace.
+///
+/// # Errors
+/// As [`crb_inertia_jacobian_with_contacts`].
+pub fn contact_constraint<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    contacts: &[usize],
+) -> Result<nalgebra::DMatrixView<'w, f64>> {
+    let rows = contact_rows(model, ws, q, base, contacts)?;
+    Ok(ws.contact_constraint.view((0, 0), (rows, model.nq())))
+}
+
+/// An orthonormal basis `N` (n x k) of the joint motions that keep every
+/// contact still (the null space of [`contact_constraint`]), by SVD, so it
+/// stays right at singular postures such as straight knees. Allocates.
+///
+/// # Errors
+/// As [`contact_constraint`].
+pub fn contact_nullspace(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize]) -> Result<DMatrix<f64>> {
+    let n = model.nq();
+    let c = contact_constraint(model, ws, q, base, contacts)?;
+    if c.nrows() == 0 {
+        return Ok(DMatrix::identity(n, n));
+    }
+    // Pad to n x n so the thin SVD yields the full right singular basis.
+    let mut square = DMatrix::zeros(n.max(c.nrows()), n);
+    square.view_mut((0, 0), (c.nrows(), n)).copy_from(&c);
+    let svd = SVD::new(square, false, true);
+    let v_t = svd.v_t.ok_or_else(|| RmpError::Undefined("SVD failed".into()))?;
+    let largest = svd.singular_values.max();
+    let tol = 1e-9 * largest.max(1.0);
+    let null: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] <= tol).collect();
+    let mut basis = DMatrix::zeros(n, null.len());
+    for (k, &i) in null.iter().enumerate() {
+        basis.set_column(k, &v_t.row(i).transpose());
+    }
+    Ok(basis)
+}
+
+/// The chapter's explicit double-support Jacobian (eqs. 36-37): independent
+/// coordinates are every joint but `dependent_leg` (the six joints of the
+/// leg ending at `right`); the base is eliminated through `left` and
+/// `dq_r = J_r*^-1 J_l* dq_l`. Valid when `J_r* = Ad_{G_r} J_{r,q}` restricted
+/// to `dependent_leg` is square and invertible. Returns `9 x (n - 6)`,
+/// columns in `q` order with the dependent leg removed. Allocates (a
+/// reference form; [`crb_inertia_jacobian_with_contacts`] is the general one).
+///
+/// # Errors
+/// [`RmpError::InvalidInput`] unless `dependent_leg` has 6 distinct joints and
+/// `J_r*` is invertible; as [`crb_inertia_jacobian`] otherwise.
+pub fn crb_inertia_jacobian_double_support_explicit(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+    left: usize,
+    right: usize,
+    dependent_leg: &[usize],
+) -> Result<DMatrix<f64>> {
+    let n = model.nq();
+    let mut sorted = dependent_leg.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    if sorted.len() != 6 || sorted.iter().any(|&j| j >= n) {
+        return Err(RmpError::InvalidInput("the dependent leg must list 6 distinct joints".into()));
+    }
+    if !model.is_floating() {
+        return Err(RmpError::InvalidInput("eqs. 36-37 are for a floating base".into()));
+    }
+    check_contacts(model, &[left, right])?;
+    let j_i = crb_inertia_jacobian(model, ws, q, base, frame)?.clone_owned();
+    let star = |ws: &mut Workspace, c: usize| -> Result<DMatrix<f64>> {
+        let jc = super::jacobian::frame_jacobian(model, ws, q, base, c)?.columns(6, n).clone_owned();
+        let g = base.inverse_compose(&frame_pose(model, ws, c)).adjoint();
+        Ok(DMatrix::from_iterator(6, 6, g.iter().copied()) * jc)
+    };
+    let (l_star, r_star_full) = (star(ws, left)?, star(ws, right)?);
+    let r_star = DMatrix::from_fn(6, 6, |i, k| r_star_full[(i, sorted[k])]);
+    let r_inv = r_star
+        .try_inverse()
+        .ok_or_else(|| RmpError::InvalidInput("J_r* is singular (a straight or locked leg)".into()))?;
+    let j0 = j_i.columns(0, 6).clone_owned();
+    let jr = DMatrix::from_fn(9, 6, |i, k| j_i[(i, 6 + sorted[k])]);
+    let coupling = (jr * r_inv - j0) * l_star; // 9 x n, nonzero on the left chain
+    let independent: Vec<usize> = (0..n).filter(|j| !sorted.contains(j)).collect();
+    Ok(DMatrix::from_fn(9, independent.len(), |i, k| {
+        let j = independent[k];
+        j_i[(i, 6 + j)] + coupling[(i, j)]
+    }))
+}
