@@ -31,7 +31,7 @@ if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
     trap 'rm -f "$log"' EXIT
     # Full output goes to the log; the summary lines are printed below. On
     # failure the whole log is shown.
-    if ! cargo test --workspace --color never >"$log" 2>&1; then
+    if ! cargo test --workspace --no-fail-fast --color never >"$log" 2>&1; then
         cat "$log"
         echo "cargo test --workspace FAILED" >&2
         exit 1

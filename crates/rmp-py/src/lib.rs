@@ -10,6 +10,7 @@
 mod convert;
 mod errors;
 mod model;
+mod pendulum;
 
 use pyo3::prelude::*;
 
@@ -18,5 +19,8 @@ use pyo3::prelude::*;
 fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<pendulum::PyReactionWheelPendulum>()?;
+    m.add_class::<pendulum::PyRmp3d>()?;
+    m.add_class::<pendulum::PyTrajectory>()?;
     Ok(())
 }

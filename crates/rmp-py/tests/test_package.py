@@ -21,6 +21,16 @@ def stub_members():
     return classes
 
 
+def test_every_public_name_is_stubbed():
+    tree = ast.parse(STUB.read_text())
+    stubbed = {n.name for n in tree.body if isinstance(n, ast.ClassDef)}
+    stubbed |= {t.id for n in tree.body if isinstance(n, (ast.AnnAssign,)) for t in [n.target]}
+    stubbed |= {t.id for n in tree.body if isinstance(n, ast.Assign) for t in n.targets}
+    stubbed |= {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    public = set(rmp.__all__)
+    assert public <= stubbed, f"not in the stub: {public - stubbed}"
+
+
 def test_stub_matches_module():
     for cls_name, members in stub_members().items():
         cls = getattr(rmp, cls_name)

@@ -10,7 +10,7 @@ finiteness and rigidity are checked before any work and violations raise
 """
 
 import os
-from typing import Literal, Sequence, Tuple, Union
+from typing import Callable, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -156,3 +156,136 @@ class Model:
             principal axes in world coordinates (the first two pointing to
             ``z >= 0``).
         """
+
+# ---------------------------------------------------------------------------
+# the RMP as a mechanical model (section 4)
+# ---------------------------------------------------------------------------
+class Trajectory:
+    """A sampled motion returned by ``simulate``: sample ``i`` is the state at
+    time ``t[i]`` (``t[0] = 0`` is the initial state)."""
+
+    @property
+    def t(self) -> FloatArray:
+        """Sample times (s), shape ``(N,)``."""
+    @property
+    def x(self) -> FloatArray:
+        """Generalized coordinates, shape ``(N, n)``."""
+    @property
+    def xd(self) -> FloatArray:
+        """Generalized velocities, shape ``(N, n)``."""
+    @property
+    def energy(self) -> FloatArray:
+        """Mechanical energy ``E_k + E_p`` at each sample, shape ``(N,)`` (without
+        the work of the applied forces)."""
+    def __len__(self) -> int: ...
+
+#: ``forces`` of ``simulate``: None (passive), a constant array, or ``f(t, x, xd)``.
+ForceLaw = Union[None, ArrayLike, Callable[[float, FloatArray, FloatArray], ArrayLike]]
+
+class ReactionWheelPendulum:
+    """The 2D reaction wheel pendulum of section 4.2 (eqs. 19-23): a massless
+    telescopic leg from the CoP (the origin) to the CoM and a bar of two point
+    masses ``M/2`` at ``+-r`` about the CoM (rotational inertia ``M r^2``).
+
+    Coordinates ``x = (theta, alpha, r_l, r)``: leg elevation, bar angle
+    relative to the leg, leg length, bar half-length. Forces
+    ``(tau_theta, tau, f_l, f)``. ``y`` is up, gravity ``(0, -g)``. Uses the
+    corrected eq. 19 and balance torque ``tau = -M g r_l cos(theta_c)``.
+    """
+
+    def __init__(self, mass: float, gravity: float = 9.81) -> None:
+        """Raises ``ValueError`` unless ``mass > 0`` and both are finite."""
+    @property
+    def mass(self) -> float:
+        """Total mass ``M`` (kg)."""
+    @property
+    def gravity(self) -> float:
+        """Gravity ``g`` (m/s^2)."""
+    def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> FloatArray:
+        """Forces ``(tau_theta, tau, f_l, f)``, shape ``(4,)``, for accelerations ``xdd`` (eqs. 20-23)."""
+    def forward_dynamics(self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike) -> FloatArray:
+        """Accelerations ``xdd``, shape ``(4,)``; ``ValueError`` at a singular
+        mass matrix (``r_l = 0`` or ``r = 0``)."""
+    def mass_matrix(self, x: ArrayLike) -> FloatArray:
+        """Mass matrix ``M(x)``, 4x4."""
+    def bias_forces(self, x: ArrayLike, xd: ArrayLike) -> FloatArray:
+        """Bias forces ``b``: ``forces = M(x) xdd + b``."""
+    def energy(self, x: ArrayLike, xd: ArrayLike) -> float:
+        """Mechanical energy ``E_k + E_p`` (J)."""
+    def kinetic_energy(self, x: ArrayLike, xd: ArrayLike) -> float:
+        """Kinetic energy (corrected eq. 19)."""
+    def potential_energy(self, x: ArrayLike) -> float:
+        """``M g r_l sin(theta)``."""
+    def balance_torque(self, theta: float, leg_length: float) -> float:
+        """The wheel torque ``-M g r_l cos(theta_c)`` holding the leg still at
+        ``theta_c`` with ``tau_theta = 0``."""
+    def com_position(self, x: ArrayLike) -> FloatArray:
+        """CoM relative to the CoP, shape ``(2,)``."""
+    def point_mass_positions(self, x: ArrayLike) -> FloatArray:
+        """The two point masses ``[p+, p-]``, shape ``(2, 2)``."""
+    def centroidal_angular_momentum(self, x: ArrayLike, xd: ArrayLike) -> float:
+        """``k_G = M r^2 (theta' + alpha')``."""
+    def ground_reaction_force(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> FloatArray:
+        """``f_r = M (r_G'' - g)``, shape ``(2,)``."""
+    def simulate(
+        self, x0: ArrayLike, xd0: ArrayLike, duration: float = 2.0, dt: float = 1e-3, forces: ForceLaw = None
+    ) -> Trajectory:
+        """Fixed-step RK4 from ``(x0, xd0)``; ``forces`` is None (passive), a
+        constant ``(4,)`` array or ``forces(t, x, xd)``. An exception raised by
+        ``forces`` propagates; a singular state raises ``ValueError``."""
+
+class Rmp3d:
+    """The 3D Reaction Mass Pendulum of Table 1 with its own Lagrangian
+    dynamics: a massless leg from the CoP to the CoM and an ellipsoid body of
+    six point masses ``M/6`` at ``+-r_k`` along its principal axes.
+
+    Coordinates (11): ``r1, r2, r3, alpha, beta, gamma, r_l, theta, phi,
+    x_cop, y_cop`` (``R = Rz(alpha) Ry(beta) Rx(gamma)``). Actuator forces (9):
+    ``f1, f2, f3, tau1, tau2, tau3, f_l, tau_theta, tau_phi``; the CoP is a
+    kinematic input. ``z`` up, gravity ``(0, 0, -g)``.
+    """
+
+    def __init__(self, mass: float, gravity: float = 9.81) -> None:
+        """Raises ``ValueError`` unless ``mass > 0`` and both are finite."""
+    @property
+    def mass(self) -> float:
+        """Total mass ``M`` (kg)."""
+    @property
+    def gravity(self) -> float:
+        """Gravity ``g`` (m/s^2)."""
+    def inverse_dynamics(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> FloatArray:
+        """The 11 generalized forces: nine actuator forces, then the horizontal
+        ground reaction ``R_x, R_y``."""
+    def forward_dynamics(
+        self, x: ArrayLike, xd: ArrayLike, forces: ArrayLike, cop_acceleration: Optional[ArrayLike] = None
+    ) -> FloatArray:
+        """All 11 accelerations under the nine actuator ``forces``, the CoP
+        accelerating at ``cop_acceleration`` (default zero); ``ValueError`` at a
+        singular configuration."""
+    def mass_matrix(self, x: ArrayLike) -> FloatArray:
+        """Mass matrix ``M(x)``, 11x11 (rank 9)."""
+    def bias_forces(self, x: ArrayLike, xd: ArrayLike) -> FloatArray:
+        """Bias forces ``b``: ``forces = M(x) xdd + b``."""
+    def energy(self, x: ArrayLike, xd: ArrayLike) -> float:
+        """Mechanical energy (J)."""
+    def kinetic_energy(self, x: ArrayLike, xd: ArrayLike) -> float:
+        """``1/2 xd^T M(x) xd``."""
+    def potential_energy(self, x: ArrayLike) -> float:
+        """``M g r_l sin(theta)``."""
+    def body_rotation(self, x: ArrayLike) -> FloatArray:
+        """``Rz(alpha) Ry(beta) Rx(gamma)``, 3x3."""
+    def com_position(self, x: ArrayLike) -> FloatArray:
+        """The CoM, shape ``(3,)``."""
+    def point_mass_positions(self, x: ArrayLike) -> FloatArray:
+        """The six point masses, shape ``(6, 3)``."""
+    def centroidal_inertia(self, x: ArrayLike) -> FloatArray:
+        """Rotational inertia about the CoM (world axes), 3x3."""
+    def centroidal_angular_momentum(self, x: ArrayLike, xd: ArrayLike) -> FloatArray:
+        """Angular momentum about the CoM, shape ``(3,)``."""
+    def ground_reaction_force(self, x: ArrayLike, xd: ArrayLike, xdd: ArrayLike) -> FloatArray:
+        """``f_r = M (r_G'' - g)``, shape ``(3,)``."""
+    def simulate(
+        self, x0: ArrayLike, xd0: ArrayLike, duration: float = 2.0, dt: float = 1e-3, forces: ForceLaw = None
+    ) -> Trajectory:
+        """Fixed-step RK4; ``forces`` is None, a constant ``(9,)`` array or
+        ``forces(t, x, xd)``; the CoP moves with zero acceleration."""

@@ -1,0 +1,478 @@
+//! `rmp.ReactionWheelPendulum` (2D, eqs. 19-23), `rmp.Rmp3d` (the 3D RMP of
+//! Table 1) and the `rmp.Trajectory` their `simulate` returns.
+
+use std::cell::RefCell;
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use rmp_core::pendulum::{ReactionWheelPendulum, Rmp3d, Trajectory};
+use rmp_core::RmpError;
+
+use crate::convert::{array, to_numpy1, to_numpy2};
+use crate::errors::{guard, to_py};
+
+/// A sampled motion returned by ``simulate``: sample ``i`` is the state at
+/// time ``t[i]`` (``t[0] = 0`` is the initial state).
+///
+/// Attributes:
+///     t: sample times (s), shape ``(N,)``.
+///     x: generalized coordinates, shape ``(N, n)``.
+///     xd: generalized velocities, shape ``(N, n)``.
+///     energy: mechanical energy ``E_k + E_p`` at each sample, shape ``(N,)``
+///         (without the work of the applied forces).
+#[pyclass(module = "rmp", name = "Trajectory", frozen, get_all)]
+pub struct PyTrajectory {
+    /// Sample times (s), shape ``(N,)``.
+    t: Py<PyArray1<f64>>,
+    /// Generalized coordinates, shape ``(N, n)``.
+    x: Py<PyArray2<f64>>,
+    /// Generalized velocities, shape ``(N, n)``.
+    xd: Py<PyArray2<f64>>,
+    /// Mechanical energy at each sample, shape ``(N,)``.
+    energy: Py<PyArray1<f64>>,
+}
+
+#[pymethods]
+impl PyTrajectory {
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.t.bind(py).len().unwrap_or(0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let n = self.__len__(py);
+        let x = self.x.bind(py);
+        let dim = x.shape_dim(1);
+        format!("rmp.Trajectory(samples={n}, coordinates={dim})")
+    }
+}
+
+trait ShapeDim {
+    fn shape_dim(&self, k: usize) -> usize;
+}
+
+impl ShapeDim for Bound<'_, PyArray2<f64>> {
+    fn shape_dim(&self, k: usize) -> usize {
+        use numpy::PyUntypedArrayMethods;
+        self.shape()[k]
+    }
+}
+
+fn states_to_numpy<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((rows.len(), N), |(i, j)| rows[i][j]).into_pyarray(py)
+}
+
+fn trajectory<const N: usize>(py: Python<'_>, traj: Trajectory<N>) -> PyTrajectory {
+    PyTrajectory {
+        t: traj.t.into_pyarray(py).unbind(),
+        x: states_to_numpy(py, &traj.x).unbind(),
+        xd: states_to_numpy(py, &traj.xd).unbind(),
+        energy: traj.energy.into_pyarray(py).unbind(),
+    }
+}
+
+/// How `simulate` gets its forces from Python.
+enum Forces<const F: usize> {
+    /// Passive motion (all zero).
+    None,
+    /// The same forces at every instant.
+    Constant([f64; F]),
+    /// A Python callable `forces(t, x, xd)`.
+    Callable(Py<PyAny>),
+}
+
+fn parse_forces<const F: usize>(forces: Option<&Bound<'_, PyAny>>) -> PyResult<Forces<F>> {
+    match forces {
+        None => Ok(Forces::None),
+        Some(f) if f.is_none() => Ok(Forces::None),
+        Some(f) if f.is_callable() => Ok(Forces::Callable(f.clone().unbind())),
+        Some(f) => Ok(Forces::Constant(array::<F>(f, "forces")?)),
+    }
+}
+
+/// Runs a simulation whose force law may call back into Python.
+///
+/// `sim(law)` runs the core `simulate` with the force law `law` (or `None`).
+/// A Python callback keeps the GIL; errors it raises (or a wrong return shape)
+/// stop the run by returning NaN forces and are re-raised here.
+fn simulate_with<const N: usize, const F: usize>(
+    py: Python<'_>,
+    forces: Forces<F>,
+    sim: impl Fn(Option<&dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F]>) -> Result<Trajectory<N>, RmpError> + Send + Sync,
+) -> PyResult<PyTrajectory> {
+    let traj = match forces {
+        Forces::None => py.detach(|| guard(|| sim(None)))?,
+        Forces::Constant(u) => py.detach(|| guard(|| sim(Some(&move |_t: f64, _x: &[f64; N], _xd: &[f64; N]| u))))?,
+        Forces::Callable(callback) => {
+            let failure: RefCell<Option<PyErr>> = RefCell::new(None);
+            let law = |t: f64, x: &[f64; N], xd: &[f64; N]| -> [f64; F] {
+                if failure.borrow().is_some() {
+                    return [f64::NAN; F];
+                }
+                let result = callback
+                    .call1(py, (t, to_numpy1(py, x), to_numpy1(py, xd)))
+                    .and_then(|out| array::<F>(out.bind(py), "forces(t, x, xd)"));
+                match result {
+                    Ok(u) => u,
+                    Err(err) => {
+                        *failure.borrow_mut() = Some(err);
+                        [f64::NAN; F]
+                    }
+                }
+            };
+            let out = guard(|| sim(Some(&law)));
+            if let Some(err) = failure.into_inner() {
+                return Err(err);
+            }
+            out?
+        }
+    };
+    Ok(trajectory(py, traj))
+}
+
+fn duration_dt(duration: f64, dt: f64) -> PyResult<()> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(PyValueError::new_err(format!("dt must be finite and > 0, got {dt}")));
+    }
+    if !(duration.is_finite() && duration >= 0.0) {
+        return Err(PyValueError::new_err(format!("duration must be finite and >= 0, got {duration}")));
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// 2D reaction wheel pendulum
+// ---------------------------------------------------------------------------
+
+/// The 2D reaction wheel pendulum of section 4.2 (eqs. 19-23): a massless
+/// telescopic leg from the CoP (the origin) to the CoM, and a bar of two
+/// point masses ``M/2`` at ``+-r`` about the CoM (rotational inertia ``M r^2``).
+///
+/// Coordinates ``x = (theta, alpha, r_l, r)``: leg elevation, bar angle
+/// relative to the leg, leg length, bar half-length. Forces
+/// ``(tau_theta, tau, f_l, f)``: ground torque on the leg, leg torque on the
+/// bar, leg extension force, bar extension force. ``y`` is up; gravity
+/// ``(0, -g)``.
+///
+/// The printed eq. 19 and balance torque carry typos; this model uses the
+/// corrected kinetic energy
+/// ``E_k = M/2 (r_l'^2 + r'^2) + M/2 r_l^2 theta'^2 + M/2 r^2 (theta' + alpha')^2``
+/// and ``tau = -M g r_l cos(theta_c)``.
+///
+/// Args:
+///     mass: total mass ``M`` (kg), > 0.
+///     gravity: ``g`` (m/s^2).
+#[pyclass(module = "rmp", name = "ReactionWheelPendulum", frozen)]
+pub struct PyReactionWheelPendulum {
+    inner: ReactionWheelPendulum,
+}
+
+type V4 = [f64; 4];
+
+#[pymethods]
+impl PyReactionWheelPendulum {
+    #[new]
+    #[pyo3(signature = (mass, gravity = 9.81))]
+    fn new(mass: f64, gravity: f64) -> PyResult<Self> {
+        let inner = ReactionWheelPendulum::new(mass, gravity).map_err(to_py)?;
+        Ok(Self { inner })
+    }
+
+    /// Total mass ``M`` (kg).
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass
+    }
+
+    /// Gravity ``g`` (m/s^2).
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.inner.gravity
+    }
+
+    fn __repr__(&self) -> String {
+        format!("rmp.ReactionWheelPendulum(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
+    }
+
+    /// Inverse dynamics (eqs. 20-23): the forces ``(tau_theta, tau, f_l, f)``,
+    /// shape ``(4,)``, that give accelerations ``xdd`` at state ``(x, xd)``.
+    fn inverse_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
+        Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
+    }
+
+    /// Forward dynamics: the accelerations ``xdd``, shape ``(4,)``, under
+    /// ``forces = (tau_theta, tau, f_l, f)``.
+    ///
+    /// Raises:
+    ///     ValueError: non-finite input, or a singular mass matrix (``r_l = 0``
+    ///         or ``r = 0``).
+    fn forward_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, forces: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd, u): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(forces, "forces")?);
+        let xdd = guard(|| self.inner.forward_dynamics(&x, &xd, &u))?;
+        Ok(to_numpy1(py, &xdd))
+    }
+
+    /// Mass matrix ``M(x)`` of eqs. 20-23, 4x4 (rows/columns ``theta, alpha, r_l, r``).
+    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V4 = array(x, "x")?;
+        Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
+    }
+
+    /// Bias forces ``b(x, xd)`` (Coriolis, centrifugal, gravity):
+    /// ``forces = M(x) xdd + b``.
+    fn bias_forces<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
+    }
+
+    /// Mechanical energy ``E_k + E_p`` (J), ``E_p = M g r_l sin(theta)``.
+    fn energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(self.inner.energy(&x, &xd))
+    }
+
+    /// Kinetic energy (corrected eq. 19).
+    fn kinetic_energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(self.inner.kinetic_energy(&x, &xd))
+    }
+
+    /// Potential energy ``M g r_l sin(theta)`` (zero at the CoP height).
+    fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let x: V4 = array(x, "x")?;
+        Ok(self.inner.potential_energy(&x))
+    }
+
+    /// The wheel torque ``tau = -M g r_l cos(theta_c)`` that holds the leg
+    /// still at ``theta = theta_c`` with ``tau_theta = 0``.
+    ///
+    /// Args:
+    ///     theta: the leg angle ``theta_c`` (rad).
+    ///     leg_length: ``r_l`` (m).
+    #[pyo3(signature = (theta, leg_length))]
+    fn balance_torque(&self, theta: f64, leg_length: f64) -> PyResult<f64> {
+        if !theta.is_finite() || !leg_length.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "theta ({theta}) and leg_length ({leg_length}) must be finite"
+            )));
+        }
+        Ok(self.inner.balance_torque(theta, leg_length))
+    }
+
+    /// CoM position ``r_l (cos theta, sin theta)`` relative to the CoP, shape ``(2,)``.
+    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x: V4 = array(x, "x")?;
+        Ok(to_numpy1(py, &self.inner.com_position(&x)))
+    }
+
+    /// Positions of the two point masses ``[p+, p-]``, shape ``(2, 2)``.
+    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V4 = array(x, "x")?;
+        Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
+    }
+
+    /// Angular momentum about the CoM, ``k_G = M r^2 (theta' + alpha')``.
+    fn centroidal_angular_momentum(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(self.inner.centroidal_angular_momentum(&x, &xd))
+    }
+
+    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(2,)``.
+    fn ground_reaction_force<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
+        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
+    }
+
+    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``.
+    ///
+    /// Args:
+    ///     x0, xd0: initial coordinates and velocities, shape ``(4,)``.
+    ///     duration: seconds (>= 0); the last sample lands on it.
+    ///     dt: nominal step (s); the step used is ``duration / ceil(duration / dt)``.
+    ///     forces: ``None`` (passive), a constant ``(4,)`` array, or a callable
+    ///         ``forces(t, x, xd) -> (tau_theta, tau, f_l, f)``.
+    ///
+    /// Returns:
+    ///     Trajectory: ``t``, ``x``, ``xd``, ``energy``.
+    ///
+    /// Raises:
+    ///     ValueError: bad input, or a singular / non-finite state reached
+    ///         (the message gives the time). An exception raised by ``forces``
+    ///         propagates unchanged.
+    #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
+    fn simulate(&self, py: Python<'_>, x0: &Bound<'_, PyAny>, xd0: &Bound<'_, PyAny>, duration: f64, dt: f64, forces: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrajectory> {
+        let (x0, xd0): (V4, V4) = (array(x0, "x0")?, array(xd0, "xd0")?);
+        duration_dt(duration, dt)?;
+        let forces = parse_forces::<4>(forces)?;
+        let inner = self.inner;
+        simulate_with::<4, 4>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
+    }
+}
+
+// ---------------------------------------------------------------------------
+// 3D RMP
+// ---------------------------------------------------------------------------
+
+type V11 = [f64; 11];
+
+/// The 3D Reaction Mass Pendulum of Table 1 as a mechanical model with its
+/// own Lagrangian dynamics: a massless telescopic leg from the CoP to the CoM
+/// and an ellipsoid body of six point masses ``M/6`` at ``+-r_k`` along its
+/// principal axes.
+///
+/// Coordinates ``x`` (11, Table 1 order): ``r1, r2, r3`` (half-distances of the
+/// three mass pairs), ``alpha, beta, gamma`` (Z-Y-X Euler angles of the body,
+/// ``R = Rz(alpha) Ry(beta) Rx(gamma)``), ``r_l`` (leg length), ``theta, phi``
+/// (leg elevation and azimuth), ``x_cop, y_cop``. Forces: the nine actuator
+/// forces ``f1, f2, f3, tau1, tau2, tau3, f_l, tau_theta, tau_phi``; the CoP is
+/// a kinematic input (its acceleration) since the leg is massless. ``z`` up,
+/// gravity ``(0, 0, -g)``.
+///
+/// Args:
+///     mass: total mass ``M`` (kg), > 0.
+///     gravity: ``g`` (m/s^2).
+#[pyclass(module = "rmp", name = "Rmp3d", frozen)]
+pub struct PyRmp3d {
+    inner: Rmp3d,
+}
+
+#[pymethods]
+impl PyRmp3d {
+    #[new]
+    #[pyo3(signature = (mass, gravity = 9.81))]
+    fn new(mass: f64, gravity: f64) -> PyResult<Self> {
+        let inner = Rmp3d::new(mass, gravity).map_err(to_py)?;
+        Ok(Self { inner })
+    }
+
+    /// Total mass ``M`` (kg).
+    #[getter]
+    fn mass(&self) -> f64 {
+        self.inner.mass
+    }
+
+    /// Gravity ``g`` (m/s^2).
+    #[getter]
+    fn gravity(&self) -> f64 {
+        self.inner.gravity
+    }
+
+    fn __repr__(&self) -> String {
+        format!("rmp.Rmp3d(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
+    }
+
+    /// Inverse dynamics: the 11 generalized forces (the nine actuator forces,
+    /// then the horizontal ground reaction ``R_x, R_y``) for accelerations ``xdd``.
+    fn inverse_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
+        Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
+    }
+
+    /// Forward dynamics: all 11 accelerations under the nine actuator
+    /// ``forces`` with the CoP accelerating at ``cop_acceleration``.
+    ///
+    /// Raises:
+    ///     ValueError: non-finite input, or a singular configuration (``r_l = 0``,
+    ///         vertical leg, gimbal lock ``cos(beta) = 0``, two radii zero).
+    #[pyo3(signature = (x, xd, forces, cop_acceleration = None))]
+    fn forward_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, forces: &Bound<'py, PyAny>, cop_acceleration: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
+        let u: [f64; 9] = array(forces, "forces")?;
+        let a: [f64; 2] = match cop_acceleration {
+            Some(a) if !a.is_none() => array(a, "cop_acceleration")?,
+            _ => [0.0; 2],
+        };
+        let xdd = guard(|| self.inner.forward_dynamics(&x, &xd, &u, &a))?;
+        Ok(to_numpy1(py, &xdd))
+    }
+
+    /// Mass matrix ``M(x)``, 11x11 (rank 9: the leg is massless).
+    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V11 = array(x, "x")?;
+        Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
+    }
+
+    /// Bias forces ``b(x, xd)``: ``forces = M(x) xdd + b``.
+    fn bias_forces<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
+    }
+
+    /// Mechanical energy ``E_k + E_p`` (J).
+    fn energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(self.inner.energy(&x, &xd))
+    }
+
+    /// Kinetic energy ``1/2 xd^T M(x) xd``.
+    fn kinetic_energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(self.inner.kinetic_energy(&x, &xd))
+    }
+
+    /// Potential energy ``M g r_l sin(theta)``.
+    fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let x: V11 = array(x, "x")?;
+        Ok(self.inner.potential_energy(&x))
+    }
+
+    /// The body rotation ``R = Rz(alpha) Ry(beta) Rx(gamma)``, 3x3.
+    fn body_rotation<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V11 = array(x, "x")?;
+        Ok(to_numpy2(py, &self.inner.body_rotation(&x)))
+    }
+
+    /// The CoM ``p_cop + r_l (cos theta cos phi, cos theta sin phi, sin theta)``, shape ``(3,)``.
+    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x: V11 = array(x, "x")?;
+        Ok(to_numpy1(py, &self.inner.com_position(&x)))
+    }
+
+    /// The six point masses, shape ``(6, 3)``.
+    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V11 = array(x, "x")?;
+        Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
+    }
+
+    /// The body's rotational inertia about the CoM (world axes), 3x3:
+    /// principal moments ``(M/3)(r_j^2 + r_k^2)``.
+    fn centroidal_inertia<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x: V11 = array(x, "x")?;
+        Ok(to_numpy2(py, &self.inner.centroidal_inertia(&x)))
+    }
+
+    /// Angular momentum about the CoM, shape ``(3,)``.
+    fn centroidal_angular_momentum<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
+        Ok(to_numpy1(py, &self.inner.centroidal_angular_momentum(&x, &xd)))
+    }
+
+    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(3,)``.
+    fn ground_reaction_force<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
+        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
+    }
+
+    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
+    /// the CoP moves with zero acceleration.
+    ///
+    /// Args:
+    ///     x0, xd0: initial coordinates and velocities, shape ``(11,)``.
+    ///     duration: seconds (>= 0).
+    ///     dt: nominal step (s).
+    ///     forces: ``None`` (passive), a constant ``(9,)`` array, or a callable
+    ///         ``forces(t, x, xd) -> (9,)``.
+    ///
+    /// Returns:
+    ///     Trajectory: ``t``, ``x`` ``(N, 11)``, ``xd``, ``energy``.
+    #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
+    fn simulate(&self, py: Python<'_>, x0: &Bound<'_, PyAny>, xd0: &Bound<'_, PyAny>, duration: f64, dt: f64, forces: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrajectory> {
+        let (x0, xd0): (V11, V11) = (array(x0, "x0")?, array(xd0, "xd0")?);
+        duration_dt(duration, dt)?;
+        let forces = parse_forces::<9>(forces)?;
+        let inner = self.inner.clone();
+        simulate_with::<11, 9>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
+    }
+}
