@@ -78,5 +78,33 @@ fn per_configuration_algorithms_do_not_allocate() {
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
     assert!(sink.is_finite());
+}
+
+#[test]
+fn crb_inertia_jacobians_and_one_shaping_iteration_do_not_allocate() {
+    use rmp_core::algorithm::crb_inertia_jacobian::*;
+    use rmp_core::algorithm::shaping::*;
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut q = vec![0.0; model.nq()];
+    for (joint, value) in [("left_knee", 0.8), ("right_knee", 0.8), ("left_hip_pitch", -0.4), ("right_hip_pitch", -0.4)] {
+        q[model.joint_id(joint).unwrap()] = value;
+    }
+    let mut base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 0.6));
+    let contacts = [model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap()];
+    let target = ShapingTarget { inertia: None, com: Some(nalgebra::Vector3::new(-0.02, 0.0, 0.5)), frame: InertiaFrame::World, weights: None };
+    let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions { contacts: contacts.to_vec(), ..Default::default() }).unwrap();
+    shaper.start(&model, &mut q, &mut base).unwrap();
+    let mut sink = 0.0;
+    let n = allocations(|| {
+        for frame in [InertiaFrame::World, InertiaFrame::Centroidal, InertiaFrame::Base] {
+            sink += crb_inertia_jacobian(&model, &mut ws, &q, &base, frame).unwrap()[(0, 0)];
+            sink += crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &contacts).unwrap()[(0, 0)];
+        }
+        sink += contact_constraint(&model, &mut ws, &q, &base, &contacts).unwrap()[(0, 0)];
+        sink += shaper.step(&model, &mut q, &mut base).unwrap().unwrap_or(0.0);
+    });
+    assert_eq!(n, 0, "heap allocations in the CRB inertia Jacobian or a shaping step");
+    assert!(sink.is_finite());
     let _ = Se3::identity();
 }

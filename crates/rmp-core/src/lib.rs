@@ -22,6 +22,7 @@
 pub mod algorithm;
 pub mod data;
 pub mod error;
+mod linalg;
 pub mod model;
 pub mod pendulum;
 pub mod spatial;

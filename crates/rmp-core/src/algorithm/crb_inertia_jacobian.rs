@@ -13,6 +13,7 @@ use nalgebra::{DMatrix, Matrix3, SVector, Vector3, SVD};
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::data::Matrix9xX;
+use crate::linalg::gemm;
 use crate::spatial::{angular, linear, skew, Se3, SpatialInertia, Twist};
 use crate::{Model, Result, RmpError, Workspace};
 
@@ -119,7 +120,7 @@ fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contac
         if let Some((&first, rest)) = contacts.split_first() {
             super::jacobian::frame_jacobian(model, ws, q, base, first)?;
             let g = base.inverse_compose(&frame_pose(model, ws, first)).adjoint();
-            ws.base_elimination.gemm(-1.0, &g, &ws.jacobian.columns(6, n), 0.0);
+            gemm(&mut ws.base_elimination, -1.0, &g, false, &ws.jacobian.columns(6, n), 0.0);
             constrained = rest;
         }
     }
@@ -128,7 +129,7 @@ fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contac
         let mut rows = ws.contact_constraint.view_mut((6 * i, 0), (6, n));
         rows.copy_from(&ws.jacobian.columns(6, n));
         if model.is_floating() {
-            rows.gemm(1.0, &ws.jacobian.fixed_columns::<6>(0), &ws.base_elimination, 1.0);
+            gemm(&mut rows, 1.0, &ws.jacobian.fixed_columns::<6>(0), false, &ws.base_elimination, 1.0);
         }
     }
     Ok(6 * constrained.len())
@@ -159,7 +160,7 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     contact_rows(model, ws, q, base, contacts)?;
     let n = model.nq();
     ws.reduced_crb_inertia_jacobian.copy_from(&ws.crb_inertia_jacobian.columns(6, n));
-    ws.reduced_crb_inertia_jacobian.gemm(1.0, &ws.crb_inertia_jacobian.fixed_columns::<6>(0), &ws.base_elimination, 1.0);
+    gemm(&mut ws.reduced_crb_inertia_jacobian, 1.0, &ws.crb_inertia_jacobian.fixed_columns::<6>(0), false, &ws.base_elimination, 1.0);
     Ok(&ws.reduced_crb_inertia_jacobian)
 }
 

@@ -1,1 +1,488 @@
-//! (being written)
+//! Inertia shaping (section 5.3, eq. 38): joint angles (and a base pose) that
+//! give the robot a desired CRB inertia and/or CoM while its contacts stay put.
+//!
+//! Each iteration is a damped least-squares step on the CRB inertia Jacobian
+//! of the contact case at hand (eqs. 30-37),
+//! `dx = (J P)^T ((J P)(J P)^T + lambda^2 1)^-1 W e`,
+//! where `W` weights the strung-out 9-vector error `e`, `P` projects on joint
+//! motions that keep the contacts after the first still, and `lambda` adapts
+//! (Levenberg-Marquardt: it shrinks after a step that lowers the cost and grows
+//! after one that does not). Joint limits hold at every iterate; the base is
+//! re-derived from the first contact and the other contacts are corrected by
+//! Newton steps, so contacts hold exactly (to ~1e-12) after every step.
+//! [`InertiaShaper::step`] allocates nothing.
+
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SMatrix, Vector3};
+
+use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
+use super::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts, contact_constraint, Vector9};
+use super::kinematics::{forward_kinematics, frame_pose};
+use crate::linalg::gemm;
+use crate::spatial::{exp_se3, log_se3, Se3, Twist};
+use crate::{Model, Result, RmpError, Workspace};
+
+/// What inertia shaping aims for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapingTarget {
+    /// Desired rotational inertia (3x3) in `frame` (about the world origin,
+    /// the base frame or the CoM). `None`: unconstrained.
+    pub inertia: Option<Matrix3<f64>>,
+    /// Desired CoM in `frame`'s coordinates (world for `World` and
+    /// `Centroidal`, base for `Base`). `None`: unconstrained.
+    pub com: Option<Vector3<f64>>,
+    /// The frame of the targets.
+    pub frame: InertiaFrame,
+    /// Per-component weights of the strung-out 9-vector
+    /// `(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)`; `None`: 1 for every
+    /// component of the given targets. A zero deselects a component; weights
+    /// of components without a target are ignored.
+    pub weights: Option<[f64; 9]>,
+}
+
+/// How the solver may move.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShapingOptions {
+    /// Frames held fixed in the world (indices of [`Model::frames`]).
+    pub contacts: Vec<usize>,
+    /// Joints that may move (indices in `q`); `None`: all.
+    pub active_joints: Option<Vec<usize>>,
+    /// Iteration limit.
+    pub max_iters: usize,
+    /// Converged when the cost falls to `tol`.
+    pub tol: f64,
+}
+
+impl Default for ShapingOptions {
+    fn default() -> Self {
+        Self { contacts: Vec::new(), active_joints: None, max_iters: 200, tol: 1e-10 }
+    }
+}
+
+/// Why the solver stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Termination {
+    /// The cost reached `tol`.
+    Converged,
+    /// No step lowers the cost any more (a local minimum, or an unreachable target).
+    Stalled,
+    /// `max_iters` iterations were made.
+    IterationLimit,
+}
+
+/// The outcome of [`InertiaShaper::solve`].
+#[derive(Debug, Clone)]
+pub struct ShapingResult {
+    /// Final joint vector.
+    pub q: Vec<f64>,
+    /// Final base pose.
+    pub base: Se3,
+    /// Why it stopped.
+    pub termination: Termination,
+    /// Number of accepted iterations.
+    pub iterations: usize,
+    /// The cost before the first iteration and after each accepted one.
+    pub cost: Vec<f64>,
+}
+
+impl ShapingResult {
+    /// True when the target was reached to `tol`.
+    pub fn converged(&self) -> bool {
+        self.termination == Termination::Converged
+    }
+}
+
+/// Damping of the contact projector and of the Newton contact correction.
+const CONTACT_DAMPING: f64 = 1e-10;
+/// Largest joint (rad or m) or base change in one iteration.
+const MAX_STEP: f64 = 0.3;
+/// Rejected steps in a row before the solver calls itself stalled.
+const MAX_REJECTIONS: usize = 30;
+/// Extra iterations once the cost is below `tol`: the damped Gauss-Newton
+/// steps converge fast there, so these cheaply sharpen the result.
+const POLISH_ITERATIONS: usize = 2;
+
+/// An inertia-shaping solver for one model, target and set of options; it
+/// owns every buffer, so [`InertiaShaper::step`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct InertiaShaper {
+    ws: Workspace,
+    target: Vector9,
+    weights: Vector9,
+    frame: InertiaFrame,
+    options: ShapingOptions,
+    /// Column mask of the independent coordinates (base twist first when free).
+    active: Vec<bool>,
+    /// Whether the base is an independent coordinate (floating, no contacts).
+    free_base: bool,
+    contact_targets: Vec<Se3>,
+    rows: usize,
+    lambda2: f64,
+    /// `(W J S)^T`, nx x 9 (the 9-row Jacobians are kept transposed, so
+    /// their products read contiguous columns).
+    jwt: DMatrix<f64>,
+    /// `(C S)^T`, nx x rows.
+    cst: DMatrix<f64>,
+    gram: DMatrix<f64>,
+    z: DMatrix<f64>,
+    y: DMatrix<f64>,
+    yz: DMatrix<f64>,
+    jpt: DMatrix<f64>,
+    dx: DVector<f64>,
+    u: DVector<f64>,
+    q_trial: Vec<f64>,
+}
+
+impl InertiaShaper {
+    /// Validates the target and options and allocates every buffer.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for a NaN target, a non-physical target
+    /// inertia (not positive definite, triangle inequality violated), no
+    /// target at all, bad weights, unknown contacts or joints.
+    pub fn new(model: &Model, target: &ShapingTarget, options: ShapingOptions) -> Result<Self> {
+        let bad = |m: String| Err(RmpError::InvalidInput(m));
+        if target.inertia.is_none() && target.com.is_none() {
+            return bad("give a target inertia, a target CoM, or both".into());
+        }
+        let mut goal = Vector9::zeros();
+        let mut weights = Vector9::zeros();
+        if let Some(i) = &target.inertia {
+            check_target_inertia(i)?;
+            goal.fixed_rows_mut::<6>(0).copy_from_slice(&[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
+            weights.fixed_rows_mut::<6>(0).fill(1.0);
+        }
+        if let Some(c) = &target.com {
+            if c.iter().any(|x| !x.is_finite()) {
+                return bad("the target CoM is not finite".into());
+            }
+            goal.fixed_rows_mut::<3>(6).copy_from(&(c * model.total_mass()));
+            weights.fixed_rows_mut::<3>(6).fill(1.0);
+        }
+        if let Some(w) = &target.weights {
+            if w.iter().any(|x| !x.is_finite() || *x < 0.0) {
+                return bad("weights must be finite and non-negative".into());
+            }
+            for k in 0..9 {
+                weights[k] = if weights[k] > 0.0 { w[k] } else { 0.0 };
+            }
+            if weights.iter().all(|&x| x == 0.0) {
+                return bad("every weighted component has weight 0".into());
+            }
+        }
+        if !(options.tol >= 0.0) || options.max_iters == 0 {
+            return bad("tol must be >= 0 and max_iters >= 1".into());
+        }
+        let n = model.nq();
+        let free_base = model.is_floating() && options.contacts.is_empty();
+        let offset = if free_base { 6 } else { 0 };
+        let nx = offset + n;
+        let mut active = vec![true; nx];
+        if let Some(joints) = &options.active_joints {
+            if let Some(&j) = joints.iter().find(|&&j| j >= n) {
+                return bad(format!("active joint index {j} is out of range (nq = {n})"));
+            }
+            for (j, a) in active.iter_mut().skip(offset).enumerate() {
+                *a = joints.contains(&j);
+            }
+        }
+        let mut ws = Workspace::new(model);
+        let probe = vec![0.0; n];
+        let rows = contact_constraint(model, &mut ws, &probe, &Se3::identity(), &options.contacts)?.nrows();
+        let shaper = Self {
+            ws,
+            target: goal,
+            weights,
+            frame: target.frame,
+            active,
+            free_base,
+            contact_targets: vec![Se3::identity(); options.contacts.len()],
+            rows,
+            lambda2: 0.0,
+            jwt: DMatrix::zeros(nx, 9),
+            cst: DMatrix::zeros(nx, rows),
+            gram: DMatrix::zeros(rows, rows),
+            z: DMatrix::zeros(rows, nx),
+            y: DMatrix::zeros(9, rows),
+            yz: DMatrix::zeros(9, nx),
+            jpt: DMatrix::zeros(nx, 9),
+            dx: DVector::zeros(nx),
+            u: DVector::zeros(rows),
+            q_trial: vec![0.0; n],
+            options,
+        };
+        Ok(shaper)
+    }
+
+    /// The 9-vector the target is compared with, at `(q, base)`.
+    fn current(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<Vector9> {
+        let fk_base = if self.frame == InertiaFrame::Base { Se3::identity() } else { *base };
+        forward_kinematics(model, &mut self.ws, q, &fk_base)?;
+        let world = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::World)?;
+        let mut s = if self.frame == InertiaFrame::Centroidal {
+            crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::Centroidal)?.strung_out()
+        } else {
+            world.strung_out()
+        };
+        s.fixed_rows_mut::<3>(6).copy_from(&world.first_moment);
+        Ok(s)
+    }
+
+    /// `|W (target - current)|^2` over the strung-out 9-vector (SI units:
+    /// kg^2 m^4 for inertia components, kg^2 m^2 for `m c`).
+    pub fn cost(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
+        Ok(self.weighted_error(model, q, base)?.norm_squared())
+    }
+
+    fn weighted_error(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<Vector9> {
+        let s = self.current(model, q, base)?;
+        Ok((self.target - s).component_mul(&self.weights))
+    }
+
+    /// Records the contact poses at `(q, base)` as the poses to hold, clamps
+    /// `q` into its limits and restores the contacts. Call before stepping.
+    pub fn start(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<()> {
+        forward_kinematics(model, &mut self.ws, q, base)?;
+        for (k, &c) in self.options.contacts.iter().enumerate() {
+            self.contact_targets[k] = frame_pose(model, &self.ws, c);
+        }
+        clamp_to_limits(model, q);
+        self.hold_contacts(model, q, base)?;
+        let scale = self.jacobian_scale(model, q, base)?;
+        self.lambda2 = 1e-4 * scale;
+        Ok(())
+    }
+
+    fn jacobian_scale(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
+        self.build_jacobian(model, q, base)?;
+        Ok((self.jwt.norm_squared() / 9.0).max(1e-12))
+    }
+
+    /// `jwt = (W J S)^T` for the contact case, and `cst = (C S)^T`.
+    fn build_jacobian(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<()> {
+        if self.free_base {
+            let j = crb_inertia_jacobian(model, &mut self.ws, q, base, self.frame)?;
+            self.jwt.tr_copy_from(j);
+        } else {
+            let j = crb_inertia_jacobian_with_contacts(model, &mut self.ws, q, base, self.frame, &self.options.contacts)?;
+            self.jwt.tr_copy_from(j);
+            self.copy_constraint(model);
+        }
+        for (col, &on) in self.active.iter().enumerate() {
+            for r in 0..9 {
+                self.jwt[(col, r)] *= if on { self.weights[r] } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+
+    /// `cst = (C S)^T` from the constraint rows in the workspace.
+    fn copy_constraint(&mut self, model: &Model) {
+        let c = self.ws.contact_constraint.view((0, 0), (self.rows, model.nq()));
+        self.cst.tr_copy_from(&c);
+        for (col, &on) in self.active.iter().enumerate() {
+            if !on {
+                self.cst.row_mut(col).fill(0.0);
+            }
+        }
+    }
+
+    /// Cholesky of `C C^T + damping 1` into `self.gram`, reusing its storage.
+    fn factor_gram(&mut self) -> Result<Cholesky<f64, nalgebra::Dyn>> {
+        let mut gram = std::mem::take(&mut self.gram);
+        gemm(&mut gram, 1.0, &self.cst, true, &self.cst, 0.0);
+        for i in 0..self.rows {
+            gram[(i, i)] += CONTACT_DAMPING;
+        }
+        Cholesky::new(gram).ok_or_else(|| RmpError::Undefined("contact Gram matrix is not positive definite".into()))
+    }
+
+    /// Re-derives the base from the first contact and Newton-corrects the others.
+    fn hold_contacts(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<()> {
+        let m = self.options.contacts.len();
+        if m == 0 {
+            return Ok(());
+        }
+        let n = model.nq();
+        let first = usize::from(model.is_floating());
+        for _ in 0..20 {
+            if model.is_floating() {
+                forward_kinematics(model, &mut self.ws, q, &Se3::identity())?;
+                *base = self.contact_targets[0] * frame_pose(model, &self.ws, self.options.contacts[0]).inverse();
+            }
+            if self.rows == 0 {
+                return Ok(());
+            }
+            forward_kinematics(model, &mut self.ws, q, base)?;
+            let mut worst: f64 = 0.0;
+            for k in first..m {
+                let pose = frame_pose(model, &self.ws, self.options.contacts[k]);
+                let err = log_se3(&pose.inverse_compose(&self.contact_targets[k]));
+                worst = worst.max(err.amax());
+                self.u.fixed_rows_mut::<6>(6 * (k - first)).copy_from(&err);
+            }
+            if worst < 1e-13 {
+                return Ok(());
+            }
+            contact_constraint(model, &mut self.ws, q, base, &self.options.contacts)?;
+            self.copy_constraint(model);
+            let chol = self.factor_gram()?;
+            chol.solve_mut(&mut self.u);
+            self.gram = chol.unpack_dirty();
+            // dq = C^T u: the least-norm correction of the contact error.
+            self.dx.gemv(1.0, &self.cst, &self.u, 0.0);
+            for j in 0..n {
+                q[j] += self.dx[j];
+            }
+            clamp_to_limits(model, q);
+        }
+        Ok(())
+    }
+
+    /// One damped least-squares iteration from `(q, base)`; on return they
+    /// hold the new iterate if it lowered the cost (`Ok(Some(cost))`), or are
+    /// unchanged (`Ok(None)`, and the damping grew). Allocates nothing.
+    ///
+    /// # Errors
+    /// As the algorithms it calls (bad `q`, `base`).
+    pub fn step(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<Option<f64>> {
+        let n = model.nq();
+        let cost0 = self.cost(model, q, base)?;
+        let e = self.weighted_error(model, q, base)?;
+        self.build_jacobian(model, q, base)?;
+        // J P = J - (J C^T) (C C^T + d)^-1 C: the Jacobian on contact-feasible motions.
+        self.jpt.copy_from(&self.jwt);
+        if self.rows > 0 {
+            let chol = self.factor_gram()?;
+            self.z.tr_copy_from(&self.cst);
+            chol.solve_mut(&mut self.z);
+            self.gram = chol.unpack_dirty();
+            gemm(&mut self.y, 1.0, &self.jwt, true, &self.cst, 0.0);
+            gemm(&mut self.yz, 1.0, &self.y, false, &self.z, 0.0);
+            for r in 0..9 {
+                for c in 0..self.jpt.nrows() {
+                    self.jpt[(c, r)] -= self.yz[(r, c)];
+                }
+            }
+        }
+        // dx = (J P)^T ((J P)(J P)^T + lambda^2 1)^-1 W e, a 9 x 9 system on the stack.
+        let mut a = SMatrix::<f64, 9, 9>::zeros();
+        gemm(&mut a, 1.0, &self.jpt, true, &self.jpt, 0.0);
+        for i in 0..9 {
+            a[(i, i)] += self.lambda2;
+        }
+        let chol = Cholesky::new(a).ok_or_else(|| RmpError::Undefined("shaping normal matrix is singular".into()))?;
+        let y = chol.solve(&e);
+        self.dx.gemv(1.0, &self.jpt, &y, 0.0);
+
+        // Step-size control: a trust region, then the joint limits.
+        let offset = if self.free_base { 6 } else { 0 };
+        let mut alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
+        for j in 0..n {
+            let (d, joint) = (self.dx[offset + j] * alpha, &model.joints()[j]);
+            if d > 0.0 && q[j] + d > joint.upper {
+                alpha *= ((joint.upper - q[j]) / d).clamp(0.0, 1.0);
+            } else if d < 0.0 && q[j] + d < joint.lower {
+                alpha *= ((joint.lower - q[j]) / d).clamp(0.0, 1.0);
+            }
+        }
+        self.q_trial.copy_from_slice(q);
+        let base0 = *base;
+        for j in 0..n {
+            q[j] += alpha * self.dx[offset + j];
+        }
+        clamp_to_limits(model, q);
+        if self.free_base {
+            *base = *base * exp_se3(&(Twist::from_fn(|i, _| self.dx[i]) * alpha));
+        }
+        self.hold_contacts(model, q, base)?;
+        let cost1 = self.cost(model, q, base)?;
+        if cost1 < cost0 {
+            self.lambda2 = (self.lambda2 * 0.3).max(1e-14);
+            Ok(Some(cost1))
+        } else {
+            q.copy_from_slice(&self.q_trial);
+            *base = base0;
+            self.lambda2 = (self.lambda2 * 10.0).min(1e12);
+            Ok(None)
+        }
+    }
+
+    /// Iterates from `(q0, base0)` until the cost reaches `tol`, no step helps
+    /// any more, or `max_iters`. An unreachable target is not an error: the
+    /// best iterate comes back with [`Termination::Stalled`] or
+    /// [`Termination::IterationLimit`].
+    ///
+    /// # Errors
+    /// As [`InertiaShaper::step`].
+    pub fn solve(&mut self, model: &Model, q0: &[f64], base0: &Se3) -> Result<ShapingResult> {
+        model.check_q(q0)?;
+        let (mut q, mut base) = (q0.to_vec(), *base0);
+        self.start(model, &mut q, &mut base)?;
+        let mut cost = Vec::with_capacity(self.options.max_iters + 1);
+        cost.push(self.cost(model, &q, &base)?);
+        let (mut iterations, mut rejections, mut polish) = (0, 0, 0);
+        let termination = loop {
+            if *cost.last().unwrap_or(&f64::INFINITY) <= self.options.tol {
+                if polish == POLISH_ITERATIONS || iterations >= self.options.max_iters {
+                    break Termination::Converged;
+                }
+                polish += 1;
+                if let Some(c) = self.step(model, &mut q, &mut base)? {
+                    cost.push(c);
+                    iterations += 1;
+                }
+                continue;
+            }
+            if iterations >= self.options.max_iters {
+                break Termination::IterationLimit;
+            }
+            match self.step(model, &mut q, &mut base)? {
+                Some(c) => {
+                    let previous = cost[cost.len() - 1];
+                    cost.push(c);
+                    iterations += 1;
+                    rejections = 0;
+                    if previous - c <= 1e-15 * previous && c > self.options.tol {
+                        break Termination::Stalled;
+                    }
+                }
+                None => {
+                    rejections += 1;
+                    if rejections >= MAX_REJECTIONS {
+                        break Termination::Stalled;
+                    }
+                }
+            }
+        };
+        Ok(ShapingResult { q, base, termination, iterations, cost })
+    }
+}
+
+fn clamp_to_limits(model: &Model, q: &mut [f64]) {
+    for (x, j) in q.iter_mut().zip(model.joints()) {
+        *x = x.clamp(j.lower, j.upper);
+    }
+}
+
+/// A target rotational inertia must be finite, symmetric, positive definite
+/// and satisfy the triangle inequality.
+fn check_target_inertia(i: &Matrix3<f64>) -> Result<()> {
+    let bad = |m: String| Err(RmpError::InvalidInput(format!("non-physical target inertia: {m}")));
+    if i.iter().any(|x| !x.is_finite()) {
+        return bad("it contains NaN or inf".into());
+    }
+    let scale = i.abs().max().max(f64::MIN_POSITIVE);
+    if (i - i.transpose()).abs().max() > 1e-9 * scale {
+        return bad("it is not symmetric".into());
+    }
+    let mut s = nalgebra::SymmetricEigen::new(*i).eigenvalues;
+    s.as_mut_slice().sort_by(f64::total_cmp);
+    if s[0] <= 0.0 {
+        return bad(format!("it is not positive definite (principal moments {:.4e}, {:.4e}, {:.4e})", s[0], s[1], s[2]));
+    }
+    if s[0] + s[1] < s[2] * (1.0 - 1e-12) {
+        return bad(format!("principal moments {:.4e}, {:.4e}, {:.4e} violate the triangle inequality", s[0], s[1], s[2]));
+    }
+    Ok(())
+}
+

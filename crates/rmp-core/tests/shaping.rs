@@ -1,0 +1,153 @@
+//! Inertia shaping (eq. 38): targets reached, contacts held, limits kept.
+
+mod common;
+use common::*;
+use nalgebra::{Matrix3, Vector3};
+use rmp_core::algorithm::shaping::*;
+use rmp_core::algorithm::{center_of_mass, crb_inertia, forward_kinematics, frame_pose};
+use rmp_core::{InertiaFrame, Model, RmpError, Se3, Workspace};
+
+const LEGS: [&str; 12] = [
+    "left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch", "left_ankle_roll",
+    "right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll",
+];
+
+/// Knees bent by 0.8 rad with flat feet, pelvis placed so the left sole sits at the origin of the ground.
+fn crouch(model: &Model) -> (Vec<f64>, Se3) {
+    let mut q = vec![0.0; model.nq()];
+    for side in ["left", "right"] {
+        q[model.joint_id(&format!("{side}_hip_pitch")).unwrap()] = -0.4;
+        q[model.joint_id(&format!("{side}_knee")).unwrap()] = 0.8;
+        q[model.joint_id(&format!("{side}_ankle_pitch")).unwrap()] = -0.4;
+    }
+    let mut ws = Workspace::new(model);
+    forward_kinematics(model, &mut ws, &q, &Se3::identity()).unwrap();
+    let sole = frame_pose(model, &ws, model.frame_id("left_sole").unwrap());
+    let ground = Se3::from_translation(Vector3::new(0.0, sole.translation.y, 0.0));
+    (q, ground * sole.inverse())
+}
+
+fn leg_indices(model: &Model) -> Vec<usize> {
+    LEGS.iter().map(|j| model.joint_id(j).unwrap()).collect()
+}
+
+fn assert_within_limits(model: &Model, q: &[f64]) {
+    for (x, j) in q.iter().zip(model.joints()) {
+        assert!(*x >= j.lower && *x <= j.upper, "{} = {x} outside [{}, {}]", j.name, j.lower, j.upper);
+    }
+}
+
+#[test]
+fn reachable_base_frame_inertia_is_reached_free_floating() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(8);
+    let q_goal = rng.q(&model);
+    let goal = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base).unwrap().rotational;
+    let q0: Vec<f64> = q_goal.iter().map(|x| x * 0.5).collect();
+    let target = ShapingTarget { inertia: Some(goal), com: None, frame: InertiaFrame::Base, weights: None };
+    let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap();
+    let res = shaper.solve(&model, &q0, &rng.base()).unwrap();
+    assert!(res.converged(), "{:?} after {} iterations, cost {:?}", res.termination, res.iterations, res.cost.last());
+    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base).unwrap().rotational;
+    assert!((got - goal).norm() < 1e-6 * goal.norm(), "{}", (got - goal).norm() / goal.norm());
+    assert_within_limits(&model, &res.q);
+    assert!(res.cost.windows(2).all(|w| w[1] < w[0]), "the cost must fall at every accepted iteration");
+}
+
+#[test]
+fn com_targets_in_double_support_with_the_legs_only() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let (q0, base0) = crouch(&model);
+    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
+    let (sole_l, sole_r) = (frame_pose(&model, &ws, left), frame_pose(&model, &ws, right));
+    let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
+    let legs = leg_indices(&model);
+    for offset in [Vector3::new(-0.03, 0.0, 0.0), Vector3::new(0.03, 0.0, 0.0), Vector3::new(0.0, 0.03, 0.0), Vector3::new(0.0, 0.0, -0.04)] {
+        let target = ShapingTarget { inertia: None, com: Some(com0 + offset), frame: InertiaFrame::World, weights: None };
+        let options = ShapingOptions { contacts: vec![left, right], active_joints: Some(legs.clone()), ..Default::default() };
+        let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+        assert!(res.converged(), "{offset}: {:?} cost {:?}", res.termination, res.cost.last());
+        let com = center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap();
+        assert!((com - (com0 + offset)).norm() < 1e-5, "{offset}: {}", (com - com0 - offset).norm());
+        for (frame, start) in [(left, sole_l), (right, sole_r)] {
+            let pose = frame_pose(&model, &ws, frame);
+            assert!((pose.translation - start.translation).norm() < 1e-6);
+            assert!(rmp_core::spatial::log_so3(&(start.rotation.transpose() * pose.rotation)).norm() < 1e-6);
+        }
+        for j in 0..model.nq() {
+            if !legs.contains(&j) {
+                assert_eq!(res.q[j], q0[j], "inactive joint {} moved", model.joints()[j].name);
+            }
+        }
+        assert_within_limits(&model, &res.q);
+    }
+}
+
+#[test]
+fn single_support_com_target() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let (q0, base0) = crouch(&model);
+    let left = model.frame_id("left_sole").unwrap();
+    forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
+    let sole = frame_pose(&model, &ws, left);
+    let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
+    let goal = com0 + Vector3::new(0.0, 0.03, -0.02);
+    let target = ShapingTarget { inertia: None, com: Some(goal), frame: InertiaFrame::World, weights: None };
+    let options = ShapingOptions { contacts: vec![left], ..Default::default() };
+    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+    assert!(res.converged());
+    assert!((center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap() - goal).norm() < 1e-5);
+    let pose = frame_pose(&model, &ws, left);
+    assert!((pose.translation - sole.translation).norm() < 1e-9);
+    assert_within_limits(&model, &res.q);
+}
+
+#[test]
+fn diagonal_only_targets_ignore_the_off_diagonal_terms() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(99);
+    let q_goal = rng.q(&model);
+    let q0: Vec<f64> = q_goal.iter().map(|x| x * 0.7).collect();
+    let reachable = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base).unwrap().rotational;
+    let goal = Matrix3::from_diagonal(&reachable.diagonal());
+    let weights = Some([1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let target = ShapingTarget { inertia: Some(goal), com: None, frame: InertiaFrame::Base, weights };
+    let res = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap().solve(&model, &q0, &Se3::identity()).unwrap();
+    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base).unwrap().rotational;
+    assert!(res.converged(), "{:?}", res.termination);
+    assert!((got.diagonal() - goal.diagonal()).norm() < 1e-5 * goal.norm());
+}
+
+#[test]
+fn unreachable_targets_return_the_best_effort() {
+    let model = Model::humanoid();
+    let q0 = vec![0.0; model.nq()];
+    let huge = Matrix3::from_diagonal(&Vector3::new(100.0, 100.0, 100.0));
+    let target = ShapingTarget { inertia: Some(huge), com: None, frame: InertiaFrame::Base, weights: None };
+    let options = ShapingOptions { max_iters: 60, ..Default::default() };
+    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &Se3::identity()).unwrap();
+    assert!(!res.converged());
+    assert!(res.cost.last().unwrap() < &res.cost[0]);
+    assert_within_limits(&model, &res.q);
+}
+
+#[test]
+fn non_physical_or_missing_targets_are_rejected() {
+    let model = Model::humanoid();
+    let make = |inertia: Option<Matrix3<f64>>, com: Option<Vector3<f64>>| {
+        InertiaShaper::new(&model, &ShapingTarget { inertia, com, frame: InertiaFrame::Centroidal, weights: None }, ShapingOptions::default())
+            .map(|_| ())
+            .unwrap_err()
+    };
+    let msg = |e: RmpError| e.to_string();
+    assert!(msg(make(Some(Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0))), None)).contains("triangle"));
+    assert!(msg(make(Some(Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0))), None)).contains("positive definite"));
+    assert!(msg(make(Some(Matrix3::identity() * f64::NAN), None)).contains("NaN"));
+    assert!(msg(make(None, Some(Vector3::new(0.0, f64::NAN, 0.0)))).contains("not finite"));
+    assert!(msg(make(None, None)).contains("target"));
+}
