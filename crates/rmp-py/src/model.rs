@@ -63,6 +63,20 @@ impl PyModel {
         })
     }
 
+    /// Frame indices of `contacts`, checked (known, distinct).
+    fn contact_ids(&self, contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<usize>> {
+        let names = contact_names(contacts)?;
+        let mut ids = Vec::with_capacity(names.len());
+        for name in &names {
+            let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
+            if ids.contains(&id) {
+                return Err(PyValueError::new_err(format!("contact '{name}' is listed twice")));
+            }
+            ids.push(id);
+        }
+        Ok(ids)
+    }
+
     fn q(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
         vector(obj, "q", self.model.nq())
     }
@@ -71,6 +85,19 @@ impl PyModel {
         let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
         guard(|| Model::from_urdf_str(xml, kind)).map(Self::new)
     }
+}
+
+/// `contacts`: `None`, one frame name, or a sequence of frame names.
+fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
+    let Some(obj) = contacts else { return Ok(Vec::new()) };
+    if obj.is_none() {
+        return Ok(Vec::new());
+    }
+    if let Ok(name) = obj.extract::<String>() {
+        return Ok(vec![name]);
+    }
+    obj.extract::<Vec<String>>()
+        .map_err(|_| PyValueError::new_err("contacts must be a list of link or frame names"))
 }
 
 fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
@@ -296,5 +323,60 @@ impl PyModel {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let e = self.run(py, |m, ws| algorithm::equimomental_ellipsoid(m, ws, &q, &base))?;
         Ok((to_numpy1(py, e.semi_axes.as_slice()), to_numpy2(py, &e.rotation)))
+    }
+
+    // ---- crb_inertia_jacobian --------------------------------------------
+
+    /// The CRB inertia Jacobian (eqs. 24-37): the derivative of the
+    /// strung-out 9-vector ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``
+    /// of the CRB inertia in ``frame``.
+    ///
+    /// - no contact: shape ``(9, 6 + nq)``, columns ``[base perturbation
+    ///   T0^-1 dT0 (angular-first); dq]`` (free floating, eqs. 30-31);
+    /// - one contact (single support, eqs. 32-35): ``(9, nq)``, the base moving
+    ///   so that the contact stays still;
+    /// - two or more: ``(9, nq)`` with the base eliminated through the first
+    ///   contact; only joint motions in :meth:`contact_nullspace` keep the
+    ///   others still, and ``J @ N`` is the reduced Jacobian.
+    ///
+    /// Args:
+    ///     q: joint vector, shape ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     contacts: link or frame names held fixed in the world.
+    ///     frame: ``"world"`` (about the world origin), ``"centroidal"``
+    ///         (rotational inertia about the CoM, world axes; the last three rows
+    ///         stay ``m c`` in world, so they are ``M`` times the CoM Jacobian) or
+    ///         ``"base"`` (about and along the base; the base columns vanish).
+    #[pyo3(signature = (q, base, contacts = None, frame = "world"))]
+    fn crb_inertia_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, contacts: Option<&Bound<'py, PyAny>>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let frame = parse_frame(frame)?;
+        let contacts = self.contact_ids(contacts)?;
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let jac = self.run(py, |m, ws| {
+            if contacts.is_empty() {
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian(m, ws, &q, &base, frame).map(|j| j.clone())
+            } else {
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian_with_contacts(m, ws, &q, &base, frame, &contacts)
+                    .map(|j| j.clone())
+            }
+        })?;
+        Ok(to_numpy2(py, &jac))
+    }
+
+    /// An orthonormal basis ``N``, shape ``(nq, k)``, of the joint motions that
+    /// keep every contact still (the base eliminated through the first
+    /// contact), computed by SVD so that it stays right at singular postures
+    /// such as straight knees. With one contact (or none) every joint motion is
+    /// feasible and ``N`` is the identity.
+    ///
+    /// Args:
+    ///     q: joint vector, shape ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     contacts: link or frame names held fixed in the world.
+    fn contact_nullspace<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let contacts = self.contact_ids(Some(contacts))?;
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let n = self.run(py, |m, ws| algorithm::crb_inertia_jacobian::contact_nullspace(m, ws, &q, &base, &contacts))?;
+        Ok(to_numpy2(py, &n))
     }
 }

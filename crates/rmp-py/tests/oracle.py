@@ -129,6 +129,15 @@ def erd_urdf(name: str) -> Path:
     return path
 
 
+#: Per robot: two contact frames (feet), the first one the stance foot.
+SOLES = {
+    "talos_reduced": ("left_sole_link", "right_sole_link"),
+    "simple_humanoid": ("l_ankle", "r_ankle"),
+    "humanoid": ("left_sole", "right_sole"),
+    "features": ("foot_sole", "tool_tip"),
+}
+
+
 @dataclasses.dataclass
 class Robot:
     """One robot seen by both libraries, with the conversions between them."""
@@ -165,6 +174,10 @@ class Robot:
     @property
     def nq(self) -> int:
         return len(self.model.joint_names)
+
+    @property
+    def soles(self):
+        return SOLES[self.name]
 
     # ---- configurations ------------------------------------------------
     def random_q(self, rng: np.random.Generator) -> np.ndarray:
@@ -244,3 +257,52 @@ def load_robot(name: str) -> Robot:
     return Robot(name=name, urdf=urdf, model=model, pmodel=pmodel)
 
 
+
+
+# --------------------------------------------------------------------------
+# the CRB inertia 9-vector (eq. 24) and contact-constrained motion, Pinocchio side
+# --------------------------------------------------------------------------
+def unskew(m) -> np.ndarray:
+    return np.array([m[2, 1], m[0, 2], m[1, 0]])
+
+
+def strung(rot, first_moment) -> np.ndarray:
+    """``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``."""
+    return np.array([rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 1], rot[1, 2], rot[2, 2], *first_moment])
+
+
+def pin_strung(robot, q, base, frame: str) -> np.ndarray:
+    """The 9-vector of the CRB inertia in ``frame`` from Pinocchio alone."""
+    pm, pd = robot.pmodel, robot.pin_data()
+    if frame == "base":
+        mat = pin_inertia_to_ours(pin_mass_matrix(robot, q, base)[:6, :6])
+        return strung(mat[:3, :3], unskew(mat[:3, 3:]))
+    pin.forwardKinematics(pm, pd, robot.pin_q(q, base))
+    total = pin.Inertia.Zero()
+    for i in range(1, pm.njoints):
+        total += pd.oMi[i].act(pm.inertias[i])
+    mat = pin_inertia_to_ours(total.matrix())  # about the world origin, world axes
+    first_moment = unskew(mat[:3, 3:])  # m c
+    if frame == "world":
+        return strung(mat[:3, :3], first_moment)
+    assert frame == "centroidal"
+    return strung(np.array(total.inertia), first_moment)  # Pinocchio's inertia is about the CoM
+
+
+def pin_frame_pose(robot, q, base, name) -> "pin.SE3":
+    pm, pd = robot.pmodel, robot.pin_data()
+    pin.framesForwardKinematics(pm, pd, robot.pin_q(q, base))
+    return pin.SE3(pd.oMf[robot.pin_frame_id(name)])
+
+
+def base_keeping_contact(robot, q, contact: str, world_from_contact: "pin.SE3") -> np.ndarray:
+    """The base pose that puts ``contact`` at ``world_from_contact`` at joint
+    vector ``q``: ``T0 = T_c (T0^-1 T_c)(q)^-1`` (Pinocchio FK)."""
+    base_from_contact = pin_frame_pose(robot, q, np.eye(4), contact)
+    return (world_from_contact * base_from_contact.inverse()).homogeneous
+
+
+def base_exp(base, xi) -> np.ndarray:
+    """``T0 exp(xi)``, ``xi`` angular-first (Pinocchio's exp6 is linear-first)."""
+    xi = np.asarray(xi, dtype=float)
+    return base @ pin.exp6(pin.Motion(xi[3:], xi[:3])).homogeneous

@@ -157,6 +157,35 @@ class Model:
             ``z >= 0``).
         """
 
+    # ---- crb_inertia_jacobian -------------------------------------------
+    def crb_inertia_jacobian(
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        contacts: Union[None, str, Sequence[str]] = (),
+        frame: InertiaFrameName = "world",
+    ) -> FloatArray:
+        """The CRB inertia Jacobian (eqs. 24-37): the derivative of the
+        strung-out 9-vector ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``.
+
+        - no contact: shape ``(9, 6 + nq)``, columns ``[base perturbation
+          T0^-1 dT0 (angular-first); dq]`` (free floating, eqs. 30-31);
+        - one contact (single support, eqs. 32-35): ``(9, nq)``, the base
+          moving so that the contact stays still;
+        - two or more: ``(9, nq)``, the base eliminated through the first
+          contact; ``J @ contact_nullspace(...)`` is the reduced Jacobian.
+
+        ``frame``: ``"world"``, ``"centroidal"`` (rotational part about the
+        CoM; the last three rows stay ``m c`` in world, ``M`` times the CoM
+        Jacobian) or ``"base"`` (the base columns vanish).
+        """
+
+    def contact_nullspace(self, q: ArrayLike, base: ArrayLike, contacts: Union[str, Sequence[str]]) -> FloatArray:
+        """An orthonormal basis ``N``, shape ``(nq, k)``, of the joint motions
+        that keep every contact still (base eliminated through the first),
+        by SVD: right at singular postures such as straight knees. The
+        identity with fewer than two contacts."""
+
 # ---------------------------------------------------------------------------
 # the RMP as a mechanical model (section 4)
 # ---------------------------------------------------------------------------
