@@ -1,1 +1,441 @@
-//! (being written)
+//! The RMP state: the 11 generalized coordinates of the 3D Reaction Mass
+//! Pendulum (section 4.1, Table 1) of a robot at one instant.
+//!
+//! # The coordinates
+//! In Table 1 order, as returned by [`RmpState::coordinates`]
+//! (names in [`COORDINATE_NAMES`]):
+//!
+//! | index | symbol | meaning |
+//! |---|---|---|
+//! | 0-2 | `r1, r2, r3` | radial distances of the three pairs of point masses `M/6` along the ellipsoid axes `e1, e2, e3` |
+//! | 3-5 | `alpha, beta, gamma` | Z-Y-X Euler angles of `R = [e1 e2 e3] = Rz(alpha) Ry(beta) Rx(gamma)` (world axes) |
+//! | 6 | `r_l` | leg length `|r_G - r_P|` |
+//! | 7 | `theta` | leg elevation above the ground plane |
+//! | 8 | `phi` | leg azimuth about the normal, from the ground's `x_g` axis |
+//! | 9-10 | `x_cop, y_cop` | the CoP in the ground basis (world x and y on the default ground) |
+//!
+//! so that, with the ground basis `[x_g, y_g, n]` of [`Ground::basis`] (the
+//! world axes on the default ground),
+//! `r_G = r_P + r_l (cos(theta) cos(phi) x_g + cos(theta) sin(phi) y_g + sin(theta) n)`
+//! and `r_P = h n + x_cop x_g + y_cop y_g`.
+//!
+//! # Radii
+//! A pair of masses `M/6` at `+-r_k e_k` has the rotational inertia
+//! `2 (M/6) r_k^2 (1 - e_k e_k^T)` about the center, so the principal moment
+//! about `e_i` is `sigma_i = (M/3) (r_j^2 + r_k^2)`. Then
+//! `sigma_j + sigma_k - sigma_i = (2M/3) r_i^2`, i.e.
+//! `r_i = sqrt(3 (sigma_j + sigma_k - sigma_i) / (2M))`. The equimomental
+//! ellipsoid (eq. 18) has `sigma_i = M (a_j^2 + a_k^2) / 5`, the same form, so
+//! its semi-axes are `a_i = sqrt(5/3) r_i`.
+//!
+//! # Ordering, signs and continuity
+//! The principal axes come from [`Ellipsoid::from_inertia`]. Any of the 24
+//! proper signed permutations of them (columns permuted and negated, det +1,
+//! radii and semi-axes permuted along) describes the same RMP. The state uses
+//! the one closest to a reference rotation `R_ref` (max `trace(R_ref^T R)`,
+//! first in a fixed enumeration on ties):
+//!
+//! - `R_ref = previous.rotation` when a previous state is given: the axes
+//!   then never swap or flip between consecutive samples;
+//! - `R_ref = 1` (the world axes) otherwise, so that an upright humanoid gets
+//!   `R` near the identity: `alpha` is its heading, `beta` and `gamma` small
+//!   tilts, `e3` (and `r3`) its long vertical axis. (The ellipsoid's own order,
+//!   longest axis first, would put an upright robot exactly in the Z-Y-X
+//!   gimbal lock `beta = -pi/2`.)
+//!
+//! Euler angles: without a previous state, `alpha, gamma` lie in `(-pi, pi]`
+//! and `beta` in `[-pi/2, pi/2]`. With one, of the two Z-Y-X solutions
+//! `(alpha, beta, gamma)` and `(alpha + pi, pi - beta, gamma + pi)`, each
+//! angle shifted by the multiple of `2 pi` nearest the previous value, the
+//! one closest to the previous angles is taken: the angles are continuous
+//! (unwrapped, they may leave those ranges). In gimbal lock (`cos beta` below
+//! 1e-9) `alpha` keeps its previous value (0 without one).
+//!
+//! The leg angles follow the same rule: `theta` in `[-pi/2, pi/2]` and `phi` in
+//! `(-pi, pi]` without a previous state; with one, the closest of
+//! `(theta, phi)` and `(pi - theta, phi + pi)` unwrapped. With the leg along
+//! the normal `phi` keeps its previous value (0 without one).
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::cop::Ground;
+use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
+use super::ellipsoid::Ellipsoid;
+use super::kinematics::forward_kinematics;
+use crate::spatial::Se3;
+use crate::{Model, Result, RmpError, Workspace};
+
+use std::f64::consts::{PI, TAU};
+
+/// Names of [`RmpState::coordinates`], in Table 1 order.
+pub const COORDINATE_NAMES: [&str; 11] = ["r1", "r2", "r3", "alpha", "beta", "gamma", "r_l", "theta", "phi", "x_cop", "y_cop"];
+
+/// Below this `cos(beta)` the Euler angles are in gimbal lock.
+const GIMBAL_TOLERANCE: f64 = 1e-9;
+
+/// The CoP may be this far (relative to `max(1, |r_P|)`, in m) off the ground plane.
+const ON_PLANE_TOLERANCE: f64 = 1e-6;
+
+/// The RMP of a robot at one instant (Table 1, 3D). See the module docs for
+/// the definitions, the ordering and the continuity rule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RmpState {
+    /// Total mass `M`.
+    pub mass: f64,
+    /// CoM `r_G`, world coordinates.
+    pub com: Vector3<f64>,
+    /// CoP `r_P`, world coordinates (on the ground plane).
+    pub cop: Vector3<f64>,
+    /// `(r1, r2, r3)`: radial distances of the point-mass pairs along the columns of `rotation`.
+    pub radii: Vector3<f64>,
+    /// Equimomental ellipsoid semi-axes along the columns of `rotation`, `a_k = sqrt(5/3) r_k` (eq. 18).
+    pub semi_axes: Vector3<f64>,
+    /// `R = [e1 e2 e3] = Rz(alpha) Ry(beta) Rx(gamma)`: the principal axes, world coordinates.
+    pub rotation: Matrix3<f64>,
+    /// Z-Y-X Euler angle about world z (rad).
+    pub alpha: f64,
+    /// Z-Y-X Euler angle about the intermediate y (rad).
+    pub beta: f64,
+    /// Z-Y-X Euler angle about the body x (rad).
+    pub gamma: f64,
+    /// Leg length `r_l = |r_G - r_P|` (m).
+    pub leg_length: f64,
+    /// Leg elevation above the ground plane (rad).
+    pub theta: f64,
+    /// Leg azimuth about the normal from the ground's `x_g` (rad).
+    pub phi: f64,
+    /// CoP along `x_g` (m).
+    pub x_cop: f64,
+    /// CoP along `y_g` (m).
+    pub y_cop: f64,
+    /// The ground basis `[x_g, y_g, n]` (columns) the leg angles and CoP coordinates use.
+    pub ground_basis: Matrix3<f64>,
+}
+
+impl RmpState {
+    /// The 11 generalized coordinates of Table 1:
+    /// `(r1, r2, r3, alpha, beta, gamma, r_l, theta, phi, x_cop, y_cop)`.
+    pub fn coordinates(&self) -> [f64; 11] {
+        let r = &self.radii;
+        [r.x, r.y, r.z, self.alpha, self.beta, self.gamma, self.leg_length, self.theta, self.phi, self.x_cop, self.y_cop]
+    }
+
+    /// The centroidal rotational inertia of the six point masses:
+    /// `sum_k 2 (M/6) r_k^2 (1 - e_k e_k^T)`, equal to the robot's.
+    pub fn centroidal_inertia(&self) -> Matrix3<f64> {
+        (0..3).fold(Matrix3::zeros(), |acc, k| {
+            let e = self.rotation.column(k);
+            acc + (Matrix3::identity() - e * e.transpose()) * (self.mass / 3.0 * self.radii[k] * self.radii[k])
+        })
+    }
+
+    /// The RMP state from the centroidal quantities: mass `M`, CoM `r_G`, the
+    /// rotational inertia about the CoM (world axes) and the CoP `r_P` on the
+    /// `ground`; `previous` makes it continuous with an earlier sample.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for non-finite inputs (`previous` included), a
+    /// bad ground or a CoP off the ground plane; [`RmpError::Undefined`] for a
+    /// non-positive mass or a non-physical inertia.
+    ///
+    /// # Example
+    /// ```
+    /// use nalgebra::{Matrix3, Vector3};
+    /// use rmp_core::algorithm::{Ground, RmpState};
+    /// // A solid ellipsoid of mass 5 and semi-axes (3, 2, 1) along (x, y, z), 1 m above the CoP.
+    /// let inertia = Matrix3::from_diagonal(&Vector3::new(5.0, 10.0, 13.0));
+    /// let com = Vector3::new(0.2, 0.0, 1.0);
+    /// let s = RmpState::from_centroidal(5.0, &com, &inertia, &Vector3::new(0.2, 0.0, 0.0), &Ground::default(), None).unwrap();
+    /// assert!((s.semi_axes - Vector3::new(3.0, 2.0, 1.0)).norm() < 1e-12);
+    /// assert!(s.rotation.is_identity(1e-12) && s.alpha == 0.0);
+    /// assert!((s.leg_length - 1.0).abs() < 1e-12 && (s.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    /// ```
+    pub fn from_centroidal(
+        mass: f64,
+        com: &Vector3<f64>,
+        inertia: &Matrix3<f64>,
+        cop: &Vector3<f64>,
+        ground: &Ground,
+        previous: Option<&RmpState>,
+    ) -> Result<Self> {
+        let basis = ground.basis()?;
+        let n = basis.column(2).into_owned();
+        if com.iter().chain(cop.iter()).any(|x| !x.is_finite()) {
+            return Err(RmpError::InvalidInput("CoM or CoP is not finite".into()));
+        }
+        let off_plane = n.dot(cop) - ground.height;
+        if off_plane.abs() > ON_PLANE_TOLERANCE * cop.norm().max(1.0) {
+            return Err(RmpError::InvalidInput(format!(
+                "the CoP ({}, {}, {}) is {off_plane:.3e} m off the ground plane n . x = {}",
+                cop.x, cop.y, cop.z, ground.height
+            )));
+        }
+        if let Some(p) = previous {
+            let finite = p.coordinates().iter().chain(p.rotation.iter()).all(|x| x.is_finite());
+            if !finite {
+                return Err(RmpError::InvalidInput("the previous RMP state is not finite".into()));
+            }
+        }
+
+        // Principal axes and moments (sigma ascending, semi-axes descending).
+        let ellipsoid = Ellipsoid::from_inertia(mass, *com, inertia)?;
+        let sigma = ellipsoid.principal_moments;
+        let sum = sigma.sum();
+        let radii = Vector3::from_fn(|i, _| (1.5 * (sum - 2.0 * sigma[i]).max(0.0) / mass).sqrt());
+
+        // The signed permutation closest to the reference.
+        let reference = previous.map_or_else(Matrix3::identity, |p| p.rotation);
+        let (rotation, radii) = closest_signed_permutation(&ellipsoid.rotation, &radii, &reference);
+        let [alpha, beta, gamma] = euler_zyx(&rotation, previous.map(|p| [p.alpha, p.beta, p.gamma]));
+
+        // The leg, in the ground basis.
+        let d = basis.transpose() * (com - cop);
+        let (leg_length, horizontal) = (d.norm(), d.x.hypot(d.y));
+        let (theta, phi) = leg_angles(&d, leg_length, horizontal, previous.map(|p| [p.theta, p.phi]));
+
+        Ok(Self {
+            mass,
+            com: *com,
+            cop: *cop,
+            radii,
+            semi_axes: radii * (5.0f64 / 3.0).sqrt(),
+            rotation,
+            alpha,
+            beta,
+            gamma,
+            leg_length,
+            theta,
+            phi,
+            x_cop: basis.column(0).dot(cop),
+            y_cop: basis.column(1).dot(cop),
+            ground_basis: basis,
+        })
+    }
+}
+
+/// Among the 24 proper signed permutations `R Q` of the columns of `r` (radii
+/// permuted alike), the one maximizing `trace(reference^T R Q)`.
+fn closest_signed_permutation(r: &Matrix3<f64>, radii: &Vector3<f64>, reference: &Matrix3<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+    // Permutations with their parities.
+    const PERMUTATIONS: [([usize; 3], f64); 6] =
+        [([0, 1, 2], 1.0), ([1, 2, 0], 1.0), ([2, 0, 1], 1.0), ([0, 2, 1], -1.0), ([2, 1, 0], -1.0), ([1, 0, 2], -1.0)];
+    // dots[(i, j)] = reference column i . r column j.
+    let dots = reference.transpose() * r;
+    let mut best = (f64::NEG_INFINITY, [0usize, 1, 2], [1.0, 1.0, 1.0]);
+    for (p, parity) in PERMUTATIONS {
+        for (s0, s1) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let signs = [s0, s1, parity * s0 * s1]; // det = parity * s0 s1 s2 = +1
+            let score: f64 = (0..3).map(|i| signs[i] * dots[(i, p[i])]).sum();
+            if score > best.0 {
+                best = (score, p, signs);
+            }
+        }
+    }
+    let (_, p, s) = best;
+    let rotation = Matrix3::from_columns(&[r.column(p[0]) * s[0], r.column(p[1]) * s[1], r.column(p[2]) * s[2]]);
+    (rotation, Vector3::new(radii[p[0]], radii[p[1]], radii[p[2]]))
+}
+
+/// `x + 2 pi k` nearest to `target`.
+#[inline]
+fn unwrap_to(x: f64, target: f64) -> f64 {
+    x + TAU * ((target - x) / TAU).round()
+}
+
+/// Of the candidate angle tuples, each unwrapped towards `previous`, the one
+/// closest to it (the first candidate when there is no previous).
+fn closest<const N: usize>(candidates: &[[f64; N]], previous: Option<[f64; N]>) -> [f64; N] {
+    let Some(prev) = previous else { return candidates[0] };
+    let mut best = (f64::INFINITY, candidates[0]);
+    for c in candidates {
+        let u: [f64; N] = std::array::from_fn(|i| unwrap_to(c[i], prev[i]));
+        let distance: f64 = (0..N).map(|i| (u[i] - prev[i]).powi(2)).sum();
+        if distance < best.0 {
+            best = (distance, u);
+        }
+    }
+    best.1
+}
+
+/// Z-Y-X Euler angles `[alpha, beta, gamma]` with `R = Rz(alpha) Ry(beta) Rx(gamma)`.
+fn euler_zyx(r: &Matrix3<f64>, previous: Option<[f64; 3]>) -> [f64; 3] {
+    let cos_beta = r[(0, 0)].hypot(r[(1, 0)]);
+    if cos_beta > GIMBAL_TOLERANCE {
+        let alpha = r[(1, 0)].atan2(r[(0, 0)]);
+        let beta = (-r[(2, 0)]).atan2(cos_beta);
+        let gamma = r[(2, 1)].atan2(r[(2, 2)]);
+        return closest(&[[alpha, beta, gamma], [alpha + PI, PI - beta, gamma + PI]], previous);
+    }
+    // Gimbal lock: R = Rz(alpha) Ry(+-pi/2) Rx(gamma) only fixes gamma -+ alpha.
+    let alpha = previous.map_or(0.0, |p| p[0]);
+    let (beta, gamma) = if -r[(2, 0)] > 0.0 {
+        // beta = pi/2: R01 = sin(gamma - alpha), R11 = cos(gamma - alpha).
+        (PI / 2.0, alpha + r[(0, 1)].atan2(r[(1, 1)]))
+    } else {
+        // beta = -pi/2: R01 = -sin(alpha + gamma), R11 = cos(alpha + gamma).
+        (-PI / 2.0, (-r[(0, 1)]).atan2(r[(1, 1)]) - alpha)
+    };
+    closest(&[[alpha, beta, gamma]], previous)
+}
+
+/// `[theta, phi]` of the leg `d` (ground basis), see the module docs.
+fn leg_angles(d: &Vector3<f64>, length: f64, horizontal: f64, previous: Option<[f64; 2]>) -> (f64, f64) {
+    let [theta, phi] = if length == 0.0 {
+        previous.unwrap_or([0.0, 0.0])
+    } else if horizontal <= 1e-12 * length {
+        closest(&[[d.z.signum() * PI / 2.0, previous.map_or(0.0, |p| p[1])]], previous)
+    } else {
+        let (theta, phi) = (d.z.atan2(horizontal), d.y.atan2(d.x));
+        closest(&[[theta, phi], [PI - theta, phi + PI]], previous)
+    };
+    (theta, phi)
+}
+
+/// The RMP state of the robot at `(q, T0)` with the CoP `cop` (e.g. from
+/// [`center_of_pressure`](super::center_of_pressure)) on `ground`: CoM and
+/// centroidal CRB inertia (eq. 12) reduced to the 11 coordinates of Table 1.
+/// Pass the previous sample's state as `previous` to keep the principal axes
+/// and the angles continuous along a trajectory (module docs).
+///
+/// # Errors
+/// As [`forward_kinematics`] and [`RmpState::from_centroidal`].
+///
+/// # Example
+/// ```
+/// use rmp_core::algorithm::{center_of_mass, rmp_state, Ground};
+/// use rmp_core::{Model, Se3, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// let q = vec![0.0; model.nq()];
+/// let base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 0.68));
+/// let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
+/// let cop = nalgebra::Vector3::new(com.x + 0.05, com.y, 0.0);
+/// let s = rmp_state(&model, &mut ws, &q, &base, &cop, &Ground::default(), None).unwrap();
+/// assert!((s.leg_length - (com - cop).norm()).abs() < 1e-12);
+/// // Upright: the axes are near the world's, the vertical radius is the longest.
+/// assert!(s.rotation[(2, 2)] > 0.99 && s.radii.z > s.radii.x && s.radii.z > s.radii.y);
+/// let next = rmp_state(&model, &mut ws, &q, &base, &cop, &Ground::default(), Some(&s)).unwrap();
+/// assert_eq!(next.coordinates(), s.coordinates());
+/// ```
+pub fn rmp_state(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    cop: &nalgebra::Vector3<f64>,
+    ground: &Ground,
+    previous: Option<&RmpState>,
+) -> Result<RmpState> {
+    forward_kinematics(model, ws, q, base)?;
+    let world = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
+    if world.mass <= 0.0 {
+        return Err(RmpError::Undefined("the robot has no mass, so no RMP".into()));
+    }
+    let com = world.com();
+    RmpState::from_centroidal(world.mass, &com, &world.about_point(&com).rotational, cop, ground, previous)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rz_ry_rx(a: f64, b: f64, g: f64) -> Matrix3<f64> {
+        let (ca, sa, cb, sb, cg, sg) = (a.cos(), a.sin(), b.cos(), b.sin(), g.cos(), g.sin());
+        let rz = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
+        let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, cg, -sg, 0.0, sg, cg);
+        rz * ry * rx
+    }
+
+    #[test]
+    fn euler_angles_round_trip_in_range() {
+        for &(a, b, g) in &[(0.3, -0.4, 1.2), (-2.9, 1.4, -0.1), (3.0, -1.5, 2.5), (0.0, 0.0, 0.0)] {
+            let [a2, b2, g2] = euler_zyx(&rz_ry_rx(a, b, g), None);
+            assert!((a2 - a).abs() < 1e-12 && (b2 - b).abs() < 1e-12 && (g2 - g).abs() < 1e-12, "{a2} {b2} {g2}");
+        }
+    }
+
+    #[test]
+    fn euler_angles_in_gimbal_lock_reconstruct_the_rotation() {
+        for b in [PI / 2.0, -PI / 2.0] {
+            let r = rz_ry_rx(0.7, b, -0.4);
+            for prev in [None, Some([0.2, b, 0.0]), Some([-3.0, b, 1.0])] {
+                let [a2, b2, g2] = euler_zyx(&r, prev);
+                assert!((rz_ry_rx(a2, b2, g2) - r).norm() < 1e-12);
+                if let Some(p) = prev {
+                    assert_eq!(a2, p[0]); // alpha is held
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn euler_angles_unwrap_and_switch_branch_to_stay_close() {
+        // alpha just past pi: unwrapped instead of jumping to -pi.
+        let [a, _, _] = euler_zyx(&rz_ry_rx(PI + 0.01, 0.1, 0.2), Some([PI - 0.01, 0.1, 0.2]));
+        assert!((a - (PI + 0.01)).abs() < 1e-12);
+        // beta past pi/2: the second branch keeps all three angles near the previous ones.
+        let [a, b, g] = euler_zyx(&rz_ry_rx(0.3, PI / 2.0 + 0.02, -0.5), Some([0.3, PI / 2.0 + 0.01, -0.5]));
+        assert!((a - 0.3).abs() < 1e-9 && (b - (PI / 2.0 + 0.02)).abs() < 1e-9 && (g + 0.5).abs() < 1e-9, "{a} {b} {g}");
+    }
+
+    #[test]
+    fn the_closest_signed_permutation_is_a_rotation_near_the_reference() {
+        let r = rz_ry_rx(0.4, -0.3, 2.0);
+        let radii = Vector3::new(3.0, 2.0, 1.0);
+        let reference = rz_ry_rx(-1.3, 0.2, 0.1);
+        let (best, permuted) = closest_signed_permutation(&r, &radii, &reference);
+        assert!((best.determinant() - 1.0).abs() < 1e-12);
+        // Brute force over all 48 signed permutations, proper ones only.
+        let mut scores = Vec::new();
+        for p in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
+            for signs in 0..8 {
+                let s = |i: usize| if signs >> i & 1 == 1 { -1.0 } else { 1.0 };
+                let q = Matrix3::from_columns(&[r.column(p[0]) * s(0), r.column(p[1]) * s(1), r.column(p[2]) * s(2)]);
+                if q.determinant() > 0.0 {
+                    scores.push((reference.transpose() * q).trace());
+                }
+            }
+        }
+        assert_eq!(scores.len(), 24);
+        let max = scores.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        assert!(((reference.transpose() * best).trace() - max).abs() < 1e-12);
+        // Radii follow their axes: same inertia.
+        let inertia = |rot: &Matrix3<f64>, rad: &Vector3<f64>| {
+            (0..3).fold(Matrix3::zeros(), |acc, k| acc + (Matrix3::identity() - rot.column(k) * rot.column(k).transpose()) * rad[k].powi(2))
+        };
+        assert!((inertia(&best, &permuted) - inertia(&r, &radii)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn leg_angles_are_continuous_through_the_vertical() {
+        // The leg tipping over the vertical in the x-z plane: theta goes past pi/2.
+        let prev = leg_angles(&Vector3::new(0.01, 0.0, 1.0), 1.0, 0.01, None);
+        assert!(prev.1.abs() < 1e-15);
+        let d = Vector3::new(-0.01, 0.0, 1.0);
+        let (t, p) = leg_angles(&d, d.norm(), 0.01, Some([prev.0, prev.1]));
+        assert!(t > PI / 2.0 && (t - (PI / 2.0 + 0.01f64.atan())).abs() < 1e-6 && p.abs() < 1e-12, "{t} {p}");
+        let (t0, p0) = leg_angles(&d, d.norm(), 0.01, None);
+        assert!(t0 < PI / 2.0 && (p0 - PI).abs() < 1e-12);
+        // Exactly vertical: phi is held.
+        let (t, p) = leg_angles(&Vector3::new(0.0, 0.0, 2.0), 2.0, 0.0, Some([1.5, 0.7]));
+        assert!((t - PI / 2.0).abs() < 1e-15 && p == 0.7);
+    }
+
+    #[test]
+    fn bad_inputs_are_rejected() {
+        let inertia = Matrix3::from_diagonal(&Vector3::new(5.0, 10.0, 13.0));
+        let (com, cop, g) = (Vector3::new(0.0, 0.0, 1.0), Vector3::zeros(), Ground::default());
+        let ok = RmpState::from_centroidal(5.0, &com, &inertia, &cop, &g, None).unwrap();
+        let bad_cop = Vector3::new(0.0, 0.0, 0.01);
+        assert!(matches!(RmpState::from_centroidal(5.0, &com, &inertia, &bad_cop, &g, None), Err(RmpError::InvalidInput(_))));
+        let nan = Vector3::new(f64::NAN, 0.0, 1.0);
+        assert!(matches!(RmpState::from_centroidal(5.0, &nan, &inertia, &cop, &g, None), Err(RmpError::InvalidInput(_))));
+        let mut bad_prev = ok;
+        bad_prev.alpha = f64::NAN;
+        assert!(matches!(RmpState::from_centroidal(5.0, &com, &inertia, &cop, &g, Some(&bad_prev)), Err(RmpError::InvalidInput(_))));
+        assert!(matches!(RmpState::from_centroidal(0.0, &com, &inertia, &cop, &g, None), Err(RmpError::Undefined(_))));
+        let unphysical = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 13.0));
+        assert!(matches!(RmpState::from_centroidal(5.0, &com, &unphysical, &cop, &g, None), Err(RmpError::Undefined(_))));
+    }
+}
