@@ -74,6 +74,11 @@ fn per_configuration_algorithms_do_not_allocate() {
         sink += mechanical_connection(&model, &mut ws, &q).unwrap()[(0, 0)];
         sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
         sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
+        sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
+        let ground = Ground::default();
+        let cop = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qdot, &v0, &ground).unwrap();
+        let state = rmp_state(&model, &mut ws, &q, &base, &cop.cop, &ground, None).unwrap();
+        sink += rmp_state(&model, &mut ws, &q, &base, &cop.cop, &ground, Some(&state)).unwrap().coordinates()[0];
         sink += dir[0];
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
