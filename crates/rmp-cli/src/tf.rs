@@ -1,0 +1,375 @@
+//! The base pose `T0` (world from base) from a log: `/tf` (+ `/tf_static`),
+//! `geometry_msgs/msg/PoseStamped` or `nav_msgs/msg/Odometry`, turned into the
+//! knots of a [`PoseTrack`].
+//!
+//! For `/tf`, every `parent → child` transform seen is kept (latest value);
+//! the chain from the base frame up to the world frame is composed whenever a
+//! dynamic transform on it changes, at that transform's stamp. The world frame
+//! is `--world-frame`, or else the root of the tf tree above the base frame
+//! (normally `world` or `odom`) as first resolved. A chain made only of
+//! `/tf_static` transforms gives a constant pose.
+
+use std::collections::{HashMap, HashSet};
+
+use anyhow::{bail, Result};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rmp_core::Se3;
+
+use crate::interp::PoseTrack;
+use crate::mcap_in::MsgRef;
+use crate::ros_msgs::{self, normalize_type_name, type_names};
+
+/// The default tf topics.
+pub const TF_TOPIC: &str = "/tf";
+/// Static transforms.
+pub const TF_STATIC_TOPIC: &str = "/tf_static";
+const MAX_CHAIN: usize = 256;
+
+/// Converts a ROS pose to an [`Se3`], or `None` if it has non-finite values or
+/// a (near-)zero quaternion. The quaternion is normalized.
+pub fn pose_to_se3(p: &ros_msgs::Vector3, q: &ros_msgs::Quaternion) -> Option<Se3> {
+    let v = [p.x, p.y, p.z, q.x, q.y, q.z, q.w];
+    if v.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let quat = Quaternion::new(q.w, q.x, q.y, q.z);
+    let norm = quat.norm();
+    if !(norm > 1e-6) {
+        return None;
+    }
+    Some(Se3::from_quaternion(&UnitQuaternion::from_quaternion(quat), Vector3::new(p.x, p.y, p.z)))
+}
+
+/// The time of a stamped message: the header stamp, or the log time if unset.
+pub fn stamp_or_log_time(stamp: ros_msgs::Time, log_time: u64) -> i64 {
+    let ns = stamp.to_nanos().unwrap_or(log_time);
+    i64::try_from(ns).unwrap_or(i64::MAX)
+}
+
+#[derive(Debug, Clone)]
+struct Edge {
+    parent: String,
+    parent_from_child: Se3,
+    is_static: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Tf,
+    PoseStamped,
+    Odometry,
+}
+
+/// Counters of the base-pose stream.
+#[derive(Debug, Clone, Default)]
+pub struct BaseStats {
+    /// Messages that failed to decode.
+    pub corrupt: u64,
+    /// Poses with NaN/inf or a zero quaternion.
+    pub invalid: u64,
+    /// Knots added to the track.
+    pub knots: u64,
+    /// The first decoding error, for the report.
+    pub first_error: Option<String>,
+}
+
+/// Turns base-pose messages into a [`PoseTrack`].
+#[derive(Debug)]
+pub struct BaseSource {
+    topic: String,
+    base_frame: String,
+    world_frame: Option<String>,
+    mode: Option<Mode>,
+    edges: HashMap<String, Edge>,
+    chain_children: HashSet<String>,
+    /// The interpolated track.
+    pub track: PoseTrack,
+    /// Counters.
+    pub stats: BaseStats,
+    /// Warnings to show the user (drained by the caller).
+    pub warnings: Vec<String>,
+    warned_frames: bool,
+}
+
+impl BaseSource {
+    /// A source reading `topic` (`/tf` or a PoseStamped/Odometry/TFMessage
+    /// topic) for the pose of `base_frame` in `world_frame` (or the tf root).
+    pub fn new(topic: &str, base_frame: &str, world_frame: Option<&str>) -> Self {
+        Self {
+            topic: topic.to_string(),
+            base_frame: base_frame.to_string(),
+            world_frame: world_frame.map(str::to_string),
+            mode: None,
+            edges: HashMap::new(),
+            chain_children: HashSet::new(),
+            track: PoseTrack::new(),
+            stats: BaseStats::default(),
+            warnings: Vec::new(),
+            warned_frames: false,
+        }
+    }
+
+    /// The topics this source reads.
+    pub fn topics(&self) -> Vec<String> {
+        let mut t = vec![self.topic.clone()];
+        if self.topic == TF_TOPIC {
+            t.push(TF_STATIC_TOPIC.to_string());
+        }
+        t
+    }
+
+    /// The world frame, once known.
+    pub fn world_frame(&self) -> Option<&str> {
+        self.world_frame.as_deref()
+    }
+
+    /// The base topic.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+
+    fn note_corrupt(&mut self, m: &MsgRef<'_>, e: &anyhow::Error) {
+        self.stats.corrupt += 1;
+        if self.stats.first_error.is_none() {
+            self.stats.first_error = Some(format!("{} message #{} at log time {}: {e:#}", m.topic, m.index, m.log_time));
+        }
+    }
+
+    /// Feeds one message of [`Self::topics`].
+    ///
+    /// # Errors
+    /// The base topic has a type that is not a pose (fatal).
+    pub fn on_message(&mut self, m: &MsgRef<'_>) -> Result<()> {
+        let is_static = m.topic == TF_STATIC_TOPIC && self.topic == TF_TOPIC;
+        let mode = if is_static {
+            Mode::Tf
+        } else {
+            match self.mode {
+                Some(mode) => mode,
+                None => {
+                    let ty = normalize_type_name(m.schema_name);
+                    let mode = match ty.as_str() {
+                        type_names::TF_MESSAGE => Mode::Tf,
+                        type_names::POSE_STAMPED => Mode::PoseStamped,
+                        type_names::ODOMETRY => Mode::Odometry,
+                        other => bail!(
+                            "base topic {} has type '{other}', expected {}, {} or {}",
+                            self.topic,
+                            type_names::TF_MESSAGE,
+                            type_names::POSE_STAMPED,
+                            type_names::ODOMETRY
+                        ),
+                    };
+                    if m.message_encoding != "cdr" {
+                        bail!("base topic {} has message encoding '{}', expected 'cdr'", self.topic, m.message_encoding);
+                    }
+                    self.mode = Some(mode);
+                    mode
+                }
+            }
+        };
+        if is_static && m.message_encoding != "cdr" {
+            return Ok(());
+        }
+        match mode {
+            Mode::Tf => match ros_msgs::decode::<ros_msgs::TfMessage>(m.data) {
+                Ok(msg) => self.on_tf(&msg, is_static, m.log_time),
+                Err(e) => self.note_corrupt(m, &e),
+            },
+            Mode::PoseStamped => match ros_msgs::decode::<ros_msgs::PoseStamped>(m.data) {
+                Ok(msg) => {
+                    let t = stamp_or_log_time(msg.header.stamp, m.log_time);
+                    self.check_frames(&msg.header.frame_id, None);
+                    self.push_pose(t, pose_to_se3(&msg.pose.position, &msg.pose.orientation));
+                }
+                Err(e) => self.note_corrupt(m, &e),
+            },
+            Mode::Odometry => match ros_msgs::decode::<ros_msgs::OdometryPose>(m.data) {
+                Ok(msg) => {
+                    let t = stamp_or_log_time(msg.header.stamp, m.log_time);
+                    self.check_frames(&msg.header.frame_id, Some(&msg.child_frame_id));
+                    self.push_pose(t, pose_to_se3(&msg.pose.position, &msg.pose.orientation));
+                }
+                Err(e) => self.note_corrupt(m, &e),
+            },
+        }
+        Ok(())
+    }
+
+    fn check_frames(&mut self, frame: &str, child: Option<&str>) {
+        if self.world_frame.is_none() && !frame.is_empty() {
+            self.world_frame = Some(frame.to_string());
+        }
+        if self.warned_frames {
+            return;
+        }
+        let world_mismatch = self.world_frame.as_deref().is_some_and(|w| !frame.is_empty() && w != frame);
+        let child_mismatch = child.is_some_and(|c| !c.is_empty() && c != self.base_frame);
+        if world_mismatch || child_mismatch {
+            self.warned_frames = true;
+            self.warnings.push(format!(
+                "{}: pose of '{}' in '{}', but the base frame is '{}' and the world frame '{}'; using the poses as given",
+                self.topic,
+                child.unwrap_or("?"),
+                frame,
+                self.base_frame,
+                self.world_frame.as_deref().unwrap_or("?")
+            ));
+        }
+    }
+
+    fn push_pose(&mut self, t: i64, pose: Option<Se3>) {
+        match pose {
+            Some(p) => {
+                if self.track.push(t, &p) {
+                    self.stats.knots += 1;
+                }
+            }
+            None => self.stats.invalid += 1,
+        }
+    }
+
+    fn on_tf(&mut self, msg: &ros_msgs::TfMessage, is_static: bool, log_time: u64) {
+        let mut updated: Vec<(String, i64)> = Vec::new();
+        for tr in &msg.transforms {
+            let Some(pose) = pose_to_se3(&tr.transform.translation, &tr.transform.rotation) else {
+                self.stats.invalid += 1;
+                continue;
+            };
+            if tr.child_frame_id.is_empty() || tr.child_frame_id == tr.header.frame_id {
+                self.stats.invalid += 1;
+                continue;
+            }
+            let stamp = stamp_or_log_time(tr.header.stamp, log_time);
+            self.edges.insert(
+                tr.child_frame_id.clone(),
+                Edge { parent: tr.header.frame_id.clone(), parent_from_child: pose, is_static },
+            );
+            updated.push((tr.child_frame_id.clone(), stamp));
+        }
+        if updated.is_empty() {
+            return;
+        }
+        // Was the chain touched? (Always try while it is unresolved.)
+        let resolved_before = !self.chain_children.is_empty();
+        if resolved_before && !updated.iter().any(|(c, _)| self.chain_children.contains(c)) {
+            return;
+        }
+        let Some((pose, root, all_static, children)) = self.resolve() else {
+            return;
+        };
+        if self.world_frame.is_none() {
+            self.world_frame = Some(root);
+        }
+        self.chain_children = children;
+        if all_static {
+            if !self.track.is_constant() && self.stats.knots == 0 {
+                self.track.set_constant(pose);
+                self.stats.knots += 1;
+            }
+            return;
+        }
+        if self.track.is_constant() {
+            return; // a chain first seen static stays so
+        }
+        let t = updated
+            .iter()
+            .filter(|(c, _)| self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static))
+            .map(|(_, s)| *s)
+            .max();
+        if let Some(t) = t {
+            self.push_pose(t, Some(pose));
+        }
+    }
+
+    /// world_from_base through the stored edges: (pose, root frame, all
+    /// static, the children on the chain).
+    fn resolve(&self) -> Option<(Se3, String, bool, HashSet<String>)> {
+        let mut cur = self.base_frame.as_str();
+        let mut acc = Se3::identity();
+        let mut all_static = true;
+        let mut children = HashSet::new();
+        for _ in 0..MAX_CHAIN {
+            if self.world_frame.as_deref() == Some(cur) {
+                return (!children.is_empty()).then(|| (acc, cur.to_string(), all_static, children));
+            }
+            match self.edges.get(cur) {
+                Some(edge) => {
+                    if !children.insert(cur.to_string()) {
+                        return None; // a cycle
+                    }
+                    acc = edge.parent_from_child.compose(&acc);
+                    all_static &= edge.is_static;
+                    cur = edge.parent.as_str();
+                }
+                None => {
+                    // the root of the tree: usable only if no world frame was asked for
+                    return (self.world_frame.is_none() && !children.is_empty())
+                        .then(|| (acc, cur.to_string(), all_static, children));
+                }
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros_msgs::{Header, Time, TransformStamped};
+
+    fn tf(parent: &str, child: &str, sec: i32, x: f64) -> TransformStamped {
+        TransformStamped {
+            header: Header { stamp: Time { sec, nanosec: 0 }, frame_id: parent.into() },
+            child_frame_id: child.into(),
+            transform: ros_msgs::Transform {
+                translation: ros_msgs::Vector3 { x, y: 0.0, z: 0.0 },
+                rotation: ros_msgs::Quaternion::default(),
+            },
+        }
+    }
+
+    #[test]
+    fn composes_the_chain_to_the_root() {
+        let mut src = BaseSource::new(TF_TOPIC, "pelvis", None);
+        // robot-internal transforms are ignored; world->odom static, odom->pelvis dynamic
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("world", "odom", 0, 10.0)] }, true, 1);
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("pelvis", "left_thigh", 1, 0.1)] }, false, 1);
+        assert_eq!(src.stats.knots, 0);
+        for s in 1..6 {
+            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "pelvis", s, s as f64)] }, false, 1);
+        }
+        assert_eq!(src.world_frame(), Some("world"));
+        assert_eq!(src.stats.knots, 5);
+        src.track.finish();
+        match src.track.query(3_000_000_000) {
+            crate::interp::Query::Pose(p) => assert!((p.translation.x - 13.0).abs() < 1e-9),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn static_chain_is_constant_and_world_frame_is_honoured() {
+        let mut src = BaseSource::new(TF_TOPIC, "base", Some("map"));
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("world", "base", 0, 1.0)] }, true, 1);
+        assert!(!src.track.is_constant(), "world is not the requested map frame");
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("map", "world", 0, 2.0)] }, true, 1);
+        assert!(src.track.is_constant());
+        match src.track.query(123) {
+            crate::interp::Query::Pose(p) => assert!((p.translation.x - 3.0).abs() < 1e-12),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn invalid_poses_are_counted() {
+        let mut src = BaseSource::new(TF_TOPIC, "base", None);
+        let mut t = tf("odom", "base", 1, f64::NAN);
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t.clone()] }, false, 1);
+        t.transform.translation.x = 0.0;
+        t.transform.rotation = ros_msgs::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 };
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, false, 1);
+        assert_eq!(src.stats.invalid, 2);
+        assert_eq!(src.stats.knots, 0);
+    }
+}
