@@ -67,7 +67,6 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f6
 }
 
 /// A fixed-size float vector (`[f64; N]`), finite.
-#[allow(dead_code)] // used by the issue-3/4 bindings
 pub fn array<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
     let v = vector(obj, name, N)?;
     let mut out = [0.0; N];
@@ -105,14 +104,12 @@ pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
 }
 
 /// A 3x3 matrix, finite.
-#[allow(dead_code)]
 pub fn matrix3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<nalgebra::Matrix3<f64>> {
     let m = matrix(obj, name, 3, 3)?;
     Ok(nalgebra::Matrix3::from_row_slice(&m))
 }
 
 /// A 3-vector, finite.
-#[allow(dead_code)]
 pub fn vector3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector3<f64>> {
     Ok(Vector3::from(array::<3>(obj, name)?))
 }

@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod model;
 mod pendulum;
+mod shaping;
 
 use pyo3::prelude::*;
 
@@ -22,5 +23,6 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pendulum::PyReactionWheelPendulum>()?;
     m.add_class::<pendulum::PyRmp3d>()?;
     m.add_class::<pendulum::PyTrajectory>()?;
+    m.add_class::<shaping::PyShapingResult>()?;
     Ok(())
 }

@@ -87,6 +87,11 @@ impl PyModel {
     }
 }
 
+/// `None` for a missing or `None` optional argument.
+fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    o.filter(|x| !x.is_none())
+}
+
 /// `contacts`: `None`, one frame name, or a sequence of frame names.
 fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
     let Some(obj) = contacts else { return Ok(Vec::new()) };
@@ -378,5 +383,92 @@ impl PyModel {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let n = self.run(py, |m, ws| algorithm::crb_inertia_jacobian::contact_nullspace(m, ws, &q, &base, &contacts))?;
         Ok(to_numpy2(py, &n))
+    }
+
+    // ---- shaping -------------------------------------------------------
+
+    /// Inertia shaping (section 5.3, eq. 38): joint angles (and, with a free
+    /// floating base, a base pose) that give the robot a desired rotational
+    /// inertia and/or CoM while the contacts stay put.
+    ///
+    /// Damped least squares with adaptive damping on the CRB inertia Jacobian
+    /// of the contact case; joint limits hold at every iterate; contacts are
+    /// re-imposed exactly after every step. An unreachable target gives the
+    /// best effort with ``converged = False``, not an exception.
+    ///
+    /// Args:
+    ///     q0: initial joint vector, shape ``(nq,)``.
+    ///     base0: initial world-from-base 4x4 transform.
+    ///     target_inertia: desired 3x3 rotational inertia in ``frame`` (about the
+    ///         world origin, the base frame, or the CoM); ``None``: free.
+    ///     target_com: desired CoM, shape ``(3,)``, in ``frame`` coordinates
+    ///         (world for ``"world"`` / ``"centroidal"``, base for ``"base"``).
+    ///     frame: ``"centroidal"`` (default), ``"world"`` or ``"base"``.
+    ///     contacts: link or frame names held fixed in the world.
+    ///     active_joints: names of the joints that may move (default all).
+    ///     weights: per-component weights, shape ``(9,)``, of the strung-out
+    ///         ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``; a zero
+    ///         deselects a component (e.g. only the diagonal of the inertia).
+    ///     max_iters: iteration limit.
+    ///     tol: converged when the weighted squared error falls to ``tol``.
+    ///
+    /// Returns:
+    ///     ShapingResult
+    ///
+    /// Raises:
+    ///     ValueError: a non-physical target inertia (not symmetric positive
+    ///         definite, triangle inequality violated), a NaN target, no target
+    ///         at all, unknown contacts or joints, bad ``q0`` / ``base0``.
+    #[pyo3(signature = (q0, base0, target_inertia = None, target_com = None, frame = "centroidal", contacts = None, active_joints = None, weights = None, max_iters = 200, tol = 1e-10))]
+    #[allow(clippy::too_many_arguments)]
+    fn shape_inertia<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        base0: &Bound<'py, PyAny>,
+        target_inertia: Option<&Bound<'py, PyAny>>,
+        target_com: Option<&Bound<'py, PyAny>>,
+        frame: &str,
+        contacts: Option<&Bound<'py, PyAny>>,
+        active_joints: Option<&Bound<'py, PyAny>>,
+        weights: Option<&Bound<'py, PyAny>>,
+        max_iters: usize,
+        tol: f64,
+    ) -> PyResult<crate::shaping::PyShapingResult> {
+        use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
+        let frame = parse_frame(frame)?;
+        let (q0, base0) = (vector(q0, "q0", self.model.nq())?, pose(base0, "base0")?);
+        let inertia = given(target_inertia).map(|t| crate::convert::matrix3(t, "target_inertia")).transpose()?;
+        let com = given(target_com).map(|t| crate::convert::vector3(t, "target_com")).transpose()?;
+        let weights = given(weights).map(|w| crate::convert::array::<9>(w, "weights")).transpose()?;
+        let contacts = self.contact_ids(contacts)?;
+        let active = match given(active_joints) {
+            None => None,
+            Some(names) => {
+                let names: Vec<String> = if let Ok(one) = names.extract::<String>() {
+                    vec![one]
+                } else {
+                    names.extract().map_err(|_| PyValueError::new_err("active_joints must be a list of joint names"))?
+                };
+                let mut ids = Vec::with_capacity(names.len());
+                for name in &names {
+                    ids.push(self.model.joint_id(name).map_err(crate::errors::to_py)?);
+                }
+                Some(ids)
+            }
+        };
+        if !tol.is_finite() || tol < 0.0 {
+            return Err(PyValueError::new_err(format!("tol must be finite and >= 0, got {tol}")));
+        }
+        let target = ShapingTarget { inertia, com, frame, weights };
+        let options = ShapingOptions { contacts, active_joints: active, max_iters, tol };
+        let model = &self.model;
+        let result = py.detach(|| {
+            guard(|| {
+                let mut shaper = InertiaShaper::new(model, &target, options)?;
+                shaper.solve(model, &q0, &base0)
+            })
+        })?;
+        Ok(crate::shaping::PyShapingResult::new(py, &result))
     }
 }

@@ -20,6 +20,6 @@ Example
 >>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
 """
 
-from ._rmp import Model, ReactionWheelPendulum, Rmp3d, Trajectory, __version__
+from ._rmp import Model, ReactionWheelPendulum, Rmp3d, ShapingResult, Trajectory, __version__
 
-__all__ = ["Model", "ReactionWheelPendulum", "Rmp3d", "Trajectory", "__version__"]
+__all__ = ["Model", "ReactionWheelPendulum", "Rmp3d", "ShapingResult", "Trajectory", "__version__"]

@@ -162,7 +162,7 @@ class Model:
         self,
         q: ArrayLike,
         base: ArrayLike,
-        contacts: Union[None, str, Sequence[str]] = (),
+        contacts: Union[None, str, Sequence[str]] = None,
         frame: InertiaFrameName = "world",
     ) -> FloatArray:
         """The CRB inertia Jacobian (eqs. 24-37): the derivative of the
@@ -185,6 +185,46 @@ class Model:
         that keep every contact still (base eliminated through the first),
         by SVD: right at singular postures such as straight knees. The
         identity with fewer than two contacts."""
+
+    # ---- shaping --------------------------------------------------------
+    def shape_inertia(
+        self,
+        q0: ArrayLike,
+        base0: ArrayLike,
+        target_inertia: Optional[ArrayLike] = None,
+        target_com: Optional[ArrayLike] = None,
+        frame: InertiaFrameName = "centroidal",
+        contacts: Union[None, str, Sequence[str]] = None,
+        active_joints: Union[None, str, Sequence[str]] = None,
+        weights: Optional[ArrayLike] = None,
+        max_iters: int = 200,
+        tol: float = 1e-10,
+    ) -> "ShapingResult":
+        """Inertia shaping (section 5.3, eq. 38): joint angles (and, with a free
+        floating base, a base pose) giving a desired rotational inertia and/or
+        CoM while the contacts stay put.
+
+        Damped least squares with adaptive damping; joint limits hold at every
+        iterate; contacts are re-imposed exactly after every step. An
+        unreachable target returns the best effort with ``converged = False``.
+
+        Args:
+            q0, base0: the start.
+            target_inertia: desired 3x3 rotational inertia in ``frame`` (about
+                the world origin, the base frame or the CoM).
+            target_com: desired CoM ``(3,)`` in ``frame`` coordinates (world for
+                ``"world"`` / ``"centroidal"``, base for ``"base"``).
+            contacts: link or frame names held fixed in the world.
+            active_joints: joint names that may move (default all).
+            weights: ``(9,)`` weights of ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx,
+                m cy, m cz)``; a zero deselects a component.
+            max_iters, tol: iteration limit; converged when the weighted
+                squared error reaches ``tol``.
+
+        Raises:
+            ValueError: a non-physical or NaN target, no target, unknown
+                contacts or joints, bad ``q0`` / ``base0``.
+        """
 
 # ---------------------------------------------------------------------------
 # the RMP as a mechanical model (section 4)
@@ -318,3 +358,30 @@ class Rmp3d:
     ) -> Trajectory:
         """Fixed-step RK4; ``forces`` is None, a constant ``(9,)`` array or
         ``forces(t, x, xd)``; the CoP moves with zero acceleration."""
+
+# ---------------------------------------------------------------------------
+# inertia shaping
+# ---------------------------------------------------------------------------
+class ShapingResult:
+    """The outcome of :meth:`Model.shape_inertia`."""
+
+    @property
+    def q(self) -> FloatArray:
+        """Final joint vector ``(nq,)``, within the URDF limits."""
+    @property
+    def base(self) -> FloatArray:
+        """Final base pose, 4x4."""
+    @property
+    def converged(self) -> bool:
+        """Whether the cost reached ``tol``."""
+    @property
+    def termination(self) -> Literal["converged", "stalled", "iteration_limit"]:
+        """Why the solver stopped (``"stalled"``: no step lowers the cost, a
+        local minimum or an unreachable target)."""
+    @property
+    def iterations(self) -> int:
+        """Accepted iterations."""
+    @property
+    def cost(self) -> FloatArray:
+        """Weighted squared error before the first and after each accepted
+        iteration, ``(iterations + 1,)``."""
