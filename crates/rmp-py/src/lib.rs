@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod model;
 mod pendulum;
+mod rmp_state;
 mod shaping;
 
 use pyo3::prelude::*;
@@ -24,5 +25,7 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pendulum::PyRmp3d>()?;
     m.add_class::<pendulum::PyTrajectory>()?;
     m.add_class::<shaping::PyShapingResult>()?;
+    m.add_class::<rmp_state::PyRmpState>()?;
+    m.add("UndefinedError", m.py().get_type::<errors::UndefinedError>())?;
     Ok(())
 }

@@ -105,6 +105,23 @@ fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
         .map_err(|_| PyValueError::new_err("contacts must be a list of link or frame names"))
 }
 
+/// The ground of `center_of_pressure` / `rmp_state`, validated.
+fn ground(gravity: Option<&Bound<'_, PyAny>>, normal: Option<&Bound<'_, PyAny>>, height: f64) -> PyResult<algorithm::Ground> {
+    let mut g = algorithm::Ground::default();
+    if let Some(v) = given(gravity) {
+        g.gravity = crate::convert::vector3(v, "gravity")?;
+    }
+    if let Some(v) = given(normal) {
+        g.normal = crate::convert::vector3(v, "normal")?;
+    }
+    if !height.is_finite() {
+        return Err(PyValueError::new_err(format!("ground_height must be finite, got {height}")));
+    }
+    g.height = height;
+    g.unit_normal().map_err(crate::errors::to_py)?;
+    Ok(g)
+}
+
 fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
     frame.parse::<InertiaFrame>().map_err(|e| PyValueError::new_err(e.to_string()))
 }
@@ -470,5 +487,110 @@ impl PyModel {
             })
         })?;
         Ok(crate::shaping::PyShapingResult::new(py, &result))
+    }
+
+    // ---- centroidal_momentum -------------------------------------------
+
+    /// The centroidal momentum ``h_G = [k_G; l]``, shape ``(6,)``: angular
+    /// momentum about the CoM and linear momentum, world axes.
+    ///
+    /// Args:
+    ///     q: joint vector ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     qd: joint rates ``(nq,)``.
+    ///     base_twist: base body twist ``T0^-1 dT0/dt``, angular-first ``(6,)``.
+    fn centroidal_momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, base_twist: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.nq();
+        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
+        let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
+        let h = self.run(py, |m, ws| algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0))?;
+        Ok(to_numpy1(py, h.as_slice()))
+    }
+
+    /// The analytic rate ``dh_G/dt = [dk_G/dt; dl/dt]``, shape ``(6,)`` (world
+    /// axes, about the moving CoM): one recursive pass, no finite differences.
+    /// By Newton-Euler it is the total external wrench about the CoM.
+    ///
+    /// Args:
+    ///     q, base, qd, base_twist: as :meth:`centroidal_momentum`.
+    ///     qdd: joint accelerations ``(nq,)``.
+    ///     base_acc: the time derivative of ``base_twist``, angular-first ``(6,)``.
+    fn centroidal_momentum_rate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, base_twist: &Bound<'py, PyAny>, qdd: &Bound<'py, PyAny>, base_acc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.nq();
+        let (q, base, qd, qdd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?, vector(qdd, "qdd", n)?);
+        let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
+        let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
+        let dh = self.run(py, |m, ws| algorithm::centroidal_momentum_rate(m, ws, &q, &base, &qd, &v0, &qdd, &a0))?;
+        Ok(to_numpy1(py, dh.as_slice()))
+    }
+
+    // ---- cop -----------------------------------------------------------
+
+    /// The CoP, the ground reaction force and the normal reaction moment
+    /// (appendix 8.1) on the plane ``normal . x = ground_height``:
+    /// ``f_r = M (r_G'' - g)``, the CoP ``r_P`` where the tangential reaction
+    /// moment vanishes, and ``m_n = normal . m_r`` there.
+    ///
+    /// Args:
+    ///     q, base, qd, base_twist, qdd, base_acc: as :meth:`centroidal_momentum_rate`.
+    ///     gravity: gravity acceleration ``(3,)``, world coordinates.
+    ///     normal: ground normal ``(3,)`` pointing to the robot (normalized here).
+    ///     ground_height: ``h`` in ``normal . x = h`` (with the normal normalized).
+    ///
+    /// Returns:
+    ///     (cop, f_r, m_n): ``cop`` ``(3,)`` on the ground, ``f_r`` ``(3,)``, ``m_n`` float.
+    ///
+    /// Raises:
+    ///     rmp.UndefinedError: ``normal . f_r <= 0``: the robot does not push on
+    ///         the ground (flight), so no CoP exists.
+    ///     ValueError: bad inputs (shapes, NaN, a zero normal).
+    #[pyo3(signature = (q, base, qd, base_twist, qdd, base_acc, gravity = None, normal = None, ground_height = 0.0))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn center_of_pressure<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_twist: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        base_acc: &Bound<'py, PyAny>,
+        gravity: Option<&Bound<'py, PyAny>>,
+        normal: Option<&Bound<'py, PyAny>>,
+        ground_height: f64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
+        let n = self.model.nq();
+        let (q, base, qd, qdd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?, vector(qdd, "qdd", n)?);
+        let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
+        let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
+        let ground = ground(gravity, normal, ground_height)?;
+        let c = self.run(py, |m, ws| algorithm::center_of_pressure(m, ws, &q, &base, &qd, &v0, &qdd, &a0, &ground))?;
+        Ok((to_numpy1(py, c.cop.as_slice()), to_numpy1(py, c.force.as_slice()), c.normal_moment))
+    }
+
+    // ---- rmp_state -----------------------------------------------------
+
+    /// The RMP of the robot (Table 1, 3D): its 11 generalized coordinates, the
+    /// CoM, the CoP and the principal axes.
+    ///
+    /// Args:
+    ///     q: joint vector ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     cop: the CoP ``(3,)`` on the ground plane (e.g. from
+    ///         :meth:`center_of_pressure`).
+    ///     previous: the state at the previous sample: axes are then kept
+    ///         without flips or swaps and angles continuous.
+    ///     normal, ground_height: the ground plane (default ``z = 0``).
+    ///
+    /// Raises:
+    ///     ValueError: bad inputs, or a ``cop`` off the ground plane.
+    #[pyo3(signature = (q, base, cop, previous = None, normal = None, ground_height = 0.0))]
+    fn rmp_state(&self, py: Python<'_>, q: &Bound<'_, PyAny>, base: &Bound<'_, PyAny>, cop: &Bound<'_, PyAny>, previous: Option<PyRef<'_, crate::rmp_state::PyRmpState>>, normal: Option<&Bound<'_, PyAny>>, ground_height: f64) -> PyResult<crate::rmp_state::PyRmpState> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let cop = crate::convert::vector3(cop, "cop")?;
+        let ground = ground(None, normal, ground_height)?;
+        let previous = previous.map(|p| p.inner);
+        let s = self.run(py, |m, ws| algorithm::rmp_state(m, ws, &q, &base, &cop, &ground, previous.as_ref()))?;
+        Ok(crate::rmp_state::PyRmpState { inner: s })
     }
 }

@@ -306,3 +306,25 @@ def base_exp(base, xi) -> np.ndarray:
     """``T0 exp(xi)``, ``xi`` angular-first (Pinocchio's exp6 is linear-first)."""
     xi = np.asarray(xi, dtype=float)
     return base @ pin.exp6(pin.Motion(xi[3:], xi[:3])).homogeneous
+
+
+def pin_acc(robot, qdd, base_acc) -> np.ndarray:
+    """Our ``(qddot, d/dt base body twist, angular-first)`` to Pinocchio's ``a``
+    (the free-flyer acceleration is the derivative of its local velocity)."""
+    return robot.pin_v(qdd, base_acc)
+
+
+def pin_centroidal(robot, q, base, qd, v0, qdd, a0):
+    """Pinocchio's ``(h_G, dh_G/dt, CoM)`` reordered angular-first."""
+    pm, pd = robot.pmodel, robot.pin_data()
+    pin.computeCentroidalMomentumTimeVariation(
+        pm, pd, robot.pin_q(q, base), robot.pin_v(qd, v0), pin_acc(robot, qdd, a0))
+    hg, dhg = pd.hg, pd.dhg
+    return (np.concatenate([hg.angular, hg.linear]), np.concatenate([dhg.angular, dhg.linear]),
+            np.array(pd.com[0]))
+
+
+def random_motion(robot, rng, scale=1.0):
+    """Random ``(qd, base_twist, qdd, base_acc)``."""
+    return (rng.normal(scale=scale, size=robot.nq), rng.normal(scale=scale, size=6),
+            rng.normal(scale=scale, size=robot.nq), rng.normal(scale=scale, size=6))

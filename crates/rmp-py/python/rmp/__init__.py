@@ -20,6 +20,15 @@ Example
 >>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
 """
 
-from ._rmp import Model, ReactionWheelPendulum, Rmp3d, ShapingResult, Trajectory, __version__
+from ._rmp import Model, ReactionWheelPendulum, Rmp3d, RmpState, ShapingResult, Trajectory, UndefinedError, __version__
 
-__all__ = ["Model", "ReactionWheelPendulum", "Rmp3d", "ShapingResult", "Trajectory", "__version__"]
+__all__ = [
+    "Model",
+    "ReactionWheelPendulum",
+    "Rmp3d",
+    "RmpState",
+    "ShapingResult",
+    "Trajectory",
+    "UndefinedError",
+    "__version__",
+]

@@ -24,6 +24,10 @@ FloatArray = npt.NDArray[np.float64]
 #: Frames a CRB inertia can be expressed in.
 InertiaFrameName = Literal["world", "base", "centroidal"]
 
+class UndefinedError(ValueError):
+    """A physical quantity is undefined at this state, e.g. no CoP while the
+    robot does not push on the ground (flight), or no CoM for a massless robot."""
+
 class Model:
     """A robot model loaded from URDF: a tree of rigid bodies with a floating
     (or fixed) base, the joint vector ``q`` of its movable 1-dof joints in
@@ -226,6 +230,59 @@ class Model:
                 contacts or joints, bad ``q0`` / ``base0``.
         """
 
+    # ---- centroidal_momentum --------------------------------------------
+    def centroidal_momentum(self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike) -> FloatArray:
+        """The centroidal momentum ``h_G = [k_G; l]``, shape ``(6,)`` (about the
+        CoM, world axes); ``base_twist`` is the base body twist, angular-first."""
+
+    def centroidal_momentum_rate(
+        self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike, qdd: ArrayLike, base_acc: ArrayLike
+    ) -> FloatArray:
+        """The analytic rate ``dh_G/dt = [dk_G/dt; dl/dt]``, shape ``(6,)``: one
+        recursive pass, no finite differences; ``base_acc`` is the time
+        derivative of ``base_twist``. It equals the total external wrench about
+        the CoM (Newton-Euler)."""
+
+    # ---- cop ------------------------------------------------------------
+    def center_of_pressure(
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        qd: ArrayLike,
+        base_twist: ArrayLike,
+        qdd: ArrayLike,
+        base_acc: ArrayLike,
+        gravity: Optional[ArrayLike] = None,
+        normal: Optional[ArrayLike] = None,
+        ground_height: float = 0.0,
+    ) -> Tuple[FloatArray, FloatArray, float]:
+        """The CoP, the ground reaction ``f_r = M (r_G'' - g)`` and the normal
+        reaction moment ``normal . m_r`` (appendix 8.1) on the plane
+        ``normal . x = ground_height``. Defaults: ``gravity = (0, 0, -9.81)``,
+        ``normal = (0, 0, 1)``.
+
+        Returns:
+            ``(cop (3,), f_r (3,), m_n)``.
+
+        Raises:
+            UndefinedError: ``normal . f_r <= 0``: the robot does not push on the
+                ground (flight), so there is no CoP.
+        """
+
+    # ---- rmp_state ------------------------------------------------------
+    def rmp_state(
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        cop: ArrayLike,
+        previous: Optional["RmpState"] = None,
+        normal: Optional[ArrayLike] = None,
+        ground_height: float = 0.0,
+    ) -> "RmpState":
+        """The RMP (Table 1, 3D) of the robot with its CoP at ``cop`` (on the
+        ground plane). Pass the previous sample's state as ``previous`` to keep
+        the axes from flipping or swapping and the angles continuous."""
+
 # ---------------------------------------------------------------------------
 # the RMP as a mechanical model (section 4)
 # ---------------------------------------------------------------------------
@@ -385,3 +442,71 @@ class ShapingResult:
     def cost(self) -> FloatArray:
         """Weighted squared error before the first and after each accepted
         iteration, ``(iterations + 1,)``."""
+
+# ---------------------------------------------------------------------------
+# the RMP state
+# ---------------------------------------------------------------------------
+class RmpState:
+    """The RMP of a robot at one instant (Table 1, 3D), from :meth:`Model.rmp_state`.
+
+    ``CoM = CoP + leg_length (cos(theta) cos(phi), cos(theta) sin(phi), sin(theta))``
+    (ground basis; world axes on the default ground); the centroidal inertia is
+    that of three pairs of point masses ``M/6`` at ``+-r_k`` along the columns
+    of ``rotation = Rz(alpha) Ry(beta) Rx(gamma)``. Axis order and signs: the
+    signed permutation closest to ``previous.rotation`` (or to the world axes
+    without a previous state); angles unwrapped to stay continuous.
+    """
+
+    #: Names of :attr:`coordinates`, in Table 1 order.
+    coordinate_names: list[str]
+
+    @property
+    def coordinates(self) -> FloatArray:
+        """``(r1, r2, r3, alpha, beta, gamma, r_l, theta, phi, x_cop, y_cop)``, shape ``(11,)``."""
+    @property
+    def mass(self) -> float:
+        """Total mass ``M``."""
+    @property
+    def com(self) -> FloatArray:
+        """CoM, world coordinates ``(3,)``."""
+    @property
+    def cop(self) -> FloatArray:
+        """CoP on the ground, world coordinates ``(3,)``."""
+    @property
+    def radii(self) -> FloatArray:
+        """``(r1, r2, r3)`` along the columns of :attr:`rotation`."""
+    @property
+    def semi_axes(self) -> FloatArray:
+        """Equimomental ellipsoid semi-axes ``sqrt(5/3) radii`` (eq. 18)."""
+    @property
+    def rotation(self) -> FloatArray:
+        """Principal axes as the columns of a rotation (world), 3x3."""
+    @property
+    def alpha(self) -> float:
+        """Z-Y-X Euler angle about world z (rad)."""
+    @property
+    def beta(self) -> float:
+        """Z-Y-X Euler angle about the intermediate y (rad)."""
+    @property
+    def gamma(self) -> float:
+        """Z-Y-X Euler angle about the body x (rad)."""
+    @property
+    def leg_length(self) -> float:
+        """``|CoM - CoP|`` (m)."""
+    @property
+    def theta(self) -> float:
+        """Leg elevation above the ground (rad)."""
+    @property
+    def phi(self) -> float:
+        """Leg azimuth about the normal from the ground's x axis (rad)."""
+    @property
+    def x_cop(self) -> float:
+        """CoP along the ground's x axis (m)."""
+    @property
+    def y_cop(self) -> float:
+        """CoP along the ground's y axis (m)."""
+    @property
+    def ground_basis(self) -> FloatArray:
+        """``[x_g, y_g, n]`` (columns)."""
+    def centroidal_inertia(self) -> FloatArray:
+        """The six point masses' rotational inertia about the CoM (the robot's), 3x3."""
