@@ -17,7 +17,7 @@ def stub_members():
         if isinstance(node, ast.ClassDef):
             classes[node.name] = {
                 n.name for n in node.body if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
-            }
+            } | {n.target.id for n in node.body if isinstance(n, ast.AnnAssign)}
     return classes
 
 
