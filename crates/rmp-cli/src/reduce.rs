@@ -794,7 +794,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     }
     if let Some(d) = &summary.damage {
         eprintln!(
-            "warning: {} is truncated or corrupt part-way ({d}); recovered {} messages before the damage, wrote {} samples",
+            "warning: {} is truncated or corrupt part-way ({d}); recovered {} messages on the topics used before the damage, wrote {} samples",
             args.log.display(),
             summary.messages,
             summary.info.samples

@@ -1,0 +1,530 @@
+//! End-to-end tests of `rmp-cli reduce` through the built binary, with values
+//! checked against independent computations from `rmp-core`.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use common::*;
+use nalgebra::Vector3;
+use rmp_cli::simulate::SumoMotion;
+use rmp_core::algorithm::{center_of_mass, crb_inertia};
+use rmp_core::spatial::exp_so3;
+use rmp_core::{InertiaFrame, Model, Se3, Workspace};
+use sha2::{Digest, Sha256};
+
+const T0: u64 = 1_700_000_000_000_000_000;
+
+fn secs_since_start(log_time: u64) -> f64 {
+    (log_time - T0) as f64 * 1e-9
+}
+
+fn files_in(dir: &Path) -> BTreeSet<String> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect()
+}
+
+/// The demo reduced to MCAP: one state and one scene per joint state, at its
+/// log time, with the CoM, mass and centroidal inertia of `rmp-core` at that
+/// sample's joints and the analytic pelvis pose (the log's /tf is at another
+/// rate and phase, so this also checks the pose interpolation), and the CoP
+/// within 3 mm of an independent finite-difference reference.
+#[test]
+fn demo_to_mcap_matches_rmp_core() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo.rmp.mcap");
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("wrote 400 samples"), "{}", stderr(&o));
+
+    let model = Model::humanoid();
+    let input = joint_states(&demo(), &model);
+    assert_eq!(input.len(), 400);
+    let all = read_all(&out);
+    let scenes: Vec<_> = all.iter().filter(|(t, ..)| t == "/rmp/scene").collect();
+    assert_eq!(scenes.len(), 400);
+    assert!(scenes.iter().all(|(_, s, ..)| s == "foxglove.SceneUpdate"));
+    let states = states(&out);
+    assert_eq!(states.len(), 400);
+    let times: Vec<u64> = states.iter().map(|(lt, _)| *lt).collect();
+    assert_eq!(times, input.keys().copied().collect::<Vec<_>>(), "one state per joint state, at its log time");
+
+    let mut ws = Workspace::new(&model);
+    let mut motion = SumoMotion::new().unwrap();
+    let mut worst_com: f64 = 0.0;
+    let mut worst_cop: f64 = 0.0;
+    for (i, (lt, s)) in states.iter().enumerate() {
+        let q = &input[lt];
+        let t = secs_since_start(*lt);
+        let base = SumoMotion::pelvis(t);
+        let com = center_of_mass(&model, &mut ws, q, &base).unwrap();
+        worst_com = worst_com.max((v3(&s["com"]) - com).norm());
+        assert!((s["mass"].as_f64().unwrap() - model.total_mass()).abs() < 1e-12);
+        let ig = crb_inertia(&model, &mut ws, q, &base, InertiaFrame::Centroidal).unwrap().rotational_at_com();
+        let got = &s["inertia"];
+        for (key, (r, c)) in [("xx", (0, 0)), ("xy", (0, 1)), ("xz", (0, 2)), ("yy", (1, 1)), ("yz", (1, 2)), ("zz", (2, 2))] {
+            let g = got[key].as_f64().unwrap();
+            assert!((g - ig[(r, c)]).abs() < 1e-5 * ig.norm(), "inertia {key} at {t}: {g} vs {}", ig[(r, c)]);
+        }
+        assert_eq!(s["timestamp"]["sec"].as_u64().unwrap(), lt / 1_000_000_000);
+        assert_eq!(s["timestamp"]["nsec"].as_u64().unwrap(), lt % 1_000_000_000);
+        assert_eq!(s["coordinates"].as_array().unwrap().len(), 11);
+        // the CoP against an independent reference (5 ms central differences of the analytic motion)
+        if i % 10 == 5 || i < 2 || i > 397 {
+            let (cop_ref, _) = reference_cop(&model, &mut |t| motion.joints(t).unwrap(), &SumoMotion::pelvis, t, 0.005);
+            let cop = v3(&s["cop"]);
+            assert!(cop.z.abs() < 1e-12);
+            let err = (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
+            let tol = if i < 2 || i > 397 { 0.01 } else { 0.003 };
+            assert!(err < tol, "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)");
+            worst_cop = worst_cop.max(err);
+            // and it lies between the feet (the support polygon)
+            assert!(cop.y.abs() < 0.2 && cop.x.abs() < 0.2, "CoP {cop:?} outside the feet");
+        }
+    }
+    assert!(worst_com < 1e-5, "CoM error {worst_com} m (pose interpolation)");
+    assert!(worst_cop > 0.0);
+    // the leg and the 11 coordinates are consistent with com/cop
+    let (_, s) = &states[200];
+    let leg = v3(&s["com"]) - v3(&s["cop"]);
+    assert!((s["leg_length"].as_f64().unwrap() - leg.norm()).abs() < 1e-9);
+    let c: Vec<f64> = s["coordinates"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((c[6] - leg.norm()).abs() < 1e-9);
+    assert!((c[7] - (leg.z / leg.norm()).asin()).abs() < 1e-9);
+    assert!((c[9] - s["cop"]["x"].as_f64().unwrap()).abs() < 1e-12);
+
+    // metadata: tool version, URDF digest, topics
+    let meta = metadata(&out);
+    let digest: String = Sha256::digest(rmp_core::model::HUMANOID_URDF.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    assert_eq!(meta["urdf_sha256"], digest);
+    assert!(meta["tool"].starts_with("rmp-cli "));
+    assert_eq!(meta["urdf_source"], "/robot_description");
+    assert!(meta["topics_used"].contains("/joint_states") && meta["topics_used"].contains("/tf"));
+    assert_eq!(meta["world_frame"], "world");
+    assert_eq!(meta["samples"], "400");
+    // scene: ellipsoid sphere sized twice the semi-axes, at the CoM, in the world frame
+    let scene: serde_json::Value = serde_json::from_slice(&scenes[200].3).unwrap();
+    let e = &scene["entities"][0];
+    assert_eq!(e["frame_id"], "world");
+    let size = v3(&e["spheres"][0]["size"]);
+    let semi = v3(&states[200].1["ellipsoid"]["semi_axes"]);
+    assert!((size - 2.0 * semi).norm() < 1e-12);
+    assert!((v3(&e["spheres"][0]["pose"]["position"]) - v3(&states[200].1["com"])).norm() < 1e-12);
+    let line = &e["lines"][0]["points"];
+    assert!((v3(&line[0]) - v3(&states[200].1["cop"])).norm() < 1e-12);
+}
+
+/// CSV: header first, one row per sample, the same numbers as the MCAP.
+#[test]
+fn demo_to_csv_matches_mcap() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out.csv");
+    let mcap_out = dir.path().join("out.mcap");
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), csv.as_os_str(), "--quiet".as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "--quiet prints nothing: {}", stderr(&o));
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), mcap_out.as_os_str(), "--format".as_ref(), "mcap".as_ref()]);
+    assert_eq!(o.status.code(), Some(0));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "timestamp_sec");
+    let raw: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
+    let rows: Vec<Vec<f64>> = raw.iter().map(|r| r.iter().map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 400);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let states = states(&mcap_out);
+    for ((row, r), (lt, s)) in rows.iter().zip(&raw).zip(&states) {
+        assert_eq!(r[col("log_time")].parse::<u64>().unwrap(), *lt);
+        assert_eq!(r[col("timestamp_sec")].parse::<u64>().unwrap(), lt / 1_000_000_000);
+        assert_eq!(r[col("timestamp_nsec")].parse::<u64>().unwrap(), lt % 1_000_000_000);
+        // (serde_json's default float parser may be 1 ulp off)
+        let same = |a: f64, b: &serde_json::Value| (a - b.as_f64().unwrap()).abs() <= 1e-15 * a.abs().max(1.0);
+        assert!(same(row[col("com_x")], &s["com"]["x"]));
+        assert!(same(row[col("cop_y")], &s["cop"]["y"]));
+        assert!(same(row[col("inertia_zz")], &s["inertia"]["zz"]));
+        assert!(same(row[col("semi_axis_x")], &s["ellipsoid"]["semi_axes"]["x"]));
+        assert!(same(row[col("orientation_w")], &s["ellipsoid"]["orientation"]["w"]));
+        assert!(same(row[col("coord_phi")], &s["coordinates"][8]));
+        assert!(same(row[col("theta")], &s["theta"]));
+    }
+}
+
+/// `--urdf` overrides /robot_description: a heavier pelvis shows in the mass.
+#[test]
+fn urdf_option_is_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = rmp_core::model::HUMANOID_URDF.replacen("<mass value=\"6\"/>", "<mass value=\"8\"/>", 1);
+    assert_ne!(urdf, rmp_core::model::HUMANOID_URDF);
+    let path = dir.path().join("heavy.urdf");
+    std::fs::write(&path, &urdf).unwrap();
+    let out = dir.path().join("o.mcap");
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "--urdf".as_ref(), path.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let s = states(&out);
+    let want = Model::humanoid().total_mass() + 2.0;
+    assert!((s[0].1["mass"].as_f64().unwrap() - want).abs() < 1e-9);
+    assert!(metadata(&out)["urdf_source"].starts_with("--urdf"));
+}
+
+// ------------------------------------------------------------------ hand-made logs
+
+/// A test motion (no IK): analytic joints and base.
+fn q_of(t: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|j| 0.2 * ((1.0 + 0.1 * j as f64) * t + j as f64).sin()).collect()
+}
+
+fn qd_of(t: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|j| 0.2 * (1.0 + 0.1 * j as f64) * ((1.0 + 0.1 * j as f64) * t + j as f64).cos()).collect()
+}
+
+fn base_of(t: f64) -> Se3 {
+    Se3::new(
+        exp_so3(&Vector3::new(0.05 * (2.0 * t).sin(), 0.1 * t, 0.2 * (1.3 * t).cos())),
+        Vector3::new(0.3 * t, 0.05 * (3.0 * t).sin(), 0.68 + 0.02 * (2.0 * t).cos()),
+    )
+}
+
+struct Spec {
+    n: usize,
+    joint_dt: f64,
+    pose_dt: f64,
+    pose_phase: f64,
+    base: &'static str, // "tf", "pose", "odom", "none"
+    velocity: bool,
+    extra_joint: bool,
+    drop_joint: Option<usize>,
+    chunked: bool,
+    description: bool,
+}
+
+impl Default for Spec {
+    fn default() -> Self {
+        Spec { n: 200, joint_dt: 0.01, pose_dt: 1.0 / 60.0, pose_phase: 0.0037, base: "tf", velocity: false, extra_joint: false, drop_joint: None, chunked: true, description: true }
+    }
+}
+
+fn ns(t: f64) -> u64 {
+    (T0 as i64 + (t * 1e9).round() as i64) as u64
+}
+
+/// Writes a log; `tamper(i, bytes)` may alter joint-state message `i`.
+fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8>)) -> Vec<String> {
+    let model = Model::humanoid();
+    let mut names: Vec<String> = model.joint_names().map(str::to_string).collect();
+    names.reverse(); // any order
+    let n = names.len();
+    let mut w = LogWriter::create(path, spec.chunked);
+    if spec.description {
+        w.robot_description(T0 - 1_000_000, rmp_core::model::HUMANOID_URDF);
+    }
+    let t_end = spec.n as f64 * spec.joint_dt;
+    let mut pose_t = -spec.pose_dt + spec.pose_phase;
+    let mut events: Vec<(f64, usize)> = (0..spec.n).map(|i| (i as f64 * spec.joint_dt, i)).collect();
+    if spec.base != "none" {
+        while pose_t < t_end + spec.pose_dt {
+            events.push((pose_t, usize::MAX));
+            pose_t += spec.pose_dt;
+        }
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (t, i) in events {
+        if i == usize::MAX {
+            let pose = base_of(t);
+            match spec.base {
+                "tf" => w.tf(ns(t), "odom", "pelvis", &pose),
+                "pose" => w.pose_stamped("/base_pose", ns(t), "odom", &pose),
+                "odom" => w.odometry("/odom", ns(t), "odom", "pelvis", &pose),
+                _ => {}
+            }
+            continue;
+        }
+        // model order -> published (reversed) order
+        let qm = q_of(t, n);
+        let qdm = qd_of(t, n);
+        let model_names: Vec<String> = model.joint_names().map(str::to_string).collect();
+        let mut pub_names = names.clone();
+        let mut q: Vec<f64> = pub_names.iter().map(|nm| qm[model_names.iter().position(|m| m == nm).unwrap()]).collect();
+        let mut qd: Vec<f64> = pub_names.iter().map(|nm| qdm[model_names.iter().position(|m| m == nm).unwrap()]).collect();
+        if let Some(k) = spec.drop_joint {
+            pub_names.remove(k);
+            q.remove(k);
+            qd.remove(k);
+        }
+        if spec.extra_joint {
+            pub_names.push("gripper_finger".into());
+            q.push(0.01);
+            qd.push(0.0);
+        }
+        let msg = rmp_cli::ros_msgs::JointState {
+            header: rmp_cli::ros_msgs::Header { stamp: rmp_cli::ros_msgs::Time::from_nanos(ns(t)), frame_id: String::new() },
+            name: pub_names,
+            position: q,
+            velocity: if spec.velocity { qd } else { Vec::new() },
+            effort: Vec::new(),
+        };
+        let mut bytes = rmp_cli::ros_msgs::encode(&msg).unwrap();
+        tamper(i, &mut bytes);
+        w.raw("/joint_states", rmp_cli::ros_msgs::type_names::JOINT_STATE, ns(t), &bytes);
+    }
+    w.finish();
+    names
+}
+
+fn reduce(log: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec!["reduce".as_ref(), log.as_os_str(), "-o".as_ref(), out.as_os_str()];
+    args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+    run_path(&args)
+}
+
+/// CoM at every sample equals rmp-core's at the analytic state, whatever the
+/// base source; one warning names the unknown joint.
+#[test]
+fn base_sources_and_extra_joint() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    for (base, extra) in [("tf", vec![]), ("pose", vec!["--base-topic", "/base_pose"]), ("odom", vec!["--base-topic", "/odom"])] {
+        let log = dir.path().join(format!("{base}.mcap"));
+        write_log(&log, &Spec { base, extra_joint: true, chunked: base != "pose", ..Default::default() }, &mut |_, _| {});
+        let out = dir.path().join(format!("{base}.out.mcap"));
+        let o = reduce(&log, &out, &extra);
+        assert_eq!(o.status.code(), Some(0), "{base}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert_eq!(err.matches("gripper_finger").count(), 1, "one warning naming the extra joint: {err}");
+        let states = states(&out);
+        assert_eq!(states.len(), 200, "{base}: {err}");
+        let mut worst: f64 = 0.0;
+        for (lt, s) in &states {
+            let t = secs_since_start(*lt);
+            let com = center_of_mass(&model, &mut ws, &q_of(t, model.nq()), &base_of(t)).unwrap();
+            worst = worst.max((v3(&s["com"]) - com).norm());
+        }
+        assert!(worst < 2e-5, "{base}: CoM error {worst}");
+        assert_eq!(metadata(&out)["world_frame"], "odom");
+    }
+}
+
+/// Measured velocities are used; the CoP agrees with the reference either way.
+#[test]
+fn velocity_from_the_log_or_differentiated() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = Model::humanoid();
+    let mut cops = Vec::new();
+    for velocity in [true, false] {
+        let log = dir.path().join(format!("v{velocity}.mcap"));
+        write_log(&log, &Spec { velocity, ..Default::default() }, &mut |_, _| {});
+        let out = dir.path().join(format!("v{velocity}.csv"));
+        let o = reduce(&log, &out, &[]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        let header: Vec<String> = text.lines().next().unwrap().split(',').map(str::to_string).collect();
+        let cx = header.iter().position(|h| h == "cop_x").unwrap();
+        let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        cops.push(rows.iter().map(|r| (r[0] as u64 * 1_000_000_000 + r[1] as u64, Vector3::new(r[cx], r[cx + 1], 0.0))).collect::<Vec<_>>());
+    }
+    let n = model.nq();
+    for k in [3usize, 50, 100, 150, 196] {
+        let (lt, with_v) = cops[0][k];
+        let (_, without_v) = cops[1][k];
+        let t = secs_since_start(lt);
+        let (reference, _) = reference_cop(&model, &mut |t| q_of(t, n), &base_of, t, 0.002);
+        let reference = Vector3::new(reference.x, reference.y, 0.0);
+        assert!((with_v - reference).norm() < 0.005, "t {t}: measured velocity {with_v:?} vs {reference:?}");
+        assert!((without_v - reference).norm() < 0.005, "t {t}: differentiated {without_v:?} vs {reference:?}");
+    }
+}
+
+#[test]
+fn robot_description_missing_without_urdf_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("nodesc.mcap");
+    write_log(&log, &Spec { description: false, n: 20, ..Default::default() }, &mut |_, _| {});
+    let out = dir.path().join("x.mcap");
+    let o = reduce(&log, &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--urdf") && err.contains("/robot_description"), "{err}");
+    assert!(!out.exists());
+    // with --urdf it works
+    let urdf = dir.path().join("h.urdf");
+    std::fs::write(&urdf, rmp_core::model::HUMANOID_URDF).unwrap();
+    let o = reduce(&log, &out, &["--urdf", urdf.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn missing_joints_name_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("missing.mcap");
+    let names = write_log(&log, &Spec { drop_joint: Some(3), n: 20, ..Default::default() }, &mut |_, _| {});
+    let out = dir.path().join("x.mcap");
+    let o = reduce(&log, &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains(&names[3]) && err.contains("missing"), "{err}");
+    assert!(!out.exists());
+}
+
+/// One sample with NaN and one with a corrupt CDR length (4 G names): both
+/// skipped and counted, the rest reduced; under a 1 GB address-space limit,
+/// so a length-driven allocation would abort the process.
+#[test]
+fn nan_and_corrupt_cdr_are_skipped_and_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("bad.mcap");
+    write_log(&log, &Spec { n: 100, ..Default::default() }, &mut |i, bytes| {
+        if i == 40 {
+            // the name count follows the header: 4 (encapsulation) + 8 (stamp) + 4 (frame_id len) + 1 (NUL) -> aligned to 20
+            bytes[4 + 16..4 + 20].copy_from_slice(&u32::MAX.to_le_bytes());
+        }
+        if i == 60 {
+            // first position value -> NaN: find it by decoding and re-encoding
+            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
+            js.position[5] = f64::NAN;
+            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+        }
+        if i == 70 {
+            // a string length far past the end
+            let len_at = 4 + 20;
+            bytes[len_at..len_at + 4].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+        }
+    });
+    let out = dir.path().join("bad.csv");
+    let cmd = format!("ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'", bin(), log.display(), out.display());
+    let o = std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("2 corrupt JointState"), "{err}");
+    assert!(err.contains("1 NaN/inf"), "{err}");
+    let rows = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
+    assert_eq!(rows, 97);
+}
+
+/// A log cut at 70% of its size: exit 3, "truncated" and the number of
+/// messages recovered, and a state for (nearly) every joint state readable
+/// before the cut. (The mcap crate's in-memory reader, used here as the
+/// reference, drops the partial last chunk; the streaming reduce may recover
+/// a few more messages from it.)
+#[test]
+fn truncated_log_exit_3_with_partial_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let bytes = std::fs::read(demo()).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 7 / 10]).unwrap();
+    let readable = read_prefix(&cut);
+    let readable_js = readable.iter().filter(|(t, ..)| t == "/joint_states").count();
+    let readable_used = readable.iter().filter(|(t, ..)| t == "/joint_states" || t == "/tf").count();
+    assert!(readable_js > 100 && readable_js < 400, "{readable_js}");
+    let out = dir.path().join("cut.rmp.mcap");
+    let o = reduce(&cut, &out, &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("truncated"), "{err}");
+    let recovered: usize = err
+        .split("recovered ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no message count in: {err}"));
+    assert!(recovered >= readable_used && recovered < 400 + 242, "recovered {recovered}, readable {readable_used}");
+    let n = states(&out).len();
+    assert!(n + 3 >= readable_js && n < 400, "{n} states for {readable_js} readable joint states");
+    // the states are the first n joint states of the log, in order
+    let model = Model::humanoid();
+    let first: Vec<u64> = joint_states(&demo(), &model).keys().copied().take(n).collect();
+    assert_eq!(states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(), first);
+}
+
+#[test]
+fn missing_file_not_mcap_and_random_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.mcap");
+    let o = reduce(&dir.path().join("nope.mcap"), &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(stderr(&o).lines().count(), 1);
+    assert!(stderr(&o).contains("cannot open"), "{}", stderr(&o));
+
+    let text = dir.path().join("text.mcap");
+    std::fs::write(&text, "this is not a log\n").unwrap();
+    let o = reduce(&text, &out, &[]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not an MCAP file"), "{}", stderr(&o));
+
+    // random bytes, also after a valid magic
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut random = |n: usize| -> Vec<u8> {
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 24) as u8
+            })
+            .collect()
+    };
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, random(100_000)).unwrap();
+    let o = reduce(&junk, &out, &[]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(o.status.code().is_some_and(|c| c != 101), "no panic");
+    let mut magic = mcap::MAGIC.to_vec();
+    magic.extend(random(100_000));
+    std::fs::write(&junk, magic).unwrap();
+    let o = reduce(&junk, &out, &["--urdf", "/nonexistent.urdf"]);
+    assert!(o.status.code().is_some_and(|c| c == 1), "{}", stderr(&o));
+    let o = reduce(&junk, &out, &[]);
+    assert!(o.status.code().is_some_and(|c| c != 0 && c != 101), "{}", stderr(&o));
+    assert_eq!(files_in(dir.path()), ["junk.mcap", "text.mcap"].map(String::from).into_iter().collect(), "no output left");
+}
+
+#[test]
+fn start_end_filter() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w.mcap");
+    let start = format!("{}", T0 + 1_000_000_000);
+    let end = format!("{}s", (T0 + 2_000_000_000) as f64 * 1e-9);
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str(), "--start".as_ref(), start.as_ref(), "--end".as_ref(), end.as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let s = states(&out);
+    assert!(s.first().unwrap().0 >= T0 + 1_000_000_000 && s.last().unwrap().0 <= T0 + 2_000_000_000);
+    assert!((99..=102).contains(&s.len()), "{}", s.len());
+}
+
+#[test]
+fn fixed_base_needs_no_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("fixed.mcap");
+    write_log(&log, &Spec { base: "none", n: 50, ..Default::default() }, &mut |_, _| {});
+    let out = dir.path().join("f.mcap");
+    let o = reduce(&log, &out, &[]);
+    assert_eq!(o.status.code(), Some(1), "a floating base needs a pose");
+    assert!(stderr(&o).contains("no base pose"), "{}", stderr(&o));
+    let o = reduce(&log, &out, &["--fixed-base"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    for (lt, s) in states(&out) {
+        let t = secs_since_start(lt);
+        let com = center_of_mass(&model, &mut ws, &q_of(t, model.nq()), &Se3::identity()).unwrap();
+        assert!((v3(&s["com"]) - com).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn help_lists_exit_codes() {
+    for args in [vec!["--help"], vec!["reduce", "--help"]] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.contains("Exit codes"), "{text}");
+        for code in ["0  success", "1  error", "2  usage", "3  the log is truncated"] {
+            assert!(text.contains(code), "{code} missing from {args:?} help");
+        }
+    }
+    let o = run(&["reduce"]);
+    assert_eq!(o.status.code(), Some(2), "usage error");
+}
