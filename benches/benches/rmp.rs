@@ -1,1 +1,137 @@
-fn main() {}
+//! Criterion benchmarks of rmp: a group per algorithm, an id per model
+//! (`humanoid`, plus the file stem of every URDF in `RMP_BENCH_URDFS`).
+//! Each iteration takes the next of a fixed, seeded set of random
+//! configurations (see `rmp_benches::random_configs`).
+//!
+//! `cargo bench --bench rmp` runs everything; `cargo bench --bench rmp -- crb_inertia/`
+//! one group. Measurement and warm-up times are kept short (2 s and 1 s per
+//! benchmark) so that the whole run takes a few minutes.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
+use criterion::measurement::WallTime;
+use nalgebra::Vector3;
+use rmp_benches::{cases, Case};
+use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
+use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
+use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::{Se3, Workspace};
+
+fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_secs(1));
+    g
+}
+
+/// Benchmarks `f(case, workspace, config index)` for every case in a group.
+fn per_config(c: &mut Criterion, cases: &[Case], name: &str, mut f: impl FnMut(&Case, &mut Workspace, usize)) {
+    let mut g = group(c, name);
+    for case in cases {
+        let mut ws = Workspace::new(&case.model);
+        let mut i = 0usize;
+        g.bench_function(case.id.as_str(), |b| {
+            b.iter(|| {
+                f(case, &mut ws, i % case.configs.len());
+                i += 1;
+            })
+        });
+    }
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    let cases = cases();
+
+    per_config(c, &cases, "forward_kinematics", |case, ws, i| {
+        let cfg = &case.configs[i];
+        forward_kinematics(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap();
+        black_box(&ws.world_from_body);
+    });
+
+    // FK + centroidal CRB inertia + CoM: the centroidal inertia is computed
+    // from the world inertia, so one call yields both (the CoM is the world
+    // inertia's first moment over the mass; `center_of_mass` alone is below).
+    per_config(c, &cases, "crb_inertia", |case, ws, i| {
+        let cfg = &case.configs[i];
+        let ig = crb_inertia(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::Centroidal).unwrap();
+        black_box(ig);
+    });
+
+    per_config(c, &cases, "center_of_mass", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(center_of_mass(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    per_config(c, &cases, "centroidal_momentum_matrix", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(centroidal_momentum_matrix(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    per_config(c, &cases, "com_jacobian", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(com_jacobian(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    per_config(c, &cases, "crb_inertia_jacobian", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(crb_inertia_jacobian(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::World).unwrap());
+    });
+
+    let with_soles: Vec<&Case> = cases.iter().filter(|c| c.soles.is_some()).collect();
+    for case in cases.iter().filter(|c| c.soles.is_none()) {
+        eprintln!("rmp benches: {} has no recognizable sole frames; skipping the contact groups", case.id);
+    }
+
+    {
+        let mut g = group(c, "crb_inertia_jacobian_double_support");
+        for case in &with_soles {
+            let soles = case.soles.unwrap_or_default();
+            let mut ws = Workspace::new(&case.model);
+            let mut i = 0usize;
+            g.bench_function(case.id.as_str(), |b| {
+                b.iter(|| {
+                    let cfg = &case.configs[i % case.configs.len()];
+                    i += 1;
+                    let j = crb_inertia_jacobian_with_contacts(&case.model, &mut ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::World, &soles);
+                    black_box(j.unwrap());
+                })
+            });
+        }
+        g.finish();
+    }
+
+    {
+        // One damped least-squares iteration of inertia shaping with both soles
+        // held, towards a CoM 2 cm forward and 3 cm lower; `start` runs once,
+        // every iteration steps from the same started state.
+        let mut g = group(c, "shaping_step");
+        for case in &with_soles {
+            let soles = case.soles.unwrap_or_default();
+            let model = &case.model;
+            let mut q0: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+            let mut base0 = Se3::identity();
+            let mut ws = Workspace::new(model);
+            let com = center_of_mass(model, &mut ws, &q0, &base0).unwrap();
+            let target = ShapingTarget { inertia: None, com: Some(com + Vector3::new(0.02, 0.0, -0.03)), frame: InertiaFrame::Centroidal, weights: None };
+            let options = ShapingOptions { contacts: soles.to_vec(), ..ShapingOptions::default() };
+            let mut shaper = InertiaShaper::new(model, &target, options).unwrap();
+            shaper.start(model, &mut q0, &mut base0).unwrap();
+            let (mut q, mut base) = (q0.clone(), base0);
+            g.bench_function(case.id.as_str(), |b| {
+                b.iter(|| {
+                    q.copy_from_slice(&q0);
+                    base = base0;
+                    black_box(shaper.step(model, &mut q, &mut base).unwrap());
+                })
+            });
+        }
+        g.finish();
+    }
+    // `reduce_mcap` is not benchmarked yet: rmp-cli does not expose a library
+    // entry point for reducing a log (see BENCHMARKS.md).
+}
+
+criterion_group!(rmp, benches);
+criterion_main!(rmp);

@@ -1,0 +1,127 @@
+//! Our half of the side-by-side comparison with Pinocchio (`benches/compare/`).
+//!
+//! ```text
+//! rmp_compare configs <urdf> <out.csv>     write the seeded configurations
+//! rmp_compare time <urdf> <configs.csv>    time our algorithms on them
+//! ```
+//!
+//! `time` prints `CHECK` lines (values at configuration 0, which the
+//! comparison script matches against Pinocchio's to prove both sides run the
+//! same robot in the same configurations) and one `RESULT` line per
+//! algorithm: `RESULT rmp <model> <algo> <median ns> <min ns> <batches>
+//! <calls per batch>`, with the same timing loop as `compare/harness.cpp`
+//! ([`rmp_benches::time_per_call`]). `RMP_COMPARE_MEASURE_MS` overrides the
+//! measurement time per algorithm (default 1000).
+
+use std::hint::black_box;
+use std::path::Path;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use rmp_benches::{configs_csv, random_configs, read_configs_csv, result_line, time_per_call, Case, TimingBudget, CONFIGS, SEED};
+use rmp_core::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
+use rmp_core::algorithm::{centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::{BaseKind, Model, Workspace};
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+        ["configs", urdf, out] => write_configs(Path::new(urdf), Path::new(out)),
+        ["time", urdf, configs] => time(Path::new(urdf), Path::new(configs)),
+        _ => Err("usage: rmp_compare configs <urdf> <out.csv> | rmp_compare time <urdf> <configs.csv>".into()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rmp_compare: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load(urdf: &Path) -> Result<Model, String> {
+    Model::from_urdf_file(urdf, BaseKind::Floating).map_err(|e| e.to_string())
+}
+
+fn write_configs(urdf: &Path, out: &Path) -> Result<(), String> {
+    let model = load(urdf)?;
+    let configs = random_configs(&model, CONFIGS, SEED);
+    if let Some(dir) = out.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    std::fs::write(out, configs_csv(&model, &configs)).map_err(|e| format!("{}: {e}", out.display()))
+}
+
+fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
+    let case = Case::from_urdf(urdf)?;
+    let text = std::fs::read_to_string(configs_path).map_err(|e| format!("{}: {e}", configs_path.display()))?;
+    let configs = read_configs_csv(&case.model, &text)?;
+    if configs.is_empty() {
+        return Err("no configurations".into());
+    }
+    let (model, id) = (&case.model, case.id.as_str());
+    let mut ws = Workspace::new(model);
+    let nc = configs.len();
+
+    // Checks at configuration 0.
+    let c0 = &configs[0];
+    let ig = crb_inertia(model, &mut ws, &c0.q, &c0.base, InertiaFrame::Centroidal).map_err(|e| e.to_string())?;
+    let world = crb_inertia(model, &mut ws, &c0.q, &c0.base, InertiaFrame::World).map_err(|e| e.to_string())?;
+    let com = world.com();
+    println!("CHECK rmp {id} nv {}", model.nv());
+    println!("CHECK rmp {id} mass {:.12e}", ig.mass);
+    println!("CHECK rmp {id} com {:.12e} {:.12e} {:.12e}", com.x, com.y, com.z);
+    let r = &ig.rotational;
+    println!("CHECK rmp {id} Ig {:.12e} {:.12e} {:.12e} {:.12e} {:.12e} {:.12e}", r[(0, 0)], r[(0, 1)], r[(0, 2)], r[(1, 1)], r[(1, 2)], r[(2, 2)]);
+    let jc = crb_inertia_jacobian(model, &mut ws, &c0.q, &c0.base, InertiaFrame::Centroidal).map_err(|e| e.to_string())?;
+    println!("CHECK rmp {id} dIg_norm {:.12e}", jc.norm());
+    let cmm = centroidal_momentum_matrix(model, &mut ws, &c0.q, &c0.base).map_err(|e| e.to_string())?;
+    println!("CHECK rmp {id} Ag_norm {:.12e}", cmm.norm());
+    let jcom = com_jacobian(model, &mut ws, &c0.q, &c0.base).map_err(|e| e.to_string())?;
+    println!("CHECK rmp {id} Jcom_norm {:.12e}", jcom.norm());
+
+    let budget = TimingBudget {
+        measure: Duration::from_millis(std::env::var("RMP_COMPARE_MEASURE_MS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000)),
+        ..TimingBudget::default()
+    };
+    let report = |algo: &str, t| println!("{}", result_line("rmp", id, algo, &t));
+
+    report(
+        "fk",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            forward_kinematics(model, &mut ws, black_box(&c.q), black_box(&c.base)).unwrap();
+            black_box(&ws.world_from_body);
+        }),
+    );
+    report(
+        "crb_com",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            let ig = crb_inertia(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::Centroidal).unwrap();
+            black_box(ig);
+        }),
+    );
+    report(
+        "cmm",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            black_box(centroidal_momentum_matrix(model, &mut ws, black_box(&c.q), black_box(&c.base)).unwrap());
+        }),
+    );
+    report(
+        "com_jac",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            black_box(com_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base)).unwrap());
+        }),
+    );
+    report(
+        "crb_jac",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            black_box(crb_inertia_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World).unwrap());
+        }),
+    );
+    Ok(())
+}
