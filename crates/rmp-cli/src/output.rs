@@ -135,3 +135,35 @@ impl AtomicFile {
         Ok(())
     }
 }
+
+/// Collects the states in memory (for library users such as the Python
+/// bindings, which return arrays). Memory grows with the number of samples.
+#[derive(Debug, Default, Clone)]
+pub struct Collected {
+    /// The states, in time order.
+    pub records: Vec<RmpRecord>,
+    /// The world frame they are in.
+    pub frame: String,
+}
+
+/// A [`Sink`] that appends to a shared [`Collected`].
+#[derive(Debug, Clone, Default)]
+pub struct VecSink {
+    /// Where the states go.
+    pub target: std::sync::Arc<std::sync::Mutex<Collected>>,
+}
+
+impl Sink for VecSink {
+    fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
+        let mut c = self.target.lock().map_err(|_| anyhow::anyhow!("collector poisoned"))?;
+        if c.frame != frame {
+            c.frame = frame.to_string();
+        }
+        c.records.push(record.clone());
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>, _info: &RunInfo) -> Result<()> {
+        Ok(())
+    }
+}

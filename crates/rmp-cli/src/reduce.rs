@@ -574,11 +574,34 @@ pub fn reduce_log(
     let kind = if opts.fixed_base { BaseKind::Fixed } else { BaseKind::Floating };
     let model = Model::from_urdf_str(&urdf_text, kind).with_context(|| format!("robot from {urdf_source}"))?;
     let root = model.link_names().next().unwrap_or("base_link").to_string();
-    let base_frame = opts.base_frame.clone().unwrap_or(root);
+    // frames that locate the base: --base-frame, else the root link and the links welded to it
+    let candidates: Vec<(String, Se3)> = match &opts.base_frame {
+        Some(f) => {
+            let offset = match model.frame_id(f) {
+                Ok(id) => {
+                    let frame = &model.frames()[id];
+                    if frame.body != 0 {
+                        bail!("--base-frame {f} is not rigidly attached to the URDF root link {root}");
+                    }
+                    frame.body_from_frame
+                }
+                Err(_) => Se3::identity(),
+            };
+            vec![(f.clone(), offset)]
+        }
+        None => {
+            let mut c = vec![(root.clone(), Se3::identity())];
+            c.extend(
+                model.frames().iter().filter(|fr| fr.body == 0 && fr.name != root).map(|fr| (fr.name.clone(), fr.body_from_frame)),
+            );
+            c
+        }
+    };
+    let base_frame = candidates[0].0.clone();
 
     // topics
     let base = (!opts.fixed_base).then(|| {
-        BaseSource::new(opts.base_topic.as_deref().unwrap_or(tf::TF_TOPIC), &base_frame, opts.world_frame.as_deref())
+        BaseSource::with_candidates(opts.base_topic.as_deref().unwrap_or(tf::TF_TOPIC), candidates, opts.world_frame.as_deref())
     });
     let mut topics: BTreeSet<String> = [opts.joints_topic.clone()].into_iter().collect();
     if let Some(b) = &base {
@@ -690,6 +713,7 @@ pub fn reduce_log(
             (pipeline.warn)(format!("{} base pose(s) not later than the previous one skipped", b.track.non_monotonic));
         }
         info.world_frame = b.world_frame().unwrap_or(&pipeline.frame).to_string();
+        info.base_frame = b.base_frame().to_string();
     } else {
         info.world_frame = pipeline.frame.clone();
     }
@@ -713,6 +737,26 @@ pub fn reduce_log(
     let Pipeline { sink, .. } = pipeline;
     sink.finish(&info)?;
     Ok(ReduceSummary { info, messages: report.messages, damage: report.damage, elapsed: started.elapsed() })
+}
+
+/// Reduces a log into memory: the states (time order) and the summary.
+/// Warnings go to `warn`. This is the entry point of the Python bindings.
+///
+/// # Errors
+/// As [`reduce_log`].
+pub fn reduce_to_records(
+    opts: &ReduceOptions,
+    warn: &mut dyn FnMut(String),
+) -> Result<(crate::output::Collected, ReduceSummary)> {
+    let sink = crate::output::VecSink::default();
+    let target = sink.target.clone();
+    let mut sink = Some(sink);
+    let mut make_sink = move || -> Result<Box<dyn Sink>> {
+        Ok(Box::new(sink.take().ok_or_else(|| anyhow!("sink already taken"))?))
+    };
+    let summary = reduce_log(opts, &mut make_sink, &mut |_, _| {}, warn)?;
+    let collected = std::mem::take(&mut *target.lock().map_err(|_| anyhow!("collector poisoned"))?);
+    Ok((collected, summary))
 }
 
 /// "3 NaN/inf in a joint state, 1 before the first base pose" (or "none").
@@ -852,6 +896,18 @@ mod tests {
         d.flush();
         assert_eq!(d.out.len(), 1);
         assert_eq!(d.out[0].qd[0], 0.0);
+    }
+
+    #[test]
+    fn reduce_to_records_on_the_demo() {
+        let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/demo.mcap");
+        let mut warnings = Vec::new();
+        let (c, summary) = reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
+        assert_eq!(c.records.len(), 400);
+        assert_eq!(summary.info.samples, 400);
+        assert_eq!(c.frame, "world");
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert!(c.records.windows(2).all(|w| w[0].stamp < w[1].stamp));
     }
 
     #[test]

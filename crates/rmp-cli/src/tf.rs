@@ -77,6 +77,10 @@ pub struct BaseStats {
 #[derive(Debug)]
 pub struct BaseSource {
     topic: String,
+    /// Frames that locate the base: (name, base_from_frame). The URDF root
+    /// link first, then the links welded to it by fixed joints.
+    candidates: Vec<(String, Se3)>,
+    locked: Option<usize>,
     base_frame: String,
     world_frame: Option<String>,
     mode: Option<Mode>,
@@ -95,9 +99,20 @@ impl BaseSource {
     /// A source reading `topic` (`/tf` or a PoseStamped/Odometry/TFMessage
     /// topic) for the pose of `base_frame` in `world_frame` (or the tf root).
     pub fn new(topic: &str, base_frame: &str, world_frame: Option<&str>) -> Self {
+        Self::with_candidates(topic, vec![(base_frame.to_string(), Se3::identity())], world_frame)
+    }
+
+    /// Like [`Self::new`], trying several frames rigidly attached to the base
+    /// (`(name, base_from_frame)`, in order of preference): the first that
+    /// the tf tree connects to the world frame is used, and the base pose is
+    /// `world_from_frame * base_from_frame^-1`.
+    pub fn with_candidates(topic: &str, candidates: Vec<(String, Se3)>, world_frame: Option<&str>) -> Self {
+        let base_frame = candidates.first().map(|c| c.0.clone()).unwrap_or_default();
         Self {
             topic: topic.to_string(),
-            base_frame: base_frame.to_string(),
+            candidates,
+            locked: None,
+            base_frame,
             world_frame: world_frame.map(str::to_string),
             mode: None,
             edges: HashMap::new(),
@@ -116,6 +131,11 @@ impl BaseSource {
             t.push(TF_STATIC_TOPIC.to_string());
         }
         t
+    }
+
+    /// The base frame in use (the first candidate until tf resolved one).
+    pub fn base_frame(&self) -> &str {
+        &self.base_frame
     }
 
     /// The world frame, once known.
@@ -180,15 +200,23 @@ impl BaseSource {
                 Ok(msg) => {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
                     self.check_frames(&msg.header.frame_id, None);
-                    self.push_pose(t, pose_to_se3(&msg.pose.position, &msg.pose.orientation));
+                    let offset = self.candidates.first().map_or_else(Se3::identity, |c| c.1);
+                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
+                    self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
             },
             Mode::Odometry => match ros_msgs::decode::<ros_msgs::OdometryPose>(m.data) {
                 Ok(msg) => {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
+                    let found = self.candidates.iter().position(|c| c.0 == msg.child_frame_id);
+                    if let Some(k) = found {
+                        self.base_frame = self.candidates[k].0.clone();
+                    }
                     self.check_frames(&msg.header.frame_id, Some(&msg.child_frame_id));
-                    self.push_pose(t, pose_to_se3(&msg.pose.position, &msg.pose.orientation));
+                    let offset = self.candidates.get(found.unwrap_or(0)).map_or_else(Se3::identity, |c| c.1);
+                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
+                    self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
             },
@@ -204,7 +232,7 @@ impl BaseSource {
             return;
         }
         let world_mismatch = self.world_frame.as_deref().is_some_and(|w| !frame.is_empty() && w != frame);
-        let child_mismatch = child.is_some_and(|c| !c.is_empty() && c != self.base_frame);
+        let child_mismatch = child.is_some_and(|c| !c.is_empty() && !self.candidates.iter().any(|k| k.0 == c));
         if world_mismatch || child_mismatch {
             self.warned_frames = true;
             self.warnings.push(format!(
@@ -283,9 +311,29 @@ impl BaseSource {
     }
 
     /// world_from_base through the stored edges: (pose, root frame, all
-    /// static, the children on the chain).
-    fn resolve(&self) -> Option<(Se3, String, bool, HashSet<String>)> {
-        let mut cur = self.base_frame.as_str();
+    /// static, the children on the chain). Tries the locked candidate, or
+    /// each candidate in turn and locks the first that resolves.
+    fn resolve(&mut self) -> Option<(Se3, String, bool, HashSet<String>)> {
+        let order: Vec<usize> = match self.locked {
+            Some(k) => vec![k],
+            None => (0..self.candidates.len()).collect(),
+        };
+        for k in order {
+            let (frame, base_from_frame) = &self.candidates[k];
+            if let Some((world_from_frame, root, all_static, children)) = self.walk(frame) {
+                let pose = world_from_frame.compose(&base_from_frame.inverse());
+                if self.locked.is_none() {
+                    self.locked = Some(k);
+                    self.base_frame = frame.clone();
+                }
+                return Some((pose, root, all_static, children));
+            }
+        }
+        None
+    }
+
+    fn walk(&self, from: &str) -> Option<(Se3, String, bool, HashSet<String>)> {
+        let mut cur = from;
         let mut acc = Se3::identity();
         let mut all_static = true;
         let mut children = HashSet::new();
@@ -357,6 +405,29 @@ mod tests {
         assert!(src.track.is_constant());
         match src.track.query(123) {
             crate::interp::Query::Pose(p) => assert!((p.translation.x - 3.0).abs() < 1e-12),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// tf names a link welded to the root (e.g. `base_link` under a
+    /// `base_footprint` root): the base pose comes through the weld.
+    #[test]
+    fn welded_frame_locates_the_base() {
+        let weld = Se3::from_translation(Vector3::new(0.0, 0.0, 0.1)); // base_from_frame
+        let mut src = BaseSource::with_candidates(
+            TF_TOPIC,
+            vec![("base_footprint".into(), Se3::identity()), ("base_link".into(), weld)],
+            None,
+        );
+        for s in 1..5 {
+            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "base_link", s, 1.0)] }, false, 1);
+        }
+        assert_eq!(src.base_frame(), "base_link");
+        src.track.finish();
+        match src.track.query(2_000_000_000) {
+            crate::interp::Query::Pose(p) => {
+                assert!((p.translation - Vector3::new(1.0, 0.0, -0.1)).norm() < 1e-9, "{:?}", p.translation)
+            }
             other => panic!("{other:?}"),
         }
     }

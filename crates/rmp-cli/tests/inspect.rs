@@ -1,0 +1,111 @@
+//! End-to-end tests of `rmp-cli inspect` and `rmp-cli simulate`.
+
+mod common;
+
+use common::*;
+use rmp_core::algorithm::{center_of_mass, equimomental_ellipsoid};
+use rmp_core::{Model, Se3, Workspace};
+
+#[test]
+fn inspect_shipped_humanoid_json_matches_rmp_core() {
+    let o = run(&["inspect", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let q = vec![0.0; model.nq()];
+    assert_eq!(v["joints"].as_array().unwrap().len(), model.nq());
+    assert_eq!(v["joints"][0]["name"], model.joint_names().next().unwrap());
+    assert!((v["total_mass"].as_f64().unwrap() - model.total_mass()).abs() < 1e-12);
+    let com = center_of_mass(&model, &mut ws, &q, &Se3::identity()).unwrap();
+    let got: Vec<f64> = v["zero_pose"]["com"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((got[2] - com.z).abs() < 1e-12 && (got[0] - com.x).abs() < 1e-12);
+    let e = equimomental_ellipsoid(&model, &mut ws, &q, &Se3::identity()).unwrap();
+    let a = &v["zero_pose"]["ellipsoid"]["semi_axes"];
+    assert!((a[0].as_f64().unwrap() - e.semi_axes.x).abs() < 1e-12);
+    let text = run(&["inspect"]);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("28 in q") && text.contains("total mass") && text.contains("semi-axes"), "{text}");
+}
+
+#[test]
+fn inspect_fixed_base_and_a_urdf_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("two.urdf");
+    std::fs::write(
+        &p,
+        r#"<robot name="two"><link name="a"><inertial><mass value="2"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <link name="b"><inertial><origin xyz="0 0 1"/><mass value="2"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--json".as_ref(), "--fixed-base".as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["base"], "fixed");
+    assert_eq!(v["total_mass"].as_f64().unwrap(), 4.0);
+    assert!((v["zero_pose"]["com"][2].as_f64().unwrap() - 0.5).abs() < 1e-12);
+}
+
+/// Malformed URDFs: exit 1, one line naming the problem, no panic.
+#[test]
+fn inspect_bad_urdfs_fail_with_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("malformed.urdf", "<robot name=\"x\"><link name=\"a\"></robot"),
+        ("nan_mass.urdf", "<robot name=\"x\"><link name=\"a\"><inertial><mass value=\"nan\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"1\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link></robot>"),
+        ("not_utf8.urdf", "\u{0}\u{1}"),
+        ("empty.urdf", ""),
+    ];
+    for (name, text) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let o = run_path(&["inspect".as_ref(), p.as_os_str()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(err.starts_with("error: "), "{name}: {err}");
+    }
+    std::fs::write(dir.path().join("bin.urdf"), [0xff, 0xfe, 0x00]).unwrap();
+    let o = run_path(&["inspect".as_ref(), dir.path().join("bin.urdf").as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not UTF-8"));
+    let o = run(&["inspect", "/nonexistent/robot.urdf"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("cannot read /nonexistent/robot.urdf"));
+}
+
+/// `simulate` reproduces the committed demo log byte for byte, and the log
+/// has the topics, rates and phases the demo promises.
+#[test]
+fn simulate_reproduces_the_demo_log() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo.mcap");
+    let o = run_path(&["simulate".as_ref(), "-o".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let fresh = std::fs::read(&out).unwrap();
+    assert!(fresh.len() < 2 << 20, "demo log under 2 MB");
+    assert!(
+        fresh == std::fs::read(demo()).unwrap(),
+        "data/demo.mcap is stale (the humanoid or the motion changed): regenerate it with `cargo run -p rmp-cli -- simulate -o crates/rmp-cli/data/demo.mcap`"
+    );
+    let msgs = read_all(&out);
+    let js: Vec<u64> = msgs.iter().filter(|m| m.0 == "/joint_states").map(|m| m.2).collect();
+    let tf: Vec<u64> = msgs.iter().filter(|m| m.0 == "/tf").map(|m| m.2).collect();
+    assert_eq!(js.len(), 400);
+    assert!(msgs.iter().any(|m| m.0 == "/robot_description" && m.1 == "std_msgs/msg/String"));
+    let js_dt = js[1] - js[0];
+    let tf_dt = tf[1] - tf[0];
+    assert_ne!(js_dt, tf_dt, "different rates");
+    assert!(tf.iter().all(|t| !js.contains(t)), "different phase: no /tf at a joint-state time");
+    // names are not in model order
+    let first: rmp_cli::ros_msgs::JointState =
+        rmp_cli::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3).unwrap();
+    let model_names: Vec<String> = Model::humanoid().joint_names().map(str::to_string).collect();
+    assert_ne!(first.name, model_names);
+    let mut sorted = first.name.clone();
+    sorted.sort();
+    let mut want = model_names.clone();
+    want.sort();
+    assert_eq!(sorted, want);
+}
