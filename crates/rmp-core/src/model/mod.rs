@@ -6,7 +6,9 @@ mod urdf;
 
 use std::collections::HashMap;
 
-use crate::spatial::{exp_so3, Se3, SpatialInertia, Twist};
+use nalgebra::{Matrix3, Vector3};
+
+use crate::spatial::{skew, Se3, SpatialInertia, Twist};
 use crate::{Result, RmpError};
 
 /// Whether the base link (link 0) may move.
@@ -63,16 +65,43 @@ pub struct Body {
 
 impl Body {
     /// `H_i exp(s_i q_i)`: the body frame in its parent's frame at joint value `qi`.
+    ///
+    /// A revolute joint's rotation is `exp(S(a) q) = cos q 1 + sin q S(a) +
+    /// (1 - cos q) a a^T` for its unit axis `a` (one `sin_cos`); about a
+    /// coordinate axis (`a = +-e_k`, the common case) `H_i`'s rotation is
+    /// multiplied by it in closed form, mixing two of its columns.
     #[inline]
     pub fn parent_from_body(&self, qi: f64) -> Se3 {
-        let axis = if self.prismatic { self.screw.fixed_rows::<3>(3) } else { self.screw.fixed_rows::<3>(0) };
-        let axis = axis.into_owned();
         let h = &self.parent_from_joint;
         if self.prismatic {
-            Se3::new(h.rotation, h.translation + h.rotation * (axis * qi))
-        } else {
-            Se3::new(h.rotation * exp_so3(&(axis * qi)), h.translation)
+            let axis = Vector3::new(self.screw[3], self.screw[4], self.screw[5]);
+            return Se3::new(h.rotation, h.translation + h.rotation * (axis * qi));
         }
+        let (a, r) = (Vector3::new(self.screw[0], self.screw[1], self.screw[2]), &h.rotation);
+        let (s, c) = qi.sin_cos();
+        // Rotation by q about +-e_k: columns i, j of R (with (k, i, j) cyclic) become
+        // R_i c + R_j s', R_j c - R_i s', s' = +-s.
+        let mix = |k: usize, sign: f64| {
+            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+            let s = sign * s;
+            let (ri, rj) = (r.column(i).into_owned(), r.column(j).into_owned());
+            let mut out = *r;
+            out.set_column(i, &(ri * c + rj * s));
+            out.set_column(j, &(rj * c - ri * s));
+            out
+        };
+        let rotation = if a.y == 0.0 && a.z == 0.0 && a.x.abs() == 1.0 {
+            mix(0, a.x)
+        } else if a.x == 0.0 && a.z == 0.0 && a.y.abs() == 1.0 {
+            mix(1, a.y)
+        } else if a.x == 0.0 && a.y == 0.0 && a.z.abs() == 1.0 {
+            mix(2, a.z)
+        } else {
+            let versine = 1.0 - c;
+            let joint = Matrix3::from_diagonal_element(c) + skew(&a) * s + (a * a.transpose()) * versine;
+            r * joint
+        };
+        Se3::new(rotation, h.translation)
     }
 }
 
@@ -115,6 +144,16 @@ pub struct Model {
     total_mass: f64,
 }
 
+/// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
+/// descriptions are well under 1 MiB; parsing costs about 45 bytes of memory
+/// per input byte, so the cap keeps a hostile input under about 1 GB.
+pub const MAX_URDF_BYTES: usize = 16 << 20;
+
+/// The deepest XML element nesting [`Model::from_urdf_str`] accepts: 100
+/// (a URDF needs about 6: robot, link, visual, geometry, mesh). The parsers
+/// beneath it recurse once per level.
+pub const MAX_XML_DEPTH: usize = 100;
+
 /// The shipped humanoid's URDF (28 joints, sole frames `left_sole`, `right_sole`).
 pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
 
@@ -125,9 +164,12 @@ impl Model {
     /// the tree from the URDF root, children in URDF declaration order.
     ///
     /// # Errors
-    /// [`RmpError::UrdfParse`] for malformed XML; [`RmpError::InvalidModel`]
+    /// [`RmpError::UrdfParse`] for malformed XML, text over [`MAX_URDF_BYTES`],
+    /// elements nested deeper than [`MAX_XML_DEPTH`] or DTD entity
+    /// declarations (never expanded); [`RmpError::InvalidModel`]
     /// for a tree that is not one (missing links, cycles, several roots,
-    /// duplicate names, unsupported joints, zero axes);
+    /// duplicate names, unsupported joints, zero axes, non-finite origins,
+    /// axes, NaN limits or mimic factors);
     /// [`RmpError::NonPhysicalInertia`] for a bad `<inertial>`.
     ///
     /// # Example

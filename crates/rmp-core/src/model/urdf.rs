@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Vector3};
 use urdf_rs::JointType;
 
-use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
+use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model, MAX_URDF_BYTES, MAX_XML_DEPTH};
 use crate::spatial::{stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
 
@@ -20,8 +20,105 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|x| x.is_finite())
 }
 
+/// Rejects, before any parsing, the inputs that the XML parsers beneath
+/// `urdf-rs` would turn into unbounded work: text over [`MAX_URDF_BYTES`],
+/// element nesting deeper than [`MAX_XML_DEPTH`] (their tree walks and drops
+/// recurse, so 100k nested tags overflow the stack), and DTD entity
+/// declarations (`<!ENTITY`, the "billion laughs" bomb and external entities).
+///
+/// One linear pass over the bytes. It over-approximates nothing that matters:
+/// comments, CDATA sections, processing instructions, declarations and quoted
+/// attribute values are skipped the way an XML tokenizer skips them, and
+/// anything it miscounts in a malformed document is then rejected by the parser.
+fn prescan(xml: &str) -> Result<()> {
+    let parse_err = |msg: String| Err(RmpError::UrdfParse(msg));
+    if xml.len() > MAX_URDF_BYTES {
+        return parse_err(format!(
+            "the URDF text is {} bytes, over the limit of {} MiB",
+            xml.len(),
+            MAX_URDF_BYTES >> 20
+        ));
+    }
+    let b = xml.as_bytes();
+    let find = |from: usize, pat: &[u8]| -> usize {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map_or(b.len(), |k| from + k + pat.len())
+    };
+    let line_of = |at: usize| 1 + b[..at].iter().filter(|&&c| c == b'\n').count();
+    let mut depth = 0usize;
+    let mut i = 0usize;
+    while let Some(k) = b[i..].iter().position(|&c| c == b'<') {
+        let s = i + k;
+        let rest = &b[s..];
+        if rest.starts_with(b"<!--") {
+            i = find(s + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = find(s + 9, b"]]>");
+        } else if rest.starts_with(b"<?") {
+            i = find(s + 2, b"?>");
+        } else if rest.starts_with(b"<!") {
+            // <!DOCTYPE ...>, with an optional [internal subset] that may hold '>'.
+            let (mut j, mut brackets, mut quote) = (s + 2, 0usize, None);
+            while j < b.len() {
+                let c = b[j];
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'[' => brackets += 1,
+                    None if c == b']' => brackets = brackets.saturating_sub(1),
+                    None if c == b'>' && brackets == 0 => break,
+                    None => {}
+                }
+                j += 1;
+            }
+            let decl = &b[s..j.min(b.len())];
+            if decl.windows(8).any(|w| w.eq_ignore_ascii_case(b"<!ENTITY")) {
+                return parse_err(format!(
+                    "line {}: DTD entity declarations (<!ENTITY ...>) are not supported: entity expansion is disabled",
+                    line_of(s)
+                ));
+            }
+            i = (j + 1).min(b.len());
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = find(s + 2, b">");
+        } else {
+            // A start tag: up to the first '>' outside a quoted attribute value.
+            let (mut j, mut quote) = (s + 1, None);
+            while j < b.len() {
+                let c = b[j];
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'>' => break,
+                    None => {}
+                }
+                j += 1;
+            }
+            if j < b.len() && b[j - 1] != b'/' {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return parse_err(format!(
+                        "line {}: XML elements nested more than {MAX_XML_DEPTH} deep",
+                        line_of(s)
+                    ));
+                }
+            }
+            i = (j + 1).min(b.len());
+        }
+        if i >= b.len() {
+            break;
+        }
+    }
+    Ok(())
+}
+
 /// Parses URDF text and builds the model.
 pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
+    prescan(xml)?;
     let robot = urdf_rs::read_from_string(xml).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
     if robot.links.is_empty() {
         return Err(invalid("the URDF has no links".into()));
@@ -99,6 +196,12 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
                     return Err(invalid(format!("joint '{}' has a non-finite origin", joint.name)));
                 }
                 let body_from_joint = parent_frame.body_from_frame * Se3::from_xyz_rpy(xyz, rpy);
+                if !body_from_joint.translation.iter().all(|x| x.is_finite()) {
+                    return Err(invalid(format!(
+                        "joint '{}': its origin, composed with the fixed joints above it, overflows",
+                        joint.name
+                    )));
+                }
                 match joint.joint_type {
                     JointType::Fixed => Frame {
                         name: robot.links[link].name.clone(),
@@ -121,7 +224,7 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
                                 JointCoordinate::Root // resolved below, once every joint has its index
                             }
                             None => {
-                                let (lower, upper) = limits(joint);
+                                let (lower, upper) = limits(joint)?;
                                 joints.push(Joint { name: joint.name.clone(), body, lower, upper });
                                 JointCoordinate::Active(joints.len() - 1)
                             }
@@ -149,6 +252,13 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
         };
         let inertia = link_inertia(&robot.links[link])?;
         bodies[frame.body].inertia += inertia.transformed(&frame.body_from_frame);
+        let total = &bodies[frame.body].inertia;
+        if !(total.mass.is_finite() && finite(total.first_moment.as_slice()) && finite(total.rotational.as_slice())) {
+            return Err(RmpError::NonPhysicalInertia(format!(
+                "link '{}': its inertia, added to the body of '{}', overflows",
+                robot.links[link].name, bodies[frame.body].name
+            )));
+        }
         frame_of_link[link] = Some(frames.len());
         frames.push(frame);
         stack_.extend(children[link].iter().rev().map(|&j| link_index[robot.joints[j].child.link.as_str()]));
@@ -175,17 +285,30 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
         bodies[body].coordinate = JointCoordinate::Mimic { leader, multiplier, offset };
     }
 
-    Ok(Model::assemble(robot.name, base_kind, bodies, joints, frames))
+    let model = Model::assemble(robot.name, base_kind, bodies, joints, frames);
+    if !model.total_mass().is_finite() {
+        return Err(RmpError::NonPhysicalInertia(format!("the total mass ({}) overflows", model.total_mass())));
+    }
+    Ok(model)
 }
 
 /// Joint limits; continuous joints and missing or empty ranges are unlimited.
-fn limits(joint: &urdf_rs::Joint) -> (f64, f64) {
+///
+/// # Errors
+/// [`RmpError::InvalidModel`] for a NaN limit, a lower limit of `+inf` or an
+/// upper limit of `-inf` (infinite limits the other way round mean unlimited).
+fn limits(joint: &urdf_rs::Joint) -> Result<(f64, f64)> {
     let (lo, hi) = (joint.limit.lower, joint.limit.upper);
-    if joint.joint_type == JointType::Continuous || !(lo < hi) {
+    for (what, value, bad) in [("lower", lo, f64::INFINITY), ("upper", hi, f64::NEG_INFINITY)] {
+        if value.is_nan() || value == bad {
+            return Err(invalid(format!("joint '{}': its {what} limit is {value}", joint.name)));
+        }
+    }
+    Ok(if joint.joint_type == JointType::Continuous || !(lo < hi) {
         (f64::NEG_INFINITY, f64::INFINITY)
     } else {
         (lo, hi)
-    }
+    })
 }
 
 /// The link's `<inertial>` as a spatial inertia about and along the link frame.
