@@ -129,8 +129,32 @@ fn benches(c: &mut Criterion) {
         }
         g.finish();
     }
-    // `reduce_mcap` is not benchmarked yet: rmp-cli does not expose a library
-    // entry point for reducing a log (see BENCHMARKS.md).
+
+    reduce_mcap(c);
+}
+
+/// `rmp-cli reduce` of the shipped demo log (the humanoid, 100 Hz joint
+/// states, 60 Hz /tf) into an MCAP file: read, interpolate, differentiate,
+/// reduce, write. One iteration is the whole log.
+fn reduce_mcap(c: &mut Criterion) {
+    use rmp_cli::mcap_out::McapSink;
+    use rmp_cli::output::Sink;
+    use rmp_cli::reduce::{reduce_log, ReduceOptions};
+
+    let log = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rmp-cli/data/demo.mcap");
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let out = dir.path().join("demo.rmp.mcap");
+    let opts = ReduceOptions::new(&log);
+    let mut g = c.benchmark_group("reduce_mcap");
+    g.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    g.bench_function("humanoid", |b| {
+        b.iter(|| {
+            let mut make_sink = || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
+            let summary = reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces");
+            black_box(summary.info.samples);
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(rmp, benches);
