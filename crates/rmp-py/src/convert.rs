@@ -5,7 +5,7 @@
 use nalgebra::{Dim, Matrix, Matrix4, RawStorage, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods,
     PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::PyValueError;
@@ -50,6 +50,19 @@ fn not_finite(name: &str, index: &str, value: f64) -> PyErr {
 
 /// A 1-d float vector of length `len`, finite.
 pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
+    // Fast path: already a float64 vector (the common case; no conversion).
+    if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
+        let arr = arr.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        let view = arr.as_array();
+        if view.len() != len {
+            return Err(PyValueError::new_err(format!("{name} must have shape ({len},), got ({},)", view.len())));
+        }
+        let out: Vec<f64> = view.iter().copied().collect();
+        if let Some(i) = out.iter().position(|x| !x.is_finite()) {
+            return Err(not_finite(name, &format!("[{i}]"), out[i]));
+        }
+        return Ok(out);
+    }
     let arr = float_array(obj, name)?;
     let shape = arr.shape();
     if shape != [len] {
@@ -76,6 +89,18 @@ pub fn array<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f6
 
 /// A `rows x cols` float matrix, finite, row-major.
 pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
+    if let Ok(arr) = obj.cast::<PyArray2<f64>>() {
+        let arr = arr.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        let view = arr.as_array();
+        if view.dim() != (rows, cols) {
+            return Err(PyValueError::new_err(format!(
+                "{name} must have shape ({rows}, {cols}), got ({}, {})",
+                view.nrows(),
+                view.ncols()
+            )));
+        }
+        return finite_row_major(view.iter(), name, rows, cols);
+    }
     let arr = float_array(obj, name)?;
     let shape = arr.shape();
     if shape != [rows, cols] {
@@ -85,8 +110,13 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> P
         )));
     }
     let view = arr.as_array();
+    finite_row_major(view.iter(), name, rows, cols)
+}
+
+/// Collects a row-major iteration, rejecting NaN / inf with its index.
+fn finite_row_major<'a>(values: impl Iterator<Item = &'a f64>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
     let mut out = Vec::with_capacity(rows * cols);
-    for (k, x) in view.iter().enumerate() {
+    for (k, x) in values.enumerate() {
         if !x.is_finite() {
             return Err(not_finite(name, &format!("[{}, {}]", k / cols, k % cols), *x));
         }
@@ -101,6 +131,38 @@ pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
     let m = matrix(obj, name, 4, 4)?;
     let m = Matrix4::from_row_slice(&m);
     Se3::from_matrix(&m).map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
+}
+
+/// A rigid transform from 16 finite row-major values.
+pub fn se3_from_row_major(values: &[f64], name: &str) -> PyResult<Se3> {
+    if let Some(k) = values.iter().position(|x| !x.is_finite()) {
+        return Err(not_finite(name, &format!("[{}, {}]", k / 4, k % 4), values[k]));
+    }
+    Se3::from_matrix(&Matrix4::from_row_slice(values))
+        .map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
+}
+
+/// Writes a matrix into `out` in row-major order.
+pub fn write_row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>, out: &mut [f64]) {
+    let cols = m.ncols();
+    for i in 0..m.nrows() {
+        for j in 0..cols {
+            out[i * cols + j] = m[(i, j)];
+        }
+    }
+}
+
+/// A flat row-major buffer as an `(n, a)` array (no copy).
+pub fn reshape2(py: Python<'_>, data: Vec<f64>, n: usize, a: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let arr = Array2::from_shape_vec((n, a), data).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(arr.into_pyarray(py))
+}
+
+/// A flat row-major buffer as an `(n, a, b)` array (no copy).
+pub fn reshape3(py: Python<'_>, data: Vec<f64>, n: usize, a: usize, b: usize) -> PyResult<Bound<'_, numpy::PyArray3<f64>>> {
+    let arr = numpy::ndarray::Array3::from_shape_vec((n, a, b), data)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(arr.into_pyarray(py))
 }
 
 /// A 3x3 matrix, finite.

@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 use std::sync::{Mutex, TryLockError};
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyValueError};
 use pyo3::prelude::*;
 use rmp_core::algorithm::{self, InertiaFrame};
@@ -75,6 +75,81 @@ impl PyModel {
             ids.push(id);
         }
         Ok(ids)
+    }
+
+    /// `(Q, bases)` of a batch call: `Q` is `(N, nq)`; `bases` is `(N, 4, 4)`
+    /// or one `(4, 4)` for every sample. Everything is validated up front.
+    fn batch_inputs(&self, qs: &Bound<'_, PyAny>, bases: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<Se3>)> {
+        let nq = self.model.nq();
+        let q_arr = crate::convert::float_array(qs, "Q")?;
+        let shape = q_arr.shape().to_vec();
+        if shape.len() != 2 || shape[1] != nq {
+            return Err(PyValueError::new_err(format!(
+                "Q must have shape (N, {nq}), got {}",
+                crate::convert::shape_str(&shape)
+            )));
+        }
+        let n = shape[0];
+        let q: Vec<f64> = q_arr.as_array().iter().copied().collect();
+        if let Some(k) = q.iter().position(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!("Q[{}, {}] is not finite ({})", k / nq.max(1), k % nq.max(1), q[k])));
+        }
+        let b_arr = crate::convert::float_array(bases, "bases")?;
+        let b_shape = b_arr.shape().to_vec();
+        let view = b_arr.as_array();
+        let values: Vec<f64> = view.iter().copied().collect();
+        let poses: Vec<Se3> = match b_shape.as_slice() {
+            [4, 4] => vec![crate::convert::se3_from_row_major(&values, "bases")?; n],
+            [m, 4, 4] if *m == n => values
+                .chunks_exact(16)
+                .enumerate()
+                .map(|(i, chunk)| crate::convert::se3_from_row_major(chunk, &format!("bases[{i}]")))
+                .collect::<PyResult<_>>()?,
+            _ => {
+                return Err(PyValueError::new_err(format!(
+                    "bases must have shape ({n}, 4, 4) or (4, 4), got {}",
+                    crate::convert::shape_str(&b_shape)
+                )))
+            }
+        };
+        Ok((q, poses))
+    }
+
+    /// Runs `f(model, ws, q_i, base_i, out_i)` for every sample in parallel
+    /// (rayon, one workspace per worker) with the GIL released; `out_i` is
+    /// the sample's `width` outputs. The first failing sample's error is raised.
+    fn run_batch<F>(&self, py: Python<'_>, q: &[f64], bases: &[Se3], width: usize, f: F) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError> + Sync + Send,
+    {
+        use rayon::prelude::*;
+        let (model, nq, n) = (&self.model, self.model.nq(), bases.len());
+        let mut out = vec![0.0; n * width];
+        let failed = py.detach(|| {
+            guard(|| {
+                let rows = q.par_chunks(nq.max(1)).take(n);
+                let result = out
+                    .par_chunks_mut(width.max(1))
+                    .zip(rows)
+                    .zip(bases.par_iter())
+                    .enumerate()
+                    .try_for_each_init(
+                        || Workspace::new(model),
+                        |ws, (i, ((o, qi), base))| f(model, ws, if nq == 0 { &[] } else { qi }, base, o).map_err(|e| (i, e)),
+                    );
+                Ok(result.err())
+            })
+        })?;
+        if let Some((i, e)) = failed {
+            let err = crate::errors::to_py(e);
+            let msg = format!("sample {i}: {}", err.value(py));
+            return Err(if err.is_instance_of::<crate::errors::UndefinedError>(py) {
+                crate::errors::UndefinedError::new_err(msg)
+            } else {
+                PyValueError::new_err(msg)
+            });
+        }
+        Ok(out)
     }
 
     fn q(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
@@ -592,5 +667,71 @@ impl PyModel {
         let previous = previous.map(|p| p.inner);
         let s = self.run(py, |m, ws| algorithm::rmp_state(m, ws, &q, &base, &cop, &ground, previous.as_ref()))?;
         Ok(crate::rmp_state::PyRmpState { inner: s })
+    }
+
+    // ---- batch ---------------------------------------------------------
+
+    /// :meth:`com` for ``N`` configurations at once, in parallel with the GIL
+    /// released.
+    ///
+    /// Args:
+    ///     Q: joint vectors, shape ``(N, nq)``.
+    ///     bases: base poses, shape ``(N, 4, 4)``, or one ``(4, 4)`` for all.
+    ///
+    /// Returns:
+    ///     CoMs, shape ``(N, 3)``.
+    #[pyo3(name = "com_batch", signature = (Q, bases))]
+    #[allow(non_snake_case)]
+    fn com_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, poses) = self.batch_inputs(Q, bases)?;
+        let out = self.run_batch(py, &q, &poses, 3, |m, ws, qi, base, o| {
+            o.copy_from_slice(algorithm::center_of_mass(m, ws, qi, base)?.as_slice());
+            Ok(())
+        })?;
+        crate::convert::reshape2(py, out, poses.len(), 3)
+    }
+
+    /// :meth:`crb_inertia` for ``N`` configurations at once (parallel, GIL
+    /// released): shape ``(N, 6, 6)``.
+    ///
+    /// Args:
+    ///     Q: ``(N, nq)``; bases: ``(N, 4, 4)`` or ``(4, 4)``; frame: as :meth:`crb_inertia`.
+    #[pyo3(name = "crb_inertia_batch", signature = (Q, bases, frame = "world"))]
+    #[allow(non_snake_case)]
+    fn crb_inertia_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+        let frame = parse_frame(frame)?;
+        let (q, poses) = self.batch_inputs(Q, bases)?;
+        let out = self.run_batch(py, &q, &poses, 36, |m, ws, qi, base, o| {
+            let mat = algorithm::crb_inertia(m, ws, qi, base, frame)?.matrix();
+            crate::convert::write_row_major(&mat, o);
+            Ok(())
+        })?;
+        crate::convert::reshape3(py, out, poses.len(), 6, 6)
+    }
+
+    /// :meth:`crb_inertia_jacobian` for ``N`` configurations at once
+    /// (parallel, GIL released): ``(N, 9, 6 + nq)`` without contacts, else
+    /// ``(N, 9, nq)``.
+    ///
+    /// Args:
+    ///     Q: ``(N, nq)``; bases: ``(N, 4, 4)`` or ``(4, 4)``; contacts, frame:
+    ///     as :meth:`crb_inertia_jacobian`.
+    #[pyo3(name = "crb_inertia_jacobian_batch", signature = (Q, bases, contacts = None, frame = "world"))]
+    #[allow(non_snake_case)]
+    fn crb_inertia_jacobian_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>, contacts: Option<&Bound<'py, PyAny>>, frame: &str) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+        let frame = parse_frame(frame)?;
+        let contacts = self.contact_ids(contacts)?;
+        let (q, poses) = self.batch_inputs(Q, bases)?;
+        let cols = if contacts.is_empty() { 6 + self.model.nq() } else { self.model.nq() };
+        let out = self.run_batch(py, &q, &poses, 9 * cols, |m, ws, qi, base, o| {
+            use algorithm::crb_inertia_jacobian as cij;
+            if contacts.is_empty() {
+                crate::convert::write_row_major(cij::crb_inertia_jacobian(m, ws, qi, base, frame)?, o);
+            } else {
+                crate::convert::write_row_major(cij::crb_inertia_jacobian_with_contacts(m, ws, qi, base, frame, &contacts)?, o);
+            }
+            Ok(())
+        })?;
+        crate::convert::reshape3(py, out, poses.len(), 9, cols)
     }
 }

@@ -283,6 +283,26 @@ class Model:
         ground plane). Pass the previous sample's state as ``previous`` to keep
         the axes from flipping or swapping and the angles continuous."""
 
+    # ---- batch ----------------------------------------------------------
+    def com_batch(self, Q: ArrayLike, bases: ArrayLike) -> FloatArray:
+        """:meth:`com` for ``N`` configurations, in parallel with the GIL
+        released: ``Q`` ``(N, nq)``, ``bases`` ``(N, 4, 4)`` or one ``(4, 4)``;
+        returns ``(N, 3)``."""
+
+    def crb_inertia_batch(self, Q: ArrayLike, bases: ArrayLike, frame: InertiaFrameName = "world") -> FloatArray:
+        """:meth:`crb_inertia` for ``N`` configurations (parallel, GIL
+        released): ``(N, 6, 6)``."""
+
+    def crb_inertia_jacobian_batch(
+        self,
+        Q: ArrayLike,
+        bases: ArrayLike,
+        contacts: Union[None, str, Sequence[str]] = None,
+        frame: InertiaFrameName = "world",
+    ) -> FloatArray:
+        """:meth:`crb_inertia_jacobian` for ``N`` configurations (parallel, GIL
+        released): ``(N, 9, 6 + nq)`` without contacts, else ``(N, 9, nq)``."""
+
 # ---------------------------------------------------------------------------
 # the RMP as a mechanical model (section 4)
 # ---------------------------------------------------------------------------

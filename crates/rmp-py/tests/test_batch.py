@@ -1,0 +1,109 @@
+"""Batch variants (issue 6): ``(N, nq)`` and ``(N, 4, 4)`` in, the single-call
+results stacked out, computed in parallel with the GIL released."""
+
+import threading
+
+import numpy as np
+import pytest
+
+from oracle import random_base
+
+
+def make_batch(robot, rng, n=37):
+    qs = np.array([robot.random_q(rng) for _ in range(n)])
+    bases = np.array([random_base(rng) for _ in range(n)])
+    return qs, bases
+
+
+@pytest.fixture
+def batch(robot, rng):
+    return make_batch(robot, rng)
+
+
+@pytest.fixture
+def talos_batch(talos, rng):
+    return make_batch(talos, rng)
+
+
+def test_com_batch(robot, batch):
+    qs, bases = batch
+    out = robot.model.com_batch(qs, bases)
+    assert out.shape == (len(qs), 3)
+    ref = np.array([robot.model.com(q, b) for q, b in zip(qs, bases)])
+    assert np.array_equal(out, ref)
+
+
+@pytest.mark.parametrize("frame", ["world", "base", "centroidal"])
+def test_crb_inertia_batch(robot, batch, frame):
+    qs, bases = batch
+    out = robot.model.crb_inertia_batch(qs, bases, frame=frame)
+    assert out.shape == (len(qs), 6, 6)
+    ref = np.array([robot.model.crb_inertia(q, b, frame=frame) for q, b in zip(qs, bases)])
+    assert np.array_equal(out, ref)
+
+
+@pytest.mark.parametrize("contacts", [None, "one", "two"])
+def test_crb_inertia_jacobian_batch(robot, batch, contacts):
+    qs, bases = batch
+    c = {None: None, "one": [robot.soles[0]], "two": list(robot.soles)}[contacts]
+    out = robot.model.crb_inertia_jacobian_batch(qs, bases, contacts=c, frame="centroidal")
+    cols = 6 + robot.nq if c is None else robot.nq
+    assert out.shape == (len(qs), 9, cols)
+    ref = np.array([robot.model.crb_inertia_jacobian(q, b, contacts=c, frame="centroidal") for q, b in zip(qs, bases)])
+    assert np.array_equal(out, ref)
+
+
+def test_one_base_for_all(talos, talos_batch):
+    qs, bases = talos_batch
+    out = talos.model.com_batch(qs, bases[0])
+    ref = talos.model.com_batch(qs, np.repeat(bases[:1], len(qs), axis=0))
+    assert np.array_equal(out, ref)
+
+
+def test_empty_batch(talos):
+    assert talos.model.com_batch(np.zeros((0, talos.nq)), np.zeros((0, 4, 4))).shape == (0, 3)
+    assert talos.model.crb_inertia_batch(np.zeros((0, talos.nq)), np.eye(4)).shape == (0, 6, 6)
+
+
+def test_batch_errors(talos, talos_batch):
+    qs, bases = talos_batch
+    m = talos.model
+    with pytest.raises(ValueError, match=rf"Q must have shape \(N, {talos.nq}\), got \(37, 3\)"):
+        m.com_batch(qs[:, :3], bases)
+    with pytest.raises(ValueError, match=r"Q must have shape"):
+        m.com_batch(qs[0], bases)
+    with pytest.raises(ValueError, match=r"bases must have shape \(37, 4, 4\) or \(4, 4\), got \(36, 4, 4\)"):
+        m.com_batch(qs, bases[1:])
+    bad = qs.copy()
+    bad[5, 2] = np.nan
+    with pytest.raises(ValueError, match=r"Q\[5, 2\] is not finite"):
+        m.crb_inertia_batch(bad, bases)
+    bad_bases = bases.copy()
+    bad_bases[7, :3, :3] *= 2.0
+    with pytest.raises(ValueError, match=r"bases\[7\] is not a rigid transform"):
+        m.crb_inertia_jacobian_batch(qs, bad_bases)
+    with pytest.raises(ValueError, match="frame"):
+        m.crb_inertia_batch(qs, bases, frame="nope")
+
+
+def test_batch_runs_with_gil_released(talos, rng):
+    """Another Python thread makes progress while a large batch runs."""
+    n = 20000
+    qs = np.array([talos.random_q(rng) for _ in range(200)])
+    qs = np.tile(qs, (n // 200, 1))
+    ticks = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(1)
+            stop.wait(0.0005)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    try:
+        talos.model.crb_inertia_jacobian_batch(qs, np.eye(4))
+    finally:
+        stop.set()
+        t.join()
+    assert len(ticks) > 3
