@@ -144,6 +144,11 @@ impl PoseTrack {
         self.knots.len()
     }
 
+    /// Whether no knot is held.
+    pub fn is_empty(&self) -> bool {
+        self.knots.is_empty()
+    }
+
     /// Appends a pose at time `t` (ns). Returns false (and counts it) if `t`
     /// is not later than the last pose's time.
     pub fn push(&mut self, t: i64, pose: &Se3) -> bool {

@@ -29,7 +29,7 @@
 
 use anyhow::{anyhow, bail, Result};
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
-use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, crb_inertia, equimomental_ellipsoid};
+use rmp_core::algorithm::{centroidal_momentum_matrix, crb_inertia, Ellipsoid};
 use rmp_core::spatial::{exp_se3, Twist};
 use rmp_core::{InertiaFrame, Model, Se3, Workspace};
 
@@ -152,10 +152,11 @@ impl<'m> Reducer<'m> {
             bail!("state has {} / {} / {} joint values, the model {}", s.q.len(), s.qd.len(), s.qdd.len(), n);
         }
         let mass = model.total_mass();
-        let com = center_of_mass(model, &mut self.ws, &s.q, &s.base).map_err(|e| anyhow!("{e}"))?;
-        let centroidal = crb_inertia(model, &mut self.ws, &s.q, &s.base, InertiaFrame::Centroidal).map_err(|e| anyhow!("{e}"))?;
-        let inertia = centroidal.rotational_at_com();
-        let ellipsoid = equimomental_ellipsoid(model, &mut self.ws, &s.q, &s.base).map_err(|e| anyhow!("{e}"))?;
+        // one CRB pass gives the CoM, the centroidal inertia and the ellipsoid
+        let world = crb_inertia(model, &mut self.ws, &s.q, &s.base, InertiaFrame::World).map_err(|e| anyhow!("{e}"))?;
+        let com = world.com();
+        let inertia = world.about_point(&com).rotational;
+        let ellipsoid = Ellipsoid::from_inertia(world.mass, com, &inertia).map_err(|e| anyhow!("{e}"))?;
 
         // ν and ν̇ (the base columns are zero for a fixed base)
         let (v0, a0) = if model.is_floating() { (s.v0, s.a0) } else { (Twist::zeros(), Twist::zeros()) };
@@ -169,8 +170,10 @@ impl<'m> Reducer<'m> {
         }
         // ḣ_G = A_G ν̇ + d/dε [A_G(Θ(ε)) ν]
         self.q_shift.copy_from_slice(&s.q);
-        let a_nu_dot = a_g_times(model, &mut self.ws, &self.q_shift, &s.base, &self.nu_dot)?;
-        let h_now = a_g_times(model, &mut self.ws, &self.q_shift, &s.base, &self.nu)?;
+        let (a_nu_dot, h_now) = {
+            let a = centroidal_momentum_matrix(model, &mut self.ws, &self.q_shift, &s.base).map_err(|e| anyhow!("{e}"))?;
+            (a * &self.nu_dot, a * &self.nu)
+        };
         let mut h = [nalgebra::Vector6::zeros(); 2];
         for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
             for j in 0..n {
@@ -187,7 +190,7 @@ impl<'m> Reducer<'m> {
         let nrm = Vector3::z();
         let f_r = l_dot + mass * GRAVITY * nrm;
         let fz = nrm.dot(&f_r);
-        if !(fz > 0.01 * mass * GRAVITY) {
+        if fz.is_nan() || fz <= 0.01 * mass * GRAVITY {
             return Ok(Err(ReduceSkip::NoCop));
         }
         let r_g = com - self.ground_height * nrm;
@@ -293,6 +296,7 @@ pub fn closest_signed_permutation(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rmp_core::algorithm::center_of_mass;
     use rmp_core::spatial::exp_so3;
 
     fn standing(model: &Model) -> KinematicSample {

@@ -34,7 +34,7 @@ pub fn pose_to_se3(p: &ros_msgs::Vector3, q: &ros_msgs::Quaternion) -> Option<Se
     }
     let quat = Quaternion::new(q.w, q.x, q.y, q.z);
     let norm = quat.norm();
-    if !(norm > 1e-6) {
+    if norm.is_nan() || norm <= 1e-6 {
         return None;
     }
     Some(Se3::from_quaternion(&UnitQuaternion::from_quaternion(quat), Vector3::new(p.x, p.y, p.z)))

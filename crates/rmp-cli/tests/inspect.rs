@@ -75,8 +75,10 @@ fn inspect_bad_urdfs_fail_with_one_line() {
     assert!(stderr(&o).contains("cannot read /nonexistent/robot.urdf"));
 }
 
-/// `simulate` reproduces the committed demo log byte for byte, and the log
-/// has the topics, rates and phases the demo promises.
+/// `simulate` reproduces the committed demo log (same topics, times and URDF,
+/// joint positions equal to 1e-9: the leg IK converges to 1e-12, so the last
+/// bits may follow the core's floating-point details), and the log has the
+/// topics, rates and phases the demo promises.
 #[test]
 fn simulate_reproduces_the_demo_log() {
     let dir = tempfile::tempdir().unwrap();
@@ -85,10 +87,21 @@ fn simulate_reproduces_the_demo_log() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let fresh = std::fs::read(&out).unwrap();
     assert!(fresh.len() < 2 << 20, "demo log under 2 MB");
-    assert!(
-        fresh == std::fs::read(demo()).unwrap(),
-        "data/demo.mcap is stale (the humanoid or the motion changed): regenerate it with `cargo run -p rmp-cli -- simulate -o crates/rmp-cli/data/demo.mcap`"
-    );
+    let stale = "data/demo.mcap is stale (the humanoid or the motion changed): regenerate it with \
+                 `cargo run -p rmp-cli -- simulate -o crates/rmp-cli/data/demo.mcap`";
+    let (a, b) = (read_all(&out), read_all(&demo()));
+    assert_eq!(a.len(), b.len(), "{stale}");
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!((&x.0, &x.1, x.2), (&y.0, &y.1, y.2), "{stale}");
+        if x.0 == "/joint_states" {
+            let (jx, jy): (rmp_cli::ros_msgs::JointState, rmp_cli::ros_msgs::JointState) =
+                (rmp_cli::ros_msgs::decode(&x.3).unwrap(), rmp_cli::ros_msgs::decode(&y.3).unwrap());
+            assert_eq!(jx.name, jy.name, "{stale}");
+            assert!(jx.position.iter().zip(&jy.position).all(|(p, q)| (p - q).abs() < 1e-9), "{stale}");
+        } else {
+            assert_eq!(x.3, y.3, "{stale}");
+        }
+    }
     let msgs = read_all(&out);
     let js: Vec<u64> = msgs.iter().filter(|m| m.0 == "/joint_states").map(|m| m.2).collect();
     let tf: Vec<u64> = msgs.iter().filter(|m| m.0 == "/tf").map(|m| m.2).collect();

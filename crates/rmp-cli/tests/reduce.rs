@@ -70,12 +70,12 @@ fn demo_to_mcap_matches_rmp_core() {
         assert_eq!(s["timestamp"]["nsec"].as_u64().unwrap(), lt % 1_000_000_000);
         assert_eq!(s["coordinates"].as_array().unwrap().len(), 11);
         // the CoP against an independent reference (5 ms central differences of the analytic motion)
-        if i % 10 == 5 || i < 2 || i > 397 {
+        if i % 10 == 5 || !(2..=397).contains(&i) {
             let (cop_ref, _) = reference_cop(&model, &mut |t| motion.joints(t).unwrap(), &SumoMotion::pelvis, t, 0.005);
             let cop = v3(&s["cop"]);
             assert!(cop.z.abs() < 1e-12);
             let err = (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
-            let tol = if i < 2 || i > 397 { 0.01 } else { 0.003 };
+            let tol = if (2..=397).contains(&i) { 0.003 } else { 0.01 };
             assert!(err < tol, "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)");
             worst_cop = worst_cop.max(err);
             // and it lies between the feet (the support polygon)
