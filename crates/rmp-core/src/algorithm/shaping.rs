@@ -93,6 +93,8 @@ impl ShapingResult {
 
 /// Damping of the contact projector and of the Newton contact correction.
 const CONTACT_DAMPING: f64 = 1e-10;
+/// A joint closer than this (relative) to a limit counts as at the limit.
+const LIMIT_MARGIN: f64 = 1e-12;
 /// Largest joint (rad or m) or base change in one iteration.
 const MAX_STEP: f64 = 0.3;
 /// Rejected steps in a row before the solver calls itself stalled.
@@ -117,10 +119,14 @@ pub struct InertiaShaper {
     contact_targets: Vec<Se3>,
     rows: usize,
     lambda2: f64,
-    /// `(W J S)^T`, nx x 9 (the 9-row Jacobians are kept transposed, so
-    /// their products read contiguous columns).
+    /// Joints held this iteration: at a limit the step would push through.
+    blocked: Vec<bool>,
+    /// `(W J)^T`, nx x 9 (the 9-row Jacobians are kept transposed, so
+    /// their products read contiguous columns), and `C^T`, nx x rows.
+    jwt_raw: DMatrix<f64>,
+    cst_raw: DMatrix<f64>,
+    /// The same with the columns of joints that may not move zeroed: `(W J S)^T`, `(C S)^T`.
     jwt: DMatrix<f64>,
-    /// `(C S)^T`, nx x rows.
     cst: DMatrix<f64>,
     gram: DMatrix<f64>,
     z: DMatrix<f64>,
@@ -198,6 +204,9 @@ impl InertiaShaper {
             contact_targets: vec![Se3::identity(); options.contacts.len()],
             rows,
             lambda2: 0.0,
+            blocked: vec![false; nx],
+            jwt_raw: DMatrix::zeros(nx, 9),
+            cst_raw: DMatrix::zeros(nx, rows),
             jwt: DMatrix::zeros(nx, 9),
             cst: DMatrix::zeros(nx, rows),
             gram: DMatrix::zeros(rows, rows),
@@ -254,33 +263,41 @@ impl InertiaShaper {
 
     fn jacobian_scale(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
         self.build_jacobian(model, q, base)?;
-        Ok((self.jwt.norm_squared() / 9.0).max(1e-12))
+        Ok((self.jwt_raw.norm_squared() / 9.0).max(1e-12))
     }
 
-    /// `jwt = (W J S)^T` for the contact case, and `cst = (C S)^T`.
+    /// `jwt_raw = (W J)^T` for the contact case, and `cst_raw = C^T`.
     fn build_jacobian(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<()> {
         if self.free_base {
             let j = crb_inertia_jacobian(model, &mut self.ws, q, base, self.frame)?;
-            self.jwt.tr_copy_from(j);
+            self.jwt_raw.tr_copy_from(j);
         } else {
             let j = crb_inertia_jacobian_with_contacts(model, &mut self.ws, q, base, self.frame, &self.options.contacts)?;
-            self.jwt.tr_copy_from(j);
+            self.jwt_raw.tr_copy_from(j);
             self.copy_constraint(model);
         }
-        for (col, &on) in self.active.iter().enumerate() {
+        for col in 0..self.jwt_raw.nrows() {
             for r in 0..9 {
-                self.jwt[(col, r)] *= if on { self.weights[r] } else { 0.0 };
+                self.jwt_raw[(col, r)] *= self.weights[r];
             }
         }
         Ok(())
     }
 
-    /// `cst = (C S)^T` from the constraint rows in the workspace.
+    /// `cst_raw = C^T` from the constraint rows in the workspace.
     fn copy_constraint(&mut self, model: &Model) {
         let c = self.ws.contact_constraint.view((0, 0), (self.rows, model.nq()));
-        self.cst.tr_copy_from(&c);
-        for (col, &on) in self.active.iter().enumerate() {
-            if !on {
+        self.cst_raw.tr_copy_from(&c);
+    }
+
+    /// `jwt`, `cst`: the raw matrices with the rows of inactive (and, with
+    /// `use_blocked`, blocked) coordinates zeroed.
+    fn apply_masks(&mut self, use_blocked: bool) {
+        self.jwt.copy_from(&self.jwt_raw);
+        self.cst.copy_from(&self.cst_raw);
+        for col in 0..self.active.len() {
+            if !self.active[col] || (use_blocked && self.blocked[col]) {
+                self.jwt.row_mut(col).fill(0.0);
                 self.cst.row_mut(col).fill(0.0);
             }
         }
@@ -325,6 +342,7 @@ impl InertiaShaper {
             }
             contact_constraint(model, &mut self.ws, q, base, &self.options.contacts)?;
             self.copy_constraint(model);
+            self.apply_masks(false);
             let chol = self.factor_gram()?;
             chol.solve_mut(&mut self.u);
             self.gram = chol.unpack_dirty();
@@ -349,33 +367,30 @@ impl InertiaShaper {
         let cost0 = self.cost(model, q, base)?;
         let e = self.weighted_error(model, q, base)?;
         self.build_jacobian(model, q, base)?;
-        // J P = J - (J C^T) (C C^T + d)^-1 C: the Jacobian on contact-feasible motions.
-        self.jpt.copy_from(&self.jwt);
-        if self.rows > 0 {
-            let chol = self.factor_gram()?;
-            self.z.tr_copy_from(&self.cst);
-            chol.solve_mut(&mut self.z);
-            self.gram = chol.unpack_dirty();
-            gemm(&mut self.y, 1.0, &self.jwt, true, &self.cst, 0.0);
-            gemm(&mut self.yz, 1.0, &self.y, false, &self.z, 0.0);
-            for r in 0..9 {
-                for c in 0..self.jpt.nrows() {
-                    self.jpt[(c, r)] -= self.yz[(r, c)];
+        // Joints at a limit that the step pushes through are held, and the step
+        // recomputed without them (at most n times: each pass holds one more).
+        let offset = if self.free_base { 6 } else { 0 };
+        self.blocked.fill(false);
+        loop {
+            self.apply_masks(true);
+            self.direction(&e)?;
+            let mut held_more = false;
+            for (j, joint) in model.joints().iter().enumerate() {
+                let col = offset + j;
+                let d = self.dx[col];
+                let at_upper = d > 0.0 && q[j] >= joint.upper - LIMIT_MARGIN * (1.0 + joint.upper.abs());
+                let at_lower = d < 0.0 && q[j] <= joint.lower + LIMIT_MARGIN * (1.0 + joint.lower.abs());
+                if self.active[col] && !self.blocked[col] && (at_upper || at_lower) {
+                    self.blocked[col] = true;
+                    held_more = true;
                 }
             }
+            if !held_more {
+                break;
+            }
         }
-        // dx = (J P)^T ((J P)(J P)^T + lambda^2 1)^-1 W e, a 9 x 9 system on the stack.
-        let mut a = SMatrix::<f64, 9, 9>::zeros();
-        gemm(&mut a, 1.0, &self.jpt, true, &self.jpt, 0.0);
-        for i in 0..9 {
-            a[(i, i)] += self.lambda2;
-        }
-        let chol = Cholesky::new(a).ok_or_else(|| RmpError::Undefined("shaping normal matrix is singular".into()))?;
-        let y = chol.solve(&e);
-        self.dx.gemv(1.0, &self.jpt, &y, 0.0);
 
         // Step-size control: a trust region, then the joint limits.
-        let offset = if self.free_base { 6 } else { 0 };
         let mut alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
         for j in 0..n {
             let (d, joint) = (self.dx[offset + j] * alpha, &model.joints()[j]);
@@ -405,6 +420,35 @@ impl InertiaShaper {
             self.lambda2 = (self.lambda2 * 10.0).min(1e12);
             Ok(None)
         }
+    }
+
+    /// The damped least-squares direction `dx` from the masked matrices.
+    fn direction(&mut self, e: &Vector9) -> Result<()> {
+        // J P = J - (J C^T) (C C^T + d)^-1 C: the Jacobian on contact-feasible motions.
+        self.jpt.copy_from(&self.jwt);
+        if self.rows > 0 {
+            let chol = self.factor_gram()?;
+            self.z.tr_copy_from(&self.cst);
+            chol.solve_mut(&mut self.z);
+            self.gram = chol.unpack_dirty();
+            gemm(&mut self.y, 1.0, &self.jwt, true, &self.cst, 0.0);
+            gemm(&mut self.yz, 1.0, &self.y, false, &self.z, 0.0);
+            for r in 0..9 {
+                for c in 0..self.jpt.nrows() {
+                    self.jpt[(c, r)] -= self.yz[(r, c)];
+                }
+            }
+        }
+        // dx = (J P)^T ((J P)(J P)^T + lambda^2 1)^-1 W e, a 9 x 9 system on the stack.
+        let mut a = SMatrix::<f64, 9, 9>::zeros();
+        gemm(&mut a, 1.0, &self.jpt, true, &self.jpt, 0.0);
+        for i in 0..9 {
+            a[(i, i)] += self.lambda2;
+        }
+        let chol = Cholesky::new(a).ok_or_else(|| RmpError::Undefined("shaping normal matrix is singular".into()))?;
+        let y = chol.solve(e);
+        self.dx.gemv(1.0, &self.jpt, &y, 0.0);
+        Ok(())
     }
 
     /// Iterates from `(q0, base0)` until the cost reaches `tol`, no step helps
