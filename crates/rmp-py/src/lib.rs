@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod model;
 mod pendulum;
+mod reduce_mcap;
 mod rmp_state;
 mod shaping;
 
@@ -26,6 +27,7 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pendulum::PyTrajectory>()?;
     m.add_class::<shaping::PyShapingResult>()?;
     m.add_class::<rmp_state::PyRmpState>()?;
+    m.add_function(wrap_pyfunction!(reduce_mcap::reduce_mcap, m)?)?;
     m.add("UndefinedError", m.py().get_type::<errors::UndefinedError>())?;
     Ok(())
 }

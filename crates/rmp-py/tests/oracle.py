@@ -328,3 +328,19 @@ def random_motion(robot, rng, scale=1.0):
     """Random ``(qd, base_twist, qdd, base_acc)``."""
     return (rng.normal(scale=scale, size=robot.nq), rng.normal(scale=scale, size=6),
             rng.normal(scale=scale, size=robot.nq), rng.normal(scale=scale, size=6))
+
+
+def reference_cop(mass, com, dhg, gravity, normal, height):
+    """Independent solution: ``f_r = dl/dt - M g``; the CoP on the plane is where
+    ``dk_G/dt - (r_P - r_G) x f_r`` is along the normal (no tangential moment)."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    dk, dl = dhg[:3], dhg[3:]
+    f = dl - mass * np.asarray(gravity, float)
+    # unknown r_P = p: (dk - (p - c) x f) x n = 0, i.e. (p x f) x n = (dk + c x f) x n,
+    # linear in p (rank 2), completed by the plane n . p = h; solved in least squares
+    a = np.array([np.cross(np.cross(e, f), n) for e in np.eye(3)]).T  # a @ p = (p x f) x n
+    a = np.vstack([a, n])
+    rhs = np.concatenate([np.cross(dk + np.cross(com, f), n), [height]])
+    p = np.linalg.lstsq(a, rhs, rcond=None)[0]
+    m_n = n @ (dk - np.cross(p - com, f))
+    return p, f, m_n

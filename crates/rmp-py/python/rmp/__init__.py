@@ -20,7 +20,17 @@ Example
 >>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
 """
 
-from ._rmp import Model, ReactionWheelPendulum, Rmp3d, RmpState, ShapingResult, Trajectory, UndefinedError, __version__
+from ._rmp import (
+    Model,
+    ReactionWheelPendulum,
+    Rmp3d,
+    RmpState,
+    ShapingResult,
+    Trajectory,
+    UndefinedError,
+    __version__,
+    reduce_mcap,
+)
 
 __all__ = [
     "Model",
@@ -31,4 +41,5 @@ __all__ = [
     "Trajectory",
     "UndefinedError",
     "__version__",
+    "reduce_mcap",
 ]

@@ -10,7 +10,7 @@ finiteness and rigidity are checked before any work and violations raise
 """
 
 import os
-from typing import Callable, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -530,3 +530,38 @@ class RmpState:
         """``[x_g, y_g, n]`` (columns)."""
     def centroidal_inertia(self) -> FloatArray:
         """The six point masses' rotational inertia about the CoM (the robot's), 3x3."""
+
+# ---------------------------------------------------------------------------
+# MCAP logs
+# ---------------------------------------------------------------------------
+def reduce_mcap(
+    path: Union[str, "os.PathLike[str]"],
+    urdf: Union[None, str, "os.PathLike[str]"] = None,
+    joints_topic: str = "/joint_states",
+    base_topic: Optional[str] = None,
+    base_frame: Optional[str] = None,
+    world_frame: Optional[str] = None,
+    fixed_base: bool = False,
+    ground_height: float = 0.0,
+    start: Optional[int] = None,
+    end: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Reduces a ROS 2 MCAP log (``sensor_msgs/JointState`` plus a base pose
+    from ``/tf``, ``PoseStamped`` or ``Odometry``) to the RMP at every
+    joint-state sample, with the same Rust code as ``rmp-cli reduce`` and the
+    GIL released.
+
+    Returns a dict of numpy arrays, one row per sample: ``log_time``,
+    ``stamp`` (ns), ``time`` (s from the first sample), ``mass``, ``com``,
+    ``cop``, ``inertia`` (N, 3, 3), ``semi_axes``, ``rotation`` (N, 3, 3),
+    ``orientation`` (N, 4; x, y, z, w), ``leg_length``, ``theta``, ``phi``,
+    ``coordinates`` (N, 11), ``angular_momentum``; plus ``coordinate_names``,
+    ``frame``, ``info`` (provenance, counts, skipped, damage) and
+    ``warnings``. A truncated log is reduced as far as it reads (with a
+    warning and ``info["damage"]``).
+
+    Raises:
+        FileNotFoundError: the log or the URDF does not exist.
+        ValueError: not MCAP, no joint states, joints missing from the log, an
+            unusable URDF, no sample reduced.
+    """

@@ -1,0 +1,170 @@
+//! `rmp.reduce_mcap`: a ROS 2 MCAP log to an RMP trajectory, through the same
+//! Rust pipeline as `rmp-cli reduce` (`rmp_cli::reduce::reduce_to_records`).
+
+use std::path::PathBuf;
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rmp_cli::reduce::{reduce_to_records, ReduceOptions};
+use rmp_cli::rmp_state::{RmpRecord, COORDINATE_NAMES};
+
+fn check_file(path: &std::path::Path, what: &str) -> PyResult<()> {
+    if !path.exists() {
+        return Err(PyFileNotFoundError::new_err(format!("{what} not found: '{}'", path.display())));
+    }
+    if path.is_dir() {
+        return Err(PyIsADirectoryError::new_err(format!("'{}' is a directory, not a {what}", path.display())));
+    }
+    Ok(())
+}
+
+fn column<const K: usize>(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> [f64; K]) -> Array2<f64> {
+    Array2::from_shape_fn((records.len(), K), |(i, k)| f(&records[i])[k])
+}
+
+fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f64>) -> Array3<f64> {
+    Array3::from_shape_fn((records.len(), 3, 3), |(i, r, c)| f(&records[i])[(r, c)])
+}
+
+/// Reduces a ROS 2 MCAP log (``sensor_msgs/JointState`` plus a base pose from
+/// ``/tf``, ``PoseStamped`` or ``Odometry``) to the RMP at every joint-state
+/// sample, with the same code as ``rmp-cli reduce`` and the GIL released.
+///
+/// Args:
+///     path: the ``.mcap`` log.
+///     urdf: a URDF file; ``None``: the log's ``/robot_description``.
+///     joints_topic: the ``JointState`` topic.
+///     base_topic: a ``PoseStamped`` / ``Odometry`` topic; ``None``: ``/tf``.
+///     base_frame: the base link's tf frame (default: the URDF root link).
+///     world_frame: the world frame (default: the tf root).
+///     fixed_base: the base is fixed: no pose needed.
+///     ground_height: height of the ground plane ``z = h`` (m).
+///     start, end: log-time window (ns, inclusive).
+///
+/// Returns:
+///     dict: numpy arrays, one row per sample: ``log_time``, ``stamp`` (ns,
+///     uint64), ``time`` (s since the first sample), ``mass``, ``com`` (N, 3),
+///     ``cop`` (N, 3), ``inertia`` (N, 3, 3; centroidal, world axes),
+///     ``semi_axes`` (N, 3), ``rotation`` (N, 3, 3; principal axes as
+///     columns), ``orientation`` (N, 4; quaternion x, y, z, w), ``leg_length``,
+///     ``theta``, ``phi``, ``coordinates`` (N, 11), ``angular_momentum``
+///     (N, 3; ``k_G``); and ``coordinate_names``, ``frame`` (world frame),
+///     ``info`` (provenance, samples, skipped by reason, damage) and
+///     ``warnings`` (list of str). A log truncated partway is reduced as far
+///     as it reads, with ``info["damage"]`` set and a warning.
+///
+/// Raises:
+///     FileNotFoundError: the log or the URDF does not exist.
+///     ValueError: not an MCAP file, no joint states, joints missing from the
+///         log, an unusable URDF, no sample reduced.
+#[pyfunction]
+#[pyo3(signature = (path, urdf = None, joints_topic = "/joint_states", base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn reduce_mcap<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    urdf: Option<PathBuf>,
+    joints_topic: &str,
+    base_topic: Option<String>,
+    base_frame: Option<String>,
+    world_frame: Option<String>,
+    fixed_base: bool,
+    ground_height: f64,
+    start: Option<u64>,
+    end: Option<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    check_file(&path, "MCAP log")?;
+    if let Some(u) = &urdf {
+        check_file(u, "URDF file")?;
+    }
+    if !ground_height.is_finite() {
+        return Err(PyValueError::new_err(format!("ground_height must be finite, got {ground_height}")));
+    }
+    if let (Some(s), Some(e)) = (start, end) {
+        if s > e {
+            return Err(PyValueError::new_err(format!("start ({s}) is after end ({e})")));
+        }
+    }
+    let mut opts = ReduceOptions::new(path);
+    opts.urdf = urdf;
+    opts.joints_topic = joints_topic.to_string();
+    opts.base_topic = base_topic;
+    opts.base_frame = base_frame;
+    opts.world_frame = world_frame;
+    opts.fixed_base = fixed_base;
+    opts.ground_height = ground_height;
+    opts.start = start;
+    opts.end = end;
+
+    let outcome = py.detach(move || {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let mut warnings = Vec::new();
+            let result = reduce_to_records(&opts, &mut |w| warnings.push(w));
+            (result, warnings)
+        }))
+    });
+    let (result, warnings) = outcome.map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked"))?;
+    let (collected, summary) = result.map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+    let r = &collected.records;
+
+    let out = PyDict::new(py);
+    out.set_item("log_time", Array1::from_iter(r.iter().map(|x| x.log_time)).into_pyarray(py))?;
+    out.set_item("stamp", Array1::from_iter(r.iter().map(|x| x.stamp)).into_pyarray(py))?;
+    let t0 = r.first().map_or(0, |x| x.stamp);
+    out.set_item("time", Array1::from_iter(r.iter().map(|x| (x.stamp as f64 - t0 as f64) * 1e-9)).into_pyarray(py))?;
+    out.set_item("mass", Array1::from_iter(r.iter().map(|x| x.mass)).into_pyarray(py))?;
+    out.set_item("com", column(r, |x| x.com.into()).into_pyarray(py))?;
+    out.set_item("cop", column(r, |x| x.cop.into()).into_pyarray(py))?;
+    out.set_item("inertia", matrices(r, |x| x.inertia).into_pyarray(py))?;
+    out.set_item("semi_axes", column(r, |x| x.semi_axes.into()).into_pyarray(py))?;
+    out.set_item("rotation", matrices(r, |x| x.axes).into_pyarray(py))?;
+    out.set_item(
+        "orientation",
+        column(r, |x| {
+            let q = x.orientation.as_ref();
+            [q.i, q.j, q.k, q.w]
+        })
+        .into_pyarray(py),
+    )?;
+    out.set_item("leg_length", Array1::from_iter(r.iter().map(|x| x.leg_length)).into_pyarray(py))?;
+    out.set_item("theta", Array1::from_iter(r.iter().map(|x| x.theta)).into_pyarray(py))?;
+    out.set_item("phi", Array1::from_iter(r.iter().map(|x| x.phi)).into_pyarray(py))?;
+    out.set_item("coordinates", column(r, |x| x.coordinates).into_pyarray(py))?;
+    out.set_item("angular_momentum", column(r, |x| x.angular_momentum.into()).into_pyarray(py))?;
+    out.set_item("coordinate_names", COORDINATE_NAMES.to_vec())?;
+    out.set_item("frame", collected.frame.clone())?;
+
+    let info = PyDict::new(py);
+    let i = &summary.info;
+    info.set_item("tool", &i.tool)?;
+    info.set_item("input", &i.input)?;
+    info.set_item("urdf_source", &i.urdf_source)?;
+    info.set_item("urdf_sha256", &i.urdf_sha256)?;
+    info.set_item("robot", &i.robot)?;
+    info.set_item("joints_topic", &i.joints_topic)?;
+    info.set_item("base_source", &i.base_source)?;
+    info.set_item("topics", i.topics.clone())?;
+    info.set_item("world_frame", &i.world_frame)?;
+    info.set_item("base_frame", &i.base_frame)?;
+    info.set_item("samples", i.samples)?;
+    let skipped = PyDict::new(py);
+    for (k, v) in &i.skipped {
+        skipped.set_item(k, v)?;
+    }
+    info.set_item("skipped", skipped)?;
+    info.set_item("damage", summary.damage.clone().or_else(|| i.damage.clone()))?;
+    info.set_item("messages", summary.messages)?;
+    info.set_item("elapsed_s", summary.elapsed.as_secs_f64())?;
+    out.set_item("info", info)?;
+    out.set_item("warnings", warnings)?;
+
+    // A truncated log is not an error (its readable part is reduced) but says so.
+    if let Some(damage) = &summary.damage {
+        let warnings_mod = py.import("warnings")?;
+        warnings_mod.call_method1("warn", (format!("rmp.reduce_mcap: the log is truncated or damaged: {damage}"),))?;
+    }
+    Ok(out)
+}
