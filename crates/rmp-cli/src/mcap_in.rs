@@ -209,6 +209,7 @@ fn read_indexed(
         }
     };
     let mut buffer = Vec::new();
+    let mut scratch = Vec::new();
     while let Some(event) = reader.next_event() {
         match event {
             Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
@@ -224,6 +225,13 @@ fn read_indexed(
                     break;
                 }
                 progress(offset.saturating_add(length as u64), size);
+                let index = summary.chunk_indexes.iter().find(|c| c.compressed_data_offset().ok() == Some(offset));
+                if let Some(index) = index {
+                    if let Err(e) = check_chunk_crc(file, index, &buffer, &mut scratch) {
+                        report.damage = Some(format!("corrupt chunk at byte {}: {e}", index.chunk_start_offset));
+                        break;
+                    }
+                }
                 if let Err(e) = reader.insert_chunk_record_data(offset, &buffer) {
                     report.damage = Some(format!("corrupt chunk at byte {offset}: {e}"));
                     break;
@@ -256,6 +264,46 @@ fn read_indexed(
         }
     }
     Ok(report)
+}
+
+/// Checks a chunk's CRC (of its uncompressed records), which
+/// `IndexedReader` does not: corrupt compressed data can otherwise decode into
+/// plausible garbage. A CRC of 0 means "not computed" (MCAP spec).
+fn check_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex, compressed: &[u8], scratch: &mut Vec<u8>) -> Result<()> {
+    // chunk record: opcode (1), length (8), start (8), end (8), uncompressed size (8), CRC (4), ...
+    let mut crc_bytes = [0u8; 4];
+    file.seek(SeekFrom::Start(index.chunk_start_offset + 33))?;
+    file.read_exact(&mut crc_bytes)?;
+    let expected = u32::from_le_bytes(crc_bytes);
+    if expected == 0 {
+        return Ok(());
+    }
+    let size = usize::try_from(index.uncompressed_size).ok().filter(|&n| n <= RECORD_LIMIT);
+    let Some(size) = size else { bail!("uncompressed size {} over the limit", index.uncompressed_size) };
+    let data: &[u8] = match index.compression.as_str() {
+        "" => compressed,
+        "zstd" => {
+            scratch.clear();
+            scratch.reserve(size);
+            let n = zstd::bulk::Decompressor::new()?.decompress_to_buffer(compressed, scratch)?;
+            &scratch[..n]
+        }
+        "lz4" => {
+            scratch.clear();
+            let mut decoder = lz4::Decoder::new(compressed)?;
+            (&mut decoder).take(size as u64 + 1).read_to_end(scratch)?;
+            &scratch[..]
+        }
+        other => bail!("unsupported chunk compression '{other}'"),
+    };
+    if data.len() != size {
+        bail!("decompressed to {} bytes, the index says {size}", data.len());
+    }
+    let actual = crc32fast::hash(data);
+    if actual != expected {
+        bail!("CRC mismatch (stored {expected:08x}, computed {actual:08x})");
+    }
+    Ok(())
 }
 
 fn read_linear(

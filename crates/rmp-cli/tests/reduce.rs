@@ -197,11 +197,12 @@ struct Spec {
     drop_joint: Option<usize>,
     chunked: bool,
     description: bool,
+    compression: Option<mcap::Compression>,
 }
 
 impl Default for Spec {
     fn default() -> Self {
-        Spec { n: 200, joint_dt: 0.01, pose_dt: 1.0 / 60.0, pose_phase: 0.0037, base: "tf", velocity: false, extra_joint: false, drop_joint: None, chunked: true, description: true }
+        Spec { n: 200, joint_dt: 0.01, pose_dt: 1.0 / 60.0, pose_phase: 0.0037, base: "tf", velocity: false, extra_joint: false, drop_joint: None, chunked: true, description: true, compression: Some(mcap::Compression::Zstd) }
     }
 }
 
@@ -215,7 +216,7 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
     let mut names: Vec<String> = model.joint_names().map(str::to_string).collect();
     names.reverse(); // any order
     let n = names.len();
-    let mut w = LogWriter::create(path, spec.chunked);
+    let mut w = LogWriter::create_with(path, spec.chunked, spec.compression);
     if spec.description {
         w.robot_description(T0 - 1_000_000, rmp_core::model::HUMANOID_URDF);
     }
@@ -306,6 +307,24 @@ fn base_sources_and_extra_joint() {
     }
 }
 
+/// lz4 and uncompressed chunks (rosbag2 writes either) give the same states as zstd.
+#[test]
+fn chunk_compressions_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut results = Vec::new();
+    for (name, compression) in [("zstd", Some(mcap::Compression::Zstd)), ("lz4", Some(mcap::Compression::Lz4)), ("none", None)] {
+        let log = dir.path().join(format!("{name}.mcap"));
+        write_log(&log, &Spec { n: 120, compression, ..Default::default() }, &mut |_, _| {});
+        let out = dir.path().join(format!("{name}.out.mcap"));
+        let o = reduce(&log, &out, &[]);
+        assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
+        results.push(states(&out));
+    }
+    assert_eq!(results[0].len(), 120);
+    assert_eq!(results[0], results[1]);
+    assert_eq!(results[0], results[2]);
+}
+
 /// Measured velocities are used; the CoP agrees with the reference either way.
 #[test]
 fn velocity_from_the_log_or_differentiated() {
@@ -392,6 +411,18 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
             let len_at = 4 + 20;
             bytes[len_at..len_at + 4].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
         }
+        if i == 80 {
+            // fewer positions than names
+            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
+            js.position.pop();
+            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+        }
+        if i == 90 {
+            // the stamp of the previous sample (non-increasing time)
+            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
+            js.header.stamp = rmp_cli::ros_msgs::Time::from_nanos(ns(0.89));
+            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+        }
     });
     let out = dir.path().join("bad.csv");
     let cmd = format!("ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'", bin(), log.display(), out.display());
@@ -400,8 +431,19 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(err.contains("2 corrupt JointState"), "{err}");
     assert!(err.contains("1 NaN/inf"), "{err}");
-    let rows = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
-    assert_eq!(rows, 97);
+    assert!(err.contains("1 JointState arrays of mismatched lengths"), "{err}");
+    assert!(err.contains("1 non-increasing timestamp"), "{err}");
+    assert!(err.contains("first: /joint_states message #"), "context names the message: {err}");
+    let rows: Vec<u64> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(rows.len(), 95);
+    for bad in [40, 60, 70, 80, 90] {
+        assert!(!rows.contains(&ns(bad as f64 * 0.01)), "sample {bad} was skipped");
+    }
 }
 
 /// A log cut at 70% of its size: exit 3, "truncated" and the number of
@@ -437,6 +479,32 @@ fn truncated_log_exit_3_with_partial_output() {
     let model = Model::humanoid();
     let first: Vec<u64> = joint_states(&demo(), &model).keys().copied().take(n).collect();
     assert_eq!(states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(), first);
+}
+
+/// Bytes flipped inside a chunk of an indexed log: the chunks before the
+/// damage are reduced, exit 3.
+#[test]
+fn corrupt_chunk_mid_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("ok.mcap");
+    write_log(&log, &Spec { n: 600, ..Default::default() }, &mut |_, _| {});
+    let mut bytes = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
+    let victim = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
+    let at = (victim.chunk_start_offset + victim.chunk_length / 2) as usize;
+    for b in &mut bytes[at..at + 64] {
+        *b ^= 0x5A;
+    }
+    let bad = dir.path().join("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let out = dir.path().join("bad.rmp.mcap");
+    let o = reduce(&bad, &out, &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("truncated or corrupt"), "{err}");
+    let n = states(&out).len();
+    assert!(n > 100 && n < 600, "{n}");
 }
 
 #[test]

@@ -106,12 +106,16 @@ pub struct LogWriter {
 
 impl LogWriter {
     pub fn create(path: &Path, chunked: bool) -> Self {
+        Self::create_with(path, chunked, Some(mcap::Compression::Zstd))
+    }
+
+    pub fn create_with(path: &Path, chunked: bool, compression: Option<mcap::Compression>) -> Self {
         let f = BufWriter::new(std::fs::File::create(path).unwrap());
         let w = mcap::WriteOptions::new()
             .profile("ros2")
             .use_chunks(chunked)
             .chunk_size(Some(16 * 1024))
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(compression)
             .create(f)
             .unwrap();
         Self { w, channels: BTreeMap::new(), seq: 0 }
