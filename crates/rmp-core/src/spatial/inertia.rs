@@ -84,16 +84,23 @@ impl SpatialInertia {
     /// Expresses this inertia (given in frame `b`) in frame `a`, where
     /// `a_from_b = (R, p)`: `Ad*_{T^-1} I Ad_{T^-1}` of eq. 10, in closed form
     /// `h' = R h + m p`, `Ibar' = R Ibar R^T - S(p) S(R h) - S(R h) S(p) - m S(p)^2`.
+    ///
+    /// Evaluated as `Ibar' = R Ibar R^T + 2 (p . u) 1 - (p u^T + u p^T)` with
+    /// `u = R h + m p / 2` (from `S(a) S(b) = b a^T - (a . b) 1`), on the six
+    /// entries of the symmetric result (`Ibar` is symmetric).
+    #[inline]
     pub fn transformed(&self, a_from_b: &Se3) -> Self {
-        let r = &a_from_b.rotation;
-        let p = &a_from_b.translation;
+        let (r, p, m) = (&a_from_b.rotation, &a_from_b.translation, self.mass);
         let rh = r * self.first_moment;
-        let (sp, srh) = (skew(p), skew(&rh));
-        Self {
-            mass: self.mass,
-            first_moment: rh + self.mass * p,
-            rotational: r * self.rotational * r.transpose() - sp * srh - srh * sp - self.mass * sp * sp,
-        }
+        let u = rh + p * (0.5 * m);
+        let diag = 2.0 * p.dot(&u);
+        let ri = r * self.rotational;
+        let e = |i: usize, j: usize| {
+            ri[(i, 0)] * r[(j, 0)] + ri[(i, 1)] * r[(j, 1)] + ri[(i, 2)] * r[(j, 2)] - (p[i] * u[j] + u[i] * p[j])
+        };
+        let (xx, yy, zz) = (e(0, 0) + diag, e(1, 1) + diag, e(2, 2) + diag);
+        let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
+        Self { mass: m, first_moment: rh + p * m, rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
     }
 
     /// The same inertia about `point` (given in this frame), axes unchanged.
