@@ -1,41 +1,25 @@
 //! The reduction step: one robot state (configuration, velocities and
-//! accelerations) to one RMP state.
+//! accelerations) to one RMP state, by `rmp-core`:
 //!
-//! **ADAPTER.** `rmp-core` has no `center_of_pressure` / `rmp_state` yet, so
-//! this module computes them from what the core has (CoM, centroidal CRB
-//! inertia, equimomental ellipsoid, centroidal momentum matrix). When the core
-//! grows them, [`Reducer::reduce`] becomes a thin call into the core.
+//! - [`center_of_pressure`]: the analytic centroidal momentum rate
+//!   `dh_G/dt` (one recursive pass) and the CoP of chapter 8.1 on the ground
+//!   plane `z = h` under gravity `(0, 0, -9.81)`; undefined (the sample is
+//!   skipped) when the robot does not push on the ground;
+//! - [`rmp_state`]: CoM, centroidal inertia, the equimomental ellipsoid and the
+//!   11 coordinates of Table 1, continuous with the previous state (axes never
+//!   swap or flip between samples, angles unwrapped);
+//! - [`centroidal_momentum`]: `k_G`, for the output.
 //!
-//! - **Centroidal momentum rate** `ḣ_G = d/dt (A_G(Θ) ν) = A_G ν̇ + (dA_G/dt) ν`,
-//!   with `ν = [v0; q̇]`, `ν̇ = [a0; q̈]`; `dA_G/dt ν` is the directional
-//!   derivative along the motion, by a central difference of `A_G ν` at
-//!   `Θ(±ε) = (q ± ε q̇, T0 exp(±ε v0))`, `ε = 1e-5 s` (relative error ~1e-10).
-//!   `ḣ_G = [k̇_G; l̇]`, `l̇ = M r̈_G`.
-//! - **CoP** (chapter 8.1): `f_r = l̇ − M g`, and on the ground plane
-//!   `z = h` with normal `n = e_z`: `r_P = n × (k̇_G + r_G' × f_r) / (n · f_r)`
-//!   with `r_G' = r_G − h n`, then `r_P += h n`. Undefined when
-//!   `n · f_r <= 1% M g` (the robot is not pushing on the ground).
-//! - **RMP coordinates** in the order and conventions of
-//!   `rmp_core::pendulum::rmp3d` (Table 1): `r_1, r_2, r_3` (point-mass pair
-//!   half-distances, `r_k = a_k sqrt(3/5)` so that `(M/3)(r_j² + r_k²)` are the
-//!   principal moments), `α, β, γ` (Z-Y-X Euler angles of the principal
-//!   axes), `r_l` (leg length CoP → CoM), `θ` (leg elevation above the ground),
-//!   `φ` (leg azimuth from world x about z), `x_CoP, y_CoP`.
-//! - **Continuity:** principal axes are only defined up to order and sign, so
-//!   each state picks, among the 24 proper signed permutations of the core's
-//!   sorted axes, the one closest to the previous state's axes (the semi-axes
-//!   follow); the orientation quaternion keeps the sign of the previous one,
-//!   and the angles `α, β, γ, φ` are unwrapped against the previous state.
+//! The orientation quaternion written out keeps the sign of the previous one.
 
 use anyhow::{anyhow, bail, Result};
-use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
-use rmp_core::algorithm::{centroidal_momentum_matrix, crb_inertia, Ellipsoid};
-use rmp_core::spatial::{exp_se3, Twist};
-use rmp_core::{InertiaFrame, Model, Se3, Workspace};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use rmp_core::algorithm::{center_of_pressure, centroidal_momentum, rmp_state, Ground, RmpState};
+use rmp_core::spatial::Twist;
+use rmp_core::{Model, RmpError, Se3, Workspace};
 
-/// Standard gravity (m/s²), along `-z` of the world.
-pub const GRAVITY: f64 = 9.80665;
-const EPS_T: f64 = 1e-5;
+/// Gravity (m/s²) along `-z` of the world: `rmp-core`'s standard ground.
+pub const GRAVITY: f64 = rmp_core::algorithm::cop::STANDARD_GRAVITY;
 
 /// The robot's state at one instant: what the reduction needs.
 #[derive(Debug, Clone)]
@@ -92,12 +76,12 @@ pub struct RmpRecord {
 }
 
 /// Names of [`RmpRecord::coordinates`].
-pub const COORDINATE_NAMES: [&str; 11] = ["r1", "r2", "r3", "alpha", "beta", "gamma", "r_l", "theta", "phi", "x_cop", "y_cop"];
+pub const COORDINATE_NAMES: [&str; 11] = rmp_core::algorithm::rmp_state::COORDINATE_NAMES;
 
 /// Why a state could not be reduced (the sample is skipped and counted).
 #[derive(Debug, Clone, PartialEq)]
 pub enum ReduceSkip {
-    /// The vertical ground reaction is not positive: no CoP.
+    /// The normal ground reaction is not positive: no CoP.
     NoCop,
 }
 
@@ -106,37 +90,17 @@ pub enum ReduceSkip {
 pub struct Reducer<'m> {
     model: &'m Model,
     ws: Workspace,
-    ground_height: f64,
-    prev: Option<Continuity>,
-    nu: DVector<f64>,
-    nu_dot: DVector<f64>,
-    q_shift: Vec<f64>,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Continuity {
-    axes: Matrix3<f64>,
-    orientation: UnitQuaternion<f64>,
-    euler: [f64; 3],
-    phi: f64,
+    ground: Ground,
+    prev: Option<(RmpState, UnitQuaternion<f64>)>,
 }
 
 impl<'m> Reducer<'m> {
     /// A reducer for `model` with the ground plane at `z = ground_height`.
     pub fn new(model: &'m Model, ground_height: f64) -> Self {
-        let nv = model.nv();
-        Self {
-            model,
-            ws: Workspace::new(model),
-            ground_height,
-            prev: None,
-            nu: DVector::zeros(nv),
-            nu_dot: DVector::zeros(nv),
-            q_shift: vec![0.0; model.nq()],
-        }
+        Self { model, ws: Workspace::new(model), ground: Ground::flat(ground_height), prev: None }
     }
 
-    /// Forgets the previous state (after a gap, continuity starts afresh).
+    /// Forgets the previous state (continuity starts afresh).
     pub fn reset_continuity(&mut self) {
         self.prev = None;
     }
@@ -147,157 +111,57 @@ impl<'m> Reducer<'m> {
     /// Whatever the core rejects (non-finite values, a non-rigid base).
     pub fn reduce(&mut self, s: &KinematicSample) -> Result<std::result::Result<RmpRecord, ReduceSkip>> {
         let model = self.model;
-        let n = model.nq();
-        if s.q.len() != n || s.qd.len() != n || s.qdd.len() != n {
-            bail!("state has {} / {} / {} joint values, the model {}", s.q.len(), s.qd.len(), s.qdd.len(), n);
-        }
-        let mass = model.total_mass();
-        // one CRB pass gives the CoM, the centroidal inertia and the ellipsoid
-        let world = crb_inertia(model, &mut self.ws, &s.q, &s.base, InertiaFrame::World).map_err(|e| anyhow!("{e}"))?;
-        let com = world.com();
-        let inertia = world.about_point(&com).rotational;
-        let ellipsoid = Ellipsoid::from_inertia(world.mass, com, &inertia).map_err(|e| anyhow!("{e}"))?;
-
-        // ν and ν̇ (the base columns are zero for a fixed base)
         let (v0, a0) = if model.is_floating() { (s.v0, s.a0) } else { (Twist::zeros(), Twist::zeros()) };
-        for k in 0..6 {
-            self.nu[k] = v0[k];
-            self.nu_dot[k] = a0[k];
-        }
-        for j in 0..n {
-            self.nu[6 + j] = s.qd[j];
-            self.nu_dot[6 + j] = s.qdd[j];
-        }
-        // ḣ_G = A_G ν̇ + d/dε [A_G(Θ(ε)) ν]
-        self.q_shift.copy_from_slice(&s.q);
-        let (a_nu_dot, h_now) = {
-            let a = centroidal_momentum_matrix(model, &mut self.ws, &self.q_shift, &s.base).map_err(|e| anyhow!("{e}"))?;
-            (a * &self.nu_dot, a * &self.nu)
+        let contact = match center_of_pressure(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0, &s.qdd, &a0, &self.ground) {
+            Ok(c) => c,
+            Err(RmpError::Undefined(_)) => return Ok(Err(ReduceSkip::NoCop)),
+            Err(e) => bail!("{e}"),
         };
-        let mut h = [nalgebra::Vector6::zeros(); 2];
-        for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
-            for j in 0..n {
-                self.q_shift[j] = s.q[j] + sign * EPS_T * s.qd[j];
-            }
-            let base = s.base.compose(&exp_se3(&(v0 * (sign * EPS_T))));
-            h[k] = a_g_times(model, &mut self.ws, &self.q_shift, &base, &self.nu)?;
-        }
-        let h_dot = a_nu_dot + (h[0] - h[1]) / (2.0 * EPS_T);
-        let k_dot = Vector3::new(h_dot[0], h_dot[1], h_dot[2]);
-        let l_dot = Vector3::new(h_dot[3], h_dot[4], h_dot[5]);
-
-        // CoP (chapter 8.1) on the plane z = ground_height
-        let nrm = Vector3::z();
-        let f_r = l_dot + mass * GRAVITY * nrm;
-        let fz = nrm.dot(&f_r);
-        if fz.is_nan() || fz <= 0.01 * mass * GRAVITY {
-            return Ok(Err(ReduceSkip::NoCop));
-        }
-        let r_g = com - self.ground_height * nrm;
-        let mut cop = nrm.cross(&(k_dot + r_g.cross(&f_r))) / fz;
-        cop += self.ground_height * nrm;
-
-        // principal axes, continuous with the previous state
-        let (semi_axes, axes) = match &self.prev {
-            None => (ellipsoid.semi_axes, ellipsoid.rotation),
-            Some(p) => closest_signed_permutation(&ellipsoid.semi_axes, &ellipsoid.rotation, &p.axes),
-        };
-        let mut orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
-        if let Some(p) = &self.prev {
-            if orientation.coords.dot(&p.orientation.coords) < 0.0 {
+        let previous = self.prev.as_ref().map(|p| &p.0);
+        let state =
+            rmp_state(model, &mut self.ws, &s.q, &s.base, &contact.cop, &self.ground, previous).map_err(|e| anyhow!("{e}"))?;
+        let h = centroidal_momentum(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0).map_err(|e| anyhow!("{e}"))?;
+        let mut orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(state.rotation));
+        if let Some((_, q)) = &self.prev {
+            if orientation.coords.dot(&q.coords) < 0.0 {
                 orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
             }
         }
-        // Z-Y-X Euler angles: R = Rz(alpha) Ry(beta) Rx(gamma)
-        let (roll, pitch, yaw) = Rotation3::from_matrix_unchecked(axes).euler_angles();
-        let mut euler = [yaw, pitch, roll];
-        // leg
-        let leg = com - cop;
-        let leg_length = leg.norm();
-        let theta = (leg.z / leg_length.max(f64::MIN_POSITIVE)).clamp(-1.0, 1.0).asin();
-        let mut phi = leg.y.atan2(leg.x);
-        if let Some(p) = &self.prev {
-            for (e, pe) in euler.iter_mut().zip(p.euler) {
-                *e = unwrap(*e, pe);
-            }
-            phi = unwrap(phi, p.phi);
-        }
-        let rk = semi_axes * (3.0f64 / 5.0).sqrt();
-        let coordinates = [rk.x, rk.y, rk.z, euler[0], euler[1], euler[2], leg_length, theta, phi, cop.x, cop.y];
-        self.prev = Some(Continuity { axes, orientation, euler, phi });
         let record = RmpRecord {
             log_time: s.log_time,
             stamp: s.stamp,
-            mass,
-            com,
-            cop,
-            inertia,
-            semi_axes,
-            axes,
+            mass: state.mass,
+            com: state.com,
+            cop: state.cop,
+            inertia: state.centroidal_inertia(),
+            semi_axes: state.semi_axes,
+            axes: state.rotation,
             orientation,
-            leg_length,
-            theta,
-            phi,
-            coordinates,
-            angular_momentum: Vector3::new(h_now[0], h_now[1], h_now[2]),
+            leg_length: state.leg_length,
+            theta: state.theta,
+            phi: state.phi,
+            coordinates: state.coordinates(),
+            angular_momentum: Vector3::new(h[0], h[1], h[2]),
         };
         if !record_is_finite(&record) {
             bail!("the reduction produced non-finite values");
         }
+        self.prev = Some((state, orientation));
         Ok(Ok(record))
     }
-}
-
-/// `A_G(q, base) x`.
-fn a_g_times(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, x: &DVector<f64>) -> Result<nalgebra::Vector6<f64>> {
-    let a = centroidal_momentum_matrix(model, ws, q, base).map_err(|e| anyhow!("{e}"))?;
-    Ok(a * x)
 }
 
 fn record_is_finite(r: &RmpRecord) -> bool {
     r.com.iter().chain(r.cop.iter()).chain(r.inertia.iter()).chain(r.semi_axes.iter()).all(|x| x.is_finite())
         && r.coordinates.iter().all(|x| x.is_finite())
         && r.orientation.coords.iter().all(|x| x.is_finite())
-}
-
-/// `angle + 2πk` closest to `reference`.
-fn unwrap(angle: f64, reference: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    angle + two_pi * ((reference - angle) / two_pi).round()
-}
-
-/// Among the proper signed permutations `R P` of the columns of `rotation`,
-/// the one closest to `previous`; `semi_axes` permuted alike.
-pub fn closest_signed_permutation(
-    semi_axes: &Vector3<f64>,
-    rotation: &Matrix3<f64>,
-    previous: &Matrix3<f64>,
-) -> (Vector3<f64>, Matrix3<f64>) {
-    const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
-    let mut best = (f64::NEG_INFINITY, *semi_axes, *rotation);
-    for perm in PERMS {
-        for signs in 0..8u8 {
-            let s = [0, 1, 2].map(|k| if signs & (1 << k) != 0 { -1.0 } else { 1.0 });
-            let cols = [0, 1, 2].map(|k| rotation.column(perm[k]) * s[k]);
-            let m = Matrix3::from_columns(&cols);
-            if m.determinant() < 0.0 {
-                continue;
-            }
-            // trace(prev^T m): larger is closer
-            let score = (previous.transpose() * m).trace();
-            if score > best.0 {
-                best = (score, Vector3::new(semi_axes[perm[0]], semi_axes[perm[1]], semi_axes[perm[2]]), m);
-            }
-        }
-    }
-    (best.1, best.2)
+        && r.angular_momentum.iter().all(|x| x.is_finite())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use rmp_core::algorithm::center_of_mass;
-    use rmp_core::spatial::exp_so3;
 
     fn standing(model: &Model) -> KinematicSample {
         let n = model.nq();
@@ -373,6 +237,26 @@ mod tests {
         assert!((rec.angular_momentum - rec.inertia * w).norm() < 1e-9);
     }
 
+    /// Consecutive states keep their axes: no swap or flip as the arms move.
+    #[test]
+    fn axes_are_continuous() {
+        let model = Model::humanoid();
+        let mut r = Reducer::new(&model, 0.0);
+        let mut s = standing(&model);
+        let mut prev: Option<RmpRecord> = None;
+        for k in 0..60 {
+            s.q[15] = 0.05 * k as f64; // left shoulder roll sweeps up
+            s.q[23] = -0.05 * k as f64;
+            let rec = r.reduce(&s).unwrap().unwrap();
+            if let Some(p) = &prev {
+                assert!((rec.axes - p.axes).norm() < 0.2, "axes jumped at step {k}");
+                assert!(rec.orientation.coords.dot(&p.orientation.coords) > 0.99);
+                assert!((rec.coordinates[3] - p.coordinates[3]).abs() < 0.2);
+            }
+            prev = Some(rec);
+        }
+    }
+
     #[test]
     fn no_cop_in_free_fall() {
         let model = Model::humanoid();
@@ -382,15 +266,4 @@ mod tests {
         assert_eq!(r.reduce(&s).unwrap(), Err(ReduceSkip::NoCop));
     }
 
-    #[test]
-    fn signed_permutation_picks_closest() {
-        let r = exp_so3(&Vector3::new(0.1, 0.2, 0.3));
-        let a = Vector3::new(3.0, 2.0, 1.0);
-        // previous = R with columns 1,2 swapped and column 0 negated (a proper rotation)
-        let prev = Matrix3::from_columns(&[-r.column(1).into_owned(), r.column(0).into_owned(), r.column(2).into_owned()]);
-        let (sa, m) = closest_signed_permutation(&a, &r, &prev);
-        assert!((m - prev).norm() < 1e-12);
-        assert_eq!(sa, Vector3::new(2.0, 3.0, 1.0));
-        assert!((unwrap(0.1, 6.3) - (0.1 + std::f64::consts::TAU)).abs() < 1e-12);
-    }
 }

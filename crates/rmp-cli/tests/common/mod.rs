@@ -14,7 +14,7 @@ use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Se3, Workspace};
 
-pub const G: f64 = 9.80665;
+pub const G: f64 = rmp_cli::rmp_state::GRAVITY;
 
 pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_rmp-cli")
