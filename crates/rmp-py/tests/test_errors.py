@@ -244,3 +244,71 @@ def test_errors_are_not_panics(model):
                 except BaseException as exc:  # PanicException derives from BaseException
                     pytest.fail(f"{type(exc).__name__}: {exc}")
                 pytest.fail(f"no error for q={q!r}, base={base!r}")
+
+
+# ---------------------------------------------------------------------------
+# hostile inputs (issue 7): a clear error or a correct result, never a crash,
+# hang or huge allocation
+# ---------------------------------------------------------------------------
+def chain_urdf(n):
+    parts = [link("l0")]
+    for i in range(1, n + 1):
+        parts.append(link(f"l{i}", mass="0.01", ixx="1e-5", iyy="1e-5", izz="1e-5"))
+        parts.append(joint(f"j{i}", f"l{i - 1}", f"l{i}", axis="0 1 0" if i % 2 else "1 0 0"))
+    return robot(*parts)
+
+
+def test_long_chain_20000_links():
+    model = rmp.Model.from_urdf_string(chain_urdf(20000))
+    assert model.nq == 20000
+    q = np.full(model.nq, 0.001)
+    c = model.com(q, np.eye(4))
+    assert np.all(np.isfinite(c))
+    assert np.all(np.isfinite(model.crb_inertia(q, np.eye(4), frame="centroidal")))
+    pose = model.frame_pose("l20000", q, np.eye(4))
+    assert np.all(np.isfinite(pose))
+
+
+def test_entity_expansion_bomb():
+    bomb = ('<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol">'
+            + "".join(f'<!ENTITY lol{i} "{("&lol" + (str(i - 1) if i > 1 else "") + ";") * 10}">' for i in range(1, 10))
+            + ']><robot name="&lol9;"><link name="a"/></robot>')
+    with pytest.raises(ValueError, match="(?i)entity|doctype|malformed"):
+        rmp.Model.from_urdf_string(bomb)
+
+
+def test_huge_attribute():
+    xml = robot(f'<link name="{"x" * 5_000_000}"/>')
+    try:
+        model = rmp.Model.from_urdf_string(xml)
+    except ValueError:
+        return  # refused with a message: fine
+    assert model.nq == 0
+
+
+def test_deep_nesting():
+    xml = '<robot name="r"><link name="a">' + "<visual>" * 5000 + "</visual>" * 5000 + "</link></robot>"
+    with pytest.raises(ValueError):
+        rmp.Model.from_urdf_string(xml)
+
+
+@pytest.mark.parametrize("field,value", [
+    ("xyz", "0 inf 0"), ("rpy", "nan 0 0"), ("mass", "1e400"), ("axis", "0 0 nan"), ("lower", "nan"),
+])
+def test_non_finite_urdf_numbers(field, value):
+    inertial = INERTIAL.format(mass=value if field == "mass" else "1.0", ixx="0.1", iyy="0.1", izz="0.1")
+    origin = f'<origin xyz="{value if field == "xyz" else "0 0 0.1"}" rpy="{value if field == "rpy" else "0 0 0"}"/>'
+    axis = value if field == "axis" else "0 0 1"
+    lower = value if field == "lower" else "-1"
+    xml = robot(link("base"), f'<link name="bad_link">{inertial}</link>',
+                f'<joint name="bad_joint" type="revolute"><parent link="base"/><child link="bad_link"/>{origin}'
+                f'<axis xyz="{axis}"/><limit lower="{lower}" upper="1" effort="1" velocity="1"/></joint>')
+    with pytest.raises(ValueError, match="bad_link|bad_joint"):
+        rmp.Model.from_urdf_string(xml)
+
+
+def test_not_a_string():
+    with pytest.raises(TypeError):
+        rmp.Model.from_urdf_string(b"<robot/>")
+    with pytest.raises((TypeError, ValueError)):
+        rmp.Model.from_urdf(None)
