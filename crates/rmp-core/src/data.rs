@@ -2,7 +2,7 @@
 //! (Pinocchio's `Data`). Algorithms write into it and return references to it;
 //! after [`Workspace::new`] no algorithm allocates.
 
-use nalgebra::{DMatrix, Dyn, Matrix3xX, Matrix6xX, OMatrix, U9};
+use nalgebra::{DMatrix, Dyn, Matrix3xX, Matrix6xX, OMatrix, Vector3, U9};
 
 use crate::algorithm::crb_inertia_jacobian::MAX_CONTACTS;
 
@@ -25,6 +25,11 @@ pub struct Workspace {
     pub world_screw: Vec<Twist>,
     /// Composite inertia of the subtree rooted at each body, about the world origin.
     pub subtree_inertia: Vec<SpatialInertia>,
+    /// Mass of the subtree rooted at each body (from the CoM Jacobian's pass).
+    pub subtree_mass: Vec<f64>,
+    /// First moment `sum m_k p_k` of the subtree rooted at each body, world
+    /// coordinates (from the CoM Jacobian's pass).
+    pub subtree_first_moment: Vec<Vector3<f64>>,
     /// `V_i`: each body's world (spatial) twist, from the momentum passes.
     pub world_twist: Vec<Twist>,
     /// `dV_i/dt`: each body's world (spatial) acceleration, from the momentum-rate pass.
@@ -57,6 +62,8 @@ impl Workspace {
             world_from_body: vec![Se3::identity(); nb],
             world_screw: vec![Twist::zeros(); nb],
             subtree_inertia: vec![SpatialInertia::zero(); nb],
+            subtree_mass: vec![0.0; nb],
+            subtree_first_moment: vec![Vector3::zeros(); nb],
             world_twist: vec![Twist::zeros(); nb],
             world_acceleration: vec![Twist::zeros(); nb],
             jacobian: Matrix6xX::zeros(nv),

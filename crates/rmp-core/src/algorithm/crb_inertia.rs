@@ -45,6 +45,23 @@ pub(crate) fn subtree_inertias(model: &Model, ws: &mut Workspace) {
     }
 }
 
+/// Fills `ws.subtree_mass` and `ws.subtree_first_moment` (world) of every
+/// subtree by one backward pass: what the CoM and its Jacobian need, without
+/// the rotational inertias. Needs FK.
+pub(crate) fn subtree_first_moments(model: &Model, ws: &mut Workspace) {
+    for (i, body) in model.bodies().iter().enumerate() {
+        let t = &ws.world_from_body[i];
+        ws.subtree_mass[i] = body.inertia.mass;
+        ws.subtree_first_moment[i] = t.rotation * body.inertia.first_moment + t.translation * body.inertia.mass;
+    }
+    for i in (1..model.bodies().len()).rev() {
+        let parent = model.bodies()[i].parent.unwrap_or(0);
+        let (m, h) = (ws.subtree_mass[i], ws.subtree_first_moment[i]);
+        ws.subtree_mass[parent] += m;
+        ws.subtree_first_moment[parent] += h;
+    }
+}
+
 /// The CRB inertia `I = sum_i Ad*_{T_i^-1} I_i Ad_{T_i^-1}` (eq. 12) in `frame`.
 ///
 /// # Errors

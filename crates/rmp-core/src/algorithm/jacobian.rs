@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3xX, Matrix6xX};
 
-use super::crb_inertia::{crb_inertia_from_kinematics, subtree_inertias, InertiaFrame};
+use super::crb_inertia::subtree_first_moments;
 use super::kinematics::forward_kinematics;
 use crate::model::Model;
 use crate::spatial::{angular, linear, skew, Se3};
@@ -53,24 +53,26 @@ fn frame_pose_of(ws: &Workspace, body: usize, body_from_frame: &Se3) -> Se3 {
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn com_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix3xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
-    let total = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
-    if total.mass <= 0.0 {
+    // Only subtree masses and first moments: the root's are the robot's.
+    subtree_first_moments(model, ws);
+    let mass = ws.subtree_mass[0];
+    if mass <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
-    subtree_inertias(model, ws);
+    let com = ws.subtree_first_moment[0] / mass;
     ws.com_jacobian.fill(0.0);
     if model.is_floating() {
         let r = base.rotation;
-        let lever = -skew(&(total.com() - base.translation)) * r;
+        let lever = -skew(&(com - base.translation)) * r;
         ws.com_jacobian.fixed_view_mut::<3, 3>(0, 0).copy_from(&lever);
         ws.com_jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&r);
     }
     for k in 1..model.bodies().len() {
         if let Some((col, factor)) = model.body_column(k) {
-            let (screw, sub) = (&ws.world_screw[k], &ws.subtree_inertia[k]);
-            let rate = angular(screw).cross(&sub.first_moment) + linear(screw) * sub.mass;
+            let (screw, h, m) = (&ws.world_screw[k], &ws.subtree_first_moment[k], ws.subtree_mass[k]);
+            let rate = angular(screw).cross(h) + linear(screw) * m;
             let mut dst = ws.com_jacobian.column_mut(6 + col);
-            dst += rate * (factor / total.mass);
+            dst += rate * (factor / mass);
         }
     }
     Ok(&ws.com_jacobian)

@@ -3,7 +3,7 @@
 
 use nalgebra::{Cholesky, Matrix6xX, Vector6};
 
-use super::crb_inertia::{crb_inertia_from_kinematics, subtree_inertias, InertiaFrame};
+use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
 use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
 use crate::{Model, Result, RmpError, Workspace};
@@ -59,12 +59,13 @@ pub fn spatial_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
-    let total = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
+    // The root subtree's inertia is the robot's: one pass gives both.
+    subtree_inertias(model, ws);
+    let total = ws.subtree_inertia[0];
     if total.mass <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
     let c = total.com();
-    subtree_inertias(model, ws);
     ws.jacobian.fill(0.0);
     if model.is_floating() {
         let ad = base.adjoint();
