@@ -341,6 +341,11 @@ impl BaseSource {
             if self.world_frame.as_deref() == Some(cur) {
                 return (!children.is_empty()).then(|| (acc, cur.to_string(), all_static, children));
             }
+            // another frame of the base body (e.g. robot_state_publisher's
+            // static transform of a welded link): that frame's own chain decides
+            if cur != from && self.candidates.iter().any(|c| c.0 == cur) {
+                return None;
+            }
             match self.edges.get(cur) {
                 Some(edge) => {
                     if !children.insert(cur.to_string()) {
@@ -430,6 +435,24 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+    }
+
+    /// robot_state_publisher's static transform root -> welded link arrives
+    /// first: it must not make the base pose the identity.
+    #[test]
+    fn welded_static_transform_is_not_a_base_pose() {
+        let weld = Se3::from_translation(Vector3::new(0.0, 0.0, 0.1));
+        let mut src = BaseSource::with_candidates(TF_TOPIC, vec![("pelvis".into(), Se3::identity()), ("imu".into(), weld)], None);
+        let mut t = tf("pelvis", "imu", 0, 0.0);
+        t.transform.translation.z = 0.1;
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, true, 1);
+        assert!(!src.track.is_constant());
+        assert_eq!(src.world_frame(), None);
+        for s in 1..5 {
+            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "pelvis", s, 2.0)] }, false, 1);
+        }
+        assert_eq!((src.base_frame(), src.world_frame()), ("pelvis", Some("odom")));
+        assert_eq!(src.stats.knots, 4);
     }
 
     #[test]
