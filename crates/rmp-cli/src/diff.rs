@@ -114,7 +114,11 @@ mod tests {
         for at in 0..3 {
             let w = first_derivative_weights(t, at);
             let d: f64 = (0..3).map(|k| w[k] * vals[k]).sum();
-            assert!((d - df(t[at])).abs() < 1e-9, "at {at}: {d} vs {}", df(t[at]));
+            assert!(
+                (d - df(t[at])).abs() < 1e-9,
+                "at {at}: {d} vs {}",
+                df(t[at])
+            );
         }
         let w = second_derivative_weights(t);
         let d2: f64 = (0..3).map(|k| w[k] * vals[k]).sum();

@@ -13,16 +13,22 @@ use crate::exit::Status;
 
 /// Loads the model named on the command line (or the shipped humanoid).
 pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool) -> Result<Model> {
-    let kind = if fixed_base { BaseKind::Fixed } else { BaseKind::Floating };
+    let kind = if fixed_base {
+        BaseKind::Fixed
+    } else {
+        BaseKind::Floating
+    };
     match path {
         None => Ok(if fixed_base {
-            Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, kind).context("shipped humanoid")?
+            Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, kind)
+                .context("shipped humanoid")?
         } else {
             Model::humanoid()
         }),
         Some(p) => {
             let xml = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
-            let xml = String::from_utf8(xml).map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", p.display()))?;
+            let xml = String::from_utf8(xml)
+                .map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", p.display()))?;
             Model::from_urdf_str(&xml, kind).with_context(|| format!("{}", p.display()))
         }
     }
@@ -38,8 +44,13 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
         .context("centroidal inertia at the zero pose")?;
     let com = center_of_mass(&model, &mut ws, &q, &base).context("CoM at the zero pose")?;
     let inertia = centroidal.rotational_at_com();
-    let ellipsoid = equimomental_ellipsoid(&model, &mut ws, &q, &base).context("ellipsoid at the zero pose")?;
-    let base_kind = if model.is_floating() { "floating" } else { "fixed" };
+    let ellipsoid =
+        equimomental_ellipsoid(&model, &mut ws, &q, &base).context("ellipsoid at the zero pose")?;
+    let base_kind = if model.is_floating() {
+        "floating"
+    } else {
+        "fixed"
+    };
 
     if args.json {
         let joints: Vec<_> = model
@@ -71,23 +82,54 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
     }
 
     let mut s = String::new();
-    let source = args.urdf.as_ref().map_or_else(|| "shipped humanoid".to_string(), |p| p.display().to_string());
+    let source = args.urdf.as_ref().map_or_else(
+        || "shipped humanoid".to_string(),
+        |p| p.display().to_string(),
+    );
     writeln!(s, "model: {} ({source}), {base_kind} base", model.name())?;
-    writeln!(s, "  links:      {} bodies, {} frames", model.link_names().len(), model.frame_names().len())?;
+    writeln!(
+        s,
+        "  links:      {} bodies, {} frames",
+        model.link_names().len(),
+        model.frame_names().len()
+    )?;
     writeln!(s, "  joints:     {} in q", model.nq())?;
     writeln!(s, "  total mass: {:.4} kg", model.total_mass())?;
     writeln!(s, "  q order:")?;
     for (i, j) in model.joints().iter().enumerate() {
-        writeln!(s, "    {i:3} {:<28} [{}, {}]", j.name, fmt_limit(j.lower), fmt_limit(j.upper))?;
+        writeln!(
+            s,
+            "    {i:3} {:<28} [{}, {}]",
+            j.name,
+            fmt_limit(j.lower),
+            fmt_limit(j.upper)
+        )?;
     }
-    writeln!(s, "RMP at the zero pose (q = 0, base frame at the world origin):")?;
-    writeln!(s, "  CoM (m):                       [{:9.5}, {:9.5}, {:9.5}]", com.x, com.y, com.z)?;
+    writeln!(
+        s,
+        "RMP at the zero pose (q = 0, base frame at the world origin):"
+    )?;
+    writeln!(
+        s,
+        "  CoM (m):                       [{:9.5}, {:9.5}, {:9.5}]",
+        com.x, com.y, com.z
+    )?;
     writeln!(s, "  centroidal inertia (kg m^2, world axes):")?;
     for r in 0..3 {
-        writeln!(s, "    [{:11.6}, {:11.6}, {:11.6}]", inertia[(r, 0)], inertia[(r, 1)], inertia[(r, 2)])?;
+        writeln!(
+            s,
+            "    [{:11.6}, {:11.6}, {:11.6}]",
+            inertia[(r, 0)],
+            inertia[(r, 1)],
+            inertia[(r, 2)]
+        )?;
     }
     let a = ellipsoid.semi_axes;
-    writeln!(s, "  ellipsoid semi-axes (m):       [{:9.5}, {:9.5}, {:9.5}]", a.x, a.y, a.z)?;
+    writeln!(
+        s,
+        "  ellipsoid semi-axes (m):       [{:9.5}, {:9.5}, {:9.5}]",
+        a.x, a.y, a.z
+    )?;
     writeln!(s, "  principal axes (world):")?;
     for k in 0..3 {
         let c = ellipsoid.rotation.column(k);

@@ -166,7 +166,10 @@ impl PoseTrack {
             self.period.push(t - last.t);
         }
         let p = pose.translation;
-        self.knots.push_back(Knot { t, x: [p.x, p.y, p.z, q[0], q[1], q[2], q[3]] });
+        self.knots.push_back(Knot {
+            t,
+            x: [p.x, p.y, p.z, q[0], q[1], q[2], q[3]],
+        });
         true
     }
 
@@ -175,7 +178,8 @@ impl PoseTrack {
     }
 
     fn is_gap(&self, dt: i64) -> bool {
-        self.period_ns().is_some_and(|p| dt as f64 > GAP_PERIODS * p)
+        self.period_ns()
+            .is_some_and(|p| dt as f64 > GAP_PERIODS * p)
     }
 
     /// Velocity and acceleration of the 7-vector at knot `i`: derivatives of
@@ -260,7 +264,12 @@ impl PoseTrack {
         let b = quintic_basis(s);
         let mut x = [0.0; 7];
         for c in 0..7 {
-            x[c] = b[0] * k0.x[c] + b[1] * h * v0[c] + b[2] * h * h * a0[c] + b[3] * k1.x[c] + b[4] * h * v1[c] + b[5] * h * h * a1[c];
+            x[c] = b[0] * k0.x[c]
+                + b[1] * h * v0[c]
+                + b[2] * h * h * a0[c]
+                + b[3] * k1.x[c]
+                + b[4] * h * v1[c]
+                + b[5] * h * h * a1[c];
         }
         Query::Pose(to_se3(&x))
     }
@@ -314,7 +323,11 @@ mod tests {
     use rmp_core::spatial::{exp_so3, log_so3};
 
     fn pose_at(t: f64) -> Se3 {
-        let p = Vector3::new(0.1 * t * t - 0.2 * t, 0.05 * (3.0 * t).sin(), 0.7 + 0.02 * (2.0 * t).cos());
+        let p = Vector3::new(
+            0.1 * t * t - 0.2 * t,
+            0.05 * (3.0 * t).sin(),
+            0.7 + 0.02 * (2.0 * t).cos(),
+        );
         let w = Vector3::new(0.2 * (1.5 * t).sin(), 0.1 * t, 0.3 * (0.7 * t).cos());
         Se3::new(exp_so3(&w), p)
     }
@@ -339,8 +352,14 @@ mod tests {
         track.finish();
         for i in 0..90 {
             let t = 0.005 + i as f64 * 0.0101;
-            let Query::Pose(p) = track.query(ns(t)) else { panic!("no pose at {t}") };
-            assert!((p.translation - f(t)).norm() < 1e-9, "t {t}: {:?}", p.translation - f(t));
+            let Query::Pose(p) = track.query(ns(t)) else {
+                panic!("no pose at {t}")
+            };
+            assert!(
+                (p.translation - f(t)).norm() < 1e-9,
+                "t {t}: {:?}",
+                p.translation - f(t)
+            );
         }
     }
 
@@ -411,7 +430,12 @@ mod tests {
     #[test]
     fn rotation_interpolation_is_accurate_through_large_turns() {
         // a fast spin (more than pi over the track): quaternion signs must be made continuous
-        let spin = |t: f64| Se3::new(exp_so3(&Vector3::new(0.3, -0.2, 1.0).scale(4.0 * t)), Vector3::zeros());
+        let spin = |t: f64| {
+            Se3::new(
+                exp_so3(&Vector3::new(0.3, -0.2, 1.0).scale(4.0 * t)),
+                Vector3::zeros(),
+            )
+        };
         let mut track = PoseTrack::new();
         for i in 0..20 {
             let t = i as f64 * 0.02;
@@ -420,7 +444,9 @@ mod tests {
         track.finish();
         for i in 1..35 {
             let t = i as f64 * 0.011;
-            let Query::Pose(p) = track.query(ns(t)) else { panic!() };
+            let Query::Pose(p) = track.query(ns(t)) else {
+                panic!()
+            };
             let err = log_so3(&(p.rotation.transpose() * spin(t).rotation)).norm();
             assert!(err < 1e-5, "t {t}: {err}");
         }

@@ -26,7 +26,9 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
-use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder};
+use mcap::sans_io::indexed_reader::{
+    IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
+};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 
@@ -100,7 +102,9 @@ pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
 /// Returns the open file and its size.
 pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
     let mut file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-    let meta = file.metadata().with_context(|| format!("cannot stat {}", path.display()))?;
+    let meta = file
+        .metadata()
+        .with_context(|| format!("cannot stat {}", path.display()))?;
     if meta.is_dir() {
         bail!("{} is a directory, not an MCAP file", path.display());
     }
@@ -108,14 +112,19 @@ pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
     let mut magic = [0u8; 8];
     let mut got = 0;
     while got < magic.len() {
-        let n = file.read(&mut magic[got..]).with_context(|| format!("cannot read {}", path.display()))?;
+        let n = file
+            .read(&mut magic[got..])
+            .with_context(|| format!("cannot read {}", path.display()))?;
         if n == 0 {
             break;
         }
         got += n;
     }
     if got < magic.len() || magic != mcap::MAGIC {
-        bail!("{} is not an MCAP file (it does not start with the MCAP magic bytes)", path.display());
+        bail!(
+            "{} is not an MCAP file (it does not start with the MCAP magic bytes)",
+            path.display()
+        );
     }
     file.seek(SeekFrom::Start(0))?;
     Ok((file, size))
@@ -125,7 +134,9 @@ pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
 /// (as in a truncated file).
 pub fn read_summary(file: &mut File, size: u64) -> Option<mcap::Summary> {
     let mut reader = SummaryReader::new_with_options(
-        SummaryReaderOptions::default().with_file_size(size).with_record_length_limit(RECORD_LIMIT),
+        SummaryReaderOptions::default()
+            .with_file_size(size)
+            .with_record_length_limit(RECORD_LIMIT),
     );
     while let Some(event) = reader.next_event() {
         match event {
@@ -168,7 +179,10 @@ pub fn read_messages(
     let (mut file, size) = open_mcap(path)?;
     if let Some(summary) = read_summary(&mut file, size) {
         if !summary.chunk_indexes.is_empty()
-            && summary.chunk_indexes.iter().all(|c| c.chunk_start_offset.saturating_add(c.chunk_length) <= size)
+            && summary
+                .chunk_indexes
+                .iter()
+                .all(|c| c.chunk_start_offset.saturating_add(c.chunk_length) <= size)
         {
             return read_indexed(&mut file, size, &summary, filter, progress, &mut on_message);
         }
@@ -185,8 +199,13 @@ fn read_indexed(
     progress: Progress<'_>,
     on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
 ) -> Result<ReadReport> {
-    let mut report = ReadReport { indexed: true, ..Default::default() };
-    let mut options = IndexedReaderOptions::new().with_order(ReadOrder::LogTime).with_record_length_limit(RECORD_LIMIT);
+    let mut report = ReadReport {
+        indexed: true,
+        ..Default::default()
+    };
+    let mut options = IndexedReaderOptions::new()
+        .with_order(ReadOrder::LogTime)
+        .with_record_length_limit(RECORD_LIMIT);
     if let Some(topics) = &filter.topics {
         options = options.include_topics(topics.iter().cloned());
     }
@@ -215,20 +234,30 @@ fn read_indexed(
             Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
                 let end = offset.checked_add(length as u64);
                 if end.is_none_or(|e| e > size) || length > RECORD_LIMIT {
-                    report.damage = Some(format!("chunk at byte {offset} runs past the end of the file"));
+                    report.damage = Some(format!(
+                        "chunk at byte {offset} runs past the end of the file"
+                    ));
                     break;
                 }
                 buffer.resize(length, 0);
-                let read = file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(&mut buffer));
+                let read = file
+                    .seek(SeekFrom::Start(offset))
+                    .and_then(|_| file.read_exact(&mut buffer));
                 if let Err(e) = read {
                     report.damage = Some(format!("cannot read chunk at byte {offset}: {e}"));
                     break;
                 }
                 progress(offset.saturating_add(length as u64), size);
-                let index = summary.chunk_indexes.iter().find(|c| c.compressed_data_offset().ok() == Some(offset));
+                let index = summary
+                    .chunk_indexes
+                    .iter()
+                    .find(|c| c.compressed_data_offset().ok() == Some(offset));
                 if let Some(index) = index {
                     if let Err(e) = check_chunk_crc(file, index, &buffer, &mut scratch) {
-                        report.damage = Some(format!("corrupt chunk at byte {}: {e}", index.chunk_start_offset));
+                        report.damage = Some(format!(
+                            "corrupt chunk at byte {}: {e}",
+                            index.chunk_start_offset
+                        ));
                         break;
                     }
                 }
@@ -239,7 +268,10 @@ fn read_indexed(
             }
             Ok(IndexedReadEvent::Message { header, data }) => {
                 let Some(channel) = summary.channels.get(&header.channel_id) else {
-                    report.damage = Some(format!("message references unknown channel {}", header.channel_id));
+                    report.damage = Some(format!(
+                        "message references unknown channel {}",
+                        header.channel_id
+                    ));
                     break;
                 };
                 let schema = channel.schema.as_deref();
@@ -269,7 +301,12 @@ fn read_indexed(
 /// Checks a chunk's CRC (of its uncompressed records), which
 /// `IndexedReader` does not: corrupt compressed data can otherwise decode into
 /// plausible garbage. A CRC of 0 means "not computed" (MCAP spec).
-fn check_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex, compressed: &[u8], scratch: &mut Vec<u8>) -> Result<()> {
+fn check_chunk_crc(
+    file: &mut File,
+    index: &mcap::records::ChunkIndex,
+    compressed: &[u8],
+    scratch: &mut Vec<u8>,
+) -> Result<()> {
     // chunk record: opcode (1), length (8), start (8), end (8), uncompressed size (8), CRC (4), ...
     let mut crc_bytes = [0u8; 4];
     file.seek(SeekFrom::Start(index.chunk_start_offset + 33))?;
@@ -278,8 +315,15 @@ fn check_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex, compresse
     if expected == 0 {
         return Ok(());
     }
-    let size = usize::try_from(index.uncompressed_size).ok().filter(|&n| n <= RECORD_LIMIT);
-    let Some(size) = size else { bail!("uncompressed size {} over the limit", index.uncompressed_size) };
+    let size = usize::try_from(index.uncompressed_size)
+        .ok()
+        .filter(|&n| n <= RECORD_LIMIT);
+    let Some(size) = size else {
+        bail!(
+            "uncompressed size {} over the limit",
+            index.uncompressed_size
+        )
+    };
     let data: &[u8] = match index.compression.as_str() {
         "" => compressed,
         "zstd" => {
@@ -297,7 +341,10 @@ fn check_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex, compresse
         other => bail!("unsupported chunk compression '{other}'"),
     };
     if data.len() != size {
-        bail!("decompressed to {} bytes, the index says {size}", data.len());
+        bail!(
+            "decompressed to {} bytes, the index says {size}",
+            data.len()
+        );
     }
     let actual = crc32fast::hash(data);
     if actual != expected {
@@ -315,7 +362,9 @@ fn read_linear(
 ) -> Result<ReadReport> {
     let mut report = ReadReport::default();
     let mut reader = MessageReader::new_with_options(
-        LinearReaderOptions::default().with_record_length_limit(RECORD_LIMIT).with_validate_chunk_crcs(true),
+        LinearReaderOptions::default()
+            .with_record_length_limit(RECORD_LIMIT)
+            .with_validate_chunk_crcs(true),
     );
     let mut pos: u64 = 0;
     let mut last_progress: u64 = 0;
@@ -323,7 +372,9 @@ fn read_linear(
         match event {
             Ok(MessageReadEvent::ReadRequest(need)) => {
                 let remaining = size.saturating_sub(pos);
-                let want = need.clamp(1, READ_CAP).min(usize::try_from(remaining).unwrap_or(usize::MAX).max(1));
+                let want = need
+                    .clamp(1, READ_CAP)
+                    .min(usize::try_from(remaining).unwrap_or(usize::MAX).max(1));
                 let buf = reader.insert(want);
                 let n = match read_retrying(file, buf) {
                     Ok(n) => n,
@@ -361,7 +412,9 @@ fn read_linear(
             }
             Err(e) => {
                 let what = match e {
-                    mcap::McapError::UnexpectedEof => "truncated: the file ends in the middle of a record".to_string(),
+                    mcap::McapError::UnexpectedEof => {
+                        "truncated: the file ends in the middle of a record".to_string()
+                    }
                     other => format!("corrupt data near byte {pos}: {other}"),
                 };
                 report.damage = Some(what);
@@ -387,14 +440,22 @@ mod tests {
             .compression(Some(mcap::Compression::Zstd))
             .create(f)
             .unwrap();
-        let s = w.add_schema("std_msgs/msg/String", "ros2msg", b"string data\n").unwrap();
+        let s = w
+            .add_schema("std_msgs/msg/String", "ros2msg", b"string data\n")
+            .unwrap();
         let a = w.add_channel(s, "/a", "cdr", &BTreeMap::new()).unwrap();
         let b = w.add_channel(s, "/b", "cdr", &BTreeMap::new()).unwrap();
         for i in 0..n {
             let ch = if i % 2 == 0 { a } else { b };
             let payload = format!("message number {i:06} with some padding to fill chunks");
-            let header = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: 1000 + i, publish_time: 1000 + i };
-            w.write_to_known_channel(&header, payload.as_bytes()).unwrap();
+            let header = mcap::records::MessageHeader {
+                channel_id: ch,
+                sequence: i as u32,
+                log_time: 1000 + i,
+                publish_time: 1000 + i,
+            };
+            w.write_to_known_channel(&header, payload.as_bytes())
+                .unwrap();
         }
         w.finish().unwrap();
     }
@@ -423,7 +484,10 @@ mod tests {
             let (got, report) = collect(&p, &filter);
             assert_eq!(report.indexed, chunked);
             assert!(report.damage.is_none());
-            let want: Vec<_> = (1100..=1199).filter(|t| (t - 1000) % 2 == 0).map(|t| ("/a".to_string(), t)).collect();
+            let want: Vec<_> = (1100..=1199)
+                .filter(|t| (t - 1000) % 2 == 0)
+                .map(|t| ("/a".to_string(), t))
+                .collect();
             assert_eq!(got, want);
         }
     }
@@ -435,10 +499,17 @@ mod tests {
         write_log(&p, true, 2000);
         let bytes = std::fs::read(&p).unwrap();
         let cut = dir.path().join("cut.mcap");
-        File::create(&cut).unwrap().write_all(&bytes[..bytes.len() * 7 / 10]).unwrap();
+        File::create(&cut)
+            .unwrap()
+            .write_all(&bytes[..bytes.len() * 7 / 10])
+            .unwrap();
         let (got, report) = collect(&cut, &ReadFilter::default());
         assert!(!report.indexed);
-        assert!(report.damage.as_deref().unwrap_or("").contains("truncated"), "{:?}", report.damage);
+        assert!(
+            report.damage.as_deref().unwrap_or("").contains("truncated"),
+            "{:?}",
+            report.damage
+        );
         assert!(got.len() > 1000 && got.len() < 2000, "{}", got.len());
         // a prefix, in order, with no gaps
         for (i, (_, t)) in got.iter().enumerate() {
@@ -451,7 +522,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("junk.mcap");
         std::fs::write(&p, b"definitely not an mcap file").unwrap();
-        let err = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap_err();
+        let err = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
+            Ok(Flow::Continue)
+        })
+        .unwrap_err();
         assert!(err.to_string().contains("not an MCAP file"), "{err}");
         // magic, then a record claiming 2^62 bytes
         let mut bytes = mcap::MAGIC.to_vec();
@@ -459,7 +533,10 @@ mod tests {
         bytes.extend((1u64 << 62).to_le_bytes());
         bytes.extend([0u8; 64]);
         std::fs::write(&p, &bytes).unwrap();
-        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
+            Ok(Flow::Continue)
+        })
+        .unwrap();
         assert_eq!(r.messages, 0);
         assert!(r.damage.is_some());
         // a record claiming 200 MiB (under the limit) in a tiny file: runs into EOF
@@ -468,14 +545,22 @@ mod tests {
         bytes.extend((200u64 << 20).to_le_bytes());
         bytes.extend([0u8; 64]);
         std::fs::write(&p, &bytes).unwrap();
-        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
+            Ok(Flow::Continue)
+        })
+        .unwrap();
         assert!(r.damage.unwrap().contains("truncated"));
     }
 
     #[test]
     fn missing_file_is_an_error() {
-        let err = read_messages(Path::new("/nonexistent/x.mcap"), &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue))
-            .unwrap_err();
+        let err = read_messages(
+            Path::new("/nonexistent/x.mcap"),
+            &ReadFilter::default(),
+            &mut |_, _| {},
+            |_| Ok(Flow::Continue),
+        )
+        .unwrap_err();
         assert!(format!("{err:#}").contains("cannot open /nonexistent/x.mcap"));
     }
 }

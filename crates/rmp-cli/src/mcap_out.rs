@@ -39,7 +39,10 @@ pub struct Stamp {
 impl Stamp {
     /// From nanoseconds.
     pub fn from_nanos(ns: u64) -> Self {
-        Stamp { sec: ns / 1_000_000_000, nsec: (ns % 1_000_000_000) as u32 }
+        Stamp {
+            sec: ns / 1_000_000_000,
+            nsec: (ns % 1_000_000_000) as u32,
+        }
     }
 }
 
@@ -52,7 +55,11 @@ struct Xyz {
 
 impl From<&nalgebra::Vector3<f64>> for Xyz {
     fn from(v: &nalgebra::Vector3<f64>) -> Self {
-        Xyz { x: v.x, y: v.y, z: v.z }
+        Xyz {
+            x: v.x,
+            y: v.y,
+            z: v.z,
+        }
     }
 }
 
@@ -66,7 +73,12 @@ struct Xyzw {
 
 impl From<&nalgebra::UnitQuaternion<f64>> for Xyzw {
     fn from(q: &nalgebra::UnitQuaternion<f64>) -> Self {
-        Xyzw { x: q.i, y: q.j, z: q.k, w: q.w }
+        Xyzw {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        }
     }
 }
 
@@ -110,8 +122,18 @@ impl StateMsg {
             mass: r.mass,
             com: (&r.com).into(),
             cop: (&r.cop).into(),
-            inertia: Inertia6 { xx: i[(0, 0)], xy: i[(0, 1)], xz: i[(0, 2)], yy: i[(1, 1)], yz: i[(1, 2)], zz: i[(2, 2)] },
-            ellipsoid: EllipsoidMsg { semi_axes: (&r.semi_axes).into(), orientation: (&r.orientation).into() },
+            inertia: Inertia6 {
+                xx: i[(0, 0)],
+                xy: i[(0, 1)],
+                xz: i[(0, 2)],
+                yy: i[(1, 1)],
+                yz: i[(1, 2)],
+                zz: i[(2, 2)],
+            },
+            ellipsoid: EllipsoidMsg {
+                semi_axes: (&r.semi_axes).into(),
+                orientation: (&r.orientation).into(),
+            },
             leg_length: r.leg_length,
             theta: r.theta,
             phi: r.phi,
@@ -233,22 +255,69 @@ struct SceneUpdate<'a> {
 }
 
 fn scene<'a>(r: &RmpRecord, frame: &'a str) -> SceneUpdate<'a> {
-    let identity = Xyzw { x: 0.0, y: 0.0, z: 0.0, w: 1.0 };
-    let at = |p: &nalgebra::Vector3<f64>| PoseMsg { position: p.into(), orientation: identity };
-    let ellipsoid = Sphere {
-        pose: PoseMsg { position: (&r.com).into(), orientation: (&r.orientation).into() },
-        size: (&(2.0 * r.semi_axes)).into(),
-        color: Color { r: 0.2, g: 0.75, b: 0.3, a: 0.45 },
+    let identity = Xyzw {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        w: 1.0,
     };
-    let com = Sphere { pose: at(&r.com), size: Xyz { x: 0.04, y: 0.04, z: 0.04 }, color: Color { r: 0.95, g: 0.85, b: 0.1, a: 1.0 } };
-    let cop = Sphere { pose: at(&r.cop), size: Xyz { x: 0.04, y: 0.04, z: 0.04 }, color: Color { r: 0.9, g: 0.15, b: 0.1, a: 1.0 } };
+    let at = |p: &nalgebra::Vector3<f64>| PoseMsg {
+        position: p.into(),
+        orientation: identity,
+    };
+    let ellipsoid = Sphere {
+        pose: PoseMsg {
+            position: (&r.com).into(),
+            orientation: (&r.orientation).into(),
+        },
+        size: (&(2.0 * r.semi_axes)).into(),
+        color: Color {
+            r: 0.2,
+            g: 0.75,
+            b: 0.3,
+            a: 0.45,
+        },
+    };
+    let com = Sphere {
+        pose: at(&r.com),
+        size: Xyz {
+            x: 0.04,
+            y: 0.04,
+            z: 0.04,
+        },
+        color: Color {
+            r: 0.95,
+            g: 0.85,
+            b: 0.1,
+            a: 1.0,
+        },
+    };
+    let cop = Sphere {
+        pose: at(&r.cop),
+        size: Xyz {
+            x: 0.04,
+            y: 0.04,
+            z: 0.04,
+        },
+        color: Color {
+            r: 0.9,
+            g: 0.15,
+            b: 0.1,
+            a: 1.0,
+        },
+    };
     let leg = Line {
         kind: 0, // LINE_STRIP
         pose: at(&nalgebra::Vector3::zeros()),
         thickness: 0.01,
         scale_invariant: false,
         points: [(&r.cop).into(), (&r.com).into()],
-        color: Color { r: 0.15, g: 0.3, b: 0.9, a: 1.0 },
+        color: Color {
+            r: 0.15,
+            g: 0.3,
+            b: 0.9,
+            a: 1.0,
+        },
         colors: [],
         indices: [],
     };
@@ -371,11 +440,26 @@ impl McapSink {
             .library(format!("rmp-cli/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .context("cannot start the MCAP output")?;
-        let state_schema = writer.add_schema("rmp.State", "jsonschema", state_schema().to_string().as_bytes())?;
-        let scene_schema = writer.add_schema("foxglove.SceneUpdate", "jsonschema", scene_schema().to_string().as_bytes())?;
+        let state_schema = writer.add_schema(
+            "rmp.State",
+            "jsonschema",
+            state_schema().to_string().as_bytes(),
+        )?;
+        let scene_schema = writer.add_schema(
+            "foxglove.SceneUpdate",
+            "jsonschema",
+            scene_schema().to_string().as_bytes(),
+        )?;
         let state = writer.add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())?;
         let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())?;
-        Ok(Self { writer, out, state, scene, sequence: 0, buf: Vec::with_capacity(4096) })
+        Ok(Self {
+            writer,
+            out,
+            state,
+            scene,
+            sequence: 0,
+            buf: Vec::with_capacity(4096),
+        })
     }
 }
 
@@ -389,19 +473,32 @@ impl Sink for McapSink {
         };
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, &StateMsg::from_record(record))?;
-        self.writer.write_to_known_channel(&header(self.state, self.sequence), &self.buf).context("writing /rmp/state")?;
+        self.writer
+            .write_to_known_channel(&header(self.state, self.sequence), &self.buf)
+            .context("writing /rmp/state")?;
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, &scene(record, frame))?;
-        self.writer.write_to_known_channel(&header(self.scene, self.sequence), &self.buf).context("writing /rmp/scene")?;
+        self.writer
+            .write_to_known_channel(&header(self.scene, self.sequence), &self.buf)
+            .context("writing /rmp/scene")?;
         self.sequence = self.sequence.wrapping_add(1);
         Ok(())
     }
 
     fn finish(self: Box<Self>, info: &RunInfo) -> Result<()> {
-        let McapSink { mut writer, out, .. } = *self;
-        writer.write_metadata(&mcap::records::Metadata { name: "rmp".into(), metadata: info.to_map() })?;
+        let McapSink {
+            mut writer, out, ..
+        } = *self;
+        writer.write_metadata(&mcap::records::Metadata {
+            name: "rmp".into(),
+            metadata: info.to_map(),
+        })?;
         writer.finish().context("finishing the MCAP output")?;
-        let file = writer.into_inner().into_inner().map_err(|e| e.into_error()).context("flushing the MCAP output")?;
+        let file = writer
+            .into_inner()
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .context("flushing the MCAP output")?;
         out.commit(file)
     }
 }
@@ -438,7 +535,10 @@ mod tests {
         let sc: Value = serde_json::to_value(scene(&rec, "world")).unwrap();
         let entity_schema = &scene_schema()["properties"]["entities"]["items"];
         for key in entity_schema["required"].as_array().unwrap() {
-            assert!(sc["entities"][0].get(key.as_str().unwrap()).is_some(), "{key}");
+            assert!(
+                sc["entities"][0].get(key.as_str().unwrap()).is_some(),
+                "{key}"
+            );
         }
         assert_eq!(sc["entities"][0]["spheres"][0]["size"]["x"], 1.0);
         assert_eq!(sc["entities"][0]["lines"][0]["type"], 0);

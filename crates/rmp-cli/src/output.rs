@@ -57,7 +57,11 @@ impl RunInfo {
         m.insert("base_frame".into(), self.base_frame.clone());
         m.insert("topics_used".into(), self.topics.join(","));
         m.insert("samples".into(), self.samples.to_string());
-        let skipped: Vec<String> = self.skipped.iter().map(|(k, v)| format!("{k}: {v}")).collect();
+        let skipped: Vec<String> = self
+            .skipped
+            .iter()
+            .map(|(k, v)| format!("{k}: {v}"))
+            .collect();
         m.insert("skipped".into(), skipped.join("; "));
         if let Some(d) = &self.damage {
             m.insert("damage".into(), d.clone());
@@ -101,7 +105,10 @@ impl AtomicFile {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let name = dest.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = dest
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let prefix = format!(".{name}.");
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix).suffix(".tmp");
@@ -115,7 +122,11 @@ impl AtomicFile {
             .tempfile_in(&dir)
             .with_context(|| format!("cannot create a file in {}", dir.display()))?;
         let (file, temp) = tmp.into_parts();
-        Ok(Self { file: Some(file), temp, dest: dest.to_path_buf() })
+        Ok(Self {
+            file: Some(file),
+            temp,
+            dest: dest.to_path_buf(),
+        })
     }
 
     /// The open file (`None` if already taken).
@@ -131,7 +142,10 @@ impl AtomicFile {
         file.sync_all().ok();
         drop(file);
         let dest = self.dest.clone();
-        self.temp.persist(&dest).map_err(|e| e.error).with_context(|| format!("cannot write {}", dest.display()))?;
+        self.temp
+            .persist(&dest)
+            .map_err(|e| e.error)
+            .with_context(|| format!("cannot write {}", dest.display()))?;
         Ok(())
     }
 }
@@ -155,7 +169,10 @@ pub struct VecSink {
 
 impl Sink for VecSink {
     fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
-        let mut c = self.target.lock().map_err(|_| anyhow::anyhow!("collector poisoned"))?;
+        let mut c = self
+            .target
+            .lock()
+            .map_err(|_| anyhow::anyhow!("collector poisoned"))?;
         if c.frame != frame {
             c.frame = frame.to_string();
         }

@@ -111,11 +111,19 @@ pub struct ReduceSummary {
 pub fn robot_description_from_log(log: &Path) -> Result<String> {
     let mut text: Option<String> = None;
     let mut problem: Option<String> = None;
-    let filter = ReadFilter { topics: Some([ROBOT_DESCRIPTION_TOPIC.to_string()].into_iter().collect()), ..Default::default() };
+    let filter = ReadFilter {
+        topics: Some([ROBOT_DESCRIPTION_TOPIC.to_string()].into_iter().collect()),
+        ..Default::default()
+    };
     let report = mcap_in::read_messages(log, &filter, &mut |_, _| {}, |m| {
         let ty = normalize_type_name(m.schema_name);
         if ty != type_names::STRING || m.message_encoding != "cdr" {
-            problem = Some(format!("{ROBOT_DESCRIPTION_TOPIC} has type '{}' ({}), expected {} (cdr)", m.schema_name, m.message_encoding, type_names::STRING));
+            problem = Some(format!(
+                "{ROBOT_DESCRIPTION_TOPIC} has type '{}' ({}), expected {} (cdr)",
+                m.schema_name,
+                m.message_encoding,
+                type_names::STRING
+            ));
             return Ok(Flow::Stop);
         }
         match ros_msgs::decode::<ros_msgs::RosString>(m.data) {
@@ -124,7 +132,10 @@ pub fn robot_description_from_log(log: &Path) -> Result<String> {
                 Ok(Flow::Stop)
             }
             Err(e) => {
-                problem = Some(format!("{ROBOT_DESCRIPTION_TOPIC} message #{}: {e:#}", m.index));
+                problem = Some(format!(
+                    "{ROBOT_DESCRIPTION_TOPIC} message #{}: {e:#}",
+                    m.index
+                ));
                 Ok(Flow::Continue)
             }
         }
@@ -181,8 +192,17 @@ enum MapOutcome {
 impl JointMapper {
     fn new(model: &Model) -> Self {
         let q_names: Vec<String> = model.joint_names().map(str::to_string).collect();
-        let index = q_names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
-        let known_other = model.bodies().iter().map(|b| b.joint_name.clone()).filter(|n| !n.is_empty()).collect();
+        let index = q_names
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), i))
+            .collect();
+        let known_other = model
+            .bodies()
+            .iter()
+            .map(|b| b.joint_name.clone())
+            .filter(|n| !n.is_empty())
+            .collect();
         Self {
             index,
             q_names,
@@ -196,7 +216,12 @@ impl JointMapper {
     }
 
     /// `Err` is fatal (the first message lacks URDF joints).
-    fn map(&mut self, js: &ros_msgs::JointState, topic: &str, warn: &mut dyn FnMut(String)) -> Result<MapOutcome> {
+    fn map(
+        &mut self,
+        js: &ros_msgs::JointState,
+        topic: &str,
+        warn: &mut dyn FnMut(String),
+    ) -> Result<MapOutcome> {
         if js.name != self.last_names {
             let mut map = Vec::with_capacity(js.name.len());
             let mut seen = vec![false; self.q_names.len()];
@@ -217,8 +242,13 @@ impl JointMapper {
                     }
                 }
             }
-            let missing: Vec<&str> =
-                self.q_names.iter().zip(&seen).filter(|(_, s)| !**s).map(|(n, _)| n.as_str()).collect();
+            let missing: Vec<&str> = self
+                .q_names
+                .iter()
+                .zip(&seen)
+                .filter(|(_, s)| !**s)
+                .map(|(n, _)| n.as_str())
+                .collect();
             if !missing.is_empty() && !self.seen_any {
                 bail!(
                     "{topic}: {} URDF joint(s) missing from the joint states: {}",
@@ -252,7 +282,11 @@ impl JointMapper {
         let n = self.q_names.len();
         let mut q = vec![0.0; n];
         let has_velocity = js.velocity.len() == js.name.len();
-        let mut qd = if has_velocity { Some(vec![0.0; n]) } else { None };
+        let mut qd = if has_velocity {
+            Some(vec![0.0; n])
+        } else {
+            None
+        };
         for (k, slot) in self.last_map.iter().enumerate() {
             if let Some(i) = *slot {
                 q[i] = js.position[k];
@@ -261,7 +295,11 @@ impl JointMapper {
                 }
             }
         }
-        if q.iter().any(|x| !x.is_finite()) || qd.as_ref().is_some_and(|v| v.iter().any(|x| !x.is_finite())) {
+        if q.iter().any(|x| !x.is_finite())
+            || qd
+                .as_ref()
+                .is_some_and(|v| v.iter().any(|x| !x.is_finite()))
+        {
             return Ok(MapOutcome::Skip("NaN/inf in a joint state"));
         }
         Ok(MapOutcome::Sample(q, qd))
@@ -312,7 +350,11 @@ impl Differentiator {
     fn push(&mut self, s: PosedSample) {
         if let Some(last) = self.window.back() {
             let dt = s.js.t - last.js.t;
-            if self.period.value.is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p) {
+            if self
+                .period
+                .value
+                .is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p)
+            {
                 self.flush();
             } else {
                 self.period.push(dt);
@@ -365,15 +407,23 @@ fn differentiate(nodes: &[&PosedSample], at: usize) -> KinematicSample {
     let nq = here.js.q.len();
     let qd = match &here.js.qd {
         Some(v) => v.clone(),
-        None => (0..nq).map(|i| (0..m).map(|k| w[1][k] * nodes[k].js.q[i]).sum()).collect(),
+        None => (0..nq)
+            .map(|i| (0..m).map(|k| w[1][k] * nodes[k].js.q[i]).sum())
+            .collect(),
     };
     let all_measured = m >= 2 && nodes.iter().all(|n| n.js.qd.is_some());
     let qdd: Vec<f64> = if all_measured {
         (0..nq)
-            .map(|i| (0..m).map(|k| w[1][k] * nodes[k].js.qd.as_ref().map_or(0.0, |v| v[i])).sum())
+            .map(|i| {
+                (0..m)
+                    .map(|k| w[1][k] * nodes[k].js.qd.as_ref().map_or(0.0, |v| v[i]))
+                    .sum()
+            })
             .collect()
     } else {
-        (0..nq).map(|i| (0..m).map(|k| w[2][k] * nodes[k].js.q[i]).sum()).collect()
+        (0..nq)
+            .map(|i| (0..m).map(|k| w[2][k] * nodes[k].js.q[i]).sum())
+            .collect()
     };
     // base: chart at this sample's pose, xi_k = log(T_here^-1 T_k)
     let inv = here.base.inverse();
@@ -438,7 +488,8 @@ impl Pipeline<'_, '_> {
         if m.topic == self.joints_topic {
             self.on_joint_state(&m)?;
         } else if let Some(base) = self.base.as_mut() {
-            base.on_message(&m).with_context(|| format!("message #{} at log time {}", m.index, m.log_time))?;
+            base.on_message(&m)
+                .with_context(|| format!("message #{} at log time {}", m.index, m.log_time))?;
             for w in base.warnings.drain(..) {
                 (self.warn)(w);
             }
@@ -451,10 +502,19 @@ impl Pipeline<'_, '_> {
         if !self.checked_joint_channel {
             let ty = normalize_type_name(m.schema_name);
             if ty != type_names::JOINT_STATE {
-                bail!("{} has type '{}', expected {}", self.joints_topic, m.schema_name, type_names::JOINT_STATE);
+                bail!(
+                    "{} has type '{}', expected {}",
+                    self.joints_topic,
+                    m.schema_name,
+                    type_names::JOINT_STATE
+                );
             }
             if m.message_encoding != "cdr" {
-                bail!("{} has message encoding '{}', expected 'cdr'", self.joints_topic, m.message_encoding);
+                bail!(
+                    "{} has message encoding '{}', expected 'cdr'",
+                    self.joints_topic,
+                    m.message_encoding
+                );
             }
             self.checked_joint_channel = true;
         }
@@ -466,8 +526,10 @@ impl Pipeline<'_, '_> {
             Ok(js) => js,
             Err(e) => {
                 if self.first_decode_error.is_none() {
-                    self.first_decode_error =
-                        Some(format!("{} message #{} at log time {}: {e:#}", m.topic, m.index, m.log_time));
+                    self.first_decode_error = Some(format!(
+                        "{} message #{} at log time {}: {e:#}",
+                        m.topic, m.index, m.log_time
+                    ));
                 }
                 self.skip("corrupt JointState (bad CDR)");
                 return Ok(());
@@ -491,7 +553,12 @@ impl Pipeline<'_, '_> {
             return Ok(());
         }
         self.last_t = Some(t);
-        self.pending.push_back(JointSample { log_time: m.log_time, t, q, qd });
+        self.pending.push_back(JointSample {
+            log_time: m.log_time,
+            t,
+            q,
+            qd,
+        });
         Ok(())
     }
 
@@ -503,11 +570,15 @@ impl Pipeline<'_, '_> {
             if answer == Query::Wait && !at_end && self.pending.len() <= PENDING_LIMIT {
                 break;
             }
-            let Some(sample) = self.pending.pop_front() else { break };
+            let Some(sample) = self.pending.pop_front() else {
+                break;
+            };
             match answer {
                 Query::Pose(base) => self.diff.push(PosedSample { js: sample, base }),
                 Query::Skip(reason) => self.skip(reason.describe()),
-                Query::Wait => self.skip("no base pose within the pending-sample limit (pose stream lags in file order)"),
+                Query::Wait => self.skip(
+                    "no base pose within the pending-sample limit (pose stream lags in file order)",
+                ),
             }
             if let Some(b) = self.base.as_mut() {
                 b.track.discard_before(t);
@@ -529,7 +600,9 @@ impl Pipeline<'_, '_> {
                     self.sink.write(&rec, &self.frame)?;
                     self.written += 1;
                 }
-                Ok(Err(ReduceSkip::NoCop)) => self.skip("no CoP (vertical ground reaction <= 1% of the weight)"),
+                Ok(Err(ReduceSkip::NoCop)) => {
+                    self.skip("no CoP (vertical ground reaction <= 1% of the weight)")
+                }
                 Err(e) => {
                     if self.first_reduce_error.is_none() {
                         self.first_reduce_error = Some(format!("sample at {} ns: {e:#}", ks.stamp));
@@ -566,13 +639,22 @@ pub fn reduce_log(
     let (urdf_text, urdf_source) = match &opts.urdf {
         Some(p) => {
             let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
-            let text = String::from_utf8(bytes).map_err(|_| anyhow!("{} is not UTF-8 text", p.display()))?;
+            let text = String::from_utf8(bytes)
+                .map_err(|_| anyhow!("{} is not UTF-8 text", p.display()))?;
             (text, format!("--urdf {}", p.display()))
         }
-        None => (robot_description_from_log(&opts.log)?, ROBOT_DESCRIPTION_TOPIC.to_string()),
+        None => (
+            robot_description_from_log(&opts.log)?,
+            ROBOT_DESCRIPTION_TOPIC.to_string(),
+        ),
     };
-    let kind = if opts.fixed_base { BaseKind::Fixed } else { BaseKind::Floating };
-    let model = Model::from_urdf_str(&urdf_text, kind).with_context(|| format!("robot from {urdf_source}"))?;
+    let kind = if opts.fixed_base {
+        BaseKind::Fixed
+    } else {
+        BaseKind::Floating
+    };
+    let model = Model::from_urdf_str(&urdf_text, kind)
+        .with_context(|| format!("robot from {urdf_source}"))?;
     let root = model.link_names().next().unwrap_or("base_link").to_string();
     // frames that locate the base: --base-frame, else the root link and the links welded to it
     let candidates: Vec<(String, Se3)> = match &opts.base_frame {
@@ -581,7 +663,9 @@ pub fn reduce_log(
                 Ok(id) => {
                     let frame = &model.frames()[id];
                     if frame.body != 0 {
-                        bail!("--base-frame {f} is not rigidly attached to the URDF root link {root}");
+                        bail!(
+                            "--base-frame {f} is not rigidly attached to the URDF root link {root}"
+                        );
                     }
                     frame.body_from_frame
                 }
@@ -592,7 +676,11 @@ pub fn reduce_log(
         None => {
             let mut c = vec![(root.clone(), Se3::identity())];
             c.extend(
-                model.frames().iter().filter(|fr| fr.body == 0 && fr.name != root).map(|fr| (fr.name.clone(), fr.body_from_frame)),
+                model
+                    .frames()
+                    .iter()
+                    .filter(|fr| fr.body == 0 && fr.name != root)
+                    .map(|fr| (fr.name.clone(), fr.body_from_frame)),
             );
             c
         }
@@ -601,7 +689,11 @@ pub fn reduce_log(
 
     // topics
     let base = (!opts.fixed_base).then(|| {
-        BaseSource::with_candidates(opts.base_topic.as_deref().unwrap_or(tf::TF_TOPIC), candidates, opts.world_frame.as_deref())
+        BaseSource::with_candidates(
+            opts.base_topic.as_deref().unwrap_or(tf::TF_TOPIC),
+            candidates,
+            opts.world_frame.as_deref(),
+        )
     });
     let mut topics: BTreeSet<String> = [opts.joints_topic.clone()].into_iter().collect();
     if let Some(b) = &base {
@@ -612,7 +704,11 @@ pub fn reduce_log(
         if !present.contains(opts.joints_topic.as_str()) {
             let mut all: Vec<&str> = present.iter().copied().collect();
             all.sort_unstable();
-            bail!("no joint states: the log has no topic {} (its topics: {})", opts.joints_topic, all.join(", "));
+            bail!(
+                "no joint states: the log has no topic {} (its topics: {})",
+                opts.joints_topic,
+                all.join(", ")
+            );
         }
         if let Some(b) = &base {
             if !present.contains(b.topic()) {
@@ -628,12 +724,18 @@ pub fn reduce_log(
 
     let mut info = RunInfo {
         tool: format!("rmp-cli {}", env!("CARGO_PKG_VERSION")),
-        input: opts.log.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        input: opts
+            .log
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         urdf_source,
         urdf_sha256: sha256_hex(&urdf_text),
         robot: model.name().to_string(),
         joints_topic: opts.joints_topic.clone(),
-        base_source: base.as_ref().map_or_else(|| "fixed".to_string(), |b| b.topic().to_string()),
+        base_source: base
+            .as_ref()
+            .map_or_else(|| "fixed".to_string(), |b| b.topic().to_string()),
         topics: topics.iter().cloned().collect(),
         base_frame: base_frame.clone(),
         ..Default::default()
@@ -689,12 +791,18 @@ pub fn reduce_log(
 
     // what happened
     if pipeline.joint_messages == 0 {
-        let mut msg = format!("no joint states: no messages on {} in the log", opts.joints_topic);
+        let mut msg = format!(
+            "no joint states: no messages on {} in the log",
+            opts.joints_topic
+        );
         if opts.start.is_some() || opts.end.is_some() {
             msg.push_str(" within --start/--end");
         }
         if let Some(d) = &report.damage {
-            msg.push_str(&format!(" (the log is damaged after {} messages: {d})", report.messages));
+            msg.push_str(&format!(
+                " (the log is damaged after {} messages: {d})",
+                report.messages
+            ));
         }
         bail!(msg);
     }
@@ -707,10 +815,16 @@ pub fn reduce_log(
             ));
         }
         if b.stats.invalid > 0 {
-            (pipeline.warn)(format!("{} base pose(s) with NaN/inf or a zero quaternion skipped", b.stats.invalid));
+            (pipeline.warn)(format!(
+                "{} base pose(s) with NaN/inf or a zero quaternion skipped",
+                b.stats.invalid
+            ));
         }
         if b.track.non_monotonic > 0 {
-            (pipeline.warn)(format!("{} base pose(s) not later than the previous one skipped", b.track.non_monotonic));
+            (pipeline.warn)(format!(
+                "{} base pose(s) not later than the previous one skipped",
+                b.track.non_monotonic
+            ));
         }
         info.world_frame = b.world_frame().unwrap_or(&pipeline.frame).to_string();
         info.base_frame = b.base_frame().to_string();
@@ -728,7 +842,10 @@ pub fn reduce_log(
     info.damage = report.damage.clone();
     if pipeline.written == 0 {
         let reasons = describe_skips(&pipeline.skipped);
-        let mut msg = format!("no sample could be reduced ({} joint states read; skipped: {reasons})", pipeline.joint_messages);
+        let mut msg = format!(
+            "no sample could be reduced ({} joint states read; skipped: {reasons})",
+            pipeline.joint_messages
+        );
         if let Some(d) = &report.damage {
             msg.push_str(&format!("; the log is damaged: {d}"));
         }
@@ -736,7 +853,12 @@ pub fn reduce_log(
     }
     let Pipeline { sink, .. } = pipeline;
     sink.finish(&info)?;
-    Ok(ReduceSummary { info, messages: report.messages, damage: report.damage, elapsed: started.elapsed() })
+    Ok(ReduceSummary {
+        info,
+        messages: report.messages,
+        damage: report.damage,
+        elapsed: started.elapsed(),
+    })
 }
 
 /// Reduces a log into memory: the states (time order) and the summary.
@@ -752,7 +874,9 @@ pub fn reduce_to_records(
     let target = sink.target.clone();
     let mut sink = Some(sink);
     let mut make_sink = move || -> Result<Box<dyn Sink>> {
-        Ok(Box::new(sink.take().ok_or_else(|| anyhow!("sink already taken"))?))
+        Ok(Box::new(
+            sink.take().ok_or_else(|| anyhow!("sink already taken"))?,
+        ))
     };
     let summary = reduce_log(opts, &mut make_sink, &mut |_, _| {}, warn)?;
     let collected = std::mem::take(&mut *target.lock().map_err(|_| anyhow!("collector poisoned"))?);
@@ -764,12 +888,19 @@ pub fn describe_skips(skipped: &BTreeMap<String, u64>) -> String {
     if skipped.is_empty() {
         return "none".into();
     }
-    skipped.iter().map(|(k, v)| format!("{v} {k}")).collect::<Vec<_>>().join(", ")
+    skipped
+        .iter()
+        .map(|(k, v)| format!("{v} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The default output path: `LOG` with `.rmp.mcap` / `.rmp.csv`.
 pub fn default_output(log: &Path, format: Format) -> PathBuf {
-    let stem = log.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let stem = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
     let ext = match format {
         Format::Mcap => "rmp.mcap",
         Format::Csv => "rmp.csv",
@@ -783,10 +914,19 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         Some(p) if p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) => Format::Csv,
         _ => Format::Mcap,
     });
-    let output = args.output.clone().unwrap_or_else(|| default_output(&args.log, format));
-    if let (Ok(a), Ok(b)) = (std::fs::canonicalize(&args.log), std::fs::canonicalize(&output)) {
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.log, format));
+    if let (Ok(a), Ok(b)) = (
+        std::fs::canonicalize(&args.log),
+        std::fs::canonicalize(&output),
+    ) {
         if a == b {
-            bail!("the output {} would overwrite the input log", output.display());
+            bail!(
+                "the output {} would overwrite the input log",
+                output.display()
+            );
         }
     }
     let opts = ReduceOptions {
@@ -805,7 +945,9 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-        if let Ok(style) = ProgressStyle::with_template("{spinner} reducing [{bar:40}] {bytes}/{total_bytes} ({eta})") {
+        if let Ok(style) = ProgressStyle::with_template(
+            "{spinner} reducing [{bar:40}] {bytes}/{total_bytes} ({eta})",
+        ) {
             b.set_style(style.progress_chars("=> "));
         }
         b
@@ -854,7 +996,12 @@ mod tests {
 
     fn posed(t_s: f64, q: Vec<f64>, x: f64) -> PosedSample {
         PosedSample {
-            js: JointSample { log_time: 0, t: (t_s * 1e9) as i64, q, qd: None },
+            js: JointSample {
+                log_time: 0,
+                t: (t_s * 1e9) as i64,
+                q,
+                qd: None,
+            },
             base: Se3::from_translation(nalgebra::Vector3::new(x, 0.0, 0.0)),
         }
     }
@@ -873,7 +1020,11 @@ mod tests {
         assert_eq!(d.out.len(), times.len());
         for (ks, &t) in d.out.iter().zip(&times) {
             assert_eq!(ks.stamp, (t * 1e9) as u64);
-            assert!((ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6, "qd at {t}: {}", ks.qd[0]);
+            assert!(
+                (ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6,
+                "qd at {t}: {}",
+                ks.qd[0]
+            );
             assert!((ks.qdd[0] + 6.0).abs() < 1e-4, "qdd at {t}: {}", ks.qdd[0]);
             assert!((ks.v0[3] - 0.4 * t).abs() < 1e-7, "v0 at {t}");
             assert!((ks.a0[3] - 0.4).abs() < 1e-4, "a0 at {t}");
@@ -902,7 +1053,8 @@ mod tests {
     fn reduce_to_records_on_the_demo() {
         let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/demo.mcap");
         let mut warnings = Vec::new();
-        let (c, summary) = reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
+        let (c, summary) =
+            reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
         assert_eq!(c.records.len(), 400);
         assert_eq!(summary.info.samples, 400);
         assert_eq!(c.frame, "world");
@@ -912,8 +1064,17 @@ mod tests {
 
     #[test]
     fn default_output_names() {
-        assert_eq!(default_output(Path::new("/a/b/log.mcap"), Format::Mcap), PathBuf::from("/a/b/log.rmp.mcap"));
-        assert_eq!(default_output(Path::new("log.mcap"), Format::Csv), PathBuf::from("log.rmp.csv"));
-        assert_eq!(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+        assert_eq!(
+            default_output(Path::new("/a/b/log.mcap"), Format::Mcap),
+            PathBuf::from("/a/b/log.rmp.mcap")
+        );
+        assert_eq!(
+            default_output(Path::new("log.mcap"), Format::Csv),
+            PathBuf::from("log.rmp.csv")
+        );
+        assert_eq!(
+            sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
     }
 }

@@ -97,7 +97,12 @@ pub struct Reducer<'m> {
 impl<'m> Reducer<'m> {
     /// A reducer for `model` with the ground plane at `z = ground_height`.
     pub fn new(model: &'m Model, ground_height: f64) -> Self {
-        Self { model, ws: Workspace::new(model), ground: Ground::flat(ground_height), prev: None }
+        Self {
+            model,
+            ws: Workspace::new(model),
+            ground: Ground::flat(ground_height),
+            prev: None,
+        }
     }
 
     /// Forgets the previous state (continuity starts afresh).
@@ -109,19 +114,46 @@ impl<'m> Reducer<'m> {
     ///
     /// # Errors
     /// Whatever the core rejects (non-finite values, a non-rigid base).
-    pub fn reduce(&mut self, s: &KinematicSample) -> Result<std::result::Result<RmpRecord, ReduceSkip>> {
+    pub fn reduce(
+        &mut self,
+        s: &KinematicSample,
+    ) -> Result<std::result::Result<RmpRecord, ReduceSkip>> {
         let model = self.model;
-        let (v0, a0) = if model.is_floating() { (s.v0, s.a0) } else { (Twist::zeros(), Twist::zeros()) };
-        let contact = match center_of_pressure(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0, &s.qdd, &a0, &self.ground) {
+        let (v0, a0) = if model.is_floating() {
+            (s.v0, s.a0)
+        } else {
+            (Twist::zeros(), Twist::zeros())
+        };
+        let contact = match center_of_pressure(
+            model,
+            &mut self.ws,
+            &s.q,
+            &s.base,
+            &s.qd,
+            &v0,
+            &s.qdd,
+            &a0,
+            &self.ground,
+        ) {
             Ok(c) => c,
             Err(RmpError::Undefined(_)) => return Ok(Err(ReduceSkip::NoCop)),
             Err(e) => bail!("{e}"),
         };
         let previous = self.prev.as_ref().map(|p| &p.0);
-        let state =
-            rmp_state(model, &mut self.ws, &s.q, &s.base, &contact.cop, &self.ground, previous).map_err(|e| anyhow!("{e}"))?;
-        let h = centroidal_momentum(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0).map_err(|e| anyhow!("{e}"))?;
-        let mut orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(state.rotation));
+        let state = rmp_state(
+            model,
+            &mut self.ws,
+            &s.q,
+            &s.base,
+            &contact.cop,
+            &self.ground,
+            previous,
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+        let h = centroidal_momentum(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0)
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut orientation =
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(state.rotation));
         if let Some((_, q)) = &self.prev {
             if orientation.coords.dot(&q.coords) < 0.0 {
                 orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
@@ -152,7 +184,12 @@ impl<'m> Reducer<'m> {
 }
 
 fn record_is_finite(r: &RmpRecord) -> bool {
-    r.com.iter().chain(r.cop.iter()).chain(r.inertia.iter()).chain(r.semi_axes.iter()).all(|x| x.is_finite())
+    r.com
+        .iter()
+        .chain(r.cop.iter())
+        .chain(r.inertia.iter())
+        .chain(r.semi_axes.iter())
+        .all(|x| x.is_finite())
         && r.coordinates.iter().all(|x| x.is_finite())
         && r.orientation.coords.iter().all(|x| x.is_finite())
         && r.angular_momentum.iter().all(|x| x.is_finite())
@@ -193,7 +230,12 @@ mod tests {
         let sig = rec.axes.transpose() * rec.inertia * rec.axes;
         for (i, j, k) in [(0, 1, 2), (1, 2, 0), (2, 0, 1)] {
             let want = rec.mass * (a[j] * a[j] + a[k] * a[k]) / 5.0;
-            assert!((sig[(i, i)] - want).abs() < 1e-9 * want.max(1.0), "{} vs {}", sig[(i, i)], want);
+            assert!(
+                (sig[(i, i)] - want).abs() < 1e-9 * want.max(1.0),
+                "{} vs {}",
+                sig[(i, i)],
+                want
+            );
         }
     }
 
@@ -211,8 +253,16 @@ mod tests {
         let rec = r.reduce(&s).unwrap().unwrap();
         let want_x = rec.com.x - rec.com.z * acc.x / (acc.z + GRAVITY);
         let want_y = rec.com.y - rec.com.z * acc.y / (acc.z + GRAVITY);
-        assert!((rec.cop.x - want_x).abs() < 1e-7, "{} vs {want_x}", rec.cop.x);
-        assert!((rec.cop.y - want_y).abs() < 1e-7, "{} vs {want_y}", rec.cop.y);
+        assert!(
+            (rec.cop.x - want_x).abs() < 1e-7,
+            "{} vs {want_x}",
+            rec.cop.x
+        );
+        assert!(
+            (rec.cop.y - want_y).abs() < 1e-7,
+            "{} vs {want_y}",
+            rec.cop.y
+        );
     }
 
     /// A rigid robot spinning at a constant rate `w` about the vertical
@@ -228,12 +278,23 @@ mod tests {
         let com = center_of_mass(&model, &mut Workspace::new(&model), &s.q, &s.base).unwrap();
         let w = Vector3::new(0.0, 0.0, 2.0);
         let v = com.cross(&w); // spatial twist [w; c x w] fixes the point c
-        s.v0 = s.base.inverse_act_twist(&Twist::new(w.x, w.y, w.z, v.x, v.y, v.z));
+        s.v0 = s
+            .base
+            .inverse_act_twist(&Twist::new(w.x, w.y, w.z, v.x, v.y, v.z));
         let rec = r.reduce(&s).unwrap().unwrap();
         let k_dot = w.cross(&(rec.inertia * w));
-        assert!(k_dot.norm() > 0.05, "the test needs a non-principal axis: {k_dot:?}");
-        let want = Vector3::new(com.x, com.y, 0.0) + Vector3::z().cross(&k_dot) / (model.total_mass() * GRAVITY);
-        assert!((rec.cop - want).norm() < 1e-7, "{:?} vs {:?}", rec.cop, want);
+        assert!(
+            k_dot.norm() > 0.05,
+            "the test needs a non-principal axis: {k_dot:?}"
+        );
+        let want = Vector3::new(com.x, com.y, 0.0)
+            + Vector3::z().cross(&k_dot) / (model.total_mass() * GRAVITY);
+        assert!(
+            (rec.cop - want).norm() < 1e-7,
+            "{:?} vs {:?}",
+            rec.cop,
+            want
+        );
         assert!((rec.angular_momentum - rec.inertia * w).norm() < 1e-9);
     }
 
@@ -265,5 +326,4 @@ mod tests {
         s.a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -GRAVITY);
         assert_eq!(r.reduce(&s).unwrap(), Err(ReduceSkip::NoCop));
     }
-
 }

@@ -58,7 +58,10 @@ impl Time {
     /// From nanoseconds since the epoch (saturating at the i32 range of ROS 2).
     pub fn from_nanos(ns: u64) -> Self {
         let sec = (ns / 1_000_000_000).min(i32::MAX as u64) as i32;
-        Time { sec, nanosec: (ns % 1_000_000_000) as u32 }
+        Time {
+            sec,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
     }
 
     /// Nanoseconds, or `None` for a zero stamp (unset) or an invalid one
@@ -121,7 +124,12 @@ pub struct Quaternion {
 
 impl Default for Quaternion {
     fn default() -> Self {
-        Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }
+        Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }
     }
 }
 
@@ -198,10 +206,15 @@ impl<'de> Deserialize<'de> for Covariance36 {
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str("36 float64")
             }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Covariance36, A::Error> {
+            fn visit_seq<A: SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Covariance36, A::Error> {
                 let mut out = [0.0; 36];
                 for (i, slot) in out.iter_mut().enumerate() {
-                    *slot = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
                 }
                 Ok(Covariance36(out))
             }
@@ -275,7 +288,10 @@ pub struct RosString {
 /// running past the end of the message).
 pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
     if bytes.len() < 4 {
-        bail!("CDR message of {} bytes is shorter than its 4-byte encapsulation header", bytes.len());
+        bail!(
+            "CDR message of {} bytes is shorter than its 4-byte encapsulation header",
+            bytes.len()
+        );
     }
     let (head, body) = bytes.split_at(4);
     let value = match (head[0], head[1]) {
@@ -301,7 +317,8 @@ pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
 pub mod schemas {
     const HEADER: &str = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n";
     const TIME: &str = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
-    const SEP: &str = "================================================================================\n";
+    const SEP: &str =
+        "================================================================================\n";
 
     /// `sensor_msgs/msg/JointState`.
     pub fn joint_state() -> String {
@@ -366,7 +383,13 @@ mod tests {
     fn decodes_hand_made_joint_state() {
         let bytes = hand_made_joint_state();
         let js: JointState = decode(&bytes).unwrap();
-        assert_eq!(js.header.stamp, Time { sec: 1, nanosec: 500_000_000 });
+        assert_eq!(
+            js.header.stamp,
+            Time {
+                sec: 1,
+                nanosec: 500_000_000
+            }
+        );
         assert_eq!(js.header.frame_id, "a");
         assert_eq!(js.name, vec!["j1"]);
         assert_eq!(js.position, vec![2.0]);
@@ -398,7 +421,11 @@ mod tests {
 
     #[test]
     fn big_endian_and_bad_encapsulation() {
-        let js = JointState { name: vec!["x".into()], position: vec![1.25], ..Default::default() };
+        let js = JointState {
+            name: vec!["x".into()],
+            position: vec![1.25],
+            ..Default::default()
+        };
         let mut be = vec![0x00, 0x00, 0x00, 0x00];
         cdr_encoding::to_writer::<_, BigEndian, _>(&mut be, &js).unwrap();
         let back: JointState = decode(&be).unwrap();
@@ -411,11 +438,23 @@ mod tests {
     fn tf_pose_odometry_round_trip() {
         let tf = TfMessage {
             transforms: vec![TransformStamped {
-                header: Header { stamp: Time { sec: 3, nanosec: 7 }, frame_id: "world".into() },
+                header: Header {
+                    stamp: Time { sec: 3, nanosec: 7 },
+                    frame_id: "world".into(),
+                },
                 child_frame_id: "pelvis".into(),
                 transform: Transform {
-                    translation: Vector3 { x: 1.0, y: 2.0, z: 3.0 },
-                    rotation: Quaternion { x: 0.0, y: 0.0, z: 0.6, w: 0.8 },
+                    translation: Vector3 {
+                        x: 1.0,
+                        y: 2.0,
+                        z: 3.0,
+                    },
+                    rotation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: 0.6,
+                        w: 0.8,
+                    },
                 },
             }],
         };
@@ -423,10 +462,20 @@ mod tests {
         assert_eq!(decode::<TfMessage>(&b).unwrap(), tf);
 
         let odom = Odometry {
-            header: Header { stamp: Time { sec: 1, nanosec: 2 }, frame_id: "odom".into() },
+            header: Header {
+                stamp: Time { sec: 1, nanosec: 2 },
+                frame_id: "odom".into(),
+            },
             child_frame_id: "base".into(),
             pose: PoseWithCovariance {
-                pose: Pose { position: Vector3 { x: 4.0, y: 5.0, z: 6.0 }, orientation: Quaternion::default() },
+                pose: Pose {
+                    position: Vector3 {
+                        x: 4.0,
+                        y: 5.0,
+                        z: 6.0,
+                    },
+                    orientation: Quaternion::default(),
+                },
                 covariance: Covariance36([0.5; 36]),
             },
             twist: TwistWithCovariance::default(),
@@ -440,11 +489,34 @@ mod tests {
 
     #[test]
     fn time_conversions() {
-        assert_eq!(Time::from_nanos(1_500_000_001).to_nanos(), Some(1_500_000_001));
+        assert_eq!(
+            Time::from_nanos(1_500_000_001).to_nanos(),
+            Some(1_500_000_001)
+        );
         assert_eq!(Time::default().to_nanos(), None);
-        assert_eq!(Time { sec: -1, nanosec: 0 }.to_nanos(), None);
-        assert_eq!(Time { sec: 1, nanosec: 1_000_000_000 }.to_nanos(), None);
-        assert_eq!(normalize_type_name("sensor_msgs/JointState"), type_names::JOINT_STATE);
-        assert_eq!(normalize_type_name(type_names::JOINT_STATE), type_names::JOINT_STATE);
+        assert_eq!(
+            Time {
+                sec: -1,
+                nanosec: 0
+            }
+            .to_nanos(),
+            None
+        );
+        assert_eq!(
+            Time {
+                sec: 1,
+                nanosec: 1_000_000_000
+            }
+            .to_nanos(),
+            None
+        );
+        assert_eq!(
+            normalize_type_name("sensor_msgs/JointState"),
+            type_names::JOINT_STATE
+        );
+        assert_eq!(
+            normalize_type_name(type_names::JOINT_STATE),
+            type_names::JOINT_STATE
+        );
     }
 }

@@ -35,7 +35,14 @@ use crate::exit::Status;
 use crate::output::AtomicFile;
 use crate::ros_msgs::{self, schemas, type_names};
 
-const LEG_JOINTS: [&str; 6] = ["hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"];
+const LEG_JOINTS: [&str; 6] = [
+    "hip_yaw",
+    "hip_roll",
+    "hip_pitch",
+    "knee",
+    "ankle_pitch",
+    "ankle_roll",
+];
 /// Half the distance between the soles (m).
 pub const STANCE_HALF_WIDTH: f64 = 0.16;
 
@@ -57,12 +64,18 @@ impl SumoMotion {
     /// The model lacks the expected joints or sole frames.
     pub fn new() -> Result<Self> {
         let model = Model::humanoid();
-        let index: BTreeMap<String, usize> = model.joint_names().enumerate().map(|(i, n)| (n.to_string(), i)).collect();
+        let index: BTreeMap<String, usize> = model
+            .joint_names()
+            .enumerate()
+            .map(|(i, n)| (n.to_string(), i))
+            .collect();
         let leg = |side: &str| -> Result<[usize; 6]> {
             let mut out = [0; 6];
             for (k, j) in LEG_JOINTS.iter().enumerate() {
                 let name = format!("{side}_{j}");
-                out[k] = *index.get(&name).ok_or_else(|| anyhow!("the humanoid has no joint {name}"))?;
+                out[k] = *index
+                    .get(&name)
+                    .ok_or_else(|| anyhow!("the humanoid has no joint {name}"))?;
             }
             Ok(out)
         };
@@ -87,7 +100,15 @@ impl SumoMotion {
             q[l[3]] = 0.8;
             q[l[4]] = -0.4;
         }
-        Ok(Self { model, ws, q, index, legs, soles, sole_targets })
+        Ok(Self {
+            model,
+            ws,
+            q,
+            index,
+            legs,
+            soles,
+            sole_targets,
+        })
     }
 
     /// The model.
@@ -104,7 +125,9 @@ impl SumoMotion {
         let roll = 0.05 * (w * t).sin();
         let pitch = 0.08 + 0.03 * (2.0 * w * t).sin();
         let yaw = 0.04 * (0.5 * w * t).sin();
-        let r = exp_so3(&Vector3::new(0.0, 0.0, yaw)) * exp_so3(&Vector3::new(0.0, pitch, 0.0)) * exp_so3(&Vector3::new(roll, 0.0, 0.0));
+        let r = exp_so3(&Vector3::new(0.0, 0.0, yaw))
+            * exp_so3(&Vector3::new(0.0, pitch, 0.0))
+            * exp_so3(&Vector3::new(roll, 0.0, 0.0));
         Se3::new(r, Vector3::new(x, y, z))
     }
 
@@ -129,8 +152,14 @@ impl SumoMotion {
         for (side, sign) in [("left", 1.0), ("right", -1.0)] {
             let phase = if sign > 0.0 { 0.0 } else { PI };
             self.set(&format!("{side}_shoulder_pitch"), -0.6 + 0.45 * s(w, phase));
-            self.set(&format!("{side}_shoulder_roll"), sign * (1.1 + 0.3 * s(w, phase + 0.5)));
-            self.set(&format!("{side}_shoulder_yaw"), sign * 0.3 * s(2.0 * w, phase));
+            self.set(
+                &format!("{side}_shoulder_roll"),
+                sign * (1.1 + 0.3 * s(w, phase + 0.5)),
+            );
+            self.set(
+                &format!("{side}_shoulder_yaw"),
+                sign * 0.3 * s(2.0 * w, phase),
+            );
             self.set(&format!("{side}_elbow"), -1.1 + 0.35 * s(w, phase + 1.0));
             self.set(&format!("{side}_wrist_yaw"), 0.4 * s(2.0 * w, phase));
             self.set(&format!("{side}_wrist_pitch"), 0.2 * s(w, phase + 0.7));
@@ -145,30 +174,43 @@ impl SumoMotion {
             let cols = self.legs[leg];
             let mut converged = false;
             for _ in 0..50 {
-                forward_kinematics(&self.model, &mut self.ws, &self.q, base).map_err(|e| anyhow!("{e}"))?;
+                forward_kinematics(&self.model, &mut self.ws, &self.q, base)
+                    .map_err(|e| anyhow!("{e}"))?;
                 let sole = frame_pose(&self.model, &self.ws, self.soles[leg]);
                 let err = log_se3(&sole.inverse().compose(&self.sole_targets[leg]));
                 if err.norm() < 1e-12 {
                     converged = true;
                     break;
                 }
-                let jac = frame_jacobian(&self.model, &mut self.ws, &self.q, base, self.soles[leg]).map_err(|e| anyhow!("{e}"))?;
+                let jac = frame_jacobian(&self.model, &mut self.ws, &self.q, base, self.soles[leg])
+                    .map_err(|e| anyhow!("{e}"))?;
                 let j = DMatrix::from_fn(6, 6, |r, c| jac[(r, 6 + cols[c])]);
                 let e = DVector::from_iterator(6, err.iter().copied());
                 let lambda2 = 1e-10;
                 let lhs = j.transpose() * &j + DMatrix::identity(6, 6) * lambda2;
-                let dq = lhs.lu().solve(&(j.transpose() * e)).ok_or_else(|| anyhow!("leg IK: singular Jacobian"))?;
+                let dq = lhs
+                    .lu()
+                    .solve(&(j.transpose() * e))
+                    .ok_or_else(|| anyhow!("leg IK: singular Jacobian"))?;
                 for (c, &col) in cols.iter().enumerate() {
                     self.q[col] += dq[c];
                 }
             }
             if !converged {
-                bail!("leg IK did not converge for the {} leg", if leg == 0 { "left" } else { "right" });
+                bail!(
+                    "leg IK did not converge for the {} leg",
+                    if leg == 0 { "left" } else { "right" }
+                );
             }
         }
         for (j, &v) in self.model.joints().iter().zip(&self.q) {
             if v < j.lower - 1e-9 || v > j.upper + 1e-9 {
-                bail!("joint {} = {v:.4} leaves its limits [{}, {}]", j.name, j.lower, j.upper);
+                bail!(
+                    "joint {} = {v:.4} leaves its limits [{}, {}]",
+                    j.name,
+                    j.lower,
+                    j.upper
+                );
             }
         }
         Ok(())
@@ -190,7 +232,12 @@ pub struct SimOptions {
 
 impl Default for SimOptions {
     fn default() -> Self {
-        Self { duration: 4.0, joint_rate: 100.0, tf_rate: 60.0, start_time: 1_700_000_000_000_000_000 }
+        Self {
+            duration: 4.0,
+            joint_rate: 100.0,
+            tf_rate: 60.0,
+            start_time: 1_700_000_000_000_000_000,
+        }
     }
 }
 
@@ -229,8 +276,16 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
         .library(format!("rmp-cli/{} simulate", env!("CARGO_PKG_VERSION")))
         .create(BufWriter::new(file))?;
     let qos = BTreeMap::from([("offered_qos_profiles".to_string(), String::new())]);
-    let js_schema = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes())?;
-    let tf_schema = w.add_schema(type_names::TF_MESSAGE, "ros2msg", schemas::tf_message().as_bytes())?;
+    let js_schema = w.add_schema(
+        type_names::JOINT_STATE,
+        "ros2msg",
+        schemas::joint_state().as_bytes(),
+    )?;
+    let tf_schema = w.add_schema(
+        type_names::TF_MESSAGE,
+        "ros2msg",
+        schemas::tf_message().as_bytes(),
+    )?;
     let str_schema = w.add_schema(type_names::STRING, "ros2msg", schemas::string().as_bytes())?;
     let js_ch = w.add_channel(js_schema, "/joint_states", "cdr", &qos)?;
     let tf_ch = w.add_channel(tf_schema, "/tf", "cdr", &qos)?;
@@ -244,7 +299,9 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
         log_time,
         publish_time: log_time,
     };
-    let desc = ros_msgs::encode(&ros_msgs::RosString { data: urdf.to_string() })?;
+    let desc = ros_msgs::encode(&ros_msgs::RosString {
+        data: urdf.to_string(),
+    })?;
     w.write_to_known_channel(&header(desc_ch, 0, ns(-0.05)), &desc)?;
 
     let n_js = (opts.duration * opts.joint_rate).round() as u64;
@@ -260,7 +317,10 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
             let q = motion.joints(tj)?;
             let stamp = ros_msgs::Time::from_nanos(ns(tj));
             let msg = ros_msgs::JointState {
-                header: ros_msgs::Header { stamp, frame_id: String::new() },
+                header: ros_msgs::Header {
+                    stamp,
+                    frame_id: String::new(),
+                },
                 name: order.iter().map(|&j| names[j].clone()).collect(),
                 position: order.iter().map(|&j| q[j]).collect(),
                 velocity: Vec::new(),
@@ -274,11 +334,23 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
             let p = pose.translation;
             let msg = ros_msgs::TfMessage {
                 transforms: vec![ros_msgs::TransformStamped {
-                    header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(ns(tt)), frame_id: "world".into() },
+                    header: ros_msgs::Header {
+                        stamp: ros_msgs::Time::from_nanos(ns(tt)),
+                        frame_id: "world".into(),
+                    },
                     child_frame_id: "pelvis".into(),
                     transform: ros_msgs::Transform {
-                        translation: ros_msgs::Vector3 { x: p.x, y: p.y, z: p.z },
-                        rotation: ros_msgs::Quaternion { x: uq.i, y: uq.j, z: uq.k, w: uq.w },
+                        translation: ros_msgs::Vector3 {
+                            x: p.x,
+                            y: p.y,
+                            z: p.z,
+                        },
+                        rotation: ros_msgs::Quaternion {
+                            x: uq.i,
+                            y: uq.j,
+                            z: uq.k,
+                            w: uq.w,
+                        },
                     },
                 }],
             };
@@ -301,7 +373,9 @@ pub fn run(args: &SimulateArgs) -> Result<Status> {
         start_time: args.start_time,
     };
     let (n_js, n_tf) = write_demo(&args.output, &opts)?;
-    let size = std::fs::metadata(&args.output).map(|m| m.len()).unwrap_or(0);
+    let size = std::fs::metadata(&args.output)
+        .map(|m| m.len())
+        .unwrap_or(0);
     eprintln!(
         "rmp-cli: wrote {} ({n_js} joint states at {} Hz, {n_tf} /tf at {} Hz, /robot_description; {size} bytes)",
         args.output.display(),
@@ -325,9 +399,16 @@ mod tests {
             let t = i as f64 * 0.1;
             let q = m.joints(t).unwrap();
             forward_kinematics(&model, &mut ws, &q, &SumoMotion::pelvis(t)).unwrap();
-            for (frame, y) in [("left_sole", STANCE_HALF_WIDTH), ("right_sole", -STANCE_HALF_WIDTH)] {
+            for (frame, y) in [
+                ("left_sole", STANCE_HALF_WIDTH),
+                ("right_sole", -STANCE_HALF_WIDTH),
+            ] {
                 let p = frame_pose(&model, &ws, model.frame_id(frame).unwrap());
-                assert!(p.translation.z.abs() < 1e-9, "{frame} z {}", p.translation.z);
+                assert!(
+                    p.translation.z.abs() < 1e-9,
+                    "{frame} z {}",
+                    p.translation.z
+                );
                 assert!((p.translation.y - y).abs() < 1e-9);
                 assert!((p.rotation - nalgebra::Matrix3::identity()).norm() < 1e-9);
             }

@@ -37,7 +37,10 @@ pub fn pose_to_se3(p: &ros_msgs::Vector3, q: &ros_msgs::Quaternion) -> Option<Se
     if norm.is_nan() || norm <= 1e-6 {
         return None;
     }
-    Some(Se3::from_quaternion(&UnitQuaternion::from_quaternion(quat), Vector3::new(p.x, p.y, p.z)))
+    Some(Se3::from_quaternion(
+        &UnitQuaternion::from_quaternion(quat),
+        Vector3::new(p.x, p.y, p.z),
+    ))
 }
 
 /// The time of a stamped message: the header stamp, or the log time if unset.
@@ -99,14 +102,22 @@ impl BaseSource {
     /// A source reading `topic` (`/tf` or a PoseStamped/Odometry/TFMessage
     /// topic) for the pose of `base_frame` in `world_frame` (or the tf root).
     pub fn new(topic: &str, base_frame: &str, world_frame: Option<&str>) -> Self {
-        Self::with_candidates(topic, vec![(base_frame.to_string(), Se3::identity())], world_frame)
+        Self::with_candidates(
+            topic,
+            vec![(base_frame.to_string(), Se3::identity())],
+            world_frame,
+        )
     }
 
     /// Like [`Self::new`], trying several frames rigidly attached to the base
     /// (`(name, base_from_frame)`, in order of preference): the first that
     /// the tf tree connects to the world frame is used, and the base pose is
     /// `world_from_frame * base_from_frame^-1`.
-    pub fn with_candidates(topic: &str, candidates: Vec<(String, Se3)>, world_frame: Option<&str>) -> Self {
+    pub fn with_candidates(
+        topic: &str,
+        candidates: Vec<(String, Se3)>,
+        world_frame: Option<&str>,
+    ) -> Self {
         let base_frame = candidates.first().map(|c| c.0.clone()).unwrap_or_default();
         Self {
             topic: topic.to_string(),
@@ -151,7 +162,10 @@ impl BaseSource {
     fn note_corrupt(&mut self, m: &MsgRef<'_>, e: &anyhow::Error) {
         self.stats.corrupt += 1;
         if self.stats.first_error.is_none() {
-            self.stats.first_error = Some(format!("{} message #{} at log time {}: {e:#}", m.topic, m.index, m.log_time));
+            self.stats.first_error = Some(format!(
+                "{} message #{} at log time {}: {e:#}",
+                m.topic, m.index, m.log_time
+            ));
         }
     }
 
@@ -181,7 +195,11 @@ impl BaseSource {
                         ),
                     };
                     if m.message_encoding != "cdr" {
-                        bail!("base topic {} has message encoding '{}', expected 'cdr'", self.topic, m.message_encoding);
+                        bail!(
+                            "base topic {} has message encoding '{}', expected 'cdr'",
+                            self.topic,
+                            m.message_encoding
+                        );
                     }
                     self.mode = Some(mode);
                     mode
@@ -201,7 +219,8 @@ impl BaseSource {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
                     self.check_frames(&msg.header.frame_id, None);
                     let offset = self.candidates.first().map_or_else(Se3::identity, |c| c.1);
-                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
+                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation)
+                        .map(|p| p.compose(&offset.inverse()));
                     self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
@@ -209,13 +228,20 @@ impl BaseSource {
             Mode::Odometry => match ros_msgs::decode::<ros_msgs::OdometryPose>(m.data) {
                 Ok(msg) => {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
-                    let found = self.candidates.iter().position(|c| c.0 == msg.child_frame_id);
+                    let found = self
+                        .candidates
+                        .iter()
+                        .position(|c| c.0 == msg.child_frame_id);
                     if let Some(k) = found {
                         self.base_frame = self.candidates[k].0.clone();
                     }
                     self.check_frames(&msg.header.frame_id, Some(&msg.child_frame_id));
-                    let offset = self.candidates.get(found.unwrap_or(0)).map_or_else(Se3::identity, |c| c.1);
-                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
+                    let offset = self
+                        .candidates
+                        .get(found.unwrap_or(0))
+                        .map_or_else(Se3::identity, |c| c.1);
+                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation)
+                        .map(|p| p.compose(&offset.inverse()));
                     self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
@@ -231,8 +257,12 @@ impl BaseSource {
         if self.warned_frames {
             return;
         }
-        let world_mismatch = self.world_frame.as_deref().is_some_and(|w| !frame.is_empty() && w != frame);
-        let child_mismatch = child.is_some_and(|c| !c.is_empty() && !self.candidates.iter().any(|k| k.0 == c));
+        let world_mismatch = self
+            .world_frame
+            .as_deref()
+            .is_some_and(|w| !frame.is_empty() && w != frame);
+        let child_mismatch =
+            child.is_some_and(|c| !c.is_empty() && !self.candidates.iter().any(|k| k.0 == c));
         if world_mismatch || child_mismatch {
             self.warned_frames = true;
             self.warnings.push(format!(
@@ -271,7 +301,11 @@ impl BaseSource {
             let stamp = stamp_or_log_time(tr.header.stamp, log_time);
             self.edges.insert(
                 tr.child_frame_id.clone(),
-                Edge { parent: tr.header.frame_id.clone(), parent_from_child: pose, is_static },
+                Edge {
+                    parent: tr.header.frame_id.clone(),
+                    parent_from_child: pose,
+                    is_static,
+                },
             );
             updated.push((tr.child_frame_id.clone(), stamp));
         }
@@ -302,7 +336,9 @@ impl BaseSource {
         }
         let t = updated
             .iter()
-            .filter(|(c, _)| self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static))
+            .filter(|(c, _)| {
+                self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static)
+            })
             .map(|(_, s)| *s)
             .max();
         if let Some(t) = t {
@@ -339,7 +375,8 @@ impl BaseSource {
         let mut children = HashSet::new();
         for _ in 0..MAX_CHAIN {
             if self.world_frame.as_deref() == Some(cur) {
-                return (!children.is_empty()).then(|| (acc, cur.to_string(), all_static, children));
+                return (!children.is_empty())
+                    .then(|| (acc, cur.to_string(), all_static, children));
             }
             // another frame of the base body (e.g. robot_state_publisher's
             // static transform of a welded link): that frame's own chain decides
@@ -373,7 +410,10 @@ mod tests {
 
     fn tf(parent: &str, child: &str, sec: i32, x: f64) -> TransformStamped {
         TransformStamped {
-            header: Header { stamp: Time { sec, nanosec: 0 }, frame_id: parent.into() },
+            header: Header {
+                stamp: Time { sec, nanosec: 0 },
+                frame_id: parent.into(),
+            },
             child_frame_id: child.into(),
             transform: ros_msgs::Transform {
                 translation: ros_msgs::Vector3 { x, y: 0.0, z: 0.0 },
@@ -386,11 +426,29 @@ mod tests {
     fn composes_the_chain_to_the_root() {
         let mut src = BaseSource::new(TF_TOPIC, "pelvis", None);
         // robot-internal transforms are ignored; world->odom static, odom->pelvis dynamic
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("world", "odom", 0, 10.0)] }, true, 1);
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("pelvis", "left_thigh", 1, 0.1)] }, false, 1);
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![tf("world", "odom", 0, 10.0)],
+            },
+            true,
+            1,
+        );
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![tf("pelvis", "left_thigh", 1, 0.1)],
+            },
+            false,
+            1,
+        );
         assert_eq!(src.stats.knots, 0);
         for s in 1..6 {
-            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "pelvis", s, s as f64)] }, false, 1);
+            src.on_tf(
+                &ros_msgs::TfMessage {
+                    transforms: vec![tf("odom", "pelvis", s, s as f64)],
+                },
+                false,
+                1,
+            );
         }
         assert_eq!(src.world_frame(), Some("world"));
         assert_eq!(src.stats.knots, 5);
@@ -404,9 +462,24 @@ mod tests {
     #[test]
     fn static_chain_is_constant_and_world_frame_is_honoured() {
         let mut src = BaseSource::new(TF_TOPIC, "base", Some("map"));
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("world", "base", 0, 1.0)] }, true, 1);
-        assert!(!src.track.is_constant(), "world is not the requested map frame");
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("map", "world", 0, 2.0)] }, true, 1);
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![tf("world", "base", 0, 1.0)],
+            },
+            true,
+            1,
+        );
+        assert!(
+            !src.track.is_constant(),
+            "world is not the requested map frame"
+        );
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![tf("map", "world", 0, 2.0)],
+            },
+            true,
+            1,
+        );
         assert!(src.track.is_constant());
         match src.track.query(123) {
             crate::interp::Query::Pose(p) => assert!((p.translation.x - 3.0).abs() < 1e-12),
@@ -421,17 +494,30 @@ mod tests {
         let weld = Se3::from_translation(Vector3::new(0.0, 0.0, 0.1)); // base_from_frame
         let mut src = BaseSource::with_candidates(
             TF_TOPIC,
-            vec![("base_footprint".into(), Se3::identity()), ("base_link".into(), weld)],
+            vec![
+                ("base_footprint".into(), Se3::identity()),
+                ("base_link".into(), weld),
+            ],
             None,
         );
         for s in 1..5 {
-            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "base_link", s, 1.0)] }, false, 1);
+            src.on_tf(
+                &ros_msgs::TfMessage {
+                    transforms: vec![tf("odom", "base_link", s, 1.0)],
+                },
+                false,
+                1,
+            );
         }
         assert_eq!(src.base_frame(), "base_link");
         src.track.finish();
         match src.track.query(2_000_000_000) {
             crate::interp::Query::Pose(p) => {
-                assert!((p.translation - Vector3::new(1.0, 0.0, -0.1)).norm() < 1e-9, "{:?}", p.translation)
+                assert!(
+                    (p.translation - Vector3::new(1.0, 0.0, -0.1)).norm() < 1e-9,
+                    "{:?}",
+                    p.translation
+                )
             }
             other => panic!("{other:?}"),
         }
@@ -442,16 +528,35 @@ mod tests {
     #[test]
     fn welded_static_transform_is_not_a_base_pose() {
         let weld = Se3::from_translation(Vector3::new(0.0, 0.0, 0.1));
-        let mut src = BaseSource::with_candidates(TF_TOPIC, vec![("pelvis".into(), Se3::identity()), ("imu".into(), weld)], None);
+        let mut src = BaseSource::with_candidates(
+            TF_TOPIC,
+            vec![("pelvis".into(), Se3::identity()), ("imu".into(), weld)],
+            None,
+        );
         let mut t = tf("pelvis", "imu", 0, 0.0);
         t.transform.translation.z = 0.1;
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, true, 1);
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![t],
+            },
+            true,
+            1,
+        );
         assert!(!src.track.is_constant());
         assert_eq!(src.world_frame(), None);
         for s in 1..5 {
-            src.on_tf(&ros_msgs::TfMessage { transforms: vec![tf("odom", "pelvis", s, 2.0)] }, false, 1);
+            src.on_tf(
+                &ros_msgs::TfMessage {
+                    transforms: vec![tf("odom", "pelvis", s, 2.0)],
+                },
+                false,
+                1,
+            );
         }
-        assert_eq!((src.base_frame(), src.world_frame()), ("pelvis", Some("odom")));
+        assert_eq!(
+            (src.base_frame(), src.world_frame()),
+            ("pelvis", Some("odom"))
+        );
         assert_eq!(src.stats.knots, 4);
     }
 
@@ -459,10 +564,27 @@ mod tests {
     fn invalid_poses_are_counted() {
         let mut src = BaseSource::new(TF_TOPIC, "base", None);
         let mut t = tf("odom", "base", 1, f64::NAN);
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t.clone()] }, false, 1);
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![t.clone()],
+            },
+            false,
+            1,
+        );
         t.transform.translation.x = 0.0;
-        t.transform.rotation = ros_msgs::Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 0.0 };
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, false, 1);
+        t.transform.rotation = ros_msgs::Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 0.0,
+        };
+        src.on_tf(
+            &ros_msgs::TfMessage {
+                transforms: vec![t],
+            },
+            false,
+            1,
+        );
         assert_eq!(src.stats.invalid, 2);
         assert_eq!(src.stats.knots, 0);
     }

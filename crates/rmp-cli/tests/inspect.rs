@@ -18,14 +18,22 @@ fn inspect_shipped_humanoid_json_matches_rmp_core() {
     assert_eq!(v["joints"][0]["name"], model.joint_names().next().unwrap());
     assert!((v["total_mass"].as_f64().unwrap() - model.total_mass()).abs() < 1e-12);
     let com = center_of_mass(&model, &mut ws, &q, &Se3::identity()).unwrap();
-    let got: Vec<f64> = v["zero_pose"]["com"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let got: Vec<f64> = v["zero_pose"]["com"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert!((got[2] - com.z).abs() < 1e-12 && (got[0] - com.x).abs() < 1e-12);
     let e = equimomental_ellipsoid(&model, &mut ws, &q, &Se3::identity()).unwrap();
     let a = &v["zero_pose"]["ellipsoid"]["semi_axes"];
     assert!((a[0].as_f64().unwrap() - e.semi_axes.x).abs() < 1e-12);
     let text = run(&["inspect"]);
     let text = String::from_utf8_lossy(&text.stdout);
-    assert!(text.contains("28 in q") && text.contains("total mass") && text.contains("semi-axes"), "{text}");
+    assert!(
+        text.contains("28 in q") && text.contains("total mass") && text.contains("semi-axes"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -39,7 +47,12 @@ fn inspect_fixed_base_and_a_urdf_file() {
            <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
     )
     .unwrap();
-    let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--json".as_ref(), "--fixed-base".as_ref()]);
+    let o = run_path(&[
+        "inspect".as_ref(),
+        p.as_os_str(),
+        "--json".as_ref(),
+        "--fixed-base".as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["base"], "fixed");
@@ -94,27 +107,48 @@ fn simulate_reproduces_the_demo_log() {
     for (x, y) in a.iter().zip(&b) {
         assert_eq!((&x.0, &x.1, x.2), (&y.0, &y.1, y.2), "{stale}");
         if x.0 == "/joint_states" {
-            let (jx, jy): (rmp_cli::ros_msgs::JointState, rmp_cli::ros_msgs::JointState) =
-                (rmp_cli::ros_msgs::decode(&x.3).unwrap(), rmp_cli::ros_msgs::decode(&y.3).unwrap());
+            let (jx, jy): (rmp_cli::ros_msgs::JointState, rmp_cli::ros_msgs::JointState) = (
+                rmp_cli::ros_msgs::decode(&x.3).unwrap(),
+                rmp_cli::ros_msgs::decode(&y.3).unwrap(),
+            );
             assert_eq!(jx.name, jy.name, "{stale}");
-            assert!(jx.position.iter().zip(&jy.position).all(|(p, q)| (p - q).abs() < 1e-9), "{stale}");
+            assert!(
+                jx.position
+                    .iter()
+                    .zip(&jy.position)
+                    .all(|(p, q)| (p - q).abs() < 1e-9),
+                "{stale}"
+            );
         } else {
             assert_eq!(x.3, y.3, "{stale}");
         }
     }
     let msgs = read_all(&out);
-    let js: Vec<u64> = msgs.iter().filter(|m| m.0 == "/joint_states").map(|m| m.2).collect();
+    let js: Vec<u64> = msgs
+        .iter()
+        .filter(|m| m.0 == "/joint_states")
+        .map(|m| m.2)
+        .collect();
     let tf: Vec<u64> = msgs.iter().filter(|m| m.0 == "/tf").map(|m| m.2).collect();
     assert_eq!(js.len(), 400);
-    assert!(msgs.iter().any(|m| m.0 == "/robot_description" && m.1 == "std_msgs/msg/String"));
+    assert!(msgs
+        .iter()
+        .any(|m| m.0 == "/robot_description" && m.1 == "std_msgs/msg/String"));
     let js_dt = js[1] - js[0];
     let tf_dt = tf[1] - tf[0];
     assert_ne!(js_dt, tf_dt, "different rates");
-    assert!(tf.iter().all(|t| !js.contains(t)), "different phase: no /tf at a joint-state time");
+    assert!(
+        tf.iter().all(|t| !js.contains(t)),
+        "different phase: no /tf at a joint-state time"
+    );
     // names are not in model order
     let first: rmp_cli::ros_msgs::JointState =
-        rmp_cli::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3).unwrap();
-    let model_names: Vec<String> = Model::humanoid().joint_names().map(str::to_string).collect();
+        rmp_cli::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3)
+            .unwrap();
+    let model_names: Vec<String> = Model::humanoid()
+        .joint_names()
+        .map(str::to_string)
+        .collect();
     assert_ne!(first.name, model_names);
     let mut sorted = first.name.clone();
     sorted.sort();

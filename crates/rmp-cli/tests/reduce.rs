@@ -21,7 +21,10 @@ fn secs_since_start(log_time: u64) -> f64 {
 }
 
 fn files_in(dir: &Path) -> BTreeSet<String> {
-    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect()
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect()
 }
 
 /// The demo reduced to MCAP: one state and one scene per joint state, at its
@@ -33,7 +36,12 @@ fn files_in(dir: &Path) -> BTreeSet<String> {
 fn demo_to_mcap_matches_rmp_core() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo.rmp.mcap");
-    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("wrote 400 samples"), "{}", stderr(&o));
 
@@ -47,7 +55,11 @@ fn demo_to_mcap_matches_rmp_core() {
     let states = states(&out);
     assert_eq!(states.len(), 400);
     let times: Vec<u64> = states.iter().map(|(lt, _)| *lt).collect();
-    assert_eq!(times, input.keys().copied().collect::<Vec<_>>(), "one state per joint state, at its log time");
+    assert_eq!(
+        times,
+        input.keys().copied().collect::<Vec<_>>(),
+        "one state per joint state, at its log time"
+    );
 
     let mut ws = Workspace::new(&model);
     let mut motion = SumoMotion::new().unwrap();
@@ -60,42 +72,79 @@ fn demo_to_mcap_matches_rmp_core() {
         let com = center_of_mass(&model, &mut ws, q, &base).unwrap();
         worst_com = worst_com.max((v3(&s["com"]) - com).norm());
         assert!((s["mass"].as_f64().unwrap() - model.total_mass()).abs() < 1e-12);
-        let ig = crb_inertia(&model, &mut ws, q, &base, InertiaFrame::Centroidal).unwrap().rotational_at_com();
+        let ig = crb_inertia(&model, &mut ws, q, &base, InertiaFrame::Centroidal)
+            .unwrap()
+            .rotational_at_com();
         let got = &s["inertia"];
-        for (key, (r, c)) in [("xx", (0, 0)), ("xy", (0, 1)), ("xz", (0, 2)), ("yy", (1, 1)), ("yz", (1, 2)), ("zz", (2, 2))] {
+        for (key, (r, c)) in [
+            ("xx", (0, 0)),
+            ("xy", (0, 1)),
+            ("xz", (0, 2)),
+            ("yy", (1, 1)),
+            ("yz", (1, 2)),
+            ("zz", (2, 2)),
+        ] {
             let g = got[key].as_f64().unwrap();
-            assert!((g - ig[(r, c)]).abs() < 1e-5 * ig.norm(), "inertia {key} at {t}: {g} vs {}", ig[(r, c)]);
+            assert!(
+                (g - ig[(r, c)]).abs() < 1e-5 * ig.norm(),
+                "inertia {key} at {t}: {g} vs {}",
+                ig[(r, c)]
+            );
         }
         assert_eq!(s["timestamp"]["sec"].as_u64().unwrap(), lt / 1_000_000_000);
         assert_eq!(s["timestamp"]["nsec"].as_u64().unwrap(), lt % 1_000_000_000);
         assert_eq!(s["coordinates"].as_array().unwrap().len(), 11);
         // the CoP against an independent reference (5 ms central differences of the analytic motion)
         if i % 10 == 5 || !(2..=397).contains(&i) {
-            let (cop_ref, _) = reference_cop(&model, &mut |t| motion.joints(t).unwrap(), &SumoMotion::pelvis, t, 0.005);
+            let (cop_ref, _) = reference_cop(
+                &model,
+                &mut |t| motion.joints(t).unwrap(),
+                &SumoMotion::pelvis,
+                t,
+                0.005,
+            );
             let cop = v3(&s["cop"]);
             assert!(cop.z.abs() < 1e-12);
-            let err = (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
+            let err =
+                (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
             let tol = if (2..=397).contains(&i) { 0.003 } else { 0.01 };
-            assert!(err < tol, "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)");
+            assert!(
+                err < tol,
+                "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)"
+            );
             worst_cop = worst_cop.max(err);
             // and it lies between the feet (the support polygon)
-            assert!(cop.y.abs() < 0.2 && cop.x.abs() < 0.2, "CoP {cop:?} outside the feet");
+            assert!(
+                cop.y.abs() < 0.2 && cop.x.abs() < 0.2,
+                "CoP {cop:?} outside the feet"
+            );
         }
     }
-    assert!(worst_com < 1e-5, "CoM error {worst_com} m (pose interpolation)");
+    assert!(
+        worst_com < 1e-5,
+        "CoM error {worst_com} m (pose interpolation)"
+    );
     assert!(worst_cop > 0.0);
     // the leg and the 11 coordinates are consistent with com/cop
     let (_, s) = &states[200];
     let leg = v3(&s["com"]) - v3(&s["cop"]);
     assert!((s["leg_length"].as_f64().unwrap() - leg.norm()).abs() < 1e-9);
-    let c: Vec<f64> = s["coordinates"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let c: Vec<f64> = s["coordinates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     assert!((c[6] - leg.norm()).abs() < 1e-9);
     assert!((c[7] - (leg.z / leg.norm()).asin()).abs() < 1e-9);
     assert!((c[9] - s["cop"]["x"].as_f64().unwrap()).abs() < 1e-12);
 
     // metadata: tool version, URDF digest, topics
     let meta = metadata(&out);
-    let digest: String = Sha256::digest(rmp_core::model::HUMANOID_URDF.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    let digest: String = Sha256::digest(rmp_core::model::HUMANOID_URDF.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
     assert_eq!(meta["urdf_sha256"], digest);
     assert!(meta["tool"].starts_with("rmp-cli "));
     assert_eq!(meta["urdf_source"], "/robot_description");
@@ -120,32 +169,68 @@ fn demo_to_csv_matches_mcap() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("out.csv");
     let mcap_out = dir.path().join("out.mcap");
-    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), csv.as_os_str(), "--quiet".as_ref()]);
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        csv.as_os_str(),
+        "--quiet".as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(stderr(&o).is_empty(), "--quiet prints nothing: {}", stderr(&o));
-    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), mcap_out.as_os_str(), "--format".as_ref(), "mcap".as_ref()]);
+    assert!(
+        stderr(&o).is_empty(),
+        "--quiet prints nothing: {}",
+        stderr(&o)
+    );
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        mcap_out.as_os_str(),
+        "--format".as_ref(),
+        "mcap".as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(0));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "timestamp_sec");
-    let raw: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
-    let rows: Vec<Vec<f64>> = raw.iter().map(|r| r.iter().map(|x| x.parse().unwrap()).collect()).collect();
+    let raw: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let rows: Vec<Vec<f64>> = raw
+        .iter()
+        .map(|r| r.iter().map(|x| x.parse().unwrap()).collect())
+        .collect();
     assert_eq!(rows.len(), 400);
     assert!(rows.iter().all(|r| r.len() == header.len()));
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let states = states(&mcap_out);
     for ((row, r), (lt, s)) in rows.iter().zip(&raw).zip(&states) {
         assert_eq!(r[col("log_time")].parse::<u64>().unwrap(), *lt);
-        assert_eq!(r[col("timestamp_sec")].parse::<u64>().unwrap(), lt / 1_000_000_000);
-        assert_eq!(r[col("timestamp_nsec")].parse::<u64>().unwrap(), lt % 1_000_000_000);
+        assert_eq!(
+            r[col("timestamp_sec")].parse::<u64>().unwrap(),
+            lt / 1_000_000_000
+        );
+        assert_eq!(
+            r[col("timestamp_nsec")].parse::<u64>().unwrap(),
+            lt % 1_000_000_000
+        );
         // (serde_json's default float parser may be 1 ulp off)
-        let same = |a: f64, b: &serde_json::Value| (a - b.as_f64().unwrap()).abs() <= 1e-15 * a.abs().max(1.0);
+        let same = |a: f64, b: &serde_json::Value| {
+            (a - b.as_f64().unwrap()).abs() <= 1e-15 * a.abs().max(1.0)
+        };
         assert!(same(row[col("com_x")], &s["com"]["x"]));
         assert!(same(row[col("cop_y")], &s["cop"]["y"]));
         assert!(same(row[col("inertia_zz")], &s["inertia"]["zz"]));
-        assert!(same(row[col("semi_axis_x")], &s["ellipsoid"]["semi_axes"]["x"]));
-        assert!(same(row[col("orientation_w")], &s["ellipsoid"]["orientation"]["w"]));
+        assert!(same(
+            row[col("semi_axis_x")],
+            &s["ellipsoid"]["semi_axes"]["x"]
+        ));
+        assert!(same(
+            row[col("orientation_w")],
+            &s["ellipsoid"]["orientation"]["w"]
+        ));
         assert!(same(row[col("coord_phi")], &s["coordinates"][8]));
         assert!(same(row[col("theta")], &s["theta"]));
     }
@@ -155,12 +240,20 @@ fn demo_to_csv_matches_mcap() {
 #[test]
 fn urdf_option_is_used() {
     let dir = tempfile::tempdir().unwrap();
-    let urdf = rmp_core::model::HUMANOID_URDF.replacen("<mass value=\"6\"/>", "<mass value=\"8\"/>", 1);
+    let urdf =
+        rmp_core::model::HUMANOID_URDF.replacen("<mass value=\"6\"/>", "<mass value=\"8\"/>", 1);
     assert_ne!(urdf, rmp_core::model::HUMANOID_URDF);
     let path = dir.path().join("heavy.urdf");
     std::fs::write(&path, &urdf).unwrap();
     let out = dir.path().join("o.mcap");
-    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "--urdf".as_ref(), path.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "--urdf".as_ref(),
+        path.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s = states(&out);
     let want = Model::humanoid().total_mass() + 2.0;
@@ -172,17 +265,29 @@ fn urdf_option_is_used() {
 
 /// A test motion (no IK): analytic joints and base.
 fn q_of(t: f64, n: usize) -> Vec<f64> {
-    (0..n).map(|j| 0.2 * ((1.0 + 0.1 * j as f64) * t + j as f64).sin()).collect()
+    (0..n)
+        .map(|j| 0.2 * ((1.0 + 0.1 * j as f64) * t + j as f64).sin())
+        .collect()
 }
 
 fn qd_of(t: f64, n: usize) -> Vec<f64> {
-    (0..n).map(|j| 0.2 * (1.0 + 0.1 * j as f64) * ((1.0 + 0.1 * j as f64) * t + j as f64).cos()).collect()
+    (0..n)
+        .map(|j| 0.2 * (1.0 + 0.1 * j as f64) * ((1.0 + 0.1 * j as f64) * t + j as f64).cos())
+        .collect()
 }
 
 fn base_of(t: f64) -> Se3 {
     Se3::new(
-        exp_so3(&Vector3::new(0.05 * (2.0 * t).sin(), 0.1 * t, 0.2 * (1.3 * t).cos())),
-        Vector3::new(0.3 * t, 0.05 * (3.0 * t).sin(), 0.68 + 0.02 * (2.0 * t).cos()),
+        exp_so3(&Vector3::new(
+            0.05 * (2.0 * t).sin(),
+            0.1 * t,
+            0.2 * (1.3 * t).cos(),
+        )),
+        Vector3::new(
+            0.3 * t,
+            0.05 * (3.0 * t).sin(),
+            0.68 + 0.02 * (2.0 * t).cos(),
+        ),
     )
 }
 
@@ -202,7 +307,19 @@ struct Spec {
 
 impl Default for Spec {
     fn default() -> Self {
-        Spec { n: 200, joint_dt: 0.01, pose_dt: 1.0 / 60.0, pose_phase: 0.0037, base: "tf", velocity: false, extra_joint: false, drop_joint: None, chunked: true, description: true, compression: Some(mcap::Compression::Zstd) }
+        Spec {
+            n: 200,
+            joint_dt: 0.01,
+            pose_dt: 1.0 / 60.0,
+            pose_phase: 0.0037,
+            base: "tf",
+            velocity: false,
+            extra_joint: false,
+            drop_joint: None,
+            chunked: true,
+            description: true,
+            compression: Some(mcap::Compression::Zstd),
+        }
     }
 }
 
@@ -222,7 +339,8 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
     }
     let t_end = spec.n as f64 * spec.joint_dt;
     let mut pose_t = -spec.pose_dt + spec.pose_phase;
-    let mut events: Vec<(f64, usize)> = (0..spec.n).map(|i| (i as f64 * spec.joint_dt, i)).collect();
+    let mut events: Vec<(f64, usize)> =
+        (0..spec.n).map(|i| (i as f64 * spec.joint_dt, i)).collect();
     if spec.base != "none" {
         while pose_t < t_end + spec.pose_dt {
             events.push((pose_t, usize::MAX));
@@ -246,8 +364,14 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
         let qdm = qd_of(t, n);
         let model_names: Vec<String> = model.joint_names().map(str::to_string).collect();
         let mut pub_names = names.clone();
-        let mut q: Vec<f64> = pub_names.iter().map(|nm| qm[model_names.iter().position(|m| m == nm).unwrap()]).collect();
-        let mut qd: Vec<f64> = pub_names.iter().map(|nm| qdm[model_names.iter().position(|m| m == nm).unwrap()]).collect();
+        let mut q: Vec<f64> = pub_names
+            .iter()
+            .map(|nm| qm[model_names.iter().position(|m| m == nm).unwrap()])
+            .collect();
+        let mut qd: Vec<f64> = pub_names
+            .iter()
+            .map(|nm| qdm[model_names.iter().position(|m| m == nm).unwrap()])
+            .collect();
         if let Some(k) = spec.drop_joint {
             pub_names.remove(k);
             q.remove(k);
@@ -259,7 +383,10 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
             qd.push(0.0);
         }
         let msg = rmp_cli::ros_msgs::JointState {
-            header: rmp_cli::ros_msgs::Header { stamp: rmp_cli::ros_msgs::Time::from_nanos(ns(t)), frame_id: String::new() },
+            header: rmp_cli::ros_msgs::Header {
+                stamp: rmp_cli::ros_msgs::Time::from_nanos(ns(t)),
+                frame_id: String::new(),
+            },
             name: pub_names,
             position: q,
             velocity: if spec.velocity { qd } else { Vec::new() },
@@ -267,14 +394,24 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
         };
         let mut bytes = rmp_cli::ros_msgs::encode(&msg).unwrap();
         tamper(i, &mut bytes);
-        w.raw("/joint_states", rmp_cli::ros_msgs::type_names::JOINT_STATE, ns(t), &bytes);
+        w.raw(
+            "/joint_states",
+            rmp_cli::ros_msgs::type_names::JOINT_STATE,
+            ns(t),
+            &bytes,
+        );
     }
     w.finish();
     names
 }
 
 fn reduce(log: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args: Vec<&std::ffi::OsStr> = vec!["reduce".as_ref(), log.as_os_str(), "-o".as_ref(), out.as_os_str()];
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "reduce".as_ref(),
+        log.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ];
     args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
     run_path(&args)
 }
@@ -286,14 +423,31 @@ fn base_sources_and_extra_joint() {
     let dir = tempfile::tempdir().unwrap();
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
-    for (base, extra) in [("tf", vec![]), ("pose", vec!["--base-topic", "/base_pose"]), ("odom", vec!["--base-topic", "/odom"])] {
+    for (base, extra) in [
+        ("tf", vec![]),
+        ("pose", vec!["--base-topic", "/base_pose"]),
+        ("odom", vec!["--base-topic", "/odom"]),
+    ] {
         let log = dir.path().join(format!("{base}.mcap"));
-        write_log(&log, &Spec { base, extra_joint: true, chunked: base != "pose", ..Default::default() }, &mut |_, _| {});
+        write_log(
+            &log,
+            &Spec {
+                base,
+                extra_joint: true,
+                chunked: base != "pose",
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        );
         let out = dir.path().join(format!("{base}.out.mcap"));
         let o = reduce(&log, &out, &extra);
         assert_eq!(o.status.code(), Some(0), "{base}: {}", stderr(&o));
         let err = stderr(&o);
-        assert_eq!(err.matches("gripper_finger").count(), 1, "one warning naming the extra joint: {err}");
+        assert_eq!(
+            err.matches("gripper_finger").count(),
+            1,
+            "one warning naming the extra joint: {err}"
+        );
         let states = states(&out);
         assert_eq!(states.len(), 200, "{base}: {err}");
         let mut worst: f64 = 0.0;
@@ -312,9 +466,21 @@ fn base_sources_and_extra_joint() {
 fn chunk_compressions_agree() {
     let dir = tempfile::tempdir().unwrap();
     let mut results = Vec::new();
-    for (name, compression) in [("zstd", Some(mcap::Compression::Zstd)), ("lz4", Some(mcap::Compression::Lz4)), ("none", None)] {
+    for (name, compression) in [
+        ("zstd", Some(mcap::Compression::Zstd)),
+        ("lz4", Some(mcap::Compression::Lz4)),
+        ("none", None),
+    ] {
         let log = dir.path().join(format!("{name}.mcap"));
-        write_log(&log, &Spec { n: 120, compression, ..Default::default() }, &mut |_, _| {});
+        write_log(
+            &log,
+            &Spec {
+                n: 120,
+                compression,
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        );
         let out = dir.path().join(format!("{name}.out.mcap"));
         let o = reduce(&log, &out, &[]);
         assert_eq!(o.status.code(), Some(0), "{name}: {}", stderr(&o));
@@ -333,15 +499,41 @@ fn velocity_from_the_log_or_differentiated() {
     let mut cops = Vec::new();
     for velocity in [true, false] {
         let log = dir.path().join(format!("v{velocity}.mcap"));
-        write_log(&log, &Spec { velocity, ..Default::default() }, &mut |_, _| {});
+        write_log(
+            &log,
+            &Spec {
+                velocity,
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        );
         let out = dir.path().join(format!("v{velocity}.csv"));
         let o = reduce(&log, &out, &[]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let text = std::fs::read_to_string(&out).unwrap();
-        let header: Vec<String> = text.lines().next().unwrap().split(',').map(str::to_string).collect();
+        let header: Vec<String> = text
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect();
         let cx = header.iter().position(|h| h == "cop_x").unwrap();
-        let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-        cops.push(rows.iter().map(|r| (r[0] as u64 * 1_000_000_000 + r[1] as u64, Vector3::new(r[cx], r[cx + 1], 0.0))).collect::<Vec<_>>());
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        cops.push(
+            rows.iter()
+                .map(|r| {
+                    (
+                        r[0] as u64 * 1_000_000_000 + r[1] as u64,
+                        Vector3::new(r[cx], r[cx + 1], 0.0),
+                    )
+                })
+                .collect::<Vec<_>>(),
+        );
     }
     let n = model.nq();
     for k in [3usize, 50, 100, 150, 196] {
@@ -350,8 +542,14 @@ fn velocity_from_the_log_or_differentiated() {
         let t = secs_since_start(lt);
         let (reference, _) = reference_cop(&model, &mut |t| q_of(t, n), &base_of, t, 0.002);
         let reference = Vector3::new(reference.x, reference.y, 0.0);
-        assert!((with_v - reference).norm() < 0.005, "t {t}: measured velocity {with_v:?} vs {reference:?}");
-        assert!((without_v - reference).norm() < 0.005, "t {t}: differentiated {without_v:?} vs {reference:?}");
+        assert!(
+            (with_v - reference).norm() < 0.005,
+            "t {t}: measured velocity {with_v:?} vs {reference:?}"
+        );
+        assert!(
+            (without_v - reference).norm() < 0.005,
+            "t {t}: differentiated {without_v:?} vs {reference:?}"
+        );
     }
 }
 
@@ -359,13 +557,24 @@ fn velocity_from_the_log_or_differentiated() {
 fn robot_description_missing_without_urdf_is_an_error() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("nodesc.mcap");
-    write_log(&log, &Spec { description: false, n: 20, ..Default::default() }, &mut |_, _| {});
+    write_log(
+        &log,
+        &Spec {
+            description: false,
+            n: 20,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    );
     let out = dir.path().join("x.mcap");
     let o = reduce(&log, &out, &[]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("--urdf") && err.contains("/robot_description"), "{err}");
+    assert!(
+        err.contains("--urdf") && err.contains("/robot_description"),
+        "{err}"
+    );
     assert!(!out.exists());
     // with --urdf it works
     let urdf = dir.path().join("h.urdf");
@@ -378,7 +587,15 @@ fn robot_description_missing_without_urdf_is_an_error() {
 fn missing_joints_name_them() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("missing.mcap");
-    let names = write_log(&log, &Spec { drop_joint: Some(3), n: 20, ..Default::default() }, &mut |_, _| {});
+    let names = write_log(
+        &log,
+        &Spec {
+            drop_joint: Some(3),
+            n: 20,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    );
     let out = dir.path().join("x.mcap");
     let o = reduce(&log, &out, &[]);
     assert_eq!(o.status.code(), Some(1));
@@ -395,45 +612,70 @@ fn missing_joints_name_them() {
 fn nan_and_corrupt_cdr_are_skipped_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("bad.mcap");
-    write_log(&log, &Spec { n: 100, ..Default::default() }, &mut |i, bytes| {
-        if i == 40 {
-            // the name count follows the header: 4 (encapsulation) + 8 (stamp) + 4 (frame_id len) + 1 (NUL) -> aligned to 20
-            bytes[4 + 16..4 + 20].copy_from_slice(&u32::MAX.to_le_bytes());
-        }
-        if i == 60 {
-            // first position value -> NaN: find it by decoding and re-encoding
-            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
-            js.position[5] = f64::NAN;
-            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
-        }
-        if i == 70 {
-            // a string length far past the end
-            let len_at = 4 + 20;
-            bytes[len_at..len_at + 4].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
-        }
-        if i == 80 {
-            // fewer positions than names
-            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
-            js.position.pop();
-            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
-        }
-        if i == 90 {
-            // the stamp of the previous sample (non-increasing time)
-            let mut js: rmp_cli::ros_msgs::JointState = rmp_cli::ros_msgs::decode(bytes).unwrap();
-            js.header.stamp = rmp_cli::ros_msgs::Time::from_nanos(ns(0.89));
-            *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
-        }
-    });
+    write_log(
+        &log,
+        &Spec {
+            n: 100,
+            ..Default::default()
+        },
+        &mut |i, bytes| {
+            if i == 40 {
+                // the name count follows the header: 4 (encapsulation) + 8 (stamp) + 4 (frame_id len) + 1 (NUL) -> aligned to 20
+                bytes[4 + 16..4 + 20].copy_from_slice(&u32::MAX.to_le_bytes());
+            }
+            if i == 60 {
+                // first position value -> NaN: find it by decoding and re-encoding
+                let mut js: rmp_cli::ros_msgs::JointState =
+                    rmp_cli::ros_msgs::decode(bytes).unwrap();
+                js.position[5] = f64::NAN;
+                *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+            }
+            if i == 70 {
+                // a string length far past the end
+                let len_at = 4 + 20;
+                bytes[len_at..len_at + 4].copy_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+            }
+            if i == 80 {
+                // fewer positions than names
+                let mut js: rmp_cli::ros_msgs::JointState =
+                    rmp_cli::ros_msgs::decode(bytes).unwrap();
+                js.position.pop();
+                *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+            }
+            if i == 90 {
+                // the stamp of the previous sample (non-increasing time)
+                let mut js: rmp_cli::ros_msgs::JointState =
+                    rmp_cli::ros_msgs::decode(bytes).unwrap();
+                js.header.stamp = rmp_cli::ros_msgs::Time::from_nanos(ns(0.89));
+                *bytes = rmp_cli::ros_msgs::encode(&js).unwrap();
+            }
+        },
+    );
     let out = dir.path().join("bad.csv");
-    let cmd = format!("ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'", bin(), log.display(), out.display());
-    let o = std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
+    let cmd = format!(
+        "ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'",
+        bin(),
+        log.display(),
+        out.display()
+    );
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(&cmd)
+        .output()
+        .unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(err.contains("2 corrupt JointState"), "{err}");
     assert!(err.contains("1 NaN/inf"), "{err}");
-    assert!(err.contains("1 JointState arrays of mismatched lengths"), "{err}");
+    assert!(
+        err.contains("1 JointState arrays of mismatched lengths"),
+        "{err}"
+    );
     assert!(err.contains("1 non-increasing timestamp"), "{err}");
-    assert!(err.contains("first: /joint_states message #"), "context names the message: {err}");
+    assert!(
+        err.contains("first: /joint_states message #"),
+        "context names the message: {err}"
+    );
     let rows: Vec<u64> = std::fs::read_to_string(&out)
         .unwrap()
         .lines()
@@ -442,7 +684,10 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
         .collect();
     assert_eq!(rows.len(), 95);
     for bad in [40, 60, 70, 80, 90] {
-        assert!(!rows.contains(&ns(bad as f64 * 0.01)), "sample {bad} was skipped");
+        assert!(
+            !rows.contains(&ns(bad as f64 * 0.01)),
+            "sample {bad} was skipped"
+        );
     }
 }
 
@@ -458,8 +703,14 @@ fn truncated_log_exit_3_with_partial_output() {
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 7 / 10]).unwrap();
     let readable = read_prefix(&cut);
-    let readable_js = readable.iter().filter(|(t, ..)| t == "/joint_states").count();
-    let readable_used = readable.iter().filter(|(t, ..)| t == "/joint_states" || t == "/tf").count();
+    let readable_js = readable
+        .iter()
+        .filter(|(t, ..)| t == "/joint_states")
+        .count();
+    let readable_used = readable
+        .iter()
+        .filter(|(t, ..)| t == "/joint_states" || t == "/tf")
+        .count();
     assert!(readable_js > 100 && readable_js < 400, "{readable_js}");
     let out = dir.path().join("cut.rmp.mcap");
     let o = reduce(&cut, &out, &[]);
@@ -472,13 +723,26 @@ fn truncated_log_exit_3_with_partial_output() {
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no message count in: {err}"));
-    assert!(recovered >= readable_used && recovered < 400 + 242, "recovered {recovered}, readable {readable_used}");
+    assert!(
+        recovered >= readable_used && recovered < 400 + 242,
+        "recovered {recovered}, readable {readable_used}"
+    );
     let n = states(&out).len();
-    assert!(n + 3 >= readable_js && n < 400, "{n} states for {readable_js} readable joint states");
+    assert!(
+        n + 3 >= readable_js && n < 400,
+        "{n} states for {readable_js} readable joint states"
+    );
     // the states are the first n joint states of the log, in order
     let model = Model::humanoid();
-    let first: Vec<u64> = joint_states(&demo(), &model).keys().copied().take(n).collect();
-    assert_eq!(states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(), first);
+    let first: Vec<u64> = joint_states(&demo(), &model)
+        .keys()
+        .copied()
+        .take(n)
+        .collect();
+    assert_eq!(
+        states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(),
+        first
+    );
 }
 
 /// Bytes flipped inside a chunk of an indexed log: the chunks before the
@@ -487,10 +751,21 @@ fn truncated_log_exit_3_with_partial_output() {
 fn corrupt_chunk_mid_file() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("ok.mcap");
-    write_log(&log, &Spec { n: 600, ..Default::default() }, &mut |_, _| {});
+    write_log(
+        &log,
+        &Spec {
+            n: 600,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    );
     let mut bytes = std::fs::read(&log).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
+    assert!(
+        summary.chunk_indexes.len() >= 4,
+        "{}",
+        summary.chunk_indexes.len()
+    );
     let victim = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
     let at = (victim.chunk_start_offset + victim.chunk_length / 2) as usize;
     for b in &mut bytes[at..at + 64] {
@@ -545,8 +820,19 @@ fn missing_file_not_mcap_and_random_bytes() {
     let o = reduce(&junk, &out, &["--urdf", "/nonexistent.urdf"]);
     assert!(o.status.code().is_some_and(|c| c == 1), "{}", stderr(&o));
     let o = reduce(&junk, &out, &[]);
-    assert!(o.status.code().is_some_and(|c| c != 0 && c != 101), "{}", stderr(&o));
-    assert_eq!(files_in(dir.path()), ["junk.mcap", "text.mcap"].map(String::from).into_iter().collect(), "no output left");
+    assert!(
+        o.status.code().is_some_and(|c| c != 0 && c != 101),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        files_in(dir.path()),
+        ["junk.mcap", "text.mcap"]
+            .map(String::from)
+            .into_iter()
+            .collect(),
+        "no output left"
+    );
 }
 
 #[test]
@@ -555,10 +841,21 @@ fn start_end_filter() {
     let out = dir.path().join("w.mcap");
     let start = format!("{}", T0 + 1_000_000_000);
     let end = format!("{}s", (T0 + 2_000_000_000) as f64 * 1e-9);
-    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str(), "--start".as_ref(), start.as_ref(), "--end".as_ref(), end.as_ref()]);
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--start".as_ref(),
+        start.as_ref(),
+        "--end".as_ref(),
+        end.as_ref(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s = states(&out);
-    assert!(s.first().unwrap().0 >= T0 + 1_000_000_000 && s.last().unwrap().0 <= T0 + 2_000_000_000);
+    assert!(
+        s.first().unwrap().0 >= T0 + 1_000_000_000 && s.last().unwrap().0 <= T0 + 2_000_000_000
+    );
     assert!((99..=102).contains(&s.len()), "{}", s.len());
 }
 
@@ -566,7 +863,15 @@ fn start_end_filter() {
 fn fixed_base_needs_no_pose() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("fixed.mcap");
-    write_log(&log, &Spec { base: "none", n: 50, ..Default::default() }, &mut |_, _| {});
+    write_log(
+        &log,
+        &Spec {
+            base: "none",
+            n: 50,
+            ..Default::default()
+        },
+        &mut |_, _| {},
+    );
     let out = dir.path().join("f.mcap");
     let o = reduce(&log, &out, &[]);
     assert_eq!(o.status.code(), Some(1), "a floating base needs a pose");
@@ -589,7 +894,12 @@ fn help_lists_exit_codes() {
         assert_eq!(o.status.code(), Some(0));
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains("Exit codes"), "{text}");
-        for code in ["0  success", "1  error", "2  usage", "3  the log is truncated"] {
+        for code in [
+            "0  success",
+            "1  error",
+            "2  usage",
+            "3  the log is truncated",
+        ] {
             assert!(text.contains(code), "{code} missing from {args:?} help");
         }
     }

@@ -25,11 +25,17 @@ pub fn demo() -> PathBuf {
 }
 
 pub fn run(args: &[&str]) -> Output {
-    Command::new(bin()).args(args).output().expect("run rmp-cli")
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("run rmp-cli")
 }
 
 pub fn run_path(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(bin()).args(args).output().expect("run rmp-cli")
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("run rmp-cli")
 }
 
 pub fn stderr(o: &Output) -> String {
@@ -43,8 +49,18 @@ pub fn read_all(path: &Path) -> Vec<(String, String, u64, Vec<u8>)> {
         .unwrap()
         .map(|m| {
             let m = m.unwrap();
-            let schema = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-            (m.channel.topic.clone(), schema, m.log_time, m.data.into_owned())
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .map(|s| s.name.clone())
+                .unwrap_or_default();
+            (
+                m.channel.topic.clone(),
+                schema,
+                m.log_time,
+                m.data.into_owned(),
+            )
         })
         .collect()
 }
@@ -53,7 +69,9 @@ pub fn read_all(path: &Path) -> Vec<(String, String, u64, Vec<u8>)> {
 pub fn read_prefix(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
     let bytes = std::fs::read(path).unwrap();
     let mut out = Vec::new();
-    let Ok(stream) = mcap::MessageStream::new(&bytes) else { return out };
+    let Ok(stream) = mcap::MessageStream::new(&bytes) else {
+        return out;
+    };
     for m in stream {
         match m {
             Ok(m) => out.push((m.channel.topic.clone(), m.log_time, m.data.into_owned())),
@@ -66,7 +84,11 @@ pub fn read_prefix(path: &Path) -> Vec<(String, u64, Vec<u8>)> {
 pub fn metadata(path: &Path) -> BTreeMap<String, String> {
     let bytes = std::fs::read(path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
-    let idx = summary.metadata_indexes.iter().find(|i| i.name == "rmp").expect("rmp metadata");
+    let idx = summary
+        .metadata_indexes
+        .iter()
+        .find(|i| i.name == "rmp")
+        .expect("rmp metadata");
     mcap::read::metadata(&bytes, idx).unwrap().metadata
 }
 
@@ -79,7 +101,11 @@ pub fn states(path: &Path) -> Vec<(u64, serde_json::Value)> {
 }
 
 pub fn v3(v: &serde_json::Value) -> Vector3<f64> {
-    Vector3::new(v["x"].as_f64().unwrap(), v["y"].as_f64().unwrap(), v["z"].as_f64().unwrap())
+    Vector3::new(
+        v["x"].as_f64().unwrap(),
+        v["y"].as_f64().unwrap(),
+        v["z"].as_f64().unwrap(),
+    )
 }
 
 /// Joint states of a log, keyed by log time, in model order.
@@ -90,8 +116,15 @@ pub fn joint_states(path: &Path, model: &Model) -> BTreeMap<u64, Vec<f64>> {
         .filter(|(t, ..)| t == "/joint_states")
         .filter_map(|(_, _, lt, d)| {
             let js: ros_msgs::JointState = ros_msgs::decode(&d).ok()?;
-            let q: Option<Vec<f64>> =
-                names.iter().map(|n| js.name.iter().position(|m| m == n).and_then(|k| js.position.get(k).copied())).collect();
+            let q: Option<Vec<f64>> = names
+                .iter()
+                .map(|n| {
+                    js.name
+                        .iter()
+                        .position(|m| m == n)
+                        .and_then(|k| js.position.get(k).copied())
+                })
+                .collect();
             Some((lt, q?))
         })
         .collect()
@@ -118,7 +151,11 @@ impl LogWriter {
             .compression(compression)
             .create(f)
             .unwrap();
-        Self { w, channels: BTreeMap::new(), seq: 0 }
+        Self {
+            w,
+            channels: BTreeMap::new(),
+            seq: 0,
+        }
     }
 
     fn channel(&mut self, topic: &str, ty: &str) -> u16 {
@@ -133,7 +170,10 @@ impl LogWriter {
             _ => schemas::string(),
         };
         let s = self.w.add_schema(ty, "ros2msg", text.as_bytes()).unwrap();
-        let c = self.w.add_channel(s, topic, "cdr", &BTreeMap::new()).unwrap();
+        let c = self
+            .w
+            .add_channel(s, topic, "cdr", &BTreeMap::new())
+            .unwrap();
         self.channels.insert(topic.to_string(), c);
         c
     }
@@ -141,56 +181,112 @@ impl LogWriter {
     pub fn raw(&mut self, topic: &str, ty: &str, log_time: u64, data: &[u8]) {
         let channel_id = self.channel(topic, ty);
         self.seq += 1;
-        let h = mcap::records::MessageHeader { channel_id, sequence: self.seq, log_time, publish_time: log_time };
+        let h = mcap::records::MessageHeader {
+            channel_id,
+            sequence: self.seq,
+            log_time,
+            publish_time: log_time,
+        };
         self.w.write_to_known_channel(&h, data).unwrap();
     }
 
     pub fn joint_state(&mut self, log_time: u64, names: &[String], q: &[f64], qd: Option<&[f64]>) {
         let msg = ros_msgs::JointState {
-            header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(log_time), frame_id: String::new() },
+            header: ros_msgs::Header {
+                stamp: ros_msgs::Time::from_nanos(log_time),
+                frame_id: String::new(),
+            },
             name: names.to_vec(),
             position: q.to_vec(),
             velocity: qd.map(<[f64]>::to_vec).unwrap_or_default(),
             effort: Vec::new(),
         };
-        self.raw("/joint_states", type_names::JOINT_STATE, log_time, &ros_msgs::encode(&msg).unwrap());
+        self.raw(
+            "/joint_states",
+            type_names::JOINT_STATE,
+            log_time,
+            &ros_msgs::encode(&msg).unwrap(),
+        );
     }
 
     pub fn tf(&mut self, log_time: u64, parent: &str, child: &str, pose: &Se3) {
         let (p, q) = ros_pose(pose);
         let msg = ros_msgs::TfMessage {
             transforms: vec![ros_msgs::TransformStamped {
-                header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(log_time), frame_id: parent.into() },
+                header: ros_msgs::Header {
+                    stamp: ros_msgs::Time::from_nanos(log_time),
+                    frame_id: parent.into(),
+                },
                 child_frame_id: child.into(),
-                transform: ros_msgs::Transform { translation: p, rotation: q },
+                transform: ros_msgs::Transform {
+                    translation: p,
+                    rotation: q,
+                },
             }],
         };
-        self.raw("/tf", type_names::TF_MESSAGE, log_time, &ros_msgs::encode(&msg).unwrap());
+        self.raw(
+            "/tf",
+            type_names::TF_MESSAGE,
+            log_time,
+            &ros_msgs::encode(&msg).unwrap(),
+        );
     }
 
     pub fn pose_stamped(&mut self, topic: &str, log_time: u64, frame: &str, pose: &Se3) {
         let (p, q) = ros_pose(pose);
         let msg = ros_msgs::PoseStamped {
-            header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(log_time), frame_id: frame.into() },
-            pose: ros_msgs::Pose { position: p, orientation: q },
+            header: ros_msgs::Header {
+                stamp: ros_msgs::Time::from_nanos(log_time),
+                frame_id: frame.into(),
+            },
+            pose: ros_msgs::Pose {
+                position: p,
+                orientation: q,
+            },
         };
-        self.raw(topic, type_names::POSE_STAMPED, log_time, &ros_msgs::encode(&msg).unwrap());
+        self.raw(
+            topic,
+            type_names::POSE_STAMPED,
+            log_time,
+            &ros_msgs::encode(&msg).unwrap(),
+        );
     }
 
     pub fn odometry(&mut self, topic: &str, log_time: u64, frame: &str, child: &str, pose: &Se3) {
         let (p, q) = ros_pose(pose);
         let msg = ros_msgs::Odometry {
-            header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(log_time), frame_id: frame.into() },
+            header: ros_msgs::Header {
+                stamp: ros_msgs::Time::from_nanos(log_time),
+                frame_id: frame.into(),
+            },
             child_frame_id: child.into(),
-            pose: ros_msgs::PoseWithCovariance { pose: ros_msgs::Pose { position: p, orientation: q }, ..Default::default() },
+            pose: ros_msgs::PoseWithCovariance {
+                pose: ros_msgs::Pose {
+                    position: p,
+                    orientation: q,
+                },
+                ..Default::default()
+            },
             twist: Default::default(),
         };
-        self.raw(topic, type_names::ODOMETRY, log_time, &ros_msgs::encode(&msg).unwrap());
+        self.raw(
+            topic,
+            type_names::ODOMETRY,
+            log_time,
+            &ros_msgs::encode(&msg).unwrap(),
+        );
     }
 
     pub fn robot_description(&mut self, log_time: u64, urdf: &str) {
-        let msg = ros_msgs::RosString { data: urdf.to_string() };
-        self.raw("/robot_description", type_names::STRING, log_time, &ros_msgs::encode(&msg).unwrap());
+        let msg = ros_msgs::RosString {
+            data: urdf.to_string(),
+        };
+        self.raw(
+            "/robot_description",
+            type_names::STRING,
+            log_time,
+            &ros_msgs::encode(&msg).unwrap(),
+        );
     }
 
     pub fn finish(mut self) {
@@ -201,7 +297,19 @@ impl LogWriter {
 fn ros_pose(pose: &Se3) -> (ros_msgs::Vector3, ros_msgs::Quaternion) {
     let q = UnitQuaternion::from_matrix(&pose.rotation);
     let p = pose.translation;
-    (ros_msgs::Vector3 { x: p.x, y: p.y, z: p.z }, ros_msgs::Quaternion { x: q.i, y: q.j, z: q.k, w: q.w })
+    (
+        ros_msgs::Vector3 {
+            x: p.x,
+            y: p.y,
+            z: p.z,
+        },
+        ros_msgs::Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        },
+    )
 }
 
 pub fn quat(x: f64, y: f64, z: f64, w: f64) -> UnitQuaternion<f64> {
@@ -224,7 +332,8 @@ pub fn reference_cop(
         let d = 1e-5;
         let (qm, q0, qp) = (q_of(t - d), q_of(t), q_of(t + d));
         let (bm, b0, bp) = (base_of(t - d), base_of(t), base_of(t + d));
-        let v0 = (log_se3(&b0.inverse().compose(&bp)) - log_se3(&b0.inverse().compose(&bm))) / (2.0 * d);
+        let v0 =
+            (log_se3(&b0.inverse().compose(&bp)) - log_se3(&b0.inverse().compose(&bm))) / (2.0 * d);
         let n = model.nq();
         let mut nu = nalgebra::DVector::zeros(6 + n);
         for k in 0..6 {
@@ -233,7 +342,9 @@ pub fn reference_cop(
         for j in 0..n {
             nu[6 + j] = (qp[j] - qm[j]) / (2.0 * d);
         }
-        let a = centroidal_momentum_matrix(model, &mut ws, &q0, &b0).unwrap().clone();
+        let a = centroidal_momentum_matrix(model, &mut ws, &q0, &b0)
+            .unwrap()
+            .clone();
         let hg = a * nu;
         let com = center_of_mass(model, &mut ws, &q0, &b0).unwrap();
         (Vector3::new(hg[0], hg[1], hg[2]), com)
