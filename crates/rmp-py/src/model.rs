@@ -32,12 +32,14 @@ use crate::errors::guard;
 pub struct PyModel {
     model: Model,
     ws: Mutex<Workspace>,
+    /// The URDF text the model was built from (for pickling); `None` for the shipped humanoid.
+    urdf: Option<String>,
 }
 
 impl PyModel {
-    fn new(model: Model) -> Self {
+    fn new(model: Model, urdf: Option<String>) -> Self {
         let ws = Mutex::new(Workspace::new(&model));
-        Self { model, ws }
+        Self { model, ws, urdf }
     }
 
     /// Runs `f` on the model and a workspace with the GIL released; panics and
@@ -158,8 +160,38 @@ impl PyModel {
 
     fn load(xml: &str, floating_base: bool) -> PyResult<Self> {
         let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
-        guard(|| Model::from_urdf_str(xml, kind)).map(Self::new)
+        guard(|| Model::from_urdf_str(xml, kind)).map(|m| Self::new(m, Some(xml.to_owned())))
     }
+}
+
+/// Reads a URDF file with the size bound of `rmp_core::model::MAX_URDF_BYTES`
+/// (so that `/dev/zero` or a huge file cannot exhaust memory).
+fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
+    use std::io::Read;
+    let limit = rmp_core::model::MAX_URDF_BYTES;
+    let shown = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(format!("URDF file not found: '{shown}'")),
+        std::io::ErrorKind::PermissionDenied => pyo3::exceptions::PyPermissionError::new_err(format!("cannot read URDF '{shown}': {e}")),
+        _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}")),
+    })?;
+    if meta.is_dir() {
+        return Err(PyIsADirectoryError::new_err(format!("'{shown}' is a directory, not a URDF file")));
+    }
+    if !meta.is_file() {
+        return Err(PyValueError::new_err(format!("'{shown}' is not a regular file")));
+    }
+    if meta.len() > limit as u64 {
+        return Err(PyValueError::new_err(format!("URDF file '{shown}' is {} bytes, more than the {} MiB accepted", meta.len(), limit >> 20)));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}")))?;
+    if bytes.len() > limit {
+        return Err(PyValueError::new_err(format!("URDF file '{shown}' is more than the {} MiB accepted", limit >> 20)));
+    }
+    String::from_utf8(bytes).map_err(|e| PyValueError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})")))
 }
 
 /// `None` for a missing or `None` optional argument.
@@ -221,15 +253,8 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (path, floating_base = true))]
     fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool) -> PyResult<Self> {
-        if !path.exists() {
-            return Err(PyFileNotFoundError::new_err(format!("URDF file not found: '{}'", path.display())));
-        }
-        if path.is_dir() {
-            return Err(PyIsADirectoryError::new_err(format!("'{}' is a directory, not a URDF file", path.display())));
-        }
-        let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
-        let model = py.detach(|| guard(|| Model::from_urdf_file(&path, kind)))?;
-        Ok(Self::new(model))
+        let xml = read_urdf_file(&path)?;
+        py.detach(move || Self::load(&xml, floating_base))
     }
 
     /// Builds a robot from URDF text.
@@ -254,7 +279,7 @@ impl PyModel {
     /// ``left_sole`` and ``right_sole``); needs no file or download.
     #[staticmethod]
     fn humanoid() -> PyResult<Self> {
-        guard(|| Ok(Model::humanoid())).map(Self::new)
+        guard(|| Ok(Model::humanoid())).map(|m| Self::new(m, None))
     }
 
     // ---- properties ----------------------------------------------------
@@ -312,6 +337,17 @@ impl PyModel {
         let joints = self.model.joints();
         let m = nalgebra::DMatrix::from_fn(joints.len(), 2, |i, j| if j == 0 { joints[i].lower } else { joints[i].upper });
         to_numpy2(py, &m)
+    }
+
+    /// Pickling: a model is rebuilt from its URDF text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+        let py = slf.py();
+        let me = slf.get();
+        let cls = slf.get_type();
+        match &me.urdf {
+            Some(xml) => Ok((cls.getattr("from_urdf_string")?, (xml.clone(), me.model.is_floating()).into_pyobject(py)?)),
+            None => Ok((cls.getattr("humanoid")?, pyo3::types::PyTuple::empty(py))),
+        }
     }
 
     fn __repr__(&self) -> String {

@@ -312,3 +312,34 @@ def test_not_a_string():
         rmp.Model.from_urdf_string(b"<robot/>")
     with pytest.raises((TypeError, ValueError)):
         rmp.Model.from_urdf(None)
+
+
+def test_special_and_huge_files(tmp_path):
+    import os
+
+    if os.path.exists("/dev/zero"):
+        with pytest.raises(ValueError, match="regular file"):
+            rmp.Model.from_urdf("/dev/zero")
+    with pytest.raises(IsADirectoryError):
+        rmp.Model.from_urdf(tmp_path)
+    huge = tmp_path / "huge.urdf"
+    with open(huge, "wb") as f:
+        f.truncate(17 << 20)  # sparse: 17 MiB of zeros
+    with pytest.raises(ValueError, match="MiB"):
+        rmp.Model.from_urdf(huge)
+    latin = tmp_path / "latin1.urdf"
+    latin.write_bytes(VALID.replace('name="r"', 'name="r\xe9"').encode("latin-1"))
+    with pytest.raises(ValueError, match="UTF-8"):
+        rmp.Model.from_urdf(latin)
+
+
+def test_pickle_round_trip(tmp_path):
+    import pickle
+
+    path = tmp_path / "ok.urdf"
+    path.write_text(VALID)
+    for model in (rmp.Model.humanoid(), rmp.Model.from_urdf(path), rmp.Model.from_urdf_string(VALID, floating_base=False)):
+        again = pickle.loads(pickle.dumps(model))
+        assert again.joint_names == model.joint_names and again.floating_base == model.floating_base
+        q = np.linspace(-0.2, 0.2, model.nq)
+        assert np.array_equal(again.crb_inertia(q, np.eye(4)), model.crb_inertia(q, np.eye(4)))
