@@ -80,7 +80,7 @@ pub(crate) fn subtree_first_moments(model: &Model, ws: &mut Workspace) {
 /// ```
 pub fn crb_inertia(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, frame: InertiaFrame) -> Result<SpatialInertia> {
     forward_kinematics(model, ws, q, base)?;
-    Ok(crb_inertia_from_kinematics(model, ws, frame)?)
+    crb_inertia_from_kinematics(model, ws, frame)
 }
 
 /// [`crb_inertia`] from the last forward kinematics.

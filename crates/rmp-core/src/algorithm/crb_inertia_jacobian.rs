@@ -219,6 +219,7 @@ pub fn contact_nullspace(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se
 /// # Errors
 /// [`RmpError::InvalidInput`] unless `dependent_leg` has 6 distinct joints and
 /// `J_r*` is invertible; as [`crb_inertia_jacobian`] otherwise.
+#[allow(clippy::too_many_arguments)] // the chapter's inputs, one by one
 pub fn crb_inertia_jacobian_double_support_explicit(
     model: &Model,
     ws: &mut Workspace,

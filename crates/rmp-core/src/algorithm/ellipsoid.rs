@@ -37,7 +37,7 @@ impl Ellipsoid {
     /// # Errors
     /// [`RmpError::Undefined`] if `mass <= 0` or the inertia is not physical.
     pub fn from_inertia(mass: f64, center: Vector3<f64>, inertia: &Matrix3<f64>) -> Result<Self> {
-        if !(mass > 0.0) || inertia.iter().any(|x| !x.is_finite()) {
+        if mass.is_nan() || mass <= 0.0 || inertia.iter().any(|x| !x.is_finite()) {
             return Err(RmpError::Undefined("an ellipsoid needs a positive mass and a finite inertia".into()));
         }
         let eig = SymmetricEigen::new(*inertia);

@@ -175,7 +175,7 @@ impl InertiaShaper {
                 return bad("every weighted component has weight 0".into());
             }
         }
-        if !(options.tol >= 0.0) || options.max_iters == 0 {
+        if options.tol.is_nan() || options.tol < 0.0 || options.max_iters == 0 {
             return bad("tol must be >= 0 and max_iters >= 1".into());
         }
         let n = model.nq();
@@ -319,7 +319,6 @@ impl InertiaShaper {
         if m == 0 {
             return Ok(());
         }
-        let n = model.nq();
         let first = usize::from(model.is_floating());
         for _ in 0..20 {
             if model.is_floating() {
@@ -348,8 +347,8 @@ impl InertiaShaper {
             self.gram = chol.unpack_dirty();
             // dq = C^T u: the least-norm correction of the contact error.
             self.dx.gemv(1.0, &self.cst, &self.u, 0.0);
-            for j in 0..n {
-                q[j] += self.dx[j];
+            for (x, d) in q.iter_mut().zip(self.dx.iter()) {
+                *x += d;
             }
             clamp_to_limits(model, q);
         }
@@ -363,7 +362,6 @@ impl InertiaShaper {
     /// # Errors
     /// As the algorithms it calls (bad `q`, `base`).
     pub fn step(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<Option<f64>> {
-        let n = model.nq();
         let cost0 = self.cost(model, q, base)?;
         let e = self.weighted_error(model, q, base)?;
         self.build_jacobian(model, q, base)?;
@@ -392,18 +390,18 @@ impl InertiaShaper {
 
         // Step-size control: a trust region, then the joint limits.
         let mut alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
-        for j in 0..n {
-            let (d, joint) = (self.dx[offset + j] * alpha, &model.joints()[j]);
-            if d > 0.0 && q[j] + d > joint.upper {
-                alpha *= ((joint.upper - q[j]) / d).clamp(0.0, 1.0);
-            } else if d < 0.0 && q[j] + d < joint.lower {
-                alpha *= ((joint.lower - q[j]) / d).clamp(0.0, 1.0);
+        for ((&x, joint), &dx) in q.iter().zip(model.joints()).zip(self.dx.iter().skip(offset)) {
+            let d = dx * alpha;
+            if d > 0.0 && x + d > joint.upper {
+                alpha *= ((joint.upper - x) / d).clamp(0.0, 1.0);
+            } else if d < 0.0 && x + d < joint.lower {
+                alpha *= ((joint.lower - x) / d).clamp(0.0, 1.0);
             }
         }
         self.q_trial.copy_from_slice(q);
         let base0 = *base;
-        for j in 0..n {
-            q[j] += alpha * self.dx[offset + j];
+        for (x, d) in q.iter_mut().zip(self.dx.iter().skip(offset)) {
+            *x += alpha * d;
         }
         clamp_to_limits(model, q);
         if self.free_base {
