@@ -1,7 +1,9 @@
 //! Forward kinematics: `T_i = T_p(i) H_i exp(s_i q_i)` (section 3.1).
 
-use crate::model::Model;
-use crate::spatial::Se3;
+use nalgebra::Vector3;
+
+use crate::model::{JointShape, Model};
+use crate::spatial::{stack, Se3};
 use crate::{Result, RmpError, Workspace};
 
 /// Computes every body pose `T_i` (world), `G_i = T0^-1 T_i` (base) and each
@@ -31,11 +33,25 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
     ws.parent_from_body[0] = Se3::identity();
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let parent = body.parent.unwrap_or(0);
-        let local = body.parent_from_body(model.body_joint_value(i, q));
+        let shape = model.joint_shape(i);
+        let local = body.parent_from_body_shaped(shape, model.body_joint_value(i, q));
         ws.parent_from_body[i] = local;
         ws.base_from_body[i] = ws.base_from_body[parent] * local;
-        ws.world_from_body[i] = ws.world_from_body[parent] * local;
-        ws.world_screw[i] = ws.world_from_body[i].act_twist(&body.screw);
+        let t = ws.world_from_body[parent] * local;
+        ws.world_from_body[i] = t;
+        // Ad_{T_i} s_i; for s_i = [+-e_k; 0] its angular part is +-column k of R_i.
+        ws.world_screw[i] = match shape {
+            JointShape::RevoluteAxis { axis, sign } => {
+                let r = &t.rotation;
+                let w = match axis {
+                    0 => Vector3::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]),
+                    1 => Vector3::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]),
+                    _ => Vector3::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]),
+                } * sign;
+                stack(&w, &t.translation.cross(&w))
+            }
+            _ => t.act_twist(&body.screw),
+        };
     }
     Ok(())
 }

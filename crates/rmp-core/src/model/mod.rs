@@ -63,6 +63,51 @@ pub struct Body {
     pub inertia: SpatialInertia,
 }
 
+/// How a body's joint transform is evaluated, classified once from its screw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum JointShape {
+    /// Revolute about `sign * e_axis` (a coordinate axis of the body frame).
+    RevoluteAxis {
+        /// 0, 1 or 2.
+        axis: usize,
+        /// +1 or -1.
+        sign: f64,
+    },
+    /// Revolute about another unit axis.
+    Revolute,
+    /// Prismatic.
+    Prismatic,
+}
+
+impl JointShape {
+    fn of(body: &Body) -> Self {
+        if body.prismatic {
+            return Self::Prismatic;
+        }
+        let a = [body.screw[0], body.screw[1], body.screw[2]];
+        for axis in 0..3 {
+            let (i, j) = ((axis + 1) % 3, (axis + 2) % 3);
+            if a[i] == 0.0 && a[j] == 0.0 && a[axis].abs() == 1.0 {
+                return Self::RevoluteAxis { axis, sign: a[axis] };
+            }
+        }
+        Self::Revolute
+    }
+}
+
+/// `R exp(S(sign e_k) q)` for `(s, c) = (sin q, cos q)`: columns `i`, `j` of `R`
+/// (`(k, i, j)` cyclic) become `R_i c + R_j s'` and `R_j c - R_i s'`, `s' = sign s`.
+#[inline(always)]
+fn rotate_about_axis<const K: usize>(r: &Matrix3<f64>, sign: f64, s: f64, c: f64) -> Matrix3<f64> {
+    let (i, j) = ((K + 1) % 3, (K + 2) % 3);
+    let s = sign * s;
+    let (ri, rj) = (r.column(i).into_owned(), r.column(j).into_owned());
+    let mut out = *r;
+    out.set_column(i, &(ri * c + rj * s));
+    out.set_column(j, &(rj * c - ri * s));
+    out
+}
+
 impl Body {
     /// `H_i exp(s_i q_i)`: the body frame in its parent's frame at joint value `qi`.
     ///
@@ -72,34 +117,33 @@ impl Body {
     /// multiplied by it in closed form, mixing two of its columns.
     #[inline]
     pub fn parent_from_body(&self, qi: f64) -> Se3 {
+        self.parent_from_body_shaped(JointShape::of(self), qi)
+    }
+
+    /// [`Body::parent_from_body`] with the joint's shape known.
+    #[inline]
+    pub(crate) fn parent_from_body_shaped(&self, shape: JointShape, qi: f64) -> Se3 {
         let h = &self.parent_from_joint;
-        if self.prismatic {
-            let axis = Vector3::new(self.screw[3], self.screw[4], self.screw[5]);
-            return Se3::new(h.rotation, h.translation + h.rotation * (axis * qi));
-        }
-        let (a, r) = (Vector3::new(self.screw[0], self.screw[1], self.screw[2]), &h.rotation);
-        let (s, c) = qi.sin_cos();
-        // Rotation by q about +-e_k: columns i, j of R (with (k, i, j) cyclic) become
-        // R_i c + R_j s', R_j c - R_i s', s' = +-s.
-        let mix = |k: usize, sign: f64| {
-            let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-            let s = sign * s;
-            let (ri, rj) = (r.column(i).into_owned(), r.column(j).into_owned());
-            let mut out = *r;
-            out.set_column(i, &(ri * c + rj * s));
-            out.set_column(j, &(rj * c - ri * s));
-            out
-        };
-        let rotation = if a.y == 0.0 && a.z == 0.0 && a.x.abs() == 1.0 {
-            mix(0, a.x)
-        } else if a.x == 0.0 && a.z == 0.0 && a.y.abs() == 1.0 {
-            mix(1, a.y)
-        } else if a.x == 0.0 && a.y == 0.0 && a.z.abs() == 1.0 {
-            mix(2, a.z)
-        } else {
-            let versine = 1.0 - c;
-            let joint = Matrix3::from_diagonal_element(c) + skew(&a) * s + (a * a.transpose()) * versine;
-            r * joint
+        let rotation = match shape {
+            JointShape::Prismatic => {
+                let axis = Vector3::new(self.screw[3], self.screw[4], self.screw[5]);
+                return Se3::new(h.rotation, h.translation + h.rotation * (axis * qi));
+            }
+            JointShape::RevoluteAxis { axis, sign } => {
+                let (s, c) = qi.sin_cos();
+                // Constant column indices for each axis.
+                match axis {
+                    0 => rotate_about_axis::<0>(&h.rotation, sign, s, c),
+                    1 => rotate_about_axis::<1>(&h.rotation, sign, s, c),
+                    _ => rotate_about_axis::<2>(&h.rotation, sign, s, c),
+                }
+            }
+            JointShape::Revolute => {
+                let a = Vector3::new(self.screw[0], self.screw[1], self.screw[2]);
+                let (s, c) = qi.sin_cos();
+                let joint = Matrix3::from_diagonal_element(c) + skew(&a) * s + (a * a.transpose()) * (1.0 - c);
+                h.rotation * joint
+            }
         };
         Se3::new(rotation, h.translation)
     }
@@ -142,6 +186,8 @@ pub struct Model {
     frame_index: HashMap<String, usize>,
     joint_index: HashMap<String, usize>,
     total_mass: f64,
+    /// Per body, how its joint transform is evaluated (body 0's entry is unused).
+    shapes: Vec<JointShape>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -203,7 +249,14 @@ impl Model {
         let frame_index = frames.iter().enumerate().map(|(i, f)| (f.name.clone(), i)).collect();
         let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
         let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
-        Self { name, base_kind, bodies, joints, frames, frame_index, joint_index, total_mass }
+        let shapes = bodies.iter().map(JointShape::of).collect();
+        Self { name, base_kind, bodies, joints, frames, frame_index, joint_index, total_mass, shapes }
+    }
+
+    /// Body `i`'s joint shape.
+    #[inline]
+    pub(crate) fn joint_shape(&self, i: usize) -> JointShape {
+        self.shapes[i]
     }
 
     /// The URDF robot name.
