@@ -166,7 +166,7 @@ impl PyModel {
 
 /// Reads a URDF file with the size bound of `rmp_core::model::MAX_URDF_BYTES`
 /// (so that `/dev/zero` or a huge file cannot exhaust memory).
-fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
+pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
     use std::io::Read;
     let limit = rmp_core::model::MAX_URDF_BYTES;
     let shown = path.display();

@@ -78,7 +78,8 @@ pub fn reduce_mcap<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     check_file(&path, "MCAP log")?;
     if let Some(u) = &urdf {
-        check_file(u, "URDF file")?;
+        // Validated (regular file, bounded size, UTF-8) before the pipeline reads it.
+        crate::model::read_urdf_file(u)?;
     }
     if !ground_height.is_finite() {
         return Err(PyValueError::new_err(format!("ground_height must be finite, got {ground_height}")));

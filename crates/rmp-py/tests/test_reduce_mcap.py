@@ -278,3 +278,13 @@ def test_bad_files(tmp_path):
         rmp.reduce_mcap(DEMO_LOG, urdf=tmp_path / "no_such.urdf")
     with pytest.raises(ValueError, match="start"):
         rmp.reduce_mcap(DEMO_LOG, start=10, end=5)
+
+
+def test_special_files():
+    import os
+
+    if os.path.exists("/dev/zero"):
+        with pytest.raises(ValueError, match="MCAP"):
+            rmp.reduce_mcap("/dev/zero")
+        with pytest.raises(ValueError, match="regular file"):
+            rmp.reduce_mcap(DEMO_LOG, urdf="/dev/zero")
