@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Runs each cargo-fuzz target of fuzz/ for a bounded time. Not part of the
+# normal test suite (scripts/test.sh, .ci/run): run it by hand, e.g. before a
+# release or after touching a parser.
+#
+#   scripts/fuzz.sh [SECONDS] [TARGET...]     # default: 60 s for every target
+#
+# Needs the nightly toolchain and cargo-fuzz (installed from crates.io when
+# missing). Builds into fuzz/target (not the main target/), with debug
+# assertions, overflow checks and AddressSanitizer (cargo-fuzz's defaults).
+#
+# Each target's corpus is fuzz/corpus/TARGET (not in git), seeded from
+# fuzz/seeds/TARGET, the shipped humanoid URDF or demo log, and every input in
+# tests/fuzz-regressions/TARGET. A crash, a hang over 10 s, an RSS over 2 GB or
+# a single allocation over 512 MB is a failure: the input lands in
+# fuzz/artifacts/TARGET/. Keep it as tests/fuzz-regressions/TARGET/NAME and fix
+# it; the hostile_inputs tests replay that directory in the normal suite.
+#
+# Prints one line per target (runs, seconds, result) and exits 1 if any target
+# failed.
+set -uo pipefail
+
+secs="${1:-60}"
+shift || true
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root/fuzz"
+
+all_targets=(urdf cdr_joint_state cdr_tf_message cdr_pose_stamped cdr_odometry cdr_string reduce)
+if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all_targets[@]}"); fi
+
+if ! cargo +nightly --version >/dev/null 2>&1; then
+    echo "fuzz.sh: the nightly toolchain is needed (rustup toolchain install nightly)" >&2
+    exit 2
+fi
+if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
+    echo "fuzz.sh: installing cargo-fuzz" >&2
+    cargo install cargo-fuzz --locked || exit 2
+fi
+
+nice -n 10 cargo +nightly fuzz build || exit 2
+
+seed() {
+    local t="$1" dir="corpus/$1"
+    mkdir -p "$dir"
+    [ -d "seeds/$t" ] && cp -n seeds/"$t"/* "$dir"/ 2>/dev/null
+    [ -d "$root/tests/fuzz-regressions/$t" ] && find "$root/tests/fuzz-regressions/$t" -maxdepth 1 -type f ! -name '*.md' -exec cp -n {} "$dir"/ \;
+    case "$t" in
+        urdf)
+            cp -n "$root/crates/rmp-core/models/humanoid.urdf" "$dir"/ 2>/dev/null
+            for f in "$root"/crates/rmp-py/tests/data/*.urdf; do [ -f "$f" ] && cp -n "$f" "$dir"/; done ;;
+        reduce)
+            [ -f "$root/crates/rmp-cli/data/demo.mcap" ] && cp -n "$root/crates/rmp-cli/data/demo.mcap" "$dir"/ ;;
+    esac
+    true
+}
+
+failed=0
+summary=()
+for t in "${targets[@]}"; do
+    seed "$t"
+    log="$(mktemp)"
+    mkdir -p "artifacts/$t"
+    nice -n 10 cargo +nightly fuzz run "$t" "corpus/$t" -- \
+        -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
+        -print_final_stats=1 >"$log" 2>&1
+    rc=$?
+    runs="$(grep -oE 'Done [0-9]+ runs' "$log" | grep -oE '[0-9]+' | tail -1)"
+    [ -z "$runs" ] && runs="$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' | tail -1)"
+    cov="$(grep -oE 'cov: [0-9]+' "$log" | tail -1)"
+    if [ "$rc" -eq 0 ]; then
+        result="ok"
+    else
+        result="FAILED (exit $rc): $(grep -E '^(==[0-9]+==ERROR|SUMMARY|thread .* panicked)' "$log" | head -2 | tr '\n' ' ')"
+        result="$result; input: $(grep -oE 'artifacts/[^ ]+' "$log" | tail -1)"
+        failed=1
+        cp "$log" "artifacts/$t/last-run.log"
+    fi
+    line="$t: ${runs:-?} runs in ${secs} s, ${cov:-cov: ?}, corpus $(ls "corpus/$t" | wc -l) inputs: $result"
+    echo "$line"
+    summary+=("$line")
+    rm -f "$log"
+done
+
+echo "---- fuzz summary (${secs} s per target)"
+printf '%s\n' "${summary[@]}"
+exit "$failed"
