@@ -18,6 +18,7 @@ pub mod exit;
 pub mod inspect;
 pub mod interp;
 pub mod mcap_in;
+pub mod mcap_records;
 pub mod mcap_out;
 pub mod output;
 pub mod reduce;

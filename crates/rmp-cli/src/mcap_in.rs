@@ -30,7 +30,9 @@ use mcap::sans_io::indexed_reader::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
 };
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
-use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+
+use crate::mcap_records::{check_record, parse_channel, parse_message, parse_schema, Cursor};
 
 /// Largest record or (de)compressed chunk accepted: 256 MiB.
 pub const RECORD_LIMIT: usize = 256 << 20;
@@ -130,9 +132,53 @@ pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
     Ok((file, size))
 }
 
+/// Checks every record of the summary section (lengths within records, see
+/// [`crate::mcap_records`]) before the `mcap` crate parses them. `false`
+/// for no summary, a bad footer or a malformed record.
+fn summary_is_sane(file: &mut File, size: u64) -> bool {
+    // magic (8) | ... | footer record: opcode 0x02, length 20, summary start, summary offset start, crc | magic (8)
+    const FOOTER: u64 = 1 + 8 + 20;
+    if size < 8 + FOOTER + 8 {
+        return false;
+    }
+    let footer_at = size - 8 - FOOTER;
+    let mut footer = [0u8; FOOTER as usize + 8];
+    if file.seek(SeekFrom::Start(footer_at)).and_then(|_| file.read_exact(&mut footer)).is_err() {
+        return false;
+    }
+    if footer[0] != 0x02 || &footer[FOOTER as usize..] != mcap::MAGIC {
+        return false;
+    }
+    let mut c = Cursor::new(&footer[9..]);
+    let Some(summary_start) = c.u64() else { return false };
+    if summary_start == 0 {
+        return false; // no summary section
+    }
+    if summary_start < 8 || summary_start > footer_at || footer_at - summary_start > RECORD_LIMIT as u64 {
+        return false;
+    }
+    let mut section = vec![0u8; (footer_at - summary_start) as usize];
+    if file.seek(SeekFrom::Start(summary_start)).and_then(|_| file.read_exact(&mut section)).is_err() {
+        return false;
+    }
+    let mut c = Cursor::new(&section);
+    while c.remaining() > 0 {
+        let (Some(op), Some(len)) = (c.take(1), c.u64()) else { return false };
+        let Some(body) = usize::try_from(len).ok().and_then(|n| c.take(n)) else { return false };
+        if check_record(op[0], body).is_err() {
+            return false;
+        }
+    }
+    true
+}
+
 /// Reads the summary section, or `None` if there is none or it is unreadable
-/// (as in a truncated file).
+/// (as in a truncated file) or malformed.
 pub fn read_summary(file: &mut File, size: u64) -> Option<mcap::Summary> {
+    if !summary_is_sane(file, size) {
+        return None;
+    }
+    file.seek(SeekFrom::Start(0)).ok()?;
     let mut reader = SummaryReader::new_with_options(
         SummaryReaderOptions::default()
             .with_file_size(size)
@@ -353,6 +399,15 @@ fn check_chunk_crc(
     Ok(())
 }
 
+/// A channel of the linear scan.
+#[derive(Debug, Clone)]
+struct ChannelInfo {
+    topic: String,
+    schema_name: String,
+    schema_encoding: String,
+    message_encoding: String,
+}
+
 fn read_linear(
     file: &mut File,
     size: u64,
@@ -361,16 +416,18 @@ fn read_linear(
     on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
 ) -> Result<ReadReport> {
     let mut report = ReadReport::default();
-    let mut reader = MessageReader::new_with_options(
+    let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true),
     );
+    let mut schemas: std::collections::HashMap<u16, (String, String)> = std::collections::HashMap::new();
+    let mut channels: std::collections::HashMap<u16, ChannelInfo> = std::collections::HashMap::new();
     let mut pos: u64 = 0;
     let mut last_progress: u64 = 0;
     while let Some(event) = reader.next_event() {
         match event {
-            Ok(MessageReadEvent::ReadRequest(need)) => {
+            Ok(LinearReadEvent::ReadRequest(need)) => {
                 let remaining = size.saturating_sub(pos);
                 let want = need
                     .clamp(1, READ_CAP)
@@ -391,23 +448,61 @@ fn read_linear(
                     last_progress = pos;
                 }
             }
-            Ok(MessageReadEvent::Message(message)) => {
-                if !filter.accepts(&message.channel.topic, message.log_time) {
-                    continue;
-                }
-                let schema = message.channel.schema.as_deref();
-                let msg = MsgRef {
-                    topic: &message.channel.topic,
-                    schema_name: schema.map_or("", |s| s.name.as_str()),
-                    schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
-                    message_encoding: &message.channel.message_encoding,
-                    log_time: message.log_time,
-                    data: &message.data,
-                    index: report.messages,
-                };
-                report.messages += 1;
-                if on_message(msg)? == Flow::Stop {
-                    return Ok(report);
+            Ok(LinearReadEvent::Record { opcode, data }) => {
+                // the records that matter are parsed here, with every length
+                // checked; the others are skipped unparsed
+                let bad = |what: &str| format!("corrupt {what} record near byte {pos}");
+                match opcode {
+                    0x03 => match parse_schema(data) {
+                        Some((id, name, encoding)) if check_record(opcode, data).is_ok() => {
+                            schemas.insert(id, (name.to_string(), encoding.to_string()));
+                        }
+                        _ => {
+                            report.damage = Some(bad("schema"));
+                            break;
+                        }
+                    },
+                    0x04 => match parse_channel(data) {
+                        Some((id, schema_id, topic, encoding)) if check_record(opcode, data).is_ok() => {
+                            let (schema_name, schema_encoding) = schemas.get(&schema_id).cloned().unwrap_or_default();
+                            channels.insert(
+                                id,
+                                ChannelInfo { topic: topic.to_string(), schema_name, schema_encoding, message_encoding: encoding.to_string() },
+                            );
+                        }
+                        _ => {
+                            report.damage = Some(bad("channel"));
+                            break;
+                        }
+                    },
+                    0x05 => {
+                        let Some((channel_id, log_time, payload)) = parse_message(data) else {
+                            report.damage = Some(bad("message"));
+                            break;
+                        };
+                        let Some(channel) = channels.get(&channel_id) else {
+                            report.damage = Some(format!("a message near byte {pos} references unknown channel {channel_id}"));
+                            break;
+                        };
+                        if !filter.accepts(&channel.topic, log_time) {
+                            continue;
+                        }
+                        let msg = MsgRef {
+                            topic: &channel.topic,
+                            schema_name: &channel.schema_name,
+                            schema_encoding: &channel.schema_encoding,
+                            message_encoding: &channel.message_encoding,
+                            log_time,
+                            data: payload,
+                            index: report.messages,
+                        };
+                        report.messages += 1;
+                        if on_message(msg)? == Flow::Stop {
+                            return Ok(report);
+                        }
+                    }
+                    0x0F => break, // data end: every message has been read
+                    _ => {}
                 }
             }
             Err(e) => {

@@ -782,6 +782,61 @@ fn corrupt_chunk_mid_file() {
     assert!(n > 100 && n < 600, "{n}");
 }
 
+/// Schema and Channel records whose string lengths claim up to 4 GiB, in
+/// the data section (unchunked log) and in the summary section (chunked
+/// log), under a 1 GB address-space limit: never allocated. Damage in the
+/// data section before any message is an error (exit 1, one line); a bad
+/// summary is ignored for a linear scan of the intact data (exit 0).
+#[test]
+fn huge_string_lengths_in_schema_and_channel_records() {
+    let dir = tempfile::tempdir().unwrap();
+    let run_limited = |log: &Path, out: &Path| {
+        let cmd = format!("ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'", bin(), log.display(), out.display());
+        std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap()
+    };
+    // offsets of the first Schema (0x03) and Channel (0x04) record at or after `from`
+    let find = |bytes: &[u8], from: usize, op: u8| -> usize {
+        let mut at = from;
+        while bytes[at] != op {
+            at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        }
+        at
+    };
+    for chunked in [false, true] {
+        let log = dir.path().join(format!("log{chunked}.mcap"));
+        write_log(&log, &Spec { n: 50, chunked, ..Default::default() }, &mut |_, _| {});
+        let good = std::fs::read(&log).unwrap();
+        let start = if chunked {
+            // the summary section, from the footer
+            u64::from_le_bytes(good[good.len() - 8 - 20..good.len() - 8 - 12].try_into().unwrap()) as usize
+        } else {
+            8 + 9 + u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize
+        };
+        for (op, field) in [(0x03u8, 2usize), (0x04, 4)] {
+            for len in [u32::MAX, 0x7FFF_FFFF, 1 << 28] {
+                let mut bytes = good.clone();
+                let at = find(&bytes, start, op) + 9 + field;
+                bytes[at..at + 4].copy_from_slice(&len.to_le_bytes());
+                let bad = dir.path().join("bad.mcap");
+                std::fs::write(&bad, &bytes).unwrap();
+                let out = dir.path().join("bad.csv");
+                let o = run_limited(&bad, &out);
+                let err = stderr(&o);
+                assert!(!err.contains("memory allocation"), "{err}");
+                if chunked {
+                    assert_eq!(o.status.code(), Some(0), "summary {op:#x} {len:#x}: {err}");
+                    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 51);
+                } else {
+                    assert_eq!(o.status.code(), Some(1), "data {op:#x} {len:#x}: {err}");
+                    assert_eq!(err.lines().count(), 1, "{err}");
+                    assert!(err.contains("corrupt"), "{err}");
+                    assert!(!out.exists());
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn missing_file_not_mcap_and_random_bytes() {
     let dir = tempfile::tempdir().unwrap();
