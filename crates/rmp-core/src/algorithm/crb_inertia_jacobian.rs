@@ -8,28 +8,53 @@
 //! joint `j` moves exactly the subtree below it with its world screw, so one
 //! backward pass over subtree inertias gives every column in O(n).
 
-use nalgebra::{DMatrix, Matrix3, SVector, Vector3, SVD};
+use nalgebra::{DMatrix, SVector, Vector3, SVD};
 
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::data::Matrix9xX;
 use crate::linalg::gemm;
-use crate::spatial::{angular, linear, skew, Se3, SpatialInertia, Twist};
+use crate::spatial::{angular, linear, Se3, SpatialInertia, Twist};
 use crate::{Model, Result, RmpError, Workspace};
 
 /// A column of the 9 x k Jacobian.
 pub type Vector9 = SVector<f64, 9>;
 
-/// The rate of the strung-out inertia of `sub` (world frame) moving with world twist `v`.
+/// The rate of the strung-out inertia of `sub` (world frame) moving with world twist `v`:
+/// `dIbar = S(w) Ibar - Ibar S(w) - S(v) S(h) - S(h) S(v)`, `dh = w x h + m v`.
+///
+/// Evaluated on the six entries of the symmetric `dIbar`: with `A = S(w) Ibar`
+/// (`Ibar` symmetric), `S(w) Ibar - Ibar S(w) = A + A^T`, and
+/// `S(v) S(h) + S(h) S(v) = h v^T + v h^T - 2 (v . h) 1`.
+#[inline]
 fn inertia_rate(sub: &SpatialInertia, v: &Twist) -> Vector9 {
-    let (w, lin) = (angular(v), linear(v));
-    let (sw, sv, sh) = (skew(&w), skew(&lin), skew(&sub.first_moment));
-    let dh = w.cross(&sub.first_moment) + lin * sub.mass;
-    strung(&(sw * sub.rotational - sub.rotational * sw - sv * sh - sh * sv), &dh)
+    let (w, lin, h, i) = (angular(v), linear(v), &sub.first_moment, &sub.rotational);
+    // Column k of A = w x (column k of Ibar).
+    let a0 = w.cross(&Vector3::new(i[(0, 0)], i[(1, 0)], i[(2, 0)]));
+    let a1 = w.cross(&Vector3::new(i[(0, 1)], i[(1, 1)], i[(2, 1)]));
+    let a2 = w.cross(&Vector3::new(i[(0, 2)], i[(1, 2)], i[(2, 2)]));
+    let diag = 2.0 * lin.dot(h);
+    let sym = |ajk: f64, akj: f64, j: usize, k: usize| ajk + akj - (h[j] * lin[k] + lin[j] * h[k]);
+    let dh = w.cross(h) + lin * sub.mass;
+    Vector9::from_column_slice(&[
+        sym(a0[0], a0[0], 0, 0) + diag,
+        sym(a1[0], a0[1], 0, 1),
+        sym(a2[0], a0[2], 0, 2),
+        sym(a1[1], a1[1], 1, 1) + diag,
+        sym(a2[1], a1[2], 1, 2),
+        sym(a2[2], a2[2], 2, 2) + diag,
+        dh.x,
+        dh.y,
+        dh.z,
+    ])
 }
 
-fn strung(rot: &Matrix3<f64>, h: &Vector3<f64>) -> Vector9 {
-    Vector9::from_column_slice(&[rot[(0, 0)], rot[(0, 1)], rot[(0, 2)], rot[(1, 1)], rot[(1, 2)], rot[(2, 2)], h.x, h.y, h.z])
+/// The strung-out `S(a) S(b) + S(b) S(a) = a b^T + b a^T - 2 (a . b) 1` (rotational rows only).
+#[inline]
+fn strung_skew_sym(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector9 {
+    let d = 2.0 * a.dot(b);
+    let e = |j: usize, k: usize| a[j] * b[k] + b[j] * a[k];
+    Vector9::from_column_slice(&[e(0, 0) - d, e(0, 1), e(0, 2), e(1, 1) - d, e(1, 2), e(2, 2) - d, 0.0, 0.0, 0.0])
 }
 
 /// The CRB inertia Jacobian `J_I = [J_I,0, J_I,q]` (9 x (6+n), eqs. 24-27):
@@ -60,14 +85,12 @@ pub fn crb_inertia_jacobian<'w>(
         return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
     }
     // d(I_G) = d(Ibar) + (S(dh) S(h) + S(h) S(dh)) / M, with the total h.
-    let sh_total = skew(&total.first_moment);
+    let h_total = total.first_moment;
     let column = |sub: &SpatialInertia, v: &Twist| {
         let mut col = inertia_rate(sub, v);
         if frame == InertiaFrame::Centroidal {
             let dh = Vector3::new(col[6], col[7], col[8]);
-            let sdh = skew(&dh);
-            let corr = (sdh * sh_total + sh_total * sdh) / total.mass;
-            col += strung(&corr, &Vector3::zeros());
+            col += strung_skew_sym(&dh, &h_total) / total.mass;
         }
         col
     };
