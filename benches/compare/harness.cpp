@@ -190,6 +190,25 @@ int main(int argc, char **argv) {
   std::printf("CHECK %s %s Jcom_norm %.12e\n", side.c_str(), id.c_str(), data.Jcom.norm());
   std::fflush(stdout);
 
+  // Profiling mode (for callgrind): PIN_PROFILE=<algo>:<iterations> runs one
+  // algorithm in a loop and exits.
+  if (const char *prof = std::getenv("PIN_PROFILE")) {
+    std::string spec(prof);
+    const std::string algo = spec.substr(0, spec.find(':'));
+    const long iters = std::atol(spec.substr(spec.find(':') + 1).c_str());
+    for (long i = 0; i < iters; ++i) {
+      const Eigen::VectorXd &q = qs[size_t(i) % nc];
+      if (algo == "fk") pin::forwardKinematics(model, data, q);
+      else if (algo == "ccrba") pin::ccrba(model, data, q, v0);
+      else if (algo == "cmm") pin::computeCentroidalMap(model, data, q);
+      else if (algo == "com_jac") pin::jacobianCenterOfMass(model, data, q);
+      else if (algo == "ccrba_fd") ccrba_fd(q);
+      else return 2;
+      escape(data);
+    }
+    return 0;
+  }
+
   auto report = [&](const char *algo, Timing t) {
     std::printf("RESULT %s %s %s %.3f %.3f %zu %zu\n", side.c_str(), id.c_str(), algo, t.median_ns, t.min_ns, t.batches, t.calls_per_batch);
     std::fflush(stdout);

@@ -28,6 +28,9 @@
 #      Jacobian norms at configuration 0, and prints the ratio tables
 #      (markdown) to stdout and bench-out/compare/results.md.
 #
+# Profiling: PIN_PROFILE=<algo>:<iterations> bench-out/compare/pin_harness_hdr <urdf> <csv> <id> x
+# runs one Pinocchio algorithm in a loop (for callgrind), as rmp_profile does ours.
+#
 # Knobs: RMP_VENV, ROUNDS, RMP_COMPARE_MEASURE_MS (per algorithm and round,
 # default 1000), CXX (default g++), CXXFLAGS_EXTRA.
 set -euo pipefail
