@@ -50,14 +50,15 @@ fn not_finite(name: &str, index: &str, value: f64) -> PyErr {
 
 /// A 1-d float vector of length `len`, finite.
 pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f64>> {
-    // Fast path: already a float64 vector (the common case; no conversion).
+    // Fast path: already a float64 vector (the common case; no conversion,
+    // and no borrow bookkeeping: the data is copied out at once).
     if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
-        let arr = arr.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
-        let view = arr.as_array();
-        if view.len() != len {
-            return Err(PyValueError::new_err(format!("{name} must have shape ({len},), got ({},)", view.len())));
+        let n = arr.len();
+        if n != len {
+            return Err(PyValueError::new_err(format!("{name} must have shape ({len},), got ({n},)")));
         }
-        let out: Vec<f64> = view.iter().copied().collect();
+        let out = if arr.is_c_contiguous() { arr.to_vec().ok() } else { None }
+            .unwrap_or_else(|| arr.to_owned_array().to_vec());
         if let Some(i) = out.iter().position(|x| !x.is_finite()) {
             return Err(not_finite(name, &format!("[{i}]"), out[i]));
         }
@@ -90,16 +91,16 @@ pub fn array<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f6
 /// A `rows x cols` float matrix, finite, row-major.
 pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> PyResult<Vec<f64>> {
     if let Ok(arr) = obj.cast::<PyArray2<f64>>() {
-        let arr = arr.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
-        let view = arr.as_array();
-        if view.dim() != (rows, cols) {
+        let shape = arr.shape();
+        if shape != [rows, cols] {
             return Err(PyValueError::new_err(format!(
-                "{name} must have shape ({rows}, {cols}), got ({}, {})",
-                view.nrows(),
-                view.ncols()
+                "{name} must have shape ({rows}, {cols}), got {}",
+                shape_str(shape)
             )));
         }
-        return finite_row_major(view.iter(), name, rows, cols);
+        let values = if arr.is_c_contiguous() { arr.to_vec().ok() } else { None }
+            .unwrap_or_else(|| arr.to_owned_array().iter().copied().collect());
+        return finite_row_major(values.iter(), name, rows, cols);
     }
     let arr = float_array(obj, name)?;
     let shape = arr.shape();
