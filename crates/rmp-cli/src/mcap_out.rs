@@ -437,6 +437,8 @@ impl McapSink {
         let file = out.take_file().context("output file")?;
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            // zstd level 1: the JSON states compress ~10x anyway, at ~2x the speed of level 3
+            .compression_level(1)
             .library(format!("rmp-cli/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .context("cannot start the MCAP output")?;
