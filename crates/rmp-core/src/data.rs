@@ -17,7 +17,10 @@ pub type Matrix9xX = OMatrix<f64, U9, Dyn>;
 pub struct Workspace {
     /// `H_i exp(s_i q_i)`: body `i` in its parent's frame.
     pub parent_from_body: Vec<Se3>,
-    /// `G_i = T0^-1 T_i`: body `i` in the base frame.
+    /// `G_i = T0^-1 T_i`: body `i` in the base frame, filled by
+    /// [`base_kinematics`](crate::algorithm::kinematics::base_kinematics)
+    /// (not by forward kinematics, which no longer pays for it: only the
+    /// base-frame CRB inertia needs it, and computes it on the fly).
     pub base_from_body: Vec<Se3>,
     /// `T_i`: body `i` in the world.
     pub world_from_body: Vec<Se3>,

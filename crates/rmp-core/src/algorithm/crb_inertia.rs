@@ -88,7 +88,11 @@ pub(crate) fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: 
     let bodies = model.bodies().iter().enumerate();
     Ok(match frame {
         InertiaFrame::World => bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&ws.world_from_body[i])),
-        InertiaFrame::Base => bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&ws.base_from_body[i])),
+        InertiaFrame::Base => {
+            // G_i = T0^-1 T_i (T0 = T_0, the base body's world pose).
+            let base = &ws.world_from_body[0];
+            bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&base.inverse_compose(&ws.world_from_body[i])))
+        }
         InertiaFrame::Centroidal => {
             let world = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
             if world.mass <= 0.0 {

@@ -6,8 +6,10 @@ use crate::model::{JointShape, Model};
 use crate::spatial::{stack, Se3};
 use crate::{Result, RmpError, Workspace};
 
-/// Computes every body pose `T_i` (world), `G_i = T0^-1 T_i` (base) and each
-/// joint's world screw `Ad_{T_i} s_i`, for joint vector `q` and base pose `T0`.
+/// Computes every body pose `T_i` (world), `H_i exp(s_i q_i)` (parent) and
+/// each joint's world screw `Ad_{T_i} s_i`, for joint vector `q` and base pose
+/// `T0`. The base-frame poses `G_i = T0^-1 T_i` are one call away:
+/// [`base_kinematics`].
 ///
 /// # Errors
 /// [`RmpError::Shape`] if `q` has the wrong length or the workspace belongs
@@ -29,14 +31,12 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
         return Err(RmpError::InvalidInput("base pose contains NaN or inf".into()));
     }
     ws.world_from_body[0] = *base;
-    ws.base_from_body[0] = Se3::identity();
     ws.parent_from_body[0] = Se3::identity();
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let parent = body.parent.unwrap_or(0);
         let shape = model.joint_shape(i);
         let local = body.parent_from_body_shaped(shape, model.body_joint_value(i, q));
         ws.parent_from_body[i] = local;
-        ws.base_from_body[i] = ws.base_from_body[parent] * local;
         let t = ws.world_from_body[parent] * local;
         ws.world_from_body[i] = t;
         // Ad_{T_i} s_i; for s_i = [+-e_k; 0] its angular part is +-column k of R_i.
@@ -54,6 +54,27 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
         };
     }
     Ok(())
+}
+
+/// Fills `ws.base_from_body` with `G_i = T0^-1 T_i`, every body in the base
+/// frame, from the last [`forward_kinematics`].
+///
+/// # Example
+/// ```
+/// use rmp_core::{algorithm::kinematics::{base_kinematics, forward_kinematics}, Model, Se3, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// let base = Se3::from_xyz_rpy([0.3, -0.2, 1.0], [0.1, 0.2, 0.3]);
+/// forward_kinematics(&model, &mut ws, &vec![0.1; model.nq()], &base).unwrap();
+/// base_kinematics(&model, &mut ws);
+/// let (g, t) = (ws.base_from_body[5], ws.world_from_body[5]);
+/// assert!(((base * g).translation - t.translation).norm() < 1e-12);
+/// ```
+pub fn base_kinematics(model: &Model, ws: &mut Workspace) {
+    let base = ws.world_from_body[0];
+    for i in 0..model.bodies().len() {
+        ws.base_from_body[i] = base.inverse_compose(&ws.world_from_body[i]);
+    }
 }
 
 /// The world pose of a frame, from the last [`forward_kinematics`].
