@@ -143,28 +143,45 @@ fn summary_is_sane(file: &mut File, size: u64) -> bool {
     }
     let footer_at = size - 8 - FOOTER;
     let mut footer = [0u8; FOOTER as usize + 8];
-    if file.seek(SeekFrom::Start(footer_at)).and_then(|_| file.read_exact(&mut footer)).is_err() {
+    if file
+        .seek(SeekFrom::Start(footer_at))
+        .and_then(|_| file.read_exact(&mut footer))
+        .is_err()
+    {
         return false;
     }
     if footer[0] != 0x02 || &footer[FOOTER as usize..] != mcap::MAGIC {
         return false;
     }
     let mut c = Cursor::new(&footer[9..]);
-    let Some(summary_start) = c.u64() else { return false };
+    let Some(summary_start) = c.u64() else {
+        return false;
+    };
     if summary_start == 0 {
         return false; // no summary section
     }
-    if summary_start < 8 || summary_start > footer_at || footer_at - summary_start > RECORD_LIMIT as u64 {
+    if summary_start < 8
+        || summary_start > footer_at
+        || footer_at - summary_start > RECORD_LIMIT as u64
+    {
         return false;
     }
     let mut section = vec![0u8; (footer_at - summary_start) as usize];
-    if file.seek(SeekFrom::Start(summary_start)).and_then(|_| file.read_exact(&mut section)).is_err() {
+    if file
+        .seek(SeekFrom::Start(summary_start))
+        .and_then(|_| file.read_exact(&mut section))
+        .is_err()
+    {
         return false;
     }
     let mut c = Cursor::new(&section);
     while c.remaining() > 0 {
-        let (Some(op), Some(len)) = (c.take(1), c.u64()) else { return false };
-        let Some(body) = usize::try_from(len).ok().and_then(|n| c.take(n)) else { return false };
+        let (Some(op), Some(len)) = (c.take(1), c.u64()) else {
+            return false;
+        };
+        let Some(body) = usize::try_from(len).ok().and_then(|n| c.take(n)) else {
+            return false;
+        };
         if check_record(op[0], body).is_err() {
             return false;
         }
@@ -421,8 +438,10 @@ fn read_linear(
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true),
     );
-    let mut schemas: std::collections::HashMap<u16, (String, String)> = std::collections::HashMap::new();
-    let mut channels: std::collections::HashMap<u16, ChannelInfo> = std::collections::HashMap::new();
+    let mut schemas: std::collections::HashMap<u16, (String, String)> =
+        std::collections::HashMap::new();
+    let mut channels: std::collections::HashMap<u16, ChannelInfo> =
+        std::collections::HashMap::new();
     let mut pos: u64 = 0;
     let mut last_progress: u64 = 0;
     while let Some(event) = reader.next_event() {
@@ -463,11 +482,19 @@ fn read_linear(
                         }
                     },
                     0x04 => match parse_channel(data) {
-                        Some((id, schema_id, topic, encoding)) if check_record(opcode, data).is_ok() => {
-                            let (schema_name, schema_encoding) = schemas.get(&schema_id).cloned().unwrap_or_default();
+                        Some((id, schema_id, topic, encoding))
+                            if check_record(opcode, data).is_ok() =>
+                        {
+                            let (schema_name, schema_encoding) =
+                                schemas.get(&schema_id).cloned().unwrap_or_default();
                             channels.insert(
                                 id,
-                                ChannelInfo { topic: topic.to_string(), schema_name, schema_encoding, message_encoding: encoding.to_string() },
+                                ChannelInfo {
+                                    topic: topic.to_string(),
+                                    schema_name,
+                                    schema_encoding,
+                                    message_encoding: encoding.to_string(),
+                                },
                             );
                         }
                         _ => {
@@ -481,7 +508,9 @@ fn read_linear(
                             break;
                         };
                         let Some(channel) = channels.get(&channel_id) else {
-                            report.damage = Some(format!("a message near byte {pos} references unknown channel {channel_id}"));
+                            report.damage = Some(format!(
+                                "a message near byte {pos} references unknown channel {channel_id}"
+                            ));
                             break;
                         };
                         if !filter.accepts(&channel.topic, log_time) {

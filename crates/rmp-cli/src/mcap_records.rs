@@ -35,21 +35,21 @@ use F::*;
 /// The layout of each record type of the MCAP spec (v0).
 fn layout(opcode: u8) -> Option<&'static [F]> {
     Some(match opcode {
-        0x01 => &[Str, Str],                                                 // Header
-        0x02 => &[U64, U64, U32],                                            // Footer
-        0x03 => &[U16, Str, Str, Bytes32],                                   // Schema
-        0x04 => &[U16, U16, Str, Str, MapStrStr],                            // Channel
-        0x05 => &[U16, U32, U64, U64, Rest],                                 // Message
-        0x06 => &[U64, U64, U64, U32, Str, Bytes64],                         // Chunk
-        0x07 => &[U16, ArrU64U64],                                           // Message Index
-        0x08 => &[U64, U64, U64, U64, MapU16U64, U64, Str, U64, U64],        // Chunk Index
-        0x09 => &[U64, U64, Str, Str, Bytes64, U32],                         // Attachment
-        0x0A => &[U64, U64, U64, U64, U64, Str, Str],                        // Attachment Index
-        0x0B => &[U64, U16, U32, U32, U32, U32, U64, U64, MapU16U64],        // Statistics
-        0x0C => &[Str, MapStrStr],                                           // Metadata
-        0x0D => &[U64, U64, Str],                                            // Metadata Index
-        0x0E => &[U8, U64, U64],                                             // Summary Offset
-        0x0F => &[U32],                                                      // Data End
+        0x01 => &[Str, Str],                                          // Header
+        0x02 => &[U64, U64, U32],                                     // Footer
+        0x03 => &[U16, Str, Str, Bytes32],                            // Schema
+        0x04 => &[U16, U16, Str, Str, MapStrStr],                     // Channel
+        0x05 => &[U16, U32, U64, U64, Rest],                          // Message
+        0x06 => &[U64, U64, U64, U32, Str, Bytes64],                  // Chunk
+        0x07 => &[U16, ArrU64U64],                                    // Message Index
+        0x08 => &[U64, U64, U64, U64, MapU16U64, U64, Str, U64, U64], // Chunk Index
+        0x09 => &[U64, U64, Str, Str, Bytes64, U32],                  // Attachment
+        0x0A => &[U64, U64, U64, U64, U64, Str, Str],                 // Attachment Index
+        0x0B => &[U64, U16, U32, U32, U32, U32, U64, U64, MapU16U64], // Statistics
+        0x0C => &[Str, MapStrStr],                                    // Metadata
+        0x0D => &[U64, U64, Str],                                     // Metadata Index
+        0x0E => &[U8, U64, U64],                                      // Summary Offset
+        0x0F => &[U32],                                               // Data End
         _ => return None,
     })
 }
@@ -159,7 +159,9 @@ fn field(c: &mut Cursor<'_>, f: F) -> Option<()> {
 /// Checks that every length prefix of a record body of type `opcode` fits in
 /// the body (unknown opcodes pass: they are skipped, never parsed).
 pub fn check_record(opcode: u8, body: &[u8]) -> Result<(), String> {
-    let Some(fields) = layout(opcode) else { return Ok(()) };
+    let Some(fields) = layout(opcode) else {
+        return Ok(());
+    };
     let mut c = Cursor::new(body);
     for (k, f) in fields.iter().enumerate() {
         if field(&mut c, *f).is_none() {
@@ -222,7 +224,10 @@ mod tests {
     fn accepts_good_and_rejects_long_lengths() {
         let good = schema_body(26);
         assert!(check_record(0x03, &good).is_ok());
-        assert_eq!(parse_schema(&good), Some((7, "sensor_msgs/msg/JointState", "ros2msg")));
+        assert_eq!(
+            parse_schema(&good),
+            Some((7, "sensor_msgs/msg/JointState", "ros2msg"))
+        );
         for bad in [u32::MAX, 0x7FFF_FFFF, 1 << 20, 27 + 4 + 7 + 4 + 3 + 1] {
             let b = schema_body(bad);
             assert!(check_record(0x03, &b).is_err(), "{bad}");
@@ -242,6 +247,9 @@ mod tests {
         ch.extend(100u32.to_le_bytes()); // key claims 100
         ch.extend([0u8; 4]);
         assert!(check_record(0x04, &ch).is_err());
-        assert!(check_record(0x42, &[1, 2, 3]).is_ok(), "unknown records pass");
+        assert!(
+            check_record(0x42, &[1, 2, 3]).is_ok(),
+            "unknown records pass"
+        );
     }
 }

@@ -841,6 +841,9 @@ pub fn reduce_log(
     info.skipped = pipeline.skipped.clone();
     info.damage = report.damage.clone();
     if pipeline.written == 0 {
+        if let Some(reason) = pipeline.base.as_ref().and_then(BaseSource::no_pose_reason) {
+            bail!("no base pose: {reason}");
+        }
         let reasons = describe_skips(&pipeline.skipped);
         let mut msg = format!(
             "no sample could be reduced ({} joint states read; skipped: {reasons})",

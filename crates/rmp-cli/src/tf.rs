@@ -154,6 +154,47 @@ impl BaseSource {
         self.world_frame.as_deref()
     }
 
+    /// Why no pose came out of the messages seen, for an error message
+    /// (`None` if poses did come out).
+    pub fn no_pose_reason(&self) -> Option<String> {
+        if self.stats.knots > 0 || self.track.is_constant() {
+            return None;
+        }
+        let frames: Vec<&str> = self
+            .candidates
+            .iter()
+            .map(|c| c.0.as_str())
+            .take(4)
+            .collect();
+        let base = frames.join("' or '");
+        let world = self
+            .world_frame
+            .as_deref()
+            .map_or_else(|| "a world frame".to_string(), |w| format!("'{w}'"));
+        if self.edges.is_empty() {
+            return Some(format!(
+                "no usable pose on {} (base frame '{base}')",
+                self.topic
+            ));
+        }
+        let mut seen: Vec<String> = self
+            .edges
+            .iter()
+            .map(|(child, e)| format!("{} -> {child}", e.parent))
+            .collect();
+        seen.sort();
+        let more = seen.len().saturating_sub(12);
+        seen.truncate(12);
+        let mut list = seen.join(", ");
+        if more > 0 {
+            list.push_str(&format!(" and {more} more"));
+        }
+        Some(format!(
+            "{} never connects base frame '{base}' to {world} (transforms seen: {list}); see --base-frame and --world-frame",
+            self.topic
+        ))
+    }
+
     /// The base topic.
     pub fn topic(&self) -> &str {
         &self.topic

@@ -791,8 +791,17 @@ fn corrupt_chunk_mid_file() {
 fn huge_string_lengths_in_schema_and_channel_records() {
     let dir = tempfile::tempdir().unwrap();
     let run_limited = |log: &Path, out: &Path| {
-        let cmd = format!("ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'", bin(), log.display(), out.display());
-        std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap()
+        let cmd = format!(
+            "ulimit -v 1000000; exec '{}' reduce '{}' -o '{}'",
+            bin(),
+            log.display(),
+            out.display()
+        );
+        std::process::Command::new("sh")
+            .arg("-c")
+            .arg(&cmd)
+            .output()
+            .unwrap()
     };
     // offsets of the first Schema (0x03) and Channel (0x04) record at or after `from`
     let find = |bytes: &[u8], from: usize, op: u8| -> usize {
@@ -804,11 +813,23 @@ fn huge_string_lengths_in_schema_and_channel_records() {
     };
     for chunked in [false, true] {
         let log = dir.path().join(format!("log{chunked}.mcap"));
-        write_log(&log, &Spec { n: 50, chunked, ..Default::default() }, &mut |_, _| {});
+        write_log(
+            &log,
+            &Spec {
+                n: 50,
+                chunked,
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        );
         let good = std::fs::read(&log).unwrap();
         let start = if chunked {
             // the summary section, from the footer
-            u64::from_le_bytes(good[good.len() - 8 - 20..good.len() - 8 - 12].try_into().unwrap()) as usize
+            u64::from_le_bytes(
+                good[good.len() - 8 - 20..good.len() - 8 - 12]
+                    .try_into()
+                    .unwrap(),
+            ) as usize
         } else {
             8 + 9 + u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize
         };
@@ -940,6 +961,44 @@ fn fixed_base_needs_no_pose() {
         let com = center_of_mass(&model, &mut ws, &q_of(t, model.nq()), &Se3::identity()).unwrap();
         assert!((v3(&s["com"]) - com).norm() < 1e-12);
     }
+}
+
+/// Frames that tf never connects: one line naming the frames and what tf has.
+#[test]
+fn unconnected_frames_are_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--world-frame".as_ref(),
+        "map".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("never connects base frame 'pelvis' to 'map'")
+            && err.contains("world -> pelvis"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--base-frame".as_ref(),
+        "left_thigh".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("not rigidly attached"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
