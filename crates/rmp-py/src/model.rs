@@ -72,7 +72,9 @@ impl PyModel {
         for name in &names {
             let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
             if ids.contains(&id) {
-                return Err(PyValueError::new_err(format!("contact '{name}' is listed twice")));
+                return Err(PyValueError::new_err(format!(
+                    "contact '{name}' is listed twice"
+                )));
             }
             ids.push(id);
         }
@@ -81,7 +83,11 @@ impl PyModel {
 
     /// `(Q, bases)` of a batch call: `Q` is `(N, nq)`; `bases` is `(N, 4, 4)`
     /// or one `(4, 4)` for every sample. Everything is validated up front.
-    fn batch_inputs(&self, qs: &Bound<'_, PyAny>, bases: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<Se3>)> {
+    fn batch_inputs(
+        &self,
+        qs: &Bound<'_, PyAny>,
+        bases: &Bound<'_, PyAny>,
+    ) -> PyResult<(Vec<f64>, Vec<Se3>)> {
         let nq = self.model.nq();
         let q_arr = crate::convert::float_array(qs, "Q")?;
         let shape = q_arr.shape().to_vec();
@@ -94,7 +100,12 @@ impl PyModel {
         let n = shape[0];
         let q: Vec<f64> = q_arr.as_array().iter().copied().collect();
         if let Some(k) = q.iter().position(|x| !x.is_finite()) {
-            return Err(PyValueError::new_err(format!("Q[{}, {}] is not finite ({})", k / nq.max(1), k % nq.max(1), q[k])));
+            return Err(PyValueError::new_err(format!(
+                "Q[{}, {}] is not finite ({})",
+                k / nq.max(1),
+                k % nq.max(1),
+                q[k]
+            )));
         }
         let b_arr = crate::convert::float_array(bases, "bases")?;
         let b_shape = b_arr.shape().to_vec();
@@ -120,9 +131,18 @@ impl PyModel {
     /// Runs `f(model, ws, q_i, base_i, out_i)` for every sample in parallel
     /// (rayon, one workspace per worker) with the GIL released; `out_i` is
     /// the sample's `width` outputs. The first failing sample's error is raised.
-    fn run_batch<F>(&self, py: Python<'_>, q: &[f64], bases: &[Se3], width: usize, f: F) -> PyResult<Vec<f64>>
+    fn run_batch<F>(
+        &self,
+        py: Python<'_>,
+        q: &[f64],
+        bases: &[Se3],
+        width: usize,
+        f: F,
+    ) -> PyResult<Vec<f64>>
     where
-        F: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError> + Sync + Send,
+        F: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError>
+            + Sync
+            + Send,
     {
         use rayon::prelude::*;
         let (model, nq, n) = (&self.model, self.model.nq(), bases.len());
@@ -137,7 +157,10 @@ impl PyModel {
                     .enumerate()
                     .try_for_each_init(
                         || Workspace::new(model),
-                        |ws, (i, ((o, qi), base))| f(model, ws, if nq == 0 { &[] } else { qi }, base, o).map_err(|e| (i, e)),
+                        |ws, (i, ((o, qi), base))| {
+                            f(model, ws, if nq == 0 { &[] } else { qi }, base, o)
+                                .map_err(|e| (i, e))
+                        },
                     );
                 Ok(result.err())
             })
@@ -159,7 +182,11 @@ impl PyModel {
     }
 
     fn load(xml: &str, floating_base: bool) -> PyResult<Self> {
-        let kind = if floating_base { BaseKind::Floating } else { BaseKind::Fixed };
+        let kind = if floating_base {
+            BaseKind::Floating
+        } else {
+            BaseKind::Fixed
+        };
         guard(|| Model::from_urdf_str(xml, kind)).map(|m| Self::new(m, Some(xml.to_owned())))
     }
 }
@@ -171,27 +198,46 @@ pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
     let limit = rmp_core::model::MAX_URDF_BYTES;
     let shown = path.display();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(format!("URDF file not found: '{shown}'")),
-        std::io::ErrorKind::PermissionDenied => pyo3::exceptions::PyPermissionError::new_err(format!("cannot read URDF '{shown}': {e}")),
+        std::io::ErrorKind::NotFound => {
+            PyFileNotFoundError::new_err(format!("URDF file not found: '{shown}'"))
+        }
+        std::io::ErrorKind::PermissionDenied => {
+            pyo3::exceptions::PyPermissionError::new_err(format!("cannot read URDF '{shown}': {e}"))
+        }
         _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}")),
     })?;
     if meta.is_dir() {
-        return Err(PyIsADirectoryError::new_err(format!("'{shown}' is a directory, not a URDF file")));
+        return Err(PyIsADirectoryError::new_err(format!(
+            "'{shown}' is a directory, not a URDF file"
+        )));
     }
     if !meta.is_file() {
-        return Err(PyValueError::new_err(format!("'{shown}' is not a regular file")));
+        return Err(PyValueError::new_err(format!(
+            "'{shown}' is not a regular file"
+        )));
     }
     if meta.len() > limit as u64 {
-        return Err(PyValueError::new_err(format!("URDF file '{shown}' is {} bytes, more than the {} MiB accepted", meta.len(), limit >> 20)));
+        return Err(PyValueError::new_err(format!(
+            "URDF file '{shown}' is {} bytes, more than the {} MiB accepted",
+            meta.len(),
+            limit >> 20
+        )));
     }
     let mut bytes = Vec::with_capacity(meta.len() as usize);
     std::fs::File::open(path)
         .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}")))?;
+        .map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}"))
+        })?;
     if bytes.len() > limit {
-        return Err(PyValueError::new_err(format!("URDF file '{shown}' is more than the {} MiB accepted", limit >> 20)));
+        return Err(PyValueError::new_err(format!(
+            "URDF file '{shown}' is more than the {} MiB accepted",
+            limit >> 20
+        )));
     }
-    String::from_utf8(bytes).map_err(|e| PyValueError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})")))
+    String::from_utf8(bytes).map_err(|e| {
+        PyValueError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})"))
+    })
 }
 
 /// `None` for a missing or `None` optional argument.
@@ -201,7 +247,9 @@ fn given<'a, 'py>(o: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyA
 
 /// `contacts`: `None`, one frame name, or a sequence of frame names.
 fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
-    let Some(obj) = contacts else { return Ok(Vec::new()) };
+    let Some(obj) = contacts else {
+        return Ok(Vec::new());
+    };
     if obj.is_none() {
         return Ok(Vec::new());
     }
@@ -213,7 +261,11 @@ fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
 }
 
 /// The ground of `center_of_pressure` / `rmp_state`, validated.
-fn ground(gravity: Option<&Bound<'_, PyAny>>, normal: Option<&Bound<'_, PyAny>>, height: f64) -> PyResult<algorithm::Ground> {
+fn ground(
+    gravity: Option<&Bound<'_, PyAny>>,
+    normal: Option<&Bound<'_, PyAny>>,
+    height: f64,
+) -> PyResult<algorithm::Ground> {
     let mut g = algorithm::Ground::default();
     if let Some(v) = given(gravity) {
         g.gravity = crate::convert::vector3(v, "gravity")?;
@@ -222,7 +274,9 @@ fn ground(gravity: Option<&Bound<'_, PyAny>>, normal: Option<&Bound<'_, PyAny>>,
         g.normal = crate::convert::vector3(v, "normal")?;
     }
     if !height.is_finite() {
-        return Err(PyValueError::new_err(format!("ground_height must be finite, got {height}")));
+        return Err(PyValueError::new_err(format!(
+            "ground_height must be finite, got {height}"
+        )));
     }
     g.height = height;
     g.unit_normal().map_err(crate::errors::to_py)?;
@@ -230,7 +284,9 @@ fn ground(gravity: Option<&Bound<'_, PyAny>>, normal: Option<&Bound<'_, PyAny>>,
 }
 
 fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
-    frame.parse::<InertiaFrame>().map_err(|e| PyValueError::new_err(e.to_string()))
+    frame
+        .parse::<InertiaFrame>()
+        .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 #[pymethods]
@@ -335,17 +391,28 @@ impl PyModel {
     #[getter]
     fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let joints = self.model.joints();
-        let m = nalgebra::DMatrix::from_fn(joints.len(), 2, |i, j| if j == 0 { joints[i].lower } else { joints[i].upper });
+        let m = nalgebra::DMatrix::from_fn(joints.len(), 2, |i, j| {
+            if j == 0 {
+                joints[i].lower
+            } else {
+                joints[i].upper
+            }
+        });
         to_numpy2(py, &m)
     }
 
     /// Pickling: a model is rebuilt from its URDF text.
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let py = slf.py();
         let me = slf.get();
         let cls = slf.get_type();
         match &me.urdf {
-            Some(xml) => Ok((cls.getattr("from_urdf_string")?, (xml.clone(), me.model.is_floating()).into_pyobject(py)?)),
+            Some(xml) => Ok((
+                cls.getattr("from_urdf_string")?,
+                (xml.clone(), me.model.is_floating()).into_pyobject(py)?,
+            )),
             None => Ok((cls.getattr("humanoid")?, pyo3::types::PyTuple::empty(py))),
         }
     }
@@ -358,7 +425,11 @@ impl PyModel {
             self.model.bodies().len(),
             self.model.frames().len(),
             self.model.total_mass(),
-            if self.model.is_floating() { "True" } else { "False" }
+            if self.model.is_floating() {
+                "True"
+            } else {
+                "False"
+            }
         )
     }
 
@@ -369,7 +440,12 @@ impl PyModel {
     /// Args:
     ///     q: joint vector, shape ``(nq,)``, in :attr:`joint_names` order.
     ///     base: world-from-base 4x4 homogeneous transform.
-    fn com<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let c = self.run(py, |m, ws| algorithm::center_of_mass(m, ws, &q, &base))?;
         Ok(to_numpy1(py, c.as_slice()))
@@ -385,7 +461,13 @@ impl PyModel {
     ///         (about and along the base frame) or ``"centroidal"`` (about the
     ///         CoM, world axes: block-diagonal ``diag(I_G, M 1)``).
     #[pyo3(signature = (q, base, frame = "world"))]
-    fn crb_inertia<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn crb_inertia<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let frame = parse_frame(frame)?;
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let inertia = self.run(py, |m, ws| algorithm::crb_inertia(m, ws, &q, &base, frame))?;
@@ -399,7 +481,13 @@ impl PyModel {
     ///
     /// Raises:
     ///     ValueError: unknown frame name, or bad ``q`` / ``base``.
-    fn frame_pose<'py>(&self, py: Python<'py>, name: &str, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn frame_pose<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let t: Se3 = self.run(py, |m, ws| {
@@ -414,9 +502,16 @@ impl PyModel {
     /// The CoM Jacobian, shape ``(3, 6 + nq)``: ``dr_G/dt = J [v0; qdot]``,
     /// columns ``[base body twist (angular-first); qdot]`` (base columns zero
     /// for a fixed base).
-    fn com_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn com_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let jac = self.run(py, |m, ws| algorithm::com_jacobian(m, ws, &q, &base).map(|j| j.clone()))?;
+        let jac = self.run(py, |m, ws| {
+            algorithm::com_jacobian(m, ws, &q, &base).cloned()
+        })?;
         Ok(to_numpy2(py, &jac))
     }
 
@@ -425,9 +520,16 @@ impl PyModel {
     /// The centroidal momentum matrix ``A_G``, shape ``(6, 6 + nq)``:
     /// ``h_G = [k_G; l] = A_G [v0; qdot]``, the momentum about the CoM with
     /// world axes (rows: angular, then linear), ``v0`` the base body twist.
-    fn centroidal_momentum_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn centroidal_momentum_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let a = self.run(py, |m, ws| algorithm::centroidal_momentum_matrix(m, ws, &q, &base).map(|j| j.clone()))?;
+        let a = self.run(py, |m, ws| {
+            algorithm::centroidal_momentum_matrix(m, ws, &q, &base).cloned()
+        })?;
         Ok(to_numpy2(py, &a))
     }
 
@@ -435,9 +537,15 @@ impl PyModel {
     /// ``0h = 0I (v0 + A qdot)``, with ``0h`` and ``0I`` the momentum and CRB
     /// inertia about and along the base frame. ``-A qdot`` is the base twist
     /// that keeps the total momentum zero. Depends on ``q`` only.
-    fn mechanical_connection<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mechanical_connection<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
-        let a = self.run(py, |m, ws| algorithm::mechanical_connection(m, ws, &q).map(|j| j.clone()))?;
+        let a = self.run(py, |m, ws| {
+            algorithm::mechanical_connection(m, ws, &q).cloned()
+        })?;
         Ok(to_numpy2(py, &a))
     }
 
@@ -452,10 +560,20 @@ impl PyModel {
     ///     decreasing; ``rotation`` 3x3 right-handed, its columns the principal
     ///     axes in world coordinates (the first two pointing to ``z >= 0``).
     #[allow(clippy::type_complexity)]
-    fn equimomental_ellipsoid<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn equimomental_ellipsoid<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let e = self.run(py, |m, ws| algorithm::equimomental_ellipsoid(m, ws, &q, &base))?;
-        Ok((to_numpy1(py, e.semi_axes.as_slice()), to_numpy2(py, &e.rotation)))
+        let e = self.run(py, |m, ws| {
+            algorithm::equimomental_ellipsoid(m, ws, &q, &base)
+        })?;
+        Ok((
+            to_numpy1(py, e.semi_axes.as_slice()),
+            to_numpy2(py, &e.rotation),
+        ))
     }
 
     // ---- crb_inertia_jacobian --------------------------------------------
@@ -481,16 +599,26 @@ impl PyModel {
     ///         stay ``m c`` in world, so they are ``M`` times the CoM Jacobian) or
     ///         ``"base"`` (about and along the base; the base columns vanish).
     #[pyo3(signature = (q, base, contacts = None, frame = "world"))]
-    fn crb_inertia_jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, contacts: Option<&Bound<'py, PyAny>>, frame: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn crb_inertia_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        contacts: Option<&Bound<'py, PyAny>>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let frame = parse_frame(frame)?;
         let contacts = self.contact_ids(contacts)?;
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let jac = self.run(py, |m, ws| {
             if contacts.is_empty() {
-                algorithm::crb_inertia_jacobian::crb_inertia_jacobian(m, ws, &q, &base, frame).map(|j| j.clone())
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian(m, ws, &q, &base, frame)
+                    .cloned()
             } else {
-                algorithm::crb_inertia_jacobian::crb_inertia_jacobian_with_contacts(m, ws, &q, &base, frame, &contacts)
-                    .map(|j| j.clone())
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian_with_contacts(
+                    m, ws, &q, &base, frame, &contacts,
+                )
+                .cloned()
             }
         })?;
         Ok(to_numpy2(py, &jac))
@@ -506,10 +634,18 @@ impl PyModel {
     ///     q: joint vector, shape ``(nq,)``.
     ///     base: world-from-base 4x4 transform.
     ///     contacts: link or frame names held fixed in the world.
-    fn contact_nullspace<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, contacts: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn contact_nullspace<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        contacts: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let contacts = self.contact_ids(Some(contacts))?;
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let n = self.run(py, |m, ws| algorithm::crb_inertia_jacobian::contact_nullspace(m, ws, &q, &base, &contacts))?;
+        let n = self.run(py, |m, ws| {
+            algorithm::crb_inertia_jacobian::contact_nullspace(m, ws, &q, &base, &contacts)
+        })?;
         Ok(to_numpy2(py, &n))
     }
 
@@ -566,9 +702,15 @@ impl PyModel {
         use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
         let frame = parse_frame(frame)?;
         let (q0, base0) = (vector(q0, "q0", self.model.nq())?, pose(base0, "base0")?);
-        let inertia = given(target_inertia).map(|t| crate::convert::matrix3(t, "target_inertia")).transpose()?;
-        let com = given(target_com).map(|t| crate::convert::vector3(t, "target_com")).transpose()?;
-        let weights = given(weights).map(|w| crate::convert::array::<9>(w, "weights")).transpose()?;
+        let inertia = given(target_inertia)
+            .map(|t| crate::convert::matrix3(t, "target_inertia"))
+            .transpose()?;
+        let com = given(target_com)
+            .map(|t| crate::convert::vector3(t, "target_com"))
+            .transpose()?;
+        let weights = given(weights)
+            .map(|w| crate::convert::array::<9>(w, "weights"))
+            .transpose()?;
         let contacts = self.contact_ids(contacts)?;
         let active = match given(active_joints) {
             None => None,
@@ -576,7 +718,9 @@ impl PyModel {
                 let names: Vec<String> = if let Ok(one) = names.extract::<String>() {
                     vec![one]
                 } else {
-                    names.extract().map_err(|_| PyValueError::new_err("active_joints must be a list of joint names"))?
+                    names.extract().map_err(|_| {
+                        PyValueError::new_err("active_joints must be a list of joint names")
+                    })?
                 };
                 let mut ids = Vec::with_capacity(names.len());
                 for name in &names {
@@ -586,10 +730,22 @@ impl PyModel {
             }
         };
         if !tol.is_finite() || tol < 0.0 {
-            return Err(PyValueError::new_err(format!("tol must be finite and >= 0, got {tol}")));
+            return Err(PyValueError::new_err(format!(
+                "tol must be finite and >= 0, got {tol}"
+            )));
         }
-        let target = ShapingTarget { inertia, com, frame, weights };
-        let options = ShapingOptions { contacts, active_joints: active, max_iters, tol };
+        let target = ShapingTarget {
+            inertia,
+            com,
+            frame,
+            weights,
+        };
+        let options = ShapingOptions {
+            contacts,
+            active_joints: active,
+            max_iters,
+            tol,
+        };
         let model = &self.model;
         let result = py.detach(|| {
             guard(|| {
@@ -610,11 +766,20 @@ impl PyModel {
     ///     base: world-from-base 4x4 transform.
     ///     qd: joint rates ``(nq,)``.
     ///     base_twist: base body twist ``T0^-1 dT0/dt``, angular-first ``(6,)``.
-    fn centroidal_momentum<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, base_twist: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn centroidal_momentum<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_twist: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.nq();
         let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
-        let h = self.run(py, |m, ws| algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0))?;
+        let h = self.run(py, |m, ws| {
+            algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0)
+        })?;
         Ok(to_numpy1(py, h.as_slice()))
     }
 
@@ -626,12 +791,29 @@ impl PyModel {
     ///     q, base, qd, base_twist: as :meth:`centroidal_momentum`.
     ///     qdd: joint accelerations ``(nq,)``.
     ///     base_acc: the time derivative of ``base_twist``, angular-first ``(6,)``.
-    fn centroidal_momentum_rate<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, base: &Bound<'py, PyAny>, qd: &Bound<'py, PyAny>, base_twist: &Bound<'py, PyAny>, qdd: &Bound<'py, PyAny>, base_acc: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    #[allow(clippy::too_many_arguments)]
+    fn centroidal_momentum_rate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_twist: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        base_acc: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.nq();
-        let (q, base, qd, qdd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?, vector(qdd, "qdd", n)?);
+        let (q, base, qd, qdd) = (
+            self.q(q)?,
+            pose(base, "base")?,
+            vector(qd, "qd", n)?,
+            vector(qdd, "qdd", n)?,
+        );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
-        let dh = self.run(py, |m, ws| algorithm::centroidal_momentum_rate(m, ws, &q, &base, &qd, &v0, &qdd, &a0))?;
+        let dh = self.run(py, |m, ws| {
+            algorithm::centroidal_momentum_rate(m, ws, &q, &base, &qd, &v0, &qdd, &a0)
+        })?;
         Ok(to_numpy1(py, dh.as_slice()))
     }
 
@@ -671,12 +853,23 @@ impl PyModel {
         ground_height: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
         let n = self.model.nq();
-        let (q, base, qd, qdd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?, vector(qdd, "qdd", n)?);
+        let (q, base, qd, qdd) = (
+            self.q(q)?,
+            pose(base, "base")?,
+            vector(qd, "qd", n)?,
+            vector(qdd, "qdd", n)?,
+        );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
         let ground = ground(gravity, normal, ground_height)?;
-        let c = self.run(py, |m, ws| algorithm::center_of_pressure(m, ws, &q, &base, &qd, &v0, &qdd, &a0, &ground))?;
-        Ok((to_numpy1(py, c.cop.as_slice()), to_numpy1(py, c.force.as_slice()), c.normal_moment))
+        let c = self.run(py, |m, ws| {
+            algorithm::center_of_pressure(m, ws, &q, &base, &qd, &v0, &qdd, &a0, &ground)
+        })?;
+        Ok((
+            to_numpy1(py, c.cop.as_slice()),
+            to_numpy1(py, c.force.as_slice()),
+            c.normal_moment,
+        ))
     }
 
     // ---- rmp_state -----------------------------------------------------
@@ -696,12 +889,24 @@ impl PyModel {
     /// Raises:
     ///     ValueError: bad inputs, or a ``cop`` off the ground plane.
     #[pyo3(signature = (q, base, cop, previous = None, normal = None, ground_height = 0.0))]
-    fn rmp_state(&self, py: Python<'_>, q: &Bound<'_, PyAny>, base: &Bound<'_, PyAny>, cop: &Bound<'_, PyAny>, previous: Option<PyRef<'_, crate::rmp_state::PyRmpState>>, normal: Option<&Bound<'_, PyAny>>, ground_height: f64) -> PyResult<crate::rmp_state::PyRmpState> {
+    #[allow(clippy::too_many_arguments)]
+    fn rmp_state(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        base: &Bound<'_, PyAny>,
+        cop: &Bound<'_, PyAny>,
+        previous: Option<PyRef<'_, crate::rmp_state::PyRmpState>>,
+        normal: Option<&Bound<'_, PyAny>>,
+        ground_height: f64,
+    ) -> PyResult<crate::rmp_state::PyRmpState> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let cop = crate::convert::vector3(cop, "cop")?;
         let ground = ground(None, normal, ground_height)?;
         let previous = previous.map(|p| p.inner);
-        let s = self.run(py, |m, ws| algorithm::rmp_state(m, ws, &q, &base, &cop, &ground, previous.as_ref()))?;
+        let s = self.run(py, |m, ws| {
+            algorithm::rmp_state(m, ws, &q, &base, &cop, &ground, previous.as_ref())
+        })?;
         Ok(crate::rmp_state::PyRmpState { inner: s })
     }
 
@@ -718,7 +923,12 @@ impl PyModel {
     ///     CoMs, shape ``(N, 3)``.
     #[pyo3(name = "com_batch", signature = (Q, bases))]
     #[allow(non_snake_case)]
-    fn com_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn com_batch<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        bases: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, poses) = self.batch_inputs(Q, bases)?;
         let out = self.run_batch(py, &q, &poses, 3, |m, ws, qi, base, o| {
             o.copy_from_slice(algorithm::center_of_mass(m, ws, qi, base)?.as_slice());
@@ -734,7 +944,13 @@ impl PyModel {
     ///     Q: ``(N, nq)``; bases: ``(N, 4, 4)`` or ``(4, 4)``; frame: as :meth:`crb_inertia`.
     #[pyo3(name = "crb_inertia_batch", signature = (Q, bases, frame = "world"))]
     #[allow(non_snake_case)]
-    fn crb_inertia_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>, frame: &str) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+    fn crb_inertia_batch<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        bases: &Bound<'py, PyAny>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
         let frame = parse_frame(frame)?;
         let (q, poses) = self.batch_inputs(Q, bases)?;
         let out = self.run_batch(py, &q, &poses, 36, |m, ws, qi, base, o| {
@@ -754,17 +970,34 @@ impl PyModel {
     ///     as :meth:`crb_inertia_jacobian`.
     #[pyo3(name = "crb_inertia_jacobian_batch", signature = (Q, bases, contacts = None, frame = "world"))]
     #[allow(non_snake_case)]
-    fn crb_inertia_jacobian_batch<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, bases: &Bound<'py, PyAny>, contacts: Option<&Bound<'py, PyAny>>, frame: &str) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
+    fn crb_inertia_jacobian_batch<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        bases: &Bound<'py, PyAny>,
+        contacts: Option<&Bound<'py, PyAny>>,
+        frame: &str,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
         let frame = parse_frame(frame)?;
         let contacts = self.contact_ids(contacts)?;
         let (q, poses) = self.batch_inputs(Q, bases)?;
-        let cols = if contacts.is_empty() { 6 + self.model.nq() } else { self.model.nq() };
+        let cols = if contacts.is_empty() {
+            6 + self.model.nq()
+        } else {
+            self.model.nq()
+        };
         let out = self.run_batch(py, &q, &poses, 9 * cols, |m, ws, qi, base, o| {
             use algorithm::crb_inertia_jacobian as cij;
             if contacts.is_empty() {
-                crate::convert::write_row_major(cij::crb_inertia_jacobian(m, ws, qi, base, frame)?, o);
+                crate::convert::write_row_major(
+                    cij::crb_inertia_jacobian(m, ws, qi, base, frame)?,
+                    o,
+                );
             } else {
-                crate::convert::write_row_major(cij::crb_inertia_jacobian_with_contacts(m, ws, qi, base, frame, &contacts)?, o);
+                crate::convert::write_row_major(
+                    cij::crb_inertia_jacobian_with_contacts(m, ws, qi, base, frame, &contacts)?,
+                    o,
+                );
             }
             Ok(())
         })?;

@@ -59,7 +59,10 @@ impl ShapeDim for Bound<'_, PyArray2<f64>> {
     }
 }
 
-fn states_to_numpy<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> Bound<'py, PyArray2<f64>> {
+fn states_to_numpy<'py, const N: usize>(
+    py: Python<'py>,
+    rows: &[[f64; N]],
+) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((rows.len(), N), |(i, j)| rows[i][j]).into_pyarray(py)
 }
 
@@ -99,11 +102,17 @@ fn parse_forces<const F: usize>(forces: Option<&Bound<'_, PyAny>>) -> PyResult<F
 fn simulate_with<const N: usize, const F: usize>(
     py: Python<'_>,
     forces: Forces<F>,
-    sim: impl Fn(Option<&dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F]>) -> Result<Trajectory<N>, RmpError> + Send + Sync,
+    sim: impl Fn(
+            Option<&dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F]>,
+        ) -> Result<Trajectory<N>, RmpError>
+        + Send
+        + Sync,
 ) -> PyResult<PyTrajectory> {
     let traj = match forces {
         Forces::None => py.detach(|| guard(|| sim(None)))?,
-        Forces::Constant(u) => py.detach(|| guard(|| sim(Some(&move |_t: f64, _x: &[f64; N], _xd: &[f64; N]| u))))?,
+        Forces::Constant(u) => {
+            py.detach(|| guard(|| sim(Some(&move |_t: f64, _x: &[f64; N], _xd: &[f64; N]| u))))?
+        }
         Forces::Callable(callback) => {
             let failure: RefCell<Option<PyErr>> = RefCell::new(None);
             let law = |t: f64, x: &[f64; N], xd: &[f64; N]| -> [f64; F] {
@@ -133,10 +142,14 @@ fn simulate_with<const N: usize, const F: usize>(
 
 fn duration_dt(duration: f64, dt: f64) -> PyResult<()> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(PyValueError::new_err(format!("dt must be finite and > 0, got {dt}")));
+        return Err(PyValueError::new_err(format!(
+            "dt must be finite and > 0, got {dt}"
+        )));
     }
     if !(duration.is_finite() && duration >= 0.0) {
-        return Err(PyValueError::new_err(format!("duration must be finite and >= 0, got {duration}")));
+        return Err(PyValueError::new_err(format!(
+            "duration must be finite and >= 0, got {duration}"
+        )));
     }
     Ok(())
 }
@@ -192,12 +205,21 @@ impl PyReactionWheelPendulum {
     }
 
     fn __repr__(&self) -> String {
-        format!("rmp.ReactionWheelPendulum(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
+        format!(
+            "rmp.ReactionWheelPendulum(mass={}, gravity={})",
+            self.inner.mass, self.inner.gravity
+        )
     }
 
     /// Inverse dynamics (eqs. 20-23): the forces ``(tau_theta, tau, f_l, f)``,
     /// shape ``(4,)``, that give accelerations ``xdd`` at state ``(x, xd)``.
-    fn inverse_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        xdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
         Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
     }
@@ -208,21 +230,36 @@ impl PyReactionWheelPendulum {
     /// Raises:
     ///     ValueError: non-finite input, or a singular mass matrix (``r_l = 0``
     ///         or ``r = 0``).
-    fn forward_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, forces: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        forces: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, u): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(forces, "forces")?);
         let xdd = guard(|| self.inner.forward_dynamics(&x, &xd, &u))?;
         Ok(to_numpy1(py, &xdd))
     }
 
     /// Mass matrix ``M(x)`` of eqs. 20-23, 4x4 (rows/columns ``theta, alpha, r_l, r``).
-    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
     }
 
     /// Bias forces ``b(x, xd)`` (Coriolis, centrifugal, gravity):
     /// ``forces = M(x) xdd + b``.
-    fn bias_forces<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn bias_forces<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
         Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
     }
@@ -262,27 +299,48 @@ impl PyReactionWheelPendulum {
     }
 
     /// CoM position ``r_l (cos theta, sin theta)`` relative to the CoP, shape ``(2,)``.
-    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com_position<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(to_numpy1(py, &self.inner.com_position(&x)))
     }
 
     /// Positions of the two point masses ``[p+, p-]``, shape ``(2, 2)``.
-    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn point_mass_positions<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
     }
 
     /// Angular momentum about the CoM, ``k_G = M r^2 (theta' + alpha')``.
-    fn centroidal_angular_momentum(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+    fn centroidal_angular_momentum(
+        &self,
+        x: &Bound<'_, PyAny>,
+        xd: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
         let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
         Ok(self.inner.centroidal_angular_momentum(&x, &xd))
     }
 
     /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(2,)``.
-    fn ground_reaction_force<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn ground_reaction_force<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        xdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
+        Ok(to_numpy1(
+            py,
+            &self.inner.ground_reaction_force(&x, &xd, &xdd),
+        ))
     }
 
     /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``.
@@ -302,12 +360,22 @@ impl PyReactionWheelPendulum {
     ///         (the message gives the time). An exception raised by ``forces``
     ///         propagates unchanged.
     #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
-    fn simulate(&self, py: Python<'_>, x0: &Bound<'_, PyAny>, xd0: &Bound<'_, PyAny>, duration: f64, dt: f64, forces: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrajectory> {
+    fn simulate(
+        &self,
+        py: Python<'_>,
+        x0: &Bound<'_, PyAny>,
+        xd0: &Bound<'_, PyAny>,
+        duration: f64,
+        dt: f64,
+        forces: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTrajectory> {
         let (x0, xd0): (V4, V4) = (array(x0, "x0")?, array(xd0, "xd0")?);
         duration_dt(duration, dt)?;
         let forces = parse_forces::<4>(forces)?;
         let inner = self.inner;
-        simulate_with::<4, 4>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
+        simulate_with::<4, 4>(py, forces, move |law| {
+            inner.simulate(&x0, &xd0, duration, dt, law)
+        })
     }
 }
 
@@ -360,12 +428,21 @@ impl PyRmp3d {
     }
 
     fn __repr__(&self) -> String {
-        format!("rmp.Rmp3d(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
+        format!(
+            "rmp.Rmp3d(mass={}, gravity={})",
+            self.inner.mass, self.inner.gravity
+        )
     }
 
     /// Inverse dynamics: the 11 generalized forces (the nine actuator forces,
     /// then the horizontal ground reaction ``R_x, R_y``) for accelerations ``xdd``.
-    fn inverse_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        xdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
         Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
     }
@@ -377,7 +454,14 @@ impl PyRmp3d {
     ///     ValueError: non-finite input, or a singular configuration (``r_l = 0``,
     ///         vertical leg, gimbal lock ``cos(beta) = 0``, two radii zero).
     #[pyo3(signature = (x, xd, forces, cop_acceleration = None))]
-    fn forward_dynamics<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, forces: &Bound<'py, PyAny>, cop_acceleration: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        forces: &Bound<'py, PyAny>,
+        cop_acceleration: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
         let u: [f64; 9] = array(forces, "forces")?;
         let a: [f64; 2] = match cop_acceleration {
@@ -389,13 +473,22 @@ impl PyRmp3d {
     }
 
     /// Mass matrix ``M(x)``, 11x11 (rank 9: the leg is massless).
-    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
     }
 
     /// Bias forces ``b(x, xd)``: ``forces = M(x) xdd + b``.
-    fn bias_forces<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn bias_forces<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
         Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
     }
@@ -419,40 +512,73 @@ impl PyRmp3d {
     }
 
     /// The body rotation ``R = Rz(alpha) Ry(beta) Rx(gamma)``, 3x3.
-    fn body_rotation<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn body_rotation<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.body_rotation(&x)))
     }
 
     /// The CoM ``p_cop + r_l (cos theta cos phi, cos theta sin phi, sin theta)``, shape ``(3,)``.
-    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com_position<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy1(py, &self.inner.com_position(&x)))
     }
 
     /// The six point masses, shape ``(6, 3)``.
-    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn point_mass_positions<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
     }
 
     /// The body's rotational inertia about the CoM (world axes), 3x3:
     /// principal moments ``(M/3)(r_j^2 + r_k^2)``.
-    fn centroidal_inertia<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn centroidal_inertia<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.centroidal_inertia(&x)))
     }
 
     /// Angular momentum about the CoM, shape ``(3,)``.
-    fn centroidal_angular_momentum<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn centroidal_angular_momentum<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(to_numpy1(py, &self.inner.centroidal_angular_momentum(&x, &xd)))
+        Ok(to_numpy1(
+            py,
+            &self.inner.centroidal_angular_momentum(&x, &xd),
+        ))
     }
 
     /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(3,)``.
-    fn ground_reaction_force<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>, xd: &Bound<'py, PyAny>, xdd: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn ground_reaction_force<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        xd: &Bound<'py, PyAny>,
+        xdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
+        Ok(to_numpy1(
+            py,
+            &self.inner.ground_reaction_force(&x, &xd, &xdd),
+        ))
     }
 
     /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
@@ -468,11 +594,21 @@ impl PyRmp3d {
     /// Returns:
     ///     Trajectory: ``t``, ``x`` ``(N, 11)``, ``xd``, ``energy``.
     #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
-    fn simulate(&self, py: Python<'_>, x0: &Bound<'_, PyAny>, xd0: &Bound<'_, PyAny>, duration: f64, dt: f64, forces: Option<&Bound<'_, PyAny>>) -> PyResult<PyTrajectory> {
+    fn simulate(
+        &self,
+        py: Python<'_>,
+        x0: &Bound<'_, PyAny>,
+        xd0: &Bound<'_, PyAny>,
+        duration: f64,
+        dt: f64,
+        forces: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyTrajectory> {
         let (x0, xd0): (V11, V11) = (array(x0, "x0")?, array(xd0, "xd0")?);
         duration_dt(duration, dt)?;
         let forces = parse_forces::<9>(forces)?;
-        let inner = self.inner.clone();
-        simulate_with::<11, 9>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
+        let inner = self.inner;
+        simulate_with::<11, 9>(py, forces, move |law| {
+            inner.simulate(&x0, &xd0, duration, dt, law)
+        })
     }
 }

@@ -13,19 +13,31 @@ use rmp_cli::rmp_state::{RmpRecord, COORDINATE_NAMES};
 
 fn check_file(path: &std::path::Path, what: &str) -> PyResult<()> {
     if !path.exists() {
-        return Err(PyFileNotFoundError::new_err(format!("{what} not found: '{}'", path.display())));
+        return Err(PyFileNotFoundError::new_err(format!(
+            "{what} not found: '{}'",
+            path.display()
+        )));
     }
     if path.is_dir() {
-        return Err(PyIsADirectoryError::new_err(format!("'{}' is a directory, not a {what}", path.display())));
+        return Err(PyIsADirectoryError::new_err(format!(
+            "'{}' is a directory, not a {what}",
+            path.display()
+        )));
     }
     Ok(())
 }
 
-fn column<const K: usize>(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> [f64; K]) -> Array2<f64> {
+fn column<const K: usize>(
+    records: &[RmpRecord],
+    f: impl Fn(&RmpRecord) -> [f64; K],
+) -> Array2<f64> {
     Array2::from_shape_fn((records.len(), K), |(i, k)| f(&records[i])[k])
 }
 
-fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f64>) -> Array3<f64> {
+fn matrices(
+    records: &[RmpRecord],
+    f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f64>,
+) -> Array3<f64> {
     Array3::from_shape_fn((records.len(), 3, 3), |(i, r, c)| f(&records[i])[(r, c)])
 }
 
@@ -82,11 +94,15 @@ pub fn reduce_mcap<'py>(
         crate::model::read_urdf_file(u)?;
     }
     if !ground_height.is_finite() {
-        return Err(PyValueError::new_err(format!("ground_height must be finite, got {ground_height}")));
+        return Err(PyValueError::new_err(format!(
+            "ground_height must be finite, got {ground_height}"
+        )));
     }
     if let (Some(s), Some(e)) = (start, end) {
         if s > e {
-            return Err(PyValueError::new_err(format!("start ({s}) is after end ({e})")));
+            return Err(PyValueError::new_err(format!(
+                "start ({s}) is after end ({e})"
+            )));
         }
     }
     let mut opts = ReduceOptions::new(path);
@@ -107,20 +123,37 @@ pub fn reduce_mcap<'py>(
             (result, warnings)
         }))
     });
-    let (result, warnings) = outcome.map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked"))?;
+    let (result, warnings) = outcome.map_err(|_| {
+        PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked")
+    })?;
     let (collected, summary) = result.map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
     let r = &collected.records;
 
     let out = PyDict::new(py);
-    out.set_item("log_time", Array1::from_iter(r.iter().map(|x| x.log_time)).into_pyarray(py))?;
-    out.set_item("stamp", Array1::from_iter(r.iter().map(|x| x.stamp)).into_pyarray(py))?;
+    out.set_item(
+        "log_time",
+        Array1::from_iter(r.iter().map(|x| x.log_time)).into_pyarray(py),
+    )?;
+    out.set_item(
+        "stamp",
+        Array1::from_iter(r.iter().map(|x| x.stamp)).into_pyarray(py),
+    )?;
     let t0 = r.first().map_or(0, |x| x.stamp);
-    out.set_item("time", Array1::from_iter(r.iter().map(|x| (x.stamp as f64 - t0 as f64) * 1e-9)).into_pyarray(py))?;
-    out.set_item("mass", Array1::from_iter(r.iter().map(|x| x.mass)).into_pyarray(py))?;
+    out.set_item(
+        "time",
+        Array1::from_iter(r.iter().map(|x| (x.stamp as f64 - t0 as f64) * 1e-9)).into_pyarray(py),
+    )?;
+    out.set_item(
+        "mass",
+        Array1::from_iter(r.iter().map(|x| x.mass)).into_pyarray(py),
+    )?;
     out.set_item("com", column(r, |x| x.com.into()).into_pyarray(py))?;
     out.set_item("cop", column(r, |x| x.cop.into()).into_pyarray(py))?;
     out.set_item("inertia", matrices(r, |x| x.inertia).into_pyarray(py))?;
-    out.set_item("semi_axes", column(r, |x| x.semi_axes.into()).into_pyarray(py))?;
+    out.set_item(
+        "semi_axes",
+        column(r, |x| x.semi_axes.into()).into_pyarray(py),
+    )?;
     out.set_item("rotation", matrices(r, |x| x.axes).into_pyarray(py))?;
     out.set_item(
         "orientation",
@@ -130,11 +163,23 @@ pub fn reduce_mcap<'py>(
         })
         .into_pyarray(py),
     )?;
-    out.set_item("leg_length", Array1::from_iter(r.iter().map(|x| x.leg_length)).into_pyarray(py))?;
-    out.set_item("theta", Array1::from_iter(r.iter().map(|x| x.theta)).into_pyarray(py))?;
-    out.set_item("phi", Array1::from_iter(r.iter().map(|x| x.phi)).into_pyarray(py))?;
+    out.set_item(
+        "leg_length",
+        Array1::from_iter(r.iter().map(|x| x.leg_length)).into_pyarray(py),
+    )?;
+    out.set_item(
+        "theta",
+        Array1::from_iter(r.iter().map(|x| x.theta)).into_pyarray(py),
+    )?;
+    out.set_item(
+        "phi",
+        Array1::from_iter(r.iter().map(|x| x.phi)).into_pyarray(py),
+    )?;
     out.set_item("coordinates", column(r, |x| x.coordinates).into_pyarray(py))?;
-    out.set_item("angular_momentum", column(r, |x| x.angular_momentum.into()).into_pyarray(py))?;
+    out.set_item(
+        "angular_momentum",
+        column(r, |x| x.angular_momentum.into()).into_pyarray(py),
+    )?;
     out.set_item("coordinate_names", COORDINATE_NAMES.to_vec())?;
     out.set_item("frame", collected.frame.clone())?;
 
@@ -156,7 +201,10 @@ pub fn reduce_mcap<'py>(
         skipped.set_item(k, v)?;
     }
     info.set_item("skipped", skipped)?;
-    info.set_item("damage", summary.damage.clone().or_else(|| i.damage.clone()))?;
+    info.set_item(
+        "damage",
+        summary.damage.clone().or_else(|| i.damage.clone()),
+    )?;
     info.set_item("messages", summary.messages)?;
     info.set_item("elapsed_s", summary.elapsed.as_secs_f64())?;
     out.set_item("info", info)?;
@@ -165,7 +213,12 @@ pub fn reduce_mcap<'py>(
     // A truncated log is not an error (its readable part is reduced) but says so.
     if let Some(damage) = &summary.damage {
         let warnings_mod = py.import("warnings")?;
-        warnings_mod.call_method1("warn", (format!("rmp.reduce_mcap: the log is truncated or damaged: {damage}"),))?;
+        warnings_mod.call_method1(
+            "warn",
+            (format!(
+                "rmp.reduce_mcap: the log is truncated or damaged: {damage}"
+            ),),
+        )?;
     }
     Ok(out)
 }

@@ -121,7 +121,12 @@ impl PyRmpState {
 
     fn __repr__(&self) -> String {
         let c = self.inner.coordinates();
-        let body = COORDINATE_NAMES.iter().zip(c.iter()).map(|(n, v)| format!("{n}={v:.4}")).collect::<Vec<_>>().join(", ");
+        let body = COORDINATE_NAMES
+            .iter()
+            .zip(c.iter())
+            .map(|(n, v)| format!("{n}={v:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ");
         format!("rmp.RmpState({body})")
     }
 }
