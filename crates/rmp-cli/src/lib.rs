@@ -15,6 +15,7 @@ pub mod cli;
 pub mod csv_out;
 pub mod diff;
 pub mod exit;
+pub mod figures;
 pub mod inspect;
 pub mod interp;
 pub mod mcap_in;

@@ -18,6 +18,7 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet, VecDeque};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -30,6 +31,7 @@ use crate::cli::{Format, ReduceArgs};
 use crate::csv_out::CsvSink;
 use crate::diff::fornberg_weights;
 use crate::exit::Status;
+use crate::figures::{Figures, FiguresSink};
 use crate::interp::{PoseTrack, Query};
 use crate::mcap_in::{self, Flow, MsgRef, ReadFilter};
 use crate::mcap_out::McapSink;
@@ -956,11 +958,14 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         b
     };
     let out = output.clone();
+    let figures = Arc::new(Mutex::new(Figures::default()));
+    let shared = Arc::clone(&figures);
     let mut make_sink = move || -> Result<Box<dyn Sink>> {
-        Ok(match format {
+        let inner: Box<dyn Sink> = match format {
             Format::Mcap => Box::new(McapSink::create(&out)?),
             Format::Csv => Box::new(CsvSink::create(&out)?),
-        })
+        };
+        Ok(Box::new(FiguresSink { inner, figures: Arc::clone(&shared) }))
     };
     let bar_p = bar.clone();
     let mut progress = move |done: u64, total: u64| {
@@ -980,6 +985,9 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
             summary.elapsed.as_secs_f64(),
             describe_skips(&summary.info.skipped)
         );
+        if let Ok(f) = figures.lock() {
+            print!("{f}");
+        }
     }
     if let Some(d) = &summary.damage {
         eprintln!(

@@ -1,0 +1,149 @@
+//! The RMP figures of a whole run: min, mean and max of the reduced
+//! quantities, printed by `rmp-cli reduce` when it is done.
+
+use std::fmt;
+use std::sync::{Arc, Mutex};
+
+use anyhow::Result;
+
+use crate::output::{RunInfo, Sink};
+use crate::rmp_state::RmpRecord;
+
+/// The quantities summarized, with their units.
+const QUANTITIES: [(&str, &str); 12] = [
+    ("CoM x", "m"),
+    ("CoM y", "m"),
+    ("CoM z", "m"),
+    ("CoP x", "m"),
+    ("CoP y", "m"),
+    ("leg length r_l", "m"),
+    ("leg elevation theta", "rad"),
+    ("semi-axis a1", "m"),
+    ("semi-axis a2", "m"),
+    ("semi-axis a3", "m"),
+    ("|k_G|", "N m s"),
+    ("Izz centroidal", "kg m^2"),
+];
+
+/// Running min / sum / max of [`QUANTITIES`].
+#[derive(Debug, Clone)]
+pub struct Figures {
+    count: usize,
+    mass: f64,
+    min: [f64; 12],
+    max: [f64; 12],
+    sum: [f64; 12],
+}
+
+impl Default for Figures {
+    fn default() -> Self {
+        Self { count: 0, mass: 0.0, min: [f64::INFINITY; 12], max: [f64::NEG_INFINITY; 12], sum: [0.0; 12] }
+    }
+}
+
+impl Figures {
+    /// Adds one reduced state.
+    pub fn observe(&mut self, r: &RmpRecord) {
+        let mut axes = [r.semi_axes.x, r.semi_axes.y, r.semi_axes.z];
+        axes.sort_by(|a, b| b.total_cmp(a));
+        let values = [
+            r.com.x,
+            r.com.y,
+            r.com.z,
+            r.cop.x,
+            r.cop.y,
+            r.leg_length,
+            r.theta,
+            axes[0],
+            axes[1],
+            axes[2],
+            r.angular_momentum.norm(),
+            r.inertia[(2, 2)],
+        ];
+        for (k, v) in values.into_iter().enumerate() {
+            self.min[k] = self.min[k].min(v);
+            self.max[k] = self.max[k].max(v);
+            self.sum[k] += v;
+        }
+        self.mass = r.mass;
+        self.count += 1;
+    }
+}
+
+impl fmt::Display for Figures {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.count == 0 {
+            return writeln!(f, "no RMP samples");
+        }
+        writeln!(f, "RMP over {} samples (mass {:.3} kg):", self.count, self.mass)?;
+        writeln!(f, "  {:<26} {:>10} {:>10} {:>10}", "", "min", "mean", "max")?;
+        for (k, (name, unit)) in QUANTITIES.iter().enumerate() {
+            let label = format!("{name} [{unit}]");
+            let mean = self.sum[k] / self.count as f64;
+            writeln!(f, "  {label:<26} {:>10.4} {mean:>10.4} {:>10.4}", self.min[k], self.max[k])?;
+        }
+        Ok(())
+    }
+}
+
+/// A [`Sink`] that passes every state on and keeps its [`Figures`].
+pub struct FiguresSink {
+    /// Where the states go.
+    pub inner: Box<dyn Sink>,
+    /// The running figures, shared with the caller.
+    pub figures: Arc<Mutex<Figures>>,
+}
+
+impl Sink for FiguresSink {
+    fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
+        if let Ok(mut f) = self.figures.lock() {
+            f.observe(record);
+        }
+        self.inner.write(record, frame)
+    }
+
+    fn finish(self: Box<Self>, info: &RunInfo) -> Result<()> {
+        self.inner.finish(info)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+    fn record(com_z: f64, izz: f64) -> RmpRecord {
+        RmpRecord {
+            log_time: 0,
+            stamp: 0,
+            mass: 2.0,
+            com: Vector3::new(0.0, 0.0, com_z),
+            cop: Vector3::zeros(),
+            inertia: Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, izz)),
+            semi_axes: Vector3::new(0.1, 0.3, 0.2),
+            axes: Matrix3::identity(),
+            orientation: UnitQuaternion::identity(),
+            leg_length: com_z,
+            theta: 1.5,
+            phi: 0.0,
+            coordinates: [0.0; 11],
+            angular_momentum: Vector3::new(3.0, 4.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn min_mean_max_over_the_run() {
+        let mut f = Figures::default();
+        f.observe(&record(0.5, 1.0));
+        f.observe(&record(0.7, 3.0));
+        let text = f.to_string();
+        let row = |name: &str| text.lines().find(|l| l.trim_start().starts_with(name)).unwrap().split_whitespace().rev().take(3).collect::<Vec<_>>();
+        assert_eq!(row("CoM z"), ["0.7000", "0.6000", "0.5000"]);
+        assert_eq!(row("Izz"), ["3.0000", "2.0000", "1.0000"]);
+        // Semi-axes are reported longest first, |k_G| as a norm.
+        assert_eq!(row("semi-axis a1"), ["0.3000", "0.3000", "0.3000"]);
+        assert_eq!(row("|k_G|"), ["5.0000", "5.0000", "5.0000"]);
+        assert!(text.starts_with("RMP over 2 samples (mass 2.000 kg)"));
+        assert_eq!(Figures::default().to_string(), "no RMP samples\n");
+    }
+}
