@@ -37,7 +37,13 @@ pub struct Figures {
 
 impl Default for Figures {
     fn default() -> Self {
-        Self { count: 0, mass: 0.0, min: [f64::INFINITY; 12], max: [f64::NEG_INFINITY; 12], sum: [0.0; 12] }
+        Self {
+            count: 0,
+            mass: 0.0,
+            min: [f64::INFINITY; 12],
+            max: [f64::NEG_INFINITY; 12],
+            sum: [0.0; 12],
+        }
     }
 }
 
@@ -75,12 +81,20 @@ impl fmt::Display for Figures {
         if self.count == 0 {
             return writeln!(f, "no RMP samples");
         }
-        writeln!(f, "RMP over {} samples (mass {:.3} kg):", self.count, self.mass)?;
+        writeln!(
+            f,
+            "RMP over {} samples (mass {:.3} kg):",
+            self.count, self.mass
+        )?;
         writeln!(f, "  {:<26} {:>10} {:>10} {:>10}", "", "min", "mean", "max")?;
         for (k, (name, unit)) in QUANTITIES.iter().enumerate() {
             let label = format!("{name} [{unit}]");
             let mean = self.sum[k] / self.count as f64;
-            writeln!(f, "  {label:<26} {:>10.4} {mean:>10.4} {:>10.4}", self.min[k], self.max[k])?;
+            writeln!(
+                f,
+                "  {label:<26} {:>10.4} {mean:>10.4} {:>10.4}",
+                self.min[k], self.max[k]
+            )?;
         }
         Ok(())
     }
@@ -137,7 +151,15 @@ mod tests {
         f.observe(&record(0.5, 1.0));
         f.observe(&record(0.7, 3.0));
         let text = f.to_string();
-        let row = |name: &str| text.lines().find(|l| l.trim_start().starts_with(name)).unwrap().split_whitespace().rev().take(3).collect::<Vec<_>>();
+        let row = |name: &str| {
+            text.lines()
+                .find(|l| l.trim_start().starts_with(name))
+                .unwrap()
+                .split_whitespace()
+                .rev()
+                .take(3)
+                .collect::<Vec<_>>()
+        };
         assert_eq!(row("CoM z"), ["0.7000", "0.6000", "0.5000"]);
         assert_eq!(row("Izz"), ["3.0000", "2.0000", "1.0000"]);
         // Semi-axes are reported longest first, |k_G| as a norm.
