@@ -965,7 +965,10 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
             Format::Mcap => Box::new(McapSink::create(&out)?),
             Format::Csv => Box::new(CsvSink::create(&out)?),
         };
-        Ok(Box::new(FiguresSink { inner, figures: Arc::clone(&shared) }))
+        Ok(Box::new(FiguresSink {
+            inner,
+            figures: Arc::clone(&shared),
+        }))
     };
     let bar_p = bar.clone();
     let mut progress = move |done: u64, total: u64| {
