@@ -12,7 +12,7 @@ use nalgebra::{DMatrix, SVector, Vector3, SVD};
 
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
 use super::kinematics::{forward_kinematics, frame_pose};
-use crate::data::Matrix9xX;
+use crate::data::{add_to_column, set_column, Matrix9xX};
 use crate::linalg::gemm;
 use crate::spatial::{angular, linear, Se3, SpatialInertia, Twist};
 use crate::{Model, Result, RmpError, Workspace};
@@ -94,19 +94,18 @@ pub fn crb_inertia_jacobian<'w>(
         }
         col
     };
-    let jac = &mut ws.crb_inertia_jacobian;
+    let jac = ws.crb_inertia_jacobian.as_mut_slice();
     jac.fill(0.0);
     if model.is_floating() && frame != InertiaFrame::Base {
         for k in 0..6 {
             let v = base.act_twist(&Twist::from_fn(|i, _| if i == k { 1.0 } else { 0.0 }));
-            jac.set_column(k, &column(&total, &v));
+            set_column(jac, k, &column(&total, &v));
         }
     }
     for k in 1..model.bodies().len() {
         if let Some((col, factor)) = model.body_column(k) {
             let c = column(&ws.subtree_inertia[k], &ws.world_screw[k]) * factor;
-            let mut dst = jac.column_mut(6 + col);
-            dst += c;
+            add_to_column(jac, 6 + col, &c);
         }
     }
     Ok(&ws.crb_inertia_jacobian)

@@ -4,6 +4,7 @@ use nalgebra::{Matrix3xX, Matrix6xX};
 
 use super::crb_inertia::subtree_first_moments;
 use super::kinematics::forward_kinematics;
+use crate::data::add_to_column;
 use crate::model::Model;
 use crate::spatial::{angular, linear, skew, Se3};
 use crate::{Result, RmpError, Workspace};
@@ -21,7 +22,7 @@ pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base:
     forward_kinematics(model, ws, q, base)?;
     let frame = model.frames().get(frame).ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
     let world_from_frame = frame_pose_of(ws, frame.body, &frame.body_from_frame);
-    ws.jacobian.fill(0.0);
+    ws.jacobian.as_mut_slice().fill(0.0);
     if model.is_floating() {
         // Ad_{G_i^-1}: the base body twist seen in the frame.
         let frame_from_base = world_from_frame.inverse_compose(base).adjoint();
@@ -31,8 +32,7 @@ pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base:
     while let Some(k) = body {
         if let Some((col, factor)) = model.body_column(k) {
             let column = world_from_frame.inverse_act_twist(&ws.world_screw[k]) * factor;
-            let mut dst = ws.jacobian.column_mut(6 + col);
-            dst += column;
+            add_to_column(ws.jacobian.as_mut_slice(), 6 + col, &column);
         }
         body = model.bodies()[k].parent;
     }
@@ -60,7 +60,7 @@ pub fn com_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
     let com = ws.subtree_first_moment[0] / mass;
-    ws.com_jacobian.fill(0.0);
+    ws.com_jacobian.as_mut_slice().fill(0.0);
     if model.is_floating() {
         let r = base.rotation;
         let lever = -skew(&(com - base.translation)) * r;
@@ -71,8 +71,7 @@ pub fn com_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &
         if let Some((col, factor)) = model.body_column(k) {
             let (screw, h, m) = (&ws.world_screw[k], &ws.subtree_first_moment[k], ws.subtree_mass[k]);
             let rate = angular(screw).cross(h) + linear(screw) * m;
-            let mut dst = ws.com_jacobian.column_mut(6 + col);
-            dst += rate * (factor / mass);
+            add_to_column(ws.com_jacobian.as_mut_slice(), 6 + col, &(rate * (factor / mass)));
         }
     }
     Ok(&ws.com_jacobian)

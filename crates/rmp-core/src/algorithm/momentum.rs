@@ -6,6 +6,7 @@ use nalgebra::{Cholesky, Matrix6xX, Vector6};
 use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
 use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
+use crate::data::{add_to_column, set_column};
 use crate::{Model, Result, RmpError, Workspace};
 
 /// A momentum about the world origin moved to the point `c`: `k_c = k_O - c x l`.
@@ -66,19 +67,19 @@ pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
     let c = total.com();
-    ws.jacobian.fill(0.0);
+    let jac = ws.jacobian.as_mut_slice();
+    jac.fill(0.0);
     if model.is_floating() {
         let ad = base.adjoint();
         for k in 0..6 {
             let h = about_point(&total.momentum(&ad.column(k).into_owned()), &c);
-            ws.jacobian.set_column(k, &h);
+            set_column(jac, k, &h);
         }
     }
     for k in 1..model.bodies().len() {
         if let Some((col, factor)) = model.body_column(k) {
             let h = about_point(&ws.subtree_inertia[k].momentum(&ws.world_screw[k]), &c) * factor;
-            let mut dst = ws.jacobian.column_mut(6 + col);
-            dst += h;
+            add_to_column(jac, 6 + col, &h);
         }
     }
     Ok(&ws.jacobian)
