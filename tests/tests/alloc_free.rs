@@ -74,14 +74,35 @@ fn per_configuration_algorithms_do_not_allocate() {
         sink += mechanical_connection(&model, &mut ws, &q).unwrap()[(0, 0)];
         sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
         sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
-        sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
-        let ground = Ground::default();
-        let cop = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qdot, &v0, &ground).unwrap();
-        let state = rmp_state(&model, &mut ws, &q, &base, &cop.cop, &ground, None).unwrap();
-        sink += rmp_state(&model, &mut ws, &q, &base, &cop.cop, &ground, Some(&state)).unwrap().coordinates()[0];
+
         sink += dir[0];
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
+    assert!(sink.is_finite());
+}
+
+#[test]
+fn the_rmp_reduction_does_not_allocate() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let n = model.nq();
+    let q: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).sin()).collect();
+    let qdot: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
+    let qddot: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 0.7).sin()).collect();
+    let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
+    let (v0, a0) = (Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1), Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2));
+    let ground = Ground::default();
+    let previous = rmp_state(&model, &mut ws, &q, &base, &nalgebra::Vector3::zeros(), &ground, None).unwrap();
+    let mut sink = 0.0;
+    let count = allocations(|| {
+        sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
+        sink += centroidal_momentum_rate(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0).unwrap()[0];
+        let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, &c.cop, &ground, Some(&previous)).unwrap();
+        sink += s.coordinates().iter().sum::<f64>();
+        // Errors carry messages (allocated): only the success path is real-time.
+    });
+    assert_eq!(count, 0, "heap allocations in the RMP reduction");
     assert!(sink.is_finite());
 }
 

@@ -1,21 +1,19 @@
 //! The 11 RMP coordinates (Table 1): they reconstruct the CoM and the centroidal
 //! CRB inertia, agree with the equimomental ellipsoid (eq. 18), and stay
-//! continuous along a trajectory when the previous state is passed. Also: the
-//! whole reduction (momentum rate, CoP, RMP state) does not allocate.
+//! continuous along a trajectory when the previous state is passed. (That the
+//! reduction does not allocate is proven in `tests/tests/alloc_free.rs`.)
 
 mod common;
 use common::*;
 use nalgebra::{Matrix3, Vector3};
 use rmp_core::algorithm::rmp_state::COORDINATE_NAMES;
 use rmp_core::algorithm::{
-    center_of_mass, center_of_pressure, centroidal_momentum, centroidal_momentum_rate, crb_inertia, equimomental_ellipsoid,
+    center_of_mass, crb_inertia, equimomental_ellipsoid,
     rmp_state, Ground, RmpState,
 };
 use rmp_core::spatial::exp_se3;
 use rmp_core::{InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::f64::consts::PI;
 
 /// `Rz(a) Ry(b) Rx(g)` from the elementary rotations.
@@ -299,70 +297,4 @@ fn bad_inputs_are_errors() {
     let mut bad_prev = ok;
     bad_prev.rotation[(0, 1)] = f64::INFINITY;
     assert!(matches!(rmp_state(&model, &mut ws, &q, &base, &cop, &g, Some(&bad_prev)), Err(RmpError::InvalidInput(_))));
-}
-
-// --- Allocation-free hot path ------------------------------------------------
-
-struct CountingAllocator;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator, only counting.
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.with(|n| n.set(n.get() + 1));
-        }
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations(f: impl FnOnce()) -> usize {
-    ALLOCATIONS.with(|n| n.set(0));
-    COUNTING.with(|c| c.set(true));
-    f();
-    COUNTING.with(|c| c.set(false));
-    ALLOCATIONS.with(Cell::get)
-}
-
-#[test]
-fn the_reduction_does_not_allocate() {
-    assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 64]))) >= 1);
-    let model = Model::humanoid();
-    let mut ws = Workspace::new(&model);
-    let n = model.nq();
-    let q: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).sin()).collect();
-    let qdot: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
-    let qddot: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 0.7).sin()).collect();
-    let base = exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
-    let (v0, a0) = (Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1), Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2));
-    let ground = Ground::default();
-    let previous = rmp_state(&model, &mut ws, &q, &base, &Vector3::zeros(), &ground, None).unwrap();
-    let mut sink = 0.0;
-    let count = allocations(|| {
-        sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
-        sink += centroidal_momentum_rate(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0).unwrap()[0];
-        let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
-        let s = rmp_state(&model, &mut ws, &q, &base, &c.cop, &ground, Some(&previous)).unwrap();
-        sink += s.coordinates().iter().sum::<f64>();
-        // Errors carry messages (allocated): only the success path is real-time.
-    });
-    assert_eq!(count, 0, "heap allocations in the RMP reduction");
-    assert!(sink.is_finite());
 }
