@@ -88,7 +88,7 @@ impl SpatialInertia {
     /// Evaluated as `Ibar' = R Ibar R^T + 2 (p . u) 1 - (p u^T + u p^T)` with
     /// `u = R h + m p / 2` (from `S(a) S(b) = b a^T - (a . b) 1`), on the six
     /// entries of the symmetric result (`Ibar` is symmetric).
-    #[inline]
+    #[inline(always)]
     pub fn transformed(&self, a_from_b: &Se3) -> Self {
         let (r, p, m) = (&a_from_b.rotation, &a_from_b.translation, self.mass);
         let rh = r * self.first_moment;
