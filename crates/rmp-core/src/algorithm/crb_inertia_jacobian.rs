@@ -11,6 +11,7 @@
 use nalgebra::{DMatrix, SVector, Vector3, SVD};
 
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
+use super::jacobian::frame_jacobian_from_kinematics;
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::data::{add_to_column, set_column, Matrix9xX};
 use crate::linalg::gemm;
@@ -133,21 +134,25 @@ fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
 /// first contact (the base twist that keeps it still, `v0 = B qdot`), and the
 /// rows of `ws.contact_constraint` with `J_{ci,0} B + J_{ci,q}` for the other
 /// contacts (all contacts with a fixed base). Returns the number of rows.
-fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize]) -> Result<usize> {
+/// `kinematics_done`: the workspace already holds FK at `(q, base)`.
+fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize], kinematics_done: bool) -> Result<usize> {
     check_contacts(model, contacts)?;
     let n = model.nq();
     ws.base_elimination.fill(0.0);
+    if !contacts.is_empty() && !kinematics_done {
+        forward_kinematics(model, ws, q, base)?;
+    }
     let mut constrained = contacts;
     if model.is_floating() {
         if let Some((&first, rest)) = contacts.split_first() {
-            super::jacobian::frame_jacobian(model, ws, q, base, first)?;
+            frame_jacobian_from_kinematics(model, ws, base, first)?;
             let g = base.inverse_compose(&frame_pose(model, ws, first)).adjoint();
             gemm(&mut ws.base_elimination, -1.0, &g, false, &ws.jacobian.columns(6, n), 0.0);
             constrained = rest;
         }
     }
     for (i, &c) in constrained.iter().enumerate() {
-        super::jacobian::frame_jacobian(model, ws, q, base, c)?;
+        frame_jacobian_from_kinematics(model, ws, base, c)?;
         let mut rows = ws.contact_constraint.view_mut((6 * i, 0), (6, n));
         rows.copy_from(&ws.jacobian.columns(6, n));
         if model.is_floating() {
@@ -179,7 +184,8 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     contacts: &[usize],
 ) -> Result<&'w Matrix9xX> {
     crb_inertia_jacobian(model, ws, q, base, frame)?;
-    contact_rows(model, ws, q, base, contacts)?;
+    // In the base frame the CRB pass ran FK with T0 = 1; the contacts need T0.
+    contact_rows(model, ws, q, base, contacts, frame != InertiaFrame::Base)?;
     let n = model.nq();
     ws.reduced_crb_inertia_jacobian.copy_from(&ws.crb_inertia_jacobian.columns(6, n));
     gemm(&mut ws.reduced_crb_inertia_jacobian, 1.0, &ws.crb_inertia_jacobian.fixed_columns::<6>(0), false, &ws.base_elimination, 1.0);
@@ -199,7 +205,7 @@ pub fn contact_constraint<'w>(
     base: &Se3,
     contacts: &[usize],
 ) -> Result<nalgebra::DMatrixView<'w, f64>> {
-    let rows = contact_rows(model, ws, q, base, contacts)?;
+    let rows = contact_rows(model, ws, q, base, contacts, false)?;
     Ok(ws.contact_constraint.view((0, 0), (rows, model.nq())))
 }
 

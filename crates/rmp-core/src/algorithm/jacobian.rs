@@ -20,6 +20,11 @@ use crate::{Result, RmpError, Workspace};
 /// As [`forward_kinematics`].
 pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
+    frame_jacobian_from_kinematics(model, ws, base, frame)
+}
+
+/// [`frame_jacobian`] from the last forward kinematics (run with `base`).
+pub(crate) fn frame_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace, base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
     let frame = model.frames().get(frame).ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
     let world_from_frame = frame_pose_of(ws, frame.body, &frame.body_from_frame);
     ws.jacobian.as_mut_slice().fill(0.0);
