@@ -100,6 +100,7 @@ fn the_rmp_reduction_does_not_allocate() {
         let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
         let s = rmp_state(&model, &mut ws, &q, &base, &c.cop, &ground, Some(&previous)).unwrap();
         sink += s.coordinates().iter().sum::<f64>();
+        sink += rmp_sample(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground, Some(&previous)).unwrap().state.theta;
         // Errors carry messages (allocated): only the success path is real-time.
     });
     assert_eq!(count, 0, "heap allocations in the RMP reduction");

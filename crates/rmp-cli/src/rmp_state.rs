@@ -12,9 +12,9 @@
 //!
 //! The orientation quaternion written out keeps the sign of the previous one.
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{bail, Result};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
-use rmp_core::algorithm::{center_of_pressure, centroidal_momentum, rmp_state, Ground, RmpState};
+use rmp_core::algorithm::{rmp_sample, Ground, RmpState};
 use rmp_core::spatial::Twist;
 use rmp_core::{Model, RmpError, Se3, Workspace};
 
@@ -124,7 +124,8 @@ impl<'m> Reducer<'m> {
         } else {
             (Twist::zeros(), Twist::zeros())
         };
-        let contact = match center_of_pressure(
+        let previous = self.prev.as_ref().map(|p| &p.0);
+        let sample = match rmp_sample(
             model,
             &mut self.ws,
             &s.q,
@@ -134,24 +135,13 @@ impl<'m> Reducer<'m> {
             &s.qdd,
             &a0,
             &self.ground,
+            previous,
         ) {
-            Ok(c) => c,
+            Ok(sample) => sample,
             Err(RmpError::Undefined(_)) => return Ok(Err(ReduceSkip::NoCop)),
             Err(e) => bail!("{e}"),
         };
-        let previous = self.prev.as_ref().map(|p| &p.0);
-        let state = rmp_state(
-            model,
-            &mut self.ws,
-            &s.q,
-            &s.base,
-            &contact.cop,
-            &self.ground,
-            previous,
-        )
-        .map_err(|e| anyhow!("{e}"))?;
-        let h = centroidal_momentum(model, &mut self.ws, &s.q, &s.base, &s.qd, &v0)
-            .map_err(|e| anyhow!("{e}"))?;
+        let (state, h) = (sample.state, sample.momentum);
         let mut orientation =
             UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(state.rotation));
         if let Some((_, q)) = &self.prev {

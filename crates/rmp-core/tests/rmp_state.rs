@@ -298,3 +298,31 @@ fn bad_inputs_are_errors() {
     bad_prev.rotation[(0, 1)] = f64::INFINITY;
     assert!(matches!(rmp_state(&model, &mut ws, &q, &base, &cop, &g, Some(&bad_prev)), Err(RmpError::InvalidInput(_))));
 }
+
+#[test]
+fn one_pass_sample_equals_the_separate_algorithms() {
+    use rmp_core::algorithm::{center_of_pressure, centroidal_momentum, centroidal_momentum_rate, rmp_sample};
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(606);
+    let ground = Ground::default();
+    let mut previous = None;
+    for _ in 0..5 {
+        let (q, base) = (rng.q(&model), Se3::from_translation(Vector3::new(0.0, 0.0, 0.7)));
+        let small = |rng: &mut Rng| (0..model.nq()).map(|_| 0.3 * rng.symmetric()).collect::<Vec<f64>>();
+        let (qd, qdd) = (small(&mut rng), small(&mut rng));
+        let (v0, a0) = (rng.twist(0.2), rng.twist(0.2));
+        let sample = rmp_sample(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0, &ground, previous.as_ref()).unwrap();
+        let contact = center_of_pressure(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0, &ground).unwrap();
+        let state = rmp_state(&model, &mut ws, &q, &base, &contact.cop, &ground, previous.as_ref()).unwrap();
+        let h = centroidal_momentum(&model, &mut ws, &q, &base, &qd, &v0).unwrap();
+        let dh = centroidal_momentum_rate(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0).unwrap();
+        assert!((sample.contact.cop - contact.cop).norm() < 1e-12);
+        assert!((sample.contact.force - contact.force).norm() < 1e-9);
+        assert!((sample.momentum - h).norm() < 1e-12 && (sample.momentum_rate - dh).norm() < 1e-9);
+        for (a, b) in sample.state.coordinates().iter().zip(state.coordinates()) {
+            assert!((a - b).abs() < 1e-10, "{a} vs {b}");
+        }
+        previous = Some(sample.state);
+    }
+}

@@ -27,7 +27,7 @@ use nalgebra::Vector3;
 
 use super::kinematics::forward_kinematics;
 use super::momentum::check_vector;
-use crate::spatial::{ad_apply, angular, linear, stack, Se3, Twist, Wrench};
+use crate::spatial::{ad_apply, angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
 use crate::{Model, Result, RmpError, Workspace};
 
 /// Mass, CoM, centroidal momentum and (optionally) its rate from one pass.
@@ -41,6 +41,8 @@ pub(crate) struct Centroidal {
     pub momentum: Wrench,
     /// `dh_G/dt` (zero when the pass ran without accelerations).
     pub rate: Wrench,
+    /// The CRB inertia about the world origin (eq. 12).
+    pub inertia: SpatialInertia,
 }
 
 /// The dual cross product `V x* f = [w x m + v x f; w x f]` (`= -ad*_V f`).
@@ -92,8 +94,7 @@ pub(crate) fn centroidal_pass(
         (Twist::zeros(), Twist::zeros())
     };
 
-    let mut mass = 0.0;
-    let mut first_moment = Vector3::zeros();
+    let mut total = SpatialInertia::zero();
     let mut h_o = Wrench::zeros();
     let mut dh_o = Wrench::zeros();
     for (k, body) in model.bodies().iter().enumerate() {
@@ -123,14 +124,13 @@ pub(crate) fn centroidal_pass(
         if with_rate {
             dh_o += inertia.momentum(&a) + cross_dual(&v, &h_k);
         }
-        mass += inertia.mass;
-        first_moment += inertia.first_moment;
+        total += inertia;
     }
-    if mass <= 0.0 {
+    if total.mass <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
-    let com = first_moment / mass;
-    Ok(Centroidal { mass, com, momentum: about_point(&h_o, &com), rate: about_point(&dh_o, &com) })
+    let com = total.com();
+    Ok(Centroidal { mass: total.mass, com, momentum: about_point(&h_o, &com), rate: about_point(&dh_o, &com), inertia: total })
 }
 
 /// The centroidal momentum `h_G = [k_G; l]`: angular momentum about the CoM and

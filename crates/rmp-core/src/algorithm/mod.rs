@@ -20,4 +20,4 @@ pub use kinematics::{forward_kinematics, frame_pose};
 pub use momentum::{centroidal_momentum_matrix, mechanical_connection, spatial_momentum};
 pub use centroidal_momentum::{centroidal_momentum, centroidal_momentum_rate};
 pub use cop::{center_of_pressure, ContactWrench, Ground};
-pub use rmp_state::{rmp_state, RmpState};
+pub use rmp_state::{rmp_sample, rmp_state, RmpSample, RmpState};

@@ -58,11 +58,12 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::cop::Ground;
+use super::centroidal_momentum::centroidal_pass;
+use super::cop::{ContactWrench, Ground};
 use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
 use super::ellipsoid::Ellipsoid;
 use super::kinematics::forward_kinematics;
-use crate::spatial::Se3;
+use crate::spatial::{Se3, Twist, Wrench};
 use crate::{Model, Result, RmpError, Workspace};
 
 use std::f64::consts::{PI, TAU};
@@ -333,6 +334,50 @@ pub fn rmp_state(
     }
     let com = world.com();
     RmpState::from_centroidal(world.mass, &com, &world.about_point(&com).rotational, cop, ground, previous)
+}
+
+/// Everything the RMP says about one sample of a motion, from one kinematic
+/// pass (what `rmp-cli reduce` computes per joint-state message).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RmpSample {
+    /// The 11 RMP coordinates and the ellipsoid (Table 1, eq. 18).
+    pub state: RmpState,
+    /// CoP, ground reaction force and normal moment (appendix 8.1).
+    pub contact: ContactWrench,
+    /// Centroidal momentum `h_G = [k_G; l]`.
+    pub momentum: Wrench,
+    /// Its rate `dh_G/dt`.
+    pub momentum_rate: Wrench,
+}
+
+/// The RMP of a humanoid in motion: one forward-kinematics and momentum pass
+/// gives the CoM, the centroidal inertia, `h_G` and `dh_G/dt`, hence the CoP
+/// on `ground` and the RMP state (with continuity from `previous`). Equal to
+/// [`center_of_pressure`](super::center_of_pressure) followed by [`rmp_state`]
+/// and [`centroidal_momentum`](super::centroidal_momentum), at a third of the cost.
+///
+/// # Errors
+/// As [`center_of_pressure`](super::center_of_pressure) (incl.
+/// [`RmpError::Undefined`] in flight) and [`RmpState::from_centroidal`].
+#[allow(clippy::too_many_arguments)]
+pub fn rmp_sample(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    qdot: &[f64],
+    v0: &Twist,
+    qddot: &[f64],
+    a0: &Twist,
+    ground: &Ground,
+    previous: Option<&RmpState>,
+) -> Result<RmpSample> {
+    ground.unit_normal()?;
+    let c = centroidal_pass(model, ws, q, base, qdot, v0, Some((qddot, a0)))?;
+    let contact = ContactWrench::from_centroidal(c.mass, &c.com, &c.rate, ground)?;
+    let inertia = c.inertia.about_point(&c.com).rotational;
+    let state = RmpState::from_centroidal(c.mass, &c.com, &inertia, &contact.cop, ground, previous)?;
+    Ok(RmpSample { state, contact, momentum: c.momentum, momentum_rate: c.rate })
 }
 
 #[cfg(test)]
