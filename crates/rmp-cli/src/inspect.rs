@@ -26,9 +26,7 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool) -> Result<Mo
             Model::humanoid()
         }),
         Some(p) => {
-            let xml = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
-            let xml = String::from_utf8(xml)
-                .map_err(|_| anyhow::anyhow!("{} is not UTF-8 text", p.display()))?;
+            let xml = rmp_core::model::read_urdf_file(p)?;
             Model::from_urdf_str(&xml, kind).with_context(|| format!("{}", p.display()))
         }
     }

@@ -640,9 +640,7 @@ pub fn reduce_log(
     // the robot
     let (urdf_text, urdf_source) = match &opts.urdf {
         Some(p) => {
-            let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
-            let text = String::from_utf8(bytes)
-                .map_err(|_| anyhow!("{} is not UTF-8 text", p.display()))?;
+            let text = rmp_core::model::read_urdf_file(p)?;
             (text, format!("--urdf {}", p.display()))
         }
         None => (

@@ -200,6 +200,30 @@ pub const MAX_URDF_BYTES: usize = 16 << 20;
 /// beneath it recurse once per level.
 pub const MAX_XML_DEPTH: usize = 100;
 
+/// Reads a URDF file: a regular file of at most [`MAX_URDF_BYTES`], read
+/// through a bounded reader (so `/dev/zero` or a FIFO fails fast, not never).
+///
+/// # Errors
+/// [`RmpError::Io`] naming the file and the problem.
+pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
+    use std::io::Read;
+    let io = |what: String| RmpError::Io(format!("cannot read URDF '{}': {what}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(io("not a regular file".into()));
+    }
+    if meta.len() > MAX_URDF_BYTES as u64 {
+        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
+    }
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let mut xml = String::new();
+    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| io(e.to_string()))?;
+    if xml.len() > MAX_URDF_BYTES {
+        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
+    }
+    Ok(xml)
+}
+
 /// The shipped humanoid's URDF (28 joints, sole frames `left_sole`, `right_sole`).
 pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
 
@@ -233,10 +257,7 @@ impl Model {
     /// # Errors
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str`].
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>, base_kind: BaseKind) -> Result<Self> {
-        let path = path.as_ref();
-        let xml = std::fs::read_to_string(path)
-            .map_err(|e| RmpError::Io(format!("cannot read URDF '{}': {e}", path.display())))?;
-        Self::from_urdf_str(&xml, base_kind)
+        Self::from_urdf_str(&read_urdf_file(path.as_ref())?, base_kind)
     }
 
     /// The shipped humanoid, floating base.

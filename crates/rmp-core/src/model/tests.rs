@@ -117,3 +117,15 @@ fn a_deep_chain_builds_without_recursion() {
     let com = crate::algorithm::center_of_mass(&m, &mut ws, &vec![0.0; n], &crate::Se3::identity()).unwrap();
     assert!((com.z - 0.1 * (n as f64 + 1.0) / 2.0).abs() < 1e-6);
 }
+
+#[test]
+fn urdf_files_are_read_with_bounds() {
+    let e = Model::from_urdf_file("/dev/zero", BaseKind::Floating).unwrap_err().to_string();
+    assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
+    let e = Model::from_urdf_file("/no/such/robot.urdf", BaseKind::Floating).unwrap_err();
+    assert!(matches!(e, RmpError::Io(_)) && e.to_string().contains("robot.urdf"));
+    let dir = std::env::temp_dir().join(format!("rmp-urdf-test-{}", std::process::id()));
+    std::fs::write(&dir, TWO_LINKS).unwrap();
+    assert_eq!(Model::from_urdf_file(&dir, BaseKind::Floating).unwrap().nq(), 1);
+    std::fs::remove_file(&dir).unwrap();
+}
