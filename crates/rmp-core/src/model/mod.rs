@@ -217,7 +217,10 @@ pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
     }
     let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
     let mut xml = String::new();
-    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| io(e.to_string()))?;
+    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| match e.kind() {
+        std::io::ErrorKind::InvalidData => io("it is not UTF-8 text".into()),
+        _ => io(e.to_string()),
+    })?;
     if xml.len() > MAX_URDF_BYTES {
         return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
     }
