@@ -85,7 +85,7 @@ fn inspect_bad_urdfs_fail_with_one_line() {
     assert!(stderr(&o).contains("not UTF-8"));
     let o = run(&["inspect", "/nonexistent/robot.urdf"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("cannot read /nonexistent/robot.urdf"));
+    assert!(stderr(&o).contains("cannot read URDF '/nonexistent/robot.urdf'"));
 }
 
 /// `simulate` reproduces the committed demo log (same topics, times and URDF,
