@@ -151,3 +151,4 @@ fn non_physical_or_missing_targets_are_rejected() {
     assert!(msg(make(None, Some(Vector3::new(0.0, f64::NAN, 0.0)))).contains("not finite"));
     assert!(msg(make(None, None)).contains("target"));
 }
+

@@ -388,16 +388,9 @@ impl InertiaShaper {
             }
         }
 
-        // Step-size control: a trust region, then the joint limits.
-        let mut alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
-        for ((&x, joint), &dx) in q.iter().zip(model.joints()).zip(self.dx.iter().skip(offset)) {
-            let d = dx * alpha;
-            if d > 0.0 && x + d > joint.upper {
-                alpha *= ((joint.upper - x) / d).clamp(0.0, 1.0);
-            } else if d < 0.0 && x + d < joint.lower {
-                alpha *= ((joint.lower - x) / d).clamp(0.0, 1.0);
-            }
-        }
+        // Step-size control: a trust region; a joint the step would carry past
+        // a limit stops at it (the projected step), and is held next time.
+        let alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
         self.q_trial.copy_from_slice(q);
         let base0 = *base;
         for (x, d) in q.iter_mut().zip(self.dx.iter().skip(offset)) {
