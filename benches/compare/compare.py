@@ -6,7 +6,11 @@ Input lines (prefixed ``ROUND <k>`` by run.sh):
   RESULT <side> <model> <algo> <median ns> <min ns> <batches> <calls/batch>
 Sides: ``rmp``, ``pin_hdr`` (header-only harness), ``pin_lib`` (wheel's
 precompiled instantiations). Pinocchio's time per algorithm is the faster of
-its two builds. Each side's time is the median over rounds of its medians.
+its two builds. Each side's time is its per-round median (median over
+batches of time per call); across rounds the best (lowest) per-round median
+is the headline, because load from other processes on a shared machine only
+ever slows a round down, and both sides get the same treatment. The ratio of
+the medians over rounds is printed beside it.
 
 Exits 1 when the CHECK values of the two sides disagree (not the same robot
 or not the same configurations).
@@ -74,12 +78,12 @@ def main(path):
                         ok = False
                         print(f"CHECK MISMATCH {model} {side} {what}: rmp {a} vs {b}", file=sys.stderr)
 
-        def t(side, algo):
+        def t(side, algo, agg=min):
             v = times.get((side, model, algo))
-            return statistics.median(v) if v else None
+            return agg(v) if v else None
 
-        def pin(algo):
-            vals = [x for x in (t("pin_hdr", algo), t("pin_lib", algo)) if x is not None]
+        def pin(algo, agg=min):
+            vals = [x for x in (t("pin_hdr", algo, agg), t("pin_lib", algo, agg)) if x is not None]
             return min(vals) if vals else None
 
         nv = int(ours.get("nv", [0])[0]) if ours else 0
@@ -87,23 +91,24 @@ def main(path):
         out.append("")
         out.append(f"### {model} (nv = 6 + {nv - 6}, {rounds} rounds)")
         out.append("")
-        out.append("| ours | ours (median) | Pinocchio (median; hdr / lib) | ratio | goal | |")
-        out.append("| --- | ---: | ---: | ---: | --- | --- |")
+        out.append("| ours | ours (median) | Pinocchio (median; hdr / lib) | ratio | ratio, median of rounds | goal | |")
+        out.append("| --- | ---: | ---: | ---: | ---: | --- | --- |")
         for label, a, b, goal, kind in ROWS:
             mine, theirs = t("rmp", a), pin(b)
             if mine is None or theirs is None:
-                out.append(f"| {label} | - | - | - | - | not measured |")
+                out.append(f"| {label} | - | - | - | - | - | not measured |")
                 continue
             detail = " / ".join(fmt_ns(x) if x is not None else "-" for x in (t("pin_hdr", b), t("pin_lib", b)))
+            mine_med, theirs_med = t("rmp", a, statistics.median), pin(b, statistics.median)
             if kind == "le":
-                ratio = mine / theirs
+                ratio, ratio_med = mine / theirs, mine_med / theirs_med
                 passed = ratio <= goal
-                r, g = f"{ratio:.2f}x", f"<= {goal:g}x"
+                r, rm, g = f"{ratio:.2f}x", f"{ratio_med:.2f}x", f"<= {goal:g}x"
             else:
-                ratio = theirs / mine
+                ratio, ratio_med = theirs / mine, theirs_med / mine_med
                 passed = ratio >= goal
-                r, g = f"{ratio:.0f}x faster", f">= {goal:g}x faster"
-            out.append(f"| {label} | {fmt_ns(mine)} | {fmt_ns(theirs)} ({detail}) | {r} | {g} | {'PASS' if passed else 'FAIL'} |")
+                r, rm, g = f"{ratio:.0f}x faster", f"{ratio_med:.0f}x faster", f">= {goal:g}x faster"
+            out.append(f"| {label} | {fmt_ns(mine)} | {fmt_ns(theirs)} ({detail}) | {r} | {rm} | {g} | {'PASS' if passed else 'FAIL'} |")
     if not ok:
         out.append("")
         out.append("**CHECK MISMATCH: the two sides did not compute the same values; ratios are meaningless.**")

@@ -21,15 +21,19 @@
 #      algorithms called in the wheel's precompiled libpinocchio_default);
 #      Pinocchio's time is the faster of the two, per algorithm;
 #   4. per model: `rmp_compare configs` writes bench-out/compare/<id>.csv,
-#      then ROUNDS rounds (default 3) of [ours, Pinocchio header-only,
-#      Pinocchio library], each reading that file; each side's time is the
-#      median over rounds of its per-round medians;
+#      then ROUNDS rounds (default 5) of [ours, Pinocchio header-only,
+#      Pinocchio library], each reading that file; a round's time is the
+#      median over batches of time per call; the headline is each side's best
+#      round (other processes only ever slow a round down), the median over
+#      rounds is reported beside it;
 #   5. compare.py checks that both sides computed the same mass, CoM, Ig and
 #      Jacobian norms at configuration 0, and prints the ratio tables
 #      (markdown) to stdout and bench-out/compare/results.md.
 #
 # Profiling: PIN_PROFILE=<algo>:<iterations> bench-out/compare/pin_harness_hdr <urdf> <csv> <id> x
 # runs one Pinocchio algorithm in a loop (for callgrind), as rmp_profile does ours.
+#
+# On a shared machine run it as `nice -n -10 benches/compare/run.sh` (root).
 #
 # Knobs: RMP_VENV, ROUNDS, RMP_COMPARE_MEASURE_MS (per algorithm and round,
 # default 1000), CXX (default g++), CXXFLAGS_EXTRA.
@@ -40,7 +44,7 @@ cd "$ROOT"
 OUT="$ROOT/bench-out/compare"
 mkdir -p "$OUT"
 VENV="${RMP_VENV:-$ROOT/.venv}"
-ROUNDS="${ROUNDS:-3}"
+ROUNDS="${ROUNDS:-5}"
 CXX="${CXX:-g++}"
 
 # --- 1. venv -------------------------------------------------------------------
