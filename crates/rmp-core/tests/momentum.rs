@@ -57,6 +57,7 @@ fn crb_inertia_frames_agree_with_each_other() {
     assert!((in_base.transformed(&base).matrix() - world.matrix()).norm() < 1e-10);
     let c = brute_com(&model, &q, &base);
     assert!((world.com() - c).norm() < 1e-12);
+    assert!((center_of_mass(&model, &mut ws, &q, &base).unwrap() - c).norm() < 1e-12);
     assert!(centroidal.first_moment.norm() < 1e-10);
     assert!((centroidal.about_point(&-c).matrix() - world.matrix()).norm() < 1e-10);
     assert!(close(world.mass, model.total_mass(), 1e-14));

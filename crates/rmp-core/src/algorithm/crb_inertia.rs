@@ -108,9 +108,13 @@ pub(crate) fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: 
 /// # Errors
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn center_of_mass(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> Result<Vector3<f64>> {
-    let world = crb_inertia(model, ws, q, base, InertiaFrame::World)?;
-    if world.mass <= 0.0 {
+    forward_kinematics(model, ws, q, base)?;
+    if model.total_mass() <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }
-    Ok(world.com())
+    // Only the first moments: m_i T_i c_i = R_i h_i + m_i p_i.
+    let first_moment = model.bodies().iter().zip(&ws.world_from_body).fold(Vector3::zeros(), |acc, (b, t)| {
+        acc + t.rotation * b.inertia.first_moment + t.translation * b.inertia.mass
+    });
+    Ok(first_moment / model.total_mass())
 }
