@@ -1,0 +1,44 @@
+"""Python call overhead and batch throughput of rmp (issue 6).
+
+    RAYON_NUM_THREADS=1 .venv/bin/python benches/compare/python_overhead.py
+
+Prints the median time of a single `m.com(q, base)` call, and the per-sample
+time of `m.com_batch`, `m.crb_inertia_batch` and `m.crb_inertia_jacobian_batch`
+on 2000 seeded configurations. With RAYON_NUM_THREADS=1 the batch figures are
+single-threaded and compare directly with the criterion groups `crb_inertia`
+and `crb_inertia_jacobian` (`cargo bench --bench rmp`).
+"""
+
+import timeit
+
+import numpy as np
+
+import rmp
+
+
+def median_per_call(fn, number: int, repeat: int = 7) -> float:
+    return float(np.median(timeit.repeat(fn, number=number, repeat=repeat))) / number
+
+
+def main() -> None:
+    m = rmp.Model.humanoid()
+    rng = np.random.default_rng(0)
+    limits = np.clip(m.joint_limits, -3.0, 3.0)
+    n = 2000
+    Q = rng.uniform(limits[:, 0], limits[:, 1], size=(n, m.nq))
+    bases = np.tile(np.eye(4), (n, 1, 1))
+    bases[:, :3, 3] = rng.normal(size=(n, 3))
+    q, base = Q[0].copy(), bases[0].copy()
+    single = median_per_call(lambda: m.com(q, base), number=20000)
+    print(f"m.com(q, base) single call: {single * 1e6:.2f} us")
+    for name, fn in [
+        ("com_batch", lambda: m.com_batch(Q, bases)),
+        ("crb_inertia_batch (centroidal)", lambda: m.crb_inertia_batch(Q, bases, frame="centroidal")),
+        ("crb_inertia_jacobian_batch (world)", lambda: m.crb_inertia_jacobian_batch(Q, bases, frame="world")),
+    ]:
+        per = median_per_call(fn, number=3) / n
+        print(f"{name:<36} {per * 1e6:8.3f} us per sample")
+
+
+if __name__ == "__main__":
+    main()
