@@ -28,18 +28,18 @@ per_call() { # <iterations> <command for N> <command for 0>
     a="$(eval "$2")"; b="$(eval "$3")"
     echo $(( (a - b) / n ))
 }
-# ours / Pinocchio pairs: <our algorithm> <Pinocchio algorithm> <iterations>
-PAIRS=("forward_kinematics fk $N" "crb_inertia ccrba $N" "centroidal_momentum_matrix cmm $N"
-    "com_jacobian com_jac $N" "crb_inertia_jacobian ccrba $N" "crb_inertia_jacobian ccrba_fd $((N / 40 + 1))")
+# ours / Pinocchio pairs: <our algorithm> <Pinocchio algorithm> <our iterations> <Pinocchio's>
+PAIRS=("forward_kinematics fk $N $N" "crb_inertia ccrba $N $N" "centroidal_momentum_matrix cmm $N $N"
+    "com_jacobian com_jac $N $N" "crb_inertia_jacobian ccrba $N $N" "crb_inertia_jacobian ccrba_fd $N $((N / 40 + 1))")
 printf '| model | ours | Pinocchio | ours Ir/call | Pinocchio Ir/call | ratio |\n| --- | --- | --- | ---: | ---: | ---: |\n'
 for urdf in "${URDFS[@]}"; do
     id="$(basename "$urdf" .urdf)"
     csv="$OUT/$id.csv"
     [[ -f "$csv" ]] || "$ROOT/target/release/rmp_compare" configs "$urdf" "$csv"
     for pair in "${PAIRS[@]}"; do
-        read -r ours theirs n <<<"$pair"
+        read -r ours theirs n m <<<"$pair"
         a="$(per_call "$n" "ir '$RMP' $ours $n '$urdf'" "ir '$RMP' $ours 0 '$urdf'")"
-        b="$(per_call "$n" "PIN_PROFILE=$theirs:$n ir '$PIN' '$urdf' '$csv' $id x" "PIN_PROFILE=$theirs:0 ir '$PIN' '$urdf' '$csv' $id x")"
+        b="$(per_call "$m" "PIN_PROFILE=$theirs:$m ir '$PIN' '$urdf' '$csv' $id x" "PIN_PROFILE=$theirs:0 ir '$PIN' '$urdf' '$csv' $id x")"
         printf '| %s | %s | %s | %d | %d | %s |\n' "$id" "$ours" "$theirs" "$a" "$b" "$(python3 -c "print(f'{$a/$b:.2f}x')")"
     done
 done
