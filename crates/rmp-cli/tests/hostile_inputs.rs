@@ -586,8 +586,8 @@ fn schema_and_channel_records_with_huge_string_lengths() {
             assert!(err.contains("damaged"), "{err}");
             assert!(!out.exists());
         }
-        // 2-4 GiB: a clean error too without a memory limit (see the ignored
-        // test below for what happens under one).
+        // 2-4 GiB: a clean error without a memory limit too (and under one:
+        // the test below).
         for len in [0x7FFF_FFFFu32, u32::MAX] {
             let log = log_with_bad_string_length(dir.path(), record, len);
             let out = dir.path().join("unlimited.csv");
@@ -602,21 +602,17 @@ fn schema_and_channel_records_with_huge_string_lengths() {
     }
 }
 
-/// OPEN: the `mcap` crate parses record strings with `binrw` 0.15.2, whose
-/// `Vec<u8>` reader reserves the claimed length before reading
-/// (`helpers::count`, `reserve_exact(n)`; upstream jam1garner/binrw#369): a
-/// string length of 4 G in a schema, channel, header, metadata or chunk record
-/// (top level, in a chunk, or in the summary) reserves 4 GiB of address space.
-/// Without a limit the pages are never touched (RSS stays ~7 MB) and the
-/// record fails cleanly (test above); under an address-space limit below
-/// ~4.3 GB (ulimit -v, prlimit --as, strict overcommit) the allocation fails
-/// and the process aborts (exit 134). Needs a `[patch.crates-io]` of binrw
-/// (drop the `reserve_exact`) in the root Cargo.toml; then un-ignore this.
+/// Found by this suite: the `mcap` crate parses record strings with `binrw`
+/// 0.15.2, whose `Vec<u8>` reader reserves the claimed length before reading
+/// (`helpers::count`, `reserve_exact(n)`; upstream jam1garner/binrw#369), so a
+/// 4 GiB schema name reserved 4 GiB and, under an address-space limit below
+/// ~4.3 GB, aborted (exit 134). Fixed in rmp-cli by checking every record's
+/// length prefixes before anything parses it (`mcap_records`, d33dac9). The
+/// input is `tests/fuzz-regressions/reduce/schema-name-length-4g.mcap`.
 #[test]
-#[ignore = "open: binrw 0.15.2 reserves claimed string lengths (see docs/robustness.md)"]
 fn schema_string_length_4g_under_a_2gb_address_space_limit() {
     let dir = tempfile::tempdir().unwrap();
-    for (path, _) in regressions("open/reduce") {
+    for (path, _) in regressions("reduce") {
         let (o, _) = reduce_csv(dir.path(), &path, &["--fixed-base"]);
         assert_no_crash(&o, &path.display().to_string());
     }
@@ -624,6 +620,48 @@ fn schema_string_length_4g_under_a_2gb_address_space_limit() {
         let log = log_with_bad_string_length(dir.path(), record, u32::MAX);
         let (o, _) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
         assert_no_crash(&o, &format!("record {record:#x}"));
+    }
+}
+
+/// The same inside a chunk of an indexed log: an uncompressed chunk whose CRC
+/// is 0 ("not computed", so nothing catches the edit) holding a Schema or
+/// Channel record with a 4 GiB string; read through the chunk index.
+#[test]
+fn huge_string_lengths_inside_an_unchecked_chunk() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("chunks.mcap");
+    let names = humanoid_names();
+    let file = std::io::BufWriter::new(std::fs::File::create(&log).unwrap());
+    let mut w = mcap::WriteOptions::new().profile("ros2").compression(None).chunk_size(Some(4096)).create(file).unwrap();
+    let s = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes()).unwrap();
+    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
+    for i in 0..50 {
+        let t = T0 + i as u64 * DT;
+        let header = mcap::records::MessageHeader { channel_id: ch, sequence: i, log_time: t, publish_time: t };
+        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i as usize, &names)).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let good = std::fs::read(&log).unwrap();
+    let summary = mcap::Summary::read(&good).unwrap().unwrap();
+    let first = summary.chunk_indexes[0].chunk_start_offset as usize;
+    assert_eq!(good[first], 0x06);
+    let comp_len = u32::from_le_bytes(good[first + 37..first + 41].try_into().unwrap()) as usize;
+    assert_eq!(comp_len, 0, "uncompressed chunks");
+    let records = first + 41 + 8; // records length (u64), then the records
+    for record in [0x03u8, 0x04] {
+        let mut bytes = good.clone();
+        bytes[first + 33..first + 37].copy_from_slice(&0u32.to_le_bytes()); // CRC: not computed
+        let mut at = records;
+        while bytes[at] != record {
+            at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        }
+        let offset = at + 9 + if record == 0x03 { 2 } else { 4 };
+        bytes[offset..offset + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        let bad = dir.path().join("bad-chunk.mcap");
+        std::fs::write(&bad, &bytes).unwrap();
+        let (o, _) = reduce_csv(dir.path(), &bad, &["--fixed-base"]);
+        assert_no_crash(&o, &format!("record {record:#x} in a chunk"));
     }
 }
 
