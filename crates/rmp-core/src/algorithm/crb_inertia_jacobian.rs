@@ -11,10 +11,8 @@
 use nalgebra::{DMatrix, SVector, Vector3, SVD};
 
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
-use super::jacobian::frame_jacobian_from_kinematics;
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::data::{add_to_column, set_column, Matrix9xX};
-use crate::linalg::gemm;
 use crate::spatial::{angular, linear, Se3, SpatialInertia, Twist};
 use crate::{Model, Result, RmpError, Workspace};
 
@@ -58,6 +56,50 @@ fn strung_skew_sym(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector9 {
     Vector9::from_column_slice(&[e(0, 0) - d, e(0, 1), e(0, 2), e(1, 1) - d, e(1, 2), e(2, 2) - d, 0.0, 0.0, 0.0])
 }
 
+/// A column of the CRB inertia Jacobian in `frame`: the rate of the strung-out
+/// inertia when the subtree `sub` (world frame) moves with world twist `v`;
+/// `total` is the whole robot's world inertia. Linear in `v`.
+#[inline]
+fn rate_column(frame: InertiaFrame, total: &SpatialInertia, sub: &SpatialInertia, v: &Twist) -> Vector9 {
+    let mut col = inertia_rate(sub, v);
+    if frame == InertiaFrame::Centroidal {
+        // d(I_G) = d(Ibar) + (S(dh) S(h) + S(h) S(dh)) / M, with the total h.
+        let dh = Vector3::new(col[6], col[7], col[8]);
+        col += strung_skew_sym(&dh, &total.first_moment) / total.mass;
+    }
+    col
+}
+
+/// Calls `f(column, factor, body)` for every body with a joint column on the
+/// chain from body `from` towards the root, stopping before body `stop`
+/// (`None`: through the root).
+#[inline]
+fn for_chain(model: &Model, from: usize, stop: Option<usize>, mut f: impl FnMut(usize, f64, usize)) {
+    let mut body = Some(from);
+    while let Some(k) = body {
+        if Some(k) == stop {
+            break;
+        }
+        if let Some((col, factor)) = model.body_column(k) {
+            f(col, factor, k);
+        }
+        body = model.bodies()[k].parent;
+    }
+}
+
+/// The deepest body on both chains from `a` and from `b` to the root
+/// (parents have smaller indices than their children).
+fn common_ancestor(model: &Model, mut a: usize, mut b: usize) -> usize {
+    while a != b {
+        if a > b {
+            a = model.bodies()[a].parent.unwrap_or(0);
+        } else {
+            b = model.bodies()[b].parent.unwrap_or(0);
+        }
+    }
+    a
+}
+
 /// The CRB inertia Jacobian `J_I = [J_I,0, J_I,q]` (9 x (6+n), eqs. 24-27):
 /// `d(strung I) = J_I,0 (T0^-1 dT0) + J_I,q dq` in `frame`.
 ///
@@ -85,16 +127,7 @@ pub fn crb_inertia_jacobian<'w>(
     if frame == InertiaFrame::Centroidal && total.mass <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
     }
-    // d(I_G) = d(Ibar) + (S(dh) S(h) + S(h) S(dh)) / M, with the total h.
-    let h_total = total.first_moment;
-    let column = |sub: &SpatialInertia, v: &Twist| {
-        let mut col = inertia_rate(sub, v);
-        if frame == InertiaFrame::Centroidal {
-            let dh = Vector3::new(col[6], col[7], col[8]);
-            col += strung_skew_sym(&dh, &h_total) / total.mass;
-        }
-        col
-    };
+    let column = |sub: &SpatialInertia, v: &Twist| rate_column(frame, &total, sub, v);
     let jac = ws.crb_inertia_jacobian.as_mut_slice();
     jac.fill(0.0);
     if model.is_floating() && frame != InertiaFrame::Base {
@@ -135,28 +168,50 @@ fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
 /// rows of `ws.contact_constraint` with `J_{ci,0} B + J_{ci,q}` for the other
 /// contacts (all contacts with a fixed base). Returns the number of rows.
 /// `kinematics_done`: the workspace already holds FK at `(q, base)`.
+///
+/// In closed form, without the frame Jacobians: with `J_{c,j} = Ad_{T_c^-1} S_j`
+/// (`S_j` the world screw, summed over the chain to `c`) and `G_c = T0^-1 T_c`,
+/// `B e_j = -Ad_{T0^-1} S_j` on the first contact's chain, and the rows of
+/// contact `ci` are `Ad_{T_ci^-1} S_j` on its own chain minus the same on the
+/// first contact's chain: the joints the two chains share cancel exactly.
 fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize], kinematics_done: bool) -> Result<usize> {
     check_contacts(model, contacts)?;
     let n = model.nq();
-    ws.base_elimination.fill(0.0);
+    ws.base_elimination.as_mut_slice().fill(0.0);
     if !contacts.is_empty() && !kinematics_done {
         forward_kinematics(model, ws, q, base)?;
     }
-    let mut constrained = contacts;
-    if model.is_floating() {
-        if let Some((&first, rest)) = contacts.split_first() {
-            frame_jacobian_from_kinematics(model, ws, base, first)?;
-            let g = base.inverse_compose(&frame_pose(model, ws, first)).adjoint();
-            gemm(&mut ws.base_elimination, -1.0, &g, false, &ws.jacobian.columns(6, n), 0.0);
-            constrained = rest;
-        }
+    let (first, constrained) = match contacts.split_first() {
+        Some((&first, rest)) if model.is_floating() => (Some(model.frames()[first].body), rest),
+        _ => (None, contacts),
+    };
+    let screws = &ws.world_screw;
+    if let Some(b1) = first {
+        let elimination = ws.base_elimination.as_mut_slice();
+        for_chain(model, b1, None, |col, factor, k| {
+            add_to_column(elimination, col, &(base.inverse_act_twist(&screws[k]) * -factor));
+        });
     }
+    let stride = ws.contact_constraint.nrows();
     for (i, &c) in constrained.iter().enumerate() {
-        frame_jacobian_from_kinematics(model, ws, base, c)?;
-        let mut rows = ws.contact_constraint.view_mut((6 * i, 0), (6, n));
-        rows.copy_from(&ws.jacobian.columns(6, n));
-        if model.is_floating() {
-            gemm(&mut rows, 1.0, &ws.jacobian.fixed_columns::<6>(0), false, &ws.base_elimination, 1.0);
+        let world_from_contact = frame_pose(model, ws, c);
+        let bc = model.frames()[c].body;
+        let rows = ws.contact_constraint.as_mut_slice();
+        for col in 0..n {
+            rows[stride * col + 6 * i..stride * col + 6 * i + 6].fill(0.0);
+        }
+        let mut add = |col: usize, v: &Twist| {
+            for (d, x) in rows[stride * col + 6 * i..stride * col + 6 * i + 6].iter_mut().zip(v.as_slice()) {
+                *d += *x;
+            }
+        };
+        match first {
+            Some(b1) => {
+                let shared = common_ancestor(model, bc, b1);
+                for_chain(model, bc, Some(shared), |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor)));
+                for_chain(model, b1, Some(shared), |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * -factor)));
+            }
+            None => for_chain(model, bc, None, |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))),
         }
     }
     Ok(6 * constrained.len())
@@ -188,7 +243,16 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     contact_rows(model, ws, q, base, contacts, frame != InertiaFrame::Base)?;
     let n = model.nq();
     ws.reduced_crb_inertia_jacobian.copy_from(&ws.crb_inertia_jacobian.columns(6, n));
-    gemm(&mut ws.reduced_crb_inertia_jacobian, 1.0, &ws.crb_inertia_jacobian.fixed_columns::<6>(0), false, &ws.base_elimination, 1.0);
+    // + J_I,0 B: J_I,0 v0 is the whole robot's rate under the world twist
+    // Ad_{T0} v0, and Ad_{T0} B e_j = -S_j on the first contact's chain.
+    // (J_I,0 = 0 in the base frame and with a fixed base.)
+    if let (true, Some(&c1)) = (model.is_floating() && frame != InertiaFrame::Base, contacts.first()) {
+        let total = ws.subtree_inertia[0];
+        let (screws, reduced) = (&ws.world_screw, ws.reduced_crb_inertia_jacobian.as_mut_slice());
+        for_chain(model, model.frames()[c1].body, None, |col, factor, k| {
+            add_to_column(reduced, col, &(rate_column(frame, &total, &total, &screws[k]) * -factor));
+        });
+    }
     Ok(&ws.reduced_crb_inertia_jacobian)
 }
 
