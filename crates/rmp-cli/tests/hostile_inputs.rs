@@ -480,67 +480,149 @@ fn every_joint_state_bad_is_an_error_and_no_output() {
 
 // ---------------------------------------------------------------- MCAP records claiming huge sizes
 
-/// A chunked, indexed log of `n` joint states, its bytes, and its summary.
-fn indexed_log(dir: &Path, n: usize) -> (Vec<u8>, mcap::Summary) {
-    let log = dir.join("ok.mcap");
-    write_log(&log, &LogSpec { n, base: Base::None, chunked: true }, &mut no_tamper, &mut no_tamper);
-    let bytes = std::fs::read(&log).unwrap();
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
-    (bytes, summary)
+/// A chunked log of `n` joint states (zstd, 4 KiB chunks), with or without
+/// chunk indexes in its summary, and no summary CRC (so an edit of the summary
+/// is not caught by it).
+fn chunked_log(dir: &Path, n: usize, chunk_indexes: bool) -> Vec<u8> {
+    let log = dir.join("chunked.mcap");
+    let names = humanoid_names();
+    let file = std::io::BufWriter::new(std::fs::File::create(&log).unwrap());
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(4096))
+        .emit_chunk_indexes(chunk_indexes)
+        .calculate_summary_section_crc(false)
+        .create(file)
+        .unwrap();
+    let s = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes()).unwrap();
+    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
+    for i in 0..n {
+        let t = T0 + i as u64 * DT;
+        let header = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: t, publish_time: t };
+        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i, &names)).unwrap()).unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    std::fs::read(&log).unwrap()
 }
 
 fn put_u64(bytes: &mut [u8], at: usize, v: u64) {
     bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
 }
 
-#[test]
-fn records_claiming_huge_sizes_do_not_allocate_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let (good, summary) = indexed_log(dir.path(), 300);
-    let mid = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
-    let chunk = mid.chunk_start_offset as usize;
-    // Chunk record: opcode (1), record length (8), message start/end time (8 + 8),
-    // uncompressed size (8), uncompressed CRC (4), compression (4 + len), records length (8).
-    assert_eq!(good[chunk], 0x06);
-    let comp_len = u32::from_le_bytes(good[chunk + 37..chunk + 41].try_into().unwrap()) as usize;
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
-        ("chunk record length 2^62", Box::new(move |b: &mut Vec<u8>| put_u64(b, chunk + 1, 1 << 62))),
-        ("chunk uncompressed size 2^62", Box::new(move |b: &mut Vec<u8>| put_u64(b, chunk + 25, 1 << 62))),
-        ("chunk uncompressed size 1 GiB", Box::new(move |b: &mut Vec<u8>| put_u64(b, chunk + 25, 1 << 30))),
-        ("chunk uncompressed size 200 MiB", Box::new(move |b: &mut Vec<u8>| put_u64(b, chunk + 25, 200 << 20))),
-        ("chunk records length 2^62", Box::new(move |b: &mut Vec<u8>| put_u64(b, chunk + 41 + comp_len, 1 << 62))),
-        ("compression name length 4 G", Box::new(move |b: &mut Vec<u8>| b[chunk + 37..chunk + 41].copy_from_slice(&u32::MAX.to_le_bytes()))),
-        ("footer summary start past the end", Box::new(|b: &mut Vec<u8>| {
-            let at = b.len() - 8 - 8 - 4 - 8; // footer: opcode, len, summary_start, summary_offset_start, crc, magic
-            put_u64(b, at, u64::MAX - 7);
-        })),
-        ("summary offset start 2^62", Box::new(|b: &mut Vec<u8>| {
-            let at = b.len() - 8 - 4 - 8;
-            put_u64(b, at, 1 << 62);
-        })),
-    ];
-    for (what, tamper) in cases {
-        let mut bytes = good.clone();
-        tamper(&mut bytes);
-        let log = dir.path().join("huge.mcap");
-        std::fs::write(&log, &bytes).unwrap();
-        let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
-        assert_no_crash(&o, what);
-        let err = stderr(&o);
-        match o.status.code() {
-            Some(3) => {
-                assert!(err.contains("truncated or corrupt"), "{what}: {err}");
-                assert!(!csv_rows(&out).is_empty(), "{what}");
-            }
-            Some(0) => assert_eq!(csv_rows(&out).len(), 300, "{what}: {err}"),
-            _ => {
-                assert_one_line_error(&o, what);
-                assert!(!out.exists(), "{what}: no output left behind");
-            }
+/// (opcode, offset) of every top-level record from `at` to the footer.
+fn records_from(bytes: &[u8], mut at: usize) -> Vec<(u8, usize)> {
+    let mut out = Vec::new();
+    while at + 9 <= bytes.len() - 8 {
+        out.push((bytes[at], at));
+        if bytes[at] == 0x02 {
+            break;
+        }
+        at += 9 + u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+    }
+    out
+}
+
+/// Reduces the tampered bytes; exit 0 (all `n` samples), 3 (fewer, and a
+/// "truncated or corrupt" warning) or 1 (one line, no output); never a crash.
+fn reduce_tampered(dir: &Path, bytes: &[u8], n: usize, what: &str) -> Option<i32> {
+    let log = dir.join("tampered.mcap");
+    std::fs::write(&log, bytes).unwrap();
+    let (o, out) = reduce_csv(dir, &log, &["--fixed-base"]);
+    assert_no_crash(&o, what);
+    let err = stderr(&o);
+    eprintln!("{what}: exit {:?}: {}", o.status.code(), err.trim_end().lines().last().unwrap_or(""));
+    match o.status.code() {
+        Some(0) => assert_eq!(csv_rows(&out).len(), n, "{what}: {err}"),
+        Some(3) => {
+            assert!(err.contains("truncated or corrupt"), "{what}: {err}");
+            assert!(csv_rows(&out).len() < n, "{what}");
+        }
+        _ => {
+            assert_one_line_error(&o, what);
+            assert!(!out.exists(), "{what}: no output left behind");
         }
     }
-    // Bare records after the magic, each claiming a huge length.
+    o.status.code()
+}
+
+#[test]
+fn chunk_records_claiming_huge_sizes_in_a_linear_scan() {
+    // No chunk index: the reader walks the chunk records themselves.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 300;
+    let good = chunked_log(dir.path(), n, false);
+    let header_len = u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize;
+    let chunks: Vec<usize> = records_from(&good, 8 + 9 + header_len).into_iter().filter(|r| r.0 == 0x06).map(|r| r.1).collect();
+    assert!(chunks.len() >= 4, "{}", chunks.len());
+    let chunk = chunks[chunks.len() / 2];
+    // Chunk record: opcode (1), record length (8), message start/end time (8 + 8),
+    // uncompressed size (8), uncompressed CRC (4), compression (4 + len), records length (8).
+    let comp_len = u32::from_le_bytes(good[chunk + 37..chunk + 41].try_into().unwrap()) as usize;
+    assert_eq!(&good[chunk + 41..chunk + 41 + comp_len], b"zstd");
+    let cases: Vec<(&str, usize, Vec<u8>)> = vec![
+        ("chunk record length 2^62", chunk + 1, (1u64 << 62).to_le_bytes().to_vec()),
+        ("chunk record length u64::MAX", chunk + 1, u64::MAX.to_le_bytes().to_vec()),
+        ("chunk uncompressed size 2^62", chunk + 25, (1u64 << 62).to_le_bytes().to_vec()),
+        ("chunk uncompressed size 1 GiB", chunk + 25, (1u64 << 30).to_le_bytes().to_vec()),
+        ("chunk uncompressed size 200 MiB", chunk + 25, (200u64 << 20).to_le_bytes().to_vec()),
+        ("chunk records length 2^62", chunk + 41 + comp_len, (1u64 << 62).to_le_bytes().to_vec()),
+        ("chunk compression name 4 G", chunk + 37, u32::MAX.to_le_bytes().to_vec()),
+    ];
+    for (what, at, value) in cases {
+        let mut bytes = good.clone();
+        bytes[at..at + value.len()].copy_from_slice(&value);
+        let code = reduce_tampered(dir.path(), &bytes, n, what);
+        assert_eq!(code, Some(3), "{what}: the chunks before the damage are reduced");
+    }
+}
+
+#[test]
+fn chunk_indexes_and_footers_claiming_huge_sizes() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 300;
+    let good = chunked_log(dir.path(), n, true);
+    let summary = mcap::Summary::read(&good).unwrap().unwrap();
+    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
+    // footer: opcode (1), length (8), summary start (8), summary offset start (8), CRC (4); magic (8)
+    let footer = good.len() - 8 - 29;
+    assert_eq!(good[footer], 0x02);
+    let summary_start = u64::from_le_bytes(good[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let indexes: Vec<usize> = records_from(&good, summary_start).into_iter().filter(|r| r.0 == 0x08).map(|r| r.1 + 9).collect();
+    let body = indexes[indexes.len() / 2];
+    // ChunkIndex: start/end time (8 + 8), chunk start (8), chunk length (8),
+    // message index offsets (u32 byte length + entries), message index length (8),
+    // compression (4 + len), compressed size (8), uncompressed size (8).
+    let map_len = u32::from_le_bytes(good[body + 32..body + 36].try_into().unwrap()) as usize;
+    let after = body + 36 + map_len + 8;
+    let comp_len = u32::from_le_bytes(good[after..after + 4].try_into().unwrap()) as usize;
+    let sizes = after + 4 + comp_len;
+    let u64s = |v: u64| v.to_le_bytes().to_vec();
+    let cases: Vec<(&str, usize, Vec<u8>)> = vec![
+        ("index chunk start 2^62", body + 16, u64s(1 << 62)),
+        ("index chunk length 2^62", body + 24, u64s(1 << 62)),
+        ("index chunk length u64::MAX", body + 24, u64s(u64::MAX)),
+        ("index message-index map 4 GB", body + 32, u32::MAX.to_le_bytes().to_vec()),
+        ("index compression name 4 G", after, u32::MAX.to_le_bytes().to_vec()),
+        ("index compressed size 2^62", sizes, u64s(1 << 62)),
+        ("index compressed size 1 GiB", sizes, u64s(1 << 30)),
+        ("index uncompressed size 2^62", sizes + 8, u64s(1 << 62)),
+        ("index uncompressed size 1 GiB", sizes + 8, u64s(1 << 30)),
+        ("footer summary start past the end", footer + 9, u64s(u64::MAX - 7)),
+        ("footer summary start 0", footer + 9, u64s(0)),
+        ("footer summary offset start 2^62", footer + 17, u64s(1 << 62)),
+    ];
+    for (what, at, value) in cases {
+        let mut bytes = good.clone();
+        bytes[at..at + value.len()].copy_from_slice(&value);
+        reduce_tampered(dir.path(), &bytes, n, what);
+    }
+}
+
+#[test]
+fn bare_records_claiming_huge_sizes() {
+    let dir = tempfile::tempdir().unwrap();
     for (what, opcode, len) in [("header 2^62", 0x01u8, 1u64 << 62), ("chunk u64::MAX", 0x06, u64::MAX), ("message 255 MiB", 0x05, 255 << 20), ("schema 2^40", 0x03, 1 << 40)] {
         let mut bytes = mcap::MAGIC.to_vec();
         bytes.push(opcode);
