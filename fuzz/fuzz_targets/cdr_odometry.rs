@@ -11,9 +11,14 @@ use rmp_cli::ros_msgs;
 fuzz_target!(|data: &[u8]| {
     if let Ok(msg) = ros_msgs::decode::<ros_msgs::Odometry>(data) {
         let bytes = ros_msgs::encode(&msg).expect("a decoded message re-encodes");
-        let back = ros_msgs::decode::<ros_msgs::Odometry>(&bytes).expect("a re-encoded message decodes");
+        let back =
+            ros_msgs::decode::<ros_msgs::Odometry>(&bytes).expect("a re-encoded message decodes");
         // NaN != NaN: compare the encodings, not the values
-        assert_eq!(ros_msgs::encode(&back).expect("re-encode"), bytes, "CDR round trip changed the message");
+        assert_eq!(
+            ros_msgs::encode(&back).expect("re-encode"),
+            bytes,
+            "CDR round trip changed the message"
+        );
     }
     // reduce decodes only the pose prefix of an Odometry
     let _ = ros_msgs::decode::<ros_msgs::OdometryPose>(data);

@@ -35,7 +35,8 @@ fuzz_target!(|data: &[u8]| {
     let _ = std::fs::remove_file(&out);
     let mut opts = ReduceOptions::new(&log);
     opts.urdf = Some(env.urdf.clone());
-    let mut make_sink = || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
+    let mut make_sink =
+        || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
     let result = reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {});
     if result.is_err() {
         // a failed run leaves no output behind

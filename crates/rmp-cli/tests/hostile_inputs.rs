@@ -34,16 +34,26 @@ fn run_limited(args: &[&str]) -> Output {
         c
     } else {
         let mut c = Command::new("sh");
-        c.arg("-c").arg(format!("ulimit -v {}; exec \"$0\" \"$@\"", LIMIT_BYTES / 1024)).arg(bin());
+        c.arg("-c")
+            .arg(format!(
+                "ulimit -v {}; exec \"$0\" \"$@\"",
+                LIMIT_BYTES / 1024
+            ))
+            .arg(bin());
         c
     };
     let out = cmd.args(args).output().expect("run rmp-cli");
-    assert!(start.elapsed() < Duration::from_secs(60), "rmp-cli {args:?} took {:?}", start.elapsed());
+    assert!(
+        start.elapsed() < Duration::from_secs(60),
+        "rmp-cli {args:?} took {:?}",
+        start.elapsed()
+    );
     out
 }
 
 fn which(tool: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+    std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
 fn stderr(o: &Output) -> String {
@@ -53,17 +63,32 @@ fn stderr(o: &Output) -> String {
 /// Exit 1 with exactly one line on stderr, `error: ...`, and no panic.
 fn assert_one_line_error(o: &Output, what: &str) -> String {
     let err = stderr(o);
-    assert_eq!(o.status.code(), Some(1), "{what}: status {:?}, stderr: {err}", o.status);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{what}: status {:?}, stderr: {err}",
+        o.status
+    );
     assert_eq!(err.lines().count(), 1, "{what}: {err}");
-    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{what}: {err}");
+    assert!(
+        err.starts_with("error: ") && !err.contains("panicked"),
+        "{what}: {err}"
+    );
     err
 }
 
 /// Neither a panic (101) nor a signal (None) nor an allocation failure.
 fn assert_no_crash(o: &Output, what: &str) {
     let err = stderr(o);
-    assert!(matches!(o.status.code(), Some(0 | 1 | 3)), "{what}: status {:?}, stderr: {err}", o.status);
-    assert!(!err.contains("panicked") && !err.contains("memory allocation"), "{what}: {err}");
+    assert!(
+        matches!(o.status.code(), Some(0 | 1 | 3)),
+        "{what}: status {:?}, stderr: {err}",
+        o.status
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("memory allocation"),
+        "{what}: {err}"
+    );
 }
 
 // ---------------------------------------------------------------- inspect
@@ -80,7 +105,11 @@ fn malformed_urdfs() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         bomb += &format!("<!ENTITY l{i} \"{}\">", format!("&l{};", i - 1).repeat(10));
     }
     bomb += "]><robot name=\"&l9;\"><link name=\"a\"/></robot>";
-    let nested = format!("<robot name=\"r\"><link name=\"a\"/>{}{}</robot>", "<x>".repeat(100_000), "</x>".repeat(100_000));
+    let nested = format!(
+        "<robot name=\"r\"><link name=\"a\"/>{}{}</robot>",
+        "<x>".repeat(100_000),
+        "</x>".repeat(100_000)
+    );
     vec![
         ("empty file", Vec::new(), "malformed URDF"),
         ("not XML", b"hello, world".to_vec(), "malformed URDF"),
@@ -168,15 +197,23 @@ struct LogSpec {
 }
 
 fn humanoid_names() -> Vec<String> {
-    rmp_core::Model::humanoid().joint_names().map(str::to_string).collect()
+    rmp_core::Model::humanoid()
+        .joint_names()
+        .map(str::to_string)
+        .collect()
 }
 
 fn joint_state(i: usize, names: &[String]) -> ros_msgs::JointState {
     let t = T0 + i as u64 * DT;
     ros_msgs::JointState {
-        header: ros_msgs::Header { stamp: ros_msgs::Time::from_nanos(t), frame_id: String::new() },
+        header: ros_msgs::Header {
+            stamp: ros_msgs::Time::from_nanos(t),
+            frame_id: String::new(),
+        },
         name: names.to_vec(),
-        position: (0..names.len()).map(|k| 0.1 * ((i as f64) * 0.05 + k as f64).sin()).collect(),
+        position: (0..names.len())
+            .map(|k| 0.1 * ((i as f64) * 0.05 + k as f64).sin())
+            .collect(),
         velocity: Vec::new(),
         effort: Vec::new(),
     }
@@ -184,7 +221,11 @@ fn joint_state(i: usize, names: &[String]) -> ros_msgs::JointState {
 
 fn pose(i: usize) -> ros_msgs::Pose {
     ros_msgs::Pose {
-        position: ros_msgs::Vector3 { x: 0.001 * i as f64, y: 0.0, z: 0.68 },
+        position: ros_msgs::Vector3 {
+            x: 0.001 * i as f64,
+            y: 0.0,
+            z: 0.68,
+        },
         orientation: ros_msgs::Quaternion::default(),
     }
 }
@@ -195,16 +236,34 @@ fn base_message(base: Base, i: usize, t: u64) -> Vec<u8> {
     match base {
         Base::Tf => ros_msgs::encode(&ros_msgs::TfMessage {
             transforms: vec![ros_msgs::TransformStamped {
-                header: ros_msgs::Header { stamp, frame_id: "world".into() },
+                header: ros_msgs::Header {
+                    stamp,
+                    frame_id: "world".into(),
+                },
                 child_frame_id: "pelvis".into(),
-                transform: ros_msgs::Transform { translation: p.position, rotation: p.orientation },
+                transform: ros_msgs::Transform {
+                    translation: p.position,
+                    rotation: p.orientation,
+                },
             }],
         }),
-        Base::PoseStamped => ros_msgs::encode(&ros_msgs::PoseStamped { header: ros_msgs::Header { stamp, frame_id: "world".into() }, pose: p }),
+        Base::PoseStamped => ros_msgs::encode(&ros_msgs::PoseStamped {
+            header: ros_msgs::Header {
+                stamp,
+                frame_id: "world".into(),
+            },
+            pose: p,
+        }),
         Base::Odometry => ros_msgs::encode(&ros_msgs::Odometry {
-            header: ros_msgs::Header { stamp, frame_id: "odom".into() },
+            header: ros_msgs::Header {
+                stamp,
+                frame_id: "odom".into(),
+            },
             child_frame_id: "pelvis".into(),
-            pose: ros_msgs::PoseWithCovariance { pose: p, covariance: ros_msgs::Covariance36([0.0; 36]) },
+            pose: ros_msgs::PoseWithCovariance {
+                pose: p,
+                covariance: ros_msgs::Covariance36([0.0; 36]),
+            },
             twist: Default::default(),
         }),
         Base::None => unreachable!(),
@@ -230,24 +289,55 @@ fn write_log(
         .create(file)
         .unwrap();
     let qos = BTreeMap::new();
-    let js_schema = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes()).unwrap();
-    let js_ch = w.add_channel(js_schema, "/joint_states", "cdr", &qos).unwrap();
+    let js_schema = w
+        .add_schema(
+            type_names::JOINT_STATE,
+            "ros2msg",
+            schemas::joint_state().as_bytes(),
+        )
+        .unwrap();
+    let js_ch = w
+        .add_channel(js_schema, "/joint_states", "cdr", &qos)
+        .unwrap();
     let base_ch = match spec.base {
         Base::None => None,
         Base::Tf => {
-            let s = w.add_schema(type_names::TF_MESSAGE, "ros2msg", schemas::tf_message().as_bytes()).unwrap();
+            let s = w
+                .add_schema(
+                    type_names::TF_MESSAGE,
+                    "ros2msg",
+                    schemas::tf_message().as_bytes(),
+                )
+                .unwrap();
             Some(w.add_channel(s, "/tf", "cdr", &qos).unwrap())
         }
         Base::PoseStamped => {
-            let s = w.add_schema(type_names::POSE_STAMPED, "ros2msg", schemas::pose_stamped().as_bytes()).unwrap();
+            let s = w
+                .add_schema(
+                    type_names::POSE_STAMPED,
+                    "ros2msg",
+                    schemas::pose_stamped().as_bytes(),
+                )
+                .unwrap();
             Some(w.add_channel(s, "/base_pose", "cdr", &qos).unwrap())
         }
         Base::Odometry => {
-            let s = w.add_schema(type_names::ODOMETRY, "ros2msg", schemas::odometry().as_bytes()).unwrap();
+            let s = w
+                .add_schema(
+                    type_names::ODOMETRY,
+                    "ros2msg",
+                    schemas::odometry().as_bytes(),
+                )
+                .unwrap();
             Some(w.add_channel(s, "/base_pose", "cdr", &qos).unwrap())
         }
     };
-    let header = |channel_id, i: usize, t| mcap::records::MessageHeader { channel_id, sequence: i as u32, log_time: t, publish_time: t };
+    let header = |channel_id, i: usize, t| mcap::records::MessageHeader {
+        channel_id,
+        sequence: i as u32,
+        log_time: t,
+        publish_time: t,
+    };
     // poses from one period before the first joint state to one after the last,
     // offset by 3 ms
     for i in 0..spec.n + 2 {
@@ -256,7 +346,8 @@ fn write_log(
             let mut bytes = base_message(spec.base, i, t_pose);
             base_hook(i, &mut bytes);
             if !bytes.is_empty() {
-                w.write_to_known_channel(&header(ch, i, t_pose), &bytes).unwrap();
+                w.write_to_known_channel(&header(ch, i, t_pose), &bytes)
+                    .unwrap();
             }
         }
         if i < spec.n {
@@ -264,7 +355,8 @@ fn write_log(
             let mut bytes = ros_msgs::encode(&joint_state(i, &names)).unwrap();
             joint(i, &mut bytes);
             if !bytes.is_empty() {
-                w.write_to_known_channel(&header(js_ch, i, t), &bytes).unwrap();
+                w.write_to_known_channel(&header(js_ch, i, t), &bytes)
+                    .unwrap();
             }
         }
     }
@@ -284,7 +376,14 @@ fn reduce_csv(dir: &Path, log: &Path, extra: &[&str]) -> (Output, PathBuf) {
     let out = dir.join("out.csv");
     let _ = std::fs::remove_file(&out);
     let urdf = urdf_file(dir);
-    let mut args = vec!["reduce", log.to_str().unwrap(), "--urdf", urdf.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    let mut args = vec![
+        "reduce",
+        log.to_str().unwrap(),
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
     args.extend_from_slice(extra);
     (run_limited(&args), out)
 }
@@ -309,7 +408,12 @@ fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
 /// A message's skip count from the summary line, e.g. "3 NaN/inf in a joint state".
 fn skipped(err: &str, reason: &str) -> u64 {
     let Some(at) = err.find(reason) else { return 0 };
-    err[..at].trim_end().rsplit([' ', '(']).next().and_then(|n| n.parse().ok()).unwrap_or(0)
+    err[..at]
+        .trim_end()
+        .rsplit([' ', '('])
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
 }
 
 /// Little-endian JointState CDR: offsets of the header fields, as laid out by
@@ -320,25 +424,37 @@ const NAME_COUNT_AT: usize = 4 + 16; // after stamp (8) and frame_id "" (4 + 1, 
 fn cdr_lengths_past_the_buffer_are_skipped_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("cdr.mcap");
-    write_log(&log, &LogSpec { n: 60, base: Base::None, chunked: true }, &mut |i, b| {
-        let put = |b: &mut Vec<u8>, at: usize, v: u32| b[at..at + 4].copy_from_slice(&v.to_le_bytes());
-        match i {
-            10 => put(b, NAME_COUNT_AT, u32::MAX),             // 4 G names
-            12 => put(b, NAME_COUNT_AT + 4, 0xFFFF_FFF0),      // first name: 4 GB string
-            14 => put(b, NAME_COUNT_AT, 0x1000_0000),          // 268 M names, each would be a String
-            16 => {
-                // position count: decode, then patch the count that follows the names
-                let js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-                let names_len: usize = js.name.iter().map(|n| (4 + n.len() + 1 + 3) / 4 * 4).sum();
-                put(b, NAME_COUNT_AT + 4 + names_len, 0x7FFF_FFFF);
+    write_log(
+        &log,
+        &LogSpec {
+            n: 60,
+            base: Base::None,
+            chunked: true,
+        },
+        &mut |i, b| {
+            let put = |b: &mut Vec<u8>, at: usize, v: u32| {
+                b[at..at + 4].copy_from_slice(&v.to_le_bytes())
+            };
+            match i {
+                10 => put(b, NAME_COUNT_AT, u32::MAX),        // 4 G names
+                12 => put(b, NAME_COUNT_AT + 4, 0xFFFF_FFF0), // first name: 4 GB string
+                14 => put(b, NAME_COUNT_AT, 0x1000_0000),     // 268 M names, each would be a String
+                16 => {
+                    // position count: decode, then patch the count that follows the names
+                    let js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+                    let names_len: usize =
+                        js.name.iter().map(|n| (4 + n.len() + 1 + 3) / 4 * 4).sum();
+                    put(b, NAME_COUNT_AT + 4 + names_len, 0x7FFF_FFFF);
+                }
+                18 => b.truncate(b.len() / 2), // cut short
+                20 => b.truncate(3),           // shorter than the encapsulation header
+                22 => b[1] = 0x07,             // XCDR2: unsupported encapsulation
+                24 => b[4 + 8..4 + 12].copy_from_slice(&u32::MAX.to_le_bytes()), // frame_id length
+                _ => {}
             }
-            18 => b.truncate(b.len() / 2),                     // cut short
-            20 => b.truncate(3),                               // shorter than the encapsulation header
-            22 => b[1] = 0x07,                                 // XCDR2: unsupported encapsulation
-            24 => b[4 + 8..4 + 12].copy_from_slice(&u32::MAX.to_le_bytes()), // frame_id length
-            _ => {}
-        }
-    }, &mut no_tamper);
+        },
+        &mut no_tamper,
+    );
     let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
@@ -352,36 +468,78 @@ fn joint_state_arrays_of_mismatched_lengths_and_bad_names() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("lengths.mcap");
     let names = humanoid_names();
-    write_log(&log, &LogSpec { n: 40, base: Base::None, chunked: false }, &mut |i, b| {
-        let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-        match i {
-            5 => { js.position.pop(); }                                 // fewer positions than names
-            7 => js.position.extend([0.0; 5]),                          // more positions than names
-            9 => js.position.clear(),                                   // no positions
-            11 => { js.name.pop(); }                                    // a URDF joint missing (after the first message)
-            13 => js.name[1] = js.name[0].clone(),                      // a duplicate name
-            15 => { js.velocity = vec![0.0; 3]; }                       // velocity of the wrong length: differentiated instead
-            17 => { js.name.push("not_in_urdf".into()); js.position.push(1.0); } // an extra joint: ignored
-            _ => {}
-        }
-        *b = ros_msgs::encode(&js).unwrap();
-    }, &mut no_tamper);
+    write_log(
+        &log,
+        &LogSpec {
+            n: 40,
+            base: Base::None,
+            chunked: false,
+        },
+        &mut |i, b| {
+            let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+            match i {
+                5 => {
+                    js.position.pop();
+                } // fewer positions than names
+                7 => js.position.extend([0.0; 5]), // more positions than names
+                9 => js.position.clear(),          // no positions
+                11 => {
+                    js.name.pop();
+                } // a URDF joint missing (after the first message)
+                13 => js.name[1] = js.name[0].clone(), // a duplicate name
+                15 => {
+                    js.velocity = vec![0.0; 3];
+                } // velocity of the wrong length: differentiated instead
+                17 => {
+                    js.name.push("not_in_urdf".into());
+                    js.position.push(1.0);
+                } // an extra joint: ignored
+                _ => {}
+            }
+            *b = ros_msgs::encode(&js).unwrap();
+        },
+        &mut no_tamper,
+    );
     let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert_eq!(skipped(&err, "JointState arrays of mismatched lengths"), 3, "{err}");
-    assert_eq!(skipped(&err, "URDF joints missing from a JointState"), 1, "{err}");
-    assert_eq!(skipped(&err, "duplicate joint names in a JointState"), 1, "{err}");
-    assert!(err.contains("not_in_urdf"), "the extra joint is named in a warning: {err}");
+    assert_eq!(
+        skipped(&err, "JointState arrays of mismatched lengths"),
+        3,
+        "{err}"
+    );
+    assert_eq!(
+        skipped(&err, "URDF joints missing from a JointState"),
+        1,
+        "{err}"
+    );
+    assert_eq!(
+        skipped(&err, "duplicate joint names in a JointState"),
+        1,
+        "{err}"
+    );
+    assert!(
+        err.contains("not_in_urdf"),
+        "the extra joint is named in a warning: {err}"
+    );
     assert_eq!(csv_rows(&out).len(), 35);
     // the first message lacking a URDF joint is an error naming it
     let log2 = dir.path().join("missing.mcap");
-    write_log(&log2, &LogSpec { n: 10, base: Base::None, chunked: false }, &mut |_, b| {
-        let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-        js.name.pop();
-        js.position.pop();
-        *b = ros_msgs::encode(&js).unwrap();
-    }, &mut no_tamper);
+    write_log(
+        &log2,
+        &LogSpec {
+            n: 10,
+            base: Base::None,
+            chunked: false,
+        },
+        &mut |_, b| {
+            let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+            js.name.pop();
+            js.position.pop();
+            *b = ros_msgs::encode(&js).unwrap();
+        },
+        &mut no_tamper,
+    );
     let (o, out) = reduce_csv(dir.path(), &log2, &["--fixed-base"]);
     let err = assert_one_line_error(&o, "missing joint");
     assert!(err.contains(names.last().unwrap()), "{err}");
@@ -392,25 +550,44 @@ fn joint_state_arrays_of_mismatched_lengths_and_bad_names() {
 fn non_monotonic_timestamps_are_skipped_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("time.mcap");
-    write_log(&log, &LogSpec { n: 50, base: Base::Tf, chunked: true }, &mut |i, b| {
-        let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-        let stamp = |t: u64| ros_msgs::Time::from_nanos(t);
-        match i {
-            20 => js.header.stamp = stamp(T0 + 5 * DT),   // back in time
-            21 => js.header.stamp = stamp(T0 + 19 * DT),  // equal to an earlier one
-            30 => js.header.stamp = ros_msgs::Time { sec: -5, nanosec: 0 }, // invalid: log time is used
-            31 => js.header.stamp = ros_msgs::Time { sec: 1, nanosec: 2_000_000_000 }, // invalid nanosec
-            _ => {}
-        }
-        *b = ros_msgs::encode(&js).unwrap();
-    }, &mut |i, b| {
-        // a pose stamped before its predecessor
-        if i == 40 {
-            let mut tf: ros_msgs::TfMessage = ros_msgs::decode(b).unwrap();
-            tf.transforms[0].header.stamp = ros_msgs::Time::from_nanos(T0);
-            *b = ros_msgs::encode(&tf).unwrap();
-        }
-    });
+    write_log(
+        &log,
+        &LogSpec {
+            n: 50,
+            base: Base::Tf,
+            chunked: true,
+        },
+        &mut |i, b| {
+            let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+            let stamp = |t: u64| ros_msgs::Time::from_nanos(t);
+            match i {
+                20 => js.header.stamp = stamp(T0 + 5 * DT), // back in time
+                21 => js.header.stamp = stamp(T0 + 19 * DT), // equal to an earlier one
+                30 => {
+                    js.header.stamp = ros_msgs::Time {
+                        sec: -5,
+                        nanosec: 0,
+                    }
+                } // invalid: log time is used
+                31 => {
+                    js.header.stamp = ros_msgs::Time {
+                        sec: 1,
+                        nanosec: 2_000_000_000,
+                    }
+                } // invalid nanosec
+                _ => {}
+            }
+            *b = ros_msgs::encode(&js).unwrap();
+        },
+        &mut |i, b| {
+            // a pose stamped before its predecessor
+            if i == 40 {
+                let mut tf: ros_msgs::TfMessage = ros_msgs::decode(b).unwrap();
+                tf.transforms[0].header.stamp = ros_msgs::Time::from_nanos(T0);
+                *b = ros_msgs::encode(&tf).unwrap();
+            }
+        },
+    );
     let (o, out) = reduce_csv(dir.path(), &log, &[]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
@@ -425,34 +602,51 @@ fn nan_in_joint_states_and_every_base_pose_type_never_reaches_the_output() {
     let dir = tempfile::tempdir().unwrap();
     for base in [Base::Tf, Base::PoseStamped, Base::Odometry] {
         let log = dir.path().join("nan.mcap");
-        write_log(&log, &LogSpec { n: 60, base, chunked: true }, &mut |i, b| {
-            let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-            match i {
-                10 => js.position[3] = f64::NAN,
-                11 => js.position[0] = f64::INFINITY,
-                12 => { js.velocity = vec![0.0; js.name.len()]; js.velocity[2] = f64::NEG_INFINITY; }
-                _ => {}
-            }
-            *b = ros_msgs::encode(&js).unwrap();
-        }, &mut |i, b| {
-            if i == 40 {
-                // NaN in the pose: patch the first f64 after the header fields
-                let nan = f64::NAN.to_le_bytes();
-                let at = b.len() - match base {
-                    Base::Tf => 56,          // translation.x of the only transform
-                    Base::PoseStamped => 56, // position.x
-                    _ => 0,
-                };
-                if base == Base::Odometry {
-                    let mut od: ros_msgs::Odometry = ros_msgs::decode(b).unwrap();
-                    od.pose.pose.orientation.w = f64::NAN;
-                    *b = ros_msgs::encode(&od).unwrap();
-                } else {
-                    b[at..at + 8].copy_from_slice(&nan);
+        write_log(
+            &log,
+            &LogSpec {
+                n: 60,
+                base,
+                chunked: true,
+            },
+            &mut |i, b| {
+                let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+                match i {
+                    10 => js.position[3] = f64::NAN,
+                    11 => js.position[0] = f64::INFINITY,
+                    12 => {
+                        js.velocity = vec![0.0; js.name.len()];
+                        js.velocity[2] = f64::NEG_INFINITY;
+                    }
+                    _ => {}
                 }
-            }
-        });
-        let extra: &[&str] = if base == Base::Tf { &[] } else { &["--base-topic", "/base_pose"] };
+                *b = ros_msgs::encode(&js).unwrap();
+            },
+            &mut |i, b| {
+                if i == 40 {
+                    // NaN in the pose: patch the first f64 after the header fields
+                    let nan = f64::NAN.to_le_bytes();
+                    let at = b.len()
+                        - match base {
+                            Base::Tf => 56,          // translation.x of the only transform
+                            Base::PoseStamped => 56, // position.x
+                            _ => 0,
+                        };
+                    if base == Base::Odometry {
+                        let mut od: ros_msgs::Odometry = ros_msgs::decode(b).unwrap();
+                        od.pose.pose.orientation.w = f64::NAN;
+                        *b = ros_msgs::encode(&od).unwrap();
+                    } else {
+                        b[at..at + 8].copy_from_slice(&nan);
+                    }
+                }
+            },
+        );
+        let extra: &[&str] = if base == Base::Tf {
+            &[]
+        } else {
+            &["--base-topic", "/base_pose"]
+        };
         let (o, out) = reduce_csv(dir.path(), &log, extra);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(0), "{err}");
@@ -467,14 +661,26 @@ fn nan_in_joint_states_and_every_base_pose_type_never_reaches_the_output() {
 fn every_joint_state_bad_is_an_error_and_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("allnan.mcap");
-    write_log(&log, &LogSpec { n: 20, base: Base::None, chunked: true }, &mut |_, b| {
-        let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-        js.position[0] = f64::NAN;
-        *b = ros_msgs::encode(&js).unwrap();
-    }, &mut no_tamper);
+    write_log(
+        &log,
+        &LogSpec {
+            n: 20,
+            base: Base::None,
+            chunked: true,
+        },
+        &mut |_, b| {
+            let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
+            js.position[0] = f64::NAN;
+            *b = ros_msgs::encode(&js).unwrap();
+        },
+        &mut no_tamper,
+    );
     let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
     let err = assert_one_line_error(&o, "all NaN");
-    assert!(err.contains("no sample could be reduced") && err.contains("20 NaN/inf"), "{err}");
+    assert!(
+        err.contains("no sample could be reduced") && err.contains("20 NaN/inf"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -495,12 +701,26 @@ fn chunked_log(dir: &Path, n: usize, chunk_indexes: bool) -> Vec<u8> {
         .calculate_summary_section_crc(false)
         .create(file)
         .unwrap();
-    let s = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes()).unwrap();
-    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
+    let s = w
+        .add_schema(
+            type_names::JOINT_STATE,
+            "ros2msg",
+            schemas::joint_state().as_bytes(),
+        )
+        .unwrap();
+    let ch = w
+        .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
+        .unwrap();
     for i in 0..n {
         let t = T0 + i as u64 * DT;
-        let header = mcap::records::MessageHeader { channel_id: ch, sequence: i as u32, log_time: t, publish_time: t };
-        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i, &names)).unwrap()).unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: i as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i, &names)).unwrap())
+            .unwrap();
     }
     w.finish().unwrap();
     drop(w);
@@ -532,7 +752,11 @@ fn reduce_tampered(dir: &Path, bytes: &[u8], n: usize, what: &str) -> Option<i32
     let (o, out) = reduce_csv(dir, &log, &["--fixed-base"]);
     assert_no_crash(&o, what);
     let err = stderr(&o);
-    eprintln!("{what}: exit {:?}: {}", o.status.code(), err.trim_end().lines().last().unwrap_or(""));
+    eprintln!(
+        "{what}: exit {:?}: {}",
+        o.status.code(),
+        err.trim_end().lines().last().unwrap_or("")
+    );
     match o.status.code() {
         Some(0) => assert_eq!(csv_rows(&out).len(), n, "{what}: {err}"),
         Some(3) => {
@@ -554,7 +778,11 @@ fn chunk_records_claiming_huge_sizes_in_a_linear_scan() {
     let n = 300;
     let good = chunked_log(dir.path(), n, false);
     let header_len = u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize;
-    let chunks: Vec<usize> = records_from(&good, 8 + 9 + header_len).into_iter().filter(|r| r.0 == 0x06).map(|r| r.1).collect();
+    let chunks: Vec<usize> = records_from(&good, 8 + 9 + header_len)
+        .into_iter()
+        .filter(|r| r.0 == 0x06)
+        .map(|r| r.1)
+        .collect();
     assert!(chunks.len() >= 4, "{}", chunks.len());
     let chunk = chunks[chunks.len() / 2];
     // Chunk record: opcode (1), record length (8), message start/end time (8 + 8),
@@ -562,19 +790,51 @@ fn chunk_records_claiming_huge_sizes_in_a_linear_scan() {
     let comp_len = u32::from_le_bytes(good[chunk + 37..chunk + 41].try_into().unwrap()) as usize;
     assert_eq!(&good[chunk + 41..chunk + 41 + comp_len], b"zstd");
     let cases: Vec<(&str, usize, Vec<u8>)> = vec![
-        ("chunk record length 2^62", chunk + 1, (1u64 << 62).to_le_bytes().to_vec()),
-        ("chunk record length u64::MAX", chunk + 1, u64::MAX.to_le_bytes().to_vec()),
-        ("chunk uncompressed size 2^62", chunk + 25, (1u64 << 62).to_le_bytes().to_vec()),
-        ("chunk uncompressed size 1 GiB", chunk + 25, (1u64 << 30).to_le_bytes().to_vec()),
-        ("chunk uncompressed size 200 MiB", chunk + 25, (200u64 << 20).to_le_bytes().to_vec()),
-        ("chunk records length 2^62", chunk + 41 + comp_len, (1u64 << 62).to_le_bytes().to_vec()),
-        ("chunk compression name 4 G", chunk + 37, u32::MAX.to_le_bytes().to_vec()),
+        (
+            "chunk record length 2^62",
+            chunk + 1,
+            (1u64 << 62).to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk record length u64::MAX",
+            chunk + 1,
+            u64::MAX.to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk uncompressed size 2^62",
+            chunk + 25,
+            (1u64 << 62).to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk uncompressed size 1 GiB",
+            chunk + 25,
+            (1u64 << 30).to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk uncompressed size 200 MiB",
+            chunk + 25,
+            (200u64 << 20).to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk records length 2^62",
+            chunk + 41 + comp_len,
+            (1u64 << 62).to_le_bytes().to_vec(),
+        ),
+        (
+            "chunk compression name 4 G",
+            chunk + 37,
+            u32::MAX.to_le_bytes().to_vec(),
+        ),
     ];
     for (what, at, value) in cases {
         let mut bytes = good.clone();
         bytes[at..at + value.len()].copy_from_slice(&value);
         let code = reduce_tampered(dir.path(), &bytes, n, what);
-        assert_eq!(code, Some(3), "{what}: the chunks before the damage are reduced");
+        assert_eq!(
+            code,
+            Some(3),
+            "{what}: the chunks before the damage are reduced"
+        );
     }
 }
 
@@ -584,12 +844,21 @@ fn chunk_indexes_and_footers_claiming_huge_sizes() {
     let n = 300;
     let good = chunked_log(dir.path(), n, true);
     let summary = mcap::Summary::read(&good).unwrap().unwrap();
-    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
+    assert!(
+        summary.chunk_indexes.len() >= 4,
+        "{}",
+        summary.chunk_indexes.len()
+    );
     // footer: opcode (1), length (8), summary start (8), summary offset start (8), CRC (4); magic (8)
     let footer = good.len() - 8 - 29;
     assert_eq!(good[footer], 0x02);
-    let summary_start = u64::from_le_bytes(good[footer + 9..footer + 17].try_into().unwrap()) as usize;
-    let indexes: Vec<usize> = records_from(&good, summary_start).into_iter().filter(|r| r.0 == 0x08).map(|r| r.1 + 9).collect();
+    let summary_start =
+        u64::from_le_bytes(good[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let indexes: Vec<usize> = records_from(&good, summary_start)
+        .into_iter()
+        .filter(|r| r.0 == 0x08)
+        .map(|r| r.1 + 9)
+        .collect();
     let body = indexes[indexes.len() / 2];
     // ChunkIndex: start/end time (8 + 8), chunk start (8), chunk length (8),
     // message index offsets (u32 byte length + entries), message index length (8),
@@ -603,15 +872,31 @@ fn chunk_indexes_and_footers_claiming_huge_sizes() {
         ("index chunk start 2^62", body + 16, u64s(1 << 62)),
         ("index chunk length 2^62", body + 24, u64s(1 << 62)),
         ("index chunk length u64::MAX", body + 24, u64s(u64::MAX)),
-        ("index message-index map 4 GB", body + 32, u32::MAX.to_le_bytes().to_vec()),
-        ("index compression name 4 G", after, u32::MAX.to_le_bytes().to_vec()),
+        (
+            "index message-index map 4 GB",
+            body + 32,
+            u32::MAX.to_le_bytes().to_vec(),
+        ),
+        (
+            "index compression name 4 G",
+            after,
+            u32::MAX.to_le_bytes().to_vec(),
+        ),
         ("index compressed size 2^62", sizes, u64s(1 << 62)),
         ("index compressed size 1 GiB", sizes, u64s(1 << 30)),
         ("index uncompressed size 2^62", sizes + 8, u64s(1 << 62)),
         ("index uncompressed size 1 GiB", sizes + 8, u64s(1 << 30)),
-        ("footer summary start past the end", footer + 9, u64s(u64::MAX - 7)),
+        (
+            "footer summary start past the end",
+            footer + 9,
+            u64s(u64::MAX - 7),
+        ),
         ("footer summary start 0", footer + 9, u64s(0)),
-        ("footer summary offset start 2^62", footer + 17, u64s(1 << 62)),
+        (
+            "footer summary offset start 2^62",
+            footer + 17,
+            u64s(1 << 62),
+        ),
     ];
     for (what, at, value) in cases {
         let mut bytes = good.clone();
@@ -623,7 +908,12 @@ fn chunk_indexes_and_footers_claiming_huge_sizes() {
 #[test]
 fn bare_records_claiming_huge_sizes() {
     let dir = tempfile::tempdir().unwrap();
-    for (what, opcode, len) in [("header 2^62", 0x01u8, 1u64 << 62), ("chunk u64::MAX", 0x06, u64::MAX), ("message 255 MiB", 0x05, 255 << 20), ("schema 2^40", 0x03, 1 << 40)] {
+    for (what, opcode, len) in [
+        ("header 2^62", 0x01u8, 1u64 << 62),
+        ("chunk u64::MAX", 0x06, u64::MAX),
+        ("message 255 MiB", 0x05, 255 << 20),
+        ("schema 2^40", 0x03, 1 << 40),
+    ] {
         let mut bytes = mcap::MAGIC.to_vec();
         bytes.push(opcode);
         bytes.extend(len.to_le_bytes());
@@ -641,7 +931,16 @@ fn bare_records_claiming_huge_sizes() {
 /// first channel's topic) set to `len`: a string running far past its record.
 fn log_with_bad_string_length(dir: &Path, record: u8, len: u32) -> PathBuf {
     let log = dir.join(format!("string-{record}-{len:x}.mcap"));
-    write_log(&log, &LogSpec { n: 30, base: Base::None, chunked: false }, &mut no_tamper, &mut no_tamper);
+    write_log(
+        &log,
+        &LogSpec {
+            n: 30,
+            base: Base::None,
+            chunked: false,
+        },
+        &mut no_tamper,
+        &mut no_tamper,
+    );
     let mut bytes = std::fs::read(&log).unwrap();
     // top-level records after the header: opcode (1), length (8), body
     let header_len = u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
@@ -664,7 +963,8 @@ fn schema_and_channel_records_with_huge_string_lengths() {
         for len in [1u32 << 20, 1 << 28, 1 << 30] {
             let log = log_with_bad_string_length(dir.path(), record, len);
             let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
-            let err = assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}"));
+            let err =
+                assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}"));
             assert!(err.contains("damaged"), "{err}");
             assert!(!out.exists());
         }
@@ -675,10 +975,21 @@ fn schema_and_channel_records_with_huge_string_lengths() {
             let out = dir.path().join("unlimited.csv");
             let urdf = urdf_file(dir.path());
             let o = Command::new(bin())
-                .args(["reduce", log.to_str().unwrap(), "--urdf", urdf.to_str().unwrap(), "-o", out.to_str().unwrap(), "--fixed-base"])
+                .args([
+                    "reduce",
+                    log.to_str().unwrap(),
+                    "--urdf",
+                    urdf.to_str().unwrap(),
+                    "-o",
+                    out.to_str().unwrap(),
+                    "--fixed-base",
+                ])
                 .output()
                 .unwrap();
-            let err = assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}, no limit"));
+            let err = assert_one_line_error(
+                &o,
+                &format!("record {record:#x}, string length {len:#x}, no limit"),
+            );
             assert!(err.contains("damaged"), "{err}");
         }
     }
@@ -714,13 +1025,35 @@ fn huge_string_lengths_inside_an_unchecked_chunk() {
     let log = dir.path().join("chunks.mcap");
     let names = humanoid_names();
     let file = std::io::BufWriter::new(std::fs::File::create(&log).unwrap());
-    let mut w = mcap::WriteOptions::new().profile("ros2").compression(None).chunk_size(Some(4096)).create(file).unwrap();
-    let s = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes()).unwrap();
-    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
+    let mut w = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(None)
+        .chunk_size(Some(4096))
+        .create(file)
+        .unwrap();
+    let s = w
+        .add_schema(
+            type_names::JOINT_STATE,
+            "ros2msg",
+            schemas::joint_state().as_bytes(),
+        )
+        .unwrap();
+    let ch = w
+        .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
+        .unwrap();
     for i in 0..50 {
         let t = T0 + i as u64 * DT;
-        let header = mcap::records::MessageHeader { channel_id: ch, sequence: i, log_time: t, publish_time: t };
-        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i as usize, &names)).unwrap()).unwrap();
+        let header = mcap::records::MessageHeader {
+            channel_id: ch,
+            sequence: i,
+            log_time: t,
+            publish_time: t,
+        };
+        w.write_to_known_channel(
+            &header,
+            &ros_msgs::encode(&joint_state(i as usize, &names)).unwrap(),
+        )
+        .unwrap();
     }
     w.finish().unwrap();
     drop(w);
@@ -774,13 +1107,23 @@ fn random_bytes_after_the_magic_never_crash() {
 // ---------------------------------------------------------------- fuzz regressions
 
 fn regressions(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fuzz-regressions").join(target);
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fuzz-regressions")
+        .join(target);
     let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.is_file()).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.is_file())
+                .collect()
+        })
         .unwrap_or_default();
     paths.retain(|p| p.extension().is_none_or(|e| e != "md"));
     paths.sort();
-    paths.into_iter().map(|p| (p.clone(), std::fs::read(&p).unwrap())).collect()
+    paths
+        .into_iter()
+        .map(|p| (p.clone(), std::fs::read(&p).unwrap()))
+        .collect()
 }
 
 /// The bodies of the `cdr_*` fuzz targets.
@@ -791,7 +1134,11 @@ where
     if let Ok(msg) = ros_msgs::decode::<T>(data) {
         let bytes = ros_msgs::encode(&msg).expect("a decoded message re-encodes");
         let back = ros_msgs::decode::<T>(&bytes).expect("a re-encoded message decodes");
-        assert_eq!(ros_msgs::encode(&back).unwrap(), bytes, "CDR round trip changed the message");
+        assert_eq!(
+            ros_msgs::encode(&back).unwrap(),
+            bytes,
+            "CDR round trip changed the message"
+        );
     }
 }
 
@@ -827,7 +1174,14 @@ fn fuzz_regressions_reduce() {
         let out = dir.path().join("out.rmp.mcap");
         let _ = std::fs::remove_file(&out);
         let urdf = urdf_file(dir.path());
-        let o = run_limited(&["reduce", log.to_str().unwrap(), "--urdf", urdf.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+        let o = run_limited(&[
+            "reduce",
+            log.to_str().unwrap(),
+            "--urdf",
+            urdf.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
         let what = path.display().to_string();
         assert_no_crash(&o, &what);
         if o.status.code() == Some(1) {
