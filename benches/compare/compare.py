@@ -109,6 +109,20 @@ def main(path):
                 passed = ratio >= goal
                 r, rm, g = f"{ratio:.0f}x faster", f"{ratio_med:.0f}x faster", f">= {goal:g}x faster"
             out.append(f"| {label} | {fmt_ns(mine)} | {fmt_ns(theirs)} ({detail}) | {r} | {rm} | {g} | {'PASS' if passed else 'FAIL'} |")
+    # Ours only: algorithms without a Pinocchio counterpart.
+    extra = sorted({k[2] for k in times if k[0] == "rmp"} - {r[1] for r in ROWS})
+    if extra:
+        out.append("")
+        out.append("### ours only (no Pinocchio counterpart)")
+        out.append("")
+        out.append("| algorithm | " + " | ".join(models) + " |")
+        out.append("| --- | " + " | ".join("---:" for _ in models) + " |")
+        for algo in extra:
+            cells = []
+            for model in models:
+                v = times.get(("rmp", model, algo))
+                cells.append(f"{fmt_ns(min(v))} ({fmt_ns(statistics.median(v))})" if v else "-")
+            out.append(f"| `{algo}` best round (median of rounds) | " + " | ".join(cells) + " |")
     if not ok:
         out.append("")
         out.append("**CHECK MISMATCH: the two sides did not compute the same values; ratios are meaningless.**")

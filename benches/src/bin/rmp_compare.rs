@@ -10,7 +10,9 @@
 //! same robot in the same configurations) and one `RESULT` line per
 //! algorithm: `RESULT rmp <model> <algo> <median ns> <min ns> <batches>
 //! <calls per batch>`, with the same timing loop as `compare/harness.cpp`
-//! ([`rmp_benches::time_per_call`]). `RMP_COMPARE_MEASURE_MS` overrides the
+//! ([`rmp_benches::time_per_call`]); then, ours only, the double-support CRB
+//! inertia Jacobian and one shaping step (as the criterion groups of those
+//! names). `RMP_COMPARE_MEASURE_MS` overrides the
 //! measurement time per algorithm (default 1000).
 
 use std::hint::black_box;
@@ -19,9 +21,11 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use rmp_benches::{configs_csv, random_configs, read_configs_csv, result_line, time_per_call, Case, TimingBudget, CONFIGS, SEED};
-use rmp_core::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
-use rmp_core::algorithm::{centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
-use rmp_core::{BaseKind, Model, Workspace};
+use nalgebra::Vector3;
+use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
+use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
+use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::{BaseKind, Model, Se3, Workspace};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -123,5 +127,33 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
             black_box(crb_inertia_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World).unwrap());
         }),
     );
+    // Ours only (no Pinocchio counterpart): the same as the criterion groups
+    // crb_inertia_jacobian_double_support and shaping_step.
+    if let Some(soles) = case.soles {
+        report(
+            "crb_jac_double_support",
+            time_per_call(&budget, |i| {
+                let c = &configs[i % nc];
+                let j = crb_inertia_jacobian_with_contacts(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World, &soles);
+                black_box(j.unwrap());
+            }),
+        );
+        let mut q0: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        let mut base0 = Se3::identity();
+        let com = center_of_mass(model, &mut ws, &q0, &base0).map_err(|e| e.to_string())?;
+        let target = ShapingTarget { inertia: None, com: Some(com + Vector3::new(0.02, 0.0, -0.03)), frame: InertiaFrame::Centroidal, weights: None };
+        let options = ShapingOptions { contacts: soles.to_vec(), ..ShapingOptions::default() };
+        let mut shaper = InertiaShaper::new(model, &target, options).map_err(|e| e.to_string())?;
+        shaper.start(model, &mut q0, &mut base0).map_err(|e| e.to_string())?;
+        let (mut q, mut base) = (q0.clone(), base0);
+        report(
+            "shaping_step",
+            time_per_call(&budget, |_| {
+                q.copy_from_slice(&q0);
+                base = base0;
+                black_box(shaper.step(model, &mut q, &mut base).unwrap());
+            }),
+        );
+    }
     Ok(())
 }
