@@ -17,7 +17,7 @@ use rmp_core::{BaseKind, Model, Se3};
 /// Number of configurations a benchmark cycles through.
 pub const CONFIGS: usize = 64;
 /// Seed of the configuration generator (the same on every run and machine).
-pub const SEED: u64 = 0x5EED_0F_2009;
+pub const SEED: u64 = 0x5E_ED0F_2009;
 
 /// SplitMix64: a tiny, dependency-free, reproducible generator.
 #[derive(Debug, Clone)]
@@ -189,7 +189,7 @@ pub fn read_configs_csv(model: &Model, text: &str) -> Result<Vec<Config>, String
                 return Err(format!("a line has {} fields, the header {}", v.len(), header.len()));
             }
             let t = |r: usize, c: usize| v[t_cols[4 * r + c]];
-            let rotation = Matrix3::from_fn(|r, c| t(r, c));
+            let rotation = Matrix3::from_fn(t);
             Ok(Config { q: q_cols.iter().map(|&k| v[k]).collect(), base: Se3::new(rotation, Vector3::new(t(0, 3), t(1, 3), t(2, 3))) })
         })
         .collect()
