@@ -228,7 +228,10 @@ impl InertiaShaper {
         forward_kinematics(model, &mut self.ws, q, &fk_base)?;
         let world = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::World)?;
         let mut s = if self.frame == InertiaFrame::Centroidal {
-            crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::Centroidal)?.strung_out()
+            if world.mass <= 0.0 {
+                return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
+            }
+            world.about_point(&world.com()).strung_out()
         } else {
             world.strung_out()
         };
@@ -362,8 +365,8 @@ impl InertiaShaper {
     /// # Errors
     /// As the algorithms it calls (bad `q`, `base`).
     pub fn step(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<Option<f64>> {
-        let cost0 = self.cost(model, q, base)?;
         let e = self.weighted_error(model, q, base)?;
+        let cost0 = e.norm_squared();
         self.build_jacobian(model, q, base)?;
         // Joints at a limit that the step pushes through are held, and the step
         // recomputed without them (at most n times: each pass holds one more).
