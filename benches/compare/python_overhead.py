@@ -16,8 +16,11 @@ import numpy as np
 import rmp
 
 
-def median_per_call(fn, number: int, repeat: int = 7) -> float:
-    return float(np.median(timeit.repeat(fn, number=number, repeat=repeat))) / number
+def per_call(fn, number: int, repeat: int = 7) -> tuple[float, float]:
+    """(best, median) time per call over `repeat` rounds: other processes only
+    slow a round down, so the best round is the headline (as in run.sh)."""
+    rounds = np.array(timeit.repeat(fn, number=number, repeat=repeat)) / number
+    return float(rounds.min()), float(np.median(rounds))
 
 
 def main() -> None:
@@ -29,15 +32,15 @@ def main() -> None:
     bases = np.tile(np.eye(4), (n, 1, 1))
     bases[:, :3, 3] = rng.normal(size=(n, 3))
     q, base = Q[0].copy(), bases[0].copy()
-    single = median_per_call(lambda: m.com(q, base), number=20000)
-    print(f"m.com(q, base) single call: {single * 1e6:.2f} us")
+    best, median = per_call(lambda: m.com(q, base), number=20000)
+    print(f"m.com(q, base) single call: {best * 1e6:.2f} us (median of rounds {median * 1e6:.2f} us)")
     for name, fn in [
         ("com_batch", lambda: m.com_batch(Q, bases)),
         ("crb_inertia_batch (centroidal)", lambda: m.crb_inertia_batch(Q, bases, frame="centroidal")),
         ("crb_inertia_jacobian_batch (world)", lambda: m.crb_inertia_jacobian_batch(Q, bases, frame="world")),
     ]:
-        per = median_per_call(fn, number=3) / n
-        print(f"{name:<36} {per * 1e6:8.3f} us per sample")
+        best, median = per_call(fn, number=3)
+        print(f"{name:<36} {best / n * 1e6:8.3f} us per sample (median of rounds {median / n * 1e6:.3f} us)")
 
 
 if __name__ == "__main__":

@@ -184,6 +184,16 @@ pub fn se3_from_row_major(values: &[f64], name: &str) -> PyResult<Se3> {
         .map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
 }
 
+/// [`se3_from_row_major`] without a label, for batches: `None` unless the
+/// values are a finite rigid transform (then call it again for the message).
+pub fn se3_if_valid(values: &[f64]) -> Option<Se3> {
+    if values.iter().all(|x| x.is_finite()) {
+        Se3::from_matrix(&Matrix4::from_row_slice(values)).ok()
+    } else {
+        None
+    }
+}
+
 /// Writes a matrix into `out` in row-major order.
 pub fn write_row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
     m: &Matrix<f64, R, C, S>,

@@ -116,7 +116,10 @@ impl PyModel {
             [m, 4, 4] if *m == n => values
                 .chunks_exact(16)
                 .enumerate()
-                .map(|(i, chunk)| crate::convert::se3_from_row_major(chunk, &format!("bases[{i}]")))
+                .map(|(i, chunk)| match crate::convert::se3_if_valid(chunk) {
+                    Some(pose) => Ok(pose),
+                    None => crate::convert::se3_from_row_major(chunk, &format!("bases[{i}]")),
+                })
                 .collect::<PyResult<_>>()?,
             _ => {
                 return Err(PyValueError::new_err(format!(
