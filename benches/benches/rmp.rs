@@ -145,15 +145,16 @@ fn reduce_mcap(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let out = dir.path().join("demo.rmp.mcap");
     let opts = ReduceOptions::new(&log);
+    let reduce = || {
+        let mut make_sink = || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
+        reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces").info.samples
+    };
+    // Throughput in joint-state messages (one RMP state each) per second.
+    let messages = reduce() as u64;
     let mut g = c.benchmark_group("reduce_mcap");
     g.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
-    g.bench_function("humanoid", |b| {
-        b.iter(|| {
-            let mut make_sink = || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
-            let summary = reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces");
-            black_box(summary.info.samples);
-        })
-    });
+    g.throughput(criterion::Throughput::Elements(messages));
+    g.bench_function("humanoid", |b| b.iter(|| black_box(reduce())));
     g.finish();
 }
 
