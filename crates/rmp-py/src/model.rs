@@ -152,6 +152,17 @@ impl PyModel {
         let mut out = vec![0.0; n * width];
         let failed = py.detach(|| {
             guard(|| {
+                // One thread (or little work): a plain loop, without waking the pool.
+                if rayon::current_num_threads() == 1 || n < 64 {
+                    let mut ws = Workspace::new(model);
+                    for (i, (o, base)) in out.chunks_mut(width.max(1)).zip(bases).enumerate() {
+                        let qi = if nq == 0 { &[][..] } else { &q[i * nq..(i + 1) * nq] };
+                        if let Err(e) = f(model, &mut ws, qi, base, o) {
+                            return Ok(Some((i, e)));
+                        }
+                    }
+                    return Ok(None);
+                }
                 let rows = q.par_chunks(nq.max(1)).take(n);
                 let result = out
                     .par_chunks_mut(width.max(1))
