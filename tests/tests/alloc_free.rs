@@ -4,7 +4,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use nalgebra::DVector;
 use rmp_core::algorithm::*;
 use rmp_core::{InertiaFrame, Model, Se3, Twist, Workspace};
 
@@ -59,7 +58,6 @@ fn per_configuration_algorithms_do_not_allocate() {
     let base = rmp_core::spatial::exp_se3(&Twist::new(0.1, 0.2, 0.3, 0.0, 0.1, 0.7));
     let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
     let sole = model.frame_id("left_sole").unwrap();
-    let dir = DVector::from_element(model.nv(), 0.1);
     let mut sink = 0.0;
     let n = allocations(|| {
         forward_kinematics(&model, &mut ws, &q, &base).unwrap();
@@ -75,7 +73,6 @@ fn per_configuration_algorithms_do_not_allocate() {
         sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
         sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
 
-        sink += dir[0];
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
     assert!(sink.is_finite());
@@ -133,5 +130,4 @@ fn crb_inertia_jacobians_and_one_shaping_iteration_do_not_allocate() {
     });
     assert_eq!(n, 0, "heap allocations in the CRB inertia Jacobian or a shaping step");
     assert!(sink.is_finite());
-    let _ = Se3::identity();
 }

@@ -2,7 +2,6 @@
 
 mod common;
 use common::*;
-use nalgebra::DVector;
 use rmp_core::algorithm::{com_jacobian, frame_jacobian, frame_pose, forward_kinematics};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Workspace};
@@ -56,5 +55,4 @@ fn fixed_base_jacobians_have_zero_base_columns() {
     let j = com_jacobian(&model, &mut ws, &q, &base).unwrap();
     assert_eq!(j.columns(0, 6).norm(), 0.0);
     assert!(j.columns(6, model.nq()).norm() > 0.1);
-    let _ = DVector::<f64>::zeros(1);
 }
