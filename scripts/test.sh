@@ -61,10 +61,10 @@ fi
 # --- 3. wheel ----------------------------------------------------------------
 step "maturin build --release (abi3 wheel)"
 wheels="$ROOT/target/wheels"
-rm -f "$wheels"/rmp-*.whl
+rm -f "$wheels"/reaction_mass_pendulum-*.whl
 "$VENV/bin/maturin" build --release --quiet -m crates/rmp-py/Cargo.toml \
     --interpreter "$VPY" --out "$wheels"
-wheel="$(ls -t "$wheels"/rmp-*.whl | head -n1)"
+wheel="$(ls -t "$wheels"/reaction_mass_pendulum-*.whl | head -n1)"
 echo "built $(basename "$wheel")"
 "$VPY" -m pip install --quiet --disable-pip-version-check --no-deps --force-reinstall "$wheel"
 

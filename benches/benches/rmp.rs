@@ -137,17 +137,16 @@ fn benches(c: &mut Criterion) {
 /// states, 60 Hz /tf) into an MCAP file: read, interpolate, differentiate,
 /// reduce, write. One iteration is the whole log.
 fn reduce_mcap(c: &mut Criterion) {
-    use rmp_cli::mcap_out::McapSink;
-    use rmp_cli::output::Sink;
-    use rmp_cli::reduce::{reduce_log, ReduceOptions};
+    use rmp_reduce::mcap_out::McapSink;
+    use rmp_reduce::{reduce_log, ReduceOptions};
 
     let log = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rmp-cli/data/demo.mcap");
     let dir = tempfile::tempdir().expect("a temporary directory");
     let out = dir.path().join("demo.rmp.mcap");
     let opts = ReduceOptions::new(&log);
     let reduce = || {
-        let mut make_sink = || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
-        reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces").info.samples
+        let make_sink = || McapSink::create(&out);
+        reduce_log(&opts, make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces").1.info.samples
     };
     // Throughput in joint-state messages (one RMP state each) per second.
     let messages = reduce() as u64;

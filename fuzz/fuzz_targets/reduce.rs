@@ -1,4 +1,4 @@
-//! Arbitrary bytes as an MCAP log -> `rmp_cli::reduce::reduce_log` with the
+//! Arbitrary bytes as an MCAP log -> `rmp_reduce::reduce::reduce_log` with the
 //! shipped humanoid URDF (`--urdf`), MCAP output into a temporary directory.
 //! Any `Err` is fine (not MCAP, no joint states, ...); a panic, abort, hang or
 //! huge allocation is a bug. Replayed in the normal suite by
@@ -8,9 +8,8 @@
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use rmp_cli::mcap_out::McapSink;
-use rmp_cli::output::Sink;
-use rmp_cli::reduce::{reduce_log, ReduceOptions};
+use rmp_reduce::mcap_out::McapSink;
+use rmp_reduce::{reduce_log, ReduceOptions};
 
 struct Env {
     dir: tempfile::TempDir,
@@ -35,9 +34,7 @@ fuzz_target!(|data: &[u8]| {
     let _ = std::fs::remove_file(&out);
     let mut opts = ReduceOptions::new(&log);
     opts.urdf = Some(env.urdf.clone());
-    let mut make_sink =
-        || -> anyhow::Result<Box<dyn Sink>> { Ok(Box::new(McapSink::create(&out)?)) };
-    let result = reduce_log(&opts, &mut make_sink, &mut |_, _| {}, &mut |_| {});
+    let result = reduce_log(&opts, || McapSink::create(&out), &mut |_, _| {}, &mut |_| {});
     if result.is_err() {
         // a failed run leaves no output behind
         assert!(!out.exists(), "a failed reduce left {}", out.display());

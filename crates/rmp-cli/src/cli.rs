@@ -62,6 +62,15 @@ pub enum Format {
     Csv,
 }
 
+impl From<Format> for rmp_reduce::OutputFormat {
+    fn from(f: Format) -> Self {
+        match f {
+            Format::Mcap => Self::Mcap,
+            Format::Csv => Self::Csv,
+        }
+    }
+}
+
 const REDUCE_HELP: &str = "\
 Input: a ROS 2 rosbag2 MCAP (cdr). Joint states: sensor_msgs/msg/JointState,
 matched by name. Base pose: /tf (tf2_msgs/msg/TFMessage, chain from the world

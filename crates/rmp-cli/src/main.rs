@@ -3,12 +3,18 @@
 //! Subcommands: `inspect` (a model and its RMP at the zero pose), `reduce`
 //! (a ROS 2 MCAP log to an RMP trajectory), `simulate` (the demo log).
 //! Errors are printed once, here, on one line; exit codes are listed in
-//! `rmp_cli::cli::EXIT_CODES` and in `--help`.
+//! `cli::EXIT_CODES` and in `--help`. The work is done by `rmp-core` and
+//! `rmp-reduce`; this crate parses arguments, shows progress and prints.
+
+mod cli;
+mod exit;
+mod inspect;
+mod reduce;
+mod simulate;
 
 use std::process::ExitCode;
 
 use clap::Parser;
-use rmp_cli::{cli, exit, inspect, reduce, simulate};
 
 fn main() -> ExitCode {
     // clap prints usage errors itself and exits with 2 (0 for --help/--version).

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use rmp_cli::ros_msgs::{self, schemas, type_names};
+use rmp_reduce::ros_msgs::{self, schemas, type_names};
 
 const LIMIT_BYTES: u64 = 2_000_000_000;
 const T0: u64 = 1_700_000_000_000_000_000;
@@ -725,10 +725,6 @@ fn chunked_log(dir: &Path, n: usize, chunk_indexes: bool) -> Vec<u8> {
     w.finish().unwrap();
     drop(w);
     std::fs::read(&log).unwrap()
-}
-
-fn put_u64(bytes: &mut [u8], at: usize, v: u64) {
-    bytes[at..at + 8].copy_from_slice(&v.to_le_bytes());
 }
 
 /// (opcode, offset) of every top-level record from `at` to the footer.

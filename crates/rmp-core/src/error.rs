@@ -30,9 +30,16 @@ pub enum RmpError {
     /// A physical quantity is undefined at this state (e.g. no CoP in flight).
     #[error("undefined: {0}")]
     Undefined(String),
-    /// An I/O failure (reading a URDF file).
-    #[error("{0}")]
-    Io(String),
+    /// An I/O failure (reading a robot file); `kind` tells missing, denied, ...
+    #[error("{message}")]
+    Io {
+        /// The operating system's error kind (`NotFound`, `PermissionDenied`, ...;
+        /// `InvalidInput` for a file that is not a regular file or too large,
+        /// `InvalidData` for text that is not UTF-8).
+        kind: std::io::ErrorKind,
+        /// What went wrong, naming the file.
+        message: String,
+    },
 }
 
 /// Result alias of `rmp-core`.

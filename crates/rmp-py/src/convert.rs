@@ -8,9 +8,10 @@ use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
     PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rmp_core::Se3;
+
+use crate::errors::InputError;
 
 /// Formats a shape the way numpy prints it: `(3,)`, `(4, 4)`, `()`.
 pub fn shape_str(shape: &[usize]) -> String {
@@ -36,15 +37,31 @@ pub fn float_array<'py>(
     name: &str,
 ) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
     if obj.is_none() {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "{name} must be an array of floats, got None"
         )));
     }
-    if let Ok(arr) = obj.cast::<PyUntypedArray>() {
+    let converted;
+    let arr = match obj.cast::<PyUntypedArray>() {
+        Ok(arr) => arr,
+        Err(_) => {
+            // a list or scalar: what numpy makes of it, for the dtype check
+            converted = obj
+                .py()
+                .import("numpy")
+                .and_then(|np| np.call_method1("asarray", (obj,)))
+                .map_err(|e| InputError::new_err(format!("{name} must be an array of floats: {e}")))?;
+            converted
+                .cast::<PyUntypedArray>()
+                .map_err(|_| InputError::new_err(format!("{name} must be an array of floats")))?
+        }
+    };
+    {
         let dtype = arr.dtype();
-        // b: bool, i/u: integers, f: floats. Everything else would need a lossy cast.
-        if !matches!(dtype.kind(), b'b' | b'i' | b'u' | b'f') {
-            return Err(PyValueError::new_err(format!(
+        // i/u: integers, f: floats. Booleans are refused (True is not a number
+        // of radians); everything else would need a lossy cast.
+        if !matches!(dtype.kind(), b'i' | b'u' | b'f') {
+            return Err(InputError::new_err(format!(
                 "{name} must hold real numbers, got an array of dtype {}",
                 dtype
                     .str()
@@ -55,14 +72,14 @@ pub fn float_array<'py>(
     }
     match obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>() {
         Ok(arr) => Ok(arr),
-        Err(err) => Err(PyValueError::new_err(format!(
+        Err(err) => Err(InputError::new_err(format!(
             "{name} must be an array of floats: {err}"
         ))),
     }
 }
 
 fn not_finite(name: &str, index: &str, value: f64) -> PyErr {
-    PyValueError::new_err(format!("{name}{index} is not finite ({value})"))
+    InputError::new_err(format!("{name}{index} is not finite ({value})"))
 }
 
 /// A 1-d float vector of length `len`, finite.
@@ -72,7 +89,7 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f6
     if let Ok(arr) = obj.cast::<PyArray1<f64>>() {
         let n = arr.len();
         if n != len {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "{name} must have shape ({len},), got ({n},)"
             )));
         }
@@ -90,7 +107,7 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f6
     let arr = float_array(obj, name)?;
     let shape = arr.shape();
     if shape != [len] {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "{name} must have shape ({len},), got {}",
             shape_str(shape)
         )));
@@ -116,7 +133,7 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> P
     if let Ok(arr) = obj.cast::<PyArray2<f64>>() {
         let shape = arr.shape();
         if shape != [rows, cols] {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "{name} must have shape ({rows}, {cols}), got {}",
                 shape_str(shape)
             )));
@@ -132,7 +149,7 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> P
     let arr = float_array(obj, name)?;
     let shape = arr.shape();
     if shape != [rows, cols] {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "{name} must have shape ({rows}, {cols}), got {}",
             shape_str(shape)
         )));
@@ -168,7 +185,7 @@ pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
     let m = matrix(obj, name, 4, 4)?;
     let m = Matrix4::from_row_slice(&m);
     Se3::from_matrix(&m)
-        .map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
+        .map_err(|e| InputError::new_err(format!("{name} is not a rigid transform: {e}")))
 }
 
 /// A rigid transform from 16 finite row-major values.
@@ -181,7 +198,7 @@ pub fn se3_from_row_major(values: &[f64], name: &str) -> PyResult<Se3> {
         ));
     }
     Se3::from_matrix(&Matrix4::from_row_slice(values))
-        .map_err(|e| PyValueError::new_err(format!("{name} is not a rigid transform: {e}")))
+        .map_err(|e| InputError::new_err(format!("{name} is not a rigid transform: {e}")))
 }
 
 /// [`se3_from_row_major`] without a label, for batches: `None` unless the

@@ -3,27 +3,60 @@
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use pyo3::create_exception;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use std::io::ErrorKind;
+
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyRuntimeError,
+};
 use pyo3::PyErr;
 use rmp_core::RmpError;
+use rmp_reduce::ReduceError;
 
-create_exception!(
-    rmp,
-    UndefinedError,
-    PyValueError,
-    "A physical quantity is undefined at this state, e.g. no center of pressure while the robot does not push on the ground (flight), or no CoM for a massless robot. A subclass of ValueError."
-);
+// The classes live in `rmp/_errors.py` (multiple bases: `rmp.Error` and
+// `ValueError`), and are looked up when an error is raised.
+pyo3::import_exception!(rmp._errors, InputError);
+pyo3::import_exception!(rmp._errors, ModelError);
+pyo3::import_exception!(rmp._errors, UndefinedError);
+pyo3::import_exception!(rmp._errors, LogError);
+pyo3::import_exception!(rmp._errors, PhysicsWarning);
 
-/// Maps an [`RmpError`] to the Python exception that users catch: `OSError`
-/// for I/O (missing files are caught earlier as `FileNotFoundError`),
-/// `rmp.UndefinedError` (a `ValueError`) for an undefined quantity, else
-/// `ValueError`; the message is the error's own, which names the problem.
+/// An I/O error of `kind` as Python's own `OSError` subclass for it.
+pub fn io_to_py(kind: ErrorKind, message: String) -> PyErr {
+    match kind {
+        ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
+        ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+        ErrorKind::IsADirectory => PyIsADirectoryError::new_err(message),
+        _ => PyOSError::new_err(message),
+    }
+}
+
+/// Maps an [`RmpError`] to the Python exception that users catch: the
+/// `OSError` family for I/O, `rmp.UndefinedError` for an undefined quantity,
+/// `rmp.ModelError` for a robot file, else `rmp.InputError` (all `rmp.Error`
+/// and `ValueError`); the message is the error's own, which names the problem.
 pub fn to_py(err: RmpError) -> PyErr {
     match err {
-        RmpError::Io(msg) => PyOSError::new_err(msg),
+        RmpError::Io { kind, message } => io_to_py(kind, message),
         RmpError::Undefined(_) => UndefinedError::new_err(err.to_string()),
-        other => PyValueError::new_err(other.to_string()),
+        RmpError::UrdfParse(_) | RmpError::InvalidModel(_) | RmpError::NonPhysicalInertia(_) => {
+            ModelError::new_err(err.to_string())
+        }
+        other => InputError::new_err(other.to_string()),
+    }
+}
+
+/// Maps a [`ReduceError`]: I/O to the `OSError` family, a bad robot model to
+/// `rmp.ModelError`, bad options to `rmp.InputError`, the rest (a malformed
+/// log, missing data, an output encoder failure) to `rmp.LogError`.
+pub fn reduce_to_py(err: ReduceError) -> PyErr {
+    let message = err.to_string();
+    match err {
+        ReduceError::Io { source, .. } => io_to_py(source.kind(), message),
+        ReduceError::Model { .. } => ModelError::new_err(message),
+        ReduceError::InvalidOptions(_) => InputError::new_err(message),
+        ReduceError::MalformedLog(_) | ReduceError::MissingData(_) | ReduceError::Output(_) => {
+            LogError::new_err(message)
+        }
     }
 }
 

@@ -2,16 +2,16 @@
 //! by the `rmp` package (`python/rmp/__init__.py`, typed in `__init__.pyi`).
 //!
 //! numpy in, numpy out. Arguments are validated before any work (shape,
-//! dtype, finiteness, rigidity of poses); Rust errors become `ValueError`
-//! (`rmp.UndefinedError`, a `ValueError`, for an undefined quantity such as the
-//! CoP in flight; `FileNotFoundError` / `OSError` for files) carrying the
-//! core's message; panics are caught at the boundary and surface as
+//! dtype, finiteness, rigidity of poses); Rust errors become the exceptions
+//! of `rmp/_errors.py` (all `rmp.Error` and `ValueError`: `InputError`,
+//! `ModelError`, `UndefinedError`, `LogError`), or the `OSError` family for
+//! files, carrying the core's message; panics are caught at the boundary and surface as
 //! `RuntimeError`, never `PanicException`; the algorithms run with the GIL
 //! released, batch variants in parallel (rayon).
 //!
 //! Modules follow the algorithm stems of `rmp-core`: [`model`] (`rmp.Model`
 //! and its methods, one section per algorithm), [`shaping`], [`rmp_state`],
-//! [`pendulum`], [`reduce_mcap`] (through `rmp-cli`'s pipeline), with
+//! [`pendulum`], [`reduce_mcap`] (through `rmp-reduce`), with
 //! [`convert`] and [`errors`] at the boundary.
 #![warn(missing_docs)]
 
@@ -36,9 +36,5 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<shaping::PyShapingResult>()?;
     m.add_class::<rmp_state::PyRmpState>()?;
     m.add_function(wrap_pyfunction!(reduce_mcap::reduce_mcap, m)?)?;
-    m.add(
-        "UndefinedError",
-        m.py().get_type::<errors::UndefinedError>(),
-    )?;
     Ok(())
 }

@@ -9,13 +9,13 @@ use std::path::PathBuf;
 use std::sync::{Mutex, TryLockError};
 
 use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError};
 use pyo3::prelude::*;
 use rmp_core::algorithm::{self, InertiaFrame};
 use rmp_core::{BaseKind, Model, RmpError, Se3, Workspace};
 
 use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
-use crate::errors::guard;
+use crate::errors::{guard, InputError, ModelError};
 
 /// A robot model loaded from URDF: a tree of rigid bodies with a floating (or
 /// fixed) base, the joint vector ``q`` of its movable 1-dof joints in
@@ -72,7 +72,7 @@ impl PyModel {
         for name in &names {
             let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
             if ids.contains(&id) {
-                return Err(PyValueError::new_err(format!(
+                return Err(InputError::new_err(format!(
                     "contact '{name}' is listed twice"
                 )));
             }
@@ -92,7 +92,7 @@ impl PyModel {
         let q_arr = crate::convert::float_array(qs, "Q")?;
         let shape = q_arr.shape().to_vec();
         if shape.len() != 2 || shape[1] != nq {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "Q must have shape (N, {nq}), got {}",
                 crate::convert::shape_str(&shape)
             )));
@@ -100,7 +100,7 @@ impl PyModel {
         let n = shape[0];
         let q: Vec<f64> = q_arr.as_array().iter().copied().collect();
         if let Some(k) = q.iter().position(|x| !x.is_finite()) {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "Q[{}, {}] is not finite ({})",
                 k / nq.max(1),
                 k % nq.max(1),
@@ -122,7 +122,7 @@ impl PyModel {
                 })
                 .collect::<PyResult<_>>()?,
             _ => {
-                return Err(PyValueError::new_err(format!(
+                return Err(InputError::new_err(format!(
                     "bases must have shape ({n}, 4, 4) or (4, 4), got {}",
                     crate::convert::shape_str(&b_shape)
                 )))
@@ -185,7 +185,7 @@ impl PyModel {
             return Err(if err.is_instance_of::<crate::errors::UndefinedError>(py) {
                 crate::errors::UndefinedError::new_err(msg)
             } else {
-                PyValueError::new_err(msg)
+                InputError::new_err(msg)
             });
         }
         Ok(out)
@@ -226,12 +226,12 @@ pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
         )));
     }
     if !meta.is_file() {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "'{shown}' is not a regular file"
         )));
     }
     if meta.len() > limit as u64 {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "URDF file '{shown}' is {} bytes, more than the {} MiB accepted",
             meta.len(),
             limit >> 20
@@ -244,13 +244,13 @@ pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
             pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}"))
         })?;
     if bytes.len() > limit {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "URDF file '{shown}' is more than the {} MiB accepted",
             limit >> 20
         )));
     }
     String::from_utf8(bytes).map_err(|e| {
-        PyValueError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})"))
+        ModelError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})"))
     })
 }
 
@@ -271,7 +271,7 @@ fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
         return Ok(vec![name]);
     }
     obj.extract::<Vec<String>>()
-        .map_err(|_| PyValueError::new_err("contacts must be a list of link or frame names"))
+        .map_err(|_| InputError::new_err("contacts must be a list of link or frame names"))
 }
 
 /// The ground of `center_of_pressure` / `rmp_state`, validated.
@@ -288,7 +288,7 @@ fn ground(
         g.normal = crate::convert::vector3(v, "normal")?;
     }
     if !height.is_finite() {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "ground_height must be finite, got {height}"
         )));
     }
@@ -300,7 +300,7 @@ fn ground(
 fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
     frame
         .parse::<InertiaFrame>()
-        .map_err(|e| PyValueError::new_err(e.to_string()))
+        .map_err(|e| InputError::new_err(e.to_string()))
 }
 
 #[pymethods]
@@ -392,6 +392,13 @@ impl PyModel {
     #[getter]
     fn nq(&self) -> usize {
         self.model.nq()
+    }
+
+    /// ``6 + n``, the length of a velocity ``[v0; qdot]`` (the Jacobians'
+    /// columns; also ``6 + n`` for a fixed base, whose first six are zero).
+    #[getter]
+    fn nv(&self) -> usize {
+        self.model.nv()
     }
 
     /// Total mass ``M`` (kg).
@@ -512,6 +519,25 @@ impl PyModel {
     }
 
     // ---- jacobian ------------------------------------------------------
+
+    /// The body Jacobian of a link or frame, shape ``(6, nv)`` (eqs. 13-16):
+    /// its body twist (angular-first) is ``J [v0; qdot]``, ``v0`` the base
+    /// body twist (base columns zero for a fixed base).
+    ///
+    /// Raises:
+    ///     InputError: unknown frame name, or bad ``q`` / ``base``.
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let jac = self.run(py, |m, ws| algorithm::frame_jacobian(m, ws, &q, &base, id).cloned())?;
+        Ok(to_numpy2(py, &jac))
+    }
 
     /// The CoM Jacobian, shape ``(3, 6 + nq)``: ``dr_G/dt = J [v0; qdot]``,
     /// columns ``[base body twist (angular-first); qdot]`` (base columns zero
@@ -733,7 +759,7 @@ impl PyModel {
                     vec![one]
                 } else {
                     names.extract().map_err(|_| {
-                        PyValueError::new_err("active_joints must be a list of joint names")
+                        InputError::new_err("active_joints must be a list of joint names")
                     })?
                 };
                 let mut ids = Vec::with_capacity(names.len());
@@ -744,7 +770,7 @@ impl PyModel {
             }
         };
         if !tol.is_finite() || tol < 0.0 {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "tol must be finite and >= 0, got {tol}"
             )));
         }

@@ -5,7 +5,7 @@ use std::cell::RefCell;
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use crate::errors::InputError;
 use pyo3::prelude::*;
 use rmp_core::pendulum::{ReactionWheelPendulum, Rmp3d, Trajectory};
 use rmp_core::RmpError;
@@ -142,12 +142,12 @@ fn simulate_with<const N: usize, const F: usize>(
 
 fn duration_dt(duration: f64, dt: f64) -> PyResult<()> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "dt must be finite and > 0, got {dt}"
         )));
     }
     if !(duration.is_finite() && duration >= 0.0) {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "duration must be finite and >= 0, got {duration}"
         )));
     }
@@ -291,7 +291,7 @@ impl PyReactionWheelPendulum {
     #[pyo3(signature = (theta, leg_length))]
     fn balance_torque(&self, theta: f64, leg_length: f64) -> PyResult<f64> {
         if !theta.is_finite() || !leg_length.is_finite() {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "theta ({theta}) and leg_length ({leg_length}) must be finite"
             )));
         }

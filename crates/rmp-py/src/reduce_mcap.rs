@@ -1,15 +1,18 @@
 //! `rmp.reduce_mcap`: a ROS 2 MCAP log to an RMP trajectory, through the same
-//! Rust pipeline as `rmp-cli reduce` (`rmp_cli::reduce::reduce_to_records`).
+//! Rust pipeline as `rmp-cli reduce` (`rmp_reduce::reduce_to_records`).
 
 use std::path::PathBuf;
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rmp_cli::reduce::{reduce_to_records, ReduceOptions};
-use rmp_cli::rmp_state::{RmpRecord, COORDINATE_NAMES};
+use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
+use rmp_reduce::record::COORDINATE_NAMES;
+use rmp_reduce::{reduce_to_records, ReduceOptions, RmpRecord};
+
+use crate::errors::{reduce_to_py, InputError};
 
 fn check_file(path: &std::path::Path, what: &str) -> PyResult<()> {
     if !path.exists() {
@@ -27,11 +30,8 @@ fn check_file(path: &std::path::Path, what: &str) -> PyResult<()> {
     Ok(())
 }
 
-fn column<const K: usize>(
-    records: &[RmpRecord],
-    f: impl Fn(&RmpRecord) -> [f64; K],
-) -> Array2<f64> {
-    Array2::from_shape_fn((records.len(), K), |(i, k)| f(&records[i])[k])
+fn shape_bug(e: numpy::ndarray::ShapeError) -> PyErr {
+    PyRuntimeError::new_err(format!("internal error in rmp (please report it): {e}"))
 }
 
 fn matrices(
@@ -57,21 +57,26 @@ fn matrices(
 ///     start, end: log-time window (ns, inclusive).
 ///
 /// Returns:
-///     dict: numpy arrays, one row per sample: ``log_time``, ``stamp`` (ns,
+///     ReduceResult: attributes (also items, ``result["com"]``), numpy
+///     arrays with one row per sample: ``log_time``, ``stamp`` (ns,
 ///     uint64), ``time`` (s since the first sample), ``mass``, ``com`` (N, 3),
 ///     ``cop`` (N, 3), ``inertia`` (N, 3, 3; centroidal, world axes),
 ///     ``semi_axes`` (N, 3), ``rotation`` (N, 3, 3; principal axes as
 ///     columns), ``orientation`` (N, 4; quaternion x, y, z, w), ``leg_length``,
 ///     ``theta``, ``phi``, ``coordinates`` (N, 11), ``angular_momentum``
 ///     (N, 3; ``k_G``); and ``coordinate_names``, ``frame`` (world frame),
-///     ``info`` (provenance, samples, skipped by reason, damage) and
+///     ``info`` (provenance, samples, ``skipped`` counts by reason key such
+///     as ``"no_cop"``, damage) and
 ///     ``warnings`` (list of str). A log truncated partway is reduced as far
 ///     as it reads, with ``info["damage"]`` set and a warning.
 ///
 /// Raises:
-///     FileNotFoundError: the log or the URDF does not exist.
-///     ValueError: not an MCAP file, no joint states, joints missing from the
-///         log, an unusable URDF, no sample reduced.
+///     FileNotFoundError: the log or the URDF does not exist (and the rest of
+///         the ``OSError`` family for files that cannot be read).
+///     rmp.LogError: not an MCAP file, no joint states, joints missing from the
+///         log, no sample reduced.
+///     rmp.ModelError: an unusable URDF.
+///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
 #[pyo3(signature = (path, urdf = None, joints_topic = "/joint_states", base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None))]
 #[allow(clippy::too_many_arguments)]
@@ -94,13 +99,13 @@ pub fn reduce_mcap<'py>(
         crate::model::read_urdf_file(u)?;
     }
     if !ground_height.is_finite() {
-        return Err(PyValueError::new_err(format!(
+        return Err(InputError::new_err(format!(
             "ground_height must be finite, got {ground_height}"
         )));
     }
     if let (Some(s), Some(e)) = (start, end) {
         if s > e {
-            return Err(PyValueError::new_err(format!(
+            return Err(InputError::new_err(format!(
                 "start ({s}) is after end ({e})"
             )));
         }
@@ -115,6 +120,7 @@ pub fn reduce_mcap<'py>(
     opts.ground_height = ground_height;
     opts.start = start;
     opts.end = end;
+    opts.tool = format!("rmp (Python) {}", env!("CARGO_PKG_VERSION"));
 
     let outcome = py.detach(move || {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -126,7 +132,7 @@ pub fn reduce_mcap<'py>(
     let (result, warnings) = outcome.map_err(|_| {
         PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked")
     })?;
-    let (collected, summary) = result.map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+    let (collected, summary) = result.map_err(reduce_to_py)?;
     let r = &collected.records;
 
     let out = PyDict::new(py);
@@ -143,43 +149,27 @@ pub fn reduce_mcap<'py>(
         "time",
         Array1::from_iter(r.iter().map(|x| (x.stamp as f64 - t0 as f64) * 1e-9)).into_pyarray(py),
     )?;
-    out.set_item(
-        "mass",
-        Array1::from_iter(r.iter().map(|x| x.mass)).into_pyarray(py),
-    )?;
-    out.set_item("com", column(r, |x| x.com.into()).into_pyarray(py))?;
-    out.set_item("cop", column(r, |x| x.cop.into()).into_pyarray(py))?;
-    out.set_item("inertia", matrices(r, |x| x.inertia).into_pyarray(py))?;
-    out.set_item(
-        "semi_axes",
-        column(r, |x| x.semi_axes.into()).into_pyarray(py),
-    )?;
+    // one array per output field (the same table as /rmp/state and the CSV)
+    let mut values = [0.0; MAX_COMPONENTS];
+    for f in FIELDS {
+        let k = f.shape.len();
+        let mut flat = Vec::with_capacity(r.len() * k);
+        for rec in r {
+            (f.values)(rec, &mut values);
+            flat.extend_from_slice(&values[..k]);
+        }
+        match f.shape {
+            Shape::Scalar => out.set_item(f.name, Array1::from_vec(flat).into_pyarray(py))?,
+            Shape::Symmetric3 => {
+                // xx xy xz yy yz zz -> the full symmetric matrix
+                const AT: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+                let full = Array3::from_shape_fn((r.len(), 3, 3), |(i, a, b)| flat[6 * i + AT[a][b]]);
+                out.set_item(f.name, full.into_pyarray(py))?
+            }
+            _ => out.set_item(f.name, Array2::from_shape_vec((r.len(), k), flat).map_err(shape_bug)?.into_pyarray(py))?,
+        }
+    }
     out.set_item("rotation", matrices(r, |x| x.axes).into_pyarray(py))?;
-    out.set_item(
-        "orientation",
-        column(r, |x| {
-            let q = x.orientation.as_ref();
-            [q.i, q.j, q.k, q.w]
-        })
-        .into_pyarray(py),
-    )?;
-    out.set_item(
-        "leg_length",
-        Array1::from_iter(r.iter().map(|x| x.leg_length)).into_pyarray(py),
-    )?;
-    out.set_item(
-        "theta",
-        Array1::from_iter(r.iter().map(|x| x.theta)).into_pyarray(py),
-    )?;
-    out.set_item(
-        "phi",
-        Array1::from_iter(r.iter().map(|x| x.phi)).into_pyarray(py),
-    )?;
-    out.set_item("coordinates", column(r, |x| x.coordinates).into_pyarray(py))?;
-    out.set_item(
-        "angular_momentum",
-        column(r, |x| x.angular_momentum.into()).into_pyarray(py),
-    )?;
     out.set_item("coordinate_names", COORDINATE_NAMES.to_vec())?;
     out.set_item("frame", collected.frame.clone())?;
 
@@ -197,8 +187,8 @@ pub fn reduce_mcap<'py>(
     info.set_item("base_frame", &i.base_frame)?;
     info.set_item("samples", i.samples)?;
     let skipped = PyDict::new(py);
-    for (k, v) in &i.skipped {
-        skipped.set_item(k, v)?;
+    for (reason, n) in &summary.skipped {
+        skipped.set_item(reason.key(), n)?;
     }
     info.set_item("skipped", skipped)?;
     info.set_item(

@@ -9,12 +9,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rmp_cli::ros_msgs::{self, schemas, type_names};
+use rmp_reduce::ros_msgs::{self, schemas, type_names};
 use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Se3, Workspace};
 
-pub const G: f64 = rmp_cli::rmp_state::GRAVITY;
+pub const G: f64 = rmp_reduce::record::GRAVITY;
 
 pub fn bin() -> &'static str {
     env!("CARGO_BIN_EXE_rmp-cli")

@@ -207,22 +207,31 @@ pub const MAX_XML_DEPTH: usize = 100;
 /// [`RmpError::Io`] naming the file and the problem.
 pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
     use std::io::Read;
-    let io = |what: String| RmpError::Io(format!("cannot read URDF '{}': {what}", path.display()));
-    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
+    use std::io::ErrorKind;
+    let io = |kind: ErrorKind, what: String| RmpError::Io {
+        kind,
+        message: format!("cannot read URDF '{}': {what}", path.display()),
+    };
+    let os = |e: std::io::Error| io(e.kind(), e.to_string());
+    let too_large = || io(ErrorKind::InvalidInput, format!("larger than {} MiB", MAX_URDF_BYTES >> 20));
+    let meta = std::fs::metadata(path).map_err(os)?;
+    if meta.is_dir() {
+        return Err(io(ErrorKind::IsADirectory, "it is a directory, not a file".into()));
+    }
     if !meta.is_file() {
-        return Err(io("not a regular file".into()));
+        return Err(io(ErrorKind::InvalidInput, "not a regular file".into()));
     }
     if meta.len() > MAX_URDF_BYTES as u64 {
-        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
+        return Err(too_large());
     }
-    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let file = std::fs::File::open(path).map_err(os)?;
     let mut xml = String::new();
     file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => io("it is not UTF-8 text".into()),
-        _ => io(e.to_string()),
+        ErrorKind::InvalidData => io(ErrorKind::InvalidData, "it is not UTF-8 text".into()),
+        _ => os(e),
     })?;
     if xml.len() > MAX_URDF_BYTES {
-        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
+        return Err(too_large());
     }
     Ok(xml)
 }

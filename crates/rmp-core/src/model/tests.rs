@@ -123,7 +123,7 @@ fn urdf_files_are_read_with_bounds() {
     let e = Model::from_urdf_file("/dev/zero", BaseKind::Floating).unwrap_err().to_string();
     assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
     let e = Model::from_urdf_file("/no/such/robot.urdf", BaseKind::Floating).unwrap_err();
-    assert!(matches!(e, RmpError::Io(_)) && e.to_string().contains("robot.urdf"));
+    assert!(matches!(e, RmpError::Io { .. }) && e.to_string().contains("robot.urdf"));
     let dir = std::env::temp_dir().join(format!("rmp-urdf-test-{}", std::process::id()));
     std::fs::write(&dir, TWO_LINKS).unwrap();
     assert_eq!(Model::from_urdf_file(&dir, BaseKind::Floating).unwrap().nq(), 1);

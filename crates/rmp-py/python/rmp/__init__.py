@@ -20,6 +20,14 @@ Example
 >>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
 """
 
+from ._errors import (
+    Error,
+    InputError,
+    LogError,
+    ModelError,
+    PhysicsWarning,
+    UndefinedError,
+)
 from ._rmp import (
     Model,
     ReactionWheelPendulum,
@@ -27,13 +35,18 @@ from ._rmp import (
     RmpState,
     ShapingResult,
     Trajectory,
-    UndefinedError,
     __version__,
-    reduce_mcap,
 )
+from ._reduce import ReduceResult, reduce_mcap
 
 __all__ = [
+    "Error",
+    "InputError",
+    "LogError",
+    "ModelError",
+    "PhysicsWarning",
     "Model",
+    "ReduceResult",
     "ReactionWheelPendulum",
     "Rmp3d",
     "RmpState",

@@ -6,11 +6,14 @@ body twist ``T0^-1 dT0/dt``; ``q`` follows :attr:`Model.joint_names`; SI units.
 
 Every array argument accepts any real array-like convertible to float64; shapes,
 finiteness and rigidity are checked before any work and violations raise
-``ValueError`` naming the argument (e.g. ``q must have shape (28,), got (3,)``).
+``rmp.InputError`` (a ``ValueError``) naming the argument (e.g. ``q must have
+shape (28,), got (3,)``). Every exception rmp defines derives from
+``rmp.Error`` and keeps ``ValueError`` as a base.
 """
 
 import os
-from typing import Any, Callable, Dict, Literal, Optional, Sequence, Tuple, Union
+from collections.abc import Iterator, Mapping
+from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -24,9 +27,27 @@ FloatArray = npt.NDArray[np.float64]
 #: Frames a CRB inertia can be expressed in.
 InertiaFrameName = Literal["world", "base", "centroidal"]
 
-class UndefinedError(ValueError):
+class Error(Exception):
+    """Base class of every exception rmp defines."""
+
+class InputError(Error, ValueError):
+    """A bad argument: wrong shape or dtype, NaN / inf, a non-rigid transform,
+    or a frame or joint name the model does not have."""
+
+class ModelError(Error, ValueError):
+    """A robot file is malformed, or does not describe a usable, physical robot."""
+
+class UndefinedError(Error, ValueError):
     """A physical quantity is undefined at this state, e.g. no CoP while the
     robot does not push on the ground (flight), or no CoM for a massless robot."""
+
+class LogError(Error, ValueError):
+    """A robot log is not readable (not MCAP, corrupt structure) or lacks what
+    the reduction needs (joint states, a base pose, a robot description)."""
+
+class PhysicsWarning(UserWarning):
+    """A robot file loads, but something in it is not physical (e.g. a link
+    inertia that violates the triangle inequality); the model uses it as given."""
 
 class Model:
     """A robot model loaded from URDF: a tree of rigid bodies with a floating
@@ -90,6 +111,9 @@ class Model:
     def nq(self) -> int:
         """``n``, the length of ``q``."""
     @property
+    def nv(self) -> int:
+        """``6 + nq``: the length of ``[v0; qdot]`` and the Jacobians' column count."""
+    @property
     def total_mass(self) -> float:
         """Total mass ``M`` (kg)."""
     @property
@@ -122,6 +146,14 @@ class Model:
         """
 
     # ---- kinematics -----------------------------------------------------
+    def frame_jacobian(self, name: str, q: ArrayLike, base: ArrayLike) -> FloatArray:
+        """The body Jacobian of a link or frame, shape ``(6, nv)``: its body
+        twist (angular-first) is ``J [v0; qdot]`` (base columns zero for a
+        fixed base).
+
+        Raises:
+            InputError: unknown frame name, or bad ``q`` / ``base``.
+        """
     def frame_pose(self, name: str, q: ArrayLike, base: ArrayLike) -> FloatArray:
         """The world pose (4x4) of a link or frame (a name of
         :attr:`frame_names` or :attr:`link_names`).
@@ -545,13 +577,14 @@ def reduce_mcap(
     ground_height: float = 0.0,
     start: Optional[int] = None,
     end: Optional[int] = None,
-) -> Dict[str, Any]:
+) -> ReduceResult:
     """Reduces a ROS 2 MCAP log (``sensor_msgs/JointState`` plus a base pose
     from ``/tf``, ``PoseStamped`` or ``Odometry``) to the RMP at every
     joint-state sample, with the same Rust code as ``rmp-cli reduce`` and the
     GIL released.
 
-    Returns a dict of numpy arrays, one row per sample: ``log_time``,
+    Returns a :class:`ReduceResult` (attributes, also items as in a dict) of
+    numpy arrays, one row per sample: ``log_time``,
     ``stamp`` (ns), ``time`` (s from the first sample), ``mass``, ``com``,
     ``cop``, ``inertia`` (N, 3, 3), ``semi_axes``, ``rotation`` (N, 3, 3),
     ``orientation`` (N, 4; x, y, z, w), ``leg_length``, ``theta``, ``phi``,
@@ -561,7 +594,59 @@ def reduce_mcap(
     warning and ``info["damage"]``).
 
     Raises:
-        FileNotFoundError: the log or the URDF does not exist.
-        ValueError: not MCAP, no joint states, joints missing from the log, an
-            unusable URDF, no sample reduced.
+        FileNotFoundError: the log or the URDF does not exist (and the rest of
+            the ``OSError`` family for files that cannot be read).
+        LogError: not MCAP, no joint states, joints missing from the log, no
+            sample reduced.
+        ModelError: an unusable URDF.
+        InputError: bad arguments (``start`` after ``end``, ...).
     """
+
+class ReduceResult(Mapping[str, Any]):
+    """The RMP at every joint-state sample of a log, one row per sample; every
+    attribute is also an item (``result["com"]``)."""
+
+    log_time: npt.NDArray[np.uint64]
+    stamp: npt.NDArray[np.uint64]
+    time: FloatArray
+    mass: FloatArray
+    com: FloatArray
+    cop: FloatArray
+    inertia: FloatArray
+    semi_axes: FloatArray
+    orientation: FloatArray
+    leg_length: FloatArray
+    theta: FloatArray
+    phi: FloatArray
+    coordinates: FloatArray
+    angular_momentum: FloatArray
+    rotation: FloatArray
+    coordinate_names: List[str]
+    frame: str
+    info: Dict[str, Any]
+    warnings: List[str]
+    def __init__(
+        self,
+        log_time: npt.NDArray[np.uint64],
+        stamp: npt.NDArray[np.uint64],
+        time: FloatArray,
+        mass: FloatArray,
+        com: FloatArray,
+        cop: FloatArray,
+        inertia: FloatArray,
+        semi_axes: FloatArray,
+        orientation: FloatArray,
+        leg_length: FloatArray,
+        theta: FloatArray,
+        phi: FloatArray,
+        coordinates: FloatArray,
+        angular_momentum: FloatArray,
+        rotation: FloatArray,
+        coordinate_names: List[str],
+        frame: str,
+        info: Dict[str, Any],
+        warnings: List[str],
+    ) -> None: ...
+    def __getitem__(self, key: str) -> Any: ...
+    def __iter__(self) -> Iterator[str]: ...
+    def __len__(self) -> int: ...

@@ -32,6 +32,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rmp_core::Se3;
 
 use crate::diff::{fornberg_weights, MAX_NODES};
+use crate::error::SkipReason;
 
 /// Samples at most this many pose periods outside the pose stream are extrapolated.
 pub const EXTRAPOLATE_PERIODS: f64 = 2.0;
@@ -55,13 +56,13 @@ pub enum NoPose {
 }
 
 impl NoPose {
-    /// A short human description.
-    pub fn describe(self) -> &'static str {
+    /// The skip reason of a sample that got no pose.
+    pub fn skip_reason(self) -> SkipReason {
         match self {
-            NoPose::Empty => "no base pose in the log",
-            NoPose::BeforeFirst => "before the first base pose",
-            NoPose::AfterLast => "after the last base pose",
-            NoPose::Gap => "in a gap of the base-pose stream",
+            NoPose::Empty => SkipReason::NoBasePose,
+            NoPose::BeforeFirst => SkipReason::BeforeFirstPose,
+            NoPose::AfterLast => SkipReason::AfterLastPose,
+            NoPose::Gap => SkipReason::PoseGap,
         }
     }
 }

@@ -15,12 +15,13 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use anyhow::{Context, Result};
 use serde::Serialize;
 use serde_json::{json, Value};
 
+use crate::error::{ReduceError, Result};
 use crate::output::{AtomicFile, RunInfo, Sink};
-use crate::rmp_state::{RmpRecord, COORDINATE_NAMES};
+use crate::fields::{state_schema, write_state_json};
+use crate::record::RmpRecord;
 
 /// Topic of the RMP states.
 pub const STATE_TOPIC: &str = "/rmp/state";
@@ -82,66 +83,7 @@ impl From<&nalgebra::UnitQuaternion<f64>> for Xyzw {
     }
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Inertia6 {
-    xx: f64,
-    xy: f64,
-    xz: f64,
-    yy: f64,
-    yz: f64,
-    zz: f64,
-}
-
-#[derive(Debug, Clone, Copy, Serialize)]
-struct EllipsoidMsg {
-    semi_axes: Xyz,
-    orientation: Xyzw,
-}
-
-/// The `/rmp/state` message.
-#[derive(Debug, Clone, Serialize)]
-struct StateMsg {
-    timestamp: Stamp,
-    mass: f64,
-    com: Xyz,
-    cop: Xyz,
-    inertia: Inertia6,
-    ellipsoid: EllipsoidMsg,
-    leg_length: f64,
-    theta: f64,
-    phi: f64,
-    coordinates: [f64; 11],
-    angular_momentum: Xyz,
-}
-
-impl StateMsg {
-    fn from_record(r: &RmpRecord) -> Self {
-        let i = &r.inertia;
-        StateMsg {
-            timestamp: Stamp::from_nanos(r.stamp),
-            mass: r.mass,
-            com: (&r.com).into(),
-            cop: (&r.cop).into(),
-            inertia: Inertia6 {
-                xx: i[(0, 0)],
-                xy: i[(0, 1)],
-                xz: i[(0, 2)],
-                yy: i[(1, 1)],
-                yz: i[(1, 2)],
-                zz: i[(2, 2)],
-            },
-            ellipsoid: EllipsoidMsg {
-                semi_axes: (&r.semi_axes).into(),
-                orientation: (&r.orientation).into(),
-            },
-            leg_length: r.leg_length,
-            theta: r.theta,
-            phi: r.phi,
-            coordinates: r.coordinates,
-            angular_momentum: (&r.angular_momentum).into(),
-        }
-    }
-}
+// ---- foxglove.SceneUpdate ----
 
 fn number(description: &str) -> Value {
     json!({"type": "number", "description": description})
@@ -162,39 +104,6 @@ fn time(description: &str) -> Value {
         "sec": {"type": "integer", "minimum": 0},
         "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]})
 }
-
-/// The JSON schema of `/rmp/state`.
-pub fn state_schema() -> Value {
-    let coords = COORDINATE_NAMES.join(", ");
-    json!({
-        "title": "rmp.State",
-        "description": "Reaction Mass Pendulum state of a humanoid at one instant (Lee & Goswami). World frame, SI units, radians.",
-        "type": "object",
-        "properties": {
-            "timestamp": time("Sample time (joint-state header stamp)"),
-            "mass": number("Total mass M (kg)"),
-            "com": vector3("Center of mass (m)", "m"),
-            "cop": vector3("Center of pressure on the ground plane (m)", "m"),
-            "inertia": {"type": "object", "description": "Centroidal CRB rotational inertia, world axes (kg m^2)",
-                "properties": {"xx": number("kg m^2"), "xy": number("kg m^2"), "xz": number("kg m^2"),
-                               "yy": number("kg m^2"), "yz": number("kg m^2"), "zz": number("kg m^2")},
-                "required": ["xx", "xy", "xz", "yy", "yz", "zz"]},
-            "ellipsoid": {"type": "object", "description": "Equimomental (reaction mass) ellipsoid at the CoM",
-                "properties": {"semi_axes": vector3("Semi-axes along the principal axes (m)", "m"),
-                               "orientation": quaternion("Principal axes in the world (columns of the rotation)")},
-                "required": ["semi_axes", "orientation"]},
-            "leg_length": number("Leg length r_l, CoP to CoM (m)"),
-            "theta": number("Leg elevation above the ground (rad)"),
-            "phi": number("Leg azimuth about world z from world x (rad)"),
-            "coordinates": {"type": "array", "items": {"type": "number"}, "minItems": 11, "maxItems": 11,
-                "description": format!("The 11 RMP generalized coordinates of Table 1: {coords}")},
-            "angular_momentum": vector3("Centroidal angular momentum k_G, world axes (N m s)", "N m s"),
-        },
-        "required": ["timestamp", "mass", "com", "cop", "inertia", "ellipsoid", "leg_length", "theta", "phi", "coordinates"]
-    })
-}
-
-// ---- foxglove.SceneUpdate ----
 
 #[derive(Debug, Clone, Copy, Serialize)]
 struct Color {
@@ -434,26 +343,32 @@ impl McapSink {
     /// The file cannot be created.
     pub fn create(dest: &Path) -> Result<Self> {
         let mut out = AtomicFile::create(dest)?;
-        let file = out.take_file().context("output file")?;
+        let file = out.take_file()?;
+        let mcap_err = |what: &str| {
+            let what = what.to_string();
+            move |e: mcap::McapError| ReduceError::Output(format!("{what}: {e}"))
+        };
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             // zstd level 1: the JSON states compress ~10x anyway, at ~2x the speed of level 3
             .compression_level(1)
             .library(format!("rmp-cli/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
-            .context("cannot start the MCAP output")?;
+            .map_err(mcap_err("cannot start the MCAP output"))?;
         let state_schema = writer.add_schema(
             "rmp.State",
             "jsonschema",
             state_schema().to_string().as_bytes(),
-        )?;
+        ).map_err(mcap_err("writing the state schema"))?;
         let scene_schema = writer.add_schema(
             "foxglove.SceneUpdate",
             "jsonschema",
             scene_schema().to_string().as_bytes(),
-        )?;
-        let state = writer.add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())?;
-        let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())?;
+        ).map_err(mcap_err("writing the scene schema"))?;
+        let state = writer.add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_err("writing the state channel"))?;
+        let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())
+            .map_err(mcap_err("writing the scene channel"))?;
         Ok(Self {
             writer,
             out,
@@ -466,6 +381,8 @@ impl McapSink {
 }
 
 impl Sink for McapSink {
+    type Output = ();
+
     fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
         let header = |channel_id, sequence| mcap::records::MessageHeader {
             channel_id,
@@ -474,33 +391,36 @@ impl Sink for McapSink {
             publish_time: record.log_time,
         };
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &StateMsg::from_record(record))?;
+        write_state_json(record, &mut self.buf);
         self.writer
             .write_to_known_channel(&header(self.state, self.sequence), &self.buf)
-            .context("writing /rmp/state")?;
+            .map_err(|e| ReduceError::Output(format!("writing /rmp/state: {e}")))?;
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &scene(record, frame))?;
+        serde_json::to_writer(&mut self.buf, &scene(record, frame))
+            .map_err(|e| ReduceError::Output(format!("encoding JSON: {e}")))?;
         self.writer
             .write_to_known_channel(&header(self.scene, self.sequence), &self.buf)
-            .context("writing /rmp/scene")?;
+            .map_err(|e| ReduceError::Output(format!("writing /rmp/scene: {e}")))?;
         self.sequence = self.sequence.wrapping_add(1);
         Ok(())
     }
 
-    fn finish(self: Box<Self>, info: &RunInfo) -> Result<()> {
+    fn finish(self, info: &RunInfo) -> Result<()> {
         let McapSink {
             mut writer, out, ..
-        } = *self;
-        writer.write_metadata(&mcap::records::Metadata {
-            name: "rmp".into(),
-            metadata: info.to_map(),
-        })?;
-        writer.finish().context("finishing the MCAP output")?;
+        } = self;
+        let mcap_err = |what: &'static str| move |e: mcap::McapError| ReduceError::Output(format!("{what}: {e}"));
+        writer
+            .write_metadata(&mcap::records::Metadata {
+                name: "rmp".into(),
+                metadata: info.to_map(),
+            })
+            .map_err(mcap_err("writing the metadata"))?;
+        writer.finish().map_err(mcap_err("finishing the MCAP output"))?;
         let file = writer
             .into_inner()
             .into_inner()
-            .map_err(|e| e.into_error())
-            .context("flushing the MCAP output")?;
+            .map_err(|e| ReduceError::io("flushing the MCAP output", e.into_error()))?;
         out.commit(file)
     }
 }
@@ -528,7 +448,9 @@ mod tests {
             coordinates: [0.0; 11],
             angular_momentum: nalgebra::Vector3::zeros(),
         };
-        let state: Value = serde_json::to_value(StateMsg::from_record(&rec)).unwrap();
+        let mut bytes = Vec::new();
+        write_state_json(&rec, &mut bytes);
+        let state: Value = serde_json::from_slice(&bytes).unwrap();
         for key in state_schema()["required"].as_array().unwrap() {
             assert!(state.get(key.as_str().unwrap()).is_some(), "{key}");
         }

@@ -11,10 +11,10 @@
 
 use std::collections::{HashMap, HashSet};
 
-use anyhow::{bail, Result};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rmp_core::Se3;
 
+use crate::error::{ReduceError, Result};
 use crate::interp::PoseTrack;
 use crate::mcap_in::MsgRef;
 use crate::ros_msgs::{self, normalize_type_name, type_names};
@@ -200,11 +200,11 @@ impl BaseSource {
         &self.topic
     }
 
-    fn note_corrupt(&mut self, m: &MsgRef<'_>, e: &anyhow::Error) {
+    fn note_corrupt(&mut self, m: &MsgRef<'_>, e: &ReduceError) {
         self.stats.corrupt += 1;
         if self.stats.first_error.is_none() {
             self.stats.first_error = Some(format!(
-                "{} message #{} at log time {}: {e:#}",
+                "{} message #{} at log time {}: {e}",
                 m.topic, m.index, m.log_time
             ));
         }
@@ -227,20 +227,21 @@ impl BaseSource {
                         type_names::TF_MESSAGE => Mode::Tf,
                         type_names::POSE_STAMPED => Mode::PoseStamped,
                         type_names::ODOMETRY => Mode::Odometry,
-                        other => bail!(
-                            "base topic {} has type '{other}', expected {}, {} or {}",
-                            self.topic,
-                            type_names::TF_MESSAGE,
-                            type_names::POSE_STAMPED,
-                            type_names::ODOMETRY
-                        ),
+                        other => {
+                            return Err(ReduceError::MalformedLog(format!(
+                                "base topic {} has type '{other}', expected {}, {} or {}",
+                                self.topic,
+                                type_names::TF_MESSAGE,
+                                type_names::POSE_STAMPED,
+                                type_names::ODOMETRY
+                            )))
+                        }
                     };
                     if m.message_encoding != "cdr" {
-                        bail!(
+                        return Err(ReduceError::MalformedLog(format!(
                             "base topic {} has message encoding '{}', expected 'cdr'",
-                            self.topic,
-                            m.message_encoding
-                        );
+                            self.topic, m.message_encoding
+                        )));
                     }
                     self.mode = Some(mode);
                     mode

@@ -12,7 +12,6 @@
 //!
 //! The orientation quaternion written out keeps the sign of the previous one.
 
-use anyhow::{bail, Result};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rmp_core::algorithm::{rmp_sample, Ground, RmpState};
 use rmp_core::spatial::Twist;
@@ -78,13 +77,6 @@ pub struct RmpRecord {
 /// Names of [`RmpRecord::coordinates`].
 pub const COORDINATE_NAMES: [&str; 11] = rmp_core::algorithm::rmp_state::COORDINATE_NAMES;
 
-/// Why a state could not be reduced (the sample is skipped and counted).
-#[derive(Debug, Clone, PartialEq)]
-pub enum ReduceSkip {
-    /// The normal ground reaction is not positive: no CoP.
-    NoCop,
-}
-
 /// Reduces robot states to RMP states; holds the workspace and the previous
 /// state for continuity.
 pub struct Reducer<'m> {
@@ -110,14 +102,12 @@ impl<'m> Reducer<'m> {
         self.prev = None;
     }
 
-    /// Reduces one state. `Ok(Err(skip))` for a state with no RMP (no CoP).
+    /// Reduces one state. `Ok(None)` for a state with no RMP (no CoP: the
+    /// normal ground reaction is not positive).
     ///
     /// # Errors
     /// Whatever the core rejects (non-finite values, a non-rigid base).
-    pub fn reduce(
-        &mut self,
-        s: &KinematicSample,
-    ) -> Result<std::result::Result<RmpRecord, ReduceSkip>> {
+    pub fn reduce(&mut self, s: &KinematicSample) -> Result<Option<RmpRecord>, RmpError> {
         let model = self.model;
         let (v0, a0) = if model.is_floating() {
             (s.v0, s.a0)
@@ -138,8 +128,8 @@ impl<'m> Reducer<'m> {
             previous,
         ) {
             Ok(sample) => sample,
-            Err(RmpError::Undefined(_)) => return Ok(Err(ReduceSkip::NoCop)),
-            Err(e) => bail!("{e}"),
+            Err(RmpError::Undefined(_)) => return Ok(None),
+            Err(e) => return Err(e),
         };
         let (state, h) = (sample.state, sample.momentum);
         let mut orientation =
@@ -166,10 +156,12 @@ impl<'m> Reducer<'m> {
             angular_momentum: Vector3::new(h[0], h[1], h[2]),
         };
         if !record_is_finite(&record) {
-            bail!("the reduction produced non-finite values");
+            return Err(RmpError::InvalidInput(
+                "the reduction produced non-finite values".into(),
+            ));
         }
         self.prev = Some((state, orientation));
-        Ok(Ok(record))
+        Ok(Some(record))
     }
 }
 
@@ -314,6 +306,6 @@ mod tests {
         let mut r = Reducer::new(&model, 0.0);
         let mut s = standing(&model);
         s.a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -GRAVITY);
-        assert_eq!(r.reduce(&s).unwrap(), Err(ReduceSkip::NoCop));
+        assert_eq!(r.reduce(&s).unwrap(), None);
     }
 }

@@ -2,12 +2,11 @@
 //! quantities, printed by `rmp-cli reduce` when it is done.
 
 use std::fmt;
-use std::sync::{Arc, Mutex};
 
-use anyhow::Result;
 
+use crate::error::Result;
 use crate::output::{RunInfo, Sink};
-use crate::rmp_state::RmpRecord;
+use crate::record::RmpRecord;
 
 /// The quantities summarized, with their units.
 const QUANTITIES: [(&str, &str); 12] = [
@@ -100,24 +99,32 @@ impl fmt::Display for Figures {
     }
 }
 
-/// A [`Sink`] that passes every state on and keeps its [`Figures`].
-pub struct FiguresSink {
+/// A [`Sink`] that passes every state on to `inner` and keeps its
+/// [`Figures`], given back with the inner sink's output.
+pub struct FiguresSink<S> {
     /// Where the states go.
-    pub inner: Box<dyn Sink>,
-    /// The running figures, shared with the caller.
-    pub figures: Arc<Mutex<Figures>>,
+    pub inner: S,
+    /// The running figures.
+    pub figures: Figures,
 }
 
-impl Sink for FiguresSink {
+impl<S: Sink> FiguresSink<S> {
+    /// Figures of what goes into `inner`.
+    pub fn new(inner: S) -> Self {
+        Self { inner, figures: Figures::default() }
+    }
+}
+
+impl<S: Sink> Sink for FiguresSink<S> {
+    type Output = (S::Output, Figures);
+
     fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
-        if let Ok(mut f) = self.figures.lock() {
-            f.observe(record);
-        }
+        self.figures.observe(record);
         self.inner.write(record, frame)
     }
 
-    fn finish(self: Box<Self>, info: &RunInfo) -> Result<()> {
-        self.inner.finish(info)
+    fn finish(self, info: &RunInfo) -> Result<Self::Output> {
+        Ok((self.inner.finish(info)?, self.figures))
     }
 }
 

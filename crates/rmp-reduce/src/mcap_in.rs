@@ -25,13 +25,17 @@ use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use mcap::sans_io::decompressor::{DecompressResult, Decompressor};
 use mcap::sans_io::indexed_reader::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
 };
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
+use crate::error::{ReduceError, Result};
 use crate::mcap_records::{check_record, parse_channel, parse_message, parse_schema, Cursor};
 
 /// Largest record or (de)compressed chunk accepted: 256 MiB.
@@ -103,12 +107,15 @@ pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
 /// Checks that `path` exists, is readable and starts with the MCAP magic.
 /// Returns the open file and its size.
 pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
-    let mut file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let mut file = File::open(path).map_err(|e| ReduceError::io_at("open", path, e))?;
     let meta = file
         .metadata()
-        .with_context(|| format!("cannot stat {}", path.display()))?;
+        .map_err(|e| ReduceError::io_at("stat", path, e))?;
     if meta.is_dir() {
-        bail!("{} is a directory, not an MCAP file", path.display());
+        return Err(ReduceError::io_kind(
+            std::io::ErrorKind::IsADirectory,
+            format!("{} is a directory, not an MCAP file", path.display()),
+        ));
     }
     let size = meta.len();
     let mut magic = [0u8; 8];
@@ -116,19 +123,20 @@ pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
     while got < magic.len() {
         let n = file
             .read(&mut magic[got..])
-            .with_context(|| format!("cannot read {}", path.display()))?;
+            .map_err(|e| ReduceError::io_at("read", path, e))?;
         if n == 0 {
             break;
         }
         got += n;
     }
     if got < magic.len() || magic != mcap::MAGIC {
-        bail!(
+        return Err(ReduceError::MalformedLog(format!(
             "{} is not an MCAP file (it does not start with the MCAP magic bytes)",
             path.display()
-        );
+        )));
     }
-    file.seek(SeekFrom::Start(0))?;
+    file.seek(SeekFrom::Start(0))
+        .map_err(|e| ReduceError::io_at("read", path, e))?;
     Ok((file, size))
 }
 
@@ -250,7 +258,8 @@ pub fn read_messages(
             return read_indexed(&mut file, size, &summary, filter, progress, &mut on_message);
         }
     }
-    file.seek(SeekFrom::Start(0))?;
+    file.seek(SeekFrom::Start(0))
+        .map_err(|e| ReduceError::io_at("read", path, e))?;
     read_linear(&mut file, size, filter, progress, &mut on_message)
 }
 
@@ -290,8 +299,18 @@ fn read_indexed(
             return Ok(report);
         }
     };
+    let expected_crc = Arc::new(AtomicU64::new(NO_CRC));
+    for compression in [Compression::Zstd, Compression::Lz4] {
+        let checking = CrcCheckingDecompressor {
+            compression,
+            expected_crc: Arc::clone(&expected_crc),
+        };
+        if let Err(e) = reader.add_decompressor(checking) {
+            report.damage = Some(format!("cannot set up chunk decompression: {e}"));
+            return Ok(report);
+        }
+    }
     let mut buffer = Vec::new();
-    let mut scratch = Vec::new();
     while let Some(event) = reader.next_event() {
         match event {
             Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
@@ -315,17 +334,36 @@ fn read_indexed(
                     .chunk_indexes
                     .iter()
                     .find(|c| c.compressed_data_offset().ok() == Some(offset));
+                let mut start = offset;
                 if let Some(index) = index {
-                    if let Err(e) = check_chunk_crc(file, index, &buffer, &mut scratch) {
+                    start = index.chunk_start_offset;
+                    if index.uncompressed_size > RECORD_LIMIT as u64 {
                         report.damage = Some(format!(
-                            "corrupt chunk at byte {}: {e}",
-                            index.chunk_start_offset
+                            "corrupt chunk at byte {start}: uncompressed size {} over the limit",
+                            index.uncompressed_size
                         ));
                         break;
                     }
+                    match stored_chunk_crc(file, index) {
+                        Ok(crc) if index.compression.is_empty() => {
+                            if let Err(e) = check_crc(crc, &buffer) {
+                                report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
+                                break;
+                            }
+                        }
+                        Ok(crc) => expected_crc.store(crc.map_or(NO_CRC, u64::from), Ordering::Relaxed),
+                        Err(e) => {
+                            report.damage = Some(format!("cannot read chunk at byte {start}: {e}"));
+                            break;
+                        }
+                    }
                 }
-                if let Err(e) = reader.insert_chunk_record_data(offset, &buffer) {
-                    report.damage = Some(format!("corrupt chunk at byte {offset}: {e}"));
+                // compressed chunks are decompressed once, here, by a
+                // CrcCheckingDecompressor that checks the CRC as it goes
+                let inserted = reader.insert_chunk_record_data(offset, &buffer);
+                expected_crc.store(NO_CRC, Ordering::Relaxed);
+                if let Err(e) = inserted {
+                    report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
                     break;
                 }
             }
@@ -361,59 +399,109 @@ fn read_indexed(
     Ok(report)
 }
 
-/// Checks a chunk's CRC (of its uncompressed records), which
-/// `IndexedReader` does not: corrupt compressed data can otherwise decode into
-/// plausible garbage. A CRC of 0 means "not computed" (MCAP spec).
-fn check_chunk_crc(
-    file: &mut File,
-    index: &mcap::records::ChunkIndex,
-    compressed: &[u8],
-    scratch: &mut Vec<u8>,
-) -> Result<()> {
+/// No CRC to check (the chunk's CRC is 0, "not computed" in the MCAP spec).
+const NO_CRC: u64 = u64::MAX;
+
+/// The CRC of a chunk's uncompressed records as stored in its header, which
+/// `IndexedReader` never reads: corrupt compressed data could otherwise decode
+/// into plausible garbage. `None` for a CRC of 0 ("not computed").
+fn stored_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex) -> std::io::Result<Option<u32>> {
     // chunk record: opcode (1), length (8), start (8), end (8), uncompressed size (8), CRC (4), ...
     let mut crc_bytes = [0u8; 4];
     file.seek(SeekFrom::Start(index.chunk_start_offset + 33))?;
     file.read_exact(&mut crc_bytes)?;
-    let expected = u32::from_le_bytes(crc_bytes);
-    if expected == 0 {
+    let crc = u32::from_le_bytes(crc_bytes);
+    Ok((crc != 0).then_some(crc))
+}
+
+/// `Err` naming both CRCs when `data`'s differs from `expected`.
+fn check_crc(expected: Option<u32>, data: &[u8]) -> std::result::Result<(), String> {
+    let Some(expected) = expected else {
         return Ok(());
-    }
-    let size = usize::try_from(index.uncompressed_size)
-        .ok()
-        .filter(|&n| n <= RECORD_LIMIT);
-    let Some(size) = size else {
-        bail!(
-            "uncompressed size {} over the limit",
-            index.uncompressed_size
-        )
     };
-    let data: &[u8] = match index.compression.as_str() {
-        "" => compressed,
-        "zstd" => {
-            scratch.clear();
-            scratch.reserve(size);
-            let n = zstd::bulk::Decompressor::new()?.decompress_to_buffer(compressed, scratch)?;
-            &scratch[..n]
-        }
-        "lz4" => {
-            scratch.clear();
-            let mut decoder = lz4::Decoder::new(compressed)?;
-            (&mut decoder).take(size as u64 + 1).read_to_end(scratch)?;
-            &scratch[..]
-        }
-        other => bail!("unsupported chunk compression '{other}'"),
-    };
-    if data.len() != size {
-        bail!(
-            "decompressed to {} bytes, the index says {size}",
-            data.len()
-        );
-    }
     let actual = crc32fast::hash(data);
     if actual != expected {
-        bail!("CRC mismatch (stored {expected:08x}, computed {actual:08x})");
+        return Err(format!("CRC mismatch (stored {expected:08x}, computed {actual:08x})"));
     }
     Ok(())
+}
+
+/// A chunk compression that rosbag2 and the MCAP writers use.
+#[derive(Debug, Clone, Copy)]
+enum Compression {
+    Zstd,
+    Lz4,
+}
+
+/// Decompresses a whole chunk in one call and checks its CRC over the output
+/// in the same pass, so that each chunk is decompressed exactly once.
+///
+/// `IndexedReader` hands a decompressor the whole compressed chunk and an
+/// output buffer of the chunk's uncompressed size; the CRC to expect is set
+/// in `expected_crc` just before each chunk is inserted.
+struct CrcCheckingDecompressor {
+    compression: Compression,
+    expected_crc: Arc<AtomicU64>,
+}
+
+impl CrcCheckingDecompressor {
+    fn decode(&self, src: &[u8], dst: &mut [u8]) -> std::result::Result<usize, String> {
+        match self.compression {
+            Compression::Zstd => zstd::bulk::Decompressor::new()
+                .and_then(|mut d| d.decompress_to_buffer(src, dst))
+                .map_err(|e| format!("zstd: {e}")),
+            Compression::Lz4 => {
+                let mut decoder = lz4::Decoder::new(src).map_err(|e| format!("lz4: {e}"))?;
+                let mut wrote = 0;
+                while wrote < dst.len() {
+                    match decoder.read(&mut dst[wrote..]) {
+                        Ok(0) => break,
+                        Ok(n) => wrote += n,
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(e) => return Err(format!("lz4: {e}")),
+                    }
+                }
+                Ok(wrote)
+            }
+        }
+    }
+}
+
+impl Decompressor for CrcCheckingDecompressor {
+    fn next_read_size(&self) -> usize {
+        0
+    }
+
+    fn decompress(&mut self, src: &[u8], dst: &mut [u8]) -> mcap::McapResult<DecompressResult> {
+        let fail = |m: String| Err(mcap::McapError::DecompressionError(m));
+        if src.is_empty() {
+            return fail(format!("the chunk decompresses to fewer bytes than its index says ({} missing)", dst.len()));
+        }
+        let wrote = match self.decode(src, dst) {
+            Ok(n) => n,
+            Err(e) => return fail(e),
+        };
+        if wrote != dst.len() {
+            return fail(format!("decompressed to {wrote} bytes, the index says {}", dst.len()));
+        }
+        let expected = self.expected_crc.load(Ordering::Relaxed);
+        let expected = u32::try_from(expected).ok();
+        if let Err(e) = check_crc(expected, dst) {
+            return fail(e);
+        }
+        Ok(DecompressResult { consumed: src.len(), wrote })
+    }
+
+    fn reset(&mut self) -> mcap::McapResult<()> {
+        Ok(())
+    }
+
+    fn name(&self) -> &'static str {
+        match self.compression {
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+        }
+    }
 }
 
 /// A channel of the linear scan.

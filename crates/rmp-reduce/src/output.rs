@@ -5,11 +5,11 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use serde::Serialize;
 use tempfile::TempPath;
 
-use crate::rmp_state::RmpRecord;
+use crate::error::{ReduceError, Result};
+use crate::record::RmpRecord;
 
 /// What a reduction run used and did, for the output's metadata.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -72,6 +72,9 @@ impl RunInfo {
 
 /// Receives the reduced states in time order.
 pub trait Sink {
+    /// What the sink gives back when the run is over (`()` for files).
+    type Output;
+
     /// One state, posed in `frame` (the world frame).
     ///
     /// # Errors
@@ -82,7 +85,83 @@ pub trait Sink {
     ///
     /// # Errors
     /// I/O errors.
-    fn finish(self: Box<Self>, info: &RunInfo) -> Result<()>;
+    fn finish(self, info: &RunInfo) -> Result<Self::Output>;
+}
+
+/// The output file formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    /// MCAP for Foxglove: `/rmp/state` and `/rmp/scene`.
+    Mcap,
+    /// CSV: one row per sample.
+    Csv,
+}
+
+impl OutputFormat {
+    /// The extension of the default output name (`rmp.mcap`, `rmp.csv`).
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Mcap => "rmp.mcap",
+            Self::Csv => "rmp.csv",
+        }
+    }
+
+    /// The format a path's extension names (`.csv` is CSV, anything else MCAP).
+    pub fn of_path(path: &Path) -> Self {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            Self::Csv
+        } else {
+            Self::Mcap
+        }
+    }
+}
+
+/// The default output path: `LOG` with `.rmp.mcap` / `.rmp.csv`.
+pub fn default_output(log: &Path, format: OutputFormat) -> PathBuf {
+    let stem = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    log.with_file_name(format!("{stem}.{}", format.extension()))
+}
+
+/// An output file of either format.
+pub enum FileSink {
+    /// MCAP output.
+    Mcap(crate::mcap_out::McapSink),
+    /// CSV output.
+    Csv(crate::csv_out::CsvSink),
+}
+
+impl FileSink {
+    /// Starts writing `dest` in `format` (a temporary file until finished).
+    ///
+    /// # Errors
+    /// The file cannot be created.
+    pub fn create(dest: &Path, format: OutputFormat) -> Result<Self> {
+        Ok(match format {
+            OutputFormat::Mcap => Self::Mcap(crate::mcap_out::McapSink::create(dest)?),
+            OutputFormat::Csv => Self::Csv(crate::csv_out::CsvSink::create(dest)?),
+        })
+    }
+}
+
+impl Sink for FileSink {
+    type Output = ();
+
+    fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
+        match self {
+            Self::Mcap(s) => s.write(record, frame),
+            Self::Csv(s) => s.write(record, frame),
+        }
+    }
+
+    fn finish(self, info: &RunInfo) -> Result<()> {
+        match self {
+            Self::Mcap(s) => s.finish(info),
+            Self::Csv(s) => s.finish(info),
+        }
+    }
 }
 
 /// A file that only appears under its final name when committed: it is
@@ -120,7 +199,7 @@ impl AtomicFile {
         }
         let tmp = builder
             .tempfile_in(&dir)
-            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+            .map_err(|e| ReduceError::io(format!("cannot create a file in {}", dir.display()), e))?;
         let (file, temp) = tmp.into_parts();
         Ok(Self {
             file: Some(file),
@@ -129,9 +208,14 @@ impl AtomicFile {
         })
     }
 
-    /// The open file (`None` if already taken).
-    pub fn take_file(&mut self) -> Option<File> {
-        self.file.take()
+    /// The open file, for writing; [`Self::commit`] takes it back.
+    ///
+    /// # Errors
+    /// It was taken already.
+    pub fn take_file(&mut self) -> Result<File> {
+        self.file
+            .take()
+            .ok_or_else(|| ReduceError::Output(format!("the output file {} was taken twice", self.dest.display())))
     }
 
     /// Syncs and renames the file to its destination.
@@ -144,8 +228,7 @@ impl AtomicFile {
         let dest = self.dest.clone();
         self.temp
             .persist(&dest)
-            .map_err(|e| e.error)
-            .with_context(|| format!("cannot write {}", dest.display()))?;
+            .map_err(|e| ReduceError::io_at("write", &dest, e.error))?;
         Ok(())
     }
 }
@@ -160,27 +243,19 @@ pub struct Collected {
     pub frame: String,
 }
 
-/// A [`Sink`] that appends to a shared [`Collected`].
-#[derive(Debug, Clone, Default)]
-pub struct VecSink {
-    /// Where the states go.
-    pub target: std::sync::Arc<std::sync::Mutex<Collected>>,
-}
+/// A [`Sink`] that keeps every state in memory and gives them back.
+impl Sink for Collected {
+    type Output = Collected;
 
-impl Sink for VecSink {
     fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
-        let mut c = self
-            .target
-            .lock()
-            .map_err(|_| anyhow::anyhow!("collector poisoned"))?;
-        if c.frame != frame {
-            c.frame = frame.to_string();
+        if self.frame != frame {
+            self.frame = frame.to_string();
         }
-        c.records.push(record.clone());
+        self.records.push(record.clone());
         Ok(())
     }
 
-    fn finish(self: Box<Self>, _info: &RunInfo) -> Result<()> {
-        Ok(())
+    fn finish(self, _info: &RunInfo) -> Result<Collected> {
+        Ok(self)
     }
 }

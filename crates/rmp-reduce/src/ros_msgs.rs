@@ -14,7 +14,7 @@
 //! out only after their length has been checked (cdr-encoding hands strings to
 //! serde with `visit_str`, so they cannot be borrowed).
 
-use anyhow::{bail, Context, Result};
+use crate::error::{ReduceError, Result};
 use byteorder::{BigEndian, LittleEndian};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::ser::{SerializeTuple, Serializer};
@@ -288,27 +288,30 @@ pub struct RosString {
 /// running past the end of the message).
 pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
     if bytes.len() < 4 {
-        bail!(
+        return Err(ReduceError::MalformedLog(format!(
             "CDR message of {} bytes is shorter than its 4-byte encapsulation header",
             bytes.len()
-        );
+        )));
     }
     let (head, body) = bytes.split_at(4);
     let value = match (head[0], head[1]) {
         (0x00, 0x01) => cdr_encoding::from_bytes::<T, LittleEndian>(body),
         (0x00, 0x00) => cdr_encoding::from_bytes::<T, BigEndian>(body),
-        (a, b) => bail!(
-            "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
-        ),
+        (a, b) => {
+            return Err(ReduceError::MalformedLog(format!(
+                "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
+            )))
+        }
     };
-    let (value, _consumed) = value.context("corrupt CDR")?;
+    let (value, _consumed) = value.map_err(|e| ReduceError::MalformedLog(format!("corrupt CDR: {e}")))?;
     Ok(value)
 }
 
 /// Encodes a message as little-endian plain CDR with its encapsulation header.
 pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
     let mut out = vec![0x00, 0x01, 0x00, 0x00];
-    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, value).context("CDR encoding")?;
+    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, value)
+        .map_err(|e| ReduceError::Output(format!("CDR encoding: {e}")))?;
     Ok(out)
 }
 

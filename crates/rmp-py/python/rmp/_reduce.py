@@ -1,0 +1,91 @@
+"""The result of :func:`rmp.reduce_mcap`: typed attributes, and ``result["com"]``
+as before."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from . import _rmp
+
+
+@dataclass(frozen=True)
+class ReduceResult(Mapping[str, Any]):
+    """The RMP at every joint-state sample of a log, one row per sample.
+
+    Every attribute is also an item (``result["com"]``), and ``keys()`` lists
+    them, so code written for the earlier dict keeps working.
+    """
+
+    log_time: np.ndarray
+    """Log time of each source joint-state message (ns, uint64, ``(N,)``)."""
+    stamp: np.ndarray
+    """Sample time: the header stamp (ns, uint64, ``(N,)``)."""
+    time: np.ndarray
+    """Seconds since the first sample, ``(N,)``."""
+    mass: np.ndarray
+    """Total mass (kg), ``(N,)``."""
+    com: np.ndarray
+    """Center of mass, world (m), ``(N, 3)``."""
+    cop: np.ndarray
+    """Center of pressure on the ground plane, world (m), ``(N, 3)``."""
+    inertia: np.ndarray
+    """Centroidal rotational inertia, world axes (kg m^2), ``(N, 3, 3)``."""
+    semi_axes: np.ndarray
+    """Semi-axes of the equimomental ellipsoid (m), ``(N, 3)``."""
+    orientation: np.ndarray
+    """Principal axes as a quaternion ``(x, y, z, w)``, ``(N, 4)``."""
+    leg_length: np.ndarray
+    """Leg length CoP to CoM (m), ``(N,)``."""
+    theta: np.ndarray
+    """Leg elevation above the ground (rad), ``(N,)``."""
+    phi: np.ndarray
+    """Leg azimuth about world z from world x (rad), ``(N,)``."""
+    coordinates: np.ndarray
+    """The 11 RMP coordinates of Table 1, ``(N, 11)``, named by ``coordinate_names``."""
+    angular_momentum: np.ndarray
+    """Centroidal angular momentum ``k_G``, world axes (N m s), ``(N, 3)``."""
+    rotation: np.ndarray
+    """Principal axes as the columns of a rotation, ``(N, 3, 3)``."""
+    coordinate_names: list[str]
+    """Names of the columns of ``coordinates``."""
+    frame: str
+    """The world frame of every vector."""
+    info: dict[str, Any]
+    """Provenance (tool, input, URDF source and SHA-256, robot, topics,
+    frames), ``samples``, ``skipped`` (count by reason key, e.g.
+    ``"no_cop"``), ``damage`` (``None`` unless the log was cut short),
+    ``messages`` and ``elapsed_s``."""
+    warnings: list[str]
+    """Every warning of the run, once each."""
+
+    def __getitem__(self, key: str) -> Any:
+        if key not in _NAMES:
+            raise KeyError(key)
+        return getattr(self, key)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(_NAMES)
+
+    def __len__(self) -> int:
+        return len(_NAMES)
+
+
+_NAMES = tuple(f.name for f in fields(ReduceResult))
+
+
+def reduce_mcap(path: Any, urdf: Any = None, joints_topic: str = "/joint_states",
+                base_topic: str | None = None, base_frame: str | None = None,
+                world_frame: str | None = None, fixed_base: bool = False,
+                ground_height: float = 0.0, start: int | None = None,
+                end: int | None = None) -> ReduceResult:
+    return ReduceResult(**_rmp.reduce_mcap(
+        path, urdf=urdf, joints_topic=joints_topic, base_topic=base_topic,
+        base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
+        ground_height=ground_height, start=start, end=end))
+
+
+reduce_mcap.__doc__ = _rmp.reduce_mcap.__doc__

@@ -1,0 +1,356 @@
+//! Finite differences on non-uniform grids, and the [`Differentiator`] that
+//! gives each joint-state sample its velocities and accelerations.
+//!
+//! The derivatives of the quadratic through three points `(t0, f0), (t1, f1), (t2, f2)`.
+//!
+//! With `h1 = t1 - t0`, `h2 = t2 - t1`:
+//! - `f'(t1) = -h2/(h1(h1+h2)) f0 + (h2-h1)/(h1 h2) f1 + h1/(h2(h1+h2)) f2`
+//!   (central, second-order accurate),
+//! - `f'(t0)` and `f'(t2)`: one-sided, second-order accurate,
+//! - `f'' = 2 (f0/(h1(h1+h2)) - f1/(h1 h2) + f2/(h2(h1+h2)))` (the same at
+//!   every point of the parabola: second-order accurate at `t1` on a uniform
+//!   grid, first-order at the ends).
+
+use std::collections::VecDeque;
+
+use rmp_core::spatial::{log_se3, Twist};
+use rmp_core::Se3;
+
+use crate::joints::JointSample;
+use crate::record::KinematicSample;
+
+/// Weights `w` with `f'(t_at) = sum_k w[k] f_k` for the quadratic through
+/// `t[0] < t[1] < t[2]`.
+pub fn first_derivative_weights(t: [f64; 3], at: usize) -> [f64; 3] {
+    let h1 = t[1] - t[0];
+    let h2 = t[2] - t[1];
+    let s = h1 + h2;
+    match at {
+        0 => [-(2.0 * h1 + h2) / (h1 * s), s / (h1 * h2), -h1 / (h2 * s)],
+        1 => [-h2 / (h1 * s), (h2 - h1) / (h1 * h2), h1 / (h2 * s)],
+        _ => [h2 / (h1 * s), -s / (h1 * h2), (h1 + 2.0 * h2) / (h2 * s)],
+    }
+}
+
+/// Weights `w` with `f'' = sum_k w[k] f_k` for the quadratic through `t`.
+pub fn second_derivative_weights(t: [f64; 3]) -> [f64; 3] {
+    let h1 = t[1] - t[0];
+    let h2 = t[2] - t[1];
+    let s = h1 + h2;
+    [2.0 / (h1 * s), -2.0 / (h1 * h2), 2.0 / (h2 * s)]
+}
+
+/// `sum_k w[k] f_k` over equally long slices, written into `out`.
+pub fn combine(w: [f64; 3], f: [&[f64]; 3], out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = w[0] * f[0][i] + w[1] * f[1][i] + w[2] * f[2][i];
+    }
+}
+
+/// Fornberg's algorithm: weights `w[m][k]` such that the `m`-th derivative
+/// (`m = 0, 1, 2`) at `x0` of the polynomial through `(x[k], f_k)` is
+/// `sum_k w[m][k] f_k`. Up to [`MAX_NODES`] distinct nodes, in any order.
+pub fn fornberg_weights(x0: f64, x: &[f64]) -> [[f64; MAX_NODES]; 3] {
+    let n = x.len().min(MAX_NODES);
+    let mut c = [[0.0; MAX_NODES]; 3];
+    if n == 0 {
+        return c;
+    }
+    c[0][0] = 1.0;
+    let mut c1 = 1.0;
+    let mut c4 = x[0] - x0;
+    for i in 1..n {
+        let mn = i.min(2);
+        let mut c2 = 1.0;
+        let c5 = c4;
+        c4 = x[i] - x0;
+        for j in 0..i {
+            let c3 = x[i] - x[j];
+            c2 *= c3;
+            if j == i - 1 {
+                for k in (1..=mn).rev() {
+                    c[k][i] = c1 * (k as f64 * c[k - 1][i - 1] - c5 * c[k][i - 1]) / c2;
+                }
+                c[0][i] = -c1 * c5 * c[0][i - 1] / c2;
+            }
+            for k in (1..=mn).rev() {
+                c[k][j] = (c4 * c[k][j] - k as f64 * c[k - 1][j]) / c3;
+            }
+            c[0][j] = c4 * c[0][j] / c3;
+        }
+        c1 = c2;
+    }
+    c
+}
+
+/// Most nodes [`fornberg_weights`] takes.
+pub const MAX_NODES: usize = 5;
+
+/// A joint-state interval longer than this many median periods breaks the
+/// finite-difference window (one-sided differences on both sides).
+pub const JOINT_GAP_PERIODS: f64 = 5.0;
+
+/// A joint sample with its base pose.
+#[derive(Debug, Clone)]
+pub struct PosedSample {
+    /// The joint sample.
+    pub js: JointSample,
+    /// World from base at its time.
+    pub base: Se3,
+}
+
+/// Running median of the joint-state intervals (ns).
+#[derive(Debug, Default)]
+struct Median {
+    intervals: VecDeque<i64>,
+    value: Option<f64>,
+}
+
+impl Median {
+    fn push(&mut self, dt: i64) {
+        if self.intervals.len() == 31 {
+            self.intervals.pop_front();
+        }
+        self.intervals.push_back(dt);
+        let mut v: Vec<i64> = self.intervals.iter().copied().collect();
+        v.sort_unstable();
+        self.value = Some(v[v.len() / 2] as f64);
+    }
+}
+
+/// Velocities and accelerations by finite differences over a sliding window
+/// of three samples (one-sided at the ends of a run of samples, and next to
+/// gaps of more than [`JOINT_GAP_PERIODS`] periods).
+#[derive(Debug, Default)]
+pub struct Differentiator {
+    window: VecDeque<PosedSample>,
+    prev: Option<PosedSample>,
+    first_done: bool,
+    period: Median,
+    /// The samples ready, in time order (the caller drains it).
+    pub out: Vec<KinematicSample>,
+}
+
+impl Differentiator {
+    /// Adds the next sample (later than the last).
+    pub fn push(&mut self, s: PosedSample) {
+        if let Some(last) = self.window.back() {
+            let dt = s.js.t - last.js.t;
+            if self
+                .period
+                .value
+                .is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p)
+            {
+                self.flush();
+            } else {
+                self.period.push(dt);
+            }
+        }
+        self.window.push_back(s);
+        if self.window.len() == 3 {
+            let nodes: [&PosedSample; 3] = [&self.window[0], &self.window[1], &self.window[2]];
+            if !self.first_done {
+                self.out.push(differentiate(&nodes, 0));
+                self.first_done = true;
+            }
+            self.out.push(differentiate(&nodes, 1));
+            self.prev = self.window.pop_front();
+        }
+    }
+
+    /// Ends the current run: its last samples get one-sided differences.
+    pub fn flush(&mut self) {
+        match self.window.len() {
+            1 if !self.first_done => self.out.push(differentiate(&[&self.window[0]], 0)),
+            2 if !self.first_done => {
+                let nodes = [&self.window[0], &self.window[1]];
+                self.out.push(differentiate(&nodes, 0));
+                self.out.push(differentiate(&nodes, 1));
+            }
+            2 => {
+                let last = match &self.prev {
+                    Some(p) => differentiate(&[p, &self.window[0], &self.window[1]], 2),
+                    None => differentiate(&[&self.window[0], &self.window[1]], 1),
+                };
+                self.out.push(last);
+            }
+            _ => {}
+        }
+        self.window.clear();
+        self.prev = None;
+        self.first_done = false;
+    }
+}
+
+/// The state at `nodes[at]`: derivatives of the polynomial through the nodes.
+fn differentiate(nodes: &[&PosedSample], at: usize) -> KinematicSample {
+    let here = nodes[at];
+    let m = nodes.len();
+    let mut ts = [0.0; 5];
+    for (k, n) in nodes.iter().enumerate() {
+        ts[k] = (n.js.t - here.js.t) as f64 * 1e-9;
+    }
+    let w = fornberg_weights(0.0, &ts[..m]);
+    let nq = here.js.q.len();
+    let qd = match &here.js.qd {
+        Some(v) => v.clone(),
+        None => (0..nq)
+            .map(|i| (0..m).map(|k| w[1][k] * nodes[k].js.q[i]).sum())
+            .collect(),
+    };
+    let all_measured = m >= 2 && nodes.iter().all(|n| n.js.qd.is_some());
+    let qdd: Vec<f64> = if all_measured {
+        (0..nq)
+            .map(|i| {
+                (0..m)
+                    .map(|k| w[1][k] * nodes[k].js.qd.as_ref().map_or(0.0, |v| v[i]))
+                    .sum()
+            })
+            .collect()
+    } else {
+        (0..nq)
+            .map(|i| (0..m).map(|k| w[2][k] * nodes[k].js.q[i]).sum())
+            .collect()
+    };
+    // base: chart at this sample's pose, xi_k = log(T_here^-1 T_k)
+    let inv = here.base.inverse();
+    let mut v0 = Twist::zeros();
+    let mut a0 = Twist::zeros();
+    for (k, n) in nodes.iter().enumerate() {
+        if k == at {
+            continue;
+        }
+        let xi = log_se3(&inv.compose(&n.base));
+        v0 += xi * w[1][k];
+        a0 += xi * w[2][k];
+    }
+    KinematicSample {
+        log_time: here.js.log_time,
+        stamp: u64::try_from(here.js.t).unwrap_or(0),
+        q: here.js.q.clone(),
+        qd,
+        qdd,
+        base: here.base,
+        v0,
+        a0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn posed(t_s: f64, q: Vec<f64>, x: f64) -> PosedSample {
+        PosedSample {
+            js: JointSample {
+                log_time: 0,
+                t: (t_s * 1e9) as i64,
+                q,
+                qd: None,
+            },
+            base: Se3::from_translation(nalgebra::Vector3::new(x, 0.0, 0.0)),
+        }
+    }
+
+    /// Quadratic joint and base tracks: the window's derivatives are exact,
+    /// at the ends too, and every sample comes out once, in order.
+    #[test]
+    fn differentiator_is_exact_on_quadratics_and_emits_each_sample_once() {
+        let f = |t: f64| 0.5 + 2.0 * t - 3.0 * t * t;
+        let mut d = Differentiator::default();
+        let times = [0.0, 0.01, 0.021, 0.03, 0.042, 0.05];
+        for &t in &times {
+            d.push(posed(t, vec![f(t)], 0.2 * t * t));
+        }
+        d.flush();
+        assert_eq!(d.out.len(), times.len());
+        for (ks, &t) in d.out.iter().zip(&times) {
+            assert_eq!(ks.stamp, (t * 1e9) as u64);
+            assert!(
+                (ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6,
+                "qd at {t}: {}",
+                ks.qd[0]
+            );
+            assert!((ks.qdd[0] + 6.0).abs() < 1e-4, "qdd at {t}: {}", ks.qdd[0]);
+            assert!((ks.v0[3] - 0.4 * t).abs() < 1e-7, "v0 at {t}");
+            assert!((ks.a0[3] - 0.4).abs() < 1e-4, "a0 at {t}");
+        }
+    }
+
+    #[test]
+    fn differentiator_breaks_at_gaps_and_handles_short_runs() {
+        let mut d = Differentiator::default();
+        for t in [0.0, 0.01, 0.02, 0.03, 1.0, 1.01] {
+            d.push(posed(t, vec![t], 0.0));
+        }
+        d.flush();
+        assert_eq!(d.out.len(), 6);
+        // after the gap, a two-sample run: linear, no acceleration
+        assert!((d.out[4].qd[0] - 1.0).abs() < 1e-9);
+        assert_eq!(d.out[4].qdd[0], 0.0);
+        let mut d = Differentiator::default();
+        d.push(posed(0.0, vec![1.0], 0.0));
+        d.flush();
+        assert_eq!(d.out.len(), 1);
+        assert_eq!(d.out[0].qd[0], 0.0);
+    }
+
+
+    #[test]
+    fn fornberg_matches_three_point_and_is_exact_on_quartics() {
+        let t = [0.3, 0.41, 0.6];
+        for at in 0..3 {
+            let w = fornberg_weights(t[at], &t);
+            let w3 = first_derivative_weights(t, at);
+            for k in 0..3 {
+                assert!((w[1][k] - w3[k]).abs() < 1e-9);
+                assert!((w[2][k] - second_derivative_weights(t)[k]).abs() < 1e-7);
+            }
+        }
+        let x = [0.0, 0.013, 0.031, 0.04, 0.062];
+        let f = |t: f64| 1.0 - 2.0 * t + 3.0 * t * t - 40.0 * t.powi(3) + 500.0 * t.powi(4);
+        let d1 = |t: f64| -2.0 + 6.0 * t - 120.0 * t * t + 2000.0 * t.powi(3);
+        let d2 = |t: f64| 6.0 - 240.0 * t + 6000.0 * t * t;
+        for &x0 in &[0.0, 0.02, 0.04, 0.062] {
+            let w = fornberg_weights(x0, &x);
+            let v: [f64; 3] = [0, 1, 2].map(|m| (0..5).map(|k| w[m][k] * f(x[k])).sum());
+            assert!((v[0] - f(x0)).abs() < 1e-9);
+            assert!((v[1] - d1(x0)).abs() < 1e-6, "{} {}", v[1], d1(x0));
+            assert!((v[2] - d2(x0)).abs() < 1e-4, "{} {}", v[2], d2(x0));
+        }
+    }
+
+    /// Exact for any quadratic, on a non-uniform grid, at every point.
+    #[test]
+    fn exact_on_quadratics() {
+        let t = [0.3, 0.41, 0.6];
+        let f = |x: f64| 2.0 - 3.0 * x + 5.0 * x * x;
+        let df = |x: f64| -3.0 + 10.0 * x;
+        let vals = [f(t[0]), f(t[1]), f(t[2])];
+        for at in 0..3 {
+            let w = first_derivative_weights(t, at);
+            let d: f64 = (0..3).map(|k| w[k] * vals[k]).sum();
+            assert!(
+                (d - df(t[at])).abs() < 1e-9,
+                "at {at}: {d} vs {}",
+                df(t[at])
+            );
+        }
+        let w = second_derivative_weights(t);
+        let d2: f64 = (0..3).map(|k| w[k] * vals[k]).sum();
+        assert!((d2 - 10.0).abs() < 1e-9);
+    }
+
+    /// Second-order convergence of the central formulas on sin.
+    #[test]
+    fn converges_on_sine() {
+        let err = |h: f64| {
+            let t = [1.0 - h, 1.0, 1.0 + 1.3 * h];
+            let v = t.map(f64::sin);
+            let w = first_derivative_weights(t, 1);
+            ((0..3).map(|k| w[k] * v[k]).sum::<f64>() - 1.0f64.cos()).abs()
+        };
+        let ratio = err(0.02) / err(0.01);
+        assert!(ratio > 3.5 && ratio < 4.5, "ratio {ratio}");
+    }
+}

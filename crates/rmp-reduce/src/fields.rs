@@ -1,0 +1,408 @@
+//! The fields of an [`RmpRecord`] as they are written out: one table from
+//! which the `/rmp/state` JSON message and its JSON schema, the CSV header and
+//! rows, and the Python arrays of `rmp.reduce_mcap` all derive.
+//!
+//! Every field is a fixed number of `f64` components. The JSON message nests
+//! a field under its `group` (e.g. `ellipsoid.semi_axes`) and writes its
+//! components as an object (`{"x": .., "y": ..}`) or, for `array` fields, as a
+//! JSON array; the CSV has one column per component (`{csv}_{component}`, or
+//! `{csv}` for a scalar); Python gets an `(N, k)` array under `name` (`(N,)`
+//! for a scalar, `(N, 3, 3)` for a [`Shape::Symmetric3`]).
+//! The sample time and log time are integers and are written separately.
+
+use std::io::Write;
+
+use serde_json::{json, Map, Value};
+
+use crate::record::{RmpRecord, COORDINATE_NAMES};
+
+/// How a field's components are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// One number.
+    Scalar,
+    /// Named components of an object (`x y z`, `x y z w`).
+    Object(&'static [&'static str]),
+    /// A symmetric 3x3 matrix as its six upper entries `xx xy xz yy yz zz`.
+    Symmetric3,
+    /// A JSON array whose entries have these names (for the CSV columns).
+    Array(&'static [&'static str]),
+}
+
+impl Shape {
+    /// The component names (empty for a scalar).
+    pub fn components(self) -> &'static [&'static str] {
+        match self {
+            Shape::Scalar => &[],
+            Shape::Object(c) | Shape::Array(c) => c,
+            Shape::Symmetric3 => &SYMMETRIC3,
+        }
+    }
+
+    /// The number of values.
+    pub fn len(self) -> usize {
+        self.components().len().max(1)
+    }
+}
+
+const XYZ: [&str; 3] = ["x", "y", "z"];
+const XYZW: [&str; 4] = ["x", "y", "z", "w"];
+const SYMMETRIC3: [&str; 6] = ["xx", "xy", "xz", "yy", "yz", "zz"];
+
+/// The most components a field has.
+pub const MAX_COMPONENTS: usize = 11;
+
+/// One output field of an [`RmpRecord`].
+#[derive(Debug, Clone, Copy)]
+pub struct Field {
+    /// The JSON object it is nested in (`None`: the top level).
+    pub group: Option<&'static str>,
+    /// Its JSON key and Python name.
+    pub name: &'static str,
+    /// The CSV column prefix.
+    pub csv: &'static str,
+    /// How its values are laid out.
+    pub shape: Shape,
+    /// What it is, with its unit.
+    pub description: &'static str,
+    /// Writes its values into `out[..shape.len()]`.
+    pub values: fn(&RmpRecord, &mut [f64; MAX_COMPONENTS]),
+}
+
+fn put(out: &mut [f64; MAX_COMPONENTS], v: &[f64]) {
+    out[..v.len()].copy_from_slice(v);
+}
+
+/// Every field, in output order.
+pub const FIELDS: &[Field] = &[
+    Field {
+        group: None,
+        name: "mass",
+        csv: "mass",
+        shape: Shape::Scalar,
+        description: "Total mass M (kg)",
+        values: |r, o| o[0] = r.mass,
+    },
+    Field {
+        group: None,
+        name: "com",
+        csv: "com",
+        shape: Shape::Object(&XYZ),
+        description: "Center of mass (m)",
+        values: |r, o| put(o, r.com.as_slice()),
+    },
+    Field {
+        group: None,
+        name: "cop",
+        csv: "cop",
+        shape: Shape::Object(&XYZ),
+        description: "Center of pressure on the ground plane (m)",
+        values: |r, o| put(o, r.cop.as_slice()),
+    },
+    Field {
+        group: None,
+        name: "inertia",
+        csv: "inertia",
+        shape: Shape::Symmetric3,
+        description: "Centroidal CRB rotational inertia, world axes (kg m^2)",
+        values: |r, o| {
+            let i = &r.inertia;
+            put(o, &[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
+        },
+    },
+    Field {
+        group: Some("ellipsoid"),
+        name: "semi_axes",
+        csv: "semi_axis",
+        shape: Shape::Object(&XYZ),
+        description: "Semi-axes of the equimomental ellipsoid along its principal axes (m)",
+        values: |r, o| put(o, r.semi_axes.as_slice()),
+    },
+    Field {
+        group: Some("ellipsoid"),
+        name: "orientation",
+        csv: "orientation",
+        shape: Shape::Object(&XYZW),
+        description: "Principal axes in the world (the rotation whose columns they are), as a quaternion",
+        values: |r, o| {
+            let q = r.orientation.as_ref();
+            put(o, &[q.i, q.j, q.k, q.w]);
+        },
+    },
+    Field {
+        group: None,
+        name: "leg_length",
+        csv: "leg_length",
+        shape: Shape::Scalar,
+        description: "Leg length r_l, CoP to CoM (m)",
+        values: |r, o| o[0] = r.leg_length,
+    },
+    Field {
+        group: None,
+        name: "theta",
+        csv: "theta",
+        shape: Shape::Scalar,
+        description: "Leg elevation above the ground (rad)",
+        values: |r, o| o[0] = r.theta,
+    },
+    Field {
+        group: None,
+        name: "phi",
+        csv: "phi",
+        shape: Shape::Scalar,
+        description: "Leg azimuth about world z from world x (rad)",
+        values: |r, o| o[0] = r.phi,
+    },
+    Field {
+        group: None,
+        name: "coordinates",
+        csv: "coord",
+        shape: Shape::Array(&COORDINATE_NAMES),
+        description: "The 11 RMP generalized coordinates of Table 1",
+        values: |r, o| put(o, &r.coordinates),
+    },
+    Field {
+        group: None,
+        name: "angular_momentum",
+        csv: "angular_momentum",
+        shape: Shape::Object(&XYZ),
+        description: "Centroidal angular momentum k_G, world axes (N m s)",
+        values: |r, o| put(o, r.angular_momentum.as_slice()),
+    },
+];
+
+/// The CSV header columns: the times, then one column per component.
+pub fn csv_header() -> Vec<String> {
+    let mut h: Vec<String> = ["timestamp_sec", "timestamp_nsec", "log_time"].map(String::from).to_vec();
+    for f in FIELDS {
+        match f.shape {
+            Shape::Scalar => h.push(f.csv.to_string()),
+            shape => h.extend(shape.components().iter().map(|c| format!("{}_{c}", f.csv))),
+        }
+    }
+    h
+}
+
+/// Writes `v` as JSON does: the shortest text that reads back as the same
+/// `f64`, `null` for NaN and infinities.
+fn write_json_number(out: &mut Vec<u8>, v: f64, numbers: &mut ryu::Buffer) {
+    if v.is_finite() {
+        out.extend_from_slice(numbers.format_finite(v).as_bytes());
+    } else {
+        out.extend_from_slice(b"null");
+    }
+}
+
+/// Appends one CSV row for `r` (without the newline): numbers in Rust's
+/// shortest round-trip form. No heap allocation once `line` has grown.
+pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
+    let mut values = [0.0; MAX_COMPONENTS];
+    // writing to a Vec cannot fail
+    let _ = write!(line, "{},{},{}", r.stamp / 1_000_000_000, r.stamp % 1_000_000_000, r.log_time);
+    for f in FIELDS {
+        (f.values)(r, &mut values);
+        for v in &values[..f.shape.len()] {
+            let _ = write!(line, ",{v}");
+        }
+    }
+}
+
+/// Appends the `/rmp/state` JSON message of `r` to `out`. The bytes equal
+/// those of `serde_json` for the same structure; no heap allocation once
+/// `out` has grown.
+pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
+    let mut numbers = ryu::Buffer::new();
+    let mut values = [0.0; MAX_COMPONENTS];
+    let _ = write!(
+        out,
+        "{{\"timestamp\":{{\"sec\":{},\"nsec\":{}}}",
+        r.stamp / 1_000_000_000,
+        r.stamp % 1_000_000_000
+    );
+    let mut open_group: Option<&str> = None;
+    for f in FIELDS {
+        if f.group != open_group {
+            if open_group.is_some() {
+                out.push(b'}');
+            }
+            if let Some(g) = f.group {
+                let _ = write!(out, ",\"{g}\":{{");
+            }
+        }
+        let first_in_group = f.group.is_some() && f.group != open_group;
+        open_group = f.group;
+        if !first_in_group {
+            out.push(b',');
+        }
+        let _ = write!(out, "\"{}\":", f.name);
+        (f.values)(r, &mut values);
+        let values = &values[..f.shape.len()];
+        match f.shape {
+            Shape::Scalar => write_json_number(out, values[0], &mut numbers),
+            Shape::Array(_) => {
+                out.push(b'[');
+                for (k, v) in values.iter().enumerate() {
+                    if k > 0 {
+                        out.push(b',');
+                    }
+                    write_json_number(out, *v, &mut numbers);
+                }
+                out.push(b']');
+            }
+            shape => {
+                out.push(b'{');
+                for (k, (c, v)) in shape.components().iter().zip(values).enumerate() {
+                    if k > 0 {
+                        out.push(b',');
+                    }
+                    let _ = write!(out, "\"{c}\":");
+                    write_json_number(out, *v, &mut numbers);
+                }
+                out.push(b'}');
+            }
+        }
+    }
+    if open_group.is_some() {
+        out.push(b'}');
+    }
+    out.push(b'}');
+}
+
+fn number_schema(description: &str) -> Value {
+    json!({"type": "number", "description": description})
+}
+
+fn field_schema(f: &Field) -> Value {
+    let unit = f.description.rsplit_once('(').map_or("", |(_, u)| u.trim_end_matches(')'));
+    match f.shape {
+        Shape::Scalar => number_schema(f.description),
+        Shape::Array(names) => json!({
+            "type": "array", "items": {"type": "number"}, "minItems": names.len(), "maxItems": names.len(),
+            "description": format!("{}: {}", f.description, names.join(", "))
+        }),
+        shape => {
+            let properties: Map<String, Value> =
+                shape.components().iter().map(|c| (c.to_string(), number_schema(unit))).collect();
+            json!({"type": "object", "description": f.description, "properties": properties,
+                   "required": shape.components()})
+        }
+    }
+}
+
+/// The JSON schema of `/rmp/state`, from [`FIELDS`].
+pub fn state_schema() -> Value {
+    let mut properties = Map::new();
+    properties.insert(
+        "timestamp".into(),
+        json!({"type": "object", "title": "time", "description": "Sample time (joint-state header stamp)",
+               "properties": {"sec": {"type": "integer", "minimum": 0},
+                              "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}},
+               "required": ["sec", "nsec"]}),
+    );
+    let mut required = vec!["timestamp".to_string()];
+    for f in FIELDS {
+        match f.group {
+            None => {
+                properties.insert(f.name.into(), field_schema(f));
+                required.push(f.name.into());
+            }
+            Some(g) => {
+                let group = properties.entry(g.to_string()).or_insert_with(|| {
+                    required.push(g.into());
+                    json!({"type": "object", "properties": {}, "required": []})
+                });
+                group["properties"][f.name] = field_schema(f);
+                if let Some(r) = group["required"].as_array_mut() {
+                    r.push(f.name.into());
+                }
+            }
+        }
+    }
+    if let Some(e) = properties.get_mut("ellipsoid") {
+        e["description"] = "Equimomental (reaction mass) ellipsoid at the CoM".into();
+    }
+    json!({
+        "title": "rmp.State",
+        "description": "Reaction Mass Pendulum state of a humanoid at one instant (Lee & Goswami). World frame, SI units, radians.",
+        "type": "object",
+        "properties": properties,
+        "required": required,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+    fn record() -> RmpRecord {
+        RmpRecord {
+            log_time: 7,
+            stamp: 12_000_000_345,
+            mass: 49.25,
+            com: Vector3::new(0.1, -0.2, 0.68),
+            cop: Vector3::new(0.01, 1e-7, 0.0),
+            inertia: Matrix3::new(3.0, 0.1, 0.2, 0.1, 2.5, -0.3, 0.2, -0.3, 1.0),
+            semi_axes: Vector3::new(0.5, 0.25, 0.125),
+            axes: Matrix3::identity(),
+            orientation: UnitQuaternion::identity(),
+            leg_length: 0.68,
+            theta: 1.5,
+            phi: f64::NAN,
+            coordinates: std::array::from_fn(|k| k as f64 * 0.5 - 1.0 / 3.0),
+            angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
+        }
+    }
+
+    /// The JSON writer gives the structure users plot (the names of the
+    /// earlier serde structs), and every value reads back bit for bit.
+    #[test]
+    fn state_json_reads_back_exactly() {
+        let r = record();
+        let mut out = Vec::new();
+        write_state_json(&r, &mut out);
+        let v: Value = serde_json::from_slice(&out).expect("valid JSON");
+        assert_eq!(v["timestamp"], json!({"sec": 12, "nsec": 345}));
+        assert_eq!(v["mass"].as_f64(), Some(49.25));
+        assert_eq!(v["com"]["z"].as_f64(), Some(0.68));
+        assert_eq!(v["cop"]["y"].as_f64(), Some(1e-7));
+        assert_eq!(v["inertia"]["yz"].as_f64(), Some(-0.3));
+        assert_eq!(v["ellipsoid"]["semi_axes"]["z"].as_f64(), Some(0.125));
+        assert_eq!(v["ellipsoid"]["orientation"]["w"].as_f64(), Some(1.0));
+        assert!(v["phi"].is_null(), "NaN is null");
+        let coords: Vec<f64> = v["coordinates"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(coords, r.coordinates.to_vec());
+        assert_eq!(v["angular_momentum"]["z"].as_f64(), Some(1e300));
+        // numbers as serde_json writes them (shortest round trip, exponent form when shorter)
+        let text = String::from_utf8(out).unwrap();
+        assert!(text.contains(r#""cop":{"x":0.01,"y":1e-7,"z":0.0}"#), "{text}");
+    }
+
+    /// The schema names every field of the message, and nothing else.
+    #[test]
+    fn schema_matches_the_message() {
+        let mut out = Vec::new();
+        write_state_json(&record(), &mut out);
+        let msg: Value = serde_json::from_slice(&out).unwrap();
+        let schema = state_schema();
+        let keys = |v: &Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
+        assert_eq!(keys(&msg), keys(&schema["properties"]));
+        assert_eq!(keys(&msg["ellipsoid"]), keys(&schema["properties"]["ellipsoid"]["properties"]));
+        assert_eq!(schema["required"].as_array().unwrap().len(), keys(&msg).len());
+    }
+
+    #[test]
+    fn csv_row_has_a_value_per_column() {
+        let mut line = Vec::new();
+        write_csv_row(&record(), &mut line);
+        let line = String::from_utf8(line).unwrap();
+        let cells: Vec<&str> = line.split(',').collect();
+        let header = csv_header();
+        assert_eq!(cells.len(), header.len());
+        let at = |name: &str| cells[header.iter().position(|h| h == name).unwrap()];
+        assert_eq!(at("timestamp_nsec"), "345");
+        assert_eq!(at("semi_axis_y"), "0.25");
+        assert_eq!(at("coord_r1").parse::<f64>().unwrap(), -1.0 / 3.0);
+        assert_eq!(at("phi"), "NaN");
+    }
+}

@@ -1,0 +1,623 @@
+//! The reduction: a ROS 2 MCAP log to an RMP trajectory.
+//!
+//! The pipeline streams; memory is bounded whatever the log's size:
+//!
+//! 1. [`crate::mcap_in`] delivers the joint-state and base-pose messages one
+//!    at a time (indexed in log-time order when the file has a summary).
+//! 2. Each `JointState` is decoded, matched to the model's joints by name and
+//!    checked (NaN/inf, array lengths, increasing time); bad samples are
+//!    skipped and counted.
+//! 3. It waits in a small queue until the base-pose stream ([`crate::tf`],
+//!    [`crate::interp`]) can give its pose (the interpolation needs two poses
+//!    after it), at most [`PENDING_LIMIT`] samples.
+//! 4. A 3-sample window gives velocities (unless measured) and accelerations
+//!    by finite differences ([`crate::diff::Differentiator`]).
+//! 5. [`crate::record::Reducer`] reduces the state, and a
+//!    [`crate::output::Sink`] writes it.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet, VecDeque};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use rmp_core::{BaseKind, Model, Se3};
+use sha2::{Digest, Sha256};
+
+use crate::diff::{Differentiator, PosedSample};
+use crate::error::{ReduceError, Result, ResultExt, SkipReason};
+use crate::interp::{PoseTrack, Query};
+use crate::joints::{JointMapper, JointSample, MapOutcome};
+use crate::mcap_in::{self, Flow, MsgRef, ReadFilter};
+use crate::output::{Collected, RunInfo, Sink};
+use crate::record::Reducer;
+use crate::ros_msgs::{self, normalize_type_name, type_names};
+use crate::tf::{self, BaseSource};
+
+/// Joint samples waiting for their base pose, at most.
+pub const PENDING_LIMIT: usize = 20_000;
+/// Base poses are read this long (ns) before `--start` and after `--end`.
+pub const POSE_MARGIN: u64 = 2_000_000_000;
+/// The robot-description topic.
+pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
+
+/// What to reduce, and how.
+#[derive(Debug, Clone)]
+pub struct ReduceOptions {
+    /// The log.
+    pub log: PathBuf,
+    /// URDF file (else `/robot_description`).
+    pub urdf: Option<PathBuf>,
+    /// Joint-state topic.
+    pub joints_topic: String,
+    /// Base-pose topic (`None`: `/tf`).
+    pub base_topic: Option<String>,
+    /// Base frame (`None`: the URDF root link).
+    pub base_frame: Option<String>,
+    /// World frame (`None`: the tf root).
+    pub world_frame: Option<String>,
+    /// Fixed base: no pose needed.
+    pub fixed_base: bool,
+    /// Ground height (m).
+    pub ground_height: f64,
+    /// First log time (ns, inclusive).
+    pub start: Option<u64>,
+    /// Last log time (ns, inclusive).
+    pub end: Option<u64>,
+    /// The program named in the output's metadata (`rmp-cli 0.1.0`).
+    pub tool: String,
+}
+
+impl ReduceOptions {
+    /// Defaults for `log`.
+    pub fn new(log: impl Into<PathBuf>) -> Self {
+        Self {
+            log: log.into(),
+            urdf: None,
+            joints_topic: "/joint_states".into(),
+            base_topic: None,
+            base_frame: None,
+            world_frame: None,
+            fixed_base: false,
+            ground_height: 0.0,
+            start: None,
+            end: None,
+            tool: format!("rmp-reduce {}", env!("CARGO_PKG_VERSION")),
+        }
+    }
+}
+
+/// What a reduction did.
+#[derive(Debug, Clone)]
+pub struct ReduceSummary {
+    /// Samples skipped, by reason.
+    pub skipped: BTreeMap<SkipReason, u64>,
+    /// Provenance and counts (also written as metadata).
+    pub info: RunInfo,
+    /// Messages read from the log.
+    pub messages: u64,
+    /// Damage that ended the read early, if any.
+    pub damage: Option<String>,
+    /// Wall time.
+    pub elapsed: Duration,
+}
+
+/// Reads a robot description (URDF text) from the log's `/robot_description`.
+///
+/// # Errors
+/// The log cannot be read ([`ReduceError::Io`], [`ReduceError::MalformedLog`]),
+/// or has no usable description ([`ReduceError::MissingData`]).
+pub fn robot_description_from_log(log: &Path) -> Result<String> {
+    let mut text: Option<String> = None;
+    let mut problem: Option<String> = None;
+    let filter = ReadFilter {
+        topics: Some([ROBOT_DESCRIPTION_TOPIC.to_string()].into_iter().collect()),
+        ..Default::default()
+    };
+    let report = mcap_in::read_messages(log, &filter, &mut |_, _| {}, |m| {
+        let ty = normalize_type_name(m.schema_name);
+        if ty != type_names::STRING || m.message_encoding != "cdr" {
+            problem = Some(format!(
+                "{ROBOT_DESCRIPTION_TOPIC} has type '{}' ({}), expected {} (cdr)",
+                m.schema_name,
+                m.message_encoding,
+                type_names::STRING
+            ));
+            return Ok(Flow::Stop);
+        }
+        match ros_msgs::decode::<ros_msgs::RosString>(m.data) {
+            Ok(s) => {
+                text = Some(s.data);
+                Ok(Flow::Stop)
+            }
+            Err(e) => {
+                problem = Some(format!("{ROBOT_DESCRIPTION_TOPIC} message #{}: {e}", m.index));
+                Ok(Flow::Continue)
+            }
+        }
+    })?;
+    if let Some(t) = text {
+        return Ok(t);
+    }
+    let mut msg = format!("no robot model: pass --urdf, or record {ROBOT_DESCRIPTION_TOPIC} (std_msgs/msg/String) in the log");
+    if let Some(p) = problem {
+        msg = format!("{msg} ({p})");
+    }
+    if let Some(d) = report.damage {
+        msg = format!("{msg}; the log is damaged ({d})");
+    }
+    Err(ReduceError::MissingData(msg))
+}
+
+/// SHA-256 of `text`, hex.
+pub fn sha256_hex(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The streaming state of one reduction.
+struct Pipeline<'m, 'w, S> {
+    joints_topic: String,
+    mapper: JointMapper,
+    base: Option<BaseSource>,
+    fixed_track: PoseTrack,
+    pending: VecDeque<JointSample>,
+    diff: Differentiator,
+    reducer: Reducer<'m>,
+    sink: S,
+    frame: String,
+    window: (u64, u64),
+    last_t: Option<i64>,
+    skipped: BTreeMap<SkipReason, u64>,
+    written: u64,
+    joint_messages: u64,
+    first_decode_error: Option<String>,
+    first_reduce_error: Option<String>,
+    checked_joint_channel: bool,
+    warn: &'w mut dyn FnMut(String),
+}
+
+impl<S: Sink> Pipeline<'_, '_, S> {
+    fn skip(&mut self, reason: SkipReason) {
+        *self.skipped.entry(reason).or_insert(0) += 1;
+    }
+
+    fn track(&self) -> &PoseTrack {
+        match &self.base {
+            Some(b) => &b.track,
+            None => &self.fixed_track,
+        }
+    }
+
+    fn on_message(&mut self, m: MsgRef<'_>) -> Result<Flow> {
+        if m.topic == self.joints_topic {
+            self.on_joint_state(&m)?;
+        } else if let Some(base) = self.base.as_mut() {
+            base.on_message(&m)
+                .with_prefix(|| format!("message #{} at log time {}", m.index, m.log_time))?;
+            for w in base.warnings.drain(..) {
+                (self.warn)(w);
+            }
+        }
+        self.drain(false)?;
+        Ok(Flow::Continue)
+    }
+
+    fn on_joint_state(&mut self, m: &MsgRef<'_>) -> Result<()> {
+        if !self.checked_joint_channel {
+            let ty = normalize_type_name(m.schema_name);
+            if ty != type_names::JOINT_STATE {
+                return Err(ReduceError::MalformedLog(format!(
+                    "{} has type '{}', expected {}",
+                    self.joints_topic,
+                    m.schema_name,
+                    type_names::JOINT_STATE
+                )));
+            }
+            if m.message_encoding != "cdr" {
+                return Err(ReduceError::MalformedLog(format!(
+                    "{} has message encoding '{}', expected 'cdr'",
+                    self.joints_topic, m.message_encoding
+                )));
+            }
+            self.checked_joint_channel = true;
+        }
+        if m.log_time < self.window.0 || m.log_time > self.window.1 {
+            return Ok(());
+        }
+        self.joint_messages += 1;
+        let js = match ros_msgs::decode::<ros_msgs::JointState>(m.data) {
+            Ok(js) => js,
+            Err(e) => {
+                if self.first_decode_error.is_none() {
+                    self.first_decode_error = Some(format!(
+                        "{} message #{} at log time {}: {e}",
+                        m.topic, m.index, m.log_time
+                    ));
+                }
+                self.skip(SkipReason::CorruptJointState);
+                return Ok(());
+            }
+        };
+        let topic = self.joints_topic.clone();
+        let outcome = self
+            .mapper
+            .map(&js, &topic, &mut *self.warn)
+            .with_prefix(|| format!("message #{} at log time {}", m.index, m.log_time))?;
+        let (q, qd) = match outcome {
+            MapOutcome::Sample(q, qd) => (q, qd),
+            MapOutcome::Skip(reason) => {
+                self.skip(reason);
+                return Ok(());
+            }
+        };
+        let t = tf::stamp_or_log_time(js.header.stamp, m.log_time);
+        if self.last_t.is_some_and(|last| t <= last) {
+            self.skip(SkipReason::NonIncreasingTimestamp);
+            return Ok(());
+        }
+        self.last_t = Some(t);
+        self.pending.push_back(JointSample {
+            log_time: m.log_time,
+            t,
+            q,
+            qd,
+        });
+        Ok(())
+    }
+
+    /// Resolves pending samples whose pose is known (all of them at the end).
+    fn drain(&mut self, at_end: bool) -> Result<()> {
+        while let Some(front) = self.pending.front() {
+            let t = front.t;
+            let answer = self.track().query(t);
+            if answer == Query::Wait && !at_end && self.pending.len() <= PENDING_LIMIT {
+                break;
+            }
+            let Some(sample) = self.pending.pop_front() else {
+                break;
+            };
+            match answer {
+                Query::Pose(base) => self.diff.push(PosedSample { js: sample, base }),
+                Query::Skip(reason) => self.skip(reason.skip_reason()),
+                Query::Wait => self.skip(SkipReason::PoseLag),
+            }
+            if let Some(b) = self.base.as_mut() {
+                b.track.discard_before(t);
+            }
+            self.reduce_ready()?;
+        }
+        if at_end {
+            self.diff.flush();
+            self.reduce_ready()?;
+        }
+        Ok(())
+    }
+
+    fn reduce_ready(&mut self) -> Result<()> {
+        let ready = std::mem::take(&mut self.diff.out);
+        for ks in &ready {
+            match self.reducer.reduce(ks) {
+                Ok(Some(rec)) => {
+                    self.sink.write(&rec, &self.frame)?;
+                    self.written += 1;
+                }
+                Ok(None) => self.skip(SkipReason::NoCop),
+                Err(e) => {
+                    if self.first_reduce_error.is_none() {
+                        self.first_reduce_error = Some(format!("sample at {} ns: {e}", ks.stamp));
+                    }
+                    self.skip(SkipReason::ReductionFailed);
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Reduces the log of `opts` into the sink that `make_sink` opens (called
+/// once the robot and the log are known to be usable), and returns what the
+/// sink gives back with the run's summary.
+///
+/// `progress(done, total)` reports bytes; `warn` gets each warning once.
+///
+/// # Errors
+/// Fatal problems (unreadable or non-MCAP log, no robot, missing joints, no
+/// sample reduced); the sink is then dropped unfinished (no output left).
+pub fn reduce_log<S: Sink>(
+    opts: &ReduceOptions,
+    make_sink: impl FnOnce() -> Result<S>,
+    progress: &mut dyn FnMut(u64, u64),
+    warn: &mut dyn FnMut(String),
+) -> Result<(S::Output, ReduceSummary)> {
+    let started = Instant::now();
+    // the log first: a clear error for a missing or non-MCAP file
+    let (mut file, size) = mcap_in::open_mcap(&opts.log)?;
+    let summary = mcap_in::read_summary(&mut file, size);
+    drop(file);
+
+    // the robot
+    let (urdf_text, urdf_source) = match &opts.urdf {
+        Some(p) => {
+            let text = rmp_core::model::read_urdf_file(p).map_err(|source| match source {
+                rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
+                source => ReduceError::Model { context: format!("--urdf {}", p.display()), source },
+            })?;
+            (text, format!("--urdf {}", p.display()))
+        }
+        None => (
+            robot_description_from_log(&opts.log)?,
+            ROBOT_DESCRIPTION_TOPIC.to_string(),
+        ),
+    };
+    let kind = if opts.fixed_base {
+        BaseKind::Fixed
+    } else {
+        BaseKind::Floating
+    };
+    let model = Model::from_urdf_str(&urdf_text, kind).map_err(|source| ReduceError::Model {
+        context: format!("robot from {urdf_source}"),
+        source,
+    })?;
+    let root = model.link_names().next().unwrap_or("base_link").to_string();
+    // frames that locate the base: --base-frame, else the root link and the links welded to it
+    let candidates: Vec<(String, Se3)> = match &opts.base_frame {
+        Some(f) => {
+            let offset = match model.frame_id(f) {
+                Ok(id) => {
+                    let frame = &model.frames()[id];
+                    if frame.body != 0 {
+                        return Err(ReduceError::InvalidOptions(format!(
+                            "--base-frame {f} is not rigidly attached to the URDF root link {root}"
+                        )));
+                    }
+                    frame.body_from_frame
+                }
+                Err(_) => Se3::identity(),
+            };
+            vec![(f.clone(), offset)]
+        }
+        None => {
+            let mut c = vec![(root.clone(), Se3::identity())];
+            c.extend(
+                model
+                    .frames()
+                    .iter()
+                    .filter(|fr| fr.body == 0 && fr.name != root)
+                    .map(|fr| (fr.name.clone(), fr.body_from_frame)),
+            );
+            c
+        }
+    };
+    let base_frame = candidates[0].0.clone();
+
+    // topics
+    let base = (!opts.fixed_base).then(|| {
+        BaseSource::with_candidates(
+            opts.base_topic.as_deref().unwrap_or(tf::TF_TOPIC),
+            candidates,
+            opts.world_frame.as_deref(),
+        )
+    });
+    let mut topics: BTreeSet<String> = [opts.joints_topic.clone()].into_iter().collect();
+    if let Some(b) = &base {
+        topics.extend(b.topics());
+    }
+    if let Some(s) = &summary {
+        let present: HashSet<&str> = s.channels.values().map(|c| c.topic.as_str()).collect();
+        if !present.contains(opts.joints_topic.as_str()) {
+            let mut all: Vec<&str> = present.iter().copied().collect();
+            all.sort_unstable();
+            return Err(ReduceError::MissingData(format!(
+                "no joint states: the log has no topic {} (its topics: {})",
+                opts.joints_topic,
+                all.join(", ")
+            )));
+        }
+        if let Some(b) = &base {
+            if !present.contains(b.topic()) {
+                return Err(ReduceError::MissingData(format!(
+                    "no base pose: the log has no topic {} (use --base-topic for a PoseStamped/Odometry topic, or --fixed-base)",
+                    b.topic()
+                )));
+            }
+        }
+    }
+    let mut fixed_track = PoseTrack::new();
+    fixed_track.set_constant(Se3::identity());
+
+    let mut info = RunInfo {
+        tool: opts.tool.clone(),
+        input: opts
+            .log
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        urdf_source,
+        urdf_sha256: sha256_hex(&urdf_text),
+        robot: model.name().to_string(),
+        joints_topic: opts.joints_topic.clone(),
+        base_source: base
+            .as_ref()
+            .map_or_else(|| "fixed".to_string(), |b| b.topic().to_string()),
+        topics: topics.iter().cloned().collect(),
+        base_frame: base_frame.clone(),
+        ..Default::default()
+    };
+
+    let sink = make_sink()?;
+    let start = opts.start.unwrap_or(0);
+    let end = opts.end.unwrap_or(u64::MAX);
+    if start > end {
+        return Err(ReduceError::InvalidOptions("--start is after --end".into()));
+    }
+    let filter = ReadFilter {
+        topics: Some(topics),
+        start: opts.start.map(|s| s.saturating_sub(POSE_MARGIN)),
+        end: opts.end.map(|e| e.saturating_add(POSE_MARGIN)),
+    };
+    let mut pipeline = Pipeline {
+        joints_topic: opts.joints_topic.clone(),
+        mapper: JointMapper::new(&model),
+        base,
+        fixed_track,
+        pending: VecDeque::new(),
+        diff: Differentiator::default(),
+        reducer: Reducer::new(&model, opts.ground_height),
+        sink,
+        frame: opts.world_frame.clone().unwrap_or_else(|| "world".into()),
+        window: (start, end),
+        last_t: None,
+        skipped: BTreeMap::new(),
+        written: 0,
+        joint_messages: 0,
+        first_decode_error: None,
+        first_reduce_error: None,
+        checked_joint_channel: false,
+        warn,
+    };
+    let report = mcap_in::read_messages(&opts.log, &filter, progress, |m| {
+        let flow = pipeline.on_message(m)?;
+        if let Some(b) = &pipeline.base {
+            if let Some(w) = b.world_frame() {
+                if pipeline.frame != w {
+                    pipeline.frame = w.to_string();
+                }
+            }
+        }
+        Ok(flow)
+    })
+    .with_prefix(|| opts.log.display())?;
+    if let Some(b) = pipeline.base.as_mut() {
+        b.track.finish();
+    }
+    pipeline.drain(true)?;
+
+    // what happened
+    if pipeline.joint_messages == 0 {
+        let mut msg = format!(
+            "no joint states: no messages on {} in the log",
+            opts.joints_topic
+        );
+        if opts.start.is_some() || opts.end.is_some() {
+            msg.push_str(" within --start/--end");
+        }
+        if let Some(d) = &report.damage {
+            msg.push_str(&format!(
+                " (the log is damaged after {} messages: {d})",
+                report.messages
+            ));
+        }
+        return Err(ReduceError::MissingData(msg));
+    }
+    if let Some(b) = &pipeline.base {
+        if b.stats.corrupt > 0 {
+            (pipeline.warn)(format!(
+                "{} corrupt base-pose message(s) skipped; first: {}",
+                b.stats.corrupt,
+                b.stats.first_error.as_deref().unwrap_or("?")
+            ));
+        }
+        if b.stats.invalid > 0 {
+            (pipeline.warn)(format!(
+                "{} base pose(s) with NaN/inf or a zero quaternion skipped",
+                b.stats.invalid
+            ));
+        }
+        if b.track.non_monotonic > 0 {
+            (pipeline.warn)(format!(
+                "{} base pose(s) not later than the previous one skipped",
+                b.track.non_monotonic
+            ));
+        }
+        info.world_frame = b.world_frame().unwrap_or(&pipeline.frame).to_string();
+        info.base_frame = b.base_frame().to_string();
+    } else {
+        info.world_frame = pipeline.frame.clone();
+    }
+    if let Some(e) = &pipeline.first_decode_error {
+        (pipeline.warn)(format!("corrupt joint state(s) skipped; first: {e}"));
+    }
+    if let Some(e) = &pipeline.first_reduce_error {
+        (pipeline.warn)(format!("reduction failed for some samples; first: {e}"));
+    }
+    info.samples = pipeline.written;
+    info.skipped = pipeline
+        .skipped
+        .iter()
+        .map(|(k, v)| (k.describe().to_string(), *v))
+        .collect();
+    info.damage = report.damage.clone();
+    if pipeline.written == 0 {
+        if let Some(reason) = pipeline.base.as_ref().and_then(BaseSource::no_pose_reason) {
+            return Err(ReduceError::MissingData(format!("no base pose: {reason}")));
+        }
+        let reasons = describe_skips(&pipeline.skipped);
+        let mut msg = format!(
+            "no sample could be reduced ({} joint states read; skipped: {reasons})",
+            pipeline.joint_messages
+        );
+        if let Some(d) = &report.damage {
+            msg.push_str(&format!("; the log is damaged: {d}"));
+        }
+        return Err(ReduceError::MissingData(msg));
+    }
+    let Pipeline { sink, skipped, .. } = pipeline;
+    let output = sink.finish(&info)?;
+    let summary = ReduceSummary {
+        skipped,
+        info,
+        messages: report.messages,
+        damage: report.damage,
+        elapsed: started.elapsed(),
+    };
+    Ok((output, summary))
+}
+
+/// Reduces a log into memory: the states (time order) and the summary.
+/// Warnings go to `warn`. This is the entry point of the Python bindings.
+///
+/// # Errors
+/// As [`reduce_log`].
+pub fn reduce_to_records(
+    opts: &ReduceOptions,
+    warn: &mut dyn FnMut(String),
+) -> Result<(Collected, ReduceSummary)> {
+    reduce_log(opts, || Ok(Collected::default()), &mut |_, _| {}, warn)
+}
+
+/// "3 NaN/inf in a joint state, 1 before the first base pose" (or "none").
+pub fn describe_skips(skipped: &BTreeMap<SkipReason, u64>) -> String {
+    if skipped.is_empty() {
+        return "none".into();
+    }
+    skipped
+        .iter()
+        .map(|(k, v)| format!("{v} {k}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reduce_to_records_on_the_demo() {
+        let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
+        let mut warnings = Vec::new();
+        let (c, summary) =
+            reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
+        assert_eq!(c.records.len(), 400);
+        assert_eq!(summary.info.samples, 400);
+        assert_eq!(c.frame, "world");
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert!(c.records.windows(2).all(|w| w[0].stamp < w[1].stamp));
+    }
+
+    #[test]
+    fn sha256_of_abc() {
+        assert_eq!(
+            sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+}
