@@ -1,17 +1,20 @@
 #!/usr/bin/env bash
 # The whole test suite of rmp, runnable on a fresh machine with only the
 # toolchains (cargo, python3):
+#   0. style: cargo fmt --check, clippy -D warnings, rustdoc -D warnings
 #   1. cargo test --workspace            (Rust unit, integration and doc tests)
 #   2. a venv at .venv (created if missing) with the test requirements
 #      (maturin, numpy, pytest, Pinocchio `pin`, example-robot-data, mcap)
 #   3. the abi3 wheel of crates/rmp-py built with maturin (same target/ as
 #      cargo) and installed into the venv
-#   4. pytest on crates/rmp-py/tests (Pinocchio cross-checks included)
+#   4. the .pyi stub checked against the module (mypy's stubtest)
+#   5. pytest on crates/rmp-py/tests (Pinocchio cross-checks included)
 # Exits non-zero as soon as any step fails.
 #
 # Environment knobs: PYTHON (interpreter used to create the venv, default
 # python3), RMP_VENV (venv path, default .venv), RMP_SKIP_CARGO_TEST=1 (only
-# the Python half, for quick iteration on the bindings).
+# the Python half, for quick iteration on the bindings; it skips the style
+# checks too).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,6 +26,15 @@ REQS="$ROOT/crates/rmp-py/requirements-test.txt"
 start=$(date +%s)
 
 step() { printf '\n=== %s (t=%ss) ===\n' "$*" "$(( $(date +%s) - start ))"; }
+
+# --- 0. style ----------------------------------------------------------------
+if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
+    step "style: cargo fmt --check, clippy, rustdoc"
+    cargo fmt --all --check
+    cargo clippy --workspace --all-targets --quiet -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
+    echo "style: clean"
+fi
 
 # --- 1. Rust -----------------------------------------------------------------
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
@@ -68,7 +80,12 @@ wheel="$(ls -t "$wheels"/reaction_mass_pendulum-*.whl | head -n1)"
 echo "built $(basename "$wheel")"
 "$VPY" -m pip install --quiet --disable-pip-version-check --no-deps --force-reinstall "$wheel"
 
-# --- 4. pytest -----------------------------------------------------------------
+# --- 4. stub ------------------------------------------------------------------
+step "stubtest rmp (the .pyi against the module)"
+# Run from outside the source tree so that `import rmp` is the installed wheel.
+(cd "$ROOT/crates/rmp-py/tests" && "$VPY" -m mypy.stubtest rmp)
+
+# --- 5. pytest -----------------------------------------------------------------
 step "pytest crates/rmp-py/tests"
 # Run from outside the source tree so that `import rmp` is the installed wheel.
 cd "$ROOT/crates/rmp-py"

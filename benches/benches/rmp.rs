@@ -149,7 +149,7 @@ fn reduce_mcap(c: &mut Criterion) {
         reduce_log(&opts, make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces").1.info.samples
     };
     // Throughput in joint-state messages (one RMP state each) per second.
-    let messages = reduce() as u64;
+    let messages = reduce();
     let mut g = c.benchmark_group("reduce_mcap");
     g.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
     g.throughput(criterion::Throughput::Elements(messages));

@@ -443,7 +443,7 @@ fn cdr_lengths_past_the_buffer_are_skipped_and_counted() {
                     // position count: decode, then patch the count that follows the names
                     let js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
                     let names_len: usize =
-                        js.name.iter().map(|n| (4 + n.len() + 1 + 3) / 4 * 4).sum();
+                        js.name.iter().map(|n| (4 + n.len() + 1).div_ceil(4) * 4).sum();
                     put(b, NAME_COUNT_AT + 4 + names_len, 0x7FFF_FFFF);
                 }
                 18 => b.truncate(b.len() / 2), // cut short

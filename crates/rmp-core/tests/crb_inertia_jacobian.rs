@@ -136,7 +136,7 @@ fn double_support_along_feasible_motions_matches_finite_differences() {
             let ((qp, bp), (qm, bm)) = (at(h), at(-h));
             let fd = (strung(&model, &qp, &bp, frame) - strung(&model, &qm, &bm, frame)) / (2.0 * h);
             let analytic = &jac * &dq;
-            assert!((analytic.clone() - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{frame:?}");
+            assert!((analytic - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{frame:?}");
             // The right sole moves only to second order.
             let mut w2 = Workspace::new(&model);
             forward_kinematics(&model, &mut w2, &qp, &bp).unwrap();
@@ -191,7 +191,7 @@ fn explicit_double_support_form_agrees_with_the_nullspace_form() {
     assert!((&c * &dq).norm() < 1e-10);
     let a = &explicit * &dq_ind;
     let b = &general * &dq;
-    assert!((a.clone() - b.clone()).norm() < 1e-9 * (1.0 + b.norm()), "{a} vs {b}");
+    assert!((a.clone() - b).norm() < 1e-9 * (1.0 + b.norm()), "{a} vs {b}");
 }
 
 #[test]

@@ -9,10 +9,10 @@
 //! `RuntimeError`, never `PanicException`; the algorithms run with the GIL
 //! released, batch variants in parallel (rayon).
 //!
-//! Modules follow the algorithm stems of `rmp-core`: [`model`] (`rmp.Model`
-//! and its methods, one section per algorithm), [`shaping`], [`rmp_state`],
-//! [`pendulum`], [`reduce_mcap`] (through `rmp-reduce`), with
-//! [`convert`] and [`errors`] at the boundary.
+//! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
+//! and its methods, one section per algorithm), `shaping`, `rmp_state`,
+//! `pendulum`, `reduce_mcap` (through `rmp-reduce`), with
+//! `convert` and `errors` at the boundary.
 #![warn(missing_docs)]
 
 mod convert;

@@ -152,7 +152,7 @@ pub fn reduce_mcap<'py>(
     // one array per output field (the same table as /rmp/state and the CSV)
     let mut values = [0.0; MAX_COMPONENTS];
     for f in FIELDS {
-        let k = f.shape.len();
+        let k = f.shape.count();
         let mut flat = Vec::with_capacity(r.len() * k);
         for rec in r {
             (f.values)(rec, &mut values);

@@ -2,6 +2,7 @@
 docstrings everywhere, py.typed shipped."""
 
 import ast
+import dataclasses
 import importlib.resources
 from pathlib import Path
 
@@ -35,6 +36,8 @@ def test_stub_matches_module():
     for cls_name, members in stub_members().items():
         cls = getattr(rmp, cls_name)
         public = {n for n in vars(cls) if not n.startswith("_")}
+        if dataclasses.is_dataclass(cls):
+            public |= {f.name for f in dataclasses.fields(cls)}
         assert members - {"__init__"} >= public, f"{cls_name}: not in the stub: {public - members}"
         assert public >= {m for m in members if not m.startswith("_")}, f"{cls_name}: stub lists missing members"
 

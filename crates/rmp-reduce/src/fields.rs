@@ -40,7 +40,7 @@ impl Shape {
     }
 
     /// The number of values.
-    pub fn len(self) -> usize {
+    pub fn count(self) -> usize {
         self.components().len().max(1)
     }
 }
@@ -65,7 +65,7 @@ pub struct Field {
     pub shape: Shape,
     /// What it is, with its unit.
     pub description: &'static str,
-    /// Writes its values into `out[..shape.len()]`.
+    /// Writes its values into `out[..shape.count()]`.
     pub values: fn(&RmpRecord, &mut [f64; MAX_COMPONENTS]),
 }
 
@@ -201,7 +201,7 @@ pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
     let _ = write!(line, "{},{},{}", r.stamp / 1_000_000_000, r.stamp % 1_000_000_000, r.log_time);
     for f in FIELDS {
         (f.values)(r, &mut values);
-        for v in &values[..f.shape.len()] {
+        for v in &values[..f.shape.count()] {
             let _ = write!(line, ",{v}");
         }
     }
@@ -236,7 +236,7 @@ pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
         }
         let _ = write!(out, "\"{}\":", f.name);
         (f.values)(r, &mut values);
-        let values = &values[..f.shape.len()];
+        let values = &values[..f.shape.count()];
         match f.shape {
             Shape::Scalar => write_json_number(out, values[0], &mut numbers),
             Shape::Array(_) => {

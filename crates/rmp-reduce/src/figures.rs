@@ -24,7 +24,8 @@ const QUANTITIES: [(&str, &str); 12] = [
     ("Izz centroidal", "kg m^2"),
 ];
 
-/// Running min / sum / max of [`QUANTITIES`].
+/// Running min / sum / max of the figures the CLI prints (CoM height, leg
+/// length, semi-axes, |k_G|, ...).
 #[derive(Debug, Clone)]
 pub struct Figures {
     count: usize,

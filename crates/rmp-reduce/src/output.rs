@@ -128,7 +128,7 @@ pub fn default_output(log: &Path, format: OutputFormat) -> PathBuf {
 /// An output file of either format.
 pub enum FileSink {
     /// MCAP output.
-    Mcap(crate::mcap_out::McapSink),
+    Mcap(Box<crate::mcap_out::McapSink>),
     /// CSV output.
     Csv(crate::csv_out::CsvSink),
 }
@@ -140,7 +140,7 @@ impl FileSink {
     /// The file cannot be created.
     pub fn create(dest: &Path, format: OutputFormat) -> Result<Self> {
         Ok(match format {
-            OutputFormat::Mcap => Self::Mcap(crate::mcap_out::McapSink::create(dest)?),
+            OutputFormat::Mcap => Self::Mcap(Box::new(crate::mcap_out::McapSink::create(dest)?)),
             OutputFormat::Csv => Self::Csv(crate::csv_out::CsvSink::create(dest)?),
         })
     }

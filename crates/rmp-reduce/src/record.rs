@@ -1,14 +1,14 @@
 //! The reduction step: one robot state (configuration, velocities and
 //! accelerations) to one RMP state, by `rmp-core`:
 //!
-//! - [`center_of_pressure`]: the analytic centroidal momentum rate
+//! - [`center_of_pressure`](rmp_core::algorithm::center_of_pressure): the analytic centroidal momentum rate
 //!   `dh_G/dt` (one recursive pass) and the CoP of chapter 8.1 on the ground
 //!   plane `z = h` under gravity `(0, 0, -9.81)`; undefined (the sample is
 //!   skipped) when the robot does not push on the ground;
-//! - [`rmp_state`]: CoM, centroidal inertia, the equimomental ellipsoid and the
+//! - [`rmp_state`](fn@rmp_core::algorithm::rmp_state): CoM, centroidal inertia, the equimomental ellipsoid and the
 //!   11 coordinates of Table 1, continuous with the previous state (axes never
 //!   swap or flip between samples, angles unwrapped);
-//! - [`centroidal_momentum`]: `k_G`, for the output.
+//! - [`centroidal_momentum`](fn@rmp_core::algorithm::centroidal_momentum): `k_G`, for the output.
 //!
 //! The orientation quaternion written out keeps the sign of the previous one.
 

@@ -354,7 +354,7 @@ pub struct RmpSample {
 /// gives the CoM, the centroidal inertia, `h_G` and `dh_G/dt`, hence the CoP
 /// on `ground` and the RMP state (with continuity from `previous`). Equal to
 /// [`center_of_pressure`](super::center_of_pressure) followed by [`rmp_state`]
-/// and [`centroidal_momentum`](super::centroidal_momentum), at a third of the cost.
+/// and [`centroidal_momentum`](fn@super::centroidal_momentum), at a third of the cost.
 ///
 /// # Errors
 /// As [`center_of_pressure`](super::center_of_pressure) (incl.

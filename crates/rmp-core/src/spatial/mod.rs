@@ -8,7 +8,7 @@ mod inertia;
 mod se3;
 
 pub use inertia::SpatialInertia;
-pub use se3::Se3;
+pub use se3::{Se3, RIGIDITY_TOLERANCE};
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
 

@@ -20,6 +20,11 @@ Example
 >>> semi_axes, rotation = m.equimomental_ellipsoid(q, np.eye(4))
 """
 
+from typing import Callable, Union
+
+import numpy as np
+import numpy.typing as npt
+
 from ._errors import (
     Error,
     InputError,
@@ -39,7 +44,17 @@ from ._rmp import (
 )
 from ._reduce import ReduceResult, reduce_mcap
 
+#: Anything numpy converts to a float64 array.
+ArrayLike = npt.ArrayLike
+#: Float64 numpy array returned by rmp.
+FloatArray = npt.NDArray[np.float64]
+#: External forces of a pendulum simulation: none, constant, or ``f(t, x, xd)``.
+ForceLaw = Union[None, ArrayLike, Callable[[float, FloatArray, FloatArray], ArrayLike]]
+
 __all__ = [
+    "ArrayLike",
+    "FloatArray",
+    "ForceLaw",
     "Error",
     "InputError",
     "LogError",

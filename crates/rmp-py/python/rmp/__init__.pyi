@@ -13,10 +13,33 @@ shape (28,), got (3,)``). Every exception rmp defines derives from
 
 import os
 from collections.abc import Iterator, Mapping
-from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union, final
+
+from typing_extensions import Self
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "ArrayLike",
+    "FloatArray",
+    "ForceLaw",
+    "Error",
+    "InputError",
+    "LogError",
+    "ModelError",
+    "PhysicsWarning",
+    "Model",
+    "ReduceResult",
+    "ReactionWheelPendulum",
+    "Rmp3d",
+    "RmpState",
+    "ShapingResult",
+    "Trajectory",
+    "UndefinedError",
+    "__version__",
+    "reduce_mcap",
+]
 
 __version__: str
 
@@ -25,7 +48,7 @@ ArrayLike = npt.ArrayLike
 #: Float64 numpy array returned by rmp.
 FloatArray = npt.NDArray[np.float64]
 #: Frames a CRB inertia can be expressed in.
-InertiaFrameName = Literal["world", "base", "centroidal"]
+_InertiaFrameName = Literal["world", "base", "centroidal"]
 
 class Error(Exception):
     """Base class of every exception rmp defines."""
@@ -49,6 +72,7 @@ class PhysicsWarning(UserWarning):
     """A robot file loads, but something in it is not physical (e.g. a link
     inertia that violates the triangle inequality); the model uses it as given."""
 
+@final
 class Model:
     """A robot model loaded from URDF: a tree of rigid bodies with a floating
     (or fixed) base, the joint vector ``q`` of its movable 1-dof joints in
@@ -130,7 +154,7 @@ class Model:
             base: world-from-base 4x4 homogeneous transform.
         """
 
-    def crb_inertia(self, q: ArrayLike, base: ArrayLike, frame: InertiaFrameName = "world") -> FloatArray:
+    def crb_inertia(self, q: ArrayLike, base: ArrayLike, frame: _InertiaFrameName = "world") -> FloatArray:
         """The composite-rigid-body inertia (eq. 12), 6x6, angular-first
         ``[[I, m S(c)], [-m S(c), m 1]]`` (eq. 9).
 
@@ -199,7 +223,7 @@ class Model:
         q: ArrayLike,
         base: ArrayLike,
         contacts: Union[None, str, Sequence[str]] = None,
-        frame: InertiaFrameName = "world",
+        frame: _InertiaFrameName = "world",
     ) -> FloatArray:
         """The CRB inertia Jacobian (eqs. 24-37): the derivative of the
         strung-out 9-vector ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``.
@@ -229,7 +253,7 @@ class Model:
         base0: ArrayLike,
         target_inertia: Optional[ArrayLike] = None,
         target_com: Optional[ArrayLike] = None,
-        frame: InertiaFrameName = "centroidal",
+        frame: _InertiaFrameName = "centroidal",
         contacts: Union[None, str, Sequence[str]] = None,
         active_joints: Union[None, str, Sequence[str]] = None,
         weights: Optional[ArrayLike] = None,
@@ -321,7 +345,7 @@ class Model:
         released: ``Q`` ``(N, nq)``, ``bases`` ``(N, 4, 4)`` or one ``(4, 4)``;
         returns ``(N, 3)``."""
 
-    def crb_inertia_batch(self, Q: ArrayLike, bases: ArrayLike, frame: InertiaFrameName = "world") -> FloatArray:
+    def crb_inertia_batch(self, Q: ArrayLike, bases: ArrayLike, frame: _InertiaFrameName = "world") -> FloatArray:
         """:meth:`crb_inertia` for ``N`` configurations (parallel, GIL
         released): ``(N, 6, 6)``."""
 
@@ -330,7 +354,7 @@ class Model:
         Q: ArrayLike,
         bases: ArrayLike,
         contacts: Union[None, str, Sequence[str]] = None,
-        frame: InertiaFrameName = "world",
+        frame: _InertiaFrameName = "world",
     ) -> FloatArray:
         """:meth:`crb_inertia_jacobian` for ``N`` configurations (parallel, GIL
         released): ``(N, 9, 6 + nq)`` without contacts, else ``(N, 9, nq)``."""
@@ -338,6 +362,7 @@ class Model:
 # ---------------------------------------------------------------------------
 # the RMP as a mechanical model (section 4)
 # ---------------------------------------------------------------------------
+@final
 class Trajectory:
     """A sampled motion returned by ``simulate``: sample ``i`` is the state at
     time ``t[i]`` (``t[0] = 0`` is the initial state)."""
@@ -360,6 +385,7 @@ class Trajectory:
 #: ``forces`` of ``simulate``: None (passive), a constant array, or ``f(t, x, xd)``.
 ForceLaw = Union[None, ArrayLike, Callable[[float, FloatArray, FloatArray], ArrayLike]]
 
+@final
 class ReactionWheelPendulum:
     """The 2D reaction wheel pendulum of section 4.2 (eqs. 19-23): a massless
     telescopic leg from the CoP (the origin) to the CoM and a bar of two point
@@ -371,7 +397,7 @@ class ReactionWheelPendulum:
     corrected eq. 19 and balance torque ``tau = -M g r_l cos(theta_c)``.
     """
 
-    def __init__(self, mass: float, gravity: float = 9.81) -> None:
+    def __new__(cls, mass: float, gravity: float = 9.81) -> Self:
         """Raises ``ValueError`` unless ``mass > 0`` and both are finite."""
     @property
     def mass(self) -> float:
@@ -412,6 +438,7 @@ class ReactionWheelPendulum:
         constant ``(4,)`` array or ``forces(t, x, xd)``. An exception raised by
         ``forces`` propagates; a singular state raises ``ValueError``."""
 
+@final
 class Rmp3d:
     """The 3D Reaction Mass Pendulum of Table 1 with its own Lagrangian
     dynamics: a massless leg from the CoP to the CoM and an ellipsoid body of
@@ -423,7 +450,7 @@ class Rmp3d:
     kinematic input. ``z`` up, gravity ``(0, 0, -g)``.
     """
 
-    def __init__(self, mass: float, gravity: float = 9.81) -> None:
+    def __new__(cls, mass: float, gravity: float = 9.81) -> Self:
         """Raises ``ValueError`` unless ``mass > 0`` and both are finite."""
     @property
     def mass(self) -> float:
@@ -471,6 +498,7 @@ class Rmp3d:
 # ---------------------------------------------------------------------------
 # inertia shaping
 # ---------------------------------------------------------------------------
+@final
 class ShapingResult:
     """The outcome of :meth:`Model.shape_inertia`."""
 
@@ -498,6 +526,7 @@ class ShapingResult:
 # ---------------------------------------------------------------------------
 # the RMP state
 # ---------------------------------------------------------------------------
+@final
 class RmpState:
     """The RMP of a robot at one instant (Table 1, 3D), from :meth:`Model.rmp_state`.
 

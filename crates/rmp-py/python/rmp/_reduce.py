@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _rmp
+from ._rmp import reduce_mcap as _native_reduce_mcap  # type: ignore[import-not-found]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, match_args=False)
 class ReduceResult(Mapping[str, Any]):
     """The RMP at every joint-state sample of a log, one row per sample.
 
@@ -82,10 +82,10 @@ def reduce_mcap(path: Any, urdf: Any = None, joints_topic: str = "/joint_states"
                 world_frame: str | None = None, fixed_base: bool = False,
                 ground_height: float = 0.0, start: int | None = None,
                 end: int | None = None) -> ReduceResult:
-    return ReduceResult(**_rmp.reduce_mcap(
+    return ReduceResult(**_native_reduce_mcap(
         path, urdf=urdf, joints_topic=joints_topic, base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
         ground_height=ground_height, start=start, end=end))
 
 
-reduce_mcap.__doc__ = _rmp.reduce_mcap.__doc__
+reduce_mcap.__doc__ = _native_reduce_mcap.__doc__
