@@ -152,15 +152,20 @@ fn demo_to_mcap_matches_rmp_core() {
     assert_eq!(meta["world_frame"], "world");
     assert_eq!(meta["samples"], "400");
     // scene: ellipsoid sphere sized twice the semi-axes, at the CoM, in the world frame
-    let scene: serde_json::Value = serde_json::from_slice(&scenes[200].3).unwrap();
-    let e = &scene["entities"][0];
-    assert_eq!(e["frame_id"], "world");
-    let size = v3(&e["spheres"][0]["size"]);
+    // (protobuf, decoded by prost with the official foxglove types)
+    use prost::Message;
+    let scene = foxglove::messages::SceneUpdate::decode(scenes[200].3.as_slice()).unwrap();
+    let e = &scene.entities[0];
+    assert_eq!(e.frame_id, "world");
+    let xyz = |v: Option<foxglove::messages::Vector3>| {
+        let v = v.unwrap();
+        nalgebra::Vector3::new(v.x, v.y, v.z)
+    };
     let semi = v3(&states[200].1["ellipsoid"]["semi_axes"]);
-    assert!((size - 2.0 * semi).norm() < 1e-12);
-    assert!((v3(&e["spheres"][0]["pose"]["position"]) - v3(&states[200].1["com"])).norm() < 1e-12);
-    let line = &e["lines"][0]["points"];
-    assert!((v3(&line[0]) - v3(&states[200].1["cop"])).norm() < 1e-12);
+    assert!((xyz(e.spheres[0].size) - 2.0 * semi).norm() < 1e-12);
+    assert!((xyz(e.spheres[0].pose.and_then(|p| p.position)) - v3(&states[200].1["com"])).norm() < 1e-12);
+    let p = e.lines[0].points[0];
+    assert!((nalgebra::Vector3::new(p.x, p.y, p.z) - v3(&states[200].1["cop"])).norm() < 1e-12);
 }
 
 /// CSV: header first, one row per sample, the same numbers as the MCAP.

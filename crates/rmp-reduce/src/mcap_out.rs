@@ -3,7 +3,8 @@
 //! - `/rmp/state`: JSON (`jsonschema` schema `rmp.State`), one message per
 //!   reduced sample at the joint-state message's log time. Plain numbers, so
 //!   the Plot panel plots e.g. `/rmp/state.cop.x`.
-//! - `/rmp/scene`: `foxglove.SceneUpdate` (JSON): the reaction-mass ellipsoid
+//! - `/rmp/scene`: `foxglove.SceneUpdate` in protobuf, with the official
+//!   schema and types of the `foxglove` crate: the reaction-mass ellipsoid
 //!   as a sphere primitive sized twice the semi-axes and posed on the principal
 //!   axes at the CoM, CoM and CoP markers, and the CoP → CoM leg as a line, in
 //!   the world frame (Figs. 1 and 4 of the chapter).
@@ -15,8 +16,11 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-use serde::Serialize;
-use serde_json::{json, Value};
+use foxglove::messages::{
+    Color, Duration, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate,
+    SpherePrimitive, Timestamp, Vector3,
+};
+use foxglove::Encode;
 
 use crate::error::{ReduceError, Result};
 use crate::output::{AtomicFile, RunInfo, Sink};
@@ -28,302 +32,83 @@ pub const STATE_TOPIC: &str = "/rmp/state";
 /// Topic of the 3D scene.
 pub const SCENE_TOPIC: &str = "/rmp/scene";
 
-/// `{sec, nsec}`.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Stamp {
-    /// Seconds.
-    pub sec: u64,
-    /// Nanoseconds.
-    pub nsec: u32,
+fn vector3(v: &nalgebra::Vector3<f64>) -> Vector3 {
+    Vector3 { x: v.x, y: v.y, z: v.z }
 }
 
-impl Stamp {
-    /// From nanoseconds.
-    pub fn from_nanos(ns: u64) -> Self {
-        Stamp {
-            sec: ns / 1_000_000_000,
-            nsec: (ns % 1_000_000_000) as u32,
-        }
-    }
+fn point3(v: &nalgebra::Vector3<f64>) -> Point3 {
+    Point3 { x: v.x, y: v.y, z: v.z }
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Xyz {
-    x: f64,
-    y: f64,
-    z: f64,
-}
-
-impl From<&nalgebra::Vector3<f64>> for Xyz {
-    fn from(v: &nalgebra::Vector3<f64>) -> Self {
-        Xyz {
-            x: v.x,
-            y: v.y,
-            z: v.z,
-        }
-    }
-}
-
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Xyzw {
-    x: f64,
-    y: f64,
-    z: f64,
-    w: f64,
-}
-
-impl From<&nalgebra::UnitQuaternion<f64>> for Xyzw {
-    fn from(q: &nalgebra::UnitQuaternion<f64>) -> Self {
-        Xyzw {
-            x: q.i,
-            y: q.j,
-            z: q.k,
-            w: q.w,
-        }
-    }
-}
-
-// ---- foxglove.SceneUpdate ----
-
-fn number(description: &str) -> Value {
-    json!({"type": "number", "description": description})
-}
-
-fn vector3(description: &str, unit: &str) -> Value {
-    json!({"type": "object", "description": description, "properties": {
-        "x": number(unit), "y": number(unit), "z": number(unit)}, "required": ["x", "y", "z"]})
-}
-
-fn quaternion(description: &str) -> Value {
-    json!({"type": "object", "description": description, "properties": {
-        "x": number("x"), "y": number("y"), "z": number("z"), "w": number("w")}, "required": ["x", "y", "z", "w"]})
-}
-
-fn time(description: &str) -> Value {
-    json!({"type": "object", "title": "time", "description": description, "properties": {
-        "sec": {"type": "integer", "minimum": 0},
-        "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}, "required": ["sec", "nsec"]})
-}
-
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Color {
-    r: f64,
-    g: f64,
-    b: f64,
-    a: f64,
-}
-
-#[derive(Debug, Clone, Copy, Serialize)]
-struct PoseMsg {
-    position: Xyz,
-    orientation: Xyzw,
-}
-
-#[derive(Debug, Clone, Copy, Serialize)]
-struct Sphere {
-    pose: PoseMsg,
-    size: Xyz,
-    color: Color,
-}
-
-#[derive(Debug, Clone, Serialize)]
-struct Line {
-    #[serde(rename = "type")]
-    kind: u8,
-    pose: PoseMsg,
-    thickness: f64,
-    scale_invariant: bool,
-    points: [Xyz; 2],
-    color: Color,
-    colors: [Color; 0],
-    indices: [u32; 0],
-}
-
-#[derive(Debug, Clone, Serialize)]
-struct Entity<'a> {
-    timestamp: Stamp,
-    frame_id: &'a str,
-    id: &'static str,
-    lifetime: Stamp,
-    frame_locked: bool,
-    metadata: [(); 0],
-    arrows: [(); 0],
-    cubes: [(); 0],
-    spheres: [Sphere; 3],
-    cylinders: [(); 0],
-    lines: [Line; 1],
-    triangles: [(); 0],
-    texts: [(); 0],
-    models: [(); 0],
-}
-
-#[derive(Debug, Clone, Serialize)]
-struct SceneUpdate<'a> {
-    deletions: [(); 0],
-    entities: [Entity<'a>; 1],
-}
-
-fn scene<'a>(r: &RmpRecord, frame: &'a str) -> SceneUpdate<'a> {
-    let identity = Xyzw {
-        x: 0.0,
-        y: 0.0,
-        z: 0.0,
-        w: 1.0,
-    };
-    let at = |p: &nalgebra::Vector3<f64>| PoseMsg {
-        position: p.into(),
-        orientation: identity,
-    };
-    let ellipsoid = Sphere {
-        pose: PoseMsg {
-            position: (&r.com).into(),
-            orientation: (&r.orientation).into(),
-        },
-        size: (&(2.0 * r.semi_axes)).into(),
-        color: Color {
-            r: 0.2,
-            g: 0.75,
-            b: 0.3,
-            a: 0.45,
-        },
-    };
-    let com = Sphere {
-        pose: at(&r.com),
-        size: Xyz {
-            x: 0.04,
-            y: 0.04,
-            z: 0.04,
-        },
-        color: Color {
-            r: 0.95,
-            g: 0.85,
-            b: 0.1,
-            a: 1.0,
-        },
-    };
-    let cop = Sphere {
-        pose: at(&r.cop),
-        size: Xyz {
-            x: 0.04,
-            y: 0.04,
-            z: 0.04,
-        },
-        color: Color {
-            r: 0.9,
-            g: 0.15,
-            b: 0.1,
-            a: 1.0,
-        },
-    };
-    let leg = Line {
-        kind: 0, // LINE_STRIP
-        pose: at(&nalgebra::Vector3::zeros()),
-        thickness: 0.01,
-        scale_invariant: false,
-        points: [(&r.cop).into(), (&r.com).into()],
-        color: Color {
-            r: 0.15,
-            g: 0.3,
-            b: 0.9,
-            a: 1.0,
-        },
-        colors: [],
-        indices: [],
-    };
-    SceneUpdate {
-        deletions: [],
-        entities: [Entity {
-            timestamp: Stamp::from_nanos(r.stamp),
-            frame_id: frame,
-            id: "rmp",
-            lifetime: Stamp { sec: 0, nsec: 0 },
-            frame_locked: false,
-            metadata: [],
-            arrows: [],
-            cubes: [],
-            spheres: [ellipsoid, com, cop],
-            cylinders: [],
-            lines: [leg],
-            triangles: [],
-            texts: [],
-            models: [],
-        }],
-    }
-}
-
-fn color_schema() -> Value {
-    json!({"title": "foxglove.Color", "type": "object", "properties": {
-        "r": number("Red value between 0 and 1"), "g": number("Green value between 0 and 1"),
-        "b": number("Blue value between 0 and 1"), "a": number("Alpha value between 0 and 1")},
-        "required": ["r", "g", "b", "a"]})
-}
-
-fn pose_schema() -> Value {
-    json!({"title": "foxglove.Pose", "type": "object", "properties": {
-        "position": vector3("Point denoting position in 3D space", "m"),
-        "orientation": quaternion("Quaternion denoting orientation in 3D space")},
-        "required": ["position", "orientation"]})
-}
-
-fn array_of(items: Value, description: &str) -> Value {
-    json!({"type": "array", "items": items, "description": description})
-}
-
-/// The JSON schema of `foxglove.SceneUpdate`, restricted to the primitives
-/// `rmp-cli` writes (spheres and lines; the other primitive arrays are empty).
-pub fn scene_schema() -> Value {
-    let sphere = json!({"title": "foxglove.SpherePrimitive", "type": "object", "properties": {
-        "pose": pose_schema(), "size": vector3("Size (diameter) of the sphere along each axis", "m"),
-        "color": color_schema()}, "required": ["pose", "size", "color"]});
-    let point = json!({"title": "foxglove.Point3", "type": "object", "properties": {
-        "x": number("x"), "y": number("y"), "z": number("z")}, "required": ["x", "y", "z"]});
-    let line = json!({"title": "foxglove.LinePrimitive", "type": "object", "properties": {
-        "type": {"title": "foxglove.LineType", "oneOf": [
-            {"title": "LINE_STRIP", "const": 0}, {"title": "LINE_LOOP", "const": 1}, {"title": "LINE_LIST", "const": 2}]},
-        "pose": pose_schema(),
-        "thickness": number("Line thickness"),
-        "scale_invariant": {"type": "boolean"},
-        "points": array_of(point, "Points along the line"),
-        "color": color_schema(),
-        "colors": array_of(color_schema(), "Per-point colors"),
-        "indices": array_of(json!({"type": "integer", "minimum": 0}), "Indices into points")},
-        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]});
-    let anything = json!({"type": "object"});
-    let kv = json!({"title": "foxglove.KeyValuePair", "type": "object", "properties": {
-        "key": {"type": "string"}, "value": {"type": "string"}}, "required": ["key", "value"]});
-    let duration = json!({"type": "object", "title": "duration", "properties": {
-        "sec": {"type": "integer"}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999}}});
-    let entity = json!({"title": "foxglove.SceneEntity", "type": "object", "properties": {
-        "timestamp": time("Timestamp of the entity"),
-        "frame_id": {"type": "string"},
-        "id": {"type": "string"},
-        "lifetime": duration,
-        "frame_locked": {"type": "boolean"},
-        "metadata": array_of(kv, "Metadata"),
-        "arrows": array_of(anything.clone(), "Arrow primitives"),
-        "cubes": array_of(anything.clone(), "Cube primitives"),
-        "spheres": array_of(sphere, "Sphere primitives"),
-        "cylinders": array_of(anything.clone(), "Cylinder primitives"),
-        "lines": array_of(line, "Line primitives"),
-        "triangles": array_of(anything.clone(), "Triangle list primitives"),
-        "texts": array_of(anything.clone(), "Text primitives"),
-        "models": array_of(anything, "Model primitives")},
-        "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows", "cubes",
-                     "spheres", "cylinders", "lines", "triangles", "texts", "models"]});
-    let deletion = json!({"title": "foxglove.SceneEntityDeletion", "type": "object", "properties": {
-        "timestamp": time("Timestamp of the deletion"),
-        "type": {"oneOf": [{"title": "MATCHING_ID", "const": 0}, {"title": "ALL", "const": 1}]},
-        "id": {"type": "string"}}, "required": ["timestamp", "type", "id"]});
-    json!({
-        "title": "foxglove.SceneUpdate",
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": array_of(deletion, "Scene entities to delete"),
-            "entities": array_of(entity, "Scene entities to add or replace"),
-        },
-        "required": ["deletions", "entities"]
+/// A pose at `p` with axes `q`.
+fn pose(p: &nalgebra::Vector3<f64>, q: &nalgebra::UnitQuaternion<f64>) -> Option<Pose> {
+    let q = q.as_ref();
+    Some(Pose {
+        position: Some(vector3(p)),
+        orientation: Some(Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }),
     })
+}
+
+/// The sample time as a Foxglove timestamp (saturating past the year 2106).
+fn timestamp(ns: u64) -> Timestamp {
+    match u32::try_from(ns / 1_000_000_000) {
+        Ok(sec) => Timestamp::new(sec, (ns % 1_000_000_000) as u32),
+        Err(_) => Timestamp::MAX,
+    }
+}
+
+const MARKER_DIAMETER: f64 = 0.04;
+const ELLIPSOID_COLOR: Color = Color { r: 0.2, g: 0.75, b: 0.3, a: 0.45 };
+const COM_COLOR: Color = Color { r: 0.95, g: 0.85, b: 0.1, a: 1.0 };
+const COP_COLOR: Color = Color { r: 0.9, g: 0.15, b: 0.1, a: 1.0 };
+const LEG_COLOR: Color = Color { r: 0.15, g: 0.3, b: 0.9, a: 1.0 };
+
+/// The scene of one sample: the ellipsoid (a sphere primitive sized twice the
+/// semi-axes, posed on the principal axes at the CoM), CoM and CoP markers,
+/// and the leg CoP → CoM as a line, in `frame`. Updates `scene` in place, so
+/// that its vectors and strings keep their capacity from sample to sample.
+fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
+    let identity = nalgebra::UnitQuaternion::identity();
+    let marker = |p, color| SpherePrimitive {
+        pose: pose(p, &identity),
+        size: Some(Vector3 { x: MARKER_DIAMETER, y: MARKER_DIAMETER, z: MARKER_DIAMETER }),
+        color: Some(color),
+    };
+    if scene.entities.is_empty() {
+        scene.entities.push(SceneEntity {
+            id: "rmp".into(),
+            lifetime: Some(Duration::new(0, 0)),
+            ..Default::default()
+        });
+    }
+    let entity = &mut scene.entities[0];
+    entity.timestamp = Some(timestamp(r.stamp));
+    if entity.frame_id != frame {
+        entity.frame_id.clear();
+        entity.frame_id.push_str(frame);
+    }
+    entity.spheres.clear();
+    entity.spheres.extend([
+        SpherePrimitive {
+            pose: pose(&r.com, &r.orientation),
+            size: Some(vector3(&(2.0 * r.semi_axes))),
+            color: Some(ELLIPSOID_COLOR),
+        },
+        marker(&r.com, COM_COLOR),
+        marker(&r.cop, COP_COLOR),
+    ]);
+    if entity.lines.is_empty() {
+        entity.lines.push(LinePrimitive {
+            r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
+            pose: pose(&nalgebra::Vector3::zeros(), &identity),
+            thickness: 0.01,
+            color: Some(LEG_COLOR),
+            ..Default::default()
+        });
+    }
+    let leg = &mut entity.lines[0];
+    leg.points.clear();
+    leg.points.extend([point3(&r.cop), point3(&r.com)]);
 }
 
 /// Writes `/rmp/state` and `/rmp/scene` to an MCAP file, atomically.
@@ -334,6 +119,7 @@ pub struct McapSink {
     scene: u16,
     sequence: u32,
     buf: Vec<u8>,
+    scene_msg: SceneUpdate,
 }
 
 impl McapSink {
@@ -360,14 +146,15 @@ impl McapSink {
             "jsonschema",
             state_schema().to_string().as_bytes(),
         ).map_err(mcap_err("writing the state schema"))?;
-        let scene_schema = writer.add_schema(
-            "foxglove.SceneUpdate",
-            "jsonschema",
-            scene_schema().to_string().as_bytes(),
-        ).map_err(mcap_err("writing the scene schema"))?;
+        let official = SceneUpdate::get_schema()
+            .ok_or_else(|| ReduceError::Output("the foxglove crate has no SceneUpdate schema".into()))?;
+        let scene_schema = writer
+            .add_schema(&official.name, &official.encoding, &official.data)
+            .map_err(mcap_err("writing the scene schema"))?;
         let state = writer.add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
             .map_err(mcap_err("writing the state channel"))?;
-        let scene = writer.add_channel(scene_schema, SCENE_TOPIC, "json", &BTreeMap::new())
+        let scene = writer
+            .add_channel(scene_schema, SCENE_TOPIC, &SceneUpdate::get_message_encoding(), &BTreeMap::new())
             .map_err(mcap_err("writing the scene channel"))?;
         Ok(Self {
             writer,
@@ -376,6 +163,7 @@ impl McapSink {
             scene,
             sequence: 0,
             buf: Vec::with_capacity(4096),
+            scene_msg: SceneUpdate::default(),
         })
     }
 }
@@ -396,8 +184,10 @@ impl Sink for McapSink {
             .write_to_known_channel(&header(self.state, self.sequence), &self.buf)
             .map_err(|e| ReduceError::Output(format!("writing /rmp/state: {e}")))?;
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &scene(record, frame))
-            .map_err(|e| ReduceError::Output(format!("encoding JSON: {e}")))?;
+        update_scene(&mut self.scene_msg, record, frame);
+        self.scene_msg
+            .encode(&mut self.buf)
+            .map_err(|e| ReduceError::Output(format!("encoding /rmp/scene: {e}")))?;
         self.writer
             .write_to_known_channel(&header(self.scene, self.sequence), &self.buf)
             .map_err(|e| ReduceError::Output(format!("writing /rmp/scene: {e}")))?;
@@ -428,11 +218,10 @@ impl Sink for McapSink {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use prost::Message;
 
-    /// Serialized messages carry every field the schemas require.
-    #[test]
-    fn messages_match_their_schemas() {
-        let rec = RmpRecord {
+    fn record() -> RmpRecord {
+        RmpRecord {
             log_time: 5,
             stamp: 1_500_000_000,
             mass: 10.0,
@@ -447,25 +236,33 @@ mod tests {
             phi: 0.0,
             coordinates: [0.0; 11],
             angular_momentum: nalgebra::Vector3::zeros(),
-        };
+        }
+    }
+
+    /// The scene decodes (prost, from the bytes) to the primitives of the sample.
+    #[test]
+    fn scene_decodes_to_the_sample() {
+        let mut scene = SceneUpdate::default();
         let mut bytes = Vec::new();
-        write_state_json(&rec, &mut bytes);
-        let state: Value = serde_json::from_slice(&bytes).unwrap();
-        for key in state_schema()["required"].as_array().unwrap() {
-            assert!(state.get(key.as_str().unwrap()).is_some(), "{key}");
+        for frame in ["odom", "world"] {
+            update_scene(&mut scene, &record(), frame);
+            bytes.clear();
+            Encode::encode(&scene, &mut bytes).unwrap();
         }
-        assert_eq!(state["timestamp"]["sec"], 1);
-        assert_eq!(state["timestamp"]["nsec"], 500_000_000);
-        let sc: Value = serde_json::to_value(scene(&rec, "world")).unwrap();
-        let entity_schema = &scene_schema()["properties"]["entities"]["items"];
-        for key in entity_schema["required"].as_array().unwrap() {
-            assert!(
-                sc["entities"][0].get(key.as_str().unwrap()).is_some(),
-                "{key}"
-            );
-        }
-        assert_eq!(sc["entities"][0]["spheres"][0]["size"]["x"], 1.0);
-        assert_eq!(sc["entities"][0]["lines"][0]["type"], 0);
-        assert_eq!(sc["entities"][0]["frame_id"], "world");
+        let back = SceneUpdate::decode(bytes.as_slice()).unwrap();
+        assert_eq!(back.entities.len(), 1);
+        let e = &back.entities[0];
+        assert_eq!(e.frame_id, "world");
+        assert_eq!(e.timestamp, Some(Timestamp::new(1, 500_000_000)));
+        assert_eq!(e.spheres.len(), 3);
+        assert_eq!(e.spheres[0].size, Some(Vector3 { x: 1.0, y: 0.6, z: 0.4 }));
+        assert_eq!(e.spheres[0].pose.and_then(|p| p.position), Some(Vector3 { x: 0.0, y: 0.0, z: 0.5 }));
+        assert_eq!(e.lines.len(), 1);
+        assert_eq!(e.lines[0].points, vec![Point3 { x: 0.01, y: 0.0, z: 0.0 }, Point3 { x: 0.0, y: 0.0, z: 0.5 }]);
+    }
+
+    #[test]
+    fn timestamps_saturate() {
+        assert_eq!(timestamp(u64::MAX), Timestamp::MAX);
     }
 }
