@@ -131,3 +131,26 @@ fn crb_inertia_jacobians_and_one_shaping_iteration_do_not_allocate() {
     assert_eq!(n, 0, "heap allocations in the CRB inertia Jacobian or a shaping step");
     assert!(sink.is_finite());
 }
+
+/// Kinematics once, then every query of a control tick: none allocates.
+#[test]
+fn kinematics_once_queries_do_not_allocate() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let q: Vec<f64> = (0..model.nq()).map(|i| 0.1 * (i as f64).sin()).collect();
+    let base = rmp_core::spatial::exp_se3(&Twist::new(0.1, 0.2, 0.3, 0.0, 0.1, 0.7));
+    let sole = model.frame_id("left_sole").unwrap();
+    let tick = |ws: &mut Workspace| {
+        forward_kinematics(&model, ws, &q, &base).unwrap();
+        std::hint::black_box(center_of_mass_from_kinematics(&model, ws).unwrap());
+        for frame in [InertiaFrame::World, InertiaFrame::Base, InertiaFrame::Centroidal] {
+            std::hint::black_box(crb_inertia_from_kinematics(&model, ws, frame).unwrap());
+        }
+        std::hint::black_box(centroidal_momentum_matrix_from_kinematics(&model, ws).unwrap());
+        std::hint::black_box(com_jacobian_from_kinematics(&model, ws).unwrap());
+        std::hint::black_box(frame_jacobian_from_kinematics(&model, ws, sole).unwrap());
+        std::hint::black_box(frame_pose(&model, ws, sole));
+    };
+    tick(&mut ws); // warm
+    assert_eq!(allocations(|| tick(&mut ws)), 0);
+}

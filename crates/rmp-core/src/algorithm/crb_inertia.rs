@@ -83,8 +83,12 @@ pub fn crb_inertia(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, fra
     crb_inertia_from_kinematics(model, ws, frame)
 }
 
-/// [`crb_inertia`] from the last forward kinematics.
-pub(crate) fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: InertiaFrame) -> Result<SpatialInertia> {
+/// [`crb_inertia`] from the last [`forward_kinematics`] on `ws`, for several
+/// queries at one configuration (see the crate docs' "kinematics once").
+///
+/// # Errors
+/// [`RmpError::Undefined`] for the centroidal frame of a massless robot.
+pub fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: InertiaFrame) -> Result<SpatialInertia> {
     let bodies = model.bodies().iter().enumerate();
     Ok(match frame {
         InertiaFrame::World => bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&ws.world_from_body[i])),
@@ -109,6 +113,14 @@ pub(crate) fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: 
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn center_of_mass(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> Result<Vector3<f64>> {
     forward_kinematics(model, ws, q, base)?;
+    center_of_mass_from_kinematics(model, ws)
+}
+
+/// [`center_of_mass`] from the last [`forward_kinematics`] on `ws`.
+///
+/// # Errors
+/// [`RmpError::Undefined`] for a massless robot.
+pub fn center_of_mass_from_kinematics(model: &Model, ws: &Workspace) -> Result<Vector3<f64>> {
     if model.total_mass() <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
     }

@@ -20,17 +20,21 @@ use crate::{Result, RmpError, Workspace};
 /// As [`forward_kinematics`].
 pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
-    frame_jacobian_from_kinematics(model, ws, base, frame)
+    frame_jacobian_from_kinematics(model, ws, frame)
 }
 
-/// [`frame_jacobian`] from the last forward kinematics (run with `base`).
-pub(crate) fn frame_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace, base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
+/// [`frame_jacobian`] from the last [`forward_kinematics`] on `ws`.
+///
+/// # Errors
+/// [`RmpError::UnknownFrame`] for a frame index the model does not have.
+pub fn frame_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace, frame: usize) -> Result<&'w Matrix6xX<f64>> {
     let frame = model.frames().get(frame).ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
+    let base = ws.world_from_body[0];
     let world_from_frame = frame_pose_of(ws, frame.body, &frame.body_from_frame);
     ws.jacobian.as_mut_slice().fill(0.0);
     if model.is_floating() {
         // Ad_{G_i^-1}: the base body twist seen in the frame.
-        let frame_from_base = world_from_frame.inverse_compose(base).adjoint();
+        let frame_from_base = world_from_frame.inverse_compose(&base).adjoint();
         ws.jacobian.fixed_view_mut::<6, 6>(0, 0).copy_from(&frame_from_base);
     }
     let mut body = Some(frame.body);
@@ -58,6 +62,15 @@ fn frame_pose_of(ws: &Workspace, body: usize, body_from_frame: &Se3) -> Se3 {
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn com_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix3xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
+    com_jacobian_from_kinematics(model, ws)
+}
+
+/// [`com_jacobian`] from the last [`forward_kinematics`] on `ws`.
+///
+/// # Errors
+/// [`RmpError::Undefined`] for a massless robot.
+pub fn com_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) -> Result<&'w Matrix3xX<f64>> {
+    let base = ws.world_from_body[0];
     // Only subtree masses and first moments: the root's are the robot's.
     subtree_first_moments(model, ws);
     let mass = ws.subtree_mass[0];

@@ -60,6 +60,15 @@ pub fn spatial_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
 pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
+    centroidal_momentum_matrix_from_kinematics(model, ws)
+}
+
+/// [`centroidal_momentum_matrix`] from the last [`forward_kinematics`] on `ws`.
+///
+/// # Errors
+/// [`RmpError::Undefined`] for a massless robot.
+pub fn centroidal_momentum_matrix_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) -> Result<&'w Matrix6xX<f64>> {
+    let base = ws.world_from_body[0];
     // The root subtree's inertia is the robot's: one pass gives both.
     subtree_inertias(model, ws);
     let total = ws.subtree_inertia[0];
