@@ -30,5 +30,5 @@ pub mod spatial;
 pub use algorithm::InertiaFrame;
 pub use data::Workspace;
 pub use error::{Result, RmpError};
-pub use model::{BaseKind, Model};
+pub use model::{BaseKind, LoadOptions, LoadWarning, Model};
 pub use spatial::{Se3, SpatialInertia, Twist, Wrench};

@@ -118,7 +118,8 @@ fn deep_nesting_is_refused_without_recursing() {
     assert!(on_small_stack(256, move || parse_err(&xml)).contains("nested more than"));
     // Just under the limit parses, on a small stack, even in a debug build.
     let n = MAX_XML_DEPTH - 2; // robot, then link, then n unknown tags
-    let xml = format!("<robot name=\"r\"><link name=\"a\">{}{}</link></robot>", "<u>".repeat(n), "</u>".repeat(n));
+    let inertial = r#"<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    let xml = format!("<robot name=\"r\"><link name=\"a\">{inertial}{}{}</link></robot>", "<u>".repeat(n), "</u>".repeat(n));
     let nq = on_small_stack(512, move || parse_within(&xml, Duration::from_secs(2)).unwrap().nq());
     assert_eq!(nq, 0);
     // Depth counting skips comments, CDATA, processing instructions and

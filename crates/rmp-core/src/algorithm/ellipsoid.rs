@@ -104,7 +104,9 @@ fn canonical_sign(v: &Vector3<f64>) -> bool {
 /// The equimomental ellipsoid of the robot's centroidal CRB inertia (eq. 18).
 ///
 /// # Errors
-/// As [`crb_inertia`].
+/// As [`crb_inertia`]; [`RmpError::Undefined`] for a massless robot or one
+/// whose centroidal inertia is not physical (possible only when non-physical
+/// link inertias were loaded, see [`Model::warnings`]).
 ///
 /// # Example
 /// ```
@@ -121,5 +123,12 @@ pub fn equimomental_ellipsoid(model: &Model, ws: &mut Workspace, q: &[f64], base
         return Err(RmpError::Undefined("the robot has no mass, so no ellipsoid".into()));
     }
     let com = world.com();
-    Ellipsoid::from_inertia(world.mass, com, &world.about_point(&com).rotational)
+    // Non-physical link inertias are loaded as given (a load warning), so the
+    // sum can be non-physical too: then no ellipsoid has it.
+    Ellipsoid::from_inertia(world.mass, com, &world.about_point(&com).rotational).map_err(|e| match e {
+        RmpError::Undefined(msg) => RmpError::Undefined(format!(
+            "the robot's centroidal inertia is not physical ({msg}; see the model's load warnings), so it has no equimomental ellipsoid"
+        )),
+        other => other,
+    })
 }

@@ -174,6 +174,64 @@ pub struct Joint {
     pub upper: f64,
 }
 
+/// A URDF mimic joint (`<mimic joint="leader" multiplier="m" offset="o"/>`):
+/// not in `q`, its value is `m q[leader] + o`. Its URDF limits bound the
+/// leader (see [`Model::joint_range`]).
+#[derive(Debug, Clone)]
+pub struct MimicJoint {
+    /// URDF joint name.
+    pub name: String,
+    /// Index of the body it moves.
+    pub body: usize,
+    /// Index in `q` of the leader joint (chains of mimic joints resolved).
+    pub leader: usize,
+    /// Gear ratio `m`.
+    pub multiplier: f64,
+    /// Offset `o` (rad or m).
+    pub offset: f64,
+    /// Lower limit of the follower's own value; `-inf` when unlimited.
+    pub lower: f64,
+    /// Upper limit; `+inf` when unlimited.
+    pub upper: f64,
+}
+
+/// Something in a robot file that rmp loads as given but that is probably a
+/// mistake, e.g. a link inertia that no rigid body has (CAD exports round
+/// principal moments below zero or past the triangle inequality). The model
+/// keeps these in [`Model::warnings`]; the library never prints them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LoadWarning {
+    /// The URDF link it concerns (for a joint: the joint's child link).
+    pub link: String,
+    /// What is wrong, e.g. `principal moments ... violate the triangle inequality`.
+    pub message: String,
+}
+
+impl std::fmt::Display for LoadWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "link '{}': {}", self.link, self.message)
+    }
+}
+
+/// How [`Model::from_urdf_str_with`] loads a robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LoadOptions {
+    /// Floating (the default) or fixed base.
+    pub base_kind: BaseKind,
+    /// Refuse what would otherwise be a [`LoadWarning`]: a non-physical link
+    /// inertia becomes [`RmpError::NonPhysicalInertia`], an inverted joint
+    /// range or an unresolvable mimic joint [`RmpError::InvalidModel`]. Off by
+    /// default.
+    pub strict: bool,
+}
+
+impl LoadOptions {
+    /// Non-strict options with this base.
+    pub fn new(base_kind: BaseKind) -> Self {
+        Self { base_kind, strict: false }
+    }
+}
+
 /// An immutable robot model: bodies in topological order (parents first), the
 /// joints of `q` in that order, and named frames.
 #[derive(Debug, Clone)]
@@ -188,6 +246,12 @@ pub struct Model {
     total_mass: f64,
     /// Per body, how its joint transform is evaluated (body 0's entry is unused).
     shapes: Vec<JointShape>,
+    /// What the loader accepted but flagged.
+    warnings: Vec<LoadWarning>,
+    /// The mimic joints (followers), by body order.
+    mimic_joints: Vec<MimicJoint>,
+    /// Per joint of `q`: its limits intersected with those its followers imply.
+    ranges: Vec<(f64, f64)>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -231,36 +295,73 @@ pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
 pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
 
 impl Model {
-    /// Builds a model from URDF text.
-    ///
-    /// Joint order (`q`): movable, non-mimic joints in depth-first pre-order of
-    /// the tree from the URDF root, children in URDF declaration order.
-    ///
-    /// # Errors
-    /// [`RmpError::UrdfParse`] for malformed XML, text over [`MAX_URDF_BYTES`],
-    /// elements nested deeper than [`MAX_XML_DEPTH`] or DTD entity
-    /// declarations (never expanded); [`RmpError::InvalidModel`]
-    /// for a tree that is not one (missing links, cycles, several roots,
-    /// duplicate names, unsupported joints, zero axes, non-finite origins,
-    /// axes, NaN limits or mimic factors);
-    /// [`RmpError::NonPhysicalInertia`] for a bad `<inertial>`.
+    /// Builds a model from URDF text, warnings collected (not strict): as
+    /// [`Model::from_urdf_str_with`] with [`LoadOptions::new`]`(base_kind)`.
     ///
     /// # Example
     /// ```
     /// use rmp_core::{Model, BaseKind};
     /// let model = Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, BaseKind::Floating).unwrap();
     /// assert_eq!(model.nq(), 28);
+    /// assert!(model.warnings().is_empty());
     /// ```
+    ///
+    /// # Errors
+    /// As [`Model::from_urdf_str_with`].
     pub fn from_urdf_str(xml: &str, base_kind: BaseKind) -> Result<Self> {
-        urdf::build(xml, base_kind)
+        urdf::build(xml, &LoadOptions::new(base_kind))
     }
 
-    /// Reads and builds a model from a URDF file.
+    /// Builds a model from URDF text.
+    ///
+    /// What urdfdom (the ROS parser, also Pinocchio's) accepts for kinematics
+    /// and inertia is accepted: `<visual>`, `<collision>` and `<material>` are
+    /// not read at all, nor joint `<dynamics>`, `<calibration>`,
+    /// `<safety_controller>` or `effort`/`velocity` limits. Link inertias are
+    /// used as given; one that is not physical (not positive semi-definite, or
+    /// principal moments violating the triangle inequality) is a
+    /// [`LoadWarning`] in [`Model::warnings`], or an error when
+    /// `options.strict`. So are an inverted joint range and a mimic joint whose
+    /// leader is missing (then it is a joint of `q`, as Pinocchio without
+    /// mimic support loads it).
+    ///
+    /// Joint order (`q`): movable, non-mimic joints in depth-first pre-order of
+    /// the tree from the URDF root, children in URDF declaration order.
+    ///
+    /// Joint limits: continuous joints are unlimited; a revolute or prismatic
+    /// joint without `<limit>` is unlimited (urdfdom refuses it); a missing
+    /// `lower`/`upper` attribute is 0 (urdfdom's default; URDF 1.2: unlimited);
+    /// `lower == upper` locks the joint there; `lower > upper` is unlimited with
+    /// a warning.
+    ///
+    /// # Errors
+    /// [`RmpError::UrdfParse`] for malformed XML, text over [`MAX_URDF_BYTES`],
+    /// elements nested deeper than [`MAX_XML_DEPTH`] or DTD entity
+    /// declarations (never expanded); [`RmpError::InvalidModel`]
+    /// for a tree that is not one (no links, missing links, cycles, several
+    /// roots, duplicate names, unsupported joints, zero axes, non-finite
+    /// origins, axes, NaN limits or mimic factors);
+    /// [`RmpError::NonPhysicalInertia`] for a non-finite `<inertial>`, a
+    /// negative mass, a total mass that is not positive, or (strict) a
+    /// non-physical link inertia.
+    pub fn from_urdf_str_with(xml: &str, options: &LoadOptions) -> Result<Self> {
+        urdf::build(xml, options)
+    }
+
+    /// Reads and builds a model from a URDF file (not strict).
     ///
     /// # Errors
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str`].
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>, base_kind: BaseKind) -> Result<Self> {
         Self::from_urdf_str(&read_urdf_file(path.as_ref())?, base_kind)
+    }
+
+    /// Reads and builds a model from a URDF file.
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str_with`].
+    pub fn from_urdf_file_with(path: impl AsRef<std::path::Path>, options: &LoadOptions) -> Result<Self> {
+        Self::from_urdf_str_with(&read_urdf_file(path.as_ref())?, options)
     }
 
     /// The shipped humanoid, floating base.
@@ -274,7 +375,75 @@ impl Model {
         let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
         let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
         let shapes = bodies.iter().map(JointShape::of).collect();
-        Self { name, base_kind, bodies, joints, frames, frame_index, joint_index, total_mass, shapes }
+        let ranges = joints.iter().map(|j| (j.lower, j.upper)).collect();
+        Self {
+            name,
+            base_kind,
+            bodies,
+            joints,
+            frames,
+            frame_index,
+            joint_index,
+            total_mass,
+            shapes,
+            warnings: Vec::new(),
+            mimic_joints: Vec::new(),
+            ranges,
+        }
+    }
+
+    /// Sets the mimic joints and narrows each leader's range to keep its
+    /// followers within their limits: `m q + o in [lo, hi]` gives
+    /// `q in [(lo - o) / m, (hi - o) / m]` (bounds swapped for `m < 0`). A
+    /// follower whose range misses its leader's is left out, with a warning.
+    pub(crate) fn set_mimic_joints(&mut self, mimics: Vec<MimicJoint>) {
+        for m in &mimics {
+            if m.multiplier == 0.0 {
+                continue; // a constant follower: no bound on its leader
+            }
+            let (a, b) = ((m.lower - m.offset) / m.multiplier, (m.upper - m.offset) / m.multiplier);
+            let (lo, hi) = if m.multiplier > 0.0 { (a, b) } else { (b, a) };
+            let range = &mut self.ranges[m.leader];
+            let (new_lo, new_hi) = (range.0.max(lo), range.1.min(hi));
+            if new_lo <= new_hi {
+                *range = (new_lo, new_hi);
+            } else {
+                self.warnings.push(LoadWarning {
+                    link: self.bodies[m.body].name.clone(),
+                    message: format!(
+                        "mimic joint '{}': no value of its leader '{}' in [{}, {}] keeps it within [{}, {}]; its limits are ignored",
+                        m.name, self.joints[m.leader].name, range.0, range.1, m.lower, m.upper
+                    ),
+                });
+            }
+        }
+        self.mimic_joints = mimics;
+    }
+
+    /// Adds a load warning.
+    pub(crate) fn push_warning(&mut self, warning: LoadWarning) {
+        self.warnings.push(warning);
+    }
+
+    /// What the loader accepted but flagged (e.g. non-physical link inertias),
+    /// in load order; empty for a clean robot.
+    pub fn warnings(&self) -> &[LoadWarning] {
+        &self.warnings
+    }
+
+    /// The mimic joints (URDF followers, not in `q`).
+    pub fn mimic_joints(&self) -> &[MimicJoint] {
+        &self.mimic_joints
+    }
+
+    /// The range `[lower, upper]` of `q[j]`: the joint's own limits narrowed so
+    /// that every mimic joint following it stays within its limits (what
+    /// inertia shaping clamps to).
+    ///
+    /// # Panics
+    /// If `j >= nq`.
+    pub fn joint_range(&self, j: usize) -> (f64, f64) {
+        self.ranges[j]
     }
 
     /// Body `i`'s joint shape.

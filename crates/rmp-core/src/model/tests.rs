@@ -89,10 +89,12 @@ fn bad_urdfs_get_errors_that_name_the_problem() {
     assert!(e.contains("link 'b'") && e.contains("negative"), "{e}");
     let e = err(&TWO_LINKS.replace(r#"<mass value="2"/>"#, r#"<mass value="NaN"/>"#)).to_string();
     assert!(e.contains("link 'b'") && e.contains("finite"), "{e}");
-    let e = err(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="-0.1""#)).to_string();
-    assert!(e.contains("positive semi-definite"), "{e}");
-    let e = err(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="0.5""#)).to_string();
-    assert!(e.contains("triangle inequality"), "{e}");
+    // Non-physical inertias are warnings (crates/rmp-core/tests/load_warnings.rs), errors when strict.
+    let strict = LoadOptions { strict: true, ..LoadOptions::default() };
+    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="-0.1""#), &strict).unwrap_err().to_string();
+    assert!(e.contains("link 'b'") && e.contains("positive semi-definite"), "{e}");
+    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="0.5""#), &strict).unwrap_err().to_string();
+    assert!(e.contains("link 'b'") && e.contains("triangle inequality"), "{e}");
     let e = err(&TWO_LINKS.replace(r#"xyz="0 0 2""#, r#"xyz="0 0 0""#)).to_string();
     assert!(e.contains("joint 'j'") && e.contains("zero"), "{e}");
     let e = err(&TWO_LINKS.replace("revolute", "floating")).to_string();

@@ -2,14 +2,19 @@
 //!
 //! Fixed joints are merged: a link welded to its parent belongs to the parent's
 //! body (its inertia is added there) and stays addressable as a [`Frame`].
+//!
+//! What is loaded is what urdfdom (the ROS reference parser, which Pinocchio
+//! uses) loads for kinematics and inertia: [`kinematic_subset`] first reduces
+//! the document to the elements rmp reads, so that urdf-rs never sees those it
+//! is stricter about than urdfdom.
 
 use std::collections::HashMap;
 
 use nalgebra::{Matrix3, Vector3};
 use urdf_rs::JointType;
 
-use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model, MAX_URDF_BYTES, MAX_XML_DEPTH};
-use crate::spatial::{stack, Se3, SpatialInertia};
+use super::{Body, Frame, Joint, JointCoordinate, LoadOptions, LoadWarning, MimicJoint, Model, MAX_URDF_BYTES, MAX_XML_DEPTH};
+use crate::spatial::{check_finite_mass, rotational_inertia_violation, stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
 
 fn invalid(msg: String) -> RmpError {
@@ -116,10 +121,140 @@ fn prescan(xml: &str) -> Result<()> {
     Ok(())
 }
 
+/// The children rmp reads, per element: `(element, [(child, attributes kept)])`.
+/// urdfdom reads the first child of each of these names (`FirstChildElement`)
+/// and so does this; every other child is dropped.
+const READ: &[(&str, Children)] = &[
+    ("robot", &[]), // every <link> and <joint>: see `kinematic_subset`
+    ("link", &[("inertial", &[])]),
+    (
+        "inertial",
+        &[
+            ("origin", ORIGIN),
+            ("mass", &["value"]),
+            ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
+        ],
+    ),
+    (
+        "joint",
+        &[
+            ("origin", ORIGIN),
+            ("parent", &["link"]),
+            ("child", &["link"]),
+            ("axis", &["xyz"]),
+            ("limit", &["lower", "upper"]),
+            ("mimic", &["joint", "multiplier", "offset"]),
+        ],
+    ),
+];
+const ORIGIN: &[&str] = &["xyz", "rpy", "quat_xyzw"];
+/// Child elements read, each with the attributes read.
+type Children = &'static [(&'static str, &'static [&'static str])];
+
+/// Reduces a URDF document to what rmp reads (links, their first
+/// `<inertial>`; joints, their first origin, parent, child, axis, limit and
+/// mimic) and repairs what urdfdom defaults but urdf-rs refuses, so that
+/// urdf-rs accepts what urdfdom accepts:
+///
+/// - `<visual>`, `<collision>` and `<material>` (at the top or inside a
+///   visual) are dropped. urdf-rs requires `filename` on `<texture>`, a
+///   geometry in every visual and collision, and one it knows; urdfdom ignores
+///   a texture without a filename, and a link whose visual or collision fails
+///   to parse is still loaded (`parseURDF` ignores `parseLink`'s result).
+/// - Joint `<dynamics>`, `<calibration>`, `<safety_controller>` and every
+///   `<limit>` attribute but `lower`/`upper` are dropped (rmp uses none of
+///   them; urdf-rs requires `velocity` and `k_velocity`).
+/// - A revolute or prismatic joint without `<limit>` gets
+///   `lower="-inf" upper="inf"`: unlimited (urdfdom refuses the joint; urdf-rs
+///   would read it as locked at 0). A `<limit>` element without
+///   `lower`/`upper` keeps urdfdom's default of 0 (URDF 1.2: unlimited).
+/// - `<axis>` without `xyz` is the zero axis, as urdfdom reads it (urdf-rs
+///   refuses it), which the builder then refuses by name.
+///
+/// # Errors
+/// [`RmpError::UrdfParse`]: the XML parser's message, as urdf-rs reports it
+/// (the same parser, RustyXML, is used).
+fn kinematic_subset(xml: &str) -> Result<String> {
+    let mut robot: xml::Element = xml
+        .parse()
+        .map_err(|e: xml::BuilderError| RmpError::UrdfParse(e.to_string()))?;
+    let children = std::mem::take(&mut robot.children);
+    robot.children = children
+        .into_iter()
+        .filter_map(|c| match c {
+            xml::Xml::ElementNode(e) if e.name == "link" || e.name == "joint" => {
+                Some(xml::Xml::ElementNode(reduce(e)))
+            }
+            _ => None,
+        })
+        .collect();
+    Ok(robot.to_string())
+}
+
+/// [`kinematic_subset`] for one `<link>`, `<inertial>` or `<joint>`.
+fn reduce(mut element: xml::Element) -> xml::Element {
+    let read = READ
+        .iter()
+        .find(|(name, _)| *name == element.name)
+        .map_or(&[][..], |(_, read)| *read);
+    let mut kept: Vec<xml::Xml> = Vec::new();
+    for child in std::mem::take(&mut element.children) {
+        let xml::Xml::ElementNode(mut c) = child else {
+            continue;
+        };
+        let Some((_, attributes)) = read.iter().find(|(name, _)| *name == c.name) else {
+            continue;
+        };
+        if kept
+            .iter()
+            .any(|k| matches!(k, xml::Xml::ElementNode(k) if k.name == c.name))
+        {
+            continue; // not the first of its name
+        }
+        c.attributes
+            .retain(|(name, ns), _| ns.is_none() && attributes.contains(&name.as_str()));
+        if c.name == "limit" {
+            c.set_attribute("velocity".into(), None, "0".into());
+        }
+        if c.name == "axis" && c.get_attribute("xyz", None).is_none() {
+            c.set_attribute("xyz".into(), None, "0 0 0".into());
+        }
+        let c = if c.name == "inertial" {
+            reduce(c)
+        } else {
+            c.children.clear();
+            c
+        };
+        kept.push(xml::Xml::ElementNode(c));
+    }
+    if element.name == "joint" {
+        let bounded = matches!(
+            element.get_attribute("type", None),
+            Some("revolute" | "prismatic")
+        );
+        if bounded
+            && !kept
+                .iter()
+                .any(|k| matches!(k, xml::Xml::ElementNode(k) if k.name == "limit"))
+        {
+            let limit = [("lower", "-inf"), ("upper", "inf"), ("velocity", "0")];
+            kept.push(xml::Xml::ElementNode(xml::Element::new(
+                "limit".into(),
+                None,
+                limit
+                    .iter()
+                    .map(|(k, v)| (k.to_string(), None, v.to_string())),
+            )));
+        }
+    }
+    element.children = kept;
+    element
+}
+
 /// Parses URDF text and builds the model.
-pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
+pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     prescan(xml)?;
-    let robot = urdf_rs::read_from_string(xml).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
+    let robot = urdf_rs::read_from_string(&kinematic_subset(xml)?).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
     if robot.links.is_empty() {
         return Err(invalid("the URDF has no links".into()));
     }
@@ -169,7 +304,9 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
     let mut bodies: Vec<Body> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
     let mut joints: Vec<Joint> = Vec::new();
-    let mut mimics: Vec<(usize, &urdf_rs::Mimic)> = Vec::new(); // (body, mimic)
+    let mut warnings: Vec<LoadWarning> = Vec::new();
+    let leaders = resolve_mimics(&robot, &joint_names)?;
+    let mut mimics: Vec<Follower> = Vec::new();
     let mut frame_of_link: Vec<Option<usize>> = vec![None; robot.links.len()];
     let mut stack_: Vec<usize> = vec![root];
     while let Some(link) = stack_.pop() {
@@ -218,13 +355,21 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
                         let prismatic = joint.joint_type == JointType::Prismatic;
                         let screw = if prismatic { stack(&Vector3::zeros(), &axis) } else { stack(&axis, &Vector3::zeros()) };
                         let body = bodies.len();
-                        let coordinate = match &joint.mimic {
-                            Some(mimic) => {
-                                mimics.push((body, mimic));
+                        let range = limits(joint, &robot.links[link].name, options.strict, &mut warnings)?;
+                        let coordinate = match &leaders[j] {
+                            Some(Ok(leader)) => {
+                                mimics.push(Follower { body, leader: *leader, range });
                                 JointCoordinate::Root // resolved below, once every joint has its index
                             }
-                            None => {
-                                let (lower, upper) = limits(joint)?;
+                            unresolved => {
+                                if let Some(Err(reason)) = unresolved {
+                                    let message = format!("{reason}; it is loaded as an independent joint of q");
+                                    if options.strict {
+                                        return Err(invalid(format!("{message} (strict)")));
+                                    }
+                                    warnings.push(LoadWarning { link: robot.links[link].name.clone(), message });
+                                }
+                                let (lower, upper) = range;
                                 joints.push(Joint { name: joint.name.clone(), body, lower, upper });
                                 JointCoordinate::Active(joints.len() - 1)
                             }
@@ -250,7 +395,7 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
                 }
             }
         };
-        let inertia = link_inertia(&robot.links[link])?;
+        let inertia = link_inertia(&robot.links[link], options.strict, &mut warnings)?;
         bodies[frame.body].inertia += inertia.transformed(&frame.body_from_frame);
         let total = &bodies[frame.body].inertia;
         if !(total.mass.is_finite() && finite(total.first_moment.as_slice()) && finite(total.rotational.as_slice())) {
@@ -271,64 +416,216 @@ pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
         )));
     }
 
-    for (body, mimic) in mimics {
-        let leader = joints.iter().position(|j| j.name == mimic.joint).ok_or_else(|| {
-            invalid(format!(
-                "joint '{}' mimics '{}', which is not a movable, non-mimic joint",
-                bodies[body].joint_name, mimic.joint
-            ))
+    let mut mimic_joints = Vec::with_capacity(mimics.len());
+    for Follower { body, leader: (leader, multiplier, offset), range: (lower, upper) } in mimics {
+        let leader_name = &robot.joints[leader].name;
+        let leader = joints.iter().position(|j| &j.name == leader_name).ok_or_else(|| {
+            invalid(format!("internal: mimic leader '{leader_name}' of '{}' not in q", bodies[body].joint_name))
         })?;
-        let (multiplier, offset) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
-        if !multiplier.is_finite() || !offset.is_finite() {
-            return Err(invalid(format!("mimic joint '{}' has a non-finite multiplier or offset", bodies[body].joint_name)));
-        }
         bodies[body].coordinate = JointCoordinate::Mimic { leader, multiplier, offset };
+        let name = bodies[body].joint_name.clone();
+        mimic_joints.push(MimicJoint { name, body, leader, multiplier, offset, lower, upper });
     }
 
-    let model = Model::assemble(robot.name, base_kind, bodies, joints, frames);
+    let mut model = Model::assemble(robot.name, options.base_kind, bodies, joints, frames);
     if !model.total_mass().is_finite() {
         return Err(RmpError::NonPhysicalInertia(format!("the total mass ({}) overflows", model.total_mass())));
+    }
+    if model.total_mass() <= 0.0 {
+        return Err(RmpError::NonPhysicalInertia(format!(
+            "the total mass is {}: no link has a positive <inertial> mass, so the robot has no CoM or centroidal inertia",
+            model.total_mass()
+        )));
+    }
+    for w in warnings {
+        model.push_warning(w);
+    }
+    let before = model.warnings().len();
+    model.set_mimic_joints(mimic_joints);
+    if options.strict {
+        if let Some(w) = model.warnings().get(before) {
+            return Err(invalid(format!("{w} (strict)")));
+        }
     }
     Ok(model)
 }
 
-/// Joint limits; continuous joints and missing or empty ranges are unlimited.
+/// A mimic joint met in the traversal: its body, `(URDF leader joint,
+/// multiplier, offset)` and its own limits.
+struct Follower {
+    body: usize,
+    leader: (usize, f64, f64),
+    range: (f64, f64),
+}
+
+/// A mimic joint's leader and factors `(URDF joint index, multiplier,
+/// offset)`, or why it has none.
+type Leader = std::result::Result<(usize, f64, f64), String>;
+
+/// Per URDF joint, its mimic relation resolved to a movable joint that mimics
+/// none: `Some(Ok((leader, m, o)))` with `value = m q[leader] + o`, chains
+/// `a` mimics `b` mimics `c` composed (`m_a m_b`, `m_a o_b + o_a`);
+/// `Some(Err(why))` when the chain ends at no such joint (a missing or fixed
+/// joint, a cycle), which urdfdom accepts (it does not check mimic targets);
+/// `None` for a joint that mimics nothing.
+///
+/// # Errors
+/// [`RmpError::InvalidModel`] for a non-finite multiplier or offset.
+fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Result<Vec<Option<Leader>>> {
+    let movable = |j: &urdf_rs::Joint| {
+        matches!(
+            j.joint_type,
+            JointType::Revolute | JointType::Continuous | JointType::Prismatic
+        )
+    };
+    let factors = |j: &urdf_rs::Joint, mimic: &urdf_rs::Mimic| {
+        let (m, o) = (mimic.multiplier.unwrap_or(1.0), mimic.offset.unwrap_or(0.0));
+        if m.is_finite() && o.is_finite() {
+            Ok((m, o))
+        } else {
+            Err(invalid(format!(
+                "mimic joint '{}' has a non-finite multiplier or offset",
+                j.name
+            )))
+        }
+    };
+    let mut out = Vec::with_capacity(robot.joints.len());
+    for joint in &robot.joints {
+        let Some(mimic) = joint.mimic.as_ref().filter(|_| movable(joint)) else {
+            out.push(None);
+            continue;
+        };
+        let (mut multiplier, mut offset) = factors(joint, mimic)?;
+        let mut target = mimic.joint.as_str();
+        let mut resolved = Err(String::new());
+        for _ in 0..robot.joints.len() {
+            let Some(&k) = index.get(target).filter(|&&k| movable(&robot.joints[k])) else {
+                let what = if index.contains_key(target) {
+                    "is not a movable joint"
+                } else {
+                    "does not exist"
+                };
+                resolved = Err(format!(
+                    "joint '{}' mimics '{target}', which {what}",
+                    joint.name
+                ));
+                break;
+            };
+            match &robot.joints[k].mimic {
+                None => {
+                    resolved = Ok((k, multiplier, offset));
+                    break;
+                }
+                Some(next) => {
+                    let (m, o) = factors(&robot.joints[k], next)?;
+                    (multiplier, offset) = (multiplier * m, multiplier * o + offset);
+                    target = next.joint.as_str();
+                }
+            }
+        }
+        if let Err(reason) = &mut resolved {
+            if reason.is_empty() {
+                *reason = format!(
+                    "joint '{}': its chain of mimic joints is a cycle",
+                    joint.name
+                );
+            }
+        }
+        if let Ok((_, m, o)) = resolved {
+            if !m.is_finite() || !o.is_finite() {
+                return Err(invalid(format!(
+                    "mimic joint '{}': its chain of multipliers and offsets overflows",
+                    joint.name
+                )));
+            }
+        }
+        out.push(Some(resolved));
+    }
+    Ok(out)
+}
+
+/// Joint limits `(lower, upper)` as URDF means them: continuous joints are
+/// unlimited; `lower == upper` locks the joint; an infinite bound is an
+/// unlimited side (URDF 1.2; also a revolute or prismatic joint without
+/// `<limit>`, see [`kinematic_subset`]); `lower > upper`, an empty range, is
+/// unlimited with a warning (strict: an error).
 ///
 /// # Errors
 /// [`RmpError::InvalidModel`] for a NaN limit, a lower limit of `+inf` or an
-/// upper limit of `-inf` (infinite limits the other way round mean unlimited).
-fn limits(joint: &urdf_rs::Joint) -> Result<(f64, f64)> {
+/// upper limit of `-inf`, and (strict) `lower > upper`.
+fn limits(
+    joint: &urdf_rs::Joint,
+    child: &str,
+    strict: bool,
+    warnings: &mut Vec<LoadWarning>,
+) -> Result<(f64, f64)> {
     let (lo, hi) = (joint.limit.lower, joint.limit.upper);
-    for (what, value, bad) in [("lower", lo, f64::INFINITY), ("upper", hi, f64::NEG_INFINITY)] {
+    for (what, value, bad) in [
+        ("lower", lo, f64::INFINITY),
+        ("upper", hi, f64::NEG_INFINITY),
+    ] {
         if value.is_nan() || value == bad {
-            return Err(invalid(format!("joint '{}': its {what} limit is {value}", joint.name)));
+            return Err(invalid(format!(
+                "joint '{}': its {what} limit is {value}",
+                joint.name
+            )));
         }
     }
-    Ok(if joint.joint_type == JointType::Continuous || !(lo < hi) {
-        (f64::NEG_INFINITY, f64::INFINITY)
-    } else {
-        (lo, hi)
-    })
+    if joint.joint_type == JointType::Continuous {
+        return Ok((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    if lo > hi {
+        let message =
+            format!("joint '{}': its lower limit {lo} is above its upper limit {hi}; the joint is treated as unlimited", joint.name);
+        if strict {
+            return Err(invalid(format!("{message} (strict)")));
+        }
+        warnings.push(LoadWarning {
+            link: child.to_string(),
+            message,
+        });
+        return Ok((f64::NEG_INFINITY, f64::INFINITY));
+    }
+    Ok((lo, hi))
 }
 
-/// The link's `<inertial>` as a spatial inertia about and along the link frame.
-fn link_inertia(link: &urdf_rs::Link) -> Result<SpatialInertia> {
+/// The link's `<inertial>` as a spatial inertia about and along the link frame,
+/// used as given: one that is not physical (not positive semi-definite, or
+/// violating the triangle inequality) adds a warning, or is an error when
+/// `strict`.
+///
+/// # Errors
+/// [`RmpError::NonPhysicalInertia`] naming the link for non-finite numbers, a
+/// negative mass, and (strict) a non-physical rotational inertia.
+fn link_inertia(
+    link: &urdf_rs::Link,
+    strict: bool,
+    warnings: &mut Vec<LoadWarning>,
+) -> Result<SpatialInertia> {
     let inertial = &link.inertial;
     let i = &inertial.inertia;
     let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
-    let inertia = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    let frame = Se3::from_xyz_rpy(xyz, rpy);
-    let at_com = SpatialInertia::from_com_checked(inertial.mass.value, Vector3::zeros(), inertia)
-        .and_then(|s| {
-            if finite(&xyz) && finite(&rpy) {
-                Ok(s)
-            } else {
-                Err(RmpError::NonPhysicalInertia("inertial origin must be finite".into()))
-            }
-        })
-        .map_err(|e| match e {
-            RmpError::NonPhysicalInertia(msg) => RmpError::NonPhysicalInertia(format!("link '{}': {msg}", link.name)),
-            other => other,
-        })?;
-    Ok(at_com.transformed(&frame))
+    let inertia = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let named = |msg: String| RmpError::NonPhysicalInertia(format!("link '{}': {msg}", link.name));
+    let mass = inertial.mass.value;
+    check_finite_mass(mass, &Vector3::zeros(), &inertia).map_err(|e| match e {
+        RmpError::NonPhysicalInertia(msg) => named(msg),
+        other => other,
+    })?;
+    if !finite(&xyz) || !finite(&rpy) {
+        return Err(named("inertial origin must be finite".into()));
+    }
+    if let Some(message) = rotational_inertia_violation(&inertia) {
+        if strict {
+            return Err(named(message));
+        }
+        warnings.push(LoadWarning {
+            link: link.name.clone(),
+            message,
+        });
+    }
+    Ok(SpatialInertia::from_com(mass, Vector3::zeros(), inertia)
+        .transformed(&Se3::from_xyz_rpy(xyz, rpy)))
 }

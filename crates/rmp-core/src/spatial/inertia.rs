@@ -155,6 +155,23 @@ impl std::ops::AddAssign for SpatialInertia {
 
 /// Checks that `(m, c, I_com)` describe a physical rigid body.
 fn check_physical(mass: f64, com: &Vector3<f64>, i: &Matrix3<f64>) -> Result<()> {
+    check_finite_mass(mass, com, i)?;
+    let scale = i.abs().max().max(f64::MIN_POSITIVE);
+    if (i - i.transpose()).abs().max() > PHYSICAL_TOLERANCE * scale {
+        return Err(RmpError::NonPhysicalInertia("inertia matrix is not symmetric".into()));
+    }
+    match rotational_inertia_violation(i) {
+        Some(msg) => Err(RmpError::NonPhysicalInertia(msg)),
+        None => Ok(()),
+    }
+}
+
+/// The conditions no rigid-body computation can do without: finite numbers and
+/// `m >= 0`.
+///
+/// # Errors
+/// [`RmpError::NonPhysicalInertia`] naming the violated condition.
+pub(crate) fn check_finite_mass(mass: f64, com: &Vector3<f64>, i: &Matrix3<f64>) -> Result<()> {
     let bad = |msg: String| Err(RmpError::NonPhysicalInertia(msg));
     if !mass.is_finite() || com.iter().any(|x| !x.is_finite()) || i.iter().any(|x| !x.is_finite()) {
         return bad("mass, center of mass and inertia must be finite numbers".into());
@@ -162,24 +179,30 @@ fn check_physical(mass: f64, com: &Vector3<f64>, i: &Matrix3<f64>) -> Result<()>
     if mass < 0.0 {
         return bad(format!("mass {mass} is negative"));
     }
+    Ok(())
+}
+
+/// Why a symmetric rotational inertia about the CoM is not that of a rigid
+/// body, if it is not: its principal moments `sigma_1 <= sigma_2 <= sigma_3`
+/// must be `>= 0` (positive semi-definite) and satisfy the triangle inequality
+/// `sigma_1 + sigma_2 >= sigma_3` (each `sigma_k = sum m (r_i^2 + r_j^2)`),
+/// both to a relative tolerance of 1e-9 of the largest entry.
+pub(crate) fn rotational_inertia_violation(i: &Matrix3<f64>) -> Option<String> {
     let scale = i.abs().max().max(f64::MIN_POSITIVE);
-    if (i - i.transpose()).abs().max() > PHYSICAL_TOLERANCE * scale {
-        return bad("inertia matrix is not symmetric".into());
-    }
     let mut sigma = SymmetricEigen::new(*i).eigenvalues;
     sigma.as_mut_slice().sort_by(f64::total_cmp);
     let tol = PHYSICAL_TOLERANCE * scale;
     if sigma[0] < -tol {
-        return bad(format!(
+        return Some(format!(
             "inertia matrix is not positive semi-definite (principal moments {:.6e}, {:.6e}, {:.6e})",
             sigma[0], sigma[1], sigma[2]
         ));
     }
     if sigma[0] + sigma[1] < sigma[2] - tol {
-        return bad(format!(
+        return Some(format!(
             "principal moments {:.6e}, {:.6e}, {:.6e} violate the triangle inequality",
             sigma[0], sigma[1], sigma[2]
         ));
     }
-    Ok(())
+    None
 }

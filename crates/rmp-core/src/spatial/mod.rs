@@ -8,6 +8,7 @@ mod inertia;
 mod se3;
 
 pub use inertia::SpatialInertia;
+pub(crate) use inertia::{check_finite_mass, rotational_inertia_violation};
 pub use se3::Se3;
 
 use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
