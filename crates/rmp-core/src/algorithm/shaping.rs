@@ -7,7 +7,8 @@
 //! where `W` weights the strung-out 9-vector error `e`, `P` projects on joint
 //! motions that keep the contacts after the first still, and `lambda` adapts
 //! (Levenberg-Marquardt: it shrinks after a step that lowers the cost and grows
-//! after one that does not). Joint limits hold at every iterate; the base is
+//! after one that does not). Joint limits hold at every iterate (those of mimic
+//! joints too: see [`Model::joint_range`]); the base is
 //! re-derived from the first contact and the other contacts are corrected by
 //! Newton steps, so contacts hold exactly (to ~1e-12) after every step.
 //! [`InertiaShaper::step`] allocates nothing.
@@ -376,11 +377,11 @@ impl InertiaShaper {
             self.apply_masks(true);
             self.direction(&e)?;
             let mut held_more = false;
-            for (j, joint) in model.joints().iter().enumerate() {
-                let col = offset + j;
+            for (j, &x) in q.iter().enumerate() {
+                let (col, (lower, upper)) = (offset + j, model.joint_range(j));
                 let d = self.dx[col];
-                let at_upper = d > 0.0 && q[j] >= joint.upper - LIMIT_MARGIN * (1.0 + joint.upper.abs());
-                let at_lower = d < 0.0 && q[j] <= joint.lower + LIMIT_MARGIN * (1.0 + joint.lower.abs());
+                let at_upper = d > 0.0 && x >= upper - LIMIT_MARGIN * (1.0 + upper.abs());
+                let at_lower = d < 0.0 && x <= lower + LIMIT_MARGIN * (1.0 + lower.abs());
                 if self.active[col] && !self.blocked[col] && (at_upper || at_lower) {
                     self.blocked[col] = true;
                     held_more = true;
@@ -496,9 +497,13 @@ impl InertiaShaper {
     }
 }
 
+/// Clamps `q` into [`Model::joint_range`]: each joint's limits and those of
+/// the mimic joints following it (a leader step that would carry a follower
+/// past its limit stops where the follower reaches it).
 fn clamp_to_limits(model: &Model, q: &mut [f64]) {
-    for (x, j) in q.iter_mut().zip(model.joints()) {
-        *x = x.clamp(j.lower, j.upper);
+    for (j, x) in q.iter_mut().enumerate() {
+        let (lower, upper) = model.joint_range(j);
+        *x = x.clamp(lower, upper);
     }
 }
 
