@@ -48,6 +48,10 @@ pub struct InspectArgs {
     /// Treat the URDF root link as fixed in the world (default: floating base).
     #[arg(long)]
     pub fixed_base: bool,
+    /// Refuse what is otherwise a warning (a non-physical link inertia, an
+    /// inverted joint range, a mimic joint without a movable leader).
+    #[arg(long)]
+    pub strict: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,

@@ -1,40 +1,48 @@
-//! `rmp-cli inspect [URDF] [--fixed-base] [--json]`: a model summary and its
-//! RMP at the zero pose.
+//! `rmp-cli inspect [URDF] [--fixed-base] [--strict] [--json]`: a model
+//! summary and its RMP at the zero pose. The model's load warnings (e.g. a
+//! non-physical link inertia) go to stderr, once each; `--strict` makes them
+//! errors.
 
 use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 use rmp_core::algorithm::{center_of_mass, crb_inertia, equimomental_ellipsoid};
-use rmp_core::{BaseKind, InertiaFrame, Model, Se3, Workspace};
+use rmp_core::{BaseKind, InertiaFrame, LoadOptions, Model, Se3, Workspace};
 use serde_json::json;
 
 use crate::cli::InspectArgs;
 use crate::exit::Status;
 
-/// Loads the model named on the command line (or the shipped humanoid).
-pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool) -> Result<Model> {
-    let kind = if fixed_base {
+/// Loads the model named on the command line (or the shipped humanoid);
+/// `strict` refuses what would be a load warning.
+pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool, strict: bool) -> Result<Model> {
+    let base_kind = if fixed_base {
         BaseKind::Fixed
     } else {
         BaseKind::Floating
     };
+    let options = LoadOptions { base_kind, strict };
     match path {
         None => Ok(if fixed_base {
-            Model::from_urdf_str(rmp_core::model::HUMANOID_URDF, kind)
+            Model::from_urdf_str_with(rmp_core::model::HUMANOID_URDF, &options)
                 .context("shipped humanoid")?
         } else {
             Model::humanoid()
         }),
         Some(p) => {
             let xml = rmp_core::model::read_urdf_file(p)?;
-            Model::from_urdf_str(&xml, kind).with_context(|| format!("{}", p.display()))
+            Model::from_urdf_str_with(&xml, &options).with_context(|| format!("{}", p.display()))
         }
     }
 }
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs) -> Result<Status> {
-    let model = load_model(args.urdf.as_deref(), args.fixed_base)?;
+    let model = load_model(args.urdf.as_deref(), args.fixed_base, args.strict)?;
+    let source = args.urdf.as_ref().map_or_else(|| "humanoid".to_string(), |p| p.display().to_string());
+    for w in model.warnings() {
+        eprintln!("warning: {source}: {w}");
+    }
     let mut ws = Workspace::new(&model);
     let q = vec![0.0; model.nq()];
     let base = Se3::identity();

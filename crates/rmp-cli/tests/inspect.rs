@@ -60,6 +60,37 @@ fn inspect_fixed_base_and_a_urdf_file() {
     assert!((v["zero_pose"]["com"][2].as_f64().unwrap() - 0.5).abs() < 1e-12);
 }
 
+/// A non-physical link inertia: loaded as given, one warning line on stderr
+/// naming the link; `--strict` refuses it (exit 1, one error line).
+#[test]
+fn inspect_warns_once_per_non_physical_link_and_strict_refuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("cad.urdf");
+    std::fs::write(
+        &p,
+        r#"<robot name="cad"><link name="a"><inertial><mass value="2"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+           <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.3" ixy="0" ixz="0" iyz="0"/></inertial>
+             <visual><geometry><box size="1 1 1"/></geometry><material name="m"><texture/></material></visual></link>
+           <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--json".as_ref()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("warning: ") && err.contains("cad.urdf: link 'b': principal moments") && err.contains("triangle inequality"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["total_mass"].as_f64().unwrap(), 3.0);
+    let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--strict".as_ref()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("error: ") && err.contains("non-physical inertia: link 'b'"), "{err}");
+}
+
 /// Malformed URDFs: exit 1, one line naming the problem, no panic.
 #[test]
 fn inspect_bad_urdfs_fail_with_one_line() {

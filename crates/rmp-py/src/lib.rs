@@ -17,6 +17,7 @@
 
 mod convert;
 mod errors;
+mod load_warnings;
 mod model;
 mod pendulum;
 mod reduce_mcap;
@@ -40,5 +41,6 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "UndefinedError",
         m.py().get_type::<errors::UndefinedError>(),
     )?;
+    m.add("PhysicsWarning", m.py().get_type::<load_warnings::PhysicsWarning>())?;
     Ok(())
 }

@@ -195,13 +195,14 @@ impl PyModel {
         vector(obj, "q", self.model.nq())
     }
 
-    fn load(xml: &str, floating_base: bool) -> PyResult<Self> {
-        let kind = if floating_base {
+    fn load(xml: &str, floating_base: bool, strict: bool) -> PyResult<Self> {
+        let base_kind = if floating_base {
             BaseKind::Floating
         } else {
             BaseKind::Fixed
         };
-        guard(|| Model::from_urdf_str(xml, kind)).map(|m| Self::new(m, Some(xml.to_owned())))
+        let options = rmp_core::LoadOptions { base_kind, strict };
+        guard(|| Model::from_urdf_str_with(xml, &options)).map(|m| Self::new(m, Some(xml.to_owned())))
     }
 }
 
@@ -312,19 +313,30 @@ impl PyModel {
     /// Args:
     ///     path: the URDF file (``str`` or ``os.PathLike``).
     ///     floating_base: a free-floating base (default) or one fixed in the world.
+    ///     strict: refuse (``ValueError``) what is otherwise a
+    ///         :class:`PhysicsWarning`.
     ///
     /// Returns:
     ///     Model: the robot.
     ///
+    /// Warns:
+    ///     PhysicsWarning: once per link whose inertia is not physical (not
+    ///         positive semi-definite, or violating the triangle inequality; used
+    ///         as given, as Pinocchio does), per inverted joint range and per
+    ///         mimic joint without a movable leader.
+    ///
     /// Raises:
     ///     FileNotFoundError: the file does not exist.
-    ///     ValueError: the URDF is malformed or not a physical robot tree; the
+    ///     ValueError: the URDF is malformed or not a robot tree, a mass is
+    ///         negative or a number NaN/inf, the total mass is not positive; the
     ///         message names the link, joint or value at fault.
     #[staticmethod]
-    #[pyo3(signature = (path, floating_base = true))]
-    fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool) -> PyResult<Self> {
+    #[pyo3(signature = (path, floating_base = true, *, strict = false))]
+    fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool, strict: bool) -> PyResult<Self> {
         let xml = read_urdf_file(&path)?;
-        py.detach(move || Self::load(&xml, floating_base))
+        let model = py.detach(move || Self::load(&xml, floating_base, strict))?;
+        crate::load_warnings::emit(py, &model.model)?;
+        Ok(model)
     }
 
     /// Builds a robot from URDF text.
@@ -332,17 +344,24 @@ impl PyModel {
     /// Args:
     ///     xml: the URDF document.
     ///     floating_base: a free-floating base (default) or one fixed in the world.
+    ///     strict: refuse (``ValueError``) what is otherwise a
+    ///         :class:`PhysicsWarning`.
+    ///
+    /// Warns:
+    ///     PhysicsWarning: as :meth:`from_urdf`.
     ///
     /// Raises:
     ///     ValueError: malformed XML, unknown joint type, missing parent or child
     ///         link, a cycle, several roots, duplicate names, negative or NaN
-    ///         mass, an inertia that is not positive definite or violates the
-    ///         triangle inequality, a zero joint axis; the message names it.
+    ///         mass, a total mass that is not positive, a zero joint axis, and
+    ///         (strict) what :class:`PhysicsWarning` reports; the message names it.
     #[staticmethod]
-    #[pyo3(signature = (xml, floating_base = true))]
-    fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool) -> PyResult<Self> {
+    #[pyo3(signature = (xml, floating_base = true, *, strict = false))]
+    fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool, strict: bool) -> PyResult<Self> {
         let xml = xml.to_owned();
-        py.detach(move || Self::load(&xml, floating_base))
+        let model = py.detach(move || Self::load(&xml, floating_base, strict))?;
+        crate::load_warnings::emit(py, &model.model)?;
+        Ok(model)
     }
 
     /// The humanoid shipped with rmp (28 joints, floating base, sole frames

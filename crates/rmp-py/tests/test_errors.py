@@ -92,10 +92,19 @@ BAD_URDFS = [
 ]
 
 
-@pytest.mark.parametrize("xml,patterns", [c[1:] for c in BAD_URDFS], ids=[c[0] for c in BAD_URDFS])
-def test_bad_urdf_string(xml, patterns):
+#: Refused only with ``strict=True``; otherwise loaded with a PhysicsWarning
+#: (issue 10, tests/test_load_warnings.py).
+STRICT_ONLY = {"inertia_not_positive_definite", "inertia_triangle_inequality"}
+
+
+@pytest.mark.parametrize("case", BAD_URDFS, ids=[c[0] for c in BAD_URDFS])
+def test_bad_urdf_string(case):
+    name, xml, patterns = case
+    if name in STRICT_ONLY:
+        with pytest.warns(rmp.PhysicsWarning):
+            rmp.Model.from_urdf_string(xml)
     with pytest.raises(ValueError) as info:
-        rmp.Model.from_urdf_string(xml)
+        rmp.Model.from_urdf_string(xml, strict=name in STRICT_ONLY)
     msg = str(info.value)
     for pattern in patterns:
         assert re.search(pattern, msg, re.IGNORECASE), f"{pattern!r} not in message {msg!r}"

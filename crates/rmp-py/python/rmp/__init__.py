@@ -22,6 +22,7 @@ Example
 
 from ._rmp import (
     Model,
+    PhysicsWarning,
     ReactionWheelPendulum,
     Rmp3d,
     RmpState,
@@ -34,6 +35,7 @@ from ._rmp import (
 
 __all__ = [
     "Model",
+    "PhysicsWarning",
     "ReactionWheelPendulum",
     "Rmp3d",
     "RmpState",

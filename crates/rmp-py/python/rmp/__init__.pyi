@@ -28,6 +28,13 @@ class UndefinedError(ValueError):
     """A physical quantity is undefined at this state, e.g. no CoP while the
     robot does not push on the ground (flight), or no CoM for a massless robot."""
 
+class PhysicsWarning(UserWarning):
+    """A robot file was loaded with something that is probably a mistake: a
+    link inertia no rigid body has (not positive semi-definite, or violating
+    the triangle inequality), an inverted joint range, a mimic joint without a
+    movable leader. The model uses the file as given (as Pinocchio does);
+    ``strict=True`` refuses it instead. Emitted once per occurrence at load."""
+
 class Model:
     """A robot model loaded from URDF: a tree of rigid bodies with a floating
     (or fixed) base, the joint vector ``q`` of its movable 1-dof joints in
@@ -38,28 +45,41 @@ class Model:
 
     # ---- construction ---------------------------------------------------
     @staticmethod
-    def from_urdf(path: Union[str, "os.PathLike[str]"], floating_base: bool = True) -> "Model":
+    def from_urdf(
+        path: Union[str, "os.PathLike[str]"], floating_base: bool = True, *, strict: bool = False
+    ) -> "Model":
         """Loads a robot from a URDF file.
 
         Args:
             path: the URDF file.
             floating_base: a free-floating base (default) or one fixed in the world.
+            strict: refuse (``ValueError``) what is otherwise a :class:`PhysicsWarning`.
+
+        Warns:
+            PhysicsWarning: once per link whose inertia is not physical (used as
+                given, as Pinocchio does), per inverted joint range and per
+                mimic joint without a movable leader.
 
         Raises:
             FileNotFoundError: the file does not exist.
-            ValueError: the URDF is malformed or not a physical robot tree; the
-                message names the link, joint or value at fault.
+            ValueError: the URDF is malformed or not a robot tree, a mass is
+                negative or a number NaN/inf, the total mass is not positive;
+                the message names the link, joint or value at fault.
         """
 
     @staticmethod
-    def from_urdf_string(xml: str, floating_base: bool = True) -> "Model":
+    def from_urdf_string(xml: str, floating_base: bool = True, *, strict: bool = False) -> "Model":
         """Builds a robot from URDF text.
+
+        Warns:
+            PhysicsWarning: as :meth:`from_urdf`.
 
         Raises:
             ValueError: malformed XML, unknown joint type, missing parent or
                 child link, a cycle, several roots, duplicate names, negative or
-                NaN mass, an inertia that is not positive definite or violates
-                the triangle inequality, a zero joint axis; the message names it.
+                NaN mass, a total mass that is not positive, a zero joint axis,
+                and (strict) what :class:`PhysicsWarning` reports; the message
+                names it.
         """
 
     @staticmethod

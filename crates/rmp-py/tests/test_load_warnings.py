@@ -1,0 +1,82 @@
+"""``rmp.PhysicsWarning``: non-physical link inertias load as given, with one
+Python warning per link; ``strict=True`` refuses them (issue 10)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import rmp
+
+INERTIA = '<inertia ixx="{}" iyy="{}" izz="{}" ixy="0" ixz="0" iyz="0"/>'
+
+
+def urdf(b=(0.1, 0.1, 0.1), c=(0.1, 0.1, 0.1)) -> str:
+    return f"""<robot name="r">
+  <link name="a"><inertial><mass value="1"/>{INERTIA.format(1, 1, 1)}</inertial></link>
+  <link name="b"><inertial><origin xyz="0 0 0.5"/><mass value="2"/>{INERTIA.format(*b)}</inertial>
+    <visual><geometry><box size="1 1 1"/></geometry><material name="skin"><texture/></material></visual></link>
+  <link name="c"><inertial><mass value="3"/>{INERTIA.format(*c)}</inertial></link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="k" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def test_physics_warning_is_a_user_warning():
+    assert issubclass(rmp.PhysicsWarning, UserWarning)
+    assert "PhysicsWarning" in rmp.__all__
+
+
+def test_one_warning_per_non_physical_link_and_the_inertia_used_as_given():
+    xml = urdf(b=(1, 1, 3), c=(-0.1, 0.1, 0.1))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = rmp.Model.from_urdf_string(xml)
+    assert [w.category for w in caught] == [rmp.PhysicsWarning, rmp.PhysicsWarning]
+    texts = [str(w.message) for w in caught]
+    assert texts[0] == "link 'b': principal moments 1.000000e0, 1.000000e0, 3.000000e0 violate the triangle inequality"
+    assert texts[1].startswith("link 'c': inertia matrix is not positive semi-definite")
+    # The warning points at the caller's line, not into rmp.
+    assert caught[0].filename == __file__
+    # Used as given: at q = 0 the centroidal inertia is the parallel-axis sum
+    # of the three links' inertias (CoMs on the z axis at 0, 0.5 and 0).
+    masses, zs = np.array([1.0, 2.0, 3.0]), np.array([0.0, 0.5, 0.0])
+    com_z = masses @ zs / masses.sum()
+    expected = np.diag([1 + 1 - 0.1, 1 + 1 + 0.1, 1 + 3 + 0.1])
+    offsets = masses * (zs - com_z) ** 2
+    expected += np.diag([offsets.sum(), offsets.sum(), 0.0])
+    got = model.crb_inertia(np.zeros(2), np.eye(4), frame="centroidal")[:3, :3]
+    np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_a_clean_robot_warns_nothing():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rmp.Model.from_urdf_string(urdf())
+        rmp.Model.from_urdf_string(urdf(), strict=True)
+
+
+def test_strict_refuses_and_filters_apply(tmp_path):
+    xml = urdf(b=(1, 1, 3))
+    with pytest.raises(ValueError, match="non-physical inertia: link 'b': principal moments .* triangle inequality"):
+        rmp.Model.from_urdf_string(xml, strict=True)
+    path = tmp_path / "r.urdf"
+    path.write_text(xml)
+    with pytest.raises(ValueError, match="link 'b'"):
+        rmp.Model.from_urdf(path, strict=True)
+    with pytest.warns(rmp.PhysicsWarning, match="link 'b'"):
+        rmp.Model.from_urdf(path)
+    # warnings.simplefilter("error") turns the warning into an exception.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", rmp.PhysicsWarning)
+        with pytest.raises(rmp.PhysicsWarning):
+            rmp.Model.from_urdf(path)
+
+
+def test_what_no_computation_can_use_is_still_an_error():
+    with pytest.raises(ValueError, match="negative"):
+        rmp.Model.from_urdf_string(urdf().replace('<mass value="2"/>', '<mass value="-2"/>'))
+    with pytest.raises(ValueError, match="total mass is 0"):
+        rmp.Model.from_urdf_string('<robot name="r"><link name="a"/></robot>')
