@@ -445,15 +445,9 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
     .unwrap_err()
     .to_string();
     assert!(e.contains("joint 'j' has a zero or non-finite axis"), "{e}");
-    // Malformed kinematics stay errors: a joint origin of two numbers, a missing mass.
+    // Malformed kinematics stay errors: a joint origin of two numbers.
     let e = Model::from_urdf_str(
         &robot(GOOD, "").replace(r#"<axis xyz="0 0 1"/>"#, r#"<origin xyz="1 2"/>"#),
-        BaseKind::Floating,
-    )
-    .unwrap_err();
-    assert!(matches!(e, RmpError::UrdfParse(_)), "{e}");
-    let e = Model::from_urdf_str(
-        &robot(GOOD, "").replace(r#"<mass value="2"/>"#, ""),
         BaseKind::Floating,
     )
     .unwrap_err();
@@ -463,4 +457,43 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("the URDF has no links"), "{e}");
+}
+
+#[test]
+fn an_incomplete_inertial_is_read_as_urdfdom_reads_it_with_a_warning() {
+    // urdfdom parses <mass>, then <inertia> and its six attributes, stopping at
+    // the first missing or non-numeric one, and keeps the link (Pinocchio 4.1
+    // loads such a link with mass 0, or with the mass and a zero inertia).
+    let cases = [
+        (r#"<mass value="2"/>"#, "", 0.0, "no <mass> with a numeric value; the link is massless"),
+        (r#"<mass value="2"/>"#, r#"<mass value="abc"/>"#, 0.0, "no <mass> with a numeric value"),
+        (r#"<mass value="2"/>"#, r#"<mass/>"#, 0.0, "no <mass> with a numeric value"),
+        (GOOD, "", 2.0, "has no <inertia>; loaded as a point mass of 2 kg at the inertial origin"),
+        (r#"izz="0.1""#, "", 2.0, "has no numeric 'izz' in its <inertia>; loaded as a point mass of 2 kg"),
+        (r#"ixy="0""#, r#"ixy="x""#, 2.0, "has no numeric 'ixy' in its <inertia>"),
+    ];
+    for (from, to, mass, message) in cases {
+        let xml = robot(GOOD, "");
+        let xml = if from == GOOD {
+            xml.replace(&format!("<inertia {GOOD}/>"), "")
+        } else {
+            // Only b's inertial: it comes after a's in the text.
+            let at = xml.find(r#"<link name="b">"#).unwrap();
+            format!("{}{}", &xml[..at], xml[at..].replacen(from, to, 1))
+        };
+        let model = load(&xml);
+        assert_eq!(model.warnings().len(), 1, "{xml}");
+        let w = &model.warnings()[0];
+        assert_eq!(w.link, "b");
+        assert!(w.message.contains(message), "{}", w.message);
+        let b = &model.bodies()[1].inertia;
+        assert_eq!(b.mass, mass);
+        if mass > 0.0 {
+            // A point mass at the inertial origin (0.1, 0.2, 0.3): zero inertia about its CoM.
+            assert!((b.com() - Vector3::new(0.1, 0.2, 0.3)).norm() < 1e-15);
+            assert!(b.rotational_at_com().norm() < 1e-15);
+        }
+        let e = strict_err(&xml);
+        assert!(e.contains("link 'b'") && e.contains(message), "{e}");
+    }
 }

@@ -80,3 +80,39 @@ def test_what_no_computation_can_use_is_still_an_error():
         rmp.Model.from_urdf_string(urdf().replace('<mass value="2"/>', '<mass value="-2"/>'))
     with pytest.raises(ValueError, match="total mass is 0"):
         rmp.Model.from_urdf_string('<robot name="r"><link name="a"/></robot>')
+
+
+#: b's <inertial> as CAD tools and hand edits leave them: urdfdom stops at the
+#: first missing or non-numeric value and keeps the link.
+INCOMPLETE = {
+    "no_mass": '<inertial><origin xyz="0 0 0.5"/>' + INERTIA.format(1, 1, 1) + "</inertial>",
+    "mass_not_a_number": '<inertial><mass value="abc"/>' + INERTIA.format(1, 1, 1) + "</inertial>",
+    "no_inertia": '<inertial><origin xyz="0.1 0 0.5"/><mass value="2"/></inertial>',
+    "inertia_without_izz": '<inertial><origin xyz="0 0.2 0.5"/><mass value="2"/>'
+                           '<inertia ixx="1" iyy="1" ixy="0" ixz="0" iyz="0"/></inertial>',
+}
+
+
+@pytest.mark.parametrize("name", INCOMPLETE)
+def test_an_incomplete_inertial_is_read_as_pinocchio_reads_it(name):
+    from oracle import assert_close, pin, pin_inertia_to_ours
+
+    xml = urdf()
+    start = xml.index('<link name="b">') + len('<link name="b">')
+    end = xml.index("</inertial>", start) + len("</inertial>")
+    xml = xml[:start] + INCOMPLETE[name] + xml[end:]
+    with pytest.warns(rmp.PhysicsWarning, match="link 'b': its <inertial> has"):
+        model = rmp.Model.from_urdf_string(xml)
+    with pytest.raises(ValueError, match="link 'b'"):
+        rmp.Model.from_urdf_string(xml, strict=True)
+    pm = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    assert_close(model.total_mass, pin.computeTotalMass(pm), what="total mass")
+    q, base = np.array([0.3, -0.4]), np.eye(4)
+    pq = pin.neutral(pm)
+    pq[7:] = q  # both revolute joints, in the same order
+    assert list(pm.names)[2:] == model.joint_names
+    assert_close(model.com(q, base), pin.centerOfMass(pm, pd, pq), what="CoM")
+    pin.ccrba(pm, pd, pq, np.zeros(pm.nv))
+    assert_close(model.crb_inertia(q, base, frame="centroidal"), pin_inertia_to_ours(pd.Ig.matrix()),
+                 what="centroidal inertia")

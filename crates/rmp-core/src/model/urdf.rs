@@ -174,21 +174,61 @@ type Children = &'static [(&'static str, &'static [&'static str])];
 /// # Errors
 /// [`RmpError::UrdfParse`]: the XML parser's message, as urdf-rs reports it
 /// (the same parser, RustyXML, is used).
-fn kinematic_subset(xml: &str) -> Result<String> {
+fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) -> Result<String> {
     let mut robot: xml::Element = xml
         .parse()
         .map_err(|e: xml::BuilderError| RmpError::UrdfParse(e.to_string()))?;
-    let children = std::mem::take(&mut robot.children);
-    robot.children = children
-        .into_iter()
-        .filter_map(|c| match c {
-            xml::Xml::ElementNode(e) if e.name == "link" || e.name == "joint" => {
-                Some(xml::Xml::ElementNode(reduce(e)))
+    let mut kept = Vec::new();
+    for child in std::mem::take(&mut robot.children) {
+        let xml::Xml::ElementNode(e) = child else {
+            continue;
+        };
+        if e.name == "link" || e.name == "joint" {
+            let mut e = reduce(e);
+            if e.name == "link" {
+                if let Some(message) = repair_inertial(&mut e) {
+                    let link = e.get_attribute("name", None).unwrap_or_default().to_string();
+                    let warning = LoadWarning { link, message };
+                    if strict {
+                        return Err(RmpError::UrdfParse(format!("{warning} (strict)")));
+                    }
+                    warnings.push(warning);
+                }
             }
-            _ => None,
-        })
-        .collect();
+            kept.push(xml::Xml::ElementNode(e));
+        }
+    }
+    robot.children = kept;
     Ok(robot.to_string())
+}
+
+/// An incomplete `<inertial>` read as urdfdom reads it (it parses origin, mass,
+/// inertia in turn and stops at the first missing or non-numeric value, and
+/// `parseURDF` keeps the link): no usable `<mass value>` makes the link
+/// massless; a usable mass with no complete `<inertia>` is a point mass at the
+/// inertial origin. Returns the warning, or `None` for a complete one.
+fn repair_inertial(link: &mut xml::Element) -> Option<String> {
+    let number = |e: &xml::Element, attribute: &str| e.get_attribute(attribute, None).and_then(|v| v.trim().parse::<f64>().ok());
+    let at = link.children.iter().position(|c| matches!(c, xml::Xml::ElementNode(e) if e.name == "inertial"))?;
+    let xml::Xml::ElementNode(inertial) = &mut link.children[at] else {
+        return None;
+    };
+    let mass = inertial.get_child("mass", None).and_then(|m| number(m, "value"));
+    let Some(mass) = mass else {
+        link.children.remove(at);
+        return Some("its <inertial> has no <mass> with a numeric value; the link is massless, as urdfdom reads it".into());
+    };
+    const MOMENTS: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
+    let missing = match inertial.get_child("inertia", None) {
+        None => Some("no <inertia>".to_string()),
+        Some(i) => MOMENTS.iter().find(|a| number(i, a).is_none()).map(|a| format!("no numeric '{a}' in its <inertia>")),
+    }?;
+    inertial.children.retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "inertia"));
+    let zeros = MOMENTS.iter().map(|a| (a.to_string(), None, "0".to_string()));
+    inertial.children.push(xml::Xml::ElementNode(xml::Element::new("inertia".into(), None, zeros)));
+    Some(format!(
+        "its <inertial> has {missing}; loaded as a point mass of {mass} kg at the inertial origin, as urdfdom reads it"
+    ))
 }
 
 /// [`kinematic_subset`] for one `<link>`, `<inertial>` or `<joint>`.
@@ -254,7 +294,9 @@ fn reduce(mut element: xml::Element) -> xml::Element {
 /// Parses URDF text and builds the model.
 pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     prescan(xml)?;
-    let robot = urdf_rs::read_from_string(&kinematic_subset(xml)?).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
+    let mut warnings: Vec<LoadWarning> = Vec::new();
+    let subset = kinematic_subset(xml, options.strict, &mut warnings)?;
+    let robot = urdf_rs::read_from_string(&subset).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
     if robot.links.is_empty() {
         return Err(invalid("the URDF has no links".into()));
     }
@@ -304,7 +346,6 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     let mut bodies: Vec<Body> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
     let mut joints: Vec<Joint> = Vec::new();
-    let mut warnings: Vec<LoadWarning> = Vec::new();
     let leaders = resolve_mimics(&robot, &joint_names)?;
     let mut mimics: Vec<Follower> = Vec::new();
     let mut frame_of_link: Vec<Option<usize>> = vec![None; robot.links.len()];
