@@ -427,6 +427,16 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
     for extra in top_extras {
         check(robot(GOOD, extra));
     }
+    // Namespace prefixes nobody declared (tinyxml2, beneath urdfdom, ignores
+    // namespaces; RustyXML, beneath urdf-rs, refused them), in tags and
+    // attributes, at the top and inside links and joints.
+    check(robot(GOOD, r#"<gazebo:plugin name="p"><sensor:camera/></gazebo:plugin>"#));
+    check(robot(GOOD, "").replace(r#"<link name="b">"#, r#"<link name="b" xacro:hint="1">"#));
+    check(robot(GOOD, "").replace("</inertial></link>\n  <joint", "</inertial><visual><foo:bar x:y='>'/></visual></link>\n  <joint"));
+    check(robot(GOOD, "").replace(r#"velocity="1"/></joint>"#, r#"velocity="1"/><hw:transmission/></joint>"#));
+    // A prefixed element is not a URDF element, declared or not.
+    check(robot(GOOD, r#"<ext:link name="zz"/>"#));
+    check(format!(r#"<robot xmlns:ext="urn:x" {}"#, &robot(GOOD, r#"<ext:link name="zz"/>"#)["<robot ".len()..]));
     // Joint defaults as urdfdom's: no <origin> is the identity, no <axis> is x.
     let m = load(&robot(GOOD, "").replace(r#"<axis xyz="0 0 1"/>"#, ""));
     assert_eq!(

@@ -175,15 +175,17 @@ type Children = &'static [(&'static str, &'static [&'static str])];
 /// [`RmpError::UrdfParse`]: the XML parser's message, as urdf-rs reports it
 /// (the same parser, RustyXML, is used).
 fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) -> Result<String> {
-    let mut robot: xml::Element = xml
+    let bound = bind_prefixes(xml);
+    let mut robot: xml::Element = bound
         .parse()
         .map_err(|e: xml::BuilderError| RmpError::UrdfParse(e.to_string()))?;
     let mut kept = Vec::new();
     for child in std::mem::take(&mut robot.children) {
-        let xml::Xml::ElementNode(e) = child else {
+        let xml::Xml::ElementNode(mut e) = child else {
             continue;
         };
-        if e.name == "link" || e.name == "joint" {
+        if (e.name == "link" || e.name == "joint") && e.ns == robot.ns {
+            e.attributes.retain(|(_, ns), _| ns.is_none());
             let mut e = reduce(e);
             if e.name == "link" {
                 if let Some(message) = repair_inertial(&mut e) {
@@ -200,6 +202,91 @@ fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) ->
     }
     robot.children = kept;
     Ok(robot.to_string())
+}
+
+/// The text with a declaration `xmlns:p="urn:rmp:unbound:p"` added to the root
+/// element for every namespace prefix `p` used in a tag or attribute name but
+/// not declared there. urdfdom's XML parser (tinyxml2) ignores namespaces, so
+/// URDFs with undeclared prefixes (`<gazebo:plugin>`, `xacro:` attributes left
+/// by hand edits) load there; RustyXML, beneath urdf-rs, refuses them. An
+/// element so bound is then not one rmp reads.
+fn bind_prefixes(xml: &str) -> std::borrow::Cow<'_, str> {
+    let b = xml.as_bytes();
+    let skip_to = |from: usize, pat: &[u8]| -> usize {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map_or(b.len(), |k| from + k + pat.len())
+    };
+    let name_end = |from: usize| {
+        from + b[from..].iter().position(|&c| c.is_ascii_whitespace() || matches!(c, b'/' | b'>' | b'=')).unwrap_or(b.len() - from)
+    };
+    fn prefix(name: &[u8]) -> Option<&[u8]> {
+        name.iter().position(|&c| c == b':').map(|k| &name[..k])
+    }
+    let (mut used, mut declared): (Vec<&[u8]>, Vec<&[u8]>) = (Vec::new(), Vec::new());
+    let mut root_name_end = None;
+    let mut i = 0;
+    while let Some(k) = b[i..].iter().position(|&c| c == b'<') {
+        let s = i + k;
+        let rest = &b[s..];
+        i = if rest.starts_with(b"<!--") {
+            skip_to(s + 4, b"-->")
+        } else if rest.starts_with(b"<![CDATA[") {
+            skip_to(s + 9, b"]]>")
+        } else if rest.starts_with(b"<?") {
+            skip_to(s + 2, b"?>")
+        } else if rest.starts_with(b"<!") || rest.starts_with(b"</") {
+            // A DOCTYPE (entity declarations are refused before this) or an end tag.
+            skip_to(s + 2, b">")
+        } else {
+            let end = name_end(s + 1);
+            used.extend(prefix(&b[s + 1..end]));
+            let is_root = root_name_end.is_none();
+            root_name_end.get_or_insert(end);
+            // Attributes: name = "value" (or 'value'), up to the tag's end.
+            let mut j = end;
+            while j < b.len() && !matches!(b[j], b'>') {
+                if b[j].is_ascii_whitespace() || b[j] == b'/' {
+                    j += 1;
+                    continue;
+                }
+                let attr_end = name_end(j).max(j + 1);
+                let name = &b[j..attr_end.min(b.len())];
+                match name.strip_prefix(b"xmlns:") {
+                    Some(p) if is_root => declared.push(p),
+                    Some(_) => {}
+                    None => used.extend(prefix(name)),
+                }
+                j = attr_end;
+                while j < b.len() && (b[j].is_ascii_whitespace() || b[j] == b'=') {
+                    j += 1;
+                }
+                if let Some(&q) = b.get(j).filter(|&&c| c == b'"' || c == b'\'') {
+                    j = b[j + 1..].iter().position(|&c| c == q).map_or(b.len(), |k| j + 2 + k);
+                }
+            }
+            j + 1
+        };
+        if i >= b.len() {
+            break;
+        }
+    }
+    let mut missing: Vec<&[u8]> = used.into_iter().filter(|p| !matches!(*p, b"xml" | b"xmlns") && !declared.contains(p)).collect();
+    missing.sort_unstable();
+    missing.dedup();
+    match (root_name_end, missing.is_empty()) {
+        (Some(at), false) => {
+            let mut out = String::with_capacity(xml.len() + 40 * missing.len());
+            out.push_str(&xml[..at]);
+            for p in missing {
+                let p = String::from_utf8_lossy(p);
+                out.push_str(&format!(" xmlns:{p}=\"urn:rmp:unbound:{p}\""));
+            }
+            out.push_str(&xml[at..]);
+            std::borrow::Cow::Owned(out)
+        }
+        _ => std::borrow::Cow::Borrowed(xml),
+    }
 }
 
 /// An incomplete `<inertial>` read as urdfdom reads it (it parses origin, mass,
@@ -242,7 +329,7 @@ fn reduce(mut element: xml::Element) -> xml::Element {
         let xml::Xml::ElementNode(mut c) = child else {
             continue;
         };
-        let Some((_, attributes)) = read.iter().find(|(name, _)| *name == c.name) else {
+        let Some((_, attributes)) = read.iter().find(|(name, _)| *name == c.name).filter(|_| c.ns == element.ns) else {
             continue;
         };
         if kept
