@@ -462,6 +462,9 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
     )
     .unwrap_err();
     assert!(matches!(e, RmpError::UrdfParse(_)), "{e}");
+    // A document that is not a URDF (an SDF, an MJCF) is named as such.
+    let e = Model::from_urdf_str(r#"<mujoco model="m"><worldbody/></mujoco>"#, BaseKind::Floating).unwrap_err().to_string();
+    assert!(e.contains("root element is <mujoco>, not <robot>"), "{e}");
     // And an empty robot (ur3.urdf) stays a clear error.
     let e = Model::from_urdf_str(r#"<robot name="ur3"></robot>"#, BaseKind::Floating)
         .unwrap_err()

@@ -179,6 +179,13 @@ fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) ->
     let mut robot: xml::Element = bound
         .parse()
         .map_err(|e: xml::BuilderError| RmpError::UrdfParse(e.to_string()))?;
+    if robot.name != "robot" {
+        // urdfdom: "Could not find the 'robot' element in the xml file".
+        return Err(RmpError::UrdfParse(format!(
+            "the document's root element is <{}>, not <robot>: it is not a URDF",
+            robot.name
+        )));
+    }
     let mut kept = Vec::new();
     for child in std::mem::take(&mut robot.children) {
         let xml::Xml::ElementNode(mut e) = child else {
