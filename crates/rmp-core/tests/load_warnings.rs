@@ -510,3 +510,28 @@ fn an_incomplete_inertial_is_read_as_urdfdom_reads_it_with_a_warning() {
         assert!(e.contains("link 'b'") && e.contains(message), "{e}");
     }
 }
+
+#[test]
+fn a_floating_joint_from_a_massless_world_link_is_the_floating_base() {
+    // `world --floating--> a`: the same robot as without the world link (the
+    // floating joint's origin is absorbed by the base pose T0).
+    let plain = load(&robot(GOOD, ""));
+    let xml = robot(GOOD, r#"<link name="world"/><joint name="float" type="floating"><origin xyz="1 2 3" rpy="0.1 0 0"/><parent link="world"/><child link="a"/></joint>"#);
+    for kind in [BaseKind::Floating, BaseKind::Fixed] {
+        let m = Model::from_urdf_str(&xml, kind).unwrap();
+        assert!(m.warnings().is_empty());
+        assert_eq!(m.joint_names().collect::<Vec<_>>(), ["j"]);
+        assert_eq!(m.link_names().collect::<Vec<_>>(), ["a", "b"]);
+        assert!(m.frame_id("world").is_err(), "the world is not a frame of the robot");
+        assert_eq!(m.bodies()[0].inertia, plain.bodies()[0].inertia);
+        assert_eq!(m.bodies()[1].inertia, plain.bodies()[1].inertia);
+        assert_eq!(m.bodies()[1].parent_from_joint.translation, plain.bodies()[1].parent_from_joint.translation);
+    }
+    // Anywhere else, or below a root with mass, a floating or planar joint is refused by name.
+    let heavy = xml.replace(r#"<link name="world"/>"#, &format!(r#"<link name="world"><inertial><mass value="1"/><inertia {GOOD}/></inertial></link>"#));
+    let e = Model::from_urdf_str(&heavy, BaseKind::Floating).unwrap_err().to_string();
+    assert!(e.contains("joint 'float' has type Floating") && e.contains("massless root link"), "{e}");
+    let planar = xml.replace(r#"type="floating""#, r#"type="planar""#);
+    let e = Model::from_urdf_str(&planar, BaseKind::Floating).unwrap_err().to_string();
+    assert!(e.contains("joint 'float' has type Planar"), "{e}");
+}

@@ -116,3 +116,29 @@ def test_an_incomplete_inertial_is_read_as_pinocchio_reads_it(name):
     pin.ccrba(pm, pd, pq, np.zeros(pm.nv))
     assert_close(model.crb_inertia(q, base, frame="centroidal"), pin_inertia_to_ours(pd.Ig.matrix()),
                  what="centroidal inertia")
+
+
+def test_a_floating_joint_from_a_massless_world_is_the_floating_base():
+    """``world --floating--> a``: Pinocchio nests a second free-flyer; with the
+    outer one at the identity and the inner one putting ``a`` at ``T0``, both
+    give the same CoM and centroidal inertia."""
+    from oracle import assert_close, pin, pin_inertia_to_ours, random_base
+
+    origin = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([1.0, 2.0, 3.0]))
+    floating = ('<link name="world"/><joint name="float" type="floating">'
+                '<origin xyz="1 2 3" rpy="0.1 -0.2 0.3"/><parent link="world"/><child link="a"/></joint>')
+    xml = urdf(b=(0.1, 0.2, 0.25)).replace("</robot>", floating + "</robot>")
+    model = rmp.Model.from_urdf_string(xml)
+    assert model.joint_names == ["j", "k"]
+    pm = pin.buildModelFromXML(xml, pin.JointModelFreeFlyer())
+    pd = pm.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        q, base = rng.uniform(-1, 1, size=2), random_base(rng)
+        inner = origin.inverse() * pin.SE3(base[:3, :3], base[:3, 3])
+        pq = np.concatenate([pin.SE3ToXYZQUAT(pin.SE3.Identity()), pin.SE3ToXYZQUAT(inner),
+                             [q[model.joint_names.index(n)] for n in list(pm.names)[3:]]])
+        assert_close(model.com(q, base), pin.centerOfMass(pm, pd, pq), what="CoM")
+        pin.ccrba(pm, pd, pq, np.zeros(pm.nv))
+        assert_close(model.crb_inertia(q, base, frame="centroidal"), pin_inertia_to_ours(pd.Ig.matrix()),
+                     what="centroidal inertia")

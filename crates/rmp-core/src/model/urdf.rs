@@ -296,6 +296,12 @@ fn bind_prefixes(xml: &str) -> std::borrow::Cow<'_, str> {
     }
 }
 
+/// Whether a link has no `<inertial>` or a zero one.
+fn massless(link: &urdf_rs::Link) -> bool {
+    let i = &link.inertial.inertia;
+    link.inertial.mass.value == 0.0 && [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz].iter().all(|&x| x == 0.0)
+}
+
 /// An incomplete `<inertial>` read as urdfdom reads it (it parses origin, mass,
 /// inertia in turn and stops at the first missing or non-numeric value, and
 /// `parseURDF` keeps the link): no usable `<mass value>` makes the link
@@ -427,13 +433,25 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     }
 
     let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
-    let root = match roots.as_slice() {
+    let mut root = match roots.as_slice() {
         [root] => *root,
         [] => return Err(invalid("the joints form a cycle: every link has a parent".into())),
         many => {
             let names: Vec<&str> = many.iter().map(|&l| robot.links[l].name.as_str()).collect();
             return Err(invalid(format!("the URDF has several root links: {}", names.join(", "))));
         }
+    };
+    // `world --floating--> base`: a massless root whose one joint is floating
+    // only says that the base is free, which the base pose T0 already is
+    // (Pinocchio nests a free-flyer there). The child is the base; the root is
+    // the world, not a frame of the robot.
+    let world = match children[root].as_slice() {
+        [j] if robot.joints[*j].joint_type == JointType::Floating && massless(&robot.links[root]) => {
+            let base = link_index[robot.joints[*j].child.link.as_str()];
+            parent_joint[base] = None;
+            Some(std::mem::replace(&mut root, base))
+        }
+        _ => None,
     };
 
     // Depth-first pre-order with an explicit stack (no recursion: deep chains are fine).
@@ -523,7 +541,7 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
                     }
                     ref other => {
                         return Err(invalid(format!(
-                            "joint '{}' has type {other:?}; only revolute, continuous, prismatic and fixed are supported",
+                            "joint '{}' has type {other:?}; only revolute, continuous, prismatic and fixed are supported (and floating as the one joint of a massless root link)",
                             joint.name
                         )))
                     }
@@ -544,7 +562,7 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
         stack_.extend(children[link].iter().rev().map(|&j| link_index[robot.joints[j].child.link.as_str()]));
     }
 
-    if let Some(l) = frame_of_link.iter().position(Option::is_none) {
+    if let Some(l) = (0..robot.links.len()).find(|&l| frame_of_link[l].is_none() && Some(l) != world) {
         return Err(invalid(format!(
             "link '{}' is not connected to the root '{}' (the joints form a cycle)",
             robot.links[l].name, robot.links[root].name
