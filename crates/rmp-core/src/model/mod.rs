@@ -323,7 +323,8 @@ impl Model {
     /// [`LoadWarning`] in [`Model::warnings`], or an error when
     /// `options.strict`. So are an inverted joint range and a mimic joint whose
     /// leader is missing (then it is a joint of `q`, as Pinocchio without
-    /// mimic support loads it).
+    /// mimic support loads it). A `floating` joint as the one joint of a
+    /// massless root link (`world`) makes its child the base.
     ///
     /// Joint order (`q`): movable, non-mimic joints in depth-first pre-order of
     /// the tree from the URDF root, children in URDF declaration order.
