@@ -373,3 +373,39 @@ fn fuzz_regressions_urdf() {
         assert!(start.elapsed() < Duration::from_secs(5), "{} took {:?}", path.display(), start.elapsed());
     }
 }
+
+/// The URDF pre-pass (namespace binding, reduction to the elements rmp reads)
+/// on damaged text: every prefix of a real URDF with namespaces, and copies
+/// with bytes overwritten by XML's special characters, give a model or an
+/// error, never a panic.
+#[test]
+fn damaged_urdf_text_never_panics_in_the_pre_pass() {
+    let xml = rmp_core::model::HUMANOID_URDF.replacen("<robot ", "<robot xmlns:xacro=\"urn:x\" ", 1).replacen(
+        "</robot>",
+        "<gazebo:plugin a:b='>' c=\"<\"/><link name=\"extra\" xacro:x=\"1\"/></robot>",
+        1,
+    );
+    let bytes = xml.as_bytes();
+    let cut_points = (0..bytes.len()).step_by(331).chain(bytes.len() - 200..bytes.len());
+    for cut in cut_points {
+        if let Ok(text) = std::str::from_utf8(&bytes[..cut]) {
+            let _ = std::panic::catch_unwind(|| Model::from_urdf_str(text, BaseKind::Floating))
+                .unwrap_or_else(|_| panic!("panic on the first {cut} bytes"));
+        }
+    }
+    let mut state = 0x9e3779b97f4a7c15u64;
+    for round in 0..300 {
+        let mut damaged = bytes.to_vec();
+        for _ in 0..3 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let at = (state >> 8) as usize % damaged.len();
+            damaged[at] = b"<>/:='\" x"[(state % 9) as usize];
+        }
+        if let Ok(text) = std::str::from_utf8(&damaged) {
+            let _ = std::panic::catch_unwind(|| Model::from_urdf_str(text, BaseKind::Floating))
+                .unwrap_or_else(|_| panic!("panic on damaged copy {round}"));
+        }
+    }
+}
