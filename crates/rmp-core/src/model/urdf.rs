@@ -125,7 +125,6 @@ fn prescan(xml: &str) -> Result<()> {
 /// urdfdom reads the first child of each of these names (`FirstChildElement`)
 /// and so does this; every other child is dropped.
 const READ: &[(&str, Children)] = &[
-    ("robot", &[]), // every <link> and <joint>: see `kinematic_subset`
     ("link", &[("inertial", &[])]),
     (
         "inertial",
@@ -170,10 +169,15 @@ type Children = &'static [(&'static str, &'static [&'static str])];
 ///   `lower`/`upper` keeps urdfdom's default of 0 (URDF 1.2: unlimited).
 /// - `<axis>` without `xyz` is the zero axis, as urdfdom reads it (urdf-rs
 ///   refuses it), which the builder then refuses by name.
+/// - An incomplete `<inertial>` is read as urdfdom reads it, with a warning
+///   ([`repair_inertial`]).
+/// - Namespace prefixes nobody declared are bound first ([`bind_prefixes`]);
+///   prefixed elements and attributes are not read.
 ///
 /// # Errors
 /// [`RmpError::UrdfParse`]: the XML parser's message, as urdf-rs reports it
-/// (the same parser, RustyXML, is used).
+/// (the same parser, RustyXML, is used); a root element other than
+/// `<robot>`; (strict) an incomplete `<inertial>`.
 fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) -> Result<String> {
     let bound = bind_prefixes(xml);
     let mut robot: xml::Element = bound
