@@ -72,6 +72,7 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
             "frames": model.frame_names().collect::<Vec<_>>(),
             "joints": joints,
             "total_mass": model.total_mass(),
+            "warnings": model.warnings().iter().map(|w| json!({"link": w.link, "message": w.message})).collect::<Vec<_>>(),
             "zero_pose": {
                 "com": [com.x, com.y, com.z],
                 "centroidal_inertia": [[inertia[(0,0)], inertia[(0,1)], inertia[(0,2)]],

@@ -84,6 +84,8 @@ fn inspect_warns_once_per_non_physical_link_and_strict_refuses() {
     );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["total_mass"].as_f64().unwrap(), 3.0);
+    assert_eq!(v["warnings"][0]["link"], "b");
+    assert!(v["warnings"][0]["message"].as_str().unwrap().contains("triangle inequality"));
     let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--strict".as_ref()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
