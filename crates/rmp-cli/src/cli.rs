@@ -48,6 +48,10 @@ pub struct InspectArgs {
     /// Treat the URDF root link as fixed in the world (default: floating base).
     #[arg(long)]
     pub fixed_base: bool,
+    /// Refuse what is otherwise a warning (a non-physical link inertia, an
+    /// inverted joint range, a mimic joint without a movable leader).
+    #[arg(long)]
+    pub strict: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -135,6 +139,10 @@ pub struct ReduceArgs {
     /// The robot's base is fixed at the world origin: no base pose needed.
     #[arg(long)]
     pub fixed_base: bool,
+    /// Refuse a robot model with what is otherwise a load warning (a
+    /// non-physical link inertia, an inverted joint range, ...).
+    #[arg(long)]
+    pub strict: bool,
     /// Ground height along +z in the world frame, for the CoP (m).
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub ground_height: f64,

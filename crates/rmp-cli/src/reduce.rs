@@ -41,6 +41,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         base_frame: args.base_frame.clone(),
         world_frame: args.world_frame.clone(),
         fixed_base: args.fixed_base,
+        strict: args.strict,
         ground_height: args.ground_height,
         start: args.start,
         end: args.end,

@@ -1025,3 +1025,40 @@ fn help_lists_exit_codes() {
     let o = run(&["reduce"]);
     assert_eq!(o.status.code(), Some(2), "usage error");
 }
+
+/// A robot whose link inertia is not physical reduces, with the load warning
+/// printed once on stderr; `--strict` refuses it (exit 1, naming the link).
+#[test]
+fn load_warnings_and_strict() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("bad_inertia.urdf");
+    // Ixx + Iyy < Izz: no rigid body has it (the triangle inequality).
+    let text = rmp_core::model::HUMANOID_URDF.replacen(
+        r#"<inertia ixx="0.0314" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.037"/>"#,
+        r#"<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.05"/>"#,
+        1,
+    );
+    assert_ne!(text, rmp_core::model::HUMANOID_URDF, "the inertia to break is in the URDF");
+    std::fs::write(&urdf, text).unwrap();
+    let out = dir.path().join("out.csv");
+    let log = demo();
+    let args = |strict: bool| {
+        let mut a: Vec<&std::ffi::OsStr> =
+            vec!["reduce".as_ref(), log.as_os_str(), "--urdf".as_ref(), urdf.as_os_str(), "-o".as_ref(), out.as_os_str()];
+        if strict {
+            a.push("--strict".as_ref());
+        }
+        a
+    };
+    let o = run_path(&args(false));
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("triangle inequality").count(), 1, "{err}");
+    assert!(out.exists());
+    std::fs::remove_file(&out).unwrap();
+    let o = run_path(&args(true));
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("triangle inequality") && err.lines().count() == 1, "{err}");
+    assert!(!out.exists(), "a refused run writes nothing");
+}

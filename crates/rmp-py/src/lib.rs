@@ -17,6 +17,7 @@
 
 mod convert;
 mod errors;
+mod load_warnings;
 mod model;
 mod pendulum;
 mod reduce_mcap;

@@ -55,6 +55,8 @@ fn matrices(
 ///     fixed_base: the base is fixed: no pose needed.
 ///     ground_height: height of the ground plane ``z = h`` (m).
 ///     start, end: log-time window (ns, inclusive).
+///     strict: refuse a robot model with load warnings (a non-physical link
+///         inertia, ...); by default they are in ``warnings``.
 ///
 /// Returns:
 ///     ReduceResult: attributes (also items, ``result["com"]``), numpy
@@ -78,7 +80,7 @@ fn matrices(
 ///     rmp.ModelError: an unusable URDF.
 ///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
-#[pyo3(signature = (path, urdf = None, joints_topic = "/joint_states", base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None))]
+#[pyo3(signature = (path, urdf = None, joints_topic = "/joint_states", base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn reduce_mcap<'py>(
     py: Python<'py>,
@@ -92,6 +94,7 @@ pub fn reduce_mcap<'py>(
     ground_height: f64,
     start: Option<u64>,
     end: Option<u64>,
+    strict: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     check_file(&path, "MCAP log")?;
     if let Some(u) = &urdf {
@@ -117,6 +120,7 @@ pub fn reduce_mcap<'py>(
     opts.base_frame = base_frame;
     opts.world_frame = world_frame;
     opts.fixed_base = fixed_base;
+    opts.strict = strict;
     opts.ground_height = ground_height;
     opts.start = start;
     opts.end = end;

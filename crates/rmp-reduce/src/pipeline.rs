@@ -19,7 +19,7 @@ use std::collections::{BTreeMap, BTreeSet, HashSet, VecDeque};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use rmp_core::{BaseKind, Model, Se3};
+use rmp_core::{BaseKind, LoadOptions, Model, Se3};
 use sha2::{Digest, Sha256};
 
 use crate::diff::{Differentiator, PosedSample};
@@ -56,6 +56,8 @@ pub struct ReduceOptions {
     pub world_frame: Option<String>,
     /// Fixed base: no pose needed.
     pub fixed_base: bool,
+    /// Refuse a robot model with load warnings (see `rmp_core::LoadOptions`).
+    pub strict: bool,
     /// Ground height (m).
     pub ground_height: f64,
     /// First log time (ns, inclusive).
@@ -77,6 +79,7 @@ impl ReduceOptions {
             base_frame: None,
             world_frame: None,
             fixed_base: false,
+            strict: false,
             ground_height: 0.0,
             start: None,
             end: None,
@@ -353,10 +356,14 @@ pub fn reduce_log<S: Sink>(
     } else {
         BaseKind::Floating
     };
-    let model = Model::from_urdf_str(&urdf_text, kind).map_err(|source| ReduceError::Model {
+    let load = LoadOptions { base_kind: kind, strict: opts.strict };
+    let model = Model::from_urdf_str_with(&urdf_text, &load).map_err(|source| ReduceError::Model {
         context: format!("robot from {urdf_source}"),
         source,
     })?;
+    for w in model.warnings() {
+        warn(format!("robot from {urdf_source}: {w}"));
+    }
     let root = model.link_names().next().unwrap_or("base_link").to_string();
     // frames that locate the base: --base-frame, else the root link and the links welded to it
     let candidates: Vec<(String, Se3)> = match &opts.base_frame {

@@ -30,5 +30,8 @@ class LogError(Error, ValueError):
 
 
 class PhysicsWarning(UserWarning):
-    """A robot file loads, but something in it is not physical (e.g. a link
-    inertia that violates the triangle inequality); the model uses it as given."""
+    """A robot file was loaded with something that is probably a mistake: a
+    link inertia no rigid body has (not positive semi-definite, or violating
+    the triangle inequality), an inverted joint range, a mimic joint without a
+    movable leader. The model uses the file as given (as Pinocchio does);
+    ``strict=True`` refuses it instead. Emitted once per occurrence at load."""

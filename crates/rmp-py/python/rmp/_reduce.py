@@ -81,11 +81,11 @@ def reduce_mcap(path: Any, urdf: Any = None, joints_topic: str = "/joint_states"
                 base_topic: str | None = None, base_frame: str | None = None,
                 world_frame: str | None = None, fixed_base: bool = False,
                 ground_height: float = 0.0, start: int | None = None,
-                end: int | None = None) -> ReduceResult:
+                end: int | None = None, strict: bool = False) -> ReduceResult:
     return ReduceResult(**_native_reduce_mcap(
         path, urdf=urdf, joints_topic=joints_topic, base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
-        ground_height=ground_height, start=start, end=end))
+        ground_height=ground_height, start=start, end=end, strict=strict))
 
 
 reduce_mcap.__doc__ = _native_reduce_mcap.__doc__
