@@ -29,10 +29,7 @@ fn main() -> rmp_core::Result<()> {
         let start = Instant::now();
         forward_kinematics(&model, &mut ws, &q, &base)?; // once per tick
         let ig = crb_inertia_from_kinematics(&model, &ws, InertiaFrame::Centroidal)?;
-        let com = ig.com(); // ig is about the CoM: its first moment is zero, so read the world one
-        let _ = com;
-        let world = crb_inertia_from_kinematics(&model, &ws, InertiaFrame::World)?;
-        let com = world.com();
+        let com = crb_inertia_from_kinematics(&model, &ws, InertiaFrame::World)?.com();
         let a_g = centroidal_momentum_matrix_from_kinematics(&model, &mut ws)?[(5, 0)];
         let j_com = com_jacobian_from_kinematics(&model, &mut ws)?[(2, 8)];
         let j_left = frame_jacobian_from_kinematics(&model, &mut ws, left)?[(0, 6)];
