@@ -9,6 +9,10 @@ pub enum RmpError {
     /// The URDF text could not be parsed as XML / URDF.
     #[error("malformed URDF: {0}")]
     UrdfParse(String),
+    /// The MJCF (MuJoCo XML) text could not be parsed, or uses an element or
+    /// attribute value that MuJoCo itself rejects (the message names it).
+    #[error("malformed MJCF: {0}")]
+    MjcfParse(String),
     /// The URDF parsed but does not describe a usable robot tree.
     #[error("invalid robot model: {0}")]
     InvalidModel(String),

@@ -32,14 +32,38 @@ use crate::errors::guard;
 pub struct PyModel {
     model: Model,
     ws: Mutex<Workspace>,
-    /// The URDF text the model was built from (for pickling); `None` for the shipped humanoid.
-    urdf: Option<String>,
+    /// What the model was built from (for pickling).
+    source: Source,
+}
+
+/// The text a model was built from, to rebuild it when unpickled.
+enum Source {
+    /// The shipped humanoid.
+    Humanoid,
+    /// URDF text.
+    Urdf(String),
+    /// MJCF text and the directory of its includes.
+    Mjcf(String, PathBuf),
 }
 
 impl PyModel {
     fn new(model: Model, urdf: Option<String>) -> Self {
         let ws = Mutex::new(Workspace::new(&model));
-        Self { model, ws, urdf }
+        let source = urdf.map_or(Source::Humanoid, Source::Urdf);
+        Self { model, ws, source }
+    }
+
+    fn load_mjcf(xml: String, dir: PathBuf, floating_base: Option<bool>) -> PyResult<Self> {
+        let model = guard(|| {
+            let model = Model::from_mjcf_str(&xml, &dir)?;
+            Ok(match floating_base {
+                Some(true) => model.with_base_kind(BaseKind::Floating),
+                Some(false) => model.with_base_kind(BaseKind::Fixed),
+                None => model,
+            })
+        })?;
+        let ws = Mutex::new(Workspace::new(&model));
+        Ok(Self { model, ws, source: Source::Mjcf(xml, dir) })
     }
 
     /// Runs `f` on the model and a workspace with the GIL released; panics and
@@ -208,21 +232,26 @@ impl PyModel {
 /// Reads a URDF file with the size bound of `rmp_core::model::MAX_URDF_BYTES`
 /// (so that `/dev/zero` or a huge file cannot exhaust memory).
 pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
+    read_robot_file(path, "URDF")
+}
+
+/// Reads a robot file (`what`: "URDF" or "MJCF", for the messages) like [`read_urdf_file`].
+fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
     use std::io::Read;
     let limit = rmp_core::model::MAX_URDF_BYTES;
     let shown = path.display();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(format!("URDF file not found: '{shown}'"))
+            PyFileNotFoundError::new_err(format!("{what} file not found: '{shown}'"))
         }
         std::io::ErrorKind::PermissionDenied => {
-            pyo3::exceptions::PyPermissionError::new_err(format!("cannot read URDF '{shown}': {e}"))
+            pyo3::exceptions::PyPermissionError::new_err(format!("cannot read {what} '{shown}': {e}"))
         }
-        _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}")),
+        _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}")),
     })?;
     if meta.is_dir() {
         return Err(PyIsADirectoryError::new_err(format!(
-            "'{shown}' is a directory, not a URDF file"
+            "'{shown}' is a directory, not a {what} file"
         )));
     }
     if !meta.is_file() {
@@ -232,7 +261,7 @@ pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
     }
     if meta.len() > limit as u64 {
         return Err(PyValueError::new_err(format!(
-            "URDF file '{shown}' is {} bytes, more than the {} MiB accepted",
+            "{what} file '{shown}' is {} bytes, more than the {} MiB accepted",
             meta.len(),
             limit >> 20
         )));
@@ -241,16 +270,16 @@ pub(crate) fn read_urdf_file(path: &std::path::Path) -> PyResult<String> {
     std::fs::File::open(path)
         .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
         .map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("cannot read URDF '{shown}': {e}"))
+            pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}"))
         })?;
     if bytes.len() > limit {
         return Err(PyValueError::new_err(format!(
-            "URDF file '{shown}' is more than the {} MiB accepted",
+            "{what} file '{shown}' is more than the {} MiB accepted",
             limit >> 20
         )));
     }
     String::from_utf8(bytes).map_err(|e| {
-        PyValueError::new_err(format!("malformed URDF: '{shown}' is not UTF-8 text ({e})"))
+        PyValueError::new_err(format!("malformed {what}: '{shown}' is not UTF-8 text ({e})"))
     })
 }
 
@@ -345,6 +374,56 @@ impl PyModel {
         py.detach(move || Self::load(&xml, floating_base))
     }
 
+    /// Loads a robot from an MJCF (MuJoCo XML) file, e.g. a MuJoCo Menagerie
+    /// or gymnasium model; ``<include>`` files are read relative to the
+    /// including file.
+    ///
+    /// Conventions: ``q`` is MuJoCo's ``qpos - qpos0`` of the hinge and slide
+    /// joints in :attr:`joint_names` order (MuJoCo's ``qpos`` order without
+    /// the free joint); the base is the top-level body's frame (for a free
+    /// joint, ``qpos[:3]`` and the ``w x y z`` quaternion ``qpos[3:7]``); every
+    /// body and named site is a frame.
+    ///
+    /// Args:
+    ///     path: the MJCF file (``str`` or ``os.PathLike``).
+    ///     floating_base: ``None`` (default): floating when the top-level body
+    ///         has a free joint, else fixed; ``True`` / ``False`` override.
+    ///
+    /// Raises:
+    ///     FileNotFoundError: the file does not exist.
+    ///     OSError: an included file cannot be read.
+    ///     ValueError: malformed MJCF, a ball joint, a mesh geom whose inertia
+    ///         is needed, an inertia MuJoCo rejects; the message names it.
+    #[staticmethod]
+    #[pyo3(signature = (path, floating_base = None))]
+    fn from_mjcf(py: Python<'_>, path: PathBuf, floating_base: Option<bool>) -> PyResult<Self> {
+        let xml = read_robot_file(&path, "MJCF")?;
+        let dir = path.parent().map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
+        py.detach(move || Self::load_mjcf(xml, dir, floating_base))
+    }
+
+    /// Builds a robot from MJCF text, its ``<include>`` files read relative
+    /// to ``base_dir`` (default: the current directory).
+    ///
+    /// Args:
+    ///     xml: the MJCF document.
+    ///     base_dir: the directory of included files.
+    ///     floating_base: as for :meth:`from_mjcf`.
+    ///
+    /// Raises:
+    ///     ValueError: as for :meth:`from_mjcf`.
+    #[staticmethod]
+    #[pyo3(signature = (xml, base_dir = None, floating_base = None))]
+    fn from_mjcf_string(
+        py: Python<'_>,
+        xml: &str,
+        base_dir: Option<PathBuf>,
+        floating_base: Option<bool>,
+    ) -> PyResult<Self> {
+        let (xml, dir) = (xml.to_owned(), base_dir.unwrap_or_else(|| PathBuf::from(".")));
+        py.detach(move || Self::load_mjcf(xml, dir, floating_base))
+    }
+
     /// The humanoid shipped with rmp (28 joints, floating base, sole frames
     /// ``left_sole`` and ``right_sole``); needs no file or download.
     #[staticmethod]
@@ -415,19 +494,24 @@ impl PyModel {
         to_numpy2(py, &m)
     }
 
-    /// Pickling: a model is rebuilt from its URDF text.
+    /// Pickling: a model is rebuilt from its URDF or MJCF text (an MJCF
+    /// model's includes are read again from their directory).
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let py = slf.py();
         let me = slf.get();
         let cls = slf.get_type();
-        match &me.urdf {
-            Some(xml) => Ok((
+        match &me.source {
+            Source::Urdf(xml) => Ok((
                 cls.getattr("from_urdf_string")?,
                 (xml.clone(), me.model.is_floating()).into_pyobject(py)?,
             )),
-            None => Ok((cls.getattr("humanoid")?, pyo3::types::PyTuple::empty(py))),
+            Source::Mjcf(xml, dir) => Ok((
+                cls.getattr("from_mjcf_string")?,
+                (xml.clone(), dir.clone(), me.model.is_floating()).into_pyobject(py)?,
+            )),
+            Source::Humanoid => Ok((cls.getattr("humanoid")?, pyo3::types::PyTuple::empty(py))),
         }
     }
 

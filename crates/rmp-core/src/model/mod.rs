@@ -1,8 +1,10 @@
 //! The robot model: an immutable kinematic tree of rigid bodies built once from
-//! a URDF (chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
+//! a URDF or an MJCF file (see [`mjcf`] for MuJoCo's conventions; chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
 //! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
 
+pub mod mjcf;
 mod urdf;
+mod xml;
 
 use std::collections::HashMap;
 
@@ -206,26 +208,29 @@ pub const MAX_XML_DEPTH: usize = 100;
 /// # Errors
 /// [`RmpError::Io`] naming the file and the problem.
 pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
-    use std::io::Read;
-    let io = |what: String| RmpError::Io(format!("cannot read URDF '{}': {what}", path.display()));
-    let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(io("not a regular file".into()));
-    }
-    if meta.len() > MAX_URDF_BYTES as u64 {
-        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
-    }
-    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
-    let mut xml = String::new();
-    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => io("it is not UTF-8 text".into()),
-        _ => io(e.to_string()),
-    })?;
-    if xml.len() > MAX_URDF_BYTES {
-        return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
-    }
-    Ok(xml)
+    xml::read_bounded(path, "URDF")
 }
+
+/// The robot description formats [`Model::from_file`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RobotFormat {
+    /// URDF (root element `<robot>`).
+    Urdf,
+    /// MJCF, MuJoCo's XML (root element `<mujoco>`).
+    Mjcf,
+}
+
+/// The format of a robot description, told by its root element (`<robot>`
+/// or `<mujoco>`); `None` for anything else.
+pub fn robot_format(xml: &str) -> Option<RobotFormat> {
+    match xml::root_tag(xml)? {
+        "robot" => Some(RobotFormat::Urdf),
+        "mujoco" => Some(RobotFormat::Mjcf),
+        _ => None,
+    }
+}
+
+pub use mjcf::MAX_INCLUDE_DEPTH;
 
 /// The shipped humanoid's URDF (28 joints, sole frames `left_sole`, `right_sole`).
 pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
@@ -261,6 +266,82 @@ impl Model {
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str`].
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>, base_kind: BaseKind) -> Result<Self> {
         Self::from_urdf_str(&read_urdf_file(path.as_ref())?, base_kind)
+    }
+
+    /// Builds a model from MJCF (MuJoCo XML) text; `<include>`d files are
+    /// read relative to `base_dir`. The base floats when the single top-level
+    /// body has a free joint and is fixed otherwise ([`Model::with_base_kind`]
+    /// overrides); [`mjcf`] states the conventions (`q = qpos - qpos0`, joint
+    /// order, frames, inertia from geoms).
+    ///
+    /// # Errors
+    /// [`RmpError::MjcfParse`] for malformed XML, the limits of
+    /// [`Model::from_urdf_str`] (over all included files together), include
+    /// cycles or nesting over [`MAX_INCLUDE_DEPTH`], and values MuJoCo
+    /// rejects (bad numbers, orientations, ranges, unknown classes);
+    /// [`RmpError::InvalidModel`] for what rmp does not support (ball joints,
+    /// mesh geoms whose inertia is needed, ...);
+    /// [`RmpError::NonPhysicalInertia`] for an inertia MuJoCo refuses;
+    /// [`RmpError::Io`] for an unreadable include.
+    ///
+    /// # Example
+    /// ```
+    /// use rmp_core::{Model, BaseKind};
+    /// let xml = r#"<mujoco><worldbody><body name="torso"><freejoint/>
+    ///     <geom type="sphere" size="0.1"/>
+    ///     <body name="leg"><joint name="hip" axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0 0 -0.5" size="0.05"/></body>
+    ///   </body></worldbody></mujoco>"#;
+    /// let model = Model::from_mjcf_str(xml, ".").unwrap();
+    /// assert_eq!((model.nq(), model.base_kind()), (1, BaseKind::Floating));
+    /// ```
+    pub fn from_mjcf_str(xml: &str, base_dir: impl AsRef<std::path::Path>) -> Result<Self> {
+        mjcf::build(xml, "MJCF text", base_dir.as_ref())
+    }
+
+    /// Reads and builds a model from an MJCF file (its includes relative to its directory).
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_mjcf_str`].
+    pub fn from_mjcf_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let xml = xml::read_bounded(path, "MJCF")?;
+        let dir = path.parent().map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
+        mjcf::build(&xml, &path.display().to_string(), &dir)
+    }
+
+    /// Reads a URDF or MJCF file, told apart by its root element. The base is
+    /// `base_kind` if given, else floating for URDF and as
+    /// [`Model::from_mjcf_str`] decides for MJCF.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidModel`] when the root element is neither `<robot>`
+    /// nor `<mujoco>`, else as the loader of its format.
+    pub fn from_file(path: impl AsRef<std::path::Path>, base_kind: Option<BaseKind>) -> Result<Self> {
+        let path = path.as_ref();
+        let xml = xml::read_bounded(path, "robot file")?;
+        let model = match robot_format(&xml) {
+            Some(RobotFormat::Urdf) => return Self::from_urdf_str(&xml, base_kind.unwrap_or_default()),
+            Some(RobotFormat::Mjcf) => {
+                let dir = path.parent().map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
+                mjcf::build(&xml, &path.display().to_string(), &dir)?
+            }
+            None => {
+                return Err(RmpError::InvalidModel(format!(
+                    "'{}' is neither URDF (<robot>) nor MJCF (<mujoco>)",
+                    path.display()
+                )))
+            }
+        };
+        Ok(match base_kind {
+            Some(kind) => model.with_base_kind(kind),
+            None => model,
+        })
+    }
+
+    /// The same model with its base floating or fixed.
+    pub fn with_base_kind(mut self, base_kind: BaseKind) -> Self {
+        self.base_kind = base_kind;
+        self
     }
 
     /// The shipped humanoid, floating base.

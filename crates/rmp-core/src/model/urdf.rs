@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use nalgebra::{Matrix3, Vector3};
 use urdf_rs::JointType;
 
-use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model, MAX_URDF_BYTES, MAX_XML_DEPTH};
+use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
 use crate::spatial::{stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
 
@@ -20,105 +20,9 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|x| x.is_finite())
 }
 
-/// Rejects, before any parsing, the inputs that the XML parsers beneath
-/// `urdf-rs` would turn into unbounded work: text over [`MAX_URDF_BYTES`],
-/// element nesting deeper than [`MAX_XML_DEPTH`] (their tree walks and drops
-/// recurse, so 100k nested tags overflow the stack), and DTD entity
-/// declarations (`<!ENTITY`, the "billion laughs" bomb and external entities).
-///
-/// One linear pass over the bytes. It over-approximates nothing that matters:
-/// comments, CDATA sections, processing instructions, declarations and quoted
-/// attribute values are skipped the way an XML tokenizer skips them, and
-/// anything it miscounts in a malformed document is then rejected by the parser.
-fn prescan(xml: &str) -> Result<()> {
-    let parse_err = |msg: String| Err(RmpError::UrdfParse(msg));
-    if xml.len() > MAX_URDF_BYTES {
-        return parse_err(format!(
-            "the URDF text is {} bytes, over the limit of {} MiB",
-            xml.len(),
-            MAX_URDF_BYTES >> 20
-        ));
-    }
-    let b = xml.as_bytes();
-    let find = |from: usize, pat: &[u8]| -> usize {
-        b.get(from..)
-            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
-            .map_or(b.len(), |k| from + k + pat.len())
-    };
-    let line_of = |at: usize| 1 + b[..at].iter().filter(|&&c| c == b'\n').count();
-    let mut depth = 0usize;
-    let mut i = 0usize;
-    while let Some(k) = b[i..].iter().position(|&c| c == b'<') {
-        let s = i + k;
-        let rest = &b[s..];
-        if rest.starts_with(b"<!--") {
-            i = find(s + 4, b"-->");
-        } else if rest.starts_with(b"<![CDATA[") {
-            i = find(s + 9, b"]]>");
-        } else if rest.starts_with(b"<?") {
-            i = find(s + 2, b"?>");
-        } else if rest.starts_with(b"<!") {
-            // <!DOCTYPE ...>, with an optional [internal subset] that may hold '>'.
-            let (mut j, mut brackets, mut quote) = (s + 2, 0usize, None);
-            while j < b.len() {
-                let c = b[j];
-                match quote {
-                    Some(q) if c == q => quote = None,
-                    Some(_) => {}
-                    None if c == b'"' || c == b'\'' => quote = Some(c),
-                    None if c == b'[' => brackets += 1,
-                    None if c == b']' => brackets = brackets.saturating_sub(1),
-                    None if c == b'>' && brackets == 0 => break,
-                    None => {}
-                }
-                j += 1;
-            }
-            let decl = &b[s..j.min(b.len())];
-            if decl.windows(8).any(|w| w.eq_ignore_ascii_case(b"<!ENTITY")) {
-                return parse_err(format!(
-                    "line {}: DTD entity declarations (<!ENTITY ...>) are not supported: entity expansion is disabled",
-                    line_of(s)
-                ));
-            }
-            i = (j + 1).min(b.len());
-        } else if rest.starts_with(b"</") {
-            depth = depth.saturating_sub(1);
-            i = find(s + 2, b">");
-        } else {
-            // A start tag: up to the first '>' outside a quoted attribute value.
-            let (mut j, mut quote) = (s + 1, None);
-            while j < b.len() {
-                let c = b[j];
-                match quote {
-                    Some(q) if c == q => quote = None,
-                    Some(_) => {}
-                    None if c == b'"' || c == b'\'' => quote = Some(c),
-                    None if c == b'>' => break,
-                    None => {}
-                }
-                j += 1;
-            }
-            if j < b.len() && b[j - 1] != b'/' {
-                depth += 1;
-                if depth > MAX_XML_DEPTH {
-                    return parse_err(format!(
-                        "line {}: XML elements nested more than {MAX_XML_DEPTH} deep",
-                        line_of(s)
-                    ));
-                }
-            }
-            i = (j + 1).min(b.len());
-        }
-        if i >= b.len() {
-            break;
-        }
-    }
-    Ok(())
-}
-
 /// Parses URDF text and builds the model.
 pub(super) fn build(xml: &str, base_kind: BaseKind) -> Result<Model> {
-    prescan(xml)?;
+    super::xml::prescan(xml, "URDF", RmpError::UrdfParse)?;
     let robot = urdf_rs::read_from_string(xml).map_err(|e| RmpError::UrdfParse(e.to_string()))?;
     if robot.links.is_empty() {
         return Err(invalid("the URDF has no links".into()));
