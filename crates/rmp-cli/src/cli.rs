@@ -45,7 +45,11 @@ pub enum Command {
 pub struct InspectArgs {
     /// URDF file; the shipped humanoid when omitted.
     pub urdf: Option<PathBuf>,
-    /// Treat the URDF root link as fixed in the world (default: floating base).
+    /// Robot file, URDF or MJCF (MuJoCo XML), told apart by its root element.
+    #[arg(long, value_name = "PATH", conflicts_with = "urdf")]
+    pub model: Option<PathBuf>,
+    /// Fix the base in the world (default: floating for URDF; for MJCF,
+    /// floating when the top-level body has a free joint).
     #[arg(long)]
     pub fixed_base: bool,
     /// Print JSON instead of text.

@@ -1,5 +1,5 @@
-//! `rmp-cli inspect [URDF] [--fixed-base] [--json]`: a model summary and its
-//! RMP at the zero pose.
+//! `rmp-cli inspect [URDF | --model PATH] [--fixed-base] [--json]`: a model
+//! summary and its RMP at the zero pose (`--model` takes URDF or MJCF).
 
 use std::fmt::Write as _;
 
@@ -34,7 +34,11 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool) -> Result<Mo
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs) -> Result<Status> {
-    let model = load_model(args.urdf.as_deref(), args.fixed_base)?;
+    let model = match &args.model {
+        Some(p) => Model::from_file(p, args.fixed_base.then_some(BaseKind::Fixed))
+            .with_context(|| format!("{}", p.display()))?,
+        None => load_model(args.urdf.as_deref(), args.fixed_base)?,
+    };
     let mut ws = Workspace::new(&model);
     let q = vec![0.0; model.nq()];
     let base = Se3::identity();
@@ -80,7 +84,7 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
     }
 
     let mut s = String::new();
-    let source = args.urdf.as_ref().map_or_else(
+    let source = args.model.as_ref().or(args.urdf.as_ref()).map_or_else(
         || "shipped humanoid".to_string(),
         |p| p.display().to_string(),
     );

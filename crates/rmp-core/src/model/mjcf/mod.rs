@@ -450,6 +450,8 @@ impl<'d> Builder<'d> {
             };
             for (k, v) in &child.attrs {
                 match target.iter_mut().find(|(a, _)| a == k) {
+                    // MuJoCo reads a partial `size` over the inherited one, entry by entry.
+                    Some(slot) if k == "size" => slot.1 = merge_words(&slot.1, v),
                     Some(slot) => slot.1 = v.clone(),
                     None => target.push((k.clone(), v.clone())),
                 }
@@ -921,6 +923,13 @@ impl<'d> Builder<'d> {
             moments: inertia::moments(shape, size, shell, mass),
         }))
     }
+}
+
+/// `over`'s words replacing the first ones of `base`'s.
+fn merge_words(base: &str, over: &str) -> String {
+    let over: Vec<&str> = over.split_whitespace().collect();
+    let rest = base.split_whitespace().skip(over.len());
+    over.iter().copied().chain(rest).collect::<Vec<_>>().join(" ")
 }
 
 fn root_body(name: String, joint_name: String) -> Body {

@@ -1,0 +1,385 @@
+"""rmp.Model.from_mjcf against MuJoCo itself (the `mujoco` package, tests only).
+
+On gymnasium's humanoid.xml and humanoidstandup.xml and on a synthetic model
+that uses every MJCF feature the loader reads, at seeded random (qpos, qvel):
+total mass, CoM (`subtree_com`), the centroidal inertia assembled from
+`xipos`, `ximat` and `body_inertia`, the free joint's block of `mj_fullM`,
+the centroidal momentum (from `mj_jac` at each body's CoM, and MuJoCo's
+`subtree_angmom`), and every body and site pose.
+
+Conventions mapped here: rmp's q = qpos[7:] - qpos0[7:] (hinge/slide), the base
+pose is the free joint's (qpos[:3], quaternion w x y z qpos[3:7]); MuJoCo's
+free-joint qvel is [world linear velocity of the body origin; body-frame angular
+velocity], rmp's base twist is the body twist [omega_body; R^T v_world].
+"""
+
+import os
+import pickle
+import re
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+gymnasium = pytest.importorskip("gymnasium")
+
+import rmp  # noqa: E402
+
+ASSETS = os.path.join(os.path.dirname(gymnasium.__file__), "envs", "mujoco", "assets")
+GYM_FILES = ["humanoid.xml", "humanoidstandup.xml"]
+TOL = 1e-9
+
+
+def quat_mat(quat):
+    r = np.zeros(9)
+    mujoco.mju_quat2Mat(r, np.asarray(quat, float))
+    return r.reshape(3, 3)
+
+
+class Pair:
+    """An rmp model and the MuJoCo model of the same file."""
+
+    def __init__(self, model, mj):
+        self.model, self.mj, self.data = model, mj, mujoco.MjData(mj)
+        self.free = mj.njnt > 0 and mj.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+        self.off = 7 if self.free else 0  # first hinge/slide qpos
+        self.voff = 6 if self.free else 0
+
+    def random_state(self, rng):
+        d, mj = self.data, self.mj
+        d.qpos[:] = mj.qpos0
+        d.qpos[self.off:] += rng.uniform(-1.2, 1.2, mj.nq - self.off)
+        d.qvel[:] = rng.normal(size=mj.nv)
+        if self.free:
+            d.qpos[:3] = rng.normal(size=3)
+            quat = rng.normal(size=4)
+            d.qpos[3:7] = quat / np.linalg.norm(quat)
+        mujoco.mj_forward(mj, d)
+
+    def rmp_inputs(self):
+        d, mj = self.data, self.mj
+        q = d.qpos[self.off:] - mj.qpos0[self.off:]
+        base = np.eye(4)
+        if self.free:
+            base[:3, :3] = quat_mat(d.qpos[3:7])
+            base[:3, 3] = d.qpos[:3]
+            r = base[:3, :3]
+            twist = np.concatenate([d.qvel[3:6], r.T @ d.qvel[:3]])
+        else:
+            twist = np.zeros(6)
+        return q, base, d.qvel[self.voff:].copy(), twist
+
+    def centroidal_inertia(self):
+        d, mj = self.data, self.mj
+        com = d.subtree_com[0] if not self.free else d.subtree_com[1]
+        total = np.zeros((3, 3))
+        for b in range(1, mj.nbody):
+            r = d.ximat[b].reshape(3, 3)
+            off = d.xipos[b] - com
+            total += r @ np.diag(mj.body_inertia[b]) @ r.T + mj.body_mass[b] * (off @ off * np.eye(3) - np.outer(off, off))
+        return com, total
+
+    def centroidal_momentum(self):
+        """h_G = [k_G; l] from each body's CoM velocity (mj_jac at xipos)."""
+        d, mj = self.data, self.mj
+        com, _ = self.centroidal_inertia()
+        k, lin = np.zeros(3), np.zeros(3)
+        jacp, jacr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
+        for b in range(1, mj.nbody):
+            mujoco.mj_jac(mj, d, jacp, jacr, d.xipos[b], b)
+            v, w = jacp @ d.qvel, jacr @ d.qvel
+            r = d.ximat[b].reshape(3, 3)
+            m = mj.body_mass[b]
+            k += r @ np.diag(mj.body_inertia[b]) @ r.T @ w + m * np.cross(d.xipos[b] - com, v)
+            lin += m * v
+        return np.concatenate([k, lin])
+
+
+def gym_pair(name):
+    path = os.path.join(ASSETS, name)
+    return Pair(rmp.Model.from_mjcf(path), mujoco.MjModel.from_xml_path(path))
+
+
+@pytest.fixture(params=GYM_FILES)
+def gym(request):
+    return gym_pair(request.param)
+
+
+def test_gym_structure(gym):
+    m, mj = gym.model, gym.mj
+    assert m.floating_base
+    names = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in range(1, mj.njnt)]
+    assert m.joint_names == names  # MuJoCo's qpos order, free joint left out
+    assert m.nq == mj.nq - 7
+    bodies = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(1, mj.nbody)]
+    assert set(bodies) <= set(m.frame_names)
+    # range - ref, in radians (the files use degrees)
+    for j in range(1, mj.njnt):
+        lo, hi = m.joint_limits[j - 1]
+        adr = mj.jnt_qposadr[j]
+        np.testing.assert_allclose([lo, hi], mj.jnt_range[j] - mj.qpos0[adr], atol=1e-12)
+
+
+def test_gym_mass_com_inertia(gym):
+    rng = np.random.default_rng(7)
+    np.testing.assert_allclose(gym.model.total_mass, gym.mj.body_mass.sum(), rtol=0, atol=TOL)
+    for _ in range(20):
+        gym.random_state(rng)
+        q, base, _, _ = gym.rmp_inputs()
+        com, inertia = gym.centroidal_inertia()
+        np.testing.assert_allclose(gym.model.com(q, base), com, atol=TOL)
+        crb = gym.model.crb_inertia(q, base, "centroidal")
+        np.testing.assert_allclose(crb[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(crb[3:, 3:], gym.mj.body_mass.sum() * np.eye(3), atol=TOL)
+
+
+def test_gym_free_joint_block_of_mass_matrix(gym):
+    """mj_fullM's free-joint block is P^T I_base P, with P mapping MuJoCo's free
+    qvel [v_world; omega_body] to rmp's body twist [omega_body; R^T v_world]."""
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        gym.random_state(rng)
+        q, base, _, _ = gym.rmp_inputs()
+        full = np.zeros((gym.mj.nv, gym.mj.nv))
+        mujoco.mj_fullM(gym.mj, gym.data, full)
+        p = np.zeros((6, 6))
+        p[:3, 3:] = np.eye(3)
+        p[3:, :3] = base[:3, :3].T
+        i_base = gym.model.crb_inertia(q, base, "base")
+        np.testing.assert_allclose(p.T @ i_base @ p, full[:6, :6], atol=TOL)
+
+
+def test_gym_centroidal_momentum(gym):
+    rng = np.random.default_rng(13)
+    for _ in range(20):
+        gym.random_state(rng)
+        q, base, qd, twist = gym.rmp_inputs()
+        h = gym.model.centroidal_momentum(q, base, qd, twist)
+        np.testing.assert_allclose(h, gym.centroidal_momentum(), atol=TOL)
+        mujoco.mj_subtreeVel(gym.mj, gym.data)
+        np.testing.assert_allclose(h[:3], gym.data.subtree_angmom[1], atol=TOL)
+        np.testing.assert_allclose(h[3:], gym.mj.body_mass.sum() * gym.data.subtree_linvel[1], atol=TOL)
+
+
+def test_gym_frame_poses(gym):
+    rng = np.random.default_rng(17)
+    gym.random_state(rng)
+    q, base, _, _ = gym.rmp_inputs()
+    for b in range(1, gym.mj.nbody):
+        name = mujoco.mj_id2name(gym.mj, mujoco.mjtObj.mjOBJ_BODY, b)
+        pose = gym.model.frame_pose(name, q, base)
+        np.testing.assert_allclose(pose[:3, 3], gym.data.xpos[b], atol=TOL)
+        np.testing.assert_allclose(pose[:3, :3], gym.data.xmat[b].reshape(3, 3), atol=TOL)
+
+
+# ---- a synthetic model with every feature the loader reads ---------------
+
+FEATURES = """
+<mujoco model="features">
+  <compiler angle="radian" eulerseq="zyx"/>
+  <default>
+    <geom density="800"/>
+    <joint range="-1 1"/>
+    <default class="limb">
+      <geom type="capsule" size="0.04 0.1" rgba="1 0 0 1"/>
+      <joint axis="0 1 0" damping="1"/>
+      <default class="thin">
+        <geom size="0.02"/>
+      </default>
+    </default>
+    <default class="big">
+      <geom type="box" size="0.1 0.05 0.02" mass="3"/>
+    </default>
+  </default>
+  <worldbody>
+    <geom type="plane" size="5 5 0.1"/>
+    <body name="trunk" pos="0.1 0.2 1.0" euler="0.1 0.2 0.3">
+      <freejoint name="root"/>
+      <geom type="ellipsoid" size="0.15 0.1 0.2" pos="0 0 0.05"/>
+      <geom class="big" pos="0.05 0 -0.1" axisangle="1 1 0 0.5"/>
+      <geom type="cylinder" fromto="-0.1 -0.1 0 0.1 0.1 0.05" size="0.03" group="2"/>
+      <geom type="box" fromto="0 0 0.2 0 0.1 0.3" size="0.02" shellinertia="true"/>
+      <geom type="sphere" size="0.3" group="4" contype="0" conaffinity="0"/>
+      <geom type="sphere" size="0.05" mass="0"/>
+      <site name="imu" pos="0 0 0.1" quat="0.9 0.1 0.2 0.3"/>
+      <frame pos="0 0.1 0" euler="0 0 1.5707963267948966" childclass="limb">
+        <body name="arm" pos="0.2 0 0.1" xyaxes="0 1 0 -1 0 0.2">
+          <joint name="shoulder_a" pos="0 0 0.02" axis="1 0 0" ref="0.3"/>
+          <joint name="shoulder_b" pos="0.01 0 0.02"/>
+          <joint name="shoulder_c" type="slide" axis="1 1 0" pos="0.5 0.5 0.5" range="-0.1 0.2" ref="0.05"/>
+          <geom fromto="0 0 0 0.3 0 0"/>
+          <geom class="thin" pos="0.3 0 0" zaxis="1 0 1"/>
+          <site name="hand" pos="0.35 0 0" zaxis="0 -1 1"/>
+          <body name="forearm" pos="0.4 0 0" childclass="thin">
+            <joint name="elbow" pos="0.01 0.02 0" range="-2 0.5" limited="false"/>
+            <inertial pos="0.1 0.01 0" mass="0.7" fullinertia="0.01 0.012 0.005 0.001 -0.0005 0.0002"/>
+            <geom fromto="0 0 0 0.25 0 0"/>
+          </body>
+        </body>
+      </frame>
+      <body name="leg" pos="0 -0.1 -0.3" quat="0 1 0 0">
+        <joint name="hip" axis="0 0.6 0.8" pos="0 0 -0.05"/>
+        <inertial pos="0 0 0.2" quat="0.7 0.1 0.7 0" mass="4" diaginertia="0.05 0.04 0.02"/>
+        <geom type="capsule" size="0.05" fromto="0 0 0 0 0 0.4"/>
+        <body name="foot" pos="0 0 0.45" euler="0.3 -0.2 0.1">
+          <geom type="box" size="0.1 0.05 0.02"/>
+          <site name="sole" pos="0 0 0.02" axisangle="0 0 1 0.4" type="box" size="0.1 0.05 0.01"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.fixture
+def features():
+    return Pair(rmp.Model.from_mjcf_string(FEATURES), mujoco.MjModel.from_xml_string(FEATURES))
+
+
+def test_features_structure(features):
+    m, mj = features.model, features.mj
+    assert m.joint_names == ["shoulder_a", "shoulder_b", "shoulder_c", "elbow", "hip"]
+    np.testing.assert_allclose(m.total_mass, mj.body_mass.sum(), atol=TOL)
+    for j in range(1, mj.njnt):
+        lo, hi = m.joint_limits[j - 1]
+        if mj.jnt_limited[j]:
+            np.testing.assert_allclose([lo, hi], mj.jnt_range[j] - mj.qpos0[mj.jnt_qposadr[j]], atol=1e-12)
+        else:
+            assert (lo, hi) == (-np.inf, np.inf)
+    assert {"trunk", "arm", "forearm", "leg", "foot", "imu", "hand", "sole"} <= set(m.frame_names)
+
+
+def test_features_against_mujoco(features):
+    rng = np.random.default_rng(3)
+    m, mj, d = features.model, features.mj, features.data
+    for _ in range(10):
+        features.random_state(rng)
+        q, base, qd, twist = features.rmp_inputs()
+        com, inertia = features.centroidal_inertia()
+        np.testing.assert_allclose(m.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(m.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(m.centroidal_momentum(q, base, qd, twist), features.centroidal_momentum(), atol=TOL)
+        full = np.zeros((mj.nv, mj.nv))
+        mujoco.mj_fullM(mj, d, full)
+        p = np.zeros((6, 6))
+        p[:3, 3:] = np.eye(3)
+        p[3:, :3] = base[:3, :3].T
+        np.testing.assert_allclose(p.T @ m.crb_inertia(q, base, "base") @ p, full[:6, :6], atol=TOL)
+        for b in range(1, mj.nbody):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+            pose = m.frame_pose(name, q, base)
+            np.testing.assert_allclose(pose[:3, 3], d.xpos[b], atol=TOL, err_msg=name)
+            np.testing.assert_allclose(pose[:3, :3], d.xmat[b].reshape(3, 3), atol=TOL, err_msg=name)
+        for s in range(mj.nsite):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+            pose = m.frame_pose(name, q, base)
+            np.testing.assert_allclose(pose[:3, 3], d.site_xpos[s], atol=TOL, err_msg=name)
+            np.testing.assert_allclose(pose[:3, :3], d.site_xmat[s].reshape(3, 3), atol=TOL, err_msg=name)
+
+
+COMPILER_VARIANTS = [
+    '<compiler angle="degree"/>',
+    '<compiler angle="radian" eulerseq="XYZ" inertiagrouprange="0 2"/>',
+    '<compiler angle="radian" inertiafromgeom="true"/>',
+    '<compiler angle="radian" eulerseq="zXy" settotalmass="55" boundmass="0.5" boundinertia="0.001"/>',
+]
+
+
+@pytest.mark.parametrize("compiler", COMPILER_VARIANTS)
+def test_compiler_options_against_mujoco(compiler):
+    xml = FEATURES.replace('<compiler angle="radian" eulerseq="zyx"/>', compiler)
+    pair = Pair(rmp.Model.from_mjcf_string(xml), mujoco.MjModel.from_xml_string(xml))
+    rng = np.random.default_rng(5)
+    np.testing.assert_allclose(pair.model.total_mass, pair.mj.body_mass.sum(), atol=TOL)
+    for _ in range(5):
+        pair.random_state(rng)
+        q, base, qd, twist = pair.rmp_inputs()
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(pair.model.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(pair.model.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(pair.model.centroidal_momentum(q, base, qd, twist), pair.centroidal_momentum(), atol=TOL)
+
+
+WALKER = """
+<mujoco>
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="torso" pos="0 0 1.2">
+      <joint name="rootx" type="slide" axis="1 0 0"/>
+      <joint name="rootz" type="slide" axis="0 0 1" ref="1.2"/>
+      <joint name="rooty" type="hinge" axis="0 1 0" pos="0 0 0.1"/>
+      <geom type="capsule" fromto="0 0 1.45 0 0 1.05" size="0.05"/>
+      <body name="thigh" pos="0 0 1.05">
+        <joint name="thigh_joint" axis="0 -1 0" pos="0 0 1.05" range="-2.6 0"/>
+        <geom type="capsule" fromto="0 0 1.05 0 0 0.6" size="0.05"/>
+      </body>
+    </body>
+    <body name="table" pos="2 0 0.5"><geom type="box" size="0.3 0.3 0.02"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_world_base_model_against_mujoco():
+    """Hinges and slides on the top-level body, and a second top-level body:
+    the base is MuJoCo's world frame, fixed."""
+    pair = Pair(rmp.Model.from_mjcf_string(WALKER), mujoco.MjModel.from_xml_string(WALKER))
+    m = pair.model
+    assert not m.floating_base
+    assert m.joint_names == ["rootx", "rootz", "rooty", "thigh_joint"]
+    assert "world" in m.frame_names
+    rng = np.random.default_rng(9)
+    for _ in range(5):
+        pair.random_state(rng)
+        q, base, qd, twist = pair.rmp_inputs()
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(m.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(m.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(m.centroidal_momentum(q, base, qd, twist), pair.centroidal_momentum(), atol=TOL)
+        for b in range(1, pair.mj.nbody):
+            name = mujoco.mj_id2name(pair.mj, mujoco.mjtObj.mjOBJ_BODY, b)
+            np.testing.assert_allclose(m.frame_pose(name, q, base)[:3, 3], pair.data.xpos[b], atol=TOL)
+
+
+def test_include_and_floating_override(tmp_path):
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "leg.xml").write_text(
+        '<mujoco><body name="leg" pos="0 0 -0.2"><joint name="hip"/>'
+        '<geom type="capsule" fromto="0 0 0 0 0 -0.4" size="0.04"/></body></mujoco>'
+    )
+    (tmp_path / "parts" / "trunk.xml").write_text(
+        '<mujoco><body name="trunk"><geom type="box" size="0.1 0.1 0.2"/>'
+        '<include file="leg.xml"/></body></mujoco>'
+    )
+    main = tmp_path / "robot.xml"
+    main.write_text('<mujoco model="r"><worldbody><include file="parts/trunk.xml"/></worldbody></mujoco>')
+    fixed = rmp.Model.from_mjcf(main)
+    assert not fixed.floating_base and fixed.joint_names == ["hip"]
+    floating = rmp.Model.from_mjcf(main, floating_base=True)
+    assert floating.floating_base
+    mj = mujoco.MjModel.from_xml_path(str(main))
+    np.testing.assert_allclose(fixed.total_mass, mj.body_mass.sum(), atol=TOL)
+    clone = pickle.loads(pickle.dumps(floating))
+    assert clone.floating_base and clone.joint_names == ["hip"]
+
+
+@pytest.mark.parametrize(
+    "body, message",
+    [
+        ('<body><joint type="ball" name="shoulder"/><geom size="0.1"/></body>', "ball joint"),
+        ('<body><geom type="mesh" mesh="m" name="shell"/></body>', "mesh"),
+        ('<body><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>', "A + B >= C"),
+        ('<body><geom size="0.1" class="nope"/></body>', "unknown default class 'nope'"),
+        ('<body><geom size="0.1" quat="1 0 0 0" euler="0 0 1"/></body>', "several orientations"),
+    ],
+)
+def test_errors(body, message):
+    xml = f"<mujoco><worldbody>{body}</worldbody></mujoco>"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        rmp.Model.from_mjcf_string(xml)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="MJCF file not found"):
+        rmp.Model.from_mjcf(tmp_path / "nope.xml")
