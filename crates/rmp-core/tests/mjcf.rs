@@ -87,13 +87,31 @@ fn euler_sequences() {
     let e = r#"euler="0.1 0.2 0.3""#;
     let seq = |s: &str| format!(r#"<compiler angle="radian" eulerseq="{s}"/>"#);
     // lower case: moving (intrinsic) axes, post-multiplied
-    assert_mat(&site_rotation(&seq("zyx"), e), &(rz(a) * ry(b) * rx(c)), "zyx");
+    assert_mat(
+        &site_rotation(&seq("zyx"), e),
+        &(rz(a) * ry(b) * rx(c)),
+        "zyx",
+    );
     // upper case: fixed (extrinsic) axes, pre-multiplied
-    assert_mat(&site_rotation(&seq("XYZ"), e), &(rz(c) * ry(b) * rx(a)), "XYZ");
+    assert_mat(
+        &site_rotation(&seq("XYZ"), e),
+        &(rz(c) * ry(b) * rx(a)),
+        "XYZ",
+    );
     // mixed: x moving, Y fixed, z moving: R = Ry(b) (Rx(a)) then * Rz(c)
-    assert_mat(&site_rotation(&seq("xYz"), e), &(ry(b) * rx(a) * rz(c)), "xYz");
-    let err = load_err(&world(r#"<body><geom size="1"/></body>"#).replace("<worldbody>", r#"<compiler eulerseq="xyw"/><worldbody>"#));
-    assert!(matches!(&err, RmpError::MjcfParse(m) if m.contains("eulerseq")), "{err}");
+    assert_mat(
+        &site_rotation(&seq("xYz"), e),
+        &(ry(b) * rx(a) * rz(c)),
+        "xYz",
+    );
+    let err = load_err(
+        &world(r#"<body><geom size="1"/></body>"#)
+            .replace("<worldbody>", r#"<compiler eulerseq="xyw"/><worldbody>"#),
+    );
+    assert!(
+        matches!(&err, RmpError::MjcfParse(m) if m.contains("eulerseq")),
+        "{err}"
+    );
 }
 
 #[test]
@@ -152,7 +170,11 @@ fn includes_are_relative_to_the_including_file() {
         r#"<mujoco><body name="arm"><joint name="shoulder"/><geom size="0.1"/><include file="hand.xml"/></body></mujoco>"#,
     )
     .unwrap();
-    std::fs::write(dir.join("sub/hand.xml"), r#"<mujoco><site name="hand"/></mujoco>"#).unwrap();
+    std::fs::write(
+        dir.join("sub/hand.xml"),
+        r#"<mujoco><site name="hand"/></mujoco>"#,
+    )
+    .unwrap();
     std::fs::write(
         dir.join("robot.xml"),
         r#"<mujoco model="r"><worldbody><body name="base"><geom size="0.1"/><include file="sub/arm.xml"/></body></worldbody></mujoco>"#,
@@ -162,35 +184,66 @@ fn includes_are_relative_to_the_including_file() {
     assert_eq!(m.name(), "r");
     assert_eq!(m.joint_names().collect::<Vec<_>>(), ["shoulder"]);
     assert!(m.frame_id("hand").is_ok());
-    assert_eq!(Model::from_file(dir.join("robot.xml"), None).unwrap().nq(), 1);
+    assert_eq!(
+        Model::from_file(dir.join("robot.xml"), None).unwrap().nq(),
+        1
+    );
 
     // a cycle: a.xml includes b.xml includes a.xml
-    std::fs::write(dir.join("a.xml"), r#"<mujoco><include file="b.xml"/></mujoco>"#).unwrap();
-    std::fs::write(dir.join("b.xml"), r#"<mujoco><include file="a.xml"/></mujoco>"#).unwrap();
+    std::fs::write(
+        dir.join("a.xml"),
+        r#"<mujoco><include file="b.xml"/></mujoco>"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("b.xml"),
+        r#"<mujoco><include file="a.xml"/></mujoco>"#,
+    )
+    .unwrap();
     let main = r#"<mujoco><worldbody><include file="a.xml"/></worldbody></mujoco>"#;
     let err = Model::from_mjcf_str(main, &dir).unwrap_err();
-    assert!(matches!(&err, RmpError::MjcfParse(m) if m.contains("include cycle")), "{err}");
+    assert!(
+        matches!(&err, RmpError::MjcfParse(m) if m.contains("include cycle")),
+        "{err}"
+    );
     // a missing include is an I/O error naming it
-    let err = Model::from_mjcf_str(r#"<mujoco><include file="nope.xml"/></mujoco>"#, &dir).unwrap_err();
-    assert!(matches!(&err, RmpError::Io(m) if m.contains("nope.xml")), "{err}");
+    let err =
+        Model::from_mjcf_str(r#"<mujoco><include file="nope.xml"/></mujoco>"#, &dir).unwrap_err();
+    assert!(
+        matches!(&err, RmpError::Io(m) if m.contains("nope.xml")),
+        "{err}"
+    );
     // a chain deeper than MAX_INCLUDE_DEPTH
     for k in 0..=MAX_INCLUDE_DEPTH + 1 {
-        std::fs::write(dir.join(format!("d{k}.xml")), format!(r#"<mujoco><include file="d{}.xml"/></mujoco>"#, k + 1)).unwrap();
+        std::fs::write(
+            dir.join(format!("d{k}.xml")),
+            format!(r#"<mujoco><include file="d{}.xml"/></mujoco>"#, k + 1),
+        )
+        .unwrap();
     }
-    let err = Model::from_mjcf_str(r#"<mujoco><include file="d0.xml"/></mujoco>"#, &dir).unwrap_err();
-    assert!(matches!(&err, RmpError::MjcfParse(m) if m.contains("nested more than")), "{err}");
+    let err =
+        Model::from_mjcf_str(r#"<mujoco><include file="d0.xml"/></mujoco>"#, &dir).unwrap_err();
+    assert!(
+        matches!(&err, RmpError::MjcfParse(m) if m.contains("nested more than")),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The single body's mass, CoM and inertia about the CoM (body axes).
 fn body_inertia(geoms: &str) -> (f64, Vector3<f64>, Matrix3<f64>) {
-    let m = load(&format!(r#"<mujoco><compiler angle="radian"/><worldbody><body name="b">{geoms}</body></worldbody></mujoco>"#));
+    let m = load(&format!(
+        r#"<mujoco><compiler angle="radian"/><worldbody><body name="b">{geoms}</body></worldbody></mujoco>"#
+    ));
     let i = &m.bodies()[0].inertia;
     (i.mass, i.com(), i.rotational_at_com())
 }
 
 fn assert_close(a: f64, b: f64, rel: f64, what: &str) {
-    assert!((a - b).abs() <= rel * b.abs().max(1e-300), "{what}: got {a}, want {b}");
+    assert!(
+        (a - b).abs() <= rel * b.abs().max(1e-300),
+        "{what}: got {a}, want {b}"
+    );
 }
 
 /// Mass and principal moments (transverse, axial) of a solid of revolution
@@ -203,7 +256,14 @@ fn revolution(r: impl Fn(f64) -> f64, z0: f64, z1: f64) -> (f64, f64, f64) {
     let (mut m, mut ixx, mut izz) = (0.0, 0.0, 0.0);
     for k in 0..=n {
         let z = z0 + k as f64 * h;
-        let w = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 } * h / 3.0;
+        let w = if k == 0 || k == n {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        } * h
+            / 3.0;
         let r2 = r(z).powi(2);
         m += w * PI * r2;
         izz += w * PI * r2 * r2 / 2.0;
@@ -225,21 +285,38 @@ fn geom_inertia_closed_forms() {
     let (m, _, i) = body_inertia(r#"<geom type="box" size="0.1 0.2 0.3" density="500"/>"#);
     let mb = 8.0 * 0.006 * 500.0;
     assert_close(m, mb, 1e-12, "box mass");
-    assert_mat(&i, &Matrix3::from_diagonal(&Vector3::new(0.13, 0.10, 0.05).scale(mb / 3.0)), "box");
+    assert_mat(
+        &i,
+        &Matrix3::from_diagonal(&Vector3::new(0.13, 0.10, 0.05).scale(mb / 3.0)),
+        "box",
+    );
     // cylinder r, half height h: m = pi r^2 2h rho, Ixx = m (3 r^2 + (2h)^2) / 12, Izz = m r^2 / 2
     let (m, _, i) = body_inertia(r#"<geom type="cylinder" size="0.1 0.25" mass="2"/>"#);
     assert_close(m, 2.0, 1e-12, "cylinder mass");
     let t = 2.0 * (3.0 * 0.01 + 0.25) / 12.0;
-    assert_mat(&i, &Matrix3::from_diagonal(&Vector3::new(t, t, 0.01)), "cylinder");
+    assert_mat(
+        &i,
+        &Matrix3::from_diagonal(&Vector3::new(t, t, 0.01)),
+        "cylinder",
+    );
     // ellipsoid: m = 4/3 pi abc rho, Ixx = m (b^2 + c^2) / 5
     let (m, _, i) = body_inertia(r#"<geom type="ellipsoid" size="0.1 0.2 0.3"/>"#);
     let me = 4.0 / 3.0 * PI * 0.006 * rho;
     assert_close(m, me, 1e-12, "ellipsoid mass");
-    assert_mat(&i, &Matrix3::from_diagonal(&Vector3::new(0.13, 0.10, 0.05).scale(me / 5.0)), "ellipsoid");
+    assert_mat(
+        &i,
+        &Matrix3::from_diagonal(&Vector3::new(0.13, 0.10, 0.05).scale(me / 5.0)),
+        "ellipsoid",
+    );
     // thin spherical shell: I = 2/3 m r^2
-    let (m, _, i) = body_inertia(r#"<geom type="sphere" size="0.2" mass="3" shellinertia="true"/>"#);
+    let (m, _, i) =
+        body_inertia(r#"<geom type="sphere" size="0.2" mass="3" shellinertia="true"/>"#);
     assert_close(m, 3.0, 1e-12, "shell mass");
-    assert_mat(&i, &(Matrix3::identity() * 2.0 / 3.0 * 3.0 * 0.04), "sphere shell");
+    assert_mat(
+        &i,
+        &(Matrix3::identity() * 2.0 / 3.0 * 3.0 * 0.04),
+        "sphere shell",
+    );
 }
 
 #[test]
@@ -257,7 +334,8 @@ fn capsule_inertia_matches_numeric_integration() {
     assert_close(i[(1, 1)], ixx_int, 1e-6, "capsule Iyy");
     assert_close(i[(2, 2)], izz_int, 1e-6, "capsule Izz");
     // fromto along x: same capsule, axial moment now about x, centred between the points
-    let (m2, c2, i2) = body_inertia(r#"<geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.07" density="1"/>"#);
+    let (m2, c2, i2) =
+        body_inertia(r#"<geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.07" density="1"/>"#);
     assert_close(m2, m_int, 1e-9, "fromto capsule mass");
     assert!((c2 - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-12);
     assert_close(i2[(0, 0)], izz_int, 1e-6, "fromto capsule Ixx (axial)");
@@ -267,13 +345,21 @@ fn capsule_inertia_matches_numeric_integration() {
 #[test]
 fn several_geoms_combine_about_their_com() {
     // two unit-mass spheres of radius 0.1 at x = +-0.5: I = 2 (2/5 m r^2) + 2 m 0.25 off x
-    let (m, c, i) = body_inertia(r#"<geom size="0.1" mass="1" pos="0.5 0 0"/><geom size="0.1" mass="1" pos="-0.5 0 0"/>"#);
+    let (m, c, i) = body_inertia(
+        r#"<geom size="0.1" mass="1" pos="0.5 0 0"/><geom size="0.1" mass="1" pos="-0.5 0 0"/>"#,
+    );
     assert_close(m, 2.0, 1e-12, "mass");
     assert!(c.norm() < 1e-12);
     let s = 2.0 * 0.4 * 0.01;
-    assert_mat(&i, &Matrix3::from_diagonal(&Vector3::new(s, s + 0.5, s + 0.5)), "two spheres");
+    assert_mat(
+        &i,
+        &Matrix3::from_diagonal(&Vector3::new(s, s + 0.5, s + 0.5)),
+        "two spheres",
+    );
     // a geom in a group outside inertiagrouprange does not count; group/contype do not otherwise matter
-    let (m, _, _) = body_inertia(r#"<geom size="0.1" mass="1" contype="0" conaffinity="0"/><geom size="0.1" mass="5" group="4"/>"#);
+    let (m, _, _) = body_inertia(
+        r#"<geom size="0.1" mass="1" contype="0" conaffinity="0"/><geom size="0.1" mass="5" group="4"/>"#,
+    );
     assert_close(m, 6.0, 1e-12, "groups 0 and 4 count by default");
     let xml = r#"<mujoco><compiler inertiagrouprange="0 3"/><worldbody><body><geom size="0.1" mass="1"/><geom size="0.1" mass="5" group="4"/></body></worldbody></mujoco>"#;
     assert_close(load(xml).total_mass(), 1.0, 1e-12, "group 4 left out");
@@ -282,14 +368,26 @@ fn several_geoms_combine_about_their_com() {
 #[test]
 fn inertial_element_forms() {
     // diaginertia in a rotated inertial frame: I = R diag R^T
-    let (m, c, i) =
-        body_inertia(r#"<inertial pos="0 0.1 0" euler="0 0 1.5707963267948966" mass="2" diaginertia="1 2 2.5"/><geom size="1"/>"#);
+    let (m, c, i) = body_inertia(
+        r#"<inertial pos="0 0.1 0" euler="0 0 1.5707963267948966" mass="2" diaginertia="1 2 2.5"/><geom size="1"/>"#,
+    );
     assert_close(m, 2.0, 1e-12, "mass (auto: the inertial wins over geoms)");
     assert!((c - Vector3::new(0.0, 0.1, 0.0)).norm() < 1e-12);
-    assert_mat(&i, &(rz(FRAC_PI_2) * Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 2.5)) * rz(FRAC_PI_2).transpose()), "diag");
+    assert_mat(
+        &i,
+        &(rz(FRAC_PI_2)
+            * Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 2.5))
+            * rz(FRAC_PI_2).transpose()),
+        "diag",
+    );
     // fullinertia: ixx iyy izz ixy ixz iyz
-    let (_, _, i) = body_inertia(r#"<inertial pos="0 0 0" mass="1" fullinertia="2 3 4 0.1 -0.2 0.3"/>"#);
-    assert_mat(&i, &Matrix3::new(2.0, 0.1, -0.2, 0.1, 3.0, 0.3, -0.2, 0.3, 4.0), "full");
+    let (_, _, i) =
+        body_inertia(r#"<inertial pos="0 0 0" mass="1" fullinertia="2 3 4 0.1 -0.2 0.3"/>"#);
+    assert_mat(
+        &i,
+        &Matrix3::new(2.0, 0.1, -0.2, 0.1, 3.0, 0.3, -0.2, 0.3, 4.0),
+        "full",
+    );
     // inertiafromgeom="true" uses the geoms even when an inertial is given
     let xml = r#"<mujoco><compiler inertiafromgeom="true"/><worldbody><body><inertial pos="0 0 0" mass="9" diaginertia="1 1 1"/><geom size="0.1" mass="2"/></body></worldbody></mujoco>"#;
     assert_close(load(xml).total_mass(), 2.0, 1e-12, "inertiafromgeom true");
@@ -299,9 +397,18 @@ fn inertial_element_forms() {
     // the triangle inequality, as MuJoCo checks it, and balanceinertia's fix (the mean)
     let bad = r#"<body><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>"#;
     let err = load_err(&world(bad));
-    assert!(matches!(&err, RmpError::NonPhysicalInertia(m) if m.contains("A + B >= C")), "{err}");
-    let fixed = load(&format!(r#"<mujoco><compiler balanceinertia="true"/><worldbody>{bad}</worldbody></mujoco>"#));
-    assert_mat(&fixed.bodies()[0].inertia.rotational_at_com(), &(Matrix3::identity() * 5.0 / 3.0), "balanced");
+    assert!(
+        matches!(&err, RmpError::NonPhysicalInertia(m) if m.contains("A + B >= C")),
+        "{err}"
+    );
+    let fixed = load(&format!(
+        r#"<mujoco><compiler balanceinertia="true"/><worldbody>{bad}</worldbody></mujoco>"#
+    ));
+    assert_mat(
+        &fixed.bodies()[0].inertia.rotational_at_com(),
+        &(Matrix3::identity() * 5.0 / 3.0),
+        "balanced",
+    );
 }
 
 #[test]
@@ -322,10 +429,11 @@ fn a_body_with_several_joints_is_a_chain_at_the_joint_anchors() {
     let b = m.bodies();
     assert_eq!((b[1].inertia.mass, b[2].inertia.mass), (0.0, 0.0));
     assert!(b[3].prismatic && (b[3].screw[5] - 1.0).abs() < 1e-15);
-    // hx's body at its anchor, hy's 0.02 further along y, the slide's at hy's
+    // hx's body at its anchor, hy's 0.02 further along y, the slide's back at the
+    // MJCF body origin (a slide's anchor does not matter)
     assert!((b[1].parent_from_joint.translation - Vector3::new(0.0, 0.0, -0.05)).norm() < 1e-15);
     assert!((b[2].parent_from_joint.translation - Vector3::new(0.0, 0.02, 0.0)).norm() < 1e-15);
-    assert!(b[3].parent_from_joint.translation.norm() < 1e-15);
+    assert!((b[3].parent_from_joint.translation - Vector3::new(0.0, -0.02, -0.05)).norm() < 1e-15);
     // the MJCF body frame sits at minus the last anchor (0 for the slide) in the last body
     assert!(frame(&m, "thigh").body_from_frame.translation.norm() < 1e-15);
     // limits are range - ref
@@ -343,24 +451,42 @@ fn a_body_with_several_joints_is_a_chain_at_the_joint_anchors() {
 #[test]
 fn base_choice() {
     // no joint on the single top-level body: fixed, its frame is the base
-    let m = load(&world(r#"<body name="arm_base"><geom size="0.1"/><body><joint/><geom size="0.1"/></body></body>"#));
-    assert_eq!((m.base_kind(), m.bodies()[0].name.as_str()), (BaseKind::Fixed, "arm_base"));
-    assert_eq!(m.with_base_kind(BaseKind::Floating).base_kind(), BaseKind::Floating);
+    let m = load(&world(
+        r#"<body name="arm_base"><geom size="0.1"/><body><joint/><geom size="0.1"/></body></body>"#,
+    ));
+    assert_eq!(
+        (m.base_kind(), m.bodies()[0].name.as_str()),
+        (BaseKind::Fixed, "arm_base")
+    );
+    assert_eq!(
+        m.with_base_kind(BaseKind::Floating).base_kind(),
+        BaseKind::Floating
+    );
     // hinge on the top-level body: the world is the base
-    let m = load(&world(r#"<body name="link"><joint name="j"/><geom size="0.1"/></body>"#));
+    let m = load(&world(
+        r#"<body name="link"><joint name="j"/><geom size="0.1"/></body>"#,
+    ));
     assert_eq!(m.bodies()[0].name, "world");
     assert_eq!(m.nq(), 1);
     // unnamed bodies and joints get MuJoCo's ids
     assert!(m.frame_id("link").is_ok());
-    let m = load(&world(r#"<body><geom size="0.1"/><body><joint/><geom size="0.1"/></body></body>"#));
+    let m = load(&world(
+        r#"<body><geom size="0.1"/><body><joint/><geom size="0.1"/></body></body>"#,
+    ));
     assert_eq!(m.frame_names().collect::<Vec<_>>(), ["body1", "body2"]);
     assert_eq!(m.joint_names().collect::<Vec<_>>(), ["joint0"]);
 }
 
 #[test]
 fn format_detection() {
-    assert_eq!(robot_format(r#"<?xml version="1.0"?><!-- hi --><mujoco model="x"/>"#), Some(RobotFormat::Mjcf));
-    assert_eq!(robot_format("\u{feff}<robot name='r'>"), Some(RobotFormat::Urdf));
+    assert_eq!(
+        robot_format(r#"<?xml version="1.0"?><!-- hi --><mujoco model="x"/>"#),
+        Some(RobotFormat::Mjcf)
+    );
+    assert_eq!(
+        robot_format("\u{feff}<robot name='r'>"),
+        Some(RobotFormat::Urdf)
+    );
     assert_eq!(robot_format("<sdf/>"), None);
     assert_eq!(robot_format("not xml"), None);
 }
@@ -369,43 +495,128 @@ fn format_detection() {
 fn clear_errors() {
     let parse = |xml: &str, needle: &str| {
         let e = load_err(xml);
-        assert!(matches!(&e, RmpError::MjcfParse(m) if m.contains(needle)), "want MjcfParse '{needle}', got {e}");
+        assert!(
+            matches!(&e, RmpError::MjcfParse(m) if m.contains(needle)),
+            "want MjcfParse '{needle}', got {e}"
+        );
     };
     let invalid = |xml: &str, needle: &str| {
         let e = load_err(xml);
-        assert!(matches!(&e, RmpError::InvalidModel(m) if m.contains(needle)), "want InvalidModel '{needle}', got {e}");
+        assert!(
+            matches!(&e, RmpError::InvalidModel(m) if m.contains(needle)),
+            "want InvalidModel '{needle}', got {e}"
+        );
     };
-    invalid(&world(r#"<body><joint name="shoulder" type="ball"/><geom size="1"/></body>"#), "'shoulder' is a ball joint");
-    invalid(&world(r#"<body><geom name="shell" type="mesh" mesh="m"/></body>"#), "geom 'shell' of body 'body1' is a mesh");
-    invalid(&world(r#"<body><freejoint/><geom size="1"/><body><freejoint name="f2"/><geom size="1"/></body></body>"#), "free joint 'f2'");
-    invalid(&world(r#"<replicate count="2"><body/></replicate>"#), "<replicate> is not supported");
+    invalid(
+        &world(r#"<body><joint name="shoulder" type="ball"/><geom size="1"/></body>"#),
+        "'shoulder' is a ball joint",
+    );
+    invalid(
+        &world(r#"<body><geom name="shell" type="mesh" mesh="m"/></body>"#),
+        "geom 'shell' of body 'body1' is a mesh",
+    );
+    invalid(
+        &world(
+            r#"<body><freejoint/><geom size="1"/><body><freejoint name="f2"/><geom size="1"/></body></body>"#,
+        ),
+        "free joint 'f2'",
+    );
+    invalid(
+        &world(r#"<replicate count="2"><body/></replicate>"#),
+        "<replicate> is not supported",
+    );
     invalid(&world(""), "no bodies");
-    invalid(&world(r#"<body name="a"><geom size="1"/><site name="a"/></body>"#), "frame name 'a' is used twice");
+    invalid(
+        &world(r#"<body name="a"><geom size="1"/><site name="a"/></body>"#),
+        "frame name 'a' is used twice",
+    );
     // a mesh geom is fine when the body's inertia comes from its <inertial>
     assert_eq!(load(&world(r#"<body><inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/><geom type="mesh" mesh="m"/></body>"#)).total_mass(), 2.0);
-    parse("<robot name='r'/>", "the root element is <robot>, not <mujoco>");
+    parse(
+        "<robot name='r'/>",
+        "the root element is <robot>, not <mujoco>",
+    );
     parse("<mujoco><worldbody>", "MJCF text");
     parse(r#"<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco/>"#, "entity");
-    parse(&format!("<mujoco>{}{}</mujoco>", "<a>".repeat(200), "</a>".repeat(200)), "nested more than");
-    parse(&world(r#"<body pos="1 2"><geom size="1"/></body>"#), "'pos' needs 3 numbers");
-    parse(&world(r#"<body pos="1 2 x"><geom size="1"/></body>"#), "'x' is not a number");
-    parse(&world(r#"<body pos="1 2 nan"><geom size="1"/></body>"#), "not finite");
-    parse(&world(r#"<body><geom size="1" class="nope"/></body>"#), "unknown default class 'nope'");
-    parse(&world(r#"<body><geom size="1" quat="1 0 0 0" euler="0 0 1"/></body>"#), "several orientations");
-    parse(&world(r#"<body><joint range="1 -1" limited="true"/><geom size="1"/></body>"#), "range[0] should be smaller");
-    parse(&world(r#"<body><geom type="capsule" size="0.1"/></body>"#), "size 1 of a capsule geom must be positive");
-    parse(&world(r#"<body><geom type="sphere" fromto="0 0 0 1 0 0" size="1"/></body>"#), "fromto requires");
-    parse(&world(r#"<body><geom type="capsule" fromto="0 0 0 0 0 0" size="1"/></body>"#), "fromto points too close");
-    parse(&world(r#"<body><joint axis="0 0 0"/><geom size="1"/></body>"#), "zero axis");
-    parse(&world(r#"<body><geom size="1" quat="0 0 0 0"/></body>"#), "quat is zero");
-    parse(r#"<mujoco><compiler coordinate="global"/></mujoco>"#, "global");
-    parse(r#"<mujoco><compiler angle="grad"/></mujoco>"#, "angle must be");
+    parse(
+        &format!(
+            "<mujoco>{}{}</mujoco>",
+            "<a>".repeat(200),
+            "</a>".repeat(200)
+        ),
+        "nested more than",
+    );
+    parse(
+        &world(r#"<body pos="1 2"><geom size="1"/></body>"#),
+        "'pos' needs 3 numbers",
+    );
+    parse(
+        &world(r#"<body pos="1 2 x"><geom size="1"/></body>"#),
+        "'x' is not a number",
+    );
+    parse(
+        &world(r#"<body pos="1 2 nan"><geom size="1"/></body>"#),
+        "not finite",
+    );
+    parse(
+        &world(r#"<body><geom size="1" class="nope"/></body>"#),
+        "unknown default class 'nope'",
+    );
+    parse(
+        &world(r#"<body><geom size="1" quat="1 0 0 0" euler="0 0 1"/></body>"#),
+        "several orientations",
+    );
+    parse(
+        &world(r#"<body><joint range="1 -1" limited="true"/><geom size="1"/></body>"#),
+        "range[0] should be smaller",
+    );
+    parse(
+        &world(r#"<body><geom type="capsule" size="0.1"/></body>"#),
+        "size 1 of a capsule geom must be positive",
+    );
+    parse(
+        &world(r#"<body><geom type="sphere" fromto="0 0 0 1 0 0" size="1"/></body>"#),
+        "fromto requires",
+    );
+    parse(
+        &world(r#"<body><geom type="capsule" fromto="0 0 0 0 0 0" size="1"/></body>"#),
+        "fromto points too close",
+    );
+    parse(
+        &world(r#"<body><joint axis="0 0 0"/><geom size="1"/></body>"#),
+        "zero axis",
+    );
+    parse(
+        &world(r#"<body><geom size="1" quat="0 0 0 0"/></body>"#),
+        "quat is zero",
+    );
+    parse(
+        r#"<mujoco><compiler coordinate="global"/></mujoco>"#,
+        "global",
+    );
+    parse(
+        r#"<mujoco><compiler angle="grad"/></mujoco>"#,
+        "angle must be",
+    );
     parse(
         r#"<mujoco><compiler autolimits="false"/><worldbody><body><joint range="-1 1"/><geom size="1"/></body></worldbody></mujoco>"#,
         "autolimits",
     );
-    let e = load_err(&world(r#"<body><inertial pos="0 0 0" mass="-1" diaginertia="1 1 1"/></body>"#));
-    assert!(matches!(&e, RmpError::NonPhysicalInertia(m) if m.contains("negative")), "{e}");
-    let e = load_err(&world(r#"<body><inertial pos="0 0 0" mass="1" fullinertia="1 1 1 2 0 0"/></body>"#));
-    assert!(matches!(&e, RmpError::MjcfParse(m) if m.contains("positive eigenvalues")), "{e}");
+    // like MuJoCo, boundmass / boundinertia (default 0) clamp negative values before the checks
+    let m = load(&world(
+        r#"<body><inertial pos="0 0 0" mass="-1" diaginertia="-1 1 1"/></body>"#,
+    ));
+    assert_eq!(m.total_mass(), 0.0);
+    assert_mat(
+        &m.bodies()[0].inertia.rotational,
+        &Matrix3::from_diagonal(&Vector3::new(0.0, 1.0, 1.0)),
+        "clamped",
+    );
+    let e = load_err(&world(
+        r#"<body><inertial pos="0 0 0" mass="1" fullinertia="1 1 1 2 0 0"/></body>"#,
+    ));
+    assert!(
+        matches!(&e, RmpError::MjcfParse(m) if m.contains("positive eigenvalues")),
+        "{e}"
+    );
 }

@@ -63,7 +63,11 @@ impl PyModel {
             })
         })?;
         let ws = Mutex::new(Workspace::new(&model));
-        Ok(Self { model, ws, source: Source::Mjcf(xml, dir) })
+        Ok(Self {
+            model,
+            ws,
+            source: Source::Mjcf(xml, dir),
+        })
     }
 
     /// Runs `f` on the model and a workspace with the GIL released; panics and
@@ -180,7 +184,11 @@ impl PyModel {
                 if rayon::current_num_threads() == 1 || n < 64 {
                     let mut ws = Workspace::new(model);
                     for (i, (o, base)) in out.chunks_mut(width.max(1)).zip(bases).enumerate() {
-                        let qi = if nq == 0 { &[][..] } else { &q[i * nq..(i + 1) * nq] };
+                        let qi = if nq == 0 {
+                            &[][..]
+                        } else {
+                            &q[i * nq..(i + 1) * nq]
+                        };
                         if let Err(e) = f(model, &mut ws, qi, base, o) {
                             return Ok(Some((i, e)));
                         }
@@ -244,9 +252,9 @@ fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
         std::io::ErrorKind::NotFound => {
             PyFileNotFoundError::new_err(format!("{what} file not found: '{shown}'"))
         }
-        std::io::ErrorKind::PermissionDenied => {
-            pyo3::exceptions::PyPermissionError::new_err(format!("cannot read {what} '{shown}': {e}"))
-        }
+        std::io::ErrorKind::PermissionDenied => pyo3::exceptions::PyPermissionError::new_err(
+            format!("cannot read {what} '{shown}': {e}"),
+        ),
         _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}")),
     })?;
     if meta.is_dir() {
@@ -279,7 +287,9 @@ fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
         )));
     }
     String::from_utf8(bytes).map_err(|e| {
-        PyValueError::new_err(format!("malformed {what}: '{shown}' is not UTF-8 text ({e})"))
+        PyValueError::new_err(format!(
+            "malformed {what}: '{shown}' is not UTF-8 text ({e})"
+        ))
     })
 }
 
@@ -398,7 +408,9 @@ impl PyModel {
     #[pyo3(signature = (path, floating_base = None))]
     fn from_mjcf(py: Python<'_>, path: PathBuf, floating_base: Option<bool>) -> PyResult<Self> {
         let xml = read_robot_file(&path, "MJCF")?;
-        let dir = path.parent().map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
+        let dir = path
+            .parent()
+            .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
         py.detach(move || Self::load_mjcf(xml, dir, floating_base))
     }
 
@@ -420,7 +432,10 @@ impl PyModel {
         base_dir: Option<PathBuf>,
         floating_base: Option<bool>,
     ) -> PyResult<Self> {
-        let (xml, dir) = (xml.to_owned(), base_dir.unwrap_or_else(|| PathBuf::from(".")));
+        let (xml, dir) = (
+            xml.to_owned(),
+            base_dir.unwrap_or_else(|| PathBuf::from(".")),
+        );
         py.detach(move || Self::load_mjcf(xml, dir, floating_base))
     }
 

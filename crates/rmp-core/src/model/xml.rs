@@ -12,7 +12,12 @@ use crate::{Result, RmpError};
 /// [`RmpError::Io`] naming the file and the problem.
 pub(crate) fn read_bounded(path: &std::path::Path, what: &str) -> Result<String> {
     use std::io::Read;
-    let io = |problem: String| RmpError::Io(format!("cannot read {what} '{}': {problem}", path.display()));
+    let io = |problem: String| {
+        RmpError::Io(format!(
+            "cannot read {what} '{}': {problem}",
+            path.display()
+        ))
+    };
     let meta = std::fs::metadata(path).map_err(|e| io(e.to_string()))?;
     if !meta.is_file() {
         return Err(io("not a regular file".into()));
@@ -22,10 +27,12 @@ pub(crate) fn read_bounded(path: &std::path::Path, what: &str) -> Result<String>
     }
     let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
     let mut xml = String::new();
-    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| match e.kind() {
-        std::io::ErrorKind::InvalidData => io("it is not UTF-8 text".into()),
-        _ => io(e.to_string()),
-    })?;
+    file.take(MAX_URDF_BYTES as u64 + 1)
+        .read_to_string(&mut xml)
+        .map_err(|e| match e.kind() {
+            std::io::ErrorKind::InvalidData => io("it is not UTF-8 text".into()),
+            _ => io(e.to_string()),
+        })?;
     if xml.len() > MAX_URDF_BYTES {
         return Err(io(format!("larger than {} MiB", MAX_URDF_BYTES >> 20)));
     }
@@ -142,7 +149,9 @@ pub(crate) fn root_tag(xml: &str) -> Option<&str> {
             rest = &r[r.find('>')? + 1..];
         } else {
             let r = rest.strip_prefix('<')?;
-            let end = r.find(|c: char| c.is_whitespace() || c == '>' || c == '/').unwrap_or(r.len());
+            let end = r
+                .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+                .unwrap_or(r.len());
             return Some(&r[..end]).filter(|n| !n.is_empty());
         }
     }

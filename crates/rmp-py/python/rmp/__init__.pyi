@@ -63,6 +63,40 @@ class Model:
         """
 
     @staticmethod
+    def from_mjcf(path: Union[str, "os.PathLike[str]"], floating_base: Optional[bool] = None) -> "Model":
+        """Loads a robot from an MJCF (MuJoCo XML) file; ``<include>`` files are
+        read relative to the including file.
+
+        ``q`` is MuJoCo's ``qpos - qpos0`` of the hinge and slide joints in
+        :attr:`joint_names` order (MuJoCo's ``qpos`` order without the free
+        joint); the base is the top-level body's frame (for a free joint,
+        ``qpos[:3]`` and the ``w x y z`` quaternion ``qpos[3:7]``); every body
+        and named site is a frame.
+
+        Args:
+            path: the MJCF file.
+            floating_base: ``None``: floating when the top-level body has a free
+                joint, else fixed; ``True`` / ``False`` override.
+
+        Raises:
+            FileNotFoundError: the file does not exist.
+            OSError: an included file cannot be read.
+            ValueError: malformed MJCF, a ball joint, a mesh geom whose inertia
+                is needed, an inertia MuJoCo rejects; the message names it.
+        """
+
+    @staticmethod
+    def from_mjcf_string(
+        xml: str, base_dir: Optional[Union[str, "os.PathLike[str]"]] = None, floating_base: Optional[bool] = None
+    ) -> "Model":
+        """Builds a robot from MJCF text, its ``<include>`` files read relative
+        to ``base_dir`` (default: the current directory); as :meth:`from_mjcf`.
+
+        Raises:
+            ValueError: as for :meth:`from_mjcf`.
+        """
+
+    @staticmethod
     def humanoid() -> "Model":
         """The humanoid shipped with rmp (28 joints, floating base, sole frames
         ``left_sole`` and ``right_sole``); needs no file or download."""

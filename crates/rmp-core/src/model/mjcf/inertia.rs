@@ -69,7 +69,9 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
         (Shape::Capsule, false) => {
             let ms = m * 4.0 * r / (4.0 * r + 3.0 * h);
             let mc = m - ms;
-            let t = mc * (3.0 * r * r + h * h) / 12.0 + 2.0 * ms * r * r / 5.0 + ms * h * (3.0 * r + 2.0 * h) / 8.0;
+            let t = mc * (3.0 * r * r + h * h) / 12.0
+                + 2.0 * ms * r * r / 5.0
+                + ms * h * (3.0 * r + 2.0 * h) / 8.0;
             [t, t, mc * r * r / 2.0 + 2.0 * ms * r * r / 5.0]
         }
         (Shape::Capsule, true) => {
@@ -78,7 +80,8 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
             let mc = m - ms;
             let (hs_com, hs_pos) = (r / 2.0, half + r / 2.0);
             let si = 2.0 * ms * r * r / 3.0;
-            let t = mc * (6.0 * r * r + h * h) / 12.0 + si + ms * (hs_pos * hs_pos - hs_com * hs_com);
+            let t =
+                mc * (6.0 * r * r + h * h) / 12.0 + si + ms * (hs_pos * hs_pos - hs_com * hs_com);
             [t, t, mc * r * r + si]
         }
         (Shape::Cylinder, false) => {
@@ -92,7 +95,11 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
             let t = mc * (6.0 * r * r + h * h) / 12.0 + 2.0 * (md * r * r / 4.0 + md * half * half);
             [t, t, mc * r * r + 2.0 * (md * r * r / 2.0)]
         }
-        (Shape::Ellipsoid, false) => [m * (s11 + s22) / 5.0, m * (s00 + s22) / 5.0, m * (s00 + s11) / 5.0],
+        (Shape::Ellipsoid, false) => [
+            m * (s11 + s22) / 5.0,
+            m * (s00 + s22) / 5.0,
+            m * (s00 + s11) / 5.0,
+        ],
         (Shape::Ellipsoid, true) => {
             // A solid ellipsoid grown by eps, minus the solid one.
             let eps = 1e-6;
@@ -107,15 +114,31 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
                 mb * (ae * ae + be * be) / 5.0 - ma * (s00 + s11) / 5.0,
             ]
         }
-        (Shape::Box, false) => [m * (s11 + s22) / 3.0, m * (s00 + s22) / 3.0, m * (s00 + s11) / 3.0],
+        (Shape::Box, false) => [
+            m * (s11 + s22) / 3.0,
+            m * (s00 + s22) / 3.0,
+            m * (s00 + s11) / 3.0,
+        ],
         (Shape::Box, true) => {
             let (lx, ly, lz) = (2.0 * s[0], 2.0 * s[1], 2.0 * s[2]);
             let (a0, a1, a2) = (lx * ly, ly * lz, lz * lx);
             let total = 2.0 * (a0 + a1 + a2);
             let (m0, m1, m2) = (m * a0 / total, m * a1 / total, m * a2 / total);
-            let (ix0, iy0, iz0) = (m0 * ly * ly / 12.0, m0 * lx * lx / 12.0, m0 * (lx * lx + ly * ly) / 12.0);
-            let (ix1, iy1, iz1) = (m1 * (ly * ly + lz * lz) / 12.0, m1 * lz * lz / 12.0, m1 * ly * ly / 12.0);
-            let (ix2, iy2, iz2) = (m2 * lz * lz / 12.0, m2 * (lx * lx + lz * lz) / 12.0, m2 * lx * lx / 12.0);
+            let (ix0, iy0, iz0) = (
+                m0 * ly * ly / 12.0,
+                m0 * lx * lx / 12.0,
+                m0 * (lx * lx + ly * ly) / 12.0,
+            );
+            let (ix1, iy1, iz1) = (
+                m1 * (ly * ly + lz * lz) / 12.0,
+                m1 * lz * lz / 12.0,
+                m1 * ly * ly / 12.0,
+            );
+            let (ix2, iy2, iz2) = (
+                m2 * lz * lz / 12.0,
+                m2 * (lx * lx + lz * lz) / 12.0,
+                m2 * lx * lx / 12.0,
+            );
             [
                 2.0 * (m0 * s22 + m2 * s11 + ix0 + ix1 + ix2),
                 2.0 * (m0 * s22 + m1 * s00 + iy0 + iy1 + iy2),
@@ -138,12 +161,21 @@ pub(super) struct Inertial {
 impl Inertial {
     /// Massless, at the body origin.
     pub fn zero() -> Self {
-        Self { mass: 0.0, pos: Vector3::zeros(), axes: Matrix3::identity(), moments: [0.0; 3] }
+        Self {
+            mass: 0.0,
+            pos: Vector3::zeros(),
+            axes: Matrix3::identity(),
+            moments: [0.0; 3],
+        }
     }
 
     /// From a full inertia matrix about the CoM in body axes (`mjuu_fullInertia`):
     /// its eigenvalues must be positive (above `mjEPS`).
-    pub fn from_full(mass: f64, pos: Vector3<f64>, full: Matrix3<f64>) -> std::result::Result<Self, String> {
+    pub fn from_full(
+        mass: f64,
+        pos: Vector3<f64>,
+        full: Matrix3<f64>,
+    ) -> std::result::Result<Self, String> {
         let eig = SymmetricEigen::new(full);
         let v = eig.eigenvalues;
         if v.iter().any(|x| !x.is_finite()) || v.min() < MJ_EPS {
@@ -152,7 +184,12 @@ impl Inertial {
                 v[0], v[1], v[2]
             ));
         }
-        Ok(Self { mass, pos, axes: eig.eigenvectors, moments: [v[0], v[1], v[2]] })
+        Ok(Self {
+            mass,
+            pos,
+            axes: eig.eigenvectors,
+            moments: [v[0], v[1], v[2]],
+        })
     }
 
     /// The inertia about the CoM in body axes.
@@ -177,7 +214,12 @@ pub(super) fn from_geoms(geoms: &[GeomInertia]) -> std::result::Result<Option<In
     let sel: Vec<&GeomInertia> = geoms.iter().filter(|g| g.mass > MJ_EPS).collect();
     match sel.as_slice() {
         [] => Ok(None),
-        [g] => Ok(Some(Inertial { mass: g.mass, pos: g.pos, axes: g.rotation, moments: g.moments })),
+        [g] => Ok(Some(Inertial {
+            mass: g.mass,
+            pos: g.pos,
+            axes: g.rotation,
+            moments: g.moments,
+        })),
         many => {
             let mass: f64 = many.iter().map(|g| g.mass).sum();
             if mass < MJ_EPS {
@@ -187,7 +229,9 @@ pub(super) fn from_geoms(geoms: &[GeomInertia]) -> std::result::Result<Option<In
             let mut total = Matrix3::zeros();
             for g in many {
                 let d = g.pos - com;
-                total += g.rotation * Matrix3::from_diagonal(&Vector3::from(g.moments)) * g.rotation.transpose()
+                total += g.rotation
+                    * Matrix3::from_diagonal(&Vector3::from(g.moments))
+                    * g.rotation.transpose()
                     + g.mass * (Matrix3::identity() * d.norm_squared() - d * d.transpose());
             }
             Inertial::from_full(mass, com, total).map(Some)
@@ -205,7 +249,10 @@ pub(super) struct Bounds {
 
 /// The checks and corrections of `mjCBody::Compile`, then the spatial inertia
 /// about and along the MJCF body frame.
-pub(super) fn finish(mut inertial: Inertial, bounds: &Bounds) -> std::result::Result<SpatialInertia, String> {
+pub(super) fn finish(
+    mut inertial: Inertial,
+    bounds: &Bounds,
+) -> std::result::Result<SpatialInertia, String> {
     inertial.mass = inertial.mass.max(bounds.boundmass);
     for m in &mut inertial.moments {
         *m = m.max(bounds.boundinertia);
@@ -223,9 +270,11 @@ pub(super) fn finish(mut inertial: Inertial, bounds: &Bounds) -> std::result::Re
             ));
         }
     }
-    SpatialInertia::from_com_checked(inertial.mass, inertial.pos, inertial.matrix()).map_err(|e| match e {
-        RmpError::NonPhysicalInertia(m) => m,
-        other => other.to_string(),
+    SpatialInertia::from_com_checked(inertial.mass, inertial.pos, inertial.matrix()).map_err(|e| {
+        match e {
+            RmpError::NonPhysicalInertia(m) => m,
+            other => other.to_string(),
+        }
     })
 }
 

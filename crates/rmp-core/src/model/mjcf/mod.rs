@@ -110,7 +110,12 @@ struct Spec<'a> {
 
 impl<'a> Spec<'a> {
     fn get(&self, key: &str) -> Option<&'a str> {
-        self.el.attr(key).or_else(|| self.class.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str()))
+        self.el.attr(key).or_else(|| {
+            self.class
+                .iter()
+                .find(|(k, _)| k == key)
+                .map(|(_, v)| v.as_str())
+        })
     }
 }
 
@@ -167,7 +172,9 @@ fn invalid(msg: String) -> RmpError {
 
 /// `R` of a unit quaternion `w x y z`.
 fn quat_matrix(w: f64, x: f64, y: f64, z: f64) -> Matrix3<f64> {
-    *UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)).to_rotation_matrix().matrix()
+    *UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+        .to_rotation_matrix()
+        .matrix()
 }
 
 /// MuJoCo's `mjuu_z2quat`: the minimal rotation taking `e_z` to `v` (a half
@@ -178,7 +185,9 @@ fn z_to(v: &Vector3<f64>) -> Matrix3<f64> {
     let s = c.norm();
     let axis = if s < 1e-10 { Vector3::x() } else { c / s };
     let angle = s.atan2(v.z);
-    *UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), angle).to_rotation_matrix().matrix()
+    *UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(axis), angle)
+        .to_rotation_matrix()
+        .matrix()
 }
 
 fn translation(p: Vector3<f64>) -> Se3 {
@@ -194,7 +203,11 @@ impl<'d> Builder<'d> {
                 eulerseq: *b"xyz",
                 from_geom: FromGeom::Auto,
                 group_range: (0, 5),
-                bounds: Bounds { boundmass: 0.0, boundinertia: 0.0, balanceinertia: false },
+                bounds: Bounds {
+                    boundmass: 0.0,
+                    boundinertia: 0.0,
+                    balanceinertia: false,
+                },
                 settotalmass: -1.0,
                 autolimits: true,
             },
@@ -223,25 +236,45 @@ impl<'d> Builder<'d> {
     }
 
     /// The numbers of attribute `key` (value `text`) of `el`, `min..=max` of them, finite.
-    fn numbers(&self, el: &Element, key: &str, text: &str, min: usize, max: usize) -> Result<Vec<f64>> {
+    fn numbers(
+        &self,
+        el: &Element,
+        key: &str,
+        text: &str,
+        min: usize,
+        max: usize,
+    ) -> Result<Vec<f64>> {
         let mut out = Vec::new();
         for word in text.split_whitespace() {
-            let x: f64 = word
-                .parse()
-                .map_err(|_| self.err(el, format!("attribute '{key}': '{word}' is not a number")))?;
+            let x: f64 = word.parse().map_err(|_| {
+                self.err(el, format!("attribute '{key}': '{word}' is not a number"))
+            })?;
             if !x.is_finite() {
                 return Err(self.err(el, format!("attribute '{key}': '{word}' is not finite")));
             }
             out.push(x);
         }
         if out.len() < min || out.len() > max {
-            let want = if min == max { format!("{min}") } else { format!("{min} to {max}") };
-            return Err(self.err(el, format!("attribute '{key}' needs {want} numbers, got '{text}'")));
+            let want = if min == max {
+                format!("{min}")
+            } else {
+                format!("{min} to {max}")
+            };
+            return Err(self.err(
+                el,
+                format!("attribute '{key}' needs {want} numbers, got '{text}'"),
+            ));
         }
         Ok(out)
     }
 
-    fn vec3(&self, el: &Element, key: &str, text: Option<&str>, default: Vector3<f64>) -> Result<Vector3<f64>> {
+    fn vec3(
+        &self,
+        el: &Element,
+        key: &str,
+        text: Option<&str>,
+        default: Vector3<f64>,
+    ) -> Result<Vector3<f64>> {
         match text {
             None => Ok(default),
             Some(t) => {
@@ -252,14 +285,18 @@ impl<'d> Builder<'d> {
     }
 
     fn scalar(&self, el: &Element, key: &str, text: Option<&str>) -> Result<Option<f64>> {
-        text.map(|t| self.numbers(el, key, t, 1, 1).map(|v| v[0])).transpose()
+        text.map(|t| self.numbers(el, key, t, 1, 1).map(|v| v[0]))
+            .transpose()
     }
 
     fn boolean(&self, el: &Element, key: &str, text: &str) -> Result<bool> {
         match text {
             "true" => Ok(true),
             "false" => Ok(false),
-            other => Err(self.err(el, format!("attribute '{key}' must be 'true' or 'false', got '{other}'"))),
+            other => Err(self.err(
+                el,
+                format!("attribute '{key}' must be 'true' or 'false', got '{other}'"),
+            )),
         }
     }
 
@@ -276,13 +313,22 @@ impl<'d> Builder<'d> {
     /// win over its class's.
     fn orientation(&self, spec: Spec<'_>) -> Result<Matrix3<f64>> {
         let el = spec.el;
-        let own: Vec<&str> = ORIENTATIONS.iter().copied().filter(|k| el.attr(k).is_some()).collect();
+        let own: Vec<&str> = ORIENTATIONS
+            .iter()
+            .copied()
+            .filter(|k| el.attr(k).is_some())
+            .collect();
         let (key, text) = match own.as_slice() {
             [k] => (*k, el.attr(k).unwrap_or_default()),
             [] => {
                 let inherited: Vec<(&str, &str)> = ORIENTATIONS
                     .iter()
-                    .filter_map(|k| spec.class.iter().find(|(a, _)| a == k).map(|(_, v)| (*k, v.as_str())))
+                    .filter_map(|k| {
+                        spec.class
+                            .iter()
+                            .find(|(a, _)| a == k)
+                            .map(|(_, v)| (*k, v.as_str()))
+                    })
                     .collect();
                 match inherited.as_slice() {
                     [] => return Ok(Matrix3::identity()),
@@ -290,7 +336,12 @@ impl<'d> Builder<'d> {
                     _ => return Err(self.err(el, "its default class gives several orientations")),
                 }
             }
-            many => return Err(self.err(el, format!("several orientations given ({})", many.join(", ")))),
+            many => {
+                return Err(self.err(
+                    el,
+                    format!("several orientations given ({})", many.join(", ")),
+                ))
+            }
         };
         match key {
             "quat" => {
@@ -307,7 +358,10 @@ impl<'d> Builder<'d> {
                 if axis.norm() < MJ_EPS {
                     return Err(self.err(el, "axisangle too small"));
                 }
-                let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), self.angle(a[3]));
+                let r = UnitQuaternion::from_axis_angle(
+                    &nalgebra::Unit::new_normalize(axis),
+                    self.angle(a[3]),
+                );
                 Ok(*r.to_rotation_matrix().matrix())
             }
             "euler" => {
@@ -365,7 +419,10 @@ impl<'d> Builder<'d> {
         if pos != Vector3::zeros() {
             return Err(self.err(el, "both pos and fromto given"));
         }
-        let (a, b) = (Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]));
+        let (a, b) = (
+            Vector3::new(v[0], v[1], v[2]),
+            Vector3::new(v[3], v[4], v[5]),
+        );
         let half = (a - b).norm() / 2.0;
         if half < MJ_EPS {
             return Err(self.err(el, "fromto points too close"));
@@ -383,7 +440,10 @@ impl<'d> Builder<'d> {
                     self.compiler.degree = match v {
                         "degree" => true,
                         "radian" => false,
-                        _ => return Err(self.err(el, format!("angle must be 'degree' or 'radian', got '{v}'"))),
+                        _ => {
+                            return Err(self
+                                .err(el, format!("angle must be 'degree' or 'radian', got '{v}'")))
+                        }
                     }
                 }
                 "coordinate" if v != "local" => {
@@ -395,7 +455,10 @@ impl<'d> Builder<'d> {
                 "eulerseq" => {
                     let b = v.as_bytes();
                     if b.len() != 3 || !b.iter().all(|c| b"xyzXYZ".contains(c)) {
-                        return Err(self.err(el, format!("eulerseq must be 3 of x, y, z, X, Y, Z; got '{v}'")));
+                        return Err(self.err(
+                            el,
+                            format!("eulerseq must be 3 of x, y, z, X, Y, Z; got '{v}'"),
+                        ));
                     }
                     self.compiler.eulerseq = [b[0], b[1], b[2]];
                 }
@@ -405,21 +468,31 @@ impl<'d> Builder<'d> {
                         "false" => FromGeom::False,
                         "auto" => FromGeom::Auto,
                         _ => {
-                            return Err(self.err(el, format!("inertiafromgeom must be true, false or auto; got '{v}'")))
+                            return Err(self.err(
+                                el,
+                                format!("inertiafromgeom must be true, false or auto; got '{v}'"),
+                            ))
                         }
                     }
                 }
                 "inertiagrouprange" => {
                     let r = self.numbers(el, key, v, 2, 2)?;
                     if r.iter().any(|x| x.fract() != 0.0) {
-                        return Err(self.err(el, format!("inertiagrouprange must be two integers, got '{v}'")));
+                        return Err(self.err(
+                            el,
+                            format!("inertiagrouprange must be two integers, got '{v}'"),
+                        ));
                     }
                     self.compiler.group_range = (r[0] as i64, r[1] as i64);
                 }
-                "balanceinertia" => self.compiler.bounds.balanceinertia = self.boolean(el, key, v)?,
+                "balanceinertia" => {
+                    self.compiler.bounds.balanceinertia = self.boolean(el, key, v)?
+                }
                 "autolimits" => self.compiler.autolimits = self.boolean(el, key, v)?,
                 "boundmass" => self.compiler.bounds.boundmass = self.numbers(el, key, v, 1, 1)?[0],
-                "boundinertia" => self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0],
+                "boundinertia" => {
+                    self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0]
+                }
                 "settotalmass" => self.compiler.settotalmass = self.numbers(el, key, v, 1, 1)?[0],
                 _ => {}
             }
@@ -465,10 +538,21 @@ impl<'d> Builder<'d> {
     }
 
     /// `el` with the defaults of its class (its `class`, else `childclass`, else "main").
-    fn spec<'a>(&'a self, el: &'a Element, childclass: Option<&'a str>, pick: fn(&Class) -> &Attrs) -> Result<Spec<'a>> {
+    fn spec<'a>(
+        &'a self,
+        el: &'a Element,
+        childclass: Option<&'a str>,
+        pick: fn(&Class) -> &Attrs,
+    ) -> Result<Spec<'a>> {
         let name = el.attr("class").or(childclass).unwrap_or("main");
-        let class = self.classes.get(name).ok_or_else(|| self.err(el, format!("unknown default class '{name}'")))?;
-        Ok(Spec { el, class: pick(class) })
+        let class = self
+            .classes
+            .get(name)
+            .ok_or_else(|| self.err(el, format!("unknown default class '{name}'")))?;
+        Ok(Spec {
+            el,
+            class: pick(class),
+        })
     }
 
     // ---- the body tree ----------------------------------------------------
@@ -491,13 +575,15 @@ impl<'d> Builder<'d> {
                     return Err(self.err(child, "not allowed inside a <frame>"));
                 }
                 "joint" | "freejoint" => out.joints.push((child, childclass)),
-                "inertial" => {
-                    if out.inertial.replace(child).is_some() {
-                        return Err(self.err(child, "a body has at most one <inertial>"));
-                    }
+                "inertial" if out.inertial.is_some() => {
+                    return Err(self.err(child, "a body has at most one <inertial>"));
                 }
+                "inertial" => out.inertial = Some(child),
                 "frame" => {
-                    let pose = self.pose(Spec { el: child, class: &[] })?;
+                    let pose = self.pose(Spec {
+                        el: child,
+                        class: &[],
+                    })?;
                     let cc = child.attr("childclass").or(childclass);
                     self.collect(child, prefix * pose, cc, true, out)?;
                 }
@@ -535,9 +621,14 @@ impl<'d> Builder<'d> {
     fn joint(&mut self, el: &Element, childclass: Option<&str>) -> Result<MjJoint> {
         let id = self.mj_joints;
         self.mj_joints += 1;
-        let name = el.attr("name").map_or_else(|| format!("joint{id}"), str::to_string);
+        let name = el
+            .attr("name")
+            .map_or_else(|| format!("joint{id}"), str::to_string);
         if !self.joint_names.insert(name.clone()) {
-            return Err(invalid(format!("{}: duplicate joint name '{name}'", self.doc.locate(el))));
+            return Err(invalid(format!(
+                "{}: duplicate joint name '{name}'",
+                self.doc.locate(el)
+            )));
         }
         let kind = self.joint_kind(el, childclass, &name)?;
         let unlimited = (f64::NEG_INFINITY, f64::INFINITY);
@@ -557,7 +648,13 @@ impl<'d> Builder<'d> {
         if axis.norm() < MJ_EPS {
             return Err(self.err(el, format!("joint '{name}' has a zero axis")));
         }
-        let to_q = |x: f64| if kind == JointKind::Hinge { self.angle(x) } else { x };
+        let to_q = |x: f64| {
+            if kind == JointKind::Hinge {
+                self.angle(x)
+            } else {
+                x
+            }
+        };
         let reference = to_q(self.scalar(el, "ref", spec.get("ref"))?.unwrap_or(0.0));
         let range = match spec.get("range") {
             Some(t) => self.numbers(el, "range", t, 2, 2)?,
@@ -576,27 +673,52 @@ impl<'d> Builder<'d> {
                 }
                 range[0] < range[1]
             }
-            other => return Err(self.err(el, format!("limited must be true, false or auto; got '{other}'"))),
+            other => {
+                return Err(self.err(
+                    el,
+                    format!("limited must be true, false or auto; got '{other}'"),
+                ))
+            }
         };
         let (lower, upper) = if limited {
             if range[0] >= range[1] {
-                return Err(self.err(el, format!("joint '{name}': range[0] should be smaller than range[1]")));
+                return Err(self.err(
+                    el,
+                    format!("joint '{name}': range[0] should be smaller than range[1]"),
+                ));
             }
             (to_q(range[0]) - reference, to_q(range[1]) - reference)
         } else {
             unlimited
         };
-        Ok(MjJoint { name, kind, pos, axis: axis.normalize(), lower, upper })
+        Ok(MjJoint {
+            name,
+            kind,
+            pos,
+            axis: axis.normalize(),
+            lower,
+            upper,
+        })
     }
 
-    fn add_frame(&mut self, name: String, body: usize, body_from_frame: Se3, el: &Element) -> Result<()> {
+    fn add_frame(
+        &mut self,
+        name: String,
+        body: usize,
+        body_from_frame: Se3,
+        el: &Element,
+    ) -> Result<()> {
         if !self.frame_names.insert(name.clone()) {
             return Err(invalid(format!(
                 "{}: frame name '{name}' is used twice (bodies and named sites share rmp's frame names)",
                 self.doc.locate(el)
             )));
         }
-        self.frames.push(Frame { name, body, body_from_frame });
+        self.frames.push(Frame {
+            name,
+            body,
+            body_from_frame,
+        });
         Ok(())
     }
 
@@ -613,7 +735,10 @@ impl<'d> Builder<'d> {
             return Err(self.err(i, "the worldbody cannot have inertia"));
         }
         if world.bodies.is_empty() {
-            return Err(invalid(format!("{}: the worldbody has no bodies", doc.files[0])));
+            return Err(invalid(format!(
+                "{}: the worldbody has no bodies",
+                doc.files[0]
+            )));
         }
         let name = doc.root.attr("model").unwrap_or("MuJoCo Model").to_string();
 
@@ -644,7 +769,7 @@ impl<'d> Builder<'d> {
                 self.bodies.push(root_body("world".into(), String::new()));
                 self.add_frame("world".into(), 0, Se3::identity(), &doc.root)?;
                 for (prefix, site, cc) in &world.sites {
-                    self.site(site, *cc, 0, &(*prefix))?;
+                    self.site(site, *cc, 0, prefix)?;
                 }
                 for (prefix, el, cc) in &world.bodies {
                     self.walk_body(el, Some(0), *prefix, *cc)?;
@@ -655,7 +780,9 @@ impl<'d> Builder<'d> {
 
         let total: f64 = self.bodies.iter().map(|b| b.inertia.mass).sum();
         if !total.is_finite() {
-            return Err(RmpError::NonPhysicalInertia(format!("the total mass ({total}) overflows")));
+            return Err(RmpError::NonPhysicalInertia(format!(
+                "the total mass ({total}) overflows"
+            )));
         }
         if self.compiler.settotalmass > 0.0 {
             if total <= 0.0 {
@@ -668,7 +795,13 @@ impl<'d> Builder<'d> {
                 b.inertia = inertia::scaled(&b.inertia, k);
             }
         }
-        Ok(Model::assemble(name, base_kind, self.bodies, self.joints, self.frames))
+        Ok(Model::assemble(
+            name,
+            base_kind,
+            self.bodies,
+            self.joints,
+            self.frames,
+        ))
     }
 
     /// Adds body `el` (and its subtree) under rmp body `parent` (`None`: it
@@ -683,7 +816,9 @@ impl<'d> Builder<'d> {
     ) -> Result<()> {
         let id = self.mj_bodies;
         self.mj_bodies += 1;
-        let name = el.attr("name").map_or_else(|| format!("body{id}"), str::to_string);
+        let name = el
+            .attr("name")
+            .map_or_else(|| format!("body{id}"), str::to_string);
         let cc = el.attr("childclass").or(childclass);
         let mut contents = Contents::default();
         self.collect(el, Se3::identity(), cc, false, &mut contents)?;
@@ -694,6 +829,9 @@ impl<'d> Builder<'d> {
 
         let (body, body_from_mj) = match parent {
             None => {
+                // The base frame is this body's frame: its placement is the base pose
+                // at qpos0, an input of rmp; it is still checked.
+                self.pose(Spec { el, class: &[] })?;
                 let joint_name = joints.first().map(|j| j.name.clone()).unwrap_or_default();
                 self.bodies.push(root_body(name.clone(), joint_name));
                 (0, Se3::identity())
@@ -713,18 +851,34 @@ impl<'d> Builder<'d> {
                 let last = joints.len().saturating_sub(1);
                 for (k, j) in joints.into_iter().enumerate() {
                     // A hinge's rmp body sits at its anchor; a slide's anchor does not matter.
-                    let p = if j.kind == JointKind::Hinge { j.pos } else { Vector3::zeros() };
+                    let p = if j.kind == JointKind::Hinge {
+                        j.pos
+                    } else {
+                        Vector3::zeros()
+                    };
                     let parent_from_joint = match anchor {
                         None => here * translation(p),
                         Some(prev) => translation(p - prev),
                     };
                     let prismatic = j.kind == JointKind::Slide;
-                    let screw =
-                        if prismatic { stack(&Vector3::zeros(), &j.axis) } else { stack(&j.axis, &Vector3::zeros()) };
+                    let screw = if prismatic {
+                        stack(&Vector3::zeros(), &j.axis)
+                    } else {
+                        stack(&j.axis, &Vector3::zeros())
+                    };
                     let index = self.bodies.len();
-                    self.joints.push(Joint { name: j.name.clone(), body: index, lower: j.lower, upper: j.upper });
+                    self.joints.push(Joint {
+                        name: j.name.clone(),
+                        body: index,
+                        lower: j.lower,
+                        upper: j.upper,
+                    });
                     self.bodies.push(Body {
-                        name: if k == last { name.clone() } else { format!("{name}/{}", j.name) },
+                        name: if k == last {
+                            name.clone()
+                        } else {
+                            format!("{name}/{}", j.name)
+                        },
                         parent: Some(body),
                         joint_name: j.name,
                         parent_from_joint,
@@ -748,8 +902,13 @@ impl<'d> Builder<'d> {
         let b = &mut self.bodies[body];
         b.inertia += inertia.transformed(&body_from_mj);
         let i = &b.inertia;
-        if !(i.mass.is_finite() && i.first_moment.iter().all(|x| x.is_finite()) && i.rotational.iter().all(|x| x.is_finite())) {
-            return Err(RmpError::NonPhysicalInertia(format!("body '{name}': its inertia overflows")));
+        if !(i.mass.is_finite()
+            && i.first_moment.iter().all(|x| x.is_finite())
+            && i.rotational.iter().all(|x| x.is_finite()))
+        {
+            return Err(RmpError::NonPhysicalInertia(format!(
+                "body '{name}': its inertia overflows"
+            )));
         }
 
         for (prefix, site, scc) in &contents.sites {
@@ -763,7 +922,13 @@ impl<'d> Builder<'d> {
 
     /// A named site becomes a frame of `body` (`body_from_enclosing`: the pose
     /// of its enclosing MJCF body or frame in the rmp body).
-    fn site(&mut self, el: &Element, childclass: Option<&str>, body: usize, body_from_enclosing: &Se3) -> Result<()> {
+    fn site(
+        &mut self,
+        el: &Element,
+        childclass: Option<&str>,
+        body: usize,
+        body_from_enclosing: &Se3,
+    ) -> Result<()> {
         let spec = self.spec(el, childclass, |c| &c.site)?;
         let pose = match spec.get("fromto") {
             Some(t) => self.fromto(spec, t)?.0,
@@ -798,25 +963,37 @@ impl<'d> Builder<'d> {
                 inertial = Some(i);
             }
         }
-        inertia::finish(inertial.unwrap_or_else(Inertial::zero), &self.compiler.bounds).map_err(physical)
+        inertia::finish(
+            inertial.unwrap_or_else(Inertial::zero),
+            &self.compiler.bounds,
+        )
+        .map_err(physical)
     }
 
     /// An `<inertial>` element.
     fn inertial(&self, el: &Element) -> Result<Inertial> {
-        let mass = self.scalar(el, "mass", el.attr("mass"))?.ok_or_else(|| self.err(el, "needs a 'mass'"))?;
+        let mass = self
+            .scalar(el, "mass", el.attr("mass"))?
+            .ok_or_else(|| self.err(el, "needs a 'mass'"))?;
         let pos = match el.attr("pos") {
             Some(t) => self.vec3(el, "pos", Some(t), Vector3::zeros())?,
             None => return Err(self.err(el, "needs a 'pos'")),
         };
         match (el.attr("diaginertia"), el.attr("fullinertia")) {
-            (Some(_), Some(_)) => Err(self.err(el, "fullinertia and diaginertia cannot both be given")),
+            (Some(_), Some(_)) => {
+                Err(self.err(el, "fullinertia and diaginertia cannot both be given"))
+            }
             (None, Some(t)) => {
                 if ORIENTATIONS.iter().any(|k| el.attr(k).is_some()) {
-                    return Err(self.err(el, "fullinertia and an inertial orientation cannot both be given"));
+                    return Err(self.err(
+                        el,
+                        "fullinertia and an inertial orientation cannot both be given",
+                    ));
                 }
                 let f = self.numbers(el, "fullinertia", t, 6, 6)?;
                 let full = Matrix3::new(f[0], f[3], f[4], f[3], f[1], f[5], f[4], f[5], f[2]);
-                Inertial::from_full(mass, pos, full).map_err(|m| self.err(el, format!("fullinertia: {m}")))
+                Inertial::from_full(mass, pos, full)
+                    .map_err(|m| self.err(el, format!("fullinertia: {m}")))
             }
             (d, None) => {
                 let moments = match d {
@@ -827,7 +1004,12 @@ impl<'d> Builder<'d> {
                     None => [0.0; 3],
                 };
                 let axes = self.orientation(Spec { el, class: &[] })?;
-                Ok(Inertial { mass, pos, axes, moments })
+                Ok(Inertial {
+                    mass,
+                    pos,
+                    axes,
+                    moments,
+                })
             }
         }
     }
@@ -835,7 +1017,12 @@ impl<'d> Builder<'d> {
     /// A geom's mass and inertia (MuJoCo's `mjCGeom::Compile`), in the frame
     /// of its enclosing body or frame; `None` when it does not count
     /// (`group` outside `inertiagrouprange`, or massless).
-    fn geom(&self, el: &Element, childclass: Option<&str>, body: &str) -> Result<Option<GeomInertia>> {
+    fn geom(
+        &self,
+        el: &Element,
+        childclass: Option<&str>,
+        body: &str,
+    ) -> Result<Option<GeomInertia>> {
         let spec = self.spec(el, childclass, |c| &c.geom)?;
         let group = match self.scalar(el, "group", spec.get("group"))? {
             Some(g) if g.fract() != 0.0 => return Err(self.err(el, "group must be an integer")),
@@ -854,7 +1041,9 @@ impl<'d> Builder<'d> {
             "box" => Shape::Box,
             "plane" => return Ok(None),
             "mesh" | "hfield" | "sdf" => {
-                let geom = el.attr("name").map_or_else(|| "(unnamed)".to_string(), |n| format!("'{n}'"));
+                let geom = el
+                    .attr("name")
+                    .map_or_else(|| "(unnamed)".to_string(), |n| format!("'{n}'"));
                 return Err(invalid(format!(
                     "{}: geom {geom} of body '{body}' is a {kind}: rmp cannot compute a {kind}'s inertia; give \
                      the body an <inertial> (or put the geom in a group outside <compiler inertiagrouprange>)",
@@ -865,11 +1054,21 @@ impl<'d> Builder<'d> {
         };
         // Sizes: the class's, overridden entry by entry by the element's.
         let mut size = [0.0; 3];
-        for text in [spec.class.iter().find(|(k, _)| k == "size").map(|(_, v)| v.as_str()), el.attr("size")]
-            .into_iter()
-            .flatten()
+        for text in [
+            spec.class
+                .iter()
+                .find(|(k, _)| k == "size")
+                .map(|(_, v)| v.as_str()),
+            el.attr("size"),
+        ]
+        .into_iter()
+        .flatten()
         {
-            for (k, x) in self.numbers(el, "size", text, 1, 3)?.into_iter().enumerate() {
+            for (k, x) in self
+                .numbers(el, "size", text, 1, 3)?
+                .into_iter()
+                .enumerate()
+            {
                 size[k] = x;
             }
         }
@@ -906,7 +1105,9 @@ impl<'d> Builder<'d> {
             Some(m) if m == 0.0 || volume <= MJ_EPS => 0.0,
             Some(m) => m,
             None => {
-                let density = self.scalar(el, "density", spec.get("density"))?.unwrap_or(1000.0);
+                let density = self
+                    .scalar(el, "density", spec.get("density"))?
+                    .unwrap_or(1000.0);
                 if density < 0.0 {
                     return Err(self.err(el, "mass, inertia or density are negative"));
                 }
@@ -929,7 +1130,11 @@ impl<'d> Builder<'d> {
 fn merge_words(base: &str, over: &str) -> String {
     let over: Vec<&str> = over.split_whitespace().collect();
     let rest = base.split_whitespace().skip(over.len());
-    over.iter().copied().chain(rest).collect::<Vec<_>>().join(" ")
+    over.iter()
+        .copied()
+        .chain(rest)
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn root_body(name: String, joint_name: String) -> Body {

@@ -30,7 +30,10 @@ pub(super) struct Element {
 impl Element {
     /// The attribute's value, if the element has it.
     pub fn attr(&self, key: &str) -> Option<&str> {
-        self.attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
     }
 }
 
@@ -64,19 +67,35 @@ struct Loader {
 /// it includes, relative to the including file's directory (`base_dir` for
 /// the main text).
 pub(super) fn load(xml: &str, name: &str, base_dir: &Path) -> Result<Document> {
-    let mut loader = Loader { files: vec![name.to_string()], open: Vec::new(), total_bytes: xml.len() };
+    let mut loader = Loader {
+        files: vec![name.to_string()],
+        open: Vec::new(),
+        total_bytes: xml.len(),
+    };
     let mut roots = loader.parse_file(xml, 0, base_dir, 0)?;
-    let root = roots.pop().ok_or_else(|| parse_err(format!("{name}: no root element")))?;
-    Ok(Document { root, files: loader.files })
+    let root = roots
+        .pop()
+        .ok_or_else(|| parse_err(format!("{name}: no root element")))?;
+    Ok(Document {
+        root,
+        files: loader.files,
+    })
 }
 
 impl Loader {
     /// Parses one file's text; returns `[root]` for the main file, the root's
     /// children for an included one (they replace the `<include>`).
-    fn parse_file(&mut self, xml: &str, file: usize, dir: &Path, depth: usize) -> Result<Vec<Element>> {
+    fn parse_file(
+        &mut self,
+        xml: &str,
+        file: usize,
+        dir: &Path,
+        depth: usize,
+    ) -> Result<Vec<Element>> {
         let shown = self.files[file].clone();
         super::super::xml::prescan(xml, "MJCF", |m| parse_err(format!("{shown}: {m}")))?;
-        let doc = roxmltree::Document::parse(xml).map_err(|e| parse_err(format!("{shown}: {e}")))?;
+        let doc =
+            roxmltree::Document::parse(xml).map_err(|e| parse_err(format!("{shown}: {e}")))?;
         let root = doc.root_element();
         if root.tag_name().name() != "mujoco" {
             return Err(parse_err(format!(
@@ -115,14 +134,19 @@ impl Loader {
             .attribute("file")
             .ok_or_else(|| parse_err(format!("{at}: <include> needs a 'file' attribute")))?;
         if self.open.len() >= MAX_INCLUDE_DEPTH {
-            return Err(parse_err(format!("{at}: <include>s nested more than {MAX_INCLUDE_DEPTH} deep")));
+            return Err(parse_err(format!(
+                "{at}: <include>s nested more than {MAX_INCLUDE_DEPTH} deep"
+            )));
         }
         let path = dir.join(name);
         let canonical = path
             .canonicalize()
             .map_err(|e| RmpError::Io(format!("{at}: cannot include '{}': {e}", path.display())))?;
         if self.open.contains(&canonical) {
-            return Err(parse_err(format!("{at}: '{}' includes itself (an include cycle)", path.display())));
+            return Err(parse_err(format!(
+                "{at}: '{}' includes itself (an include cycle)",
+                path.display()
+            )));
         }
         let text = super::super::xml::read_bounded(&path, "MJCF").map_err(|e| match e {
             RmpError::Io(m) => RmpError::Io(format!("{at}: {m}")),
@@ -137,7 +161,9 @@ impl Loader {
         }
         self.files.push(path.display().to_string());
         let index = self.files.len() - 1;
-        let sub_dir = canonical.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
+        let sub_dir = canonical
+            .parent()
+            .map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
         self.open.push(canonical);
         let out = self.parse_file(&text, index, &sub_dir, depth);
         self.open.pop();
@@ -159,11 +185,20 @@ impl Loader {
                 self.files[file]
             )));
         }
-        let attrs = node.attributes().map(|a| (a.name().to_string(), a.value().to_string())).collect();
+        let attrs = node
+            .attributes()
+            .map(|a| (a.name().to_string(), a.value().to_string()))
+            .collect();
         let mut children = Vec::new();
         for child in node.children().filter(|n| n.is_element()) {
             children.extend(self.element_or_include(doc, child, file, dir, depth + 1)?);
         }
-        Ok(Element { tag: node.tag_name().name().to_string(), attrs, children, file, line })
+        Ok(Element {
+            tag: node.tag_name().name().to_string(),
+            attrs,
+            children,
+            file,
+            line,
+        })
     }
 }
