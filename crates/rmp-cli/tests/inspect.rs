@@ -60,6 +60,49 @@ fn inspect_fixed_base_and_a_urdf_file() {
     assert!((v["zero_pose"]["com"][2].as_f64().unwrap() - 0.5).abs() < 1e-12);
 }
 
+#[test]
+fn inspect_model_takes_mjcf_and_urdf() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("two.xml");
+    // Two unit-mass spheres 1 m apart, a hinge between them; a free joint on the torso.
+    std::fs::write(
+        &p,
+        r#"<mujoco model="two"><worldbody><body name="torso"><freejoint/><geom size="0.1" mass="1"/>
+           <body name="leg" pos="0 0 -1"><joint name="hip" axis="0 1 0" range="-30 30"/><geom size="0.1" mass="1"/></body>
+           </body></worldbody></mujoco>"#,
+    )
+    .unwrap();
+    let o = run_path(&[
+        "inspect".as_ref(),
+        "--model".as_ref(),
+        p.as_os_str(),
+        "--json".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["base"], "floating");
+    assert_eq!(v["joints"][0]["name"], "hip");
+    assert!((v["joints"][0]["upper"].as_f64().unwrap() - 30f64.to_radians()).abs() < 1e-12);
+    assert_eq!(v["total_mass"].as_f64().unwrap(), 2.0);
+    assert!((v["zero_pose"]["com"][2].as_f64().unwrap() + 0.5).abs() < 1e-12);
+    let fixed = run_path(&[
+        "inspect".as_ref(),
+        "--model".as_ref(),
+        p.as_os_str(),
+        "--fixed-base".as_ref(),
+    ]);
+    assert!(
+        String::from_utf8_lossy(&fixed.stdout).contains("fixed base"),
+        "{}",
+        stderr(&fixed)
+    );
+    let other = dir.path().join("other.txt");
+    std::fs::write(&other, "<sdf/>").unwrap();
+    let o = run_path(&["inspect".as_ref(), "--model".as_ref(), other.as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("neither URDF"), "{}", stderr(&o));
+}
+
 /// Malformed URDFs: exit 1, one line naming the problem, no panic.
 #[test]
 fn inspect_bad_urdfs_fail_with_one_line() {
