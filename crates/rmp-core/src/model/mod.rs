@@ -364,7 +364,7 @@ impl Model {
         self.shapes[i]
     }
 
-    /// The URDF robot name.
+    /// The robot name (URDF `<robot name>`, MJCF `<mujoco model>`).
     pub fn name(&self) -> &str {
         &self.name
     }

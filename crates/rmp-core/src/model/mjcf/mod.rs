@@ -27,7 +27,9 @@
 //!   rmp's base velocity is the body twist `[omega_body; R^T v_world]`.
 //! - **Frames.** Every body (by name; unnamed ones are `body<id>`, `<id>`
 //!   MuJoCo's body index) and every named `<site>`, so that contacts can be
-//!   named by body or site. Unnamed joints are `joint<id>`.
+//!   named by body or site. Unnamed joints are `joint<id>`. Sites of the
+//!   worldbody are frames of the `world` base only (with a top-level base
+//!   body they are not attached to the robot and left out).
 //! - **Orientation.** `quat` (`w x y z`, normalised), `axisangle`, `euler`
 //!   (`<compiler eulerseq>`, lower case moving axes, upper case fixed axes),
 //!   `xyaxes`, `zaxis`, geom and site `fromto`; angles in `<compiler angle>`
@@ -726,7 +728,7 @@ impl<'d> Builder<'d> {
         let doc = self.doc;
         let mut world = Contents::default();
         for wb in doc.root.children.iter().filter(|c| c.tag == "worldbody") {
-            self.collect(wb, Se3::identity(), None, false, &mut world)?;
+            self.collect(wb, Se3::identity(), wb.attr("childclass"), false, &mut world)?;
         }
         if let Some((j, _)) = world.joints.first() {
             return Err(self.err(j, "the worldbody cannot have joints"));
