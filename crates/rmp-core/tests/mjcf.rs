@@ -8,7 +8,7 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use nalgebra::{Matrix3, Vector3};
 use rmp_core::algorithm::{forward_kinematics, frame_pose};
-use rmp_core::model::{robot_format, RobotFormat, MAX_INCLUDE_DEPTH};
+use rmp_core::model::{robot_format, RobotFormat, MAX_INCLUDES, MAX_INCLUDE_DEPTH};
 use rmp_core::{BaseKind, Model, RmpError, Se3, Workspace};
 
 fn load(xml: &str) -> Model {
@@ -225,6 +225,22 @@ fn includes_are_relative_to_the_including_file() {
         Model::from_mjcf_str(r#"<mujoco><include file="d0.xml"/></mujoco>"#, &dir).unwrap_err();
     assert!(
         matches!(&err, RmpError::MjcfParse(m) if m.contains("nested more than")),
+        "{err}"
+    );
+    // a fan-out: each level includes the next one four times (4^8 includes, no cycle)
+    for k in 0..8 {
+        let inc = format!(r#"<include file="f{}.xml"/>"#, k + 1);
+        std::fs::write(
+            dir.join(format!("f{k}.xml")),
+            format!("<mujoco>{}</mujoco>", inc.repeat(4)),
+        )
+        .unwrap();
+    }
+    std::fs::write(dir.join("f8.xml"), "<mujoco/>").unwrap();
+    let err =
+        Model::from_mjcf_str(r#"<mujoco><include file="f0.xml"/></mujoco>"#, &dir).unwrap_err();
+    assert!(
+        matches!(&err, RmpError::MjcfParse(m) if m.contains(&format!("more than {MAX_INCLUDES}"))),
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();

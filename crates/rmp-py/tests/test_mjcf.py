@@ -383,3 +383,41 @@ def test_errors(body, message):
 def test_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="MJCF file not found"):
         rmp.Model.from_mjcf(tmp_path / "nope.xml")
+
+
+def test_cop_along_a_rollout_matches_mujoco_contact_forces():
+    """examples/mujoco_rollout.py's mapping (qacc -> base acceleration), checked
+    against MuJoCo's own contact forces: along a simulated fall of the humanoid,
+    rmp's ground reaction M (r_G'' - g) is the sum of the floor contact forces,
+    and their moment about rmp's CoP has no horizontal component. Self-contacts
+    are internal forces and cancel."""
+    pair = gym_pair("humanoid.xml")
+    mj, d = pair.mj, pair.data
+    floor = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    checked = 0
+    for step in range(400):
+        mujoco.mj_forward(mj, d)
+        force, moment = np.zeros(3), np.zeros(3)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if floor not in (c.geom1, c.geom2):
+                continue
+            local = np.zeros(6)
+            mujoco.mj_contactForce(mj, d, i, local)
+            frame = c.frame.reshape(3, 3)  # rows: normal, tangents; the force acts on geom2
+            sign = 1.0 if c.geom2 != floor else -1.0
+            f, tau = sign * frame.T @ local[:3], sign * frame.T @ local[3:]
+            force += f
+            moment += np.cross(c.pos, f) + tau
+        if force[2] > 1.0 and step % 5 == 0:
+            q, base, qd, twist = pair.rmp_inputs()
+            r = base[:3, :3]
+            acc = np.concatenate([d.qacc[3:6], r.T @ d.qacc[:3] - np.cross(twist[:3], twist[3:])])
+            cop, f_r, _ = pair.model.center_of_pressure(q, base, qd, twist, d.qacc[6:], acc)
+            scale = np.abs(force).max()
+            np.testing.assert_allclose(f_r, force, atol=1e-9 * scale)
+            about_cop = moment - np.cross(cop, force)
+            np.testing.assert_allclose(about_cop[:2], 0.0, atol=1e-9 * scale)
+            checked += 1
+        mujoco.mj_step(mj, d)
+    assert checked > 20

@@ -230,7 +230,7 @@ pub fn robot_format(xml: &str) -> Option<RobotFormat> {
     }
 }
 
-pub use mjcf::MAX_INCLUDE_DEPTH;
+pub use mjcf::{MAX_INCLUDES, MAX_INCLUDE_DEPTH};
 
 /// The shipped humanoid's URDF (28 joints, sole frames `left_sole`, `right_sole`).
 pub const HUMANOID_URDF: &str = include_str!("../../models/humanoid.urdf");
@@ -277,7 +277,8 @@ impl Model {
     /// # Errors
     /// [`RmpError::MjcfParse`] for malformed XML, the limits of
     /// [`Model::from_urdf_str`] (over all included files together), include
-    /// cycles or nesting over [`MAX_INCLUDE_DEPTH`], and values MuJoCo
+    /// cycles, nesting over [`MAX_INCLUDE_DEPTH`] or more than
+    /// [`MAX_INCLUDES`] includes, and values MuJoCo
     /// rejects (bad numbers, orientations, ranges, unknown classes);
     /// [`RmpError::InvalidModel`] for what rmp does not support (ball joints,
     /// mesh geoms whose inertia is needed, ...);

@@ -65,7 +65,7 @@ use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
 use crate::spatial::{stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
 
-pub use self::tree::MAX_INCLUDE_DEPTH;
+pub use self::tree::{MAX_INCLUDES, MAX_INCLUDE_DEPTH};
 
 /// Parses MJCF text (`name` is how messages call it; `base_dir` resolves its
 /// includes) and builds the model.
@@ -728,7 +728,13 @@ impl<'d> Builder<'d> {
         let doc = self.doc;
         let mut world = Contents::default();
         for wb in doc.root.children.iter().filter(|c| c.tag == "worldbody") {
-            self.collect(wb, Se3::identity(), wb.attr("childclass"), false, &mut world)?;
+            self.collect(
+                wb,
+                Se3::identity(),
+                wb.attr("childclass"),
+                false,
+                &mut world,
+            )?;
         }
         if let Some((j, _)) = world.joints.first() {
             return Err(self.err(j, "the worldbody cannot have joints"));

@@ -3,7 +3,8 @@
 //! Every file (the main text and each included one) passes the shared XML
 //! hardening ([`crate::model::xml::prescan`]: size, depth, no `<!ENTITY>`)
 //! before `roxmltree` parses it; the texts of all files together are capped
-//! at [`MAX_URDF_BYTES`], includes nest at most [`MAX_INCLUDE_DEPTH`] deep,
+//! at [`MAX_URDF_BYTES`], includes nest at most [`MAX_INCLUDE_DEPTH`] deep
+//! and number at most [`MAX_INCLUDES`],
 //! a file that includes itself (directly or not) is an error, and the spliced
 //! tree is at most [`MAX_XML_DEPTH`] deep.
 
@@ -14,6 +15,10 @@ use crate::{Result, RmpError};
 
 /// How deep `<include>`s may nest (MJCF robot files use one or two levels).
 pub const MAX_INCLUDE_DEPTH: usize = 16;
+
+/// How many `<include>`s a model may resolve in all (a file included twice
+/// counts twice), so that a fan-out of includes cannot multiply the work.
+pub const MAX_INCLUDES: usize = 1024;
 
 /// One XML element: its tag, attributes in document order, children.
 #[derive(Debug)]
@@ -136,6 +141,11 @@ impl Loader {
         if self.open.len() >= MAX_INCLUDE_DEPTH {
             return Err(parse_err(format!(
                 "{at}: <include>s nested more than {MAX_INCLUDE_DEPTH} deep"
+            )));
+        }
+        if self.files.len() > MAX_INCLUDES {
+            return Err(parse_err(format!(
+                "{at}: more than {MAX_INCLUDES} <include>s"
             )));
         }
         let path = dir.join(name);
