@@ -532,6 +532,10 @@ fn clear_errors() {
         "geom 'shell' of body 'body1' is a mesh",
     );
     invalid(
+        &world(r#"<body><geom type="capsule" mesh="arm"/></body>"#),
+        "fitted to mesh 'arm'",
+    );
+    invalid(
         &world(
             r#"<body><freejoint/><geom size="1"/><body><freejoint name="f2"/><geom size="1"/></body></body>"#,
         ),

@@ -1060,6 +1060,14 @@ impl<'d> Builder<'d> {
             }
             other => return Err(self.err(el, format!("unknown geom type '{other}'"))),
         };
+        if let Some(mesh) = spec.get("mesh") {
+            // MuJoCo fits the primitive to the mesh (its size and pose come from the mesh).
+            return Err(invalid(format!(
+                "{}: a {kind} geom of body '{body}' is fitted to mesh '{mesh}': rmp does not read meshes; give \
+                 the body an <inertial> (or put the geom in a group outside <compiler inertiagrouprange>)",
+                self.doc.locate(el)
+            )));
+        }
         // Sizes: the class's, overridden entry by entry by the element's.
         let mut size = [0.0; 3];
         for text in [
