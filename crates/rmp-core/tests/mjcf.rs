@@ -243,6 +243,12 @@ fn includes_are_relative_to_the_including_file() {
         matches!(&err, RmpError::MjcfParse(m) if m.contains(&format!("more than {MAX_INCLUDES}"))),
         "{err}"
     );
+    // two includes of 9 MiB each: over the budget of all files together
+    let big = format!("<mujoco>{}</mujoco>", " ".repeat(9 << 20));
+    std::fs::write(dir.join("big.xml"), big).unwrap();
+    let two = r#"<mujoco><include file="big.xml"/><include file="big.xml"/></mujoco>"#;
+    let err = Model::from_mjcf_str(two, &dir).unwrap_err();
+    assert!(matches!(&err, RmpError::MjcfParse(m) if m.contains("files together are over the limit")), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

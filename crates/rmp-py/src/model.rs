@@ -53,9 +53,18 @@ impl PyModel {
         Self { model, ws, source }
     }
 
-    fn load_mjcf(xml: String, dir: PathBuf, floating_base: Option<bool>) -> PyResult<Self> {
+    /// `file`: the file `xml` was read from (messages then name it), else text.
+    fn load_mjcf(
+        xml: String,
+        dir: PathBuf,
+        file: Option<PathBuf>,
+        floating_base: Option<bool>,
+    ) -> PyResult<Self> {
         let model = guard(|| {
-            let model = Model::from_mjcf_str(&xml, &dir)?;
+            let model = match &file {
+                Some(path) => Model::from_mjcf_file(path)?,
+                None => Model::from_mjcf_str(&xml, &dir)?,
+            };
             Ok(match floating_base {
                 Some(true) => model.with_base_kind(BaseKind::Floating),
                 Some(false) => model.with_base_kind(BaseKind::Fixed),
@@ -411,7 +420,7 @@ impl PyModel {
         let dir = path
             .parent()
             .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
-        py.detach(move || Self::load_mjcf(xml, dir, floating_base))
+        py.detach(move || Self::load_mjcf(xml, dir, Some(path), floating_base))
     }
 
     /// Builds a robot from MJCF text, its ``<include>`` files read relative
@@ -436,7 +445,7 @@ impl PyModel {
             xml.to_owned(),
             base_dir.unwrap_or_else(|| PathBuf::from(".")),
         );
-        py.detach(move || Self::load_mjcf(xml, dir, floating_base))
+        py.detach(move || Self::load_mjcf(xml, dir, None, floating_base))
     }
 
     /// The humanoid shipped with rmp (28 joints, floating base, sole frames

@@ -172,6 +172,27 @@ def test_gym_frame_poses(gym):
         np.testing.assert_allclose(pose[:3, :3], gym.data.xmat[b].reshape(3, 3), atol=TOL)
 
 
+ALL_GYM = sorted(f for f in os.listdir(ASSETS) if f.endswith(".xml"))
+
+
+@pytest.mark.parametrize("name", ALL_GYM)
+def test_every_gymnasium_model(name):
+    """Every MJCF model gymnasium ships (free-floating ant and humanoids; planar
+    walkers with slide/hinge root joints and arms on a world base): CoM,
+    centroidal inertia and momentum as MuJoCo's."""
+    pair = gym_pair(name)
+    np.testing.assert_allclose(pair.model.total_mass, pair.mj.body_mass.sum(), atol=TOL)
+    assert pair.model.nq == pair.mj.nq - pair.off
+    rng = np.random.default_rng(23)
+    for _ in range(5):
+        pair.random_state(rng)
+        q, base, qd, twist = pair.rmp_inputs()
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(pair.model.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(pair.model.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(pair.model.centroidal_momentum(q, base, qd, twist), pair.centroidal_momentum(), atol=TOL)
+
+
 # ---- a synthetic model with every feature the loader reads ---------------
 
 FEATURES = """
@@ -421,3 +442,10 @@ def test_cop_along_a_rollout_matches_mujoco_contact_forces():
             checked += 1
         mujoco.mj_step(mj, d)
     assert checked > 20
+
+
+def test_errors_name_the_file(tmp_path):
+    path = tmp_path / "robot.xml"
+    path.write_text('<mujoco><worldbody><body>\n<joint type="ball" name="neck"/></body></worldbody></mujoco>')
+    with pytest.raises(ValueError, match=r"robot\.xml line 2: joint 'neck' is a ball joint"):
+        rmp.Model.from_mjcf(path)
