@@ -248,7 +248,10 @@ fn includes_are_relative_to_the_including_file() {
     std::fs::write(dir.join("big.xml"), big).unwrap();
     let two = r#"<mujoco><include file="big.xml"/><include file="big.xml"/></mujoco>"#;
     let err = Model::from_mjcf_str(two, &dir).unwrap_err();
-    assert!(matches!(&err, RmpError::MjcfParse(m) if m.contains("files together are over the limit")), "{err}");
+    assert!(
+        matches!(&err, RmpError::MjcfParse(m) if m.contains("files together are over the limit")),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -490,8 +493,31 @@ fn base_choice() {
     ));
     assert_eq!(m.bodies()[0].name, "world");
     assert_eq!(m.nq(), 1);
-    // unnamed bodies and joints get MuJoCo's ids
     assert!(m.frame_id("link").is_ok());
+    // a free body beside static top-level bodies: they are scenery, left out
+    let m = load(&world(
+        r#"<body name="table"><geom size="1"/></body><body name="r"><freejoint/><geom size="0.1" mass="2"/></body>"#,
+    ));
+    assert_eq!(
+        (m.base_kind(), m.bodies()[0].name.as_str(), m.total_mass()),
+        (BaseKind::Floating, "r", 2.0)
+    );
+    assert!(m.frame_id("table").is_err());
+    // but beside a top-level body with joints, the robot is not told apart: an error
+    let e = load_err(&world(
+        r#"<body><joint/><geom size="1"/></body><body name="r"><freejoint/><geom size="0.1"/></body>"#,
+    ));
+    assert!(
+        matches!(&e, RmpError::InvalidModel(m) if m.contains("free joint")),
+        "{e}"
+    );
+    // a top-level body inside a <frame childclass> takes that class
+    let m = load(
+        r#"<mujoco><default><default class="heavy"><geom mass="7"/></default></default><worldbody>
+        <frame childclass="heavy"><body><geom size="0.1"/></body></frame></worldbody></mujoco>"#,
+    );
+    assert_eq!(m.total_mass(), 7.0);
+    // unnamed bodies and joints get MuJoCo's ids
     let m = load(&world(
         r#"<body><geom size="0.1"/><body><joint/><geom size="0.1"/></body></body>"#,
     ));

@@ -44,6 +44,11 @@ class Pair:
         self.free = mj.njnt > 0 and mj.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self.off = 7 if self.free else 0  # first hinge/slide qpos
         self.voff = 6 if self.free else 0
+        # The robot's bodies: the free body's subtree (static scenery beside it is
+        # not part of the rmp model), else every body but the world.
+        self.root = mj.jnt_bodyid[0] if self.free else 0
+        self.bodies = [b for b in range(1, mj.nbody) if not self.free or mj.body_rootid[b] == self.root]
+        self.mass = mj.body_mass[self.bodies].sum()
 
     def random_state(self, rng):
         d, mj = self.data, self.mj
@@ -71,9 +76,9 @@ class Pair:
 
     def centroidal_inertia(self):
         d, mj = self.data, self.mj
-        com = d.subtree_com[0] if not self.free else d.subtree_com[1]
+        com = d.subtree_com[self.root]
         total = np.zeros((3, 3))
-        for b in range(1, mj.nbody):
+        for b in self.bodies:
             r = d.ximat[b].reshape(3, 3)
             off = d.xipos[b] - com
             total += r @ np.diag(mj.body_inertia[b]) @ r.T + mj.body_mass[b] * (off @ off * np.eye(3) - np.outer(off, off))
@@ -85,7 +90,7 @@ class Pair:
         com, _ = self.centroidal_inertia()
         k, lin = np.zeros(3), np.zeros(3)
         jacp, jacr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
-        for b in range(1, mj.nbody):
+        for b in self.bodies:
             mujoco.mj_jac(mj, d, jacp, jacr, d.xipos[b], b)
             v, w = jacp @ d.qvel, jacr @ d.qvel
             r = d.ximat[b].reshape(3, 3)
@@ -181,7 +186,7 @@ def test_every_gymnasium_model(name):
     walkers with slide/hinge root joints and arms on a world base): CoM,
     centroidal inertia and momentum as MuJoCo's."""
     pair = gym_pair(name)
-    np.testing.assert_allclose(pair.model.total_mass, pair.mj.body_mass.sum(), atol=TOL)
+    np.testing.assert_allclose(pair.model.total_mass, pair.mass, atol=TOL)
     assert pair.model.nq == pair.mj.nq - pair.off
     rng = np.random.default_rng(23)
     for _ in range(5):
@@ -312,7 +317,7 @@ def test_compiler_options_against_mujoco(compiler):
     xml = FEATURES.replace('<compiler angle="radian" eulerseq="zyx"/>', compiler)
     pair = Pair(rmp.Model.from_mjcf_string(xml), mujoco.MjModel.from_xml_string(xml))
     rng = np.random.default_rng(5)
-    np.testing.assert_allclose(pair.model.total_mass, pair.mj.body_mass.sum(), atol=TOL)
+    np.testing.assert_allclose(pair.model.total_mass, pair.mass, atol=TOL)
     for _ in range(5):
         pair.random_state(rng)
         q, base, qd, twist = pair.rmp_inputs()
@@ -361,6 +366,42 @@ def test_world_base_model_against_mujoco():
         for b in range(1, pair.mj.nbody):
             name = mujoco.mj_id2name(pair.mj, mujoco.mjtObj.mjOBJ_BODY, b)
             np.testing.assert_allclose(m.frame_pose(name, q, base)[:3, 3], pair.data.xpos[b], atol=TOL)
+
+
+SCENE = """
+<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <body name="table" pos="1 0 0.4"><geom type="box" size="0.5 0.5 0.02"/><body><geom size="0.1"/></body></body>
+    <body name="robot" pos="0 0 1">
+      <freejoint/>
+      <geom type="capsule" fromto="0 0 0 0 0 0.5" size="0.1"/>
+      <body><joint axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.05"/></body>
+    </body>
+    <body name="stairs" pos="-1 0 0"><geom type="box" size="0.3 0.3 0.1"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_static_scenery_beside_a_floating_robot():
+    """Top-level bodies without joints beside the one free body are scenery:
+    left out, while unnamed bodies and joints keep MuJoCo's ids."""
+    pair = Pair(rmp.Model.from_mjcf_string(SCENE), mujoco.MjModel.from_xml_string(SCENE))
+    m, mj = pair.model, pair.mj
+    assert m.floating_base and "table" not in m.frame_names and "stairs" not in m.frame_names
+    unnamed = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, 4)
+    assert unnamed is None and "body4" in m.frame_names and m.joint_names == ["joint1"]
+    np.testing.assert_allclose(m.total_mass, mj.body_subtreemass[pair.root], atol=TOL)
+    rng = np.random.default_rng(29)
+    for _ in range(5):
+        pair.random_state(rng)
+        q, base, qd, twist = pair.rmp_inputs()
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(m.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(m.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(m.centroidal_momentum(q, base, qd, twist), pair.centroidal_momentum(), atol=TOL)
+        np.testing.assert_allclose(m.frame_pose("body4", q, base)[:3, 3], pair.data.xpos[4], atol=TOL)
 
 
 def test_include_and_floating_override(tmp_path):

@@ -5,10 +5,13 @@
 //!   body and that body has a free joint (`<freejoint/>` or
 //!   `<joint type="free"/>`) or no joint, it is the base (body 0) and the base
 //!   frame is its body frame: floating with a free joint, fixed without
-//!   ([`Model::with_base_kind`] overrides). Otherwise (several top-level bodies,
-//!   or hinge / slide joints on the top-level body, as in planar walkers) the
+//!   ([`Model::with_base_kind`] overrides). So is the one free top-level body
+//!   beside static top-level bodies (no joint in their subtree): those are
+//!   scenery, left out of the model. Otherwise (hinge / slide joints on a
+//!   top-level body, as in planar walkers, or several top-level bodies) the
 //!   base is MuJoCo's world frame, a massless body named `world`, fixed unless
-//!   overridden; bodies without joints are welded to their parent.
+//!   overridden, and static bodies are welded to it. Bodies without joints are
+//!   welded to their parent.
 //! - **Joints.** `hinge` and `slide`. Several joints in one body are applied
 //!   in order, as MuJoCo does, each about its own axis through its `pos`
 //!   (given in the body frame): they become a chain of massless intermediate
@@ -750,27 +753,42 @@ impl<'d> Builder<'d> {
         }
         let name = doc.root.attr("model").unwrap_or("MuJoCo Model").to_string();
 
-        // The base: the single top-level body if it has a free joint or no joint, else the world.
-        let root_base = match world.bodies.as_slice() {
-            [(_, el, cc)] => {
-                let cc = el.attr("childclass").or(*cc);
-                let mut contents = Contents::default();
-                self.collect(el, Se3::identity(), cc, false, &mut contents)?;
-                let mut kinds = Vec::new();
-                for (j, jc) in &contents.joints {
-                    kinds.push(self.joint_kind(j, *jc, j.attr("name").unwrap_or("(unnamed)"))?);
-                }
-                match kinds.as_slice() {
-                    [] => Some((*el, BaseKind::Fixed)),
-                    [JointKind::Free] => Some((*el, BaseKind::Floating)),
-                    _ => None,
-                }
+        // The base: the single top-level body if it has a free joint or no joint;
+        // the one free top-level body beside static ones (scenery); else the world.
+        let mut own_kinds = Vec::with_capacity(world.bodies.len());
+        for (_, el, cc) in &world.bodies {
+            let cc = el.attr("childclass").or(*cc);
+            let mut contents = Contents::default();
+            self.collect(el, Se3::identity(), cc, false, &mut contents)?;
+            let mut kinds = Vec::new();
+            for (j, jc) in &contents.joints {
+                kinds.push(self.joint_kind(j, *jc, j.attr("name").unwrap_or("(unnamed)"))?);
+            }
+            own_kinds.push(kinds);
+        }
+        let free: Vec<usize> = (0..own_kinds.len())
+            .filter(|&k| own_kinds[k] == [JointKind::Free])
+            .collect();
+        let root = match (own_kinds.as_slice(), free.as_slice()) {
+            ([kinds], _) if kinds.is_empty() => Some((0, BaseKind::Fixed)),
+            (_, [k])
+                if (0..world.bodies.len()).all(|o| o == *k || !has_joints(world.bodies[o].1)) =>
+            {
+                Some((*k, BaseKind::Floating))
             }
             _ => None,
         };
-        let base_kind = match root_base {
-            Some((el, kind)) => {
-                self.walk_body(el, None, Se3::identity(), None)?;
+        let base_kind = match root {
+            Some((k, kind)) => {
+                for (o, (_, el, cc)) in world.bodies.iter().enumerate() {
+                    if o == k {
+                        self.walk_body(el, None, Se3::identity(), *cc)?;
+                    } else {
+                        // Static scenery beside the floating robot: not part of it,
+                        // but its bodies still take MuJoCo body ids.
+                        self.mj_bodies += count_bodies(el);
+                    }
+                }
                 kind
             }
             None => {
@@ -1140,6 +1158,29 @@ impl<'d> Builder<'d> {
             moments: inertia::moments(shape, size, shell, mass),
         }))
     }
+}
+
+/// Whether a body's subtree has a joint.
+fn has_joints(el: &Element) -> bool {
+    el.children.iter().any(|c| match c.tag.as_str() {
+        "joint" | "freejoint" => true,
+        "body" | "frame" => has_joints(c),
+        _ => false,
+    })
+}
+
+/// The number of bodies in a body's subtree, itself included.
+fn count_bodies(el: &Element) -> usize {
+    let below: usize = el
+        .children
+        .iter()
+        .map(|c| match c.tag.as_str() {
+            "body" => count_bodies(c),
+            "frame" => count_bodies(c) - 1,
+            _ => 0,
+        })
+        .sum();
+    below + usize::from(el.tag == "body")
 }
 
 /// `over`'s words replacing the first ones of `base`'s.
