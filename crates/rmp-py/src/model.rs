@@ -17,16 +17,17 @@ use rmp_core::{BaseKind, Model, RmpError, Se3, Workspace};
 use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
 use crate::errors::guard;
 
-/// A robot model loaded from URDF: a tree of rigid bodies with a floating (or
-/// fixed) base, the joint vector ``q`` of its movable 1-dof joints in
-/// :attr:`joint_names` order, and named frames for every URDF link.
+/// A robot model loaded from URDF or MJCF: a tree of rigid bodies with a
+/// floating (or fixed) base, the joint vector ``q`` of its movable 1-dof joints
+/// in :attr:`joint_names` order, and named frames (every URDF link; every MJCF
+/// body and named site).
 ///
 /// Conventions: twists and wrenches are angular-first (``[w; v]``, ``[m; f]``);
 /// ``base`` is the 4x4 homogeneous transform world-from-base; the base
 /// velocity is the body twist ``T0^-1 dT0/dt``; SI units, radians.
 ///
-/// Create one with :meth:`from_urdf`, :meth:`from_urdf_string` or
-/// :meth:`humanoid`. A model is immutable and thread-safe; it owns a
+/// Create one with :meth:`from_urdf`, :meth:`from_urdf_string`,
+/// :meth:`from_mjcf`, :meth:`from_mjcf_string` or :meth:`humanoid`. A model is immutable and thread-safe; it owns a
 /// workspace, and calls from several threads at once each get their own.
 #[pyclass(module = "rmp", name = "Model", frozen)]
 pub struct PyModel {

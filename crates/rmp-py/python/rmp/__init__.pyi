@@ -29,9 +29,10 @@ class UndefinedError(ValueError):
     robot does not push on the ground (flight), or no CoM for a massless robot."""
 
 class Model:
-    """A robot model loaded from URDF: a tree of rigid bodies with a floating
-    (or fixed) base, the joint vector ``q`` of its movable 1-dof joints in
-    :attr:`joint_names` order, and named frames for every URDF link.
+    """A robot model loaded from URDF or MJCF: a tree of rigid bodies with a
+    floating (or fixed) base, the joint vector ``q`` of its movable 1-dof joints
+    in :attr:`joint_names` order, and named frames (every URDF link; every MJCF
+    body and named site).
 
     Immutable and thread-safe; the algorithms run with the GIL released.
     """
