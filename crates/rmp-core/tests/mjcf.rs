@@ -664,6 +664,19 @@ fn clear_errors() {
         &Matrix3::from_diagonal(&Vector3::new(0.0, 1.0, 1.0)),
         "clamped",
     );
+    // overflowing sizes: an error, not a hang in the eigen solver
+    let e = load_err(&world(
+        r#"<body><geom size="1e200" mass="1"/><geom size="1" mass="1" pos="1 0 0"/></body>"#,
+    ));
+    assert!(
+        matches!(&e, RmpError::NonPhysicalInertia(m) if m.contains("overflows")),
+        "{e}"
+    );
+    let e = load_err(&world(r#"<body><geom size="1e200"/></body>"#));
+    assert!(
+        matches!(&e, RmpError::MjcfParse(m) if m.contains("overflows")),
+        "{e}"
+    );
     let e = load_err(&world(
         r#"<body><inertial pos="0 0 0" mass="1" fullinertia="1 1 1 2 0 0"/></body>"#,
     ));
@@ -671,4 +684,47 @@ fn clear_errors() {
         matches!(&e, RmpError::MjcfParse(m) if m.contains("positive eigenvalues")),
         "{e}"
     );
+}
+
+/// Thousands of corrupted variants of a model that uses most features (bytes
+/// replaced, deleted or duplicated): each gives a model or an error, never a panic.
+#[test]
+fn corrupted_models_never_panic() {
+    let base = r#"<mujoco model="m"><compiler angle="radian" eulerseq="zyx"/>
+      <default><geom density="800"/><default class="a"><geom type="capsule" size="0.04 0.1"/><joint axis="0 1 0" range="-1 1"/></default></default>
+      <worldbody><geom type="plane" size="1 1 1"/>
+        <body name="t" pos="0 0 1" euler="0.1 0.2 0.3"><freejoint/><geom type="ellipsoid" size="0.1 0.2 0.3"/>
+          <site name="s" fromto="0 0 0 0 0 1"/>
+          <frame pos="0 0.1 0" childclass="a"><body name="b" xyaxes="0 1 0 -1 0 0"><joint pos="0 0 0.1"/><joint type="slide"/>
+            <geom fromto="0 0 0 0.3 0 0"/><inertial pos="0 0 0" mass="1" fullinertia="1 1 1 0 0 0"/></body></frame>
+          <body name="c" zaxis="1 0 0" axisangle="0 0 1 1"><joint/><geom type="box" size="0.1 0.1 0.1"/></body>
+        </body></worldbody></mujoco>"#;
+    let alphabet = b"<>/=\" .-0123e9xyzbodyjointgeom";
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = |n: usize| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % n as u64) as usize
+    };
+    for _ in 0..3000 {
+        let mut bytes = base.as_bytes().to_vec();
+        for _ in 0..1 + next(4) {
+            let at = next(bytes.len());
+            match next(3) {
+                0 => bytes[at] = alphabet[next(alphabet.len())],
+                1 => {
+                    bytes.remove(at);
+                }
+                _ => {
+                    let end = (at + next(40)).min(bytes.len());
+                    let piece = bytes[at..end].to_vec();
+                    bytes.splice(at..at, piece);
+                }
+            }
+        }
+        let text = String::from_utf8(bytes).expect("ASCII edits keep UTF-8");
+        let outcome = std::panic::catch_unwind(|| Model::from_mjcf_str(&text, "."));
+        assert!(outcome.is_ok(), "panic on:\n{text}");
+    }
 }

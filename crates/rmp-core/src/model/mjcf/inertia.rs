@@ -176,6 +176,9 @@ impl Inertial {
         pos: Vector3<f64>,
         full: Matrix3<f64>,
     ) -> std::result::Result<Self, String> {
+        if !full.iter().all(|x| x.is_finite()) {
+            return Err("the inertia overflows".into());
+        }
         let eig = SymmetricEigen::new(full);
         let v = eig.eigenvalues;
         if v.iter().any(|x| !x.is_finite()) || v.min() < MJ_EPS {
