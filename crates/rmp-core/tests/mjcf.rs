@@ -579,6 +579,17 @@ fn clear_errors() {
     );
     invalid(&world(""), "no bodies");
     invalid(
+        &world(r#"<body><freejoint align="true"/><geom size="1"/></body>"#),
+        "free-joint alignment",
+    );
+    let aligned = r#"<mujoco><compiler alignfree="true"/><worldbody><body><freejoint/><geom size="1"/></body></worldbody></mujoco>"#;
+    invalid(aligned, "free-joint alignment");
+    // with child bodies MuJoCo does not align: fine
+    load(&aligned.replace(
+        r#"<geom size="1"/>"#,
+        r#"<geom size="1"/><body><joint/><geom size="1"/></body>"#,
+    ));
+    invalid(
         &world(r#"<body name="a"><geom size="1"/><site name="a"/></body>"#),
         "frame name 'a' is used twice",
     );

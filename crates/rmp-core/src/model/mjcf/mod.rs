@@ -52,7 +52,8 @@
 //! - **Not supported** (clear errors): ball joints, free joints below the top
 //!   level, mesh / hfield / SDF geoms whose inertia would be needed,
 //!   `<replicate>`, `<attach>`, `<composite>`, `<flexcomp>`,
-//!   `<compiler coordinate="global">`.
+//!   `<compiler coordinate="global">`, free-joint alignment of a childless
+//!   body (`align`, `<compiler alignfree>`).
 
 mod inertia;
 mod tree;
@@ -94,6 +95,7 @@ struct Compiler {
     bounds: Bounds,
     settotalmass: f64,
     autolimits: bool,
+    alignfree: bool,
 }
 
 type Attrs = Vec<(String, String)>;
@@ -215,6 +217,7 @@ impl<'d> Builder<'d> {
                 },
                 settotalmass: -1.0,
                 autolimits: true,
+                alignfree: false,
             },
             classes: HashMap::from([("main".to_string(), Class::default())]),
             bodies: Vec::new(),
@@ -494,6 +497,7 @@ impl<'d> Builder<'d> {
                     self.compiler.bounds.balanceinertia = self.boolean(el, key, v)?
                 }
                 "autolimits" => self.compiler.autolimits = self.boolean(el, key, v)?,
+                "alignfree" => self.compiler.alignfree = self.boolean(el, key, v)?,
                 "boundmass" => self.compiler.bounds.boundmass = self.numbers(el, key, v, 1, 1)?[0],
                 "boundinertia" => {
                     self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0]
@@ -782,6 +786,9 @@ impl<'d> Builder<'d> {
             Some((k, kind)) => {
                 for (o, (_, el, cc)) in world.bodies.iter().enumerate() {
                     if o == k {
+                        if kind == BaseKind::Floating {
+                            self.check_no_free_alignment(el)?;
+                        }
                         self.walk_body(el, None, Se3::identity(), *cc)?;
                     } else {
                         // Static scenery beside the floating robot: not part of it,
@@ -828,6 +835,30 @@ impl<'d> Builder<'d> {
             self.joints,
             self.frames,
         ))
+    }
+
+    /// MuJoCo moves a free body without child bodies to its inertial frame when
+    /// its free joint is aligned (`align="true"`, or "auto" with `<compiler
+    /// alignfree="true">`), which changes what its `qpos` means: not supported.
+    fn check_no_free_alignment(&self, el: &Element) -> Result<()> {
+        let mut contents = Contents::default();
+        self.collect(el, Se3::identity(), None, false, &mut contents)?;
+        let Some((joint, _)) = contents.joints.first() else {
+            return Ok(());
+        };
+        let aligned = match joint.attr("align").unwrap_or("auto") {
+            "true" => true,
+            "false" => false,
+            _ => self.compiler.alignfree,
+        };
+        if aligned && contents.bodies.is_empty() {
+            return Err(invalid(format!(
+                "{}: free-joint alignment (align / <compiler alignfree>) of a body without children moves \
+                 MuJoCo's body frame to its inertial frame; rmp does not support it",
+                self.doc.locate(joint)
+            )));
+        }
+        Ok(())
     }
 
     /// Adds body `el` (and its subtree) under rmp body `parent` (`None`: it
