@@ -33,7 +33,7 @@ fuzz_target!(|data: &[u8]| {
     std::fs::write(&log, data).expect("write log");
     let _ = std::fs::remove_file(&out);
     let mut opts = ReduceOptions::new(&log);
-    opts.urdf = Some(env.urdf.clone());
+    opts.model = Some(env.urdf.clone());
     let result = reduce_log(&opts, || McapSink::create(&out), &mut |_, _| {}, &mut |_| {});
     if result.is_err() {
         // a failed run leaves no output behind

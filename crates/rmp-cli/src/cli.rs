@@ -45,7 +45,11 @@ pub enum Command {
 pub struct InspectArgs {
     /// URDF file; the shipped humanoid when omitted.
     pub urdf: Option<PathBuf>,
-    /// Treat the URDF root link as fixed in the world (default: floating base).
+    /// Robot file, URDF or MJCF (MuJoCo XML), told apart by its root element.
+    #[arg(long, value_name = "PATH", conflicts_with = "urdf")]
+    pub model: Option<PathBuf>,
+    /// Fix the base in the world (default: floating for URDF; for MJCF,
+    /// floating when the top-level body has a free joint).
     #[arg(long)]
     pub fixed_base: bool,
     /// Refuse what is otherwise a warning (a non-physical link inertia, an
@@ -83,7 +87,8 @@ geometry_msgs/msg/PoseStamped or nav_msgs/msg/Odometry; interpolated at each
 joint-state time by C2 quintic Hermite splines (position, and quaternion
 components renormalized). Samples more than 2 pose periods outside the pose
 stream, or inside a gap of more than 4 periods, are skipped and reported.
-Robot: --urdf, else the log's /robot_description (std_msgs/msg/String).
+Robot: --model (URDF or MJCF; --urdf is an alias), else the log's
+/robot_description (std_msgs/msg/String).
 
 Times: sample times are the header stamps (the log time when a stamp is zero).
 --start/--end filter on log time, inclusive: an integer is nanoseconds
@@ -114,9 +119,10 @@ Exit codes:
 pub struct ReduceArgs {
     /// The ROS 2 MCAP log.
     pub log: PathBuf,
-    /// Robot URDF; default: the log's /robot_description.
-    #[arg(long)]
-    pub urdf: Option<PathBuf>,
+    /// Robot file, URDF or MJCF (told apart by the root element); default: the
+    /// log's /robot_description. `--urdf` is the same option.
+    #[arg(long, visible_alias = "urdf", value_name = "PATH")]
+    pub model: Option<PathBuf>,
     /// Output file (default: LOG with extension .rmp.mcap or .rmp.csv).
     #[arg(short, long)]
     pub output: Option<PathBuf>,

@@ -1,7 +1,7 @@
-//! `rmp-cli inspect [URDF] [--fixed-base] [--strict] [--json]`: a model
-//! summary and its RMP at the zero pose. The model's load warnings (e.g. a
-//! non-physical link inertia) go to stderr, once each; `--strict` makes them
-//! errors.
+//! `rmp-cli inspect [URDF | --model PATH] [--fixed-base] [--strict] [--json]`:
+//! a model summary and its RMP at the zero pose (`--model` takes URDF or
+//! MJCF). The model's load warnings (e.g. a non-physical link inertia) go to
+//! stderr, once each; `--strict` makes them errors.
 
 use std::fmt::Write as _;
 
@@ -38,8 +38,16 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool, strict: bool
 
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs) -> Result<Status> {
-    let model = load_model(args.urdf.as_deref(), args.fixed_base, args.strict)?;
-    let source = args.urdf.as_ref().map_or_else(|| "humanoid".to_string(), |p| p.display().to_string());
+    let model = match &args.model {
+        Some(p) => Model::from_file(p, args.fixed_base.then_some(BaseKind::Fixed), args.strict)
+            .with_context(|| format!("{}", p.display()))?,
+        None => load_model(args.urdf.as_deref(), args.fixed_base, args.strict)?,
+    };
+    let source = args
+        .model
+        .as_ref()
+        .or(args.urdf.as_ref())
+        .map_or_else(|| "humanoid".to_string(), |p| p.display().to_string());
     for w in model.warnings() {
         eprintln!("warning: {source}: {w}");
     }
@@ -89,7 +97,7 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
     }
 
     let mut s = String::new();
-    let source = args.urdf.as_ref().map_or_else(
+    let source = args.model.as_ref().or(args.urdf.as_ref()).map_or_else(
         || "shipped humanoid".to_string(),
         |p| p.display().to_string(),
     );

@@ -35,7 +35,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     }
     let opts = ReduceOptions {
         log: args.log.clone(),
-        urdf: args.urdf.clone(),
+        model: args.model.clone(),
         joints_topic: args.joints_topic.clone(),
         base_topic: args.base_topic.clone(),
         base_frame: args.base_frame.clone(),

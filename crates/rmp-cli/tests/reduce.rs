@@ -1062,3 +1062,43 @@ fn load_warnings_and_strict() {
     assert!(err.contains("triangle inequality") && err.lines().count() == 1, "{err}");
     assert!(!out.exists(), "a refused run writes nothing");
 }
+
+/// `--model` takes MJCF: joint states named as the MJCF joints, the base from
+/// `/tf` at the top-level body; the CoM equals the model's at each sample.
+#[test]
+fn mjcf_model_reduces() {
+    let dir = tempfile::tempdir().unwrap();
+    let xml = dir.path().join("two.xml");
+    std::fs::write(
+        &xml,
+        r#"<mujoco model="two"><worldbody><body name="torso" pos="0 0 1"><freejoint/><geom size="0.1" mass="2"/>
+           <body name="leg" pos="0 0 -0.5"><joint name="hip" axis="0 1 0"/><geom size="0.1" mass="1"/></body>
+           </body></worldbody></mujoco>"#,
+    )
+    .unwrap();
+    let model = Model::from_mjcf_file(&xml).unwrap();
+    let log = dir.path().join("log.mcap");
+    let mut w = LogWriter::create(&log, true);
+    let names = vec!["hip".to_string()];
+    for i in 0..50u64 {
+        let t = i as f64 * 0.01;
+        let base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 1.0));
+        w.tf(i * 10_000_000, "world", "torso", &base);
+        w.joint_state(i * 10_000_000, &names, &[0.2 * t], None);
+    }
+    w.finish();
+    let out = dir.path().join("out.mcap");
+    let o = run_path(&["reduce".as_ref(), log.as_os_str(), "--model".as_ref(), xml.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(metadata(&out)["urdf_source"].starts_with("--model"));
+    let s = states(&out);
+    assert!(s.len() >= 40, "{} states", s.len());
+    let mut ws = rmp_core::Workspace::new(&model);
+    let base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 1.0));
+    for (k, (_, state)) in s.iter().enumerate().step_by(10) {
+        let t = state["timestamp"]["nsec"].as_f64().unwrap() * 1e-9 + state["timestamp"]["sec"].as_f64().unwrap();
+        let com = rmp_core::algorithm::center_of_mass(&model, &mut ws, &[0.2 * t], &base).unwrap();
+        assert!((v3(&state["com"]) - com).norm() < 1e-9, "sample {k}");
+        assert_eq!(state["mass"].as_f64(), Some(3.0));
+    }
+}

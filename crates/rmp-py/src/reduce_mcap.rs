@@ -47,7 +47,8 @@ fn matrices(
 ///
 /// Args:
 ///     path: the ``.mcap`` log.
-///     urdf: a URDF file; ``None``: the log's ``/robot_description``.
+///     urdf: a robot file, URDF or MJCF (told apart by the root element);
+///         ``None``: the log's ``/robot_description``.
 ///     joints_topic: the ``JointState`` topic.
 ///     base_topic: a ``PoseStamped`` / ``Odometry`` topic; ``None``: ``/tf``.
 ///     base_frame: the base link's tf frame (default: the URDF root link).
@@ -114,7 +115,7 @@ pub fn reduce_mcap<'py>(
         }
     }
     let mut opts = ReduceOptions::new(path);
-    opts.urdf = urdf;
+    opts.model = urdf;
     opts.joints_topic = joints_topic.to_string();
     opts.base_topic = base_topic;
     opts.base_frame = base_frame;

@@ -44,8 +44,9 @@ pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
 pub struct ReduceOptions {
     /// The log.
     pub log: PathBuf,
-    /// URDF file (else `/robot_description`).
-    pub urdf: Option<PathBuf>,
+    /// Robot file, URDF or MJCF told apart by the root element (else the
+    /// log's `/robot_description`).
+    pub model: Option<PathBuf>,
     /// Joint-state topic.
     pub joints_topic: String,
     /// Base-pose topic (`None`: `/tf`).
@@ -73,7 +74,7 @@ impl ReduceOptions {
     pub fn new(log: impl Into<PathBuf>) -> Self {
         Self {
             log: log.into(),
-            urdf: None,
+            model: None,
             joints_topic: "/joint_states".into(),
             base_topic: None,
             base_frame: None,
@@ -140,7 +141,7 @@ pub fn robot_description_from_log(log: &Path) -> Result<String> {
     if let Some(t) = text {
         return Ok(t);
     }
-    let mut msg = format!("no robot model: pass --urdf, or record {ROBOT_DESCRIPTION_TOPIC} (std_msgs/msg/String) in the log");
+    let mut msg = format!("no robot model: pass --model (or --urdf; URDF or MJCF), or record {ROBOT_DESCRIPTION_TOPIC} (std_msgs/msg/String) in the log");
     if let Some(p) = problem {
         msg = format!("{msg} ({p})");
     }
@@ -338,13 +339,17 @@ pub fn reduce_log<S: Sink>(
     drop(file);
 
     // the robot
-    let (urdf_text, urdf_source) = match &opts.urdf {
+    let (urdf_text, urdf_source) = match &opts.model {
         Some(p) => {
             let text = rmp_core::model::read_urdf_file(p).map_err(|source| match source {
                 rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
-                source => ReduceError::Model { context: format!("--urdf {}", p.display()), source },
+                source => ReduceError::Model { context: format!("--model {}", p.display()), source },
             })?;
-            (text, format!("--urdf {}", p.display()))
+            let flag = match rmp_core::model::robot_format(&text) {
+                Some(rmp_core::model::RobotFormat::Mjcf) => "--model",
+                _ => "--urdf",
+            };
+            (text, format!("{flag} {}", p.display()))
         }
         None => (
             robot_description_from_log(&opts.log)?,
@@ -356,8 +361,15 @@ pub fn reduce_log<S: Sink>(
     } else {
         BaseKind::Floating
     };
-    let load = LoadOptions { base_kind: kind, strict: opts.strict };
-    let model = Model::from_urdf_str_with(&urdf_text, &load).map_err(|source| ReduceError::Model {
+    let model = match rmp_core::model::robot_format(&urdf_text) {
+        // MJCF: its includes beside the file; the base as the file says unless --fixed-base
+        Some(rmp_core::model::RobotFormat::Mjcf) => {
+            let dir = opts.model.as_deref().and_then(Path::parent).unwrap_or(Path::new("."));
+            Model::from_mjcf_str(&urdf_text, dir).map(|m| if opts.fixed_base { m.with_base_kind(kind) } else { m })
+        }
+        _ => Model::from_urdf_str_with(&urdf_text, &LoadOptions { base_kind: kind, strict: opts.strict }),
+    }
+    .map_err(|source| ReduceError::Model {
         context: format!("robot from {urdf_source}"),
         source,
     })?;
