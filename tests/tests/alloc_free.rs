@@ -89,15 +89,22 @@ fn the_rmp_reduction_does_not_allocate() {
     let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
     let (v0, a0) = (Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1), Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2));
     let ground = Ground::default();
-    let previous = rmp_state(&model, &mut ws, &q, &base, &nalgebra::Vector3::zeros(), &ground, None).unwrap();
+    let previous = rmp_state(&model, &mut ws, &q, &base, Some(&nalgebra::Vector3::zeros()), &ground, None).unwrap();
     let mut sink = 0.0;
     let count = allocations(|| {
         sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
         sink += centroidal_momentum_rate(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0).unwrap()[0];
         let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
-        let s = rmp_state(&model, &mut ws, &q, &base, &c.cop, &ground, Some(&previous)).unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, Some(&c.cop), &ground, Some(&previous)).unwrap();
         sink += s.coordinates().iter().sum::<f64>();
         sink += rmp_sample(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground, Some(&previous)).unwrap().state.theta;
+        let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &qdot, &v0, Some(&c.cop), &ground, Some(&previous)).unwrap();
+        sink += s.angular_velocity.unwrap().x + s.tilt.x + s.quaternion.w;
+        // Flight (pulled down at 3 g) is a state, not an error: no allocation either.
+        let falling = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -30.0);
+        let f = rmp_sample(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &falling, &ground, Some(&previous)).unwrap();
+        assert!(f.state.flight && f.contact.is_none());
+        sink += f.state.quaternion.w;
         // Errors carry messages (allocated): only the success path is real-time.
     });
     assert_eq!(count, 0, "heap allocations in the RMP reduction");

@@ -300,7 +300,7 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
         let e = equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap();
         assert!(e.semi_axes.iter().all(|x| x.is_finite() && *x > 0.0));
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
-        let s = rmp_state(&model, &mut ws, &q, &base, &Vector3::new(com.x, com.y, 0.0), &Ground::default(), None).unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, Some(&Vector3::new(com.x, com.y, 0.0)), &Ground::default(), None).unwrap();
         assert!(s.leg_length.is_finite());
         let rows = contact_constraint(&model, &mut ws, &q, &base, &[mid, tip]).unwrap().nrows();
         assert_eq!(rows, 6);

@@ -56,14 +56,21 @@ pub struct Ground {
 
 impl Default for Ground {
     fn default() -> Self {
-        Self { gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY), normal: Vector3::z(), height: 0.0 }
+        Self {
+            gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+            normal: Vector3::z(),
+            height: 0.0,
+        }
     }
 }
 
 impl Ground {
     /// A horizontal ground `z = height` under standard gravity.
     pub fn flat(height: f64) -> Self {
-        Self { height, ..Self::default() }
+        Self {
+            height,
+            ..Self::default()
+        }
     }
 
     /// Checks the fields and returns the unit normal.
@@ -72,10 +79,14 @@ impl Ground {
     /// [`RmpError::InvalidInput`] for non-finite fields or a zero normal.
     pub fn unit_normal(&self) -> Result<Vector3<f64>> {
         if self.gravity.iter().any(|x| !x.is_finite()) {
-            return Err(RmpError::InvalidInput("ground: gravity is not finite".into()));
+            return Err(RmpError::InvalidInput(
+                "ground: gravity is not finite".into(),
+            ));
         }
         if !self.height.is_finite() {
-            return Err(RmpError::InvalidInput("ground: height is not finite".into()));
+            return Err(RmpError::InvalidInput(
+                "ground: height is not finite".into(),
+            ));
         }
         let norm = self.normal.norm();
         if !norm.is_finite() || norm < 1e-12 {
@@ -138,28 +149,59 @@ impl ContactWrench {
     /// assert!((c.cop - Vector3::new(0.1, -0.2, 0.0)).norm() < 1e-12);
     /// assert!((c.force.z - 50.0 * 9.81).abs() < 1e-9);
     /// ```
-    pub fn from_centroidal(mass: f64, com: &Vector3<f64>, rate: &Wrench, ground: &Ground) -> Result<Self> {
+    pub fn from_centroidal(
+        mass: f64,
+        com: &Vector3<f64>,
+        rate: &Wrench,
+        ground: &Ground,
+    ) -> Result<Self> {
+        Self::from_centroidal_or_flight(mass, com, rate, ground)?.ok_or_else(|| {
+            let force = linear(rate) - ground.gravity * mass;
+            let pushing = ground.normal.normalize().dot(&force);
+            RmpError::Undefined(format!(
+                "no center of pressure: the normal ground reaction n . f_r = {pushing:.6e} N is not positive, \
+                 the robot does not push on the ground (flight)"
+            ))
+        })
+    }
+
+    /// As [`ContactWrench::from_centroidal`], but flight (no CoP: `n . f_r`
+    /// not above the tolerance) is `Ok(None)` rather than an error.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for a bad ground or non-finite inputs.
+    pub fn from_centroidal_or_flight(
+        mass: f64,
+        com: &Vector3<f64>,
+        rate: &Wrench,
+        ground: &Ground,
+    ) -> Result<Option<Self>> {
         let n = ground.unit_normal()?;
         if !mass.is_finite() || mass <= 0.0 {
-            return Err(RmpError::InvalidInput(format!("mass must be positive and finite, got {mass}")));
+            return Err(RmpError::InvalidInput(format!(
+                "mass must be positive and finite, got {mass}"
+            )));
         }
         if com.iter().chain(rate.iter()).any(|x| !x.is_finite()) {
-            return Err(RmpError::InvalidInput("CoM or momentum rate is not finite".into()));
+            return Err(RmpError::InvalidInput(
+                "CoM or momentum rate is not finite".into(),
+            ));
         }
         let (dk, dl) = (angular(rate), linear(rate));
         let force = dl - ground.gravity * mass;
         let pushing = n.dot(&force);
         let tolerance = FLIGHT_TOLERANCE * (mass * ground.gravity.norm()).max(force.norm());
         if pushing.is_nan() || pushing <= tolerance {
-            return Err(RmpError::Undefined(format!(
-                "no center of pressure: the normal ground reaction n . f_r = {pushing:.6e} N is not positive, \
-                 the robot does not push on the ground (flight)"
-            )));
+            return Ok(None);
         }
         let p0 = n * ground.height;
         let cop = p0 + n.cross(&(dk + (com - p0).cross(&force))) / pushing;
         let normal_moment = n.dot(&(dk + (com - cop).cross(&force)));
-        Ok(Self { cop, force, normal_moment })
+        Ok(Some(Self {
+            cop,
+            force,
+            normal_moment,
+        }))
     }
 }
 
@@ -213,15 +255,29 @@ mod tests {
 
     #[test]
     fn a_ground_basis_is_a_rotation_with_the_normal_last() {
-        for normal in [Vector3::new(0.3, -0.2, 1.0), Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, -2.0, 0.1)] {
-            let b = Ground { normal, ..Ground::default() }.basis().unwrap();
+        for normal in [
+            Vector3::new(0.3, -0.2, 1.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.0, -2.0, 0.1),
+        ] {
+            let b = Ground {
+                normal,
+                ..Ground::default()
+            }
+            .basis()
+            .unwrap();
             assert!((b.transpose() * b - Matrix3::identity()).norm() < 1e-14);
             assert!((b.determinant() - 1.0).abs() < 1e-14);
             assert!((b.column(2) - normal.normalize()).norm() < 1e-15);
         }
         // x_g lies in the plane spanned by world x and n.
         let n = Vector3::new(0.3, -0.2, 1.0).normalize();
-        let b = Ground { normal: n, ..Ground::default() }.basis().unwrap();
+        let b = Ground {
+            normal: n,
+            ..Ground::default()
+        }
+        .basis()
+        .unwrap();
         assert!(b.column(0).dot(&n.cross(&Vector3::x())).abs() < 1e-15);
         assert!(b.column(0).x > 0.0);
     }
@@ -229,20 +285,42 @@ mod tests {
     #[test]
     fn bad_grounds_are_rejected() {
         for g in [
-            Ground { normal: Vector3::zeros(), ..Ground::default() },
-            Ground { normal: Vector3::new(f64::NAN, 0.0, 1.0), ..Ground::default() },
-            Ground { gravity: Vector3::new(0.0, 0.0, f64::INFINITY), ..Ground::default() },
-            Ground { height: f64::NAN, ..Ground::default() },
+            Ground {
+                normal: Vector3::zeros(),
+                ..Ground::default()
+            },
+            Ground {
+                normal: Vector3::new(f64::NAN, 0.0, 1.0),
+                ..Ground::default()
+            },
+            Ground {
+                gravity: Vector3::new(0.0, 0.0, f64::INFINITY),
+                ..Ground::default()
+            },
+            Ground {
+                height: f64::NAN,
+                ..Ground::default()
+            },
         ] {
-            assert!(matches!(g.unit_normal(), Err(RmpError::InvalidInput(_))), "{g:?}");
-            assert!(matches!(ContactWrench::from_centroidal(1.0, &Vector3::zeros(), &Wrench::zeros(), &g), Err(RmpError::InvalidInput(_))));
+            assert!(
+                matches!(g.unit_normal(), Err(RmpError::InvalidInput(_))),
+                "{g:?}"
+            );
+            assert!(matches!(
+                ContactWrench::from_centroidal(1.0, &Vector3::zeros(), &Wrench::zeros(), &g),
+                Err(RmpError::InvalidInput(_))
+            ));
         }
     }
 
     #[test]
     fn the_cop_solves_the_moment_balance() {
         // dk_G = (r_P - r_G) x f_r + mu n, with r_P on a tilted, offset plane.
-        let ground = Ground { gravity: Vector3::new(0.5, -0.3, -9.7), normal: Vector3::new(0.2, 0.1, 1.0), height: 0.3 };
+        let ground = Ground {
+            gravity: Vector3::new(0.5, -0.3, -9.7),
+            normal: Vector3::new(0.2, 0.1, 1.0),
+            height: 0.3,
+        };
         let com = Vector3::new(0.4, -0.7, 1.1);
         let rate = Wrench::new(3.0, -2.0, 1.5, 20.0, -10.0, 40.0);
         let c = ContactWrench::from_centroidal(30.0, &com, &rate, &ground).unwrap();
@@ -250,7 +328,11 @@ mod tests {
         assert!((n.dot(&c.cop) - ground.height).abs() < 1e-14);
         assert!((c.force - (linear(&rate) - 30.0 * ground.gravity)).norm() < 1e-12);
         let balance = (c.cop - com).cross(&c.force) + n * c.normal_moment;
-        assert!((balance - angular(&rate)).norm() < 1e-11, "{balance} vs {}", angular(&rate));
+        assert!(
+            (balance - angular(&rate)).norm() < 1e-11,
+            "{balance} vs {}",
+            angular(&rate)
+        );
     }
 
     #[test]
@@ -262,10 +344,18 @@ mod tests {
         for dl_z in [-9.81 * m, -12.0 * m, -9.81 * m * (1.0 - 1e-12)] {
             let rate = Wrench::new(0.1, 0.0, 0.0, 0.0, 0.0, dl_z);
             match ContactWrench::from_centroidal(m, &com, &rate, &g) {
-                Err(RmpError::Undefined(msg)) => assert!(msg.contains("does not push on the ground"), "{msg}"),
+                Err(RmpError::Undefined(msg)) => {
+                    assert!(msg.contains("does not push on the ground"), "{msg}")
+                }
                 other => panic!("expected Undefined, got {other:?}"),
             }
         }
-        assert!(ContactWrench::from_centroidal(m, &com, &Wrench::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.0 * m), &g).is_ok());
+        assert!(ContactWrench::from_centroidal(
+            m,
+            &com,
+            &Wrench::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.0 * m),
+            &g
+        )
+        .is_ok());
     }
 }

@@ -13,11 +13,11 @@ pub mod momentum;
 pub mod rmp_state;
 pub mod shaping;
 
+pub use centroidal_momentum::{centroidal_momentum, centroidal_momentum_rate};
+pub use cop::{center_of_pressure, ContactWrench, Ground};
 pub use crb_inertia::{center_of_mass, crb_inertia, InertiaFrame};
 pub use ellipsoid::{equimomental_ellipsoid, Ellipsoid};
 pub use jacobian::{com_jacobian, frame_jacobian};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub use momentum::{centroidal_momentum_matrix, mechanical_connection, spatial_momentum};
-pub use centroidal_momentum::{centroidal_momentum, centroidal_momentum_rate};
-pub use cop::{center_of_pressure, ContactWrench, Ground};
-pub use rmp_state::{rmp_sample, rmp_state, RmpSample, RmpState};
+pub use rmp_state::{rmp_sample, rmp_state, rmp_state_with_velocity, RmpSample, RmpState};
