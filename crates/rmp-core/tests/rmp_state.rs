@@ -529,7 +529,7 @@ fn a_standing_sway_is_smooth_in_tilt_quaternion_and_euler_angles() {
     let base0 = Se3::from_translation(Vector3::new(0.0, 0.0, 0.68));
     let com0 = center_of_mass(&model, &mut ws, &q, &base0).unwrap();
     let pivot = Vector3::new(com0.x, com0.y, 0.0);
-    let (dt, amp) = (2e-3, 4e-3);
+    let (dt, amp) = (2e-3, 0.03);
     let mut previous: Option<RmpState> = None;
     let (mut held, mut released, mut min_tilt) = (0, 0, f64::INFINITY);
     for i in 0..=2000 {

@@ -152,3 +152,92 @@ fn non_physical_or_missing_targets_are_rejected() {
     assert!(msg(make(None, None)).contains("target"));
 }
 
+
+/// The largest position (m) / rotation (rad) error of `frames` from `poses`.
+fn contact_error(model: &Model, q: &[f64], base: &Se3, frames: &[usize], poses: &[Se3]) -> f64 {
+    let mut ws = Workspace::new(model);
+    forward_kinematics(model, &mut ws, q, base).unwrap();
+    frames.iter().zip(poses).fold(0.0f64, |worst, (&f, p)| {
+        let pose = frame_pose(model, &ws, f);
+        let angle = rmp_core::spatial::log_so3(&(p.rotation.transpose() * pose.rotation)).norm();
+        worst.max((pose.translation - p.translation).norm()).max(angle)
+    })
+}
+
+#[test]
+fn every_accepted_step_holds_the_contacts_to_1e_12() {
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let (q0, base0) = crouch(&model);
+    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
+    let held = [frame_pose(&model, &ws, left), frame_pose(&model, &ws, right)];
+    let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
+    // A far CoM target: large steps, each corrected back onto the contacts.
+    let target = ShapingTarget { inertia: None, com: Some(com0 + Vector3::new(0.05, 0.04, -0.08)), frame: InertiaFrame::World, weights: None };
+    let options = ShapingOptions { contacts: vec![left, right], ..Default::default() };
+    let mut shaper = InertiaShaper::new(&model, &target, options.clone()).unwrap();
+    let (mut q, mut base) = (q0.clone(), base0);
+    assert!(shaper.start(&model, &mut q, &mut base).unwrap() <= CONTACT_TOLERANCE);
+    let mut accepted = 0;
+    for _ in 0..40 {
+        if shaper.step(&model, &mut q, &mut base).unwrap().is_some() {
+            accepted += 1;
+        }
+        let err = contact_error(&model, &q, &base, &[left, right], &held);
+        assert!(err <= 1e-12, "contacts off by {err} after a step");
+        assert!((shaper.contact_residual(&model, &q, &base).unwrap() - err).abs() < 1e-15);
+    }
+    assert!(accepted > 5);
+    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+    println!("{:?} after {} iterations, cost {:?}", res.termination, res.iterations, res.cost.last());
+    assert!(res.termination != Termination::ContactsNotHeld && res.contact_residual <= 1e-12, "{:?} {}", res.termination, res.contact_residual);
+    assert!(contact_error(&model, &res.q, &res.base, &[left, right], &held) <= 1e-12);
+}
+
+#[test]
+fn contacts_that_cannot_be_restored_are_reported() {
+    // The start clamps a knee past its limit back in; with only the arms free
+    // the feet cannot be brought back together: no silent "converged".
+    let model = Model::humanoid();
+    let (mut q0, base0) = crouch(&model);
+    let knee = model.joint_id("right_knee").unwrap();
+    q0[knee] = model.joints()[knee].upper + 0.05;
+    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    let arms: Vec<usize> = (0..model.nq()).filter(|j| model.joints()[*j].name.contains("shoulder")).collect();
+    assert!(!arms.is_empty());
+    let mut ws = Workspace::new(&model);
+    let com = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
+    let target = ShapingTarget { inertia: None, com: Some(com), frame: InertiaFrame::World, weights: None };
+    let options = ShapingOptions { contacts: vec![left, right], active_joints: Some(arms), ..Default::default() };
+    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+    assert_eq!(res.termination, Termination::ContactsNotHeld);
+    assert!(!res.converged() && res.contact_residual > 1e-6, "{}", res.contact_residual);
+}
+
+#[test]
+fn the_cost_is_the_relative_weighted_frobenius_norm() {
+    // Independent evaluation: ||W (I* - I)||_F^2 / (M L^2)^2 + ||W M (c* - c)||^2 / (M L)^2,
+    // L^2 = trace(I_G) / (2 M) at the zero pose.
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let m = model.total_mass();
+    let zero = vec![0.0; model.nq()];
+    let ig0 = crb_inertia(&model, &mut ws, &zero, &Se3::identity(), InertiaFrame::Centroidal).unwrap().rotational;
+    let l2 = ig0.trace() / (2.0 * m);
+    let mut rng = Rng(4);
+    let (q, base) = (rng.q(&model), rng.base());
+    let here = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal).unwrap();
+    let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
+    let goal_i = here.rotational + Matrix3::new(0.3, 0.1, -0.2, 0.1, 0.2, 0.05, -0.2, 0.05, 0.4);
+    let goal_c = com + Vector3::new(0.01, -0.02, 0.03);
+    let w = [1.0, 2.0, 0.5, 1.5, 1.0, 0.7, 2.0, 1.0, 0.3];
+    let target = ShapingTarget { inertia: Some(goal_i), com: Some(goal_c), frame: InertiaFrame::Centroidal, weights: Some(w) };
+    let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap();
+    let wm = Matrix3::new(w[0], w[1], w[2], w[1], w[3], w[4], w[2], w[4], w[5]);
+    let di = (goal_i - here.rotational).component_mul(&wm);
+    let dc = (goal_c - com).component_mul(&Vector3::new(w[6], w[7], w[8])) * m;
+    let expected = di.norm_squared() / (m * l2).powi(2) + dc.norm_squared() / (m * m * l2);
+    let got = shaper.cost(&model, &q, &base).unwrap();
+    assert!((got - expected).abs() < 1e-12 * expected, "{got} vs {expected}");
+}

@@ -156,7 +156,11 @@ impl PyModel {
                 if rayon::current_num_threads() == 1 || n < 64 {
                     let mut ws = Workspace::new(model);
                     for (i, (o, base)) in out.chunks_mut(width.max(1)).zip(bases).enumerate() {
-                        let qi = if nq == 0 { &[][..] } else { &q[i * nq..(i + 1) * nq] };
+                        let qi = if nq == 0 {
+                            &[][..]
+                        } else {
+                            &q[i * nq..(i + 1) * nq]
+                        };
                         if let Err(e) = f(model, &mut ws, qi, base, o) {
                             return Ok(Some((i, e)));
                         }
@@ -572,7 +576,10 @@ impl PyModel {
     /// Returns:
     ///     (semi_axes, rotation): ``semi_axes`` shape ``(3,)`` sorted
     ///     decreasing; ``rotation`` 3x3 right-handed, its columns the principal
-    ///     axes in world coordinates (the first two pointing to ``z >= 0``).
+    ///     axes in world coordinates (each of the first two with its
+    ///     largest-magnitude component positive: stable under rounding noise
+    ///     for an upright robot; near-equal moments, within ``1e-9``: the pair
+    ///     closest to the world axes).
     #[allow(clippy::type_complexity)]
     fn equimomental_ellipsoid<'py>(
         &self,
@@ -688,7 +695,9 @@ impl PyModel {
     ///         ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)``; a zero
     ///         deselects a component (e.g. only the diagonal of the inertia).
     ///     max_iters: iteration limit.
-    ///     tol: converged when the weighted squared error falls to ``tol``.
+    ///     tol: converged when the relative cost (see :class:`ShapingResult`)
+    ///         falls to ``tol``: ``1e-12`` is an error of about ``1e-6`` of the
+    ///         robot's scale.
     ///
     /// Returns:
     ///     ShapingResult
@@ -697,7 +706,7 @@ impl PyModel {
     ///     ValueError: a non-physical target inertia (not symmetric positive
     ///         definite, triangle inequality violated), a NaN target, no target
     ///         at all, unknown contacts or joints, bad ``q0`` / ``base0``.
-    #[pyo3(signature = (q0, base0, target_inertia = None, target_com = None, frame = "centroidal", contacts = None, active_joints = None, weights = None, max_iters = 200, tol = 1e-10))]
+    #[pyo3(signature = (q0, base0, target_inertia = None, target_com = None, frame = "centroidal", contacts = None, active_joints = None, weights = None, max_iters = 200, tol = 1e-12))]
     #[allow(clippy::too_many_arguments)]
     fn shape_inertia<'py>(
         &self,
@@ -889,37 +898,78 @@ impl PyModel {
     // ---- rmp_state -----------------------------------------------------
 
     /// The RMP of the robot (Table 1, 3D): its 11 generalized coordinates, the
-    /// CoM, the CoP and the principal axes.
+    /// CoM, the CoP, the principal axes (rotation, Euler angles, quaternion),
+    /// the tilt chart and, with velocities, the angular momentum and velocity.
     ///
     /// Args:
     ///     q: joint vector ``(nq,)``.
     ///     base: world-from-base 4x4 transform.
     ///     cop: the CoP ``(3,)`` on the ground plane (e.g. from
-    ///         :meth:`center_of_pressure`).
+    ///         :meth:`center_of_pressure`); ``None`` gives the flight state
+    ///         (``flight`` true, CoP and leg coordinates NaN, the rest as usual).
     ///     previous: the state at the previous sample: axes are then kept
-    ///         without flips or swaps and angles continuous.
+    ///         without flips or swaps, the quaternion's sign and the angles
+    ///         continuous, and ``phi`` held near upright.
+    ///     qd: joint rates ``(nq,)``: gives :attr:`RmpState.angular_momentum`
+    ///         ``k_G`` and :attr:`RmpState.angular_velocity` ``I_G^-1 k_G``.
+    ///     base_twist: base body twist ``T0^-1 dT0/dt``, angular-first ``(6,)``
+    ///         (with ``qd``; default zero).
     ///     normal, ground_height: the ground plane (default ``z = 0``).
     ///
     /// Raises:
-    ///     ValueError: bad inputs, or a ``cop`` off the ground plane.
-    #[pyo3(signature = (q, base, cop, previous = None, normal = None, ground_height = 0.0))]
+    ///     ValueError: bad inputs, a ``cop`` off the ground plane, or
+    ///         ``base_twist`` without ``qd``.
+    #[pyo3(signature = (q, base, cop = None, previous = None, qd = None, base_twist = None, normal = None, ground_height = 0.0))]
     #[allow(clippy::too_many_arguments)]
     fn rmp_state(
         &self,
         py: Python<'_>,
         q: &Bound<'_, PyAny>,
         base: &Bound<'_, PyAny>,
-        cop: &Bound<'_, PyAny>,
+        cop: Option<&Bound<'_, PyAny>>,
         previous: Option<PyRef<'_, crate::rmp_state::PyRmpState>>,
+        qd: Option<&Bound<'_, PyAny>>,
+        base_twist: Option<&Bound<'_, PyAny>>,
         normal: Option<&Bound<'_, PyAny>>,
         ground_height: f64,
     ) -> PyResult<crate::rmp_state::PyRmpState> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let cop = crate::convert::vector3(cop, "cop")?;
+        let cop = given(cop)
+            .map(|c| crate::convert::vector3(c, "cop"))
+            .transpose()?;
         let ground = ground(None, normal, ground_height)?;
         let previous = previous.map(|p| p.inner);
-        let s = self.run(py, |m, ws| {
-            algorithm::rmp_state(m, ws, &q, &base, &cop, &ground, previous.as_ref())
+        let velocities = match (given(qd), given(base_twist)) {
+            (None, None) => None,
+            (None, Some(_)) => {
+                return Err(PyValueError::new_err(
+                    "base_twist needs qd (the joint rates) too",
+                ))
+            }
+            (Some(qd), twist) => {
+                let qd = vector(qd, "qd", self.model.nq())?;
+                let v0 = match twist {
+                    Some(t) => rmp_core::Twist::from(crate::convert::array::<6>(t, "base_twist")?),
+                    None => rmp_core::Twist::zeros(),
+                };
+                Some((qd, v0))
+            }
+        };
+        let s = self.run(py, |m, ws| match &velocities {
+            None => {
+                algorithm::rmp_state(m, ws, &q, &base, cop.as_ref(), &ground, previous.as_ref())
+            }
+            Some((qd, v0)) => algorithm::rmp_state_with_velocity(
+                m,
+                ws,
+                &q,
+                &base,
+                qd,
+                v0,
+                cop.as_ref(),
+                &ground,
+                previous.as_ref(),
+            ),
         })?;
         Ok(crate::rmp_state::PyRmpState { inner: s })
     }

@@ -19,7 +19,18 @@ use crate::convert::{to_numpy1, to_numpy2};
 /// to the previous state's rotation (pass ``previous``: no flips or swaps
 /// along a trajectory), else closest to the world axes (an upright robot gets
 /// ``rotation`` near the identity, ``r3`` along its vertical). Angles are
-/// unwrapped to stay continuous with ``previous``.
+/// unwrapped to stay continuous with ``previous``; the quaternion keeps its
+/// sign. With two principal moments within ``1e-9`` (relative, see
+/// :attr:`moment_gap`) their axes are taken, in their plane, closest to the
+/// previous ones.
+///
+/// Near upright (``theta = pi/2``, where ``phi`` is undefined) use
+/// :attr:`tilt`, smooth there; ``phi`` is held at its previous value while the
+/// tilt norm is below ``0.01`` (released above ``0.02``; :attr:`phi_held`),
+/// and ``theta`` is then the elevation in the held vertical half-plane.
+///
+/// In flight (no CoP), :attr:`flight` is true and the CoP and leg fields are
+/// NaN.
 #[pyclass(module = "rmp", name = "RmpState", frozen)]
 pub struct PyRmpState {
     pub inner: RmpState,
@@ -84,7 +95,7 @@ impl PyRmpState {
     fn gamma(&self) -> f64 {
         self.inner.gamma
     }
-    /// Leg length ``|CoM - CoP|`` (m).
+    /// Leg length ``|CoM - CoP|`` (m); NaN in flight.
     #[getter]
     fn leg_length(&self) -> f64 {
         self.inner.leg_length
@@ -109,6 +120,53 @@ impl PyRmpState {
     fn y_cop(&self) -> f64 {
         self.inner.y_cop
     }
+    /// The principal axes as a unit quaternion ``(x, y, z, w)``, shape ``(4,)``;
+    /// its sign is continuous with ``previous`` (else ``w >= 0``).
+    #[getter]
+    fn quaternion<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_numpy1(py, self.inner.quaternion.coords.as_slice())
+    }
+    /// The tilt chart: the unit leg vector's components along the ground's x
+    /// and y axes, ``(cos(theta) cos(phi), cos(theta) sin(phi))``, shape
+    /// ``(2,)``; exact and smooth through upright (NaN in flight).
+    #[getter]
+    fn tilt<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_numpy1(py, self.inner.tilt.as_slice())
+    }
+    /// Whether ``phi`` is held at the previous value (the leg near the normal).
+    #[getter]
+    fn phi_held(&self) -> bool {
+        self.inner.phi_held
+    }
+    /// The smallest relative gap between the principal moments,
+    /// ``min |sigma_i - sigma_j| / max sigma``: when small the axes are poorly
+    /// determined in the plane of the close pair.
+    #[getter]
+    fn moment_gap(&self) -> f64 {
+        self.inner.moment_gap
+    }
+    /// No CoP (flight): the CoP and leg fields are NaN.
+    #[getter]
+    fn flight(&self) -> bool {
+        self.inner.flight
+    }
+    /// Centroidal angular momentum ``k_G`` (world axes), shape ``(3,)``, when
+    /// ``qd`` was given, else ``None``.
+    #[getter]
+    fn angular_momentum<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner
+            .angular_momentum
+            .map(|k| to_numpy1(py, k.as_slice()))
+    }
+    /// ``omega = I_G^-1 k_G`` (world axes, rad/s), shape ``(3,)``: the angular
+    /// velocity giving the RMP the robot's angular momentum, when ``qd`` was
+    /// given, else ``None``.
+    #[getter]
+    fn angular_velocity<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.inner
+            .angular_velocity
+            .map(|w| to_numpy1(py, w.as_slice()))
+    }
     /// The ground basis ``[x_g, y_g, n]`` (columns) of the leg angles and CoP coordinates.
     #[getter]
     fn ground_basis<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -127,6 +185,10 @@ impl PyRmpState {
             .map(|(n, v)| format!("{n}={v:.4}"))
             .collect::<Vec<_>>()
             .join(", ");
-        format!("rmp.RmpState({body})")
+        if self.inner.flight {
+            format!("rmp.RmpState(flight, {body})")
+        } else {
+            format!("rmp.RmpState({body})")
+        }
     }
 }

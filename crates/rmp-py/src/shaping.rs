@@ -13,10 +13,17 @@ use crate::convert::{pose_to_numpy, to_numpy1};
 ///     base: final base pose, 4x4 (contacts, if any, held in place).
 ///     converged: the cost reached ``tol``.
 ///     termination: ``"converged"``, ``"stalled"`` (no step lowers the cost: a
-///         local minimum or an unreachable target) or ``"iteration_limit"``.
+///         local minimum or an unreachable target), ``"iteration_limit"`` or
+///         ``"contacts_not_held"`` (the contacts could not be held to 1e-12:
+///         at the start, or by any step tried since the last accepted one).
 ///     iterations: number of accepted iterations.
-///     cost: the weighted squared error before the first iteration and after
-///         each accepted one, shape ``(iterations + 1,)``.
+///     cost: the relative cost (the weighted Frobenius norm of the inertia
+///         error over ``(M L^2)^2`` plus the weighted CoM error over
+///         ``(M L)^2``, ``L`` the robot's RMS radius) before the first
+///         iteration and after each accepted one, shape ``(iterations + 1,)``.
+///     contact_residual: the largest contact pose error at the result, the
+///         largest of position (m) and rotation angle (rad) errors; at most
+///         ``1e-12`` unless ``termination == "contacts_not_held"``.
 #[pyclass(module = "rmp", name = "ShapingResult", frozen, get_all)]
 pub struct PyShapingResult {
     /// Final joint vector.
@@ -25,12 +32,14 @@ pub struct PyShapingResult {
     base: Py<PyArray2<f64>>,
     /// Whether the cost reached `tol`.
     converged: bool,
-    /// `"converged"`, `"stalled"` or `"iteration_limit"`.
+    /// `"converged"`, `"stalled"`, `"iteration_limit"` or `"contacts_not_held"`.
     termination: &'static str,
     /// Accepted iterations.
     iterations: usize,
     /// Cost history.
     cost: Py<PyArray1<f64>>,
+    /// Largest contact pose error (m and rad).
+    contact_residual: f64,
 }
 
 impl PyShapingResult {
@@ -43,9 +52,11 @@ impl PyShapingResult {
                 Termination::Converged => "converged",
                 Termination::Stalled => "stalled",
                 Termination::IterationLimit => "iteration_limit",
+                Termination::ContactsNotHeld => "contacts_not_held",
             },
             iterations: r.iterations,
             cost: to_numpy1(py, &r.cost).unbind(),
+            contact_residual: r.contact_residual,
         }
     }
 }
@@ -56,8 +67,8 @@ impl PyShapingResult {
         let cost = self.cost.bind(py);
         let last: f64 = cost.get_item(cost.len()? - 1)?.extract()?;
         Ok(format!(
-            "rmp.ShapingResult(termination='{}', iterations={}, cost={:.3e})",
-            self.termination, self.iterations, last
+            "rmp.ShapingResult(termination='{}', iterations={}, cost={:.3e}, contact_residual={:.1e})",
+            self.termination, self.iterations, last, self.contact_residual
         ))
     }
 }

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import rmp
-from oracle import load_robot, pin, pin_frame_pose, pin_mass_matrix, pin_inertia_to_ours
+from oracle import load_robot, pin, pin_frame_pose, pin_inertia_to_ours, pin_mass_matrix, random_base
 
 TALOS_HALF_SITTING = {
     **{f"leg_{s}_{i + 1}_joint": v for s in ("left", "right")
@@ -91,9 +91,12 @@ def test_com_target_with_contacts(biped, support, direction):
     q, base = res.q, res.base
     # verified with Pinocchio: the CoM reached, every contact still, limits held
     assert np.linalg.norm(pin_com(biped, q, base) - target) <= 1e-5
+    worst = 0.0
     for c in contacts:
         dp, dr = pose_error(pin_frame_pose(biped, q0, base0, c), pin_frame_pose(biped, q, base, c))
-        assert dp <= 1e-6 and dr <= 1e-6, (c, dp, dr)
+        assert dp <= 1e-11 and dr <= 1e-11, (c, dp, dr)  # held to 1e-12 (Pinocchio's FK rounding aside)
+        worst = max(worst, dp, dr)
+    assert res.contact_residual <= 1e-12 and abs(res.contact_residual - worst) <= 1e-11
     check_limits(biped, q)
     inactive = [k for k, n in enumerate(biped.model.joint_names) if n not in active]
     assert np.array_equal(q[inactive], q0[inactive])
@@ -188,4 +191,40 @@ def test_result_type(humanoid):
     assert isinstance(res, rmp.ShapingResult)
     assert res.q.shape == (humanoid.nq,) and res.base.shape == (4, 4)
     assert isinstance(res.converged, bool) and isinstance(res.iterations, int)
+    assert res.contact_residual == 0.0  # no contacts
     assert "ShapingResult" in repr(res)
+
+
+def test_contacts_not_held_is_reported(humanoid):
+    """A knee past its limit is clamped at the start; with only the arms free
+    the feet cannot be brought back: "contacts_not_held", never "converged"."""
+    q0, base0 = standing(humanoid)
+    names = humanoid.model.joint_names
+    knee = names.index("right_knee")
+    q0 = q0.copy()
+    q0[knee] = humanoid.upper[knee] + 0.05
+    arms = [n for n in names if "shoulder" in n]
+    res = humanoid.model.shape_inertia(q0, base0, target_com=pin_com(humanoid, q0, base0), frame="world",
+                                       contacts=list(humanoid.soles), active_joints=arms)
+    assert res.termination == "contacts_not_held" and not res.converged
+    assert res.contact_residual > 1e-6
+
+
+def test_cost_is_relative_frobenius(humanoid, rng):
+    """``cost = ||W dI||_F^2 / (M L^2)^2 + ||W M dc||^2 / (M L)^2`` with
+    ``L^2 = trace(I_G) / (2 M)`` at the zero pose, all from Pinocchio."""
+    pm, pd = humanoid.pmodel, humanoid.pin_data()
+    zero = np.zeros(humanoid.nq)
+    pin.ccrba(pm, pd, humanoid.pin_q(zero, np.eye(4)), np.zeros(pm.nv))
+    mass, l2 = pd.Ig.mass, np.trace(pd.Ig.inertia) / (2 * pd.Ig.mass)
+    q0, base0 = humanoid.random_q(rng), random_base(rng)
+    pin.ccrba(pm, pd, humanoid.pin_q(q0, base0), np.zeros(pm.nv))
+    ig, com = np.array(pd.Ig.inertia), np.array(pd.com[0])
+    goal_i = ig + np.array([[0.3, 0.1, -0.2], [0.1, 0.2, 0.05], [-0.2, 0.05, 0.4]])
+    goal_c = com + np.array([0.01, -0.02, 0.03])
+    w = np.array([1.0, 2.0, 0.5, 1.5, 1.0, 0.7, 2.0, 1.0, 0.3])
+    wm = np.array([[w[0], w[1], w[2]], [w[1], w[3], w[4]], [w[2], w[4], w[5]]])
+    expected = np.sum((wm * (goal_i - ig)) ** 2) / (mass * l2) ** 2 + np.sum((w[6:] * mass * (goal_c - com)) ** 2) / (mass**2 * l2)
+    res = humanoid.model.shape_inertia(q0, base0, target_inertia=goal_i, target_com=goal_c, frame="centroidal",
+                                       weights=w, max_iters=1)
+    assert abs(res.cost[0] - expected) <= 1e-9 * expected, (res.cost[0], expected)

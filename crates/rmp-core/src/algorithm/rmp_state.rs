@@ -65,16 +65,19 @@
 //! anything that must be continuous near upright.
 //!
 //! `phi` itself is held, with hysteresis: with a previous state, when the tilt
-//! norm falls below [`PHI_HOLD_TILT`] (`1e-3`, a 1 mm offset on a 1 m leg),
-//! `phi` keeps the previous value ([`RmpState::phi_held`] is true) until the
-//! tilt norm exceeds [`PHI_RELEASE_TILT`] (`2e-3`). While held,
+//! norm falls below [`PHI_HOLD_TILT`] (`0.01`: 0.57 degrees, 1 cm on a 1 m
+//! leg), `phi` keeps the previous value ([`RmpState::phi_held`] is true) until
+//! the tilt norm exceeds [`PHI_RELEASE_TILT`] (`0.02`). (On the shipped demo
+//! log, a standing sway with a CoP from noisy accelerations, the unit leg
+//! vector moves by up to 8e-3 per sample, and an exact `phi` would jump by
+//! more than 0.3 rad at tilts up to 9e-3.) While held,
 //! `theta = atan2(d . n, d . u)` with `u = cos(phi) x_g + sin(phi) y_g`, the
 //! elevation measured in the held vertical half-plane, unwrapped: it stays
 //! continuous through the vertical (past `pi/2` when the leg leans away from
 //! `u`). Then `(r_l, theta, phi)` reproduce the leg only up to its component
-//! normal to that half-plane, at most `r_l |tilt| < 2e-3 r_l` (`com` and
-//! `tilt` stay exact). On release `theta` and `phi` go back to the exact
-//! closest branch: `theta` moves by at most about `2 |tilt| < 4e-3` rad, and
+//! normal to that half-plane, at most `r_l |tilt| < 0.02 r_l` (`com`, `cop`
+//! and `tilt` stay exact). On release `theta` and `phi` go back to the exact
+//! closest branch: `theta` moves by at most `|tilt|`, about `0.02` rad, and
 //! `phi` jumps to the actual azimuth. Without a previous state `phi` is exact
 //! (0 for an exactly vertical leg).
 //!
@@ -131,10 +134,10 @@ pub const COORDINATE_NAMES: [&str; 11] = [
 const GIMBAL_TOLERANCE: f64 = 1e-9;
 
 /// With a previous state, `phi` is held when the tilt norm `|cos(theta)|` falls below this.
-pub const PHI_HOLD_TILT: f64 = 1e-3;
+pub const PHI_HOLD_TILT: f64 = 0.01;
 
 /// A held `phi` is released when the tilt norm exceeds this (hysteresis).
-pub const PHI_RELEASE_TILT: f64 = 2e-3;
+pub const PHI_RELEASE_TILT: f64 = 0.02;
 
 /// The CoP may be this far (relative to `max(1, |r_P|)`, in m) off the ground plane.
 const ON_PLANE_TOLERANCE: f64 = 1e-6;
@@ -786,14 +789,14 @@ mod tests {
     fn leg_angles_are_continuous_through_the_vertical() {
         // The leg tipping over the vertical in the x-z plane: theta goes past pi/2.
         let tilt = |d: &Vector3<f64>| d.xy().norm() / d.norm();
-        let d0 = Vector3::new(0.01, 0.0, 1.0);
+        let d0 = Vector3::new(0.03, 0.0, 1.0);
         let prev = leg_angles(&d0, tilt(&d0), None);
         assert!(prev.1.abs() < 1e-15 && !prev.2);
-        let d = Vector3::new(-0.01, 0.0, 1.0);
+        let d = Vector3::new(-0.03, 0.0, 1.0);
         let (t, p, held) = leg_angles(&d, tilt(&d), Some(prev));
         assert!(
             t > PI / 2.0
-                && (t - (PI / 2.0 + 0.01f64.atan())).abs() < 1e-6
+                && (t - (PI / 2.0 + 0.03f64.atan())).abs() < 1e-6
                 && p.abs() < 1e-12
                 && !held,
             "{t} {p}"
@@ -807,24 +810,24 @@ mod tests {
 
     #[test]
     fn phi_is_held_with_hysteresis_and_theta_stays_continuous() {
-        // Azimuth 0.7 held; the leg leans by 1.5e-3 the other way at azimuth 0.7 + pi - 0.3.
+        // Azimuth 0.7 held; the leg leans by 1.5e-2 the other way at azimuth 0.7 + pi - 0.3.
         let u = |a: f64, t: f64| Vector3::new(t * a.cos(), t * a.sin(), (1.0 - t * t).sqrt());
-        let d = u(0.7 + PI - 0.3, 1.5e-3);
-        // Held before: 1.5e-3 is under the release threshold, phi stays, theta passes pi/2.
-        let (t, p, held) = leg_angles(&d, 1.5e-3, Some((PI / 2.0 - 1e-4, 0.7, true)));
-        let along = -1.5e-3 * 0.3f64.cos();
+        let d = u(0.7 + PI - 0.3, 1.5e-2);
+        // Held before: 1.5e-2 is under the release threshold, phi stays, theta passes pi/2.
+        let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-4, 0.7, true)));
+        let along = -1.5e-2 * 0.3f64.cos();
         assert!(
             held && p == 0.7
-                && (t - (1.0 - 1.5e-3f64.powi(2)).sqrt().atan2(along)).abs() < 1e-12
+                && (t - (1.0 - 1.5e-2f64.powi(2)).sqrt().atan2(along)).abs() < 1e-12
                 && t > PI / 2.0
         );
-        // Not held before: 1.5e-3 is over the hold threshold, phi is exact (the branch past pi/2).
-        let (t, p, held) = leg_angles(&d, 1.5e-3, Some((PI / 2.0 - 1e-3, 0.7, false)));
+        // Not held before: 1.5e-2 is over the hold threshold, phi is exact (the branch past pi/2).
+        let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-2, 0.7, false)));
         assert!(!held && t > PI / 2.0, "{t}");
         let rebuilt = Vector3::new(t.cos() * p.cos(), t.cos() * p.sin(), t.sin());
         assert!((rebuilt - d).norm() < 1e-12);
         // Below the hold threshold: held.
-        let (_, p, held) = leg_angles(&u(2.0, 9e-4), 9e-4, Some((PI / 2.0, 0.7, false)));
+        let (_, p, held) = leg_angles(&u(2.0, 9e-3), 9e-3, Some((PI / 2.0, 0.7, false)));
         assert!(held && p == 0.7);
     }
 

@@ -9,12 +9,30 @@
 //! (Levenberg-Marquardt: it shrinks after a step that lowers the cost and grows
 //! after one that does not). Joint limits hold at every iterate; the base is
 //! re-derived from the first contact and the other contacts are corrected by
-//! Newton steps, so contacts hold exactly (to ~1e-12) after every step.
+//! Newton steps (the base re-derived after each), and a step after which a
+//! contact is off by more than [`CONTACT_TOLERANCE`] is rejected: every
+//! accepted iterate holds its contacts to `1e-12` (m and rad).
 //! [`InertiaShaper::step`] allocates nothing.
+//!
+//! # The cost
+//! The weighted Frobenius norm of the inertia error plus the weighted CoM
+//! error, each block scaled by the robot's own size so that the cost is
+//! dimensionless and `tol` relative:
+//!
+//! ```text
+//! cost = sum_{a,b} (w_ab (I*_ab - I_ab))^2 / (M L^2)^2 + sum_a (w_a M (c*_a - c_a))^2 / (M L)^2
+//! ```
+//!
+//! (the off-diagonal terms of the 3x3 inertia counted twice, as in the
+//! Frobenius norm), with `M` the total mass and `L = sqrt(trace(I_G) / (2 M))`
+//! the robot's RMS radius about its CoM at the zero pose (the 9 weights `w` of
+//! [`ShapingTarget::weights`], 1 by default). A cost of `tol` is thus a
+//! relative inertia error of about `sqrt(tol)` of `M L^2`, and a CoM error of
+//! about `sqrt(tol) L`.
 
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SMatrix, Vector3};
 
-use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
+use super::crb_inertia::{crb_inertia, crb_inertia_from_kinematics, InertiaFrame};
 use super::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts, contact_constraint, Vector9};
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::linalg::gemm;
@@ -48,13 +66,15 @@ pub struct ShapingOptions {
     pub active_joints: Option<Vec<usize>>,
     /// Iteration limit.
     pub max_iters: usize,
-    /// Converged when the cost falls to `tol`.
+    /// Converged when the (relative, dimensionless: module docs) cost falls
+    /// to `tol`; the default `1e-12` is an error of about `1e-6` of the
+    /// robot's scale.
     pub tol: f64,
 }
 
 impl Default for ShapingOptions {
     fn default() -> Self {
-        Self { contacts: Vec::new(), active_joints: None, max_iters: 200, tol: 1e-10 }
+        Self { contacts: Vec::new(), active_joints: None, max_iters: 200, tol: 1e-12 }
     }
 }
 
@@ -67,6 +87,10 @@ pub enum Termination {
     Stalled,
     /// `max_iters` iterations were made.
     IterationLimit,
+    /// The contacts could not be held to [`CONTACT_TOLERANCE`]: at the start
+    /// (e.g. `q0` had to be clamped into its limits), or every step tried
+    /// since the last accepted one broke them.
+    ContactsNotHeld,
 }
 
 /// The outcome of [`InertiaShaper::solve`].
@@ -82,6 +106,11 @@ pub struct ShapingResult {
     pub iterations: usize,
     /// The cost before the first iteration and after each accepted one.
     pub cost: Vec<f64>,
+    /// The largest contact pose error at `(q, base)`: over the contacts, the
+    /// largest of the position error (m) and the rotation angle (rad) from the
+    /// pose held; at most [`CONTACT_TOLERANCE`] unless
+    /// [`Termination::ContactsNotHeld`]. 0 without contacts.
+    pub contact_residual: f64,
 }
 
 impl ShapingResult {
@@ -93,6 +122,12 @@ impl ShapingResult {
 
 /// Damping of the contact projector and of the Newton contact correction.
 const CONTACT_DAMPING: f64 = 1e-10;
+/// Every accepted iterate holds its contacts to this (m and rad).
+pub const CONTACT_TOLERANCE: f64 = 1e-12;
+/// The Newton contact correction stops below this error (m and rad)...
+const NEWTON_TOLERANCE: f64 = 1e-13;
+/// ... or after this many corrections.
+const NEWTON_ITERATIONS: usize = 20;
 /// A joint closer than this (relative) to a limit counts as at the limit.
 const LIMIT_MARGIN: f64 = 1e-12;
 /// Largest joint (rad or m) or base change in one iteration.
@@ -136,6 +171,8 @@ pub struct InertiaShaper {
     dx: DVector<f64>,
     u: DVector<f64>,
     q_trial: Vec<f64>,
+    /// Whether the last rejected step was rejected for breaking the contacts.
+    contacts_broken: bool,
 }
 
 impl InertiaShaper {
@@ -174,6 +211,13 @@ impl InertiaShaper {
             if weights.iter().all(|&x| x == 0.0) {
                 return bad("every weighted component has weight 0".into());
             }
+        }
+        // The relative, Frobenius cost of the module docs: off-diagonals
+        // (Ixy, Ixz, Iyz) twice, blocks over M L^2 and M L.
+        let (inertia_scale, moment_scale) = robot_scales(model)?;
+        for k in 0..9 {
+            let frobenius = if matches!(k, 1 | 2 | 4) { std::f64::consts::SQRT_2 } else { 1.0 };
+            weights[k] *= if k < 6 { frobenius / inertia_scale } else { 1.0 / moment_scale };
         }
         if options.tol.is_nan() || options.tol < 0.0 || options.max_iters == 0 {
             return bad("tol must be >= 0 and max_iters >= 1".into());
@@ -217,6 +261,7 @@ impl InertiaShaper {
             dx: DVector::zeros(nx),
             u: DVector::zeros(rows),
             q_trial: vec![0.0; n],
+            contacts_broken: false,
             options,
         };
         Ok(shaper)
@@ -239,8 +284,7 @@ impl InertiaShaper {
         Ok(s)
     }
 
-    /// `|W (target - current)|^2` over the strung-out 9-vector (SI units:
-    /// kg^2 m^4 for inertia components, kg^2 m^2 for `m c`).
+    /// The relative cost of the module docs at `(q, base)` (dimensionless).
     pub fn cost(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
         Ok(self.weighted_error(model, q, base)?.norm_squared())
     }
@@ -252,16 +296,40 @@ impl InertiaShaper {
 
     /// Records the contact poses at `(q, base)` as the poses to hold, clamps
     /// `q` into its limits and restores the contacts. Call before stepping.
-    pub fn start(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<()> {
+    /// Returns the contact residual (m and rad, as
+    /// [`ShapingResult::contact_residual`]): above [`CONTACT_TOLERANCE`] the
+    /// contacts could not be restored.
+    pub fn start(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<f64> {
         forward_kinematics(model, &mut self.ws, q, base)?;
         for (k, &c) in self.options.contacts.iter().enumerate() {
             self.contact_targets[k] = frame_pose(model, &self.ws, c);
         }
         clamp_to_limits(model, q);
-        self.hold_contacts(model, q, base)?;
+        let residual = self.hold_contacts(model, q, base)?;
         let scale = self.jacobian_scale(model, q, base)?;
         self.lambda2 = 1e-4 * scale;
-        Ok(())
+        Ok(residual)
+    }
+
+    /// The largest contact pose error at `(q, base)`: over the contacts, the
+    /// largest of the position error (m) and the rotation angle (rad) from
+    /// the poses recorded by [`InertiaShaper::start`].
+    ///
+    /// # Errors
+    /// As [`forward_kinematics`].
+    pub fn contact_residual(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
+        forward_kinematics(model, &mut self.ws, q, base)?;
+        Ok(self.residual_from_kinematics(model))
+    }
+
+    fn residual_from_kinematics(&self, model: &Model) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (k, &c) in self.options.contacts.iter().enumerate() {
+            let (pose, goal) = (frame_pose(model, &self.ws, c), &self.contact_targets[k]);
+            let angle = crate::spatial::log_so3(&(goal.rotation.transpose() * pose.rotation)).norm();
+            worst = worst.max((pose.translation - goal.translation).norm()).max(angle);
+        }
+        worst
     }
 
     fn jacobian_scale(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<f64> {
@@ -316,31 +384,31 @@ impl InertiaShaper {
         Cholesky::new(gram).ok_or_else(|| RmpError::Undefined("contact Gram matrix is not positive definite".into()))
     }
 
-    /// Re-derives the base from the first contact and Newton-corrects the others.
-    fn hold_contacts(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<()> {
+    /// Re-derives the base from the first contact and Newton-corrects the
+    /// others, re-deriving the base after each correction; returns the
+    /// contact residual at the final `(q, base)`.
+    fn hold_contacts(&mut self, model: &Model, q: &mut [f64], base: &mut Se3) -> Result<f64> {
         let m = self.options.contacts.len();
         if m == 0 {
-            return Ok(());
+            return Ok(0.0);
         }
         let first = usize::from(model.is_floating());
-        for _ in 0..20 {
+        let mut iteration = 0;
+        loop {
             if model.is_floating() {
                 forward_kinematics(model, &mut self.ws, q, &Se3::identity())?;
                 *base = self.contact_targets[0] * frame_pose(model, &self.ws, self.options.contacts[0]).inverse();
             }
-            if self.rows == 0 {
-                return Ok(());
-            }
             forward_kinematics(model, &mut self.ws, q, base)?;
-            let mut worst: f64 = 0.0;
+            let worst = self.residual_from_kinematics(model);
+            if worst < NEWTON_TOLERANCE || iteration == NEWTON_ITERATIONS || self.rows == 0 {
+                return Ok(worst);
+            }
+            iteration += 1;
             for k in first..m {
                 let pose = frame_pose(model, &self.ws, self.options.contacts[k]);
                 let err = log_se3(&pose.inverse_compose(&self.contact_targets[k]));
-                worst = worst.max(err.amax());
                 self.u.fixed_rows_mut::<6>(6 * (k - first)).copy_from(&err);
-            }
-            if worst < 1e-13 {
-                return Ok(());
             }
             contact_constraint(model, &mut self.ws, q, base, &self.options.contacts)?;
             self.copy_constraint(model);
@@ -355,12 +423,12 @@ impl InertiaShaper {
             }
             clamp_to_limits(model, q);
         }
-        Ok(())
     }
 
     /// One damped least-squares iteration from `(q, base)`; on return they
-    /// hold the new iterate if it lowered the cost (`Ok(Some(cost))`), or are
-    /// unchanged (`Ok(None)`, and the damping grew). Allocates nothing.
+    /// hold the new iterate if it lowered the cost with the contacts held to
+    /// [`CONTACT_TOLERANCE`] (`Ok(Some(cost))`), or are unchanged (`Ok(None)`,
+    /// and the damping grew). Allocates nothing.
     ///
     /// # Errors
     /// As the algorithms it calls (bad `q`, `base`).
@@ -403,9 +471,10 @@ impl InertiaShaper {
         if self.free_base {
             *base = *base * exp_se3(&(Twist::from_fn(|i, _| self.dx[i]) * alpha));
         }
-        self.hold_contacts(model, q, base)?;
+        let held = self.hold_contacts(model, q, base)? <= CONTACT_TOLERANCE;
         let cost1 = self.cost(model, q, base)?;
-        if cost1 < cost0 {
+        self.contacts_broken = !held;
+        if held && cost1 < cost0 {
             self.lambda2 = (self.lambda2 * 0.3).max(1e-14);
             Ok(Some(cost1))
         } else {
@@ -455,9 +524,13 @@ impl InertiaShaper {
     pub fn solve(&mut self, model: &Model, q0: &[f64], base0: &Se3) -> Result<ShapingResult> {
         model.check_q(q0)?;
         let (mut q, mut base) = (q0.to_vec(), *base0);
-        self.start(model, &mut q, &mut base)?;
+        let start_residual = self.start(model, &mut q, &mut base)?;
         let mut cost = Vec::with_capacity(self.options.max_iters + 1);
         cost.push(self.cost(model, &q, &base)?);
+        if start_residual > CONTACT_TOLERANCE {
+            let termination = Termination::ContactsNotHeld;
+            return Ok(ShapingResult { q, base, termination, iterations: 0, cost, contact_residual: start_residual });
+        }
         let (mut iterations, mut rejections, mut polish) = (0, 0, 0);
         let termination = loop {
             if *cost.last().unwrap_or(&f64::INFINITY) <= self.options.tol {
@@ -487,13 +560,31 @@ impl InertiaShaper {
                 None => {
                     rejections += 1;
                     if rejections >= MAX_REJECTIONS {
-                        break Termination::Stalled;
+                        break if self.contacts_broken { Termination::ContactsNotHeld } else { Termination::Stalled };
                     }
                 }
             }
         };
-        Ok(ShapingResult { q, base, termination, iterations, cost })
+        let contact_residual = self.contact_residual(model, &q, &base)?;
+        Ok(ShapingResult { q, base, termination, iterations, cost, contact_residual })
     }
+}
+
+/// `(M L^2, M L)` with `L = sqrt(trace(I_G) / (2 M))`, the RMS radius about
+/// the CoM, at the zero pose (clamped into the limits); `L = 1` m for a
+/// robot without extent.
+fn robot_scales(model: &Model) -> Result<(f64, f64)> {
+    let mut ws = Workspace::new(model);
+    let mut q = vec![0.0; model.nq()];
+    clamp_to_limits(model, &mut q);
+    let world = crb_inertia(model, &mut ws, &q, &Se3::identity(), InertiaFrame::World)?;
+    if world.mass.is_nan() || world.mass <= 0.0 {
+        return Err(RmpError::InvalidInput("inertia shaping needs a robot with mass".into()));
+    }
+    let m = world.mass;
+    let radius2 = world.about_point(&world.com()).rotational.trace() / (2.0 * m);
+    let length = if radius2 > 0.0 { radius2.sqrt() } else { 1.0 };
+    Ok((m * length * length, m * length))
 }
 
 fn clamp_to_limits(model: &Model, q: &mut [f64]) {

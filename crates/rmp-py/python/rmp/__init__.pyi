@@ -157,8 +157,9 @@ class Model:
         Returns:
             ``(semi_axes, rotation)``: ``semi_axes`` shape ``(3,)``, sorted
             decreasing; ``rotation`` 3x3, right-handed, its columns the
-            principal axes in world coordinates (the first two pointing to
-            ``z >= 0``).
+            principal axes in world coordinates (each of the first two with
+            its largest-magnitude component positive; near-equal moments,
+            within ``1e-9``: the pair closest to the world axes).
         """
 
     # ---- crb_inertia_jacobian -------------------------------------------
@@ -202,7 +203,7 @@ class Model:
         active_joints: Union[None, str, Sequence[str]] = None,
         weights: Optional[ArrayLike] = None,
         max_iters: int = 200,
-        tol: float = 1e-10,
+        tol: float = 1e-12,
     ) -> "ShapingResult":
         """Inertia shaping (section 5.3, eq. 38): joint angles (and, with a free
         floating base, a base pose) giving a desired rotational inertia and/or
@@ -222,8 +223,9 @@ class Model:
             active_joints: joint names that may move (default all).
             weights: ``(9,)`` weights of ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx,
                 m cy, m cz)``; a zero deselects a component.
-            max_iters, tol: iteration limit; converged when the weighted
-                squared error reaches ``tol``.
+            max_iters, tol: iteration limit; converged when the relative
+                cost (see :class:`ShapingResult`) reaches ``tol`` (``1e-12``:
+                about ``1e-6`` of the robot's scale).
 
         Raises:
             ValueError: a non-physical or NaN target, no target, unknown
@@ -274,14 +276,20 @@ class Model:
         self,
         q: ArrayLike,
         base: ArrayLike,
-        cop: ArrayLike,
+        cop: Optional[ArrayLike] = None,
         previous: Optional["RmpState"] = None,
+        qd: Optional[ArrayLike] = None,
+        base_twist: Optional[ArrayLike] = None,
         normal: Optional[ArrayLike] = None,
         ground_height: float = 0.0,
     ) -> "RmpState":
         """The RMP (Table 1, 3D) of the robot with its CoP at ``cop`` (on the
-        ground plane). Pass the previous sample's state as ``previous`` to keep
-        the axes from flipping or swapping and the angles continuous."""
+        ground plane); ``cop=None`` gives the flight state (``flight`` true,
+        CoP and leg NaN). Pass the previous sample's state as ``previous`` to
+        keep the axes from flipping or swapping, the quaternion's sign and the
+        angles continuous. With ``qd`` (and ``base_twist``, default zero) the
+        state carries ``angular_momentum`` ``k_G`` and ``angular_velocity``
+        ``I_G^-1 k_G`` (world axes)."""
 
     # ---- batch ----------------------------------------------------------
     def com_batch(self, Q: ArrayLike, bases: ArrayLike) -> FloatArray:
@@ -452,16 +460,23 @@ class ShapingResult:
     def converged(self) -> bool:
         """Whether the cost reached ``tol``."""
     @property
-    def termination(self) -> Literal["converged", "stalled", "iteration_limit"]:
+    def termination(self) -> Literal["converged", "stalled", "iteration_limit", "contacts_not_held"]:
         """Why the solver stopped (``"stalled"``: no step lowers the cost, a
-        local minimum or an unreachable target)."""
+        local minimum or an unreachable target; ``"contacts_not_held"``: the
+        contacts could not be held to 1e-12)."""
     @property
     def iterations(self) -> int:
         """Accepted iterations."""
     @property
     def cost(self) -> FloatArray:
-        """Weighted squared error before the first and after each accepted
+        """The relative cost (weighted Frobenius inertia error over
+        ``(M L^2)^2`` plus weighted CoM error over ``(M L)^2``, ``L`` the
+        robot's RMS radius) before the first and after each accepted
         iteration, ``(iterations + 1,)``."""
+    @property
+    def contact_residual(self) -> float:
+        """Largest contact pose error at the result (m and rad): at most 1e-12
+        unless ``termination == "contacts_not_held"``."""
 
 # ---------------------------------------------------------------------------
 # the RMP state
@@ -511,8 +526,29 @@ class RmpState:
     def gamma(self) -> float:
         """Z-Y-X Euler angle about the body x (rad)."""
     @property
+    def quaternion(self) -> FloatArray:
+        """The principal axes as a unit quaternion ``(x, y, z, w)`` ``(4,)``, sign continuous with ``previous`` (else ``w >= 0``)."""
+    @property
+    def tilt(self) -> FloatArray:
+        """The unit leg vector's components along the ground's x and y axes ``(2,)``: smooth through upright (NaN in flight)."""
+    @property
+    def phi_held(self) -> bool:
+        """Whether ``phi`` is held at the previous value (tilt norm below 0.01, released above 0.02)."""
+    @property
+    def moment_gap(self) -> float:
+        """Smallest relative gap between the principal moments, ``min |sigma_i - sigma_j| / max sigma``."""
+    @property
+    def flight(self) -> bool:
+        """No CoP (flight): the CoP and leg fields are NaN."""
+    @property
+    def angular_momentum(self) -> Optional[FloatArray]:
+        """Centroidal angular momentum ``k_G`` (world) ``(3,)`` when ``qd`` was given, else ``None``."""
+    @property
+    def angular_velocity(self) -> Optional[FloatArray]:
+        """``I_G^-1 k_G`` (world, rad/s) ``(3,)`` when ``qd`` was given, else ``None``."""
+    @property
     def leg_length(self) -> float:
-        """``|CoM - CoP|`` (m)."""
+        """``|CoM - CoP|`` (m); NaN in flight."""
     @property
     def theta(self) -> float:
         """Leg elevation above the ground (rad)."""
