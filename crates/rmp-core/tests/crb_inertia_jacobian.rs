@@ -173,7 +173,9 @@ fn explicit_double_support_form_agrees_with_the_nullspace_form() {
         q[model.joint_id(j).unwrap()] = 0.8; // bent knees: J_r* invertible
     }
     let base = rng.base();
-    let explicit = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, left, right, &right_leg).unwrap();
+    let form = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, left, right, &right_leg).unwrap();
+    assert_eq!(form.form, DoubleSupportForm::Explicit);
+    let explicit = form.jacobian;
     let general = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, right]).unwrap().clone_owned();
     let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right]).unwrap().clone_owned();
     // A feasible motion from the independent coordinates: solve C dq = 0 for the right leg.
@@ -189,6 +191,8 @@ fn explicit_double_support_form_agrees_with_the_nullspace_form() {
         dq[j] = dq_r[k];
     }
     assert!((&c * &dq).norm() < 1e-10);
+    // The form's own motion map gives the same joint motion.
+    assert!((&form.motion * &dq_ind - &dq).norm() < 1e-9 * (1.0 + dq.norm()));
     let a = &explicit * &dq_ind;
     let b = &general * &dq;
     assert!((a.clone() - b.clone()).norm() < 1e-9 * (1.0 + b.norm()), "{a} vs {b}");
@@ -203,5 +207,87 @@ fn bad_contacts_are_errors() {
     let base = exp_se3(&Twist::zeros());
     assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, left]).is_err());
     assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[9999]).is_err());
-    assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[0, 1, 2, 3, 4]).is_err());
+    assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[0, 1, 2, 3, 4, 5, 6, 7, 8]).is_err());
+    // Eight contacts are fine.
+    assert_eq!(contact_constraint(&model, &mut ws, &q, &base, &[0, 1, 2, 3, 4, 5, 6, 7]).unwrap().nrows(), 42);
+}
+
+/// Central differences of the strung-out inertia along the joint motion `dq`
+/// (base re-derived from the first contact), and the largest drift of the
+/// other contacts (second order in `h`).
+fn fd_along(model: &Model, q: &[f64], base: &Se3, frame: InertiaFrame, contacts: &[usize], dq: &DVector<f64>) -> (SVector<f64, 9>, f64) {
+    let h = 1e-5;
+    let mut ws = Workspace::new(model);
+    forward_kinematics(model, &mut ws, q, base).unwrap();
+    let targets: Vec<Se3> = contacts.iter().map(|&c| frame_pose(model, &ws, c)).collect();
+    let at = |t: f64| {
+        let qt: Vec<f64> = q.iter().zip(dq.iter()).map(|(a, b)| a + t * b).collect();
+        let bt = base_holding(model, &qt, contacts[0], &targets[0]);
+        (qt, bt)
+    };
+    let ((qp, bp), (qm, bm)) = (at(h), at(-h));
+    let fd = (strung(model, &qp, &bp, frame) - strung(model, &qm, &bm, frame)) / (2.0 * h);
+    forward_kinematics(model, &mut ws, &qp, &bp).unwrap();
+    let drift = contacts.iter().zip(&targets).map(|(&c, t)| (frame_pose(model, &ws, c).translation - t.translation).norm()).fold(0.0, f64::max);
+    (fd, drift)
+}
+
+#[test]
+fn two_hands_sharing_the_waist_fall_back_to_the_nullspace_form() {
+    // Both hands on a table: their chains share the waist joints, so eqs.
+    // 36-37 (disjoint chains) do not apply; the result is the null-space form.
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(505);
+    let (left, right) = (model.frame_id("left_hand").unwrap(), model.frame_id("right_hand").unwrap());
+    let right_arm: Vec<usize> = ["right_shoulder_pitch", "right_shoulder_roll", "right_shoulder_yaw", "right_elbow", "right_wrist_yaw", "right_wrist_pitch"]
+        .iter()
+        .map(|j| model.joint_id(j).unwrap())
+        .collect();
+    let mut q = rng.q(&model);
+    q[model.joint_id("right_elbow").unwrap()] = 1.0;
+    let base = rng.base();
+    for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
+        let r = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, frame, left, right, &right_arm).unwrap();
+        assert_eq!(r.form, DoubleSupportForm::NullSpace);
+        let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right]).unwrap().clone_owned();
+        assert!((&c * &r.motion).norm() < 1e-10);
+        assert_eq!(r.motion.ncols(), model.nq() - 6);
+        for k in 0..3 {
+            let dq = r.motion.column(k).into_owned();
+            let (fd, drift) = fd_along(&model, &q, &base, frame, &[left, right], &dq);
+            let analytic = r.jacobian.column(k).into_owned();
+            assert!((analytic - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{frame:?}");
+            assert!(drift < 1e-8, "{drift}");
+        }
+    }
+}
+
+#[test]
+fn three_and_more_contacts_match_finite_differences() {
+    // Both soles and both hands (four contacts, chains sharing the waist), and
+    // the soles with the left hand (three).
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(606);
+    let id = |n: &str| model.frame_id(n).unwrap();
+    for contacts in [vec![id("left_sole"), id("right_sole"), id("left_hand")], vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")]] {
+        let mut q = rng.q(&model);
+        for j in ["left_knee", "right_knee", "left_elbow", "right_elbow"] {
+            q[model.joint_id(j).unwrap()] = 0.8;
+        }
+        let base = rng.base();
+        let n = contact_nullspace(&model, &mut ws, &q, &base, &contacts).unwrap();
+        assert_eq!(n.ncols(), model.nq() - 6 * (contacts.len() - 1));
+        for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
+            let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &contacts).unwrap().clone_owned();
+            for _ in 0..3 {
+                let dq = &n * DVector::from_fn(n.ncols(), |_, _| rng.symmetric());
+                let (fd, drift) = fd_along(&model, &q, &base, frame, &contacts, &dq);
+                let analytic = &jac * &dq;
+                assert!((analytic - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{} contacts, {frame:?}", contacts.len());
+                assert!(drift < 1e-8, "{drift}");
+            }
+        }
+    }
 }

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 use rmp_core::algorithm::crb_inertia_jacobian::{
     contact_constraint, contact_nullspace, crb_inertia_jacobian, crb_inertia_jacobian_double_support_explicit,
-    crb_inertia_jacobian_with_contacts,
+    crb_inertia_jacobian_with_contacts, DoubleSupportForm,
 };
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::*;
@@ -307,7 +307,8 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
         // Double support, eqs. 36-37: the last six joints as the dependent leg.
         let leg: Vec<usize> = (N - 6..N).collect();
         match crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, mid, tip, &leg) {
-            Ok(j) => assert_eq!(j.ncols(), N - 6),
+            // The two contacts share the chain above `mid`: not eqs. 36-37's disjoint legs.
+            Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),
             Err(e) => assert!(matches!(e, RmpError::InvalidInput(_)), "{e}"),
         }
         // Inertia shaping: a few iterations towards a nearby CoM, tip held.

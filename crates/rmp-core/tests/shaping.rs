@@ -241,3 +241,29 @@ fn the_cost_is_the_relative_weighted_frobenius_norm() {
     let got = shaper.cost(&model, &q, &base).unwrap();
     assert!((got - expected).abs() < 1e-12 * expected, "{got} vs {expected}");
 }
+
+#[test]
+fn three_contacts_both_feet_and_a_hand_are_held() {
+    // Feet on the ground and the left hand on a support: the hand's and the
+    // feet's chains share only the base, the two arms the waist.
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let (mut q0, base0) = crouch(&model);
+    q0[model.joint_id("left_elbow").unwrap()] = 0.8;
+    q0[model.joint_id("right_elbow").unwrap()] = 0.8;
+    let id = |n: &str| model.frame_id(n).unwrap();
+    for contacts in [vec![id("left_sole"), id("right_sole"), id("left_hand")], vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")]] {
+        forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
+        let held: Vec<Se3> = contacts.iter().map(|&c| frame_pose(&model, &ws, c)).collect();
+        let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
+        let goal = com0 + Vector3::new(0.01, 0.0, -0.01);
+        let target = ShapingTarget { inertia: None, com: Some(goal), frame: InertiaFrame::World, weights: None };
+        let options = ShapingOptions { contacts: contacts.clone(), ..Default::default() };
+        let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+        println!("{} contacts: {:?} after {} iterations, cost {:?}", contacts.len(), res.termination, res.iterations, res.cost.last());
+        assert!(res.converged(), "{} contacts: {:?} cost {:?}", contacts.len(), res.termination, res.cost.last());
+        assert!((center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap() - goal).norm() < 1e-5);
+        assert!(contact_error(&model, &res.q, &res.base, &contacts, &held) <= 1e-12 && res.contact_residual <= 1e-12);
+        assert_within_limits(&model, &res.q);
+    }
+}

@@ -145,8 +145,8 @@ pub fn crb_inertia_jacobian<'w>(
     Ok(&ws.crb_inertia_jacobian)
 }
 
-/// Most contacts a [`Workspace`] holds buffers for (feet and hands).
-pub const MAX_CONTACTS: usize = 4;
+/// Most contacts a [`Workspace`] holds buffers for (feet, hands, knees, ...).
+pub const MAX_CONTACTS: usize = 8;
 
 fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
     if contacts.len() > MAX_CONTACTS {
@@ -300,17 +300,47 @@ pub fn contact_nullspace(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se
     Ok(basis)
 }
 
+/// Which form [`crb_inertia_jacobian_double_support_explicit`] used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DoubleSupportForm {
+    /// The chapter's eqs. 36-37: coordinates are the independent joints.
+    Explicit,
+    /// The null-space form: coordinates along the orthonormal basis of
+    /// [`contact_nullspace`] (the explicit form's assumptions failed).
+    NullSpace,
+}
+
+/// The double-support CRB inertia Jacobian in some coordinates `z` of the
+/// contact-keeping joint motions: `d(strung I) = jacobian dz`, `dq = motion dz`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DoubleSupportJacobian {
+    /// `9 x k`.
+    pub jacobian: DMatrix<f64>,
+    /// `n x k`: the joint motion of each coordinate (`C motion = 0`).
+    pub motion: DMatrix<f64>,
+    /// Explicit (`k = n - 6`, `z` = the independent joints in `q` order, the
+    /// dependent leg removed) or the null-space fallback (`z` along the
+    /// orthonormal columns of `motion`).
+    pub form: DoubleSupportForm,
+}
+
 /// The chapter's explicit double-support Jacobian (eqs. 36-37): independent
 /// coordinates are every joint but `dependent_leg` (the six joints of the
 /// leg ending at `right`); the base is eliminated through `left` and
-/// `dq_r = J_r*^-1 J_l* dq_l`. Valid when `J_r* = Ad_{G_r} J_{r,q}` restricted
-/// to `dependent_leg` is square and invertible. Returns `9 x (n - 6)`,
-/// columns in `q` order with the dependent leg removed. Allocates (a
+/// `dq_r = J_r*^-1 J_l* dq_l`, with `J_c* = Ad_{G_c} J_{c,q}`.
+///
+/// That form assumes the two chains are disjoint: the joints moving `right`
+/// are exactly `dependent_leg` (so `J_r*` vanishes on the independent
+/// joints) and none of them moves `left` (so `J_l*` vanishes on the dependent
+/// ones), and `J_r*` on `dependent_leg` is invertible. This is checked (mimic
+/// joints included): when it fails (e.g. two hands sharing the waist, or a
+/// straight leg) the null-space form `J N`, `N` = [`contact_nullspace`], is
+/// returned instead, flagged [`DoubleSupportForm::NullSpace`]. Allocates (a
 /// reference form; [`crb_inertia_jacobian_with_contacts`] is the general one).
 ///
 /// # Errors
 /// [`RmpError::InvalidInput`] unless `dependent_leg` has 6 distinct joints and
-/// `J_r*` is invertible; as [`crb_inertia_jacobian`] otherwise.
+/// the base is floating; as [`crb_inertia_jacobian`] otherwise.
 #[allow(clippy::too_many_arguments)] // the chapter's inputs, one by one
 pub fn crb_inertia_jacobian_double_support_explicit(
     model: &Model,
@@ -321,7 +351,7 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     left: usize,
     right: usize,
     dependent_leg: &[usize],
-) -> Result<DMatrix<f64>> {
+) -> Result<DoubleSupportJacobian> {
     let n = model.nq();
     let mut sorted = dependent_leg.to_vec();
     sorted.sort_unstable();
@@ -333,6 +363,36 @@ pub fn crb_inertia_jacobian_double_support_explicit(
         return Err(RmpError::InvalidInput("eqs. 36-37 are for a floating base".into()));
     }
     check_contacts(model, &[left, right])?;
+    // The columns moving each contact.
+    let chain = |c: usize| {
+        let mut cols = Vec::new();
+        for_chain(model, model.frames()[c].body, None, |col, _, _| cols.push(col));
+        cols
+    };
+    let (left_cols, right_cols) = (chain(left), chain(right));
+    let disjoint = right_cols.iter().all(|j| sorted.contains(j)) && !left_cols.iter().any(|j| sorted.contains(j));
+    let explicit = if disjoint { explicit_form(model, ws, q, base, frame, left, right, &sorted)? } else { None };
+    if let Some(explicit) = explicit {
+        return Ok(explicit);
+    }
+    let basis = contact_nullspace(model, ws, q, base, &[left, right])?;
+    let reduced = crb_inertia_jacobian_with_contacts(model, ws, q, base, frame, &[left, right])?.clone_owned();
+    Ok(DoubleSupportJacobian { jacobian: nalgebra::DMatrix::from_column_slice(9, basis.ncols(), (reduced * &basis).as_slice()), motion: basis, form: DoubleSupportForm::NullSpace })
+}
+
+/// Eqs. 36-37 for disjoint chains; `None` when `J_r*` is singular.
+#[allow(clippy::too_many_arguments)]
+fn explicit_form(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+    left: usize,
+    right: usize,
+    sorted: &[usize],
+) -> Result<Option<DoubleSupportJacobian>> {
+    let n = model.nq();
     let j_i = crb_inertia_jacobian(model, ws, q, base, frame)?.clone_owned();
     let star = |ws: &mut Workspace, c: usize| -> Result<DMatrix<f64>> {
         let jc = super::jacobian::frame_jacobian(model, ws, q, base, c)?.columns(6, n).clone_owned();
@@ -341,15 +401,28 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     };
     let (l_star, r_star_full) = (star(ws, left)?, star(ws, right)?);
     let r_star = DMatrix::from_fn(6, 6, |i, k| r_star_full[(i, sorted[k])]);
-    let r_inv = r_star
-        .try_inverse()
-        .ok_or_else(|| RmpError::InvalidInput("J_r* is singular (a straight or locked leg)".into()))?;
+    // Singular (or nearly: a straight or locked leg): the null-space form instead.
+    let svd = r_star.clone().svd(false, false);
+    if svd.singular_values.min() <= 1e-9 * svd.singular_values.max().max(1.0) {
+        return Ok(None);
+    }
+    let Some(r_inv) = r_star.try_inverse() else { return Ok(None) };
     let j0 = j_i.columns(0, 6).clone_owned();
     let jr = DMatrix::from_fn(9, 6, |i, k| j_i[(i, 6 + sorted[k])]);
-    let coupling = (jr * r_inv - j0) * l_star; // 9 x n, nonzero on the left chain
+    let coupling = (jr * &r_inv - j0) * &l_star; // 9 x n, nonzero on the left chain
     let independent: Vec<usize> = (0..n).filter(|j| !sorted.contains(j)).collect();
-    Ok(DMatrix::from_fn(9, independent.len(), |i, k| {
+    let jacobian = DMatrix::from_fn(9, independent.len(), |i, k| {
         let j = independent[k];
         j_i[(i, 6 + j)] + coupling[(i, j)]
-    }))
+    });
+    // dq: the independent joints themselves, the dependent leg from dq_r = J_r*^-1 J_l* dq_l.
+    let dependent = r_inv * l_star;
+    let mut motion = DMatrix::zeros(n, independent.len());
+    for (k, &j) in independent.iter().enumerate() {
+        motion[(j, k)] = 1.0;
+        for (r, &d) in sorted.iter().enumerate() {
+            motion[(d, k)] = dependent[(r, j)];
+        }
+    }
+    Ok(Some(DoubleSupportJacobian { jacobian, motion, form: DoubleSupportForm::Explicit }))
 }
