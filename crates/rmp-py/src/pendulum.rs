@@ -582,7 +582,14 @@ impl PyRmp3d {
     }
 
     /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
-    /// the CoP moves with zero acceleration.
+    /// the CoP moves with zero acceleration. The integration runs in a chart
+    /// without singularities (the leg vector ``CoM - CoP`` in Cartesian
+    /// coordinates, a quaternion and body angular velocity for the
+    /// ellipsoid), so it starts from and passes through the upright posture
+    /// ``theta = pi/2`` and the Euler gimbal lock; the trajectory is reported
+    /// in Table 1 coordinates (``phi`` held while the leg is vertical; a rate
+    /// undefined at a sample is NaN there). A nonzero ``tau_phi`` on a
+    /// vertical leg, or Euler torques in gimbal lock, raise ``ValueError``.
     ///
     /// Args:
     ///     x0, xd0: initial coordinates and velocities, shape ``(11,)``.

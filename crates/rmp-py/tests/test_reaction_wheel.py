@@ -249,3 +249,23 @@ def test_rmp3d_energy_conserved_passive(rmp3d):
     assert traj.x.shape == (2001, 11)
     e0 = rmp3d.energy(x0, xd0)
     assert np.abs(traj.energy - e0).max() <= 1e-6 * max(1.0, abs(e0))
+
+
+def test_rmp3d_simulates_from_upright(rmp3d):
+    """theta = pi/2 (forward_dynamics refuses it: phi is undefined there): the
+    simulation starts there, conserves energy to 1e-6 over 2 s, and matches
+    the independent point-mass picture (ballistic CoM)."""
+    x0 = np.array([0.2, 0.3, 0.5, 0.0, 0.0, 0.0, 0.9, np.pi / 2, 0.0, 0.0, 0.0])
+    xd0 = np.array([0.05, -0.02, 0.0, 1.0, 0.5, -0.3, 2.0, 0.2, 0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="vertical"):
+        rmp3d.forward_dynamics(x0, np.zeros(11), np.zeros(9))
+    traj = rmp3d.simulate(x0, xd0, duration=2.0, dt=1e-3)
+    e0 = rmp3d.energy(x0, xd0)
+    assert np.abs(traj.energy - e0).max() <= 1e-6 * abs(e0)
+    # the energy of the reported Table 1 states, evaluated independently of the chart
+    for k in range(1, len(traj), 199):
+        assert abs(rmp3d.energy(traj.x[k], traj.xd[k]) - e0) <= 1e-6 * abs(e0)
+    c0 = rmp3d_points(x0)[0].mean(axis=0)
+    v0 = (rmp3d_points(x0 + 1e-6 * xd0)[0].mean(axis=0) - rmp3d_points(x0 - 1e-6 * xd0)[0].mean(axis=0)) / 2e-6
+    want = c0 + 2.0 * v0 - np.array([0.0, 0.0, 0.5 * G * 4.0])
+    assert np.linalg.norm(rmp3d_points(traj.x[-1])[0].mean(axis=0) - want) < 1e-6

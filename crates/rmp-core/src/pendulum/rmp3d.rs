@@ -47,12 +47,15 @@
 //! The remaining 9×9 block is singular when `r_l = 0`, when the leg is
 //! vertical (`cos θ = 0`: `φ` is undefined, which includes the upright
 //! posture), at the Euler gimbal lock `cos β = 0`, and when two of the radii
-//! vanish (the body inertia loses rank).
+//! vanish (the body inertia loses rank). These are singularities of the
+//! chart, not of the pendulum: [`Rmp3d::simulate`] integrates in coordinates
+//! without them (Cartesian leg vector, quaternion) and converts back.
 
-use nalgebra::{Cholesky, Matrix3, SMatrix, SVector, Vector2, Vector3};
+use nalgebra::{Cholesky, Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
-use super::{check_finite, check_parameters, integrate, ForceLaw, Trajectory};
+use super::{check_finite, check_parameters, step_plan, ForceLaw, Trajectory};
 use crate::RmpError;
+use std::f64::consts::{PI, TAU};
 
 /// An 11×11 matrix (mass matrix of [`Rmp3d`]).
 pub type Matrix11 = SMatrix<f64, 11, 11>;
@@ -394,19 +397,60 @@ impl Rmp3d {
         self.kinetic_energy(x, xd) + self.potential_energy(x)
     }
 
-    /// Simulates `duration` seconds with fixed-step RK4 from `(x0, xd0)`.
+    /// Simulates `duration` seconds with fixed-step RK4 from `(x0, xd0)`
+    /// (Table 1 coordinates), in a chart without singularities, so that it
+    /// runs from and through the upright posture (`θ = π/2`) and the Euler
+    /// gimbal lock.
     ///
-    /// `forces(t, x, xd)` returns the nine actuator forces `[f_1, f_2, f_3,
-    /// τ_1, τ_2, τ_3, f_l, τ_θ, τ_φ]`; `None` means all zero (passive: the
-    /// CoM falls ballistically, the body tumbles torque-free). The CoP moves
-    /// with zero acceleration, i.e. it stays put unless `xd0` gives it a
-    /// velocity. Steps as in
+    /// # The integration chart
+    /// The state integrated is the CoP `p`, the leg vector `s = r_G − p =
+    /// r_l u` in world Cartesian coordinates (`s = r_l (tilt, sin θ)` with
+    /// the tilt chart of [`RmpState::tilt`](crate::algorithm::RmpState::tilt);
+    /// no pole), the radii `r`, the body orientation as a unit quaternion and
+    /// its body angular velocity `Ω`. The kinetic energy separates,
+    /// `E_k = ½ M |ṗ + ṡ|² + ½ (M/3) |ṙ|² + ½ Ωᵀ diag(σ) Ω`, so the equations
+    /// are Newton's for the CoM, `M s̈ = F − M g e_z` (CoP acceleration zero),
+    /// the radial ones `(M/3)(r̈_k − r_k |Ω × e_k|²) = f_k`, and Euler's with
+    /// a varying inertia, `σ ⊙ Ω̇ + σ̇ ⊙ Ω + Ω × (σ ⊙ Ω) = Rᵀ n`,
+    /// `σ_1 = (M/3)(r_2² + r_3²)` and so on. They are Lagrange's equations of
+    /// the module docs in other coordinates; the tests check both against
+    /// each other away from the singularities.
+    ///
+    /// # Forces and the returned coordinates
+    /// `forces(t, x, xd)` returns the nine Table 1 actuator forces `[f_1, f_2,
+    /// f_3, τ_1, τ_2, τ_3, f_l, τ_θ, τ_φ]` at the Table 1 state; they are
+    /// converted to the leg force `F = f_l u + (τ_θ / r_l) ∂u/∂θ + τ_φ /
+    /// (r_l cos²θ) ∂u/∂φ` and the world torque `n = E^-T τ`. A nonzero `τ_φ`
+    /// with a vertical leg, or nonzero Euler torques in gimbal lock, are
+    /// undefined there (an error). `None` means all zero (passive: the CoM
+    /// falls ballistically, the body tumbles torque-free). The CoP moves with
+    /// zero acceleration.
+    ///
+    /// The trajectory is reported in Table 1 coordinates: `θ, φ` from `s`
+    /// with `φ` held (and `φ̇ = 0`) while the leg is vertical (`|s_xy| <=
+    /// 1e-12 r_l`), Euler angles unwrapped to stay continuous; a rate that is
+    /// undefined at a sample (`φ̇` of a vertical leg moving sideways, Euler
+    /// rates in gimbal lock) is NaN there. The energy is computed in the
+    /// chart. Steps as in
     /// [`ReactionWheelPendulum::simulate`](super::ReactionWheelPendulum::simulate).
     ///
     /// # Errors
     /// [`RmpError::InvalidInput`] for a non-finite state, `dt <= 0`,
-    /// `duration < 0`, too many steps, or a singular / non-finite state
-    /// reached during the motion (the message gives the time).
+    /// `duration < 0`, too many steps, a force undefined at the state (see
+    /// above), or a non-finite state reached during the motion (the message
+    /// gives the time).
+    ///
+    /// # Example
+    /// ```
+    /// use rmp_core::pendulum::Rmp3d;
+    /// let rmp = Rmp3d::new(60.0, 9.81).unwrap();
+    /// // Upright (θ = π/2), the body spinning and the leg tipping.
+    /// let x = [0.2, 0.3, 0.5, 0.0, 0.0, 0.0, 0.9, std::f64::consts::FRAC_PI_2, 0.0, 0.0, 0.0];
+    /// let xd = [0.0, 0.0, 0.0, 1.0, 0.5, -0.3, 0.0, 0.2, 0.0, 0.0, 0.0];
+    /// let traj = rmp.simulate(&x, &xd, 1.0, 1e-3, None).unwrap();
+    /// let e0 = traj.energy[0];
+    /// assert!(traj.energy.iter().all(|e| (e - e0).abs() < 1e-6 * e0.abs()));
+    /// ```
     pub fn simulate(
         &self,
         x0: &[f64; 11],
@@ -416,18 +460,378 @@ impl Rmp3d {
         forces: Option<&ForceLaw<'_, 11, 9>>,
     ) -> Result<Trajectory<11>, RmpError> {
         check_parameters(self.mass, self.gravity)?;
-        integrate(
-            x0,
-            xd0,
-            duration,
-            dt,
-            |t, x, xd| {
-                let u = forces.map_or([0.0; 9], |f| f(t, x, xd));
-                self.forward_dynamics(x, xd, &u, &[0.0, 0.0])
-            },
-            |x, xd| self.energy(x, xd),
-        )
+        check_finite("x0", x0)?;
+        check_finite("xd0", xd0)?;
+        let (steps, h) = step_plan(duration, dt)?;
+        let mut y = ChartState::from_table1(x0, xd0);
+        let mut traj = Trajectory {
+            t: Vec::with_capacity(steps + 1),
+            x: Vec::with_capacity(steps + 1),
+            xd: Vec::with_capacity(steps + 1),
+            energy: Vec::with_capacity(steps + 1),
+        };
+        let (mut x, mut xd) = (*x0, *xd0);
+        traj.t.push(0.0);
+        traj.x.push(x);
+        traj.xd.push(xd);
+        traj.energy.push(self.chart_energy(&y));
+        for i in 0..steps {
+            let t = i as f64 * h;
+            let at = |e: RmpError| match e {
+                RmpError::InvalidInput(m) => {
+                    RmpError::InvalidInput(format!("at t = {t:.6} s: {m}"))
+                }
+                other => other,
+            };
+            // Table 1 state at each stage, continuous with the last sample.
+            let deriv = |tt: f64, state: &ChartState| -> Result<ChartState, RmpError> {
+                let (u, angles) = match forces {
+                    None => ([0.0; 9], [0.0; 3]),
+                    Some(f) => {
+                        let (xs, xds) = state.table1(&x);
+                        (f(tt, &xs, &xds), [xs[THETA], xs[PHI], xs[4]])
+                    }
+                };
+                check_finite("forces", &u)?;
+                self.chart_derivative(state, &u, &angles)
+            };
+            let k1 = deriv(t, &y).map_err(at)?;
+            let k2 = deriv(t + 0.5 * h, &y.plus(0.5 * h, &k1)).map_err(at)?;
+            let k3 = deriv(t + 0.5 * h, &y.plus(0.5 * h, &k2)).map_err(at)?;
+            let k4 = deriv(t + h, &y.plus(h, &k3)).map_err(at)?;
+            let mut next = y.0;
+            for k in 0..CHART_DIM {
+                next[k] += h / 6.0 * (k1.0[k] + 2.0 * k2.0[k] + 2.0 * k3.0[k] + k4.0[k]);
+            }
+            y = ChartState(next);
+            y.normalize();
+            check_finite("state", &y.0).map_err(at)?;
+            (x, xd) = y.table1(&x);
+            traj.t.push(if i + 1 == steps {
+                duration
+            } else {
+                (i + 1) as f64 * h
+            });
+            traj.x.push(x);
+            traj.xd.push(xd);
+            traj.energy.push(self.chart_energy(&y));
+        }
+        Ok(traj)
     }
+
+    /// `E_k + E_p` in the integration chart (see [`Rmp3d::simulate`]).
+    fn chart_energy(&self, y: &ChartState) -> f64 {
+        let m = self.mass;
+        let (pd, sd, r, rd, w) = (
+            y.cop_velocity(),
+            y.leg_velocity(),
+            y.radii(),
+            y.radii_velocity(),
+            y.body_rate(),
+        );
+        let sigma = principal_moments(m, &r);
+        let com_velocity = sd + Vector3::new(pd.x, pd.y, 0.0);
+        0.5 * m * com_velocity.norm_squared()
+            + 0.5 * (m / 3.0) * rd.norm_squared()
+            + 0.5 * w.dot(&sigma.component_mul(&w))
+            + m * self.gravity * y.leg().z
+    }
+
+    /// The time derivative of the chart state under the Table 1 actuator
+    /// forces `u` (converted as in [`Rmp3d::simulate`]) given at the Table 1
+    /// angles `[θ, φ, β]` (their branch fixes the signs of `∂u/∂θ`, `∂u/∂φ`).
+    fn chart_derivative(
+        &self,
+        y: &ChartState,
+        u: &[f64; 9],
+        angles: &[f64; 3],
+    ) -> Result<ChartState, RmpError> {
+        let m = self.mass;
+        let (s, sd, r, rd, w) = (
+            y.leg(),
+            y.leg_velocity(),
+            y.radii(),
+            y.radii_velocity(),
+            y.body_rate(),
+        );
+        let quat = y.quaternion();
+        let rot = quat.to_rotation_matrix().into_inner();
+        // Leg force from (f_l, τ_θ, τ_φ).
+        let r_l = s.norm();
+        let mut force = Vector3::zeros();
+        if u[6] != 0.0 || u[7] != 0.0 || u[8] != 0.0 {
+            if r_l < SINGULAR_TOL {
+                return Err(RmpError::InvalidInput(format!(
+                    "leg forces with a zero leg length r_l = {r_l}"
+                )));
+            }
+            let (st, ct) = angles[0].sin_cos();
+            let (sp, cp) = angles[1].sin_cos();
+            let unit = s / r_l; // = (cos θ cos φ, cos θ sin φ, sin θ)
+            let u_theta = Vector3::new(-st * cp, -st * sp, ct);
+            force += unit * u[6] + u_theta * (u[7] / r_l);
+            if u[8] != 0.0 {
+                if ct.abs() < SINGULAR_TOL {
+                    return Err(RmpError::InvalidInput(format!(
+                        "tau_phi = {} with a vertical leg: the azimuth torque is undefined there",
+                        u[8]
+                    )));
+                }
+                // ∂u/∂φ / |∂u/∂φ|^2 = (-sin φ, cos φ, 0) / cos θ.
+                force += Vector3::new(-sp, cp, 0.0) * (u[8] / (r_l * ct));
+            }
+        }
+        // World torque from the Euler generalized torques, tau = E^T n.
+        let mut torque = Vector3::zeros();
+        if u[3] != 0.0 || u[4] != 0.0 || u[5] != 0.0 {
+            // E depends on alpha only through R_z(alpha): take it from R.
+            let pitch = angles[2];
+            let (_, _, yaw) = Rotation3::from_matrix_unchecked(rot).euler_angles();
+            let yaw = if (pitch - (-rot[(2, 0)]).asin()).abs() < 1e-6 {
+                yaw
+            } else {
+                yaw + PI
+            };
+            let (sa, ca) = yaw.sin_cos();
+            let (sb, cb) = pitch.sin_cos();
+            let e = Matrix3::from_columns(&[
+                Vector3::z(),
+                Vector3::new(-sa, ca, 0.0),
+                Vector3::new(ca * cb, sa * cb, -sb),
+            ]);
+            let Some(inv) = e
+                .transpose()
+                .try_inverse()
+                .filter(|_| cb.abs() >= SINGULAR_TOL)
+            else {
+                return Err(RmpError::InvalidInput(format!(
+                    "Euler torques in gimbal lock (beta = {pitch})"
+                )));
+            };
+            torque = inv * Vector3::new(u[3], u[4], u[5]);
+        }
+        let sigma = principal_moments(m, &r);
+        let sigma_rate = Vector3::new(
+            r.y * rd.y + r.z * rd.z,
+            r.x * rd.x + r.z * rd.z,
+            r.x * rd.x + r.y * rd.y,
+        ) * (2.0 * m / 3.0);
+        if sigma.min() < SINGULAR_TOL * m {
+            return Err(RmpError::InvalidInput(format!(
+                "two radii are zero (r = {:?})",
+                r.as_slice()
+            )));
+        }
+        let n_body = rot.transpose() * torque;
+        let w_dot = (n_body - sigma_rate.component_mul(&w) - w.cross(&sigma.component_mul(&w)))
+            .component_div(&sigma);
+        // |Ω × e_k|² = Ω_i² + Ω_j².
+        let spin2 = Vector3::new(
+            w.y * w.y + w.z * w.z,
+            w.x * w.x + w.z * w.z,
+            w.x * w.x + w.y * w.y,
+        );
+        let r_dd = r.component_mul(&spin2) + Vector3::new(u[0], u[1], u[2]) * (3.0 / m);
+        let s_dd = force / m - Vector3::new(0.0, 0.0, self.gravity);
+        // q̇ = ½ q ⊗ (0, Ω).
+        let q_dot = quat.into_inner() * nalgebra::Quaternion::from_imag(w) * 0.5;
+        let mut d = [0.0; CHART_DIM];
+        // positions' rates
+        d[CHART_COP..CHART_COP + 2].copy_from_slice(y.cop_velocity().as_slice());
+        d[CHART_LEG..CHART_LEG + 3].copy_from_slice(sd.as_slice());
+        d[CHART_RADII..CHART_RADII + 3].copy_from_slice(rd.as_slice());
+        d[CHART_QUAT..CHART_QUAT + 4].copy_from_slice(q_dot.coords.as_slice());
+        // velocities' rates (the CoP does not accelerate)
+        d[CHART_LEG_RATE..CHART_LEG_RATE + 3].copy_from_slice(s_dd.as_slice());
+        d[CHART_RADII_RATE..CHART_RADII_RATE + 3].copy_from_slice(r_dd.as_slice());
+        d[CHART_BODY_RATE..CHART_BODY_RATE + 3].copy_from_slice(w_dot.as_slice());
+        Ok(ChartState(d))
+    }
+}
+
+/// `σ = (M/3)(r_2² + r_3², r_1² + r_3², r_1² + r_2²)`.
+fn principal_moments(mass: f64, r: &Vector3<f64>) -> Vector3<f64> {
+    let r2 = r.component_mul(r);
+    Vector3::new(r2.y + r2.z, r2.x + r2.z, r2.x + r2.y) * (mass / 3.0)
+}
+
+const CHART_COP: usize = 0;
+const CHART_LEG: usize = 2;
+const CHART_RADII: usize = 5;
+const CHART_QUAT: usize = 8;
+const CHART_COP_RATE: usize = 12;
+const CHART_LEG_RATE: usize = 14;
+const CHART_RADII_RATE: usize = 17;
+const CHART_BODY_RATE: usize = 20;
+const CHART_DIM: usize = 23;
+
+/// The singularity-free state of [`Rmp3d::simulate`]: `[p (2), s (3), r (3),
+/// quaternion (x, y, z, w), ṗ (2), ṡ (3), ṙ (3), Ω (3)]`.
+#[derive(Debug, Clone, Copy)]
+struct ChartState([f64; CHART_DIM]);
+
+impl ChartState {
+    fn v3(&self, at: usize) -> Vector3<f64> {
+        Vector3::new(self.0[at], self.0[at + 1], self.0[at + 2])
+    }
+    fn leg(&self) -> Vector3<f64> {
+        self.v3(CHART_LEG)
+    }
+    fn radii(&self) -> Vector3<f64> {
+        self.v3(CHART_RADII)
+    }
+    fn cop_velocity(&self) -> Vector2<f64> {
+        Vector2::new(self.0[CHART_COP_RATE], self.0[CHART_COP_RATE + 1])
+    }
+    fn leg_velocity(&self) -> Vector3<f64> {
+        self.v3(CHART_LEG_RATE)
+    }
+    fn radii_velocity(&self) -> Vector3<f64> {
+        self.v3(CHART_RADII_RATE)
+    }
+    fn body_rate(&self) -> Vector3<f64> {
+        self.v3(CHART_BODY_RATE)
+    }
+    fn quaternion(&self) -> UnitQuaternion<f64> {
+        let c = &self.0[CHART_QUAT..CHART_QUAT + 4];
+        UnitQuaternion::new_normalize(nalgebra::Quaternion::new(c[3], c[0], c[1], c[2]))
+    }
+    fn normalize(&mut self) {
+        let q = self.quaternion();
+        self.0[CHART_QUAT..CHART_QUAT + 4].copy_from_slice(q.coords.as_slice());
+    }
+    fn plus(&self, h: f64, d: &ChartState) -> ChartState {
+        ChartState(std::array::from_fn(|i| self.0[i] + h * d.0[i]))
+    }
+
+    /// From Table 1 coordinates and rates (regular everywhere: the map from
+    /// `(r_l, θ, φ)` to `s` has no singularity in this direction).
+    fn from_table1(x: &[f64; 11], xd: &[f64; 11]) -> Self {
+        let (st, ct) = x[THETA].sin_cos();
+        let (sp, cp) = x[PHI].sin_cos();
+        let r_l = x[R_L];
+        let u = Vector3::new(ct * cp, ct * sp, st);
+        let u_t = Vector3::new(-st * cp, -st * sp, ct);
+        let u_p = Vector3::new(-ct * sp, ct * cp, 0.0);
+        let s = u * r_l;
+        let sd = u * xd[R_L] + (u_t * xd[THETA] + u_p * xd[PHI]) * r_l;
+        let rot = rotation(x[3], x[4], x[5]);
+        let (sa, ca) = x[3].sin_cos();
+        let (sb, cb) = x[4].sin_cos();
+        let omega = Vector3::z() * xd[3]
+            + Vector3::new(-sa, ca, 0.0) * xd[4]
+            + Vector3::new(ca * cb, sa * cb, -sb) * xd[5];
+        let quat = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
+        let body = rot.transpose() * omega;
+        let mut y = [0.0; CHART_DIM];
+        y[CHART_COP] = x[X_COP];
+        y[CHART_COP + 1] = x[Y_COP];
+        y[CHART_LEG..CHART_LEG + 3].copy_from_slice(s.as_slice());
+        y[CHART_RADII..CHART_RADII + 3].copy_from_slice(&x[..3]);
+        y[CHART_QUAT..CHART_QUAT + 4].copy_from_slice(quat.coords.as_slice());
+        y[CHART_COP_RATE] = xd[X_COP];
+        y[CHART_COP_RATE + 1] = xd[Y_COP];
+        y[CHART_LEG_RATE..CHART_LEG_RATE + 3].copy_from_slice(sd.as_slice());
+        y[CHART_RADII_RATE..CHART_RADII_RATE + 3].copy_from_slice(&xd[..3]);
+        y[CHART_BODY_RATE..CHART_BODY_RATE + 3].copy_from_slice(body.as_slice());
+        ChartState(y)
+    }
+
+    /// To Table 1 coordinates and rates, angles continuous with `previous`.
+    fn table1(&self, previous: &[f64; 11]) -> ([f64; 11], [f64; 11]) {
+        let mut x = [0.0; 11];
+        let mut xd = [0.0; 11];
+        let (s, sd) = (self.leg(), self.leg_velocity());
+        let r_l = s.norm();
+        let horizontal = s.x.hypot(s.y);
+        let vertical = horizontal <= 1e-12 * r_l;
+        let phi = if vertical {
+            previous[PHI]
+        } else {
+            unwrap_near(s.y.atan2(s.x), previous[PHI])
+        };
+        // θ in the branch closest to the previous one: θ or π − θ (with φ + π).
+        let mut theta = s.z.atan2(horizontal);
+        let mut phi = phi;
+        if !vertical {
+            let alt = (PI - theta, unwrap_near(phi + PI, previous[PHI]));
+            let d0 = (theta - previous[THETA]).powi(2) + (phi - previous[PHI]).powi(2);
+            let d1 = (alt.0 - previous[THETA]).powi(2) + (alt.1 - previous[PHI]).powi(2);
+            if d1 < d0 {
+                (theta, phi) = alt;
+            }
+        } else {
+            theta = unwrap_near(s.z.signum() * PI / 2.0, previous[THETA]);
+        }
+        let (st, ct) = theta.sin_cos();
+        let (sp, cp) = phi.sin_cos();
+        let u = Vector3::new(ct * cp, ct * sp, st);
+        let u_t = Vector3::new(-st * cp, -st * sp, ct);
+        let u_p = Vector3::new(-ct * sp, ct * cp, 0.0);
+        x[R_L] = r_l;
+        x[THETA] = theta;
+        x[PHI] = phi;
+        xd[R_L] = u.dot(&sd);
+        xd[THETA] = if r_l > 0.0 {
+            u_t.dot(&sd) / r_l
+        } else {
+            f64::NAN
+        };
+        let sideways = u_p.dot(&sd);
+        xd[PHI] = if vertical {
+            // Held azimuth: defined only if the leg does not move sideways.
+            if Vector2::new(-sp, cp).dot(&sd.xy()) == 0.0 {
+                0.0
+            } else {
+                f64::NAN
+            }
+        } else {
+            sideways / (r_l * ct * ct)
+        };
+        x[X_COP] = self.0[CHART_COP];
+        x[Y_COP] = self.0[CHART_COP + 1];
+        xd[X_COP] = self.0[CHART_COP_RATE];
+        xd[Y_COP] = self.0[CHART_COP_RATE + 1];
+        x[..3].copy_from_slice(self.radii().as_slice());
+        xd[..3].copy_from_slice(self.radii_velocity().as_slice());
+        // Euler angles (Z-Y-X), the branch and unwrapping closest to the previous ones.
+        let rot = self.quaternion().to_rotation_matrix();
+        let (roll, pitch, yaw) = rot.euler_angles();
+        let candidates = [[yaw, pitch, roll], [yaw + PI, PI - pitch, roll + PI]];
+        let mut best = (f64::INFINITY, candidates[0]);
+        for c in candidates {
+            let u3: [f64; 3] = std::array::from_fn(|i| unwrap_near(c[i], previous[3 + i]));
+            let d: f64 = (0..3).map(|i| (u3[i] - previous[3 + i]).powi(2)).sum();
+            if d < best.0 {
+                best = (d, u3);
+            }
+        }
+        let [alpha, beta, gamma] = best.1;
+        x[3] = alpha;
+        x[4] = beta;
+        x[5] = gamma;
+        let omega = rot * self.body_rate();
+        let (sa, ca) = alpha.sin_cos();
+        let (sb, cb) = beta.sin_cos();
+        let e = Matrix3::from_columns(&[
+            Vector3::z(),
+            Vector3::new(-sa, ca, 0.0),
+            Vector3::new(ca * cb, sa * cb, -sb),
+        ]);
+        let rates = if cb.abs() >= SINGULAR_TOL {
+            e.try_inverse().map(|inv| inv * omega)
+        } else {
+            None
+        };
+        let rates = rates.unwrap_or_else(|| Vector3::repeat(f64::NAN));
+        xd[3..6].copy_from_slice(rates.as_slice());
+        (x, xd)
+    }
+}
+
+/// `x + 2 π k` nearest to `target`.
+fn unwrap_near(x: f64, target: f64) -> f64 {
+    x + TAU * ((target - x) / TAU).round()
 }
 
 #[cfg(test)]
@@ -834,6 +1238,196 @@ mod tests {
         assert!(drift < 1e-6, "drift {drift}");
         assert!(min_cos_beta > 0.2 && min_cos_theta > 0.1 && min_r > 0.05);
         assert!(exchanged > 1.0);
+    }
+
+    #[test]
+    fn simulation_runs_from_upright_and_conserves_energy() {
+        // θ = π/2 exactly (the old Table 1 integration refused it: singular
+        // mass matrix), the body spinning, the leg tipping over the vertical
+        // and the point masses sliding; passive for 2 s.
+        let model = rmp();
+        let x0 = [
+            0.2,
+            0.3,
+            0.5,
+            0.0,
+            0.0,
+            0.0,
+            0.9,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        assert!(model
+            .forward_dynamics(&x0, &[0.0; 11], &[0.0; 9], &[0.0; 2])
+            .is_err());
+        let xd0 = [0.05, -0.02, 0.0, 1.0, 0.5, -0.3, 2.0, 0.2, 0.0, 0.0, 0.0];
+        let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, None).unwrap();
+        let e0 = tr.energy[0];
+        let drift = tr.energy.iter().map(|e| (e - e0).abs()).fold(0.0, f64::max) / e0.abs();
+        eprintln!("passive 3D from upright: E0 = {e0:.3} J, max relative energy drift {drift:.2e}");
+        assert!(drift < 1e-6, "drift {drift}");
+        // Independent check: the energy from Table 1 (Lagrangian) where it is regular.
+        for (x, xd) in tr.x.iter().zip(&tr.xd).skip(1).step_by(97) {
+            assert!(close(model.energy(x, xd), e0, 1e-6));
+        }
+        // Ballistic CoM: r_G(t) = r_G(0) + v t - g t^2 / 2 (the leg carries nothing).
+        let c0 = Vector3::from(model.com_position(&x0));
+        let v0 = Vector3::from(model.com_velocity(&x0, &xd0));
+        let want = c0 + v0 * 2.0 - Vector3::new(0.0, 0.0, 0.5 * G * 4.0);
+        assert!((Vector3::from(model.com_position(tr.x.last().unwrap())) - want).norm() < 1e-9);
+        // k_G is conserved (torque-free body) through the whole motion.
+        let k0 = Vector3::from(model.centroidal_angular_momentum(&x0, &xd0));
+        let (xf, xdf) = (tr.x.last().unwrap(), tr.xd.last().unwrap());
+        assert!(
+            (Vector3::from(model.centroidal_angular_momentum(xf, xdf)) - k0).norm()
+                < 1e-8 * k0.norm()
+        );
+        // θ passes continuously through π/2 (the leg tips over the vertical).
+        // (The motion stays in the x-z plane: θ changes by the angle the leg turns.)
+        for w in tr.x.windows(2) {
+            let (a, b) = (
+                Vector3::from(model.com_position(&w[0])),
+                Vector3::from(model.com_position(&w[1])),
+            );
+            let angle = a.cross(&b).norm().atan2(a.dot(&b));
+            assert!(
+                (w[1][7] - w[0][7]).abs() <= angle + 1e-12,
+                "theta {} -> {}, angle {angle}",
+                w[0][7],
+                w[1][7]
+            );
+            assert!(w[1][8] == 0.0);
+        }
+    }
+
+    #[test]
+    fn springs_from_upright_conserve_total_energy() {
+        // Springs on the radii, the Euler angles, r_l and θ (rest π/2: smooth
+        // through the vertical), no azimuth torque: conservative.
+        let model = rmp();
+        let k = [300.0, 300.0, 300.0, 40.0, 40.0, 40.0, 4000.0, 1500.0, 0.0];
+        let rest = [
+            0.2,
+            0.3,
+            0.4,
+            0.2,
+            -0.3,
+            0.4,
+            0.9,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+        ];
+        let spring = |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
+            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
+        };
+        let v_s = |x: &[f64; 11]| {
+            (0..9)
+                .map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2))
+                .sum::<f64>()
+        };
+        let x0 = [
+            0.25,
+            0.25,
+            0.45,
+            0.0,
+            0.0,
+            0.8,
+            0.95,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let xd0 = [0.1, -0.2, 0.3, 1.0, -0.8, 1.5, 0.3, -0.5, 0.0, 0.0, 0.0];
+        let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, Some(&spring)).unwrap();
+        let total: Vec<f64> =
+            tr.x.iter()
+                .zip(&tr.energy)
+                .map(|(x, e)| e + v_s(x))
+                .collect();
+        let drift = total
+            .iter()
+            .map(|e| ((e - total[0]) / total[0]).abs())
+            .fold(0.0, f64::max);
+        let crossings = tr
+            .x
+            .windows(2)
+            .filter(|w| {
+                (w[0][7] - std::f64::consts::FRAC_PI_2) * (w[1][7] - std::f64::consts::FRAC_PI_2)
+                    < 0.0
+            })
+            .count();
+        eprintln!("springs from upright: drift {drift:.2e}, {crossings} crossings of the vertical");
+        assert!(drift < 1e-6, "drift {drift}");
+        assert!(crossings >= 2);
+    }
+
+    #[test]
+    fn the_chart_integration_agrees_with_the_lagrangian_one() {
+        // Away from the singularities the Table 1 forward dynamics (mass
+        // matrix of the module docs) integrate the same motion.
+        let model = rmp();
+        let k = [300.0, 300.0, 300.0, 40.0, 40.0, 40.0, 4000.0, 1500.0, 300.0];
+        let rest = [0.2, 0.3, 0.4, 0.2, -0.3, 0.4, 0.9, 1.1, 0.3];
+        let spring = |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
+            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
+        };
+        let x0 = [0.25, 0.25, 0.45, 0.0, 0.0, 0.8, 0.95, 1.0, 0.0, 0.05, -0.05];
+        let xd0 = [0.1, -0.2, 0.3, 1.0, -0.8, 1.5, 0.3, -0.5, 0.9, 0.1, 0.0];
+        let chart = model.simulate(&x0, &xd0, 0.5, 1e-3, Some(&spring)).unwrap();
+        let lagrange = super::super::integrate(
+            &x0,
+            &xd0,
+            0.5,
+            1e-3,
+            |t, x, xd| model.forward_dynamics(x, xd, &spring(t, x, xd), &[0.0, 0.0]),
+            |x, xd| model.energy(x, xd),
+        )
+        .unwrap();
+        for (a, b) in chart
+            .x
+            .iter()
+            .zip(&lagrange.x)
+            .chain(chart.xd.iter().zip(&lagrange.xd))
+        {
+            for i in 0..11 {
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-7 * (1.0 + b[i].abs()),
+                    "{i}: {} vs {}",
+                    a[i],
+                    b[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_azimuth_torque_on_a_vertical_leg_is_an_error() {
+        let model = rmp();
+        let x0 = [
+            0.2,
+            0.3,
+            0.5,
+            0.0,
+            0.0,
+            0.0,
+            0.9,
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            0.0,
+            0.0,
+        ];
+        let push = |_: f64, _: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
+        };
+        match model.simulate(&x0, &[0.0; 11], 0.1, 1e-3, Some(&push)) {
+            Err(RmpError::InvalidInput(m)) => {
+                assert!(m.contains("tau_phi") && m.contains("t = 0"), "{m}")
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -442,7 +442,10 @@ class Rmp3d:
         self, x0: ArrayLike, xd0: ArrayLike, duration: float = 2.0, dt: float = 1e-3, forces: ForceLaw = None
     ) -> Trajectory:
         """Fixed-step RK4; ``forces`` is None, a constant ``(9,)`` array or
-        ``forces(t, x, xd)``; the CoP moves with zero acceleration."""
+        ``forces(t, x, xd)``; the CoP moves with zero acceleration. Integrated
+        in a singularity-free chart (Cartesian leg vector, quaternion), so it
+        runs from and through ``theta = pi/2``; reported in Table 1
+        coordinates (``phi`` held on a vertical leg, undefined rates NaN)."""
 
 # ---------------------------------------------------------------------------
 # inertia shaping
