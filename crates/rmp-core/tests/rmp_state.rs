@@ -582,7 +582,7 @@ fn a_standing_sway_is_smooth_in_tilt_quaternion_and_euler_angles() {
             }
             // theta stays continuous, held or not (within the release jump).
             assert!(
-                (s.theta - p.theta).abs() < turn + 2.0 * PHI_RELEASE_TILT,
+                (s.theta - p.theta).abs() < turn + 2.0 * PHI_RELEASE_TILT.asin(),
                 "theta {} after {}",
                 s.theta,
                 p.theta
@@ -600,8 +600,8 @@ fn a_standing_sway_is_smooth_in_tilt_quaternion_and_euler_angles() {
 
 #[test]
 fn phi_hold_keeps_the_coordinates_honest() {
-    // While held, (r_l, theta, phi) miss the leg by at most its component normal
-    // to the held half-plane, < r_l |tilt|.
+    // While held, (r_l, theta, phi) give the leg's height exactly and miss its
+    // horizontal part by at most sqrt(2) r_l |tilt|; theta is the exact elevation.
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let q = vec![0.0; model.nq()];
@@ -619,7 +619,13 @@ fn phi_hold_keeps_the_coordinates_honest() {
             assert!(s.phi_held && s.phi == previous.phi);
         }
         let (rebuilt, _, _) = reconstruct(&s.coordinates(), s.mass, &g);
-        assert!((rebuilt - s.com).norm() <= s.leg_length * s.tilt.norm() + 1e-12);
+        assert!(
+            (rebuilt - s.com).norm()
+                <= std::f64::consts::SQRT_2 * s.leg_length * s.tilt.norm() + 1e-12
+        );
+        assert!((rebuilt.z - s.com.z).abs() < 1e-12);
+        let d = s.com - s.cop;
+        assert!((s.theta.sin() - d.z / d.norm()).abs() < 1e-12);
         previous = s;
     }
 }

@@ -27,7 +27,8 @@ use crate::convert::{to_numpy1, to_numpy2};
 /// Near upright (``theta = pi/2``, where ``phi`` is undefined) use
 /// :attr:`tilt`, smooth there; ``phi`` is held at its previous value while the
 /// tilt norm is below ``0.01`` (released above ``0.02``; :attr:`phi_held`),
-/// and ``theta`` is then the elevation in the held vertical half-plane.
+/// and ``theta`` stays the exact elevation, past ``pi/2`` when the leg leans
+/// away from the held azimuth.
 ///
 /// In flight (no CoP), :attr:`flight` is true and the CoP and leg fields are
 /// NaN.

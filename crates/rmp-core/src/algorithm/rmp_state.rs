@@ -70,16 +70,18 @@
 //! the tilt norm exceeds [`PHI_RELEASE_TILT`] (`0.02`). (On the shipped demo
 //! log, a standing sway with a CoP from noisy accelerations, the unit leg
 //! vector moves by up to 8e-3 per sample, and an exact `phi` would jump by
-//! more than 0.3 rad at tilts up to 9e-3.) While held,
-//! `theta = atan2(d . n, d . u)` with `u = cos(phi) x_g + sin(phi) y_g`, the
-//! elevation measured in the held vertical half-plane, unwrapped: it stays
-//! continuous through the vertical (past `pi/2` when the leg leans away from
-//! `u`). Then `(r_l, theta, phi)` reproduce the leg only up to its component
-//! normal to that half-plane, at most `r_l |tilt| < 0.02 r_l` (`com`, `cop`
-//! and `tilt` stay exact). On release `theta` and `phi` go back to the exact
-//! closest branch: `theta` moves by at most `|tilt|`, about `0.02` rad, and
-//! `phi` jumps to the actual azimuth. Without a previous state `phi` is exact
-//! (0 for an exactly vertical leg).
+//! more than 0.3 rad at tilts up to 9e-3.) While held, `theta` stays the
+//! exact elevation, `sin(theta) = d . n / |d|`, on the side of the held
+//! azimuth `u = cos(phi) x_g + sin(phi) y_g`: `theta <= pi/2` when the leg
+//! leans towards `u` (`d . u >= 0`), `pi - ` that (past `pi/2`) when it leans
+//! away, unwrapped. A sway through the vertical near the held plane keeps
+//! `theta` continuous; passing the vertical across it (`d . u` changing sign
+//! with the leg off the plane) moves `theta` by `2 asin(|tilt|) < 0.04` rad.
+//! The leg's height `r_l sin(theta)` is exact, its horizontal part is off by
+//! at most `sqrt(2) r_l |tilt| < 0.03 r_l` (`com`, `cop` and `tilt` stay
+//! exact). On release `theta` and `phi` go back to the exact closest branch:
+//! `theta` is unchanged and `phi` jumps to the actual azimuth. Without a
+//! previous state `phi` is exact (0 for an exactly vertical leg).
 //!
 //! # Orientation as a quaternion
 //! [`RmpState::quaternion`] is `R` as a unit quaternion `(x, y, z, w)`, with its
@@ -510,12 +512,15 @@ fn leg_angles(d: &Vector3<f64>, tilt: f64, previous: Option<(f64, f64, bool)>) -
             PHI_HOLD_TILT
         };
     if held || d.norm() == 0.0 {
-        // The elevation in the held vertical half-plane of azimuth phi0.
+        // The exact elevation, on the side of the held azimuth phi0.
         let along = d.x * phi0.cos() + d.y * phi0.sin();
+        let elevation = d.z.atan2(d.x.hypot(d.y));
         let theta = if d.norm() == 0.0 {
             theta0
+        } else if along >= 0.0 {
+            unwrap_to(elevation, theta0)
         } else {
-            unwrap_to(d.z.atan2(along), theta0)
+            unwrap_to(PI - elevation, theta0)
         };
         return (theta, phi0, true);
     }
@@ -809,17 +814,15 @@ mod tests {
     }
 
     #[test]
-    fn phi_is_held_with_hysteresis_and_theta_stays_continuous() {
+    fn phi_is_held_with_hysteresis_and_theta_stays_exact() {
         // Azimuth 0.7 held; the leg leans by 1.5e-2 the other way at azimuth 0.7 + pi - 0.3.
         let u = |a: f64, t: f64| Vector3::new(t * a.cos(), t * a.sin(), (1.0 - t * t).sqrt());
         let d = u(0.7 + PI - 0.3, 1.5e-2);
         // Held before: 1.5e-2 is under the release threshold, phi stays, theta passes pi/2.
         let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-4, 0.7, true)));
-        let along = -1.5e-2 * 0.3f64.cos();
+        // Leaning away from the held azimuth: the exact elevation, past pi/2.
         assert!(
-            held && p == 0.7
-                && (t - (1.0 - 1.5e-2f64.powi(2)).sqrt().atan2(along)).abs() < 1e-12
-                && t > PI / 2.0
+            held && p == 0.7 && (t - (PI - (1.0 - 1.5e-2f64.powi(2)).sqrt().asin())).abs() < 1e-12
         );
         // Not held before: 1.5e-2 is over the hold threshold, phi is exact (the branch past pi/2).
         let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-2, 0.7, false)));
