@@ -808,3 +808,53 @@ fn angular_velocity_reproduces_the_angular_momentum() {
             < 1e-10
     );
 }
+
+#[test]
+fn axes_follow_the_body_when_two_moments_cross() {
+    // I(t) = Rz(w t) diag(a + e t, a - e t, b) Rz(w t)^T: the principal axes
+    // turn at w about z while the two horizontal moments pass through
+    // equality at t = 0. With the previous state, each step of the axes is
+    // within 2 w dt (the degenerate instant keeps the previous axes, the next
+    // sample catches up), and the quaternion and Euler angles alike.
+    let g = Ground::default();
+    let (com, cop) = (Vector3::new(0.0, 0.0, 1.0), Vector3::new(0.05, 0.0, 0.0));
+    let (w, e, dt) = (0.5, 0.4, 1e-3);
+    let mut previous: Option<RmpState> = None;
+    let mut min_gap = f64::INFINITY;
+    for i in -200..=200 {
+        let t = i as f64 * dt;
+        let rz = rz_ry_rx(w * t, 0.0, 0.0);
+        let inertia = rz
+            * Matrix3::from_diagonal(&Vector3::new(3.0 + e * t, 3.0 - e * t, 4.5))
+            * rz.transpose();
+        let s = RmpState::from_centroidal(
+            10.0,
+            &com,
+            &inertia,
+            None,
+            Some(&cop),
+            &g,
+            previous.as_ref(),
+        )
+        .unwrap();
+        min_gap = min_gap.min(s.moment_gap);
+        assert!((s.centroidal_inertia() - inertia).norm() < 1e-9 * inertia.norm());
+        if let Some(p) = &previous {
+            let turn = (p.rotation.transpose() * s.rotation).trace();
+            let angle = ((turn - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
+            assert!(
+                angle <= 2.0 * w * dt * (1.0 + 1e-6),
+                "t = {t}: axes turned by {angle}"
+            );
+            assert!((s.quaternion.coords - p.quaternion.coords).norm() <= w * dt * (1.0 + 1e-6));
+            for (a, b) in [(s.alpha, p.alpha), (s.beta, p.beta), (s.gamma, p.gamma)] {
+                assert!(
+                    (a - b).abs() <= 2.0 * (1.0 + 1.0 / s.beta.cos()) * w * dt,
+                    "t = {t}"
+                );
+            }
+        }
+        previous = Some(s);
+    }
+    assert!(min_gap < 1e-9, "the moments do cross: {min_gap}");
+}

@@ -89,7 +89,7 @@
 //! state, else `w >= 0`. The Euler angles have a gimbal lock; it has none.
 //!
 //! # Near-equal principal moments
-//! When two principal moments are within [`DEGENERATE_MOMENT_GAP`] (relative),
+//! When two principal moments are within [`DEGENERATE_MOMENT_GAP`](super::ellipsoid::DEGENERATE_MOMENT_GAP) (relative),
 //! their axes are free to rotate in their plane; the state takes, in that
 //! plane, the pair closest to the reference's (the previous state's axes, or
 //! the world axes), see [`align_degenerate_axes`]: the axes stay continuous
@@ -120,7 +120,7 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 use super::centroidal_momentum::centroidal_pass;
 use super::cop::{ContactWrench, Ground};
 use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
-use super::ellipsoid::{align_degenerate_axes, moment_gap, Ellipsoid, DEGENERATE_MOMENT_GAP};
+use super::ellipsoid::{align_degenerate_axes, moment_gap, Ellipsoid};
 use super::kinematics::forward_kinematics;
 use crate::spatial::{Se3, Twist, Wrench};
 use crate::{Model, Result, RmpError, Workspace};
@@ -140,6 +140,10 @@ pub const PHI_HOLD_TILT: f64 = 0.01;
 
 /// A held `phi` is released when the tilt norm exceeds this (hysteresis).
 pub const PHI_RELEASE_TILT: f64 = 0.02;
+
+/// `omega = I_G^-1 k_G` needs the smallest principal moment above this
+/// fraction of the largest.
+const SINGULAR_INERTIA: f64 = 1e-12;
 
 /// The CoP may be this far (relative to `max(1, |r_P|)`, in m) off the ground plane.
 const ON_PLANE_TOLERANCE: f64 = 1e-6;
@@ -343,7 +347,7 @@ impl RmpState {
                 let omega = inertia
                     .cholesky()
                     .map(|c| c.solve(k))
-                    .filter(|_| sigma.min() > DEGENERATE_MOMENT_GAP * sigma.max());
+                    .filter(|_| sigma.min() > SINGULAR_INERTIA * sigma.max());
                 let Some(omega) = omega else {
                     return Err(RmpError::Undefined(
                         "the centroidal inertia is singular: no angular velocity gives the angular momentum".into(),
@@ -588,12 +592,12 @@ pub fn rmp_state(
 }
 
 /// [`rmp_state`] with velocities: joint rates `qdot` and base body twist `v0`
-/// (as [`centroidal_momentum`](super::centroidal_momentum)) also give
+/// (as [`centroidal_momentum`](fn@super::centroidal_momentum)) also give
 /// [`RmpState::angular_momentum`] `k_G` and [`RmpState::angular_velocity`]
 /// `omega = I_G^-1 k_G` (world axes), from the same pass.
 ///
 /// # Errors
-/// As [`centroidal_momentum`](super::centroidal_momentum) and
+/// As [`centroidal_momentum`](fn@super::centroidal_momentum) and
 /// [`RmpState::from_centroidal`].
 ///
 /// # Example
