@@ -228,3 +228,24 @@ def test_cost_is_relative_frobenius(humanoid, rng):
     res = humanoid.model.shape_inertia(q0, base0, target_inertia=goal_i, target_com=goal_c, frame="centroidal",
                                        weights=w, max_iters=1)
     assert abs(res.cost[0] - expected) <= 1e-9 * expected, (res.cost[0], expected)
+
+
+@pytest.mark.parametrize("hands", [("left_hand",), ("left_hand", "right_hand")])
+def test_three_and_four_contacts_held(humanoid, hands):
+    """Both soles and one or both hands held (the hands' chains share the
+    waist): the CoM target is reached and every contact holds, checked with
+    Pinocchio's own kinematics."""
+    q0, base0 = standing(humanoid)
+    q0 = q0.copy()
+    for name in ("left_elbow", "right_elbow"):
+        q0[humanoid.model.joint_names.index(name)] = 0.8
+    contacts = [*humanoid.soles, *hands]
+    target = pin_com(humanoid, q0, base0) + np.array([0.01, 0.0, 0.0])  # (lower would put the knees on their limits)
+    res = humanoid.model.shape_inertia(q0, base0, target_com=target, frame="world", contacts=contacts)
+    assert res.converged, (res.termination, res.cost[-3:])
+    assert np.linalg.norm(pin_com(humanoid, res.q, res.base) - target) <= 1e-5
+    for c in contacts:
+        dp, dr = pose_error(pin_frame_pose(humanoid, q0, base0, c), pin_frame_pose(humanoid, res.q, res.base, c))
+        assert dp <= 1e-11 and dr <= 1e-11, (c, dp, dr)
+    assert res.contact_residual <= 1e-12
+    check_limits(humanoid, res.q)
