@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 use rmp_core::algorithm::crb_inertia_jacobian::{
     contact_constraint, contact_nullspace, crb_inertia_jacobian, crb_inertia_jacobian_double_support_explicit,
-    crb_inertia_jacobian_with_contacts,
+    crb_inertia_jacobian_with_contacts, DoubleSupportForm,
 };
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::*;
@@ -301,14 +301,15 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
         let e = equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap();
         assert!(e.semi_axes.iter().all(|x| x.is_finite() && *x > 0.0));
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
-        let s = rmp_state(&model, &mut ws, &q, &base, &Vector3::new(com.x, com.y, 0.0), &Ground::default(), None).unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, Some(&Vector3::new(com.x, com.y, 0.0)), &Ground::default(), None).unwrap();
         assert!(s.leg_length.is_finite());
         let rows = contact_constraint(&model, &mut ws, &q, &base, &[mid, tip]).unwrap().nrows();
         assert_eq!(rows, 6);
         // Double support, eqs. 36-37: the last six joints as the dependent leg.
         let leg: Vec<usize> = (N - 6..N).collect();
         match crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, mid, tip, &leg) {
-            Ok(j) => assert_eq!(j.ncols(), N - 6),
+            // The two contacts share the chain above `mid`: not eqs. 36-37's disjoint legs.
+            Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),
             Err(e) => assert!(matches!(e, RmpError::InvalidInput(_)), "{e}"),
         }
         // Inertia shaping: a few iterations towards a nearby CoM, tip held.

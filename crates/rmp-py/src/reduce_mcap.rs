@@ -66,8 +66,11 @@ fn matrices(
 ///     ``cop`` (N, 3), ``inertia`` (N, 3, 3; centroidal, world axes),
 ///     ``semi_axes`` (N, 3), ``rotation`` (N, 3, 3; principal axes as
 ///     columns), ``orientation`` (N, 4; quaternion x, y, z, w), ``leg_length``,
-///     ``theta``, ``phi``, ``coordinates`` (N, 11), ``angular_momentum``
-///     (N, 3; ``k_G``); and ``coordinate_names``, ``frame`` (world frame),
+///     ``theta``, ``phi`` (held near upright), ``tilt`` (N, 2; the leg's
+///     ground-plane components, smooth through upright), ``moment_gap``,
+///     ``coordinates`` (N, 11), ``angular_momentum`` (N, 3; ``k_G``),
+///     ``angular_velocity`` (N, 3; ``I_G^-1 k_G``), ``flight`` (bool; the CoP
+///     and leg are NaN in flight); and ``coordinate_names``, ``frame`` (world frame),
 ///     ``info`` (provenance, samples, ``skipped`` counts by reason key such
 ///     as ``"no_cop"``, damage) and
 ///     ``warnings`` (list of str). A log truncated partway is reduced as far
@@ -165,6 +168,7 @@ pub fn reduce_mcap<'py>(
         }
         match f.shape {
             Shape::Scalar => out.set_item(f.name, Array1::from_vec(flat).into_pyarray(py))?,
+            Shape::Flag => out.set_item(f.name, Array1::from_iter(flat.iter().map(|&v| v != 0.0)).into_pyarray(py))?,
             Shape::Symmetric3 => {
                 // xx xy xz yy yz zz -> the full symmetric matrix
                 const AT: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];

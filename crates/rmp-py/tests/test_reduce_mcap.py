@@ -166,20 +166,30 @@ def test_reduce_matches_pinocchio_at_every_sample(talos_log):
     mass = robot.model.total_mass
     assert np.allclose(out["mass"], mass)
     pm, pd = robot.pmodel, robot.pin_data()
-    worst = dict(com=0.0, inertia=0.0, cop=0.0)
+    worst = dict(com=0.0, inertia=0.0, cop=0.0, k_G=0.0, omega=0.0)
     for i, t in enumerate(times):
         q, base = motion.q(t), motion.base(t)
         pin.ccrba(pm, pd, robot.pin_q(q, base), np.zeros(pm.nv))
         com_ref, ig_ref = np.array(pd.com[0]), np.array(pd.Ig.inertia)
         worst["com"] = max(worst["com"], np.linalg.norm(out["com"][i] - com_ref))
         worst["inertia"] = max(worst["inertia"], np.linalg.norm(out["inertia"][i] - ig_ref) / np.linalg.norm(ig_ref))
-        _, dhg, com = pin_centroidal(robot, q, base, motion.qd(t), motion.base_twist(t), motion.qdd(t), motion.base_acc(t))
+        hg, dhg, com = pin_centroidal(robot, q, base, motion.qd(t), motion.base_twist(t), motion.qdd(t), motion.base_acc(t))
         cop_ref, _, _ = reference_cop(mass, com, dhg, (0, 0, -9.81), (0, 0, 1), 0.0)
         worst["cop"] = max(worst["cop"], np.linalg.norm(out["cop"][i] - cop_ref))
+        # k_G and omega = Ig^-1 k_G (issue 13) from Pinocchio's hg and Ig
+        worst["k_G"] = max(worst["k_G"], np.linalg.norm(out["angular_momentum"][i] - hg[:3]))
+        omega_ref = np.linalg.solve(ig_ref, hg[:3])
+        worst["omega"] = max(worst["omega"], np.linalg.norm(out["angular_velocity"][i] - omega_ref))
     print("worst errors vs Pinocchio:", worst)
     assert worst["com"] <= 2e-4, worst
     assert worst["inertia"] <= 1e-4, worst
     assert worst["cop"] <= 1e-2, worst
+    # the base twist is differentiated from the logged poses (2nd order), the
+    # joint velocities are logged: about 1.6e-4 N m s and 2.6e-5 rad/s measured
+    assert worst["k_G"] <= 1e-3 and worst["omega"] <= 2e-4, worst
+    assert not out.flight.any() and out.tilt.shape == (n, 2)
+    leg = (out.com - out.cop) / out.leg_length[:, None]
+    assert np.allclose(out.tilt, leg[:, :2], atol=1e-12), "tilt is the unit leg's ground-plane part"
 
 
 def test_output_fields_consistent(talos_log):

@@ -120,15 +120,13 @@ pub enum SkipReason {
     PoseGap,
     /// The pose stream lags so far (in file order) that the sample could not wait.
     PoseLag,
-    /// The vertical ground reaction is not positive: no CoP.
-    NoCop,
     /// The core rejected the state (the first such error is a warning).
     ReductionFailed,
 }
 
 impl SkipReason {
     /// Every reason, in order.
-    pub const ALL: [SkipReason; 13] = [
+    pub const ALL: [SkipReason; 12] = [
         Self::CorruptJointState,
         Self::DuplicateJointNames,
         Self::MissingJoints,
@@ -140,7 +138,6 @@ impl SkipReason {
         Self::AfterLastPose,
         Self::PoseGap,
         Self::PoseLag,
-        Self::NoCop,
         Self::ReductionFailed,
     ];
 
@@ -158,7 +155,6 @@ impl SkipReason {
             Self::AfterLastPose => "after_last_pose",
             Self::PoseGap => "pose_gap",
             Self::PoseLag => "pose_lag",
-            Self::NoCop => "no_cop",
             Self::ReductionFailed => "reduction_failed",
         }
     }
@@ -177,7 +173,6 @@ impl SkipReason {
             Self::AfterLastPose => "after the last base pose",
             Self::PoseGap => "in a gap of the base-pose stream",
             Self::PoseLag => "no base pose within the pending-sample limit (pose stream lags in file order)",
-            Self::NoCop => "no CoP (vertical ground reaction <= 1% of the weight)",
             Self::ReductionFailed => "reduction failed",
         }
     }

@@ -27,13 +27,16 @@ pub enum Shape {
     Symmetric3,
     /// A JSON array whose entries have these names (for the CSV columns).
     Array(&'static [&'static str]),
+    /// A yes/no value, stored as `1.0` / `0.0`: JSON `true` / `false`, CSV
+    /// `1` / `0`, a Python bool array.
+    Flag,
 }
 
 impl Shape {
     /// The component names (empty for a scalar).
     pub fn components(self) -> &'static [&'static str] {
         match self {
-            Shape::Scalar => &[],
+            Shape::Scalar | Shape::Flag => &[],
             Shape::Object(c) | Shape::Array(c) => c,
             Shape::Symmetric3 => &SYMMETRIC3,
         }
@@ -45,6 +48,7 @@ impl Shape {
     }
 }
 
+const XY: [&str; 2] = ["x", "y"];
 const XYZ: [&str; 3] = ["x", "y", "z"];
 const XYZW: [&str; 4] = ["x", "y", "z", "w"];
 const SYMMETRIC3: [&str; 6] = ["xx", "xy", "xz", "yy", "yz", "zz"];
@@ -123,11 +127,19 @@ pub const FIELDS: &[Field] = &[
         name: "orientation",
         csv: "orientation",
         shape: Shape::Object(&XYZW),
-        description: "Principal axes in the world (the rotation whose columns they are), as a quaternion",
+        description: "Principal axes in the world (the rotation whose columns they are), as a quaternion whose sign is continuous from sample to sample",
         values: |r, o| {
             let q = r.orientation.as_ref();
             put(o, &[q.i, q.j, q.k, q.w]);
         },
+    },
+    Field {
+        group: None,
+        name: "moment_gap",
+        csv: "moment_gap",
+        shape: Shape::Scalar,
+        description: "Smallest relative gap between principal moments; near 0 the axes in that plane are free to turn (1)",
+        values: |r, o| o[0] = r.moment_gap,
     },
     Field {
         group: None,
@@ -150,8 +162,16 @@ pub const FIELDS: &[Field] = &[
         name: "phi",
         csv: "phi",
         shape: Shape::Scalar,
-        description: "Leg azimuth about world z from world x (rad)",
+        description: "Leg azimuth about world z from world x, held near upright (rad)",
         values: |r, o| o[0] = r.phi,
+    },
+    Field {
+        group: None,
+        name: "tilt",
+        csv: "tilt",
+        shape: Shape::Object(&XY),
+        description: "The unit leg vector's components along the ground's x and y axes, smooth through upright (1)",
+        values: |r, o| put(o, r.tilt.as_slice()),
     },
     Field {
         group: None,
@@ -169,6 +189,22 @@ pub const FIELDS: &[Field] = &[
         description: "Centroidal angular momentum k_G, world axes (N m s)",
         values: |r, o| put(o, r.angular_momentum.as_slice()),
     },
+    Field {
+        group: None,
+        name: "angular_velocity",
+        csv: "angular_velocity",
+        shape: Shape::Object(&XYZ),
+        description: "Angular velocity consistent with the momentum, I_G^-1 k_G, world axes (rad/s)",
+        values: |r, o| put(o, r.angular_velocity.as_slice()),
+    },
+    Field {
+        group: None,
+        name: "flight",
+        csv: "flight",
+        shape: Shape::Flag,
+        description: "The ground does not push: no CoP; the CoP and leg fields are null",
+        values: |r, o| o[0] = if r.flight { 1.0 } else { 0.0 },
+    },
 ];
 
 /// The CSV header columns: the times, then one column per component.
@@ -176,7 +212,7 @@ pub fn csv_header() -> Vec<String> {
     let mut h: Vec<String> = ["timestamp_sec", "timestamp_nsec", "log_time"].map(String::from).to_vec();
     for f in FIELDS {
         match f.shape {
-            Shape::Scalar => h.push(f.csv.to_string()),
+            Shape::Scalar | Shape::Flag => h.push(f.csv.to_string()),
             shape => h.extend(shape.components().iter().map(|c| format!("{}_{c}", f.csv))),
         }
     }
@@ -194,7 +230,8 @@ fn write_json_number(out: &mut Vec<u8>, v: f64, numbers: &mut ryu::Buffer) {
 }
 
 /// Appends one CSV row for `r` (without the newline): numbers in Rust's
-/// shortest round-trip form. No heap allocation once `line` has grown.
+/// shortest round-trip form, `nan` for NaN (the CoP and leg of a flight
+/// sample), flags as `0` / `1`. No heap allocation once `line` has grown.
 pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
     let mut values = [0.0; MAX_COMPONENTS];
     // writing to a Vec cannot fail
@@ -202,7 +239,13 @@ pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
     for f in FIELDS {
         (f.values)(r, &mut values);
         for v in &values[..f.shape.count()] {
-            let _ = write!(line, ",{v}");
+            if v.is_nan() {
+                line.extend_from_slice(b",nan");
+            } else if f.shape == Shape::Flag {
+                let _ = write!(line, ",{}", u8::from(*v != 0.0));
+            } else {
+                let _ = write!(line, ",{v}");
+            }
         }
     }
 }
@@ -239,6 +282,7 @@ pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
         let values = &values[..f.shape.count()];
         match f.shape {
             Shape::Scalar => write_json_number(out, values[0], &mut numbers),
+            Shape::Flag => out.extend_from_slice(if values[0] != 0.0 { b"true" } else { b"false" }),
             Shape::Array(_) => {
                 out.push(b'[');
                 for (k, v) in values.iter().enumerate() {
@@ -276,6 +320,7 @@ fn field_schema(f: &Field) -> Value {
     let unit = f.description.rsplit_once('(').map_or("", |(_, u)| u.trim_end_matches(')'));
     match f.shape {
         Shape::Scalar => number_schema(f.description),
+        Shape::Flag => json!({"type": "boolean", "description": f.description}),
         Shape::Array(names) => json!({
             "type": "array", "items": {"type": "number"}, "minItems": names.len(), "maxItems": names.len(),
             "description": format!("{}: {}", f.description, names.join(", "))
@@ -333,7 +378,7 @@ pub fn state_schema() -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+    use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 
     fn record() -> RmpRecord {
         RmpRecord {
@@ -346,11 +391,15 @@ mod tests {
             semi_axes: Vector3::new(0.5, 0.25, 0.125),
             axes: Matrix3::identity(),
             orientation: UnitQuaternion::identity(),
+            moment_gap: 0.25,
             leg_length: 0.68,
             theta: 1.5,
             phi: f64::NAN,
+            tilt: Vector2::new(0.07, -0.02),
             coordinates: std::array::from_fn(|k| k as f64 * 0.5 - 1.0 / 3.0),
             angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
+            angular_velocity: Vector3::new(0.5, -0.25, 0.0),
+            flight: true,
         }
     }
 
@@ -373,6 +422,10 @@ mod tests {
         let coords: Vec<f64> = v["coordinates"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
         assert_eq!(coords, r.coordinates.to_vec());
         assert_eq!(v["angular_momentum"]["z"].as_f64(), Some(1e300));
+        assert_eq!(v["tilt"], json!({"x": 0.07, "y": -0.02}));
+        assert_eq!(v["moment_gap"].as_f64(), Some(0.25));
+        assert_eq!(v["angular_velocity"]["y"].as_f64(), Some(-0.25));
+        assert_eq!(v["flight"], json!(true));
         // numbers as serde_json writes them (shortest round trip, exponent form when shorter)
         let text = String::from_utf8(out).unwrap();
         assert!(text.contains(r#""cop":{"x":0.01,"y":1e-7,"z":0.0}"#), "{text}");
@@ -403,6 +456,9 @@ mod tests {
         assert_eq!(at("timestamp_nsec"), "345");
         assert_eq!(at("semi_axis_y"), "0.25");
         assert_eq!(at("coord_r1").parse::<f64>().unwrap(), -1.0 / 3.0);
-        assert_eq!(at("phi"), "NaN");
+        assert_eq!(at("phi"), "nan");
+        assert_eq!((at("tilt_x"), at("tilt_y")), ("0.07", "-0.02"));
+        assert_eq!(at("angular_velocity_x"), "0.5");
+        assert_eq!(at("flight"), "1");
     }
 }

@@ -3,7 +3,6 @@
 
 use std::fmt;
 
-
 use crate::error::Result;
 use crate::output::{RunInfo, Sink};
 use crate::record::RmpRecord;
@@ -29,6 +28,9 @@ const QUANTITIES: [(&str, &str); 12] = [
 #[derive(Debug, Clone)]
 pub struct Figures {
     count: usize,
+    flight: usize,
+    /// Samples with a value of each quantity (the CoP and leg have none in flight).
+    counts: [usize; 12],
     mass: f64,
     min: [f64; 12],
     max: [f64; 12],
@@ -39,6 +41,8 @@ impl Default for Figures {
     fn default() -> Self {
         Self {
             count: 0,
+            flight: 0,
+            counts: [0; 12],
             mass: 0.0,
             min: [f64::INFINITY; 12],
             max: [f64::NEG_INFINITY; 12],
@@ -66,13 +70,15 @@ impl Figures {
             r.angular_momentum.norm(),
             r.inertia[(2, 2)],
         ];
-        for (k, v) in values.into_iter().enumerate() {
+        for (k, v) in values.into_iter().enumerate().filter(|(_, v)| !v.is_nan()) {
             self.min[k] = self.min[k].min(v);
             self.max[k] = self.max[k].max(v);
             self.sum[k] += v;
+            self.counts[k] += 1;
         }
         self.mass = r.mass;
         self.count += 1;
+        self.flight += usize::from(r.flight);
     }
 }
 
@@ -81,15 +87,19 @@ impl fmt::Display for Figures {
         if self.count == 0 {
             return writeln!(f, "no RMP samples");
         }
-        writeln!(
-            f,
-            "RMP over {} samples (mass {:.3} kg):",
-            self.count, self.mass
-        )?;
+        let flight = match self.flight {
+            0 => String::new(),
+            n => format!(", {n} in flight"),
+        };
+        writeln!(f, "RMP over {} samples (mass {:.3} kg{flight}):", self.count, self.mass)?;
         writeln!(f, "  {:<26} {:>10} {:>10} {:>10}", "", "min", "mean", "max")?;
         for (k, (name, unit)) in QUANTITIES.iter().enumerate() {
             let label = format!("{name} [{unit}]");
-            let mean = self.sum[k] / self.count as f64;
+            if self.counts[k] == 0 {
+                writeln!(f, "  {label:<26} {:>10} {:>10} {:>10}", "-", "-", "-")?;
+                continue;
+            }
+            let mean = self.sum[k] / self.counts[k] as f64;
             writeln!(
                 f,
                 "  {label:<26} {:>10.4} {mean:>10.4} {:>10.4}",
@@ -145,11 +155,15 @@ mod tests {
             semi_axes: Vector3::new(0.1, 0.3, 0.2),
             axes: Matrix3::identity(),
             orientation: UnitQuaternion::identity(),
+            moment_gap: 0.5,
             leg_length: com_z,
             theta: 1.5,
             phi: 0.0,
+            tilt: nalgebra::Vector2::zeros(),
             coordinates: [0.0; 11],
             angular_momentum: Vector3::new(3.0, 4.0, 0.0),
+            angular_velocity: Vector3::zeros(),
+            flight: false,
         }
     }
 
@@ -175,5 +189,24 @@ mod tests {
         assert_eq!(row("|k_G|"), ["5.0000", "5.0000", "5.0000"]);
         assert!(text.starts_with("RMP over 2 samples (mass 2.000 kg)"));
         assert_eq!(Figures::default().to_string(), "no RMP samples\n");
+    }
+
+    /// A flight sample counts, but its NaN leg and CoP stay out of their figures.
+    #[test]
+    fn flight_samples_leave_the_leg_figures_alone() {
+        let mut f = Figures::default();
+        f.observe(&record(0.5, 1.0));
+        let mut flying = record(0.7, 3.0);
+        flying.flight = true;
+        flying.cop = Vector3::repeat(f64::NAN);
+        flying.leg_length = f64::NAN;
+        flying.theta = f64::NAN;
+        f.observe(&flying);
+        let text = f.to_string();
+        assert!(text.starts_with("RMP over 2 samples (mass 2.000 kg, 1 in flight)"), "{text}");
+        let leg = text.lines().find(|l| l.contains("leg length")).unwrap();
+        assert_eq!(leg.split_whitespace().rev().take(3).collect::<Vec<_>>(), ["0.5000"; 3]);
+        let com = text.lines().find(|l| l.contains("CoM z")).unwrap();
+        assert!(com.ends_with("0.5000     0.6000     0.7000"), "{com}");
     }
 }

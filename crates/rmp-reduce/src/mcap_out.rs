@@ -231,11 +231,15 @@ mod tests {
             semi_axes: nalgebra::Vector3::new(0.5, 0.3, 0.2),
             axes: nalgebra::Matrix3::identity(),
             orientation: nalgebra::UnitQuaternion::identity(),
+            moment_gap: 0.2,
             leg_length: 0.5,
             theta: 1.5,
             phi: 0.0,
+            tilt: nalgebra::Vector2::new(0.02, 0.0),
             coordinates: [0.0; 11],
             angular_momentum: nalgebra::Vector3::zeros(),
+            angular_velocity: nalgebra::Vector3::zeros(),
+            flight: false,
         }
     }
 

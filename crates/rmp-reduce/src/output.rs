@@ -36,6 +36,8 @@ pub struct RunInfo {
     pub base_frame: String,
     /// Samples written.
     pub samples: u64,
+    /// Of them, samples in flight (no CoP).
+    pub flight_samples: u64,
     /// Samples skipped, by reason.
     pub skipped: BTreeMap<String, u64>,
     /// Damage that ended the read early, if any.
@@ -57,6 +59,7 @@ impl RunInfo {
         m.insert("base_frame".into(), self.base_frame.clone());
         m.insert("topics_used".into(), self.topics.join(","));
         m.insert("samples".into(), self.samples.to_string());
+        m.insert("flight_samples".into(), self.flight_samples.to_string());
         let skipped: Vec<String> = self
             .skipped
             .iter()

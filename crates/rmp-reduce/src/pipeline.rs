@@ -172,6 +172,7 @@ struct Pipeline<'m, 'w, S> {
     last_t: Option<i64>,
     skipped: BTreeMap<SkipReason, u64>,
     written: u64,
+    flight: u64,
     joint_messages: u64,
     first_decode_error: Option<String>,
     first_reduce_error: Option<String>,
@@ -300,11 +301,11 @@ impl<S: Sink> Pipeline<'_, '_, S> {
         let ready = std::mem::take(&mut self.diff.out);
         for ks in &ready {
             match self.reducer.reduce(ks) {
-                Ok(Some(rec)) => {
+                Ok(rec) => {
                     self.sink.write(&rec, &self.frame)?;
                     self.written += 1;
+                    self.flight += u64::from(rec.flight);
                 }
-                Ok(None) => self.skip(SkipReason::NoCop),
                 Err(e) => {
                     if self.first_reduce_error.is_none() {
                         self.first_reduce_error = Some(format!("sample at {} ns: {e}", ks.stamp));
@@ -487,6 +488,7 @@ pub fn reduce_log<S: Sink>(
         last_t: None,
         skipped: BTreeMap::new(),
         written: 0,
+        flight: 0,
         joint_messages: 0,
         first_decode_error: None,
         first_reduce_error: None,
@@ -559,6 +561,7 @@ pub fn reduce_log<S: Sink>(
         (pipeline.warn)(format!("reduction failed for some samples; first: {e}"));
     }
     info.samples = pipeline.written;
+    info.flight_samples = pipeline.flight;
     info.skipped = pipeline
         .skipped
         .iter()

@@ -3,16 +3,15 @@
 //!
 //! - [`center_of_pressure`](rmp_core::algorithm::center_of_pressure): the analytic centroidal momentum rate
 //!   `dh_G/dt` (one recursive pass) and the CoP of chapter 8.1 on the ground
-//!   plane `z = h` under gravity `(0, 0, -9.81)`; undefined (the sample is
-//!   skipped) when the robot does not push on the ground;
-//! - [`rmp_state`](fn@rmp_core::algorithm::rmp_state): CoM, centroidal inertia, the equimomental ellipsoid and the
-//!   11 coordinates of Table 1, continuous with the previous state (axes never
-//!   swap or flip between samples, angles unwrapped);
-//! - [`centroidal_momentum`](fn@rmp_core::algorithm::centroidal_momentum): `k_G`, for the output.
-//!
-//! The orientation quaternion written out keeps the sign of the previous one.
+//!   plane `z = h` under gravity `(0, 0, -9.81)`; a flight record (NaN CoP
+//!   and leg) when the robot does not push on the ground;
+//! - [`rmp_state`](fn@rmp_core::algorithm::rmp_state): CoM, centroidal inertia, the equimomental ellipsoid, the
+//!   11 coordinates of Table 1 and the tilt, continuous with the previous
+//!   state (axes never swap or flip between samples, the quaternion keeps its
+//!   sign, angles unwrapped, `phi` held near upright);
+//! - [`centroidal_momentum`](fn@rmp_core::algorithm::centroidal_momentum): `k_G`, and `omega = I_G^-1 k_G`.
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 use rmp_core::algorithm::{rmp_sample, Ground, RmpState};
 use rmp_core::spatial::Twist;
 use rmp_core::{Model, RmpError, Se3, Workspace};
@@ -60,18 +59,29 @@ pub struct RmpRecord {
     pub semi_axes: Vector3<f64>,
     /// Principal axes as the columns of a rotation (world).
     pub axes: Matrix3<f64>,
-    /// `axes` as a unit quaternion.
+    /// `axes` as a unit quaternion, its sign continuous with the previous sample's.
     pub orientation: UnitQuaternion<f64>,
+    /// The smallest relative gap between principal moments (near 0: the axes
+    /// in that plane are free to turn).
+    pub moment_gap: f64,
     /// Leg length CoP → CoM (m).
     pub leg_length: f64,
     /// Leg elevation above the ground (rad).
     pub theta: f64,
-    /// Leg azimuth about world z from world x (rad).
+    /// Leg azimuth about world z from world x (rad); held near upright.
     pub phi: f64,
+    /// The unit leg vector's components along the ground's x and y axes:
+    /// smooth through upright, where `phi` is not.
+    pub tilt: Vector2<f64>,
     /// The 11 RMP coordinates (Table 1): r1 r2 r3 alpha beta gamma r_l theta phi x_cop y_cop.
     pub coordinates: [f64; 11],
     /// Centroidal angular momentum `k_G` (world axes, N m s).
     pub angular_momentum: Vector3<f64>,
+    /// `omega = I_G^-1 k_G`, the locked angular velocity that reproduces
+    /// `k_G` (world axes, rad/s).
+    pub angular_velocity: Vector3<f64>,
+    /// The ground does not push (`n . f_r <= 0`): no CoP, NaN leg fields.
+    pub flight: bool,
 }
 
 /// Names of [`RmpRecord::coordinates`].
@@ -83,7 +93,7 @@ pub struct Reducer<'m> {
     model: &'m Model,
     ws: Workspace,
     ground: Ground,
-    prev: Option<(RmpState, UnitQuaternion<f64>)>,
+    prev: Option<RmpState>,
 }
 
 impl<'m> Reducer<'m> {
@@ -102,20 +112,19 @@ impl<'m> Reducer<'m> {
         self.prev = None;
     }
 
-    /// Reduces one state. `Ok(None)` for a state with no RMP (no CoP: the
-    /// normal ground reaction is not positive).
+    /// Reduces one state. In flight (the normal ground reaction is not
+    /// positive) the record has `flight` set and NaN CoP and leg fields.
     ///
     /// # Errors
     /// Whatever the core rejects (non-finite values, a non-rigid base).
-    pub fn reduce(&mut self, s: &KinematicSample) -> Result<Option<RmpRecord>, RmpError> {
+    pub fn reduce(&mut self, s: &KinematicSample) -> Result<RmpRecord, RmpError> {
         let model = self.model;
         let (v0, a0) = if model.is_floating() {
             (s.v0, s.a0)
         } else {
             (Twist::zeros(), Twist::zeros())
         };
-        let previous = self.prev.as_ref().map(|p| &p.0);
-        let sample = match rmp_sample(
+        let sample = rmp_sample(
             model,
             &mut self.ws,
             &s.q,
@@ -125,20 +134,9 @@ impl<'m> Reducer<'m> {
             &s.qdd,
             &a0,
             &self.ground,
-            previous,
-        ) {
-            Ok(sample) => sample,
-            Err(RmpError::Undefined(_)) => return Ok(None),
-            Err(e) => return Err(e),
-        };
+            self.prev.as_ref(),
+        )?;
         let (state, h) = (sample.state, sample.momentum);
-        let mut orientation =
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(state.rotation));
-        if let Some((_, q)) = &self.prev {
-            if orientation.coords.dot(&q.coords) < 0.0 {
-                orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
-            }
-        }
         let record = RmpRecord {
             log_time: s.log_time,
             stamp: s.stamp,
@@ -148,33 +146,48 @@ impl<'m> Reducer<'m> {
             inertia: state.centroidal_inertia(),
             semi_axes: state.semi_axes,
             axes: state.rotation,
-            orientation,
+            orientation: state.quaternion,
+            moment_gap: state.moment_gap,
             leg_length: state.leg_length,
             theta: state.theta,
             phi: state.phi,
+            tilt: state.tilt,
             coordinates: state.coordinates(),
             angular_momentum: Vector3::new(h[0], h[1], h[2]),
+            angular_velocity: state.angular_velocity.unwrap_or_else(|| Vector3::repeat(f64::NAN)),
+            flight: state.flight,
         };
         if !record_is_finite(&record) {
             return Err(RmpError::InvalidInput(
                 "the reduction produced non-finite values".into(),
             ));
         }
-        self.prev = Some((state, orientation));
-        Ok(Some(record))
+        self.prev = Some(state);
+        Ok(record)
     }
 }
 
+/// Every value finite, except the CoP and leg fields of a flight state
+/// (NaN by definition there).
 fn record_is_finite(r: &RmpRecord) -> bool {
-    r.com
+    let always = r
+        .com
         .iter()
-        .chain(r.cop.iter())
         .chain(r.inertia.iter())
         .chain(r.semi_axes.iter())
-        .all(|x| x.is_finite())
-        && r.coordinates.iter().all(|x| x.is_finite())
-        && r.orientation.coords.iter().all(|x| x.is_finite())
-        && r.angular_momentum.iter().all(|x| x.is_finite())
+        .chain(r.orientation.coords.iter())
+        .chain(r.angular_momentum.iter())
+        .chain(r.angular_velocity.iter())
+        .chain(&r.coordinates[..6])
+        .chain([&r.mass, &r.moment_gap])
+        .all(|x| x.is_finite());
+    let leg = r
+        .cop
+        .iter()
+        .chain(r.tilt.iter())
+        .chain(&r.coordinates[6..])
+        .chain([&r.leg_length, &r.theta, &r.phi]);
+    always && if r.flight { leg.clone().all(|x| x.is_nan()) } else { leg.clone().all(|x| x.is_finite()) }
 }
 
 #[cfg(test)]
@@ -201,7 +214,7 @@ mod tests {
     fn static_cop_is_com_projection() {
         let model = Model::humanoid();
         let mut r = Reducer::new(&model, 0.0);
-        let rec = r.reduce(&standing(&model)).unwrap().unwrap();
+        let rec = r.reduce(&standing(&model)).unwrap();
         assert!((rec.cop.x - rec.com.x).abs() < 1e-9 && (rec.cop.y - rec.com.y).abs() < 1e-9);
         assert!(rec.cop.z.abs() < 1e-12);
         assert!((rec.leg_length - rec.com.z).abs() < 1e-9);
@@ -232,7 +245,7 @@ mod tests {
         let acc = Vector3::new(0.8, -0.5, 0.3);
         s.a0 = Twist::new(0.0, 0.0, 0.0, acc.x, acc.y, acc.z);
         s.v0 = Twist::new(0.0, 0.0, 0.0, 0.2, 0.1, 0.0);
-        let rec = r.reduce(&s).unwrap().unwrap();
+        let rec = r.reduce(&s).unwrap();
         let want_x = rec.com.x - rec.com.z * acc.x / (acc.z + GRAVITY);
         let want_y = rec.com.y - rec.com.z * acc.y / (acc.z + GRAVITY);
         assert!(
@@ -263,7 +276,7 @@ mod tests {
         s.v0 = s
             .base
             .inverse_act_twist(&Twist::new(w.x, w.y, w.z, v.x, v.y, v.z));
-        let rec = r.reduce(&s).unwrap().unwrap();
+        let rec = r.reduce(&s).unwrap();
         let k_dot = w.cross(&(rec.inertia * w));
         assert!(
             k_dot.norm() > 0.05,
@@ -290,7 +303,7 @@ mod tests {
         for k in 0..60 {
             s.q[15] = 0.05 * k as f64; // left shoulder roll sweeps up
             s.q[23] = -0.05 * k as f64;
-            let rec = r.reduce(&s).unwrap().unwrap();
+            let rec = r.reduce(&s).unwrap();
             if let Some(p) = &prev {
                 assert!((rec.axes - p.axes).norm() < 0.2, "axes jumped at step {k}");
                 assert!(rec.orientation.coords.dot(&p.orientation.coords) > 0.99);
@@ -300,12 +313,22 @@ mod tests {
         }
     }
 
+    /// In free fall the ground does not push: a flight record, NaN CoP and
+    /// leg, the rest as when standing still at the same pose.
     #[test]
-    fn no_cop_in_free_fall() {
+    fn flight_in_free_fall() {
         let model = Model::humanoid();
+        let standing_still = Reducer::new(&model, 0.0).reduce(&standing(&model)).unwrap();
         let mut r = Reducer::new(&model, 0.0);
         let mut s = standing(&model);
+        // the base accelerates down at g (body frame = world here: the base is upright)
         s.a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -GRAVITY);
-        assert_eq!(r.reduce(&s).unwrap(), None);
+        let rec = r.reduce(&s).unwrap();
+        assert!(rec.flight && !standing_still.flight);
+        assert!(rec.cop.iter().chain(rec.tilt.iter()).all(|x| x.is_nan()));
+        assert!(rec.leg_length.is_nan() && rec.theta.is_nan() && rec.phi.is_nan());
+        assert_eq!(rec.com, standing_still.com);
+        assert_eq!(rec.semi_axes, standing_still.semi_axes);
+        assert_eq!(rec.coordinates[..6], standing_still.coordinates[..6]);
     }
 }

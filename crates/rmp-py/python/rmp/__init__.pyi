@@ -264,8 +264,9 @@ class Model:
         Returns:
             ``(semi_axes, rotation)``: ``semi_axes`` shape ``(3,)``, sorted
             decreasing; ``rotation`` 3x3, right-handed, its columns the
-            principal axes in world coordinates (the first two pointing to
-            ``z >= 0``).
+            principal axes in world coordinates (each of the first two with
+            its largest-magnitude component positive; near-equal moments,
+            within ``1e-9``: the pair closest to the world axes).
         """
 
     # ---- crb_inertia_jacobian -------------------------------------------
@@ -309,7 +310,7 @@ class Model:
         active_joints: Union[None, str, Sequence[str]] = None,
         weights: Optional[ArrayLike] = None,
         max_iters: int = 200,
-        tol: float = 1e-10,
+        tol: float = 1e-12,
     ) -> "ShapingResult":
         """Inertia shaping (section 5.3, eq. 38): joint angles (and, with a free
         floating base, a base pose) giving a desired rotational inertia and/or
@@ -329,8 +330,9 @@ class Model:
             active_joints: joint names that may move (default all).
             weights: ``(9,)`` weights of ``(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx,
                 m cy, m cz)``; a zero deselects a component.
-            max_iters, tol: iteration limit; converged when the weighted
-                squared error reaches ``tol``.
+            max_iters, tol: iteration limit; converged when the relative
+                cost (see :class:`ShapingResult`) reaches ``tol`` (``1e-12``:
+                about ``1e-6`` of the robot's scale).
 
         Raises:
             ValueError: a non-physical or NaN target, no target, unknown
@@ -381,14 +383,20 @@ class Model:
         self,
         q: ArrayLike,
         base: ArrayLike,
-        cop: ArrayLike,
+        cop: Optional[ArrayLike] = None,
         previous: Optional["RmpState"] = None,
+        qd: Optional[ArrayLike] = None,
+        base_twist: Optional[ArrayLike] = None,
         normal: Optional[ArrayLike] = None,
         ground_height: float = 0.0,
     ) -> "RmpState":
         """The RMP (Table 1, 3D) of the robot with its CoP at ``cop`` (on the
-        ground plane). Pass the previous sample's state as ``previous`` to keep
-        the axes from flipping or swapping and the angles continuous."""
+        ground plane); ``cop=None`` gives the flight state (``flight`` true,
+        CoP and leg NaN). Pass the previous sample's state as ``previous`` to
+        keep the axes from flipping or swapping, the quaternion's sign and the
+        angles continuous. With ``qd`` (and ``base_twist``, default zero) the
+        state carries ``angular_momentum`` ``k_G`` and ``angular_velocity``
+        ``I_G^-1 k_G`` (world axes)."""
 
     # ---- batch ----------------------------------------------------------
     def com_batch(self, Q: ArrayLike, bases: ArrayLike) -> FloatArray:
@@ -544,7 +552,10 @@ class Rmp3d:
         self, x0: ArrayLike, xd0: ArrayLike, duration: float = 2.0, dt: float = 1e-3, forces: ForceLaw = None
     ) -> Trajectory:
         """Fixed-step RK4; ``forces`` is None, a constant ``(9,)`` array or
-        ``forces(t, x, xd)``; the CoP moves with zero acceleration."""
+        ``forces(t, x, xd)``; the CoP moves with zero acceleration. Integrated
+        in a singularity-free chart (Cartesian leg vector, quaternion), so it
+        runs from and through ``theta = pi/2``; reported in Table 1
+        coordinates (``phi`` held on a vertical leg, undefined rates NaN)."""
 
 # ---------------------------------------------------------------------------
 # inertia shaping
@@ -563,16 +574,23 @@ class ShapingResult:
     def converged(self) -> bool:
         """Whether the cost reached ``tol``."""
     @property
-    def termination(self) -> Literal["converged", "stalled", "iteration_limit"]:
+    def termination(self) -> Literal["converged", "stalled", "iteration_limit", "contacts_not_held"]:
         """Why the solver stopped (``"stalled"``: no step lowers the cost, a
-        local minimum or an unreachable target)."""
+        local minimum or an unreachable target; ``"contacts_not_held"``: the
+        contacts could not be held to 1e-12)."""
     @property
     def iterations(self) -> int:
         """Accepted iterations."""
     @property
     def cost(self) -> FloatArray:
-        """Weighted squared error before the first and after each accepted
+        """The relative cost (weighted Frobenius inertia error over
+        ``(M L^2)^2`` plus weighted CoM error over ``(M L)^2``, ``L`` the
+        robot's RMS radius) before the first and after each accepted
         iteration, ``(iterations + 1,)``."""
+    @property
+    def contact_residual(self) -> float:
+        """Largest contact pose error at the result (m and rad): at most 1e-12
+        unless ``termination == "contacts_not_held"``."""
 
 # ---------------------------------------------------------------------------
 # the RMP state
@@ -623,8 +641,29 @@ class RmpState:
     def gamma(self) -> float:
         """Z-Y-X Euler angle about the body x (rad)."""
     @property
+    def quaternion(self) -> FloatArray:
+        """The principal axes as a unit quaternion ``(x, y, z, w)`` ``(4,)``, sign continuous with ``previous`` (else ``w >= 0``)."""
+    @property
+    def tilt(self) -> FloatArray:
+        """The unit leg vector's components along the ground's x and y axes ``(2,)``: smooth through upright (NaN in flight)."""
+    @property
+    def phi_held(self) -> bool:
+        """Whether ``phi`` is held at the previous value (tilt norm below 0.01, released above 0.02)."""
+    @property
+    def moment_gap(self) -> float:
+        """Smallest relative gap between the principal moments, ``min |sigma_i - sigma_j| / max sigma``."""
+    @property
+    def flight(self) -> bool:
+        """No CoP (flight): the CoP and leg fields are NaN."""
+    @property
+    def angular_momentum(self) -> Optional[FloatArray]:
+        """Centroidal angular momentum ``k_G`` (world) ``(3,)`` when ``qd`` was given, else ``None``."""
+    @property
+    def angular_velocity(self) -> Optional[FloatArray]:
+        """``I_G^-1 k_G`` (world, rad/s) ``(3,)`` when ``qd`` was given, else ``None``."""
+    @property
     def leg_length(self) -> float:
-        """``|CoM - CoP|`` (m)."""
+        """``|CoM - CoP|`` (m); NaN in flight."""
     @property
     def theta(self) -> float:
         """Leg elevation above the ground (rad)."""
@@ -669,7 +708,8 @@ def reduce_mcap(
     ``stamp`` (ns), ``time`` (s from the first sample), ``mass``, ``com``,
     ``cop``, ``inertia`` (N, 3, 3), ``semi_axes``, ``rotation`` (N, 3, 3),
     ``orientation`` (N, 4; x, y, z, w), ``leg_length``, ``theta``, ``phi``,
-    ``coordinates`` (N, 11), ``angular_momentum``; plus ``coordinate_names``,
+    ``coordinates`` (N, 11), ``angular_momentum``, ``tilt`` (N, 2),
+    ``moment_gap``, ``angular_velocity`` (N, 3), ``flight`` (bool); plus ``coordinate_names``,
     ``frame``, ``info`` (provenance, counts, skipped, damage) and
     ``warnings``. A truncated log is reduced as far as it reads (with a
     warning and ``info["damage"]``).
@@ -696,11 +736,15 @@ class ReduceResult(Mapping[str, Any]):
     inertia: FloatArray
     semi_axes: FloatArray
     orientation: FloatArray
+    moment_gap: FloatArray
     leg_length: FloatArray
     theta: FloatArray
     phi: FloatArray
+    tilt: FloatArray
     coordinates: FloatArray
     angular_momentum: FloatArray
+    angular_velocity: FloatArray
+    flight: npt.NDArray[np.bool_]
     rotation: FloatArray
     coordinate_names: List[str]
     frame: str
@@ -717,11 +761,15 @@ class ReduceResult(Mapping[str, Any]):
         inertia: FloatArray,
         semi_axes: FloatArray,
         orientation: FloatArray,
+        moment_gap: FloatArray,
         leg_length: FloatArray,
         theta: FloatArray,
         phi: FloatArray,
+        tilt: FloatArray,
         coordinates: FloatArray,
         angular_momentum: FloatArray,
+        angular_velocity: FloatArray,
+        flight: npt.NDArray[np.bool_],
         rotation: FloatArray,
         coordinate_names: List[str],
         frame: str,

@@ -37,17 +37,31 @@ class ReduceResult(Mapping[str, Any]):
     semi_axes: np.ndarray
     """Semi-axes of the equimomental ellipsoid (m), ``(N, 3)``."""
     orientation: np.ndarray
-    """Principal axes as a quaternion ``(x, y, z, w)``, ``(N, 4)``."""
+    """Principal axes as a quaternion ``(x, y, z, w)``, ``(N, 4)``, its sign
+    continuous from sample to sample."""
+    moment_gap: np.ndarray
+    """Smallest relative gap between principal moments, ``(N,)``: near 0 the
+    axes in that plane are free to turn."""
     leg_length: np.ndarray
     """Leg length CoP to CoM (m), ``(N,)``."""
     theta: np.ndarray
     """Leg elevation above the ground (rad), ``(N,)``."""
     phi: np.ndarray
-    """Leg azimuth about world z from world x (rad), ``(N,)``."""
+    """Leg azimuth about world z from world x (rad), ``(N,)``; held at its
+    previous value near upright (see ``tilt``)."""
+    tilt: np.ndarray
+    """The unit leg vector's components along the ground's x and y axes,
+    ``(N, 2)``: smooth through upright, where ``phi`` is undefined."""
     coordinates: np.ndarray
     """The 11 RMP coordinates of Table 1, ``(N, 11)``, named by ``coordinate_names``."""
     angular_momentum: np.ndarray
     """Centroidal angular momentum ``k_G``, world axes (N m s), ``(N, 3)``."""
+    angular_velocity: np.ndarray
+    """``I_G^-1 k_G``: the angular velocity consistent with the momentum,
+    world axes (rad/s), ``(N, 3)``."""
+    flight: np.ndarray
+    """``True`` where the ground does not push (bool, ``(N,)``): the CoP, the
+    leg and the tilt are NaN there."""
     rotation: np.ndarray
     """Principal axes as the columns of a rotation, ``(N, 3, 3)``."""
     coordinate_names: list[str]
