@@ -71,8 +71,9 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     let (((), figures), summary) = result?;
     if !args.quiet {
         eprintln!(
-            "rmp-cli: wrote {} samples to {} in {:.2} s (skipped: {})",
+            "rmp-cli: wrote {} samples ({} in flight) to {} in {:.2} s (skipped: {})",
             summary.info.samples,
+            summary.info.flight_samples,
             output.display(),
             summary.elapsed.as_secs_f64(),
             describe_skips(&summary.skipped)

@@ -580,6 +580,8 @@ fn robot_description_missing_without_urdf_is_an_error() {
         err.contains("--urdf") && err.contains("/robot_description"),
         "{err}"
     );
+    // (the log has no /robot_description: nothing else may be read as one)
+    assert!(!err.contains("has type"), "{err}");
     assert!(!out.exists());
     // with --urdf it works
     let urdf = dir.path().join("h.urdf");
@@ -1101,4 +1103,50 @@ fn mjcf_model_reduces() {
         assert!((v3(&state["com"]) - com).norm() < 1e-9, "sample {k}");
         assert_eq!(state["mass"].as_f64(), Some(3.0));
     }
+}
+
+/// A jump: standing, then the base in free fall. The free-fall samples are
+/// reduced as flight (CSV `flight` 1, `nan` CoP and leg; the ellipsoid as
+/// usual) and counted in the summary, not skipped.
+#[test]
+fn flight_samples_are_reduced_not_skipped() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = Model::humanoid();
+    let names: Vec<String> = model.joint_names().map(str::to_string).collect();
+    let q = vec![0.0; model.nq()];
+    let log = dir.path().join("jump.mcap");
+    let mut w = LogWriter::create(&log, true);
+    w.robot_description(0, rmp_core::model::HUMANOID_URDF);
+    let (z0, t_jump) = (1.0, 0.5);
+    let z = |t: f64| if t < t_jump { z0 } else { z0 - 0.5 * G * (t - t_jump).powi(2) };
+    let n = 100u64;
+    for i in 0..n {
+        let t = i as f64 * 0.01;
+        w.tf(i * 10_000_000, "world", "pelvis", &Se3::from_translation(Vector3::new(0.0, 0.0, z(t))));
+        w.joint_state(i * 10_000_000, &names, &q, None);
+    }
+    w.finish();
+    let out = dir.path().join("jump.csv");
+    let o = run_path(&["reduce".as_ref(), log.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len() as u64, n, "every sample is written");
+    let flying: Vec<&Vec<&str>> = rows.iter().filter(|r| r[col("flight")] == "1").collect();
+    // well inside the fall (the differences are central: the samples next to the take-off mix both)
+    assert!(flying.len() >= 40, "{} flight samples", flying.len());
+    for r in &flying {
+        for name in ["cop_x", "cop_y", "leg_length", "theta", "phi", "tilt_x", "coord_x_cop"] {
+            assert_eq!(r[col(name)], "nan", "{name}");
+        }
+        assert!(r[col("semi_axis_x")].parse::<f64>().unwrap() > 0.0);
+    }
+    let standing = &rows[10];
+    assert_eq!(standing[col("flight")], "0");
+    assert!(standing[col("cop_x")].parse::<f64>().unwrap().is_finite());
+    assert!(err.contains(&format!("({} in flight)", flying.len())), "{err}");
 }

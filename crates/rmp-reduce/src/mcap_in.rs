@@ -375,6 +375,11 @@ fn read_indexed(
                     ));
                     break;
                 };
+                // IndexedReader's topic filter lets everything through when
+                // none of the requested topics is in the log: filter again
+                if !filter.accepts(&channel.topic, header.log_time) {
+                    continue;
+                }
                 let schema = channel.schema.as_deref();
                 let msg = MsgRef {
                     topic: &channel.topic,
