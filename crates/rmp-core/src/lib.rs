@@ -20,15 +20,16 @@
 #![warn(missing_docs)]
 
 pub mod algorithm;
-pub mod data;
 pub mod error;
 mod linalg;
 pub mod model;
 pub mod pendulum;
 pub mod spatial;
+pub mod validate;
+pub mod workspace;
 
 pub use algorithm::InertiaFrame;
-pub use data::Workspace;
+pub use workspace::{Workspace, MAX_CONTACTS};
 pub use error::{Result, RmpError};
 pub use model::{BaseKind, LoadOptions, LoadWarning, Model};
 pub use spatial::{Se3, SpatialInertia, Twist, Wrench};

@@ -26,7 +26,7 @@
 use nalgebra::Vector3;
 
 use super::kinematics::forward_kinematics;
-use super::momentum::check_vector;
+use crate::validate::{check_finite, check_vector};
 use crate::spatial::{ad_apply, angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
 use crate::{Model, Result, RmpError, Workspace};
 
@@ -59,14 +59,6 @@ fn about_point(h: &Wrench, c: &Vector3<f64>) -> Wrench {
     stack(&(angular(h) - c.cross(&l)), &l)
 }
 
-/// Rejects a non-finite base twist or acceleration.
-fn check_twist(name: &str, v: &Twist) -> Result<()> {
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(RmpError::InvalidInput(format!("{name}[{i}] is not finite")));
-    }
-    Ok(())
-}
-
 /// The forward pass of the module docs. `accelerations = Some((qddot, a0))`
 /// also computes the rate. Checks every input first.
 pub(crate) fn centroidal_pass(
@@ -79,10 +71,10 @@ pub(crate) fn centroidal_pass(
     accelerations: Option<(&[f64], &Twist)>,
 ) -> Result<Centroidal> {
     check_vector("qdot", qdot, model.nq())?;
-    check_twist("base twist v0", v0)?;
+    check_finite("base twist v0", v0.as_slice())?;
     if let Some((qddot, a0)) = accelerations {
         check_vector("qddot", qddot, model.nq())?;
-        check_twist("base acceleration a0", a0)?;
+        check_finite("base acceleration a0", a0.as_slice())?;
     }
     forward_kinematics(model, ws, q, base)?;
 

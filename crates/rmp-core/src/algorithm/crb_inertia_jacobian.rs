@@ -8,16 +8,16 @@
 //! joint `j` moves exactly the subtree below it with its world screw, so one
 //! backward pass over subtree inertias gives every column in O(n).
 
-use nalgebra::{DMatrix, SVector, Vector3, SVD};
+use nalgebra::{DMatrix, Vector3, SVD};
 
 use super::crb_inertia::{subtree_inertias, InertiaFrame};
 use super::kinematics::{forward_kinematics, frame_pose};
-use crate::data::{add_to_column, set_column, Matrix9xX};
+use crate::linalg::{add_to_column, set_column};
+use crate::spatial::Matrix9xX;
 use crate::spatial::{angular, linear, Se3, SpatialInertia, Twist};
 use crate::{Model, Result, RmpError, Workspace};
 
-/// A column of the 9 x k Jacobian.
-pub type Vector9 = SVector<f64, 9>;
+pub use crate::spatial::Vector9;
 
 /// The rate of the strung-out inertia of `sub` (world frame) moving with world twist `v`:
 /// `dIbar = S(w) Ibar - Ibar S(w) - S(v) S(h) - S(h) S(v)`, `dh = w x h + m v`.
@@ -145,8 +145,7 @@ pub fn crb_inertia_jacobian<'w>(
     Ok(&ws.crb_inertia_jacobian)
 }
 
-/// Most contacts a [`Workspace`] holds buffers for (feet, hands, knees, ...).
-pub const MAX_CONTACTS: usize = 8;
+pub use crate::workspace::MAX_CONTACTS;
 
 fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
     if contacts.len() > MAX_CONTACTS {

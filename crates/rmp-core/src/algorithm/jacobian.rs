@@ -4,7 +4,7 @@ use nalgebra::{Matrix3xX, Matrix6xX};
 
 use super::crb_inertia::subtree_first_moments;
 use super::kinematics::forward_kinematics;
-use crate::data::add_to_column;
+use crate::linalg::add_to_column;
 use crate::model::Model;
 use crate::spatial::{angular, linear, skew, Se3};
 use crate::{Result, RmpError, Workspace};

@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 
 use crate::model::{JointShape, Model};
 use crate::spatial::{stack, Se3};
+use crate::validate::check_workspace;
 use crate::{Result, RmpError, Workspace};
 
 /// Computes every body pose `T_i` (world), `H_i exp(s_i q_i)` (parent) and
@@ -83,10 +84,3 @@ pub fn frame_pose(model: &Model, ws: &Workspace, frame: usize) -> Se3 {
     ws.world_from_body[f.body] * f.body_from_frame
 }
 
-/// Rejects a workspace created for another model.
-pub(crate) fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
-    if ws.world_from_body.len() != model.bodies().len() || ws.connection.ncols() != model.nq() {
-        return Err(RmpError::Shape("the workspace was created for another model".into()));
-    }
-    Ok(())
-}

@@ -6,7 +6,8 @@ use nalgebra::{Cholesky, Matrix6xX, Vector6};
 use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
 use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
-use crate::data::{add_to_column, set_column};
+use crate::linalg::{add_to_column, set_column};
+use crate::validate::check_vector;
 use crate::{Model, Result, RmpError, Workspace};
 
 /// A momentum about the world origin moved to the point `c`: `k_c = k_O - c x l`.
@@ -14,17 +15,6 @@ use crate::{Model, Result, RmpError, Workspace};
 fn about_point(h: &Wrench, c: &nalgebra::Vector3<f64>) -> Wrench {
     let l = linear(h);
     stack(&(angular(h) - c.cross(&l)), &l)
-}
-
-/// Checks the length and finiteness of a velocity-like argument.
-pub(crate) fn check_vector(name: &str, v: &[f64], len: usize) -> Result<()> {
-    if v.len() != len {
-        return Err(RmpError::Shape(format!("{name} must have length {len}, got {}", v.len())));
-    }
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(RmpError::InvalidInput(format!("{name}[{i}] is not finite")));
-    }
-    Ok(())
 }
 
 /// The spatial momentum of the robot about and along the base frame,

@@ -45,7 +45,8 @@
 
 use nalgebra::Matrix4;
 
-use super::{check_finite, check_parameters, integrate, ForceLaw, Trajectory};
+use super::{check_parameters, integrate, ForceLaw, Trajectory};
+use crate::validate::check_finite;
 use crate::RmpError;
 
 /// Below this `|r_l|` or `|r|` (m) the mass matrix is treated as singular.

@@ -53,7 +53,8 @@
 
 use nalgebra::{Cholesky, Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
-use super::{check_finite, check_parameters, step_plan, ForceLaw, Trajectory};
+use super::{check_parameters, step_plan, ForceLaw, Trajectory};
+use crate::validate::check_finite;
 use crate::RmpError;
 use std::f64::consts::{PI, TAU};
 

@@ -17,6 +17,11 @@ use nalgebra::{Matrix3, Matrix4, Matrix6, Vector3, Vector6};
 pub type Twist = Vector6<f64>;
 /// A wrench `[m; f]` in se*(3), angular-first.
 pub type Wrench = Vector6<f64>;
+/// The strung-out 9-vector of eq. 24: `(Ixx, Ixy, Ixz, Iyy, Iyz, Izz, m cx, m cy, m cz)`.
+pub type Vector9 = nalgebra::SVector<f64, 9>;
+/// A `9 x k` matrix whose columns are strung-out 9-vectors (eq. 24), e.g. the
+/// CRB inertia Jacobian.
+pub type Matrix9xX = nalgebra::OMatrix<f64, nalgebra::U9, nalgebra::Dyn>;
 
 /// Below this rotation angle (rad) the exp/log maps use Taylor expansions.
 const SMALL_ANGLE: f64 = 1e-3;

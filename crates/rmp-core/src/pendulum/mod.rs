@@ -23,6 +23,7 @@ pub mod rmp3d;
 pub use reaction_wheel::ReactionWheelPendulum;
 pub use rmp3d::{Matrix11, Rmp3d};
 
+use crate::validate::check_finite;
 use crate::RmpError;
 
 /// Largest number of RK4 steps a `simulate` call accepts (`duration / dt`).
@@ -64,18 +65,6 @@ impl<const N: usize> Trajectory<N> {
     /// returned by `simulate`, which always holds the initial state).
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
-    }
-}
-
-/// `Ok(())` if every entry of `values` is finite, else `InvalidInput` naming
-/// the argument and the first bad index.
-fn check_finite(name: &str, values: &[f64]) -> Result<(), RmpError> {
-    match values.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(RmpError::InvalidInput(format!(
-            "{name}[{i}] = {} is not finite",
-            values[i]
-        ))),
     }
 }
 

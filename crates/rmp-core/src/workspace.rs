@@ -2,15 +2,13 @@
 //! (Pinocchio's `Data`). Algorithms write into it and return references to it;
 //! after [`Workspace::new`] no algorithm allocates.
 
-use nalgebra::{DMatrix, Dyn, Matrix3xX, Matrix6xX, OMatrix, SVector, Vector3, U9};
-
-use crate::algorithm::crb_inertia_jacobian::MAX_CONTACTS;
+use nalgebra::{DMatrix, Matrix3xX, Matrix6xX, Vector3};
 
 use crate::model::Model;
-use crate::spatial::{Se3, SpatialInertia, Twist};
+use crate::spatial::{Matrix9xX, Se3, SpatialInertia, Twist};
 
-/// A `9 x k` matrix: rows are the strung-out 9-vector of eq. 24.
-pub type Matrix9xX = OMatrix<f64, U9, Dyn>;
+/// Most contacts a [`Workspace`] holds buffers for (feet, hands, knees, ...).
+pub const MAX_CONTACTS: usize = 8;
 
 /// Mutable per-configuration state of the algorithms, sized for one [`Model`].
 #[derive(Debug, Clone)]
@@ -78,20 +76,4 @@ impl Workspace {
             contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nq()),
         }
     }
-}
-
-/// Adds `v` to column `col` of a column-major matrix with `R` rows stored in
-/// `buf` (a slice loop: nalgebra's column views go through its generic
-/// iterators, which cost more than the arithmetic here).
-#[inline(always)]
-pub(crate) fn add_to_column<const R: usize>(buf: &mut [f64], col: usize, v: &SVector<f64, R>) {
-    for (d, x) in buf[R * col..R * (col + 1)].iter_mut().zip(v.as_slice()) {
-        *d += *x;
-    }
-}
-
-/// Writes `v` into column `col` of a column-major matrix with `R` rows stored in `buf`.
-#[inline(always)]
-pub(crate) fn set_column<const R: usize>(buf: &mut [f64], col: usize, v: &SVector<f64, R>) {
-    buf[R * col..R * (col + 1)].copy_from_slice(v.as_slice());
 }

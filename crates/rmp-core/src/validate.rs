@@ -1,0 +1,32 @@
+//! Argument checks shared by the algorithms: every public function checks its
+//! inputs up front with these and returns [`RmpError`] naming the argument,
+//! never panics.
+
+use crate::model::Model;
+use crate::{Result, RmpError, Workspace};
+
+/// `values` has length `len` and is finite (`RmpError::Shape` /
+/// `RmpError::InvalidInput` naming `name` and the first bad index).
+pub fn check_vector(name: &str, values: &[f64], len: usize) -> Result<()> {
+    if values.len() != len {
+        return Err(RmpError::Shape(format!("{name} must have length {len}, got {}", values.len())));
+    }
+    check_finite(name, values)
+}
+
+/// Every entry of `values` is finite (`RmpError::InvalidInput` naming `name`,
+/// the first bad index and its value).
+pub fn check_finite(name: &str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(RmpError::InvalidInput(format!("{name}[{i}] = {} is not finite", values[i]))),
+    }
+}
+
+/// `ws` was made for `model` (`RmpError::Shape` otherwise).
+pub fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
+    if ws.world_from_body.len() != model.bodies().len() || ws.connection.ncols() != model.nq() {
+        return Err(RmpError::Shape("the workspace was created for another model".into()));
+    }
+    Ok(())
+}
