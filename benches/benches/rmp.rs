@@ -10,18 +10,21 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
 use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion};
 use nalgebra::Vector3;
 use rmp_benches::{cases, Case};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
-use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::algorithm::{
+    center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame,
+};
 use rmp_core::{Se3, Workspace};
 
 fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
     let mut g = c.benchmark_group(name);
-    g.measurement_time(Duration::from_secs(2)).warm_up_time(Duration::from_secs(1));
+    g.measurement_time(Duration::from_secs(2))
+        .warm_up_time(Duration::from_secs(1));
     g
 }
 
@@ -55,7 +58,14 @@ fn benches(c: &mut Criterion) {
     // inertia's first moment over the mass; `center_of_mass` alone is below).
     per_config(c, &cases, "crb_inertia", |case, ws, i| {
         let cfg = &case.configs[i];
-        let ig = crb_inertia(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::Centroidal).unwrap();
+        let ig = crb_inertia(
+            &case.model,
+            ws,
+            black_box(&cfg.q),
+            black_box(&cfg.base),
+            InertiaFrame::Centroidal,
+        )
+        .unwrap();
         black_box(ig);
     });
 
@@ -76,12 +86,24 @@ fn benches(c: &mut Criterion) {
 
     per_config(c, &cases, "crb_inertia_jacobian", |case, ws, i| {
         let cfg = &case.configs[i];
-        black_box(crb_inertia_jacobian(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::World).unwrap());
+        black_box(
+            crb_inertia_jacobian(
+                &case.model,
+                ws,
+                black_box(&cfg.q),
+                black_box(&cfg.base),
+                InertiaFrame::World,
+            )
+            .unwrap(),
+        );
     });
 
     let with_soles: Vec<&Case> = cases.iter().filter(|c| c.soles.is_some()).collect();
     for case in cases.iter().filter(|c| c.soles.is_none()) {
-        eprintln!("rmp benches: {} has no recognizable sole frames; skipping the contact groups", case.id);
+        eprintln!(
+            "rmp benches: {} has no recognizable sole frames; skipping the contact groups",
+            case.id
+        );
     }
 
     {
@@ -94,7 +116,14 @@ fn benches(c: &mut Criterion) {
                 b.iter(|| {
                     let cfg = &case.configs[i % case.configs.len()];
                     i += 1;
-                    let j = crb_inertia_jacobian_with_contacts(&case.model, &mut ws, black_box(&cfg.q), black_box(&cfg.base), InertiaFrame::World, &soles);
+                    let j = crb_inertia_jacobian_with_contacts(
+                        &case.model,
+                        &mut ws,
+                        black_box(&cfg.q),
+                        black_box(&cfg.base),
+                        InertiaFrame::World,
+                        &soles,
+                    );
                     black_box(j.unwrap());
                 })
             });
@@ -114,8 +143,16 @@ fn benches(c: &mut Criterion) {
             let mut base0 = Se3::identity();
             let mut ws = Workspace::new(model);
             let com = center_of_mass(model, &mut ws, &q0, &base0).unwrap();
-            let target = ShapingTarget { inertia: None, com: Some(com + Vector3::new(0.02, 0.0, -0.03)), frame: InertiaFrame::Centroidal, weights: None };
-            let options = ShapingOptions { contacts: soles.to_vec(), ..ShapingOptions::default() };
+            let target = ShapingTarget {
+                inertia: None,
+                com: Some(com + Vector3::new(0.02, 0.0, -0.03)),
+                frame: InertiaFrame::Centroidal,
+                weights: None,
+            };
+            let options = ShapingOptions {
+                contacts: soles.to_vec(),
+                ..ShapingOptions::default()
+            };
             let mut shaper = InertiaShaper::new(model, &target, options).unwrap();
             shaper.start(model, &mut q0, &mut base0).unwrap();
             let (mut q, mut base) = (q0.clone(), base0);
@@ -146,12 +183,18 @@ fn reduce_mcap(c: &mut Criterion) {
     let opts = ReduceOptions::new(&log);
     let reduce = || {
         let make_sink = || McapSink::create(&out);
-        reduce_log(&opts, make_sink, &mut |_, _| {}, &mut |_| {}).expect("the demo log reduces").1.info.samples
+        reduce_log(&opts, make_sink, &mut |_, _| {}, &mut |_| {})
+            .expect("the demo log reduces")
+            .1
+            .info
+            .samples
     };
     // Throughput in joint-state messages (one RMP state each) per second.
     let messages = reduce();
     let mut g = c.benchmark_group("reduce_mcap");
-    g.sample_size(10).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
+    g.sample_size(10)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_secs(1));
     g.throughput(criterion::Throughput::Elements(messages));
     g.bench_function("humanoid", |b| b.iter(|| black_box(reduce())));
     g.finish();

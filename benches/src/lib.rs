@@ -66,8 +66,16 @@ pub fn random_configs(model: &Model, count: usize, seed: u64) -> Vec<Config> {
                 .joints()
                 .iter()
                 .map(|j| {
-                    let lo = if j.lower.is_finite() { j.lower } else { -std::f64::consts::PI };
-                    let hi = if j.upper.is_finite() { j.upper } else { std::f64::consts::PI };
+                    let lo = if j.lower.is_finite() {
+                        j.lower
+                    } else {
+                        -std::f64::consts::PI
+                    };
+                    let hi = if j.upper.is_finite() {
+                        j.upper
+                    } else {
+                        std::f64::consts::PI
+                    };
                     rng.range(lo, hi)
                 })
                 .collect();
@@ -75,9 +83,17 @@ pub fn random_configs(model: &Model, count: usize, seed: u64) -> Vec<Config> {
             let (u1, u2, u3) = (rng.uniform(), rng.uniform(), rng.uniform());
             let tau = 2.0 * std::f64::consts::PI;
             let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-            let quat = Quaternion::new(b * (tau * u3).cos(), a * (tau * u2).sin(), a * (tau * u2).cos(), b * (tau * u3).sin());
+            let quat = Quaternion::new(
+                b * (tau * u3).cos(),
+                a * (tau * u2).sin(),
+                a * (tau * u2).cos(),
+                b * (tau * u3).sin(),
+            );
             let p = Vector3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0));
-            Config { q, base: Se3::from_quaternion(&UnitQuaternion::from_quaternion(quat), p) }
+            Config {
+                q,
+                base: Se3::from_quaternion(&UnitQuaternion::from_quaternion(quat), p),
+            }
         })
         .collect()
 }
@@ -106,7 +122,9 @@ const SOLE_NAMES: [(&str, &str); 5] = [
 
 /// The two sole frames of a model, by the usual names.
 pub fn find_soles(model: &Model) -> Option<[usize; 2]> {
-    SOLE_NAMES.iter().find_map(|(l, r)| Some([model.frame_id(l).ok()?, model.frame_id(r).ok()?]))
+    SOLE_NAMES
+        .iter()
+        .find_map(|(l, r)| Some([model.frame_id(l).ok()?, model.frame_id(r).ok()?]))
 }
 
 impl Case {
@@ -114,7 +132,12 @@ impl Case {
     pub fn new(id: impl Into<String>, model: Model) -> Self {
         let configs = random_configs(&model, CONFIGS, SEED);
         let soles = find_soles(&model);
-        Self { id: id.into(), model, configs, soles }
+        Self {
+            id: id.into(),
+            model,
+            configs,
+            soles,
+        }
     }
 
     /// Loads a floating-base model from a URDF file; the id is the file stem.
@@ -122,7 +145,10 @@ impl Case {
     /// # Errors
     /// The model's loading error, as text.
     pub fn from_urdf(path: &Path) -> Result<Self, String> {
-        let id = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "urdf".into());
+        let id = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "urdf".into());
         let model = Model::from_urdf_file(path, BaseKind::Floating).map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(Self::new(id, model))
     }
@@ -159,13 +185,12 @@ pub fn configs_csv(model: &Model, configs: &[Config]) -> String {
     s.push('\n');
     for c in configs {
         let m = c.base.to_matrix();
-        let row: Vec<String> = c
-            .q
-            .iter()
-            .copied()
-            .chain((0..4).flat_map(|r| (0..4).map(move |k| m[(r, k)])))
-            .map(|x| format!("{x:?}"))
-            .collect();
+        let row: Vec<String> =
+            c.q.iter()
+                .copied()
+                .chain((0..4).flat_map(|r| (0..4).map(move |k| m[(r, k)])))
+                .map(|x| format!("{x:?}"))
+                .collect();
         s.push_str(&row.join(","));
         s.push('\n');
     }
@@ -179,18 +204,34 @@ pub fn configs_csv(model: &Model, configs: &[Config]) -> String {
 pub fn read_configs_csv(model: &Model, text: &str) -> Result<Vec<Config>, String> {
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<&str> = lines.next().ok_or("empty configuration file")?.split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("column '{name}' missing"));
-    let q_cols: Vec<usize> = model.joint_names().map(|n| col(&format!("q:{n}"))).collect::<Result<_, _>>()?;
-    let t_cols: Vec<usize> = (0..12).map(|k| col(&format!("T{}{}", k / 4, k % 4))).collect::<Result<_, _>>()?;
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("column '{name}' missing"))
+    };
+    let q_cols: Vec<usize> = model
+        .joint_names()
+        .map(|n| col(&format!("q:{n}")))
+        .collect::<Result<_, _>>()?;
+    let t_cols: Vec<usize> = (0..12)
+        .map(|k| col(&format!("T{}{}", k / 4, k % 4)))
+        .collect::<Result<_, _>>()?;
     lines
         .map(|line| {
-            let v: Vec<f64> = line.split(',').map(|x| x.trim().parse::<f64>().map_err(|e| format!("'{x}': {e}"))).collect::<Result<_, _>>()?;
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.trim().parse::<f64>().map_err(|e| format!("'{x}': {e}")))
+                .collect::<Result<_, _>>()?;
             if v.len() != header.len() {
                 return Err(format!("a line has {} fields, the header {}", v.len(), header.len()));
             }
             let t = |r: usize, c: usize| v[t_cols[4 * r + c]];
             let rotation = Matrix3::from_fn(t);
-            Ok(Config { q: q_cols.iter().map(|&k| v[k]).collect(), base: Se3::new(rotation, Vector3::new(t(0, 3), t(1, 3), t(2, 3))) })
+            Ok(Config {
+                q: q_cols.iter().map(|&k| v[k]).collect(),
+                base: Se3::new(rotation, Vector3::new(t(0, 3), t(1, 3), t(2, 3))),
+            })
         })
         .collect()
 }
@@ -223,7 +264,12 @@ pub struct TimingBudget {
 
 impl Default for TimingBudget {
     fn default() -> Self {
-        Self { warm_up: Duration::from_millis(200), batch: Duration::from_millis(2), measure: Duration::from_millis(1000), min_batches: 31 }
+        Self {
+            warm_up: Duration::from_millis(200),
+            batch: Duration::from_millis(2),
+            measure: Duration::from_millis(1000),
+            min_batches: 31,
+        }
     }
 }
 
@@ -252,7 +298,12 @@ pub fn time_per_call(budget: &TimingBudget, mut f: impl FnMut(usize)) -> Timing 
         samples.push(t.elapsed().as_secs_f64() * 1e9 / n as f64);
     }
     samples.sort_by(f64::total_cmp);
-    Timing { median_ns: median(&samples), min_ns: samples[0], batches: samples.len(), calls_per_batch: n }
+    Timing {
+        median_ns: median(&samples),
+        min_ns: samples[0],
+        batches: samples.len(),
+        calls_per_batch: n,
+    }
 }
 
 /// The median of sorted samples.
@@ -271,6 +322,10 @@ pub fn median(sorted: &[f64]) -> f64 {
 /// A `RESULT` line of the comparison protocol (also printed by the C++ harness).
 pub fn result_line(side: &str, model: &str, algo: &str, t: &Timing) -> String {
     let mut s = String::new();
-    let _ = write!(s, "RESULT {side} {model} {algo} {:.3} {:.3} {} {}", t.median_ns, t.min_ns, t.batches, t.calls_per_batch);
+    let _ = write!(
+        s,
+        "RESULT {side} {model} {algo} {:.3} {:.3} {} {}",
+        t.median_ns, t.min_ns, t.batches, t.calls_per_batch
+    );
     s
 }

@@ -72,7 +72,6 @@ fn per_configuration_algorithms_do_not_allocate() {
         sink += mechanical_connection(&model, &mut ws, &q).unwrap()[(0, 0)];
         sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
         sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
-
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
     assert!(sink.is_finite());
@@ -87,9 +86,21 @@ fn the_rmp_reduction_does_not_allocate() {
     let qdot: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
     let qddot: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 0.7).sin()).collect();
     let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
-    let (v0, a0) = (Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1), Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2));
+    let (v0, a0) = (
+        Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1),
+        Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2),
+    );
     let ground = Ground::default();
-    let previous = rmp_state(&model, &mut ws, &q, &base, Some(&nalgebra::Vector3::zeros()), &ground, None).unwrap();
+    let previous = rmp_state(
+        &model,
+        &mut ws,
+        &q,
+        &base,
+        Some(&nalgebra::Vector3::zeros()),
+        &ground,
+        None,
+    )
+    .unwrap();
     let mut sink = 0.0;
     let count = allocations(|| {
         sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
@@ -97,12 +108,49 @@ fn the_rmp_reduction_does_not_allocate() {
         let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
         let s = rmp_state(&model, &mut ws, &q, &base, Some(&c.cop), &ground, Some(&previous)).unwrap();
         sink += s.coordinates().iter().sum::<f64>();
-        sink += rmp_sample(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground, Some(&previous)).unwrap().state.theta;
-        let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &qdot, &v0, Some(&c.cop), &ground, Some(&previous)).unwrap();
+        sink += rmp_sample(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            &qdot,
+            &v0,
+            &qddot,
+            &a0,
+            &ground,
+            Some(&previous),
+        )
+        .unwrap()
+        .state
+        .theta;
+        let s = rmp_state_with_velocity(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            &qdot,
+            &v0,
+            Some(&c.cop),
+            &ground,
+            Some(&previous),
+        )
+        .unwrap();
         sink += s.angular_velocity.unwrap().x + s.tilt.x + s.quaternion.w;
         // Flight (pulled down at 3 g) is a state, not an error: no allocation either.
         let falling = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -30.0);
-        let f = rmp_sample(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &falling, &ground, Some(&previous)).unwrap();
+        let f = rmp_sample(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            &qdot,
+            &v0,
+            &qddot,
+            &falling,
+            &ground,
+            Some(&previous),
+        )
+        .unwrap();
         assert!(f.state.flight && f.contact.is_none());
         sink += f.state.quaternion.w;
         // Errors carry messages (allocated): only the success path is real-time.
@@ -118,13 +166,34 @@ fn crb_inertia_jacobians_and_one_shaping_iteration_do_not_allocate() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let mut q = vec![0.0; model.nq()];
-    for (joint, value) in [("left_knee", 0.8), ("right_knee", 0.8), ("left_hip_pitch", -0.4), ("right_hip_pitch", -0.4)] {
+    for (joint, value) in [
+        ("left_knee", 0.8),
+        ("right_knee", 0.8),
+        ("left_hip_pitch", -0.4),
+        ("right_hip_pitch", -0.4),
+    ] {
         q[model.joint_id(joint).unwrap()] = value;
     }
     let mut base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 0.6));
-    let contacts = [model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap()];
-    let target = ShapingTarget { inertia: None, com: Some(nalgebra::Vector3::new(-0.02, 0.0, 0.5)), frame: InertiaFrame::World, weights: None };
-    let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions { contacts: contacts.to_vec(), ..Default::default() }).unwrap();
+    let contacts = [
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    ];
+    let target = ShapingTarget {
+        inertia: None,
+        com: Some(nalgebra::Vector3::new(-0.02, 0.0, 0.5)),
+        frame: InertiaFrame::World,
+        weights: None,
+    };
+    let mut shaper = InertiaShaper::new(
+        &model,
+        &target,
+        ShapingOptions {
+            contacts: contacts.to_vec(),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     shaper.start(&model, &mut q, &mut base).unwrap();
     let mut sink = 0.0;
     let n = allocations(|| {

@@ -20,11 +20,15 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use rmp_benches::{configs_csv, random_configs, read_configs_csv, result_line, time_per_call, Case, TimingBudget, CONFIGS, SEED};
 use nalgebra::Vector3;
+use rmp_benches::{
+    configs_csv, random_configs, read_configs_csv, result_line, time_per_call, Case, TimingBudget, CONFIGS, SEED,
+};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
-use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::algorithm::{
+    center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame,
+};
 use rmp_core::{BaseKind, Model, Se3, Workspace};
 
 fn main() -> ExitCode {
@@ -76,8 +80,17 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
     println!("CHECK rmp {id} mass {:.12e}", ig.mass);
     println!("CHECK rmp {id} com {:.12e} {:.12e} {:.12e}", com.x, com.y, com.z);
     let r = &ig.rotational;
-    println!("CHECK rmp {id} Ig {:.12e} {:.12e} {:.12e} {:.12e} {:.12e} {:.12e}", r[(0, 0)], r[(0, 1)], r[(0, 2)], r[(1, 1)], r[(1, 2)], r[(2, 2)]);
-    let jc = crb_inertia_jacobian(model, &mut ws, &c0.q, &c0.base, InertiaFrame::Centroidal).map_err(|e| e.to_string())?;
+    println!(
+        "CHECK rmp {id} Ig {:.12e} {:.12e} {:.12e} {:.12e} {:.12e} {:.12e}",
+        r[(0, 0)],
+        r[(0, 1)],
+        r[(0, 2)],
+        r[(1, 1)],
+        r[(1, 2)],
+        r[(2, 2)]
+    );
+    let jc =
+        crb_inertia_jacobian(model, &mut ws, &c0.q, &c0.base, InertiaFrame::Centroidal).map_err(|e| e.to_string())?;
     println!("CHECK rmp {id} dIg_norm {:.12e}", jc.norm());
     let cmm = centroidal_momentum_matrix(model, &mut ws, &c0.q, &c0.base).map_err(|e| e.to_string())?;
     println!("CHECK rmp {id} Ag_norm {:.12e}", cmm.norm());
@@ -85,7 +98,12 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
     println!("CHECK rmp {id} Jcom_norm {:.12e}", jcom.norm());
 
     let budget = TimingBudget {
-        measure: Duration::from_millis(std::env::var("RMP_COMPARE_MEASURE_MS").ok().and_then(|s| s.parse().ok()).unwrap_or(1000)),
+        measure: Duration::from_millis(
+            std::env::var("RMP_COMPARE_MEASURE_MS")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(1000),
+        ),
         ..TimingBudget::default()
     };
     let report = |algo: &str, t| println!("{}", result_line("rmp", id, algo, &t));
@@ -102,7 +120,14 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
         "crb_com",
         time_per_call(&budget, |i| {
             let c = &configs[i % nc];
-            let ig = crb_inertia(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::Centroidal).unwrap();
+            let ig = crb_inertia(
+                model,
+                &mut ws,
+                black_box(&c.q),
+                black_box(&c.base),
+                InertiaFrame::Centroidal,
+            )
+            .unwrap();
             black_box(ig);
         }),
     );
@@ -124,7 +149,9 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
         "crb_jac",
         time_per_call(&budget, |i| {
             let c = &configs[i % nc];
-            black_box(crb_inertia_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World).unwrap());
+            black_box(
+                crb_inertia_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World).unwrap(),
+            );
         }),
     );
     // Ours only (no Pinocchio counterpart): the same as the criterion groups
@@ -134,15 +161,30 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
             "crb_jac_double_support",
             time_per_call(&budget, |i| {
                 let c = &configs[i % nc];
-                let j = crb_inertia_jacobian_with_contacts(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World, &soles);
+                let j = crb_inertia_jacobian_with_contacts(
+                    model,
+                    &mut ws,
+                    black_box(&c.q),
+                    black_box(&c.base),
+                    InertiaFrame::World,
+                    &soles,
+                );
                 black_box(j.unwrap());
             }),
         );
         let mut q0: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
         let mut base0 = Se3::identity();
         let com = center_of_mass(model, &mut ws, &q0, &base0).map_err(|e| e.to_string())?;
-        let target = ShapingTarget { inertia: None, com: Some(com + Vector3::new(0.02, 0.0, -0.03)), frame: InertiaFrame::Centroidal, weights: None };
-        let options = ShapingOptions { contacts: soles.to_vec(), ..ShapingOptions::default() };
+        let target = ShapingTarget {
+            inertia: None,
+            com: Some(com + Vector3::new(0.02, 0.0, -0.03)),
+            frame: InertiaFrame::Centroidal,
+            weights: None,
+        };
+        let options = ShapingOptions {
+            contacts: soles.to_vec(),
+            ..ShapingOptions::default()
+        };
         let mut shaper = InertiaShaper::new(model, &target, options).map_err(|e| e.to_string())?;
         shaper.start(model, &mut q0, &mut base0).map_err(|e| e.to_string())?;
         let (mut q, mut base) = (q0.clone(), base0);

@@ -43,10 +43,18 @@ fn main() -> ExitCode {
             "crb_inertia" => black_box(crb_inertia(model, &mut ws, q, base, InertiaFrame::Centroidal)).is_ok(),
             "centroidal_momentum_matrix" => black_box(centroidal_momentum_matrix(model, &mut ws, q, base)).is_ok(),
             "com_jacobian" => black_box(com_jacobian(model, &mut ws, q, base)).is_ok(),
-            "crb_inertia_jacobian" => black_box(crb_inertia_jacobian(model, &mut ws, q, base, InertiaFrame::World)).is_ok(),
-            "crb_inertia_jacobian_double_support" => {
-                black_box(crb_inertia_jacobian_with_contacts(model, &mut ws, q, base, InertiaFrame::World, &soles)).is_ok()
+            "crb_inertia_jacobian" => {
+                black_box(crb_inertia_jacobian(model, &mut ws, q, base, InertiaFrame::World)).is_ok()
             }
+            "crb_inertia_jacobian_double_support" => black_box(crb_inertia_jacobian_with_contacts(
+                model,
+                &mut ws,
+                q,
+                base,
+                InertiaFrame::World,
+                &soles,
+            ))
+            .is_ok(),
             other => {
                 eprintln!("rmp_profile: unknown algorithm '{other}'");
                 return ExitCode::FAILURE;

@@ -206,15 +206,10 @@ pub fn parse_time(text: &str) -> Result<u64, String> {
             .parse::<u64>()
             .map_err(|e| format!("'{text}' is not a time in nanoseconds: {e}"));
     }
-    let value: f64 = number
-        .parse()
-        .map_err(|e| format!("'{text}' is not a number: {e}"))?;
+    let value: f64 = number.parse().map_err(|e| format!("'{text}' is not a number: {e}"))?;
     let ns = value * scale;
     if !ns.is_finite() || ns < 0.0 || ns > u64::MAX as f64 {
-        return Err(format!(
-            "'{text}' is not a time between 0 and {} ns",
-            u64::MAX
-        ));
+        return Err(format!("'{text}' is not a time between 0 and {} ns", u64::MAX));
     }
     Ok(ns.round() as u64)
 }
@@ -225,10 +220,7 @@ mod tests {
 
     #[test]
     fn times() {
-        assert_eq!(
-            parse_time("1700000000123456789"),
-            Ok(1_700_000_000_123_456_789)
-        );
+        assert_eq!(parse_time("1700000000123456789"), Ok(1_700_000_000_123_456_789));
         assert_eq!(parse_time("15ns"), Ok(15));
         assert_eq!(parse_time("1.5"), Ok(1_500_000_000));
         assert_eq!(parse_time("12s"), Ok(12_000_000_000));

@@ -24,8 +24,7 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool, strict: bool
     let options = LoadOptions { base_kind, strict };
     match path {
         None => Ok(if fixed_base {
-            Model::from_urdf_str_with(rmp_core::model::HUMANOID_URDF, &options)
-                .context("shipped humanoid")?
+            Model::from_urdf_str_with(rmp_core::model::HUMANOID_URDF, &options).context("shipped humanoid")?
         } else {
             Model::humanoid()
         }),
@@ -58,13 +57,8 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
         .context("centroidal inertia at the zero pose")?;
     let com = center_of_mass(&model, &mut ws, &q, &base).context("CoM at the zero pose")?;
     let inertia = centroidal.rotational_at_com();
-    let ellipsoid =
-        equimomental_ellipsoid(&model, &mut ws, &q, &base).context("ellipsoid at the zero pose")?;
-    let base_kind = if model.is_floating() {
-        "floating"
-    } else {
-        "fixed"
-    };
+    let ellipsoid = equimomental_ellipsoid(&model, &mut ws, &q, &base).context("ellipsoid at the zero pose")?;
+    let base_kind = if model.is_floating() { "floating" } else { "fixed" };
 
     if args.json {
         let joints: Vec<_> = model
@@ -97,10 +91,11 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
     }
 
     let mut s = String::new();
-    let source = args.model.as_ref().or(args.urdf.as_ref()).map_or_else(
-        || "shipped humanoid".to_string(),
-        |p| p.display().to_string(),
-    );
+    let source = args
+        .model
+        .as_ref()
+        .or(args.urdf.as_ref())
+        .map_or_else(|| "shipped humanoid".to_string(), |p| p.display().to_string());
     writeln!(s, "model: {} ({source}), {base_kind} base", model.name())?;
     writeln!(
         s,
@@ -120,10 +115,7 @@ pub fn run(args: &InspectArgs) -> Result<Status> {
             fmt_limit(j.upper)
         )?;
     }
-    writeln!(
-        s,
-        "RMP at the zero pose (q = 0, base frame at the world origin):"
-    )?;
+    writeln!(s, "RMP at the zero pose (q = 0, base frame at the world origin):")?;
     writeln!(
         s,
         "  CoM (m):                       [{:9.5}, {:9.5}, {:9.5}]",

@@ -18,19 +18,10 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         (None, Some(p)) => OutputFormat::of_path(p),
         (None, None) => OutputFormat::Mcap,
     };
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| default_output(&args.log, format));
-    if let (Ok(a), Ok(b)) = (
-        std::fs::canonicalize(&args.log),
-        std::fs::canonicalize(&output),
-    ) {
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args.log, format));
+    if let (Ok(a), Ok(b)) = (std::fs::canonicalize(&args.log), std::fs::canonicalize(&output)) {
         if a == b {
-            bail!(
-                "the output {} would overwrite the input log",
-                output.display()
-            );
+            bail!("the output {} would overwrite the input log", output.display());
         }
     }
     let opts = ReduceOptions {
@@ -51,9 +42,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         ProgressBar::hidden()
     } else {
         let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
-        if let Ok(style) = ProgressStyle::with_template(
-            "{spinner} reducing [{bar:40}] {bytes}/{total_bytes} ({eta})",
-        ) {
+        if let Ok(style) = ProgressStyle::with_template("{spinner} reducing [{bar:40}] {bytes}/{total_bytes} ({eta})") {
             b.set_style(style.progress_chars("=> "));
         }
         b
@@ -91,4 +80,3 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     }
     Ok(Status::Ok)
 }
-

@@ -15,9 +15,7 @@ pub fn run(args: &SimulateArgs) -> Result<Status> {
         start_time: args.start_time,
     };
     let (n_js, n_tf) = write_demo(&args.output, &opts)?;
-    let size = std::fs::metadata(&args.output)
-        .map(|m| m.len())
-        .unwrap_or(0);
+    let size = std::fs::metadata(&args.output).map(|m| m.len()).unwrap_or(0);
     eprintln!(
         "rmp-cli: wrote {} ({n_js} joint states at {} Hz, {n_tf} /tf at {} Hz, /robot_description; {size} bytes)",
         args.output.display(),

@@ -35,10 +35,7 @@ fn run_limited(args: &[&str]) -> Output {
     } else {
         let mut c = Command::new("sh");
         c.arg("-c")
-            .arg(format!(
-                "ulimit -v {}; exec \"$0\" \"$@\"",
-                LIMIT_BYTES / 1024
-            ))
+            .arg(format!("ulimit -v {}; exec \"$0\" \"$@\"", LIMIT_BYTES / 1024))
             .arg(bin());
         c
     };
@@ -52,8 +49,7 @@ fn run_limited(args: &[&str]) -> Output {
 }
 
 fn which(tool: &str) -> bool {
-    std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
 fn stderr(o: &Output) -> String {
@@ -63,17 +59,9 @@ fn stderr(o: &Output) -> String {
 /// Exit 1 with exactly one line on stderr, `error: ...`, and no panic.
 fn assert_one_line_error(o: &Output, what: &str) -> String {
     let err = stderr(o);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{what}: status {:?}, stderr: {err}",
-        o.status
-    );
+    assert_eq!(o.status.code(), Some(1), "{what}: status {:?}, stderr: {err}", o.status);
     assert_eq!(err.lines().count(), 1, "{what}: {err}");
-    assert!(
-        err.starts_with("error: ") && !err.contains("panicked"),
-        "{what}: {err}"
-    );
+    assert!(err.starts_with("error: ") && !err.contains("panicked"), "{what}: {err}");
     err
 }
 
@@ -113,22 +101,80 @@ fn malformed_urdfs() -> Vec<(&'static str, Vec<u8>, &'static str)> {
     vec![
         ("empty file", Vec::new(), "malformed URDF"),
         ("not XML", b"hello, world".to_vec(), "malformed URDF"),
-        ("truncated XML", GOOD.as_bytes()[..GOOD.len() / 2].to_vec(), "malformed URDF"),
+        (
+            "truncated XML",
+            GOOD.as_bytes()[..GOOD.len() / 2].to_vec(),
+            "malformed URDF",
+        ),
         ("not UTF-8", b"<robot name=\"\xff\xfe\"/>".to_vec(), "not UTF-8"),
         ("billion laughs", bomb.into_bytes(), "<!ENTITY"),
-        ("external entity", br#"<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]><robot name="&x;"><link name="a"/></robot>"#.to_vec(), "<!ENTITY"),
+        (
+            "external entity",
+            br#"<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]><robot name="&x;"><link name="a"/></robot>"#
+                .to_vec(),
+            "<!ENTITY",
+        ),
         ("100k nested elements", nested.into_bytes(), "nested more than 100 deep"),
-        ("over 16 MiB", format!("<robot name=\"r\"><link name=\"a\"/><!--{}--></robot>", " ".repeat(17 << 20)).into_bytes(), "16 MiB"),
+        (
+            "over 16 MiB",
+            format!(
+                "<robot name=\"r\"><link name=\"a\"/><!--{}--></robot>",
+                " ".repeat(17 << 20)
+            )
+            .into_bytes(),
+            "16 MiB",
+        ),
         ("no links", b"<robot name=\"r\"/>".to_vec(), "no links"),
-        ("NaN origin", GOOD.replace("0 0 1\"/><parent", "0 NaN 1\"/><parent").into_bytes(), "joint 'j' has a non-finite origin"),
-        ("inf mass", GOOD.replace("value=\"2\"", "value=\"inf\"").into_bytes(), "link 'b'"),
-        ("NaN limit", GOOD.replace("upper=\"1\"", "upper=\"nan\"").into_bytes(), "joint 'j': its upper limit is NaN"),
-        ("zero axis", GOOD.replace("xyz=\"0 0 1\"/><limit", "xyz=\"0 0 0\"/><limit").into_bytes(), "axis"),
-        ("negative mass", GOOD.replace("value=\"2\"", "value=\"-2\"").into_bytes(), "negative"),
-        ("missing child link", GOOD.replace("<child link=\"b\"/>", "<child link=\"zz\"/>").into_bytes(), "child link 'zz'"),
-        ("cycle", GOOD.replace("</robot>", "<joint name=\"k\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint></robot>").into_bytes(), "cycle"),
-        ("unsupported joint", GOOD.replace("revolute", "planar").into_bytes(), "Planar"),
-        ("unknown joint type", GOOD.replace("revolute", "wobbly").into_bytes(), "wobbly"),
+        (
+            "NaN origin",
+            GOOD.replace("0 0 1\"/><parent", "0 NaN 1\"/><parent").into_bytes(),
+            "joint 'j' has a non-finite origin",
+        ),
+        (
+            "inf mass",
+            GOOD.replace("value=\"2\"", "value=\"inf\"").into_bytes(),
+            "link 'b'",
+        ),
+        (
+            "NaN limit",
+            GOOD.replace("upper=\"1\"", "upper=\"nan\"").into_bytes(),
+            "joint 'j': its upper limit is NaN",
+        ),
+        (
+            "zero axis",
+            GOOD.replace("xyz=\"0 0 1\"/><limit", "xyz=\"0 0 0\"/><limit")
+                .into_bytes(),
+            "axis",
+        ),
+        (
+            "negative mass",
+            GOOD.replace("value=\"2\"", "value=\"-2\"").into_bytes(),
+            "negative",
+        ),
+        (
+            "missing child link",
+            GOOD.replace("<child link=\"b\"/>", "<child link=\"zz\"/>").into_bytes(),
+            "child link 'zz'",
+        ),
+        (
+            "cycle",
+            GOOD.replace(
+                "</robot>",
+                "<joint name=\"k\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint></robot>",
+            )
+            .into_bytes(),
+            "cycle",
+        ),
+        (
+            "unsupported joint",
+            GOOD.replace("revolute", "planar").into_bytes(),
+            "Planar",
+        ),
+        (
+            "unknown joint type",
+            GOOD.replace("revolute", "wobbly").into_bytes(),
+            "wobbly",
+        ),
     ]
 }
 
@@ -197,10 +243,7 @@ struct LogSpec {
 }
 
 fn humanoid_names() -> Vec<String> {
-    rmp_core::Model::humanoid()
-        .joint_names()
-        .map(str::to_string)
-        .collect()
+    rmp_core::Model::humanoid().joint_names().map(str::to_string).collect()
 }
 
 fn joint_state(i: usize, names: &[String]) -> ros_msgs::JointState {
@@ -290,44 +333,26 @@ fn write_log(
         .unwrap();
     let qos = BTreeMap::new();
     let js_schema = w
-        .add_schema(
-            type_names::JOINT_STATE,
-            "ros2msg",
-            schemas::joint_state().as_bytes(),
-        )
+        .add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes())
         .unwrap();
-    let js_ch = w
-        .add_channel(js_schema, "/joint_states", "cdr", &qos)
-        .unwrap();
+    let js_ch = w.add_channel(js_schema, "/joint_states", "cdr", &qos).unwrap();
     let base_ch = match spec.base {
         Base::None => None,
         Base::Tf => {
             let s = w
-                .add_schema(
-                    type_names::TF_MESSAGE,
-                    "ros2msg",
-                    schemas::tf_message().as_bytes(),
-                )
+                .add_schema(type_names::TF_MESSAGE, "ros2msg", schemas::tf_message().as_bytes())
                 .unwrap();
             Some(w.add_channel(s, "/tf", "cdr", &qos).unwrap())
         }
         Base::PoseStamped => {
             let s = w
-                .add_schema(
-                    type_names::POSE_STAMPED,
-                    "ros2msg",
-                    schemas::pose_stamped().as_bytes(),
-                )
+                .add_schema(type_names::POSE_STAMPED, "ros2msg", schemas::pose_stamped().as_bytes())
                 .unwrap();
             Some(w.add_channel(s, "/base_pose", "cdr", &qos).unwrap())
         }
         Base::Odometry => {
             let s = w
-                .add_schema(
-                    type_names::ODOMETRY,
-                    "ros2msg",
-                    schemas::odometry().as_bytes(),
-                )
+                .add_schema(type_names::ODOMETRY, "ros2msg", schemas::odometry().as_bytes())
                 .unwrap();
             Some(w.add_channel(s, "/base_pose", "cdr", &qos).unwrap())
         }
@@ -346,8 +371,7 @@ fn write_log(
             let mut bytes = base_message(spec.base, i, t_pose);
             base_hook(i, &mut bytes);
             if !bytes.is_empty() {
-                w.write_to_known_channel(&header(ch, i, t_pose), &bytes)
-                    .unwrap();
+                w.write_to_known_channel(&header(ch, i, t_pose), &bytes).unwrap();
             }
         }
         if i < spec.n {
@@ -355,8 +379,7 @@ fn write_log(
             let mut bytes = ros_msgs::encode(&joint_state(i, &names)).unwrap();
             joint(i, &mut bytes);
             if !bytes.is_empty() {
-                w.write_to_known_channel(&header(js_ch, i, t), &bytes)
-                    .unwrap();
+                w.write_to_known_channel(&header(js_ch, i, t), &bytes).unwrap();
             }
         }
     }
@@ -432,9 +455,7 @@ fn cdr_lengths_past_the_buffer_are_skipped_and_counted() {
             chunked: true,
         },
         &mut |i, b| {
-            let put = |b: &mut Vec<u8>, at: usize, v: u32| {
-                b[at..at + 4].copy_from_slice(&v.to_le_bytes())
-            };
+            let put = |b: &mut Vec<u8>, at: usize, v: u32| b[at..at + 4].copy_from_slice(&v.to_le_bytes());
             match i {
                 10 => put(b, NAME_COUNT_AT, u32::MAX),        // 4 G names
                 12 => put(b, NAME_COUNT_AT + 4, 0xFFFF_FFF0), // first name: 4 GB string
@@ -442,8 +463,7 @@ fn cdr_lengths_past_the_buffer_are_skipped_and_counted() {
                 16 => {
                     // position count: decode, then patch the count that follows the names
                     let js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
-                    let names_len: usize =
-                        js.name.iter().map(|n| (4 + n.len() + 1).div_ceil(4) * 4).sum();
+                    let names_len: usize = js.name.iter().map(|n| (4 + n.len() + 1).div_ceil(4) * 4).sum();
                     put(b, NAME_COUNT_AT + 4 + names_len, 0x7FFF_FFFF);
                 }
                 18 => b.truncate(b.len() / 2), // cut short
@@ -503,21 +523,9 @@ fn joint_state_arrays_of_mismatched_lengths_and_bad_names() {
     let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert_eq!(
-        skipped(&err, "JointState arrays of mismatched lengths"),
-        3,
-        "{err}"
-    );
-    assert_eq!(
-        skipped(&err, "URDF joints missing from a JointState"),
-        1,
-        "{err}"
-    );
-    assert_eq!(
-        skipped(&err, "duplicate joint names in a JointState"),
-        1,
-        "{err}"
-    );
+    assert_eq!(skipped(&err, "JointState arrays of mismatched lengths"), 3, "{err}");
+    assert_eq!(skipped(&err, "URDF joints missing from a JointState"), 1, "{err}");
+    assert_eq!(skipped(&err, "duplicate joint names in a JointState"), 1, "{err}");
     assert!(
         err.contains("not_in_urdf"),
         "the extra joint is named in a warning: {err}"
@@ -561,14 +569,9 @@ fn non_monotonic_timestamps_are_skipped_and_counted() {
             let mut js: ros_msgs::JointState = ros_msgs::decode(b).unwrap();
             let stamp = |t: u64| ros_msgs::Time::from_nanos(t);
             match i {
-                20 => js.header.stamp = stamp(T0 + 5 * DT), // back in time
+                20 => js.header.stamp = stamp(T0 + 5 * DT),  // back in time
                 21 => js.header.stamp = stamp(T0 + 19 * DT), // equal to an earlier one
-                30 => {
-                    js.header.stamp = ros_msgs::Time {
-                        sec: -5,
-                        nanosec: 0,
-                    }
-                } // invalid: log time is used
+                30 => js.header.stamp = ros_msgs::Time { sec: -5, nanosec: 0 }, // invalid: log time is used
                 31 => {
                     js.header.stamp = ros_msgs::Time {
                         sec: 1,
@@ -702,15 +705,9 @@ fn chunked_log(dir: &Path, n: usize, chunk_indexes: bool) -> Vec<u8> {
         .create(file)
         .unwrap();
     let s = w
-        .add_schema(
-            type_names::JOINT_STATE,
-            "ros2msg",
-            schemas::joint_state().as_bytes(),
-        )
+        .add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes())
         .unwrap();
-    let ch = w
-        .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
-        .unwrap();
+    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
     for i in 0..n {
         let t = T0 + i as u64 * DT;
         let header = mcap::records::MessageHeader {
@@ -826,11 +823,7 @@ fn chunk_records_claiming_huge_sizes_in_a_linear_scan() {
         let mut bytes = good.clone();
         bytes[at..at + value.len()].copy_from_slice(&value);
         let code = reduce_tampered(dir.path(), &bytes, n, what);
-        assert_eq!(
-            code,
-            Some(3),
-            "{what}: the chunks before the damage are reduced"
-        );
+        assert_eq!(code, Some(3), "{what}: the chunks before the damage are reduced");
     }
 }
 
@@ -840,16 +833,11 @@ fn chunk_indexes_and_footers_claiming_huge_sizes() {
     let n = 300;
     let good = chunked_log(dir.path(), n, true);
     let summary = mcap::Summary::read(&good).unwrap().unwrap();
-    assert!(
-        summary.chunk_indexes.len() >= 4,
-        "{}",
-        summary.chunk_indexes.len()
-    );
+    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
     // footer: opcode (1), length (8), summary start (8), summary offset start (8), CRC (4); magic (8)
     let footer = good.len() - 8 - 29;
     assert_eq!(good[footer], 0x02);
-    let summary_start =
-        u64::from_le_bytes(good[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    let summary_start = u64::from_le_bytes(good[footer + 9..footer + 17].try_into().unwrap()) as usize;
     let indexes: Vec<usize> = records_from(&good, summary_start)
         .into_iter()
         .filter(|r| r.0 == 0x08)
@@ -873,26 +861,14 @@ fn chunk_indexes_and_footers_claiming_huge_sizes() {
             body + 32,
             u32::MAX.to_le_bytes().to_vec(),
         ),
-        (
-            "index compression name 4 G",
-            after,
-            u32::MAX.to_le_bytes().to_vec(),
-        ),
+        ("index compression name 4 G", after, u32::MAX.to_le_bytes().to_vec()),
         ("index compressed size 2^62", sizes, u64s(1 << 62)),
         ("index compressed size 1 GiB", sizes, u64s(1 << 30)),
         ("index uncompressed size 2^62", sizes + 8, u64s(1 << 62)),
         ("index uncompressed size 1 GiB", sizes + 8, u64s(1 << 30)),
-        (
-            "footer summary start past the end",
-            footer + 9,
-            u64s(u64::MAX - 7),
-        ),
+        ("footer summary start past the end", footer + 9, u64s(u64::MAX - 7)),
         ("footer summary start 0", footer + 9, u64s(0)),
-        (
-            "footer summary offset start 2^62",
-            footer + 17,
-            u64s(1 << 62),
-        ),
+        ("footer summary offset start 2^62", footer + 17, u64s(1 << 62)),
     ];
     for (what, at, value) in cases {
         let mut bytes = good.clone();
@@ -959,8 +935,7 @@ fn schema_and_channel_records_with_huge_string_lengths() {
         for len in [1u32 << 20, 1 << 28, 1 << 30] {
             let log = log_with_bad_string_length(dir.path(), record, len);
             let (o, out) = reduce_csv(dir.path(), &log, &["--fixed-base"]);
-            let err =
-                assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}"));
+            let err = assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}"));
             assert!(err.contains("damaged"), "{err}");
             assert!(!out.exists());
         }
@@ -982,10 +957,7 @@ fn schema_and_channel_records_with_huge_string_lengths() {
                 ])
                 .output()
                 .unwrap();
-            let err = assert_one_line_error(
-                &o,
-                &format!("record {record:#x}, string length {len:#x}, no limit"),
-            );
+            let err = assert_one_line_error(&o, &format!("record {record:#x}, string length {len:#x}, no limit"));
             assert!(err.contains("damaged"), "{err}");
         }
     }
@@ -1028,15 +1000,9 @@ fn huge_string_lengths_inside_an_unchecked_chunk() {
         .create(file)
         .unwrap();
     let s = w
-        .add_schema(
-            type_names::JOINT_STATE,
-            "ros2msg",
-            schemas::joint_state().as_bytes(),
-        )
+        .add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes())
         .unwrap();
-    let ch = w
-        .add_channel(s, "/joint_states", "cdr", &BTreeMap::new())
-        .unwrap();
+    let ch = w.add_channel(s, "/joint_states", "cdr", &BTreeMap::new()).unwrap();
     for i in 0..50 {
         let t = T0 + i as u64 * DT;
         let header = mcap::records::MessageHeader {
@@ -1045,11 +1011,8 @@ fn huge_string_lengths_inside_an_unchecked_chunk() {
             log_time: t,
             publish_time: t,
         };
-        w.write_to_known_channel(
-            &header,
-            &ros_msgs::encode(&joint_state(i as usize, &names)).unwrap(),
-        )
-        .unwrap();
+        w.write_to_known_channel(&header, &ros_msgs::encode(&joint_state(i as usize, &names)).unwrap())
+            .unwrap();
     }
     w.finish().unwrap();
     drop(w);

@@ -79,18 +79,26 @@ fn inspect_warns_once_per_non_physical_link_and_strict_refuses() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.starts_with("warning: ") && err.contains("cad.urdf: link 'b': principal moments") && err.contains("triangle inequality"),
+        err.starts_with("warning: ")
+            && err.contains("cad.urdf: link 'b': principal moments")
+            && err.contains("triangle inequality"),
         "{err}"
     );
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["total_mass"].as_f64().unwrap(), 3.0);
     assert_eq!(v["warnings"][0]["link"], "b");
-    assert!(v["warnings"][0]["message"].as_str().unwrap().contains("triangle inequality"));
+    assert!(v["warnings"][0]["message"]
+        .as_str()
+        .unwrap()
+        .contains("triangle inequality"));
     let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--strict".as_ref()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("error: ") && err.contains("non-physical inertia: link 'b'"), "{err}");
+    assert!(
+        err.starts_with("error: ") && err.contains("non-physical inertia: link 'b'"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -105,12 +113,7 @@ fn inspect_model_takes_mjcf_and_urdf() {
            </body></worldbody></mujoco>"#,
     )
     .unwrap();
-    let o = run_path(&[
-        "inspect".as_ref(),
-        "--model".as_ref(),
-        p.as_os_str(),
-        "--json".as_ref(),
-    ]);
+    let o = run_path(&["inspect".as_ref(), "--model".as_ref(), p.as_os_str(), "--json".as_ref()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["base"], "floating");
@@ -189,10 +192,7 @@ fn simulate_reproduces_the_demo_log() {
             );
             assert_eq!(jx.name, jy.name, "{stale}");
             assert!(
-                jx.position
-                    .iter()
-                    .zip(&jy.position)
-                    .all(|(p, q)| (p - q).abs() < 1e-9),
+                jx.position.iter().zip(&jy.position).all(|(p, q)| (p - q).abs() < 1e-9),
                 "{stale}"
             );
         } else {
@@ -200,11 +200,7 @@ fn simulate_reproduces_the_demo_log() {
         }
     }
     let msgs = read_all(&out);
-    let js: Vec<u64> = msgs
-        .iter()
-        .filter(|m| m.0 == "/joint_states")
-        .map(|m| m.2)
-        .collect();
+    let js: Vec<u64> = msgs.iter().filter(|m| m.0 == "/joint_states").map(|m| m.2).collect();
     let tf: Vec<u64> = msgs.iter().filter(|m| m.0 == "/tf").map(|m| m.2).collect();
     assert_eq!(js.len(), 400);
     assert!(msgs
@@ -219,12 +215,8 @@ fn simulate_reproduces_the_demo_log() {
     );
     // names are not in model order
     let first: rmp_reduce::ros_msgs::JointState =
-        rmp_reduce::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3)
-            .unwrap();
-    let model_names: Vec<String> = Model::humanoid()
-        .joint_names()
-        .map(str::to_string)
-        .collect();
+        rmp_reduce::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3).unwrap();
+    let model_names: Vec<String> = Model::humanoid().joint_names().map(str::to_string).collect();
     assert_ne!(first.name, model_names);
     let mut sorted = first.name.clone();
     sorted.sort();

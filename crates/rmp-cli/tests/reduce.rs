@@ -8,10 +8,10 @@ use std::path::Path;
 
 use common::*;
 use nalgebra::Vector3;
-use rmp_reduce::demo::SumoMotion;
 use rmp_core::algorithm::{center_of_mass, crb_inertia};
 use rmp_core::spatial::exp_so3;
 use rmp_core::{InertiaFrame, Model, Se3, Workspace};
+use rmp_reduce::demo::SumoMotion;
 use sha2::{Digest, Sha256};
 
 const T0: u64 = 1_700_000_000_000_000_000;
@@ -36,12 +36,7 @@ fn files_in(dir: &Path) -> BTreeSet<String> {
 fn demo_to_mcap_matches_rmp_core() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("demo.rmp.mcap");
-    let o = run_path(&[
-        "reduce".as_ref(),
-        demo().as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("wrote 400 samples"), "{}", stderr(&o));
 
@@ -105,25 +100,15 @@ fn demo_to_mcap_matches_rmp_core() {
             );
             let cop = v3(&s["cop"]);
             assert!(cop.z.abs() < 1e-12);
-            let err =
-                (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
+            let err = (Vector3::new(cop.x, cop.y, 0.0) - Vector3::new(cop_ref.x, cop_ref.y, 0.0)).norm();
             let tol = if (2..=397).contains(&i) { 0.003 } else { 0.01 };
-            assert!(
-                err < tol,
-                "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)"
-            );
+            assert!(err < tol, "CoP at t = {t}: {cop:?} vs reference {cop_ref:?} ({err} m)");
             worst_cop = worst_cop.max(err);
             // and it lies between the feet (the support polygon)
-            assert!(
-                cop.y.abs() < 0.2 && cop.x.abs() < 0.2,
-                "CoP {cop:?} outside the feet"
-            );
+            assert!(cop.y.abs() < 0.2 && cop.x.abs() < 0.2, "CoP {cop:?} outside the feet");
         }
     }
-    assert!(
-        worst_com < 1e-5,
-        "CoM error {worst_com} m (pose interpolation)"
-    );
+    assert!(worst_com < 1e-5, "CoM error {worst_com} m (pose interpolation)");
     assert!(worst_cop > 0.0);
     // the leg and the 11 coordinates are consistent with com/cop
     let (_, s) = &states[200];
@@ -182,11 +167,7 @@ fn demo_to_csv_matches_mcap() {
         "--quiet".as_ref(),
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(
-        stderr(&o).is_empty(),
-        "--quiet prints nothing: {}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).is_empty(), "--quiet prints nothing: {}", stderr(&o));
     let o = run_path(&[
         "reduce".as_ref(),
         demo().as_os_str(),
@@ -200,9 +181,7 @@ fn demo_to_csv_matches_mcap() {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header[0], "timestamp_sec");
-    let raw: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
+    let raw: Vec<Vec<String>> = lines.map(|l| l.split(',').map(str::to_string).collect()).collect();
     let rows: Vec<Vec<f64>> = raw
         .iter()
         .map(|r| r.iter().map(|x| x.parse().unwrap()).collect())
@@ -213,29 +192,15 @@ fn demo_to_csv_matches_mcap() {
     let states = states(&mcap_out);
     for ((row, r), (lt, s)) in rows.iter().zip(&raw).zip(&states) {
         assert_eq!(r[col("log_time")].parse::<u64>().unwrap(), *lt);
-        assert_eq!(
-            r[col("timestamp_sec")].parse::<u64>().unwrap(),
-            lt / 1_000_000_000
-        );
-        assert_eq!(
-            r[col("timestamp_nsec")].parse::<u64>().unwrap(),
-            lt % 1_000_000_000
-        );
+        assert_eq!(r[col("timestamp_sec")].parse::<u64>().unwrap(), lt / 1_000_000_000);
+        assert_eq!(r[col("timestamp_nsec")].parse::<u64>().unwrap(), lt % 1_000_000_000);
         // (serde_json's default float parser may be 1 ulp off)
-        let same = |a: f64, b: &serde_json::Value| {
-            (a - b.as_f64().unwrap()).abs() <= 1e-15 * a.abs().max(1.0)
-        };
+        let same = |a: f64, b: &serde_json::Value| (a - b.as_f64().unwrap()).abs() <= 1e-15 * a.abs().max(1.0);
         assert!(same(row[col("com_x")], &s["com"]["x"]));
         assert!(same(row[col("cop_y")], &s["cop"]["y"]));
         assert!(same(row[col("inertia_zz")], &s["inertia"]["zz"]));
-        assert!(same(
-            row[col("semi_axis_x")],
-            &s["ellipsoid"]["semi_axes"]["x"]
-        ));
-        assert!(same(
-            row[col("orientation_w")],
-            &s["ellipsoid"]["orientation"]["w"]
-        ));
+        assert!(same(row[col("semi_axis_x")], &s["ellipsoid"]["semi_axes"]["x"]));
+        assert!(same(row[col("orientation_w")], &s["ellipsoid"]["orientation"]["w"]));
         assert!(same(row[col("coord_phi")], &s["coordinates"][8]));
         assert!(same(row[col("theta")], &s["theta"]));
     }
@@ -245,8 +210,7 @@ fn demo_to_csv_matches_mcap() {
 #[test]
 fn urdf_option_is_used() {
     let dir = tempfile::tempdir().unwrap();
-    let urdf =
-        rmp_core::model::HUMANOID_URDF.replacen("<mass value=\"6\"/>", "<mass value=\"8\"/>", 1);
+    let urdf = rmp_core::model::HUMANOID_URDF.replacen("<mass value=\"6\"/>", "<mass value=\"8\"/>", 1);
     assert_ne!(urdf, rmp_core::model::HUMANOID_URDF);
     let path = dir.path().join("heavy.urdf");
     std::fs::write(&path, &urdf).unwrap();
@@ -283,16 +247,8 @@ fn qd_of(t: f64, n: usize) -> Vec<f64> {
 
 fn base_of(t: f64) -> Se3 {
     Se3::new(
-        exp_so3(&Vector3::new(
-            0.05 * (2.0 * t).sin(),
-            0.1 * t,
-            0.2 * (1.3 * t).cos(),
-        )),
-        Vector3::new(
-            0.3 * t,
-            0.05 * (3.0 * t).sin(),
-            0.68 + 0.02 * (2.0 * t).cos(),
-        ),
+        exp_so3(&Vector3::new(0.05 * (2.0 * t).sin(), 0.1 * t, 0.2 * (1.3 * t).cos())),
+        Vector3::new(0.3 * t, 0.05 * (3.0 * t).sin(), 0.68 + 0.02 * (2.0 * t).cos()),
     )
 }
 
@@ -344,8 +300,7 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
     }
     let t_end = spec.n as f64 * spec.joint_dt;
     let mut pose_t = -spec.pose_dt + spec.pose_phase;
-    let mut events: Vec<(f64, usize)> =
-        (0..spec.n).map(|i| (i as f64 * spec.joint_dt, i)).collect();
+    let mut events: Vec<(f64, usize)> = (0..spec.n).map(|i| (i as f64 * spec.joint_dt, i)).collect();
     if spec.base != "none" {
         while pose_t < t_end + spec.pose_dt {
             events.push((pose_t, usize::MAX));
@@ -411,12 +366,7 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
 }
 
 fn reduce(log: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args: Vec<&std::ffi::OsStr> = vec![
-        "reduce".as_ref(),
-        log.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ];
+    let mut args: Vec<&std::ffi::OsStr> = vec!["reduce".as_ref(), log.as_os_str(), "-o".as_ref(), out.as_os_str()];
     args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
     run_path(&args)
 }
@@ -516,13 +466,7 @@ fn velocity_from_the_log_or_differentiated() {
         let o = reduce(&log, &out, &[]);
         assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
         let text = std::fs::read_to_string(&out).unwrap();
-        let header: Vec<String> = text
-            .lines()
-            .next()
-            .unwrap()
-            .split(',')
-            .map(str::to_string)
-            .collect();
+        let header: Vec<String> = text.lines().next().unwrap().split(',').map(str::to_string).collect();
         let cx = header.iter().position(|h| h == "cop_x").unwrap();
         let rows: Vec<Vec<f64>> = text
             .lines()
@@ -576,10 +520,7 @@ fn robot_description_missing_without_urdf_is_an_error() {
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(
-        err.contains("--urdf") && err.contains("/robot_description"),
-        "{err}"
-    );
+    assert!(err.contains("--urdf") && err.contains("/robot_description"), "{err}");
     // (the log has no /robot_description: nothing else may be read as one)
     assert!(!err.contains("has type"), "{err}");
     assert!(!out.exists());
@@ -632,8 +573,7 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
             }
             if i == 60 {
                 // first position value -> NaN: find it by decoding and re-encoding
-                let mut js: rmp_reduce::ros_msgs::JointState =
-                    rmp_reduce::ros_msgs::decode(bytes).unwrap();
+                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
                 js.position[5] = f64::NAN;
                 *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
             }
@@ -644,15 +584,13 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
             }
             if i == 80 {
                 // fewer positions than names
-                let mut js: rmp_reduce::ros_msgs::JointState =
-                    rmp_reduce::ros_msgs::decode(bytes).unwrap();
+                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
                 js.position.pop();
                 *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
             }
             if i == 90 {
                 // the stamp of the previous sample (non-increasing time)
-                let mut js: rmp_reduce::ros_msgs::JointState =
-                    rmp_reduce::ros_msgs::decode(bytes).unwrap();
+                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
                 js.header.stamp = rmp_reduce::ros_msgs::Time::from_nanos(ns(0.89));
                 *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
             }
@@ -665,19 +603,12 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
         log.display(),
         out.display()
     );
-    let o = std::process::Command::new("sh")
-        .arg("-c")
-        .arg(&cmd)
-        .output()
-        .unwrap();
+    let o = std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(err.contains("2 corrupt JointState"), "{err}");
     assert!(err.contains("1 NaN/inf"), "{err}");
-    assert!(
-        err.contains("1 JointState arrays of mismatched lengths"),
-        "{err}"
-    );
+    assert!(err.contains("1 JointState arrays of mismatched lengths"), "{err}");
     assert!(err.contains("1 non-increasing timestamp"), "{err}");
     assert!(
         err.contains("first: /joint_states message #"),
@@ -691,10 +622,7 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
         .collect();
     assert_eq!(rows.len(), 95);
     for bad in [40, 60, 70, 80, 90] {
-        assert!(
-            !rows.contains(&ns(bad as f64 * 0.01)),
-            "sample {bad} was skipped"
-        );
+        assert!(!rows.contains(&ns(bad as f64 * 0.01)), "sample {bad} was skipped");
     }
 }
 
@@ -710,10 +638,7 @@ fn truncated_log_exit_3_with_partial_output() {
     let cut = dir.path().join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 7 / 10]).unwrap();
     let readable = read_prefix(&cut);
-    let readable_js = readable
-        .iter()
-        .filter(|(t, ..)| t == "/joint_states")
-        .count();
+    let readable_js = readable.iter().filter(|(t, ..)| t == "/joint_states").count();
     let readable_used = readable
         .iter()
         .filter(|(t, ..)| t == "/joint_states" || t == "/tf")
@@ -741,15 +666,8 @@ fn truncated_log_exit_3_with_partial_output() {
     );
     // the states are the first n joint states of the log, in order
     let model = Model::humanoid();
-    let first: Vec<u64> = joint_states(&demo(), &model)
-        .keys()
-        .copied()
-        .take(n)
-        .collect();
-    assert_eq!(
-        states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(),
-        first
-    );
+    let first: Vec<u64> = joint_states(&demo(), &model).keys().copied().take(n).collect();
+    assert_eq!(states(&out).iter().map(|(t, _)| *t).collect::<Vec<_>>(), first);
 }
 
 /// Bytes flipped inside a chunk of an indexed log: the chunks before the
@@ -768,11 +686,7 @@ fn corrupt_chunk_mid_file() {
     );
     let mut bytes = std::fs::read(&log).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    assert!(
-        summary.chunk_indexes.len() >= 4,
-        "{}",
-        summary.chunk_indexes.len()
-    );
+    assert!(summary.chunk_indexes.len() >= 4, "{}", summary.chunk_indexes.len());
     let victim = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
     let at = (victim.chunk_start_offset + victim.chunk_length / 2) as usize;
     for b in &mut bytes[at..at + 64] {
@@ -804,11 +718,7 @@ fn huge_string_lengths_in_schema_and_channel_records() {
             log.display(),
             out.display()
         );
-        std::process::Command::new("sh")
-            .arg("-c")
-            .arg(&cmd)
-            .output()
-            .unwrap()
+        std::process::Command::new("sh").arg("-c").arg(&cmd).output().unwrap()
     };
     // offsets of the first Schema (0x03) and Channel (0x04) record at or after `from`
     let find = |bytes: &[u8], from: usize, op: u8| -> usize {
@@ -832,11 +742,7 @@ fn huge_string_lengths_in_schema_and_channel_records() {
         let good = std::fs::read(&log).unwrap();
         let start = if chunked {
             // the summary section, from the footer
-            u64::from_le_bytes(
-                good[good.len() - 8 - 20..good.len() - 8 - 12]
-                    .try_into()
-                    .unwrap(),
-            ) as usize
+            u64::from_le_bytes(good[good.len() - 8 - 20..good.len() - 8 - 12].try_into().unwrap()) as usize
         } else {
             8 + 9 + u64::from_le_bytes(good[9..17].try_into().unwrap()) as usize
         };
@@ -903,17 +809,10 @@ fn missing_file_not_mcap_and_random_bytes() {
     let o = reduce(&junk, &out, &["--urdf", "/nonexistent.urdf"]);
     assert!(o.status.code().is_some_and(|c| c == 1), "{}", stderr(&o));
     let o = reduce(&junk, &out, &[]);
-    assert!(
-        o.status.code().is_some_and(|c| c != 0 && c != 101),
-        "{}",
-        stderr(&o)
-    );
+    assert!(o.status.code().is_some_and(|c| c != 0 && c != 101), "{}", stderr(&o));
     assert_eq!(
         files_in(dir.path()),
-        ["junk.mcap", "text.mcap"]
-            .map(String::from)
-            .into_iter()
-            .collect(),
+        ["junk.mcap", "text.mcap"].map(String::from).into_iter().collect(),
         "no output left"
     );
 }
@@ -936,9 +835,7 @@ fn start_end_filter() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let s = states(&out);
-    assert!(
-        s.first().unwrap().0 >= T0 + 1_000_000_000 && s.last().unwrap().0 <= T0 + 2_000_000_000
-    );
+    assert!(s.first().unwrap().0 >= T0 + 1_000_000_000 && s.last().unwrap().0 <= T0 + 2_000_000_000);
     assert!((99..=102).contains(&s.len()), "{}", s.len());
 }
 
@@ -987,8 +884,7 @@ fn unconnected_frames_are_explained() {
     let err = stderr(&o);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("never connects base frame 'pelvis' to 'map'")
-            && err.contains("world -> pelvis"),
+        err.contains("never connects base frame 'pelvis' to 'map'") && err.contains("world -> pelvis"),
         "{err}"
     );
     assert!(!out.exists());
@@ -1001,11 +897,7 @@ fn unconnected_frames_are_explained() {
         "left_thigh".as_ref(),
     ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(
-        stderr(&o).contains("not rigidly attached"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("not rigidly attached"), "{}", stderr(&o));
 }
 
 #[test]
@@ -1015,12 +907,7 @@ fn help_lists_exit_codes() {
         assert_eq!(o.status.code(), Some(0));
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(text.contains("Exit codes"), "{text}");
-        for code in [
-            "0  success",
-            "1  error",
-            "2  usage",
-            "3  the log is truncated",
-        ] {
+        for code in ["0  success", "1  error", "2  usage", "3  the log is truncated"] {
             assert!(text.contains(code), "{code} missing from {args:?} help");
         }
     }
@@ -1040,13 +927,23 @@ fn load_warnings_and_strict() {
         r#"<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.05"/>"#,
         1,
     );
-    assert_ne!(text, rmp_core::model::HUMANOID_URDF, "the inertia to break is in the URDF");
+    assert_ne!(
+        text,
+        rmp_core::model::HUMANOID_URDF,
+        "the inertia to break is in the URDF"
+    );
     std::fs::write(&urdf, text).unwrap();
     let out = dir.path().join("out.csv");
     let log = demo();
     let args = |strict: bool| {
-        let mut a: Vec<&std::ffi::OsStr> =
-            vec!["reduce".as_ref(), log.as_os_str(), "--urdf".as_ref(), urdf.as_os_str(), "-o".as_ref(), out.as_os_str()];
+        let mut a: Vec<&std::ffi::OsStr> = vec![
+            "reduce".as_ref(),
+            log.as_os_str(),
+            "--urdf".as_ref(),
+            urdf.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ];
         if strict {
             a.push("--strict".as_ref());
         }
@@ -1090,7 +987,14 @@ fn mjcf_model_reduces() {
     }
     w.finish();
     let out = dir.path().join("out.mcap");
-    let o = run_path(&["reduce".as_ref(), log.as_os_str(), "--model".as_ref(), xml.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let o = run_path(&[
+        "reduce".as_ref(),
+        log.as_os_str(),
+        "--model".as_ref(),
+        xml.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(metadata(&out)["urdf_source"].starts_with("--model"));
     let s = states(&out);
@@ -1118,11 +1022,22 @@ fn flight_samples_are_reduced_not_skipped() {
     let mut w = LogWriter::create(&log, true);
     w.robot_description(0, rmp_core::model::HUMANOID_URDF);
     let (z0, t_jump) = (1.0, 0.5);
-    let z = |t: f64| if t < t_jump { z0 } else { z0 - 0.5 * G * (t - t_jump).powi(2) };
+    let z = |t: f64| {
+        if t < t_jump {
+            z0
+        } else {
+            z0 - 0.5 * G * (t - t_jump).powi(2)
+        }
+    };
     let n = 100u64;
     for i in 0..n {
         let t = i as f64 * 0.01;
-        w.tf(i * 10_000_000, "world", "pelvis", &Se3::from_translation(Vector3::new(0.0, 0.0, z(t))));
+        w.tf(
+            i * 10_000_000,
+            "world",
+            "pelvis",
+            &Se3::from_translation(Vector3::new(0.0, 0.0, z(t))),
+        );
         w.joint_state(i * 10_000_000, &names, &q, None);
     }
     w.finish();

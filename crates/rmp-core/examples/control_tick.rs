@@ -24,7 +24,9 @@ fn main() -> rmp_core::Result<()> {
     for tick in 0..ticks {
         // the measured state would arrive here; a slow sway stands in for it
         let t = tick as f64 * 1e-3;
-        q.iter_mut().enumerate().for_each(|(i, qi)| *qi = 0.05 * (t + i as f64).sin());
+        q.iter_mut()
+            .enumerate()
+            .for_each(|(i, qi)| *qi = 0.05 * (t + i as f64).sin());
 
         let start = Instant::now();
         forward_kinematics(&model, &mut ws, &q, &base)?; // once per tick

@@ -17,7 +17,10 @@ fn main() -> Result<(), rmp_core::RmpError> {
     let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)?;
     let ellipsoid = equimomental_ellipsoid(&model, &mut ws, &q, &base)?;
     println!("mass {:.2} kg, CoM {:.4?} m", model.total_mass(), com.as_slice());
-    println!("centroidal inertia diagonal {:.4?} kg m^2", ig.rotational.diagonal().as_slice());
+    println!(
+        "centroidal inertia diagonal {:.4?} kg m^2",
+        ig.rotational.diagonal().as_slice()
+    );
     println!("ellipsoid semi-axes {:.4?} m", ellipsoid.semi_axes.as_slice());
 
     // Inertia shaping: lower the CoM by 3 cm in double support.
@@ -29,10 +32,25 @@ fn main() -> Result<(), rmp_core::RmpError> {
     }
     let contacts = vec![model.frame_id("left_sole")?, model.frame_id("right_sole")?];
     let start_com = center_of_mass(&model, &mut ws, &q0, &base)?;
-    let target = ShapingTarget { inertia: None, com: Some(start_com - Vector3::new(0.0, 0.0, 0.03)), frame: InertiaFrame::World, weights: None };
-    let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions { contacts, ..Default::default() })?;
+    let target = ShapingTarget {
+        inertia: None,
+        com: Some(start_com - Vector3::new(0.0, 0.0, 0.03)),
+        frame: InertiaFrame::World,
+        weights: None,
+    };
+    let mut shaper = InertiaShaper::new(
+        &model,
+        &target,
+        ShapingOptions {
+            contacts,
+            ..Default::default()
+        },
+    )?;
     let result = shaper.solve(&model, &q0, &base)?;
     let reached = center_of_mass(&model, &mut ws, &result.q, &result.base)?;
-    println!("shaping: {:?} after {} iterations, CoM z {:.4} -> {:.4} m", result.termination, result.iterations, start_com.z, reached.z);
+    println!(
+        "shaping: {:?} after {} iterations, CoM z {:.4} -> {:.4} m",
+        result.termination, result.iterations, start_com.z, reached.z
+    );
     Ok(())
 }

@@ -29,7 +29,7 @@ pub mod validate;
 pub mod workspace;
 
 pub use algorithm::InertiaFrame;
-pub use workspace::{Workspace, MAX_CONTACTS};
 pub use error::{Result, RmpError};
 pub use model::{BaseKind, LoadOptions, LoadWarning, Model};
 pub use spatial::{Se3, SpatialInertia, Twist, Wrench};
+pub use workspace::{Workspace, MAX_CONTACTS};

@@ -9,7 +9,10 @@ use crate::{Result, RmpError, Workspace};
 /// `RmpError::InvalidInput` naming `name` and the first bad index).
 pub fn check_vector(name: &str, values: &[f64], len: usize) -> Result<()> {
     if values.len() != len {
-        return Err(RmpError::Shape(format!("{name} must have length {len}, got {}", values.len())));
+        return Err(RmpError::Shape(format!(
+            "{name} must have length {len}, got {}",
+            values.len()
+        )));
     }
     check_finite(name, values)
 }
@@ -19,7 +22,10 @@ pub fn check_vector(name: &str, values: &[f64], len: usize) -> Result<()> {
 pub fn check_finite(name: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(RmpError::InvalidInput(format!("{name}[{i}] = {} is not finite", values[i]))),
+        Some(i) => Err(RmpError::InvalidInput(format!(
+            "{name}[{i}] = {} is not finite",
+            values[i]
+        ))),
     }
 }
 

@@ -38,7 +38,12 @@ fn random_state(rng: &mut Rng, model: &Model, speed: f64, accel: f64) -> State {
 /// twist is `v0 + t a0 + O(t^2)`, with an `O(t^2)` term even in `t`, which
 /// cancels in central differences (checked in `the_test_trajectory_has_body_twist_v0_and_rate_a0`).
 fn along(s: &State, t: f64) -> (Vec<f64>, Se3, Vec<f64>, Twist) {
-    let q = s.q.iter().zip(&s.qdot).zip(&s.qddot).map(|((q, v), a)| q + t * v + 0.5 * t * t * a).collect();
+    let q =
+        s.q.iter()
+            .zip(&s.qdot)
+            .zip(&s.qddot)
+            .map(|((q, v), a)| q + t * v + 0.5 * t * t * a)
+            .collect();
     let qdot = s.qdot.iter().zip(&s.qddot).map(|(v, a)| v + t * a).collect();
     let base = s.base * exp_se3(&(s.v0 * t + s.a0 * (0.5 * t * t)));
     (q, base, qdot, s.v0 + s.a0 * t)
@@ -120,7 +125,15 @@ fn check_rate_against_fd(model: &Model, seed: u64, samples: usize) -> f64 {
         let s = random_state(&mut rng, model, 1.5, 2.0);
         let rate = centroidal_momentum_rate(model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0, &s.qddot, &s.a0).unwrap();
         // A fixed base stays at T0 whatever v0 and a0 say (they are ignored).
-        let s = if model.is_floating() { s } else { State { v0: Twist::zeros(), a0: Twist::zeros(), ..s } };
+        let s = if model.is_floating() {
+            s
+        } else {
+            State {
+                v0: Twist::zeros(),
+                a0: Twist::zeros(),
+                ..s
+            }
+        };
         // Richardson extrapolation of two central differences: O(tau^4).
         let (f1, f2) = (fd_rate(model, &mut ws, &s, 2e-3), fd_rate(model, &mut ws, &s, 1e-3));
         let expected = (4.0 * f2 - f1) / 3.0;
@@ -208,7 +221,9 @@ fn a_rigid_robot_spinning_about_its_com_obeys_euler_equations() {
     let zeros = vec![0.0; model.nq()];
     for _ in 0..5 {
         let (q, base) = (rng.q(&model), rng.base());
-        let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal).unwrap().rotational;
+        let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)
+            .unwrap()
+            .rotational;
         let c = center_of_mass(&model, &mut ws, &q, &base).unwrap();
         let omega = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 3.0;
         let w_dot = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 5.0;
@@ -233,7 +248,9 @@ fn torque_free_tumbling_keeps_the_angular_momentum() {
     let mut rng = Rng(49);
     let zeros = vec![0.0; model.nq()];
     let (q, base) = (rng.q(&model), rng.base());
-    let ig: Matrix3<f64> = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal).unwrap().rotational;
+    let ig: Matrix3<f64> = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)
+        .unwrap()
+        .rotational;
     let c = center_of_mass(&model, &mut ws, &q, &base).unwrap();
     let omega = Vector3::new(1.0, -2.0, 0.5);
     let w_dot = -ig.try_inverse().unwrap() * omega.cross(&(ig * omega));
@@ -254,20 +271,42 @@ fn bad_inputs_are_errors() {
     let mut nan = z.clone();
     nan[5] = f64::NAN;
     let short = vec![0.0; n - 1];
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &nan, &base, &z, &v), Err(RmpError::InvalidInput(_))));
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &short, &base, &z, &v), Err(RmpError::Shape(_))));
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &z, &base, &nan, &v), Err(RmpError::InvalidInput(_))));
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &z, &base, &short, &v), Err(RmpError::Shape(_))));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &nan, &base, &z, &v),
+        Err(RmpError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &short, &base, &z, &v),
+        Err(RmpError::Shape(_))
+    ));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &z, &base, &nan, &v),
+        Err(RmpError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &z, &base, &short, &v),
+        Err(RmpError::Shape(_))
+    ));
     let bad_v = Twist::new(0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0);
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &z, &base, &z, &bad_v), Err(RmpError::InvalidInput(_))));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &z, &base, &z, &bad_v),
+        Err(RmpError::InvalidInput(_))
+    ));
     let bad_base = Se3::from_translation(Vector3::new(f64::INFINITY, 0.0, 0.0));
-    assert!(matches!(centroidal_momentum(&model, &mut ws, &z, &bad_base, &z, &v), Err(RmpError::InvalidInput(_))));
-    let rate = |ws: &mut Workspace, qdd: &[f64], a: &Twist| centroidal_momentum_rate(&model, ws, &z, &base, &z, &v, qdd, a);
+    assert!(matches!(
+        centroidal_momentum(&model, &mut ws, &z, &bad_base, &z, &v),
+        Err(RmpError::InvalidInput(_))
+    ));
+    let rate =
+        |ws: &mut Workspace, qdd: &[f64], a: &Twist| centroidal_momentum_rate(&model, ws, &z, &base, &z, &v, qdd, a);
     assert!(matches!(rate(&mut ws, &nan, &v), Err(RmpError::InvalidInput(_))));
     assert!(matches!(rate(&mut ws, &short, &v), Err(RmpError::Shape(_))));
     assert!(matches!(rate(&mut ws, &z, &bad_v), Err(RmpError::InvalidInput(_))));
     // A workspace of another model.
     let other = Model::from_urdf_str(MIMIC_URDF, BaseKind::Floating).unwrap();
     let mut other_ws = Workspace::new(&other);
-    assert!(matches!(centroidal_momentum(&model, &mut other_ws, &z, &base, &z, &v), Err(RmpError::Shape(_))));
+    assert!(matches!(
+        centroidal_momentum(&model, &mut other_ws, &z, &base, &z, &v),
+        Err(RmpError::Shape(_))
+    ));
 }

@@ -6,13 +6,21 @@
 mod common;
 use common::*;
 use nalgebra::Vector3;
-use rmp_core::algorithm::{center_of_mass, center_of_pressure, centroidal_momentum, crb_inertia, ContactWrench, Ground};
+use rmp_core::algorithm::{
+    center_of_mass, center_of_pressure, centroidal_momentum, crb_inertia, ContactWrench, Ground,
+};
 use rmp_core::spatial::{exp_se3, stack};
 use rmp_core::{InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
 
 const G: f64 = 9.81;
 
-fn still_cop(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, ground: &Ground) -> rmp_core::Result<ContactWrench> {
+fn still_cop(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    ground: &Ground,
+) -> rmp_core::Result<ContactWrench> {
     let z = vec![0.0; model.nq()];
     center_of_pressure(model, ws, q, base, &z, &Twist::zeros(), &z, &Twist::zeros(), ground)
 }
@@ -28,8 +36,16 @@ fn standing_still_the_cop_is_under_the_com() {
         let ground = Ground::flat(height);
         let c = still_cop(&model, &mut ws, &q, &base, &ground).unwrap();
         let com = brute_com(&model, &q, &base);
-        assert!((c.force - Vector3::new(0.0, 0.0, m * G)).norm() < 1e-12 * m * G, "{}", c.force);
-        assert!((c.cop - Vector3::new(com.x, com.y, height)).norm() < 1e-12, "{} vs {com}", c.cop);
+        assert!(
+            (c.force - Vector3::new(0.0, 0.0, m * G)).norm() < 1e-12 * m * G,
+            "{}",
+            c.force
+        );
+        assert!(
+            (c.cop - Vector3::new(com.x, com.y, height)).norm() < 1e-12,
+            "{} vs {com}",
+            c.cop
+        );
         assert!(c.normal_moment.abs() < 1e-12);
     }
 }
@@ -44,7 +60,11 @@ fn standing_still_on_a_slope_the_cop_is_straight_below_the_com() {
     for _ in 0..4 {
         let (q, base) = (rng.q(&model), rng.base());
         let normal = Vector3::new(0.3 * rng.symmetric(), 0.3 * rng.symmetric(), 1.0);
-        let ground = Ground { normal: normal * 2.5, height: 0.4 * rng.symmetric(), ..Ground::default() };
+        let ground = Ground {
+            normal: normal * 2.5,
+            height: 0.4 * rng.symmetric(),
+            ..Ground::default()
+        };
         let n = normal.normalize();
         let c = still_cop(&model, &mut ws, &q, &base, &ground).unwrap();
         let (com, g) = (brute_com(&model, &q, &base), ground.gravity);
@@ -57,7 +77,11 @@ fn standing_still_on_a_slope_the_cop_is_straight_below_the_com() {
     // orthogonal projection on the plane.
     let (q, base) = (rng.q(&model), rng.base());
     let n = Vector3::new(0.2, -0.4, 1.0).normalize();
-    let ground = Ground { gravity: -G * n, normal: n, height: 0.1 };
+    let ground = Ground {
+        gravity: -G * n,
+        normal: n,
+        height: 0.1,
+    };
     let c = still_cop(&model, &mut ws, &q, &base, &ground).unwrap();
     let com = brute_com(&model, &q, &base);
     let expected = com - n * (n.dot(&com) - 0.1);
@@ -77,7 +101,10 @@ fn a_translating_rigid_robot_follows_the_zmp_formula() {
     let m = model.total_mass();
     for _ in 0..5 {
         let q = rng.q(&model);
-        let base = Se3::new(rng.base().rotation, Vector3::new(rng.symmetric(), rng.symmetric(), 0.7 + 0.3 * rng.symmetric()));
+        let base = Se3::new(
+            rng.base().rotation,
+            Vector3::new(rng.symmetric(), rng.symmetric(), 0.7 + 0.3 * rng.symmetric()),
+        );
         let v_lin = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric());
         let a_lin = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 3.0;
         let (v0, a0) = (stack(&Vector3::zeros(), &v_lin), stack(&Vector3::zeros(), &a_lin));
@@ -86,7 +113,11 @@ fn a_translating_rigid_robot_follows_the_zmp_formula() {
         let acc = base.rotation * a_lin;
         let x = com.x - com.z * acc.x / (acc.z + G);
         let y = com.y - com.z * acc.y / (acc.z + G);
-        assert!((c.cop - Vector3::new(x, y, 0.0)).norm() < 1e-12, "{} vs ({x}, {y}, 0)", c.cop);
+        assert!(
+            (c.cop - Vector3::new(x, y, 0.0)).norm() < 1e-12,
+            "{} vs ({x}, {y}, 0)",
+            c.cop
+        );
         assert!((c.force - m * (acc - Vector3::new(0.0, 0.0, -G))).norm() < 1e-10);
         assert!(c.normal_moment.abs() < 1e-10);
     }
@@ -104,7 +135,9 @@ fn a_spinning_rigid_robot_shifts_the_cop_by_its_angular_momentum_rate() {
     let m = model.total_mass();
     for _ in 0..5 {
         let (q, base) = (rng.q(&model), rng.base());
-        let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal).unwrap().rotational;
+        let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)
+            .unwrap()
+            .rotational;
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
         let omega = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 2.0;
         let w_dot = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 4.0;
@@ -131,7 +164,17 @@ fn free_fall_has_no_cop() {
         // At rest, the base accelerating with gravity: a0 = [0; R0^T g].
         let g = Ground::default().gravity;
         let a0 = stack(&Vector3::zeros(), &(base.rotation.transpose() * g));
-        let r = center_of_pressure(&model, &mut ws, &q, &base, &z, &Twist::zeros(), &z, &a0, &Ground::default());
+        let r = center_of_pressure(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            &z,
+            &Twist::zeros(),
+            &z,
+            &a0,
+            &Ground::default(),
+        );
         match r {
             Err(RmpError::Undefined(msg)) => assert!(msg.contains("does not push on the ground"), "{msg}"),
             other => panic!("free fall must have no CoP, got {other:?}"),
@@ -139,9 +182,28 @@ fn free_fall_has_no_cop() {
         // Accelerating downwards faster than g (pulled), or on a plane whose normal
         // points away from the support (upside down): no CoP either.
         let a0 = stack(&Vector3::zeros(), &(base.rotation.transpose() * (1.5 * g)));
-        assert!(matches!(center_of_pressure(&model, &mut ws, &q, &base, &z, &Twist::zeros(), &z, &a0, &Ground::default()), Err(RmpError::Undefined(_))));
-        let ceiling = Ground { normal: -Vector3::z(), ..Ground::default() };
-        assert!(matches!(still_cop(&model, &mut ws, &q, &base, &ceiling), Err(RmpError::Undefined(_))));
+        assert!(matches!(
+            center_of_pressure(
+                &model,
+                &mut ws,
+                &q,
+                &base,
+                &z,
+                &Twist::zeros(),
+                &z,
+                &a0,
+                &Ground::default()
+            ),
+            Err(RmpError::Undefined(_))
+        ));
+        let ceiling = Ground {
+            normal: -Vector3::z(),
+            ..Ground::default()
+        };
+        assert!(matches!(
+            still_cop(&model, &mut ws, &q, &base, &ceiling),
+            Err(RmpError::Undefined(_))
+        ));
     }
 }
 
@@ -175,7 +237,10 @@ fn the_cop_balances_the_fd_momentum_rate_on_a_tilted_offset_plane() {
             let qt: Vec<f64> = (0..n_q).map(|j| q[j] + t * qdot[j] + 0.5 * t * t * qddot[j]).collect();
             let qdt: Vec<f64> = (0..n_q).map(|j| qdot[j] + t * qddot[j]).collect();
             let bt = base * exp_se3(&(v0 * t + a0 * (0.5 * t * t)));
-            (centroidal_momentum(&model, &mut ws, &qt, &bt, &qdt, &(v0 + a0 * t)).unwrap(), brute_com(&model, &qt, &bt))
+            (
+                centroidal_momentum(&model, &mut ws, &qt, &bt, &qdt, &(v0 + a0 * t)).unwrap(),
+                brute_com(&model, &qt, &bt),
+            )
         };
         let tau = 1e-3;
         let ((hp, cp), (hm, cm), (_, c0)) = (h_at(tau), h_at(-tau), h_at(0.0));
@@ -203,20 +268,50 @@ fn bad_inputs_are_errors() {
     let base = Se3::identity();
     let v = Twist::zeros();
     for ground in [
-        Ground { normal: Vector3::zeros(), ..Ground::default() },
-        Ground { normal: Vector3::new(0.0, f64::NAN, 1.0), ..Ground::default() },
-        Ground { gravity: Vector3::new(0.0, 0.0, f64::NEG_INFINITY), ..Ground::default() },
-        Ground { height: f64::INFINITY, ..Ground::default() },
+        Ground {
+            normal: Vector3::zeros(),
+            ..Ground::default()
+        },
+        Ground {
+            normal: Vector3::new(0.0, f64::NAN, 1.0),
+            ..Ground::default()
+        },
+        Ground {
+            gravity: Vector3::new(0.0, 0.0, f64::NEG_INFINITY),
+            ..Ground::default()
+        },
+        Ground {
+            height: f64::INFINITY,
+            ..Ground::default()
+        },
     ] {
-        assert!(matches!(still_cop(&model, &mut ws, &z, &base, &ground), Err(RmpError::InvalidInput(_))), "{ground:?}");
+        assert!(
+            matches!(
+                still_cop(&model, &mut ws, &z, &base, &ground),
+                Err(RmpError::InvalidInput(_))
+            ),
+            "{ground:?}"
+        );
     }
     let g = Ground::default();
     let short = vec![0.0; model.nq() - 1];
     let mut nan = z.clone();
     nan[0] = f64::NAN;
-    assert!(matches!(center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &short, &v, &g), Err(RmpError::Shape(_))));
-    assert!(matches!(center_of_pressure(&model, &mut ws, &z, &base, &nan, &v, &z, &v, &g), Err(RmpError::InvalidInput(_))));
-    assert!(matches!(center_of_pressure(&model, &mut ws, &short, &base, &z, &v, &z, &v, &g), Err(RmpError::Shape(_))));
+    assert!(matches!(
+        center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &short, &v, &g),
+        Err(RmpError::Shape(_))
+    ));
+    assert!(matches!(
+        center_of_pressure(&model, &mut ws, &z, &base, &nan, &v, &z, &v, &g),
+        Err(RmpError::InvalidInput(_))
+    ));
+    assert!(matches!(
+        center_of_pressure(&model, &mut ws, &short, &base, &z, &v, &z, &v, &g),
+        Err(RmpError::Shape(_))
+    ));
     let bad_a = Twist::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0);
-    assert!(matches!(center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &z, &bad_a, &g), Err(RmpError::InvalidInput(_))));
+    assert!(matches!(
+        center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &z, &bad_a, &g),
+        Err(RmpError::InvalidInput(_))
+    ));
 }

@@ -37,7 +37,9 @@ fn free_floating_columns_match_finite_differences_in_every_frame() {
     let h = 1e-6;
     for frame in FRAMES {
         let (q, base) = (rng.q(&model), rng.base());
-        let jac = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame).unwrap().clone_owned();
+        let jac = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame)
+            .unwrap()
+            .clone_owned();
         for col in 0..model.nv() {
             let mut dir = DVector::zeros(model.nv());
             dir[col] = 1.0;
@@ -60,7 +62,10 @@ fn bottom_rows_are_mass_times_the_com_jacobian_eq_28() {
     let mut rng = Rng(5);
     let (q, base) = (rng.q(&model), rng.base());
     for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
-        let jg = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame).unwrap().rows(6, 3).clone_owned();
+        let jg = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame)
+            .unwrap()
+            .rows(6, 3)
+            .clone_owned();
         let jc = com_jacobian(&model, &mut ws, &q, &base).unwrap() * model.total_mass();
         assert!((jg - jc).norm() < 1e-10);
     }
@@ -85,7 +90,12 @@ fn rate_along_a_trajectory_integrates_to_the_inertia_change() {
     }
     let (q1, b1) = moved(&q, &base, &dir, 1.0);
     let change = strung(&model, &q1, &b1, InertiaFrame::World) - strung(&model, &q, &base, InertiaFrame::World);
-    assert!((integral - change).norm() < 1e-4 * change.norm(), "{} vs {}", integral, change);
+    assert!(
+        (integral - change).norm() < 1e-4 * change.norm(),
+        "{} vs {}",
+        integral,
+        change
+    );
 }
 
 #[test]
@@ -99,14 +109,22 @@ fn single_support_matches_finite_differences_with_the_base_following_the_foot() 
         let (q, base) = (rng.q(&model), rng.base());
         forward_kinematics(&model, &mut ws, &q, &base).unwrap();
         let target = frame_pose(&model, &ws, left);
-        let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &[left]).unwrap().clone_owned();
+        let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &[left])
+            .unwrap()
+            .clone_owned();
         for col in 0..model.nq() {
             let (mut qp, mut qm) = (q.clone(), q.clone());
             qp[col] += h;
             qm[col] -= h;
-            let (bp, bm) = (base_holding(&model, &qp, left, &target), base_holding(&model, &qm, left, &target));
+            let (bp, bm) = (
+                base_holding(&model, &qp, left, &target),
+                base_holding(&model, &qm, left, &target),
+            );
             let fd = (strung(&model, &qp, &bp, frame) - strung(&model, &qm, &bm, frame)) / (2.0 * h);
-            assert!((jac.column(col) - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{frame:?} column {col}");
+            assert!(
+                (jac.column(col) - fd).norm() < 1e-6 * (1.0 + fd.norm()),
+                "{frame:?} column {col}"
+            );
         }
     }
 }
@@ -116,7 +134,10 @@ fn double_support_along_feasible_motions_matches_finite_differences() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(303);
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
     let h = 1e-5;
     for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
         let (q, base) = (rng.q(&model), rng.base());
@@ -125,7 +146,9 @@ fn double_support_along_feasible_motions_matches_finite_differences() {
         let n = contact_nullspace(&model, &mut ws, &q, &base, &[left, right]).unwrap();
         assert_eq!(n.ncols(), model.nq() - 6);
         assert!((n.transpose() * &n - nalgebra::DMatrix::identity(n.ncols(), n.ncols())).norm() < 1e-10);
-        let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &[left, right]).unwrap().clone_owned();
+        let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &[left, right])
+            .unwrap()
+            .clone_owned();
         for _ in 0..5 {
             let dq = &n * DVector::from_fn(n.ncols(), |_, _| rng.symmetric());
             let at = |t: f64| {
@@ -150,10 +173,15 @@ fn double_support_along_feasible_motions_matches_finite_differences() {
 fn nullspace_survives_straight_knees() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
     let q = vec![0.0; model.nq()]; // both legs straight: a kinematic singularity
     let n = contact_nullspace(&model, &mut ws, &q, &Se3::identity(), &[left, right]).unwrap();
-    let c = contact_constraint(&model, &mut ws, &q, &Se3::identity(), &[left, right]).unwrap().clone_owned();
+    let c = contact_constraint(&model, &mut ws, &q, &Se3::identity(), &[left, right])
+        .unwrap()
+        .clone_owned();
     assert!((&c * &n).norm() < 1e-10);
     assert!(n.ncols() >= model.nq() - 6);
 }
@@ -163,21 +191,45 @@ fn explicit_double_support_form_agrees_with_the_nullspace_form() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(404);
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
-    let right_leg: Vec<usize> = ["right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll"]
-        .iter()
-        .map(|j| model.joint_id(j).unwrap())
-        .collect();
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
+    let right_leg: Vec<usize> = [
+        "right_hip_yaw",
+        "right_hip_roll",
+        "right_hip_pitch",
+        "right_knee",
+        "right_ankle_pitch",
+        "right_ankle_roll",
+    ]
+    .iter()
+    .map(|j| model.joint_id(j).unwrap())
+    .collect();
     let mut q = rng.q(&model);
     for j in ["left_knee", "right_knee"] {
         q[model.joint_id(j).unwrap()] = 0.8; // bent knees: J_r* invertible
     }
     let base = rng.base();
-    let form = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, left, right, &right_leg).unwrap();
+    let form = crb_inertia_jacobian_double_support_explicit(
+        &model,
+        &mut ws,
+        &q,
+        &base,
+        InertiaFrame::World,
+        left,
+        right,
+        &right_leg,
+    )
+    .unwrap();
     assert_eq!(form.form, DoubleSupportForm::Explicit);
     let explicit = form.jacobian;
-    let general = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, right]).unwrap().clone_owned();
-    let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right]).unwrap().clone_owned();
+    let general = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, right])
+        .unwrap()
+        .clone_owned();
+    let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right])
+        .unwrap()
+        .clone_owned();
     // A feasible motion from the independent coordinates: solve C dq = 0 for the right leg.
     let independent: Vec<usize> = (0..model.nq()).filter(|j| !right_leg.contains(j)).collect();
     let dq_ind = DVector::from_fn(independent.len(), |_, _| rng.symmetric());
@@ -205,17 +257,39 @@ fn bad_contacts_are_errors() {
     let q = vec![0.0; model.nq()];
     let left = model.frame_id("left_sole").unwrap();
     let base = exp_se3(&Twist::zeros());
-    assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, left]).is_err());
+    assert!(
+        crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, left]).is_err()
+    );
     assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[9999]).is_err());
-    assert!(crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[0, 1, 2, 3, 4, 5, 6, 7, 8]).is_err());
+    assert!(crb_inertia_jacobian_with_contacts(
+        &model,
+        &mut ws,
+        &q,
+        &base,
+        InertiaFrame::World,
+        &[0, 1, 2, 3, 4, 5, 6, 7, 8]
+    )
+    .is_err());
     // Eight contacts are fine.
-    assert_eq!(contact_constraint(&model, &mut ws, &q, &base, &[0, 1, 2, 3, 4, 5, 6, 7]).unwrap().nrows(), 42);
+    assert_eq!(
+        contact_constraint(&model, &mut ws, &q, &base, &[0, 1, 2, 3, 4, 5, 6, 7])
+            .unwrap()
+            .nrows(),
+        42
+    );
 }
 
 /// Central differences of the strung-out inertia along the joint motion `dq`
 /// (base re-derived from the first contact), and the largest drift of the
 /// other contacts (second order in `h`).
-fn fd_along(model: &Model, q: &[f64], base: &Se3, frame: InertiaFrame, contacts: &[usize], dq: &DVector<f64>) -> (SVector<f64, 9>, f64) {
+fn fd_along(
+    model: &Model,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+    contacts: &[usize],
+    dq: &DVector<f64>,
+) -> (SVector<f64, 9>, f64) {
     let h = 1e-5;
     let mut ws = Workspace::new(model);
     forward_kinematics(model, &mut ws, q, base).unwrap();
@@ -228,7 +302,11 @@ fn fd_along(model: &Model, q: &[f64], base: &Se3, frame: InertiaFrame, contacts:
     let ((qp, bp), (qm, bm)) = (at(h), at(-h));
     let fd = (strung(model, &qp, &bp, frame) - strung(model, &qm, &bm, frame)) / (2.0 * h);
     forward_kinematics(model, &mut ws, &qp, &bp).unwrap();
-    let drift = contacts.iter().zip(&targets).map(|(&c, t)| (frame_pose(model, &ws, c).translation - t.translation).norm()).fold(0.0, f64::max);
+    let drift = contacts
+        .iter()
+        .zip(&targets)
+        .map(|(&c, t)| (frame_pose(model, &ws, c).translation - t.translation).norm())
+        .fold(0.0, f64::max);
     (fd, drift)
 }
 
@@ -239,18 +317,32 @@ fn two_hands_sharing_the_waist_fall_back_to_the_nullspace_form() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(505);
-    let (left, right) = (model.frame_id("left_hand").unwrap(), model.frame_id("right_hand").unwrap());
-    let right_arm: Vec<usize> = ["right_shoulder_pitch", "right_shoulder_roll", "right_shoulder_yaw", "right_elbow", "right_wrist_yaw", "right_wrist_pitch"]
-        .iter()
-        .map(|j| model.joint_id(j).unwrap())
-        .collect();
+    let (left, right) = (
+        model.frame_id("left_hand").unwrap(),
+        model.frame_id("right_hand").unwrap(),
+    );
+    let right_arm: Vec<usize> = [
+        "right_shoulder_pitch",
+        "right_shoulder_roll",
+        "right_shoulder_yaw",
+        "right_elbow",
+        "right_wrist_yaw",
+        "right_wrist_pitch",
+    ]
+    .iter()
+    .map(|j| model.joint_id(j).unwrap())
+    .collect();
     let mut q = rng.q(&model);
     q[model.joint_id("right_elbow").unwrap()] = 1.0;
     let base = rng.base();
     for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
-        let r = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, frame, left, right, &right_arm).unwrap();
+        let r =
+            crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, frame, left, right, &right_arm)
+                .unwrap();
         assert_eq!(r.form, DoubleSupportForm::NullSpace);
-        let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right]).unwrap().clone_owned();
+        let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right])
+            .unwrap()
+            .clone_owned();
         assert!((&c * &r.motion).norm() < 1e-10);
         assert_eq!(r.motion.ncols(), model.nq() - 6);
         for k in 0..3 {
@@ -271,7 +363,10 @@ fn three_and_more_contacts_match_finite_differences() {
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(606);
     let id = |n: &str| model.frame_id(n).unwrap();
-    for contacts in [vec![id("left_sole"), id("right_sole"), id("left_hand")], vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")]] {
+    for contacts in [
+        vec![id("left_sole"), id("right_sole"), id("left_hand")],
+        vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")],
+    ] {
         let mut q = rng.q(&model);
         for j in ["left_knee", "right_knee", "left_elbow", "right_elbow"] {
             q[model.joint_id(j).unwrap()] = 0.8;
@@ -280,12 +375,18 @@ fn three_and_more_contacts_match_finite_differences() {
         let n = contact_nullspace(&model, &mut ws, &q, &base, &contacts).unwrap();
         assert_eq!(n.ncols(), model.nq() - 6 * (contacts.len() - 1));
         for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
-            let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &contacts).unwrap().clone_owned();
+            let jac = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &contacts)
+                .unwrap()
+                .clone_owned();
             for _ in 0..3 {
                 let dq = &n * DVector::from_fn(n.ncols(), |_, _| rng.symmetric());
                 let (fd, drift) = fd_along(&model, &q, &base, frame, &contacts, &dq);
                 let analytic = &jac * &dq;
-                assert!((analytic - fd).norm() < 1e-6 * (1.0 + fd.norm()), "{} contacts, {frame:?}", contacts.len());
+                assert!(
+                    (analytic - fd).norm() < 1e-6 * (1.0 + fd.norm()),
+                    "{} contacts, {frame:?}",
+                    contacts.len()
+                );
                 assert!(drift < 1e-8, "{drift}");
             }
         }

@@ -23,21 +23,15 @@ fn ellipsoid_reproduces_the_centroidal_inertia() {
             a[0] * a[0] + a[2] * a[2],
             a[0] * a[0] + a[1] * a[1],
         ) * (m / 5.0);
-        let rebuilt =
-            e.rotation * nalgebra::Matrix3::from_diagonal(&sigma) * e.rotation.transpose();
+        let rebuilt = e.rotation * nalgebra::Matrix3::from_diagonal(&sigma) * e.rotation.transpose();
         assert!((rebuilt - ig.rotational).norm() < 1e-12 * ig.rotational.norm());
         assert!((e.rotation.determinant() - 1.0).abs() < 1e-12);
-        assert!(
-            (e.rotation.transpose() * e.rotation - nalgebra::Matrix3::identity()).norm() < 1e-12
-        );
+        assert!((e.rotation.transpose() * e.rotation - nalgebra::Matrix3::identity()).norm() < 1e-12);
         assert!(a[0] >= a[1] && a[1] >= a[2]);
         assert!((e.center - brute_com(&model, &q, &base)).norm() < 1e-12);
         // The density form of eq. 18 agrees at the mean density.
         let from_density = semi_axes_from_density(&e.principal_moments, e.mean_density());
-        assert!(
-            (from_density - a).norm() < 1e-10 * a.norm(),
-            "{from_density} vs {a}"
-        );
+        assert!((from_density - a).norm() < 1e-10 * a.norm(), "{from_density} vs {a}");
     }
 }
 
@@ -77,18 +71,11 @@ fn the_upright_robot_gets_the_same_axes_under_rounding_noise() {
     let m = model.total_mass();
     let reference = rmp_core::algorithm::Ellipsoid::from_inertia(m, Vector3::zeros(), &ig).unwrap();
     let gap = reference.moment_gap();
-    assert!(
-        gap > 1e-3,
-        "the humanoid's moments are well separated: {gap}"
-    );
+    assert!(gap > 1e-3, "the humanoid's moments are well separated: {gap}");
     let mut rng = Rng(5);
     for _ in 0..200 {
-        let e = rmp_core::algorithm::Ellipsoid::from_inertia(
-            m,
-            Vector3::zeros(),
-            &perturbed(&ig, 1e-12, &mut rng),
-        )
-        .unwrap();
+        let e = rmp_core::algorithm::Ellipsoid::from_inertia(m, Vector3::zeros(), &perturbed(&ig, 1e-12, &mut rng))
+            .unwrap();
         // Eigenvectors move by about |dI| / (gap sigma_max): 1e-12 / gap here.
         let moved = (e.rotation - reference.rotation).norm();
         assert!(moved < 100.0 * 1e-12 / gap, "axes moved by {moved}");

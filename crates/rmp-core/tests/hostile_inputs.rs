@@ -29,26 +29,41 @@ fn parse_within(xml: &str, limit: Duration) -> Result<Model, RmpError> {
 }
 
 fn parse_err(xml: &str) -> String {
-    parse_within(xml, Duration::from_secs(2)).map(|_| ()).unwrap_err().to_string()
+    parse_within(xml, Duration::from_secs(2))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string()
 }
 
 /// Runs `f` on a thread with a small stack, so that any recursion over the
 /// input's depth or length shows up as a stack overflow (which aborts the
 /// test binary) instead of passing on the main thread's big stack.
 fn on_small_stack<T: Send + 'static>(kib: usize, f: impl FnOnce() -> T + Send + 'static) -> T {
-    std::thread::Builder::new().stack_size(kib << 10).spawn(f).unwrap().join().unwrap()
+    std::thread::Builder::new()
+        .stack_size(kib << 10)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap()
 }
 
 #[test]
 fn billion_laughs_is_refused_before_any_expansion() {
     let mut xml = String::from("<?xml version=\"1.0\"?>\n<!DOCTYPE robot [\n  <!ENTITY lol \"lol\">\n");
     for i in 1..10 {
-        let prev = if i == 1 { "lol".to_string() } else { format!("lol{}", i - 1) };
+        let prev = if i == 1 {
+            "lol".to_string()
+        } else {
+            format!("lol{}", i - 1)
+        };
         xml += &format!("  <!ENTITY lol{i} \"{}\">\n", format!("&{prev};").repeat(10));
     }
     xml += &format!("]>\n<robot name=\"&lol9;\">{LINK}</robot>");
     let e = parse_err(&xml);
-    assert!(e.contains("line 2") && e.contains("<!ENTITY") && e.contains("not supported"), "{e}");
+    assert!(
+        e.contains("line 2") && e.contains("<!ENTITY") && e.contains("not supported"),
+        "{e}"
+    );
     // The quadratic-blowup variant: one big entity referenced many times.
     let big = "x".repeat(100_000);
     let refs = "&a;".repeat(10_000);
@@ -62,14 +77,18 @@ fn billion_laughs_is_refused_before_any_expansion() {
 #[test]
 fn external_entities_and_dtds_are_never_fetched() {
     // An external entity (XXE) is a declaration, so it is refused.
-    let xml = format!(r#"<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY xxe SYSTEM "file:///etc/passwd">]><robot name="&xxe;">{LINK}</robot>"#);
+    let xml = format!(
+        r#"<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY xxe SYSTEM "file:///etc/passwd">]><robot name="&xxe;">{LINK}</robot>"#
+    );
     assert!(parse_err(&xml).contains("<!ENTITY"));
     // A reference to an undeclared entity is a parse error naming it as such.
     let xml = format!(r#"<robot name="&xxe;">{LINK}</robot>"#);
     let e = parse_err(&xml);
     assert!(e.contains("malformed URDF") && e.contains("entity"), "{e}");
     // An external DTD is ignored (not fetched): the robot parses.
-    let xml = format!(r#"<?xml version="1.0"?><!DOCTYPE robot SYSTEM "http://example.invalid/robot.dtd"><robot name="r">{LINK}</robot>"#);
+    let xml = format!(
+        r#"<?xml version="1.0"?><!DOCTYPE robot SYSTEM "http://example.invalid/robot.dtd"><robot name="r">{LINK}</robot>"#
+    );
     let m = parse_within(&xml, Duration::from_secs(1)).unwrap();
     assert_eq!((m.name(), m.nq()), ("r", 0));
     // The five predefined entities and character references still work.
@@ -84,7 +103,10 @@ fn oversized_text_is_refused_before_parsing() {
     let xml = format!("<robot name=\"{name}\">{LINK}</robot>");
     drop(name);
     let e = parse_err(&xml);
-    assert!(e.contains(&format!("{} bytes", xml.len())) && e.contains("16 MiB"), "{e}");
+    assert!(
+        e.contains(&format!("{} bytes", xml.len())) && e.contains("16 MiB"),
+        "{e}"
+    );
     assert_eq!(MAX_URDF_BYTES, 16 << 20);
     // Just over the cap, whatever the content.
     let xml = format!("<robot name=\"r\">{LINK}<!--{}--></robot>", " ".repeat(MAX_URDF_BYTES));
@@ -100,7 +122,10 @@ fn a_large_attribute_under_the_cap_is_parsed_in_bounded_time() {
     // Many attributes on one element: the XML layer refuses them with an error.
     let attrs: String = (0..100_000).map(|i| format!(" a{i}=\"1\"")).collect();
     let xml = format!("<robot name=\"r\"><link name=\"a\"{attrs}/></robot>");
-    let e = parse_within(&xml, Duration::from_secs(10)).map(|_| ()).unwrap_err().to_string();
+    let e = parse_within(&xml, Duration::from_secs(10))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("malformed URDF"), "{e}");
 }
 
@@ -110,7 +135,10 @@ fn deep_nesting_is_refused_without_recursing() {
         for n in [MAX_XML_DEPTH, 100_000] {
             let xml = format!("<robot name=\"r\">{LINK}{}{}</robot>", open.repeat(n), close.repeat(n));
             let e = on_small_stack(256, move || parse_err(&xml));
-            assert!(e.contains(&format!("nested more than {MAX_XML_DEPTH} deep")) && e.contains("line 1"), "{e}");
+            assert!(
+                e.contains(&format!("nested more than {MAX_XML_DEPTH} deep")) && e.contains("line 1"),
+                "{e}"
+            );
         }
     }
     // Inside a link, and unterminated (no closing tags at all).
@@ -118,8 +146,13 @@ fn deep_nesting_is_refused_without_recursing() {
     assert!(on_small_stack(256, move || parse_err(&xml)).contains("nested more than"));
     // Just under the limit parses, on a small stack, even in a debug build.
     let n = MAX_XML_DEPTH - 2; // robot, then link, then n unknown tags
-    let inertial = r#"<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>"#;
-    let xml = format!("<robot name=\"r\"><link name=\"a\">{inertial}{}{}</link></robot>", "<u>".repeat(n), "</u>".repeat(n));
+    let inertial =
+        r#"<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial>"#;
+    let xml = format!(
+        "<robot name=\"r\"><link name=\"a\">{inertial}{}{}</link></robot>",
+        "<u>".repeat(n),
+        "</u>".repeat(n)
+    );
     let nq = on_small_stack(512, move || parse_within(&xml, Duration::from_secs(2)).unwrap().nq());
     assert_eq!(nq, 0);
     // Depth counting skips comments, CDATA, processing instructions and
@@ -131,9 +164,26 @@ fn deep_nesting_is_refused_without_recursing() {
 
 #[test]
 fn empty_and_trivially_broken_inputs_are_parse_errors() {
-    for xml in ["", " ", "\n\n", "<", "<robot", "<robot>", "</robot>", "<robot name='r'/>", "<robot name='r'></robot>", "<?xml version='1.0'?>", "\u{feff}", "<robot name='r'><link name='a'/>", "\0"] {
+    for xml in [
+        "",
+        " ",
+        "\n\n",
+        "<",
+        "<robot",
+        "<robot>",
+        "</robot>",
+        "<robot name='r'/>",
+        "<robot name='r'></robot>",
+        "<?xml version='1.0'?>",
+        "\u{feff}",
+        "<robot name='r'><link name='a'/>",
+        "\0",
+    ] {
         let e = parse_within(xml, Duration::from_secs(1)).map(|m| m.nq()).unwrap_err();
-        assert!(matches!(e, RmpError::UrdfParse(_) | RmpError::InvalidModel(_)), "{xml:?}: {e:?}");
+        assert!(
+            matches!(e, RmpError::UrdfParse(_) | RmpError::InvalidModel(_)),
+            "{xml:?}: {e:?}"
+        );
         assert!(!e.to_string().is_empty());
     }
 }
@@ -187,7 +237,10 @@ fn non_finite_numbers_get_errors_naming_the_joint_or_link() {
         for &(anchor, attr, count, words) in fields {
             for k in 0..count {
                 let xml = with_value(anchor, attr, k, bad);
-                let e = Model::from_urdf_str(&xml, BaseKind::Floating).map(|m| m.nq()).unwrap_err().to_string();
+                let e = Model::from_urdf_str(&xml, BaseKind::Floating)
+                    .map(|m| m.nq())
+                    .unwrap_err()
+                    .to_string();
                 for w in words {
                     assert!(e.contains(w), "{bad} in {anchor} {attr}[{k}]: {e}");
                 }
@@ -229,20 +282,29 @@ fn finite_values_whose_sums_overflow_are_errors() {
     let xml = r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
       <joint name="w1" type="fixed"><origin xyz="1e308 0 0"/><parent link="a"/><child link="b"/></joint>
       <joint name="w2" type="fixed"><origin xyz="1e308 0 0"/><parent link="b"/><child link="c"/></joint></robot>"#;
-    let e = Model::from_urdf_str(xml, BaseKind::Floating).map(|m| m.nq()).unwrap_err().to_string();
+    let e = Model::from_urdf_str(xml, BaseKind::Floating)
+        .map(|m| m.nq())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("joint 'w2'") && e.contains("overflows"), "{e}");
     // A huge mass offset by a welded joint: the body's inertia overflows.
     let xml = r#"<robot name="r"><link name="a"/>
       <link name="b"><inertial><mass value="1e300"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
       <joint name="w" type="fixed"><origin xyz="1e10 0 0"/><parent link="a"/><child link="b"/></joint></robot>"#;
-    let e = Model::from_urdf_str(xml, BaseKind::Floating).map(|m| m.nq()).unwrap_err().to_string();
+    let e = Model::from_urdf_str(xml, BaseKind::Floating)
+        .map(|m| m.nq())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("link 'b'") && e.contains("overflows"), "{e}");
     // Two finite masses whose sum overflows.
     let xml = r#"<robot name="r">
       <link name="a"><inertial><mass value="1.7e308"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>
       <link name="b"><inertial><mass value="1.7e308"/><inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>
       <joint name="j" type="continuous"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/></joint></robot>"#;
-    let e = Model::from_urdf_str(xml, BaseKind::Floating).map(|m| m.nq()).unwrap_err().to_string();
+    let e = Model::from_urdf_str(xml, BaseKind::Floating)
+        .map(|m| m.nq())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("overflows"), "{e}");
 }
 
@@ -274,7 +336,10 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
         let q: Vec<f64> = (0..N).map(|i| 1e-3 * ((i % 7) as f64 - 3.0)).collect();
         let z = vec![0.0; N];
         let base = Se3::from_translation(Vector3::new(0.0, 0.0, 0.5));
-        let (tip, mid) = (model.frame_id(&format!("l{N}")).unwrap(), model.frame_id("l10000").unwrap());
+        let (tip, mid) = (
+            model.frame_id(&format!("l{N}")).unwrap(),
+            model.frame_id("l10000").unwrap(),
+        );
 
         forward_kinematics(&model, &mut ws, &q, &base).unwrap();
         assert!(frame_pose(&model, &ws, tip).translation.iter().all(|x| x.is_finite()));
@@ -286,35 +351,87 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
             let j = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, frame, &[tip]).unwrap();
             assert_eq!(j.ncols(), N);
         }
-        assert!(center_of_mass(&model, &mut ws, &q, &base).unwrap().iter().all(|x| x.is_finite()));
+        assert!(center_of_mass(&model, &mut ws, &q, &base)
+            .unwrap()
+            .iter()
+            .all(|x| x.is_finite()));
         assert_eq!(com_jacobian(&model, &mut ws, &q, &base).unwrap().ncols(), N + 6);
         assert_eq!(frame_jacobian(&model, &mut ws, &q, &base, tip).unwrap().ncols(), N + 6);
-        assert_eq!(centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap().ncols(), N + 6);
+        assert_eq!(
+            centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap().ncols(),
+            N + 6
+        );
         assert_eq!(mechanical_connection(&model, &mut ws, &q).unwrap().ncols(), N);
         let v0 = Twist::new(0.0, 0.0, 0.1, 0.2, 0.0, 0.0);
-        assert!(spatial_momentum(&model, &mut ws, &q, &base, &v0, &z).unwrap().iter().all(|x| x.is_finite()));
-        assert!(centroidal_momentum(&model, &mut ws, &q, &base, &z, &v0).unwrap().iter().all(|x| x.is_finite()));
+        assert!(spatial_momentum(&model, &mut ws, &q, &base, &v0, &z)
+            .unwrap()
+            .iter()
+            .all(|x| x.is_finite()));
+        assert!(centroidal_momentum(&model, &mut ws, &q, &base, &z, &v0)
+            .unwrap()
+            .iter()
+            .all(|x| x.is_finite()));
         let dh = centroidal_momentum_rate(&model, &mut ws, &q, &base, &z, &v0, &z, &Twist::zeros()).unwrap();
         assert!(dh.iter().all(|x| x.is_finite()));
-        let cop = center_of_pressure(&model, &mut ws, &q, &base, &z, &Twist::zeros(), &z, &Twist::zeros(), &Ground::default()).unwrap();
+        let cop = center_of_pressure(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            &z,
+            &Twist::zeros(),
+            &z,
+            &Twist::zeros(),
+            &Ground::default(),
+        )
+        .unwrap();
         assert!(cop.cop.iter().all(|x| x.is_finite()));
         let e = equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap();
         assert!(e.semi_axes.iter().all(|x| x.is_finite() && *x > 0.0));
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
-        let s = rmp_state(&model, &mut ws, &q, &base, Some(&Vector3::new(com.x, com.y, 0.0)), &Ground::default(), None).unwrap();
+        let s = rmp_state(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            Some(&Vector3::new(com.x, com.y, 0.0)),
+            &Ground::default(),
+            None,
+        )
+        .unwrap();
         assert!(s.leg_length.is_finite());
-        let rows = contact_constraint(&model, &mut ws, &q, &base, &[mid, tip]).unwrap().nrows();
+        let rows = contact_constraint(&model, &mut ws, &q, &base, &[mid, tip])
+            .unwrap()
+            .nrows();
         assert_eq!(rows, 6);
         // Double support, eqs. 36-37: the last six joints as the dependent leg.
         let leg: Vec<usize> = (N - 6..N).collect();
-        match crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, mid, tip, &leg) {
+        match crb_inertia_jacobian_double_support_explicit(
+            &model,
+            &mut ws,
+            &q,
+            &base,
+            InertiaFrame::World,
+            mid,
+            tip,
+            &leg,
+        ) {
             // The two contacts share the chain above `mid`: not eqs. 36-37's disjoint legs.
             Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),
             Err(e) => assert!(matches!(e, RmpError::InvalidInput(_)), "{e}"),
         }
         // Inertia shaping: a few iterations towards a nearby CoM, tip held.
-        let target = ShapingTarget { inertia: None, com: Some(com + Vector3::new(0.01, 0.0, 0.0)), frame: InertiaFrame::World, weights: None };
-        let options = ShapingOptions { contacts: vec![tip], max_iters: 3, ..Default::default() };
+        let target = ShapingTarget {
+            inertia: None,
+            com: Some(com + Vector3::new(0.01, 0.0, 0.0)),
+            frame: InertiaFrame::World,
+            weights: None,
+        };
+        let options = ShapingOptions {
+            contacts: vec![tip],
+            max_iters: 3,
+            ..Default::default()
+        };
         let mut shaper = InertiaShaper::new(&model, &target, options).unwrap();
         let res = shaper.solve(&model, &q, &base).unwrap();
         assert!(res.q.iter().all(|x| x.is_finite()) && res.iterations <= 3);
@@ -338,22 +455,34 @@ fn contact_nullspace_is_quadratic_in_the_joints_so_runs_on_a_shorter_chain() {
 // same path: parse, and if a model results, FK, CRB inertia and CoM at zero.
 
 fn regressions(target: &str) -> Vec<(PathBuf, Vec<u8>)> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fuzz-regressions").join(target);
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/fuzz-regressions")
+        .join(target);
     let mut out: Vec<_> = std::fs::read_dir(&dir)
-        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.is_file()).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.is_file())
+                .collect()
+        })
         .unwrap_or_default();
     out.sort();
-    out.into_iter().filter(|p| p.extension().is_none_or(|e| e != "md")).map(|p| {
-        let bytes = std::fs::read(&p).unwrap();
-        (p, bytes)
-    }).collect()
+    out.into_iter()
+        .filter(|p| p.extension().is_none_or(|e| e != "md"))
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect()
 }
 
 /// The body of the `urdf` fuzz target.
 fn urdf_path(bytes: &[u8]) {
     let Ok(text) = std::str::from_utf8(bytes) else { return };
     for kind in [BaseKind::Floating, BaseKind::Fixed] {
-        let Ok(model) = Model::from_urdf_str(text, kind) else { continue };
+        let Ok(model) = Model::from_urdf_str(text, kind) else {
+            continue;
+        };
         let mut ws = Workspace::new(&model);
         let q = vec![0.0; model.nq()];
         let base = Se3::identity();
@@ -371,7 +500,12 @@ fn fuzz_regressions_urdf() {
     for (path, bytes) in regressions("urdf") {
         let start = Instant::now();
         on_small_stack(1024, move || urdf_path(&bytes));
-        assert!(start.elapsed() < Duration::from_secs(5), "{} took {:?}", path.display(), start.elapsed());
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "{} took {:?}",
+            path.display(),
+            start.elapsed()
+        );
     }
 }
 
@@ -381,11 +515,13 @@ fn fuzz_regressions_urdf() {
 /// error, never a panic.
 #[test]
 fn damaged_urdf_text_never_panics_in_the_pre_pass() {
-    let xml = rmp_core::model::HUMANOID_URDF.replacen("<robot ", "<robot xmlns:xacro=\"urn:x\" ", 1).replacen(
-        "</robot>",
-        "<gazebo:plugin a:b='>' c=\"<\"/><link name=\"extra\" xacro:x=\"1\"/></robot>",
-        1,
-    );
+    let xml = rmp_core::model::HUMANOID_URDF
+        .replacen("<robot ", "<robot xmlns:xacro=\"urn:x\" ", 1)
+        .replacen(
+            "</robot>",
+            "<gazebo:plugin a:b='>' c=\"<\"/><link name=\"extra\" xacro:x=\"1\"/></robot>",
+            1,
+        );
     let bytes = xml.as_bytes();
     let cut_points = (0..bytes.len()).step_by(331).chain(bytes.len() - 200..bytes.len());
     for cut in cut_points {

@@ -2,7 +2,7 @@
 
 mod common;
 use common::*;
-use rmp_core::algorithm::{com_jacobian, frame_jacobian, frame_pose, forward_kinematics};
+use rmp_core::algorithm::{com_jacobian, forward_kinematics, frame_jacobian, frame_pose};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Workspace};
 
@@ -24,7 +24,11 @@ fn frame_jacobians_match_finite_differences_for_every_frame() {
             let minus = frame_pose(&model, &ws, f);
             let fd = log_se3(&minus.inverse_compose(&plus)) / (2.0 * h);
             let analytic = frame_jacobian(&model, &mut ws, &q, &base, f).unwrap() * &dir;
-            assert!((analytic - fd).norm() < 1e-7 * (1.0 + analytic.norm()), "{}", model.frames()[f].name);
+            assert!(
+                (analytic - fd).norm() < 1e-7 * (1.0 + analytic.norm()),
+                "{}",
+                model.frames()[f].name
+            );
         }
     }
 }

@@ -23,8 +23,13 @@ fn queries_equal_the_self_contained_algorithms() {
             let b = crb_inertia(&model, &mut reference, &q, &base, frame).unwrap();
             assert_eq!(a.matrix(), b.matrix(), "{frame:?}");
         }
-        let a = centroidal_momentum_matrix_from_kinematics(&model, &mut ws).unwrap().clone();
-        assert_eq!(&a, centroidal_momentum_matrix(&model, &mut reference, &q, &base).unwrap());
+        let a = centroidal_momentum_matrix_from_kinematics(&model, &mut ws)
+            .unwrap()
+            .clone();
+        assert_eq!(
+            &a,
+            centroidal_momentum_matrix(&model, &mut reference, &q, &base).unwrap()
+        );
         let a = com_jacobian_from_kinematics(&model, &mut ws).unwrap().clone();
         assert_eq!(&a, com_jacobian(&model, &mut reference, &q, &base).unwrap());
         let a = frame_jacobian_from_kinematics(&model, &mut ws, sole).unwrap().clone();

@@ -67,14 +67,7 @@ fn a_triangle_inequality_violation_is_a_warning_and_the_inertia_is_used_as_given
     // The total: a (1 kg, diag(1,1,1) at the origin) + b (2 kg at (0.1, 0.2, 0.3)),
     // about the world origin at q = 0: I_b + m (|c|^2 1 - c c^T) by the parallel-axis theorem.
     let mut ws = Workspace::new(&model);
-    let world = crb_inertia(
-        &model,
-        &mut ws,
-        &[0.0],
-        &Se3::identity(),
-        InertiaFrame::World,
-    )
-    .unwrap();
+    let world = crb_inertia(&model, &mut ws, &[0.0], &Se3::identity(), InertiaFrame::World).unwrap();
     let c = Vector3::new(0.1, 0.2, 0.3);
     let expected: Matrix3<f64> = Matrix3::identity()
         + Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0))
@@ -88,10 +81,7 @@ fn a_triangle_inequality_violation_is_a_warning_and_the_inertia_is_used_as_given
 #[test]
 fn an_indefinite_inertia_is_a_warning() {
     // tiago's antenna: one negative principal moment.
-    let xml = robot(
-        r#"ixx="-0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0""#,
-        "",
-    );
+    let xml = robot(r#"ixx="-0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0""#, "");
     let model = load(&xml);
     let msgs: Vec<String> = model.warnings().iter().map(ToString::to_string).collect();
     assert_eq!(
@@ -109,10 +99,7 @@ fn an_indefinite_inertia_is_a_warning() {
 #[test]
 fn rounding_noise_below_zero_is_a_warning_not_an_error() {
     // The bases of anymal, b1, go1, hyq: a principal moment of -2.2e-22 next to 0 and 3e-6.
-    let xml = robot(
-        r#"ixx="-2.220446e-22" iyy="0" izz="3e-6" ixy="0" ixz="0" iyz="0""#,
-        "",
-    );
+    let xml = robot(r#"ixx="-2.220446e-22" iyy="0" izz="3e-6" ixy="0" ixz="0" iyz="0""#, "");
     let model = load(&xml);
     assert_eq!(model.warnings().len(), 1);
     assert!(
@@ -142,10 +129,7 @@ fn what_no_computation_can_use_is_still_an_error() {
         ),
         (GOOD, "-2", "negative"),
     ] {
-        let xml = robot(inertia, "").replace(
-            r#"<mass value="2"/>"#,
-            &format!(r#"<mass value="{mass}"/>"#),
-        );
+        let xml = robot(inertia, "").replace(r#"<mass value="2"/>"#, &format!(r#"<mass value="{mass}"/>"#));
         for options in [LoadOptions::default(), STRICT] {
             let e = Model::from_urdf_str_with(&xml, &options).unwrap_err();
             assert!(matches!(e, RmpError::NonPhysicalInertia(_)), "{e}");
@@ -173,10 +157,7 @@ fn the_ellipsoid_of_a_non_physical_whole_body_is_a_clear_error_at_that_call() {
     let mut ws = Workspace::new(&model);
     let e = equimomental_ellipsoid(&model, &mut ws, &[], &Se3::identity()).unwrap_err();
     assert!(matches!(e, RmpError::Undefined(_)), "{e}");
-    assert!(
-        e.to_string().contains("centroidal inertia is not physical"),
-        "{e}"
-    );
+    assert!(e.to_string().contains("centroidal inertia is not physical"), "{e}");
     // Whole-body quantities that exist are computed from the inertia as given.
     assert_eq!(
         center_of_mass(&model, &mut ws, &[], &Se3::identity()).unwrap(),
@@ -209,10 +190,7 @@ fn a_mimic_joint_without_a_movable_leader_is_a_warning_and_a_joint_of_q() {
     let model = load(&xml);
     assert_eq!(model.joint_names().collect::<Vec<_>>(), ["j", "m"]);
     assert!(model.mimic_joints().is_empty());
-    assert_eq!(
-        (model.joints()[1].lower, model.joints()[1].upper),
-        (-2.0, 2.0)
-    );
+    assert_eq!((model.joints()[1].lower, model.joints()[1].upper), (-2.0, 2.0));
     assert_eq!(model.warnings().len(), 1);
     assert_eq!(
         model.warnings()[0].to_string(),
@@ -269,10 +247,7 @@ fn a_mimic_joint_whose_limits_its_leader_cannot_meet_is_a_warning() {
 fn joint_limits_as_urdf_means_them() {
     let limits = |limit: &str, kind: &str| {
         let xml = robot(GOOD, "")
-            .replace(
-                r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
-                limit,
-            )
+            .replace(r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#, limit)
             .replace(r#"type="revolute""#, &format!(r#"type="{kind}""#));
         let m = load(&xml);
         (m.joints()[0].lower, m.joints()[0].upper)
@@ -287,17 +262,11 @@ fn joint_limits_as_urdf_means_them() {
         (0.5, 0.5)
     );
     assert_eq!(
-        limits(
-            r#"<limit lower="0" upper="0" effort="1" velocity="1"/>"#,
-            "prismatic"
-        ),
+        limits(r#"<limit lower="0" upper="0" effort="1" velocity="1"/>"#, "prismatic"),
         (0.0, 0.0)
     );
     // Missing attributes: urdfdom's default of 0 (so <limit effort velocity/> locks the joint at 0).
-    assert_eq!(
-        limits(r#"<limit effort="1" velocity="1"/>"#, "revolute"),
-        (0.0, 0.0)
-    );
+    assert_eq!(limits(r#"<limit effort="1" velocity="1"/>"#, "revolute"), (0.0, 0.0));
     assert_eq!(
         limits(r#"<limit upper="2" effort="1" velocity="1"/>"#, "revolute"),
         (0.0, 2.0)
@@ -307,22 +276,13 @@ fn joint_limits_as_urdf_means_them() {
     assert_eq!(limits("", "prismatic"), (-inf, inf));
     // Continuous joints ignore any limit.
     assert_eq!(
-        limits(
-            r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
-            "continuous"
-        ),
+        limits(r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#, "continuous"),
         (-inf, inf)
     );
     // effort and velocity are not read (urdfdom requires both, urdf-rs velocity).
+    assert_eq!(limits(r#"<limit lower="-1" upper="1"/>"#, "revolute"), (-1.0, 1.0));
     assert_eq!(
-        limits(r#"<limit lower="-1" upper="1"/>"#, "revolute"),
-        (-1.0, 1.0)
-    );
-    assert_eq!(
-        limits(
-            r#"<limit lower="-1" upper="1" effort="x" velocity="NaN"/>"#,
-            "revolute"
-        ),
+        limits(r#"<limit lower="-1" upper="1" effort="x" velocity="NaN"/>"#, "revolute"),
         (-1.0, 1.0)
     );
 }
@@ -336,10 +296,7 @@ fn inertia_shaping_keeps_mimic_followers_within_their_limits() {
     let model = Model::from_urdf_str(&robot(GOOD, extra), BaseKind::Fixed).unwrap();
     assert!(model.warnings().is_empty());
     let (lo, hi) = model.joint_range(0);
-    assert!(
-        (lo + 0.3).abs() < 1e-15 && (hi - 0.2).abs() < 1e-15,
-        "{lo} {hi}"
-    );
+    assert!((lo + 0.3).abs() < 1e-15 && (hi - 0.2).abs() < 1e-15, "{lo} {hi}");
     // The CoM at j = 0.6 (follower 1.3, past its limit) as the target: the solver
     // must stop with the follower at its upper limit 0.5 (j = 0.2).
     let mut ws = Workspace::new(&model);
@@ -400,11 +357,7 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
         let m = load(&xml);
         assert!(m.warnings().is_empty(), "{:?}", m.warnings());
         assert_eq!(m.total_mass(), reference.total_mass(), "{xml}");
-        assert_eq!(
-            m.bodies()[1].inertia,
-            reference.bodies()[1].inertia,
-            "{xml}"
-        );
+        assert_eq!(m.bodies()[1].inertia, reference.bodies()[1].inertia, "{xml}");
         assert_eq!(
             m.bodies()[1].parent_from_joint.translation,
             reference.bodies()[1].parent_from_joint.translation
@@ -430,23 +383,29 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
     // Namespace prefixes nobody declared (tinyxml2, beneath urdfdom, ignores
     // namespaces; RustyXML, beneath urdf-rs, refused them), in tags and
     // attributes, at the top and inside links and joints.
-    check(robot(GOOD, r#"<gazebo:plugin name="p"><sensor:camera/></gazebo:plugin>"#));
+    check(robot(
+        GOOD,
+        r#"<gazebo:plugin name="p"><sensor:camera/></gazebo:plugin>"#,
+    ));
     check(robot(GOOD, "").replace(r#"<link name="b">"#, r#"<link name="b" xacro:hint="1">"#));
-    check(robot(GOOD, "").replace("</inertial></link>\n  <joint", "</inertial><visual><foo:bar x:y='>'/></visual></link>\n  <joint"));
-    check(robot(GOOD, "").replace(r#"velocity="1"/></joint>"#, r#"velocity="1"/><hw:transmission/></joint>"#));
+    check(robot(GOOD, "").replace(
+        "</inertial></link>\n  <joint",
+        "</inertial><visual><foo:bar x:y='>'/></visual></link>\n  <joint",
+    ));
+    check(robot(GOOD, "").replace(
+        r#"velocity="1"/></joint>"#,
+        r#"velocity="1"/><hw:transmission/></joint>"#,
+    ));
     // A prefixed element is not a URDF element, declared or not.
     check(robot(GOOD, r#"<ext:link name="zz"/>"#));
-    check(format!(r#"<robot xmlns:ext="urn:x" {}"#, &robot(GOOD, r#"<ext:link name="zz"/>"#)["<robot ".len()..]));
+    check(format!(
+        r#"<robot xmlns:ext="urn:x" {}"#,
+        &robot(GOOD, r#"<ext:link name="zz"/>"#)["<robot ".len()..]
+    ));
     // Joint defaults as urdfdom's: no <origin> is the identity, no <axis> is x.
     let m = load(&robot(GOOD, "").replace(r#"<axis xyz="0 0 1"/>"#, ""));
-    assert_eq!(
-        m.bodies()[1].screw.as_slice(),
-        &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-    );
-    assert_eq!(
-        m.bodies()[1].parent_from_joint.translation,
-        Vector3::zeros()
-    );
+    assert_eq!(m.bodies()[1].screw.as_slice(), &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(m.bodies()[1].parent_from_joint.translation, Vector3::zeros());
     // <axis/> without xyz is urdfdom's zero axis, which no joint can turn about.
     let e = Model::from_urdf_str(
         &robot(GOOD, "").replace(r#"<axis xyz="0 0 1"/>"#, "<axis/>"),
@@ -463,7 +422,9 @@ fn what_urdfdom_accepts_for_kinematics_and_inertia_is_accepted() {
     .unwrap_err();
     assert!(matches!(e, RmpError::UrdfParse(_)), "{e}");
     // A document that is not a URDF (an SDF, an MJCF) is named as such.
-    let e = Model::from_urdf_str(r#"<mujoco model="m"><worldbody/></mujoco>"#, BaseKind::Floating).unwrap_err().to_string();
+    let e = Model::from_urdf_str(r#"<mujoco model="m"><worldbody/></mujoco>"#, BaseKind::Floating)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("root element is <mujoco>, not <robot>"), "{e}");
     // And an empty robot (ur3.urdf) stays a clear error.
     let e = Model::from_urdf_str(r#"<robot name="ur3"></robot>"#, BaseKind::Floating)
@@ -478,11 +439,36 @@ fn an_incomplete_inertial_is_read_as_urdfdom_reads_it_with_a_warning() {
     // the first missing or non-numeric one, and keeps the link (Pinocchio 4.1
     // loads such a link with mass 0, or with the mass and a zero inertia).
     let cases = [
-        (r#"<mass value="2"/>"#, "", 0.0, "no <mass> with a numeric value; the link is massless"),
-        (r#"<mass value="2"/>"#, r#"<mass value="abc"/>"#, 0.0, "no <mass> with a numeric value"),
-        (r#"<mass value="2"/>"#, r#"<mass/>"#, 0.0, "no <mass> with a numeric value"),
-        (GOOD, "", 2.0, "has no <inertia>; loaded as a point mass of 2 kg at the inertial origin"),
-        (r#"izz="0.1""#, "", 2.0, "has no numeric 'izz' in its <inertia>; loaded as a point mass of 2 kg"),
+        (
+            r#"<mass value="2"/>"#,
+            "",
+            0.0,
+            "no <mass> with a numeric value; the link is massless",
+        ),
+        (
+            r#"<mass value="2"/>"#,
+            r#"<mass value="abc"/>"#,
+            0.0,
+            "no <mass> with a numeric value",
+        ),
+        (
+            r#"<mass value="2"/>"#,
+            r#"<mass/>"#,
+            0.0,
+            "no <mass> with a numeric value",
+        ),
+        (
+            GOOD,
+            "",
+            2.0,
+            "has no <inertia>; loaded as a point mass of 2 kg at the inertial origin",
+        ),
+        (
+            r#"izz="0.1""#,
+            "",
+            2.0,
+            "has no numeric 'izz' in its <inertia>; loaded as a point mass of 2 kg",
+        ),
         (r#"ixy="0""#, r#"ixy="x""#, 2.0, "has no numeric 'ixy' in its <inertia>"),
     ];
     for (from, to, mass, message) in cases {
@@ -516,7 +502,10 @@ fn a_floating_joint_from_a_massless_world_link_is_the_floating_base() {
     // `world --floating--> a`: the same robot as without the world link (the
     // floating joint's origin is absorbed by the base pose T0).
     let plain = load(&robot(GOOD, ""));
-    let xml = robot(GOOD, r#"<link name="world"/><joint name="float" type="floating"><origin xyz="1 2 3" rpy="0.1 0 0"/><parent link="world"/><child link="a"/></joint>"#);
+    let xml = robot(
+        GOOD,
+        r#"<link name="world"/><joint name="float" type="floating"><origin xyz="1 2 3" rpy="0.1 0 0"/><parent link="world"/><child link="a"/></joint>"#,
+    );
     for kind in [BaseKind::Floating, BaseKind::Fixed] {
         let m = Model::from_urdf_str(&xml, kind).unwrap();
         assert!(m.warnings().is_empty());
@@ -525,13 +514,26 @@ fn a_floating_joint_from_a_massless_world_link_is_the_floating_base() {
         assert!(m.frame_id("world").is_err(), "the world is not a frame of the robot");
         assert_eq!(m.bodies()[0].inertia, plain.bodies()[0].inertia);
         assert_eq!(m.bodies()[1].inertia, plain.bodies()[1].inertia);
-        assert_eq!(m.bodies()[1].parent_from_joint.translation, plain.bodies()[1].parent_from_joint.translation);
+        assert_eq!(
+            m.bodies()[1].parent_from_joint.translation,
+            plain.bodies()[1].parent_from_joint.translation
+        );
     }
     // Anywhere else, or below a root with mass, a floating or planar joint is refused by name.
-    let heavy = xml.replace(r#"<link name="world"/>"#, &format!(r#"<link name="world"><inertial><mass value="1"/><inertia {GOOD}/></inertial></link>"#));
-    let e = Model::from_urdf_str(&heavy, BaseKind::Floating).unwrap_err().to_string();
-    assert!(e.contains("joint 'float' has type Floating") && e.contains("massless root link"), "{e}");
+    let heavy = xml.replace(
+        r#"<link name="world"/>"#,
+        &format!(r#"<link name="world"><inertial><mass value="1"/><inertia {GOOD}/></inertial></link>"#),
+    );
+    let e = Model::from_urdf_str(&heavy, BaseKind::Floating)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joint 'float' has type Floating") && e.contains("massless root link"),
+        "{e}"
+    );
     let planar = xml.replace(r#"type="floating""#, r#"type="planar""#);
-    let e = Model::from_urdf_str(&planar, BaseKind::Floating).unwrap_err().to_string();
+    let e = Model::from_urdf_str(&planar, BaseKind::Floating)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("joint 'float' has type Planar"), "{e}");
 }

@@ -87,26 +87,13 @@ fn euler_sequences() {
     let e = r#"euler="0.1 0.2 0.3""#;
     let seq = |s: &str| format!(r#"<compiler angle="radian" eulerseq="{s}"/>"#);
     // lower case: moving (intrinsic) axes, post-multiplied
-    assert_mat(
-        &site_rotation(&seq("zyx"), e),
-        &(rz(a) * ry(b) * rx(c)),
-        "zyx",
-    );
+    assert_mat(&site_rotation(&seq("zyx"), e), &(rz(a) * ry(b) * rx(c)), "zyx");
     // upper case: fixed (extrinsic) axes, pre-multiplied
-    assert_mat(
-        &site_rotation(&seq("XYZ"), e),
-        &(rz(c) * ry(b) * rx(a)),
-        "XYZ",
-    );
+    assert_mat(&site_rotation(&seq("XYZ"), e), &(rz(c) * ry(b) * rx(a)), "XYZ");
     // mixed: x moving, Y fixed, z moving: R = Ry(b) (Rx(a)) then * Rz(c)
-    assert_mat(
-        &site_rotation(&seq("xYz"), e),
-        &(ry(b) * rx(a) * rz(c)),
-        "xYz",
-    );
+    assert_mat(&site_rotation(&seq("xYz"), e), &(ry(b) * rx(a) * rz(c)), "xYz");
     let err = load_err(
-        &world(r#"<body><geom size="1"/></body>"#)
-            .replace("<worldbody>", r#"<compiler eulerseq="xyw"/><worldbody>"#),
+        &world(r#"<body><geom size="1"/></body>"#).replace("<worldbody>", r#"<compiler eulerseq="xyw"/><worldbody>"#),
     );
     assert!(
         matches!(&err, RmpError::MjcfParse(m) if m.contains("eulerseq")),
@@ -170,11 +157,7 @@ fn includes_are_relative_to_the_including_file() {
         r#"<mujoco><body name="arm"><joint name="shoulder"/><geom size="0.1"/><include file="hand.xml"/></body></mujoco>"#,
     )
     .unwrap();
-    std::fs::write(
-        dir.join("sub/hand.xml"),
-        r#"<mujoco><site name="hand"/></mujoco>"#,
-    )
-    .unwrap();
+    std::fs::write(dir.join("sub/hand.xml"), r#"<mujoco><site name="hand"/></mujoco>"#).unwrap();
     std::fs::write(
         dir.join("robot.xml"),
         r#"<mujoco model="r"><worldbody><body name="base"><geom size="0.1"/><include file="sub/arm.xml"/></body></worldbody></mujoco>"#,
@@ -184,22 +167,11 @@ fn includes_are_relative_to_the_including_file() {
     assert_eq!(m.name(), "r");
     assert_eq!(m.joint_names().collect::<Vec<_>>(), ["shoulder"]);
     assert!(m.frame_id("hand").is_ok());
-    assert_eq!(
-        Model::from_file(dir.join("robot.xml"), None, false).unwrap().nq(),
-        1
-    );
+    assert_eq!(Model::from_file(dir.join("robot.xml"), None, false).unwrap().nq(), 1);
 
     // a cycle: a.xml includes b.xml includes a.xml
-    std::fs::write(
-        dir.join("a.xml"),
-        r#"<mujoco><include file="b.xml"/></mujoco>"#,
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("b.xml"),
-        r#"<mujoco><include file="a.xml"/></mujoco>"#,
-    )
-    .unwrap();
+    std::fs::write(dir.join("a.xml"), r#"<mujoco><include file="b.xml"/></mujoco>"#).unwrap();
+    std::fs::write(dir.join("b.xml"), r#"<mujoco><include file="a.xml"/></mujoco>"#).unwrap();
     let main = r#"<mujoco><worldbody><include file="a.xml"/></worldbody></mujoco>"#;
     let err = Model::from_mjcf_str(main, &dir).unwrap_err();
     assert!(
@@ -207,8 +179,7 @@ fn includes_are_relative_to_the_including_file() {
         "{err}"
     );
     // a missing include is an I/O error naming it
-    let err =
-        Model::from_mjcf_str(r#"<mujoco><include file="nope.xml"/></mujoco>"#, &dir).unwrap_err();
+    let err = Model::from_mjcf_str(r#"<mujoco><include file="nope.xml"/></mujoco>"#, &dir).unwrap_err();
     assert!(
         matches!(&err, RmpError::Io { message, kind } if message.contains("nope.xml") && *kind == std::io::ErrorKind::NotFound),
         "{err}"
@@ -221,8 +192,7 @@ fn includes_are_relative_to_the_including_file() {
         )
         .unwrap();
     }
-    let err =
-        Model::from_mjcf_str(r#"<mujoco><include file="d0.xml"/></mujoco>"#, &dir).unwrap_err();
+    let err = Model::from_mjcf_str(r#"<mujoco><include file="d0.xml"/></mujoco>"#, &dir).unwrap_err();
     assert!(
         matches!(&err, RmpError::MjcfParse(m) if m.contains("nested more than")),
         "{err}"
@@ -237,8 +207,7 @@ fn includes_are_relative_to_the_including_file() {
         .unwrap();
     }
     std::fs::write(dir.join("f8.xml"), "<mujoco/>").unwrap();
-    let err =
-        Model::from_mjcf_str(r#"<mujoco><include file="f0.xml"/></mujoco>"#, &dir).unwrap_err();
+    let err = Model::from_mjcf_str(r#"<mujoco><include file="f0.xml"/></mujoco>"#, &dir).unwrap_err();
     assert!(
         matches!(&err, RmpError::MjcfParse(m) if m.contains(&format!("more than {MAX_INCLUDES}"))),
         "{err}"
@@ -265,10 +234,7 @@ fn body_inertia(geoms: &str) -> (f64, Vector3<f64>, Matrix3<f64>) {
 }
 
 fn assert_close(a: f64, b: f64, rel: f64, what: &str) {
-    assert!(
-        (a - b).abs() <= rel * b.abs().max(1e-300),
-        "{what}: got {a}, want {b}"
-    );
+    assert!((a - b).abs() <= rel * b.abs().max(1e-300), "{what}: got {a}, want {b}");
 }
 
 /// Mass and principal moments (transverse, axial) of a solid of revolution
@@ -319,11 +285,7 @@ fn geom_inertia_closed_forms() {
     let (m, _, i) = body_inertia(r#"<geom type="cylinder" size="0.1 0.25" mass="2"/>"#);
     assert_close(m, 2.0, 1e-12, "cylinder mass");
     let t = 2.0 * (3.0 * 0.01 + 0.25) / 12.0;
-    assert_mat(
-        &i,
-        &Matrix3::from_diagonal(&Vector3::new(t, t, 0.01)),
-        "cylinder",
-    );
+    assert_mat(&i, &Matrix3::from_diagonal(&Vector3::new(t, t, 0.01)), "cylinder");
     // ellipsoid: m = 4/3 pi abc rho, Ixx = m (b^2 + c^2) / 5
     let (m, _, i) = body_inertia(r#"<geom type="ellipsoid" size="0.1 0.2 0.3"/>"#);
     let me = 4.0 / 3.0 * PI * 0.006 * rho;
@@ -334,14 +296,9 @@ fn geom_inertia_closed_forms() {
         "ellipsoid",
     );
     // thin spherical shell: I = 2/3 m r^2
-    let (m, _, i) =
-        body_inertia(r#"<geom type="sphere" size="0.2" mass="3" shellinertia="true"/>"#);
+    let (m, _, i) = body_inertia(r#"<geom type="sphere" size="0.2" mass="3" shellinertia="true"/>"#);
     assert_close(m, 3.0, 1e-12, "shell mass");
-    assert_mat(
-        &i,
-        &(Matrix3::identity() * 2.0 / 3.0 * 3.0 * 0.04),
-        "sphere shell",
-    );
+    assert_mat(&i, &(Matrix3::identity() * 2.0 / 3.0 * 3.0 * 0.04), "sphere shell");
 }
 
 #[test]
@@ -359,8 +316,7 @@ fn capsule_inertia_matches_numeric_integration() {
     assert_close(i[(1, 1)], ixx_int, 1e-6, "capsule Iyy");
     assert_close(i[(2, 2)], izz_int, 1e-6, "capsule Izz");
     // fromto along x: same capsule, axial moment now about x, centred between the points
-    let (m2, c2, i2) =
-        body_inertia(r#"<geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.07" density="1"/>"#);
+    let (m2, c2, i2) = body_inertia(r#"<geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.07" density="1"/>"#);
     assert_close(m2, m_int, 1e-9, "fromto capsule mass");
     assert!((c2 - Vector3::new(0.2, 0.0, 0.0)).norm() < 1e-12);
     assert_close(i2[(0, 0)], izz_int, 1e-6, "fromto capsule Ixx (axial)");
@@ -370,9 +326,8 @@ fn capsule_inertia_matches_numeric_integration() {
 #[test]
 fn several_geoms_combine_about_their_com() {
     // two unit-mass spheres of radius 0.1 at x = +-0.5: I = 2 (2/5 m r^2) + 2 m 0.25 off x
-    let (m, c, i) = body_inertia(
-        r#"<geom size="0.1" mass="1" pos="0.5 0 0"/><geom size="0.1" mass="1" pos="-0.5 0 0"/>"#,
-    );
+    let (m, c, i) =
+        body_inertia(r#"<geom size="0.1" mass="1" pos="0.5 0 0"/><geom size="0.1" mass="1" pos="-0.5 0 0"/>"#);
     assert_close(m, 2.0, 1e-12, "mass");
     assert!(c.norm() < 1e-12);
     let s = 2.0 * 0.4 * 0.01;
@@ -382,9 +337,8 @@ fn several_geoms_combine_about_their_com() {
         "two spheres",
     );
     // a geom in a group outside inertiagrouprange does not count; group/contype do not otherwise matter
-    let (m, _, _) = body_inertia(
-        r#"<geom size="0.1" mass="1" contype="0" conaffinity="0"/><geom size="0.1" mass="5" group="4"/>"#,
-    );
+    let (m, _, _) =
+        body_inertia(r#"<geom size="0.1" mass="1" contype="0" conaffinity="0"/><geom size="0.1" mass="5" group="4"/>"#);
     assert_close(m, 6.0, 1e-12, "groups 0 and 4 count by default");
     let xml = r#"<mujoco><compiler inertiagrouprange="0 3"/><worldbody><body><geom size="0.1" mass="1"/><geom size="0.1" mass="5" group="4"/></body></worldbody></mujoco>"#;
     assert_close(load(xml).total_mass(), 1.0, 1e-12, "group 4 left out");
@@ -400,19 +354,12 @@ fn inertial_element_forms() {
     assert!((c - Vector3::new(0.0, 0.1, 0.0)).norm() < 1e-12);
     assert_mat(
         &i,
-        &(rz(FRAC_PI_2)
-            * Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 2.5))
-            * rz(FRAC_PI_2).transpose()),
+        &(rz(FRAC_PI_2) * Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 2.5)) * rz(FRAC_PI_2).transpose()),
         "diag",
     );
     // fullinertia: ixx iyy izz ixy ixz iyz
-    let (_, _, i) =
-        body_inertia(r#"<inertial pos="0 0 0" mass="1" fullinertia="2 3 4 0.1 -0.2 0.3"/>"#);
-    assert_mat(
-        &i,
-        &Matrix3::new(2.0, 0.1, -0.2, 0.1, 3.0, 0.3, -0.2, 0.3, 4.0),
-        "full",
-    );
+    let (_, _, i) = body_inertia(r#"<inertial pos="0 0 0" mass="1" fullinertia="2 3 4 0.1 -0.2 0.3"/>"#);
+    assert_mat(&i, &Matrix3::new(2.0, 0.1, -0.2, 0.1, 3.0, 0.3, -0.2, 0.3, 4.0), "full");
     // inertiafromgeom="true" uses the geoms even when an inertial is given
     let xml = r#"<mujoco><compiler inertiafromgeom="true"/><worldbody><body><inertial pos="0 0 0" mass="9" diaginertia="1 1 1"/><geom size="0.1" mass="2"/></body></worldbody></mujoco>"#;
     assert_close(load(xml).total_mass(), 2.0, 1e-12, "inertiafromgeom true");
@@ -483,10 +430,7 @@ fn base_choice() {
         (m.base_kind(), m.bodies()[0].name.as_str()),
         (BaseKind::Fixed, "arm_base")
     );
-    assert_eq!(
-        m.with_base_kind(BaseKind::Floating).base_kind(),
-        BaseKind::Floating
-    );
+    assert_eq!(m.with_base_kind(BaseKind::Floating).base_kind(), BaseKind::Floating);
     // hinge on the top-level body: the world is the base
     let m = load(&world(
         r#"<body name="link"><joint name="j"/><geom size="0.1"/></body>"#,
@@ -531,10 +475,7 @@ fn format_detection() {
         robot_format(r#"<?xml version="1.0"?><!-- hi --><mujoco model="x"/>"#),
         Some(RobotFormat::Mjcf)
     );
-    assert_eq!(
-        robot_format("\u{feff}<robot name='r'>"),
-        Some(RobotFormat::Urdf)
-    );
+    assert_eq!(robot_format("\u{feff}<robot name='r'>"), Some(RobotFormat::Urdf));
     assert_eq!(robot_format("<sdf/>"), None);
     assert_eq!(robot_format("not xml"), None);
 }
@@ -568,9 +509,7 @@ fn clear_errors() {
         "fitted to mesh 'arm'",
     );
     invalid(
-        &world(
-            r#"<body><freejoint/><geom size="1"/><body><freejoint name="f2"/><geom size="1"/></body></body>"#,
-        ),
+        &world(r#"<body><freejoint/><geom size="1"/><body><freejoint name="f2"/><geom size="1"/></body></body>"#),
         "free joint 'f2'",
     );
     invalid(
@@ -594,19 +533,18 @@ fn clear_errors() {
         "frame name 'a' is used twice",
     );
     // a mesh geom is fine when the body's inertia comes from its <inertial>
-    assert_eq!(load(&world(r#"<body><inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/><geom type="mesh" mesh="m"/></body>"#)).total_mass(), 2.0);
-    parse(
-        "<robot name='r'/>",
-        "the root element is <robot>, not <mujoco>",
+    assert_eq!(
+        load(&world(
+            r#"<body><inertial pos="0 0 0" mass="2" diaginertia="1 1 1"/><geom type="mesh" mesh="m"/></body>"#
+        ))
+        .total_mass(),
+        2.0
     );
+    parse("<robot name='r'/>", "the root element is <robot>, not <mujoco>");
     parse("<mujoco><worldbody>", "MJCF text");
     parse(r#"<!DOCTYPE m [<!ENTITY a "aaaa">]><mujoco/>"#, "entity");
     parse(
-        &format!(
-            "<mujoco>{}{}</mujoco>",
-            "<a>".repeat(200),
-            "</a>".repeat(200)
-        ),
+        &format!("<mujoco>{}{}</mujoco>", "<a>".repeat(200), "</a>".repeat(200)),
         "nested more than",
     );
     parse(
@@ -617,10 +555,7 @@ fn clear_errors() {
         &world(r#"<body pos="1 2 x"><geom size="1"/></body>"#),
         "'x' is not a number",
     );
-    parse(
-        &world(r#"<body pos="1 2 nan"><geom size="1"/></body>"#),
-        "not finite",
-    );
+    parse(&world(r#"<body pos="1 2 nan"><geom size="1"/></body>"#), "not finite");
     parse(
         &world(r#"<body><geom size="1" class="nope"/></body>"#),
         "unknown default class 'nope'",
@@ -653,14 +588,8 @@ fn clear_errors() {
         &world(r#"<body><geom size="1" quat="0 0 0 0"/></body>"#),
         "quat is zero",
     );
-    parse(
-        r#"<mujoco><compiler coordinate="global"/></mujoco>"#,
-        "global",
-    );
-    parse(
-        r#"<mujoco><compiler angle="grad"/></mujoco>"#,
-        "angle must be",
-    );
+    parse(r#"<mujoco><compiler coordinate="global"/></mujoco>"#, "global");
+    parse(r#"<mujoco><compiler angle="grad"/></mujoco>"#, "angle must be");
     parse(
         r#"<mujoco><compiler autolimits="false"/><worldbody><body><joint range="-1 1"/><geom size="1"/></body></worldbody></mujoco>"#,
         "autolimits",
@@ -684,10 +613,7 @@ fn clear_errors() {
         "{e}"
     );
     let e = load_err(&world(r#"<body><geom size="1e200"/></body>"#));
-    assert!(
-        matches!(&e, RmpError::MjcfParse(m) if m.contains("overflows")),
-        "{e}"
-    );
+    assert!(matches!(&e, RmpError::MjcfParse(m) if m.contains("overflows")), "{e}");
     let e = load_err(&world(
         r#"<body><inertial pos="0 0 0" mass="1" fullinertia="1 1 1 2 0 0"/></body>"#,
     ));

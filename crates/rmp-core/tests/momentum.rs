@@ -4,7 +4,9 @@
 mod common;
 use common::*;
 use nalgebra::{DVector, Vector6};
-use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix, crb_inertia, mechanical_connection, spatial_momentum};
+use rmp_core::algorithm::{
+    center_of_mass, centroidal_momentum_matrix, crb_inertia, mechanical_connection, spatial_momentum,
+};
 use rmp_core::{InertiaFrame, Model, Twist, Workspace};
 
 #[test]
@@ -19,7 +21,10 @@ fn centroidal_momentum_matrix_matches_summed_link_momenta() {
         let expected = fd_momentum_about(&model, &q, &base, &dir, &c);
         let ag = centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap();
         let h: Vector6<f64> = (ag * &dir).fixed_rows::<6>(0).into_owned();
-        assert!((h - expected).norm() < 1e-7 * (1.0 + expected.norm()), "{h} vs {expected}");
+        assert!(
+            (h - expected).norm() < 1e-7 * (1.0 + expected.norm()),
+            "{h} vs {expected}"
+        );
     }
 }
 

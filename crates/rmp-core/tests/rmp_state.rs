@@ -7,9 +7,7 @@ mod common;
 use common::*;
 use nalgebra::{Matrix3, Vector3};
 use rmp_core::algorithm::rmp_state::{COORDINATE_NAMES, PHI_RELEASE_TILT};
-use rmp_core::algorithm::{
-    center_of_mass, crb_inertia, equimomental_ellipsoid, rmp_state, Ground, RmpState,
-};
+use rmp_core::algorithm::{center_of_mass, crb_inertia, equimomental_ellipsoid, rmp_state, Ground, RmpState};
 use rmp_core::spatial::exp_se3;
 use rmp_core::{InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
 
@@ -31,24 +29,18 @@ fn ground_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// Rebuilds CoM, CoP and the centroidal inertia from the 11 coordinates alone.
-fn reconstruct(
-    c: &[f64; 11],
-    mass: f64,
-    ground: &Ground,
-) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+fn reconstruct(c: &[f64; 11], mass: f64, ground: &Ground) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
     let [r1, r2, r3, alpha, beta, gamma, rl, theta, phi, x, y] = *c;
     let n = ground.normal.normalize();
     let (xg, yg) = ground_basis(&n);
     let cop = n * ground.height + xg * x + yg * y;
-    let com = cop
-        + (xg * (theta.cos() * phi.cos()) + yg * (theta.cos() * phi.sin()) + n * theta.sin()) * rl;
+    let com = cop + (xg * (theta.cos() * phi.cos()) + yg * (theta.cos() * phi.sin()) + n * theta.sin()) * rl;
     let rot = rz_ry_rx(alpha, beta, gamma);
     // Three pairs of point masses M/6 at +-r_k e_k.
     let mut inertia = Matrix3::zeros();
     for (k, r) in [r1, r2, r3].into_iter().enumerate() {
         let p = rot.column(k) * r;
-        inertia +=
-            (Matrix3::identity() * p.norm_squared() - p * p.transpose()) * (2.0 * mass / 6.0);
+        inertia += (Matrix3::identity() * p.norm_squared() - p * p.transpose()) * (2.0 * mass / 6.0);
     }
     (com, cop, inertia)
 }
@@ -92,11 +84,7 @@ fn the_coordinates_reconstruct_the_com_and_the_centroidal_inertia() {
         worst_com = worst_com.max((com - com_expected).norm());
         worst_inertia = worst_inertia.max((inertia - ig).norm() / ig.norm());
         assert!((cop_rebuilt - cop).norm() < 1e-12);
-        assert!(
-            (s.cop - cop).norm() == 0.0
-                && (s.com - com_expected).norm() < 1e-12
-                && (s.mass - m).abs() < 1e-12
-        );
+        assert!((s.cop - cop).norm() == 0.0 && (s.com - com_expected).norm() < 1e-12 && (s.mass - m).abs() < 1e-12);
         assert!((rz_ry_rx(s.alpha, s.beta, s.gamma) - s.rotation).norm() < 1e-12);
         assert!((s.rotation.determinant() - 1.0).abs() < 1e-12);
         assert!((s.centroidal_inertia() - ig).norm() < 1e-9 * ig.norm());
@@ -118,16 +106,7 @@ fn semi_axes_agree_with_the_radii_and_the_ellipsoid() {
         let (q, base) = (rng.q(&model), rng.base());
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
         let cop = Vector3::new(com.x + 0.1, com.y, 0.0);
-        let s = rmp_state(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            Some(&cop),
-            &Ground::default(),
-            None,
-        )
-        .unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, Some(&cop), &Ground::default(), None).unwrap();
         let e = equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap();
         assert!((s.semi_axes - s.radii * (5.0f64 / 3.0).sqrt()).norm() < 1e-14);
         // Same axes up to order and sign, each with the ellipsoid's semi-axis.
@@ -160,25 +139,14 @@ fn a_solid_ellipsoid_gets_its_radii_from_the_point_mass_formula() {
     let inertia = rot * Matrix3::from_diagonal(&Vector3::new(5.0, 10.0, 13.0)) * rot.transpose();
     let com = Vector3::new(1.0, 2.0, 1.5);
     let cop = Vector3::new(1.5, 2.0, 0.0);
-    let s = RmpState::from_centroidal(
-        5.0,
-        &com,
-        &inertia,
-        None,
-        Some(&cop),
-        &Ground::default(),
-        None,
-    )
-    .unwrap();
+    let s = RmpState::from_centroidal(5.0, &com, &inertia, None, Some(&cop), &Ground::default(), None).unwrap();
     assert!(
         (s.radii - Vector3::new(5.4f64.sqrt(), 2.4f64.sqrt(), 0.6f64.sqrt())).norm() < 1e-12,
         "{}",
         s.radii
     );
     assert!((s.semi_axes - Vector3::new(3.0, 2.0, 1.0)).norm() < 1e-12);
-    assert!(
-        (s.alpha - a).abs() < 1e-12 && (s.beta - b).abs() < 1e-12 && (s.gamma - g).abs() < 1e-12
-    );
+    assert!((s.alpha - a).abs() < 1e-12 && (s.beta - b).abs() < 1e-12 && (s.gamma - g).abs() < 1e-12);
     // Leg: 0.5 m back along -x, 1.5 m up.
     assert!((s.leg_length - (0.25f64 + 2.25).sqrt()).abs() < 1e-12);
     assert!((s.theta - 1.5f64.atan2(0.5)).abs() < 1e-12 && (s.phi - PI).abs() < 1e-12);
@@ -221,24 +189,11 @@ impl Motion {
     /// `(q, base, yaw)` at `t` in [0, 1].
     fn at(&self, t: f64) -> (Vec<f64>, Se3, f64) {
         let q = (0..self.q0.len())
-            .map(|j| {
-                self.q0[j]
-                    + self.amplitude[j] * (2.0 * PI * self.frequency[j] * t + self.phase[j]).sin()
-            })
+            .map(|j| self.q0[j] + self.amplitude[j] * (2.0 * PI * self.frequency[j] * t + self.phase[j]).sin())
             .collect();
         let yaw = 2.0 * PI * self.turns * t;
-        let tilt = Twist::new(
-            0.1 * (3.0 * t).sin(),
-            0.1 * (5.0 * t).cos(),
-            0.0,
-            0.0,
-            0.0,
-            0.0,
-        );
-        let base = Se3::new(
-            rz_ry_rx(yaw, 0.0, 0.0),
-            Vector3::new(0.3 * t, -0.2 * t, 0.68),
-        ) * exp_se3(&tilt);
+        let tilt = Twist::new(0.1 * (3.0 * t).sin(), 0.1 * (5.0 * t).cos(), 0.0, 0.0, 0.0, 0.0);
+        let base = Se3::new(rz_ry_rx(yaw, 0.0, 0.0), Vector3::new(0.3 * t, -0.2 * t, 0.68)) * exp_se3(&tilt);
         (q, base, yaw)
     }
 }
@@ -257,11 +212,7 @@ fn sweep(model: &Model, motion: &Motion, samples: usize, chained: bool) -> Vec<(
             com.y + 0.15 * (2.0 * PI * t).sin(),
             0.0,
         );
-        let previous = if chained {
-            out.last().map(|(s, _)| s)
-        } else {
-            None
-        };
+        let previous = if chained { out.last().map(|(s, _)| s) } else { None };
         let s = rmp_state(model, &mut ws, &q, &base, Some(&cop), &ground, previous).unwrap();
         out.push((s, yaw));
     }
@@ -327,10 +278,7 @@ fn without_the_previous_state_axes_swap_and_angles_wrap() {
     let alone = sweep(&model, &motion, 1000, false);
     let (steps, min_trace) = largest_steps(&alone);
     println!("largest steps without previous: {steps:.4?}, min trace {min_trace:.6}");
-    assert!(
-        min_trace < 1.5,
-        "expected an axis swap, min trace {min_trace}"
-    );
+    assert!(min_trace < 1.5, "expected an axis swap, min trace {min_trace}");
     assert!(steps[3] > 1.0, "expected alpha to jump");
 }
 
@@ -360,26 +308,13 @@ fn a_leg_passing_over_the_vertical_stays_continuous() {
         )
         .unwrap();
         if let Some(p) = &previous {
-            assert!(
-                (s.theta - p.theta).abs() < 0.01,
-                "theta {} after {}",
-                s.theta,
-                p.theta
-            );
+            assert!((s.theta - p.theta).abs() < 0.01, "theta {} after {}", s.theta, p.theta);
         }
         assert!(s.phi.abs() < 1e-12, "phi {}", s.phi);
         alone_phis.push(
-            rmp_state(
-                &model,
-                &mut ws,
-                &q,
-                &base,
-                Some(&cop),
-                &Ground::default(),
-                None,
-            )
-            .unwrap()
-            .phi,
+            rmp_state(&model, &mut ws, &q, &base, Some(&cop), &Ground::default(), None)
+                .unwrap()
+                .phi,
         );
         previous = Some(s);
     }
@@ -437,24 +372,15 @@ fn bad_inputs_are_errors() {
 
 #[test]
 fn one_pass_sample_equals_the_separate_algorithms() {
-    use rmp_core::algorithm::{
-        center_of_pressure, centroidal_momentum, centroidal_momentum_rate, rmp_sample,
-    };
+    use rmp_core::algorithm::{center_of_pressure, centroidal_momentum, centroidal_momentum_rate, rmp_sample};
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(606);
     let ground = Ground::default();
     let mut previous = None;
     for _ in 0..5 {
-        let (q, base) = (
-            rng.q(&model),
-            Se3::from_translation(Vector3::new(0.0, 0.0, 0.7)),
-        );
-        let small = |rng: &mut Rng| {
-            (0..model.nq())
-                .map(|_| 0.3 * rng.symmetric())
-                .collect::<Vec<f64>>()
-        };
+        let (q, base) = (rng.q(&model), Se3::from_translation(Vector3::new(0.0, 0.0, 0.7)));
+        let small = |rng: &mut Rng| (0..model.nq()).map(|_| 0.3 * rng.symmetric()).collect::<Vec<f64>>();
         let (qd, qdd) = (small(&mut rng), small(&mut rng));
         let (v0, a0) = (rng.twist(0.2), rng.twist(0.2));
         let sample = rmp_sample(
@@ -470,8 +396,7 @@ fn one_pass_sample_equals_the_separate_algorithms() {
             previous.as_ref(),
         )
         .unwrap();
-        let contact =
-            center_of_pressure(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0, &ground).unwrap();
+        let contact = center_of_pressure(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0, &ground).unwrap();
         let state = rmp_state(
             &model,
             &mut ws,
@@ -505,11 +430,7 @@ fn sway(base0: &Se3, pivot: &Vector3<f64>, amp: f64, t: f64) -> (Se3, Vector3<f6
         amp * (2.0 * w * t + 0.3).sin() - amp * 0.3f64.sin(),
         0.0,
     );
-    let rates = Vector3::new(
-        amp * w * (w * t).cos(),
-        2.0 * amp * w * (2.0 * w * t + 0.3).cos(),
-        0.0,
-    );
+    let rates = Vector3::new(amp * w * (w * t).cos(), 2.0 * amp * w * (2.0 * w * t + 0.3).cos(), 0.0);
     // Rotation exp(angles) about the pivot: T = [E, pivot - E pivot] T0.
     let e = rmp_core::spatial::exp_so3(&angles);
     let pose = Se3::new(e, pivot - e * pivot) * *base0;
@@ -568,11 +489,7 @@ fn a_standing_sway_is_smooth_in_tilt_quaternion_and_euler_angles() {
             assert!(dq <= turn / 2.0, "quaternion step {dq} > {}", turn / 2.0);
             let euler = (1.0 + 1.0 / s.beta.cos()) * turn;
             for (a, b) in [(s.alpha, p.alpha), (s.beta, p.beta), (s.gamma, p.gamma)] {
-                assert!(
-                    (a - b).abs() <= euler,
-                    "Euler step {} > {euler}",
-                    (a - b).abs()
-                );
+                assert!((a - b).abs() <= euler, "Euler step {} > {euler}", (a - b).abs());
             }
             if s.phi_held && !p.phi_held {
                 held += 1;
@@ -592,10 +509,7 @@ fn a_standing_sway_is_smooth_in_tilt_quaternion_and_euler_angles() {
     }
     // The sway really passes over the vertical and through the hold band.
     assert!(min_tilt < 1e-4, "min tilt {min_tilt}");
-    assert!(
-        held >= 2 && released >= 2,
-        "held {held}, released {released}"
-    );
+    assert!(held >= 2 && released >= 2, "held {held}, released {released}");
 }
 
 #[test]
@@ -619,10 +533,7 @@ fn phi_hold_keeps_the_coordinates_honest() {
             assert!(s.phi_held && s.phi == previous.phi);
         }
         let (rebuilt, _, _) = reconstruct(&s.coordinates(), s.mass, &g);
-        assert!(
-            (rebuilt - s.com).norm()
-                <= std::f64::consts::SQRT_2 * s.leg_length * s.tilt.norm() + 1e-12
-        );
+        assert!((rebuilt - s.com).norm() <= std::f64::consts::SQRT_2 * s.leg_length * s.tilt.norm() + 1e-12);
         assert!((rebuilt.z - s.com.z).abs() < 1e-12);
         let d = s.com - s.cop;
         assert!((s.theta.sin() - d.z / d.norm()).abs() < 1e-12);
@@ -638,27 +549,16 @@ fn axes_stay_continuous_through_equal_principal_moments() {
     let g = Ground::default();
     let (com, cop) = (Vector3::new(0.0, 0.0, 1.0), Vector3::new(0.01, 0.0, 0.0));
     let tilted = exp_se3(&Twist::new(0.2, 0.4, -0.3, 0.0, 0.0, 0.0)).rotation;
-    let inertia =
-        tilted * Matrix3::from_diagonal(&Vector3::new(4.0, 4.0, 1.5)) * tilted.transpose();
+    let inertia = tilted * Matrix3::from_diagonal(&Vector3::new(4.0, 4.0, 1.5)) * tilted.transpose();
     let noisy = |rng: &mut Rng| {
         let n = Matrix3::from_fn(|_, _| rng.symmetric());
         inertia + (n + n.transpose()) * (1e-12 * inertia.norm())
     };
-    let first = RmpState::from_centroidal(10.0, &com, &noisy(&mut rng), None, Some(&cop), &g, None)
-        .unwrap();
+    let first = RmpState::from_centroidal(10.0, &com, &noisy(&mut rng), None, Some(&cop), &g, None).unwrap();
     assert!(first.moment_gap < 1e-9);
     let mut previous = first;
     for _ in 0..200 {
-        let s = RmpState::from_centroidal(
-            10.0,
-            &com,
-            &noisy(&mut rng),
-            None,
-            Some(&cop),
-            &g,
-            Some(&previous),
-        )
-        .unwrap();
+        let s = RmpState::from_centroidal(10.0, &com, &noisy(&mut rng), None, Some(&cop), &g, Some(&previous)).unwrap();
         assert!(
             (s.rotation - previous.rotation).norm() < 1e-9,
             "axes moved by {}",
@@ -692,16 +592,7 @@ fn the_quaternion_sign_follows_the_previous_state() {
         let base = Se3::new(rz_ry_rx(yaw, 0.0, 0.0), Vector3::new(0.0, 0.0, 0.68));
         let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
         let cop = Vector3::new(com.x + 0.02, com.y, 0.0);
-        let s = rmp_state(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            Some(&cop),
-            &g,
-            previous.as_ref(),
-        )
-        .unwrap();
+        let s = rmp_state(&model, &mut ws, &q, &base, Some(&cop), &g, previous.as_ref()).unwrap();
         let alone = rmp_state(&model, &mut ws, &q, &base, Some(&cop), &g, None).unwrap();
         assert!(alone.quaternion.w >= 0.0);
         if let Some(p) = &previous {
@@ -721,16 +612,7 @@ fn flight_gives_the_rmp_without_its_leg() {
     let z = vec![0.0; model.nq()];
     let base = Se3::from_translation(Vector3::new(0.0, 0.0, 0.68));
     let g = Ground::default();
-    let standing = rmp_state(
-        &model,
-        &mut ws,
-        &z,
-        &base,
-        Some(&Vector3::zeros()),
-        &g,
-        None,
-    )
-    .unwrap();
+    let standing = rmp_state(&model, &mut ws, &z, &base, Some(&Vector3::zeros()), &g, None).unwrap();
     // Pulled down at 2 g: the ground would have to pull, no CoP.
     let a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -2.0 * 9.81);
     let v0 = Twist::new(0.3, -0.1, 0.2, 0.0, 0.0, -1.0);
@@ -738,19 +620,7 @@ fn flight_gives_the_rmp_without_its_leg() {
         center_of_pressure(&model, &mut ws, &z, &base, &z, &v0, &z, &a0, &g),
         Err(RmpError::Undefined(_))
     ));
-    let sample = rmp_sample(
-        &model,
-        &mut ws,
-        &z,
-        &base,
-        &z,
-        &v0,
-        &z,
-        &a0,
-        &g,
-        Some(&standing),
-    )
-    .unwrap();
+    let sample = rmp_sample(&model, &mut ws, &z, &base, &z, &v0, &z, &a0, &g, Some(&standing)).unwrap();
     let s = sample.state;
     assert!(s.flight && sample.contact.is_none());
     let c = s.coordinates();
@@ -763,16 +633,7 @@ fn flight_gives_the_rmp_without_its_leg() {
     // The same through rmp_state without a CoP; a flight state is a valid previous.
     let f = rmp_state(&model, &mut ws, &z, &base, None, &g, Some(&s)).unwrap();
     assert!(f.flight && f.quaternion == s.quaternion && f.angular_velocity.is_none());
-    let back = rmp_state(
-        &model,
-        &mut ws,
-        &z,
-        &base,
-        Some(&Vector3::zeros()),
-        &g,
-        Some(&f),
-    )
-    .unwrap();
+    let back = rmp_state(&model, &mut ws, &z, &base, Some(&Vector3::zeros()), &g, Some(&f)).unwrap();
     assert!(!back.flight && (back.theta - standing.theta).abs() < 1e-12);
 }
 
@@ -787,8 +648,7 @@ fn angular_velocity_reproduces_the_angular_momentum() {
         let (q, base) = (rng.q(&model), rng.base());
         let qd: Vec<f64> = (0..model.nq()).map(|_| rng.symmetric()).collect();
         let v0 = rng.twist(1.0);
-        let s =
-            rmp_state_with_velocity(&model, &mut ws, &q, &base, &qd, &v0, None, &g, None).unwrap();
+        let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &qd, &v0, None, &g, None).unwrap();
         let h = centroidal_momentum(&model, &mut ws, &q, &base, &qd, &v0).unwrap();
         let k = Vector3::new(h[0], h[1], h[2]);
         assert!((s.angular_momentum.unwrap() - k).norm() < 1e-12 * k.norm().max(1.0));
@@ -803,10 +663,7 @@ fn angular_velocity_reproduces_the_angular_momentum() {
     let v0 = rng.twist(1.0);
     let z = vec![0.0; model.nq()];
     let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &z, &v0, None, &g, None).unwrap();
-    assert!(
-        (s.angular_velocity.unwrap() - base.rotation * Vector3::new(v0[0], v0[1], v0[2])).norm()
-            < 1e-10
-    );
+    assert!((s.angular_velocity.unwrap() - base.rotation * Vector3::new(v0[0], v0[1], v0[2])).norm() < 1e-10);
 }
 
 #[test]
@@ -824,34 +681,17 @@ fn axes_follow_the_body_when_two_moments_cross() {
     for i in -200..=200 {
         let t = i as f64 * dt;
         let rz = rz_ry_rx(w * t, 0.0, 0.0);
-        let inertia = rz
-            * Matrix3::from_diagonal(&Vector3::new(3.0 + e * t, 3.0 - e * t, 4.5))
-            * rz.transpose();
-        let s = RmpState::from_centroidal(
-            10.0,
-            &com,
-            &inertia,
-            None,
-            Some(&cop),
-            &g,
-            previous.as_ref(),
-        )
-        .unwrap();
+        let inertia = rz * Matrix3::from_diagonal(&Vector3::new(3.0 + e * t, 3.0 - e * t, 4.5)) * rz.transpose();
+        let s = RmpState::from_centroidal(10.0, &com, &inertia, None, Some(&cop), &g, previous.as_ref()).unwrap();
         min_gap = min_gap.min(s.moment_gap);
         assert!((s.centroidal_inertia() - inertia).norm() < 1e-9 * inertia.norm());
         if let Some(p) = &previous {
             let turn = (p.rotation.transpose() * s.rotation).trace();
             let angle = ((turn - 1.0) / 2.0).clamp(-1.0, 1.0).acos();
-            assert!(
-                angle <= 2.0 * w * dt * (1.0 + 1e-6),
-                "t = {t}: axes turned by {angle}"
-            );
+            assert!(angle <= 2.0 * w * dt * (1.0 + 1e-6), "t = {t}: axes turned by {angle}");
             assert!((s.quaternion.coords - p.quaternion.coords).norm() <= w * dt * (1.0 + 1e-6));
             for (a, b) in [(s.alpha, p.alpha), (s.beta, p.beta), (s.gamma, p.gamma)] {
-                assert!(
-                    (a - b).abs() <= 2.0 * (1.0 + 1.0 / s.beta.cos()) * w * dt,
-                    "t = {t}"
-                );
+                assert!((a - b).abs() <= 2.0 * (1.0 + 1.0 / s.beta.cos()) * w * dt, "t = {t}");
             }
         }
         previous = Some(s);

@@ -8,8 +8,18 @@ use rmp_core::algorithm::{center_of_mass, crb_inertia, forward_kinematics, frame
 use rmp_core::{InertiaFrame, Model, RmpError, Se3, Workspace};
 
 const LEGS: [&str; 12] = [
-    "left_hip_yaw", "left_hip_roll", "left_hip_pitch", "left_knee", "left_ankle_pitch", "left_ankle_roll",
-    "right_hip_yaw", "right_hip_roll", "right_hip_pitch", "right_knee", "right_ankle_pitch", "right_ankle_roll",
+    "left_hip_yaw",
+    "left_hip_roll",
+    "left_hip_pitch",
+    "left_knee",
+    "left_ankle_pitch",
+    "left_ankle_roll",
+    "right_hip_yaw",
+    "right_hip_roll",
+    "right_hip_pitch",
+    "right_knee",
+    "right_ankle_pitch",
+    "right_ankle_roll",
 ];
 
 /// Knees bent by 0.8 rad with flat feet, pelvis placed so the left sole sits at the origin of the ground.
@@ -33,7 +43,13 @@ fn leg_indices(model: &Model) -> Vec<usize> {
 
 fn assert_within_limits(model: &Model, q: &[f64]) {
     for (x, j) in q.iter().zip(model.joints()) {
-        assert!(*x >= j.lower && *x <= j.upper, "{} = {x} outside [{}, {}]", j.name, j.lower, j.upper);
+        assert!(
+            *x >= j.lower && *x <= j.upper,
+            "{} = {x} outside [{}, {}]",
+            j.name,
+            j.lower,
+            j.upper
+        );
     }
 }
 
@@ -43,16 +59,38 @@ fn reachable_base_frame_inertia_is_reached_free_floating() {
     let mut ws = Workspace::new(&model);
     let mut rng = Rng(8);
     let q_goal = rng.q(&model);
-    let goal = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base).unwrap().rotational;
+    let goal = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base)
+        .unwrap()
+        .rotational;
     let q0: Vec<f64> = q_goal.iter().map(|x| x * 0.5).collect();
-    let target = ShapingTarget { inertia: Some(goal), com: None, frame: InertiaFrame::Base, weights: None };
+    let target = ShapingTarget {
+        inertia: Some(goal),
+        com: None,
+        frame: InertiaFrame::Base,
+        weights: None,
+    };
     let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap();
     let res = shaper.solve(&model, &q0, &rng.base()).unwrap();
-    assert!(res.converged(), "{:?} after {} iterations, cost {:?}", res.termination, res.iterations, res.cost.last());
-    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base).unwrap().rotational;
-    assert!((got - goal).norm() < 1e-6 * goal.norm(), "{}", (got - goal).norm() / goal.norm());
+    assert!(
+        res.converged(),
+        "{:?} after {} iterations, cost {:?}",
+        res.termination,
+        res.iterations,
+        res.cost.last()
+    );
+    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base)
+        .unwrap()
+        .rotational;
+    assert!(
+        (got - goal).norm() < 1e-6 * goal.norm(),
+        "{}",
+        (got - goal).norm() / goal.norm()
+    );
     assert_within_limits(&model, &res.q);
-    assert!(res.cost.windows(2).all(|w| w[1] < w[0]), "the cost must fall at every accepted iteration");
+    assert!(
+        res.cost.windows(2).all(|w| w[1] < w[0]),
+        "the cost must fall at every accepted iteration"
+    );
 }
 
 #[test]
@@ -60,26 +98,55 @@ fn com_targets_in_double_support_with_the_legs_only() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let (q0, base0) = crouch(&model);
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
     forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
     let (sole_l, sole_r) = (frame_pose(&model, &ws, left), frame_pose(&model, &ws, right));
     let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
     let legs = leg_indices(&model);
-    for offset in [Vector3::new(-0.03, 0.0, 0.0), Vector3::new(0.03, 0.0, 0.0), Vector3::new(0.0, 0.03, 0.0), Vector3::new(0.0, 0.0, -0.04)] {
-        let target = ShapingTarget { inertia: None, com: Some(com0 + offset), frame: InertiaFrame::World, weights: None };
-        let options = ShapingOptions { contacts: vec![left, right], active_joints: Some(legs.clone()), ..Default::default() };
-        let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
-        assert!(res.converged(), "{offset}: {:?} cost {:?}", res.termination, res.cost.last());
+    for offset in [
+        Vector3::new(-0.03, 0.0, 0.0),
+        Vector3::new(0.03, 0.0, 0.0),
+        Vector3::new(0.0, 0.03, 0.0),
+        Vector3::new(0.0, 0.0, -0.04),
+    ] {
+        let target = ShapingTarget {
+            inertia: None,
+            com: Some(com0 + offset),
+            frame: InertiaFrame::World,
+            weights: None,
+        };
+        let options = ShapingOptions {
+            contacts: vec![left, right],
+            active_joints: Some(legs.clone()),
+            ..Default::default()
+        };
+        let res = InertiaShaper::new(&model, &target, options)
+            .unwrap()
+            .solve(&model, &q0, &base0)
+            .unwrap();
+        assert!(
+            res.converged(),
+            "{offset}: {:?} cost {:?}",
+            res.termination,
+            res.cost.last()
+        );
         let com = center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap();
-        assert!((com - (com0 + offset)).norm() < 1e-5, "{offset}: {}", (com - com0 - offset).norm());
+        assert!(
+            (com - (com0 + offset)).norm() < 1e-5,
+            "{offset}: {}",
+            (com - com0 - offset).norm()
+        );
         for (frame, start) in [(left, sole_l), (right, sole_r)] {
             let pose = frame_pose(&model, &ws, frame);
             assert!((pose.translation - start.translation).norm() < 1e-6);
             assert!(rmp_core::spatial::log_so3(&(start.rotation.transpose() * pose.rotation)).norm() < 1e-6);
         }
-        for j in 0..model.nq() {
+        for (j, (moved, start)) in res.q.iter().zip(&q0).enumerate() {
             if !legs.contains(&j) {
-                assert_eq!(res.q[j], q0[j], "inactive joint {} moved", model.joints()[j].name);
+                assert_eq!(moved, start, "inactive joint {} moved", model.joints()[j].name);
             }
         }
         assert_within_limits(&model, &res.q);
@@ -96,9 +163,20 @@ fn single_support_com_target() {
     let sole = frame_pose(&model, &ws, left);
     let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
     let goal = com0 + Vector3::new(0.0, 0.03, -0.02);
-    let target = ShapingTarget { inertia: None, com: Some(goal), frame: InertiaFrame::World, weights: None };
-    let options = ShapingOptions { contacts: vec![left], ..Default::default() };
-    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+    let target = ShapingTarget {
+        inertia: None,
+        com: Some(goal),
+        frame: InertiaFrame::World,
+        weights: None,
+    };
+    let options = ShapingOptions {
+        contacts: vec![left],
+        ..Default::default()
+    };
+    let res = InertiaShaper::new(&model, &target, options)
+        .unwrap()
+        .solve(&model, &q0, &base0)
+        .unwrap();
     assert!(res.converged());
     assert!((center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap() - goal).norm() < 1e-5);
     let pose = frame_pose(&model, &ws, left);
@@ -113,12 +191,24 @@ fn diagonal_only_targets_ignore_the_off_diagonal_terms() {
     let mut rng = Rng(99);
     let q_goal = rng.q(&model);
     let q0: Vec<f64> = q_goal.iter().map(|x| x * 0.7).collect();
-    let reachable = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base).unwrap().rotational;
+    let reachable = crb_inertia(&model, &mut ws, &q_goal, &Se3::identity(), InertiaFrame::Base)
+        .unwrap()
+        .rotational;
     let goal = Matrix3::from_diagonal(&reachable.diagonal());
     let weights = Some([1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    let target = ShapingTarget { inertia: Some(goal), com: None, frame: InertiaFrame::Base, weights };
-    let res = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap().solve(&model, &q0, &Se3::identity()).unwrap();
-    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base).unwrap().rotational;
+    let target = ShapingTarget {
+        inertia: Some(goal),
+        com: None,
+        frame: InertiaFrame::Base,
+        weights,
+    };
+    let res = InertiaShaper::new(&model, &target, ShapingOptions::default())
+        .unwrap()
+        .solve(&model, &q0, &Se3::identity())
+        .unwrap();
+    let got = crb_inertia(&model, &mut ws, &res.q, &res.base, InertiaFrame::Base)
+        .unwrap()
+        .rotational;
     assert!(res.converged(), "{:?}", res.termination);
     assert!((got.diagonal() - goal.diagonal()).norm() < 1e-5 * goal.norm());
 }
@@ -128,9 +218,20 @@ fn unreachable_targets_return_the_best_effort() {
     let model = Model::humanoid();
     let q0 = vec![0.0; model.nq()];
     let huge = Matrix3::from_diagonal(&Vector3::new(100.0, 100.0, 100.0));
-    let target = ShapingTarget { inertia: Some(huge), com: None, frame: InertiaFrame::Base, weights: None };
-    let options = ShapingOptions { max_iters: 60, ..Default::default() };
-    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &Se3::identity()).unwrap();
+    let target = ShapingTarget {
+        inertia: Some(huge),
+        com: None,
+        frame: InertiaFrame::Base,
+        weights: None,
+    };
+    let options = ShapingOptions {
+        max_iters: 60,
+        ..Default::default()
+    };
+    let res = InertiaShaper::new(&model, &target, options)
+        .unwrap()
+        .solve(&model, &q0, &Se3::identity())
+        .unwrap();
     assert!(!res.converged());
     assert!(res.cost.last().unwrap() < &res.cost[0]);
     assert_within_limits(&model, &res.q);
@@ -140,9 +241,18 @@ fn unreachable_targets_return_the_best_effort() {
 fn non_physical_or_missing_targets_are_rejected() {
     let model = Model::humanoid();
     let make = |inertia: Option<Matrix3<f64>>, com: Option<Vector3<f64>>| {
-        InertiaShaper::new(&model, &ShapingTarget { inertia, com, frame: InertiaFrame::Centroidal, weights: None }, ShapingOptions::default())
-            .map(|_| ())
-            .unwrap_err()
+        InertiaShaper::new(
+            &model,
+            &ShapingTarget {
+                inertia,
+                com,
+                frame: InertiaFrame::Centroidal,
+                weights: None,
+            },
+            ShapingOptions::default(),
+        )
+        .map(|_| ())
+        .unwrap_err()
     };
     let msg = |e: RmpError| e.to_string();
     assert!(msg(make(Some(Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0))), None)).contains("triangle"));
@@ -151,7 +261,6 @@ fn non_physical_or_missing_targets_are_rejected() {
     assert!(msg(make(None, Some(Vector3::new(0.0, f64::NAN, 0.0)))).contains("not finite"));
     assert!(msg(make(None, None)).contains("target"));
 }
-
 
 /// The largest position (m) / rotation (rad) error of `frames` from `poses`.
 fn contact_error(model: &Model, q: &[f64], base: &Se3, frames: &[usize], poses: &[Se3]) -> f64 {
@@ -169,13 +278,24 @@ fn every_accepted_step_holds_the_contacts_to_1e_12() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
     let (q0, base0) = crouch(&model);
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
     forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
     let held = [frame_pose(&model, &ws, left), frame_pose(&model, &ws, right)];
     let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
     // A far CoM target: large steps, each corrected back onto the contacts.
-    let target = ShapingTarget { inertia: None, com: Some(com0 + Vector3::new(0.05, 0.04, -0.08)), frame: InertiaFrame::World, weights: None };
-    let options = ShapingOptions { contacts: vec![left, right], ..Default::default() };
+    let target = ShapingTarget {
+        inertia: None,
+        com: Some(com0 + Vector3::new(0.05, 0.04, -0.08)),
+        frame: InertiaFrame::World,
+        weights: None,
+    };
+    let options = ShapingOptions {
+        contacts: vec![left, right],
+        ..Default::default()
+    };
     let mut shaper = InertiaShaper::new(&model, &target, options.clone()).unwrap();
     let (mut q, mut base) = (q0.clone(), base0);
     assert!(shaper.start(&model, &mut q, &mut base).unwrap() <= CONTACT_TOLERANCE);
@@ -189,9 +309,22 @@ fn every_accepted_step_holds_the_contacts_to_1e_12() {
         assert!((shaper.contact_residual(&model, &q, &base).unwrap() - err).abs() < 1e-15);
     }
     assert!(accepted > 5);
-    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
-    println!("{:?} after {} iterations, cost {:?}", res.termination, res.iterations, res.cost.last());
-    assert!(res.termination != Termination::ContactsNotHeld && res.contact_residual <= 1e-12, "{:?} {}", res.termination, res.contact_residual);
+    let res = InertiaShaper::new(&model, &target, options)
+        .unwrap()
+        .solve(&model, &q0, &base0)
+        .unwrap();
+    println!(
+        "{:?} after {} iterations, cost {:?}",
+        res.termination,
+        res.iterations,
+        res.cost.last()
+    );
+    assert!(
+        res.termination != Termination::ContactsNotHeld && res.contact_residual <= 1e-12,
+        "{:?} {}",
+        res.termination,
+        res.contact_residual
+    );
     assert!(contact_error(&model, &res.q, &res.base, &[left, right], &held) <= 1e-12);
 }
 
@@ -203,16 +336,37 @@ fn contacts_that_cannot_be_restored_are_reported() {
     let (mut q0, base0) = crouch(&model);
     let knee = model.joint_id("right_knee").unwrap();
     q0[knee] = model.joints()[knee].upper + 0.05;
-    let (left, right) = (model.frame_id("left_sole").unwrap(), model.frame_id("right_sole").unwrap());
-    let arms: Vec<usize> = (0..model.nq()).filter(|j| model.joints()[*j].name.contains("shoulder")).collect();
+    let (left, right) = (
+        model.frame_id("left_sole").unwrap(),
+        model.frame_id("right_sole").unwrap(),
+    );
+    let arms: Vec<usize> = (0..model.nq())
+        .filter(|j| model.joints()[*j].name.contains("shoulder"))
+        .collect();
     assert!(!arms.is_empty());
     let mut ws = Workspace::new(&model);
     let com = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
-    let target = ShapingTarget { inertia: None, com: Some(com), frame: InertiaFrame::World, weights: None };
-    let options = ShapingOptions { contacts: vec![left, right], active_joints: Some(arms), ..Default::default() };
-    let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
+    let target = ShapingTarget {
+        inertia: None,
+        com: Some(com),
+        frame: InertiaFrame::World,
+        weights: None,
+    };
+    let options = ShapingOptions {
+        contacts: vec![left, right],
+        active_joints: Some(arms),
+        ..Default::default()
+    };
+    let res = InertiaShaper::new(&model, &target, options)
+        .unwrap()
+        .solve(&model, &q0, &base0)
+        .unwrap();
     assert_eq!(res.termination, Termination::ContactsNotHeld);
-    assert!(!res.converged() && res.contact_residual > 1e-6, "{}", res.contact_residual);
+    assert!(
+        !res.converged() && res.contact_residual > 1e-6,
+        "{}",
+        res.contact_residual
+    );
 }
 
 #[test]
@@ -223,7 +377,9 @@ fn the_cost_is_the_relative_weighted_frobenius_norm() {
     let mut ws = Workspace::new(&model);
     let m = model.total_mass();
     let zero = vec![0.0; model.nq()];
-    let ig0 = crb_inertia(&model, &mut ws, &zero, &Se3::identity(), InertiaFrame::Centroidal).unwrap().rotational;
+    let ig0 = crb_inertia(&model, &mut ws, &zero, &Se3::identity(), InertiaFrame::Centroidal)
+        .unwrap()
+        .rotational;
     let l2 = ig0.trace() / (2.0 * m);
     let mut rng = Rng(4);
     let (q, base) = (rng.q(&model), rng.base());
@@ -232,7 +388,12 @@ fn the_cost_is_the_relative_weighted_frobenius_norm() {
     let goal_i = here.rotational + Matrix3::new(0.3, 0.1, -0.2, 0.1, 0.2, 0.05, -0.2, 0.05, 0.4);
     let goal_c = com + Vector3::new(0.01, -0.02, 0.03);
     let w = [1.0, 2.0, 0.5, 1.5, 1.0, 0.7, 2.0, 1.0, 0.3];
-    let target = ShapingTarget { inertia: Some(goal_i), com: Some(goal_c), frame: InertiaFrame::Centroidal, weights: Some(w) };
+    let target = ShapingTarget {
+        inertia: Some(goal_i),
+        com: Some(goal_c),
+        frame: InertiaFrame::Centroidal,
+        weights: Some(w),
+    };
     let mut shaper = InertiaShaper::new(&model, &target, ShapingOptions::default()).unwrap();
     let wm = Matrix3::new(w[0], w[1], w[2], w[1], w[3], w[4], w[2], w[4], w[5]);
     let di = (goal_i - here.rotational).component_mul(&wm);
@@ -252,16 +413,42 @@ fn three_contacts_both_feet_and_a_hand_are_held() {
     q0[model.joint_id("left_elbow").unwrap()] = 0.8;
     q0[model.joint_id("right_elbow").unwrap()] = 0.8;
     let id = |n: &str| model.frame_id(n).unwrap();
-    for contacts in [vec![id("left_sole"), id("right_sole"), id("left_hand")], vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")]] {
+    for contacts in [
+        vec![id("left_sole"), id("right_sole"), id("left_hand")],
+        vec![id("left_sole"), id("right_sole"), id("left_hand"), id("right_hand")],
+    ] {
         forward_kinematics(&model, &mut ws, &q0, &base0).unwrap();
         let held: Vec<Se3> = contacts.iter().map(|&c| frame_pose(&model, &ws, c)).collect();
         let com0 = center_of_mass(&model, &mut ws, &q0, &base0).unwrap();
         let goal = com0 + Vector3::new(0.01, 0.0, -0.01);
-        let target = ShapingTarget { inertia: None, com: Some(goal), frame: InertiaFrame::World, weights: None };
-        let options = ShapingOptions { contacts: contacts.clone(), ..Default::default() };
-        let res = InertiaShaper::new(&model, &target, options).unwrap().solve(&model, &q0, &base0).unwrap();
-        println!("{} contacts: {:?} after {} iterations, cost {:?}", contacts.len(), res.termination, res.iterations, res.cost.last());
-        assert!(res.converged(), "{} contacts: {:?} cost {:?}", contacts.len(), res.termination, res.cost.last());
+        let target = ShapingTarget {
+            inertia: None,
+            com: Some(goal),
+            frame: InertiaFrame::World,
+            weights: None,
+        };
+        let options = ShapingOptions {
+            contacts: contacts.clone(),
+            ..Default::default()
+        };
+        let res = InertiaShaper::new(&model, &target, options)
+            .unwrap()
+            .solve(&model, &q0, &base0)
+            .unwrap();
+        println!(
+            "{} contacts: {:?} after {} iterations, cost {:?}",
+            contacts.len(),
+            res.termination,
+            res.iterations,
+            res.cost.last()
+        );
+        assert!(
+            res.converged(),
+            "{} contacts: {:?} cost {:?}",
+            contacts.len(),
+            res.termination,
+            res.cost.last()
+        );
         assert!((center_of_mass(&model, &mut ws, &res.q, &res.base).unwrap() - goal).norm() < 1e-5);
         assert!(contact_error(&model, &res.q, &res.base, &contacts, &held) <= 1e-12 && res.contact_residual <= 1e-12);
         assert_within_limits(&model, &res.q);

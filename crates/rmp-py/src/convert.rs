@@ -5,8 +5,8 @@
 use nalgebra::{Dim, Matrix, Matrix4, RawStorage, Vector3};
 use numpy::ndarray::Array2;
 use numpy::{
-    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn,
-    PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use rmp_core::Se3;
@@ -19,11 +19,7 @@ pub fn shape_str(shape: &[usize]) -> String {
         [n] => format!("({n},)"),
         _ => format!(
             "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
+            shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")
         ),
     }
 }
@@ -32,10 +28,7 @@ pub fn shape_str(shape: &[usize]) -> String {
 ///
 /// Rejects `None`, complex / string / object arrays and ragged sequences with a
 /// `ValueError` naming `name`.
-pub fn float_array<'py>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+pub fn float_array<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
     if obj.is_none() {
         return Err(InputError::new_err(format!(
             "{name} must be an array of floats, got None"
@@ -63,18 +56,13 @@ pub fn float_array<'py>(
         if !matches!(dtype.kind(), b'i' | b'u' | b'f') {
             return Err(InputError::new_err(format!(
                 "{name} must hold real numbers, got an array of dtype {}",
-                dtype
-                    .str()
-                    .map(|s| s.to_string())
-                    .unwrap_or_else(|_| "?".into())
+                dtype.str().map(|s| s.to_string()).unwrap_or_else(|_| "?".into())
             )));
         }
     }
     match obj.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>() {
         Ok(arr) => Ok(arr),
-        Err(err) => Err(InputError::new_err(format!(
-            "{name} must be an array of floats: {err}"
-        ))),
+        Err(err) => Err(InputError::new_err(format!("{name} must be an array of floats: {err}"))),
     }
 }
 
@@ -93,12 +81,8 @@ pub fn vector(obj: &Bound<'_, PyAny>, name: &str, len: usize) -> PyResult<Vec<f6
                 "{name} must have shape ({len},), got ({n},)"
             )));
         }
-        let out = if arr.is_c_contiguous() {
-            arr.to_vec().ok()
-        } else {
-            None
-        }
-        .unwrap_or_else(|| arr.to_owned_array().to_vec());
+        let out = if arr.is_c_contiguous() { arr.to_vec().ok() } else { None }
+            .unwrap_or_else(|| arr.to_owned_array().to_vec());
         if let Some(i) = out.iter().position(|x| !x.is_finite()) {
             return Err(not_finite(name, &format!("[{i}]"), out[i]));
         }
@@ -138,12 +122,8 @@ pub fn matrix(obj: &Bound<'_, PyAny>, name: &str, rows: usize, cols: usize) -> P
                 shape_str(shape)
             )));
         }
-        let values = if arr.is_c_contiguous() {
-            arr.to_vec().ok()
-        } else {
-            None
-        }
-        .unwrap_or_else(|| arr.to_owned_array().iter().copied().collect());
+        let values = if arr.is_c_contiguous() { arr.to_vec().ok() } else { None }
+            .unwrap_or_else(|| arr.to_owned_array().iter().copied().collect());
         return finite_row_major(values.iter(), name, rows, cols);
     }
     let arr = float_array(obj, name)?;
@@ -168,11 +148,7 @@ fn finite_row_major<'a>(
     let mut out = Vec::with_capacity(rows * cols);
     for (k, x) in values.enumerate() {
         if !x.is_finite() {
-            return Err(not_finite(
-                name,
-                &format!("[{}, {}]", k / cols, k % cols),
-                *x,
-            ));
+            return Err(not_finite(name, &format!("[{}, {}]", k / cols, k % cols), *x));
         }
         out.push(*x);
     }
@@ -184,18 +160,13 @@ fn finite_row_major<'a>(
 pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Se3> {
     let m = matrix(obj, name, 4, 4)?;
     let m = Matrix4::from_row_slice(&m);
-    Se3::from_matrix(&m)
-        .map_err(|e| InputError::new_err(format!("{name} is not a rigid transform: {e}")))
+    Se3::from_matrix(&m).map_err(|e| InputError::new_err(format!("{name} is not a rigid transform: {e}")))
 }
 
 /// A rigid transform from 16 finite row-major values.
 pub fn se3_from_row_major(values: &[f64], name: &str) -> PyResult<Se3> {
     if let Some(k) = values.iter().position(|x| !x.is_finite()) {
-        return Err(not_finite(
-            name,
-            &format!("[{}, {}]", k / 4, k % 4),
-            values[k],
-        ));
+        return Err(not_finite(name, &format!("[{}, {}]", k / 4, k % 4), values[k]));
     }
     Se3::from_matrix(&Matrix4::from_row_slice(values))
         .map_err(|e| InputError::new_err(format!("{name} is not a rigid transform: {e}")))
@@ -212,10 +183,7 @@ pub fn se3_if_valid(values: &[f64]) -> Option<Se3> {
 }
 
 /// Writes a matrix into `out` in row-major order.
-pub fn write_row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
-    m: &Matrix<f64, R, C, S>,
-    out: &mut [f64],
-) {
+pub fn write_row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>, out: &mut [f64]) {
     let cols = m.ncols();
     for i in 0..m.nrows() {
         for j in 0..cols {
@@ -225,14 +193,9 @@ pub fn write_row_major<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(
 }
 
 /// A flat row-major buffer as an `(n, a)` array (no copy).
-pub fn reshape2(
-    py: Python<'_>,
-    data: Vec<f64>,
-    n: usize,
-    a: usize,
-) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let arr = Array2::from_shape_vec((n, a), data)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+pub fn reshape2(py: Python<'_>, data: Vec<f64>, n: usize, a: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let arr =
+        Array2::from_shape_vec((n, a), data).map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
     Ok(arr.into_pyarray(py))
 }
 

@@ -5,9 +5,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use std::io::ErrorKind;
 
-use pyo3::exceptions::{
-    PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyRuntimeError,
-};
+use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyRuntimeError};
 use pyo3::PyErr;
 use rmp_core::RmpError;
 use rmp_reduce::ReduceError;

@@ -55,12 +55,7 @@ impl PyModel {
     }
 
     /// `file`: the file `xml` was read from (messages then name it), else text.
-    fn load_mjcf(
-        xml: String,
-        dir: PathBuf,
-        file: Option<PathBuf>,
-        floating_base: Option<bool>,
-    ) -> PyResult<Self> {
+    fn load_mjcf(xml: String, dir: PathBuf, file: Option<PathBuf>, floating_base: Option<bool>) -> PyResult<Self> {
         let model = guard(|| {
             let model = match &file {
                 Some(path) => Model::from_mjcf_file(path)?,
@@ -110,9 +105,7 @@ impl PyModel {
         for name in &names {
             let id = self.model.frame_id(name).map_err(crate::errors::to_py)?;
             if ids.contains(&id) {
-                return Err(InputError::new_err(format!(
-                    "contact '{name}' is listed twice"
-                )));
+                return Err(InputError::new_err(format!("contact '{name}' is listed twice")));
             }
             ids.push(id);
         }
@@ -121,11 +114,7 @@ impl PyModel {
 
     /// `(Q, bases)` of a batch call: `Q` is `(N, nq)`; `bases` is `(N, 4, 4)`
     /// or one `(4, 4)` for every sample. Everything is validated up front.
-    fn batch_inputs(
-        &self,
-        qs: &Bound<'_, PyAny>,
-        bases: &Bound<'_, PyAny>,
-    ) -> PyResult<(Vec<f64>, Vec<Se3>)> {
+    fn batch_inputs(&self, qs: &Bound<'_, PyAny>, bases: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<Se3>)> {
         let nq = self.model.nq();
         let q_arr = crate::convert::float_array(qs, "Q")?;
         let shape = q_arr.shape().to_vec();
@@ -172,18 +161,9 @@ impl PyModel {
     /// Runs `f(model, ws, q_i, base_i, out_i)` for every sample in parallel
     /// (rayon, one workspace per worker) with the GIL released; `out_i` is
     /// the sample's `width` outputs. The first failing sample's error is raised.
-    fn run_batch<F>(
-        &self,
-        py: Python<'_>,
-        q: &[f64],
-        bases: &[Se3],
-        width: usize,
-        f: F,
-    ) -> PyResult<Vec<f64>>
+    fn run_batch<F>(&self, py: Python<'_>, q: &[f64], bases: &[Se3], width: usize, f: F) -> PyResult<Vec<f64>>
     where
-        F: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError>
-            + Sync
-            + Send,
+        F: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError> + Sync + Send,
     {
         use rayon::prelude::*;
         let (model, nq, n) = (&self.model, self.model.nq(), bases.len());
@@ -194,11 +174,7 @@ impl PyModel {
                 if rayon::current_num_threads() == 1 || n < 64 {
                     let mut ws = Workspace::new(model);
                     for (i, (o, base)) in out.chunks_mut(width.max(1)).zip(bases).enumerate() {
-                        let qi = if nq == 0 {
-                            &[][..]
-                        } else {
-                            &q[i * nq..(i + 1) * nq]
-                        };
+                        let qi = if nq == 0 { &[][..] } else { &q[i * nq..(i + 1) * nq] };
                         if let Err(e) = f(model, &mut ws, qi, base, o) {
                             return Ok(Some((i, e)));
                         }
@@ -214,8 +190,7 @@ impl PyModel {
                     .try_for_each_init(
                         || Workspace::new(model),
                         |ws, (i, ((o, qi), base))| {
-                            f(model, ws, if nq == 0 { &[] } else { qi }, base, o)
-                                .map_err(|e| (i, e))
+                            f(model, ws, if nq == 0 { &[] } else { qi }, base, o).map_err(|e| (i, e))
                         },
                     );
                 Ok(result.err())
@@ -260,12 +235,10 @@ fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
     let limit = rmp_core::model::MAX_URDF_BYTES;
     let shown = path.display();
     let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(format!("{what} file not found: '{shown}'"))
+        std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(format!("{what} file not found: '{shown}'")),
+        std::io::ErrorKind::PermissionDenied => {
+            pyo3::exceptions::PyPermissionError::new_err(format!("cannot read {what} '{shown}': {e}"))
         }
-        std::io::ErrorKind::PermissionDenied => pyo3::exceptions::PyPermissionError::new_err(
-            format!("cannot read {what} '{shown}': {e}"),
-        ),
         _ => pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}")),
     })?;
     if meta.is_dir() {
@@ -274,9 +247,7 @@ fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
         )));
     }
     if !meta.is_file() {
-        return Err(InputError::new_err(format!(
-            "'{shown}' is not a regular file"
-        )));
+        return Err(InputError::new_err(format!("'{shown}' is not a regular file")));
     }
     if meta.len() > limit as u64 {
         return Err(InputError::new_err(format!(
@@ -288,20 +259,15 @@ fn read_robot_file(path: &std::path::Path, what: &str) -> PyResult<String> {
     let mut bytes = Vec::with_capacity(meta.len() as usize);
     std::fs::File::open(path)
         .and_then(|f| f.take(limit as u64 + 1).read_to_end(&mut bytes))
-        .map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}"))
-        })?;
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("cannot read {what} '{shown}': {e}")))?;
     if bytes.len() > limit {
         return Err(InputError::new_err(format!(
             "{what} file '{shown}' is more than the {} MiB accepted",
             limit >> 20
         )));
     }
-    String::from_utf8(bytes).map_err(|e| {
-        ModelError::new_err(format!(
-            "malformed {what}: '{shown}' is not UTF-8 text ({e})"
-        ))
-    })
+    String::from_utf8(bytes)
+        .map_err(|e| ModelError::new_err(format!("malformed {what}: '{shown}' is not UTF-8 text ({e})")))
 }
 
 /// `None` for a missing or `None` optional argument.
@@ -461,10 +427,7 @@ impl PyModel {
         base_dir: Option<PathBuf>,
         floating_base: Option<bool>,
     ) -> PyResult<Self> {
-        let (xml, dir) = (
-            xml.to_owned(),
-            base_dir.unwrap_or_else(|| PathBuf::from(".")),
-        );
+        let (xml, dir) = (xml.to_owned(), base_dir.unwrap_or_else(|| PathBuf::from(".")));
         py.detach(move || Self::load_mjcf(xml, dir, None, floating_base))
     }
 
@@ -535,21 +498,23 @@ impl PyModel {
     #[getter]
     fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let joints = self.model.joints();
-        let m = nalgebra::DMatrix::from_fn(joints.len(), 2, |i, j| {
-            if j == 0 {
-                joints[i].lower
-            } else {
-                joints[i].upper
-            }
-        });
+        let m = nalgebra::DMatrix::from_fn(
+            joints.len(),
+            2,
+            |i, j| {
+                if j == 0 {
+                    joints[i].lower
+                } else {
+                    joints[i].upper
+                }
+            },
+        );
         to_numpy2(py, &m)
     }
 
     /// Pickling: a model is rebuilt from its URDF or MJCF text (an MJCF
     /// model's includes are read again from their directory).
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let py = slf.py();
         let me = slf.get();
         let cls = slf.get_type();
@@ -574,11 +539,7 @@ impl PyModel {
             self.model.bodies().len(),
             self.model.frames().len(),
             self.model.total_mass(),
-            if self.model.is_floating() {
-                "True"
-            } else {
-                "False"
-            }
+            if self.model.is_floating() { "True" } else { "False" }
         )
     }
 
@@ -677,9 +638,7 @@ impl PyModel {
         base: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let jac = self.run(py, |m, ws| {
-            algorithm::com_jacobian(m, ws, &q, &base).cloned()
-        })?;
+        let jac = self.run(py, |m, ws| algorithm::com_jacobian(m, ws, &q, &base).cloned())?;
         Ok(to_numpy2(py, &jac))
     }
 
@@ -711,9 +670,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.q(q)?;
-        let a = self.run(py, |m, ws| {
-            algorithm::mechanical_connection(m, ws, &q).cloned()
-        })?;
+        let a = self.run(py, |m, ws| algorithm::mechanical_connection(m, ws, &q).cloned())?;
         Ok(to_numpy2(py, &a))
     }
 
@@ -738,13 +695,8 @@ impl PyModel {
         base: &Bound<'py, PyAny>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let e = self.run(py, |m, ws| {
-            algorithm::equimomental_ellipsoid(m, ws, &q, &base)
-        })?;
-        Ok((
-            to_numpy1(py, e.semi_axes.as_slice()),
-            to_numpy2(py, &e.rotation),
-        ))
+        let e = self.run(py, |m, ws| algorithm::equimomental_ellipsoid(m, ws, &q, &base))?;
+        Ok((to_numpy1(py, e.semi_axes.as_slice()), to_numpy2(py, &e.rotation)))
     }
 
     // ---- crb_inertia_jacobian --------------------------------------------
@@ -783,13 +735,10 @@ impl PyModel {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
         let jac = self.run(py, |m, ws| {
             if contacts.is_empty() {
-                algorithm::crb_inertia_jacobian::crb_inertia_jacobian(m, ws, &q, &base, frame)
-                    .cloned()
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian(m, ws, &q, &base, frame).cloned()
             } else {
-                algorithm::crb_inertia_jacobian::crb_inertia_jacobian_with_contacts(
-                    m, ws, &q, &base, frame, &contacts,
-                )
-                .cloned()
+                algorithm::crb_inertia_jacobian::crb_inertia_jacobian_with_contacts(m, ws, &q, &base, frame, &contacts)
+                    .cloned()
             }
         })?;
         Ok(to_numpy2(py, &jac))
@@ -891,9 +840,9 @@ impl PyModel {
                 let names: Vec<String> = if let Ok(one) = names.extract::<String>() {
                     vec![one]
                 } else {
-                    names.extract().map_err(|_| {
-                        InputError::new_err("active_joints must be a list of joint names")
-                    })?
+                    names
+                        .extract()
+                        .map_err(|_| InputError::new_err("active_joints must be a list of joint names"))?
                 };
                 let mut ids = Vec::with_capacity(names.len());
                 for name in &names {
@@ -903,9 +852,7 @@ impl PyModel {
             }
         };
         if !tol.is_finite() || tol < 0.0 {
-            return Err(InputError::new_err(format!(
-                "tol must be finite and >= 0, got {tol}"
-            )));
+            return Err(InputError::new_err(format!("tol must be finite and >= 0, got {tol}")));
         }
         let target = ShapingTarget {
             inertia,
@@ -950,9 +897,7 @@ impl PyModel {
         let n = self.model.nq();
         let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
-        let h = self.run(py, |m, ws| {
-            algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0)
-        })?;
+        let h = self.run(py, |m, ws| algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0))?;
         Ok(to_numpy1(py, h.as_slice()))
     }
 
@@ -1084,18 +1029,12 @@ impl PyModel {
         ground_height: f64,
     ) -> PyResult<crate::rmp_state::PyRmpState> {
         let (q, base) = (self.q(q)?, pose(base, "base")?);
-        let cop = given(cop)
-            .map(|c| crate::convert::vector3(c, "cop"))
-            .transpose()?;
+        let cop = given(cop).map(|c| crate::convert::vector3(c, "cop")).transpose()?;
         let ground = ground(None, normal, ground_height)?;
         let previous = previous.map(|p| p.inner);
         let velocities = match (given(qd), given(base_twist)) {
             (None, None) => None,
-            (None, Some(_)) => {
-                return Err(InputError::new_err(
-                    "base_twist needs qd (the joint rates) too",
-                ))
-            }
+            (None, Some(_)) => return Err(InputError::new_err("base_twist needs qd (the joint rates) too")),
             (Some(qd), twist) => {
                 let qd = vector(qd, "qd", self.model.nq())?;
                 let v0 = match twist {
@@ -1106,20 +1045,10 @@ impl PyModel {
             }
         };
         let s = self.run(py, |m, ws| match &velocities {
-            None => {
-                algorithm::rmp_state(m, ws, &q, &base, cop.as_ref(), &ground, previous.as_ref())
+            None => algorithm::rmp_state(m, ws, &q, &base, cop.as_ref(), &ground, previous.as_ref()),
+            Some((qd, v0)) => {
+                algorithm::rmp_state_with_velocity(m, ws, &q, &base, qd, v0, cop.as_ref(), &ground, previous.as_ref())
             }
-            Some((qd, v0)) => algorithm::rmp_state_with_velocity(
-                m,
-                ws,
-                &q,
-                &base,
-                qd,
-                v0,
-                cop.as_ref(),
-                &ground,
-                previous.as_ref(),
-            ),
         })?;
         Ok(crate::rmp_state::PyRmpState { inner: s })
     }
@@ -1203,10 +1132,7 @@ impl PyModel {
         let out = self.run_batch(py, &q, &poses, 9 * cols, |m, ws, qi, base, o| {
             use algorithm::crb_inertia_jacobian as cij;
             if contacts.is_empty() {
-                crate::convert::write_row_major(
-                    cij::crb_inertia_jacobian(m, ws, qi, base, frame)?,
-                    o,
-                );
+                crate::convert::write_row_major(cij::crb_inertia_jacobian(m, ws, qi, base, frame)?, o);
             } else {
                 crate::convert::write_row_major(
                     cij::crb_inertia_jacobian_with_contacts(m, ws, qi, base, frame, &contacts)?,

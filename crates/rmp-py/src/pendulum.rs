@@ -3,9 +3,9 @@
 
 use std::cell::RefCell;
 
+use crate::errors::InputError;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use crate::errors::InputError;
 use pyo3::prelude::*;
 use rmp_core::pendulum::{ReactionWheelPendulum, Rmp3d, Trajectory};
 use rmp_core::RmpError;
@@ -59,10 +59,7 @@ impl ShapeDim for Bound<'_, PyArray2<f64>> {
     }
 }
 
-fn states_to_numpy<'py, const N: usize>(
-    py: Python<'py>,
-    rows: &[[f64; N]],
-) -> Bound<'py, PyArray2<f64>> {
+fn states_to_numpy<'py, const N: usize>(py: Python<'py>, rows: &[[f64; N]]) -> Bound<'py, PyArray2<f64>> {
     Array2::from_shape_fn((rows.len(), N), |(i, j)| rows[i][j]).into_pyarray(py)
 }
 
@@ -102,17 +99,11 @@ fn parse_forces<const F: usize>(forces: Option<&Bound<'_, PyAny>>) -> PyResult<F
 fn simulate_with<const N: usize, const F: usize>(
     py: Python<'_>,
     forces: Forces<F>,
-    sim: impl Fn(
-            Option<&dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F]>,
-        ) -> Result<Trajectory<N>, RmpError>
-        + Send
-        + Sync,
+    sim: impl Fn(Option<&dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F]>) -> Result<Trajectory<N>, RmpError> + Send + Sync,
 ) -> PyResult<PyTrajectory> {
     let traj = match forces {
         Forces::None => py.detach(|| guard(|| sim(None)))?,
-        Forces::Constant(u) => {
-            py.detach(|| guard(|| sim(Some(&move |_t: f64, _x: &[f64; N], _xd: &[f64; N]| u))))?
-        }
+        Forces::Constant(u) => py.detach(|| guard(|| sim(Some(&move |_t: f64, _x: &[f64; N], _xd: &[f64; N]| u))))?,
         Forces::Callable(callback) => {
             let failure: RefCell<Option<PyErr>> = RefCell::new(None);
             let law = |t: f64, x: &[f64; N], xd: &[f64; N]| -> [f64; F] {
@@ -142,9 +133,7 @@ fn simulate_with<const N: usize, const F: usize>(
 
 fn duration_dt(duration: f64, dt: f64) -> PyResult<()> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(InputError::new_err(format!(
-            "dt must be finite and > 0, got {dt}"
-        )));
+        return Err(InputError::new_err(format!("dt must be finite and > 0, got {dt}")));
     }
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(InputError::new_err(format!(
@@ -243,11 +232,7 @@ impl PyReactionWheelPendulum {
     }
 
     /// Mass matrix ``M(x)`` of eqs. 20-23, 4x4 (rows/columns ``theta, alpha, r_l, r``).
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
     }
@@ -299,31 +284,19 @@ impl PyReactionWheelPendulum {
     }
 
     /// CoM position ``r_l (cos theta, sin theta)`` relative to the CoP, shape ``(2,)``.
-    fn com_position<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(to_numpy1(py, &self.inner.com_position(&x)))
     }
 
     /// Positions of the two point masses ``[p+, p-]``, shape ``(2, 2)``.
-    fn point_mass_positions<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V4 = array(x, "x")?;
         Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
     }
 
     /// Angular momentum about the CoM, ``k_G = M r^2 (theta' + alpha')``.
-    fn centroidal_angular_momentum(
-        &self,
-        x: &Bound<'_, PyAny>,
-        xd: &Bound<'_, PyAny>,
-    ) -> PyResult<f64> {
+    fn centroidal_angular_momentum(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
         Ok(self.inner.centroidal_angular_momentum(&x, &xd))
     }
@@ -337,10 +310,7 @@ impl PyReactionWheelPendulum {
         xdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(
-            py,
-            &self.inner.ground_reaction_force(&x, &xd, &xdd),
-        ))
+        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
     }
 
     /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``.
@@ -373,9 +343,7 @@ impl PyReactionWheelPendulum {
         duration_dt(duration, dt)?;
         let forces = parse_forces::<4>(forces)?;
         let inner = self.inner;
-        simulate_with::<4, 4>(py, forces, move |law| {
-            inner.simulate(&x0, &xd0, duration, dt, law)
-        })
+        simulate_with::<4, 4>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
     }
 }
 
@@ -428,10 +396,7 @@ impl PyRmp3d {
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "rmp.Rmp3d(mass={}, gravity={})",
-            self.inner.mass, self.inner.gravity
-        )
+        format!("rmp.Rmp3d(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
     }
 
     /// Inverse dynamics: the 11 generalized forces (the nine actuator forces,
@@ -473,11 +438,7 @@ impl PyRmp3d {
     }
 
     /// Mass matrix ``M(x)``, 11x11 (rank 9: the leg is massless).
-    fn mass_matrix<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
     }
@@ -512,42 +473,26 @@ impl PyRmp3d {
     }
 
     /// The body rotation ``R = Rz(alpha) Ry(beta) Rx(gamma)``, 3x3.
-    fn body_rotation<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn body_rotation<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.body_rotation(&x)))
     }
 
     /// The CoM ``p_cop + r_l (cos theta cos phi, cos theta sin phi, sin theta)``, shape ``(3,)``.
-    fn com_position<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy1(py, &self.inner.com_position(&x)))
     }
 
     /// The six point masses, shape ``(6, 3)``.
-    fn point_mass_positions<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
     }
 
     /// The body's rotational inertia about the CoM (world axes), 3x3:
     /// principal moments ``(M/3)(r_j^2 + r_k^2)``.
-    fn centroidal_inertia<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn centroidal_inertia<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.centroidal_inertia(&x)))
     }
@@ -560,10 +505,7 @@ impl PyRmp3d {
         xd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(to_numpy1(
-            py,
-            &self.inner.centroidal_angular_momentum(&x, &xd),
-        ))
+        Ok(to_numpy1(py, &self.inner.centroidal_angular_momentum(&x, &xd)))
     }
 
     /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(3,)``.
@@ -575,10 +517,7 @@ impl PyRmp3d {
         xdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(
-            py,
-            &self.inner.ground_reaction_force(&x, &xd, &xdd),
-        ))
+        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
     }
 
     /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
@@ -614,8 +553,6 @@ impl PyRmp3d {
         duration_dt(duration, dt)?;
         let forces = parse_forces::<9>(forces)?;
         let inner = self.inner;
-        simulate_with::<11, 9>(py, forces, move |law| {
-            inner.simulate(&x0, &xd0, duration, dt, law)
-        })
+        simulate_with::<11, 9>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
     }
 }

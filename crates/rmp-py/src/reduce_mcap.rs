@@ -34,10 +34,7 @@ fn shape_bug(e: numpy::ndarray::ShapeError) -> PyErr {
     PyRuntimeError::new_err(format!("internal error in rmp (please report it): {e}"))
 }
 
-fn matrices(
-    records: &[RmpRecord],
-    f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f64>,
-) -> Array3<f64> {
+fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f64>) -> Array3<f64> {
     Array3::from_shape_fn((records.len(), 3, 3), |(i, r, c)| f(&records[i])[(r, c)])
 }
 
@@ -112,9 +109,7 @@ pub fn reduce_mcap<'py>(
     }
     if let (Some(s), Some(e)) = (start, end) {
         if s > e {
-            return Err(InputError::new_err(format!(
-                "start ({s}) is after end ({e})"
-            )));
+            return Err(InputError::new_err(format!("start ({s}) is after end ({e})")));
         }
     }
     let mut opts = ReduceOptions::new(path);
@@ -137,9 +132,8 @@ pub fn reduce_mcap<'py>(
             (result, warnings)
         }))
     });
-    let (result, warnings) = outcome.map_err(|_| {
-        PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked")
-    })?;
+    let (result, warnings) = outcome
+        .map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked"))?;
     let (collected, summary) = result.map_err(reduce_to_py)?;
     let r = &collected.records;
 
@@ -148,10 +142,7 @@ pub fn reduce_mcap<'py>(
         "log_time",
         Array1::from_iter(r.iter().map(|x| x.log_time)).into_pyarray(py),
     )?;
-    out.set_item(
-        "stamp",
-        Array1::from_iter(r.iter().map(|x| x.stamp)).into_pyarray(py),
-    )?;
+    out.set_item("stamp", Array1::from_iter(r.iter().map(|x| x.stamp)).into_pyarray(py))?;
     let t0 = r.first().map_or(0, |x| x.stamp);
     out.set_item(
         "time",
@@ -168,14 +159,22 @@ pub fn reduce_mcap<'py>(
         }
         match f.shape {
             Shape::Scalar => out.set_item(f.name, Array1::from_vec(flat).into_pyarray(py))?,
-            Shape::Flag => out.set_item(f.name, Array1::from_iter(flat.iter().map(|&v| v != 0.0)).into_pyarray(py))?,
+            Shape::Flag => out.set_item(
+                f.name,
+                Array1::from_iter(flat.iter().map(|&v| v != 0.0)).into_pyarray(py),
+            )?,
             Shape::Symmetric3 => {
                 // xx xy xz yy yz zz -> the full symmetric matrix
                 const AT: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
                 let full = Array3::from_shape_fn((r.len(), 3, 3), |(i, a, b)| flat[6 * i + AT[a][b]]);
                 out.set_item(f.name, full.into_pyarray(py))?
             }
-            _ => out.set_item(f.name, Array2::from_shape_vec((r.len(), k), flat).map_err(shape_bug)?.into_pyarray(py))?,
+            _ => out.set_item(
+                f.name,
+                Array2::from_shape_vec((r.len(), k), flat)
+                    .map_err(shape_bug)?
+                    .into_pyarray(py),
+            )?,
         }
     }
     out.set_item("rotation", matrices(r, |x| x.axes).into_pyarray(py))?;
@@ -200,10 +199,7 @@ pub fn reduce_mcap<'py>(
         skipped.set_item(reason.key(), n)?;
     }
     info.set_item("skipped", skipped)?;
-    info.set_item(
-        "damage",
-        summary.damage.clone().or_else(|| i.damage.clone()),
-    )?;
+    info.set_item("damage", summary.damage.clone().or_else(|| i.damage.clone()))?;
     info.set_item("messages", summary.messages)?;
     info.set_item("elapsed_s", summary.elapsed.as_secs_f64())?;
     out.set_item("info", info)?;
@@ -214,9 +210,7 @@ pub fn reduce_mcap<'py>(
         let warnings_mod = py.import("warnings")?;
         warnings_mod.call_method1(
             "warn",
-            (format!(
-                "rmp.reduce_mcap: the log is truncated or damaged: {damage}"
-            ),),
+            (format!("rmp.reduce_mcap: the log is truncated or damaged: {damage}"),),
         )?;
     }
     Ok(out)

@@ -155,18 +155,14 @@ impl PyRmpState {
     /// ``qd`` was given, else ``None``.
     #[getter]
     fn angular_momentum<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner
-            .angular_momentum
-            .map(|k| to_numpy1(py, k.as_slice()))
+        self.inner.angular_momentum.map(|k| to_numpy1(py, k.as_slice()))
     }
     /// ``omega = I_G^-1 k_G`` (world axes, rad/s), shape ``(3,)``: the angular
     /// velocity giving the RMP the robot's angular momentum, when ``qd`` was
     /// given, else ``None``.
     #[getter]
     fn angular_velocity<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
-        self.inner
-            .angular_velocity
-            .map(|w| to_numpy1(py, w.as_slice()))
+        self.inner.angular_velocity.map(|w| to_numpy1(py, w.as_slice()))
     }
     /// The ground basis ``[x_g, y_g, n]`` (columns) of the leg angles and CoP coordinates.
     #[getter]

@@ -6,8 +6,8 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 use crate::error::{ReduceError, Result};
-use crate::output::{AtomicFile, RunInfo, Sink};
 use crate::fields::{csv_header, write_csv_row};
+use crate::output::{AtomicFile, RunInfo, Sink};
 use crate::record::RmpRecord;
 
 /// Writes rows to a CSV file, atomically.
@@ -26,8 +26,7 @@ impl CsvSink {
         let mut out = AtomicFile::create(dest)?;
         let file = out.take_file()?;
         let mut writer = BufWriter::new(file);
-        writeln!(writer, "{}", csv_header().join(","))
-            .map_err(|e| ReduceError::io_at("write", dest, e))?;
+        writeln!(writer, "{}", csv_header().join(",")).map_err(|e| ReduceError::io_at("write", dest, e))?;
         Ok(Self {
             writer,
             out,

@@ -33,14 +33,7 @@ use crate::error::{ReduceError, Result};
 use crate::output::AtomicFile;
 use crate::ros_msgs::{self, schemas, type_names};
 
-const LEG_JOINTS: [&str; 6] = [
-    "hip_yaw",
-    "hip_roll",
-    "hip_pitch",
-    "knee",
-    "ankle_pitch",
-    "ankle_roll",
-];
+const LEG_JOINTS: [&str; 6] = ["hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"];
 /// Half the distance between the soles (m).
 pub const STANCE_HALF_WIDTH: f64 = 0.16;
 
@@ -155,14 +148,8 @@ impl SumoMotion {
         for (side, sign) in [("left", 1.0), ("right", -1.0)] {
             let phase = if sign > 0.0 { 0.0 } else { PI };
             self.set(&format!("{side}_shoulder_pitch"), -0.6 + 0.45 * s(w, phase));
-            self.set(
-                &format!("{side}_shoulder_roll"),
-                sign * (1.1 + 0.3 * s(w, phase + 0.5)),
-            );
-            self.set(
-                &format!("{side}_shoulder_yaw"),
-                sign * 0.3 * s(2.0 * w, phase),
-            );
+            self.set(&format!("{side}_shoulder_roll"), sign * (1.1 + 0.3 * s(w, phase + 0.5)));
+            self.set(&format!("{side}_shoulder_yaw"), sign * 0.3 * s(2.0 * w, phase));
             self.set(&format!("{side}_elbow"), -1.1 + 0.35 * s(w, phase + 1.0));
             self.set(&format!("{side}_wrist_yaw"), 0.4 * s(2.0 * w, phase));
             self.set(&format!("{side}_wrist_pitch"), 0.2 * s(w, phase + 0.7));
@@ -177,16 +164,15 @@ impl SumoMotion {
             let cols = self.legs[leg];
             let mut converged = false;
             for _ in 0..50 {
-                forward_kinematics(&self.model, &mut self.ws, &self.q, base)
-                    .map_err(motion_error)?;
+                forward_kinematics(&self.model, &mut self.ws, &self.q, base).map_err(motion_error)?;
                 let sole = frame_pose(&self.model, &self.ws, self.soles[leg]);
                 let err = log_se3(&sole.inverse().compose(&self.sole_targets[leg]));
                 if err.norm() < 1e-12 {
                     converged = true;
                     break;
                 }
-                let jac = frame_jacobian(&self.model, &mut self.ws, &self.q, base, self.soles[leg])
-                    .map_err(motion_error)?;
+                let jac =
+                    frame_jacobian(&self.model, &mut self.ws, &self.q, base, self.soles[leg]).map_err(motion_error)?;
                 let j = DMatrix::from_fn(6, 6, |r, c| jac[(r, 6 + cols[c])]);
                 let e = DVector::from_iterator(6, err.iter().copied());
                 let lambda2 = 1e-10;
@@ -279,16 +265,8 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
         .library(format!("rmp-cli/{} simulate", env!("CARGO_PKG_VERSION")))
         .create(BufWriter::new(file))?;
     let qos = BTreeMap::from([("offered_qos_profiles".to_string(), String::new())]);
-    let js_schema = w.add_schema(
-        type_names::JOINT_STATE,
-        "ros2msg",
-        schemas::joint_state().as_bytes(),
-    )?;
-    let tf_schema = w.add_schema(
-        type_names::TF_MESSAGE,
-        "ros2msg",
-        schemas::tf_message().as_bytes(),
-    )?;
+    let js_schema = w.add_schema(type_names::JOINT_STATE, "ros2msg", schemas::joint_state().as_bytes())?;
+    let tf_schema = w.add_schema(type_names::TF_MESSAGE, "ros2msg", schemas::tf_message().as_bytes())?;
     let str_schema = w.add_schema(type_names::STRING, "ros2msg", schemas::string().as_bytes())?;
     let js_ch = w.add_channel(js_schema, "/joint_states", "cdr", &qos)?;
     let tf_ch = w.add_channel(tf_schema, "/tf", "cdr", &qos)?;
@@ -302,9 +280,7 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
         log_time,
         publish_time: log_time,
     };
-    let desc = ros_msgs::encode(&ros_msgs::RosString {
-        data: urdf.to_string(),
-    })?;
+    let desc = ros_msgs::encode(&ros_msgs::RosString { data: urdf.to_string() })?;
     w.write_to_known_channel(&header(desc_ch, 0, ns(-0.05)), &desc)?;
 
     let n_js = (opts.duration * opts.joint_rate).round() as u64;
@@ -343,11 +319,7 @@ pub fn write_demo(path: &Path, opts: &SimOptions) -> Result<(u64, u64)> {
                     },
                     child_frame_id: "pelvis".into(),
                     transform: ros_msgs::Transform {
-                        translation: ros_msgs::Vector3 {
-                            x: p.x,
-                            y: p.y,
-                            z: p.z,
-                        },
+                        translation: ros_msgs::Vector3 { x: p.x, y: p.y, z: p.z },
                         rotation: ros_msgs::Quaternion {
                             x: uq.i,
                             y: uq.j,
@@ -384,16 +356,9 @@ mod tests {
             let t = i as f64 * 0.1;
             let q = m.joints(t).unwrap();
             forward_kinematics(&model, &mut ws, &q, &SumoMotion::pelvis(t)).unwrap();
-            for (frame, y) in [
-                ("left_sole", STANCE_HALF_WIDTH),
-                ("right_sole", -STANCE_HALF_WIDTH),
-            ] {
+            for (frame, y) in [("left_sole", STANCE_HALF_WIDTH), ("right_sole", -STANCE_HALF_WIDTH)] {
                 let p = frame_pose(&model, &ws, model.frame_id(frame).unwrap());
-                assert!(
-                    p.translation.z.abs() < 1e-9,
-                    "{frame} z {}",
-                    p.translation.z
-                );
+                assert!(p.translation.z.abs() < 1e-9, "{frame} z {}", p.translation.z);
                 assert!((p.translation.y - y).abs() < 1e-9);
                 assert!((p.rotation - nalgebra::Matrix3::identity()).norm() < 1e-9);
             }

@@ -136,11 +136,7 @@ impl Differentiator {
     pub fn push(&mut self, s: PosedSample) {
         if let Some(last) = self.window.back() {
             let dt = s.js.t - last.js.t;
-            if self
-                .period
-                .value
-                .is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p)
-            {
+            if self.period.value.is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p) {
                 self.flush();
             } else {
                 self.period.push(dt);
@@ -266,11 +262,7 @@ mod tests {
         assert_eq!(d.out.len(), times.len());
         for (ks, &t) in d.out.iter().zip(&times) {
             assert_eq!(ks.stamp, (t * 1e9) as u64);
-            assert!(
-                (ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6,
-                "qd at {t}: {}",
-                ks.qd[0]
-            );
+            assert!((ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6, "qd at {t}: {}", ks.qd[0]);
             assert!((ks.qdd[0] + 6.0).abs() < 1e-4, "qdd at {t}: {}", ks.qdd[0]);
             assert!((ks.v0[3] - 0.4 * t).abs() < 1e-7, "v0 at {t}");
             assert!((ks.a0[3] - 0.4).abs() < 1e-4, "a0 at {t}");
@@ -294,7 +286,6 @@ mod tests {
         assert_eq!(d.out.len(), 1);
         assert_eq!(d.out[0].qd[0], 0.0);
     }
-
 
     #[test]
     fn fornberg_matches_three_point_and_is_exact_on_quartics() {
@@ -330,11 +321,7 @@ mod tests {
         for at in 0..3 {
             let w = first_derivative_weights(t, at);
             let d: f64 = (0..3).map(|k| w[k] * vals[k]).sum();
-            assert!(
-                (d - df(t[at])).abs() < 1e-9,
-                "at {at}: {d} vs {}",
-                df(t[at])
-            );
+            assert!((d - df(t[at])).abs() < 1e-9, "at {at}: {d} vs {}", df(t[at]));
         }
         let w = second_derivative_weights(t);
         let d2: f64 = (0..3).map(|k| w[k] * vals[k]).sum();

@@ -57,12 +57,18 @@ pub type Result<T> = std::result::Result<T, ReduceError>;
 impl ReduceError {
     /// An I/O error while doing `what` (which names the file).
     pub fn io(what: impl fmt::Display, source: std::io::Error) -> Self {
-        Self::Io { message: format!("{what}: {source}"), source }
+        Self::Io {
+            message: format!("{what}: {source}"),
+            source,
+        }
     }
 
     /// An I/O error of `kind` whose `message` says it all (names the file and the problem).
     pub fn io_kind(kind: std::io::ErrorKind, message: String) -> Self {
-        Self::Io { source: kind.into(), message }
+        Self::Io {
+            source: kind.into(),
+            message,
+        }
     }
 
     /// An I/O error while doing `verb` on `path` (`cannot open <path>`).
@@ -73,10 +79,16 @@ impl ReduceError {
     /// The same error with `prefix: ` put before its message (the kind is kept).
     pub fn context(self, prefix: impl fmt::Display) -> Self {
         match self {
-            Self::Io { message, source } => Self::Io { message: format!("{prefix}: {message}"), source },
+            Self::Io { message, source } => Self::Io {
+                message: format!("{prefix}: {message}"),
+                source,
+            },
             Self::MalformedLog(m) => Self::MalformedLog(format!("{prefix}: {m}")),
             Self::MissingData(m) => Self::MissingData(format!("{prefix}: {m}")),
-            Self::Model { context, source } => Self::Model { context: format!("{prefix}: {context}"), source },
+            Self::Model { context, source } => Self::Model {
+                context: format!("{prefix}: {context}"),
+                source,
+            },
             Self::InvalidOptions(m) => Self::InvalidOptions(format!("{prefix}: {m}")),
             Self::Output(m) => Self::Output(format!("{prefix}: {m}")),
         }

@@ -209,7 +209,9 @@ pub const FIELDS: &[Field] = &[
 
 /// The CSV header columns: the times, then one column per component.
 pub fn csv_header() -> Vec<String> {
-    let mut h: Vec<String> = ["timestamp_sec", "timestamp_nsec", "log_time"].map(String::from).to_vec();
+    let mut h: Vec<String> = ["timestamp_sec", "timestamp_nsec", "log_time"]
+        .map(String::from)
+        .to_vec();
     for f in FIELDS {
         match f.shape {
             Shape::Scalar | Shape::Flag => h.push(f.csv.to_string()),
@@ -235,7 +237,13 @@ fn write_json_number(out: &mut Vec<u8>, v: f64, numbers: &mut ryu::Buffer) {
 pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
     let mut values = [0.0; MAX_COMPONENTS];
     // writing to a Vec cannot fail
-    let _ = write!(line, "{},{},{}", r.stamp / 1_000_000_000, r.stamp % 1_000_000_000, r.log_time);
+    let _ = write!(
+        line,
+        "{},{},{}",
+        r.stamp / 1_000_000_000,
+        r.stamp % 1_000_000_000,
+        r.log_time
+    );
     for f in FIELDS {
         (f.values)(r, &mut values);
         for v in &values[..f.shape.count()] {
@@ -317,7 +325,10 @@ fn number_schema(description: &str) -> Value {
 }
 
 fn field_schema(f: &Field) -> Value {
-    let unit = f.description.rsplit_once('(').map_or("", |(_, u)| u.trim_end_matches(')'));
+    let unit = f
+        .description
+        .rsplit_once('(')
+        .map_or("", |(_, u)| u.trim_end_matches(')'));
     match f.shape {
         Shape::Scalar => number_schema(f.description),
         Shape::Flag => json!({"type": "boolean", "description": f.description}),
@@ -326,8 +337,11 @@ fn field_schema(f: &Field) -> Value {
             "description": format!("{}: {}", f.description, names.join(", "))
         }),
         shape => {
-            let properties: Map<String, Value> =
-                shape.components().iter().map(|c| (c.to_string(), number_schema(unit))).collect();
+            let properties: Map<String, Value> = shape
+                .components()
+                .iter()
+                .map(|c| (c.to_string(), number_schema(unit)))
+                .collect();
             json!({"type": "object", "description": f.description, "properties": properties,
                    "required": shape.components()})
         }
@@ -419,7 +433,12 @@ mod tests {
         assert_eq!(v["ellipsoid"]["semi_axes"]["z"].as_f64(), Some(0.125));
         assert_eq!(v["ellipsoid"]["orientation"]["w"].as_f64(), Some(1.0));
         assert!(v["phi"].is_null(), "NaN is null");
-        let coords: Vec<f64> = v["coordinates"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let coords: Vec<f64> = v["coordinates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
         assert_eq!(coords, r.coordinates.to_vec());
         assert_eq!(v["angular_momentum"]["z"].as_f64(), Some(1e300));
         assert_eq!(v["tilt"], json!({"x": 0.07, "y": -0.02}));
@@ -440,7 +459,10 @@ mod tests {
         let schema = state_schema();
         let keys = |v: &Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
         assert_eq!(keys(&msg), keys(&schema["properties"]));
-        assert_eq!(keys(&msg["ellipsoid"]), keys(&schema["properties"]["ellipsoid"]["properties"]));
+        assert_eq!(
+            keys(&msg["ellipsoid"]),
+            keys(&schema["properties"]["ellipsoid"]["properties"])
+        );
         assert_eq!(schema["required"].as_array().unwrap().len(), keys(&msg).len());
     }
 

@@ -122,7 +122,10 @@ pub struct FiguresSink<S> {
 impl<S: Sink> FiguresSink<S> {
     /// Figures of what goes into `inner`.
     pub fn new(inner: S) -> Self {
-        Self { inner, figures: Figures::default() }
+        Self {
+            inner,
+            figures: Figures::default(),
+        }
     }
 }
 
@@ -203,7 +206,10 @@ mod tests {
         flying.theta = f64::NAN;
         f.observe(&flying);
         let text = f.to_string();
-        assert!(text.starts_with("RMP over 2 samples (mass 2.000 kg, 1 in flight)"), "{text}");
+        assert!(
+            text.starts_with("RMP over 2 samples (mass 2.000 kg, 1 in flight)"),
+            "{text}"
+        );
         let leg = text.lines().find(|l| l.contains("leg length")).unwrap();
         assert_eq!(leg.split_whitespace().rev().take(3).collect::<Vec<_>>(), ["0.5000"; 3]);
         let com = text.lines().find(|l| l.contains("CoM z")).unwrap();

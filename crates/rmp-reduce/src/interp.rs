@@ -179,8 +179,7 @@ impl PoseTrack {
     }
 
     fn is_gap(&self, dt: i64) -> bool {
-        self.period_ns()
-            .is_some_and(|p| dt as f64 > GAP_PERIODS * p)
+        self.period_ns().is_some_and(|p| dt as f64 > GAP_PERIODS * p)
     }
 
     /// Velocity and acceleration of the 7-vector at knot `i`: derivatives of
@@ -431,12 +430,7 @@ mod tests {
     #[test]
     fn rotation_interpolation_is_accurate_through_large_turns() {
         // a fast spin (more than pi over the track): quaternion signs must be made continuous
-        let spin = |t: f64| {
-            Se3::new(
-                exp_so3(&Vector3::new(0.3, -0.2, 1.0).scale(4.0 * t)),
-                Vector3::zeros(),
-            )
-        };
+        let spin = |t: f64| Se3::new(exp_so3(&Vector3::new(0.3, -0.2, 1.0).scale(4.0 * t)), Vector3::zeros());
         let mut track = PoseTrack::new();
         for i in 0..20 {
             let t = i as f64 * 0.02;
@@ -445,9 +439,7 @@ mod tests {
         track.finish();
         for i in 1..35 {
             let t = i as f64 * 0.011;
-            let Query::Pose(p) = track.query(ns(t)) else {
-                panic!()
-            };
+            let Query::Pose(p) = track.query(ns(t)) else { panic!() };
             let err = log_so3(&(p.rotation.transpose() * spin(t).rotation)).norm();
             assert!(err < 1e-5, "t {t}: {err}");
         }

@@ -46,11 +46,7 @@ impl JointMapper {
     /// A mapper for the movable joints of `model`.
     pub fn new(model: &Model) -> Self {
         let q_names: Vec<String> = model.joint_names().map(str::to_string).collect();
-        let index = q_names
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (n.clone(), i))
-            .collect();
+        let index = q_names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
         let known_other = model
             .bodies()
             .iter()
@@ -73,12 +69,7 @@ impl JointMapper {
     ///
     /// # Errors
     /// [`ReduceError::MissingData`] naming the missing joints.
-    pub fn map(
-        &mut self,
-        js: &ros_msgs::JointState,
-        topic: &str,
-        warn: &mut dyn FnMut(String),
-    ) -> Result<MapOutcome> {
+    pub fn map(&mut self, js: &ros_msgs::JointState, topic: &str, warn: &mut dyn FnMut(String)) -> Result<MapOutcome> {
         if js.name != self.last_names {
             let mut map = Vec::with_capacity(js.name.len());
             let mut seen = vec![false; self.q_names.len()];
@@ -139,11 +130,7 @@ impl JointMapper {
         let n = self.q_names.len();
         let mut q = vec![0.0; n];
         let has_velocity = js.velocity.len() == js.name.len();
-        let mut qd = if has_velocity {
-            Some(vec![0.0; n])
-        } else {
-            None
-        };
+        let mut qd = if has_velocity { Some(vec![0.0; n]) } else { None };
         for (k, slot) in self.last_map.iter().enumerate() {
             if let Some(i) = *slot {
                 q[i] = js.position[k];
@@ -152,14 +139,9 @@ impl JointMapper {
                 }
             }
         }
-        if q.iter().any(|x| !x.is_finite())
-            || qd
-                .as_ref()
-                .is_some_and(|v| v.iter().any(|x| !x.is_finite()))
-        {
+        if q.iter().any(|x| !x.is_finite()) || qd.as_ref().is_some_and(|v| v.iter().any(|x| !x.is_finite())) {
             return Ok(MapOutcome::Skip(SkipReason::NonFiniteJointState));
         }
         Ok(MapOutcome::Sample(q, qd))
     }
 }
-

@@ -25,8 +25,8 @@
 pub mod csv_out;
 pub mod demo;
 pub mod diff;
-pub mod fields;
 pub mod error;
+pub mod fields;
 pub mod figures;
 pub mod interp;
 pub mod joints;

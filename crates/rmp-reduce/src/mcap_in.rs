@@ -29,9 +29,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use mcap::sans_io::decompressor::{DecompressResult, Decompressor};
-use mcap::sans_io::indexed_reader::{
-    IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
-};
+use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder};
 use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
@@ -108,9 +106,7 @@ pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
 /// Returns the open file and its size.
 pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
     let mut file = File::open(path).map_err(|e| ReduceError::io_at("open", path, e))?;
-    let meta = file
-        .metadata()
-        .map_err(|e| ReduceError::io_at("stat", path, e))?;
+    let meta = file.metadata().map_err(|e| ReduceError::io_at("stat", path, e))?;
     if meta.is_dir() {
         return Err(ReduceError::io_kind(
             std::io::ErrorKind::IsADirectory,
@@ -168,10 +164,7 @@ fn summary_is_sane(file: &mut File, size: u64) -> bool {
     if summary_start == 0 {
         return false; // no summary section
     }
-    if summary_start < 8
-        || summary_start > footer_at
-        || footer_at - summary_start > RECORD_LIMIT as u64
-    {
+    if summary_start < 8 || summary_start > footer_at || footer_at - summary_start > RECORD_LIMIT as u64 {
         return false;
     }
     let mut section = vec![0u8; (footer_at - summary_start) as usize];
@@ -316,9 +309,7 @@ fn read_indexed(
             Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
                 let end = offset.checked_add(length as u64);
                 if end.is_none_or(|e| e > size) || length > RECORD_LIMIT {
-                    report.damage = Some(format!(
-                        "chunk at byte {offset} runs past the end of the file"
-                    ));
+                    report.damage = Some(format!("chunk at byte {offset} runs past the end of the file"));
                     break;
                 }
                 buffer.resize(length, 0);
@@ -369,10 +360,7 @@ fn read_indexed(
             }
             Ok(IndexedReadEvent::Message { header, data }) => {
                 let Some(channel) = summary.channels.get(&header.channel_id) else {
-                    report.damage = Some(format!(
-                        "message references unknown channel {}",
-                        header.channel_id
-                    ));
+                    report.damage = Some(format!("message references unknown channel {}", header.channel_id));
                     break;
                 };
                 // IndexedReader's topic filter lets everything through when
@@ -480,7 +468,10 @@ impl Decompressor for CrcCheckingDecompressor {
     fn decompress(&mut self, src: &[u8], dst: &mut [u8]) -> mcap::McapResult<DecompressResult> {
         let fail = |m: String| Err(mcap::McapError::DecompressionError(m));
         if src.is_empty() {
-            return fail(format!("the chunk decompresses to fewer bytes than its index says ({} missing)", dst.len()));
+            return fail(format!(
+                "the chunk decompresses to fewer bytes than its index says ({} missing)",
+                dst.len()
+            ));
         }
         let wrote = match self.decode(src, dst) {
             Ok(n) => n,
@@ -494,7 +485,10 @@ impl Decompressor for CrcCheckingDecompressor {
         if let Err(e) = check_crc(expected, dst) {
             return fail(e);
         }
-        Ok(DecompressResult { consumed: src.len(), wrote })
+        Ok(DecompressResult {
+            consumed: src.len(),
+            wrote,
+        })
     }
 
     fn reset(&mut self) -> mcap::McapResult<()> {
@@ -531,10 +525,8 @@ fn read_linear(
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true),
     );
-    let mut schemas: std::collections::HashMap<u16, (String, String)> =
-        std::collections::HashMap::new();
-    let mut channels: std::collections::HashMap<u16, ChannelInfo> =
-        std::collections::HashMap::new();
+    let mut schemas: std::collections::HashMap<u16, (String, String)> = std::collections::HashMap::new();
+    let mut channels: std::collections::HashMap<u16, ChannelInfo> = std::collections::HashMap::new();
     let mut pos: u64 = 0;
     let mut last_progress: u64 = 0;
     while let Some(event) = reader.next_event() {
@@ -575,11 +567,8 @@ fn read_linear(
                         }
                     },
                     0x04 => match parse_channel(data) {
-                        Some((id, schema_id, topic, encoding))
-                            if check_record(opcode, data).is_ok() =>
-                        {
-                            let (schema_name, schema_encoding) =
-                                schemas.get(&schema_id).cloned().unwrap_or_default();
+                        Some((id, schema_id, topic, encoding)) if check_record(opcode, data).is_ok() => {
+                            let (schema_name, schema_encoding) = schemas.get(&schema_id).cloned().unwrap_or_default();
                             channels.insert(
                                 id,
                                 ChannelInfo {
@@ -629,9 +618,7 @@ fn read_linear(
             }
             Err(e) => {
                 let what = match e {
-                    mcap::McapError::UnexpectedEof => {
-                        "truncated: the file ends in the middle of a record".to_string()
-                    }
+                    mcap::McapError::UnexpectedEof => "truncated: the file ends in the middle of a record".to_string(),
                     other => format!("corrupt data near byte {pos}: {other}"),
                 };
                 report.damage = Some(what);
@@ -671,8 +658,7 @@ mod tests {
                 log_time: 1000 + i,
                 publish_time: 1000 + i,
             };
-            w.write_to_known_channel(&header, payload.as_bytes())
-                .unwrap();
+            w.write_to_known_channel(&header, payload.as_bytes()).unwrap();
         }
         w.finish().unwrap();
     }
@@ -739,10 +725,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("junk.mcap");
         std::fs::write(&p, b"definitely not an mcap file").unwrap();
-        let err = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
-            Ok(Flow::Continue)
-        })
-        .unwrap_err();
+        let err = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap_err();
         assert!(err.to_string().contains("not an MCAP file"), "{err}");
         // magic, then a record claiming 2^62 bytes
         let mut bytes = mcap::MAGIC.to_vec();
@@ -750,10 +733,7 @@ mod tests {
         bytes.extend((1u64 << 62).to_le_bytes());
         bytes.extend([0u8; 64]);
         std::fs::write(&p, &bytes).unwrap();
-        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
-            Ok(Flow::Continue)
-        })
-        .unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
         assert_eq!(r.messages, 0);
         assert!(r.damage.is_some());
         // a record claiming 200 MiB (under the limit) in a tiny file: runs into EOF
@@ -762,10 +742,7 @@ mod tests {
         bytes.extend((200u64 << 20).to_le_bytes());
         bytes.extend([0u8; 64]);
         std::fs::write(&p, &bytes).unwrap();
-        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| {
-            Ok(Flow::Continue)
-        })
-        .unwrap();
+        let r = read_messages(&p, &ReadFilter::default(), &mut |_, _| {}, |_| Ok(Flow::Continue)).unwrap();
         assert!(r.damage.unwrap().contains("truncated"));
     }
 

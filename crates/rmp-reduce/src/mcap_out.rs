@@ -17,14 +17,14 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use foxglove::messages::{
-    Color, Duration, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate,
-    SpherePrimitive, Timestamp, Vector3,
+    Color, Duration, LinePrimitive, Point3, Pose, Quaternion, SceneEntity, SceneUpdate, SpherePrimitive, Timestamp,
+    Vector3,
 };
 use foxglove::Encode;
 
 use crate::error::{ReduceError, Result};
-use crate::output::{AtomicFile, RunInfo, Sink};
 use crate::fields::{state_schema, write_state_json};
+use crate::output::{AtomicFile, RunInfo, Sink};
 use crate::record::RmpRecord;
 
 /// Topic of the RMP states.
@@ -45,7 +45,12 @@ fn pose(p: &nalgebra::Vector3<f64>, q: &nalgebra::UnitQuaternion<f64>) -> Option
     let q = q.as_ref();
     Some(Pose {
         position: Some(vector3(p)),
-        orientation: Some(Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }),
+        orientation: Some(Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        }),
     })
 }
 
@@ -58,10 +63,30 @@ fn timestamp(ns: u64) -> Timestamp {
 }
 
 const MARKER_DIAMETER: f64 = 0.04;
-const ELLIPSOID_COLOR: Color = Color { r: 0.2, g: 0.75, b: 0.3, a: 0.45 };
-const COM_COLOR: Color = Color { r: 0.95, g: 0.85, b: 0.1, a: 1.0 };
-const COP_COLOR: Color = Color { r: 0.9, g: 0.15, b: 0.1, a: 1.0 };
-const LEG_COLOR: Color = Color { r: 0.15, g: 0.3, b: 0.9, a: 1.0 };
+const ELLIPSOID_COLOR: Color = Color {
+    r: 0.2,
+    g: 0.75,
+    b: 0.3,
+    a: 0.45,
+};
+const COM_COLOR: Color = Color {
+    r: 0.95,
+    g: 0.85,
+    b: 0.1,
+    a: 1.0,
+};
+const COP_COLOR: Color = Color {
+    r: 0.9,
+    g: 0.15,
+    b: 0.1,
+    a: 1.0,
+};
+const LEG_COLOR: Color = Color {
+    r: 0.15,
+    g: 0.3,
+    b: 0.9,
+    a: 1.0,
+};
 
 /// The scene of one sample: the ellipsoid (a sphere primitive sized twice the
 /// semi-axes, posed on the principal axes at the CoM), CoM and CoP markers,
@@ -71,7 +96,11 @@ fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
     let identity = nalgebra::UnitQuaternion::identity();
     let marker = |p, color| SpherePrimitive {
         pose: pose(p, &identity),
-        size: Some(Vector3 { x: MARKER_DIAMETER, y: MARKER_DIAMETER, z: MARKER_DIAMETER }),
+        size: Some(Vector3 {
+            x: MARKER_DIAMETER,
+            y: MARKER_DIAMETER,
+            z: MARKER_DIAMETER,
+        }),
         color: Some(color),
     };
     if scene.entities.is_empty() {
@@ -141,20 +170,24 @@ impl McapSink {
             .library(format!("rmp-cli/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err("cannot start the MCAP output"))?;
-        let state_schema = writer.add_schema(
-            "rmp.State",
-            "jsonschema",
-            state_schema().to_string().as_bytes(),
-        ).map_err(mcap_err("writing the state schema"))?;
+        let state_schema = writer
+            .add_schema("rmp.State", "jsonschema", state_schema().to_string().as_bytes())
+            .map_err(mcap_err("writing the state schema"))?;
         let official = SceneUpdate::get_schema()
             .ok_or_else(|| ReduceError::Output("the foxglove crate has no SceneUpdate schema".into()))?;
         let scene_schema = writer
             .add_schema(&official.name, &official.encoding, &official.data)
             .map_err(mcap_err("writing the scene schema"))?;
-        let state = writer.add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
+        let state = writer
+            .add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
             .map_err(mcap_err("writing the state channel"))?;
         let scene = writer
-            .add_channel(scene_schema, SCENE_TOPIC, &SceneUpdate::get_message_encoding(), &BTreeMap::new())
+            .add_channel(
+                scene_schema,
+                SCENE_TOPIC,
+                &SceneUpdate::get_message_encoding(),
+                &BTreeMap::new(),
+            )
             .map_err(mcap_err("writing the scene channel"))?;
         Ok(Self {
             writer,
@@ -196,9 +229,7 @@ impl Sink for McapSink {
     }
 
     fn finish(self, info: &RunInfo) -> Result<()> {
-        let McapSink {
-            mut writer, out, ..
-        } = self;
+        let McapSink { mut writer, out, .. } = self;
         let mcap_err = |what: &'static str| move |e: mcap::McapError| ReduceError::Output(format!("{what}: {e}"));
         writer
             .write_metadata(&mcap::records::Metadata {
@@ -260,9 +291,22 @@ mod tests {
         assert_eq!(e.timestamp, Some(Timestamp::new(1, 500_000_000)));
         assert_eq!(e.spheres.len(), 3);
         assert_eq!(e.spheres[0].size, Some(Vector3 { x: 1.0, y: 0.6, z: 0.4 }));
-        assert_eq!(e.spheres[0].pose.and_then(|p| p.position), Some(Vector3 { x: 0.0, y: 0.0, z: 0.5 }));
+        assert_eq!(
+            e.spheres[0].pose.and_then(|p| p.position),
+            Some(Vector3 { x: 0.0, y: 0.0, z: 0.5 })
+        );
         assert_eq!(e.lines.len(), 1);
-        assert_eq!(e.lines[0].points, vec![Point3 { x: 0.01, y: 0.0, z: 0.0 }, Point3 { x: 0.0, y: 0.0, z: 0.5 }]);
+        assert_eq!(
+            e.lines[0].points,
+            vec![
+                Point3 {
+                    x: 0.01,
+                    y: 0.0,
+                    z: 0.0
+                },
+                Point3 { x: 0.0, y: 0.0, z: 0.5 }
+            ]
+        );
     }
 
     #[test]

@@ -224,10 +224,7 @@ mod tests {
     fn accepts_good_and_rejects_long_lengths() {
         let good = schema_body(26);
         assert!(check_record(0x03, &good).is_ok());
-        assert_eq!(
-            parse_schema(&good),
-            Some((7, "sensor_msgs/msg/JointState", "ros2msg"))
-        );
+        assert_eq!(parse_schema(&good), Some((7, "sensor_msgs/msg/JointState", "ros2msg")));
         for bad in [u32::MAX, 0x7FFF_FFFF, 1 << 20, 27 + 4 + 7 + 4 + 3 + 1] {
             let b = schema_body(bad);
             assert!(check_record(0x03, &b).is_err(), "{bad}");
@@ -247,9 +244,6 @@ mod tests {
         ch.extend(100u32.to_le_bytes()); // key claims 100
         ch.extend([0u8; 4]);
         assert!(check_record(0x04, &ch).is_err());
-        assert!(
-            check_record(0x42, &[1, 2, 3]).is_ok(),
-            "unknown records pass"
-        );
+        assert!(check_record(0x42, &[1, 2, 3]).is_ok(), "unknown records pass");
     }
 }

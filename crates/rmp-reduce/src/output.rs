@@ -60,11 +60,7 @@ impl RunInfo {
         m.insert("topics_used".into(), self.topics.join(","));
         m.insert("samples".into(), self.samples.to_string());
         m.insert("flight_samples".into(), self.flight_samples.to_string());
-        let skipped: Vec<String> = self
-            .skipped
-            .iter()
-            .map(|(k, v)| format!("{k}: {v}"))
-            .collect();
+        let skipped: Vec<String> = self.skipped.iter().map(|(k, v)| format!("{k}: {v}")).collect();
         m.insert("skipped".into(), skipped.join("; "));
         if let Some(d) = &self.damage {
             m.insert("damage".into(), d.clone());

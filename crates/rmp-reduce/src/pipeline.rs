@@ -344,7 +344,10 @@ pub fn reduce_log<S: Sink>(
         Some(p) => {
             let text = rmp_core::model::read_urdf_file(p).map_err(|source| match source {
                 rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
-                source => ReduceError::Model { context: format!("--model {}", p.display()), source },
+                source => ReduceError::Model {
+                    context: format!("--model {}", p.display()),
+                    source,
+                },
             })?;
             let flag = match rmp_core::model::robot_format(&text) {
                 Some(rmp_core::model::RobotFormat::Mjcf) => "--model",
@@ -368,7 +371,13 @@ pub fn reduce_log<S: Sink>(
             let dir = opts.model.as_deref().and_then(Path::parent).unwrap_or(Path::new("."));
             Model::from_mjcf_str(&urdf_text, dir).map(|m| if opts.fixed_base { m.with_base_kind(kind) } else { m })
         }
-        _ => Model::from_urdf_str_with(&urdf_text, &LoadOptions { base_kind: kind, strict: opts.strict }),
+        _ => Model::from_urdf_str_with(
+            &urdf_text,
+            &LoadOptions {
+                base_kind: kind,
+                strict: opts.strict,
+            },
+        ),
     }
     .map_err(|source| ReduceError::Model {
         context: format!("robot from {urdf_source}"),
@@ -514,10 +523,7 @@ pub fn reduce_log<S: Sink>(
 
     // what happened
     if pipeline.joint_messages == 0 {
-        let mut msg = format!(
-            "no joint states: no messages on {} in the log",
-            opts.joints_topic
-        );
+        let mut msg = format!("no joint states: no messages on {} in the log", opts.joints_topic);
         if opts.start.is_some() || opts.end.is_some() {
             msg.push_str(" within --start/--end");
         }
@@ -599,10 +605,7 @@ pub fn reduce_log<S: Sink>(
 ///
 /// # Errors
 /// As [`reduce_log`].
-pub fn reduce_to_records(
-    opts: &ReduceOptions,
-    warn: &mut dyn FnMut(String),
-) -> Result<(Collected, ReduceSummary)> {
+pub fn reduce_to_records(opts: &ReduceOptions, warn: &mut dyn FnMut(String)) -> Result<(Collected, ReduceSummary)> {
     reduce_log(opts, || Ok(Collected::default()), &mut |_, _| {}, warn)
 }
 
@@ -626,8 +629,7 @@ mod tests {
     fn reduce_to_records_on_the_demo() {
         let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
         let mut warnings = Vec::new();
-        let (c, summary) =
-            reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
+        let (c, summary) = reduce_to_records(&ReduceOptions::new(&demo), &mut |w| warnings.push(w)).unwrap();
         assert_eq!(c.records.len(), 400);
         assert_eq!(summary.info.samples, 400);
         assert_eq!(c.frame, "world");

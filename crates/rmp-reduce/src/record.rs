@@ -187,7 +187,12 @@ fn record_is_finite(r: &RmpRecord) -> bool {
         .chain(r.tilt.iter())
         .chain(&r.coordinates[6..])
         .chain([&r.leg_length, &r.theta, &r.phi]);
-    always && if r.flight { leg.clone().all(|x| x.is_nan()) } else { leg.clone().all(|x| x.is_finite()) }
+    always
+        && if r.flight {
+            leg.clone().all(|x| x.is_nan())
+        } else {
+            leg.clone().all(|x| x.is_finite())
+        }
 }
 
 #[cfg(test)]
@@ -248,16 +253,8 @@ mod tests {
         let rec = r.reduce(&s).unwrap();
         let want_x = rec.com.x - rec.com.z * acc.x / (acc.z + GRAVITY);
         let want_y = rec.com.y - rec.com.z * acc.y / (acc.z + GRAVITY);
-        assert!(
-            (rec.cop.x - want_x).abs() < 1e-7,
-            "{} vs {want_x}",
-            rec.cop.x
-        );
-        assert!(
-            (rec.cop.y - want_y).abs() < 1e-7,
-            "{} vs {want_y}",
-            rec.cop.y
-        );
+        assert!((rec.cop.x - want_x).abs() < 1e-7, "{} vs {want_x}", rec.cop.x);
+        assert!((rec.cop.y - want_y).abs() < 1e-7, "{} vs {want_y}", rec.cop.y);
     }
 
     /// A rigid robot spinning at a constant rate `w` about the vertical
@@ -273,23 +270,12 @@ mod tests {
         let com = center_of_mass(&model, &mut Workspace::new(&model), &s.q, &s.base).unwrap();
         let w = Vector3::new(0.0, 0.0, 2.0);
         let v = com.cross(&w); // spatial twist [w; c x w] fixes the point c
-        s.v0 = s
-            .base
-            .inverse_act_twist(&Twist::new(w.x, w.y, w.z, v.x, v.y, v.z));
+        s.v0 = s.base.inverse_act_twist(&Twist::new(w.x, w.y, w.z, v.x, v.y, v.z));
         let rec = r.reduce(&s).unwrap();
         let k_dot = w.cross(&(rec.inertia * w));
-        assert!(
-            k_dot.norm() > 0.05,
-            "the test needs a non-principal axis: {k_dot:?}"
-        );
-        let want = Vector3::new(com.x, com.y, 0.0)
-            + Vector3::z().cross(&k_dot) / (model.total_mass() * GRAVITY);
-        assert!(
-            (rec.cop - want).norm() < 1e-7,
-            "{:?} vs {:?}",
-            rec.cop,
-            want
-        );
+        assert!(k_dot.norm() > 0.05, "the test needs a non-principal axis: {k_dot:?}");
+        let want = Vector3::new(com.x, com.y, 0.0) + Vector3::z().cross(&k_dot) / (model.total_mass() * GRAVITY);
+        assert!((rec.cop - want).norm() < 1e-7, "{:?} vs {:?}", rec.cop, want);
         assert!((rec.angular_momentum - rec.inertia * w).norm() < 1e-9);
     }
 

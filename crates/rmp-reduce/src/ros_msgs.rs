@@ -206,15 +206,10 @@ impl<'de> Deserialize<'de> for Covariance36 {
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str("36 float64")
             }
-            fn visit_seq<A: SeqAccess<'de>>(
-                self,
-                mut seq: A,
-            ) -> std::result::Result<Covariance36, A::Error> {
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Covariance36, A::Error> {
                 let mut out = [0.0; 36];
                 for (i, slot) in out.iter_mut().enumerate() {
-                    *slot = seq
-                        .next_element()?
-                        .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+                    *slot = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(i, &self))?;
                 }
                 Ok(Covariance36(out))
             }
@@ -320,8 +315,7 @@ pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
 pub mod schemas {
     const HEADER: &str = "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n";
     const TIME: &str = "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
-    const SEP: &str =
-        "================================================================================\n";
+    const SEP: &str = "================================================================================\n";
 
     /// `sensor_msgs/msg/JointState`.
     pub fn joint_state() -> String {
@@ -447,11 +441,7 @@ mod tests {
                 },
                 child_frame_id: "pelvis".into(),
                 transform: Transform {
-                    translation: Vector3 {
-                        x: 1.0,
-                        y: 2.0,
-                        z: 3.0,
-                    },
+                    translation: Vector3 { x: 1.0, y: 2.0, z: 3.0 },
                     rotation: Quaternion {
                         x: 0.0,
                         y: 0.0,
@@ -472,11 +462,7 @@ mod tests {
             child_frame_id: "base".into(),
             pose: PoseWithCovariance {
                 pose: Pose {
-                    position: Vector3 {
-                        x: 4.0,
-                        y: 5.0,
-                        z: 6.0,
-                    },
+                    position: Vector3 { x: 4.0, y: 5.0, z: 6.0 },
                     orientation: Quaternion::default(),
                 },
                 covariance: Covariance36([0.5; 36]),
@@ -492,19 +478,9 @@ mod tests {
 
     #[test]
     fn time_conversions() {
-        assert_eq!(
-            Time::from_nanos(1_500_000_001).to_nanos(),
-            Some(1_500_000_001)
-        );
+        assert_eq!(Time::from_nanos(1_500_000_001).to_nanos(), Some(1_500_000_001));
         assert_eq!(Time::default().to_nanos(), None);
-        assert_eq!(
-            Time {
-                sec: -1,
-                nanosec: 0
-            }
-            .to_nanos(),
-            None
-        );
+        assert_eq!(Time { sec: -1, nanosec: 0 }.to_nanos(), None);
         assert_eq!(
             Time {
                 sec: 1,
@@ -513,13 +489,7 @@ mod tests {
             .to_nanos(),
             None
         );
-        assert_eq!(
-            normalize_type_name("sensor_msgs/JointState"),
-            type_names::JOINT_STATE
-        );
-        assert_eq!(
-            normalize_type_name(type_names::JOINT_STATE),
-            type_names::JOINT_STATE
-        );
+        assert_eq!(normalize_type_name("sensor_msgs/JointState"), type_names::JOINT_STATE);
+        assert_eq!(normalize_type_name(type_names::JOINT_STATE), type_names::JOINT_STATE);
     }
 }

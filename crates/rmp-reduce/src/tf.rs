@@ -102,22 +102,14 @@ impl BaseSource {
     /// A source reading `topic` (`/tf` or a PoseStamped/Odometry/TFMessage
     /// topic) for the pose of `base_frame` in `world_frame` (or the tf root).
     pub fn new(topic: &str, base_frame: &str, world_frame: Option<&str>) -> Self {
-        Self::with_candidates(
-            topic,
-            vec![(base_frame.to_string(), Se3::identity())],
-            world_frame,
-        )
+        Self::with_candidates(topic, vec![(base_frame.to_string(), Se3::identity())], world_frame)
     }
 
     /// Like [`Self::new`], trying several frames rigidly attached to the base
     /// (`(name, base_from_frame)`, in order of preference): the first that
     /// the tf tree connects to the world frame is used, and the base pose is
     /// `world_from_frame * base_from_frame^-1`.
-    pub fn with_candidates(
-        topic: &str,
-        candidates: Vec<(String, Se3)>,
-        world_frame: Option<&str>,
-    ) -> Self {
+    pub fn with_candidates(topic: &str, candidates: Vec<(String, Se3)>, world_frame: Option<&str>) -> Self {
         let base_frame = candidates.first().map(|c| c.0.clone()).unwrap_or_default();
         Self {
             topic: topic.to_string(),
@@ -160,22 +152,14 @@ impl BaseSource {
         if self.stats.knots > 0 || self.track.is_constant() {
             return None;
         }
-        let frames: Vec<&str> = self
-            .candidates
-            .iter()
-            .map(|c| c.0.as_str())
-            .take(4)
-            .collect();
+        let frames: Vec<&str> = self.candidates.iter().map(|c| c.0.as_str()).take(4).collect();
         let base = frames.join("' or '");
         let world = self
             .world_frame
             .as_deref()
             .map_or_else(|| "a world frame".to_string(), |w| format!("'{w}'"));
         if self.edges.is_empty() {
-            return Some(format!(
-                "no usable pose on {} (base frame '{base}')",
-                self.topic
-            ));
+            return Some(format!("no usable pose on {} (base frame '{base}')", self.topic));
         }
         let mut seen: Vec<String> = self
             .edges
@@ -261,8 +245,8 @@ impl BaseSource {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
                     self.check_frames(&msg.header.frame_id, None);
                     let offset = self.candidates.first().map_or_else(Se3::identity, |c| c.1);
-                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation)
-                        .map(|p| p.compose(&offset.inverse()));
+                    let pose =
+                        pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
                     self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
@@ -270,10 +254,7 @@ impl BaseSource {
             Mode::Odometry => match ros_msgs::decode::<ros_msgs::OdometryPose>(m.data) {
                 Ok(msg) => {
                     let t = stamp_or_log_time(msg.header.stamp, m.log_time);
-                    let found = self
-                        .candidates
-                        .iter()
-                        .position(|c| c.0 == msg.child_frame_id);
+                    let found = self.candidates.iter().position(|c| c.0 == msg.child_frame_id);
                     if let Some(k) = found {
                         self.base_frame = self.candidates[k].0.clone();
                     }
@@ -282,8 +263,8 @@ impl BaseSource {
                         .candidates
                         .get(found.unwrap_or(0))
                         .map_or_else(Se3::identity, |c| c.1);
-                    let pose = pose_to_se3(&msg.pose.position, &msg.pose.orientation)
-                        .map(|p| p.compose(&offset.inverse()));
+                    let pose =
+                        pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
                     self.push_pose(t, pose);
                 }
                 Err(e) => self.note_corrupt(m, &e),
@@ -303,8 +284,7 @@ impl BaseSource {
             .world_frame
             .as_deref()
             .is_some_and(|w| !frame.is_empty() && w != frame);
-        let child_mismatch =
-            child.is_some_and(|c| !c.is_empty() && !self.candidates.iter().any(|k| k.0 == c));
+        let child_mismatch = child.is_some_and(|c| !c.is_empty() && !self.candidates.iter().any(|k| k.0 == c));
         if world_mismatch || child_mismatch {
             self.warned_frames = true;
             self.warnings.push(format!(
@@ -378,9 +358,7 @@ impl BaseSource {
         }
         let t = updated
             .iter()
-            .filter(|(c, _)| {
-                self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static)
-            })
+            .filter(|(c, _)| self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static))
             .map(|(_, s)| *s)
             .max();
         if let Some(t) = t {
@@ -417,8 +395,7 @@ impl BaseSource {
         let mut children = HashSet::new();
         for _ in 0..MAX_CHAIN {
             if self.world_frame.as_deref() == Some(cur) {
-                return (!children.is_empty())
-                    .then(|| (acc, cur.to_string(), all_static, children));
+                return (!children.is_empty()).then(|| (acc, cur.to_string(), all_static, children));
             }
             // another frame of the base body (e.g. robot_state_publisher's
             // static transform of a welded link): that frame's own chain decides
@@ -511,10 +488,7 @@ mod tests {
             true,
             1,
         );
-        assert!(
-            !src.track.is_constant(),
-            "world is not the requested map frame"
-        );
+        assert!(!src.track.is_constant(), "world is not the requested map frame");
         src.on_tf(
             &ros_msgs::TfMessage {
                 transforms: vec![tf("map", "world", 0, 2.0)],
@@ -536,10 +510,7 @@ mod tests {
         let weld = Se3::from_translation(Vector3::new(0.0, 0.0, 0.1)); // base_from_frame
         let mut src = BaseSource::with_candidates(
             TF_TOPIC,
-            vec![
-                ("base_footprint".into(), Se3::identity()),
-                ("base_link".into(), weld),
-            ],
+            vec![("base_footprint".into(), Se3::identity()), ("base_link".into(), weld)],
             None,
         );
         for s in 1..5 {
@@ -577,13 +548,7 @@ mod tests {
         );
         let mut t = tf("pelvis", "imu", 0, 0.0);
         t.transform.translation.z = 0.1;
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![t],
-            },
-            true,
-            1,
-        );
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, true, 1);
         assert!(!src.track.is_constant());
         assert_eq!(src.world_frame(), None);
         for s in 1..5 {
@@ -595,10 +560,7 @@ mod tests {
                 1,
             );
         }
-        assert_eq!(
-            (src.base_frame(), src.world_frame()),
-            ("pelvis", Some("odom"))
-        );
+        assert_eq!((src.base_frame(), src.world_frame()), ("pelvis", Some("odom")));
         assert_eq!(src.stats.knots, 4);
     }
 
@@ -620,13 +582,7 @@ mod tests {
             z: 0.0,
             w: 0.0,
         };
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![t],
-            },
-            false,
-            1,
-        );
+        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, false, 1);
         assert_eq!(src.stats.invalid, 2);
         assert_eq!(src.stats.knots, 0);
     }

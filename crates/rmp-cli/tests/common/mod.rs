@@ -9,10 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rmp_reduce::ros_msgs::{self, schemas, type_names};
 use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Se3, Workspace};
+use rmp_reduce::ros_msgs::{self, schemas, type_names};
 
 pub const G: f64 = rmp_reduce::record::GRAVITY;
 
@@ -25,17 +25,11 @@ pub fn demo() -> PathBuf {
 }
 
 pub fn run(args: &[&str]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("run rmp-cli")
+    Command::new(bin()).args(args).output().expect("run rmp-cli")
 }
 
 pub fn run_path(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("run rmp-cli")
+    Command::new(bin()).args(args).output().expect("run rmp-cli")
 }
 
 pub fn stderr(o: &Output) -> String {
@@ -49,18 +43,8 @@ pub fn read_all(path: &Path) -> Vec<(String, String, u64, Vec<u8>)> {
         .unwrap()
         .map(|m| {
             let m = m.unwrap();
-            let schema = m
-                .channel
-                .schema
-                .as_ref()
-                .map(|s| s.name.clone())
-                .unwrap_or_default();
-            (
-                m.channel.topic.clone(),
-                schema,
-                m.log_time,
-                m.data.into_owned(),
-            )
+            let schema = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+            (m.channel.topic.clone(), schema, m.log_time, m.data.into_owned())
         })
         .collect()
 }
@@ -170,10 +154,7 @@ impl LogWriter {
             _ => schemas::string(),
         };
         let s = self.w.add_schema(ty, "ros2msg", text.as_bytes()).unwrap();
-        let c = self
-            .w
-            .add_channel(s, topic, "cdr", &BTreeMap::new())
-            .unwrap();
+        let c = self.w.add_channel(s, topic, "cdr", &BTreeMap::new()).unwrap();
         self.channels.insert(topic.to_string(), c);
         c
     }
@@ -269,18 +250,11 @@ impl LogWriter {
             },
             twist: Default::default(),
         };
-        self.raw(
-            topic,
-            type_names::ODOMETRY,
-            log_time,
-            &ros_msgs::encode(&msg).unwrap(),
-        );
+        self.raw(topic, type_names::ODOMETRY, log_time, &ros_msgs::encode(&msg).unwrap());
     }
 
     pub fn robot_description(&mut self, log_time: u64, urdf: &str) {
-        let msg = ros_msgs::RosString {
-            data: urdf.to_string(),
-        };
+        let msg = ros_msgs::RosString { data: urdf.to_string() };
         self.raw(
             "/robot_description",
             type_names::STRING,
@@ -298,11 +272,7 @@ fn ros_pose(pose: &Se3) -> (ros_msgs::Vector3, ros_msgs::Quaternion) {
     let q = UnitQuaternion::from_matrix(&pose.rotation);
     let p = pose.translation;
     (
-        ros_msgs::Vector3 {
-            x: p.x,
-            y: p.y,
-            z: p.z,
-        },
+        ros_msgs::Vector3 { x: p.x, y: p.y, z: p.z },
         ros_msgs::Quaternion {
             x: q.i,
             y: q.j,
@@ -332,8 +302,7 @@ pub fn reference_cop(
         let d = 1e-5;
         let (qm, q0, qp) = (q_of(t - d), q_of(t), q_of(t + d));
         let (bm, b0, bp) = (base_of(t - d), base_of(t), base_of(t + d));
-        let v0 =
-            (log_se3(&b0.inverse().compose(&bp)) - log_se3(&b0.inverse().compose(&bm))) / (2.0 * d);
+        let v0 = (log_se3(&b0.inverse().compose(&bp)) - log_se3(&b0.inverse().compose(&bm))) / (2.0 * d);
         let n = model.nq();
         let mut nu = nalgebra::DVector::zeros(6 + n);
         for k in 0..6 {
@@ -342,9 +311,7 @@ pub fn reference_cop(
         for j in 0..n {
             nu[6 + j] = (qp[j] - qm[j]) / (2.0 * d);
         }
-        let a = centroidal_momentum_matrix(model, &mut ws, &q0, &b0)
-            .unwrap()
-            .clone();
+        let a = centroidal_momentum_matrix(model, &mut ws, &q0, &b0).unwrap().clone();
         let hg = a * nu;
         let com = center_of_mass(model, &mut ws, &q0, &b0).unwrap();
         (Vector3::new(hg[0], hg[1], hg[2]), com)

@@ -26,8 +26,8 @@
 use nalgebra::Vector3;
 
 use super::kinematics::forward_kinematics;
-use crate::validate::{check_finite, check_vector};
 use crate::spatial::{ad_apply, angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
+use crate::validate::{check_finite, check_vector};
 use crate::{Model, Result, RmpError, Workspace};
 
 /// Mass, CoM, centroidal momentum and (optionally) its rate from one pass.
@@ -81,7 +81,10 @@ pub(crate) fn centroidal_pass(
     let with_rate = accelerations.is_some();
     let (qddot, a0) = accelerations.unwrap_or((&[], v0));
     let (v_base, a_base) = if model.is_floating() {
-        (base.act_twist(v0), if with_rate { base.act_twist(a0) } else { Twist::zeros() })
+        (
+            base.act_twist(v0),
+            if with_rate { base.act_twist(a0) } else { Twist::zeros() },
+        )
     } else {
         (Twist::zeros(), Twist::zeros())
     };
@@ -119,10 +122,18 @@ pub(crate) fn centroidal_pass(
         total += inertia;
     }
     if total.mass <= 0.0 {
-        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+        return Err(RmpError::Undefined(
+            "the robot has no mass, so no center of mass".into(),
+        ));
     }
     let com = total.com();
-    Ok(Centroidal { mass: total.mass, com, momentum: about_point(&h_o, &com), rate: about_point(&dh_o, &com), inertia: total })
+    Ok(Centroidal {
+        mass: total.mass,
+        com,
+        momentum: about_point(&h_o, &com),
+        rate: about_point(&dh_o, &com),
+        inertia: total,
+    })
 }
 
 /// The centroidal momentum `h_G = [k_G; l]`: angular momentum about the CoM and
@@ -153,7 +164,14 @@ pub(crate) fn centroidal_pass(
 /// assert!((h[3] - model.total_mass()).abs() < 1e-12);
 /// assert!(h.fixed_rows::<3>(0).norm() < 1e-12);
 /// ```
-pub fn centroidal_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, qdot: &[f64], v0: &Twist) -> Result<Wrench> {
+pub fn centroidal_momentum(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    qdot: &[f64],
+    v0: &Twist,
+) -> Result<Wrench> {
     Ok(centroidal_pass(model, ws, q, base, qdot, v0, None)?.momentum)
 }
 
@@ -218,14 +236,29 @@ mod tests {
         let rate = |qd: &[f64], v: &Twist, qdd: &[f64], a: &Twist, ws: &mut Workspace| {
             centroidal_momentum_rate(&model, ws, &q, &base, qd, v, qdd, a)
         };
-        assert!(matches!(rate(&ok[1..], &v0, &ok, &v0, &mut ws), Err(RmpError::Shape(_))));
-        assert!(matches!(rate(&ok, &v0, &ok[1..], &v0, &mut ws), Err(RmpError::Shape(_))));
+        assert!(matches!(
+            rate(&ok[1..], &v0, &ok, &v0, &mut ws),
+            Err(RmpError::Shape(_))
+        ));
+        assert!(matches!(
+            rate(&ok, &v0, &ok[1..], &v0, &mut ws),
+            Err(RmpError::Shape(_))
+        ));
         let mut nan = ok.clone();
         nan[3] = f64::NAN;
-        assert!(matches!(rate(&ok, &v0, &nan, &v0, &mut ws), Err(RmpError::InvalidInput(_))));
+        assert!(matches!(
+            rate(&ok, &v0, &nan, &v0, &mut ws),
+            Err(RmpError::InvalidInput(_))
+        ));
         let bad = Twist::new(0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0);
-        assert!(matches!(rate(&ok, &v0, &ok, &bad, &mut ws), Err(RmpError::InvalidInput(_))));
-        assert!(matches!(rate(&ok, &bad, &ok, &v0, &mut ws), Err(RmpError::InvalidInput(_))));
+        assert!(matches!(
+            rate(&ok, &v0, &ok, &bad, &mut ws),
+            Err(RmpError::InvalidInput(_))
+        ));
+        assert!(matches!(
+            rate(&ok, &bad, &ok, &v0, &mut ws),
+            Err(RmpError::InvalidInput(_))
+        ));
         assert!(rate(&ok, &v0, &ok, &v0, &mut ws).is_ok());
     }
 }

@@ -79,14 +79,10 @@ impl Ground {
     /// [`RmpError::InvalidInput`] for non-finite fields or a zero normal.
     pub fn unit_normal(&self) -> Result<Vector3<f64>> {
         if self.gravity.iter().any(|x| !x.is_finite()) {
-            return Err(RmpError::InvalidInput(
-                "ground: gravity is not finite".into(),
-            ));
+            return Err(RmpError::InvalidInput("ground: gravity is not finite".into()));
         }
         if !self.height.is_finite() {
-            return Err(RmpError::InvalidInput(
-                "ground: height is not finite".into(),
-            ));
+            return Err(RmpError::InvalidInput("ground: height is not finite".into()));
         }
         let norm = self.normal.norm();
         if !norm.is_finite() || norm < 1e-12 {
@@ -149,12 +145,7 @@ impl ContactWrench {
     /// assert!((c.cop - Vector3::new(0.1, -0.2, 0.0)).norm() < 1e-12);
     /// assert!((c.force.z - 50.0 * 9.81).abs() < 1e-9);
     /// ```
-    pub fn from_centroidal(
-        mass: f64,
-        com: &Vector3<f64>,
-        rate: &Wrench,
-        ground: &Ground,
-    ) -> Result<Self> {
+    pub fn from_centroidal(mass: f64, com: &Vector3<f64>, rate: &Wrench, ground: &Ground) -> Result<Self> {
         Self::from_centroidal_or_flight(mass, com, rate, ground)?.ok_or_else(|| {
             let force = linear(rate) - ground.gravity * mass;
             let pushing = ground.normal.normalize().dot(&force);
@@ -183,9 +174,7 @@ impl ContactWrench {
             )));
         }
         if com.iter().chain(rate.iter()).any(|x| !x.is_finite()) {
-            return Err(RmpError::InvalidInput(
-                "CoM or momentum rate is not finite".into(),
-            ));
+            return Err(RmpError::InvalidInput("CoM or momentum rate is not finite".into()));
         }
         let (dk, dl) = (angular(rate), linear(rate));
         let force = dl - ground.gravity * mass;
@@ -302,10 +291,7 @@ mod tests {
                 ..Ground::default()
             },
         ] {
-            assert!(
-                matches!(g.unit_normal(), Err(RmpError::InvalidInput(_))),
-                "{g:?}"
-            );
+            assert!(matches!(g.unit_normal(), Err(RmpError::InvalidInput(_))), "{g:?}");
             assert!(matches!(
                 ContactWrench::from_centroidal(1.0, &Vector3::zeros(), &Wrench::zeros(), &g),
                 Err(RmpError::InvalidInput(_))
@@ -350,12 +336,6 @@ mod tests {
                 other => panic!("expected Undefined, got {other:?}"),
             }
         }
-        assert!(ContactWrench::from_centroidal(
-            m,
-            &com,
-            &Wrench::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.0 * m),
-            &g
-        )
-        .is_ok());
+        assert!(ContactWrench::from_centroidal(m, &com, &Wrench::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.0 * m), &g).is_ok());
     }
 }

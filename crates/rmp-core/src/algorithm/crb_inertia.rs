@@ -78,7 +78,13 @@ pub(crate) fn subtree_first_moments(model: &Model, ws: &mut Workspace) {
 /// assert!((ig.mass - model.total_mass()).abs() < 1e-12);
 /// assert!(ig.first_moment.norm() < 1e-12); // about the CoM
 /// ```
-pub fn crb_inertia(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, frame: InertiaFrame) -> Result<SpatialInertia> {
+pub fn crb_inertia(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: InertiaFrame,
+) -> Result<SpatialInertia> {
     forward_kinematics(model, ws, q, base)?;
     crb_inertia_from_kinematics(model, ws, frame)
 }
@@ -91,16 +97,22 @@ pub fn crb_inertia(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, fra
 pub fn crb_inertia_from_kinematics(model: &Model, ws: &Workspace, frame: InertiaFrame) -> Result<SpatialInertia> {
     let bodies = model.bodies().iter().enumerate();
     Ok(match frame {
-        InertiaFrame::World => bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&ws.world_from_body[i])),
+        InertiaFrame::World => bodies.fold(SpatialInertia::zero(), |acc, (i, b)| {
+            acc + b.inertia.transformed(&ws.world_from_body[i])
+        }),
         InertiaFrame::Base => {
             // G_i = T0^-1 T_i (T0 = T_0, the base body's world pose).
             let base = &ws.world_from_body[0];
-            bodies.fold(SpatialInertia::zero(), |acc, (i, b)| acc + b.inertia.transformed(&base.inverse_compose(&ws.world_from_body[i])))
+            bodies.fold(SpatialInertia::zero(), |acc, (i, b)| {
+                acc + b.inertia.transformed(&base.inverse_compose(&ws.world_from_body[i]))
+            })
         }
         InertiaFrame::Centroidal => {
             let world = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
             if world.mass <= 0.0 {
-                return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+                return Err(RmpError::Undefined(
+                    "the robot has no mass, so no center of mass".into(),
+                ));
             }
             world.about_point(&world.com())
         }
@@ -122,11 +134,17 @@ pub fn center_of_mass(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) 
 /// [`RmpError::Undefined`] for a massless robot.
 pub fn center_of_mass_from_kinematics(model: &Model, ws: &Workspace) -> Result<Vector3<f64>> {
     if model.total_mass() <= 0.0 {
-        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+        return Err(RmpError::Undefined(
+            "the robot has no mass, so no center of mass".into(),
+        ));
     }
     // Only the first moments: m_i T_i c_i = R_i h_i + m_i p_i.
-    let first_moment = model.bodies().iter().zip(&ws.world_from_body).fold(Vector3::zeros(), |acc, (b, t)| {
-        acc + t.rotation * b.inertia.first_moment + t.translation * b.inertia.mass
-    });
+    let first_moment = model
+        .bodies()
+        .iter()
+        .zip(&ws.world_from_body)
+        .fold(Vector3::zeros(), |acc, (b, t)| {
+            acc + t.rotation * b.inertia.first_moment + t.translation * b.inertia.mass
+        });
     Ok(first_moment / model.total_mass())
 }

@@ -53,7 +53,17 @@ fn inertia_rate(sub: &SpatialInertia, v: &Twist) -> Vector9 {
 fn strung_skew_sym(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector9 {
     let d = 2.0 * a.dot(b);
     let e = |j: usize, k: usize| a[j] * b[k] + b[j] * a[k];
-    Vector9::from_column_slice(&[e(0, 0) - d, e(0, 1), e(0, 2), e(1, 1) - d, e(1, 2), e(2, 2) - d, 0.0, 0.0, 0.0])
+    Vector9::from_column_slice(&[
+        e(0, 0) - d,
+        e(0, 1),
+        e(0, 2),
+        e(1, 1) - d,
+        e(1, 2),
+        e(2, 2) - d,
+        0.0,
+        0.0,
+        0.0,
+    ])
 }
 
 /// A column of the CRB inertia Jacobian in `frame`: the rate of the strung-out
@@ -120,12 +130,18 @@ pub fn crb_inertia_jacobian<'w>(
     frame: InertiaFrame,
 ) -> Result<&'w Matrix9xX> {
     // In the base frame, FK with T0 = 1 makes the world frame the base frame.
-    let fk_base = if frame == InertiaFrame::Base { Se3::identity() } else { *base };
+    let fk_base = if frame == InertiaFrame::Base {
+        Se3::identity()
+    } else {
+        *base
+    };
     forward_kinematics(model, ws, q, &fk_base)?;
     subtree_inertias(model, ws);
     let total = ws.subtree_inertia[0];
     if frame == InertiaFrame::Centroidal && total.mass <= 0.0 {
-        return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
+        return Err(RmpError::Undefined(
+            "the robot has no mass, so no centroidal inertia".into(),
+        ));
     }
     let column = |sub: &SpatialInertia, v: &Twist| rate_column(frame, &total, sub, v);
     let jac = ws.crb_inertia_jacobian.as_mut_slice();
@@ -149,14 +165,20 @@ pub use crate::workspace::MAX_CONTACTS;
 
 fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
     if contacts.len() > MAX_CONTACTS {
-        return Err(RmpError::InvalidInput(format!("at most {MAX_CONTACTS} contacts are supported, got {}", contacts.len())));
+        return Err(RmpError::InvalidInput(format!(
+            "at most {MAX_CONTACTS} contacts are supported, got {}",
+            contacts.len()
+        )));
     }
     for (i, &c) in contacts.iter().enumerate() {
         if c >= model.frames().len() {
             return Err(RmpError::UnknownFrame(format!("#{c}")));
         }
         if contacts[..i].contains(&c) {
-            return Err(RmpError::InvalidInput(format!("contact '{}' is listed twice", model.frames()[c].name)));
+            return Err(RmpError::InvalidInput(format!(
+                "contact '{}' is listed twice",
+                model.frames()[c].name
+            )));
         }
     }
     Ok(())
@@ -173,7 +195,14 @@ fn check_contacts(model: &Model, contacts: &[usize]) -> Result<()> {
 /// `B e_j = -Ad_{T0^-1} S_j` on the first contact's chain, and the rows of
 /// contact `ci` are `Ad_{T_ci^-1} S_j` on its own chain minus the same on the
 /// first contact's chain: the joints the two chains share cancel exactly.
-fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize], kinematics_done: bool) -> Result<usize> {
+fn contact_rows(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    contacts: &[usize],
+    kinematics_done: bool,
+) -> Result<usize> {
     check_contacts(model, contacts)?;
     let n = model.nq();
     ws.base_elimination.as_mut_slice().fill(0.0);
@@ -200,17 +229,26 @@ fn contact_rows(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contac
             rows[stride * col + 6 * i..stride * col + 6 * i + 6].fill(0.0);
         }
         let mut add = |col: usize, v: &Twist| {
-            for (d, x) in rows[stride * col + 6 * i..stride * col + 6 * i + 6].iter_mut().zip(v.as_slice()) {
+            for (d, x) in rows[stride * col + 6 * i..stride * col + 6 * i + 6]
+                .iter_mut()
+                .zip(v.as_slice())
+            {
                 *d += *x;
             }
         };
         match first {
             Some(b1) => {
                 let shared = common_ancestor(model, bc, b1);
-                for_chain(model, bc, Some(shared), |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor)));
-                for_chain(model, b1, Some(shared), |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * -factor)));
+                for_chain(model, bc, Some(shared), |col, factor, k| {
+                    add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))
+                });
+                for_chain(model, b1, Some(shared), |col, factor, k| {
+                    add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * -factor))
+                });
             }
-            None => for_chain(model, bc, None, |col, factor, k| add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))),
+            None => for_chain(model, bc, None, |col, factor, k| {
+                add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))
+            }),
         }
     }
     Ok(6 * constrained.len())
@@ -241,7 +279,8 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     // In the base frame the CRB pass ran FK with T0 = 1; the contacts need T0.
     contact_rows(model, ws, q, base, contacts, frame != InertiaFrame::Base)?;
     let n = model.nq();
-    ws.reduced_crb_inertia_jacobian.copy_from(&ws.crb_inertia_jacobian.columns(6, n));
+    ws.reduced_crb_inertia_jacobian
+        .copy_from(&ws.crb_inertia_jacobian.columns(6, n));
     // + J_I,0 B: J_I,0 v0 is the whole robot's rate under the world twist
     // Ad_{T0} v0, and Ad_{T0} B e_j = -S_j on the first contact's chain.
     // (J_I,0 = 0 in the base frame and with a fixed base.)
@@ -249,7 +288,11 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
         let total = ws.subtree_inertia[0];
         let (screws, reduced) = (&ws.world_screw, ws.reduced_crb_inertia_jacobian.as_mut_slice());
         for_chain(model, model.frames()[c1].body, None, |col, factor, k| {
-            add_to_column(reduced, col, &(rate_column(frame, &total, &total, &screws[k]) * -factor));
+            add_to_column(
+                reduced,
+                col,
+                &(rate_column(frame, &total, &total, &screws[k]) * -factor),
+            );
         });
     }
     Ok(&ws.reduced_crb_inertia_jacobian)
@@ -278,7 +321,13 @@ pub fn contact_constraint<'w>(
 ///
 /// # Errors
 /// As [`contact_constraint`].
-pub fn contact_nullspace(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, contacts: &[usize]) -> Result<DMatrix<f64>> {
+pub fn contact_nullspace(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    contacts: &[usize],
+) -> Result<DMatrix<f64>> {
     let n = model.nq();
     let c = contact_constraint(model, ws, q, base, contacts)?;
     if c.nrows() == 0 {
@@ -291,7 +340,9 @@ pub fn contact_nullspace(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se
     let v_t = svd.v_t.ok_or_else(|| RmpError::Undefined("SVD failed".into()))?;
     let largest = svd.singular_values.max();
     let tol = 1e-9 * largest.max(1.0);
-    let null: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] <= tol).collect();
+    let null: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&i| svd.singular_values[i] <= tol)
+        .collect();
     let mut basis = DMatrix::zeros(n, null.len());
     for (k, &i) in null.iter().enumerate() {
         basis.set_column(k, &v_t.row(i).transpose());
@@ -356,7 +407,9 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     sorted.sort_unstable();
     sorted.dedup();
     if sorted.len() != 6 || sorted.iter().any(|&j| j >= n) {
-        return Err(RmpError::InvalidInput("the dependent leg must list 6 distinct joints".into()));
+        return Err(RmpError::InvalidInput(
+            "the dependent leg must list 6 distinct joints".into(),
+        ));
     }
     if !model.is_floating() {
         return Err(RmpError::InvalidInput("eqs. 36-37 are for a floating base".into()));
@@ -370,13 +423,21 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     };
     let (left_cols, right_cols) = (chain(left), chain(right));
     let disjoint = right_cols.iter().all(|j| sorted.contains(j)) && !left_cols.iter().any(|j| sorted.contains(j));
-    let explicit = if disjoint { explicit_form(model, ws, q, base, frame, left, right, &sorted)? } else { None };
+    let explicit = if disjoint {
+        explicit_form(model, ws, q, base, frame, left, right, &sorted)?
+    } else {
+        None
+    };
     if let Some(explicit) = explicit {
         return Ok(explicit);
     }
     let basis = contact_nullspace(model, ws, q, base, &[left, right])?;
     let reduced = crb_inertia_jacobian_with_contacts(model, ws, q, base, frame, &[left, right])?.clone_owned();
-    Ok(DoubleSupportJacobian { jacobian: nalgebra::DMatrix::from_column_slice(9, basis.ncols(), (reduced * &basis).as_slice()), motion: basis, form: DoubleSupportForm::NullSpace })
+    Ok(DoubleSupportJacobian {
+        jacobian: nalgebra::DMatrix::from_column_slice(9, basis.ncols(), (reduced * &basis).as_slice()),
+        motion: basis,
+        form: DoubleSupportForm::NullSpace,
+    })
 }
 
 /// Eqs. 36-37 for disjoint chains; `None` when `J_r*` is singular.
@@ -394,7 +455,9 @@ fn explicit_form(
     let n = model.nq();
     let j_i = crb_inertia_jacobian(model, ws, q, base, frame)?.clone_owned();
     let star = |ws: &mut Workspace, c: usize| -> Result<DMatrix<f64>> {
-        let jc = super::jacobian::frame_jacobian(model, ws, q, base, c)?.columns(6, n).clone_owned();
+        let jc = super::jacobian::frame_jacobian(model, ws, q, base, c)?
+            .columns(6, n)
+            .clone_owned();
         let g = base.inverse_compose(&frame_pose(model, ws, c)).adjoint();
         Ok(DMatrix::from_iterator(6, 6, g.iter().copied()) * jc)
     };
@@ -405,7 +468,9 @@ fn explicit_form(
     if svd.singular_values.min() <= 1e-9 * svd.singular_values.max().max(1.0) {
         return Ok(None);
     }
-    let Some(r_inv) = r_star.try_inverse() else { return Ok(None) };
+    let Some(r_inv) = r_star.try_inverse() else {
+        return Ok(None);
+    };
     let j0 = j_i.columns(0, 6).clone_owned();
     let jr = DMatrix::from_fn(9, 6, |i, k| j_i[(i, 6 + sorted[k])]);
     let coupling = (jr * &r_inv - j0) * &l_star; // 9 x n, nonzero on the left chain
@@ -423,5 +488,9 @@ fn explicit_form(
             motion[(d, k)] = dependent[(r, j)];
         }
     }
-    Ok(Some(DoubleSupportJacobian { jacobian, motion, form: DoubleSupportForm::Explicit }))
+    Ok(Some(DoubleSupportJacobian {
+        jacobian,
+        motion,
+        form: DoubleSupportForm::Explicit,
+    }))
 }

@@ -158,8 +158,7 @@ pub fn align_degenerate_axes(
     allow_reflection: bool,
 ) -> Matrix3<f64> {
     let scale = moments.amax();
-    let close =
-        |i: usize, j: usize| (moments[i] - moments[j]).abs() <= DEGENERATE_MOMENT_GAP * scale;
+    let close = |i: usize, j: usize| (moments[i] - moments[j]).abs() <= DEGENERATE_MOMENT_GAP * scale;
     let pairs = [(0, 1), (1, 2), (0, 2)];
     let count = pairs.iter().filter(|&&(i, j)| close(i, j)).count();
     if count == 0 {
@@ -168,18 +167,11 @@ pub fn align_degenerate_axes(
     if count >= 2 {
         return *reference;
     }
-    let (i, j) = pairs
-        .into_iter()
-        .find(|&(i, j)| close(i, j))
-        .unwrap_or((0, 1));
+    let (i, j) = pairs.into_iter().find(|&(i, j)| close(i, j)).unwrap_or((0, 1));
     let (pi, pj) = (reference.column(i), reference.column(j));
     let a = rotation.column(i).into_owned();
     let mut best = (f64::NEG_INFINITY, a, a);
-    let signs: &[f64] = if allow_reflection {
-        &[1.0, -1.0]
-    } else {
-        &[1.0]
-    };
+    let signs: &[f64] = if allow_reflection { &[1.0, -1.0] } else { &[1.0] };
     for &sign in signs {
         let b = rotation.column(j) * sign;
         let (cos_part, sin_part) = (pi.dot(&a) + pj.dot(&b), pi.dot(&b) - pj.dot(&a));
@@ -226,17 +218,10 @@ fn canonical_sign(v: &Vector3<f64>) -> bool {
 /// // Standing upright, the longest axis is (nearly) vertical.
 /// assert!(e.rotation.column(0).z > 0.99);
 /// ```
-pub fn equimomental_ellipsoid(
-    model: &Model,
-    ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-) -> Result<Ellipsoid> {
+pub fn equimomental_ellipsoid(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> Result<Ellipsoid> {
     let world = crb_inertia(model, ws, q, base, InertiaFrame::World)?;
     if world.mass <= 0.0 {
-        return Err(RmpError::Undefined(
-            "the robot has no mass, so no ellipsoid".into(),
-        ));
+        return Err(RmpError::Undefined("the robot has no mass, so no ellipsoid".into()));
     }
     let com = world.com();
     // Non-physical link inertias are loaded as given (a load warning), so the

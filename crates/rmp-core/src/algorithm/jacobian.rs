@@ -18,7 +18,13 @@ use crate::{Result, RmpError, Workspace};
 ///
 /// # Errors
 /// As [`forward_kinematics`].
-pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, frame: usize) -> Result<&'w Matrix6xX<f64>> {
+pub fn frame_jacobian<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    frame: usize,
+) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
     frame_jacobian_from_kinematics(model, ws, frame)
 }
@@ -27,8 +33,15 @@ pub fn frame_jacobian<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base:
 ///
 /// # Errors
 /// [`RmpError::UnknownFrame`] for a frame index the model does not have.
-pub fn frame_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace, frame: usize) -> Result<&'w Matrix6xX<f64>> {
-    let frame = model.frames().get(frame).ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
+pub fn frame_jacobian_from_kinematics<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    frame: usize,
+) -> Result<&'w Matrix6xX<f64>> {
+    let frame = model
+        .frames()
+        .get(frame)
+        .ok_or_else(|| RmpError::UnknownFrame(format!("#{frame}")))?;
     let base = ws.world_from_body[0];
     let world_from_frame = frame_pose_of(ws, frame.body, &frame.body_from_frame);
     ws.jacobian.as_mut_slice().fill(0.0);
@@ -75,7 +88,9 @@ pub fn com_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) ->
     subtree_first_moments(model, ws);
     let mass = ws.subtree_mass[0];
     if mass <= 0.0 {
-        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+        return Err(RmpError::Undefined(
+            "the robot has no mass, so no center of mass".into(),
+        ));
     }
     let com = ws.subtree_first_moment[0] / mass;
     ws.com_jacobian.as_mut_slice().fill(0.0);
@@ -99,8 +114,13 @@ pub fn com_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) ->
 ///
 /// # Errors
 /// [`RmpError::UnknownFrame`], or as [`forward_kinematics`].
-pub fn frame_jacobian_by_name<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3, name: &str) -> Result<&'w Matrix6xX<f64>> {
+pub fn frame_jacobian_by_name<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    name: &str,
+) -> Result<&'w Matrix6xX<f64>> {
     let id = model.frame_id(name)?;
     frame_jacobian(model, ws, q, base, id)
 }
-

@@ -83,4 +83,3 @@ pub fn frame_pose(model: &Model, ws: &Workspace, frame: usize) -> Se3 {
     let f = &model.frames()[frame];
     ws.world_from_body[f.body] * f.body_from_frame
 }
-

@@ -15,9 +15,13 @@ pub mod shaping;
 
 pub use centroidal_momentum::{centroidal_momentum, centroidal_momentum_rate};
 pub use cop::{center_of_pressure, ContactWrench, Ground};
-pub use crb_inertia::{center_of_mass, center_of_mass_from_kinematics, crb_inertia, crb_inertia_from_kinematics, InertiaFrame};
+pub use crb_inertia::{
+    center_of_mass, center_of_mass_from_kinematics, crb_inertia, crb_inertia_from_kinematics, InertiaFrame,
+};
 pub use ellipsoid::{equimomental_ellipsoid, Ellipsoid};
 pub use jacobian::{com_jacobian, com_jacobian_from_kinematics, frame_jacobian, frame_jacobian_from_kinematics};
 pub use kinematics::{forward_kinematics, frame_pose};
-pub use momentum::{centroidal_momentum_matrix, centroidal_momentum_matrix_from_kinematics, mechanical_connection, spatial_momentum};
+pub use momentum::{
+    centroidal_momentum_matrix, centroidal_momentum_matrix_from_kinematics, mechanical_connection, spatial_momentum,
+};
 pub use rmp_state::{rmp_sample, rmp_state, rmp_state_with_velocity, RmpSample, RmpState};

@@ -5,8 +5,8 @@ use nalgebra::{Cholesky, Matrix6xX, Vector6};
 
 use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
-use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
 use crate::linalg::{add_to_column, set_column};
+use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
 use crate::validate::check_vector;
 use crate::{Model, Result, RmpError, Workspace};
 
@@ -23,7 +23,14 @@ fn about_point(h: &Wrench, c: &nalgebra::Vector3<f64>) -> Wrench {
 ///
 /// # Errors
 /// As [`forward_kinematics`]; [`RmpError::Shape`] / [`RmpError::InvalidInput`] for `qdot`.
-pub fn spatial_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3, v0: &Twist, qdot: &[f64]) -> Result<Wrench> {
+pub fn spatial_momentum(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    v0: &Twist,
+    qdot: &[f64],
+) -> Result<Wrench> {
     forward_kinematics(model, ws, q, base)?;
     check_vector("qdot", qdot, model.nq())?;
     if v0.iter().any(|x| !x.is_finite()) {
@@ -48,7 +55,12 @@ pub fn spatial_momentum(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3
 ///
 /// # Errors
 /// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot.
-pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w Matrix6xX<f64>> {
+pub fn centroidal_momentum_matrix<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+) -> Result<&'w Matrix6xX<f64>> {
     forward_kinematics(model, ws, q, base)?;
     centroidal_momentum_matrix_from_kinematics(model, ws)
 }
@@ -57,13 +69,18 @@ pub fn centroidal_momentum_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &
 ///
 /// # Errors
 /// [`RmpError::Undefined`] for a massless robot.
-pub fn centroidal_momentum_matrix_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) -> Result<&'w Matrix6xX<f64>> {
+pub fn centroidal_momentum_matrix_from_kinematics<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+) -> Result<&'w Matrix6xX<f64>> {
     let base = ws.world_from_body[0];
     // The root subtree's inertia is the robot's: one pass gives both.
     subtree_inertias(model, ws);
     let total = ws.subtree_inertia[0];
     if total.mass <= 0.0 {
-        return Err(RmpError::Undefined("the robot has no mass, so no center of mass".into()));
+        return Err(RmpError::Undefined(
+            "the robot has no mass, so no center of mass".into(),
+        ));
     }
     let c = total.com();
     let jac = ws.jacobian.as_mut_slice();

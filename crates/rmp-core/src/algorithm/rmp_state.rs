@@ -231,8 +231,7 @@ impl RmpState {
     pub fn centroidal_inertia(&self) -> Matrix3<f64> {
         (0..3).fold(Matrix3::zeros(), |acc, k| {
             let e = self.rotation.column(k);
-            acc + (Matrix3::identity() - e * e.transpose())
-                * (self.mass / 3.0 * self.radii[k] * self.radii[k])
+            acc + (Matrix3::identity() - e * e.transpose()) * (self.mass / 3.0 * self.radii[k] * self.radii[k])
         })
     }
 
@@ -296,9 +295,7 @@ impl RmpState {
             }
         }
         if angular_momentum.is_some_and(|k| k.iter().any(|x| !x.is_finite())) {
-            return Err(RmpError::InvalidInput(
-                "the angular momentum is not finite".into(),
-            ));
+            return Err(RmpError::InvalidInput("the angular momentum is not finite".into()));
         }
         if let Some(p) = previous {
             let leg = [p.leg_length, p.theta, p.phi, p.x_cop, p.y_cop];
@@ -311,9 +308,7 @@ impl RmpState {
                 && p.quaternion.coords.iter().all(|x| x.is_finite())
                 && (p.flight || leg.iter().all(|x| x.is_finite()));
             if !finite {
-                return Err(RmpError::InvalidInput(
-                    "the previous RMP state is not finite".into(),
-                ));
+                return Err(RmpError::InvalidInput("the previous RMP state is not finite".into()));
             }
         }
 
@@ -329,10 +324,8 @@ impl RmpState {
         let (rotation, p) = closest_signed_permutation(&ellipsoid.rotation, &reference);
         let (radii, sigma) = (permute(&radii, p), permute(&sigma, p));
         let rotation = align_degenerate_axes(&rotation, &sigma, &reference, false);
-        let [alpha, beta, gamma] =
-            euler_zyx(&rotation, previous.map(|p| [p.alpha, p.beta, p.gamma]));
-        let mut quaternion =
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation));
+        let [alpha, beta, gamma] = euler_zyx(&rotation, previous.map(|p| [p.alpha, p.beta, p.gamma]));
+        let mut quaternion = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation));
         let flip = match previous {
             Some(p) => quaternion.coords.dot(&p.quaternion.coords) < 0.0,
             None => quaternion.w < 0.0,
@@ -391,9 +384,7 @@ impl RmpState {
         } else {
             Vector2::zeros()
         };
-        let previous_leg = previous
-            .filter(|p| !p.flight)
-            .map(|p| (p.theta, p.phi, p.phi_held));
+        let previous_leg = previous.filter(|p| !p.flight).map(|p| (p.theta, p.phi, p.phi_held));
         let (theta, phi, phi_held) = leg_angles(&d, tilt.norm(), previous_leg);
         state.cop = *cop;
         state.leg_length = leg_length;
@@ -416,10 +407,7 @@ fn permute(v: &Vector3<f64>, p: [usize; 3]) -> Vector3<f64> {
 /// Among the 24 proper signed permutations `R Q` of the columns of `r`, the
 /// one maximizing `trace(reference^T R Q)`, with its permutation `p` (column
 /// `k` of the result is `+-` column `p[k]` of `r`).
-fn closest_signed_permutation(
-    r: &Matrix3<f64>,
-    reference: &Matrix3<f64>,
-) -> (Matrix3<f64>, [usize; 3]) {
+fn closest_signed_permutation(r: &Matrix3<f64>, reference: &Matrix3<f64>) -> (Matrix3<f64>, [usize; 3]) {
     // Permutations with their parities.
     const PERMUTATIONS: [([usize; 3], f64); 6] = [
         ([0, 1, 2], 1.0),
@@ -442,11 +430,7 @@ fn closest_signed_permutation(
         }
     }
     let (_, p, s) = best;
-    let rotation = Matrix3::from_columns(&[
-        r.column(p[0]) * s[0],
-        r.column(p[1]) * s[1],
-        r.column(p[2]) * s[2],
-    ]);
+    let rotation = Matrix3::from_columns(&[r.column(p[0]) * s[0], r.column(p[1]) * s[1], r.column(p[2]) * s[2]]);
     (rotation, p)
 }
 
@@ -480,10 +464,7 @@ fn euler_zyx(r: &Matrix3<f64>, previous: Option<[f64; 3]>) -> [f64; 3] {
         let alpha = r[(1, 0)].atan2(r[(0, 0)]);
         let beta = (-r[(2, 0)]).atan2(cos_beta);
         let gamma = r[(2, 1)].atan2(r[(2, 2)]);
-        return closest(
-            &[[alpha, beta, gamma], [alpha + PI, PI - beta, gamma + PI]],
-            previous,
-        );
+        return closest(&[[alpha, beta, gamma], [alpha + PI, PI - beta, gamma + PI]], previous);
     }
     // Gimbal lock: R = Rz(alpha) Ry(+-pi/2) Rx(gamma) only fixes gamma -+ alpha.
     let alpha = previous.map_or(0.0, |p| p[0]);
@@ -502,19 +483,10 @@ fn euler_zyx(r: &Matrix3<f64>, previous: Option<[f64; 3]>) -> [f64; 3] {
 fn leg_angles(d: &Vector3<f64>, tilt: f64, previous: Option<(f64, f64, bool)>) -> (f64, f64, bool) {
     let Some((theta0, phi0, held0)) = previous else {
         let theta = d.z.atan2(d.x.hypot(d.y));
-        let phi = if d.x == 0.0 && d.y == 0.0 {
-            0.0
-        } else {
-            d.y.atan2(d.x)
-        };
+        let phi = if d.x == 0.0 && d.y == 0.0 { 0.0 } else { d.y.atan2(d.x) };
         return (theta, phi, tilt < PHI_HOLD_TILT);
     };
-    let held = tilt
-        < if held0 {
-            PHI_RELEASE_TILT
-        } else {
-            PHI_HOLD_TILT
-        };
+    let held = tilt < if held0 { PHI_RELEASE_TILT } else { PHI_HOLD_TILT };
     if held || d.norm() == 0.0 {
         // The exact elevation, on the side of the held azimuth phi0.
         let along = d.x * phi0.cos() + d.y * phi0.sin();
@@ -529,10 +501,7 @@ fn leg_angles(d: &Vector3<f64>, tilt: f64, previous: Option<(f64, f64, bool)>) -
         return (theta, phi0, true);
     }
     let (theta, phi) = (d.z.atan2(d.x.hypot(d.y)), d.y.atan2(d.x));
-    let [theta, phi] = closest(
-        &[[theta, phi], [PI - theta, phi + PI]],
-        Some([theta0, phi0]),
-    );
+    let [theta, phi] = closest(&[[theta, phi], [PI - theta, phi + PI]], Some([theta0, phi0]));
     (theta, phi, false)
 }
 
@@ -575,9 +544,7 @@ pub fn rmp_state(
     forward_kinematics(model, ws, q, base)?;
     let world = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
     if world.mass <= 0.0 {
-        return Err(RmpError::Undefined(
-            "the robot has no mass, so no RMP".into(),
-        ));
+        return Err(RmpError::Undefined("the robot has no mass, so no RMP".into()));
     }
     let com = world.com();
     RmpState::from_centroidal(
@@ -681,8 +648,7 @@ pub fn rmp_sample(
     let inertia = c.inertia.about_point(&c.com).rotational;
     let k = c.momentum.fixed_rows::<3>(0).into_owned();
     let cop = contact.as_ref().map(|w| &w.cop);
-    let state =
-        RmpState::from_centroidal(c.mass, &c.com, &inertia, Some(&k), cop, ground, previous)?;
+    let state = RmpState::from_centroidal(c.mass, &c.com, &inertia, Some(&k), cop, ground, previous)?;
     Ok(RmpSample {
         state,
         contact,
@@ -705,12 +671,7 @@ mod tests {
 
     #[test]
     fn euler_angles_round_trip_in_range() {
-        for &(a, b, g) in &[
-            (0.3, -0.4, 1.2),
-            (-2.9, 1.4, -0.1),
-            (3.0, -1.5, 2.5),
-            (0.0, 0.0, 0.0),
-        ] {
+        for &(a, b, g) in &[(0.3, -0.4, 1.2), (-2.9, 1.4, -0.1), (3.0, -1.5, 2.5), (0.0, 0.0, 0.0)] {
             let [a2, b2, g2] = euler_zyx(&rz_ry_rx(a, b, g), None);
             assert!(
                 (a2 - a).abs() < 1e-12 && (b2 - b).abs() < 1e-12 && (g2 - g).abs() < 1e-12,
@@ -744,9 +705,7 @@ mod tests {
             Some([0.3, PI / 2.0 + 0.01, -0.5]),
         );
         assert!(
-            (a - 0.3).abs() < 1e-9
-                && (b - (PI / 2.0 + 0.02)).abs() < 1e-9
-                && (g + 0.5).abs() < 1e-9,
+            (a - 0.3).abs() < 1e-9 && (b - (PI / 2.0 + 0.02)).abs() < 1e-9 && (g + 0.5).abs() < 1e-9,
             "{a} {b} {g}"
         );
     }
@@ -761,21 +720,10 @@ mod tests {
         assert!((best.determinant() - 1.0).abs() < 1e-12);
         // Brute force over all 48 signed permutations, proper ones only.
         let mut scores = Vec::new();
-        for p in [
-            [0, 1, 2],
-            [0, 2, 1],
-            [1, 0, 2],
-            [1, 2, 0],
-            [2, 0, 1],
-            [2, 1, 0],
-        ] {
+        for p in [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
             for signs in 0..8 {
                 let s = |i: usize| if signs >> i & 1 == 1 { -1.0 } else { 1.0 };
-                let q = Matrix3::from_columns(&[
-                    r.column(p[0]) * s(0),
-                    r.column(p[1]) * s(1),
-                    r.column(p[2]) * s(2),
-                ]);
+                let q = Matrix3::from_columns(&[r.column(p[0]) * s(0), r.column(p[1]) * s(1), r.column(p[2]) * s(2)]);
                 if q.determinant() > 0.0 {
                     scores.push((reference.transpose() * q).trace());
                 }
@@ -787,8 +735,7 @@ mod tests {
         // Radii follow their axes: same inertia.
         let inertia = |rot: &Matrix3<f64>, rad: &Vector3<f64>| {
             (0..3).fold(Matrix3::zeros(), |acc, k| {
-                acc + (Matrix3::identity() - rot.column(k) * rot.column(k).transpose())
-                    * rad[k].powi(2)
+                acc + (Matrix3::identity() - rot.column(k) * rot.column(k).transpose()) * rad[k].powi(2)
             })
         };
         assert!((inertia(&best, &permuted) - inertia(&r, &radii)).norm() < 1e-12);
@@ -804,10 +751,7 @@ mod tests {
         let d = Vector3::new(-0.03, 0.0, 1.0);
         let (t, p, held) = leg_angles(&d, tilt(&d), Some(prev));
         assert!(
-            t > PI / 2.0
-                && (t - (PI / 2.0 + 0.03f64.atan())).abs() < 1e-6
-                && p.abs() < 1e-12
-                && !held,
+            t > PI / 2.0 && (t - (PI / 2.0 + 0.03f64.atan())).abs() < 1e-6 && p.abs() < 1e-12 && !held,
             "{t} {p}"
         );
         let (t0, p0, _) = leg_angles(&d, tilt(&d), None);
@@ -825,9 +769,7 @@ mod tests {
         // Held before: 1.5e-2 is under the release threshold, phi stays, theta passes pi/2.
         let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-4, 0.7, true)));
         // Leaning away from the held azimuth: the exact elevation, past pi/2.
-        assert!(
-            held && p == 0.7 && (t - (PI - (1.0 - 1.5e-2f64.powi(2)).sqrt().asin())).abs() < 1e-12
-        );
+        assert!(held && p == 0.7 && (t - (PI - (1.0 - 1.5e-2f64.powi(2)).sqrt().asin())).abs() < 1e-12);
         // Not held before: 1.5e-2 is over the hold threshold, phi is exact (the branch past pi/2).
         let (t, p, held) = leg_angles(&d, 1.5e-2, Some((PI / 2.0 - 1e-2, 0.7, false)));
         assert!(!held && t > PI / 2.0, "{t}");
@@ -841,19 +783,14 @@ mod tests {
     #[test]
     fn bad_inputs_are_rejected() {
         let inertia = Matrix3::from_diagonal(&Vector3::new(5.0, 10.0, 13.0));
-        let (com, cop, g) = (
-            Vector3::new(0.0, 0.0, 1.0),
-            Vector3::zeros(),
-            Ground::default(),
-        );
-        let state = |m: f64,
-                     com: &Vector3<f64>,
-                     i: &Matrix3<f64>,
-                     k: Option<&Vector3<f64>>,
-                     cop: &Vector3<f64>,
-                     prev: Option<&RmpState>| {
-            RmpState::from_centroidal(m, com, i, k, Some(cop), &g, prev)
-        };
+        let (com, cop, g) = (Vector3::new(0.0, 0.0, 1.0), Vector3::zeros(), Ground::default());
+        let state =
+            |m: f64,
+             com: &Vector3<f64>,
+             i: &Matrix3<f64>,
+             k: Option<&Vector3<f64>>,
+             cop: &Vector3<f64>,
+             prev: Option<&RmpState>| { RmpState::from_centroidal(m, com, i, k, Some(cop), &g, prev) };
         let ok = state(5.0, &com, &inertia, None, &cop, None).unwrap();
         let bad_cop = Vector3::new(0.0, 0.0, 0.01);
         assert!(matches!(

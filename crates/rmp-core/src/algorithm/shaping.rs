@@ -34,7 +34,9 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, SMatrix, Vector3};
 
 use super::crb_inertia::{crb_inertia, crb_inertia_from_kinematics, InertiaFrame};
-use super::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts, contact_constraint, Vector9};
+use super::crb_inertia_jacobian::{
+    contact_constraint, crb_inertia_jacobian, crb_inertia_jacobian_with_contacts, Vector9,
+};
 use super::kinematics::{forward_kinematics, frame_pose};
 use crate::linalg::gemm;
 use crate::spatial::{exp_se3, log_se3, Se3, Twist};
@@ -75,7 +77,12 @@ pub struct ShapingOptions {
 
 impl Default for ShapingOptions {
     fn default() -> Self {
-        Self { contacts: Vec::new(), active_joints: None, max_iters: 200, tol: 1e-12 }
+        Self {
+            contacts: Vec::new(),
+            active_joints: None,
+            max_iters: 200,
+            tol: 1e-12,
+        }
     }
 }
 
@@ -192,7 +199,14 @@ impl InertiaShaper {
         let mut weights = Vector9::zeros();
         if let Some(i) = &target.inertia {
             check_target_inertia(i)?;
-            goal.fixed_rows_mut::<6>(0).copy_from_slice(&[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
+            goal.fixed_rows_mut::<6>(0).copy_from_slice(&[
+                i[(0, 0)],
+                i[(0, 1)],
+                i[(0, 2)],
+                i[(1, 1)],
+                i[(1, 2)],
+                i[(2, 2)],
+            ]);
             weights.fixed_rows_mut::<6>(0).fill(1.0);
         }
         if let Some(c) = &target.com {
@@ -217,8 +231,16 @@ impl InertiaShaper {
         // (Ixy, Ixz, Iyz) twice, blocks over M L^2 and M L.
         let (inertia_scale, moment_scale) = robot_scales(model)?;
         for k in 0..9 {
-            let frobenius = if matches!(k, 1 | 2 | 4) { std::f64::consts::SQRT_2 } else { 1.0 };
-            weights[k] *= if k < 6 { frobenius / inertia_scale } else { 1.0 / moment_scale };
+            let frobenius = if matches!(k, 1 | 2 | 4) {
+                std::f64::consts::SQRT_2
+            } else {
+                1.0
+            };
+            weights[k] *= if k < 6 {
+                frobenius / inertia_scale
+            } else {
+                1.0 / moment_scale
+            };
         }
         if options.tol.is_nan() || options.tol < 0.0 || options.max_iters == 0 {
             return bad("tol must be >= 0 and max_iters >= 1".into());
@@ -270,12 +292,18 @@ impl InertiaShaper {
 
     /// The 9-vector the target is compared with, at `(q, base)`.
     fn current(&mut self, model: &Model, q: &[f64], base: &Se3) -> Result<Vector9> {
-        let fk_base = if self.frame == InertiaFrame::Base { Se3::identity() } else { *base };
+        let fk_base = if self.frame == InertiaFrame::Base {
+            Se3::identity()
+        } else {
+            *base
+        };
         forward_kinematics(model, &mut self.ws, q, &fk_base)?;
         let world = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::World)?;
         let mut s = if self.frame == InertiaFrame::Centroidal {
             if world.mass <= 0.0 {
-                return Err(RmpError::Undefined("the robot has no mass, so no centroidal inertia".into()));
+                return Err(RmpError::Undefined(
+                    "the robot has no mass, so no centroidal inertia".into(),
+                ));
             }
             world.about_point(&world.com()).strung_out()
         } else {
@@ -344,7 +372,8 @@ impl InertiaShaper {
             let j = crb_inertia_jacobian(model, &mut self.ws, q, base, self.frame)?;
             self.jwt_raw.tr_copy_from(j);
         } else {
-            let j = crb_inertia_jacobian_with_contacts(model, &mut self.ws, q, base, self.frame, &self.options.contacts)?;
+            let j =
+                crb_inertia_jacobian_with_contacts(model, &mut self.ws, q, base, self.frame, &self.options.contacts)?;
             self.jwt_raw.tr_copy_from(j);
             self.copy_constraint(model);
         }
@@ -530,7 +559,14 @@ impl InertiaShaper {
         cost.push(self.cost(model, &q, &base)?);
         if start_residual > CONTACT_TOLERANCE {
             let termination = Termination::ContactsNotHeld;
-            return Ok(ShapingResult { q, base, termination, iterations: 0, cost, contact_residual: start_residual });
+            return Ok(ShapingResult {
+                q,
+                base,
+                termination,
+                iterations: 0,
+                cost,
+                contact_residual: start_residual,
+            });
         }
         let (mut iterations, mut rejections, mut polish) = (0, 0, 0);
         let termination = loop {
@@ -561,13 +597,24 @@ impl InertiaShaper {
                 None => {
                     rejections += 1;
                     if rejections >= MAX_REJECTIONS {
-                        break if self.contacts_broken { Termination::ContactsNotHeld } else { Termination::Stalled };
+                        break if self.contacts_broken {
+                            Termination::ContactsNotHeld
+                        } else {
+                            Termination::Stalled
+                        };
                     }
                 }
             }
         };
         let contact_residual = self.contact_residual(model, &q, &base)?;
-        Ok(ShapingResult { q, base, termination, iterations, cost, contact_residual })
+        Ok(ShapingResult {
+            q,
+            base,
+            termination,
+            iterations,
+            cost,
+            contact_residual,
+        })
     }
 }
 
@@ -612,11 +659,16 @@ fn check_target_inertia(i: &Matrix3<f64>) -> Result<()> {
     let mut s = nalgebra::SymmetricEigen::new(*i).eigenvalues;
     s.as_mut_slice().sort_by(f64::total_cmp);
     if s[0] <= 0.0 {
-        return bad(format!("it is not positive definite (principal moments {:.4e}, {:.4e}, {:.4e})", s[0], s[1], s[2]));
+        return bad(format!(
+            "it is not positive definite (principal moments {:.4e}, {:.4e}, {:.4e})",
+            s[0], s[1], s[2]
+        ));
     }
     if s[0] + s[1] < s[2] * (1.0 - 1e-12) {
-        return bad(format!("principal moments {:.4e}, {:.4e}, {:.4e} violate the triangle inequality", s[0], s[1], s[2]));
+        return bad(format!(
+            "principal moments {:.4e}, {:.4e}, {:.4e} violate the triangle inequality",
+            s[0], s[1], s[2]
+        ));
     }
     Ok(())
 }
-

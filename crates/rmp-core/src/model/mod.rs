@@ -230,7 +230,10 @@ pub struct LoadOptions {
 impl LoadOptions {
     /// Non-strict options with this base.
     pub fn new(base_kind: BaseKind) -> Self {
-        Self { base_kind, strict: false }
+        Self {
+            base_kind,
+            strict: false,
+        }
     }
 }
 
@@ -408,7 +411,9 @@ impl Model {
     pub fn from_mjcf_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
         let path = path.as_ref();
         let xml = xml::read_bounded(path, "MJCF")?;
-        let dir = path.parent().map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
+        let dir = path
+            .parent()
+            .map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
         mjcf::build(&xml, &path.display().to_string(), &dir)
     }
 
@@ -425,11 +430,16 @@ impl Model {
         let xml = xml::read_bounded(path, "robot file")?;
         let model = match robot_format(&xml) {
             Some(RobotFormat::Urdf) => {
-                let options = LoadOptions { base_kind: base_kind.unwrap_or_default(), strict };
+                let options = LoadOptions {
+                    base_kind: base_kind.unwrap_or_default(),
+                    strict,
+                };
                 return Self::from_urdf_str_with(&xml, &options);
             }
             Some(RobotFormat::Mjcf) => {
-                let dir = path.parent().map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
+                let dir = path
+                    .parent()
+                    .map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
                 mjcf::build(&xml, &path.display().to_string(), &dir)?
             }
             None => {
@@ -457,7 +467,13 @@ impl Model {
         Self::from_urdf_str(HUMANOID_URDF, BaseKind::Floating).unwrap_or_else(|e| unreachable!("shipped URDF: {e}"))
     }
 
-    pub(crate) fn assemble(name: String, base_kind: BaseKind, bodies: Vec<Body>, joints: Vec<Joint>, frames: Vec<Frame>) -> Self {
+    pub(crate) fn assemble(
+        name: String,
+        base_kind: BaseKind,
+        bodies: Vec<Body>,
+        joints: Vec<Joint>,
+        frames: Vec<Frame>,
+    ) -> Self {
         let frame_index = frames.iter().enumerate().map(|(i, f)| (f.name.clone(), i)).collect();
         let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
         let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
@@ -592,14 +608,20 @@ impl Model {
     /// # Errors
     /// [`RmpError::UnknownFrame`].
     pub fn frame_id(&self, name: &str) -> Result<usize> {
-        self.frame_index.get(name).copied().ok_or_else(|| RmpError::UnknownFrame(name.to_string()))
+        self.frame_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| RmpError::UnknownFrame(name.to_string()))
     }
     /// Index in `q` of a joint by name.
     ///
     /// # Errors
     /// [`RmpError::UnknownJoint`] (also for fixed and mimic joints).
     pub fn joint_id(&self, name: &str) -> Result<usize> {
-        self.joint_index.get(name).copied().ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
+        self.joint_index
+            .get(name)
+            .copied()
+            .ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
     }
     /// The joint value of body `i` (`q_i` of eq. 15, mimic joints resolved).
     #[inline]
@@ -607,7 +629,11 @@ impl Model {
         match self.bodies[i].coordinate {
             JointCoordinate::Root => 0.0,
             JointCoordinate::Active(j) => q[j],
-            JointCoordinate::Mimic { leader, multiplier, offset } => multiplier * q[leader] + offset,
+            JointCoordinate::Mimic {
+                leader,
+                multiplier,
+                offset,
+            } => multiplier * q[leader] + offset,
         }
     }
     /// The column of `q` that body `i`'s joint moves, with its rate factor.
@@ -626,10 +652,17 @@ impl Model {
     /// [`RmpError::Shape`] or [`RmpError::InvalidInput`].
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.nq() {
-            return Err(RmpError::Shape(format!("q must have length {}, got {}", self.nq(), q.len())));
+            return Err(RmpError::Shape(format!(
+                "q must have length {}, got {}",
+                self.nq(),
+                q.len()
+            )));
         }
         if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-            return Err(RmpError::InvalidInput(format!("q[{i}] ({}) is not finite", self.joints[i].name)));
+            return Err(RmpError::InvalidInput(format!(
+                "q[{i}] ({}) is not finite",
+                self.joints[i].name
+            )));
         }
         Ok(())
     }

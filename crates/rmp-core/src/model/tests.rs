@@ -19,7 +19,15 @@ fn humanoid_structure() {
     assert_eq!(m.nq(), 28);
     assert_eq!(m.nv(), 34);
     assert!((m.total_mass() - 49.3).abs() < 1e-9, "{}", m.total_mass());
-    for f in ["left_sole", "right_sole", "left_hand", "right_hand", "chest_battery", "head_camera_link", "pelvis"] {
+    for f in [
+        "left_sole",
+        "right_sole",
+        "left_hand",
+        "right_hand",
+        "chest_battery",
+        "head_camera_link",
+        "pelvis",
+    ] {
         assert!(m.frame_id(f).is_ok(), "{f}");
     }
     // Welded links are frames, not bodies.
@@ -76,24 +84,37 @@ fn bad_urdfs_get_errors_that_name_the_problem() {
     assert!(e.contains("child link 'zzz'"), "{e}");
     let e = err(&TWO_LINKS.replace(r#"<parent link="a"/>"#, r#"<parent link="nope"/>"#)).to_string();
     assert!(e.contains("parent link 'nope'"), "{e}");
-    let cycle = TWO_LINKS.replace("</robot>", r#"<joint name="back" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#);
+    let cycle = TWO_LINKS.replace(
+        "</robot>",
+        r#"<joint name="back" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#,
+    );
     assert!(err(&cycle).to_string().contains("cycle"));
     let two_roots = TWO_LINKS.replace("</robot>", r#"<link name="lonely"/></robot>"#);
     let e = err(&two_roots).to_string();
     assert!(e.contains("several root links") && e.contains("lonely"), "{e}");
     let dup = TWO_LINKS.replace(r#"<link name="b">"#, r#"<link name="a">"#);
     assert!(err(&dup).to_string().contains("duplicate link name 'a'"));
-    let dup_joint = TWO_LINKS.replace("</robot>", r#"<link name="c"/><joint name="j" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#);
+    let dup_joint = TWO_LINKS.replace(
+        "</robot>",
+        r#"<link name="c"/><joint name="j" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#,
+    );
     assert!(err(&dup_joint).to_string().contains("duplicate joint name 'j'"));
     let e = err(&TWO_LINKS.replace(r#"<mass value="2"/>"#, r#"<mass value="-2"/>"#)).to_string();
     assert!(e.contains("link 'b'") && e.contains("negative"), "{e}");
     let e = err(&TWO_LINKS.replace(r#"<mass value="2"/>"#, r#"<mass value="NaN"/>"#)).to_string();
     assert!(e.contains("link 'b'") && e.contains("finite"), "{e}");
     // Non-physical inertias are warnings (crates/rmp-core/tests/load_warnings.rs), errors when strict.
-    let strict = LoadOptions { strict: true, ..LoadOptions::default() };
-    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="-0.1""#), &strict).unwrap_err().to_string();
+    let strict = LoadOptions {
+        strict: true,
+        ..LoadOptions::default()
+    };
+    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="-0.1""#), &strict)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("link 'b'") && e.contains("positive semi-definite"), "{e}");
-    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="0.5""#), &strict).unwrap_err().to_string();
+    let e = Model::from_urdf_str_with(&TWO_LINKS.replace(r#"ixx="0.1""#, r#"ixx="0.5""#), &strict)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("link 'b'") && e.contains("triangle inequality"), "{e}");
     let e = err(&TWO_LINKS.replace(r#"xyz="0 0 2""#, r#"xyz="0 0 0""#)).to_string();
     assert!(e.contains("joint 'j'") && e.contains("zero"), "{e}");
@@ -122,7 +143,9 @@ fn a_deep_chain_builds_without_recursion() {
 
 #[test]
 fn urdf_files_are_read_with_bounds() {
-    let e = Model::from_urdf_file("/dev/zero", BaseKind::Floating).unwrap_err().to_string();
+    let e = Model::from_urdf_file("/dev/zero", BaseKind::Floating)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/dev/zero") && e.contains("not a regular file"), "{e}");
     let e = Model::from_urdf_file("/no/such/robot.urdf", BaseKind::Floating).unwrap_err();
     assert!(matches!(e, RmpError::Io { .. }) && e.to_string().contains("robot.urdf"));

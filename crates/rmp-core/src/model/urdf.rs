@@ -133,7 +133,10 @@ fn bind_prefixes(xml: &str) -> std::borrow::Cow<'_, str> {
             .map_or(b.len(), |k| from + k + pat.len())
     };
     let name_end = |from: usize| {
-        from + b[from..].iter().position(|&c| c.is_ascii_whitespace() || matches!(c, b'/' | b'>' | b'=')).unwrap_or(b.len() - from)
+        from + b[from..]
+            .iter()
+            .position(|&c| c.is_ascii_whitespace() || matches!(c, b'/' | b'>' | b'='))
+            .unwrap_or(b.len() - from)
     };
     fn prefix(name: &[u8]) -> Option<&[u8]> {
         name.iter().position(|&c| c == b':').map(|k| &name[..k])
@@ -186,7 +189,10 @@ fn bind_prefixes(xml: &str) -> std::borrow::Cow<'_, str> {
             break;
         }
     }
-    let mut missing: Vec<&[u8]> = used.into_iter().filter(|p| !matches!(*p, b"xml" | b"xmlns") && !declared.contains(p)).collect();
+    let mut missing: Vec<&[u8]> = used
+        .into_iter()
+        .filter(|p| !matches!(*p, b"xml" | b"xmlns") && !declared.contains(p))
+        .collect();
     missing.sort_unstable();
     missing.dedup();
     match (root_name_end, missing.is_empty()) {
@@ -216,24 +222,39 @@ fn massless(link: &urdf_rs::Link) -> bool {
 /// massless; a usable mass with no complete `<inertia>` is a point mass at the
 /// inertial origin. Returns the warning, or `None` for a complete one.
 fn repair_inertial(link: &mut xml::Element) -> Option<String> {
-    let number = |e: &xml::Element, attribute: &str| e.get_attribute(attribute, None).and_then(|v| v.trim().parse::<f64>().ok());
-    let at = link.children.iter().position(|c| matches!(c, xml::Xml::ElementNode(e) if e.name == "inertial"))?;
+    let number = |e: &xml::Element, attribute: &str| {
+        e.get_attribute(attribute, None)
+            .and_then(|v| v.trim().parse::<f64>().ok())
+    };
+    let at = link
+        .children
+        .iter()
+        .position(|c| matches!(c, xml::Xml::ElementNode(e) if e.name == "inertial"))?;
     let xml::Xml::ElementNode(inertial) = &mut link.children[at] else {
         return None;
     };
     let mass = inertial.get_child("mass", None).and_then(|m| number(m, "value"));
     let Some(mass) = mass else {
         link.children.remove(at);
-        return Some("its <inertial> has no <mass> with a numeric value; the link is massless, as urdfdom reads it".into());
+        return Some(
+            "its <inertial> has no <mass> with a numeric value; the link is massless, as urdfdom reads it".into(),
+        );
     };
     const MOMENTS: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
     let missing = match inertial.get_child("inertia", None) {
         None => Some("no <inertia>".to_string()),
-        Some(i) => MOMENTS.iter().find(|a| number(i, a).is_none()).map(|a| format!("no numeric '{a}' in its <inertia>")),
+        Some(i) => MOMENTS
+            .iter()
+            .find(|a| number(i, a).is_none())
+            .map(|a| format!("no numeric '{a}' in its <inertia>")),
     }?;
-    inertial.children.retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "inertia"));
+    inertial
+        .children
+        .retain(|c| !matches!(c, xml::Xml::ElementNode(e) if e.name == "inertia"));
     let zeros = MOMENTS.iter().map(|a| (a.to_string(), None, "0".to_string()));
-    inertial.children.push(xml::Xml::ElementNode(xml::Element::new("inertia".into(), None, zeros)));
+    inertial
+        .children
+        .push(xml::Xml::ElementNode(xml::Element::new("inertia".into(), None, zeros)));
     Some(format!(
         "its <inertial> has {missing}; loaded as a point mass of {mass} kg at the inertial origin, as urdfdom reads it"
     ))
@@ -250,7 +271,11 @@ fn reduce(mut element: xml::Element) -> xml::Element {
         let xml::Xml::ElementNode(mut c) = child else {
             continue;
         };
-        let Some((_, attributes)) = read.iter().find(|(name, _)| *name == c.name).filter(|_| c.ns == element.ns) else {
+        let Some((_, attributes)) = read
+            .iter()
+            .find(|(name, _)| *name == c.name)
+            .filter(|_| c.ns == element.ns)
+        else {
             continue;
         };
         if kept
@@ -276,10 +301,7 @@ fn reduce(mut element: xml::Element) -> xml::Element {
         kept.push(xml::Xml::ElementNode(c));
     }
     if element.name == "joint" {
-        let bounded = matches!(
-            element.get_attribute("type", None),
-            Some("revolute" | "prismatic")
-        );
+        let bounded = matches!(element.get_attribute("type", None), Some("revolute" | "prismatic"));
         if bounded
             && !kept
                 .iter()
@@ -289,9 +311,7 @@ fn reduce(mut element: xml::Element) -> xml::Element {
             kept.push(xml::Xml::ElementNode(xml::Element::new(
                 "limit".into(),
                 None,
-                limit
-                    .iter()
-                    .map(|(k, v)| (k.to_string(), None, v.to_string())),
+                limit.iter().map(|(k, v)| (k.to_string(), None, v.to_string())),
             )));
         }
     }
@@ -325,7 +345,10 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
         }
         let lookup = |role: &str, name: &str| {
             link_index.get(name).copied().ok_or_else(|| {
-                invalid(format!("joint '{}' names a {role} link '{name}' that does not exist", joint.name))
+                invalid(format!(
+                    "joint '{}' names a {role} link '{name}' that does not exist",
+                    joint.name
+                ))
             })
         };
         let parent = lookup("parent", &joint.parent.link)?;
@@ -346,7 +369,10 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
         [] => return Err(invalid("the joints form a cycle: every link has a parent".into())),
         many => {
             let names: Vec<&str> = many.iter().map(|&l| robot.links[l].name.as_str()).collect();
-            return Err(invalid(format!("the URDF has several root links: {}", names.join(", "))));
+            return Err(invalid(format!(
+                "the URDF has several root links: {}",
+                names.join(", ")
+            )));
         }
     };
     // `world --floating--> base`: a massless root whose one joint is floating
@@ -383,7 +409,11 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
                     prismatic: false,
                     inertia: SpatialInertia::zero(),
                 });
-                Frame { name: robot.links[link].name.clone(), body: 0, body_from_frame: Se3::identity() }
+                Frame {
+                    name: robot.links[link].name.clone(),
+                    body: 0,
+                    body_from_frame: Se3::identity(),
+                }
             }
             Some(j) => {
                 let joint = &robot.joints[j];
@@ -467,7 +497,12 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
         }
         frame_of_link[link] = Some(frames.len());
         frames.push(frame);
-        stack_.extend(children[link].iter().rev().map(|&j| link_index[robot.joints[j].child.link.as_str()]));
+        stack_.extend(
+            children[link]
+                .iter()
+                .rev()
+                .map(|&j| link_index[robot.joints[j].child.link.as_str()]),
+        );
     }
 
     if let Some(l) = (0..robot.links.len()).find(|&l| frame_of_link[l].is_none() && Some(l) != world) {
@@ -478,19 +513,42 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     }
 
     let mut mimic_joints = Vec::with_capacity(mimics.len());
-    for Follower { body, leader: (leader, multiplier, offset), range: (lower, upper) } in mimics {
+    for Follower {
+        body,
+        leader: (leader, multiplier, offset),
+        range: (lower, upper),
+    } in mimics
+    {
         let leader_name = &robot.joints[leader].name;
         let leader = joints.iter().position(|j| &j.name == leader_name).ok_or_else(|| {
-            invalid(format!("internal: mimic leader '{leader_name}' of '{}' not in q", bodies[body].joint_name))
+            invalid(format!(
+                "internal: mimic leader '{leader_name}' of '{}' not in q",
+                bodies[body].joint_name
+            ))
         })?;
-        bodies[body].coordinate = JointCoordinate::Mimic { leader, multiplier, offset };
+        bodies[body].coordinate = JointCoordinate::Mimic {
+            leader,
+            multiplier,
+            offset,
+        };
         let name = bodies[body].joint_name.clone();
-        mimic_joints.push(MimicJoint { name, body, leader, multiplier, offset, lower, upper });
+        mimic_joints.push(MimicJoint {
+            name,
+            body,
+            leader,
+            multiplier,
+            offset,
+            lower,
+            upper,
+        });
     }
 
     let mut model = Model::assemble(robot.name, options.base_kind, bodies, joints, frames);
     if !model.total_mass().is_finite() {
-        return Err(RmpError::NonPhysicalInertia(format!("the total mass ({}) overflows", model.total_mass())));
+        return Err(RmpError::NonPhysicalInertia(format!(
+            "the total mass ({}) overflows",
+            model.total_mass()
+        )));
     }
     if model.total_mass() <= 0.0 {
         return Err(RmpError::NonPhysicalInertia(format!(
@@ -566,10 +624,7 @@ fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Resul
                 } else {
                     "does not exist"
                 };
-                resolved = Err(format!(
-                    "joint '{}' mimics '{target}', which {what}",
-                    joint.name
-                ));
+                resolved = Err(format!("joint '{}' mimics '{target}', which {what}", joint.name));
                 break;
             };
             match &robot.joints[k].mimic {
@@ -586,10 +641,7 @@ fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Resul
         }
         if let Err(reason) = &mut resolved {
             if reason.is_empty() {
-                *reason = format!(
-                    "joint '{}': its chain of mimic joints is a cycle",
-                    joint.name
-                );
+                *reason = format!("joint '{}': its chain of mimic joints is a cycle", joint.name);
             }
         }
         if let Ok((_, m, o)) = resolved {
@@ -614,30 +666,21 @@ fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Resul
 /// # Errors
 /// [`RmpError::InvalidModel`] for a NaN limit, a lower limit of `+inf` or an
 /// upper limit of `-inf`, and (strict) `lower > upper`.
-fn limits(
-    joint: &urdf_rs::Joint,
-    child: &str,
-    strict: bool,
-    warnings: &mut Vec<LoadWarning>,
-) -> Result<(f64, f64)> {
+fn limits(joint: &urdf_rs::Joint, child: &str, strict: bool, warnings: &mut Vec<LoadWarning>) -> Result<(f64, f64)> {
     let (lo, hi) = (joint.limit.lower, joint.limit.upper);
-    for (what, value, bad) in [
-        ("lower", lo, f64::INFINITY),
-        ("upper", hi, f64::NEG_INFINITY),
-    ] {
+    for (what, value, bad) in [("lower", lo, f64::INFINITY), ("upper", hi, f64::NEG_INFINITY)] {
         if value.is_nan() || value == bad {
-            return Err(invalid(format!(
-                "joint '{}': its {what} limit is {value}",
-                joint.name
-            )));
+            return Err(invalid(format!("joint '{}': its {what} limit is {value}", joint.name)));
         }
     }
     if joint.joint_type == JointType::Continuous {
         return Ok((f64::NEG_INFINITY, f64::INFINITY));
     }
     if lo > hi {
-        let message =
-            format!("joint '{}': its lower limit {lo} is above its upper limit {hi}; the joint is treated as unlimited", joint.name);
+        let message = format!(
+            "joint '{}': its lower limit {lo} is above its upper limit {hi}; the joint is treated as unlimited",
+            joint.name
+        );
         if strict {
             return Err(invalid(format!("{message} (strict)")));
         }
@@ -658,17 +701,11 @@ fn limits(
 /// # Errors
 /// [`RmpError::NonPhysicalInertia`] naming the link for non-finite numbers, a
 /// negative mass, and (strict) a non-physical rotational inertia.
-fn link_inertia(
-    link: &urdf_rs::Link,
-    strict: bool,
-    warnings: &mut Vec<LoadWarning>,
-) -> Result<SpatialInertia> {
+fn link_inertia(link: &urdf_rs::Link, strict: bool, warnings: &mut Vec<LoadWarning>) -> Result<SpatialInertia> {
     let inertial = &link.inertial;
     let i = &inertial.inertia;
     let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
-    let inertia = Matrix3::new(
-        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-    );
+    let inertia = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
     let named = |msg: String| RmpError::NonPhysicalInertia(format!("link '{}': {msg}", link.name));
     let mass = inertial.mass.value;
     check_finite_mass(mass, &Vector3::zeros(), &inertia).map_err(|e| match e {
@@ -687,6 +724,5 @@ fn link_inertia(
             message,
         });
     }
-    Ok(SpatialInertia::from_com(mass, Vector3::zeros(), inertia)
-        .transformed(&Se3::from_xyz_rpy(xyz, rpy)))
+    Ok(SpatialInertia::from_com(mass, Vector3::zeros(), inertia).transformed(&Se3::from_xyz_rpy(xyz, rpy)))
 }

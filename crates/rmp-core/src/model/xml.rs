@@ -17,7 +17,12 @@ pub(crate) fn read_bounded(path: &std::path::Path, what: &str) -> Result<String>
         message: format!("cannot read {what} '{}': {problem}", path.display()),
     };
     let os = |e: std::io::Error| io(e.kind(), e.to_string());
-    let too_large = || io(ErrorKind::InvalidInput, format!("larger than {} MiB", MAX_URDF_BYTES >> 20));
+    let too_large = || {
+        io(
+            ErrorKind::InvalidInput,
+            format!("larger than {} MiB", MAX_URDF_BYTES >> 20),
+        )
+    };
     let meta = std::fs::metadata(path).map_err(os)?;
     if meta.is_dir() {
         return Err(io(ErrorKind::IsADirectory, "it is a directory, not a file".into()));
@@ -30,10 +35,12 @@ pub(crate) fn read_bounded(path: &std::path::Path, what: &str) -> Result<String>
     }
     let file = std::fs::File::open(path).map_err(os)?;
     let mut xml = String::new();
-    file.take(MAX_URDF_BYTES as u64 + 1).read_to_string(&mut xml).map_err(|e| match e.kind() {
-        ErrorKind::InvalidData => io(ErrorKind::InvalidData, "it is not UTF-8 text".into()),
-        _ => os(e),
-    })?;
+    file.take(MAX_URDF_BYTES as u64 + 1)
+        .read_to_string(&mut xml)
+        .map_err(|e| match e.kind() {
+            ErrorKind::InvalidData => io(ErrorKind::InvalidData, "it is not UTF-8 text".into()),
+            _ => os(e),
+        })?;
     if xml.len() > MAX_URDF_BYTES {
         return Err(too_large());
     }

@@ -36,8 +36,7 @@ pub const MAX_SIMULATION_STEPS: usize = 1_000_000;
 /// A time-varying force law `forces(t, x, xd)` for `simulate`: the
 /// generalized forces (`F` of them) at time `t` and state `(x, xd)` of a model
 /// with `N` coordinates.
-pub type ForceLaw<'a, const N: usize, const F: usize = N> =
-    dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F] + 'a;
+pub type ForceLaw<'a, const N: usize, const F: usize = N> = dyn Fn(f64, &[f64; N], &[f64; N]) -> [f64; F] + 'a;
 
 /// A sampled motion of a model with `N` generalized coordinates, as returned
 /// by `simulate`. Sample `i` is the state at time `t[i]`; `t[0] = 0` is the
@@ -71,14 +70,10 @@ impl<const N: usize> Trajectory<N> {
 /// Validates the mass and gravity of a model.
 fn check_parameters(mass: f64, gravity: f64) -> Result<(), RmpError> {
     if !(mass.is_finite() && mass > 0.0) {
-        return Err(RmpError::InvalidInput(format!(
-            "mass = {mass} must be finite and > 0"
-        )));
+        return Err(RmpError::InvalidInput(format!("mass = {mass} must be finite and > 0")));
     }
     if !gravity.is_finite() {
-        return Err(RmpError::InvalidInput(format!(
-            "gravity = {gravity} must be finite"
-        )));
+        return Err(RmpError::InvalidInput(format!("gravity = {gravity} must be finite")));
     }
     Ok(())
 }
@@ -88,9 +83,7 @@ fn check_parameters(mass: f64, gravity: f64) -> Result<(), RmpError> {
 /// it), `h = duration / n <= dt`, so the last sample lands on `duration`.
 fn step_plan(duration: f64, dt: f64) -> Result<(usize, f64), RmpError> {
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(RmpError::InvalidInput(format!(
-            "dt = {dt} must be finite and > 0"
-        )));
+        return Err(RmpError::InvalidInput(format!("dt = {dt} must be finite and > 0")));
     }
     if !(duration.is_finite() && duration >= 0.0) {
         return Err(RmpError::InvalidInput(format!(
@@ -110,11 +103,7 @@ fn step_plan(duration: f64, dt: f64) -> Result<(usize, f64), RmpError> {
         )));
     }
     let steps = steps as usize;
-    let h = if steps == 0 {
-        0.0
-    } else {
-        duration / steps as f64
-    };
+    let h = if steps == 0 { 0.0 } else { duration / steps as f64 };
     Ok((steps, h))
 }
 
@@ -167,11 +156,7 @@ fn integrate<const N: usize>(
         }
         check_finite("x", &x).map_err(at)?;
         check_finite("xd", &v).map_err(at)?;
-        traj.t.push(if i + 1 == steps {
-            duration
-        } else {
-            (i + 1) as f64 * h
-        });
+        traj.t.push(if i + 1 == steps { duration } else { (i + 1) as f64 * h });
         traj.x.push(x);
         traj.xd.push(v);
         traj.energy.push(energy(&x, &v));

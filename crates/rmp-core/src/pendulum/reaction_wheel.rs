@@ -207,12 +207,7 @@ impl ReactionWheelPendulum {
     /// [`RmpError::InvalidInput`] if an input or a model parameter is not
     /// finite / physical, or if the mass matrix is singular
     /// (`|r_l|` or `|r|` below 1e-9 m).
-    pub fn forward_dynamics(
-        &self,
-        x: &[f64; 4],
-        xd: &[f64; 4],
-        forces: &[f64; 4],
-    ) -> Result<[f64; 4], RmpError> {
+    pub fn forward_dynamics(&self, x: &[f64; 4], xd: &[f64; 4], forces: &[f64; 4]) -> Result<[f64; 4], RmpError> {
         check_parameters(self.mass, self.gravity)?;
         check_finite("x", x)?;
         check_finite("xd", xd)?;
@@ -229,12 +224,7 @@ impl ReactionWheelPendulum {
         // (23): M r² (θ̈ + α̈) = τ − b_α;  (22) − (23): M r_l² θ̈ = τ_θ − τ − (b_θ − b_α).
         let spin_dd = (tau - b[1]) / (m * r * r);
         let theta_dd = (tau_theta - tau - (b[0] - b[1])) / (m * r_l * r_l);
-        let xdd = [
-            theta_dd,
-            spin_dd - theta_dd,
-            (f_l - b[2]) / m,
-            (f - b[3]) / m,
-        ];
+        let xdd = [theta_dd, spin_dd - theta_dd, (f_l - b[2]) / m, (f - b[3]) / m];
         check_finite("xdd (overflow)", &xdd)?;
         Ok(xdd)
     }
@@ -245,8 +235,7 @@ impl ReactionWheelPendulum {
         let (r_l, r) = (x[2], x[3]);
         let [theta_d, alpha_d, r_l_d, r_d] = *xd;
         let omega = theta_d + alpha_d;
-        0.5 * self.mass
-            * (r_l_d * r_l_d + r_d * r_d + r_l * r_l * theta_d * theta_d + r * r * omega * omega)
+        0.5 * self.mass * (r_l_d * r_l_d + r_d * r_d + r_l * r_l * theta_d * theta_d + r * r * omega * omega)
     }
 
     /// Potential energy `E_p = M g r_l sin θ` (zero at the CoP height).
@@ -334,10 +323,7 @@ mod tests {
     fn masses(q: &[f64; 4]) -> [[f64; 2]; 2] {
         let com = [q[2] * q[0].cos(), q[2] * q[0].sin()];
         let bar = [q[3] * (q[0] + q[1]).cos(), q[3] * (q[0] + q[1]).sin()];
-        [
-            [com[0] + bar[0], com[1] + bar[1]],
-            [com[0] - bar[0], com[1] - bar[1]],
-        ]
+        [[com[0] + bar[0], com[1] + bar[1]], [com[0] - bar[0], com[1] - bar[1]]]
     }
 
     /// q(t) = q0 + qd t + ½ qdd t²: a path through (q0, qd, qdd) at t = 0.
@@ -510,15 +496,13 @@ mod tests {
                 + 2.0 * M * r_l * r_l_d * theta_d
                 + 2.0 * M * r * r_d * (theta_d + alpha_d)
                 + M * G * r_l * theta.cos();
-            let tau =
-                M * r.powi(2) * (theta_dd + alpha_dd) + 2.0 * M * r * r_d * (theta_d + alpha_d); // (23)
+            let tau = M * r.powi(2) * (theta_dd + alpha_dd) + 2.0 * M * r * r_d * (theta_d + alpha_d); // (23)
             let got = model.inverse_dynamics(&x, &xd, &xdd);
             for (i, want) in [tau_theta, tau, f_l, f].into_iter().enumerate() {
                 assert!(close(got[i], want, 1e-12), "{i}: {} vs {want}", got[i]);
             }
             // M(x) ẍ + b(x, ẋ) is the same thing.
-            let mb = model.mass_matrix(&x) * Vector4::from(xdd)
-                + Vector4::from(model.bias_forces(&x, &xd));
+            let mb = model.mass_matrix(&x) * Vector4::from(xdd) + Vector4::from(model.bias_forces(&x, &xd));
             for i in 0..4 {
                 assert!(close(mb[i], got[i], 1e-12));
             }
@@ -535,9 +519,7 @@ mod tests {
             let (q, qd, qdd) = random_state(&mut rng);
             let h = 1e-5;
             let vel = |t: f64| -> [f64; 4] { std::array::from_fn(|i| qd[i] + qdd[i] * t) };
-            let k = |t: f64, f: &dyn Fn(&[f64; 4], &[f64; 4]) -> f64| {
-                f(&path(&q, &qd, &qdd, t), &vel(t))
-            };
+            let k = |t: f64, f: &dyn Fn(&[f64; 4], &[f64; 4]) -> f64| f(&path(&q, &qd, &qdd, t), &vel(t));
             let kg = |a: &[f64; 4], b: &[f64; 4]| model.centroidal_angular_momentum(a, b);
             let kp = |a: &[f64; 4], b: &[f64; 4]| model.cop_angular_momentum(a, b);
             let kg_dot = (k(h, &kg) - k(-h, &kg)) / (2.0 * h);
@@ -547,17 +529,11 @@ mod tests {
             assert!(close(tau_theta, kp_dot + M * G * q[2] * q[0].cos(), 1e-7));
             // k_P is the moment of the point-mass momenta about the CoP.
             let hd = 1e-6;
-            let (pa, pb) = (
-                masses(&path(&q, &qd, &qdd, hd)),
-                masses(&path(&q, &qd, &qdd, -hd)),
-            );
+            let (pa, pb) = (masses(&path(&q, &qd, &qdd, hd)), masses(&path(&q, &qd, &qdd, -hd)));
             let kp_cart: f64 = (0..2)
                 .map(|j| {
                     let p = masses(&q)[j];
-                    let v = [
-                        (pa[j][0] - pb[j][0]) / (2.0 * hd),
-                        (pa[j][1] - pb[j][1]) / (2.0 * hd),
-                    ];
+                    let v = [(pa[j][0] - pb[j][0]) / (2.0 * hd), (pa[j][1] - pb[j][1]) / (2.0 * hd)];
                     (M / 2.0) * (p[0] * v[1] - p[1] * v[0])
                 })
                 .sum();
@@ -584,12 +560,7 @@ mod tests {
             let forces = model.inverse_dynamics(&x, &xd, &xdd);
             let back = model.forward_dynamics(&x, &xd, &forces).unwrap();
             for i in 0..4 {
-                assert!(
-                    (back[i] - xdd[i]).abs() < 1e-10,
-                    "{i}: {} vs {}",
-                    back[i],
-                    xdd[i]
-                );
+                assert!((back[i] - xdd[i]).abs() < 1e-10, "{i}: {} vs {}", back[i], xdd[i]);
             }
             // And against a generic LU solve of M(x) ẍ = forces − b.
             let rhs = Vector4::from(forces) - Vector4::from(model.bias_forces(&x, &xd));
@@ -626,11 +597,7 @@ mod tests {
         assert_eq!(tr.len(), 2001);
         assert_eq!(*tr.t.last().unwrap(), 2.0);
         let e0 = tr.energy[0];
-        let drift = tr
-            .energy
-            .iter()
-            .map(|e| ((e - e0) / e0).abs())
-            .fold(0.0, f64::max);
+        let drift = tr.energy.iter().map(|e| ((e - e0) / e0).abs()).fold(0.0, f64::max);
         eprintln!("passive 2D: E0 = {e0:.3} J, max relative energy drift {drift:.2e}");
         assert!(drift < 1e-6, "drift {drift}");
         let (xf, xdf) = (tr.x.last().unwrap(), tr.xd.last().unwrap());
@@ -667,34 +634,19 @@ mod tests {
         let model = rwp();
         let k = [1500.0, 5.0, 4000.0, 600.0];
         let rest = [1.2, 0.0, 0.9, 0.25];
-        let spring = |_: f64, x: &[f64; 4], _: &[f64; 4]| -> [f64; 4] {
-            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
-        };
-        let v_s = |x: &[f64; 4]| {
-            (0..4)
-                .map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2))
-                .sum::<f64>()
-        };
+        let spring =
+            |_: f64, x: &[f64; 4], _: &[f64; 4]| -> [f64; 4] { std::array::from_fn(|i| -k[i] * (x[i] - rest[i])) };
+        let v_s = |x: &[f64; 4]| (0..4).map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2)).sum::<f64>();
         let x0 = [1.0, 0.5, 0.95, 0.3];
         let xd0 = [0.8, -2.0, 0.3, -0.4];
         let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, Some(&spring)).unwrap();
-        let total: Vec<f64> =
-            tr.x.iter()
-                .zip(&tr.energy)
-                .map(|(x, e)| e + v_s(x))
-                .collect();
+        let total: Vec<f64> = tr.x.iter().zip(&tr.energy).map(|(x, e)| e + v_s(x)).collect();
         let e0 = total[0];
-        let drift = total
-            .iter()
-            .map(|e| ((e - e0) / e0).abs())
-            .fold(0.0, f64::max);
+        let drift = total.iter().map(|e| ((e - e0) / e0).abs()).fold(0.0, f64::max);
         let (r_l_min, r_min) =
             tr.x.iter()
                 .fold((f64::MAX, f64::MAX), |(a, b), x| (a.min(x[2]), b.min(x[3])));
-        let mech_range = tr
-            .energy
-            .iter()
-            .fold(0.0f64, |m, e| m.max((e - tr.energy[0]).abs()));
+        let mech_range = tr.energy.iter().fold(0.0f64, |m, e| m.max((e - tr.energy[0]).abs()));
         eprintln!(
             "spring field 2D: E0 = {e0:.3} J, drift {drift:.2e}, min r_l {r_l_min:.3}, min r {r_min:.3}, \
              mechanical energy exchanged {mech_range:.2} J"
@@ -725,13 +677,8 @@ mod tests {
         };
         let corrected = ctrl(|m, th, x| m.balance_torque(th, x[2]));
         let x0 = [theta_c, 0.0, r_l, r];
-        let tr = model
-            .simulate(&x0, &[0.0; 4], 1.0, 1e-3, Some(&corrected))
-            .unwrap();
-        let dev =
-            tr.x.iter()
-                .map(|x| (x[0] - theta_c).abs())
-                .fold(0.0, f64::max);
+        let tr = model.simulate(&x0, &[0.0; 4], 1.0, 1e-3, Some(&corrected)).unwrap();
+        let dev = tr.x.iter().map(|x| (x[0] - theta_c).abs()).fold(0.0, f64::max);
         let (xf, xdf) = (tr.x.last().unwrap(), tr.xd.last().unwrap());
         // α̈ = τ / (M r²) = −g r_l cos θ_c / r², constant.
         let alpha_dd = -G * r_l * theta_c.cos() / (r * r);
@@ -741,24 +688,14 @@ mod tests {
         );
         assert!(dev < 1e-9, "theta drifted by {dev}");
         assert!((xf[2] - r_l).abs() < 1e-9 && (xf[3] - r).abs() < 1e-9);
-        assert!(
-            close(xf[1], 0.5 * alpha_dd, 1e-9),
-            "{} vs {}",
-            xf[1],
-            0.5 * alpha_dd
-        );
+        assert!(close(xf[1], 0.5 * alpha_dd, 1e-9), "{} vs {}", xf[1], 0.5 * alpha_dd);
         assert!(close(xdf[1], alpha_dd, 1e-9));
         assert!(xf[1].abs() > 1.0, "the wheel must visibly spin up");
         // The printed τ = −M g r cos θ_c (r instead of r_l) does not hold it.
         let printed = ctrl(|m, th, x| -m.mass * m.gravity * x[3] * th.cos());
-        let tr = model
-            .simulate(&x0, &[0.0; 4], 1.0, 1e-3, Some(&printed))
-            .unwrap();
+        let tr = model.simulate(&x0, &[0.0; 4], 1.0, 1e-3, Some(&printed)).unwrap();
         let dev_printed = (tr.x.last().unwrap()[0] - theta_c).abs();
-        assert!(
-            dev_printed > 0.1,
-            "printed torque deviates only {dev_printed}"
-        );
+        assert!(dev_printed > 0.1, "printed torque deviates only {dev_printed}");
     }
 
     #[test]
@@ -772,10 +709,7 @@ mod tests {
             (M, f64::INFINITY),
         ] {
             assert!(
-                matches!(
-                    ReactionWheelPendulum::new(m, g),
-                    Err(RmpError::InvalidInput(_))
-                ),
+                matches!(ReactionWheelPendulum::new(m, g), Err(RmpError::InvalidInput(_))),
                 "{m} {g}"
             );
         }
@@ -784,37 +718,22 @@ mod tests {
         let (x, xd) = ([1.0, 0.0, 0.9, 0.2], [0.0; 4]);
         let nan = f64::NAN;
         let bad = |r: Result<[f64; 4], RmpError>| matches!(r, Err(RmpError::InvalidInput(_)));
-        assert!(bad(model.forward_dynamics(
-            &[nan, 0.0, 0.9, 0.2],
-            &xd,
-            &[0.0; 4]
-        )));
+        assert!(bad(model.forward_dynamics(&[nan, 0.0, 0.9, 0.2], &xd, &[0.0; 4])));
         assert!(bad(model.forward_dynamics(
             &x,
             &[0.0, f64::INFINITY, 0.0, 0.0],
             &[0.0; 4]
         )));
         assert!(bad(model.forward_dynamics(&x, &xd, &[0.0, 0.0, nan, 0.0])));
-        assert!(bad(model.forward_dynamics(
-            &[1.0, 0.0, 0.0, 0.2],
-            &xd,
-            &[0.0; 4]
-        ))); // r_l = 0
-        assert!(bad(model.forward_dynamics(
-            &[1.0, 0.0, 0.9, 0.0],
-            &xd,
-            &[0.0; 4]
-        ))); // r = 0
+        assert!(bad(model.forward_dynamics(&[1.0, 0.0, 0.0, 0.2], &xd, &[0.0; 4]))); // r_l = 0
+        assert!(bad(model.forward_dynamics(&[1.0, 0.0, 0.9, 0.0], &xd, &[0.0; 4]))); // r = 0
         assert!(bad(model.forward_dynamics(
             &[1.0, 0.0, 0.9, 1e-8],
             &xd,
             &[0.0, 1e300, 0.0, 0.0]
         ))); // overflow
              // A model with bad public fields is caught too.
-        let broken = ReactionWheelPendulum {
-            mass: -1.0,
-            gravity: G,
-        };
+        let broken = ReactionWheelPendulum { mass: -1.0, gravity: G };
         assert!(bad(broken.forward_dynamics(&x, &xd, &[0.0; 4])));
         assert!(broken.simulate(&x, &xd, 1.0, 1e-3, None).is_err());
         // Simulation arguments.
@@ -827,25 +746,16 @@ mod tests {
             (1e6, 1e-6),
         ] {
             assert!(
-                matches!(
-                    model.simulate(&x, &xd, d, dt, None),
-                    Err(RmpError::InvalidInput(_))
-                ),
+                matches!(model.simulate(&x, &xd, d, dt, None), Err(RmpError::InvalidInput(_))),
                 "{d} {dt}"
             );
         }
-        assert!(model
-            .simulate(&[nan, 0.0, 0.9, 0.2], &xd, 1.0, 1e-3, None)
-            .is_err());
+        assert!(model.simulate(&[nan, 0.0, 0.9, 0.2], &xd, 1.0, 1e-3, None).is_err());
         // A force callback that returns NaN.
         let nan_forces = |_: f64, _: &[f64; 4], _: &[f64; 4]| [nan; 4];
-        assert!(model
-            .simulate(&x, &xd, 1.0, 1e-3, Some(&nan_forces))
-            .is_err());
+        assert!(model.simulate(&x, &xd, 1.0, 1e-3, Some(&nan_forces)).is_err());
         // Starting at a singular configuration (r_l = 0): error, with the time.
-        let err = model
-            .simulate(&[1.0, 0.0, 0.0, 0.2], &xd, 2.0, 1e-3, None)
-            .unwrap_err();
+        let err = model.simulate(&[1.0, 0.0, 0.0, 0.2], &xd, 2.0, 1e-3, None).unwrap_err();
         assert!(
             matches!(&err, RmpError::InvalidInput(m) if m.contains("at t =")),
             "{err}"

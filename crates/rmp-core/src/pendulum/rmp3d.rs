@@ -210,12 +210,7 @@ impl Rmp3d {
 
     /// Ground reaction force on the RMP, `f_r = M (r̈_G − g)` with
     /// `g = (0, 0, −g)`, for the accelerations `xdd`.
-    pub fn ground_reaction_force(
-        &self,
-        x: &[f64; 11],
-        xd: &[f64; 11],
-        xdd: &[f64; 11],
-    ) -> [f64; 3] {
+    pub fn ground_reaction_force(&self, x: &[f64; 11], xd: &[f64; 11], xdd: &[f64; 11]) -> [f64; 3] {
         let [a_x, a_y, a_z] = self.com_acceleration(x, xd, xdd);
         let m = self.mass;
         [m * a_x, m * a_y, m * (a_z + self.gravity)]
@@ -242,10 +237,7 @@ impl Rmp3d {
         jc[(1, Y_COP)] = 1.0;
         let u_d = u_t * theta_d + u_p * phi_d;
         let bc = 2.0 * r_l_d * u_d
-            + r_l
-                * (-u * (theta_d * theta_d)
-                    + u_tp * (2.0 * theta_d * phi_d)
-                    + u_pp * (phi_d * phi_d));
+            + r_l * (-u * (theta_d * theta_d) + u_tp * (2.0 * theta_d * phi_d) + u_pp * (phi_d * phi_d));
 
         // Body: d_k = r_k a_k, ω = E η̇.
         let rot = rotation(alpha, beta, gamma);
@@ -286,12 +278,7 @@ impl Rmp3d {
     }
 
     /// Generalized forces for accelerations `xdd` as an `SVector`.
-    fn generalized_forces(
-        &self,
-        x: &[f64; 11],
-        xd: &[f64; 11],
-        xdd: &[f64; 11],
-    ) -> SVector<f64, 11> {
+    fn generalized_forces(&self, x: &[f64; 11], xd: &[f64; 11], xdd: &[f64; 11]) -> SVector<f64, 11> {
         let k = self.kinematics(x, xd);
         let qdd = SVector::from(*xdd);
         let gravity = Vector3::new(0.0, 0.0, self.gravity);
@@ -338,20 +325,13 @@ impl Rmp3d {
         check_finite("xd", xd)?;
         check_finite("forces", forces)?;
         check_finite("cop_acceleration", cop_acceleration)?;
-        let singular = |why: &str| {
-            Err(RmpError::InvalidInput(format!(
-                "singular mass matrix: {why}"
-            )))
-        };
+        let singular = |why: &str| Err(RmpError::InvalidInput(format!("singular mass matrix: {why}")));
         let r_l = x[R_L];
         if r_l.abs() < SINGULAR_TOL {
             return singular(&format!("leg length r_l = {r_l}"));
         }
         if (r_l * x[THETA].cos()).abs() < SINGULAR_TOL {
-            return singular(&format!(
-                "vertical leg (theta = {}), azimuth phi undefined",
-                x[THETA]
-            ));
+            return singular(&format!("vertical leg (theta = {}), azimuth phi undefined", x[THETA]));
         }
         if x[4].cos().abs() < SINGULAR_TOL {
             return singular(&format!("Euler gimbal lock (beta = {})", x[4]));
@@ -362,9 +342,7 @@ impl Rmp3d {
         let mm = self.mass_matrix(x);
         let bias = SVector::<f64, 11>::from(self.bias_forces(x, xd));
         let a = Vector2::from(*cop_acceleration);
-        let rhs = SVector::<f64, 9>::from(*forces)
-            - bias.fixed_rows::<9>(0)
-            - mm.fixed_view::<9, 2>(0, X_COP) * a;
+        let rhs = SVector::<f64, 9>::from(*forces) - bias.fixed_rows::<9>(0) - mm.fixed_view::<9, 2>(0, X_COP) * a;
         let Some(chol) = Cholesky::new(mm.fixed_view::<9, 9>(0, 0).into_owned()) else {
             return singular("not positive definite");
         };
@@ -479,9 +457,7 @@ impl Rmp3d {
         for i in 0..steps {
             let t = i as f64 * h;
             let at = |e: RmpError| match e {
-                RmpError::InvalidInput(m) => {
-                    RmpError::InvalidInput(format!("at t = {t:.6} s: {m}"))
-                }
+                RmpError::InvalidInput(m) => RmpError::InvalidInput(format!("at t = {t:.6} s: {m}")),
                 other => other,
             };
             // Table 1 state at each stage, continuous with the last sample.
@@ -501,18 +477,14 @@ impl Rmp3d {
             let k3 = deriv(t + 0.5 * h, &y.plus(0.5 * h, &k2)).map_err(at)?;
             let k4 = deriv(t + h, &y.plus(h, &k3)).map_err(at)?;
             let mut next = y.0;
-            for k in 0..CHART_DIM {
-                next[k] += h / 6.0 * (k1.0[k] + 2.0 * k2.0[k] + 2.0 * k3.0[k] + k4.0[k]);
+            for (k, n) in next.iter_mut().enumerate() {
+                *n += h / 6.0 * (k1.0[k] + 2.0 * k2.0[k] + 2.0 * k3.0[k] + k4.0[k]);
             }
             y = ChartState(next);
             y.normalize();
             check_finite("state", &y.0).map_err(at)?;
             (x, xd) = y.table1(&x);
-            traj.t.push(if i + 1 == steps {
-                duration
-            } else {
-                (i + 1) as f64 * h
-            });
+            traj.t.push(if i + 1 == steps { duration } else { (i + 1) as f64 * h });
             traj.x.push(x);
             traj.xd.push(xd);
             traj.energy.push(self.chart_energy(&y));
@@ -541,20 +513,9 @@ impl Rmp3d {
     /// The time derivative of the chart state under the Table 1 actuator
     /// forces `u` (converted as in [`Rmp3d::simulate`]) given at the Table 1
     /// angles `[θ, φ, β]` (their branch fixes the signs of `∂u/∂θ`, `∂u/∂φ`).
-    fn chart_derivative(
-        &self,
-        y: &ChartState,
-        u: &[f64; 9],
-        angles: &[f64; 3],
-    ) -> Result<ChartState, RmpError> {
+    fn chart_derivative(&self, y: &ChartState, u: &[f64; 9], angles: &[f64; 3]) -> Result<ChartState, RmpError> {
         let m = self.mass;
-        let (s, sd, r, rd, w) = (
-            y.leg(),
-            y.leg_velocity(),
-            y.radii(),
-            y.radii_velocity(),
-            y.body_rate(),
-        );
+        let (s, sd, r, rd, w) = (y.leg(), y.leg_velocity(), y.radii(), y.radii_velocity(), y.body_rate());
         let quat = y.quaternion();
         let rot = quat.to_rotation_matrix().into_inner();
         // Leg force from (f_l, τ_θ, τ_φ).
@@ -600,11 +561,7 @@ impl Rmp3d {
                 Vector3::new(-sa, ca, 0.0),
                 Vector3::new(ca * cb, sa * cb, -sb),
             ]);
-            let Some(inv) = e
-                .transpose()
-                .try_inverse()
-                .filter(|_| cb.abs() >= SINGULAR_TOL)
-            else {
+            let Some(inv) = e.transpose().try_inverse().filter(|_| cb.abs() >= SINGULAR_TOL) else {
                 return Err(RmpError::InvalidInput(format!(
                     "Euler torques in gimbal lock (beta = {pitch})"
                 )));
@@ -624,14 +581,9 @@ impl Rmp3d {
             )));
         }
         let n_body = rot.transpose() * torque;
-        let w_dot = (n_body - sigma_rate.component_mul(&w) - w.cross(&sigma.component_mul(&w)))
-            .component_div(&sigma);
+        let w_dot = (n_body - sigma_rate.component_mul(&w) - w.cross(&sigma.component_mul(&w))).component_div(&sigma);
         // |Ω × e_k|² = Ω_i² + Ω_j².
-        let spin2 = Vector3::new(
-            w.y * w.y + w.z * w.z,
-            w.x * w.x + w.z * w.z,
-            w.x * w.x + w.y * w.y,
-        );
+        let spin2 = Vector3::new(w.y * w.y + w.z * w.z, w.x * w.x + w.z * w.z, w.x * w.x + w.y * w.y);
         let r_dd = r.component_mul(&spin2) + Vector3::new(u[0], u[1], u[2]) * (3.0 / m);
         let s_dd = force / m - Vector3::new(0.0, 0.0, self.gravity);
         // q̇ = ½ q ⊗ (0, Ω).
@@ -719,9 +671,8 @@ impl ChartState {
         let rot = rotation(x[3], x[4], x[5]);
         let (sa, ca) = x[3].sin_cos();
         let (sb, cb) = x[4].sin_cos();
-        let omega = Vector3::z() * xd[3]
-            + Vector3::new(-sa, ca, 0.0) * xd[4]
-            + Vector3::new(ca * cb, sa * cb, -sb) * xd[5];
+        let omega =
+            Vector3::z() * xd[3] + Vector3::new(-sa, ca, 0.0) * xd[4] + Vector3::new(ca * cb, sa * cb, -sb) * xd[5];
         let quat = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rot));
         let body = rot.transpose() * omega;
         let mut y = [0.0; CHART_DIM];
@@ -773,11 +724,7 @@ impl ChartState {
         x[THETA] = theta;
         x[PHI] = phi;
         xd[R_L] = u.dot(&sd);
-        xd[THETA] = if r_l > 0.0 {
-            u_t.dot(&sd) / r_l
-        } else {
-            f64::NAN
-        };
+        xd[THETA] = if r_l > 0.0 { u_t.dot(&sd) / r_l } else { f64::NAN };
         let sideways = u_p.dot(&sd);
         xd[PHI] = if vertical {
             // Held azimuth: defined only if the leg does not move sideways.
@@ -876,8 +823,8 @@ mod tests {
     fn masses(q: &[f64; 11]) -> [Vector3<f64>; 6] {
         let rot = Rotation3::from_euler_angles(q[5], q[4], q[3]);
         let (th, ph) = (q[7], q[8]);
-        let com = Vector3::new(q[9], q[10], 0.0)
-            + q[6] * Vector3::new(th.cos() * ph.cos(), th.cos() * ph.sin(), th.sin());
+        let com =
+            Vector3::new(q[9], q[10], 0.0) + q[6] * Vector3::new(th.cos() * ph.cos(), th.cos() * ph.sin(), th.sin());
         let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
         std::array::from_fn(|i| {
             let d = q[i / 2] * (rot * axes[i / 2]);
@@ -925,9 +872,8 @@ mod tests {
         let mut worst = 0.0f64;
         for _ in 0..20 {
             let (q, qd, qdd) = random_state(&mut rng);
-            let acc: [Vector3<f64>; 6] = std::array::from_fn(|k| {
-                Vector3::from_fn(|d, _| d2(|t| masses(&path(&q, &qd, &qdd, t))[k][d], 1e-3))
-            });
+            let acc: [Vector3<f64>; 6] =
+                std::array::from_fn(|k| Vector3::from_fn(|d, _| d2(|t| masses(&path(&q, &qd, &qdd, t))[k][d], 1e-3)));
             let got = model.inverse_dynamics(&q, &qd, &qdd);
             for i in 0..11 {
                 let mut want = 0.0;
@@ -957,9 +903,8 @@ mod tests {
         let model = rmp();
         for _ in 0..20 {
             let (q, qd, qdd) = random_state(&mut rng);
-            let vel: [Vector3<f64>; 6] = std::array::from_fn(|k| {
-                Vector3::from_fn(|d, _| d1(|t| masses(&path(&q, &qd, &qdd, t))[k][d], 1e-3))
-            });
+            let vel: [Vector3<f64>; 6] =
+                std::array::from_fn(|k| Vector3::from_fn(|d, _| d1(|t| masses(&path(&q, &qd, &qdd, t))[k][d], 1e-3)));
             let pos = masses(&q);
             let m = M / 6.0;
             let ek: f64 = vel.iter().map(|v| 0.5 * m * v.norm_squared()).sum();
@@ -973,35 +918,17 @@ mod tests {
             // Momenta about the CoM and about the CoP.
             let c = Vector3::from(model.com_position(&q));
             let p_cop = Vector3::new(q[9], q[10], 0.0);
-            let kg: Vector3<f64> = pos
-                .iter()
-                .zip(&vel)
-                .map(|(p, v)| (p - c).cross(&(m * v)))
-                .sum();
-            let kp: Vector3<f64> = pos
-                .iter()
-                .zip(&vel)
-                .map(|(p, v)| (p - p_cop).cross(&(m * v)))
-                .sum();
+            let kg: Vector3<f64> = pos.iter().zip(&vel).map(|(p, v)| (p - c).cross(&(m * v))).sum();
+            let kp: Vector3<f64> = pos.iter().zip(&vel).map(|(p, v)| (p - p_cop).cross(&(m * v))).sum();
             assert!(
                 (Vector3::from(model.centroidal_angular_momentum(&q, &qd)) - kg)
                     .abs()
                     .max()
                     < 1e-8
             );
-            assert!(
-                (Vector3::from(model.cop_angular_momentum(&q, &qd)) - kp)
-                    .abs()
-                    .max()
-                    < 1e-8
-            );
+            assert!((Vector3::from(model.cop_angular_momentum(&q, &qd)) - kp).abs().max() < 1e-8);
             let vc: Vector3<f64> = vel.iter().sum::<Vector3<f64>>() / 6.0;
-            assert!(
-                (Vector3::from(model.com_velocity(&q, &qd)) - vc)
-                    .abs()
-                    .max()
-                    < 1e-9
-            );
+            assert!((Vector3::from(model.com_velocity(&q, &qd)) - vc).abs().max() < 1e-9);
         }
     }
 
@@ -1081,12 +1008,7 @@ mod tests {
             let f3 = m3.inverse_dynamics(&q3, &v3, &a3);
             let pulled = [f3[7] - f3[4], -f3[4], f3[6], s3 * f3[0]];
             for i in 0..4 {
-                assert!(
-                    close(pulled[i], f2[i], 1e-12),
-                    "{i}: {} vs {}",
-                    pulled[i],
-                    f2[i]
-                );
+                assert!(close(pulled[i], f2[i], 1e-12), "{i}: {} vs {}", pulled[i], f2[i]);
             }
             assert!(close(m3.energy(&q3, &v3), m2.energy(&q2, &v2), 1e-12));
         }
@@ -1102,17 +1024,10 @@ mod tests {
             let f = model.inverse_dynamics(&x, &xd, &xdd);
             let mut u = [0.0; 9];
             u.copy_from_slice(&f[..9]);
-            let back = model
-                .forward_dynamics(&x, &xd, &u, &[xdd[9], xdd[10]])
-                .unwrap();
+            let back = model.forward_dynamics(&x, &xd, &u, &[xdd[9], xdd[10]]).unwrap();
             for i in 0..11 {
                 worst = worst.max((back[i] - xdd[i]).abs());
-                assert!(
-                    (back[i] - xdd[i]).abs() < 1e-10,
-                    "{i}: {} vs {}",
-                    back[i],
-                    xdd[i]
-                );
+                assert!((back[i] - xdd[i]).abs() < 1e-10, "{i}: {} vs {}", back[i], xdd[i]);
             }
             // The ground reaction that comes with it.
             let f_back = model.inverse_dynamics(&x, &xd, &back);
@@ -1131,11 +1046,7 @@ mod tests {
         let u_p = Vector3::new(-th.cos() * ph.sin(), th.cos() * ph.cos(), 0.0);
         (
             [r_l, th, ph],
-            [
-                u.dot(&v),
-                u_t.dot(&v) / r_l,
-                u_p.dot(&v) / (r_l * th.cos().powi(2)),
-            ],
+            [u.dot(&v), u_t.dot(&v) / r_l, u_p.dot(&v) / (r_l * th.cos().powi(2))],
         )
     }
 
@@ -1167,11 +1078,7 @@ mod tests {
         ];
         let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, None).unwrap();
         let e0 = tr.energy[0];
-        let drift = tr
-            .energy
-            .iter()
-            .map(|e| ((e - e0) / e0).abs())
-            .fold(0.0, f64::max);
+        let drift = tr.energy.iter().map(|e| ((e - e0) / e0).abs()).fold(0.0, f64::max);
         let (xf, xdf) = (tr.x.last().unwrap(), tr.xd.last().unwrap());
         let min_cos_beta = tr.x.iter().map(|x| x[4].cos()).fold(1.0, f64::min);
         eprintln!(
@@ -1188,9 +1095,7 @@ mod tests {
             model.centroidal_angular_momentum(&x0, &xd0),
             model.centroidal_angular_momentum(xf, xdf),
         );
-        assert!(
-            (Vector3::from(kf) - Vector3::from(k0)).abs().max() < 1e-9 * Vector3::from(k0).norm()
-        );
+        assert!((Vector3::from(kf) - Vector3::from(k0)).abs().max() < 1e-9 * Vector3::from(k0).norm());
         assert_eq!((xf[9], xf[10]), (0.0, 0.0)); // the CoP stays put
     }
 
@@ -1201,37 +1106,19 @@ mod tests {
         let model = rmp();
         let k = [300.0, 300.0, 300.0, 40.0, 40.0, 40.0, 4000.0, 1500.0, 300.0];
         let rest = [0.2, 0.3, 0.4, 0.2, -0.3, 0.4, 0.9, 1.1, 0.3];
-        let spring = |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
-            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
-        };
-        let v_s = |x: &[f64; 11]| {
-            (0..9)
-                .map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2))
-                .sum::<f64>()
-        };
+        let spring =
+            |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] { std::array::from_fn(|i| -k[i] * (x[i] - rest[i])) };
+        let v_s = |x: &[f64; 11]| (0..9).map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2)).sum::<f64>();
         let x0 = [0.25, 0.25, 0.45, 0.0, 0.0, 0.8, 0.95, 1.0, 0.0, 0.05, -0.05];
         let xd0 = [0.1, -0.2, 0.3, 1.0, -0.8, 1.5, 0.3, -0.5, 0.9, 0.0, 0.0];
         let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, Some(&spring)).unwrap();
-        let total: Vec<f64> =
-            tr.x.iter()
-                .zip(&tr.energy)
-                .map(|(x, e)| e + v_s(x))
-                .collect();
+        let total: Vec<f64> = tr.x.iter().zip(&tr.energy).map(|(x, e)| e + v_s(x)).collect();
         let e0 = total[0];
-        let drift = total
-            .iter()
-            .map(|e| ((e - e0) / e0).abs())
-            .fold(0.0, f64::max);
+        let drift = total.iter().map(|e| ((e - e0) / e0).abs()).fold(0.0, f64::max);
         let min_cos_beta = tr.x.iter().map(|x| x[4].cos()).fold(1.0, f64::min);
         let min_cos_theta = tr.x.iter().map(|x| x[7].cos()).fold(1.0, f64::min);
-        let min_r =
-            tr.x.iter()
-                .map(|x| x[0].min(x[1]).min(x[2]))
-                .fold(1.0, f64::min);
-        let exchanged = tr
-            .energy
-            .iter()
-            .fold(0.0f64, |m, e| m.max((e - tr.energy[0]).abs()));
+        let min_r = tr.x.iter().map(|x| x[0].min(x[1]).min(x[2])).fold(1.0, f64::min);
+        let exchanged = tr.energy.iter().fold(0.0f64, |m, e| m.max((e - tr.energy[0]).abs()));
         eprintln!(
             "spring field 3D: E0 = {e0:.3} J, drift {drift:.2e}, min cos β {min_cos_beta:.3}, \
              min cos θ {min_cos_theta:.3}, min r_k {min_r:.3}, mechanical energy exchanged {exchanged:.2} J"
@@ -1260,9 +1147,7 @@ mod tests {
             0.0,
             0.0,
         ];
-        assert!(model
-            .forward_dynamics(&x0, &[0.0; 11], &[0.0; 9], &[0.0; 2])
-            .is_err());
+        assert!(model.forward_dynamics(&x0, &[0.0; 11], &[0.0; 9], &[0.0; 2]).is_err());
         let xd0 = [0.05, -0.02, 0.0, 1.0, 0.5, -0.3, 2.0, 0.2, 0.0, 0.0, 0.0];
         let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, None).unwrap();
         let e0 = tr.energy[0];
@@ -1281,10 +1166,7 @@ mod tests {
         // k_G is conserved (torque-free body) through the whole motion.
         let k0 = Vector3::from(model.centroidal_angular_momentum(&x0, &xd0));
         let (xf, xdf) = (tr.x.last().unwrap(), tr.xd.last().unwrap());
-        assert!(
-            (Vector3::from(model.centroidal_angular_momentum(xf, xdf)) - k0).norm()
-                < 1e-8 * k0.norm()
-        );
+        assert!((Vector3::from(model.centroidal_angular_momentum(xf, xdf)) - k0).norm() < 1e-8 * k0.norm());
         // θ passes continuously through π/2 (the leg tips over the vertical).
         // (The motion stays in the x-z plane: θ changes by the angle the leg turns.)
         for w in tr.x.windows(2) {
@@ -1309,25 +1191,10 @@ mod tests {
         // through the vertical), no azimuth torque: conservative.
         let model = rmp();
         let k = [300.0, 300.0, 300.0, 40.0, 40.0, 40.0, 4000.0, 1500.0, 0.0];
-        let rest = [
-            0.2,
-            0.3,
-            0.4,
-            0.2,
-            -0.3,
-            0.4,
-            0.9,
-            std::f64::consts::FRAC_PI_2,
-            0.0,
-        ];
-        let spring = |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
-            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
-        };
-        let v_s = |x: &[f64; 11]| {
-            (0..9)
-                .map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2))
-                .sum::<f64>()
-        };
+        let rest = [0.2, 0.3, 0.4, 0.2, -0.3, 0.4, 0.9, std::f64::consts::FRAC_PI_2, 0.0];
+        let spring =
+            |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] { std::array::from_fn(|i| -k[i] * (x[i] - rest[i])) };
+        let v_s = |x: &[f64; 11]| (0..9).map(|i| 0.5 * k[i] * (x[i] - rest[i]).powi(2)).sum::<f64>();
         let x0 = [
             0.25,
             0.25,
@@ -1343,23 +1210,15 @@ mod tests {
         ];
         let xd0 = [0.1, -0.2, 0.3, 1.0, -0.8, 1.5, 0.3, -0.5, 0.0, 0.0, 0.0];
         let tr = model.simulate(&x0, &xd0, 2.0, 1e-3, Some(&spring)).unwrap();
-        let total: Vec<f64> =
-            tr.x.iter()
-                .zip(&tr.energy)
-                .map(|(x, e)| e + v_s(x))
-                .collect();
+        let total: Vec<f64> = tr.x.iter().zip(&tr.energy).map(|(x, e)| e + v_s(x)).collect();
         let drift = total
             .iter()
             .map(|e| ((e - total[0]) / total[0]).abs())
             .fold(0.0, f64::max);
-        let crossings = tr
-            .x
-            .windows(2)
-            .filter(|w| {
-                (w[0][7] - std::f64::consts::FRAC_PI_2) * (w[1][7] - std::f64::consts::FRAC_PI_2)
-                    < 0.0
-            })
-            .count();
+        let crossings =
+            tr.x.windows(2)
+                .filter(|w| (w[0][7] - std::f64::consts::FRAC_PI_2) * (w[1][7] - std::f64::consts::FRAC_PI_2) < 0.0)
+                .count();
         eprintln!("springs from upright: drift {drift:.2e}, {crossings} crossings of the vertical");
         assert!(drift < 1e-6, "drift {drift}");
         assert!(crossings >= 2);
@@ -1372,9 +1231,8 @@ mod tests {
         let model = rmp();
         let k = [300.0, 300.0, 300.0, 40.0, 40.0, 40.0, 4000.0, 1500.0, 300.0];
         let rest = [0.2, 0.3, 0.4, 0.2, -0.3, 0.4, 0.9, 1.1, 0.3];
-        let spring = |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
-            std::array::from_fn(|i| -k[i] * (x[i] - rest[i]))
-        };
+        let spring =
+            |_: f64, x: &[f64; 11], _: &[f64; 11]| -> [f64; 9] { std::array::from_fn(|i| -k[i] * (x[i] - rest[i])) };
         let x0 = [0.25, 0.25, 0.45, 0.0, 0.0, 0.8, 0.95, 1.0, 0.0, 0.05, -0.05];
         let xd0 = [0.1, -0.2, 0.3, 1.0, -0.8, 1.5, 0.3, -0.5, 0.9, 0.1, 0.0];
         let chart = model.simulate(&x0, &xd0, 0.5, 1e-3, Some(&spring)).unwrap();
@@ -1387,12 +1245,7 @@ mod tests {
             |x, xd| model.energy(x, xd),
         )
         .unwrap();
-        for (a, b) in chart
-            .x
-            .iter()
-            .zip(&lagrange.x)
-            .chain(chart.xd.iter().zip(&lagrange.xd))
-        {
+        for (a, b) in chart.x.iter().zip(&lagrange.x).chain(chart.xd.iter().zip(&lagrange.xd)) {
             for i in 0..11 {
                 assert!(
                     (a[i] - b[i]).abs() < 1e-7 * (1.0 + b[i].abs()),
@@ -1420,9 +1273,7 @@ mod tests {
             0.0,
             0.0,
         ];
-        let push = |_: f64, _: &[f64; 11], _: &[f64; 11]| -> [f64; 9] {
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]
-        };
+        let push = |_: f64, _: &[f64; 11], _: &[f64; 11]| -> [f64; 9] { [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0] };
         match model.simulate(&x0, &[0.0; 11], 0.1, 1e-3, Some(&push)) {
             Err(RmpError::InvalidInput(m)) => {
                 assert!(m.contains("tau_phi") && m.contains("t = 0"), "{m}")
@@ -1457,24 +1308,9 @@ mod tests {
             &[0.0; 9],
             &[0.0; 2]
         )));
-        assert!(bad(model.forward_dynamics(
-            &x,
-            &xd,
-            &[f64::NAN; 9],
-            &[0.0; 2]
-        )));
-        assert!(bad(model.forward_dynamics(
-            &x,
-            &xd,
-            &[0.0; 9],
-            &[f64::NAN, 0.0]
-        )));
-        assert!(bad(model.forward_dynamics(
-            &with(6, 0.0),
-            &xd,
-            &[0.0; 9],
-            &[0.0; 2]
-        ))); // r_l = 0
+        assert!(bad(model.forward_dynamics(&x, &xd, &[f64::NAN; 9], &[0.0; 2])));
+        assert!(bad(model.forward_dynamics(&x, &xd, &[0.0; 9], &[f64::NAN, 0.0])));
+        assert!(bad(model.forward_dynamics(&with(6, 0.0), &xd, &[0.0; 9], &[0.0; 2]))); // r_l = 0
         assert!(bad(model.forward_dynamics(
             &with(7, std::f64::consts::FRAC_PI_2),
             &xd,
@@ -1490,17 +1326,10 @@ mod tests {
         let mut two_zero = x;
         two_zero[0] = 0.0;
         two_zero[2] = 0.0;
-        assert!(bad(
-            model.forward_dynamics(&two_zero, &xd, &[0.0; 9], &[0.0; 2])
-        ));
+        assert!(bad(model.forward_dynamics(&two_zero, &xd, &[0.0; 9], &[0.0; 2])));
         // One zero radius is fine (a flat ellipsoid).
-        assert!(model
-            .forward_dynamics(&with(1, 0.0), &xd, &[0.0; 9], &[0.0; 2])
-            .is_ok());
-        let broken = Rmp3d {
-            mass: 0.0,
-            gravity: G,
-        };
+        assert!(model.forward_dynamics(&with(1, 0.0), &xd, &[0.0; 9], &[0.0; 2]).is_ok());
+        let broken = Rmp3d { mass: 0.0, gravity: G };
         assert!(bad(broken.forward_dynamics(&x, &xd, &[0.0; 9], &[0.0; 2])));
         assert!(broken.simulate(&x, &xd, 1.0, 1e-3, None).is_err());
         for (d, dt) in [
@@ -1512,17 +1341,12 @@ mod tests {
             (1e3, 1e-6),
         ] {
             assert!(
-                matches!(
-                    model.simulate(&x, &xd, d, dt, None),
-                    Err(RmpError::InvalidInput(_))
-                ),
+                matches!(model.simulate(&x, &xd, d, dt, None), Err(RmpError::InvalidInput(_))),
                 "{d} {dt}"
             );
         }
         let nan_forces = |_: f64, _: &[f64; 11], _: &[f64; 11]| [f64::NAN; 9];
-        assert!(model
-            .simulate(&x, &xd, 1.0, 1e-3, Some(&nan_forces))
-            .is_err());
+        assert!(model.simulate(&x, &xd, 1.0, 1e-3, Some(&nan_forces)).is_err());
         assert!(model.inverse_dynamics(&with(7, f64::NAN), &xd, &[0.0; 11])[6].is_nan());
     }
 }

@@ -30,14 +30,22 @@ impl Default for SpatialInertia {
 impl SpatialInertia {
     /// The inertia of nothing.
     pub fn zero() -> Self {
-        Self { mass: 0.0, first_moment: Vector3::zeros(), rotational: Matrix3::zeros() }
+        Self {
+            mass: 0.0,
+            first_moment: Vector3::zeros(),
+            rotational: Matrix3::zeros(),
+        }
     }
 
     /// From mass, CoM `c` and rotational inertia `I_com` about the CoM (same axes):
     /// `Ibar = I_com - m S(c)^2` (eq. 9 with `R = 1`).
     pub fn from_com(mass: f64, com: Vector3<f64>, inertia_at_com: Matrix3<f64>) -> Self {
         let s = skew(&com);
-        Self { mass, first_moment: mass * com, rotational: inertia_at_com - mass * s * s }
+        Self {
+            mass,
+            first_moment: mass * com,
+            rotational: inertia_at_com - mass * s * s,
+        }
     }
 
     /// Like [`SpatialInertia::from_com`] but first checks that the parameters are
@@ -77,7 +85,8 @@ impl SpatialInertia {
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotational);
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&sh);
         m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-sh));
-        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&(self.mass * Matrix3::identity()));
+        m.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(self.mass * Matrix3::identity()));
         m
     }
 
@@ -100,7 +109,11 @@ impl SpatialInertia {
         };
         let (xx, yy, zz) = (e(0, 0) + diag, e(1, 1) + diag, e(2, 2) + diag);
         let (xy, xz, yz) = (e(0, 1), e(0, 2), e(1, 2));
-        Self { mass: m, first_moment: rh + p * m, rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
+        Self {
+            mass: m,
+            first_moment: rh + p * m,
+            rotational: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz),
+        }
     }
 
     /// The same inertia about `point` (given in this frame), axes unchanged.
@@ -129,7 +142,15 @@ impl SpatialInertia {
         let i = &self.rotational;
         let h = &self.first_moment;
         nalgebra::SVector::<f64, 9>::from_column_slice(&[
-            i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)], h.x, h.y, h.z,
+            i[(0, 0)],
+            i[(0, 1)],
+            i[(0, 2)],
+            i[(1, 1)],
+            i[(1, 2)],
+            i[(2, 2)],
+            h.x,
+            h.y,
+            h.z,
         ])
     }
 }

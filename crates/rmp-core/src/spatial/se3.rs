@@ -65,7 +65,9 @@ impl Se3 {
         }
         let last = m.fixed_view::<1, 4>(3, 0);
         if (last[0].abs() + last[1].abs() + last[2].abs() + (last[3] - 1.0).abs()) > RIGIDITY_TOLERANCE {
-            return Err(RmpError::InvalidInput("transform's last row must be [0, 0, 0, 1]".into()));
+            return Err(RmpError::InvalidInput(
+                "transform's last row must be [0, 0, 0, 1]".into(),
+            ));
         }
         let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
         let orth = (r.transpose() * r - Matrix3::identity()).abs().max();
@@ -96,7 +98,10 @@ impl Se3 {
     /// Composition `self * other`.
     #[inline]
     pub fn compose(&self, other: &Self) -> Self {
-        Self::new(self.rotation * other.rotation, self.rotation * other.translation + self.translation)
+        Self::new(
+            self.rotation * other.rotation,
+            self.rotation * other.translation + self.translation,
+        )
     }
 
     /// `self^-1 * other` without forming the inverse.
@@ -114,7 +119,10 @@ impl Se3 {
 
     /// True when every entry is finite.
     pub fn is_finite(&self) -> bool {
-        self.rotation.iter().chain(self.translation.iter()).all(|x| x.is_finite())
+        self.rotation
+            .iter()
+            .chain(self.translation.iter())
+            .all(|x| x.is_finite())
     }
 
     /// The adjoint matrix `Ad_T = [[R, 0], [S(p) R, R]]` of eq. 3.
@@ -122,7 +130,8 @@ impl Se3 {
         let mut m = Matrix6::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.rotation);
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.rotation);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&(skew(&self.translation) * self.rotation));
+        m.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(skew(&self.translation) * self.rotation));
         m
     }
 

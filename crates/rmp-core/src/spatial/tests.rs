@@ -81,7 +81,12 @@ fn exp_log_round_trip_generic_small_and_near_pi() {
 
 #[test]
 fn log_of_exact_half_turns() {
-    for axis in [Vector3::x(), Vector3::y(), Vector3::z(), Vector3::new(1.0, 1.0, 0.0).normalize()] {
+    for axis in [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(1.0, 1.0, 0.0).normalize(),
+    ] {
         let r = exp_so3(&(axis * std::f64::consts::PI));
         let w = log_so3(&r);
         assert!((w.norm() - std::f64::consts::PI).abs() < 1e-12);
@@ -133,7 +138,11 @@ fn adjoint_derivative_matches_footnote_9() {
 
 fn random_inertia(rng: &mut Rng) -> SpatialInertia {
     let r = exp_so3(&rng.vec3());
-    let d = Vector3::new(0.3 + rng.uniform().abs(), 0.4 + rng.uniform().abs(), 0.5 + rng.uniform().abs());
+    let d = Vector3::new(
+        0.3 + rng.uniform().abs(),
+        0.4 + rng.uniform().abs(),
+        0.5 + rng.uniform().abs(),
+    );
     let i_com = r * Matrix3::from_diagonal(&d) * r.transpose();
     SpatialInertia::from_com(2.0 + rng.uniform(), rng.vec3(), i_com)
 }

@@ -27,7 +27,11 @@ impl Rng {
             .joints()
             .iter()
             .map(|j| {
-                let (lo, hi) = if j.lower.is_finite() { (j.lower, j.upper) } else { (-3.0, 3.0) };
+                let (lo, hi) = if j.lower.is_finite() {
+                    (j.lower, j.upper)
+                } else {
+                    (-3.0, 3.0)
+                };
                 lo + (hi - lo) * self.uniform()
             })
             .collect()
@@ -57,11 +61,20 @@ pub fn fd_body_twists(model: &Model, q: &[f64], base: &Se3, direction: &DVector<
     let (qp, bp) = moved(q, base, direction, h);
     let (qm, bm) = moved(q, base, direction, -h);
     let (plus, minus) = (body_poses(model, &qp, &bp), body_poses(model, &qm, &bm));
-    plus.iter().zip(&minus).map(|(p, m)| log_se3(&m.inverse_compose(p)) / (2.0 * h)).collect()
+    plus.iter()
+        .zip(&minus)
+        .map(|(p, m)| log_se3(&m.inverse_compose(p)) / (2.0 * h))
+        .collect()
 }
 
 /// `sum_i` of each body's momentum (body frame, eq. 11) expressed about `point` in world axes.
-pub fn fd_momentum_about(model: &Model, q: &[f64], base: &Se3, direction: &DVector<f64>, point: &Vector3<f64>) -> Twist {
+pub fn fd_momentum_about(
+    model: &Model,
+    q: &[f64],
+    base: &Se3,
+    direction: &DVector<f64>,
+    point: &Vector3<f64>,
+) -> Twist {
     let poses = body_poses(model, q, base);
     let twists = fd_body_twists(model, q, base, direction);
     let mut h = Twist::zeros();
@@ -78,7 +91,11 @@ pub fn brute_com(model: &Model, q: &[f64], base: &Se3) -> Vector3<f64> {
     let poses = body_poses(model, q, base);
     let mut total = SpatialInertia::zero();
     for (i, b) in model.bodies().iter().enumerate() {
-        total += SpatialInertia::from_com(b.inertia.mass, poses[i].transform_point(&b.inertia.com()), nalgebra::Matrix3::zeros());
+        total += SpatialInertia::from_com(
+            b.inertia.mass,
+            poses[i].transform_point(&b.inertia.com()),
+            nalgebra::Matrix3::zeros(),
+        );
     }
     total.first_moment / total.mass
 }

@@ -69,9 +69,7 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
         (Shape::Capsule, false) => {
             let ms = m * 4.0 * r / (4.0 * r + 3.0 * h);
             let mc = m - ms;
-            let t = mc * (3.0 * r * r + h * h) / 12.0
-                + 2.0 * ms * r * r / 5.0
-                + ms * h * (3.0 * r + 2.0 * h) / 8.0;
+            let t = mc * (3.0 * r * r + h * h) / 12.0 + 2.0 * ms * r * r / 5.0 + ms * h * (3.0 * r + 2.0 * h) / 8.0;
             [t, t, mc * r * r / 2.0 + 2.0 * ms * r * r / 5.0]
         }
         (Shape::Capsule, true) => {
@@ -80,8 +78,7 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
             let mc = m - ms;
             let (hs_com, hs_pos) = (r / 2.0, half + r / 2.0);
             let si = 2.0 * ms * r * r / 3.0;
-            let t =
-                mc * (6.0 * r * r + h * h) / 12.0 + si + ms * (hs_pos * hs_pos - hs_com * hs_com);
+            let t = mc * (6.0 * r * r + h * h) / 12.0 + si + ms * (hs_pos * hs_pos - hs_com * hs_com);
             [t, t, mc * r * r + si]
         }
         (Shape::Cylinder, false) => {
@@ -95,11 +92,7 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
             let t = mc * (6.0 * r * r + h * h) / 12.0 + 2.0 * (md * r * r / 4.0 + md * half * half);
             [t, t, mc * r * r + 2.0 * (md * r * r / 2.0)]
         }
-        (Shape::Ellipsoid, false) => [
-            m * (s11 + s22) / 5.0,
-            m * (s00 + s22) / 5.0,
-            m * (s00 + s11) / 5.0,
-        ],
+        (Shape::Ellipsoid, false) => [m * (s11 + s22) / 5.0, m * (s00 + s22) / 5.0, m * (s00 + s11) / 5.0],
         (Shape::Ellipsoid, true) => {
             // A solid ellipsoid grown by eps, minus the solid one.
             let eps = 1e-6;
@@ -114,11 +107,7 @@ pub(super) fn moments(shape: Shape, s: [f64; 3], shell: bool, m: f64) -> [f64; 3
                 mb * (ae * ae + be * be) / 5.0 - ma * (s00 + s11) / 5.0,
             ]
         }
-        (Shape::Box, false) => [
-            m * (s11 + s22) / 3.0,
-            m * (s00 + s22) / 3.0,
-            m * (s00 + s11) / 3.0,
-        ],
+        (Shape::Box, false) => [m * (s11 + s22) / 3.0, m * (s00 + s22) / 3.0, m * (s00 + s11) / 3.0],
         (Shape::Box, true) => {
             let (lx, ly, lz) = (2.0 * s[0], 2.0 * s[1], 2.0 * s[2]);
             let (a0, a1, a2) = (lx * ly, ly * lz, lz * lx);
@@ -171,11 +160,7 @@ impl Inertial {
 
     /// From a full inertia matrix about the CoM in body axes (`mjuu_fullInertia`):
     /// its eigenvalues must be positive (above `mjEPS`).
-    pub fn from_full(
-        mass: f64,
-        pos: Vector3<f64>,
-        full: Matrix3<f64>,
-    ) -> std::result::Result<Self, String> {
+    pub fn from_full(mass: f64, pos: Vector3<f64>, full: Matrix3<f64>) -> std::result::Result<Self, String> {
         if !full.iter().all(|x| x.is_finite()) {
             return Err("the inertia overflows".into());
         }
@@ -232,9 +217,7 @@ pub(super) fn from_geoms(geoms: &[GeomInertia]) -> std::result::Result<Option<In
             let mut total = Matrix3::zeros();
             for g in many {
                 let d = g.pos - com;
-                total += g.rotation
-                    * Matrix3::from_diagonal(&Vector3::from(g.moments))
-                    * g.rotation.transpose()
+                total += g.rotation * Matrix3::from_diagonal(&Vector3::from(g.moments)) * g.rotation.transpose()
                     + g.mass * (Matrix3::identity() * d.norm_squared() - d * d.transpose());
             }
             Inertial::from_full(mass, com, total).map(Some)
@@ -252,10 +235,7 @@ pub(super) struct Bounds {
 
 /// The checks and corrections of `mjCBody::Compile`, then the spatial inertia
 /// about and along the MJCF body frame.
-pub(super) fn finish(
-    mut inertial: Inertial,
-    bounds: &Bounds,
-) -> std::result::Result<SpatialInertia, String> {
+pub(super) fn finish(mut inertial: Inertial, bounds: &Bounds) -> std::result::Result<SpatialInertia, String> {
     inertial.mass = inertial.mass.max(bounds.boundmass);
     for m in &mut inertial.moments {
         *m = m.max(bounds.boundinertia);
@@ -273,11 +253,9 @@ pub(super) fn finish(
             ));
         }
     }
-    SpatialInertia::from_com_checked(inertial.mass, inertial.pos, inertial.matrix()).map_err(|e| {
-        match e {
-            RmpError::NonPhysicalInertia(m) => m,
-            other => other.to_string(),
-        }
+    SpatialInertia::from_com_checked(inertial.mass, inertial.pos, inertial.matrix()).map_err(|e| match e {
+        RmpError::NonPhysicalInertia(m) => m,
+        other => other.to_string(),
     })
 }
 

@@ -117,12 +117,9 @@ struct Spec<'a> {
 
 impl<'a> Spec<'a> {
     fn get(&self, key: &str) -> Option<&'a str> {
-        self.el.attr(key).or_else(|| {
-            self.class
-                .iter()
-                .find(|(k, _)| k == key)
-                .map(|(_, v)| v.as_str())
-        })
+        self.el
+            .attr(key)
+            .or_else(|| self.class.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str()))
     }
 }
 
@@ -244,19 +241,12 @@ impl<'d> Builder<'d> {
     }
 
     /// The numbers of attribute `key` (value `text`) of `el`, `min..=max` of them, finite.
-    fn numbers(
-        &self,
-        el: &Element,
-        key: &str,
-        text: &str,
-        min: usize,
-        max: usize,
-    ) -> Result<Vec<f64>> {
+    fn numbers(&self, el: &Element, key: &str, text: &str, min: usize, max: usize) -> Result<Vec<f64>> {
         let mut out = Vec::new();
         for word in text.split_whitespace() {
-            let x: f64 = word.parse().map_err(|_| {
-                self.err(el, format!("attribute '{key}': '{word}' is not a number"))
-            })?;
+            let x: f64 = word
+                .parse()
+                .map_err(|_| self.err(el, format!("attribute '{key}': '{word}' is not a number")))?;
             if !x.is_finite() {
                 return Err(self.err(el, format!("attribute '{key}': '{word}' is not finite")));
             }
@@ -268,21 +258,12 @@ impl<'d> Builder<'d> {
             } else {
                 format!("{min} to {max}")
             };
-            return Err(self.err(
-                el,
-                format!("attribute '{key}' needs {want} numbers, got '{text}'"),
-            ));
+            return Err(self.err(el, format!("attribute '{key}' needs {want} numbers, got '{text}'")));
         }
         Ok(out)
     }
 
-    fn vec3(
-        &self,
-        el: &Element,
-        key: &str,
-        text: Option<&str>,
-        default: Vector3<f64>,
-    ) -> Result<Vector3<f64>> {
+    fn vec3(&self, el: &Element, key: &str, text: Option<&str>, default: Vector3<f64>) -> Result<Vector3<f64>> {
         match text {
             None => Ok(default),
             Some(t) => {
@@ -293,8 +274,7 @@ impl<'d> Builder<'d> {
     }
 
     fn scalar(&self, el: &Element, key: &str, text: Option<&str>) -> Result<Option<f64>> {
-        text.map(|t| self.numbers(el, key, t, 1, 1).map(|v| v[0]))
-            .transpose()
+        text.map(|t| self.numbers(el, key, t, 1, 1).map(|v| v[0])).transpose()
     }
 
     fn boolean(&self, el: &Element, key: &str, text: &str) -> Result<bool> {
@@ -321,22 +301,13 @@ impl<'d> Builder<'d> {
     /// win over its class's.
     fn orientation(&self, spec: Spec<'_>) -> Result<Matrix3<f64>> {
         let el = spec.el;
-        let own: Vec<&str> = ORIENTATIONS
-            .iter()
-            .copied()
-            .filter(|k| el.attr(k).is_some())
-            .collect();
+        let own: Vec<&str> = ORIENTATIONS.iter().copied().filter(|k| el.attr(k).is_some()).collect();
         let (key, text) = match own.as_slice() {
             [k] => (*k, el.attr(k).unwrap_or_default()),
             [] => {
                 let inherited: Vec<(&str, &str)> = ORIENTATIONS
                     .iter()
-                    .filter_map(|k| {
-                        spec.class
-                            .iter()
-                            .find(|(a, _)| a == k)
-                            .map(|(_, v)| (*k, v.as_str()))
-                    })
+                    .filter_map(|k| spec.class.iter().find(|(a, _)| a == k).map(|(_, v)| (*k, v.as_str())))
                     .collect();
                 match inherited.as_slice() {
                     [] => return Ok(Matrix3::identity()),
@@ -344,12 +315,7 @@ impl<'d> Builder<'d> {
                     _ => return Err(self.err(el, "its default class gives several orientations")),
                 }
             }
-            many => {
-                return Err(self.err(
-                    el,
-                    format!("several orientations given ({})", many.join(", ")),
-                ))
-            }
+            many => return Err(self.err(el, format!("several orientations given ({})", many.join(", ")))),
         };
         match key {
             "quat" => {
@@ -366,10 +332,7 @@ impl<'d> Builder<'d> {
                 if axis.norm() < MJ_EPS {
                     return Err(self.err(el, "axisangle too small"));
                 }
-                let r = UnitQuaternion::from_axis_angle(
-                    &nalgebra::Unit::new_normalize(axis),
-                    self.angle(a[3]),
-                );
+                let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), self.angle(a[3]));
                 Ok(*r.to_rotation_matrix().matrix())
             }
             "euler" => {
@@ -427,10 +390,7 @@ impl<'d> Builder<'d> {
         if pos != Vector3::zeros() {
             return Err(self.err(el, "both pos and fromto given"));
         }
-        let (a, b) = (
-            Vector3::new(v[0], v[1], v[2]),
-            Vector3::new(v[3], v[4], v[5]),
-        );
+        let (a, b) = (Vector3::new(v[0], v[1], v[2]), Vector3::new(v[3], v[4], v[5]));
         let half = (a - b).norm() / 2.0;
         if half < MJ_EPS {
             return Err(self.err(el, "fromto points too close"));
@@ -448,25 +408,16 @@ impl<'d> Builder<'d> {
                     self.compiler.degree = match v {
                         "degree" => true,
                         "radian" => false,
-                        _ => {
-                            return Err(self
-                                .err(el, format!("angle must be 'degree' or 'radian', got '{v}'")))
-                        }
+                        _ => return Err(self.err(el, format!("angle must be 'degree' or 'radian', got '{v}'"))),
                     }
                 }
                 "coordinate" if v != "local" => {
-                    return Err(self.err(
-                        el,
-                        "coordinate='global' is not supported (MuJoCo removed it in 2.3.3)",
-                    ))
+                    return Err(self.err(el, "coordinate='global' is not supported (MuJoCo removed it in 2.3.3)"))
                 }
                 "eulerseq" => {
                     let b = v.as_bytes();
                     if b.len() != 3 || !b.iter().all(|c| b"xyzXYZ".contains(c)) {
-                        return Err(self.err(
-                            el,
-                            format!("eulerseq must be 3 of x, y, z, X, Y, Z; got '{v}'"),
-                        ));
+                        return Err(self.err(el, format!("eulerseq must be 3 of x, y, z, X, Y, Z; got '{v}'")));
                     }
                     self.compiler.eulerseq = [b[0], b[1], b[2]];
                 }
@@ -476,32 +427,22 @@ impl<'d> Builder<'d> {
                         "false" => FromGeom::False,
                         "auto" => FromGeom::Auto,
                         _ => {
-                            return Err(self.err(
-                                el,
-                                format!("inertiafromgeom must be true, false or auto; got '{v}'"),
-                            ))
+                            return Err(self.err(el, format!("inertiafromgeom must be true, false or auto; got '{v}'")))
                         }
                     }
                 }
                 "inertiagrouprange" => {
                     let r = self.numbers(el, key, v, 2, 2)?;
                     if r.iter().any(|x| x.fract() != 0.0) {
-                        return Err(self.err(
-                            el,
-                            format!("inertiagrouprange must be two integers, got '{v}'"),
-                        ));
+                        return Err(self.err(el, format!("inertiagrouprange must be two integers, got '{v}'")));
                     }
                     self.compiler.group_range = (r[0] as i64, r[1] as i64);
                 }
-                "balanceinertia" => {
-                    self.compiler.bounds.balanceinertia = self.boolean(el, key, v)?
-                }
+                "balanceinertia" => self.compiler.bounds.balanceinertia = self.boolean(el, key, v)?,
                 "autolimits" => self.compiler.autolimits = self.boolean(el, key, v)?,
                 "alignfree" => self.compiler.alignfree = self.boolean(el, key, v)?,
                 "boundmass" => self.compiler.bounds.boundmass = self.numbers(el, key, v, 1, 1)?[0],
-                "boundinertia" => {
-                    self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0]
-                }
+                "boundinertia" => self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0],
                 "settotalmass" => self.compiler.settotalmass = self.numbers(el, key, v, 1, 1)?[0],
                 _ => {}
             }
@@ -558,10 +499,7 @@ impl<'d> Builder<'d> {
             .classes
             .get(name)
             .ok_or_else(|| self.err(el, format!("unknown default class '{name}'")))?;
-        Ok(Spec {
-            el,
-            class: pick(class),
-        })
+        Ok(Spec { el, class: pick(class) })
     }
 
     // ---- the body tree ----------------------------------------------------
@@ -589,10 +527,7 @@ impl<'d> Builder<'d> {
                 }
                 "inertial" => out.inertial = Some(child),
                 "frame" => {
-                    let pose = self.pose(Spec {
-                        el: child,
-                        class: &[],
-                    })?;
+                    let pose = self.pose(Spec { el: child, class: &[] })?;
                     let cc = child.attr("childclass").or(childclass);
                     self.collect(child, prefix * pose, cc, true, out)?;
                 }
@@ -630,9 +565,7 @@ impl<'d> Builder<'d> {
     fn joint(&mut self, el: &Element, childclass: Option<&str>) -> Result<MjJoint> {
         let id = self.mj_joints;
         self.mj_joints += 1;
-        let name = el
-            .attr("name")
-            .map_or_else(|| format!("joint{id}"), str::to_string);
+        let name = el.attr("name").map_or_else(|| format!("joint{id}"), str::to_string);
         if !self.joint_names.insert(name.clone()) {
             return Err(invalid(format!(
                 "{}: duplicate joint name '{name}'",
@@ -682,19 +615,11 @@ impl<'d> Builder<'d> {
                 }
                 range[0] < range[1]
             }
-            other => {
-                return Err(self.err(
-                    el,
-                    format!("limited must be true, false or auto; got '{other}'"),
-                ))
-            }
+            other => return Err(self.err(el, format!("limited must be true, false or auto; got '{other}'"))),
         };
         let (lower, upper) = if limited {
             if range[0] >= range[1] {
-                return Err(self.err(
-                    el,
-                    format!("joint '{name}': range[0] should be smaller than range[1]"),
-                ));
+                return Err(self.err(el, format!("joint '{name}': range[0] should be smaller than range[1]")));
             }
             (to_q(range[0]) - reference, to_q(range[1]) - reference)
         } else {
@@ -710,13 +635,7 @@ impl<'d> Builder<'d> {
         })
     }
 
-    fn add_frame(
-        &mut self,
-        name: String,
-        body: usize,
-        body_from_frame: Se3,
-        el: &Element,
-    ) -> Result<()> {
+    fn add_frame(&mut self, name: String, body: usize, body_from_frame: Se3, el: &Element) -> Result<()> {
         if !self.frame_names.insert(name.clone()) {
             return Err(invalid(format!(
                 "{}: frame name '{name}' is used twice (bodies and named sites share rmp's frame names)",
@@ -735,13 +654,7 @@ impl<'d> Builder<'d> {
         let doc = self.doc;
         let mut world = Contents::default();
         for wb in doc.root.children.iter().filter(|c| c.tag == "worldbody") {
-            self.collect(
-                wb,
-                Se3::identity(),
-                wb.attr("childclass"),
-                false,
-                &mut world,
-            )?;
+            self.collect(wb, Se3::identity(), wb.attr("childclass"), false, &mut world)?;
         }
         if let Some((j, _)) = world.joints.first() {
             return Err(self.err(j, "the worldbody cannot have joints"));
@@ -750,10 +663,7 @@ impl<'d> Builder<'d> {
             return Err(self.err(i, "the worldbody cannot have inertia"));
         }
         if world.bodies.is_empty() {
-            return Err(invalid(format!(
-                "{}: the worldbody has no bodies",
-                doc.files[0]
-            )));
+            return Err(invalid(format!("{}: the worldbody has no bodies", doc.files[0])));
         }
         let name = doc.root.attr("model").unwrap_or("MuJoCo Model").to_string();
 
@@ -775,9 +685,7 @@ impl<'d> Builder<'d> {
             .collect();
         let root = match (own_kinds.as_slice(), free.as_slice()) {
             ([kinds], _) if kinds.is_empty() => Some((0, BaseKind::Fixed)),
-            (_, [k])
-                if (0..world.bodies.len()).all(|o| o == *k || !has_joints(world.bodies[o].1)) =>
-            {
+            (_, [k]) if (0..world.bodies.len()).all(|o| o == *k || !has_joints(world.bodies[o].1)) => {
                 Some((*k, BaseKind::Floating))
             }
             _ => None,
@@ -828,13 +736,7 @@ impl<'d> Builder<'d> {
                 b.inertia = inertia::scaled(&b.inertia, k);
             }
         }
-        Ok(Model::assemble(
-            name,
-            base_kind,
-            self.bodies,
-            self.joints,
-            self.frames,
-        ))
+        Ok(Model::assemble(name, base_kind, self.bodies, self.joints, self.frames))
     }
 
     /// MuJoCo moves a free body without child bodies to its inertial frame when
@@ -873,9 +775,7 @@ impl<'d> Builder<'d> {
     ) -> Result<()> {
         let id = self.mj_bodies;
         self.mj_bodies += 1;
-        let name = el
-            .attr("name")
-            .map_or_else(|| format!("body{id}"), str::to_string);
+        let name = el.attr("name").map_or_else(|| format!("body{id}"), str::to_string);
         let cc = el.attr("childclass").or(childclass);
         let mut contents = Contents::default();
         self.collect(el, Se3::identity(), cc, false, &mut contents)?;
@@ -979,13 +879,7 @@ impl<'d> Builder<'d> {
 
     /// A named site becomes a frame of `body` (`body_from_enclosing`: the pose
     /// of its enclosing MJCF body or frame in the rmp body).
-    fn site(
-        &mut self,
-        el: &Element,
-        childclass: Option<&str>,
-        body: usize,
-        body_from_enclosing: &Se3,
-    ) -> Result<()> {
+    fn site(&mut self, el: &Element, childclass: Option<&str>, body: usize, body_from_enclosing: &Se3) -> Result<()> {
         let spec = self.spec(el, childclass, |c| &c.site)?;
         let pose = match spec.get("fromto") {
             Some(t) => self.fromto(spec, t)?.0,
@@ -1020,11 +914,7 @@ impl<'d> Builder<'d> {
                 inertial = Some(i);
             }
         }
-        inertia::finish(
-            inertial.unwrap_or_else(Inertial::zero),
-            &self.compiler.bounds,
-        )
-        .map_err(physical)
+        inertia::finish(inertial.unwrap_or_else(Inertial::zero), &self.compiler.bounds).map_err(physical)
     }
 
     /// An `<inertial>` element.
@@ -1037,20 +927,14 @@ impl<'d> Builder<'d> {
             None => return Err(self.err(el, "needs a 'pos'")),
         };
         match (el.attr("diaginertia"), el.attr("fullinertia")) {
-            (Some(_), Some(_)) => {
-                Err(self.err(el, "fullinertia and diaginertia cannot both be given"))
-            }
+            (Some(_), Some(_)) => Err(self.err(el, "fullinertia and diaginertia cannot both be given")),
             (None, Some(t)) => {
                 if ORIENTATIONS.iter().any(|k| el.attr(k).is_some()) {
-                    return Err(self.err(
-                        el,
-                        "fullinertia and an inertial orientation cannot both be given",
-                    ));
+                    return Err(self.err(el, "fullinertia and an inertial orientation cannot both be given"));
                 }
                 let f = self.numbers(el, "fullinertia", t, 6, 6)?;
                 let full = Matrix3::new(f[0], f[3], f[4], f[3], f[1], f[5], f[4], f[5], f[2]);
-                Inertial::from_full(mass, pos, full)
-                    .map_err(|m| self.err(el, format!("fullinertia: {m}")))
+                Inertial::from_full(mass, pos, full).map_err(|m| self.err(el, format!("fullinertia: {m}")))
             }
             (d, None) => {
                 let moments = match d {
@@ -1074,12 +958,7 @@ impl<'d> Builder<'d> {
     /// A geom's mass and inertia (MuJoCo's `mjCGeom::Compile`), in the frame
     /// of its enclosing body or frame; `None` when it does not count
     /// (`group` outside `inertiagrouprange`, or massless).
-    fn geom(
-        &self,
-        el: &Element,
-        childclass: Option<&str>,
-        body: &str,
-    ) -> Result<Option<GeomInertia>> {
+    fn geom(&self, el: &Element, childclass: Option<&str>, body: &str) -> Result<Option<GeomInertia>> {
         let spec = self.spec(el, childclass, |c| &c.geom)?;
         let group = match self.scalar(el, "group", spec.get("group"))? {
             Some(g) if g.fract() != 0.0 => return Err(self.err(el, "group must be an integer")),
@@ -1120,20 +999,13 @@ impl<'d> Builder<'d> {
         // Sizes: the class's, overridden entry by entry by the element's.
         let mut size = [0.0; 3];
         for text in [
-            spec.class
-                .iter()
-                .find(|(k, _)| k == "size")
-                .map(|(_, v)| v.as_str()),
+            spec.class.iter().find(|(k, _)| k == "size").map(|(_, v)| v.as_str()),
             el.attr("size"),
         ]
         .into_iter()
         .flatten()
         {
-            for (k, x) in self
-                .numbers(el, "size", text, 1, 3)?
-                .into_iter()
-                .enumerate()
-            {
+            for (k, x) in self.numbers(el, "size", text, 1, 3)?.into_iter().enumerate() {
                 size[k] = x;
             }
         }
@@ -1170,9 +1042,7 @@ impl<'d> Builder<'d> {
             Some(m) if m == 0.0 || volume <= MJ_EPS => 0.0,
             Some(m) => m,
             None => {
-                let density = self
-                    .scalar(el, "density", spec.get("density"))?
-                    .unwrap_or(1000.0);
+                let density = self.scalar(el, "density", spec.get("density"))?.unwrap_or(1000.0);
                 if density < 0.0 {
                     return Err(self.err(el, "mass, inertia or density are negative"));
                 }
@@ -1218,11 +1088,7 @@ fn count_bodies(el: &Element) -> usize {
 fn merge_words(base: &str, over: &str) -> String {
     let over: Vec<&str> = over.split_whitespace().collect();
     let rest = base.split_whitespace().skip(over.len());
-    over.iter()
-        .copied()
-        .chain(rest)
-        .collect::<Vec<_>>()
-        .join(" ")
+    over.iter().copied().chain(rest).collect::<Vec<_>>().join(" ")
 }
 
 fn root_body(name: String, joint_name: String) -> Body {

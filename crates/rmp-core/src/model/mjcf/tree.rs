@@ -35,10 +35,7 @@ pub(super) struct Element {
 impl Element {
     /// The attribute's value, if the element has it.
     pub fn attr(&self, key: &str) -> Option<&str> {
-        self.attrs
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
+        self.attrs.iter().find(|(k, _)| k == key).map(|(_, v)| v.as_str())
     }
 }
 
@@ -90,17 +87,10 @@ pub(super) fn load(xml: &str, name: &str, base_dir: &Path) -> Result<Document> {
 impl Loader {
     /// Parses one file's text; returns `[root]` for the main file, the root's
     /// children for an included one (they replace the `<include>`).
-    fn parse_file(
-        &mut self,
-        xml: &str,
-        file: usize,
-        dir: &Path,
-        depth: usize,
-    ) -> Result<Vec<Element>> {
+    fn parse_file(&mut self, xml: &str, file: usize, dir: &Path, depth: usize) -> Result<Vec<Element>> {
         let shown = self.files[file].clone();
         super::super::xml::prescan(xml, "MJCF", |m| parse_err(format!("{shown}: {m}")))?;
-        let doc =
-            roxmltree::Document::parse(xml).map_err(|e| parse_err(format!("{shown}: {e}")))?;
+        let doc = roxmltree::Document::parse(xml).map_err(|e| parse_err(format!("{shown}: {e}")))?;
         let root = doc.root_element();
         if root.tag_name().name() != "mujoco" {
             return Err(parse_err(format!(
@@ -144,14 +134,13 @@ impl Loader {
             )));
         }
         if self.files.len() > MAX_INCLUDES {
-            return Err(parse_err(format!(
-                "{at}: more than {MAX_INCLUDES} <include>s"
-            )));
+            return Err(parse_err(format!("{at}: more than {MAX_INCLUDES} <include>s")));
         }
         let path = dir.join(name);
-        let canonical = path
-            .canonicalize()
-            .map_err(|e| RmpError::Io { kind: e.kind(), message: format!("{at}: cannot include '{}': {e}", path.display()) })?;
+        let canonical = path.canonicalize().map_err(|e| RmpError::Io {
+            kind: e.kind(),
+            message: format!("{at}: cannot include '{}': {e}", path.display()),
+        })?;
         if self.open.contains(&canonical) {
             return Err(parse_err(format!(
                 "{at}: '{}' includes itself (an include cycle)",
@@ -159,7 +148,10 @@ impl Loader {
             )));
         }
         let text = super::super::xml::read_bounded(&path, "MJCF").map_err(|e| match e {
-            RmpError::Io { kind, message } => RmpError::Io { kind, message: format!("{at}: {message}") },
+            RmpError::Io { kind, message } => RmpError::Io {
+                kind,
+                message: format!("{at}: {message}"),
+            },
             other => other,
         })?;
         self.total_bytes += text.len();
@@ -171,9 +163,7 @@ impl Loader {
         }
         self.files.push(path.display().to_string());
         let index = self.files.len() - 1;
-        let sub_dir = canonical
-            .parent()
-            .map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
+        let sub_dir = canonical.parent().map_or_else(|| dir.to_path_buf(), Path::to_path_buf);
         self.open.push(canonical);
         let out = self.parse_file(&text, index, &sub_dir, depth);
         self.open.pop();
