@@ -11,6 +11,7 @@ The throughput benchmarks (``reduce_throughput.py``) reduce such logs.
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import math
 import pathlib
 
@@ -35,18 +36,11 @@ STRING = "string data\n"
 
 
 def g1_urdf() -> pathlib.Path:
-    import example_robot_data  # noqa: F401  (the package ships the robots under its cmeel prefix)
-    import importlib.util
-
-    spec = importlib.util.find_spec("cmeel")
-    roots = [pathlib.Path(p).parent / "cmeel.prefix" for p in (spec.submodule_search_locations or [])] if spec else []
-    import site
-
-    roots += [pathlib.Path(p) / "cmeel.prefix" for p in site.getsitepackages()]
-    for root in roots:
-        path = root / "share/example-robot-data/robots/g1_description/urdf/g1_29dof_rev_1_0.urdf"
-        if path.is_file():
-            return path
+    """example-robot-data's G1 (the package ships its robots as files only)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    for f in dist.files or []:
+        if str(f).replace("\\", "/").endswith("g1_description/urdf/g1_29dof_rev_1_0.urdf"):
+            return pathlib.Path(dist.locate_file(f)).resolve()
     raise FileNotFoundError("example-robot-data's g1_29dof_rev_1_0.urdf not found")
 
 

@@ -3,11 +3,13 @@ write instead -- the official MCAP reader with the mcap-ros2 decoder, and
 Pinocchio per message (CoM, centroidal CRB inertia, centroidal momentum rate,
 CoP, ellipsoid) -- on the same log. Prints messages per second and the ratio.
 
-    .venv/bin/python benches/compare/python_pipeline.py [--duration 60] [--rmp-cli target/release/rmp-cli]
+    .venv/bin/python benches/compare/python_pipeline.py [--robot humanoid|g1] [--duration 60] [--rmp-cli target/release/rmp-cli]
 
-It writes a log with `rmp-cli simulate --duration D` (the demo motion, longer),
-reduces it both ways, checks that both pipelines agree on the CoM, and reports
-the medians of `--repeat` runs.
+It writes a log -- `--robot humanoid`: `rmp-cli simulate --duration D` (the
+demo motion, 100 Hz joint states); `--robot g1`: the Unitree G1 standing and
+swaying at 500 Hz from the official MCAP ROS 2 writer (`g1_log.py`) -- reduces
+it both ways, checks that both pipelines agree on the CoM, and reports the best
+and the median of `--repeat` runs (the whole `rmp-cli` process included).
 """
 
 from __future__ import annotations
@@ -84,42 +86,56 @@ def python_pipeline(log: pathlib.Path) -> tuple[int, np.ndarray]:
     return len(coms), np.array(coms)
 
 
-def median_time(fn, repeat: int) -> tuple[float, object]:
+def timed(fn, repeat: int) -> tuple[float, float, object]:
+    """(best, median) wall time of `repeat` runs, and the last result."""
     times, out = [], None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times)), out
+    return min(times), float(np.median(times)), out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--duration", type=float, default=60.0, help="seconds of demo motion (100 Hz joint states)")
+    parser.add_argument("--robot", choices=["humanoid", "g1"], default="humanoid",
+                        help="humanoid: the demo motion at 100 Hz; g1: the Unitree G1 at 500 Hz")
+    parser.add_argument("--duration", type=float, default=60.0, help="seconds of motion")
     parser.add_argument("--rmp-cli", default="target/release/rmp-cli", help="the rmp-cli binary (release build)")
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         log = pathlib.Path(tmp) / "log.mcap"
-        subprocess.run([args.rmp_cli, "simulate", "-o", str(log), "--duration", str(args.duration)], check=True)
+        if args.robot == "g1":
+            import g1_log
+
+            g1_log.write_log(log, args.duration, 500.0)
+        else:
+            subprocess.run([args.rmp_cli, "simulate", "-o", str(log), "--duration", str(args.duration)], check=True)
         out = pathlib.Path(tmp) / "out.mcap"
-        cli = lambda: subprocess.run([args.rmp_cli, "reduce", str(log), "-o", str(out), "--quiet"], check=True)  # noqa: E731
-        t_cli, _ = median_time(cli, args.repeat)
-        t_rmp_py, reduced = median_time(lambda: rmp.reduce_mcap(str(log)), args.repeat)
-        t_py, (n_py, coms_py) = median_time(lambda: python_pipeline(log), args.repeat)
+        csv = pathlib.Path(tmp) / "out.csv"
+        cli = lambda o: subprocess.run([args.rmp_cli, "reduce", str(log), "-o", str(o), "--quiet"], check=True)  # noqa: E731
+        t_cli = timed(lambda: cli(out), args.repeat)
+        t_csv = timed(lambda: cli(csv), args.repeat)
+        t_rmp_py = timed(lambda: rmp.reduce_mcap(str(log)), args.repeat)
+        reduced = t_rmp_py[2]
+        t_py = timed(lambda: python_pipeline(log), args.repeat)
+        n_py, coms_py = t_py[2]
     ours = np.asarray(reduced["com"])
     n = len(ours)
     # The pipelines differ at the two ends (one-sided differences); compare the interior.
     k = min(len(coms_py), n - 2)
     agreement = np.abs(ours[1 : 1 + k] - coms_py[:k]).max()
-    print(f"log: {args.duration:.0f} s, {n} joint-state samples; CoM agreement {agreement:.1e} m")
-    print(f"{'pipeline':<48} {'time [s]':>9} {'samples/s':>11} {'speed-up':>9}")
-    for name, t, count in [
+    print(f"log: {args.robot}, {args.duration:.0f} s, {n} joint-state samples; CoM agreement {agreement:.1e} m")
+    print(f"{'pipeline':<48} {'best [s]':>9} {'median [s]':>10} {'samples/s':>11} {'speed-up':>9}")
+    for name, (best, median, _), count in [
         ("Python: mcap-ros2 decoder + Pinocchio per message", t_py, n_py),
         ("rmp.reduce_mcap (in-process)", t_rmp_py, n),
         ("rmp-cli reduce (process, MCAP output)", t_cli, n),
+        ("rmp-cli reduce (process, CSV output)", t_csv, n),
     ]:
-        print(f"{name:<48} {t:>9.3f} {count / t:>11.0f} {(count / t) / (n_py / t_py):>8.1f}x")
+        speedup = (count / best) / (n_py / t_py[0])
+        print(f"{name:<48} {best:>9.3f} {median:>10.3f} {count / best:>11.0f} {speedup:>8.1f}x")
 
 
 if __name__ == "__main__":

@@ -123,6 +123,10 @@ pub struct ReduceArgs {
     /// log's /robot_description. `--urdf` is the same option.
     #[arg(long, visible_alias = "urdf", value_name = "PATH")]
     pub model: Option<PathBuf>,
+    /// Scenes per second of log time in the MCAP output (`/rmp/scene`, for
+    /// Foxglove's 3D panel); 0 writes no scene. `/rmp/state` has every sample.
+    #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
+    pub scene_rate: f64,
     /// Output file (default: LOG with extension .rmp.mcap or .rmp.csv).
     #[arg(short, long)]
     pub output: Option<PathBuf>,

@@ -6,6 +6,7 @@ use std::io::IsTerminal;
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rmp_reduce::figures::FiguresSink;
+use rmp_reduce::mcap_out::McapOptions;
 use rmp_reduce::{default_output, describe_skips, reduce_log, FileSink, OutputFormat, ReduceOptions};
 
 use crate::cli::ReduceArgs;
@@ -47,7 +48,11 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         }
         b
     };
-    let make_sink = || Ok(FiguresSink::new(FileSink::create(&output, format)?));
+    let mcap = McapOptions {
+        scene_rate: args.scene_rate,
+        ..McapOptions::default()
+    };
+    let make_sink = || Ok(FiguresSink::new(FileSink::create(&output, format, &mcap)?));
     let bar_p = bar.clone();
     let mut progress = move |done: u64, total: u64| {
         bar_p.set_length(total);

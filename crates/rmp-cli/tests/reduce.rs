@@ -27,8 +27,8 @@ fn files_in(dir: &Path) -> BTreeSet<String> {
         .collect()
 }
 
-/// The demo reduced to MCAP: one state and one scene per joint state, at its
-/// log time, with the CoM, mass and centroidal inertia of `rmp-core` at that
+/// The demo reduced to MCAP: one state per joint state, at its log time, and
+/// a scene at most 60 times a second (the default `--scene-rate`), with the CoM, mass and centroidal inertia of `rmp-core` at that
 /// sample's joints and the analytic pelvis pose (the log's /tf is at another
 /// rate and phase, so this also checks the pose interpolation), and the CoP
 /// within 3 mm of an independent finite-difference reference.
@@ -45,7 +45,8 @@ fn demo_to_mcap_matches_rmp_core() {
     assert_eq!(input.len(), 400);
     let all = read_all(&out);
     let scenes: Vec<_> = all.iter().filter(|(t, ..)| t == "/rmp/scene").collect();
-    assert_eq!(scenes.len(), 400);
+    // 100 Hz joint states, scenes at least 1/60 s apart: every second sample
+    assert_eq!(scenes.len(), 200);
     assert!(scenes.iter().all(|(_, s, ..)| s == "foxglove.SceneUpdate"));
     let states = states(&out);
     assert_eq!(states.len(), 400);
@@ -139,7 +140,11 @@ fn demo_to_mcap_matches_rmp_core() {
     // scene: ellipsoid sphere sized twice the semi-axes, at the CoM, in the world frame
     // (protobuf, decoded by prost with the official foxglove types)
     use prost::Message;
-    let scene = foxglove::messages::SceneUpdate::decode(scenes[200].3.as_slice()).unwrap();
+    let at = scenes
+        .iter()
+        .find(|(_, _, lt, _)| *lt == states[200].0)
+        .expect("a scene at sample 200");
+    let scene = foxglove::messages::SceneUpdate::decode(at.3.as_slice()).unwrap();
     let e = &scene.entities[0];
     assert_eq!(e.frame_id, "world");
     let xyz = |v: Option<foxglove::messages::Vector3>| {
@@ -1064,4 +1069,47 @@ fn flight_samples_are_reduced_not_skipped() {
     assert_eq!(standing[col("flight")], "0");
     assert!(standing[col("cop_x")].parse::<f64>().unwrap().is_finite());
     assert!(err.contains(&format!("({} in flight)", flying.len())), "{err}");
+}
+
+/// `--scene-rate`: 0 writes no scene channel at all, a rate above the
+/// joint-state rate one scene per sample, 25 Hz on the 100 Hz demo one scene
+/// every 4 samples; `/rmp/state` keeps every sample.
+#[test]
+fn scene_rate_decimates_the_scene_only() {
+    let dir = tempfile::tempdir().unwrap();
+    for (rate, scenes) in [("0", 0usize), ("1000", 400), ("25", 100)] {
+        let out = dir.path().join(format!("demo-{rate}.mcap"));
+        let o = run_path(&[
+            "reduce".as_ref(),
+            demo().as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+            "--scene-rate".as_ref(),
+            rate.as_ref(),
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let all = read_all(&out);
+        assert_eq!(
+            all.iter().filter(|(t, ..)| t == "/rmp/scene").count(),
+            scenes,
+            "rate {rate}"
+        );
+        assert_eq!(
+            all.iter().filter(|(t, ..)| t == "/rmp/state").count(),
+            400,
+            "rate {rate}"
+        );
+    }
+    let out = dir.path().join("negative.mcap");
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo().as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--scene-rate".as_ref(),
+        "-1".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scene rate"), "{}", stderr(&o));
+    assert!(!out.exists());
 }

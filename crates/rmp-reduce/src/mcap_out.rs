@@ -140,23 +140,67 @@ fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
     leg.points.extend([point3(&r.cop), point3(&r.com)]);
 }
 
+/// How the MCAP output is written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McapOptions {
+    /// Scenes per second of log time (`/rmp/scene` at most this often; Foxglove
+    /// draws its 3D panel at display rate). `0`: no scene.
+    pub scene_rate: f64,
+    /// zstd level of the chunks.
+    pub zstd_level: u32,
+    /// Uncompressed chunk size (bytes).
+    pub chunk_size: u64,
+}
+
+impl Default for McapOptions {
+    /// 60 scenes per second; zstd level 1 and 1 MiB chunks, chosen by
+    /// measurement (BENCHMARKS.md, "reduce output").
+    fn default() -> Self {
+        Self {
+            scene_rate: 60.0,
+            zstd_level: 1,
+            chunk_size: 1 << 20,
+        }
+    }
+}
+
 /// Writes `/rmp/state` and `/rmp/scene` to an MCAP file, atomically.
 pub struct McapSink {
     writer: mcap::Writer<BufWriter<File>>,
     out: AtomicFile,
     state: u16,
-    scene: u16,
+    /// The scene channel, `None` when the scene is off.
+    scene: Option<u16>,
+    /// Minimum log time between scenes (ns).
+    scene_period: u64,
+    next_scene: u64,
     sequence: u32,
+    scenes: u32,
     buf: Vec<u8>,
     scene_msg: SceneUpdate,
 }
 
 impl McapSink {
-    /// Starts writing `dest` (as a temporary file until [`Sink::finish`]).
+    /// Starts writing `dest` (as a temporary file until [`Sink::finish`]) with
+    /// the default [`McapOptions`].
     ///
     /// # Errors
     /// The file cannot be created.
     pub fn create(dest: &Path) -> Result<Self> {
+        Self::create_with(dest, &McapOptions::default())
+    }
+
+    /// Starts writing `dest` with `options`.
+    ///
+    /// # Errors
+    /// The file cannot be created; a scene rate that is negative or not finite.
+    pub fn create_with(dest: &Path, options: &McapOptions) -> Result<Self> {
+        if !(options.scene_rate.is_finite() && options.scene_rate >= 0.0) {
+            return Err(ReduceError::InvalidOptions(format!(
+                "the scene rate must be a finite number of Hz >= 0, got {}",
+                options.scene_rate
+            )));
+        }
         let mut out = AtomicFile::create(dest)?;
         let file = out.take_file()?;
         let mcap_err = |what: &str| {
@@ -165,36 +209,49 @@ impl McapSink {
         };
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
-            // zstd level 1: the JSON states compress ~10x anyway, at ~2x the speed of level 3
-            .compression_level(1)
-            .library(format!("rmp-cli/{}", env!("CARGO_PKG_VERSION")))
+            .compression_level(options.zstd_level)
+            .chunk_size(Some(options.chunk_size))
+            .library(format!("rmp/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err("cannot start the MCAP output"))?;
         let state_schema = writer
             .add_schema("rmp.State", "jsonschema", state_schema().to_string().as_bytes())
             .map_err(mcap_err("writing the state schema"))?;
-        let official = SceneUpdate::get_schema()
-            .ok_or_else(|| ReduceError::Output("the foxglove crate has no SceneUpdate schema".into()))?;
-        let scene_schema = writer
-            .add_schema(&official.name, &official.encoding, &official.data)
-            .map_err(mcap_err("writing the scene schema"))?;
         let state = writer
             .add_channel(state_schema, STATE_TOPIC, "json", &BTreeMap::new())
             .map_err(mcap_err("writing the state channel"))?;
-        let scene = writer
-            .add_channel(
-                scene_schema,
-                SCENE_TOPIC,
-                &SceneUpdate::get_message_encoding(),
-                &BTreeMap::new(),
-            )
-            .map_err(mcap_err("writing the scene channel"))?;
+        let scene = if options.scene_rate > 0.0 {
+            let official = SceneUpdate::get_schema()
+                .ok_or_else(|| ReduceError::Output("the foxglove crate has no SceneUpdate schema".into()))?;
+            let scene_schema = writer
+                .add_schema(&official.name, &official.encoding, &official.data)
+                .map_err(mcap_err("writing the scene schema"))?;
+            let channel = writer
+                .add_channel(
+                    scene_schema,
+                    SCENE_TOPIC,
+                    &SceneUpdate::get_message_encoding(),
+                    &BTreeMap::new(),
+                )
+                .map_err(mcap_err("writing the scene channel"))?;
+            Some(channel)
+        } else {
+            None
+        };
         Ok(Self {
             writer,
             out,
             state,
             scene,
+            // at least 1 ns, so that a huge rate means every sample
+            scene_period: if options.scene_rate > 0.0 {
+                (1e9 / options.scene_rate).max(1.0) as u64
+            } else {
+                0
+            },
+            next_scene: 0,
             sequence: 0,
+            scenes: 0,
             buf: Vec::with_capacity(4096),
             scene_msg: SceneUpdate::default(),
         })
@@ -216,15 +273,24 @@ impl Sink for McapSink {
         self.writer
             .write_to_known_channel(&header(self.state, self.sequence), &self.buf)
             .map_err(|e| ReduceError::Output(format!("writing /rmp/state: {e}")))?;
+        self.sequence = self.sequence.wrapping_add(1);
+        let Some(scene) = self.scene else {
+            return Ok(());
+        };
+        // the first sample, then the first one at least a scene period after the last scene
+        if record.log_time < self.next_scene {
+            return Ok(());
+        }
+        self.next_scene = record.log_time.saturating_add(self.scene_period);
         self.buf.clear();
         update_scene(&mut self.scene_msg, record, frame);
         self.scene_msg
             .encode(&mut self.buf)
             .map_err(|e| ReduceError::Output(format!("encoding /rmp/scene: {e}")))?;
         self.writer
-            .write_to_known_channel(&header(self.scene, self.sequence), &self.buf)
+            .write_to_known_channel(&header(scene, self.scenes), &self.buf)
             .map_err(|e| ReduceError::Output(format!("writing /rmp/scene: {e}")))?;
-        self.sequence = self.sequence.wrapping_add(1);
+        self.scenes = self.scenes.wrapping_add(1);
         Ok(())
     }
 

@@ -133,13 +133,14 @@ pub enum FileSink {
 }
 
 impl FileSink {
-    /// Starts writing `dest` in `format` (a temporary file until finished).
+    /// Starts writing `dest` in `format` (a temporary file until finished);
+    /// `mcap` applies to MCAP output.
     ///
     /// # Errors
-    /// The file cannot be created.
-    pub fn create(dest: &Path, format: OutputFormat) -> Result<Self> {
+    /// The file cannot be created; bad `mcap` options.
+    pub fn create(dest: &Path, format: OutputFormat, mcap: &crate::mcap_out::McapOptions) -> Result<Self> {
         Ok(match format {
-            OutputFormat::Mcap => Self::Mcap(Box::new(crate::mcap_out::McapSink::create(dest)?)),
+            OutputFormat::Mcap => Self::Mcap(Box::new(crate::mcap_out::McapSink::create_with(dest, mcap)?)),
             OutputFormat::Csv => Self::Csv(crate::csv_out::CsvSink::create(dest)?),
         })
     }
