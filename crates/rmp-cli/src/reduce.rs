@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rmp_reduce::figures::FiguresSink;
 use rmp_reduce::mcap_out::McapOptions;
-use rmp_reduce::{default_output, describe_skips, reduce_log, FileSink, OutputFormat, ReduceOptions};
+use rmp_reduce::{default_output, describe_skips, reduce_log, FileSink, OutputFormat, ReduceOptions, ThreadedSink};
 
 use crate::cli::ReduceArgs;
 use crate::exit::Status;
@@ -52,7 +52,12 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
         scene_rate: args.scene_rate,
         ..McapOptions::default()
     };
-    let make_sink = || Ok(FiguresSink::new(FileSink::create(&output, format, &mcap)?));
+    // encoding and compression on a thread of their own, beside the math
+    let make_sink = || {
+        Ok(FiguresSink::new(ThreadedSink::spawn(FileSink::create(
+            &output, format, &mcap,
+        )?)?))
+    };
     let bar_p = bar.clone();
     let mut progress = move |done: u64, total: u64| {
         bar_p.set_length(total);

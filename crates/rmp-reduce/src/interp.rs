@@ -28,7 +28,7 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use rmp_core::Se3;
 
 use crate::diff::{fornberg_weights, MAX_NODES};
@@ -153,7 +153,8 @@ impl PoseTrack {
     /// Appends a pose at time `t` (ns). Returns false (and counts it) if `t`
     /// is not later than the last pose's time.
     pub fn push(&mut self, t: i64, pose: &Se3) -> bool {
-        let uq = UnitQuaternion::from_matrix(&pose.rotation);
+        // closed form (Shepperd): the rotation is orthonormal to rounding
+        let uq = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(pose.rotation));
         let mut q = [uq.i, uq.j, uq.k, uq.w];
         if let Some(last) = self.knots.back() {
             if t <= last.t {

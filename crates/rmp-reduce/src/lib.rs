@@ -40,6 +40,6 @@ pub mod ros_msgs;
 pub mod tf;
 
 pub use error::{ReduceError, Result, SkipReason};
-pub use output::{default_output, Collected, FileSink, OutputFormat, RunInfo, Sink};
+pub use output::{default_output, Collected, FileSink, OutputFormat, RunInfo, Sink, ThreadedSink};
 pub use pipeline::{describe_skips, reduce_log, reduce_to_records, ReduceOptions, ReduceSummary};
 pub use record::{KinematicSample, Reducer, RmpRecord};

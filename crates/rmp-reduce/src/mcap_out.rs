@@ -211,6 +211,9 @@ impl McapSink {
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(options.zstd_level)
             .chunk_size(Some(options.chunk_size))
+            // zstd in the calling thread (the writer thread of a ThreadedSink):
+            // its own worker threads were no faster (BENCHMARKS.md)
+            .compression_threads(0)
             .library(format!("rmp/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err("cannot start the MCAP output"))?;

@@ -259,3 +259,104 @@ impl Sink for Collected {
         Ok(self)
     }
 }
+
+/// What the reducing thread sends the writing thread.
+enum ToWriter {
+    /// The world frame changed (rare: sent only when it does).
+    Frame(String),
+    /// One state, in order (by value: the queue's buffer is allocated once).
+    Record(RmpRecord),
+}
+
+/// A [`Sink`] that encodes and writes on a thread of its own (JSON, protobuf
+/// and zstd overlap the math), in the order the states come: the output is
+/// byte for byte that of the inner sink on one thread.
+///
+/// The states go through a bounded queue ([`ThreadedSink::QUEUE`] deep), so
+/// memory stays bounded when the writer is the slower side.
+pub struct ThreadedSink<S: Sink> {
+    tx: Option<std::sync::mpsc::SyncSender<ToWriter>>,
+    frame: String,
+    done: Option<std::thread::JoinHandle<Result<S>>>,
+}
+
+impl<S> ThreadedSink<S>
+where
+    S: Sink + Send + 'static,
+{
+    /// States queued between the threads, at most.
+    pub const QUEUE: usize = 1024;
+
+    /// Moves `inner` to a writer thread.
+    ///
+    /// # Errors
+    /// The thread cannot be started.
+    pub fn spawn(inner: S) -> Result<Self> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<ToWriter>(Self::QUEUE);
+        let done = std::thread::Builder::new()
+            .name("rmp-writer".into())
+            .spawn(move || {
+                let mut inner = inner;
+                let mut frame = String::new();
+                for msg in rx {
+                    match msg {
+                        ToWriter::Frame(f) => frame = f,
+                        ToWriter::Record(r) => inner.write(&r, &frame)?,
+                    }
+                }
+                Ok(inner)
+            })
+            .map_err(|e| ReduceError::io("cannot start the writer thread", e))?;
+        Ok(Self {
+            tx: Some(tx),
+            frame: String::new(),
+            done: Some(done),
+        })
+    }
+
+    /// Stops the writer thread and returns the inner sink, or the first error
+    /// it met.
+    fn join(&mut self) -> Result<S> {
+        self.tx = None; // closes the queue: the thread drains it and returns
+        let handle = self
+            .done
+            .take()
+            .ok_or_else(|| ReduceError::Output("the writer thread was joined twice".into()))?;
+        handle
+            .join()
+            .unwrap_or_else(|_| Err(ReduceError::Output("the writer thread panicked".into())))
+    }
+}
+
+impl<S> Sink for ThreadedSink<S>
+where
+    S: Sink + Send + 'static,
+{
+    type Output = S::Output;
+
+    fn write(&mut self, record: &RmpRecord, frame: &str) -> Result<()> {
+        let Some(tx) = &self.tx else {
+            return Err(ReduceError::Output("the writer thread has stopped".into()));
+        };
+        let mut sent = Ok(());
+        if self.frame != frame {
+            self.frame = frame.to_string();
+            sent = tx.send(ToWriter::Frame(self.frame.clone()));
+        }
+        if sent.is_ok() {
+            sent = tx.send(ToWriter::Record(record.clone()));
+        }
+        match sent {
+            Ok(()) => Ok(()),
+            // the writer stopped on an error: report it
+            Err(_) => Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| ReduceError::Output("the writer thread stopped".into()))),
+        }
+    }
+
+    fn finish(mut self, info: &RunInfo) -> Result<S::Output> {
+        self.join()?.finish(info)
+    }
+}

@@ -637,6 +637,63 @@ mod tests {
         assert!(c.records.windows(2).all(|w| w[0].stamp < w[1].stamp));
     }
 
+    /// A failing sink: every write after the first `ok` fails.
+    struct FailAfter {
+        ok: usize,
+    }
+
+    impl Sink for FailAfter {
+        type Output = ();
+
+        fn write(&mut self, _: &crate::RmpRecord, _: &str) -> Result<()> {
+            if self.ok == 0 {
+                return Err(ReduceError::Output("disk full (test)".into()));
+            }
+            self.ok -= 1;
+            Ok(())
+        }
+
+        fn finish(self, _: &RunInfo) -> Result<()> {
+            Ok(())
+        }
+    }
+
+    /// The writer thread changes nothing: the MCAP and CSV files are byte for
+    /// byte those of the same sink on one thread; a write error on the writer
+    /// thread is the run's error.
+    #[test]
+    fn threaded_sink_writes_the_same_bytes() {
+        use crate::mcap_out::McapOptions;
+        use crate::{FileSink, OutputFormat, ThreadedSink};
+        let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
+        let dir = tempfile::tempdir().unwrap();
+        let opts = ReduceOptions::new(&demo);
+        for format in [OutputFormat::Mcap, OutputFormat::Csv] {
+            let (serial, threaded) = (dir.path().join("serial"), dir.path().join("threaded"));
+            let mcap = McapOptions::default();
+            reduce_log(
+                &opts,
+                || FileSink::create(&serial, format, &mcap),
+                &mut |_, _| {},
+                &mut |_| {},
+            )
+            .unwrap();
+            let make = || ThreadedSink::spawn(FileSink::create(&threaded, format, &mcap)?);
+            reduce_log(&opts, make, &mut |_, _| {}, &mut |_| {}).unwrap();
+            let (a, b) = (std::fs::read(&serial).unwrap(), std::fs::read(&threaded).unwrap());
+            assert!(a.len() > 1000 && a == b, "{format:?}: {} vs {} bytes", a.len(), b.len());
+        }
+        let err = reduce_log(
+            &opts,
+            || ThreadedSink::spawn(FailAfter { ok: 50 }),
+            &mut |_, _| {},
+            &mut |_| {},
+        )
+        .err()
+        .expect("the writer's error");
+        assert!(err.to_string().contains("disk full"), "{err}");
+    }
+
     #[test]
     fn sha256_of_abc() {
         assert_eq!(
