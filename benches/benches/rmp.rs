@@ -172,31 +172,59 @@ fn benches(c: &mut Criterion) {
 
 /// `rmp-cli reduce` of the shipped demo log (the humanoid, 100 Hz joint
 /// states, 60 Hz /tf) into an MCAP file: read, interpolate, differentiate,
-/// reduce, write. One iteration is the whole log.
+/// reduce, write; one iteration is the whole log. Beside it, in the same
+/// group and run, the bare per-sample math on the same model (`rmp_sample`,
+/// one call per sample, on seeded configurations), so that the overhead of
+/// the log handling reads off as a ratio of throughputs: `serial` is the
+/// whole reduction on one thread, `threaded` with the output encoded on a
+/// writer thread (`ThreadedSink`, as `rmp-cli reduce` runs).
 fn reduce_mcap(c: &mut Criterion) {
+    use rmp_core::algorithm::{rmp_sample, Ground};
+    use rmp_core::{Model, Twist};
     use rmp_reduce::mcap_out::McapSink;
-    use rmp_reduce::{reduce_log, ReduceOptions};
+    use rmp_reduce::{reduce_log, ReduceOptions, ThreadedSink};
 
     let log = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rmp-cli/data/demo.mcap");
     let dir = tempfile::tempdir().expect("a temporary directory");
     let out = dir.path().join("demo.rmp.mcap");
     let opts = ReduceOptions::new(&log);
-    let reduce = || {
-        let make_sink = || McapSink::create(&out);
-        reduce_log(&opts, make_sink, &mut |_, _| {}, &mut |_| {})
+    let serial = || {
+        reduce_log(&opts, || McapSink::create(&out), &mut |_, _| {}, &mut |_| {})
+            .expect("the demo log reduces")
+            .1
+            .info
+            .samples
+    };
+    let threaded = || {
+        let make = || ThreadedSink::spawn(McapSink::create(&out)?);
+        reduce_log(&opts, make, &mut |_, _| {}, &mut |_| {})
             .expect("the demo log reduces")
             .1
             .info
             .samples
     };
     // Throughput in joint-state messages (one RMP state each) per second.
-    let messages = reduce();
+    let messages = serial();
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let configs = rmp_benches::random_configs(&model, rmp_benches::CONFIGS, rmp_benches::SEED);
+    let (qd, qdd) = (vec![0.1; model.nq()], vec![0.2; model.nq()]);
+    let v0 = Twist::new(0.01, -0.02, 0.03, 0.1, 0.0, 0.05);
+    let ground = Ground::flat(-1.0);
+    let math = |ws: &mut Workspace| {
+        for k in 0..messages as usize {
+            let c = &configs[k % configs.len()];
+            black_box(rmp_sample(&model, ws, &c.q, &c.base, &qd, &v0, &qdd, &v0, &ground, None).expect("rmp_sample"));
+        }
+    };
     let mut g = c.benchmark_group("reduce_mcap");
     g.sample_size(10)
         .measurement_time(Duration::from_secs(3))
         .warm_up_time(Duration::from_secs(1));
     g.throughput(criterion::Throughput::Elements(messages));
-    g.bench_function("humanoid", |b| b.iter(|| black_box(reduce())));
+    g.bench_function("rmp_sample/humanoid", |b| b.iter(|| math(&mut ws)));
+    g.bench_function("serial/humanoid", |b| b.iter(|| black_box(serial())));
+    g.bench_function("threaded/humanoid", |b| b.iter(|| black_box(threaded())));
     g.finish();
 }
 

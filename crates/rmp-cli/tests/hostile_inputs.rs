@@ -1106,6 +1106,18 @@ fn fuzz_regressions_cdr() {
     for (path, data) in regressions("cdr_joint_state") {
         eprintln!("{}", path.display());
         cdr_path::<ros_msgs::JointState>(&data);
+        // the reducer's in-place reader reads whatever decode reads, the same way
+        let view = ros_msgs::JointStateView::parse(&data);
+        if let Ok(msg) = ros_msgs::decode::<ros_msgs::JointState>(&data) {
+            let v = view.expect("the view parses whatever decode reads");
+            let names: Vec<&str> = v.names().map(|n| n.expect("UTF-8")).collect();
+            assert_eq!(
+                names,
+                msg.name.iter().map(String::as_str).collect::<Vec<_>>(),
+                "{}",
+                path.display()
+            );
+        }
     }
     for (_, data) in regressions("cdr_tf_message") {
         cdr_path::<ros_msgs::TfMessage>(&data);

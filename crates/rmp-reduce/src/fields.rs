@@ -258,6 +258,13 @@ pub fn write_csv_row(r: &RmpRecord, line: &mut Vec<u8>) {
     }
 }
 
+/// `before name after`, straight into `out` (the names need no escaping).
+fn key(out: &mut Vec<u8>, before: &[u8], name: &str, after: &[u8]) {
+    out.extend_from_slice(before);
+    out.extend_from_slice(name.as_bytes());
+    out.extend_from_slice(after);
+}
+
 /// Appends the `/rmp/state` JSON message of `r` to `out`. The bytes equal
 /// those of `serde_json` for the same structure; no heap allocation once
 /// `out` has grown.
@@ -277,7 +284,7 @@ pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
                 out.push(b'}');
             }
             if let Some(g) = f.group {
-                let _ = write!(out, ",\"{g}\":{{");
+                key(out, b",\"", g, b"\":{");
             }
         }
         let first_in_group = f.group.is_some() && f.group != open_group;
@@ -285,7 +292,7 @@ pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
         if !first_in_group {
             out.push(b',');
         }
-        let _ = write!(out, "\"{}\":", f.name);
+        key(out, b"\"", f.name, b"\":");
         (f.values)(r, &mut values);
         let values = &values[..f.shape.count()];
         match f.shape {
@@ -307,7 +314,7 @@ pub fn write_state_json(r: &RmpRecord, out: &mut Vec<u8>) {
                     if k > 0 {
                         out.push(b',');
                     }
-                    let _ = write!(out, "\"{c}\":");
+                    key(out, b"\"", c, b"\":");
                     write_json_number(out, *v, &mut numbers);
                 }
                 out.push(b'}');

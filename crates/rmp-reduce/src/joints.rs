@@ -27,7 +27,8 @@ pub struct JointMapper {
     q_names: Vec<String>,
     /// URDF joints that are not in `q` (mimic), so not "unknown".
     known_other: HashSet<String>,
-    last_names: Vec<String>,
+    /// The CDR bytes of the last name list (see `JointStateView::names_raw`).
+    last_names_raw: Vec<u8>,
     last_map: Vec<Option<usize>>,
     last_complete: bool,
     seen_any: bool,
@@ -57,7 +58,7 @@ impl JointMapper {
             index,
             q_names,
             known_other,
-            last_names: Vec::new(),
+            last_names_raw: Vec::new(),
             last_map: Vec::new(),
             last_complete: false,
             seen_any: false,
@@ -66,25 +67,34 @@ impl JointMapper {
     }
 
     /// Maps one message. `Err` is fatal (the first message lacks URDF joints).
+    /// The name list is read only when its bytes differ from the last one's.
     ///
     /// # Errors
     /// [`ReduceError::MissingData`] naming the missing joints.
-    pub fn map(&mut self, js: &ros_msgs::JointState, topic: &str, warn: &mut dyn FnMut(String)) -> Result<MapOutcome> {
-        if js.name != self.last_names {
-            let mut map = Vec::with_capacity(js.name.len());
+    pub fn map(
+        &mut self,
+        js: &ros_msgs::JointStateView<'_>,
+        topic: &str,
+        warn: &mut dyn FnMut(String),
+    ) -> Result<MapOutcome> {
+        if js.names_raw != self.last_names_raw.as_slice() {
+            let mut map = Vec::with_capacity(js.name_count());
             let mut seen = vec![false; self.q_names.len()];
             let mut duplicate = false;
             let mut extra = Vec::new();
-            for n in &js.name {
-                match self.index.get(n.as_str()) {
+            for n in js.names() {
+                let Ok(n) = n else {
+                    return Ok(MapOutcome::Skip(SkipReason::CorruptJointState));
+                };
+                match self.index.get(n) {
                     Some(&i) => {
                         duplicate |= seen[i];
                         seen[i] = true;
                         map.push(Some(i));
                     }
                     None => {
-                        if !self.known_other.contains(n.as_str()) {
-                            extra.push(n.clone());
+                        if !self.known_other.contains(n) {
+                            extra.push(n.to_string());
                         }
                         map.push(None);
                     }
@@ -112,7 +122,8 @@ impl JointMapper {
                     extra.join(", ")
                 ));
             }
-            self.last_names = js.name.clone();
+            self.last_names_raw.clear();
+            self.last_names_raw.extend_from_slice(js.names_raw);
             self.last_map = map;
             self.last_complete = missing.is_empty() && !duplicate;
             if duplicate {
@@ -124,18 +135,19 @@ impl JointMapper {
         if !self.last_complete {
             return Ok(MapOutcome::Skip(SkipReason::MissingJoints));
         }
-        if js.position.len() != js.name.len() {
+        let [positions, velocities, _] = js.lens();
+        if positions != js.name_count() {
             return Ok(MapOutcome::Skip(SkipReason::MismatchedArrays));
         }
         let n = self.q_names.len();
         let mut q = vec![0.0; n];
-        let has_velocity = js.velocity.len() == js.name.len();
+        let has_velocity = velocities == js.name_count();
         let mut qd = if has_velocity { Some(vec![0.0; n]) } else { None };
         for (k, slot) in self.last_map.iter().enumerate() {
             if let Some(i) = *slot {
-                q[i] = js.position[k];
+                q[i] = js.position(k);
                 if let Some(v) = qd.as_mut() {
-                    v[i] = js.velocity[k];
+                    v[i] = js.velocity(k);
                 }
             }
         }

@@ -229,7 +229,7 @@ impl<S: Sink> Pipeline<'_, '_, S> {
             return Ok(());
         }
         self.joint_messages += 1;
-        let js = match ros_msgs::decode::<ros_msgs::JointState>(m.data) {
+        let js = match ros_msgs::JointStateView::parse(m.data) {
             Ok(js) => js,
             Err(e) => {
                 if self.first_decode_error.is_none() {
@@ -254,7 +254,7 @@ impl<S: Sink> Pipeline<'_, '_, S> {
                 return Ok(());
             }
         };
-        let t = tf::stamp_or_log_time(js.header.stamp, m.log_time);
+        let t = tf::stamp_or_log_time(js.stamp, m.log_time);
         if self.last_t.is_some_and(|last| t <= last) {
             self.skip(SkipReason::NonIncreasingTimestamp);
             return Ok(());

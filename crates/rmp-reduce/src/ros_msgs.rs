@@ -302,6 +302,189 @@ pub fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T> {
     Ok(value)
 }
 
+/// A `sensor_msgs/msg/JointState` read in place from its CDR bytes, for the
+/// hot path of the reduction: nothing is copied or allocated. [`Self::parse`]
+/// checks every length against the bytes (as [`decode`] does); names are
+/// UTF-8-checked when read ([`Self::names`]).
+#[derive(Debug, Clone, Copy)]
+pub struct JointStateView<'a> {
+    /// The header stamp.
+    pub stamp: Time,
+    /// The CDR bytes of the `name` sequence, its count first: equal bytes,
+    /// equal names (compare these to skip re-reading an unchanged name list).
+    pub names_raw: &'a [u8],
+    body: &'a [u8],
+    big_endian: bool,
+    names_at: usize,
+    name_count: usize,
+    /// `(offset, count)` of the doubles of `position`, `velocity`, `effort` in `body`.
+    arrays: [(usize, usize); 3],
+}
+
+/// Reads CDR primitives from `body` (aligned relative to its start), checking bounds.
+struct CdrCursor<'a> {
+    body: &'a [u8],
+    at: usize,
+    big_endian: bool,
+}
+
+impl<'a> CdrCursor<'a> {
+    fn short(&self, what: &str) -> ReduceError {
+        ReduceError::MalformedLog(format!(
+            "corrupt CDR: {what} at byte {} runs past the end of the message",
+            self.at
+        ))
+    }
+
+    fn take(&mut self, align: usize, len: usize, what: &str) -> Result<&'a [u8]> {
+        let start = self.at.div_ceil(align) * align;
+        let end = start
+            .checked_add(len)
+            .filter(|&e| e <= self.body.len())
+            .ok_or_else(|| self.short(what))?;
+        self.at = end;
+        Ok(&self.body[start..end])
+    }
+
+    fn u32(&mut self, what: &str) -> Result<u32> {
+        let b: [u8; 4] = self.take(4, 4, what)?.try_into().map_err(|_| self.short(what))?;
+        Ok(if self.big_endian {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        })
+    }
+
+    /// A string's bytes, without its last byte, the NUL terminator (whatever
+    /// that byte is, as cdr-encoding reads it).
+    fn string(&mut self, what: &str) -> Result<&'a [u8]> {
+        let len = self.u32(what)? as usize;
+        let bytes = self.take(1, len, what)?;
+        Ok(bytes.split_last().map_or(bytes, |(_, text)| text))
+    }
+
+    /// A `float64[]`: its offset and count.
+    fn f64s(&mut self, what: &str) -> Result<(usize, usize)> {
+        let count = self.u32(what)? as usize;
+        if count == 0 {
+            // no elements, no alignment padding
+            return Ok((self.at, 0));
+        }
+        let len = count.checked_mul(8).ok_or_else(|| self.short(what))?;
+        let start = self.at.div_ceil(8) * 8;
+        self.take(8, len, what)?;
+        Ok((start, count))
+    }
+}
+
+impl<'a> JointStateView<'a> {
+    /// Reads the message's layout (plain CDR, either byte order).
+    ///
+    /// # Errors
+    /// [`ReduceError::MalformedLog`] for a short buffer, an unsupported
+    /// encapsulation, or a length running past the end of the message.
+    pub fn parse(bytes: &'a [u8]) -> Result<Self> {
+        if bytes.len() < 4 {
+            return Err(ReduceError::MalformedLog(format!(
+                "CDR message of {} bytes is shorter than its 4-byte encapsulation header",
+                bytes.len()
+            )));
+        }
+        let big_endian = match (bytes[0], bytes[1]) {
+            (0x00, 0x01) => false,
+            (0x00, 0x00) => true,
+            (a, b) => {
+                return Err(ReduceError::MalformedLog(format!(
+                    "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
+                )))
+            }
+        };
+        let mut c = CdrCursor {
+            body: &bytes[4..],
+            at: 0,
+            big_endian,
+        };
+        let sec = c.u32("the stamp")? as i32;
+        let nanosec = c.u32("the stamp")?;
+        c.string("the frame id")?;
+        let names_at = c.at.div_ceil(4) * 4;
+        let name_count = c.u32("the name count")? as usize;
+        for _ in 0..name_count {
+            c.string("a name")?;
+        }
+        let names_raw = &c.body[names_at..c.at];
+        let arrays = [c.f64s("position")?, c.f64s("velocity")?, c.f64s("effort")?];
+        Ok(Self {
+            stamp: Time { sec, nanosec },
+            names_raw,
+            body: c.body,
+            big_endian,
+            names_at,
+            name_count,
+            arrays,
+        })
+    }
+
+    /// The number of names.
+    pub fn name_count(&self) -> usize {
+        self.name_count
+    }
+
+    /// The names, in order.
+    ///
+    /// # Errors
+    /// A name that is not UTF-8.
+    pub fn names(&self) -> impl Iterator<Item = Result<&'a str>> + '_ {
+        let mut c = CdrCursor {
+            body: self.body,
+            at: self.names_at,
+            big_endian: self.big_endian,
+        };
+        // the count was checked by parse; the strings too
+        let _ = c.u32("the name count");
+        (0..self.name_count).map(move |_| {
+            let bytes = c.string("a name")?;
+            std::str::from_utf8(bytes)
+                .map_err(|e| ReduceError::MalformedLog(format!("corrupt CDR: a name is not UTF-8 ({e})")))
+        })
+    }
+
+    /// The number of positions (0: none), velocities, efforts.
+    pub fn lens(&self) -> [usize; 3] {
+        self.arrays.map(|(_, n)| n)
+    }
+
+    fn f64_at(&self, array: usize, k: usize) -> f64 {
+        let (at, n) = self.arrays[array];
+        if k >= n {
+            return f64::NAN;
+        }
+        // out of range (a caller bug): NaN, which the reduction skips, not a panic
+        let Some(b) = self
+            .body
+            .get(at + 8 * k..at + 8 * k + 8)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+        else {
+            return f64::NAN;
+        };
+        if self.big_endian {
+            f64::from_be_bytes(b)
+        } else {
+            f64::from_le_bytes(b)
+        }
+    }
+
+    /// `position[k]` (`k < lens()[0]`).
+    pub fn position(&self, k: usize) -> f64 {
+        self.f64_at(0, k)
+    }
+
+    /// `velocity[k]` (`k < lens()[1]`).
+    pub fn velocity(&self, k: usize) -> f64 {
+        self.f64_at(1, k)
+    }
+}
+
 /// Encodes a message as little-endian plain CDR with its encapsulation header.
 pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
     let mut out = vec![0x00, 0x01, 0x00, 0x00];
@@ -354,6 +537,75 @@ pub mod schemas {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The in-place view reads what serde's decode reads, on well-formed
+    /// messages (empty arrays, odd name lengths, both byte orders) and on
+    /// thousands of damaged ones: whenever decode succeeds, the view parses
+    /// and gives the same stamp, names and numbers.
+    #[test]
+    fn joint_state_view_agrees_with_decode() {
+        let shapes: [(&[&str], usize, usize); 4] = [
+            (&["a", "hip_pitch", "knee"], 3, 3),
+            (&["x"], 1, 0),
+            (&[], 0, 0),
+            (&["left_joint_0", "r"], 2, 2),
+        ];
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let mut compared = 0;
+        for (names, np, nv) in shapes {
+            let js = JointState {
+                header: Header {
+                    stamp: Time { sec: 12, nanosec: 345 },
+                    frame_id: "base".into(),
+                },
+                name: names.iter().map(|n| n.to_string()).collect(),
+                position: (0..np).map(|k| k as f64 * 0.25 - 1.0).collect(),
+                velocity: (0..nv).map(|k| -(k as f64)).collect(),
+                effort: vec![],
+            };
+            let good = encode(&js).unwrap();
+            let mut big = vec![0x00, 0x00, 0x00, 0x00];
+            cdr_encoding::to_writer::<_, BigEndian, _>(&mut big, &js).unwrap();
+            for bytes in [good.clone(), big] {
+                let v = JointStateView::parse(&bytes).unwrap();
+                let got: Vec<&str> = v.names().map(|n| n.unwrap()).collect();
+                assert_eq!(got, names);
+                assert_eq!(v.lens(), [np, nv, 0]);
+                assert_eq!((0..np).map(|k| v.position(k)).collect::<Vec<_>>(), js.position);
+                assert_eq!((0..nv).map(|k| v.velocity(k)).collect::<Vec<_>>(), js.velocity);
+                assert_eq!(v.stamp, js.header.stamp);
+            }
+            for _ in 0..2000 {
+                let mut b = good.clone();
+                match next() % 3 {
+                    0 => b.truncate((next() as usize) % (b.len() + 1)),
+                    _ => {
+                        let at = (next() as usize) % b.len();
+                        b[at] = next() as u8;
+                    }
+                }
+                let (Ok(d), view) = (decode::<JointState>(&b), JointStateView::parse(&b)) else {
+                    continue;
+                };
+                let v = view.expect("the view parses whatever decode reads");
+                let got: Vec<&str> = v.names().map(|n| n.unwrap()).collect();
+                assert_eq!(got, d.name.iter().map(String::as_str).collect::<Vec<_>>());
+                assert_eq!(v.lens(), [d.position.len(), d.velocity.len(), d.effort.len()]);
+                let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+                assert!((0..d.position.len()).all(|k| same(v.position(k), d.position[k])));
+                assert!((0..d.velocity.len()).all(|k| same(v.velocity(k), d.velocity[k])));
+                assert_eq!(v.stamp, d.header.stamp);
+                compared += 1;
+            }
+        }
+        assert!(compared > 1000, "{compared} damaged messages that still decode");
+    }
 
     /// Bytes of a JointState laid out by hand from the CDR rules (not by the
     /// encoder under test): header stamp 1.5 s, frame "a", names ["j1"],
