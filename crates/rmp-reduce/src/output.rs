@@ -261,6 +261,8 @@ impl Sink for Collected {
 }
 
 /// What the reducing thread sends the writing thread.
+// The records travel by value: boxing them would allocate once per sample.
+#[allow(clippy::large_enum_variant)]
 enum ToWriter {
     /// The world frame changed (rare: sent only when it does).
     Frame(String),

@@ -689,8 +689,7 @@ mod tests {
             &mut |_, _| {},
             &mut |_| {},
         )
-        .err()
-        .expect("the writer's error");
+        .expect_err("the writer's error");
         assert!(err.to_string().contains("disk full"), "{err}");
     }
 
