@@ -48,6 +48,7 @@ FEATURES_URDF = Path(__file__).resolve().parent / "data" / "features.urdf"
 ERD_ROBOTS = {
     "talos_reduced": "talos_data/robots/talos_reduced.urdf",
     "simple_humanoid": "simple_humanoid_description/urdf/simple_humanoid.urdf",
+    "g1": "g1_description/urdf/g1_29dof_rev_1_0.urdf",
 }
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import rmp
-from oracle import assert_close, base_exp, pin, random_base
+from oracle import assert_close, base_exp, load_robot, pin, random_base
 
 
 def euler_zyx(alpha, beta, gamma):
@@ -328,12 +328,15 @@ def test_demo_log_is_smooth_near_upright(humanoid):
     assert any(s.phi_held for s in states)
 
 
-def test_generated_standing_sway_is_smooth(humanoid):
-    """A generated sway: the rigid robot rocking about its ankle point in a
-    figure-eight of 30 mrad, so that the CoM passes right over the fixed CoP,
-    plus a slow arm swing that changes the inertia."""
+@pytest.mark.parametrize("name", ["humanoid", "g1"])
+def test_generated_standing_sway_is_smooth(name):
+    """A generated sway: the rigid robot (the shipped humanoid, and the Unitree
+    G1 of example-robot-data) rocking about its ankle point in a figure-eight
+    of 30 mrad, so that the CoM passes right over the fixed CoP, plus a slow
+    arm swing that changes the inertia."""
+    humanoid = load_robot(name)
     model = humanoid.model
-    q0, base0 = np.zeros(humanoid.nq), np.eye(4)
+    q0, base0 = np.clip(np.zeros(humanoid.nq), humanoid.lower, humanoid.upper), np.eye(4)
     base0[2, 3] = 0.68
     com0 = model.com(q0, base0)
     pivot = np.array([com0[0], com0[1], 0.0])
