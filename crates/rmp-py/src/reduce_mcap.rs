@@ -69,7 +69,7 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 ///     ``angular_velocity`` (N, 3; ``I_G^-1 k_G``), ``flight`` (bool; the CoP
 ///     and leg are NaN in flight); and ``coordinate_names``, ``frame`` (world frame),
 ///     ``info`` (provenance, samples, ``skipped`` counts by reason key such
-///     as ``"no_cop"``, damage) and
+///     as ``"pose_gap"``, damage) and
 ///     ``warnings`` (list of str). A log truncated partway is reduced as far
 ///     as it reads, with ``info["damage"]`` set and a warning.
 ///
@@ -194,6 +194,7 @@ pub fn reduce_mcap<'py>(
     info.set_item("world_frame", &i.world_frame)?;
     info.set_item("base_frame", &i.base_frame)?;
     info.set_item("samples", i.samples)?;
+    info.set_item("flight_samples", i.flight_samples)?;
     let skipped = PyDict::new(py);
     for (reason, n) in &summary.skipped {
         skipped.set_item(reason.key(), n)?;

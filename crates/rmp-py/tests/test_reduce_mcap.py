@@ -187,7 +187,7 @@ def test_reduce_matches_pinocchio_at_every_sample(talos_log):
     # the base twist is differentiated from the logged poses (2nd order), the
     # joint velocities are logged: about 1.6e-4 N m s and 2.6e-5 rad/s measured
     assert worst["k_G"] <= 1e-3 and worst["omega"] <= 2e-4, worst
-    assert not out.flight.any() and out.tilt.shape == (n, 2)
+    assert not out.flight.any() and out.tilt.shape == (n, 2) and out.info["flight_samples"] == 0
     leg = (out.com - out.cop) / out.leg_length[:, None]
     assert np.allclose(out.tilt, leg[:, :2], atol=1e-12), "tilt is the unit leg's ground-plane part"
 

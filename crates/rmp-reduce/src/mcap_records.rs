@@ -3,7 +3,7 @@
 //! The `mcap` crate's record parser (binrw) sizes a string, byte array or map
 //! from its length prefix before reading it, so a Schema whose name claims
 //! 4 GiB inside a 100-byte record makes it allocate 4 GiB (and abort). Every
-//! record body `rmp-cli` hands to that parser (the summary section) or parses
+//! record body the reader hands to that parser (the summary section) or parses
 //! itself (Schema, Channel, Message in the data section) is first checked
 //! here: each length prefix must fit in what is left of the record.
 

@@ -14,7 +14,7 @@ use crate::record::RmpRecord;
 /// What a reduction run used and did, for the output's metadata.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct RunInfo {
-    /// `rmp-cli <version>`.
+    /// The program that wrote it (`rmp-cli 0.1.0`).
     pub tool: String,
     /// The input log (file name).
     pub input: String,

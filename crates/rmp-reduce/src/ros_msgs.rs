@@ -1,4 +1,4 @@
-//! The ROS 2 messages `rmp-cli` reads and writes, in their CDR wire format.
+//! The ROS 2 messages the reduction reads (and the demo log writes), in their CDR wire format.
 //!
 //! ROS 2 (rosbag2 with the `cdr` message encoding) stores each message as a
 //! 4-byte encapsulation header (`00 01 00 00` for little-endian plain CDR,

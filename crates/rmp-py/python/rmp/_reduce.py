@@ -71,7 +71,7 @@ class ReduceResult(Mapping[str, Any]):
     info: dict[str, Any]
     """Provenance (tool, input, URDF source and SHA-256, robot, topics,
     frames), ``samples``, ``skipped`` (count by reason key, e.g.
-    ``"no_cop"``), ``damage`` (``None`` unless the log was cut short),
+    ``"pose_gap"``), ``flight_samples``, ``damage`` (``None`` unless the log was cut short),
     ``messages`` and ``elapsed_s``."""
     warnings: list[str]
     """Every warning of the run, once each."""
