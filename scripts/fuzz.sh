@@ -25,7 +25,7 @@ shift || true
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root/fuzz"
 
-all_targets=(urdf cdr_joint_state cdr_tf_message cdr_pose_stamped cdr_odometry cdr_string reduce)
+all_targets=(urdf mjcf cdr_joint_state cdr_tf_message cdr_pose_stamped cdr_odometry cdr_string reduce)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all_targets[@]}"); fi
 
 if ! cargo +nightly --version >/dev/null 2>&1; then
@@ -48,6 +48,11 @@ seed() {
         urdf)
             cp -n "$root/crates/rmp-core/models/humanoid.urdf" "$dir"/ 2>/dev/null
             for f in "$root"/crates/rmp-py/tests/data/*.urdf; do [ -f "$f" ] && cp -n "$f" "$dir"/; done ;;
+        mjcf)
+            # gymnasium's MJCF robots, when the test venv has them
+            for f in "$root"/.venv/lib/python3*/site-packages/gymnasium/envs/mujoco/assets/*.xml; do
+                [ -f "$f" ] && cp -n "$f" "$dir"/
+            done ;;
         reduce)
             [ -f "$root/crates/rmp-cli/data/demo.mcap" ] && cp -n "$root/crates/rmp-cli/data/demo.mcap" "$dir"/ ;;
     esac
