@@ -1113,3 +1113,24 @@ fn scene_rate_decimates_the_scene_only() {
     assert!(stderr(&o).contains("scene rate"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// File errors name the file and the problem once, on one line.
+#[test]
+fn file_errors_say_it_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let missing = dir.path().join("no_robot.urdf");
+    let log = demo();
+    for (args, problem) in [
+        (vec!["--model".as_ref(), missing.as_os_str()], "No such file"),
+        (vec!["--model".as_ref(), dir.path().as_os_str()], "directory"),
+    ] {
+        let mut all: Vec<&std::ffi::OsStr> = vec!["reduce".as_ref(), log.as_os_str(), "-o".as_ref(), out.as_os_str()];
+        all.extend(args);
+        let o = run_path(&all);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert_eq!(err.matches(problem).count(), 1, "{err}");
+    }
+}

@@ -49,7 +49,7 @@ pub fn to_py(err: RmpError) -> PyErr {
 pub fn reduce_to_py(err: ReduceError) -> PyErr {
     let message = err.to_string();
     match err {
-        ReduceError::Io { source, .. } => io_to_py(source.kind(), message),
+        ReduceError::Io { error, .. } => io_to_py(error.kind(), message),
         ReduceError::Model { .. } => ModelError::new_err(message),
         ReduceError::InvalidOptions(_) => InputError::new_err(message),
         ReduceError::MalformedLog(_) | ReduceError::MissingData(_) | ReduceError::Output(_) => {

@@ -16,8 +16,8 @@ pub enum ReduceError {
         /// What went wrong, naming the file (`cannot open log.mcap: No such file ...`).
         message: String,
         /// The operating system's error; its kind tells missing, denied, ...
-        #[source]
-        source: std::io::Error,
+        /// (not a `source()`: `message` already says it, once).
+        error: std::io::Error,
     },
     /// The input is not a readable log (not MCAP, corrupt structure, a
     /// message that must decode and does not).
@@ -28,13 +28,12 @@ pub enum ReduceError {
     #[error("{0}")]
     MissingData(String),
     /// The robot model could not be built (`context` says from where).
-    #[error("{context}: {source}")]
+    #[error("{context}: {error}")]
     Model {
         /// Where the model came from (`robot from --urdf x.urdf`).
         context: String,
-        /// The core's error.
-        #[source]
-        source: RmpError,
+        /// The core's error (not a `source()`: the message includes it, once).
+        error: RmpError,
     },
     /// The options contradict each other or the model.
     #[error("{0}")]
@@ -59,14 +58,14 @@ impl ReduceError {
     pub fn io(what: impl fmt::Display, source: std::io::Error) -> Self {
         Self::Io {
             message: format!("{what}: {source}"),
-            source,
+            error: source,
         }
     }
 
     /// An I/O error of `kind` whose `message` says it all (names the file and the problem).
     pub fn io_kind(kind: std::io::ErrorKind, message: String) -> Self {
         Self::Io {
-            source: kind.into(),
+            error: kind.into(),
             message,
         }
     }
@@ -79,15 +78,15 @@ impl ReduceError {
     /// The same error with `prefix: ` put before its message (the kind is kept).
     pub fn context(self, prefix: impl fmt::Display) -> Self {
         match self {
-            Self::Io { message, source } => Self::Io {
+            Self::Io { message, error } => Self::Io {
                 message: format!("{prefix}: {message}"),
-                source,
+                error,
             },
             Self::MalformedLog(m) => Self::MalformedLog(format!("{prefix}: {m}")),
             Self::MissingData(m) => Self::MissingData(format!("{prefix}: {m}")),
-            Self::Model { context, source } => Self::Model {
+            Self::Model { context, error } => Self::Model {
                 context: format!("{prefix}: {context}"),
-                source,
+                error,
             },
             Self::InvalidOptions(m) => Self::InvalidOptions(format!("{prefix}: {m}")),
             Self::Output(m) => Self::Output(format!("{prefix}: {m}")),

@@ -342,11 +342,11 @@ pub fn reduce_log<S: Sink>(
     // the robot
     let (urdf_text, urdf_source) = match &opts.model {
         Some(p) => {
-            let text = rmp_core::model::read_urdf_file(p).map_err(|source| match source {
+            let text = rmp_core::model::read_robot_file(p).map_err(|error| match error {
                 rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
-                source => ReduceError::Model {
+                error => ReduceError::Model {
                     context: format!("--model {}", p.display()),
-                    source,
+                    error,
                 },
             })?;
             let flag = match rmp_core::model::robot_format(&text) {
@@ -379,9 +379,9 @@ pub fn reduce_log<S: Sink>(
             },
         ),
     }
-    .map_err(|source| ReduceError::Model {
+    .map_err(|error| ReduceError::Model {
         context: format!("robot from {urdf_source}"),
-        source,
+        error,
     })?;
     for w in model.warnings() {
         warn(format!("robot from {urdf_source}: {w}"));

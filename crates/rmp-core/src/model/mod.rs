@@ -278,6 +278,14 @@ pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
     xml::read_bounded(path, "URDF")
 }
 
+/// Reads a robot file, URDF or MJCF, with the bounds of [`read_urdf_file`].
+///
+/// # Errors
+/// [`RmpError::Io`] naming the file and the problem.
+pub fn read_robot_file(path: &std::path::Path) -> Result<String> {
+    xml::read_bounded(path, "robot file")
+}
+
 /// The robot description formats [`Model::from_file`] reads.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum RobotFormat {
