@@ -1014,8 +1014,9 @@ fn mjcf_model_reduces() {
     }
 }
 
-/// A jump: standing, then the base in free fall. The free-fall samples are
-/// reduced as flight (CSV `flight` 1, `nan` CoP and leg; the ellipsoid as
+/// A jump: standing, then the base accelerating down at 1.5 g (in exact free
+/// fall the reaction is zero, the knife edge of the definition). Those samples
+/// are reduced as flight (CSV `flight` 1, `nan` CoP and leg; the ellipsoid as
 /// usual) and counted in the summary, not skipped.
 #[test]
 fn flight_samples_are_reduced_not_skipped() {
@@ -1031,7 +1032,7 @@ fn flight_samples_are_reduced_not_skipped() {
         if t < t_jump {
             z0
         } else {
-            z0 - 0.5 * G * (t - t_jump).powi(2)
+            z0 - 0.75 * G * (t - t_jump).powi(2)
         }
     };
     let n = 100u64;
@@ -1057,8 +1058,14 @@ fn flight_samples_are_reduced_not_skipped() {
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len() as u64, n, "every sample is written");
     let flying: Vec<&Vec<&str>> = rows.iter().filter(|r| r[col("flight")] == "1").collect();
-    // well inside the fall (the differences are central: the samples next to the take-off mix both)
-    assert!(flying.len() >= 40, "{} flight samples", flying.len());
+    // every sample clear of the take-off (the differences there mix both phases)
+    for (i, r) in rows.iter().enumerate() {
+        let t = i as f64 * 0.01;
+        if (t - t_jump).abs() > 0.03 {
+            assert_eq!(r[col("flight")], if t > t_jump { "1" } else { "0" }, "sample at {t} s");
+        }
+    }
+    assert!(flying.len() >= 46, "{} flight samples", flying.len());
     for r in &flying {
         for name in ["cop_x", "cop_y", "leg_length", "theta", "phi", "tilt_x", "coord_x_cop"] {
             assert_eq!(r[col(name)], "nan", "{name}");

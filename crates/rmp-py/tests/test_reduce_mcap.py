@@ -298,3 +298,44 @@ def test_special_files():
             rmp.reduce_mcap("/dev/zero")
         with pytest.raises(ValueError, match="regular file"):
             rmp.reduce_mcap(DEMO_LOG, urdf="/dev/zero")
+
+
+class Jump(Motion):
+    """The same joints, the base still until ``t_jump``, then accelerating
+    down at 1.5 g: the ground cannot push. (In exact free fall the ground
+    reaction is zero, the knife edge of the definition: the interpolation's
+    rounding would decide each sample.)"""
+
+    t_jump = 0.8
+
+    def base(self, t):
+        out = self.base0.copy()
+        if t > self.t_jump:
+            out[2, 3] -= 0.5 * 1.5 * 9.81 * (t - self.t_jump) ** 2
+        return out
+
+
+def test_flight_samples_are_reduced_with_nan_cop(tmp_path):
+    """Issue 13: without a ground reaction the samples are written, with ``flight`` True and
+    the CoP, leg and tilt NaN; the ellipsoid, CoM and momenta as usual (the
+    CoM against Pinocchio), and ``info["flight_samples"]`` counts them."""
+    robot, q, base = standing_talos()
+    motion = Jump(robot, q, base, np.random.default_rng(3), amplitude=0.0)
+    path = tmp_path / "jump.mcap"
+    n = write_log(path, robot, motion, duration=1.6, extra_joint=False)
+    out = rmp.reduce_mcap(path, urdf=robot.urdf)
+    assert len(out.com) == n
+    times = (out.stamp.astype(np.int64) - T0_NS) * 1e-9
+    falling = times > Jump.t_jump + 0.1  # clear of the take-off's finite-difference stencil
+    standing = times < Jump.t_jump - 0.1
+    assert falling.sum() > 40 and standing.sum() > 40
+    assert out.flight[falling].all() and not out.flight[standing].any()
+    assert out.info["flight_samples"] == int(out.flight.sum())
+    for key in ("cop", "tilt", "leg_length", "theta", "phi"):
+        assert np.isnan(out[key][falling]).all(), key
+        assert np.isfinite(out[key][standing]).all(), key
+    assert np.isfinite(out.semi_axes).all() and np.isfinite(out.angular_momentum).all()
+    pm, pd = robot.pmodel, robot.pin_data()
+    for i in np.flatnonzero(falling)[::10]:
+        pin.centerOfMass(pm, pd, robot.pin_q(motion.q(times[i]), motion.base(times[i])))
+        assert np.linalg.norm(out.com[i] - pd.com[0]) < 1e-3
