@@ -136,22 +136,6 @@ pub enum SkipReason {
 }
 
 impl SkipReason {
-    /// Every reason, in order.
-    pub const ALL: [SkipReason; 12] = [
-        Self::CorruptJointState,
-        Self::DuplicateJointNames,
-        Self::MissingJoints,
-        Self::MismatchedArrays,
-        Self::NonFiniteJointState,
-        Self::NonIncreasingTimestamp,
-        Self::NoBasePose,
-        Self::BeforeFirstPose,
-        Self::AfterLastPose,
-        Self::PoseGap,
-        Self::PoseLag,
-        Self::ReductionFailed,
-    ];
-
     /// A stable snake_case key (metadata, Python).
     pub fn key(self) -> &'static str {
         match self {

@@ -140,6 +140,11 @@ fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
     leg.points.extend([point3(&r.cop), point3(&r.com)]);
 }
 
+/// An MCAP writer error while doing `what`.
+fn mcap_err(what: &'static str) -> impl Fn(mcap::McapError) -> ReduceError {
+    move |e| ReduceError::Output(format!("{what}: {e}"))
+}
+
 /// How the MCAP output is written.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct McapOptions {
@@ -203,10 +208,6 @@ impl McapSink {
         }
         let mut out = AtomicFile::create(dest)?;
         let file = out.take_file()?;
-        let mcap_err = |what: &str| {
-            let what = what.to_string();
-            move |e: mcap::McapError| ReduceError::Output(format!("{what}: {e}"))
-        };
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(options.zstd_level)
@@ -299,7 +300,6 @@ impl Sink for McapSink {
 
     fn finish(self, info: &RunInfo) -> Result<()> {
         let McapSink { mut writer, out, .. } = self;
-        let mcap_err = |what: &'static str| move |e: mcap::McapError| ReduceError::Output(format!("{what}: {e}"));
         writer
             .write_metadata(&mcap::records::Metadata {
                 name: "rmp".into(),
