@@ -340,32 +340,28 @@ pub fn reduce_log<S: Sink>(
     drop(file);
 
     // the robot
-    let (urdf_text, urdf_source) = match &opts.model {
-        Some(p) => {
-            let text = rmp_core::model::read_robot_file(p).map_err(|error| match error {
-                rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
-                error => ReduceError::Model {
-                    context: format!("--model {}", p.display()),
-                    error,
-                },
-            })?;
-            let flag = match rmp_core::model::robot_format(&text) {
-                Some(rmp_core::model::RobotFormat::Mjcf) => "--model",
-                _ => "--urdf",
-            };
-            (text, format!("{flag} {}", p.display()))
-        }
-        None => (
-            robot_description_from_log(&opts.log)?,
-            ROBOT_DESCRIPTION_TOPIC.to_string(),
-        ),
+    let urdf_text = match &opts.model {
+        Some(p) => rmp_core::model::read_robot_file(p).map_err(|error| match error {
+            rmp_core::RmpError::Io { kind, message } => ReduceError::io_kind(kind, message),
+            error => ReduceError::Model {
+                context: format!("--model {}", p.display()),
+                error,
+            },
+        })?,
+        None => robot_description_from_log(&opts.log)?,
+    };
+    let format = rmp_core::model::robot_format(&urdf_text);
+    let urdf_source = match (&opts.model, format) {
+        (Some(p), Some(rmp_core::model::RobotFormat::Mjcf)) => format!("--model {}", p.display()),
+        (Some(p), _) => format!("--urdf {}", p.display()),
+        (None, _) => ROBOT_DESCRIPTION_TOPIC.to_string(),
     };
     let kind = if opts.fixed_base {
         BaseKind::Fixed
     } else {
         BaseKind::Floating
     };
-    let model = match rmp_core::model::robot_format(&urdf_text) {
+    let model = match format {
         // MJCF: its includes beside the file; the base as the file says unless --fixed-base
         Some(rmp_core::model::RobotFormat::Mjcf) => {
             let dir = opts.model.as_deref().and_then(Path::parent).unwrap_or(Path::new("."));
