@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success
-  1  error: missing or unreadable file, not an MCAP file, no joint states,
+  1  error: missing or unreadable file, not a ROS 2 log, no joint states,
      missing joints, unusable URDF, nothing could be reduced (one line on stderr)
   2  usage error (bad or missing arguments)
   3  the log is truncated or corrupt part-way: everything readable before the
@@ -107,7 +107,7 @@ failed run leaves nothing behind.
 
 Exit codes:
   0  success
-  1  error: missing or unreadable file, not an MCAP file, no joint states,
+  1  error: missing or unreadable file, not a ROS 2 log, no joint states,
      missing joints, unusable URDF, nothing could be reduced (one line on stderr)
   2  usage error (bad or missing arguments)
   3  the log is truncated or corrupt part-way: everything readable before the
@@ -133,9 +133,11 @@ pub struct ReduceArgs {
     /// Output format (default: from the OUT extension, else mcap).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
-    /// Joint-state topic.
-    #[arg(long, default_value = "/joint_states")]
-    pub joints_topic: String,
+    /// Joint-state topic; repeat it to merge several (default: every
+    /// sensor_msgs/msg/JointState topic of the log, merged by time, a joint
+    /// missing from one message taking its latest value).
+    #[arg(long = "joints-topic", value_name = "TOPIC")]
+    pub joints_topics: Vec<String>,
     /// Base-pose topic: PoseStamped, Odometry or TFMessage (default: /tf).
     #[arg(long)]
     pub base_topic: Option<String>,

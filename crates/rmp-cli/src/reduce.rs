@@ -28,7 +28,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     let opts = ReduceOptions {
         log: args.log.clone(),
         model: args.model.clone(),
-        joints_topic: args.joints_topic.clone(),
+        joints_topics: args.joints_topics.clone(),
         base_topic: args.base_topic.clone(),
         base_frame: args.base_frame.clone(),
         world_frame: args.world_frame.clone(),

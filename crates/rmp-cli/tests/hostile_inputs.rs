@@ -505,7 +505,8 @@ fn joint_state_arrays_of_mismatched_lengths_and_bad_names() {
                 9 => js.position.clear(),          // no positions
                 11 => {
                     js.name.pop();
-                } // a URDF joint missing (after the first message)
+                    js.position.pop();
+                } // a URDF joint missing after the first message: it keeps its latest value
                 13 => js.name[1] = js.name[0].clone(), // a duplicate name
                 15 => {
                     js.velocity = vec![0.0; 3];
@@ -524,13 +525,13 @@ fn joint_state_arrays_of_mismatched_lengths_and_bad_names() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert_eq!(skipped(&err, "JointState arrays of mismatched lengths"), 3, "{err}");
-    assert_eq!(skipped(&err, "URDF joints missing from a JointState"), 1, "{err}");
+    assert!(!err.contains("URDF joints missing"), "{err}");
     assert_eq!(skipped(&err, "duplicate joint names in a JointState"), 1, "{err}");
     assert!(
         err.contains("not_in_urdf"),
         "the extra joint is named in a warning: {err}"
     );
-    assert_eq!(csv_rows(&out).len(), 35);
+    assert_eq!(csv_rows(&out).len(), 36);
     // the first message lacking a URDF joint is an error naming it
     let log2 = dir.path().join("missing.mcap");
     write_log(

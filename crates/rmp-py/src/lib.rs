@@ -11,7 +11,7 @@
 //!
 //! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
 //! and its methods, one section per algorithm), `shaping`, `rmp_state`,
-//! `pendulum`, `reduce_mcap` (through `rmp-reduce`), with
+//! `pendulum`, `reduce_log` (through `rmp-reduce`), with
 //! `convert` and `errors` at the boundary.
 #![warn(missing_docs)]
 
@@ -20,7 +20,7 @@ mod errors;
 mod load_warnings;
 mod model;
 mod pendulum;
-mod reduce_mcap;
+mod reduce_log;
 mod rmp_state;
 mod shaping;
 
@@ -36,6 +36,6 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<pendulum::PyTrajectory>()?;
     m.add_class::<shaping::PyShapingResult>()?;
     m.add_class::<rmp_state::PyRmpState>()?;
-    m.add_function(wrap_pyfunction!(reduce_mcap::reduce_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(reduce_log::reduce_log, m)?)?;
     Ok(())
 }

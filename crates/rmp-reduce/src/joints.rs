@@ -1,50 +1,77 @@
-//! Joint states to the model's joint vector: names matched once per name list.
+//! Joint states to the model's joint vector, merged over topics.
+//!
+//! Robots often publish their joints on several topics (legs and arms apart)
+//! or several publishers, each message with part of the names. [`JointMerger`]
+//! holds every model joint's latest position (and velocity): a message updates
+//! the joints it names, and a sample is the held vector at a message's stamp,
+//! a joint missing from that message taking its latest value. Messages of
+//! different topics with the same stamp make one sample. Name lists are matched
+//! once per topic and list ([`JointStateView::names_raw`] compared as bytes).
 
 use std::collections::{HashMap, HashSet};
 
 use rmp_core::Model;
 
-use crate::error::{ReduceError, Result, SkipReason};
-use crate::ros_msgs;
+use crate::error::{ReduceError, SkipReason};
+use crate::ros_msgs::JointStateView;
 
 /// A decoded joint-state sample in model order.
 #[derive(Debug, Clone)]
 pub struct JointSample {
-    /// Log time of the message (ns).
+    /// Log time of the (first) message at this stamp (ns).
     pub log_time: u64,
     /// Sample time (ns): the header stamp, or the log time if unstamped.
     pub t: i64,
     /// Positions, in `Model::joint_names` order.
     pub q: Vec<f64>,
-    /// Measured velocities, if the message has them.
+    /// Measured velocities, if every joint's latest message had them.
     pub qd: Option<Vec<f64>>,
 }
 
-/// Maps `JointState` names to `q` indices, caching the last name list.
+/// One topic's name list, matched to `q` indices.
+#[derive(Debug, Default)]
+struct TopicMap {
+    topic: String,
+    /// The CDR bytes of the last name list.
+    names_raw: Vec<u8>,
+    map: Vec<Option<usize>>,
+    duplicate: bool,
+    /// Whether a name list of this topic has been read.
+    seen: bool,
+}
+
+/// Every model joint's latest value, from every joint-state topic.
 #[derive(Debug)]
-pub struct JointMapper {
+pub struct JointMerger {
     index: HashMap<String, usize>,
     q_names: Vec<String>,
     /// URDF joints that are not in `q` (mimic), so not "unknown".
     known_other: HashSet<String>,
-    /// The CDR bytes of the last name list (see `JointStateView::names_raw`).
-    last_names_raw: Vec<u8>,
-    last_map: Vec<Option<usize>>,
-    last_complete: bool,
-    seen_any: bool,
-    warned_extra: bool,
+    topics: Vec<TopicMap>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    /// Which joints have a value, and whether it came with a velocity.
+    held: Vec<bool>,
+    held_velocity: Vec<bool>,
+    /// Which joints some name list has held.
+    covered: Vec<bool>,
+    /// Which topic last gave each joint (for the overlap warning).
+    source: Vec<Option<usize>>,
+    warned_extra: HashSet<usize>,
+    warned_overlap: bool,
 }
 
-/// What one `JointState` gives.
-pub enum MapOutcome {
-    /// Positions and (if measured) velocities in model order.
-    Sample(Vec<f64>, Option<Vec<f64>>),
-    /// The message cannot be used.
+/// What one message did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Update {
+    /// The joints it names were updated.
+    Updated,
+    /// The message cannot be used (nothing was updated).
     Skip(SkipReason),
 }
 
-impl JointMapper {
-    /// A mapper for the movable joints of `model`.
+impl JointMerger {
+    /// A merger for the movable joints of `model`.
     pub fn new(model: &Model) -> Self {
         let q_names: Vec<String> = model.joint_names().map(str::to_string).collect();
         let index = q_names.iter().enumerate().map(|(i, n)| (n.clone(), i)).collect();
@@ -54,106 +81,172 @@ impl JointMapper {
             .map(|b| b.joint_name.clone())
             .filter(|n| !n.is_empty())
             .collect();
+        let n = q_names.len();
         Self {
             index,
             q_names,
             known_other,
-            last_names_raw: Vec::new(),
-            last_map: Vec::new(),
-            last_complete: false,
-            seen_any: false,
-            warned_extra: false,
+            topics: Vec::new(),
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            held: vec![false; n],
+            held_velocity: vec![false; n],
+            covered: vec![false; n],
+            source: vec![None; n],
+            warned_extra: HashSet::new(),
+            warned_overlap: false,
         }
     }
 
-    /// Maps one message. `Err` is fatal (the first message lacks URDF joints).
-    /// The name list is read only when its bytes differ from the last one's.
-    ///
-    /// # Errors
-    /// [`ReduceError::MissingData`] naming the missing joints.
-    pub fn map(
-        &mut self,
-        js: &ros_msgs::JointStateView<'_>,
-        topic: &str,
-        warn: &mut dyn FnMut(String),
-    ) -> Result<MapOutcome> {
-        if js.names_raw != self.last_names_raw.as_slice() {
-            let mut map = Vec::with_capacity(js.name_count());
-            let mut seen = vec![false; self.q_names.len()];
-            let mut duplicate = false;
-            let mut extra = Vec::new();
-            for n in js.names() {
-                let Ok(n) = n else {
-                    return Ok(MapOutcome::Skip(SkipReason::CorruptJointState));
-                };
-                match self.index.get(n) {
-                    Some(&i) => {
-                        duplicate |= seen[i];
-                        seen[i] = true;
-                        map.push(Some(i));
-                    }
-                    None => {
-                        if !self.known_other.contains(n) {
-                            extra.push(n.to_string());
-                        }
-                        map.push(None);
-                    }
-                }
-            }
-            let missing: Vec<&str> = self
-                .q_names
-                .iter()
-                .zip(&seen)
-                .filter(|(_, s)| !**s)
-                .map(|(n, _)| n.as_str())
-                .collect();
-            if !missing.is_empty() && !self.seen_any {
-                return Err(ReduceError::MissingData(format!(
-                    "{topic}: {} URDF joint(s) missing from the joint states: {}",
-                    missing.len(),
-                    missing.join(", ")
-                )));
-            }
-            if !extra.is_empty() && !self.warned_extra {
-                self.warned_extra = true;
-                warn(format!(
-                    "{topic}: ignoring {} joint(s) the URDF does not have: {}",
-                    extra.len(),
-                    extra.join(", ")
-                ));
-            }
-            self.last_names_raw.clear();
-            self.last_names_raw.extend_from_slice(js.names_raw);
-            self.last_map = map;
-            self.last_complete = missing.is_empty() && !duplicate;
-            if duplicate {
-                self.seen_any = true;
-                return Ok(MapOutcome::Skip(SkipReason::DuplicateJointNames));
+    /// The index of `topic` among the merged topics (added on first use).
+    pub fn topic_index(&mut self, topic: &str) -> usize {
+        if let Some(i) = self.topics.iter().position(|t| t.topic == topic) {
+            return i;
+        }
+        self.topics.push(TopicMap {
+            topic: topic.to_string(),
+            ..Default::default()
+        });
+        self.topics.len() - 1
+    }
+
+    /// The merged topics, in the order first seen.
+    pub fn topic_names(&self) -> Vec<String> {
+        self.topics.iter().map(|t| t.topic.clone()).collect()
+    }
+
+    /// Topics whose name list has been read.
+    pub fn topics_seen(&self) -> usize {
+        self.topics.iter().filter(|t| t.seen).count()
+    }
+
+    /// Whether every model joint has a value.
+    pub fn is_complete(&self) -> bool {
+        self.held.iter().all(|h| *h)
+    }
+
+    /// The model joints that no name list read so far holds.
+    pub fn uncovered(&self) -> Vec<&str> {
+        self.q_names
+            .iter()
+            .zip(&self.covered)
+            .filter(|(_, c)| !**c)
+            .map(|(n, _)| n.as_str())
+            .collect()
+    }
+
+    /// The error for the joints `missing` (from [`Self::uncovered`]), naming
+    /// the topics read.
+    pub fn missing_error(&self, missing: &[&str]) -> ReduceError {
+        let topics: Vec<&str> = self.topics.iter().map(|t| t.topic.as_str()).collect();
+        ReduceError::MissingData(format!(
+            "{}: {} URDF joint(s) missing from the joint states: {}",
+            topics.join(", "),
+            missing.len(),
+            missing.join(", ")
+        ))
+    }
+
+    /// Updates the joints that message `js` of topic number `topic` names.
+    /// A message with a bad name list, mismatched arrays or NaN/inf updates
+    /// nothing.
+    pub fn update(&mut self, topic: usize, js: &JointStateView<'_>, warn: &mut dyn FnMut(String)) -> Update {
+        if js.names_raw != self.topics[topic].names_raw.as_slice() {
+            if let Err(reason) = self.read_names(topic, js, warn) {
+                return Update::Skip(reason);
             }
         }
-        self.seen_any = true;
-        if !self.last_complete {
-            return Ok(MapOutcome::Skip(SkipReason::MissingJoints));
+        let t = &self.topics[topic];
+        if t.duplicate {
+            return Update::Skip(SkipReason::DuplicateJointNames);
         }
         let [positions, velocities, _] = js.lens();
         if positions != js.name_count() {
-            return Ok(MapOutcome::Skip(SkipReason::MismatchedArrays));
+            return Update::Skip(SkipReason::MismatchedArrays);
         }
-        let n = self.q_names.len();
-        let mut q = vec![0.0; n];
         let has_velocity = velocities == js.name_count();
-        let mut qd = if has_velocity { Some(vec![0.0; n]) } else { None };
-        for (k, slot) in self.last_map.iter().enumerate() {
-            if let Some(i) = *slot {
-                q[i] = js.position(k);
-                if let Some(v) = qd.as_mut() {
-                    v[i] = js.velocity(k);
+        let finite = (0..positions).all(|k| {
+            t.map[k].is_none() || (js.position(k).is_finite() && (!has_velocity || js.velocity(k).is_finite()))
+        });
+        if !finite {
+            return Update::Skip(SkipReason::NonFiniteJointState);
+        }
+        let mut overlap = None;
+        for (k, slot) in t.map.iter().enumerate() {
+            let Some(i) = *slot else { continue };
+            self.q[i] = js.position(k);
+            self.held[i] = true;
+            self.held_velocity[i] = has_velocity;
+            if has_velocity {
+                self.qd[i] = js.velocity(k);
+            }
+            if let Some(other) = self.source[i].filter(|&o| o != topic) {
+                overlap.get_or_insert((i, other));
+            }
+            self.source[i] = Some(topic);
+        }
+        if let Some((i, other)) = overlap.filter(|_| !self.warned_overlap) {
+            self.warned_overlap = true;
+            warn(format!(
+                "joint {} is published on both {} and {}: the latest message wins (choose with --joints-topic)",
+                self.q_names[i], self.topics[other].topic, self.topics[topic].topic
+            ));
+        }
+        Update::Updated
+    }
+
+    fn read_names(
+        &mut self,
+        topic: usize,
+        js: &JointStateView<'_>,
+        warn: &mut dyn FnMut(String),
+    ) -> std::result::Result<(), SkipReason> {
+        let mut map = Vec::with_capacity(js.name_count());
+        let mut seen = vec![false; self.q_names.len()];
+        let mut duplicate = false;
+        let mut extra = Vec::new();
+        for n in js.names() {
+            let n = n.map_err(|_| SkipReason::CorruptJointState)?;
+            match self.index.get(n) {
+                Some(&i) => {
+                    duplicate |= seen[i];
+                    seen[i] = true;
+                    self.covered[i] = true;
+                    map.push(Some(i));
+                }
+                None => {
+                    if !self.known_other.contains(n) {
+                        extra.push(n.to_string());
+                    }
+                    map.push(None);
                 }
             }
         }
-        if q.iter().any(|x| !x.is_finite()) || qd.as_ref().is_some_and(|v| v.iter().any(|x| !x.is_finite())) {
-            return Ok(MapOutcome::Skip(SkipReason::NonFiniteJointState));
+        let name = self.topics[topic].topic.clone();
+        if !extra.is_empty() && self.warned_extra.insert(topic) {
+            warn(format!(
+                "{name}: ignoring {} joint(s) the URDF does not have: {}",
+                extra.len(),
+                extra.join(", ")
+            ));
         }
-        Ok(MapOutcome::Sample(q, qd))
+        let t = &mut self.topics[topic];
+        t.names_raw.clear();
+        t.names_raw.extend_from_slice(js.names_raw);
+        t.map = map;
+        t.duplicate = duplicate;
+        t.seen = true;
+        Ok(())
+    }
+
+    /// The held joint vector as a sample at `t` (`None` until every joint
+    /// has a value).
+    pub fn sample(&self, log_time: u64, t: i64) -> Option<JointSample> {
+        self.is_complete().then(|| JointSample {
+            log_time,
+            t,
+            q: self.q.clone(),
+            qd: self.held_velocity.iter().all(|v| *v).then(|| self.qd.clone()),
+        })
     }
 }

@@ -30,6 +30,7 @@ pub mod fields;
 pub mod figures;
 pub mod interp;
 pub mod joints;
+pub mod log_in;
 pub mod mcap_in;
 pub mod mcap_out;
 pub mod mcap_records;

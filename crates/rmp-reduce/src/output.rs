@@ -24,8 +24,8 @@ pub struct RunInfo {
     pub urdf_sha256: String,
     /// Robot name from the URDF.
     pub robot: String,
-    /// Joint-state topic.
-    pub joints_topic: String,
+    /// Joint-state topics (merged).
+    pub joints_topics: Vec<String>,
     /// Base-pose source (`/tf`, a topic, or `fixed`).
     pub base_source: String,
     /// Every topic read.
@@ -53,7 +53,7 @@ impl RunInfo {
         m.insert("urdf_source".into(), self.urdf_source.clone());
         m.insert("urdf_sha256".into(), self.urdf_sha256.clone());
         m.insert("robot".into(), self.robot.clone());
-        m.insert("joints_topic".into(), self.joints_topic.clone());
+        m.insert("joints_topics".into(), self.joints_topics.join(","));
         m.insert("base_source".into(), self.base_source.clone());
         m.insert("world_frame".into(), self.world_frame.clone());
         m.insert("base_frame".into(), self.base_frame.clone());

@@ -1,12 +1,14 @@
-//! The reduction: a ROS 2 MCAP log to an RMP trajectory.
+//! The reduction: a ROS 2 log (MCAP, `.db3` or a bag directory) to an RMP
+//! trajectory.
 //!
 //! The pipeline streams; memory is bounded whatever the log's size:
 //!
-//! 1. [`crate::mcap_in`] delivers the joint-state and base-pose messages one
-//!    at a time (indexed in log-time order when the file has a summary).
+//! 1. [`crate::log_in`] delivers the joint-state and base-pose messages one
+//!    at a time (in log-time order when the storage is indexed).
 //! 2. Each `JointState` is decoded, matched to the model's joints by name and
 //!    checked (NaN/inf, array lengths, increasing time); bad samples are
-//!    skipped and counted.
+//!    skipped and counted. Joint states of several topics are merged
+//!    ([`crate::joints::JointMerger`]).
 //! 3. It waits in a small queue until the base-pose stream ([`crate::tf`],
 //!    [`crate::interp`]) can give its pose (the interpolation needs two poses
 //!    after it), at most [`PENDING_LIMIT`] samples.
@@ -25,8 +27,9 @@ use sha2::{Digest, Sha256};
 use crate::diff::{Differentiator, PosedSample};
 use crate::error::{ReduceError, Result, ResultExt, SkipReason};
 use crate::interp::{PoseTrack, Query};
-use crate::joints::{JointMapper, JointSample, MapOutcome};
-use crate::mcap_in::{self, Flow, MsgRef, ReadFilter};
+use crate::joints::{JointMerger, JointSample, Update};
+use crate::log_in::LogInput;
+use crate::mcap_in::{Flow, MsgRef, ReadFilter};
 use crate::output::{Collected, RunInfo, Sink};
 use crate::record::Reducer;
 use crate::ros_msgs::{self, normalize_type_name, type_names};
@@ -42,13 +45,14 @@ pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description";
 /// What to reduce, and how.
 #[derive(Debug, Clone)]
 pub struct ReduceOptions {
-    /// The log.
+    /// The log: an MCAP file, a `.db3` file or a rosbag2 bag directory.
     pub log: PathBuf,
     /// Robot file, URDF or MJCF told apart by the root element (else the
     /// log's `/robot_description`).
     pub model: Option<PathBuf>,
-    /// Joint-state topic.
-    pub joints_topic: String,
+    /// Joint-state topics, merged; empty: every `sensor_msgs/msg/JointState`
+    /// topic of the log.
+    pub joints_topics: Vec<String>,
     /// Base-pose topic (`None`: `/tf`).
     pub base_topic: Option<String>,
     /// Base frame (`None`: the URDF root link).
@@ -75,7 +79,7 @@ impl ReduceOptions {
         Self {
             log: log.into(),
             model: None,
-            joints_topic: "/joint_states".into(),
+            joints_topics: Vec::new(),
             base_topic: None,
             base_frame: None,
             world_frame: None,
@@ -110,13 +114,17 @@ pub struct ReduceSummary {
 /// The log cannot be read ([`ReduceError::Io`], [`ReduceError::MalformedLog`]),
 /// or has no usable description ([`ReduceError::MissingData`]).
 pub fn robot_description_from_log(log: &Path) -> Result<String> {
+    robot_description_from(&LogInput::open(log)?)
+}
+
+fn robot_description_from(log: &LogInput) -> Result<String> {
     let mut text: Option<String> = None;
     let mut problem: Option<String> = None;
     let filter = ReadFilter {
         topics: Some([ROBOT_DESCRIPTION_TOPIC.to_string()].into_iter().collect()),
         ..Default::default()
     };
-    let report = mcap_in::read_messages(log, &filter, &mut |_, _| {}, |m| {
+    let report = log.read_messages(&filter, &mut |_, _| {}, |m| {
         let ty = normalize_type_name(m.schema_name);
         if ty != type_names::STRING || m.message_encoding != "cdr" {
             problem = Some(format!(
@@ -159,9 +167,18 @@ pub fn sha256_hex(text: &str) -> String {
 
 /// The streaming state of one reduction.
 struct Pipeline<'m, 'w, S> {
-    joints_topic: String,
-    mapper: JointMapper,
+    /// The joint-state topics (`None`: every topic of type JointState).
+    joint_topics: Option<BTreeSet<String>>,
+    /// How many joint-state topics the log has, when known.
+    expected_topics: Option<usize>,
+    merger: JointMerger,
+    /// Topic indices (of the merger) whose type has been checked.
+    checked_topics: Vec<bool>,
+    /// The stamp being merged: (stamp, log time, the topics that gave it).
+    open_stamp: Option<(i64, u64, Vec<usize>)>,
     base: Option<BaseSource>,
+    /// The topics `base` reads.
+    base_topics: Vec<String>,
     fixed_track: PoseTrack,
     pending: VecDeque<JointSample>,
     diff: Differentiator,
@@ -176,7 +193,6 @@ struct Pipeline<'m, 'w, S> {
     joint_messages: u64,
     first_decode_error: Option<String>,
     first_reduce_error: Option<String>,
-    checked_joint_channel: bool,
     warn: &'w mut dyn FnMut(String),
 }
 
@@ -193,9 +209,17 @@ impl<S: Sink> Pipeline<'_, '_, S> {
     }
 
     fn on_message(&mut self, m: MsgRef<'_>) -> Result<Flow> {
-        if m.topic == self.joints_topic {
+        let is_joint_state = match &self.joint_topics {
+            Some(topics) => topics.contains(m.topic),
+            None => normalize_type_name(m.schema_name) == type_names::JOINT_STATE,
+        };
+        if is_joint_state {
             self.on_joint_state(&m)?;
-        } else if let Some(base) = self.base.as_mut() {
+        } else if let Some(base) = self
+            .base
+            .as_mut()
+            .filter(|_| self.base_topics.iter().any(|t| t == m.topic))
+        {
             base.on_message(&m)
                 .with_prefix(|| format!("message #{} at log time {}", m.index, m.log_time))?;
             for w in base.warnings.drain(..) {
@@ -207,12 +231,16 @@ impl<S: Sink> Pipeline<'_, '_, S> {
     }
 
     fn on_joint_state(&mut self, m: &MsgRef<'_>) -> Result<()> {
-        if !self.checked_joint_channel {
+        let topic = self.merger.topic_index(m.topic);
+        if topic >= self.checked_topics.len() {
+            self.checked_topics.resize(topic + 1, false);
+        }
+        if !self.checked_topics[topic] {
             let ty = normalize_type_name(m.schema_name);
             if ty != type_names::JOINT_STATE {
                 return Err(ReduceError::MalformedLog(format!(
                     "{} has type '{}', expected {}",
-                    self.joints_topic,
+                    m.topic,
                     m.schema_name,
                     type_names::JOINT_STATE
                 )));
@@ -220,10 +248,10 @@ impl<S: Sink> Pipeline<'_, '_, S> {
             if m.message_encoding != "cdr" {
                 return Err(ReduceError::MalformedLog(format!(
                     "{} has message encoding '{}', expected 'cdr'",
-                    self.joints_topic, m.message_encoding
+                    m.topic, m.message_encoding
                 )));
             }
-            self.checked_joint_channel = true;
+            self.checked_topics[topic] = true;
         }
         if m.log_time < self.window.0 || m.log_time > self.window.1 {
             return Ok(());
@@ -242,31 +270,50 @@ impl<S: Sink> Pipeline<'_, '_, S> {
                 return Ok(());
             }
         };
-        let topic = self.joints_topic.clone();
-        let outcome = self
-            .mapper
-            .map(&js, &topic, &mut *self.warn)
-            .with_prefix(|| format!("message #{} at log time {}", m.index, m.log_time))?;
-        let (q, qd) = match outcome {
-            MapOutcome::Sample(q, qd) => (q, qd),
-            MapOutcome::Skip(reason) => {
-                self.skip(reason);
-                return Ok(());
-            }
-        };
         let t = tf::stamp_or_log_time(js.stamp, m.log_time);
-        if self.last_t.is_some_and(|last| t <= last) {
+        // one sample per stamp: a later stamp closes the open one; a topic
+        // cannot give the same stamp twice, nor go back in time
+        let late = match &self.open_stamp {
+            Some((open, _, topics)) => t < *open || (t == *open && topics.contains(&topic)),
+            None => self.last_t.is_some_and(|last| t <= last),
+        };
+        if late {
             self.skip(SkipReason::NonIncreasingTimestamp);
             return Ok(());
         }
-        self.last_t = Some(t);
-        self.pending.push_back(JointSample {
-            log_time: m.log_time,
-            t,
-            q,
-            qd,
-        });
+        if self.open_stamp.as_ref().is_some_and(|(open, _, _)| t > *open) {
+            self.close_stamp();
+        }
+        if let Update::Skip(reason) = self.merger.update(topic, &js, &mut *self.warn) {
+            self.skip(reason);
+            return Ok(());
+        }
+        if self.expected_topics.is_some_and(|n| self.merger.topics_seen() >= n) {
+            let uncovered = self.merger.uncovered();
+            if !uncovered.is_empty() {
+                return Err(self
+                    .merger
+                    .missing_error(&uncovered)
+                    .context(format!("message #{} at log time {}", m.index, m.log_time)));
+            }
+        }
+        let (_, _, topics) = self.open_stamp.get_or_insert_with(|| (t, m.log_time, Vec::new()));
+        topics.push(topic);
         Ok(())
+    }
+
+    /// The merged joint vector at the open stamp becomes a sample.
+    fn close_stamp(&mut self) {
+        let Some((t, log_time, _)) = self.open_stamp.take() else {
+            return;
+        };
+        match self.merger.sample(log_time, t) {
+            Some(sample) => {
+                self.last_t = Some(t);
+                self.pending.push_back(sample);
+            }
+            None => self.skip(SkipReason::MissingJoints),
+        }
     }
 
     /// Resolves pending samples whose pose is known (all of them at the end).
@@ -334,10 +381,9 @@ pub fn reduce_log<S: Sink>(
     warn: &mut dyn FnMut(String),
 ) -> Result<(S::Output, ReduceSummary)> {
     let started = Instant::now();
-    // the log first: a clear error for a missing or non-MCAP file
-    let (mut file, size) = mcap_in::open_mcap(&opts.log)?;
-    let summary = mcap_in::read_summary(&mut file, size);
-    drop(file);
+    // the log first: a clear error for a missing file or one that is not a log
+    let log = LogInput::open(&opts.log)?;
+    let known_topics = log.topics()?;
 
     // the robot
     let urdf_text = match &opts.model {
@@ -348,7 +394,7 @@ pub fn reduce_log<S: Sink>(
                 error,
             },
         })?,
-        None => robot_description_from_log(&opts.log)?,
+        None => robot_description_from(&log)?,
     };
     let format = rmp_core::model::robot_format(&urdf_text);
     let urdf_source = match (&opts.model, format) {
@@ -422,19 +468,37 @@ pub fn reduce_log<S: Sink>(
             opts.world_frame.as_deref(),
         )
     });
-    let mut topics: BTreeSet<String> = [opts.joints_topic.clone()].into_iter().collect();
-    if let Some(b) = &base {
-        topics.extend(b.topics());
-    }
-    if let Some(s) = &summary {
-        let present: HashSet<&str> = s.channels.values().map(|c| c.topic.as_str()).collect();
-        if !present.contains(opts.joints_topic.as_str()) {
+    // the joint-state topics: as asked, else every JointState topic (when the
+    // log says which; else each message's type decides)
+    let joint_topics: Option<BTreeSet<String>> = if opts.joints_topics.is_empty() {
+        known_topics.as_ref().map(|known| {
+            known
+                .iter()
+                .filter(|t| normalize_type_name(&t.type_name) == type_names::JOINT_STATE)
+                .map(|t| t.name.clone())
+                .collect()
+        })
+    } else {
+        Some(opts.joints_topics.iter().cloned().collect())
+    };
+    if let Some(known) = &known_topics {
+        let present: HashSet<&str> = known.iter().map(|t| t.name.as_str()).collect();
+        let list = || {
             let mut all: Vec<&str> = present.iter().copied().collect();
             all.sort_unstable();
+            all.join(", ")
+        };
+        if let Some(absent) = opts.joints_topics.iter().find(|t| !present.contains(t.as_str())) {
             return Err(ReduceError::MissingData(format!(
-                "no joint states: the log has no topic {} (its topics: {})",
-                opts.joints_topic,
-                all.join(", ")
+                "no joint states: the log has no topic {absent} (its topics: {})",
+                list()
+            )));
+        }
+        if joint_topics.as_ref().is_some_and(BTreeSet::is_empty) {
+            return Err(ReduceError::MissingData(format!(
+                "no joint states: the log has no {} topic (its topics: {})",
+                type_names::JOINT_STATE,
+                list()
             )));
         }
         if let Some(b) = &base {
@@ -446,6 +510,13 @@ pub fn reduce_log<S: Sink>(
             }
         }
     }
+    let topics: Option<BTreeSet<String>> = joint_topics.as_ref().map(|j| {
+        let mut t = j.clone();
+        if let Some(b) = &base {
+            t.extend(b.topics());
+        }
+        t
+    });
     let mut fixed_track = PoseTrack::new();
     fixed_track.set_constant(Se3::identity());
 
@@ -459,11 +530,11 @@ pub fn reduce_log<S: Sink>(
         urdf_source,
         urdf_sha256: sha256_hex(&urdf_text),
         robot: model.name().to_string(),
-        joints_topic: opts.joints_topic.clone(),
+        joints_topics: joint_topics.iter().flatten().cloned().collect(),
         base_source: base
             .as_ref()
             .map_or_else(|| "fixed".to_string(), |b| b.topic().to_string()),
-        topics: topics.iter().cloned().collect(),
+        topics: topics.iter().flatten().cloned().collect(),
         base_frame: base_frame.clone(),
         ..Default::default()
     };
@@ -474,14 +545,19 @@ pub fn reduce_log<S: Sink>(
     if start > end {
         return Err(ReduceError::InvalidOptions("--start is after --end".into()));
     }
+    let expected_topics = joint_topics.as_ref().map(BTreeSet::len);
     let filter = ReadFilter {
-        topics: Some(topics),
+        topics,
         start: opts.start.map(|s| s.saturating_sub(POSE_MARGIN)),
         end: opts.end.map(|e| e.saturating_add(POSE_MARGIN)),
     };
     let mut pipeline = Pipeline {
-        joints_topic: opts.joints_topic.clone(),
-        mapper: JointMapper::new(&model),
+        joint_topics,
+        expected_topics,
+        merger: JointMerger::new(&model),
+        base_topics: base.as_ref().map(BaseSource::topics).unwrap_or_default(),
+        checked_topics: Vec::new(),
+        open_stamp: None,
         base,
         fixed_track,
         pending: VecDeque::new(),
@@ -497,29 +573,55 @@ pub fn reduce_log<S: Sink>(
         joint_messages: 0,
         first_decode_error: None,
         first_reduce_error: None,
-        checked_joint_channel: false,
         warn,
     };
-    let report = mcap_in::read_messages(&opts.log, &filter, progress, |m| {
-        let flow = pipeline.on_message(m)?;
-        if let Some(b) = &pipeline.base {
-            if let Some(w) = b.world_frame() {
-                if pipeline.frame != w {
-                    pipeline.frame = w.to_string();
+    if let Some(b) = pipeline.base.as_mut().filter(|_| opts.start.is_some()) {
+        // /tf_static is latched at the start of a recording: read it whole
+        // even when --start skips the messages before it
+        let statics = ReadFilter {
+            topics: Some(b.topics().into_iter().filter(|t| t == tf::TF_STATIC_TOPIC).collect()),
+            ..Default::default()
+        };
+        if statics.topics.as_ref().is_some_and(|t| !t.is_empty()) {
+            log.read_messages(&statics, &mut |_, _| {}, |m| {
+                b.on_message(&m)?;
+                Ok(Flow::Continue)
+            })
+            .with_prefix(|| opts.log.display())?;
+        }
+    }
+    let report = log
+        .read_messages(&filter, progress, |m| {
+            let flow = pipeline.on_message(m)?;
+            if let Some(b) = &pipeline.base {
+                if let Some(w) = b.world_frame() {
+                    if pipeline.frame != w {
+                        pipeline.frame = w.to_string();
+                    }
                 }
             }
-        }
-        Ok(flow)
-    })
-    .with_prefix(|| opts.log.display())?;
+            Ok(flow)
+        })
+        .with_prefix(|| opts.log.display())?;
+    pipeline.close_stamp();
     if let Some(b) = pipeline.base.as_mut() {
         b.track.finish();
     }
     pipeline.drain(true)?;
 
     // what happened
+    if info.joints_topics.is_empty() {
+        info.joints_topics = pipeline.merger.topic_names();
+    }
     if pipeline.joint_messages == 0 {
-        let mut msg = format!("no joint states: no messages on {} in the log", opts.joints_topic);
+        let mut msg = format!(
+            "no joint states: no messages on {} in the log",
+            if info.joints_topics.is_empty() {
+                format!("any {} topic", type_names::JOINT_STATE)
+            } else {
+                info.joints_topics.join(", ")
+            }
+        );
         if opts.start.is_some() || opts.end.is_some() {
             msg.push_str(" within --start/--end");
         }
@@ -571,6 +673,10 @@ pub fn reduce_log<S: Sink>(
         .collect();
     info.damage = report.damage.clone();
     if pipeline.written == 0 {
+        let uncovered = pipeline.merger.uncovered();
+        if !uncovered.is_empty() {
+            return Err(pipeline.merger.missing_error(&uncovered));
+        }
         if let Some(reason) = pipeline.base.as_ref().and_then(BaseSource::no_pose_reason) {
             return Err(ReduceError::MissingData(format!("no base pose: {reason}")));
         }

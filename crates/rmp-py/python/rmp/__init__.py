@@ -42,7 +42,7 @@ from ._rmp import (
     Trajectory,
     __version__,
 )
-from ._reduce import ReduceResult, reduce_mcap
+from ._reduce import ReduceResult, reduce_log, reduce_mcap
 
 #: Anything numpy converts to a float64 array.
 ArrayLike = npt.ArrayLike
@@ -69,5 +69,6 @@ __all__ = [
     "Trajectory",
     "UndefinedError",
     "__version__",
+    "reduce_log",
     "reduce_mcap",
 ]

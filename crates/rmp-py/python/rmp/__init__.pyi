@@ -38,6 +38,7 @@ __all__ = [
     "Trajectory",
     "UndefinedError",
     "__version__",
+    "reduce_log",
     "reduce_mcap",
 ]
 
@@ -683,12 +684,12 @@ class RmpState:
         """The six point masses' rotational inertia about the CoM (the robot's), 3x3."""
 
 # ---------------------------------------------------------------------------
-# MCAP logs
+# ROS 2 logs
 # ---------------------------------------------------------------------------
-def reduce_mcap(
+def reduce_log(
     path: Union[str, "os.PathLike[str]"],
     urdf: Union[None, str, "os.PathLike[str]"] = None,
-    joints_topic: str = "/joint_states",
+    joints_topic: Union[None, str, Sequence[str]] = None,
     base_topic: Optional[str] = None,
     base_frame: Optional[str] = None,
     world_frame: Optional[str] = None,
@@ -698,10 +699,12 @@ def reduce_mcap(
     end: Optional[int] = None,
     strict: bool = False,
 ) -> ReduceResult:
-    """Reduces a ROS 2 MCAP log (``sensor_msgs/JointState`` plus a base pose
-    from ``/tf``, ``PoseStamped`` or ``Odometry``) to the RMP at every
-    joint-state sample, with the same Rust code as ``rmp-cli reduce`` and the
-    GIL released.
+    """Reduces a ROS 2 log (a ``.mcap`` file, a ``.db3`` file or a rosbag2
+    bag directory; ``sensor_msgs/JointState`` plus a base pose from ``/tf``,
+    ``PoseStamped`` or ``Odometry``) to the RMP at every joint-state sample,
+    with the same Rust code as ``rmp-cli reduce`` and the GIL released.
+    ``joints_topic``: a topic or a list, merged by time (a joint missing from
+    one message takes its latest value); ``None``: every JointState topic.
 
     Returns a :class:`ReduceResult` (attributes, also items as in a dict) of
     numpy arrays, one row per sample: ``log_time``,
@@ -717,11 +720,14 @@ def reduce_mcap(
     Raises:
         FileNotFoundError: the log or the URDF does not exist (and the rest of
             the ``OSError`` family for files that cannot be read).
-        LogError: not MCAP, no joint states, joints missing from the log, no
+        LogError: not a ROS 2 log, no joint states, joints missing from the log, no
             sample reduced.
         ModelError: an unusable URDF.
         InputError: bad arguments (``start`` after ``end``, ...).
     """
+
+reduce_mcap = reduce_log
+"""The earlier name of :func:`reduce_log`."""
 
 class ReduceResult(Mapping[str, Any]):
     """The RMP at every joint-state sample of a log, one row per sample; every

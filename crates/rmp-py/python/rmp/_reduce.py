@@ -1,15 +1,15 @@
-"""The result of :func:`rmp.reduce_mcap`: typed attributes, and ``result["com"]``
-as before."""
+"""The result of :func:`rmp.reduce_log` (alias ``reduce_mcap``): typed
+attributes, and ``result["com"]`` as before."""
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
-from ._rmp import reduce_mcap as _native_reduce_mcap  # type: ignore[import-not-found]
+from ._rmp import reduce_log as _native_reduce_log  # type: ignore[import-not-found]
 
 
 @dataclass(frozen=True, match_args=False)
@@ -91,15 +91,25 @@ class ReduceResult(Mapping[str, Any]):
 _NAMES = tuple(f.name for f in fields(ReduceResult))
 
 
-def reduce_mcap(path: Any, urdf: Any = None, joints_topic: str = "/joint_states",
-                base_topic: str | None = None, base_frame: str | None = None,
-                world_frame: str | None = None, fixed_base: bool = False,
-                ground_height: float = 0.0, start: int | None = None,
-                end: int | None = None, strict: bool = False) -> ReduceResult:
-    return ReduceResult(**_native_reduce_mcap(
-        path, urdf=urdf, joints_topic=joints_topic, base_topic=base_topic,
+def reduce_log(path: Any, urdf: Any = None,
+               joints_topic: Union[None, str, Sequence[str]] = None,
+               base_topic: Optional[str] = None, base_frame: Optional[str] = None,
+               world_frame: Optional[str] = None, fixed_base: bool = False,
+               ground_height: float = 0.0, start: Optional[int] = None,
+               end: Optional[int] = None, strict: bool = False) -> ReduceResult:
+    if joints_topic is None:
+        topics: list[str] = []
+    elif isinstance(joints_topic, str):
+        topics = [joints_topic]
+    else:
+        topics = list(joints_topic)
+        if not all(isinstance(t, str) for t in topics):
+            raise TypeError("joints_topic must be a topic name or a sequence of topic names")
+    return ReduceResult(**_native_reduce_log(
+        path, urdf=urdf, joints_topics=topics, base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
         ground_height=ground_height, start=start, end=end, strict=strict))
 
 
-reduce_mcap.__doc__ = _native_reduce_mcap.__doc__
+reduce_log.__doc__ = _native_reduce_log.__doc__
+reduce_mcap = reduce_log

@@ -1,11 +1,11 @@
-//! `rmp.reduce_mcap`: a ROS 2 MCAP log to an RMP trajectory, through the same
+//! `rmp.reduce_log`: a ROS 2 log (MCAP, `.db3`, bag directory) to an RMP trajectory, through the same
 //! Rust pipeline as `rmp-cli reduce` (`rmp_reduce::reduce_to_records`).
 
 use std::path::PathBuf;
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::IntoPyArray;
-use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyRuntimeError};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
@@ -13,22 +13,6 @@ use rmp_reduce::record::COORDINATE_NAMES;
 use rmp_reduce::{reduce_to_records, ReduceOptions, RmpRecord};
 
 use crate::errors::{reduce_to_py, InputError};
-
-fn check_file(path: &std::path::Path, what: &str) -> PyResult<()> {
-    if !path.exists() {
-        return Err(PyFileNotFoundError::new_err(format!(
-            "{what} not found: '{}'",
-            path.display()
-        )));
-    }
-    if path.is_dir() {
-        return Err(PyIsADirectoryError::new_err(format!(
-            "'{}' is a directory, not a {what}",
-            path.display()
-        )));
-    }
-    Ok(())
-}
 
 fn shape_bug(e: numpy::ndarray::ShapeError) -> PyErr {
     PyRuntimeError::new_err(format!("internal error in rmp (please report it): {e}"))
@@ -38,15 +22,18 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
     Array3::from_shape_fn((records.len(), 3, 3), |(i, r, c)| f(&records[i])[(r, c)])
 }
 
-/// Reduces a ROS 2 MCAP log (``sensor_msgs/JointState`` plus a base pose from
+/// Reduces a ROS 2 log (``sensor_msgs/JointState`` plus a base pose from
 /// ``/tf``, ``PoseStamped`` or ``Odometry``) to the RMP at every joint-state
 /// sample, with the same code as ``rmp-cli reduce`` and the GIL released.
 ///
 /// Args:
-///     path: the ``.mcap`` log.
+///     path: the log: a ``.mcap`` file, a ``.db3`` file (rosbag2 sqlite3) or a
+///         rosbag2 bag directory (``metadata.yaml`` and its split files).
 ///     urdf: a robot file, URDF or MJCF (told apart by the root element);
 ///         ``None``: the log's ``/robot_description``.
-///     joints_topic: the ``JointState`` topic.
+///     joints_topic: a ``JointState`` topic or a list of them, merged by time
+///         (a joint missing from one message takes its latest value);
+///         ``None``: every ``sensor_msgs/msg/JointState`` topic of the log.
 ///     base_topic: a ``PoseStamped`` / ``Odometry`` topic; ``None``: ``/tf``.
 ///     base_frame: the base link's tf frame (default: the URDF root link).
 ///     world_frame: the world frame (default: the tf root).
@@ -76,18 +63,18 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 /// Raises:
 ///     FileNotFoundError: the log or the URDF does not exist (and the rest of
 ///         the ``OSError`` family for files that cannot be read).
-///     rmp.LogError: not an MCAP file, no joint states, joints missing from the
+///     rmp.LogError: not a ROS 2 log, no joint states, joints missing from the
 ///         log, no sample reduced.
 ///     rmp.ModelError: an unusable URDF.
 ///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
-#[pyo3(signature = (path, urdf = None, joints_topic = "/joint_states", base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false))]
+#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false))]
 #[allow(clippy::too_many_arguments)]
-pub fn reduce_mcap<'py>(
+pub fn reduce_log<'py>(
     py: Python<'py>,
     path: PathBuf,
     urdf: Option<PathBuf>,
-    joints_topic: &str,
+    joints_topics: Vec<String>,
     base_topic: Option<String>,
     base_frame: Option<String>,
     world_frame: Option<String>,
@@ -97,7 +84,12 @@ pub fn reduce_mcap<'py>(
     end: Option<u64>,
     strict: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    check_file(&path, "MCAP log")?;
+    if !path.exists() {
+        return Err(PyFileNotFoundError::new_err(format!(
+            "log not found: '{}'",
+            path.display()
+        )));
+    }
     if let Some(u) = &urdf {
         // Validated (regular file, bounded size, UTF-8) before the pipeline reads it.
         crate::model::read_urdf_file(u)?;
@@ -114,7 +106,7 @@ pub fn reduce_mcap<'py>(
     }
     let mut opts = ReduceOptions::new(path);
     opts.model = urdf;
-    opts.joints_topic = joints_topic.to_string();
+    opts.joints_topics = joints_topics;
     opts.base_topic = base_topic;
     opts.base_frame = base_frame;
     opts.world_frame = world_frame;
@@ -133,7 +125,7 @@ pub fn reduce_mcap<'py>(
         }))
     });
     let (result, warnings) = outcome
-        .map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_mcap panicked"))?;
+        .map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_log panicked"))?;
     let (collected, summary) = result.map_err(reduce_to_py)?;
     let r = &collected.records;
 
@@ -188,7 +180,7 @@ pub fn reduce_mcap<'py>(
     info.set_item("urdf_source", &i.urdf_source)?;
     info.set_item("urdf_sha256", &i.urdf_sha256)?;
     info.set_item("robot", &i.robot)?;
-    info.set_item("joints_topic", &i.joints_topic)?;
+    info.set_item("joints_topics", i.joints_topics.clone())?;
     info.set_item("base_source", &i.base_source)?;
     info.set_item("topics", i.topics.clone())?;
     info.set_item("world_frame", &i.world_frame)?;
@@ -211,7 +203,7 @@ pub fn reduce_mcap<'py>(
         let warnings_mod = py.import("warnings")?;
         warnings_mod.call_method1(
             "warn",
-            (format!("rmp.reduce_mcap: the log is truncated or damaged: {damage}"),),
+            (format!("rmp.reduce_log: the log is truncated or damaged: {damage}"),),
         )?;
     }
     Ok(out)
