@@ -9,7 +9,8 @@ pub const EXIT_CODES: &str = "\
 Exit codes:
   0  success
   1  error: missing or unreadable file, not a ROS 2 log, no joint states,
-     missing joints, unusable URDF, nothing could be reduced (one line on stderr)
+     missing joints, unusable URDF, nothing could be reduced (one line on stderr;
+     with several inputs: some failed, each named)
   2  usage error (bad or missing arguments)
   3  the log is truncated or corrupt part-way: everything readable before the
      damage was reduced and written, and a warning says \"truncated\" and how
@@ -31,7 +32,7 @@ pub enum Command {
     /// Summarize a robot model and its RMP at the zero pose.
     #[command(after_help = EXIT_CODES)]
     Inspect(InspectArgs),
-    /// Reduce a ROS 2 MCAP log to an RMP trajectory (MCAP for Foxglove, or CSV).
+    /// Reduce ROS 2 logs (MCAP, .db3, bag directories) to RMP trajectories (MCAP for Foxglove, or CSV).
     #[command(after_help = REDUCE_HELP)]
     Reduce(ReduceArgs),
     /// Write a synthetic rosbag2-style MCAP log of the shipped humanoid doing a
@@ -80,8 +81,14 @@ impl From<Format> for rmp_reduce::OutputFormat {
 }
 
 const REDUCE_HELP: &str = "\
-Input: a ROS 2 rosbag2 MCAP (cdr). Joint states: sensor_msgs/msg/JointState,
-matched by name. Base pose: /tf (tf2_msgs/msg/TFMessage, chain from the world
+Input: ROS 2 logs (cdr): an .mcap file, a .db3 file (rosbag2 sqlite3) or a
+rosbag2 bag directory (metadata.yaml beside its storage files, split files read
+in order). Several inputs are reduced in parallel (--jobs) into -o OUT_DIR, one
+OUT_DIR/<stem>.<ext> each (a bag directory's stem is its name); a failing input
+does not stop the others, and a table sums each up. Joint states:
+sensor_msgs/msg/JointState, matched by name; every JointState topic is merged
+by time (a joint missing from a message keeps its latest value) unless
+--joints-topic names the ones to merge. Base pose: /tf (tf2_msgs/msg/TFMessage, chain from the world
 frame to the base frame, /tf_static included), or --base-topic with a
 geometry_msgs/msg/PoseStamped or nav_msgs/msg/Odometry; interpolated at each
 joint-state time by C2 quintic Hermite splines (position, and quaternion
@@ -108,7 +115,8 @@ failed run leaves nothing behind.
 Exit codes:
   0  success
   1  error: missing or unreadable file, not a ROS 2 log, no joint states,
-     missing joints, unusable URDF, nothing could be reduced (one line on stderr)
+     missing joints, unusable URDF, nothing could be reduced (one line on stderr;
+     with several inputs: some failed, each named)
   2  usage error (bad or missing arguments)
   3  the log is truncated or corrupt part-way: everything readable before the
      damage was reduced and written, and a warning says \"truncated\" and how
@@ -117,8 +125,9 @@ Exit codes:
 /// `rmp-cli reduce`.
 #[derive(Debug, Args)]
 pub struct ReduceArgs {
-    /// The ROS 2 MCAP log.
-    pub log: PathBuf,
+    /// The ROS 2 logs: .mcap files, .db3 files or rosbag2 bag directories.
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
     /// Robot file, URDF or MJCF (told apart by the root element); default: the
     /// log's /robot_description. `--urdf` is the same option.
     #[arg(long, visible_alias = "urdf", value_name = "PATH")]
@@ -127,9 +136,14 @@ pub struct ReduceArgs {
     /// Foxglove's 3D panel); 0 writes no scene. `/rmp/state` has every sample.
     #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
     pub scene_rate: f64,
-    /// Output file (default: LOG with extension .rmp.mcap or .rmp.csv).
-    #[arg(short, long)]
+    /// Output file, or a directory (an existing one, a path ending in `/`, or
+    /// any path with several inputs) for OUT_DIR/<stem>.<ext> per input
+    /// (default: beside each LOG, with extension .rmp.mcap or .rmp.csv).
+    #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
+    /// Inputs reduced at once (default: every core).
+    #[arg(short, long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
     /// Output format (default: from the OUT extension, else mcap).
     #[arg(long, value_enum)]
     pub format: Option<Format>,

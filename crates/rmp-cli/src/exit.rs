@@ -8,6 +8,9 @@ pub enum Status {
     /// The input log was truncated or corrupt part-way; everything readable
     /// was processed and written: exit 3.
     Truncated,
+    /// Of several inputs, some failed (each named on stderr); the others
+    /// were written: exit 1.
+    Failed,
 }
 
 /// Exit code for an error (one line on stderr).
@@ -21,6 +24,7 @@ impl Status {
         match self {
             Status::Ok => 0,
             Status::Truncated => TRUNCATED,
+            Status::Failed => ERROR,
         }
     }
 }

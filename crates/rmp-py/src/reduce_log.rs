@@ -9,8 +9,9 @@ use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
+use rmp_reduce::mcap_out::McapOptions;
 use rmp_reduce::record::COORDINATE_NAMES;
-use rmp_reduce::{reduce_to_records, ReduceOptions, RmpRecord};
+use rmp_reduce::{reduce_to_records, Collected, FileSink, OutputFormat, ReduceOptions, ReduceSummary, RmpRecord};
 
 use crate::errors::{reduce_to_py, InputError};
 
@@ -68,7 +69,7 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 ///     rmp.ModelError: an unusable URDF.
 ///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
-#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false))]
+#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false, output = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reduce_log<'py>(
     py: Python<'py>,
@@ -83,6 +84,7 @@ pub fn reduce_log<'py>(
     start: Option<u64>,
     end: Option<u64>,
     strict: bool,
+    output: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if !path.exists() {
         return Err(PyFileNotFoundError::new_err(format!(
@@ -120,16 +122,46 @@ pub fn reduce_log<'py>(
     let outcome = py.detach(move || {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let mut warnings = Vec::new();
-            let result = reduce_to_records(&opts, &mut |w| warnings.push(w));
+            let mut warn = |w| warnings.push(w);
+            // into a file (streaming, bounded memory), or into memory
+            let result = match &output {
+                Some(dest) => rmp_reduce::reduce_log(
+                    &opts,
+                    || FileSink::create(dest, OutputFormat::of_path(dest), &McapOptions::default()),
+                    &mut |_, _| {},
+                    &mut warn,
+                )
+                .map(|((), summary)| (None, summary)),
+                None => reduce_to_records(&opts, &mut warn).map(|(c, summary)| (Some(c), summary)),
+            };
             (result, warnings)
         }))
     });
     let (result, warnings) = outcome
         .map_err(|_| PyRuntimeError::new_err("internal error in rmp (please report it): reduce_log panicked"))?;
     let (collected, summary) = result.map_err(reduce_to_py)?;
-    let r = &collected.records;
-
     let out = PyDict::new(py);
+    if let Some(collected) = collected {
+        record_arrays(&out, &collected)?;
+    }
+    out.set_item("info", info_dict(py, &summary)?)?;
+    out.set_item("warnings", warnings)?;
+
+    // A truncated log is not an error (its readable part is reduced) but says so.
+    if let Some(damage) = &summary.damage {
+        let warnings_mod = py.import("warnings")?;
+        warnings_mod.call_method1(
+            "warn",
+            (format!("rmp.reduce_log: the log is truncated or damaged: {damage}"),),
+        )?;
+    }
+    Ok(out)
+}
+
+/// One numpy array per output field, and the time columns.
+fn record_arrays(out: &Bound<'_, PyDict>, collected: &Collected) -> PyResult<()> {
+    let py = out.py();
+    let r = &collected.records;
     out.set_item(
         "log_time",
         Array1::from_iter(r.iter().map(|x| x.log_time)).into_pyarray(py),
@@ -172,7 +204,11 @@ pub fn reduce_log<'py>(
     out.set_item("rotation", matrices(r, |x| x.axes).into_pyarray(py))?;
     out.set_item("coordinate_names", COORDINATE_NAMES.to_vec())?;
     out.set_item("frame", collected.frame.clone())?;
+    Ok(())
+}
 
+/// The run's provenance and counts.
+fn info_dict<'py>(py: Python<'py>, summary: &ReduceSummary) -> PyResult<Bound<'py, PyDict>> {
     let info = PyDict::new(py);
     let i = &summary.info;
     info.set_item("tool", &i.tool)?;
@@ -195,16 +231,5 @@ pub fn reduce_log<'py>(
     info.set_item("damage", summary.damage.clone().or_else(|| i.damage.clone()))?;
     info.set_item("messages", summary.messages)?;
     info.set_item("elapsed_s", summary.elapsed.as_secs_f64())?;
-    out.set_item("info", info)?;
-    out.set_item("warnings", warnings)?;
-
-    // A truncated log is not an error (its readable part is reduced) but says so.
-    if let Some(damage) = &summary.damage {
-        let warnings_mod = py.import("warnings")?;
-        warnings_mod.call_method1(
-            "warn",
-            (format!("rmp.reduce_log: the log is truncated or damaged: {damage}"),),
-        )?;
-    }
-    Ok(out)
+    Ok(info)
 }

@@ -77,17 +77,6 @@ impl LogInput {
         &self.path
     }
 
-    /// The log's name for output files: a bag directory's name, a file's stem.
-    pub fn stem(&self) -> String {
-        let p = if self.files.len() == 1 && !self.path.is_dir() {
-            self.path.file_stem()
-        } else {
-            self.path.file_name()
-        };
-        p.map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "log".into())
-    }
-
     /// The storage files, in reading order.
     pub fn files(&self) -> &[(PathBuf, Storage)] {
         &self.files
@@ -198,6 +187,14 @@ impl LogInput {
         report.damage = (!damage.is_empty()).then(|| damage.join("; "));
         Ok(report)
     }
+}
+
+/// A log's name for its output files: a bag directory's name, a file's stem
+/// (`run.mcap` -> `run`, `bag_dir/` -> `bag_dir`).
+pub fn log_stem(log: &Path) -> String {
+    let name = if log.is_dir() { log.file_name() } else { log.file_stem() };
+    name.map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "log".into())
 }
 
 fn file_name(path: &Path) -> String {

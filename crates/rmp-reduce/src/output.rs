@@ -115,12 +115,10 @@ impl OutputFormat {
     }
 }
 
-/// The default output path: `LOG` with `.rmp.mcap` / `.rmp.csv`.
+/// The default output path: beside `LOG` (a file or a bag directory), its
+/// stem with `.rmp.mcap` / `.rmp.csv`.
 pub fn default_output(log: &Path, format: OutputFormat) -> PathBuf {
-    let stem = log
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
+    let stem = crate::log_in::log_stem(log);
     log.with_file_name(format!("{stem}.{}", format.extension()))
 }
 

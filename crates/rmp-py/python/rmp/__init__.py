@@ -42,7 +42,7 @@ from ._rmp import (
     Trajectory,
     __version__,
 )
-from ._reduce import ReduceResult, reduce_log, reduce_mcap
+from ._reduce import ReduceResult, reduce_log, reduce_mcap, reduce_to_file
 
 #: Anything numpy converts to a float64 array.
 ArrayLike = npt.ArrayLike
@@ -71,4 +71,5 @@ __all__ = [
     "__version__",
     "reduce_log",
     "reduce_mcap",
+    "reduce_to_file",
 ]

@@ -40,6 +40,7 @@ __all__ = [
     "__version__",
     "reduce_log",
     "reduce_mcap",
+    "reduce_to_file",
 ]
 
 __version__: str
@@ -728,6 +729,24 @@ def reduce_log(
 
 reduce_mcap = reduce_log
 """The earlier name of :func:`reduce_log`."""
+
+def reduce_to_file(
+    path: Union[str, "os.PathLike[str]"],
+    output: Union[str, "os.PathLike[str]"],
+    urdf: Union[None, str, "os.PathLike[str]"] = None,
+    joints_topic: Union[None, str, Sequence[str]] = None,
+    base_topic: Optional[str] = None,
+    base_frame: Optional[str] = None,
+    world_frame: Optional[str] = None,
+    fixed_base: bool = False,
+    ground_height: float = 0.0,
+    start: Optional[int] = None,
+    end: Optional[int] = None,
+    strict: bool = False,
+) -> Dict[str, Any]:
+    """Reduces a log as :func:`reduce_log` does, streaming the trajectory into
+    ``output`` (``.csv``, ``.parquet``, else MCAP) with bounded memory; returns
+    ``{"info": ..., "warnings": [...]}``."""
 
 class ReduceResult(Mapping[str, Any]):
     """The RMP at every joint-state sample of a log, one row per sample; every

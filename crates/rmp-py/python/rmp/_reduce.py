@@ -91,24 +91,48 @@ class ReduceResult(Mapping[str, Any]):
 _NAMES = tuple(f.name for f in fields(ReduceResult))
 
 
+def _topics(joints_topic: Union[None, str, Sequence[str]]) -> list[str]:
+    if joints_topic is None:
+        return []
+    if isinstance(joints_topic, str):
+        return [joints_topic]
+    topics = list(joints_topic)
+    if not all(isinstance(t, str) for t in topics):
+        raise TypeError("joints_topic must be a topic name or a sequence of topic names")
+    return topics
+
+
 def reduce_log(path: Any, urdf: Any = None,
                joints_topic: Union[None, str, Sequence[str]] = None,
                base_topic: Optional[str] = None, base_frame: Optional[str] = None,
                world_frame: Optional[str] = None, fixed_base: bool = False,
                ground_height: float = 0.0, start: Optional[int] = None,
                end: Optional[int] = None, strict: bool = False) -> ReduceResult:
-    if joints_topic is None:
-        topics: list[str] = []
-    elif isinstance(joints_topic, str):
-        topics = [joints_topic]
-    else:
-        topics = list(joints_topic)
-        if not all(isinstance(t, str) for t in topics):
-            raise TypeError("joints_topic must be a topic name or a sequence of topic names")
     return ReduceResult(**_native_reduce_log(
-        path, urdf=urdf, joints_topics=topics, base_topic=base_topic,
+        path, urdf=urdf, joints_topics=_topics(joints_topic), base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
         ground_height=ground_height, start=start, end=end, strict=strict))
+
+
+def reduce_to_file(path: Any, output: Any, urdf: Any = None,
+                   joints_topic: Union[None, str, Sequence[str]] = None,
+                   base_topic: Optional[str] = None, base_frame: Optional[str] = None,
+                   world_frame: Optional[str] = None, fixed_base: bool = False,
+                   ground_height: float = 0.0, start: Optional[int] = None,
+                   end: Optional[int] = None, strict: bool = False) -> dict[str, Any]:
+    """Reduces a ROS 2 log as :func:`reduce_log` does, streaming the
+    trajectory into ``output`` instead of memory (memory bounded whatever the
+    log's length; the GIL released): ``.csv`` is CSV, ``.parquet`` Parquet,
+    anything else MCAP, written to a temporary file and renamed when done.
+
+    Returns ``{"info": ..., "warnings": [...]}`` as in :class:`ReduceResult`.
+    Raises what :func:`reduce_log` raises; no partial file is left behind.
+    """
+    result = _native_reduce_log(
+        path, urdf=urdf, joints_topics=_topics(joints_topic), base_topic=base_topic,
+        base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
+        ground_height=ground_height, start=start, end=end, strict=strict, output=output)
+    return {"info": result["info"], "warnings": result["warnings"]}
 
 
 reduce_log.__doc__ = _native_reduce_log.__doc__

@@ -1,0 +1,194 @@
+"""ROS 2 bags as users record them (issue 14): rosbag2 directories and ``.db3``
+files written by the ``rosbags`` library (sqlite3 and MCAP storage, a split
+bag), and joint states split over several topics written by the official
+``mcap-ros2-support`` writer. Each is reduced by ``rmp.reduce_log`` and must
+give the very arrays of the shipped demo log they were made from."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rmp
+from oracle import REPO
+
+rosbag2 = pytest.importorskip("rosbags.rosbag2")
+typesys = pytest.importorskip("rosbags.typesys")
+mcap_reader = pytest.importorskip("mcap.reader")
+mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
+mcap_ros2_writer = pytest.importorskip("mcap_ros2.writer")
+
+DEMO_LOG = REPO / "crates" / "rmp-cli" / "data" / "demo.mcap"
+TYPESTORE = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
+# the fields compared: every array of the result
+ARRAYS = [f for f in rmp.ReduceResult.__dataclass_fields__
+          if f not in ("coordinate_names", "frame", "info", "warnings")]
+
+
+def demo_messages():
+    """(topic, type, log time, CDR bytes) of every message of the demo log."""
+    with open(DEMO_LOG, "rb") as f:
+        reader = mcap_reader.make_reader(f)
+        return [(channel.topic, schema.name, message.log_time, bytes(message.data))
+                for schema, channel, message in reader.iter_messages(log_time_order=True)]
+
+
+def write_rosbags(path, messages, storage):
+    """A bag directory written by rosbags, raw CDR copied in."""
+    plugin = rosbag2.StoragePlugin.MCAP if storage == "mcap" else rosbag2.StoragePlugin.SQLITE3
+    with rosbag2.Writer(path, version=9, storage_plugin=plugin) as writer:
+        connections = {}
+        for topic, msgtype, log_time, data in messages:
+            if topic not in connections:
+                connections[topic] = writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+            writer.write(connections[topic], log_time, data)
+
+
+def assert_same(a, b):
+    assert len(a.time) == len(b.time) > 0
+    for name in ARRAYS:
+        np.testing.assert_array_equal(a[name], b[name], err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return rmp.reduce_log(DEMO_LOG)
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_rosbags_bag_directory_and_its_file(tmp_path, reference, storage):
+    bag = tmp_path / f"demo_{storage}"
+    write_rosbags(bag, demo_messages(), storage)
+    got = rmp.reduce_log(bag)
+    assert_same(got, reference)
+    assert got.info["samples"] == 400
+    assert got.info["joints_topics"] == ["/joint_states"]
+    # the storage file alone (a .db3, or the .mcap) gives the same
+    (storage_file,) = [p for p in bag.iterdir() if p.name != "metadata.yaml"]
+    assert storage_file.suffix == (".db3" if storage == "sqlite3" else ".mcap")
+    assert_same(rmp.reduce_log(storage_file), reference)
+    # and so does the mcap alias
+    assert_same(rmp.reduce_mcap(bag), reference)
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+def test_split_bag_is_read_in_order(tmp_path, reference, storage):
+    """Two rosbags bags (the halves of the demo) joined into one directory as
+    `ros2 bag record --max-bag-duration` writes it; rosbags' own reader reads
+    the joined bag whole, which checks the construction."""
+    messages = demo_messages()
+    # the robot description and the first poses in the first half
+    half = messages[len(messages) // 2][2]
+    parts = [[m for m in messages if m[2] < half], [m for m in messages if m[2] >= half]]
+    suffix = ".db3" if storage == "sqlite3" else ".mcap"
+    bag = tmp_path / "split"
+    for k, part in enumerate(parts):
+        write_rosbags(tmp_path / f"part{k}", part, storage)
+    bag.mkdir()
+    names = []
+    for k in range(2):
+        (src,) = [p for p in (tmp_path / f"part{k}").iterdir() if p.suffix == suffix]
+        names.append(f"split_{k}{suffix}")
+        shutil.move(src, bag / names[-1])
+    meta = (tmp_path / "part0" / "metadata.yaml").read_text()
+    first = f"part0_0{suffix}"
+    assert first in meta
+    meta = meta.replace(f"    - {first}", "".join(f"    - {n}\n" for n in names).rstrip("\n"))
+    meta = meta.replace(f"path: {first}", f"path: {names[0]}")
+    (bag / "metadata.yaml").write_text(meta)
+    with rosbag2.Reader(bag) as r:
+        assert len(r.paths) == 2
+        assert sum(1 for _ in r.messages()) == len(messages)
+    assert_same(rmp.reduce_log(bag), reference)
+    # a listed file that is missing is named
+    (bag / names[1]).unlink()
+    with pytest.raises(rmp.LogError, match=names[1]):
+        rmp.reduce_log(bag)
+
+
+def split_joint_states(path, topics, offset_ns=0):
+    """The demo with its JointState split into one message per topic (each a
+    subset of the names, same stamp), written with mcap-ros2-support; the
+    second topic's log times are later by ``offset_ns``."""
+    decoder = mcap_ros2_decoder.DecoderFactory()
+    messages = []
+    with open(DEMO_LOG, "rb") as f:
+        reader = mcap_reader.make_reader(f, decoder_factories=[decoder])
+        schemas = {}
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=True):
+            schemas[schema.name] = schema
+            messages.append((channel.topic, schema.name, message.log_time, decoded))
+    with open(path, "wb") as f:
+        writer = mcap_ros2_writer.Writer(f)
+        registered = {name: writer.register_msgdef(name, s.data.decode()) for name, s in schemas.items()}
+        out = []
+        for topic, type_name, log_time, msg in messages:
+            if type_name != "sensor_msgs/msg/JointState":
+                out.append((log_time, topic, type_name, _as_dict(msg)))
+                continue
+            for k, names in enumerate(topics.values()):
+                idx = [msg.name.index(n) for n in names]
+                part = {
+                    "header": _as_dict(msg.header),
+                    "name": names,
+                    "position": [msg.position[i] for i in idx],
+                    "velocity": [msg.velocity[i] for i in idx] if msg.velocity else [],
+                    "effort": [],
+                }
+                out.append((log_time + k * offset_ns, list(topics)[k], type_name, part))
+        out.sort(key=lambda m: m[0])
+        for log_time, topic, type_name, msg in out:
+            writer.write_message(topic=topic, schema=registered[type_name], message=msg,
+                                 log_time=log_time, publish_time=log_time)
+        writer.finish()
+
+
+def _as_dict(msg):
+    if hasattr(msg, "__slots__"):
+        return {k: _as_dict(getattr(msg, k)) for k in msg.__slots__}
+    if isinstance(msg, list):
+        return [_as_dict(m) for m in msg]
+    return msg
+
+
+def test_joint_states_merged_over_topics(tmp_path, reference):
+    names = list(rmp.Model.humanoid().joint_names)
+    legs = [n for n in names if "hip" in n or "knee" in n or "ankle" in n]
+    rest = [n for n in names if n not in legs]
+    topics = {"/legs/joint_states": legs, "/upper/joint_states": rest[::-1]}
+    log = tmp_path / "split_topics.mcap"
+    split_joint_states(log, topics, offset_ns=300_000)
+    got = rmp.reduce_log(log)
+    assert sorted(got.info["joints_topics"]) == sorted(topics)
+    # same stamps: one merged sample per stamp, exactly the original
+    assert_same(got, reference)
+    # one topic alone lacks joints, named in the error
+    with pytest.raises(rmp.LogError, match=rest[0]):
+        rmp.reduce_log(log, joints_topic="/legs/joint_states")
+    # both named explicitly
+    assert_same(rmp.reduce_log(log, joints_topic=list(topics)), reference)
+    with pytest.raises(rmp.LogError, match="/nope"):
+        rmp.reduce_log(log, joints_topic=["/legs/joint_states", "/nope"])
+    with pytest.raises(TypeError):
+        rmp.reduce_log(log, joints_topic=[1])
+
+
+def test_not_a_log(tmp_path):
+    empty_dir = tmp_path / "empty"
+    empty_dir.mkdir()
+    with pytest.raises(rmp.LogError, match="not a rosbag2 bag"):
+        rmp.reduce_log(empty_dir)
+    text = tmp_path / "x.db3"
+    text.write_text("not sqlite")
+    with pytest.raises(rmp.LogError, match="not an MCAP file nor a rosbag2 .db3"):
+        rmp.reduce_log(text)
+    # an SQLite database that is not a bag
+    import sqlite3
+    db = tmp_path / "other.db3"
+    with sqlite3.connect(db) as c:
+        c.execute("CREATE TABLE t (x)")
+    with pytest.raises(rmp.LogError, match="not a readable rosbag2 .db3"):
+        rmp.reduce_log(db)
+    with pytest.raises(FileNotFoundError):
+        rmp.reduce_log(tmp_path / "missing.mcap")
