@@ -16,6 +16,7 @@ from oracle import REPO
 rosbag2 = pytest.importorskip("rosbags.rosbag2")
 typesys = pytest.importorskip("rosbags.typesys")
 mcap_reader = pytest.importorskip("mcap.reader")
+yaml = pytest.importorskip("yaml")
 mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
 mcap_ros2_writer = pytest.importorskip("mcap_ros2.writer")
 
@@ -86,19 +87,27 @@ def test_split_bag_is_read_in_order(tmp_path, reference, storage):
     for k, part in enumerate(parts):
         write_rosbags(tmp_path / f"part{k}", part, storage)
     bag.mkdir()
-    names = []
-    for k in range(2):
+    infos = [yaml.safe_load((tmp_path / f"part{k}" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+             for k in range(2)]
+    names = [f"split_{k}{suffix}" for k in range(2)]
+    for k, info in enumerate(infos):
         (src,) = [p for p in (tmp_path / f"part{k}").iterdir() if p.suffix == suffix]
-        names.append(f"split_{k}{suffix}")
-        shutil.move(src, bag / names[-1])
-    meta = (tmp_path / "part0" / "metadata.yaml").read_text()
-    first = f"part0_0{suffix}"
-    assert first in meta
-    meta = meta.replace(f"    - {first}", "".join(f"    - {n}\n" for n in names).rstrip("\n"))
-    meta = meta.replace(f"path: {first}", f"path: {names[0]}")
-    (bag / "metadata.yaml").write_text(meta)
+        shutil.move(src, bag / names[k])
+        info["files"][0]["path"] = names[k]
+    joined = infos[0]
+    joined["relative_file_paths"] = names
+    joined["files"] = infos[0]["files"] + infos[1]["files"]
+    joined["message_count"] = len(messages)
+    end = max(i["starting_time"]["nanoseconds_since_epoch"] + i["duration"]["nanoseconds"] for i in infos)
+    joined["duration"]["nanoseconds"] = end - joined["starting_time"]["nanoseconds_since_epoch"]
+    counts = {}
+    for info in infos:
+        for t in info["topics_with_message_count"]:
+            counts[t["topic_metadata"]["name"]] = counts.get(t["topic_metadata"]["name"], 0) + t["message_count"]
+    for t in joined["topics_with_message_count"]:
+        t["message_count"] = counts[t["topic_metadata"]["name"]]
+    (bag / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": joined}))
     with rosbag2.Reader(bag) as r:
-        assert len(r.paths) == 2
         assert sum(1 for _ in r.messages()) == len(messages)
     assert_same(rmp.reduce_log(bag), reference)
     # a listed file that is missing is named
@@ -107,10 +116,10 @@ def test_split_bag_is_read_in_order(tmp_path, reference, storage):
         rmp.reduce_log(bag)
 
 
-def split_joint_states(path, topics, offset_ns=0):
-    """The demo with its JointState split into one message per topic (each a
-    subset of the names, same stamp), written with mcap-ros2-support; the
-    second topic's log times are later by ``offset_ns``."""
+def rewrite_demo(path, rewrite):
+    """The demo log, each decoded message passed through ``rewrite(topic,
+    type, log_time, msg) -> [(log_time, topic, type, dict), ...]``, written
+    with mcap-ros2-support."""
     decoder = mcap_ros2_decoder.DecoderFactory()
     messages = []
     with open(DEMO_LOG, "rb") as f:
@@ -122,26 +131,33 @@ def split_joint_states(path, topics, offset_ns=0):
     with open(path, "wb") as f:
         writer = mcap_ros2_writer.Writer(f)
         registered = {name: writer.register_msgdef(name, s.data.decode()) for name, s in schemas.items()}
-        out = []
-        for topic, type_name, log_time, msg in messages:
-            if type_name != "sensor_msgs/msg/JointState":
-                out.append((log_time, topic, type_name, _as_dict(msg)))
-                continue
-            for k, names in enumerate(topics.values()):
-                idx = [msg.name.index(n) for n in names]
-                part = {
-                    "header": _as_dict(msg.header),
-                    "name": names,
-                    "position": [msg.position[i] for i in idx],
-                    "velocity": [msg.velocity[i] for i in idx] if msg.velocity else [],
-                    "effort": [],
-                }
-                out.append((log_time + k * offset_ns, list(topics)[k], type_name, part))
+        out = [m for topic, type_name, log_time, msg in messages for m in rewrite(topic, type_name, log_time, msg)]
         out.sort(key=lambda m: m[0])
         for log_time, topic, type_name, msg in out:
             writer.write_message(topic=topic, schema=registered[type_name], message=msg,
                                  log_time=log_time, publish_time=log_time)
         writer.finish()
+
+
+def split_joint_states(path, topics, offset_ns=0):
+    """The demo with its JointState split into one message per topic (each a
+    subset of the names, same stamp); the second topic's log times are later
+    by ``offset_ns``."""
+    def rewrite(topic, type_name, log_time, msg):
+        if type_name != "sensor_msgs/msg/JointState":
+            return [(log_time, topic, type_name, _as_dict(msg))]
+        parts = []
+        for k, (part_topic, names) in enumerate(topics.items()):
+            idx = [msg.name.index(n) for n in names]
+            parts.append((log_time + k * offset_ns, part_topic, type_name, {
+                "header": _as_dict(msg.header),
+                "name": names,
+                "position": [msg.position[i] for i in idx],
+                "velocity": [msg.velocity[i] for i in idx] if msg.velocity else [],
+                "effort": [],
+            }))
+        return parts
+    rewrite_demo(path, rewrite)
 
 
 def _as_dict(msg):
@@ -172,6 +188,50 @@ def test_joint_states_merged_over_topics(tmp_path, reference):
         rmp.reduce_log(log, joints_topic=["/legs/joint_states", "/nope"])
     with pytest.raises(TypeError):
         rmp.reduce_log(log, joints_topic=[1])
+
+
+def test_tf_static_is_honoured_under_start(tmp_path, reference):
+    """world -> odom on /tf_static once, at the start; odom -> pelvis on /tf.
+    Reduced from the middle (``start``), the static transform recorded before
+    it still places the robot: the same states as the demo's from there."""
+    offset = np.array([0.25, -0.5, 0.0])
+    first = []
+
+    def rewrite(topic, type_name, log_time, msg):
+        m = _as_dict(msg)
+        if topic != "/tf":
+            return [(log_time, topic, type_name, m)]
+        out = []
+        if not first:
+            first.append(log_time)
+            static = {"transforms": [{
+                "header": {"stamp": m["transforms"][0]["header"]["stamp"], "frame_id": "world"},
+                "child_frame_id": "odom",
+                "transform": {"translation": dict(zip("xyz", offset)),
+                              "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}]}
+            out.append((log_time - 1, "/tf_static", type_name, static))
+        for t in m["transforms"]:
+            t["header"]["frame_id"] = "odom"
+            for axis, o in zip("xyz", offset):
+                t["transform"]["translation"][axis] -= o
+        out.append((log_time, topic, type_name, m))
+        return out
+
+    log = tmp_path / "static.mcap"
+    rewrite_demo(log, rewrite)
+    whole = rmp.reduce_log(log)
+    assert whole.frame == "world"
+    np.testing.assert_allclose(whole.com, reference.com, atol=1e-12)
+    # 3 s in: the static transform is older than the 2 s of poses read before --start
+    k = 300
+    start = int(reference.log_time[k])
+    assert start - int(reference.log_time[0]) > 2.5e9
+    late = rmp.reduce_log(log, start=start)
+    assert late.log_time[0] == start
+    n = len(late.time)
+    assert n == len(reference.time) - k
+    np.testing.assert_allclose(late.com, reference.com[k:], atol=1e-12)
+    np.testing.assert_allclose(late.cop[1:-1], reference.cop[k + 1:-1], atol=1e-9)
 
 
 def test_not_a_log(tmp_path):

@@ -250,3 +250,76 @@ impl JointMerger {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros_msgs::{encode, JointState};
+
+    fn message(names: &[&str], position: &[f64], velocity: &[f64]) -> Vec<u8> {
+        encode(&JointState {
+            name: names.iter().map(|n| n.to_string()).collect(),
+            position: position.to_vec(),
+            velocity: velocity.to_vec(),
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    /// Legs and arms on their own topics: no sample until both have given
+    /// their joints, then each joint keeps its latest value; velocities only
+    /// while every joint's latest message had them.
+    #[test]
+    fn joints_keep_their_latest_value_across_topics() {
+        let model = Model::humanoid();
+        let names: Vec<&str> = model.joint_names().collect();
+        let (legs, arms) = names.split_at(12);
+        let mut merger = JointMerger::new(&model);
+        let (a, b) = (merger.topic_index("/legs"), merger.topic_index("/arms"));
+        assert_eq!((a, b, merger.topic_index("/legs")), (0, 1, 0));
+        let warnings = std::cell::RefCell::new(Vec::new());
+        let mut warn = |w: String| warnings.borrow_mut().push(w);
+        let legs_at = |x: f64| message(legs, &vec![x; legs.len()], &vec![-x; legs.len()]);
+        let first = legs_at(0.1);
+        let js = JointStateView::parse(&first).unwrap();
+        assert_eq!(merger.update(a, &js, &mut warn), Update::Updated);
+        assert!(merger.sample(1, 1).is_none(), "the arms are not known yet");
+        assert_eq!(merger.uncovered(), arms.to_vec());
+        let arms_msg = message(arms, &vec![0.5; arms.len()], &[]);
+        let js = JointStateView::parse(&arms_msg).unwrap();
+        assert_eq!(merger.update(b, &js, &mut warn), Update::Updated);
+        let s = merger.sample(7, 2).unwrap();
+        assert_eq!((s.log_time, s.t), (7, 2));
+        assert!(s.q[..12].iter().all(|&x| x == 0.1) && s.q[12..].iter().all(|&x| x == 0.5));
+        assert!(s.qd.is_none(), "the arms have no measured velocity");
+        // new legs, arms held
+        let second = legs_at(0.2);
+        let js = JointStateView::parse(&second).unwrap();
+        assert_eq!(merger.update(a, &js, &mut warn), Update::Updated);
+        let s = merger.sample(8, 3).unwrap();
+        assert!(s.q[..12].iter().all(|&x| x == 0.2) && s.q[12..].iter().all(|&x| x == 0.5));
+        // a NaN message changes nothing; a mismatched one neither
+        let bad = message(legs, &[f64::NAN; 12], &[]);
+        let js = JointStateView::parse(&bad).unwrap();
+        assert_eq!(merger.update(a, &js, &mut warn), Update::Skip(SkipReason::NonFiniteJointState));
+        let short = message(legs, &[9.0; 11], &[]);
+        let js = JointStateView::parse(&short).unwrap();
+        assert_eq!(merger.update(a, &js, &mut warn), Update::Skip(SkipReason::MismatchedArrays));
+        assert!(merger.sample(9, 4).unwrap().q[..12].iter().all(|&x| x == 0.2));
+        // every joint with a velocity: measured velocities
+        let arms_v = message(arms, &vec![0.6; arms.len()], &vec![1.5; arms.len()]);
+        let js = JointStateView::parse(&arms_v).unwrap();
+        assert_eq!(merger.update(b, &js, &mut warn), Update::Updated);
+        let qd = merger.sample(10, 5).unwrap().qd.unwrap();
+        assert!(qd[..12].iter().all(|&v| v == -0.2) && qd[12..].iter().all(|&v| v == 1.5));
+        assert!(warnings.borrow().is_empty(), "{warnings:?}");
+        // a joint on both topics is said once
+        let overlap = message(&[legs[0]], &[0.3], &[]);
+        let js = JointStateView::parse(&overlap).unwrap();
+        merger.update(b, &js, &mut warn);
+        merger.update(b, &js, &mut warn);
+        let warnings = warnings.into_inner();
+        assert_eq!(warnings.len(), 1);
+        assert!(warnings[0].contains(legs[0]) && warnings[0].contains("/legs") && warnings[0].contains("/arms"));
+    }
+}
