@@ -1,5 +1,6 @@
-"""The Python examples of the repository (examples/*.py) run against the
-installed bindings and exit 0 (pictures are skipped without matplotlib)."""
+"""The figure examples of the repository (examples/*.py) run against the
+installed bindings and exit 0 (pictures are skipped without matplotlib). The
+examples with arguments of their own have their own tests (``DEDICATED``)."""
 
 import subprocess
 import sys
@@ -8,7 +9,10 @@ import pytest
 
 from oracle import REPO
 
-EXAMPLES = sorted(p for p in (REPO / "examples").glob("*.py") if not p.name.startswith("_"))
+#: examples tested by their own test files (test_fleet_dask.py, test_push_recovery.py)
+DEDICATED = {"fleet_dask", "push_recovery", "push_evidence"}
+EXAMPLES = sorted(p for p in (REPO / "examples").glob("*.py")
+                  if not p.name.startswith("_") and p.stem not in DEDICATED)
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])
