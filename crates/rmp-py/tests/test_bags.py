@@ -252,3 +252,24 @@ def test_not_a_log(tmp_path):
         rmp.reduce_log(db)
     with pytest.raises(FileNotFoundError):
         rmp.reduce_log(tmp_path / "missing.mcap")
+
+
+def test_db3_cut_short_is_reduced_as_far_as_it_reads(tmp_path, reference):
+    """A .db3 whose recording stopped part-way (the file shorter than its
+    header says): every message on the pages written is reduced, the rest is
+    reported as truncation."""
+    bag = tmp_path / "bag"
+    write_rosbags(bag, demo_messages(), "sqlite3")
+    data = (bag / "bag.db3").read_bytes()
+    cut = tmp_path / "cut.db3"
+    cut.write_bytes(data[: len(data) * 6 // 10])
+    with pytest.warns(UserWarning, match="truncated"):
+        got = rmp.reduce_log(cut)
+    assert "truncated" in got.info["damage"]
+    n = len(got.time)
+    assert 50 < n < len(reference.time)
+    np.testing.assert_array_equal(got.com, reference.com[:n])
+    # a few bytes of header: refused
+    (tmp_path / "head.db3").write_bytes(data[:100])
+    with pytest.raises(rmp.LogError, match="head.db3"):
+        rmp.reduce_log(tmp_path / "head.db3")

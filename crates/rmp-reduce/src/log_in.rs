@@ -114,7 +114,7 @@ impl LogInput {
                         })
                         .collect()
                 }
-                Storage::Sqlite => sqlite_topics(&open_sqlite(path)?, path)?
+                Storage::Sqlite => sqlite_topics(&open_sqlite(path)?.conn, path)?
                     .into_values()
                     .collect::<Vec<_>>(),
             };
@@ -332,9 +332,40 @@ fn storage_files_in(dir: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
-fn open_sqlite(path: &Path) -> Result<Connection> {
-    Connection::open_with_flags(path, OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX)
-        .map_err(|e| ReduceError::MalformedLog(format!("{}: cannot open as SQLite: {e}", path.display())))
+/// An open `.db3`. A file cut short (shorter than its header says) is read
+/// from a copy padded with zero pages, so that SQLite opens it and every page
+/// that was written stays readable; `truncation` says so.
+struct Sqlite {
+    conn: Connection,
+    truncation: Option<String>,
+    _padded: Option<tempfile::NamedTempFile>,
+}
+
+fn open_sqlite(path: &Path) -> Result<Sqlite> {
+    let open = |p: &Path| {
+        Connection::open_with_flags(p, OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX)
+            .map_err(|e| ReduceError::MalformedLog(format!("{}: cannot open as SQLite: {e}", path.display())))
+    };
+    let size = std::fs::metadata(path).map_err(|e| ReduceError::io_at("stat", path, e))?.len();
+    let Some((expected, truncation)) = sqlite_truncation(path, size) else {
+        return Ok(Sqlite {
+            conn: open(path)?,
+            truncation: None,
+            _padded: None,
+        });
+    };
+    let pad = || -> std::io::Result<tempfile::NamedTempFile> {
+        let mut copy = tempfile::NamedTempFile::new()?;
+        std::io::copy(&mut File::open(path)?, copy.as_file_mut())?;
+        copy.as_file().set_len(expected)?;
+        Ok(copy)
+    };
+    let padded = pad().map_err(|e| ReduceError::io(format!("{} is cut short ({truncation}); cannot copy it to read it", path.display()), e))?;
+    Ok(Sqlite {
+        conn: open(padded.path())?,
+        truncation: Some(truncation),
+        _padded: Some(padded),
+    })
 }
 
 fn not_a_bag(path: &Path, e: impl std::fmt::Display) -> ReduceError {
@@ -361,7 +392,23 @@ fn sqlite_topics(conn: &Connection, path: &Path) -> Result<BTreeMap<i64, TopicIn
     rows.collect::<rusqlite::Result<_>>().map_err(|e| not_a_bag(path, e))
 }
 
-/// The messages of one `.db3` that pass `filter`, in timestamp order.
+/// The size the SQLite header gives and "truncated: N of M bytes", when the
+/// file is shorter (a recording cut short; not for headers claiming more than
+/// 64 times the file).
+fn sqlite_truncation(path: &Path, size: u64) -> Option<(u64, String)> {
+    let mut head = [0u8; 32];
+    File::open(path).ok()?.read_exact(&mut head).ok()?;
+    let page_size = match u16::from_be_bytes([head[16], head[17]]) {
+        1 => 65_536,
+        n => u64::from(n),
+    };
+    let pages = u64::from(u32::from_be_bytes([head[28], head[29], head[30], head[31]]));
+    let expected = page_size * pages;
+    (size < expected && expected / 64 <= size).then(|| (expected, format!("truncated: {size} of {expected} bytes")))
+}
+
+/// The messages of one `.db3` that pass `filter`, in timestamp order (in
+/// recording order if the ordered query cannot start, as in a damaged file).
 fn read_sqlite(
     path: &Path,
     filter: &ReadFilter,
@@ -373,7 +420,11 @@ fn read_sqlite(
         ..Default::default()
     };
     let size = std::fs::metadata(path).map_or(0, |m| m.len());
-    let conn = open_sqlite(path)?;
+    let Sqlite {
+        conn,
+        truncation,
+        _padded,
+    } = open_sqlite(path)?;
     let topics: BTreeMap<i64, TopicInfo> = sqlite_topics(&conn, path)?
         .into_iter()
         .filter(|(_, t)| filter.topics.as_ref().is_none_or(|f| f.contains(&t.name)))
@@ -381,68 +432,87 @@ fn read_sqlite(
     if topics.is_empty() {
         return Ok(report);
     }
-    // the row ids run 1..=N: the largest gives the progress without a count scan
+    // the row ids run 1..=N: the largest gives the progress without a count
+    // scan (none if it cannot be read)
     let last_id: i64 = conn
         .query_row("SELECT coalesce(max(id), 0) FROM messages", [], |r| r.get(0))
-        .map_err(|e| not_a_bag(path, e))?;
+        .unwrap_or(0);
     let ids: Vec<String> = topics.keys().map(i64::to_string).collect();
-    let sql = format!(
-        "SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({}) AND timestamp BETWEEN ?1 AND ?2 ORDER BY timestamp, id",
+    let select = format!(
+        "SELECT topic_id, timestamp, data FROM messages WHERE topic_id IN ({}) AND timestamp BETWEEN ?1 AND ?2",
         ids.join(",")
     );
     let to_i64 = |t: u64| i64::try_from(t).unwrap_or(i64::MAX);
-    let (start, end) = (
+    let bounds = [
         to_i64(filter.start.unwrap_or(0)),
         to_i64(filter.end.unwrap_or(u64::MAX)),
-    );
-    let mut stmt = conn.prepare(&sql).map_err(|e| not_a_bag(path, e))?;
-    let mut rows = match stmt.query([start, end]) {
-        Ok(r) => r,
-        Err(e) => {
-            report.damage = Some(format!("cannot read the messages: {e}"));
-            return Ok(report);
-        }
-    };
-    loop {
-        let row = match rows.next() {
-            Ok(Some(row)) => row,
-            Ok(None) => break,
+    ];
+    let mut damage = None;
+    for sql in [format!("{select} ORDER BY timestamp, id"), select] {
+        damage = None;
+        let mut stmt = match conn.prepare(&sql) {
+            Ok(s) => s,
             Err(e) => {
-                report.damage = Some(format!("after {} messages: {e}", report.messages));
-                break;
+                damage = Some(format!("cannot read the messages: {e}"));
+                continue;
             }
         };
-        let fields =
-            (|| -> rusqlite::Result<(i64, i64, &[u8])> { Ok((row.get(0)?, row.get(1)?, row.get_ref(2)?.as_blob()?)) })(
-            );
-        let (topic_id, timestamp, data) = match fields {
-            Ok(f) => f,
+        let mut rows = match stmt.query(bounds) {
+            Ok(r) => r,
             Err(e) => {
-                report.damage = Some(format!("message {} is malformed: {e}", report.messages));
-                break;
+                damage = Some(format!("cannot read the messages: {e}"));
+                continue;
             }
         };
-        let Some(topic) = topics.get(&topic_id) else { continue };
-        let flow = on_message(MsgRef {
-            topic: &topic.name,
-            schema_name: &topic.type_name,
-            schema_encoding: "ros2msg",
-            message_encoding: &topic.encoding,
-            log_time: u64::try_from(timestamp).unwrap_or(0),
-            data,
-            index: report.messages,
-        })?;
-        report.messages += 1;
-        if report.messages % 4096 == 0 && last_id > 0 {
-            progress(
-                (size as f64 * (report.messages as f64 / last_id as f64).min(1.0)) as u64,
-                size,
-            );
+        loop {
+            let row = match rows.next() {
+                Ok(Some(row)) => row,
+                Ok(None) => break,
+                Err(e) => {
+                    damage = Some(format!("after {} messages: {e}", report.messages));
+                    break;
+                }
+            };
+            let fields = (|| -> rusqlite::Result<(i64, i64, &[u8])> {
+                Ok((row.get(0)?, row.get(1)?, row.get_ref(2)?.as_blob()?))
+            })();
+            let (topic_id, timestamp, data) = match fields {
+                Ok(f) => f,
+                Err(e) => {
+                    damage = Some(format!("message {} is malformed: {e}", report.messages));
+                    break;
+                }
+            };
+            let Some(topic) = topics.get(&topic_id) else { continue };
+            let flow = on_message(MsgRef {
+                topic: &topic.name,
+                schema_name: &topic.type_name,
+                schema_encoding: "ros2msg",
+                message_encoding: &topic.encoding,
+                log_time: u64::try_from(timestamp).unwrap_or(0),
+                data,
+                index: report.messages,
+            })?;
+            report.messages += 1;
+            if report.messages % 4096 == 0 && last_id > 0 {
+                progress(
+                    (size as f64 * (report.messages as f64 / last_id as f64).min(1.0)) as u64,
+                    size,
+                );
+            }
+            if flow == Flow::Stop {
+                break;
+            }
         }
-        if flow == Flow::Stop {
+        // the ordered query failed before its first message: try recording order
+        if damage.is_none() || report.messages > 0 {
             break;
         }
     }
+    report.damage = match (truncation, damage) {
+        (Some(t), Some(d)) => Some(format!("{t}; {d}")),
+        (t, d) => t.or(d),
+    };
     progress(size, size);
     Ok(report)
 }
