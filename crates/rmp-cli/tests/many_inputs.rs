@@ -11,7 +11,7 @@ fn reduce_many(inputs: &[&Path], out_dir: &Path, extra: &[&str]) -> std::process
     let mut args: Vec<&std::ffi::OsStr> = vec!["reduce".as_ref()];
     args.extend(inputs.iter().map(|p| p.as_os_str()));
     args.extend(["-o".as_ref(), out_dir.as_os_str()]);
-    args.extend(extra.iter().map(|s| std::ffi::OsStr::new(s)));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
     run_path(&args)
 }
 

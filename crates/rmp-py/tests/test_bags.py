@@ -268,7 +268,8 @@ def test_db3_cut_short_is_reduced_as_far_as_it_reads(tmp_path, reference):
     assert "truncated" in got.info["damage"]
     n = len(got.time)
     assert 50 < n < len(reference.time)
-    np.testing.assert_array_equal(got.com, reference.com[:n])
+    # the last samples see fewer poses after them (one-sided derivatives): not compared
+    np.testing.assert_array_equal(got.com[: n - 10], reference.com[: n - 10])
     # a few bytes of header: refused
     (tmp_path / "head.db3").write_bytes(data[:100])
     with pytest.raises(rmp.LogError, match="head.db3"):

@@ -301,10 +301,16 @@ mod tests {
         // a NaN message changes nothing; a mismatched one neither
         let bad = message(legs, &[f64::NAN; 12], &[]);
         let js = JointStateView::parse(&bad).unwrap();
-        assert_eq!(merger.update(a, &js, &mut warn), Update::Skip(SkipReason::NonFiniteJointState));
+        assert_eq!(
+            merger.update(a, &js, &mut warn),
+            Update::Skip(SkipReason::NonFiniteJointState)
+        );
         let short = message(legs, &[9.0; 11], &[]);
         let js = JointStateView::parse(&short).unwrap();
-        assert_eq!(merger.update(a, &js, &mut warn), Update::Skip(SkipReason::MismatchedArrays));
+        assert_eq!(
+            merger.update(a, &js, &mut warn),
+            Update::Skip(SkipReason::MismatchedArrays)
+        );
         assert!(merger.sample(9, 4).unwrap().q[..12].iter().all(|&x| x == 0.2));
         // every joint with a velocity: measured velocities
         let arms_v = message(arms, &vec![0.6; arms.len()], &vec![1.5; arms.len()]);

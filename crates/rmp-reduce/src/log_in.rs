@@ -346,7 +346,9 @@ fn open_sqlite(path: &Path) -> Result<Sqlite> {
         Connection::open_with_flags(p, OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX)
             .map_err(|e| ReduceError::MalformedLog(format!("{}: cannot open as SQLite: {e}", path.display())))
     };
-    let size = std::fs::metadata(path).map_err(|e| ReduceError::io_at("stat", path, e))?.len();
+    let size = std::fs::metadata(path)
+        .map_err(|e| ReduceError::io_at("stat", path, e))?
+        .len();
     let Some((expected, truncation)) = sqlite_truncation(path, size) else {
         return Ok(Sqlite {
             conn: open(path)?,
@@ -360,7 +362,15 @@ fn open_sqlite(path: &Path) -> Result<Sqlite> {
         copy.as_file().set_len(expected)?;
         Ok(copy)
     };
-    let padded = pad().map_err(|e| ReduceError::io(format!("{} is cut short ({truncation}); cannot copy it to read it", path.display()), e))?;
+    let padded = pad().map_err(|e| {
+        ReduceError::io(
+            format!(
+                "{} is cut short ({truncation}); cannot copy it to read it",
+                path.display()
+            ),
+            e,
+        )
+    })?;
     Ok(Sqlite {
         conn: open(padded.path())?,
         truncation: Some(truncation),
@@ -494,7 +504,7 @@ fn read_sqlite(
                 index: report.messages,
             })?;
             report.messages += 1;
-            if report.messages % 4096 == 0 && last_id > 0 {
+            if report.messages.is_multiple_of(4096) && last_id > 0 {
                 progress(
                     (size as f64 * (report.messages as f64 / last_id as f64).min(1.0)) as u64,
                     size,
