@@ -31,9 +31,13 @@ pub enum Command {
     /// Summarize a robot model and its RMP at the zero pose.
     #[command(after_help = EXIT_CODES)]
     Inspect(InspectArgs),
-    /// Reduce a ROS 2 MCAP log to an RMP trajectory (MCAP for Foxglove, or CSV).
+    /// Reduce a ROS 2 MCAP log to an RMP trajectory (MCAP for Foxglove, CSV or Parquet).
     #[command(after_help = REDUCE_HELP)]
     Reduce(ReduceArgs),
+    /// Draw a reduced trajectory (an rmp MCAP, CSV or Parquet output) as PNG
+    /// or SVG: ground tracks, leg, ellipsoid and momentum over time.
+    #[command(after_help = EXIT_CODES)]
+    Plot(PlotArgs),
     /// Write a synthetic rosbag2-style MCAP log of the shipped humanoid doing a
     /// sumo-style motion (the demo log).
     #[command(after_help = EXIT_CODES)]
@@ -68,6 +72,8 @@ pub enum Format {
     Mcap,
     /// CSV: one row per sample, header first.
     Csv,
+    /// Parquet (zstd): the CSV's columns, float64 (int64 times, boolean flags).
+    Parquet,
 }
 
 impl From<Format> for rmp_reduce::OutputFormat {
@@ -75,6 +81,7 @@ impl From<Format> for rmp_reduce::OutputFormat {
         match f {
             Format::Mcap => Self::Mcap,
             Format::Csv => Self::Csv,
+            Format::Parquet => Self::Parquet,
         }
     }
 }
@@ -101,9 +108,12 @@ the base body twist and its rate by central differences (one-sided at the ends
 and next to gaps of more than 5 sample periods). A sample with NaN or inf is
 skipped and counted.
 
-Output: OUT defaults to LOG with the extension .rmp.mcap or .rmp.csv; it is
-written to a temporary file in the same directory and renamed at the end, so a
-failed run leaves nothing behind.
+Output: OUT defaults to LOG with the extension .rmp.mcap, .rmp.csv or
+.rmp.parquet (--format, else OUT's extension); it is written to a temporary
+file in the same directory and renamed at the end, so a failed run leaves
+nothing behind. Parquet has the CSV's columns: int64 times, float64 numbers
+(NaN where the CSV has nan), the flight flag as boolean; zstd, row groups of
+65536 rows, the run's provenance as rmp.* key-value metadata.
 
 Exit codes:
   0  success
@@ -127,7 +137,7 @@ pub struct ReduceArgs {
     /// Foxglove's 3D panel); 0 writes no scene. `/rmp/state` has every sample.
     #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
     pub scene_rate: f64,
-    /// Output file (default: LOG with extension .rmp.mcap or .rmp.csv).
+    /// Output file (default: LOG with extension .rmp.mcap, .rmp.csv or .rmp.parquet).
     #[arg(short, long)]
     pub output: Option<PathBuf>,
     /// Output format (default: from the OUT extension, else mcap).
@@ -163,6 +173,19 @@ pub struct ReduceArgs {
     #[arg(long, value_parser = parse_time)]
     pub end: Option<u64>,
     /// No progress bar and no summary line (warnings and errors still print).
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// `rmp-cli plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// The reduced trajectory: an rmp MCAP, CSV or Parquet output of `reduce`.
+    pub reduced: PathBuf,
+    /// The picture: `.png` or `.svg`.
+    #[arg(short, long, default_value = "rmp.png")]
+    pub output: PathBuf,
+    /// No summary line.
     #[arg(short, long)]
     pub quiet: bool,
 }

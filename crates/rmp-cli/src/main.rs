@@ -1,7 +1,8 @@
 //! `rmp-cli`: Reaction Mass Pendulum reduction from the command line.
 //!
 //! Subcommands: `inspect` (a model and its RMP at the zero pose), `reduce`
-//! (a ROS 2 MCAP log to an RMP trajectory), `simulate` (the demo log).
+//! (a ROS 2 MCAP log to an RMP trajectory), `plot` (a picture of one),
+//! `simulate` (the demo log).
 //! Errors are printed once, here, on one line; exit codes are listed in
 //! `cli::EXIT_CODES` and in `--help`. The work is done by `rmp-core` and
 //! `rmp-reduce`; this crate parses arguments, shows progress and prints.
@@ -9,6 +10,7 @@
 mod cli;
 mod exit;
 mod inspect;
+mod plot;
 mod reduce;
 mod simulate;
 
@@ -22,6 +24,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         cli::Command::Inspect(args) => inspect::run(args),
         cli::Command::Reduce(args) => reduce::run(args),
+        cli::Command::Plot(args) => plot::run(args),
         cli::Command::Simulate(args) => simulate::run(args),
     };
     match result {

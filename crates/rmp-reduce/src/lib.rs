@@ -8,7 +8,8 @@
 //! CDR) → [`joints`] (names to the model's joint vector) and the base pose
 //! ([`tf`], [`interp`]) → [`diff`] (finite differences) → [`record`] (one
 //! [`RmpRecord`] per sample, from `rmp-core`) → a [`Sink`] ([`mcap_out`],
-//! [`csv_out`], in memory as [`Collected`], or [`figures`]).
+//! [`csv_out`], `parquet_out` (feature `parquet`), in memory as
+//! [`Collected`], or [`figures`]).
 //!
 //! Errors are [`ReduceError`]s that name the file, topic or option at fault;
 //! samples that cannot be reduced are skipped and counted by [`SkipReason`].
@@ -34,8 +35,11 @@ pub mod mcap_in;
 pub mod mcap_out;
 pub mod mcap_records;
 pub mod output;
+#[cfg(feature = "parquet")]
+pub mod parquet_out;
 pub mod pipeline;
 pub mod record;
+pub mod reduced_in;
 pub mod ros_msgs;
 pub mod tf;
 

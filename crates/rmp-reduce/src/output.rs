@@ -94,6 +94,8 @@ pub enum OutputFormat {
     Mcap,
     /// CSV: one row per sample.
     Csv,
+    /// Parquet: the CSV's columns, typed, zstd (needs the `parquet` feature).
+    Parquet,
 }
 
 impl OutputFormat {
@@ -102,20 +104,25 @@ impl OutputFormat {
         match self {
             Self::Mcap => "rmp.mcap",
             Self::Csv => "rmp.csv",
+            Self::Parquet => "rmp.parquet",
         }
     }
 
-    /// The format a path's extension names (`.csv` is CSV, anything else MCAP).
+    /// The format a path's extension names (`.csv` is CSV, `.parquet` Parquet,
+    /// anything else MCAP).
     pub fn of_path(path: &Path) -> Self {
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        let is = |ext: &str| path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext));
+        if is("csv") {
             Self::Csv
+        } else if is("parquet") {
+            Self::Parquet
         } else {
             Self::Mcap
         }
     }
 }
 
-/// The default output path: `LOG` with `.rmp.mcap` / `.rmp.csv`.
+/// The default output path: `LOG` with `.rmp.mcap` / `.rmp.csv` / `.rmp.parquet`.
 pub fn default_output(log: &Path, format: OutputFormat) -> PathBuf {
     let stem = log
         .file_stem()
@@ -130,6 +137,9 @@ pub enum FileSink {
     Mcap(Box<crate::mcap_out::McapSink>),
     /// CSV output.
     Csv(crate::csv_out::CsvSink),
+    /// Parquet output.
+    #[cfg(feature = "parquet")]
+    Parquet(Box<crate::parquet_out::ParquetSink>),
 }
 
 impl FileSink {
@@ -137,11 +147,20 @@ impl FileSink {
     /// `mcap` applies to MCAP output.
     ///
     /// # Errors
-    /// The file cannot be created; bad `mcap` options.
+    /// The file cannot be created; bad `mcap` options; Parquet asked of a
+    /// build without the `parquet` feature.
     pub fn create(dest: &Path, format: OutputFormat, mcap: &crate::mcap_out::McapOptions) -> Result<Self> {
         Ok(match format {
             OutputFormat::Mcap => Self::Mcap(Box::new(crate::mcap_out::McapSink::create_with(dest, mcap)?)),
             OutputFormat::Csv => Self::Csv(crate::csv_out::CsvSink::create(dest)?),
+            #[cfg(feature = "parquet")]
+            OutputFormat::Parquet => Self::Parquet(Box::new(crate::parquet_out::ParquetSink::create(dest)?)),
+            #[cfg(not(feature = "parquet"))]
+            OutputFormat::Parquet => {
+                return Err(ReduceError::InvalidOptions(
+                    "Parquet output: this build of rmp-reduce has no `parquet` feature".into(),
+                ))
+            }
         })
     }
 }
@@ -153,6 +172,8 @@ impl Sink for FileSink {
         match self {
             Self::Mcap(s) => s.write(record, frame),
             Self::Csv(s) => s.write(record, frame),
+            #[cfg(feature = "parquet")]
+            Self::Parquet(s) => s.write(record, frame),
         }
     }
 
@@ -160,6 +181,8 @@ impl Sink for FileSink {
         match self {
             Self::Mcap(s) => s.finish(info),
             Self::Csv(s) => s.finish(info),
+            #[cfg(feature = "parquet")]
+            Self::Parquet(s) => s.finish(info),
         }
     }
 }

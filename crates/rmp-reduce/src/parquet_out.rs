@@ -1,0 +1,363 @@
+//! Parquet output: the CSV's columns, with the CSV's names and in its order
+//! ([`csv_header`]), as typed Arrow columns for pandas, polars and DuckDB.
+//!
+//! - `timestamp_sec`, `timestamp_nsec`, `log_time`: `int64` (a time past
+//!   `i64::MAX` ns, the year 2262, is an error rather than a wrapped value);
+//! - every number: `float64`, NaN where the CSV writes `nan` (the CoP and leg
+//!   of a flight sample), never null;
+//! - flags (`flight`): `boolean`, where the CSV writes `0` / `1`.
+//!
+//! Each column carries its field's description and unit as Arrow field
+//! metadata (`description`); the file's key-value metadata holds the run's
+//! provenance ([`RunInfo::to_map`], the keys of the MCAP output's `rmp`
+//! metadata record prefixed with `rmp.`).
+//!
+//! Memory stays bounded whatever the log's length: states are buffered
+//! [`BATCH_ROWS`] at a time in Arrow builders, and the writer holds at most
+//! one row group ([`ROW_GROUP_ROWS`] rows) of encoded, zstd-compressed pages.
+//! The file is written to a temporary name and renamed at the end
+//! ([`AtomicFile`]): a failed run leaves nothing behind.
+
+use std::collections::HashMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field as ArrowField, Schema, SchemaRef};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+
+use crate::error::{ReduceError, Result};
+use crate::fields::{csv_header, Shape, FIELDS, MAX_COMPONENTS};
+use crate::output::{AtomicFile, RunInfo, Sink};
+use crate::record::RmpRecord;
+
+/// Rows per row group: 64 Ki, a few MB of compressed columns.
+pub const ROW_GROUP_ROWS: usize = 1 << 16;
+
+/// Rows buffered in the Arrow builders before they go to the encoder.
+pub const BATCH_ROWS: usize = 8192;
+
+/// The zstd level (zstd's default).
+const ZSTD_LEVEL: i32 = 3;
+
+/// The prefix of the provenance keys in the file's key-value metadata.
+pub const METADATA_PREFIX: &str = "rmp.";
+
+/// One column's values while they are buffered.
+enum Column {
+    Int(Int64Builder),
+    Float(Float64Builder),
+    Flag(BooleanBuilder),
+}
+
+impl Column {
+    fn finish(&mut self) -> ArrayRef {
+        match self {
+            Self::Int(b) => Arc::new(b.finish()),
+            Self::Float(b) => Arc::new(b.finish()),
+            Self::Flag(b) => Arc::new(b.finish()),
+        }
+    }
+}
+
+/// The Arrow schema of the Parquet output: [`csv_header`]'s columns, typed.
+pub fn schema() -> Schema {
+    let names = csv_header();
+    let mut names = names.into_iter();
+    let mut fields = Vec::with_capacity(names.len());
+    let times = [
+        "Sample time, whole seconds (s)",
+        "Sample time, nanoseconds past the second (ns)",
+        "Log time of the source joint-state message (ns)",
+    ];
+    for description in times {
+        let name = names.next().unwrap_or_default();
+        fields.push(described(ArrowField::new(name, DataType::Int64, false), description));
+    }
+    for f in FIELDS {
+        let data_type = if f.shape == Shape::Flag {
+            DataType::Boolean
+        } else {
+            DataType::Float64
+        };
+        for _ in 0..f.shape.count() {
+            let name = names.next().unwrap_or_default();
+            fields.push(described(
+                ArrowField::new(name, data_type.clone(), false),
+                f.description,
+            ));
+        }
+    }
+    Schema::new(fields)
+}
+
+fn described(field: ArrowField, description: &str) -> ArrowField {
+    field.with_metadata(HashMap::from([("description".to_string(), description.to_string())]))
+}
+
+/// Writes rows to a Parquet file, atomically.
+pub struct ParquetSink {
+    writer: ArrowWriter<File>,
+    out: AtomicFile,
+    dest: PathBuf,
+    schema: SchemaRef,
+    columns: Vec<Column>,
+    rows: usize,
+}
+
+impl ParquetSink {
+    /// Starts writing `dest` (a temporary file until [`Sink::finish`]).
+    ///
+    /// # Errors
+    /// The file cannot be created.
+    pub fn create(dest: &Path) -> Result<Self> {
+        let mut out = AtomicFile::create(dest)?;
+        let file = out.take_file()?;
+        let schema = Arc::new(schema());
+        let level = ZstdLevel::try_new(ZSTD_LEVEL).map_err(|e| parquet_err(dest, e))?;
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(level))
+            .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+            // measured values rarely repeat: plain encoding, zstd does the rest
+            .set_dictionary_enabled(false)
+            .build();
+        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| parquet_err(dest, e))?;
+        let columns = schema
+            .fields()
+            .iter()
+            .map(|f| match f.data_type() {
+                DataType::Int64 => Column::Int(Int64Builder::with_capacity(BATCH_ROWS)),
+                DataType::Boolean => Column::Flag(BooleanBuilder::with_capacity(BATCH_ROWS)),
+                _ => Column::Float(Float64Builder::with_capacity(BATCH_ROWS)),
+            })
+            .collect();
+        Ok(Self {
+            writer,
+            out,
+            dest: dest.to_path_buf(),
+            schema,
+            columns,
+            rows: 0,
+        })
+    }
+
+    /// Hands the buffered rows to the encoder.
+    fn flush_batch(&mut self) -> Result<()> {
+        if self.rows == 0 {
+            return Ok(());
+        }
+        let arrays: Vec<ArrayRef> = self.columns.iter_mut().map(Column::finish).collect();
+        let batch = RecordBatch::try_new(self.schema.clone(), arrays)
+            .map_err(|e| ReduceError::Output(format!("Parquet output {}: {e}", self.dest.display())))?;
+        self.writer.write(&batch).map_err(|e| parquet_err(&self.dest, e))?;
+        self.rows = 0;
+        Ok(())
+    }
+}
+
+fn parquet_err(dest: &Path, e: impl std::fmt::Display) -> ReduceError {
+    ReduceError::Output(format!("Parquet output {}: {e}", dest.display()))
+}
+
+/// `t` (ns) as Parquet's signed 64-bit integer.
+fn signed(t: u64, what: &str) -> Result<i64> {
+    i64::try_from(t)
+        .map_err(|_| ReduceError::Output(format!("{what} {t} ns is past the int64 range of the Parquet output")))
+}
+
+impl Sink for ParquetSink {
+    type Output = ();
+
+    fn write(&mut self, record: &RmpRecord, _frame: &str) -> Result<()> {
+        let times = [
+            signed(record.stamp / 1_000_000_000, "the sample time")?,
+            signed(record.stamp % 1_000_000_000, "the sample time")?,
+            signed(record.log_time, "the log time")?,
+        ];
+        let mut columns = self.columns.iter_mut();
+        for t in times {
+            if let Some(Column::Int(b)) = columns.next() {
+                b.append_value(t);
+            }
+        }
+        let mut values = [0.0; MAX_COMPONENTS];
+        for f in FIELDS {
+            (f.values)(record, &mut values);
+            for v in &values[..f.shape.count()] {
+                match columns.next() {
+                    Some(Column::Float(b)) => b.append_value(*v),
+                    Some(Column::Flag(b)) => b.append_value(*v != 0.0),
+                    _ => {
+                        return Err(ReduceError::Output(
+                            "the Parquet columns do not match the fields".into(),
+                        ))
+                    }
+                }
+            }
+        }
+        self.rows += 1;
+        if self.rows == BATCH_ROWS {
+            self.flush_batch()?;
+        }
+        Ok(())
+    }
+
+    fn finish(mut self, info: &RunInfo) -> Result<()> {
+        self.flush_batch()?;
+        for (k, v) in info.to_map() {
+            self.writer
+                .append_key_value_metadata(KeyValue::new(format!("{METADATA_PREFIX}{k}"), v));
+        }
+        let ParquetSink { writer, out, dest, .. } = self;
+        let file = writer.into_inner().map_err(|e| parquet_err(&dest, e))?;
+        out.commit(file)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arrow_array::{Array, BooleanArray, Float64Array, Int64Array, RecordBatchReader};
+    use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    /// A record whose every value differs from the others' (`k` its index).
+    fn record(k: u64) -> RmpRecord {
+        let x = k as f64;
+        RmpRecord {
+            log_time: 1_700_000_000_000_000_000 + 10_000_000 * k,
+            stamp: 1_700_000_000_000_000_000 + 10_000_000 * k + 7,
+            mass: 49.25,
+            com: Vector3::new(0.1 + x, -0.2, 0.68),
+            cop: if k % 3 == 2 {
+                Vector3::from_element(f64::NAN)
+            } else {
+                Vector3::new(0.01 * x, 1e-7, 0.0)
+            },
+            inertia: Matrix3::new(3.0, 0.1, 0.2, 0.1, 2.5, -0.3, 0.2, -0.3, 1.0 + x),
+            semi_axes: Vector3::new(0.5, 0.25, 0.125 * x),
+            axes: Matrix3::identity(),
+            orientation: UnitQuaternion::identity(),
+            moment_gap: 0.25,
+            leg_length: 0.68 - x * 1e-3,
+            theta: 1.5,
+            phi: f64::NAN,
+            tilt: Vector2::new(0.07, -0.02 * x),
+            coordinates: std::array::from_fn(|i| i as f64 * 0.5 - x / 3.0),
+            angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
+            angular_velocity: Vector3::new(0.5, -0.25, x),
+            flight: k % 3 == 2,
+        }
+    }
+
+    fn read_back(path: &Path) -> (SchemaRef, Vec<RecordBatch>, Vec<KeyValue>, usize) {
+        let file = File::open(path).unwrap();
+        let builder = ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+        let meta = builder.metadata().clone();
+        let kv = meta.file_metadata().key_value_metadata().cloned().unwrap_or_default();
+        let reader = builder.build().unwrap();
+        let schema = reader.schema();
+        let batches: Vec<RecordBatch> = reader.map(|b| b.unwrap()).collect();
+        (schema, batches, kv, meta.num_row_groups())
+    }
+
+    /// Every cell reads back as the CSV row writes it: the same column names
+    /// in the same order, the same numbers bit for bit (NaN where the CSV has
+    /// `nan`), the flag as a boolean; row groups of `ROW_GROUP_ROWS`; zstd.
+    #[test]
+    fn reads_back_as_the_csv_rows() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.parquet");
+        let n = ROW_GROUP_ROWS + BATCH_ROWS + 5;
+        let mut sink = ParquetSink::create(&path).unwrap();
+        for k in 0..n as u64 {
+            sink.write(&record(k), "world").unwrap();
+        }
+        assert!(!path.exists(), "nothing under the final name before finish");
+        let info = RunInfo {
+            robot: "rmp_humanoid".into(),
+            samples: n as u64,
+            ..RunInfo::default()
+        };
+        sink.finish(&info).unwrap();
+
+        let (schema, batches, kv, row_groups) = read_back(&path);
+        let names: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
+        assert_eq!(names, csv_header());
+        assert_eq!(row_groups, 2);
+        let meta = parquet::file::reader::SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+        let column = parquet::file::reader::FileReader::metadata(&meta)
+            .row_group(0)
+            .column(5)
+            .compression();
+        assert!(matches!(column, Compression::ZSTD(_)), "{column:?}");
+        let kv: HashMap<String, Option<String>> = kv.into_iter().map(|e| (e.key, e.value)).collect();
+        assert_eq!(kv["rmp.robot"].as_deref(), Some("rmp_humanoid"));
+        assert_eq!(kv["rmp.samples"].as_deref(), Some(n.to_string().as_str()));
+
+        let mut row = 0u64;
+        let mut line = Vec::new();
+        for batch in &batches {
+            for i in 0..batch.num_rows() {
+                line.clear();
+                crate::fields::write_csv_row(&record(row), &mut line);
+                let cells: Vec<String> = String::from_utf8(line.clone())
+                    .unwrap()
+                    .split(',')
+                    .map(String::from)
+                    .collect();
+                assert_eq!(cells.len(), batch.num_columns());
+                for (c, cell) in cells.iter().enumerate() {
+                    let col = batch.column(c);
+                    assert_eq!(col.null_count(), 0);
+                    let got = if let Some(a) = col.as_any().downcast_ref::<Int64Array>() {
+                        a.value(i).to_string()
+                    } else if let Some(a) = col.as_any().downcast_ref::<BooleanArray>() {
+                        u8::from(a.value(i)).to_string()
+                    } else {
+                        let v = col.as_any().downcast_ref::<Float64Array>().unwrap().value(i);
+                        if v.is_nan() {
+                            "nan".into()
+                        } else {
+                            v.to_string()
+                        }
+                    };
+                    assert_eq!(&got, cell, "row {row} column {}", names[c]);
+                }
+                row += 1;
+            }
+        }
+        assert_eq!(row, n as u64);
+    }
+
+    /// No row: a valid file with the schema and no rows.
+    #[test]
+    fn empty_output_is_valid() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("empty.parquet");
+        ParquetSink::create(&path).unwrap().finish(&RunInfo::default()).unwrap();
+        let (schema, batches, _, _) = read_back(&path);
+        assert_eq!(schema.fields().len(), csv_header().len());
+        assert_eq!(batches.iter().map(RecordBatch::num_rows).sum::<usize>(), 0);
+    }
+
+    /// A sink dropped without finishing leaves no file; a time past int64 is
+    /// an error, not a wrapped value.
+    #[test]
+    fn failure_leaves_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.parquet");
+        let mut sink = ParquetSink::create(&path).unwrap();
+        let mut r = record(0);
+        r.log_time = u64::MAX;
+        let err = sink.write(&r, "world").unwrap_err().to_string();
+        assert!(err.contains("log time") && err.contains("int64"), "{err}");
+        drop(sink);
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}
