@@ -63,6 +63,11 @@ fn plots_every_output_format() {
         std::fs::read(&inputs[2]).unwrap().starts_with(b"PAR1"),
         "--format parquet wrote Parquet"
     );
+    let by_extension = reduce_demo(dir.path(), "demo.parquet", &[]);
+    assert_eq!(
+        std::fs::read(&by_extension).unwrap(),
+        std::fs::read(&inputs[2]).unwrap()
+    );
     let mut pictures = Vec::new();
     for input in &inputs {
         let png_path = dir
@@ -119,8 +124,9 @@ fn plots_every_output_format() {
     assert!(body(&pictures[0]) == body(&pictures[2]), "MCAP and Parquet plot alike");
 }
 
-/// What is not an rmp output is refused with a message naming the file, and
-/// no picture is left behind.
+/// What is not an rmp output (or a cut Parquet file) is refused with a
+/// message naming the file, and no picture is left behind; an MCAP output
+/// cut short plots what was read, with a warning and exit code 3.
 #[test]
 fn bad_inputs_are_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -129,7 +135,12 @@ fn bad_inputs_are_refused() {
     std::fs::write(&text, "a,b\n1,2\n").unwrap();
     let other_csv = dir.path().join("other.csv");
     std::fs::write(&other_csv, "timestamp_sec,timestamp_nsec,com_x\n1,2,3\n").unwrap();
-    let cases: [(&Path, &str); 4] = [
+    // a Parquet output and an MCAP output cut short
+    let parquet = reduce_demo(dir.path(), "demo.rmp.parquet", &[]);
+    let cut_parquet = dir.path().join("cut.parquet");
+    std::fs::write(&cut_parquet, &std::fs::read(&parquet).unwrap()[..5000]).unwrap();
+    let cases: [(&Path, &str); 5] = [
+        (&cut_parquet, "is not an rmp output"),
         (&text, "is not an rmp output"),
         (&other_csv, "no column 'com_y'"),
         (&demo(), "has no /rmp/state messages"),
@@ -147,6 +158,13 @@ fn bad_inputs_are_refused() {
         assert!(!err.contains("panicked"), "{err}");
         assert!(!picture.exists());
     }
+    let mcap = reduce_demo(dir.path(), "demo.rmp.mcap", &[]);
+    let bytes = std::fs::read(&mcap).unwrap();
+    let cut_mcap = dir.path().join("cut.mcap");
+    std::fs::write(&cut_mcap, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let o = plot(&cut_mcap, &picture);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: ") && picture.exists(), "{}", stderr(&o));
     let out = reduce_demo(dir.path(), "demo.rmp.csv", &[]);
     let o = plot(&out, &dir.path().join("rmp.jpg"));
     assert_eq!(o.status.code(), Some(1));

@@ -279,6 +279,9 @@ mod tests {
             sink.write(&record(k), "world").unwrap();
         }
         assert!(!path.exists(), "nothing under the final name before finish");
+        // streaming: the first row group is on disk, the rest within one group
+        assert_eq!(sink.writer.flushed_row_groups().len(), 1);
+        assert!(sink.writer.in_progress_rows() + sink.rows <= ROW_GROUP_ROWS);
         let info = RunInfo {
             robot: "rmp_humanoid".into(),
             samples: n as u64,
