@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
 use rmp_reduce::mcap_out::McapOptions;
+use rmp_reduce::parquet_out::{Label, ParquetSink};
 use rmp_reduce::record::COORDINATE_NAMES;
 use rmp_reduce::{reduce_to_records, Collected, FileSink, OutputFormat, ReduceOptions, ReduceSummary, RmpRecord};
 
@@ -69,7 +70,7 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 ///     rmp.ModelError: an unusable URDF.
 ///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
-#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false, output = None))]
+#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false, output = None, log_column = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reduce_log<'py>(
     py: Python<'py>,
@@ -85,7 +86,14 @@ pub fn reduce_log<'py>(
     end: Option<u64>,
     strict: bool,
     output: Option<PathBuf>,
+    log_column: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let format = output.as_deref().map(OutputFormat::of_path);
+    if log_column.is_some() && format != Some(OutputFormat::Parquet) {
+        return Err(InputError::new_err(
+            "log_column needs a Parquet output (an output path ending in .parquet)",
+        ));
+    }
     if !path.exists() {
         return Err(PyFileNotFoundError::new_err(format!(
             "log not found: '{}'",
@@ -125,13 +133,20 @@ pub fn reduce_log<'py>(
             let mut warn = |w| warnings.push(w);
             // into a file (streaming, bounded memory), or into memory
             let result = match &output {
-                Some(dest) => rmp_reduce::reduce_log(
-                    &opts,
-                    || FileSink::create(dest, OutputFormat::of_path(dest), &McapOptions::default()),
-                    &mut |_, _| {},
-                    &mut warn,
-                )
-                .map(|((), summary)| (None, summary)),
+                Some(dest) => {
+                    let make_sink = || match &log_column {
+                        Some(name) => {
+                            let label = Label {
+                                column: "log".into(),
+                                value: name.clone(),
+                            };
+                            ParquetSink::create_labelled(dest, Some(label)).map(|s| FileSink::Parquet(Box::new(s)))
+                        }
+                        None => FileSink::create(dest, OutputFormat::of_path(dest), &McapOptions::default()),
+                    };
+                    rmp_reduce::reduce_log(&opts, make_sink, &mut |_, _| {}, &mut warn)
+                        .map(|((), summary)| (None, summary))
+                }
                 None => reduce_to_records(&opts, &mut warn).map(|(c, summary)| (Some(c), summary)),
             };
             (result, warnings)

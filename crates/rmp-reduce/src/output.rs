@@ -94,6 +94,8 @@ pub enum OutputFormat {
     Mcap,
     /// CSV: one row per sample.
     Csv,
+    /// Parquet: the CSV's columns, typed, zstd (needs the `parquet` feature).
+    Parquet,
 }
 
 impl OutputFormat {
@@ -102,13 +104,18 @@ impl OutputFormat {
         match self {
             Self::Mcap => "rmp.mcap",
             Self::Csv => "rmp.csv",
+            Self::Parquet => "rmp.parquet",
         }
     }
 
-    /// The format a path's extension names (`.csv` is CSV, anything else MCAP).
+    /// The format a path's extension names (`.csv` is CSV, `.parquet` Parquet,
+    /// anything else MCAP).
     pub fn of_path(path: &Path) -> Self {
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        let is = |ext: &str| path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext));
+        if is("csv") {
             Self::Csv
+        } else if is("parquet") {
+            Self::Parquet
         } else {
             Self::Mcap
         }
@@ -116,7 +123,7 @@ impl OutputFormat {
 }
 
 /// The default output path: beside `LOG` (a file or a bag directory), its
-/// stem with `.rmp.mcap` / `.rmp.csv`.
+/// stem with `.rmp.mcap` / `.rmp.csv` / `.rmp.parquet`.
 pub fn default_output(log: &Path, format: OutputFormat) -> PathBuf {
     let stem = crate::log_in::log_stem(log);
     log.with_file_name(format!("{stem}.{}", format.extension()))
@@ -128,6 +135,9 @@ pub enum FileSink {
     Mcap(Box<crate::mcap_out::McapSink>),
     /// CSV output.
     Csv(crate::csv_out::CsvSink),
+    /// Parquet output.
+    #[cfg(feature = "parquet")]
+    Parquet(Box<crate::parquet_out::ParquetSink>),
 }
 
 impl FileSink {
@@ -135,11 +145,20 @@ impl FileSink {
     /// `mcap` applies to MCAP output.
     ///
     /// # Errors
-    /// The file cannot be created; bad `mcap` options.
+    /// The file cannot be created; bad `mcap` options; Parquet asked of a
+    /// build without the `parquet` feature.
     pub fn create(dest: &Path, format: OutputFormat, mcap: &crate::mcap_out::McapOptions) -> Result<Self> {
         Ok(match format {
             OutputFormat::Mcap => Self::Mcap(Box::new(crate::mcap_out::McapSink::create_with(dest, mcap)?)),
             OutputFormat::Csv => Self::Csv(crate::csv_out::CsvSink::create(dest)?),
+            #[cfg(feature = "parquet")]
+            OutputFormat::Parquet => Self::Parquet(Box::new(crate::parquet_out::ParquetSink::create(dest)?)),
+            #[cfg(not(feature = "parquet"))]
+            OutputFormat::Parquet => {
+                return Err(ReduceError::InvalidOptions(
+                    "Parquet output: this build of rmp-reduce has no `parquet` feature".into(),
+                ))
+            }
         })
     }
 }
@@ -151,6 +170,8 @@ impl Sink for FileSink {
         match self {
             Self::Mcap(s) => s.write(record, frame),
             Self::Csv(s) => s.write(record, frame),
+            #[cfg(feature = "parquet")]
+            Self::Parquet(s) => s.write(record, frame),
         }
     }
 
@@ -158,6 +179,8 @@ impl Sink for FileSink {
         match self {
             Self::Mcap(s) => s.finish(info),
             Self::Csv(s) => s.finish(info),
+            #[cfg(feature = "parquet")]
+            Self::Parquet(s) => s.finish(info),
         }
     }
 }

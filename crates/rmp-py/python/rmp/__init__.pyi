@@ -743,10 +743,12 @@ def reduce_to_file(
     start: Optional[int] = None,
     end: Optional[int] = None,
     strict: bool = False,
+    log_column: Optional[str] = None,
 ) -> Dict[str, Any]:
     """Reduces a log as :func:`reduce_log` does, streaming the trajectory into
     ``output`` (``.csv``, ``.parquet``, else MCAP) with bounded memory; returns
-    ``{"info": ..., "warnings": [...]}``."""
+    ``{"info": ..., "warnings": [...]}``. ``log_column`` (Parquet only): a
+    first column ``log`` holding this value on every row."""
 
 class ReduceResult(Mapping[str, Any]):
     """The RMP at every joint-state sample of a log, one row per sample; every

@@ -119,11 +119,14 @@ def reduce_to_file(path: Any, output: Any, urdf: Any = None,
                    base_topic: Optional[str] = None, base_frame: Optional[str] = None,
                    world_frame: Optional[str] = None, fixed_base: bool = False,
                    ground_height: float = 0.0, start: Optional[int] = None,
-                   end: Optional[int] = None, strict: bool = False) -> dict[str, Any]:
+                   end: Optional[int] = None, strict: bool = False,
+                   log_column: Optional[str] = None) -> dict[str, Any]:
     """Reduces a ROS 2 log as :func:`reduce_log` does, streaming the
     trajectory into ``output`` instead of memory (memory bounded whatever the
     log's length; the GIL released): ``.csv`` is CSV, ``.parquet`` Parquet,
     anything else MCAP, written to a temporary file and renamed when done.
+    ``log_column`` (Parquet only): a first column ``log`` with this value on
+    every row, so that many outputs read as one dataset.
 
     Returns ``{"info": ..., "warnings": [...]}`` as in :class:`ReduceResult`.
     Raises what :func:`reduce_log` raises; no partial file is left behind.
@@ -131,7 +134,8 @@ def reduce_to_file(path: Any, output: Any, urdf: Any = None,
     result = _native_reduce_log(
         path, urdf=urdf, joints_topics=_topics(joints_topic), base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
-        ground_height=ground_height, start=start, end=end, strict=strict, output=output)
+        ground_height=ground_height, start=start, end=end, strict=strict, output=output,
+        log_column=log_column)
     return {"info": result["info"], "warnings": result["warnings"]}
 
 
