@@ -15,6 +15,7 @@
 //! `convert` and `errors` at the boundary.
 #![warn(missing_docs)]
 
+mod control;
 mod convert;
 mod errors;
 mod load_warnings;
@@ -31,6 +32,9 @@ use pyo3::prelude::*;
 fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<control::PyBalanceController>()?;
+    m.add_class::<control::PyBalanceRegulator>()?;
+    m.add_class::<control::PyDesiredMotion>()?;
     m.add_class::<pendulum::PyReactionWheelPendulum>()?;
     m.add_class::<pendulum::PyRmp3d>()?;
     m.add_class::<pendulum::PyTrajectory>()?;

@@ -48,6 +48,11 @@ enum Source {
 }
 
 impl PyModel {
+    /// The core model.
+    pub(crate) fn model(&self) -> &Model {
+        &self.model
+    }
+
     fn new(model: Model, urdf: Option<String>) -> Self {
         let ws = Mutex::new(Workspace::new(&model));
         let source = urdf.map_or(Source::Humanoid, Source::Urdf);

@@ -621,7 +621,7 @@ impl InertiaShaper {
 /// `(M L^2, M L)` with `L = sqrt(trace(I_G) / (2 M))`, the RMS radius about
 /// the CoM, at the zero pose (clamped into the limits); `L = 1` m for a
 /// robot without extent.
-fn robot_scales(model: &Model) -> Result<(f64, f64)> {
+pub(crate) fn robot_scales(model: &Model) -> Result<(f64, f64)> {
     let mut ws = Workspace::new(model);
     let mut q = vec![0.0; model.nq()];
     clamp_to_limits(model, &mut q);

@@ -34,6 +34,9 @@ from ._errors import (
     UndefinedError,
 )
 from ._rmp import (
+    BalanceController,
+    BalanceRegulator,
+    DesiredMotion,
     Model,
     ReactionWheelPendulum,
     Rmp3d,
@@ -53,6 +56,9 @@ ForceLaw = Union[None, ArrayLike, Callable[[float, FloatArray, FloatArray], Arra
 
 __all__ = [
     "ArrayLike",
+    "BalanceController",
+    "BalanceRegulator",
+    "DesiredMotion",
     "FloatArray",
     "ForceLaw",
     "Error",

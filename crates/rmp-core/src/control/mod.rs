@@ -1,0 +1,109 @@
+//! Balance control with the RMP (the chapter's open problem, section 6): a
+//! control-rate, prioritized, constrained inertia-shaping controller
+//! ([`BalanceController`]) and a regulator that makes the desired RMP motion
+//! for balance ([`BalanceRegulator`]).
+//!
+//! # The controller
+//! Each tick it computes the generalized velocity `x = [v0; qd]` (the base
+//! body twist `v0` only with a floating base) from four levels of strict
+//! priority:
+//!
+//! 1. the contacts are held: `J_c x = 0`, the body Jacobians of the contact
+//!    frames (6 rows per flat foot, the 3 linear rows per point contact);
+//! 2. the CoM velocity `J_com x = cd*` and the centroidal angular momentum
+//!    `A_G,k x = k*` (rows 1-3 of the centroidal momentum matrix);
+//! 3. the rate of the centroidal CRB inertia toward its target,
+//!    `J_I x = K_I (I* - I_G)` (the CRB inertia Jacobian of eqs. 24-28, its
+//!    six rotational rows: inertia shaping of eqs. 30-38 at velocity level);
+//! 4. posture: `qd = K_p (q_nom - q)`.
+//!
+//! At every level the joint velocities stay within bounds that keep the
+//! joints within their position limits over the tick,
+//! `(q_min + margin - q)/dt <= qd <= (q_max - margin - q)/dt`, and within
+//! their velocity limits (the position bound never forces a joint back, so
+//! `x = 0` is always feasible).
+//!
+//! ## Strict priorities: a hierarchy of QPs
+//! Level `k` is the QP `min |J_k x - e_k|^2 + mu |x|^2` under the contact
+//! equalities, the bounds, and the optima of the levels above frozen:
+//! `|J_j x - J_j x_j*| <= slack` for each `j < k` (rows weighted, so `slack`
+//! is in task units). The optimal set of a least-squares level is exactly
+//! `{x feasible : J_j x = J_j x_j*}`, so this is the lexicographic optimum up
+//! to `slack`, with inequalities at every level (which a null-space
+//! projection cannot give). Each QP is solved by clarabel's interior-point
+//! method (tolerance [`qp::SOLVER_TOLERANCE`]); at the end the velocity is
+//! projected on the null space of `J_c`, so the contacts hold to rounding
+//! (`|J_c x| ~ 1e-15`) and the bounds to the solver's tolerance.
+//!
+//! ## Allocation
+//! [`BalanceController::new`] allocates every buffer of rmp's own; the
+//! Jacobians, the data of the QPs and the projection reuse them. clarabel
+//! sets a solver up (allocates) on the first tick that uses a level; later
+//! ticks overwrite its data in place (its data-update interface, same
+//! sparsity pattern). Whether clarabel's `solve` itself allocates is
+//! measured by `tests/tests/alloc_free.rs` (see there).
+//!
+//! # The regulator
+//! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:
+//! capture-point feedback for the CoM, a height hold, damping of `k_G` (and
+//! the hip strategy when the CoP would leave the support), and the nominal
+//! CRB inertia as the level-3 target.
+
+mod controller;
+pub mod qp;
+mod regulator;
+
+pub use controller::{BalanceController, Contact, ContactKind, ControllerConfig, LevelStatus, TickOutput};
+pub use regulator::{BalanceRegulator, RegulatorGains};
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::validate::check_finite;
+use crate::{Result, RmpError};
+
+/// A desired RMP motion: the input of [`BalanceController::tick`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DesiredMotion {
+    /// CoM position reference (m, world); fed back with
+    /// [`ControllerConfig::com_gain`] (0 by default).
+    pub com: Vector3<f64>,
+    /// CoM velocity (m/s, world): the level-2 task, with the feedback above.
+    pub com_velocity: Vector3<f64>,
+    /// Centroidal angular momentum `k_G` (kg m^2/s, about the CoM, world axes).
+    pub angular_momentum: Vector3<f64>,
+    /// Target centroidal rotational CRB inertia `I*` (kg m^2, world axes),
+    /// approached at the rate [`ControllerConfig::inertia_gain`]; `None`:
+    /// level 3 is skipped.
+    pub crb_inertia: Option<Matrix3<f64>>,
+}
+
+impl DesiredMotion {
+    /// Stand still at `com`: zero CoM velocity and angular momentum, no inertia target.
+    pub fn at_rest(com: Vector3<f64>) -> Self {
+        Self {
+            com,
+            com_velocity: Vector3::zeros(),
+            angular_momentum: Vector3::zeros(),
+            crb_inertia: None,
+        }
+    }
+
+    /// Every entry is finite and the inertia symmetric.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] naming the field.
+    pub fn check(&self) -> Result<()> {
+        check_finite("desired com", self.com.as_slice())?;
+        check_finite("desired com_velocity", self.com_velocity.as_slice())?;
+        check_finite("desired angular_momentum", self.angular_momentum.as_slice())?;
+        if let Some(i) = &self.crb_inertia {
+            check_finite("desired crb_inertia", i.as_slice())?;
+            if (i - i.transpose()).abs().max() > 1e-9 * i.abs().max().max(f64::MIN_POSITIVE) {
+                return Err(RmpError::InvalidInput(
+                    "the desired crb_inertia is not symmetric".into(),
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,255 @@
+//! One level of the hierarchy: a least-squares task under the contact
+//! equalities, the joint velocity bounds and the frozen optima of the levels
+//! above, solved by [clarabel](https://docs.rs/clarabel) (interior point).
+//!
+//! ```text
+//! min_x  |J x - e|^2 + mu |x|^2
+//! s.t.   C x = 0                       (contacts, level 1)
+//!        lo <= x_joints <= hi          (position and velocity limits)
+//!        |F_j x - f_j| <= eps          (each level j above, frozen at its optimum f_j)
+//! ```
+//!
+//! The matrices are stored dense (every entry a structural non-zero), so the
+//! sparsity pattern never changes: the solver is set up once, on the first
+//! solve (which allocates), and later solves overwrite its data in place.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DMatrix;
+
+use crate::{Result, RmpError};
+
+/// Tikhonov regularization `mu` of every level (in the squared task units):
+/// it makes `P` positive definite and picks the smallest velocity among a
+/// task's optima, at a bias of `mu |x|` on the task.
+pub const REGULARIZATION: f64 = 1e-9;
+
+/// The interior-point tolerances (clarabel's `tol_gap_abs`, `tol_gap_rel`, `tol_feas`).
+pub const SOLVER_TOLERANCE: f64 = 1e-9;
+
+/// A level's QP: its data in the solver's (CSC) order and the solver.
+pub(crate) struct LevelQp {
+    nx: usize,
+    /// Joint columns start here (6 with a floating base, else 0).
+    offset: usize,
+    contact_rows: usize,
+    /// Rows of the frozen levels (each frozen row gives two inequalities).
+    frozen_rows: usize,
+    /// `P` dense (upper triangle) or diagonal.
+    dense_p: bool,
+    p_pattern: CscMatrix<f64>,
+    a_pattern: CscMatrix<f64>,
+    p: Vec<f64>,
+    q: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    solver: Option<DefaultSolver<f64>>,
+    /// The solution of the last solve.
+    pub x: Vec<f64>,
+    /// Interior-point iterations of the last solve.
+    pub iterations: u32,
+}
+
+impl std::fmt::Debug for LevelQp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LevelQp")
+            .field("nx", &self.nx)
+            .field("contact_rows", &self.contact_rows)
+            .field("frozen_rows", &self.frozen_rows)
+            .field("set_up", &self.solver.is_some())
+            .finish()
+    }
+}
+
+impl Clone for LevelQp {
+    /// A clone sets its own solver up on its first solve.
+    fn clone(&self) -> Self {
+        Self {
+            nx: self.nx,
+            offset: self.offset,
+            contact_rows: self.contact_rows,
+            frozen_rows: self.frozen_rows,
+            dense_p: self.dense_p,
+            p_pattern: self.p_pattern.clone(),
+            a_pattern: self.a_pattern.clone(),
+            p: self.p.clone(),
+            q: self.q.clone(),
+            a: self.a.clone(),
+            b: self.b.clone(),
+            cones: self.cones.clone(),
+            solver: None,
+            x: self.x.clone(),
+            iterations: self.iterations,
+        }
+    }
+}
+
+fn settings() -> Result<DefaultSettings<f64>> {
+    // Data updates need presolve off and structural zeros kept.
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .max_iter(50)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .tol_gap_abs(SOLVER_TOLERANCE)
+        .tol_gap_rel(SOLVER_TOLERANCE)
+        .tol_feas(SOLVER_TOLERANCE)
+        .build()
+        .map_err(|e| RmpError::Undefined(format!("the balance QP settings are invalid: {e}")))
+}
+
+impl LevelQp {
+    /// A level with `nx` variables (joint columns from `offset`),
+    /// `contact_rows` equalities and `frozen_rows` frozen task rows.
+    pub fn new(nx: usize, offset: usize, contact_rows: usize, frozen_rows: usize, dense_p: bool) -> Self {
+        let n = nx - offset;
+        let m = contact_rows + 2 * n + 2 * frozen_rows;
+        // P: the upper triangle, column by column.
+        let (mut colptr, mut rowval) = (vec![0], Vec::new());
+        for j in 0..nx {
+            if dense_p {
+                rowval.extend(0..=j);
+            } else {
+                rowval.push(j);
+            }
+            colptr.push(rowval.len());
+        }
+        let nnz_p = rowval.len();
+        let p_pattern = CscMatrix::new(nx, nx, colptr, rowval, vec![0.0; nnz_p]);
+        // A: contact rows, this column's two bound rows, the frozen rows.
+        let (mut colptr, mut rowval) = (vec![0], Vec::new());
+        let frozen0 = contact_rows + 2 * n;
+        for j in 0..nx {
+            rowval.extend(0..contact_rows);
+            if j >= offset {
+                let r = contact_rows + 2 * (j - offset);
+                rowval.extend([r, r + 1]);
+            }
+            rowval.extend(frozen0..m);
+            colptr.push(rowval.len());
+        }
+        let nnz_a = rowval.len();
+        let a_pattern = CscMatrix::new(m, nx, colptr, rowval, vec![0.0; nnz_a]);
+        let mut cones = Vec::with_capacity(2);
+        if contact_rows > 0 {
+            cones.push(SupportedConeT::ZeroConeT(contact_rows));
+        }
+        cones.push(SupportedConeT::NonnegativeConeT(2 * n + 2 * frozen_rows));
+        Self {
+            nx,
+            offset,
+            contact_rows,
+            frozen_rows,
+            dense_p,
+            p_pattern,
+            a_pattern,
+            p: vec![0.0; nnz_p],
+            q: vec![0.0; nx],
+            a: vec![0.0; nnz_a],
+            b: vec![0.0; m],
+            cones,
+            solver: None,
+            x: vec![0.0; nx],
+            iterations: 0,
+        }
+    }
+
+    /// Fills the data and solves. `task` (`rows x nx`, weighted) and `target`
+    /// give the cost; `contacts` the equality rows; `lo`, `hi` the joint
+    /// velocity bounds; `frozen` the frozen task rows and `frozen_values`
+    /// their optima, held to `slack`. Returns the solver status.
+    #[allow(clippy::too_many_arguments)]
+    pub fn solve(
+        &mut self,
+        task: &DMatrix<f64>,
+        target: &[f64],
+        contacts: &DMatrix<f64>,
+        lo: &[f64],
+        hi: &[f64],
+        frozen: &DMatrix<f64>,
+        frozen_values: &[f64],
+        slack: f64,
+    ) -> Result<SolverStatus> {
+        let (nx, rc, nf) = (self.nx, self.contact_rows, self.frozen_rows);
+        debug_assert_eq!(task.ncols(), nx);
+        // P = J^T J + mu 1, q = -J^T e.
+        let mut k = 0;
+        for j in 0..nx {
+            let rows = if self.dense_p { 0..j + 1 } else { j..j + 1 };
+            for i in rows {
+                let mut s = if i == j { REGULARIZATION } else { 0.0 };
+                for r in 0..task.nrows() {
+                    s += task[(r, i)] * task[(r, j)];
+                }
+                self.p[k] = s;
+                k += 1;
+            }
+            let mut s = 0.0;
+            for r in 0..task.nrows() {
+                s -= task[(r, j)] * target[r];
+            }
+            self.q[j] = s;
+        }
+        // A, b in the pattern's order.
+        let mut k = 0;
+        for j in 0..nx {
+            for r in 0..rc {
+                self.a[k] = contacts[(r, j)];
+                k += 1;
+            }
+            if j >= self.offset {
+                self.a[k] = 1.0;
+                self.a[k + 1] = -1.0;
+                k += 2;
+            }
+            for r in 0..nf {
+                self.a[k] = frozen[(r, j)];
+                self.a[k + 1] = -frozen[(r, j)];
+                k += 2;
+            }
+        }
+        self.b[..rc].fill(0.0);
+        for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
+            self.b[rc + 2 * j] = *h;
+            self.b[rc + 2 * j + 1] = -*l;
+        }
+        let f0 = rc + 2 * lo.len();
+        for (r, f) in frozen_values.iter().enumerate() {
+            self.b[f0 + 2 * r] = f + slack;
+            self.b[f0 + 2 * r + 1] = -f + slack;
+        }
+        let update_error = |e: clarabel::solver::implementations::default::DataUpdateError| {
+            RmpError::Undefined(format!("the balance QP rejected its data update: {e}"))
+        };
+        let solver = match &mut self.solver {
+            Some(solver) => {
+                solver.update_P(&self.p).map_err(update_error)?;
+                solver.update_q(&self.q).map_err(update_error)?;
+                solver.update_A(&self.a).map_err(update_error)?;
+                solver.update_b(&self.b).map_err(update_error)?;
+                solver
+            }
+            None => {
+                self.p_pattern.nzval.copy_from_slice(&self.p);
+                self.a_pattern.nzval.copy_from_slice(&self.a);
+                let solver = DefaultSolver::new(
+                    &self.p_pattern,
+                    &self.q,
+                    &self.a_pattern,
+                    &self.b,
+                    &self.cones,
+                    settings()?,
+                )
+                .map_err(|e| RmpError::Undefined(format!("the balance QP could not be set up: {e}")))?;
+                self.solver.insert(solver)
+            }
+        };
+        solver.solve();
+        self.x.copy_from_slice(&solver.solution.x);
+        self.iterations = solver.solution.iterations;
+        Ok(solver.solution.status)
+    }
+}
