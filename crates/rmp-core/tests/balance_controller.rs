@@ -20,7 +20,25 @@ use rmp_core::{BaseKind, Model, RmpError, Se3, Twist, Workspace};
 
 const DT: f64 = 0.002;
 /// clarabel's tolerance (1e-9) on rows of order 1, with margin for the conditioning.
-const SOLVER_TOL: f64 = 1e-6;
+const SOLVER_TOL: f64 = 1e-7;
+
+/// What a lower level may cost a frozen one: `slack` on each of its `rows`
+/// (weighted) rows, plus the solver's tolerance.
+fn frozen_tolerance(rows: usize) -> f64 {
+    (rows as f64).sqrt() * ControllerConfig::default().slack + SOLVER_TOL
+}
+
+/// `M L`, the controller's scale of the angular momentum rows: `L` the RMS
+/// radius about the CoM at the zero pose (clamped into the limits).
+fn moment_scale(model: &Model) -> f64 {
+    let q: Vec<f64> = (0..model.nq())
+        .map(|j| 0.0f64.clamp(model.joint_range(j).0, model.joint_range(j).1))
+        .collect();
+    let mut ws = Workspace::new(model);
+    let ig = crb_inertia(model, &mut ws, &q, &Se3::identity(), InertiaFrame::Centroidal).unwrap();
+    let m = model.total_mass();
+    m * (ig.rotational.trace() / (2.0 * m)).sqrt()
+}
 
 fn feet(model: &Model) -> [Contact; 2] {
     [
@@ -166,13 +184,12 @@ fn a_reachable_level_2_task_is_met_and_lower_levels_do_not_degrade_it() {
         let v4 = velocity(out);
         let (c2, k2) = level2_errors(&model, &q, &base, &v2, &small);
         let (c4, k4) = level2_errors(&model, &q, &base, &v4, &small);
-        // Reachable within the bounds: met by both.
-        assert!(c2 < SOLVER_TOL && c4 < SOLVER_TOL, "CoM velocity errors {c2:e} {c4:e}");
-        let m_l = model.total_mass(); // k rows are weighted by 1/(M L): compare in N m s with that scale
-        assert!(
-            k2 < SOLVER_TOL * m_l && k4 < SOLVER_TOL * m_l,
-            "k_G errors {k2:e} {k4:e}"
-        );
+        // Reachable within the bounds: met by level 2 alone to the solver's
+        // tolerance, and kept by levels 3-4 to the frozen slack.
+        let m_l = moment_scale(&model); // the k_G rows are weighted 1/(M L)
+        assert!(c2 < SOLVER_TOL && k2 < SOLVER_TOL * m_l, "level 2 alone: {c2:e} {k2:e}");
+        let err4 = (c4 * c4 + (k4 / m_l).powi(2)).sqrt();
+        assert!(err4 < frozen_tolerance(6), "levels 2-4: {c4:e} {k4:e}");
         // Levels 3 and 4 changed the motion (they had something to do).
         let diff: f64 = v2.iter().zip(&v4).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(diff > 1e-3, "levels 3-4 did not change the motion");
@@ -207,17 +224,14 @@ fn an_unreachable_level_2_task_keeps_its_optimum_below() {
         let out = c.tick(&q, &base, &qd, &Twist::zeros(), &far).unwrap();
         let v = velocity(out);
         let (ec, ek) = level2_errors(&model, &q, &base, &v, &far);
-        let (_, l) = (0, model.total_mass());
-        (ec * ec + (ek / l).powi(2)).sqrt()
+        (ec * ec + (ek / moment_scale(&model)).powi(2)).sqrt()
     };
     let (e2, e3, e4) = (errors(2), errors(3), errors(4));
     assert!(e2 > 0.1, "the task should be out of reach, error {e2}");
-    // The level-2 cost (weighted as the controller weighs it, up to the
-    // choice of L: here M alone) is kept within the frozen slack.
-    assert!(
-        (e3 - e2).abs() < 1e-4 * e2 && (e4 - e2).abs() < 1e-4 * e2,
-        "{e2} {e3} {e4}"
-    );
+    // The level-2 residual (weighted as the controller weighs it) is kept
+    // within the frozen slack (its 6 rows).
+    let tol = frozen_tolerance(6);
+    assert!((e3 - e2).abs() < tol && (e4 - e2).abs() < tol, "{e2} {e3} {e4}");
 }
 
 #[test]
@@ -359,8 +373,9 @@ fn a_fixed_base_arm_task_works_without_contacts() {
     let v = velocity(out);
     let mut full = vec![0.0; 6];
     full.extend_from_slice(&v[6..]);
-    let (ec, _) = level2_errors(&model, &q, &Se3::identity(), &full, &desired);
-    assert!(ec < SOLVER_TOL, "{ec}");
+    let (ec, ek) = level2_errors(&model, &q, &Se3::identity(), &full, &desired);
+    let err = (ec * ec + (ek / moment_scale(&model)).powi(2)).sqrt();
+    assert!(err < frozen_tolerance(6), "{ec} {ek}");
 }
 
 /// Euler step of the kinematic model: `q += dt qd`, `T0 <- T0 exp(dt v0)`.

@@ -240,7 +240,7 @@ impl PyBalanceController {
     #[pyo3(signature = (
         model, contacts, dt, *, point_contacts = None, com_weight = 1.0, angular_momentum_weight = 1.0,
         com_gain = 0.0, inertia_gain = 2.0, posture_gain = 2.0, velocity_limit = None, position_margin = 0.01,
-        slack = 1e-6, nominal_q = None, last_level = 4
+        slack = 1e-4, nominal_q = None, last_level = 4
     ))]
     fn new(
         model: &Bound<'_, PyModel>,

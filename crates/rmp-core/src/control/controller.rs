@@ -96,7 +96,8 @@ pub struct ControllerConfig {
     /// move past `limit - margin` within the tick. Default 0.01.
     pub position_margin: f64,
     /// Tolerance with which a level's optimum is frozen for the levels below
-    /// (in the weighted task units of that level, m/s for level 2). Default 1e-6.
+    /// (in the weighted task units of that level, m/s for level 2). Default 1e-4: much below what matters (0.1 mm/s of CoM velocity), and wide
+    /// enough for the interior-point solver (at 1e-6 it fails on some saturated ticks).
     pub slack: f64,
     /// Nominal joint vector of the posture task; `None`: the `q` of the first tick.
     pub nominal_q: Option<Vec<f64>>,
@@ -201,6 +202,8 @@ pub struct BalanceController {
     frozen_values: Vec<f64>,
     lo: Vec<f64>,
     hi: Vec<f64>,
+    /// Columns held at a bound by a level above.
+    fixed: Vec<bool>,
     /// The measured `[v0; qd]`.
     measured: Vec<f64>,
     level2: LevelQp,
@@ -315,11 +318,12 @@ impl BalanceController {
             frozen_values: vec![0.0; 12],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
+            fixed: vec![false; nx],
             measured: vec![0.0; nx],
-            level2: LevelQp::new(nx, offset, rc, frozen_rows[0], true),
-            level3: LevelQp::new(nx, offset, rc, frozen_rows[1], true),
-            level4_after3: LevelQp::new(nx, offset, rc, frozen_rows[2], false),
-            level4_after2: LevelQp::new(nx, offset, rc, frozen_rows[3], false),
+            level2: LevelQp::new(nx, offset, rc, frozen_rows[0], false),
+            level3: LevelQp::new(nx, offset, rc, frozen_rows[1], false),
+            level4_after3: LevelQp::new(nx, offset, rc, frozen_rows[2], true),
+            level4_after2: LevelQp::new(nx, offset, rc, frozen_rows[3], true),
             x: DVector::zeros(nx),
             gram: DMatrix::zeros(rc, rc),
             u: DVector::zeros(rc),
@@ -492,6 +496,7 @@ impl BalanceController {
         let slack = self.config.slack;
         let mut levels = [LevelStatus::Skipped; 3];
         let mut iterations = [0; 3];
+        self.fixed.fill(false);
         let status = self.level2.solve(
             &self.task[0],
             &self.target[0],
@@ -501,6 +506,8 @@ impl BalanceController {
             &self.frozen,
             &[],
             slack,
+            &self.fixed,
+            self.x.as_slice(),
         )?;
         if !solved(status) {
             return Err(RmpError::Undefined(format!(
@@ -511,6 +518,7 @@ impl BalanceController {
         iterations[0] = self.level2.iterations;
         self.x.as_mut_slice().copy_from_slice(&self.level2.x);
         freeze(&self.task[0], &self.x, &mut self.frozen, &mut self.frozen_values, 0);
+        fix_at_bounds(&mut self.fixed, &self.x, offset, &self.lo, &self.hi);
         if level3 {
             let status = self.level3.solve(
                 &self.task[1],
@@ -521,11 +529,14 @@ impl BalanceController {
                 &self.frozen,
                 &self.frozen_values[..6],
                 slack,
+                &self.fixed,
+                self.x.as_slice(),
             )?;
             iterations[1] = self.level3.iterations;
             if solved(status) {
                 levels[1] = LevelStatus::Solved;
                 self.x.as_mut_slice().copy_from_slice(&self.level3.x);
+                fix_at_bounds(&mut self.fixed, &self.x, offset, &self.lo, &self.hi);
             } else {
                 levels[1] = LevelStatus::Failed;
             }
@@ -547,6 +558,8 @@ impl BalanceController {
                 &self.frozen,
                 &self.frozen_values[..rows],
                 slack,
+                &self.fixed,
+                self.x.as_slice(),
             )?;
             iterations[2] = qp.iterations;
             if solved(status) {
@@ -643,3 +656,18 @@ fn freeze(task: &DMatrix<f64>, x: &DVector<f64>, frozen: &mut DMatrix<f64>, valu
         values[from + r] = s;
     }
 }
+
+/// A joint within [`AT_BOUND`] of a bound at a level's optimum keeps its
+/// value for the levels below (active-set transfer: see the module docs).
+fn fix_at_bounds(fixed: &mut [bool], x: &DVector<f64>, offset: usize, lo: &[f64], hi: &[f64]) {
+    for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
+        let v = x[offset + j];
+        if v >= h - AT_BOUND * h.abs().max(1.0) || v <= l + AT_BOUND * l.abs().max(1.0) {
+            fixed[offset + j] = true;
+        }
+    }
+}
+
+/// How close (relative) to a bound a joint velocity counts as at it: a
+/// little above the solver's tolerance.
+const AT_BOUND: f64 = 1e-6;

@@ -26,6 +26,11 @@ use crate::{Result, RmpError};
 /// task's optima, at a bias of `mu |x|` on the task.
 pub const REGULARIZATION: f64 = 1e-9;
 
+/// The regularization of the posture level, which only the base twist
+/// feels (the joints have weight 1): larger, because clarabel fails on some
+/// ticks with `1e-9` there; the base twist is fixed by the contacts anyway.
+pub const POSTURE_REGULARIZATION: f64 = 1e-6;
+
 /// The interior-point tolerances (clarabel's `tol_gap_abs`, `tol_gap_rel`, `tol_feas`).
 pub const SOLVER_TOLERANCE: f64 = 1e-9;
 
@@ -39,6 +44,8 @@ pub(crate) struct LevelQp {
     frozen_rows: usize,
     /// `P` dense (upper triangle) or diagonal.
     dense_p: bool,
+    /// `mu`.
+    regularization: f64,
     p_pattern: CscMatrix<f64>,
     a_pattern: CscMatrix<f64>,
     p: Vec<f64>,
@@ -73,6 +80,7 @@ impl Clone for LevelQp {
             contact_rows: self.contact_rows,
             frozen_rows: self.frozen_rows,
             dense_p: self.dense_p,
+            regularization: self.regularization,
             p_pattern: self.p_pattern.clone(),
             a_pattern: self.a_pattern.clone(),
             p: self.p.clone(),
@@ -103,8 +111,15 @@ fn settings() -> Result<DefaultSettings<f64>> {
 
 impl LevelQp {
     /// A level with `nx` variables (joint columns from `offset`),
-    /// `contact_rows` equalities and `frozen_rows` frozen task rows.
-    pub fn new(nx: usize, offset: usize, contact_rows: usize, frozen_rows: usize, dense_p: bool) -> Self {
+    /// `contact_rows` equalities and `frozen_rows` frozen task rows; the
+    /// posture level has a diagonal `P` and [`POSTURE_REGULARIZATION`].
+    pub fn new(nx: usize, offset: usize, contact_rows: usize, frozen_rows: usize, posture: bool) -> Self {
+        let dense_p = !posture;
+        let regularization = if posture {
+            POSTURE_REGULARIZATION
+        } else {
+            REGULARIZATION
+        };
         let n = nx - offset;
         let m = contact_rows + 2 * n + 2 * frozen_rows;
         // P: the upper triangle, column by column.
@@ -144,6 +159,7 @@ impl LevelQp {
             contact_rows,
             frozen_rows,
             dense_p,
+            regularization,
             p_pattern,
             a_pattern,
             p: vec![0.0; nnz_p],
@@ -160,7 +176,9 @@ impl LevelQp {
     /// Fills the data and solves. `task` (`rows x nx`, weighted) and `target`
     /// give the cost; `contacts` the equality rows; `lo`, `hi` the joint
     /// velocity bounds; `frozen` the frozen task rows and `frozen_values`
-    /// their optima, held to `slack`. Returns the solver status.
+    /// their optima, held to `slack`; the columns with `fixed` set keep their
+    /// value in `values` (joints held at a bound by a level above: see the
+    /// module docs of `control`). Returns the solver status.
     #[allow(clippy::too_many_arguments)]
     pub fn solve(
         &mut self,
@@ -172,32 +190,52 @@ impl LevelQp {
         frozen: &DMatrix<f64>,
         frozen_values: &[f64],
         slack: f64,
+        fixed: &[bool],
+        values: &[f64],
     ) -> Result<SolverStatus> {
         let (nx, rc, nf) = (self.nx, self.contact_rows, self.frozen_rows);
         debug_assert_eq!(task.ncols(), nx);
-        // P = J^T J + mu 1, q = -J^T e.
+        // `M x_fixed` for row r of a matrix: moved to the right-hand side.
+        let fixed_part =
+            |m: &DMatrix<f64>, r: usize| -> f64 { (0..nx).filter(|&j| fixed[j]).map(|j| m[(r, j)] * values[j]).sum() };
+        // P = J^T J + mu 1, q = -J^T (e - J x_fixed) on the free columns; a
+        // fixed column is decoupled, with P = 1 and q = -value.
         let mut k = 0;
         for j in 0..nx {
             let rows = if self.dense_p { 0..j + 1 } else { j..j + 1 };
             for i in rows {
-                let mut s = if i == j { REGULARIZATION } else { 0.0 };
-                for r in 0..task.nrows() {
-                    s += task[(r, i)] * task[(r, j)];
+                let mut s = if i == j { self.regularization } else { 0.0 };
+                if fixed[i] || fixed[j] {
+                    s = if i == j { 1.0 } else { 0.0 };
+                } else {
+                    for r in 0..task.nrows() {
+                        s += task[(r, i)] * task[(r, j)];
+                    }
                 }
                 self.p[k] = s;
                 k += 1;
             }
-            let mut s = 0.0;
-            for r in 0..task.nrows() {
-                s -= task[(r, j)] * target[r];
+        }
+        self.q.fill(0.0);
+        for r in 0..task.nrows() {
+            let e = target[r] - fixed_part(task, r);
+            for j in 0..nx {
+                if !fixed[j] {
+                    self.q[j] -= task[(r, j)] * e;
+                }
             }
-            self.q[j] = s;
+        }
+        for j in 0..nx {
+            if fixed[j] {
+                self.q[j] = -values[j];
+            }
         }
         // A, b in the pattern's order.
         let mut k = 0;
         for j in 0..nx {
+            let keep = if fixed[j] { 0.0 } else { 1.0 };
             for r in 0..rc {
-                self.a[k] = contacts[(r, j)];
+                self.a[k] = keep * contacts[(r, j)];
                 k += 1;
             }
             if j >= self.offset {
@@ -206,20 +244,30 @@ impl LevelQp {
                 k += 2;
             }
             for r in 0..nf {
-                self.a[k] = frozen[(r, j)];
-                self.a[k + 1] = -frozen[(r, j)];
+                self.a[k] = keep * frozen[(r, j)];
+                self.a[k + 1] = -keep * frozen[(r, j)];
                 k += 2;
             }
         }
-        self.b[..rc].fill(0.0);
+        for r in 0..rc {
+            self.b[r] = -fixed_part(contacts, r);
+        }
         for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
-            self.b[rc + 2 * j] = *h;
-            self.b[rc + 2 * j + 1] = -*l;
+            let col = self.offset + j;
+            // A fixed joint's bounds: a unit box about its value (its column is decoupled).
+            let (l, h) = if fixed[col] {
+                (values[col] - 1.0, values[col] + 1.0)
+            } else {
+                (*l, *h)
+            };
+            self.b[rc + 2 * j] = h;
+            self.b[rc + 2 * j + 1] = -l;
         }
         let f0 = rc + 2 * lo.len();
         for (r, f) in frozen_values.iter().enumerate() {
-            self.b[f0 + 2 * r] = f + slack;
-            self.b[f0 + 2 * r + 1] = -f + slack;
+            let moved = f - fixed_part(frozen, r);
+            self.b[f0 + 2 * r] = moved + slack;
+            self.b[f0 + 2 * r + 1] = -moved + slack;
         }
         let update_error = |e: clarabel::solver::implementations::default::DataUpdateError| {
             RmpError::Undefined(format!("the balance QP rejected its data update: {e}"))
@@ -249,6 +297,11 @@ impl LevelQp {
         };
         solver.solve();
         self.x.copy_from_slice(&solver.solution.x);
+        for j in 0..nx {
+            if fixed[j] {
+                self.x[j] = values[j];
+            }
+        }
         self.iterations = solver.solution.iterations;
         Ok(solver.solution.status)
     }
