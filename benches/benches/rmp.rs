@@ -167,7 +167,48 @@ fn benches(c: &mut Criterion) {
         g.finish();
     }
 
+    balance_tick(c, &with_soles);
     reduce_mcap(c);
+}
+
+/// One tick of the balance controller (`rmp_core::control`), both soles
+/// held, at the zero pose (clamped into the limits) pushed forward at
+/// 0.3 m/s: the regulator's desired motion (capture point, `k_G` damping,
+/// the nominal CRB inertia, so that all four levels run), then the three
+/// QPs. The regulator runs once, outside the timing.
+fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
+    use rmp_core::control::{
+        BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, RegulatorGains,
+    };
+    use rmp_core::Twist;
+    let mut g = group(c, "balance_tick");
+    for case in cases {
+        let soles = case.soles.unwrap_or_default();
+        let model = &case.model;
+        let q: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        let (base, qd) = (Se3::identity(), vec![0.0; model.nq()]);
+        let contacts = soles.map(|frame| Contact {
+            frame,
+            kind: ContactKind::Surface,
+        });
+        let mut regulator = BalanceRegulator::new(model, &soles, RegulatorGains::default()).unwrap();
+        regulator.desired(&q, &base, &qd, &Twist::zeros()).unwrap();
+        let push = Twist::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
+        let desired = *regulator.desired(&q, &base, &qd, &push).unwrap();
+        let mut controller = BalanceController::new(model, &contacts, 0.002, ControllerConfig::default()).unwrap();
+        controller.tick(&q, &base, &qd, &push, &desired).unwrap();
+        g.bench_function(case.id.as_str(), |b| {
+            b.iter(|| {
+                black_box(
+                    controller
+                        .tick(black_box(&q), &base, &qd, &push, &desired)
+                        .unwrap()
+                        .base_twist,
+                )
+            })
+        });
+    }
+    g.finish();
 }
 
 /// `rmp-cli reduce` of the shipped demo log (the humanoid, 100 Hz joint

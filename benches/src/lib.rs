@@ -112,12 +112,14 @@ pub struct Case {
 }
 
 /// Frame-name pairs tried, in order, as the two soles (left, right).
-const SOLE_NAMES: [(&str, &str); 5] = [
+const SOLE_NAMES: [(&str, &str); 6] = [
     ("left_sole", "right_sole"),
     ("left_sole_link", "right_sole_link"),
     ("l_sole", "r_sole"),
     ("l_ankle", "r_ankle"),
     ("leg_left_sole_fix_joint", "leg_right_sole_fix_joint"),
+    // Unitree G1 (example-robot-data)
+    ("left_ankle_roll_link", "right_ankle_roll_link"),
 ];
 
 /// The two sole frames of a model, by the usual names.

@@ -230,3 +230,53 @@ fn kinematics_once_queries_do_not_allocate() {
     tick(&mut ws); // warm
     assert_eq!(allocations(|| tick(&mut ws)), 0);
 }
+
+/// The balance controller after its first tick (which sets clarabel's
+/// solvers up). rmp's own part (kinematics, Jacobians, QP data, bounds,
+/// contact projection) and the regulator allocate nothing; clarabel's
+/// `solve` does, the same small number per QP every tick: a tick of `k` QPs
+/// allocates `k` times what a tick of one QP does.
+#[test]
+fn balance_tick_allocates_only_inside_the_solver() {
+    use rmp_core::control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
+    let model = Model::humanoid();
+    let feet = [
+        Contact::surface(&model, "left_sole").unwrap(),
+        Contact::surface(&model, "right_sole").unwrap(),
+    ];
+    let soles = [feet[0].frame, feet[1].frame];
+    let q = vec![0.0; model.nq()];
+    let qd = vec![0.0; model.nq()];
+    let base = Se3::identity();
+    let push = Twist::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
+    let mut regulator = BalanceRegulator::new(&model, &soles, RegulatorGains::default()).unwrap();
+    regulator.desired(&q, &base, &qd, &Twist::zeros()).unwrap();
+    let desired = *regulator.desired(&q, &base, &qd, &push).unwrap();
+    let n = allocations(|| {
+        std::hint::black_box(regulator.desired(&q, &base, &qd, &push).unwrap());
+    });
+    assert_eq!(n, 0, "the regulator allocated");
+    let per_tick = |last_level: usize| {
+        let config = ControllerConfig {
+            last_level,
+            ..ControllerConfig::default()
+        };
+        let mut controller = BalanceController::new(&model, &feet, 0.002, config).unwrap();
+        controller.tick(&q, &base, &qd, &push, &desired).unwrap();
+        let counts: Vec<usize> = (0..5)
+            .map(|_| {
+                allocations(|| {
+                    let out = controller.tick(&q, &base, &qd, &push, &desired).unwrap();
+                    assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+                })
+            })
+            .collect();
+        assert!(counts.iter().all(|&c| c == counts[0]), "allocations vary: {counts:?}");
+        counts[0]
+    };
+    let (one, two, three) = (per_tick(2), per_tick(3), per_tick(4));
+    eprintln!("balance tick heap allocations: {one} (1 QP), {two} (2 QPs), {three} (3 QPs)");
+    // Every allocation is the solver's: none outside the QP solves.
+    assert_eq!(two, 2 * one);
+    assert_eq!(three, 3 * one);
+}

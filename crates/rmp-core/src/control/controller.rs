@@ -575,14 +575,14 @@ impl BalanceController {
         let out = &mut self.output;
         out.contact_residual = 0.0;
         for r in 0..self.contact_matrix.nrows() {
-            let v = self.contact_matrix.row(r).dot(&self.x.transpose());
+            let v = row_dot(&self.contact_matrix, r, &self.x);
             out.contact_residual = out.contact_residual.max(v.abs());
         }
         for (k, residual) in out.task_residuals.iter_mut().enumerate() {
             let ran = levels[k] != LevelStatus::Skipped;
             let mut s = 0.0;
             for r in 0..self.task[k].nrows() {
-                let e = self.task[k].row(r).dot(&self.x.transpose()) - self.target[k][r];
+                let e = row_dot(&self.task[k], r, &self.x) - self.target[k][r];
                 s += e * e;
             }
             *residual = if ran { s.sqrt() } else { 0.0 };
@@ -619,7 +619,7 @@ impl BalanceController {
                 gram[(k, i)] = g;
             }
             scale = scale.max(gram[(i, i)]);
-            self.u[i] = c.row(i).dot(&self.x.transpose());
+            self.u[i] = row_dot(c, i, &self.x);
         }
         // Redundant point contacts make the Gram matrix singular: a
         // rounding-level damping keeps the factorization defined.
@@ -671,3 +671,9 @@ fn fix_at_bounds(fixed: &mut [bool], x: &DVector<f64>, offset: usize, lo: &[f64]
 /// How close (relative) to a bound a joint velocity counts as at it: a
 /// little above the solver's tolerance.
 const AT_BOUND: f64 = 1e-6;
+
+/// Row `r` of `m` times `x` (a plain loop: `row.dot(&x.transpose())` would
+/// allocate the transpose).
+fn row_dot(m: &DMatrix<f64>, r: usize, x: &DVector<f64>) -> f64 {
+    (0..m.ncols()).map(|j| m[(r, j)] * x[j]).sum()
+}

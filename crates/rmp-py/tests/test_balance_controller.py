@@ -1,0 +1,151 @@
+"""rmp.BalanceController / BalanceRegulator / DesiredMotion: contacts held,
+CoM velocity and centroidal momentum checked with Pinocchio's kinematics,
+limits, errors."""
+
+import numpy as np
+import pytest
+
+import rmp
+from oracle import load_robot, pin
+
+DT = 0.002
+
+#: Per robot: the flat-foot contact frames, and a standing posture.
+FEET = {
+    "humanoid": ("left_sole", "right_sole"),
+    "g1": ("left_ankle_roll_link", "right_ankle_roll_link"),
+}
+BENT = {
+    "humanoid": {"left_hip_pitch": -0.3, "right_hip_pitch": -0.3, "left_knee": 0.6, "right_knee": 0.6,
+                 "left_ankle_pitch": -0.3, "right_ankle_pitch": -0.3},
+    "g1": {"left_hip_pitch_joint": -0.3, "right_hip_pitch_joint": -0.3, "left_knee_joint": 0.6,
+           "right_knee_joint": 0.6, "left_ankle_pitch_joint": -0.3, "right_ankle_pitch_joint": -0.3},
+}
+
+
+def standing(robot):
+    names = list(robot.model.joint_names)
+    q = np.zeros(robot.model.nq)
+    for name, value in BENT[robot.name].items():
+        q[names.index(name)] = value
+    return np.clip(q, robot.lower, robot.upper)
+
+
+def pin_contact_rows(robot, q, base, frames):
+    """The LOCAL frame Jacobians of the contacts, in our column order."""
+    pm, pd = robot.pmodel, robot.pin_data()
+    pq = robot.pin_q(q, base)
+    pin.computeJointJacobians(pm, pd, pq)
+    pin.framesForwardKinematics(pm, pd, pq)
+    rows = []
+    for f in frames:
+        j = pin.getFrameJacobian(pm, pd, robot.pin_frame_id(f), pin.ReferenceFrame.LOCAL)
+        j = robot.pin_columns_to_ours(j)
+        rows.append(np.vstack([j[3:6], j[0:3]]))  # angular first
+    return np.vstack(rows)
+
+
+def pin_com_velocity_and_k(robot, q, base, qd, v0):
+    pm, pd = robot.pmodel, robot.pin_data()
+    pq, pv = robot.pin_q(q, base), robot.pin_v(qd, v0)
+    pin.centerOfMass(pm, pd, pq, pv)
+    hg = pin.computeCentroidalMomentum(pm, pd, pq, pv)
+    return np.array(pd.vcom[0]), np.array(hg.angular)
+
+
+@pytest.fixture(params=["humanoid", "g1"])
+def robot(request):
+    return load_robot(request.param)
+
+
+def test_contacts_held_and_level_2_met_against_pinocchio(robot):
+    rng = np.random.default_rng(16)
+    feet = FEET[robot.name]
+    ctrl = rmp.BalanceController(robot.model, feet, DT)
+    q0 = standing(robot)
+    for _ in range(5):
+        q = np.clip(q0 + 0.05 * rng.standard_normal(robot.model.nq), robot.lower + 0.05, robot.upper - 0.05)
+        base = np.eye(4)
+        base[:3, 3] = rng.normal(scale=0.3, size=3)
+        desired = rmp.DesiredMotion(np.zeros(3), [0.03, -0.02, 0.01], [0.05, -0.02, 0.03])
+        qd_cmd, v0_cmd = ctrl.tick(q, base, np.zeros(robot.model.nq), np.zeros(6), desired)
+        assert qd_cmd.shape == (robot.model.nq,) and v0_cmd.shape == (6,)
+        v = np.concatenate([v0_cmd, qd_cmd])
+        jc = pin_contact_rows(robot, q, base, feet)
+        assert np.abs(jc @ v).max() < 1e-9
+        cd, k = pin_com_velocity_and_k(robot, q, base, qd_cmd, v0_cmd)
+        # Frozen to the slack (1e-4 per weighted row) by the levels below.
+        np.testing.assert_allclose(cd, desired.com_velocity, atol=3e-4)
+        info = ctrl.last_tick()
+        assert info["levels"] == ["solved", "skipped", "solved"]
+        assert info["contact_residual"] < 1e-9
+        mass = robot.model.total_mass
+        # k rows are weighted 1/(M L) with L below 1 m: 3e-4 M bounds them.
+        np.testing.assert_allclose(k, desired.angular_momentum, atol=3e-4 * mass)
+
+
+def test_regulator_and_step_with_a_dict(robot):
+    feet = FEET[robot.name]
+    ctrl = rmp.BalanceController(robot.model, feet, DT)
+    reg = rmp.BalanceRegulator(robot.model, feet, horizon=DT)
+    q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
+    d = reg.desired(q, base, z, np.zeros(6))
+    assert isinstance(d, rmp.DesiredMotion)
+    np.testing.assert_allclose(d.com_velocity, 0.0, atol=1e-12)
+    assert d.crb_inertia is not None and d.crb_inertia.shape == (3, 3)
+    # Pushed forward: the command slows the CoM (x) down.
+    pushed = np.array([0.0, 0.0, 0.0, 0.4, 0.0, 0.0])
+    d = reg.desired(q, base, z, pushed)
+    cd, _ = pin_com_velocity_and_k(robot, q, base, z, pushed)
+    assert d.com_velocity[0] < cd[0]
+    qd_cmd, v0_cmd = ctrl.step(q, base, z, pushed, reg)
+    assert np.all(np.isfinite(qd_cmd)) and np.all(np.isfinite(v0_cmd))
+    as_dict = {"com": d.com, "com_velocity": d.com_velocity, "angular_momentum": d.angular_momentum,
+               "crb_inertia": d.crb_inertia}
+    a = ctrl.tick(q, base, z, pushed, as_dict)
+    b = ctrl.tick(q, base, z, pushed, d)
+    np.testing.assert_array_equal(a[0], b[0])
+    assert ctrl.last_tick()["levels"] == ["solved", "solved", "solved"]
+
+
+def test_velocity_limits_and_position_margin():
+    robot = load_robot("humanoid")
+    names = list(robot.model.joint_names)
+    knee = names.index("left_knee")
+    q = standing(robot)
+    q[knee] = robot.lower[knee] + 0.003  # inside the 0.01 margin
+    ctrl = rmp.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=1.0)
+    desired = {"com": np.zeros(3), "com_velocity": [0.5, 0.5, 0.5], "angular_momentum": [0.0, 0.0, 2.0]}
+    qd, _ = ctrl.tick(q, np.eye(4), np.zeros(robot.model.nq), np.zeros(6), desired)
+    assert np.abs(qd).max() <= 1.0 + 1e-7
+    assert qd[knee] >= -1e-7
+    limits = np.full(robot.model.nq, 2.0)
+    limits[knee] = 0.1
+    ctrl = rmp.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=limits)
+    qd, _ = ctrl.tick(standing(robot), np.eye(4), np.zeros(robot.model.nq), np.zeros(6), desired)
+    assert abs(qd[knee]) <= 0.1 + 1e-7
+
+
+def test_bad_inputs_raise_input_errors():
+    m = rmp.Model.humanoid()
+    with pytest.raises(rmp.InputError, match="nope"):
+        rmp.BalanceController(m, ["nope"], DT)
+    with pytest.raises(rmp.InputError, match="dt"):
+        rmp.BalanceController(m, ["left_sole"], 0.0)
+    with pytest.raises(rmp.InputError, match="sequence"):
+        rmp.BalanceController(m, "left_sole", DT)
+    ctrl = rmp.BalanceController(m, ["left_sole", "right_sole"], DT)
+    q = np.zeros(m.nq)
+    d = rmp.DesiredMotion(np.zeros(3), np.zeros(3), np.zeros(3))
+    with pytest.raises(rmp.InputError, match="q must have shape"):
+        ctrl.tick(q[:3], np.eye(4), q, np.zeros(6), d)
+    with pytest.raises(rmp.InputError, match="base_twist"):
+        ctrl.tick(q, np.eye(4), q, np.zeros(5), d)
+    with pytest.raises(rmp.InputError, match="com_velocity"):
+        ctrl.tick(q, np.eye(4), q, np.zeros(6), {"com": np.zeros(3), "angular_momentum": np.zeros(3)})
+    with pytest.raises(rmp.InputError):
+        rmp.DesiredMotion(np.zeros(3), [np.nan, 0, 0], np.zeros(3))
+    with pytest.raises(rmp.InputError, match="hip_strategy"):
+        rmp.BalanceRegulator(m, ["left_sole"], hip_strategy=2.0)
+    with pytest.raises(rmp.InputError, match="at least one contact"):
+        rmp.BalanceRegulator(m, [])
