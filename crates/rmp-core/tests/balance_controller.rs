@@ -493,3 +493,63 @@ fn the_regulator_damps_angular_momentum_and_holds_height() {
     let d = reg.desired(&bent, &base, &zero, &Twist::zeros()).unwrap();
     assert!(d.com_velocity.z > 0.0, "{}", d.com_velocity.z);
 }
+
+#[test]
+fn level_3_drives_the_crb_inertia_at_its_rate() {
+    // The inertia rate along the commanded motion, by central differences of
+    // the CRB inertia (independent of the CRB inertia Jacobian), is the
+    // level-3 task K_I (I* - I_G) (reachable here) when level 3 is the last,
+    // and level 4 keeps it to the frozen slack.
+    let model = Model::humanoid();
+    let mut rng = Rng(0x1A3E_771A);
+    let gain = ControllerConfig::default().inertia_gain;
+    let controller = |last_level| {
+        let config = ControllerConfig {
+            last_level,
+            ..ControllerConfig::default()
+        };
+        BalanceController::new(&model, &feet(&model), DT, config).unwrap()
+    };
+    let (mut only3, mut all) = (controller(3), controller(4));
+    // Level 3's rows are weighted 1/(M L^2) (Frobenius).
+    let inertia_scale = moment_scale(&model).powi(2) / model.total_mass();
+    let mut ws = Workspace::new(&model);
+    for _ in 0..5 {
+        let (q, base) = random_standing(&model, &mut rng);
+        let ig = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Centroidal)
+            .unwrap()
+            .rotational;
+        let goal = ig + Matrix3::new(0.3, 0.05, 0.0, 0.05, -0.2, 0.02, 0.0, 0.02, 0.1) * 0.02 * ig.trace();
+        let desired = DesiredMotion {
+            com: Vector3::zeros(),
+            com_velocity: Vector3::new(0.02, 0.0, 0.0),
+            angular_momentum: Vector3::zeros(),
+            crb_inertia: Some(goal),
+        };
+        let target = (goal - ig) * gain;
+        assert!(target.norm() / inertia_scale > 0.01, "a task worth testing");
+        let mut rate_error = |c: &mut BalanceController| {
+            let out = c
+                .tick(&q, &base, &vec![0.0; model.nq()], &Twist::zeros(), &desired)
+                .unwrap();
+            assert!(out.levels[1] == LevelStatus::Solved && out.levels[2] != LevelStatus::Failed);
+            let (qd, v0) = (out.joint_velocities.clone(), out.base_twist);
+            let h = 1e-6;
+            let mut at = |t: f64| {
+                let qt: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + t * b).collect();
+                let bt = base * exp_se3(&(v0 * t));
+                crb_inertia(&model, &mut ws, &qt, &bt, InertiaFrame::Centroidal)
+                    .unwrap()
+                    .rotational
+            };
+            let rate = (at(h) - at(-h)) / (2.0 * h);
+            (rate - target).norm() / inertia_scale
+        };
+        let (e3, e4) = (rate_error(&mut only3), rate_error(&mut all));
+        assert!(e3 < 1e-5, "level 3 alone misses its rate by {e3:e} (of M L^2 per s)");
+        assert!(
+            (e4 - e3).abs() < frozen_tolerance(6),
+            "level 4 cost level 3 {e3:e} -> {e4:e}"
+        );
+    }
+}

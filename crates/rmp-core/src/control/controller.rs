@@ -226,7 +226,7 @@ impl BalanceController {
     /// weights or limits, a frame listed twice or more than
     /// [`MAX_CONTACTS`] contacts; [`RmpError::UnknownFrame`];
     /// [`RmpError::Shape`] for `nominal_q` or `velocity_limits` of the wrong
-    /// length; as [`robot_scales`] for a massless robot.
+    /// length; [`RmpError::InvalidInput`] also for a massless robot.
     pub fn new(model: &Model, contacts: &[Contact], dt: f64, config: ControllerConfig) -> Result<Self> {
         let bad = |m: String| Err(RmpError::InvalidInput(m));
         if !(dt.is_finite() && dt > 0.0) {
@@ -475,21 +475,21 @@ impl BalanceController {
 
         // Level 4: posture.
         let kp = self.config.posture_gain;
-        for j in 0..n {
+        for (j, x) in q.iter().enumerate() {
             self.task[2][(j, offset + j)] = 1.0;
-            self.target[2][j] = kp * (self.nominal_q[j] - q[j]);
+            self.target[2][j] = kp * (self.nominal_q[j] - x);
         }
 
         // Position limits as velocity bounds over the tick, within the
         // velocity limits; a joint past `limit - margin` may not move further
         // out, and is never forced back (which could fight the contacts).
         let margin = self.config.position_margin;
-        for j in 0..n {
+        for (j, x) in q.iter().enumerate() {
             let (lower, upper) = model.joint_range(j);
             let m = margin.min(0.5 * (upper - lower));
             let vmax = self.velocity_limits[j];
-            self.lo[j] = (((lower + m - q[j]) / self.dt).min(0.0)).max(-vmax);
-            self.hi[j] = (((upper - m - q[j]) / self.dt).max(0.0)).min(vmax);
+            self.lo[j] = (((lower + m - x) / self.dt).min(0.0)).max(-vmax);
+            self.hi[j] = (((upper - m - x) / self.dt).max(0.0)).min(vmax);
         }
 
         // The hierarchy.

@@ -567,13 +567,13 @@ class Rmp3d:
 class DesiredMotion:
     """A desired RMP motion, the input of :meth:`BalanceController.tick`."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         com: ArrayLike,
         com_velocity: ArrayLike,
         angular_momentum: ArrayLike,
         crb_inertia: Optional[ArrayLike] = None,
-    ) -> None:
+    ) -> Self:
         """``com`` (m, world; fed back with the controller's ``com_gain``),
         ``com_velocity`` (m/s), ``angular_momentum`` ``k_G`` (kg m^2/s, about
         the CoM, world axes), ``crb_inertia`` the target centroidal rotational
@@ -604,8 +604,8 @@ class BalanceController:
     limits (as velocity bounds over the tick) and velocity limits at every
     level."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: Model,
         contacts: Sequence[str],
         dt: float,
@@ -621,7 +621,7 @@ class BalanceController:
         slack: float = 1e-4,
         nominal_q: Optional[ArrayLike] = None,
         last_level: int = 4,
-    ) -> None:
+    ) -> Self:
         """``contacts``: flat (6D) foot frames; ``point_contacts``: point (3D)
         contact frames; ``dt`` the tick (s); weights per m/s; gains in 1/s;
         ``velocity_limit`` rad/s (one or per joint; default 5); the margin in
@@ -656,8 +656,8 @@ class BalanceRegulator:
     inertia as the level-3 target; the nominal state is recorded at the
     first call."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         model: Model,
         contacts: Sequence[str],
         *,
@@ -669,7 +669,7 @@ class BalanceRegulator:
         cop_margin: float = 0.05,
         gravity: float = 9.81,
         horizon: float = 0.002,
-    ) -> None:
+    ) -> Self:
         """Gains: ``capture_point_gain`` (1/s), ``height_stiffness`` (1/s^2),
         ``height_damping`` (1/s), ``angular_momentum_damping`` (1/s),
         ``hip_strategy`` (0 to 1), ``cop_margin`` (m), ``gravity`` (m/s^2),
