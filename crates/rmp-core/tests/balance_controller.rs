@@ -22,10 +22,11 @@ const DT: f64 = 0.002;
 /// clarabel's tolerance (1e-9) on rows of order 1, with margin for the conditioning.
 const SOLVER_TOL: f64 = 1e-7;
 
-/// What a lower level may cost a frozen one: `slack` on each of its `rows`
-/// (weighted) rows, plus the solver's tolerance.
+/// What a lower level may cost a frozen one (an equality of the levels
+/// below): the solver's feasibility tolerance (1e-9, relative to the data's
+/// norms, of order 10 here) on each of its `rows` (weighted) rows.
 fn frozen_tolerance(rows: usize) -> f64 {
-    (rows as f64).sqrt() * ControllerConfig::default().slack + SOLVER_TOL
+    (rows as f64).sqrt() * 1e-7
 }
 
 /// `M L`, the controller's scale of the angular momentum rows: `L` the RMS
@@ -185,7 +186,7 @@ fn a_reachable_level_2_task_is_met_and_lower_levels_do_not_degrade_it() {
         let (c2, k2) = level2_errors(&model, &q, &base, &v2, &small);
         let (c4, k4) = level2_errors(&model, &q, &base, &v4, &small);
         // Reachable within the bounds: met by level 2 alone to the solver's
-        // tolerance, and kept by levels 3-4 to the frozen slack.
+        // tolerance, and kept by levels 3-4 (frozen as an equality).
         let m_l = moment_scale(&model); // the k_G rows are weighted 1/(M L)
         assert!(c2 < SOLVER_TOL && k2 < SOLVER_TOL * m_l, "level 2 alone: {c2:e} {k2:e}");
         let err4 = (c4 * c4 + (k4 / m_l).powi(2)).sqrt();
@@ -229,7 +230,7 @@ fn an_unreachable_level_2_task_keeps_its_optimum_below() {
     let (e2, e3, e4) = (errors(2), errors(3), errors(4));
     assert!(e2 > 0.1, "the task should be out of reach, error {e2}");
     // The level-2 residual (weighted as the controller weighs it) is kept
-    // within the frozen slack (its 6 rows).
+    // to the solver's tolerance (its 6 rows frozen).
     let tol = frozen_tolerance(6);
     assert!((e3 - e2).abs() < tol && (e4 - e2).abs() < tol, "{e2} {e3} {e4}");
 }
@@ -499,13 +500,14 @@ fn level_3_drives_the_crb_inertia_at_its_rate() {
     // The inertia rate along the commanded motion, by central differences of
     // the CRB inertia (independent of the CRB inertia Jacobian), is the
     // level-3 task K_I (I* - I_G) (reachable here) when level 3 is the last,
-    // and level 4 keeps it to the frozen slack.
+    // and level 4 keeps it (frozen). Undamped, to test the task itself.
     let model = Model::humanoid();
     let mut rng = Rng(0x1A3E_771A);
     let gain = ControllerConfig::default().inertia_gain;
     let controller = |last_level| {
         let config = ControllerConfig {
             last_level,
+            inertia_damping: 0.0,
             ..ControllerConfig::default()
         };
         BalanceController::new(&model, &feet(&model), DT, config).unwrap()

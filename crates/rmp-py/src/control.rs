@@ -189,7 +189,7 @@ fn level_name(s: LevelStatus) -> &'static str {
 ///     velocity_limit: joint velocity limit (rad/s), one for all joints or
 ///         one per joint.
 ///     position_margin: distance (rad) kept from the position limits.
-///     slack: tolerance of a level's frozen optimum for the levels below.
+///     inertia_damping: damping of level 3 (see the Rust docs), default 1e-3.
 ///     nominal_q: posture of level 4; ``None``: the ``q`` of the first tick.
 ///     last_level: last level solved (2, 3 or 4).
 #[pyclass(module = "rmp", name = "BalanceController", frozen)]
@@ -240,7 +240,7 @@ impl PyBalanceController {
     #[pyo3(signature = (
         model, contacts, dt, *, point_contacts = None, com_weight = 1.0, angular_momentum_weight = 1.0,
         com_gain = 0.0, inertia_gain = 2.0, posture_gain = 2.0, velocity_limit = None, position_margin = 0.01,
-        slack = 1e-4, nominal_q = None, last_level = 4
+        inertia_damping = 1e-3, nominal_q = None, last_level = 4
     ))]
     fn new(
         model: &Bound<'_, PyModel>,
@@ -254,7 +254,7 @@ impl PyBalanceController {
         posture_gain: f64,
         velocity_limit: Option<&Bound<'_, PyAny>>,
         position_margin: f64,
-        slack: f64,
+        inertia_damping: f64,
         nominal_q: Option<&Bound<'_, PyAny>>,
         last_level: usize,
     ) -> PyResult<Self> {
@@ -281,7 +281,7 @@ impl PyBalanceController {
             inertia_gain,
             posture_gain,
             position_margin,
-            slack,
+            inertia_damping,
             last_level,
             ..ControllerConfig::default()
         };

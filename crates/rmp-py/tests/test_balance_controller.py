@@ -74,14 +74,14 @@ def test_contacts_held_and_level_2_met_against_pinocchio(robot):
         jc = pin_contact_rows(robot, q, base, feet)
         assert np.abs(jc @ v).max() < 1e-9
         cd, k = pin_com_velocity_and_k(robot, q, base, qd_cmd, v0_cmd)
-        # Frozen to the slack (1e-4 per weighted row) by the levels below.
-        np.testing.assert_allclose(cd, desired.com_velocity, atol=3e-4)
+        # Met, and frozen (an equality) for the levels below.
+        np.testing.assert_allclose(cd, desired.com_velocity, atol=1e-6)
         info = ctrl.last_tick()
         assert info["levels"] == ["solved", "skipped", "solved"]
         assert info["contact_residual"] < 1e-9
         mass = robot.model.total_mass
-        # k rows are weighted 1/(M L) with L below 1 m: 3e-4 M bounds them.
-        np.testing.assert_allclose(k, desired.angular_momentum, atol=3e-4 * mass)
+        # k rows are weighted 1/(M L), L below 1 m.
+        np.testing.assert_allclose(k, desired.angular_momentum, atol=1e-6 * mass)
 
 
 def test_regulator_and_step_with_a_dict(robot):

@@ -83,6 +83,11 @@ pub struct ControllerConfig {
     /// `dI_G/dt = K_I (I* - I_G)` of the centroidal rotational CRB inertia.
     /// Default 2.
     pub inertia_gain: f64,
+    /// Damping `lambda^2` of level 3 (its cost is `|J_I x - e_I|^2 + lambda^2 |x|^2`,
+    /// rows weighted as `1/(M L^2)`, velocities in rad/s): an inertia rate
+    /// that the joints can only reach fast is given up rather than chased
+    /// at the velocity limits. Default 1e-3.
+    pub inertia_damping: f64,
     /// Posture feedback `K_p` (1/s): the level-4 task is `qd = K_p (q_nom - q)`.
     /// Default 2.
     pub posture_gain: f64,
@@ -95,10 +100,6 @@ pub struct ControllerConfig {
     /// Distance (rad or m) kept from each position limit: a joint may not
     /// move past `limit - margin` within the tick. Default 0.01.
     pub position_margin: f64,
-    /// Tolerance with which a level's optimum is frozen for the levels below
-    /// (in the weighted task units of that level, m/s for level 2). Default 1e-4: much below what matters (0.1 mm/s of CoM velocity), and wide
-    /// enough for the interior-point solver (at 1e-6 it fails on some saturated ticks).
-    pub slack: f64,
     /// Nominal joint vector of the posture task; `None`: the `q` of the first tick.
     pub nominal_q: Option<Vec<f64>>,
     /// The last level solved (2, 3 or 4; for diagnostics and tests). Default 4.
@@ -112,11 +113,11 @@ impl Default for ControllerConfig {
             angular_momentum_weight: 1.0,
             com_gain: 0.0,
             inertia_gain: 2.0,
+            inertia_damping: 1e-3,
             posture_gain: 2.0,
             velocity_limit: 5.0,
             velocity_limits: None,
             position_margin: 0.01,
-            slack: 1e-4,
             nominal_q: None,
             last_level: 4,
         }
@@ -238,9 +239,9 @@ impl BalanceController {
             ("angular_momentum_weight", c.angular_momentum_weight),
             ("com_gain", c.com_gain),
             ("inertia_gain", c.inertia_gain),
+            ("inertia_damping", c.inertia_damping),
             ("posture_gain", c.posture_gain),
             ("position_margin", c.position_margin),
-            ("slack", c.slack),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return bad(format!("{name} must be finite and >= 0, got {value}"));
@@ -287,6 +288,7 @@ impl BalanceController {
         let nx = offset + n;
         let rc: usize = contacts.iter().map(Contact::rows).sum();
         let frozen_rows = [0, 6, 12, 6];
+        let inertia_damping = c.inertia_damping.max(super::qp::REGULARIZATION);
         let output = TickOutput {
             joint_velocities: vec![0.0; n],
             base_twist: Twist::zeros(),
@@ -321,7 +323,7 @@ impl BalanceController {
             fixed: vec![false; nx],
             measured: vec![0.0; nx],
             level2: LevelQp::new(nx, offset, rc, frozen_rows[0], false),
-            level3: LevelQp::new(nx, offset, rc, frozen_rows[1], false),
+            level3: LevelQp::new(nx, offset, rc, frozen_rows[1], false).with_regularization(inertia_damping),
             level4_after3: LevelQp::new(nx, offset, rc, frozen_rows[2], true),
             level4_after2: LevelQp::new(nx, offset, rc, frozen_rows[3], true),
             x: DVector::zeros(nx),
@@ -493,7 +495,6 @@ impl BalanceController {
         }
 
         // The hierarchy.
-        let slack = self.config.slack;
         let mut levels = [LevelStatus::Skipped; 3];
         let mut iterations = [0; 3];
         self.fixed.fill(false);
@@ -505,7 +506,6 @@ impl BalanceController {
             &self.hi,
             &self.frozen,
             &[],
-            slack,
             &self.fixed,
             self.x.as_slice(),
         )?;
@@ -528,7 +528,6 @@ impl BalanceController {
                 &self.hi,
                 &self.frozen,
                 &self.frozen_values[..6],
-                slack,
                 &self.fixed,
                 self.x.as_slice(),
             )?;
@@ -557,7 +556,6 @@ impl BalanceController {
                 &self.hi,
                 &self.frozen,
                 &self.frozen_values[..rows],
-                slack,
                 &self.fixed,
                 self.x.as_slice(),
             )?;
@@ -658,7 +656,7 @@ fn freeze(task: &DMatrix<f64>, x: &DVector<f64>, frozen: &mut DMatrix<f64>, valu
 }
 
 /// A joint within [`AT_BOUND`] of a bound at a level's optimum keeps its
-/// value for the levels below (active-set transfer: see the module docs).
+/// value for the levels below (active-set transfer: see the [module docs](super)).
 fn fix_at_bounds(fixed: &mut [bool], x: &DVector<f64>, offset: usize, lo: &[f64], hi: &[f64]) {
     for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
         let v = x[offset + j];

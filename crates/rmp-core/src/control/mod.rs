@@ -24,24 +24,36 @@
 //! `x = 0` is always feasible).
 //!
 //! ## Strict priorities: a hierarchy of QPs
-//! Level `k` is the QP `min |J_k x - e_k|^2 + mu |x|^2` under the contact
-//! equalities, the bounds, and the optima of the levels above frozen:
-//! `|J_j x - J_j x_j*| <= slack` for each `j < k` (rows weighted, so `slack`
-//! is in task units). The optimal set of a least-squares level is exactly
-//! `{x feasible : J_j x = J_j x_j*}`, so this is the lexicographic optimum up
-//! to `slack`, with inequalities at every level (which a null-space
-//! projection cannot give). Each QP is solved by clarabel's interior-point
-//! method (tolerance [`qp::SOLVER_TOLERANCE`]); at the end the velocity is
-//! projected on the null space of `J_c`, so the contacts hold to rounding
-//! (`|J_c x| ~ 1e-15`) and the bounds to the solver's tolerance.
+//! Level `k` is the QP `min |J_k x - e_k|^2 + mu_k |x|^2` under the contact
+//! equalities, the bounds, and the optima of the levels above frozen as
+//! equalities, `J_j x = J_j x_j*` for each `j < k`. The optimal set of a
+//! least-squares level is exactly `{x feasible : J_j x = J_j x_j*}`, so this
+//! is the lexicographic optimum, with inequalities at every level (which a
+//! null-space projection cannot give). A joint that a level leaves at one of
+//! its bounds keeps that velocity for the levels below (the active-set
+//! transfer of hierarchical QPs): the feasible set of the next level then
+//! keeps an interior, which the interior-point method needs. `mu_k` is a
+//! rounding-level regularization at level 2, a damping at level 3
+//! ([`ControllerConfig::inertia_damping`]: an inertia rate reachable only at
+//! high joint speeds is given up rather than chased at the velocity limits),
+//! and weighs the base twist at level 4 ([`qp::POSTURE_REGULARIZATION`]).
+//!
+//! Each QP is solved by clarabel's interior-point method (tolerance
+//! [`qp::SOLVER_TOLERANCE`]). Should a level 3 or 4 fail (rare: two ticks in
+//! the 1500 of the closed-loop test), the result of the level above is kept
+//! and [`TickOutput::levels`] says so; a failed level 2 is an error. At the
+//! end the velocity is projected on the null space of `J_c`, so the contacts
+//! hold to rounding (`|J_c x| ~ 1e-15`), the bounds to the solver's tolerance.
 //!
 //! ## Allocation
 //! [`BalanceController::new`] allocates every buffer of rmp's own; the
-//! Jacobians, the data of the QPs and the projection reuse them. clarabel
-//! sets a solver up (allocates) on the first tick that uses a level; later
-//! ticks overwrite its data in place (its data-update interface, same
-//! sparsity pattern). Whether clarabel's `solve` itself allocates is
-//! measured by `tests/tests/alloc_free.rs` (see there).
+//! Jacobians, the QP data, the bounds and the projection reuse them, and the
+//! regulator allocates nothing after its first call. clarabel sets a solver up
+//! (allocates) on the first tick that uses a level; later ticks overwrite its
+//! data in place (its data-update interface: presolve off, structural zeros
+//! kept, so the sparsity pattern never changes). Each later solve still makes
+//! one heap allocation inside clarabel: a tick makes one per QP solved, and
+//! nothing else allocates (`tests/tests/alloc_free.rs` counts them).
 //!
 //! # The regulator
 //! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:

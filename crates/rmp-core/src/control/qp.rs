@@ -6,7 +6,7 @@
 //! min_x  |J x - e|^2 + mu |x|^2
 //! s.t.   C x = 0                       (contacts, level 1)
 //!        lo <= x_joints <= hi          (position and velocity limits)
-//!        |F_j x - f_j| <= eps          (each level j above, frozen at its optimum f_j)
+//!        F_j x = f_j                   (each level j above, frozen at its optimum f_j)
 //! ```
 //!
 //! The matrices are stored dense (every entry a structural non-zero), so the
@@ -121,7 +121,8 @@ impl LevelQp {
             REGULARIZATION
         };
         let n = nx - offset;
-        let m = contact_rows + 2 * n + 2 * frozen_rows;
+        let equalities = contact_rows + frozen_rows;
+        let m = equalities + 2 * n;
         // P: the upper triangle, column by column.
         let (mut colptr, mut rowval) = (vec![0], Vec::new());
         for j in 0..nx {
@@ -134,25 +135,23 @@ impl LevelQp {
         }
         let nnz_p = rowval.len();
         let p_pattern = CscMatrix::new(nx, nx, colptr, rowval, vec![0.0; nnz_p]);
-        // A: contact rows, this column's two bound rows, the frozen rows.
+        // A: the contact and frozen rows (equalities), this column's two bound rows.
         let (mut colptr, mut rowval) = (vec![0], Vec::new());
-        let frozen0 = contact_rows + 2 * n;
         for j in 0..nx {
-            rowval.extend(0..contact_rows);
+            rowval.extend(0..equalities);
             if j >= offset {
-                let r = contact_rows + 2 * (j - offset);
+                let r = equalities + 2 * (j - offset);
                 rowval.extend([r, r + 1]);
             }
-            rowval.extend(frozen0..m);
             colptr.push(rowval.len());
         }
         let nnz_a = rowval.len();
         let a_pattern = CscMatrix::new(m, nx, colptr, rowval, vec![0.0; nnz_a]);
         let mut cones = Vec::with_capacity(2);
-        if contact_rows > 0 {
-            cones.push(SupportedConeT::ZeroConeT(contact_rows));
+        if equalities > 0 {
+            cones.push(SupportedConeT::ZeroConeT(equalities));
         }
-        cones.push(SupportedConeT::NonnegativeConeT(2 * n + 2 * frozen_rows));
+        cones.push(SupportedConeT::NonnegativeConeT(2 * n));
         Self {
             nx,
             offset,
@@ -173,10 +172,17 @@ impl LevelQp {
         }
     }
 
+    /// The same level with regularization `mu` instead (a damped
+    /// least-squares level).
+    pub fn with_regularization(mut self, mu: f64) -> Self {
+        self.regularization = mu;
+        self
+    }
+
     /// Fills the data and solves. `task` (`rows x nx`, weighted) and `target`
     /// give the cost; `contacts` the equality rows; `lo`, `hi` the joint
     /// velocity bounds; `frozen` the frozen task rows and `frozen_values`
-    /// their optima, held to `slack`; the columns with `fixed` set keep their
+    /// their optima (equalities); the columns with `fixed` set keep their
     /// value in `values` (joints held at a bound by a level above: see the
     /// module docs of `control`). Returns the solver status.
     #[allow(clippy::too_many_arguments)]
@@ -189,7 +195,6 @@ impl LevelQp {
         hi: &[f64],
         frozen: &DMatrix<f64>,
         frozen_values: &[f64],
-        slack: f64,
         fixed: &[bool],
         values: &[f64],
     ) -> Result<SolverStatus> {
@@ -238,20 +243,23 @@ impl LevelQp {
                 self.a[k] = keep * contacts[(r, j)];
                 k += 1;
             }
+            for r in 0..nf {
+                self.a[k] = keep * frozen[(r, j)];
+                k += 1;
+            }
             if j >= self.offset {
                 self.a[k] = 1.0;
                 self.a[k + 1] = -1.0;
-                k += 2;
-            }
-            for r in 0..nf {
-                self.a[k] = keep * frozen[(r, j)];
-                self.a[k + 1] = -keep * frozen[(r, j)];
                 k += 2;
             }
         }
         for r in 0..rc {
             self.b[r] = -fixed_part(contacts, r);
         }
+        for (r, f) in frozen_values.iter().enumerate() {
+            self.b[rc + r] = f - fixed_part(frozen, r);
+        }
+        let b0 = rc + nf;
         for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
             let col = self.offset + j;
             // A fixed joint's bounds: a unit box about its value (its column is decoupled).
@@ -260,14 +268,8 @@ impl LevelQp {
             } else {
                 (*l, *h)
             };
-            self.b[rc + 2 * j] = h;
-            self.b[rc + 2 * j + 1] = -l;
-        }
-        let f0 = rc + 2 * lo.len();
-        for (r, f) in frozen_values.iter().enumerate() {
-            let moved = f - fixed_part(frozen, r);
-            self.b[f0 + 2 * r] = moved + slack;
-            self.b[f0 + 2 * r + 1] = -moved + slack;
+            self.b[b0 + 2 * j] = h;
+            self.b[b0 + 2 * j + 1] = -l;
         }
         let update_error = |e: clarabel::solver::implementations::default::DataUpdateError| {
             RmpError::Undefined(format!("the balance QP rejected its data update: {e}"))

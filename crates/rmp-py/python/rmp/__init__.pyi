@@ -618,7 +618,7 @@ class BalanceController:
         posture_gain: float = 2.0,
         velocity_limit: Union[None, float, ArrayLike] = None,
         position_margin: float = 0.01,
-        slack: float = 1e-4,
+        inertia_damping: float = 1e-3,
         nominal_q: Optional[ArrayLike] = None,
         last_level: int = 4,
     ) -> Self:
