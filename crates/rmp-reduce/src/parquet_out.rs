@@ -42,8 +42,11 @@ pub const ROW_GROUP_ROWS: usize = 1 << 16;
 /// Rows buffered in the Arrow builders before they go to the encoder.
 pub const BATCH_ROWS: usize = 8192;
 
-/// The zstd level (zstd's default).
-const ZSTD_LEVEL: i32 = 3;
+/// The zstd level. Measured on a 600 s, 500 Hz demo log (300 000 rows), against
+/// level 3: a file 8 % larger, the run 1.5x faster (the writer thread is the
+/// slower side at 3) and 20 MB less memory (the writer keeps one zstd context
+/// per column).
+const ZSTD_LEVEL: i32 = 1;
 
 /// The prefix of the provenance keys in the file's key-value metadata.
 pub const METADATA_PREFIX: &str = "rmp.";
