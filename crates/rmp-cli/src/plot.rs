@@ -7,8 +7,11 @@
 //!
 //! The text is set in the embedded DejaVu Sans (`fonts/`), so that no system
 //! font library or font file is needed. Long series are thinned to at most
-//! [`MAX_POINTS`] points per line, keeping each bucket's extremes; NaN (the
-//! CoP and leg in flight) breaks a line instead of being drawn across.
+//! [`MAX_POINTS`] points per line, keeping each bucket's extremes
+//! ([`TRACK_POINTS`] for the ground tracks); NaN (the CoP and leg in flight)
+//! breaks a line instead of being drawn across. Lines are one pixel wide:
+//! plotters joins wider lines with unlimited miters, which spike out of the
+//! chart where a thinned series zigzags.
 
 use std::fs::File;
 use std::io::Write;
@@ -28,8 +31,12 @@ use crate::exit::Status;
 /// DejaVu Sans (Bitstream Vera license, `fonts/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 
-/// Points drawn per line at most (a bucket keeps its minimum and maximum).
+/// Points drawn per line over time at most (a bucket keeps its minimum and maximum).
 pub const MAX_POINTS: usize = 4000;
+
+/// Points drawn per ground track at most (every k-th sample: a track may
+/// loop many times over the same ground).
+pub const TRACK_POINTS: usize = 20_000;
 
 /// The columns the picture needs, in this order.
 const COLUMNS: [&str; 12] = [
@@ -268,7 +275,7 @@ fn ground_tracks<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Series) 
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
     for (name, color, (xs, ys)) in [("CoM", COM, &s.com), ("CoP", COP, &s.cop)] {
-        let style = ShapeStyle::from(&color).stroke_width(2);
+        let style = ShapeStyle::from(&color).stroke_width(1);
         let mut first = true;
         for run in finite_runs(xs, ys) {
             let points = thin_track(&run);
@@ -320,7 +327,7 @@ fn time_panel<DB: DrawingBackend>(
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
     for &(name, color, ys) in lines {
-        let style = ShapeStyle::from(&color).stroke_width(2);
+        let style = ShapeStyle::from(&color).stroke_width(1);
         let mut first = true;
         for run in finite_runs(t, ys) {
             let drawn = chart.draw_series(LineSeries::new(thin_series(&run), style))?;
@@ -381,9 +388,9 @@ fn thin_series(run: &[(f64, f64)]) -> Vec<(f64, f64)> {
     out
 }
 
-/// A track thinned to about [`MAX_POINTS`] by keeping every k-th point (and the last).
+/// A track thinned to about [`TRACK_POINTS`] by keeping every k-th point (and the last).
 fn thin_track(run: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    let step = run.len().div_ceil(MAX_POINTS).max(1);
+    let step = run.len().div_ceil(TRACK_POINTS).max(1);
     let mut out: Vec<(f64, f64)> = run.iter().step_by(step).copied().collect();
     if let Some(&last) = run.last() {
         if out.last() != Some(&last) {
@@ -411,18 +418,17 @@ mod tests {
     /// time order, and stays within the point budget.
     #[test]
     fn thinning_keeps_spikes() {
-        let mut run: Vec<(f64, f64)> = (0..100_000)
+        let mut run: Vec<(f64, f64)> = (0..300_000)
             .map(|i| (f64::from(i), (f64::from(i) * 0.01).sin()))
             .collect();
         run[54_321].1 = 7.0;
+        run[254_321].1 = -7.0;
         let thin = thin_series(&run);
         assert!(thin.len() <= MAX_POINTS + 2, "{}", thin.len());
-        assert!(thin.contains(&(54_321.0, 7.0)));
+        assert!(thin.contains(&(54_321.0, 7.0)) && thin.contains(&(254_321.0, -7.0)));
         assert!(thin.windows(2).all(|w| w[0].0 <= w[1].0));
-        let lowest = run.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-        assert!(thin.iter().any(|p| p.1 == lowest));
         let track = thin_track(&run);
-        assert!(track.len() <= MAX_POINTS + 1);
+        assert!(track.len() <= TRACK_POINTS + 1);
         assert_eq!(track.first(), run.first());
         assert_eq!(track.last(), run.last());
     }
