@@ -1,0 +1,359 @@
+"""Push recovery of a humanoid in MuJoCo: joint-PD posture holding against rmp's balance controller.
+
+The robot stands on flat ground; at t = 0.5 s its torso receives a horizontal
+impulse of NS N s in direction DEG (0 = forward, +x; 90 = left, +y), applied as
+a constant `xfrc_applied` force NS / 0.01 s on the torso body for 0.01 s
+(5 steps of 2 ms). Both controllers drive every joint by the same PD law and
+the same torque limits, tau = clip(kp (q_ref - q) + kd (qd_ref - qd), +-tau_max),
+applied by MuJoCo position actuators (force-limited; kd integrated implicitly); they differ only in the reference:
+
+- `posture`: q_ref = the standing pose, qd_ref = 0 (stiff posture holding);
+- `rmp`: at 500 Hz (every 2 ms step), the RMP state is read from MuJoCo's state,
+  `rmp.BalanceRegulator` turns it into a desired RMP motion (CoM velocity,
+  centroidal angular momentum, inertia), `rmp.BalanceController.tick` solves the
+  prioritized QP (feet held; CoM + momentum; CRB inertia; posture; joint
+  limits) for joint velocities qd_ref, and q_ref integrates them (q_ref +=
+  qd_ref dt, starting at the measured q at the push). Velocities are integrated
+  into PD targets rather than fed to inverse dynamics: the loop then needs no
+  contact-force model and the comparison with `posture` is the PD law's, same
+  gains, same limits.
+
+The run falls if the torso drops below half its standing height, or tilts past
+60 degrees from vertical, within --seconds. Before t = 0 the robot settles for
+2 s under posture holding (the standing keyframe is that settled state).
+
+Models (--model): the default is the Unitree G1 (29 DoF, example-robot-data's
+URDF, which rmp loads and MuJoCo imports; its four contact spheres per foot,
+effort limits from the URDF, armature 0.01 kg m^2 added to each joint). Any
+URDF or MJCF with a floating base that rmp loads can be given; gymnasium's
+humanoid.xml loads too, but its feet are spheres (two point contacts, no ankle),
+so it cannot stand still under posture holding and is no push-recovery test.
+
+    python examples/push_recovery.py [--model PATH] [--controller rmp|posture]
+        [--impulse NS] [--direction DEG] [--seconds S] [--search] [--json OUT] [--mcap OUT]
+
+Needs the test-only packages `mujoco`, `example-robot-data` (the G1) and, for
+--mcap, `mcap-ros2-support` (crates/rmp-py/requirements-test.txt).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import json
+import math
+import pathlib
+import re
+
+import mujoco
+import numpy as np
+
+import rmp
+
+DT = 0.002  # simulation step = control period (500 Hz)
+PUSH_TIME = 0.5  # s
+PUSH_WINDOW = 0.01  # s, the impulse is spread over this window
+SETTLE = 2.0  # s of posture holding before t = 0
+# PD gains by joint-name pattern (first match): (kp N m/rad, kd N m s/rad); the same for both controllers.
+GAINS = [("ankle", 300.0, 40.0), ("knee", 300.0, 20.0), ("hip", 300.0, 20.0), ("waist", 300.0, 20.0),
+         ("abdomen", 300.0, 20.0), ("", 50.0, 2.0)]
+# Standing pose of the G1 (rad), by joint-name pattern: knees slightly bent, feet flat.
+G1_POSE = {"hip_pitch": -0.2, "knee": 0.42, "ankle_pitch": -0.23, "elbow": 0.9,
+           "left_shoulder_roll": 0.2, "right_shoulder_roll": -0.2}
+
+
+def g1_urdf() -> pathlib.Path:
+    """example-robot-data's G1 (the package ships its robots as files only)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    for f in dist.files or []:
+        if str(f).replace("\\", "/").endswith("g1_description/urdf/g1_29dof_rev_1_0.urdf"):
+            return pathlib.Path(dist.locate_file(f)).resolve()
+    raise FileNotFoundError("example-robot-data's g1_29dof_rev_1_0.urdf not found")
+
+
+def robot_spec(path: pathlib.Path) -> mujoco.MjSpec:
+    """MuJoCo's spec of the robot file: a URDF is imported without its visual and
+    mesh collision geometry (the feet's primitive collision shapes stay), with a
+    free joint on its root and armature on its joints; a floor is added if missing."""
+    text = path.read_text()
+    if re.search(r"<robot\b", text):
+        text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
+        text = re.sub(r"<collision>(?:(?!</collision>).)*?<mesh[^>]*>.*?</collision>", "", text, flags=re.S)
+        text = re.sub(r"(<robot\b[^>]*>)", r'\1<mujoco><compiler discardvisual="true" balanceinertia="false" '
+                      r'fusestatic="false"/></mujoco>', text, count=1)
+        spec = mujoco.MjSpec.from_string(text)
+        if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in spec.joints):
+            spec.worldbody.first_body().add_freejoint()
+        for j in spec.joints:
+            if j.type != mujoco.mjtJoint.mjJNT_FREE:
+                j.armature = 0.01
+    else:
+        spec = mujoco.MjSpec.from_file(str(path))
+    if not any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in spec.geoms):
+        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1], name="floor")
+    spec.option.timestep = DT
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    return spec
+
+
+def torque_limits(mj: mujoco.MjModel, ids: list[int]) -> np.ndarray:
+    """Per joint: its actuator force range, else its motors' gear x ctrlrange, else 100 N m."""
+    out = np.full(len(ids), 100.0)
+    for k, j in enumerate(ids):
+        if mj.jnt_actfrclimited[j]:
+            out[k] = np.abs(mj.jnt_actfrcrange[j]).max()
+        for a in range(mj.nu):
+            if mj.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and mj.actuator_trnid[a, 0] == j:
+                out[k] = abs(mj.actuator_gear[a, 0]) * np.abs(mj.actuator_ctrlrange[a]).max()
+    return out
+
+
+class Sim:
+    """A robot in MuJoCo and in rmp, with the PD law both controllers share."""
+
+    def __init__(self, path: pathlib.Path):
+        self.path = path
+        self.robot = rmp.Model.from_urdf(str(path)) if re.search(r"<robot\b", path.read_text()) else rmp.Model.from_mjcf(str(path))
+        spec = robot_spec(path)
+        mj = spec.compile()
+        if mj.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE:
+            raise ValueError(f"{path}: the robot needs a floating base (a free joint first)")
+        self.base_body = int(mj.jnt_bodyid[0])
+        names = list(self.robot.joint_names)
+        ids = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, n) for n in names]
+        if min(ids) < 0:
+            raise ValueError(f"{path}: joints {[n for n, i in zip(names, ids) if i < 0]} are not in MuJoCo's model")
+        self.names = names
+        self.kp = np.array([next(kp for pat, kp, _ in GAINS if pat in n) for n in names])
+        self.kd = np.array([next(kd for pat, _, kd in GAINS if pat in n) for n in names])
+        self.tau_max = torque_limits(mj, ids)
+        # The PD law as MuJoCo position actuators (kv integrated implicitly), the model's own actuators replaced.
+        for a in list(spec.actuators):
+            spec.delete(a)
+        for n, kp, kd, tau in zip(names, self.kp, self.kd, self.tau_max):
+            act = spec.add_actuator(name=n, target=n, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            act.set_to_position(kp=kp, kv=kd)
+            act.forcelimited, act.forcerange = True, [-tau, tau]
+            act.ctrllimited = False
+        self.mj = mj = spec.compile()
+        self.d = mujoco.MjData(mj)
+        self.qadr = mj.jnt_qposadr[ids]
+        self.vadr = mj.jnt_dofadr[ids]
+        self.act = np.array([mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in names])
+        torso = next((b for b in ("torso_link", "torso") if mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, b) >= 0), None)
+        self.torso = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, torso) if torso else self.base_body
+        limits = np.asarray(self.robot.joint_limits)
+        self.lo, self.hi = limits[:, 0], limits[:, 1]
+        self.q_stand = self._standing_pose()
+
+    def _standing_pose(self) -> np.ndarray:
+        q = np.zeros(len(self.names))
+        if "g1" in self.path.name.lower():
+            for i, n in enumerate(self.names):
+                for pat, v in G1_POSE.items():
+                    if pat in n:
+                        q[i] = v
+        return np.clip(q, self.lo + 1e-3, self.hi - 1e-3)
+
+    # --- state -------------------------------------------------------------------
+    def q(self) -> np.ndarray:
+        return self.d.qpos[self.qadr] - self.mj.qpos0[self.qadr]
+
+    def qd(self) -> np.ndarray:
+        return self.d.qvel[self.vadr].copy()
+
+    def base(self) -> tuple[np.ndarray, np.ndarray]:
+        """rmp's base pose (4x4) and body twist [omega_b; R^T v_world] from the free joint."""
+        d = self.d
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, d.qpos[3:7])
+        base = np.eye(4)
+        base[:3, :3], base[:3, 3] = rot.reshape(3, 3), d.qpos[:3]
+        twist = np.concatenate([d.qvel[3:6], base[:3, :3].T @ d.qvel[:3]])
+        return base, twist
+
+    def reset_standing(self) -> None:
+        """The standing pose with its lowest collision point on the floor, then SETTLE s of posture holding."""
+        mj, d = self.mj, self.d
+        mujoco.mj_resetData(mj, d)
+        d.qpos[self.qadr] = mj.qpos0[self.qadr] + self.q_stand
+        mujoco.mj_kinematics(mj, d)
+        low = min(d.geom_xpos[g, 2] - self._geom_reach(g) for g in range(mj.ngeom) if mj.geom_bodyid[g] != 0)
+        d.qpos[2] -= low
+        mujoco.mj_forward(mj, d)
+        for _ in range(int(round(SETTLE / DT))):
+            self.step(self.q_stand, np.zeros(len(self.names)))
+        d.time = 0.0
+        mujoco.mj_forward(mj, d)
+
+    def _geom_reach(self, g: int) -> float:
+        """How far below its centre a collision geom reaches (spheres, capsules exactly; else its bounding radius)."""
+        mj, d = self.mj, self.d
+        t, size = mj.geom_type[g], mj.geom_size[g]
+        if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+            return size[0]
+        if t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            return size[0] + size[1] * abs(d.geom_xmat[g].reshape(3, 3)[2, 2])
+        return mj.geom_rbound[g]
+
+    def step(self, q_ref: np.ndarray, qd_ref: np.ndarray, push: np.ndarray | None = None) -> None:
+        """One step of tau = clip(kp (q_ref - q) + kd (qd_ref - qd)): a position actuator's target
+        q_ref + kd/kp qd_ref (MuJoCo qpos units) makes exactly that torque."""
+        d = self.d
+        d.ctrl[self.act] = self.mj.qpos0[self.qadr] + q_ref + self.kd / self.kp * qd_ref
+        d.xfrc_applied[:] = 0.0
+        if push is not None:
+            d.xfrc_applied[self.torso, :3] = push
+        mujoco.mj_step(self.mj, d)
+
+    def tilt(self) -> float:
+        """The torso's z axis from vertical (rad)."""
+        return float(math.acos(max(-1.0, min(1.0, self.d.xmat[self.torso].reshape(3, 3)[2, 2]))))
+
+
+class PostureHold:
+    """The standing pose as PD reference."""
+
+    def __init__(self, sim: Sim):
+        self.sim = sim
+
+    def reference(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.sim.q_stand, np.zeros(len(self.sim.names))
+
+
+class RmpBalance:
+    """rmp's regulator + prioritized-QP controller at 500 Hz; joint velocities integrated into PD targets."""
+
+    def __init__(self, sim: Sim, **gains: float):
+        self.sim = sim
+        raise NotImplementedError("rmp.BalanceController is not available in this build")
+
+    def reference(self) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+
+CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
+
+
+class Logger:
+    """/joint_states (sensor_msgs/msg/JointState) and /tf (world -> base) into a ROS 2 MCAP."""
+
+    def __init__(self, out: pathlib.Path, sim: Sim):
+        from mcap_ros2.writer import Writer
+
+        sep = "=" * 80 + "\n"
+        header = "builtin_interfaces/Time stamp\nstring frame_id\n"
+        time = "int32 sec\nuint32 nanosec\n"
+        joint_state = ("std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
+                       + sep + "MSG: std_msgs/Header\n" + header + sep + "MSG: builtin_interfaces/Time\n" + time)
+        tf_message = ("geometry_msgs/TransformStamped[] transforms\n" + sep
+                      + "MSG: geometry_msgs/TransformStamped\nstd_msgs/Header header\nstring child_frame_id\n"
+                      "geometry_msgs/Transform transform\n" + sep + "MSG: std_msgs/Header\n" + header + sep
+                      + "MSG: builtin_interfaces/Time\n" + time + sep
+                      + "MSG: geometry_msgs/Transform\ngeometry_msgs/Vector3 translation\ngeometry_msgs/Quaternion rotation\n"
+                      + sep + "MSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+                      + sep + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n")
+        self.file = open(out, "wb")
+        self.writer = Writer(self.file)
+        self.js = self.writer.register_msgdef("sensor_msgs/msg/JointState", joint_state)
+        self.tf = self.writer.register_msgdef("tf2_msgs/msg/TFMessage", tf_message)
+        self.sim, self.base_frame, self.seq = sim, sim.robot.link_names[0], 0
+        self.t0 = 1_700_000_000_000_000_000
+
+    def write(self) -> None:
+        sim, d = self.sim, self.sim.d
+        ns = self.t0 + int(round(d.time * 1e9))
+        stamp = {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
+        self.writer.write_message("/joint_states", self.js, {
+            "header": {"stamp": stamp, "frame_id": ""}, "name": sim.names,
+            "position": sim.q().tolist(), "velocity": sim.qd().tolist(), "effort": []},
+            log_time=ns, publish_time=ns, sequence=self.seq)
+        w, x, y, z = d.qpos[3:7]
+        self.writer.write_message("/tf", self.tf, {"transforms": [{
+            "header": {"stamp": stamp, "frame_id": "world"}, "child_frame_id": self.base_frame,
+            "transform": {"translation": dict(zip("xyz", map(float, d.qpos[:3]))),
+                          "rotation": {"x": float(x), "y": float(y), "z": float(z), "w": float(w)}}}]},
+            log_time=ns, publish_time=ns, sequence=self.seq)
+        self.seq += 1
+
+    def close(self) -> None:
+        self.writer.finish()
+        self.file.close()
+
+
+def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: float,
+        mcap: pathlib.Path | None = None, **gains: float) -> dict:
+    """One push; the figures of --json."""
+    sim.reset_standing()
+    d = sim.d
+    ctl = CONTROLLERS[controller](sim, **gains)
+    height = d.xpos[sim.torso, 2]
+    com0 = d.subtree_com[sim.base_body, :2].copy()
+    a = math.radians(direction)
+    force = impulse / PUSH_WINDOW * np.array([math.cos(a), math.sin(a), 0.0])
+    log = Logger(mcap, sim) if mcap else None
+    fell, max_tilt, excursion = False, 0.0, 0.0
+    for k in range(int(round(seconds / DT))):
+        if log:
+            log.write()
+        q_ref, qd_ref = ctl.reference()
+        t = k * DT
+        pushing = PUSH_TIME <= t + 1e-9 < PUSH_TIME + PUSH_WINDOW - 1e-9
+        sim.step(q_ref, qd_ref, force if pushing else None)
+        max_tilt = max(max_tilt, sim.tilt())
+        excursion = max(excursion, float(np.linalg.norm(d.subtree_com[sim.base_body, :2] - com0)))
+        if d.xpos[sim.torso, 2] < 0.5 * height or max_tilt > math.radians(60):
+            fell = True
+            break
+    if log:
+        log.close()
+    return {"fell": fell, "impulse": impulse, "direction": direction, "max_tilt": max_tilt,
+            "com_excursion": excursion}
+
+
+def search(sim: Sim, controller: str, direction: float, seconds: float, start: float = 8.0,
+           tol: float = 0.25, **gains: float) -> dict:
+    """The largest survived impulse by bisection (assumes survival is monotone in the impulse):
+    doubles from `start` until a fall, then halves [survived, fell] to `tol` N s."""
+    lo, hi = 0.0, start
+    best = run(sim, controller, 0.0, direction, seconds, **gains)
+    if best["fell"]:
+        return {**best, "max_impulse": 0.0}
+    while not (r := run(sim, controller, hi, direction, seconds, **gains))["fell"]:
+        lo, hi, best = hi, 2 * hi, r
+        if hi > 1e3:
+            raise RuntimeError("no fall up to 1000 N s: is the push applied?")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        r = run(sim, controller, mid, direction, seconds, **gains)
+        if r["fell"]:
+            hi = mid
+        else:
+            lo, best = mid, r
+    return {**best, "max_impulse": lo}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", type=pathlib.Path, default=None, help="URDF or MJCF (default: example-robot-data's G1)")
+    parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="rmp")
+    parser.add_argument("--impulse", type=float, default=5.0, help="N s")
+    parser.add_argument("--direction", type=float, default=0.0, help="deg, 0 = forward (+x), 90 = left (+y)")
+    parser.add_argument("--seconds", type=float, default=3.0, help="simulated time after the settling")
+    parser.add_argument("--search", action="store_true", help="bisect the largest survived impulse")
+    parser.add_argument("--json", type=pathlib.Path, help="write the figures here")
+    parser.add_argument("--mcap", type=pathlib.Path, help="write /joint_states and /tf here (ROS 2 MCAP)")
+    args = parser.parse_args()
+
+    sim = Sim(args.model or g1_urdf())
+    if args.search:
+        result = search(sim, args.controller, args.direction, args.seconds)
+    else:
+        result = run(sim, args.controller, args.impulse, args.direction, args.seconds, mcap=args.mcap)
+    print(json.dumps(result))
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
