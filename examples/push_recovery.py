@@ -205,6 +205,8 @@ class Sim:
         if push is not None:
             d.xfrc_applied[self.torso, :3] = push
         mujoco.mj_step(self.mj, d)
+        mujoco.mj_kinematics(self.mj, d)  # poses and CoM of the new qpos (mj_step leaves the old ones)
+        mujoco.mj_comPos(self.mj, d)
 
     def tilt(self) -> float:
         """The torso's z axis from vertical (rad)."""
@@ -282,8 +284,8 @@ class Logger:
 
 
 def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: float,
-        mcap: pathlib.Path | None = None, **gains: float) -> dict:
-    """One push; the figures of --json."""
+        mcap: pathlib.Path | None = None, trace: list | None = None, **gains: float) -> dict:
+    """One push; the figures of --json. `trace` gets (t, MuJoCo's whole-body CoM) at every logged step."""
     sim.reset_standing()
     d = sim.d
     ctl = CONTROLLERS[controller](sim, **gains)
@@ -296,6 +298,8 @@ def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: fl
     for k in range(int(round(seconds / DT))):
         if log:
             log.write()
+        if trace is not None:
+            trace.append((d.time, d.subtree_com[sim.base_body].copy()))
         q_ref, qd_ref = ctl.reference()
         t = k * DT
         pushing = PUSH_TIME <= t + 1e-9 < PUSH_TIME + PUSH_WINDOW - 1e-9
@@ -339,7 +343,7 @@ def main() -> None:
     parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="rmp")
     parser.add_argument("--impulse", type=float, default=5.0, help="N s")
     parser.add_argument("--direction", type=float, default=0.0, help="deg, 0 = forward (+x), 90 = left (+y)")
-    parser.add_argument("--seconds", type=float, default=3.0, help="simulated time after the settling")
+    parser.add_argument("--seconds", type=float, default=5.0, help="simulated time after the settling")
     parser.add_argument("--search", action="store_true", help="bisect the largest survived impulse")
     parser.add_argument("--json", type=pathlib.Path, help="write the figures here")
     parser.add_argument("--mcap", type=pathlib.Path, help="write /joint_states and /tf here (ROS 2 MCAP)")

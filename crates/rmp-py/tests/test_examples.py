@@ -8,7 +8,9 @@ import pytest
 
 from oracle import REPO
 
-EXAMPLES = sorted(p for p in (REPO / "examples").glob("*.py") if not p.name.startswith("_"))
+# The push-recovery scripts take no --out and run for minutes; test_push_recovery.py runs their loop.
+SEPARATE = {"push_recovery.py", "push_evidence.py"}
+EXAMPLES = sorted(p for p in (REPO / "examples").glob("*.py") if not p.name.startswith("_") and p.name not in SEPARATE)
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=[p.stem for p in EXAMPLES])
