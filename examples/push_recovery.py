@@ -208,6 +208,28 @@ class Sim:
         mujoco.mj_kinematics(self.mj, d)  # poses and CoM of the new qpos (mj_step leaves the old ones)
         mujoco.mj_comPos(self.mj, d)
 
+    def support(self) -> tuple[list[str], list[str]]:
+        """The links touching the floor (after reset_standing) and, as frames of a copy of the
+        rmp model (`support_robot`), the centres of their collision geoms that touch it.
+        URDF models only: the frames are fixed links added to the URDF text."""
+        mj, d = self.mj, self.d
+        geoms = sorted({int(g) for c in d.contact[: d.ncon] for g in (c.geom1, c.geom2) if mj.geom_bodyid[g] != 0})
+        bodies = sorted({mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[g]) for g in geoms})
+        text = self.path.read_text()
+        if not re.search(r"<robot\b", text):
+            raise ValueError(f"{self.path}: the rmp controller needs a URDF (its sole frames are added as links)")
+        extra, soles = [], []
+        for k, g in enumerate(geoms):
+            body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[g])
+            b = mj.geom_bodyid[g]
+            local = d.xmat[b].reshape(3, 3).T @ (d.geom_xpos[g] - d.xpos[b])
+            name = f"sole_point_{k}"
+            soles.append(name)
+            extra.append(f'<link name="{name}"/><joint name="{name}_joint" type="fixed"><parent link="{body}"/>'
+                         f'<child link="{name}"/><origin xyz="{local[0]:.9g} {local[1]:.9g} {local[2]:.9g}"/></joint>')
+        self.support_robot = rmp.Model.from_urdf_string(text.replace("</robot>", "".join(extra) + "</robot>"))
+        return bodies, soles
+
     def tilt(self) -> float:
         """The torso's z axis from vertical (rad)."""
         return float(math.acos(max(-1.0, min(1.0, self.d.xmat[self.torso].reshape(3, 3)[2, 2]))))
@@ -216,7 +238,9 @@ class Sim:
 class PostureHold:
     """The standing pose as PD reference."""
 
-    def __init__(self, sim: Sim):
+    def __init__(self, sim: Sim, **gains: float):
+        if gains:
+            raise ValueError(f"posture holding takes no gains, got {sorted(gains)}")
         self.sim = sim
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
@@ -224,14 +248,51 @@ class PostureHold:
 
 
 class RmpBalance:
-    """rmp's regulator + prioritized-QP controller at 500 Hz; joint velocities integrated into PD targets."""
+    """rmp's regulator + prioritized-QP controller at 500 Hz, its joint velocities integrated into PD targets.
+
+    Each tick: `BalanceRegulator.desired` at the measured state gives the CoM
+    velocity and angular momentum one tick ahead, `cd + dt cdd*` and
+    `k + dt kd*`; they are re-based on the reference's own velocity (the measured
+    `cd`, `k` replaced by those of the last commanded motion), so that the
+    reference integrates the regulator's accelerations (feeding the measured
+    velocity back into a PD target would be positive velocity feedback);
+    `BalanceController.tick` at `(q_ref, measured base)` returns `qd_ref`, and
+    `q_ref += qd_ref dt`. `q_ref` starts at the measured `q` at t = 0.
+    The regulator's support polygon is the bounding box of the feet's contact
+    points (frames added to rmp's model at the collision spheres that touch the
+    floor after settling, `cop_margin` 0 by default)."""
 
     def __init__(self, sim: Sim, **gains: float):
         self.sim = sim
-        raise NotImplementedError("rmp.BalanceController is not available in this build")
+        ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
+                    "velocity_limit", "position_margin", "slack", "last_level"}
+        ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
+        reg = {k: v for k, v in gains.items() if k not in ctl_keys}
+        reg.setdefault("cop_margin", 0.0)
+        reg.setdefault("horizon", DT)
+        feet, soles = sim.support()
+        robot = sim.support_robot
+        self.robot = robot
+        self.regulator = rmp.BalanceRegulator(robot, soles, **reg)
+        self.controller = rmp.BalanceController(robot, feet, DT, nominal_q=sim.q_stand, **ctl)
+        self.q_ref = sim.q()
+        self.x_ref = np.zeros(6 + len(self.q_ref))
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
+        sim, robot = self.sim, self.robot
+        q, qd = sim.q(), sim.qd()
+        base, twist = sim.base()
+        want = self.regulator.desired(q, base, qd, twist)
+        x = np.concatenate([twist, qd])
+        jcom, ag = robot.com_jacobian(q, base), robot.centroidal_momentum_matrix(q, base)[:3]
+        desired = {"com": want.com,
+                   "com_velocity": want.com_velocity - jcom @ x + jcom @ self.x_ref,
+                   "angular_momentum": want.angular_momentum - ag @ x + ag @ self.x_ref,
+                   "crb_inertia": want.crb_inertia}
+        qd_ref, v0 = self.controller.tick(self.q_ref, base, self.x_ref[6:], self.x_ref[:6], desired)
+        self.x_ref = np.concatenate([v0, qd_ref])
+        self.q_ref = self.q_ref + qd_ref * DT
+        return self.q_ref, qd_ref
 
 
 CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
@@ -347,13 +408,16 @@ def main() -> None:
     parser.add_argument("--search", action="store_true", help="bisect the largest survived impulse")
     parser.add_argument("--json", type=pathlib.Path, help="write the figures here")
     parser.add_argument("--mcap", type=pathlib.Path, help="write /joint_states and /tf here (ROS 2 MCAP)")
+    parser.add_argument("--gain", action="append", default=[], metavar="NAME=VALUE",
+                        help="a keyword of rmp.BalanceRegulator or rmp.BalanceController (repeatable)")
     args = parser.parse_args()
+    gains = {k: float(v) for k, v in (g.split("=", 1) for g in args.gain)}
 
     sim = Sim(args.model or g1_urdf())
     if args.search:
-        result = search(sim, args.controller, args.direction, args.seconds)
+        result = search(sim, args.controller, args.direction, args.seconds, **gains)
     else:
-        result = run(sim, args.controller, args.impulse, args.direction, args.seconds, mcap=args.mcap)
+        result = run(sim, args.controller, args.impulse, args.direction, args.seconds, mcap=args.mcap, **gains)
     print(json.dumps(result))
     if args.json:
         args.json.write_text(json.dumps(result, indent=1) + "\n")
