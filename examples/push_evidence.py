@@ -1,8 +1,8 @@
 """The largest survived push of `rmp` and `posture` in 8 directions (examples/push_recovery.py --search).
 
 Runs the bisection for both controllers at 0, 45, ..., 315 degrees (2 processes),
-prints a markdown table, and writes it with the raw figures (JSON) and a polar
-plot (needs matplotlib) into --out.
+prints a markdown table and writes the raw figures (push_recovery.json) and a
+polar plot (push_recovery.png, needs matplotlib) into --out.
 
     python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs]
 """
@@ -52,7 +52,6 @@ def main() -> None:
     print(md)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "push_recovery.json").write_text(json.dumps(results, indent=1) + "\n")
-    (args.out / "push_recovery_table.md").write_text(md + "\n")
     if not have_matplotlib():
         return
     import matplotlib

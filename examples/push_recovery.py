@@ -252,30 +252,41 @@ class RmpBalance:
 
     Each tick: `BalanceRegulator.desired` at the measured state gives the CoM
     velocity and angular momentum one tick ahead, `cd + dt cdd*` and
-    `k + dt kd*`; they are re-based on the reference's own velocity (the measured
-    `cd`, `k` replaced by those of the last commanded motion), so that the
-    reference integrates the regulator's accelerations (feeding the measured
-    velocity back into a PD target would be positive velocity feedback);
+    `k + dt kd*`; they are re-based on the reference's own velocity: the
+    measured `cd`, `k` plus the lead of the last commanded motion over them,
+    decayed with time constant `leak` (s; 0.3), so that the reference integrates
+    the regulator's accelerations (feeding the measured velocity back into a PD
+    target would be positive velocity feedback; without the decay the
+    reference drifts and oscillates at rest);
     `BalanceController.tick` at `(q_ref, measured base)` returns `qd_ref`, and
-    `q_ref += qd_ref dt`. `q_ref` starts at the measured `q` at t = 0.
+    `q_ref += qd_ref dt`. `q_ref` starts at the measured (settled) `q` at t = 0,
+    which is also the posture task's nominal; the PD target is the standing pose
+    plus the integrated motion, `q_stand + (q_ref - q_ref(0))`, so that the
+    torque that holds the robot up at rest (kp times the settled sag) is kept.
     The regulator's support polygon is the bounding box of the feet's contact
     points (frames added to rmp's model at the collision spheres that touch the
-    floor after settling, `cop_margin` 0 by default)."""
+    floor after settling, `cop_margin` 0 by default). Level 3 (the CRB inertia
+    target) is off by default (`inertia=1` turns it on): its world-axes target
+    fights the whole body's tilt on the feet and made the loop fall at
+    3 N s forward. Other keywords go to the regulator or the controller."""
 
-    def __init__(self, sim: Sim, **gains: float):
+    def __init__(self, sim: Sim, leak: float = 0.3, inertia: float = 0.0, **gains: float):
         self.sim = sim
+        self.keep = 1.0 - DT / leak  # per tick, of the reference's velocity lead over the measured one
+        self.inertia = bool(inertia)
         ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
                     "velocity_limit", "position_margin", "slack", "last_level"}
         ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
         reg = {k: v for k, v in gains.items() if k not in ctl_keys}
-        reg.setdefault("cop_margin", 0.0)
-        reg.setdefault("horizon", DT)
+        for k, v in TUNED.items():
+            reg.setdefault(k, v)
         feet, soles = sim.support()
         robot = sim.support_robot
         self.robot = robot
         self.regulator = rmp.BalanceRegulator(robot, soles, **reg)
-        self.controller = rmp.BalanceController(robot, feet, DT, nominal_q=sim.q_stand, **ctl)
-        self.q_ref = sim.q()
+        self.controller = rmp.BalanceController(robot, feet, DT, **ctl)
+        self.q0 = sim.q()
+        self.q_ref = self.q0.copy()
         self.x_ref = np.zeros(6 + len(self.q_ref))
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
@@ -285,15 +296,19 @@ class RmpBalance:
         want = self.regulator.desired(q, base, qd, twist)
         x = np.concatenate([twist, qd])
         jcom, ag = robot.com_jacobian(q, base), robot.centroidal_momentum_matrix(q, base)[:3]
+        lead = self.keep  # the reference's lead over the measured state decays with time constant `leak`
         desired = {"com": want.com,
-                   "com_velocity": want.com_velocity - jcom @ x + jcom @ self.x_ref,
-                   "angular_momentum": want.angular_momentum - ag @ x + ag @ self.x_ref,
-                   "crb_inertia": want.crb_inertia}
+                   "com_velocity": want.com_velocity + lead * (jcom @ self.x_ref - jcom @ x),
+                   "angular_momentum": want.angular_momentum + lead * (ag @ self.x_ref - ag @ x),
+                   "crb_inertia": want.crb_inertia if self.inertia else None}
         qd_ref, v0 = self.controller.tick(self.q_ref, base, self.x_ref[6:], self.x_ref[:6], desired)
         self.x_ref = np.concatenate([v0, qd_ref])
         self.q_ref = self.q_ref + qd_ref * DT
-        return self.q_ref, qd_ref
+        return self.sim.q_stand + (self.q_ref - self.q0), qd_ref
 
+
+# The regulator's gains of the rmp loop on the G1 (tuned on forward pushes of 6-8 N s; others default).
+TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 1.0, "hip_strategy": 0.5}
 
 CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
 
@@ -355,13 +370,17 @@ def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: fl
     a = math.radians(direction)
     force = impulse / PUSH_WINDOW * np.array([math.cos(a), math.sin(a), 0.0])
     log = Logger(mcap, sim) if mcap else None
-    fell, max_tilt, excursion = False, 0.0, 0.0
+    fell, max_tilt, excursion, error = False, 0.0, 0.0, None
     for k in range(int(round(seconds / DT))):
         if log:
             log.write()
         if trace is not None:
             trace.append((d.time, d.subtree_com[sim.base_body].copy()))
-        q_ref, qd_ref = ctl.reference()
+        try:
+            q_ref, qd_ref = ctl.reference()
+        except rmp.UndefinedError as e:  # the controller gives up (e.g. the CoM not above the feet): a fall
+            fell, error = True, str(e)
+            break
         t = k * DT
         pushing = PUSH_TIME <= t + 1e-9 < PUSH_TIME + PUSH_WINDOW - 1e-9
         sim.step(q_ref, qd_ref, force if pushing else None)
@@ -372,8 +391,8 @@ def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: fl
             break
     if log:
         log.close()
-    return {"fell": fell, "impulse": impulse, "direction": direction, "max_tilt": max_tilt,
-            "com_excursion": excursion}
+    out = {"fell": fell, "impulse": impulse, "direction": direction, "max_tilt": max_tilt, "com_excursion": excursion}
+    return {**out, "controller_error": error} if error else out
 
 
 def search(sim: Sim, controller: str, direction: float, seconds: float, start: float = 8.0,

@@ -39,6 +39,24 @@ def test_posture_falls_forward_at_10_ns(sim):
     assert pr.run(sim, "posture", 10.0, 0.0, 5.0)["fell"]
 
 
+@pytest.mark.parametrize("direction", [0.0, 90.0, 180.0, 270.0])
+def test_rmp_recovers_from_a_small_push(sim, direction):
+    """rmp's controller in the loop (regulator, QP, velocities integrated into PD targets):
+    a 3 N s push each way, 1 s after it the G1 still stands."""
+    r = pr.run(sim, "rmp", 3.0, direction, 1.5)
+    assert not r["fell"], r
+    assert "controller_error" not in r
+    assert r["max_tilt"] < np.radians(15.0)
+
+
+def test_rmp_stands_still(sim):
+    """Unpushed, the rmp loop holds the settled G1: CoM within 5 mm, torso within 3 degrees."""
+    r = pr.run(sim, "rmp", 0.0, 0.0, 2.0)
+    assert not r["fell"]
+    assert r["com_excursion"] < 5e-3
+    assert r["max_tilt"] < np.radians(3.0)
+
+
 def test_mcap_log_reduces_to_mujoco_com(sim, tmp_path):
     """The --mcap log (JointState + /tf) reduced by rmp: the CoM at every sample is MuJoCo's."""
     out, trace = tmp_path / "push.mcap", []
