@@ -307,8 +307,10 @@ class RmpBalance:
         return self.sim.q_stand + (self.q_ref - self.q0), qd_ref
 
 
-# The regulator's gains of the rmp loop on the G1 (tuned on forward pushes of 6-8 N s; others default).
-TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 1.0, "hip_strategy": 0.5}
+# The regulator's gains of the rmp loop on the G1, others default. capture_point_gain (searched at
+# 0 and 90 deg: 3 -> 3.25 / 5.75 N s, 1 -> 5.75 / 10.5, 0.5 -> 6.25 / 12, 0.25 -> 6.5 / 13.25,
+# 0 -> 6.75 / 13.5): the capture point held where it is (p = xi), its position left to posture.
+TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0}
 
 CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
 
