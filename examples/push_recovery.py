@@ -5,18 +5,19 @@ impulse of NS N s in direction DEG (0 = forward, +x; 90 = left, +y), applied as
 a constant `xfrc_applied` force NS / 0.01 s on the torso body for 0.01 s
 (5 steps of 2 ms). Both controllers drive every joint by the same PD law and
 the same torque limits, tau = clip(kp (q_ref - q) + kd (qd_ref - qd), +-tau_max),
-applied by MuJoCo position actuators (force-limited; kd integrated implicitly); they differ only in the reference:
+applied by MuJoCo position actuators (force-limited, kd integrated implicitly);
+they differ only in the reference:
 
 - `posture`: q_ref = the standing pose, qd_ref = 0 (stiff posture holding);
 - `rmp`: at 500 Hz (every 2 ms step), the RMP state is read from MuJoCo's state,
   `rmp.BalanceRegulator` turns it into a desired RMP motion (CoM velocity,
-  centroidal angular momentum, inertia), `rmp.BalanceController.tick` solves the
-  prioritized QP (feet held; CoM + momentum; CRB inertia; posture; joint
-  limits) for joint velocities qd_ref, and q_ref integrates them (q_ref +=
-  qd_ref dt, starting at the measured q at the push). Velocities are integrated
-  into PD targets rather than fed to inverse dynamics: the loop then needs no
-  contact-force model and the comparison with `posture` is the PD law's, same
-  gains, same limits.
+  centroidal angular momentum), `rmp.BalanceController.tick` solves the
+  prioritized QP (feet held; CoM + momentum; the CRB inertia level off by
+  default; posture; joint limits) for joint velocities qd_ref, and these are
+  integrated into the PD target on top of the standing pose (see RmpBalance).
+  Velocities are integrated into PD targets rather than fed to inverse
+  dynamics: the loop then needs no contact-force model and the comparison with
+  `posture` is the PD law's, same gains, same limits.
 
 The run falls if the torso drops below half its standing height, or tilts past
 60 degrees from vertical, within --seconds. Before t = 0 the robot settles for
@@ -31,6 +32,11 @@ so it cannot stand still under posture holding and is no push-recovery test.
 
     python examples/push_recovery.py [--model PATH] [--controller rmp|posture]
         [--impulse NS] [--direction DEG] [--seconds S] [--search] [--json OUT] [--mcap OUT]
+        [--gain NAME=VALUE ...]
+
+`--json` writes {"fell", "impulse", "direction", "max_tilt" (rad), "com_excursion"
+(m, horizontal, from the CoM before the push)}, plus "controller_error" when the
+controller refused the state (counted as a fall); `--search` adds "max_impulse".
 
 Needs the test-only packages `mujoco`, `example-robot-data` (the G1) and, for
 --mcap, `mcap-ros2-support` (crates/rmp-py/requirements-test.txt).
