@@ -281,7 +281,7 @@ class RmpBalance:
         self.keep = 1.0 - DT / leak  # per tick, of the reference's velocity lead over the measured one
         self.inertia = bool(inertia)
         ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
-                    "velocity_limit", "position_margin", "slack", "last_level"}
+                    "velocity_limit", "position_margin", "inertia_damping", "last_level"}
         ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
         reg = {k: v for k, v in gains.items() if k not in ctl_keys}
         for k, v in TUNED.items():
