@@ -273,8 +273,8 @@ class RmpBalance:
     points (frames added to rmp's model at the collision spheres that touch the
     floor after settling, `cop_margin` 0 by default). Level 3 (the CRB inertia
     target) is off by default (`inertia=1` turns it on): its world-axes target
-    fights the whole body's tilt on the feet and made the loop fall at
-    3 N s forward. Other keywords go to the regulator or the controller."""
+    fights the whole body's tilt on the feet: with it the loop survives less
+    (5.5 against 6.5 N s forward on fc12d49, 0.75 against 6.75 on 0636d04). Other keywords go to the regulator or the controller."""
 
     def __init__(self, sim: Sim, leak: float = 0.3, inertia: float = 0.0, **gains: float):
         self.sim = sim
