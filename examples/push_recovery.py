@@ -274,7 +274,8 @@ class RmpBalance:
     floor after settling, `cop_margin` 0 by default). Level 3 (the CRB inertia
     target) is off by default (`inertia=1` turns it on): its world-axes target
     fights the whole body's tilt on the feet: with it the loop survives less
-    (5.5 against 6.5 N s forward on fc12d49, 0.75 against 6.75 on 0636d04). Other keywords go to the regulator or the controller."""
+    (5.5 against 6.5 N s forward on fc12d49, 0.75 against 6.75 on 0636d04).
+    Other keywords go to the regulator or the controller."""
 
     def __init__(self, sim: Sim, leak: float = 0.3, inertia: float = 0.0, **gains: float):
         self.sim = sim
