@@ -185,7 +185,8 @@ fn record_arrays(out: &Bound<'_, PyDict>, collected: &Collected) -> PyResult<()>
     let t0 = r.first().map_or(0, |x| x.stamp);
     out.set_item(
         "time",
-        Array1::from_iter(r.iter().map(|x| (x.stamp as f64 - t0 as f64) * 1e-9)).into_pyarray(py),
+        // the difference first: exact, where two epoch-scale f64 lose up to 256 ns
+        Array1::from_iter(r.iter().map(|x| (i128::from(x.stamp) - i128::from(t0)) as f64 * 1e-9)).into_pyarray(py),
     )?;
     // one array per output field (the same table as /rmp/state and the CSV)
     let mut values = [0.0; MAX_COMPONENTS];
