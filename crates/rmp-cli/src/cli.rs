@@ -147,7 +147,7 @@ pub struct ReduceArgs {
     #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
     pub scene_rate: f64,
     /// Output file, or a directory (an existing one, a path ending in `/`, or
-    /// any path with several inputs) for OUT_DIR/<stem>.<ext> per input
+    /// any path with several inputs) for OUT_DIR/STEM.EXT per input
     /// (default: beside each LOG, with extension .rmp.mcap, .rmp.csv or .rmp.parquet).
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
