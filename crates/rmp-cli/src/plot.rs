@@ -19,6 +19,7 @@ use std::ops::Range;
 use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
@@ -275,23 +276,42 @@ fn ground_tracks<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, s: &Series) 
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
     for (name, color, (xs, ys)) in [("CoM", COM, &s.com), ("CoP", COP, &s.cop)] {
-        let style = ShapeStyle::from(&color).stroke_width(1);
-        let mut first = true;
-        for run in finite_runs(xs, ys) {
-            let points = thin_track(&run);
-            let drawn = chart.draw_series(LineSeries::new(points, style))?;
-            if first {
-                drawn
-                    .label(name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-                first = false;
-            }
+        let runs = finite_runs(xs, ys).into_iter().map(|run| thin_track(&run));
+        draw_runs(&mut chart, name, color, runs)?;
+    }
+    draw_legend(&mut chart, 16)
+}
+
+/// A chart of two `f64` axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// `runs` as lines of one colour, named once in the legend.
+fn draw_runs<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    name: &str,
+    color: RGBColor,
+    runs: impl IntoIterator<Item = Vec<(f64, f64)>>,
+) -> DrawResult<DB> {
+    let style = ShapeStyle::from(&color).stroke_width(1);
+    let mut first = true;
+    for run in runs {
+        let drawn = chart.draw_series(LineSeries::new(run, style))?;
+        if first {
+            drawn
+                .label(name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+            first = false;
         }
     }
+    Ok(())
+}
+
+/// The legend, top right, in `font_size` px.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, font_size: u32) -> DrawResult<DB> {
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 16))
+        .label_font(("sans-serif", font_size))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()?;
@@ -327,26 +347,10 @@ fn time_panel<DB: DrawingBackend>(
         .axis_desc_style(("sans-serif", 14))
         .draw()?;
     for &(name, color, ys) in lines {
-        let style = ShapeStyle::from(&color).stroke_width(1);
-        let mut first = true;
-        for run in finite_runs(t, ys) {
-            let drawn = chart.draw_series(LineSeries::new(thin_series(&run), style))?;
-            if first {
-                drawn
-                    .label(name)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
-                first = false;
-            }
-        }
+        let runs = finite_runs(t, ys).into_iter().map(|run| thin_series(&run));
+        draw_runs(&mut chart, name, color, runs)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 13))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart, 13)
 }
 
 /// The runs of consecutive points where both coordinates are finite.
