@@ -12,8 +12,8 @@ they differ only in the reference:
 - `rmp`: at 500 Hz (every 2 ms step), the RMP state is read from MuJoCo's state,
   `rmp.BalanceRegulator` turns it into a desired RMP motion (CoM velocity,
   centroidal angular momentum), `rmp.BalanceController.tick` solves the
-  prioritized QP (feet held; CoM + momentum; the CRB inertia level off by
-  default; posture; joint limits) for joint velocities qd_ref, and these are
+  prioritized QP (feet held; CoM, the angular-momentum weight 0 and the CRB
+  inertia level off by default; posture; joint limits) for joint velocities qd_ref, and these are
   integrated into the PD target on top of the standing pose (see RmpBalance).
   Velocities are integrated into PD targets rather than fed to inverse
   dynamics: the loop then needs no contact-force model and the comparison with
@@ -286,7 +286,7 @@ class RmpBalance:
         ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
         reg = {k: v for k, v in gains.items() if k not in ctl_keys}
         for k, v in TUNED.items():
-            reg.setdefault(k, v)
+            (ctl if k in ctl_keys else reg).setdefault(k, v)
         feet, soles = sim.support()
         robot = sim.support_robot
         self.robot = robot
@@ -314,10 +314,13 @@ class RmpBalance:
         return self.sim.q_stand + (self.q_ref - self.q0), qd_ref
 
 
-# The regulator's gains of the rmp loop on the G1, others default. capture_point_gain (searched at
-# 0 and 90 deg: 3 -> 3.25 / 5.75 N s, 1 -> 5.75 / 10.5, 0.5 -> 6.25 / 12, 0.25 -> 6.5 / 13.25,
-# 0 -> 6.75 / 13.5): the capture point held where it is (p = xi), its position left to posture.
-TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0}
+# The regulator's and controller's gains of the rmp loop on the G1, others default.
+# capture_point_gain (searched at 0 and 90 deg on 0636d04: 3 -> 3.25 / 5.75 N s, 1 -> 5.75 / 10.5,
+# 0.5 -> 6.25 / 12, 0.25 -> 6.5 / 13.25, 0 -> 6.75 / 13.5): the capture point held where it is
+# (p = xi), its position left to posture. angular_momentum_weight 0 (the k_G task off, the CoM task
+# alone at level 2): with it on (1) the loop falls at 11 N s to the left (the torso pitched forward
+# as the CoM swings back), off it survives 13.5; forward it changes nothing (6.5 survived, 7.5 not).
+TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0, "angular_momentum_weight": 0.0}
 
 CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
 
