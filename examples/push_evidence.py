@@ -1,7 +1,8 @@
 """The largest survived push of `rmp` and `posture` in 8 directions (examples/push_recovery.py --search).
 
 Runs the bisection for both controllers at 0, 45, ..., 315 degrees (2 processes),
-prints a markdown table and writes the raw figures (push_recovery.json) and a
+prints a markdown table (with the LIPM's capture bound per direction, see
+capture_bound) and writes the raw figures (push_recovery.json) and a
 polar plot (push_recovery.png, needs matplotlib) into --out.
 
     python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs]
@@ -15,11 +16,43 @@ import math
 import multiprocessing
 import pathlib
 
+import numpy as np
 import push_recovery as pr
 from _draw import have_matplotlib
 
 DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
 CONTROLLERS = ["posture", "rmp"]
+
+
+def capture_bound(sim: pr.Sim) -> dict[int, float]:
+    """Per direction, the largest impulse J = M omega0 d that the LIPM can capture without a step or
+    angular momentum: the capture point c + J / (M omega0) u (omega0 = sqrt(g / z)) inside the convex
+    hull of the floor contacts after settling, d the CoM's distance to the hull along u."""
+    sim.reset_standing()
+    d = sim.d
+    pts = sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]})
+    hull: list[tuple[float, float]] = []  # Andrew's monotone chain, counter-clockwise
+    for chain in (pts, pts[::-1]):
+        start = len(hull)
+        for p in chain:
+            while len(hull) >= start + 2 and ((hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1])
+                                               - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0])) <= 0:
+                hull.pop()
+            hull.append(p)
+        hull.pop()
+    com = d.subtree_com[sim.base_body]
+    mass = float(sim.mj.body_subtreemass[sim.base_body])
+    omega = math.sqrt(9.81 / (com[2] - float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))))
+    out = {}
+    for a in DIRECTIONS:
+        u = np.array([math.cos(math.radians(a)), math.sin(math.radians(a))])
+        reach = math.inf
+        for p, q in zip(hull, hull[1:] + hull[:1]):
+            n = np.array([q[1] - p[1], p[0] - q[0]])  # outward normal of a counter-clockwise edge
+            if n @ u > 1e-12:
+                reach = min(reach, float(n @ (np.array(p) - com[:2]) / (n @ u)))
+        out[a] = mass * omega * reach
+    return out
 
 
 def one(job: tuple[str, str, float, float]) -> dict:
@@ -28,13 +61,14 @@ def one(job: tuple[str, str, float, float]) -> dict:
     return {"controller": controller, **pr.search(sim, controller, direction, seconds)}
 
 
-def table(results: list[dict]) -> str:
+def table(results: list[dict], bound: dict[int, float]) -> str:
     by = {(r["controller"], r["direction"]): r["max_impulse"] for r in results}
-    lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture |", "|---:|---:|---:|---:|"]
+    lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture | LIPM capture bound (N s) |",
+             "|---:|---:|---:|---:|---:|"]
     for a in DIRECTIONS:
         p, r = by[("posture", a)], by[("rmp", a)]
         ratio = f"{r / p:.2f}" if p > 0 else "-"
-        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio} |")
+        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio} | {bound[a]:.2f} |")
     return "\n".join(lines)
 
 
@@ -48,12 +82,16 @@ def main() -> None:
     jobs = [(model, c, float(a), args.seconds) for c in CONTROLLERS for a in DIRECTIONS]
     with multiprocessing.Pool(2) as pool:
         results = pool.map(one, jobs)
-    md = table(results)
-    print(md)
+    bound = capture_bound(pr.Sim(pathlib.Path(model)))
+    print(table(results, bound))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "push_recovery.json").write_text(json.dumps(results, indent=1) + "\n")
-    if not have_matplotlib():
-        return
+    if have_matplotlib():
+        plot(results, bound, args.out / "push_recovery.png")
+
+
+def plot(results: list[dict], bound: dict[int, float], out: pathlib.Path) -> None:
+    """The polar plot: each controller's largest survived impulse, and the LIPM's capture bound."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,6 +99,8 @@ def main() -> None:
 
     fig = plt.figure(figsize=(5, 5))
     ax = fig.add_subplot(projection="polar")
+    closed = DIRECTIONS + DIRECTIONS[:1]
+    ax.plot([math.radians(a) for a in closed], [bound[a] for a in closed], "k--", lw=1, label="LIPM capture bound")
     for c in CONTROLLERS:
         r = sorted((x for x in results if x["controller"] == c), key=lambda x: x["direction"])
         theta = [math.radians(x["direction"]) for x in r] + [math.radians(r[0]["direction"])]
@@ -69,8 +109,8 @@ def main() -> None:
     ax.set_title("largest survived torso push (N s)\n0 deg = forward, 90 deg = left")
     ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.1))
     fig.tight_layout()
-    fig.savefig(args.out / "push_recovery.png", dpi=110)
-    print(f"saved {args.out / 'push_recovery.png'}")
+    fig.savefig(out, dpi=110)
+    print(f"saved {out}")
 
 
 if __name__ == "__main__":

@@ -66,3 +66,27 @@ def test_mcap_log_reduces_to_mujoco_com(sim, tmp_path):
     assert red.com.shape == com.shape
     np.testing.assert_allclose(red.com, com, atol=1e-6)
     np.testing.assert_array_equal(red.stamp - red.stamp[0], [round((t - trace[0][0]) * 1e9) for t, _ in trace])
+
+
+
+def test_capture_bound_is_the_lipm_reach_to_the_sole_edges(sim):
+    """push_evidence.capture_bound forward and left, against the hull's reach found another way:
+    along +x (+y) from the CoM, the farthest point of the contacts' hull is the farthest crossing
+    of the CoM's line y = c_y (x = c_x) by a segment between two contacts; J = M omega0 reach."""
+    import push_evidence as pe
+
+    bound = pe.capture_bound(sim)  # settles the robot: the contacts below are those it used
+    d = sim.d
+    pts = np.array([c.pos for c in d.contact[: d.ncon]])
+    com = d.subtree_com[sim.base_body]
+    mass = sim.mj.body_subtreemass[sim.base_body]
+    omega = np.sqrt(9.81 / (com[2] - pts[:, 2].mean()))
+
+    def reach(along: int) -> float:
+        other = 1 - along
+        return max(a[along] + (b[along] - a[along]) * (com[other] - a[other]) / (b[other] - a[other])
+                   for a in pts for b in pts if (a[other] - com[other]) * (b[other] - com[other]) < 0) - com[along]
+
+    assert bound[0] == pytest.approx(mass * omega * reach(0), rel=1e-9)
+    assert bound[90] == pytest.approx(mass * omega * reach(1), rel=1e-9)
+    assert 9.0 < bound[0] < bound[180] < bound[90]  # the toes are nearer the CoM than the heels
