@@ -214,27 +214,18 @@ class Sim:
         mujoco.mj_kinematics(self.mj, d)  # poses and CoM of the new qpos (mj_step leaves the old ones)
         mujoco.mj_comPos(self.mj, d)
 
-    def support(self) -> tuple[list[str], list[str]]:
-        """The links touching the floor (after reset_standing) and, as frames of a copy of the
-        rmp model (`support_robot`), the centres of their collision geoms that touch it.
-        URDF models only: the frames are fixed links added to the URDF text."""
+    def support(self) -> tuple[list[str], list[tuple[str, np.ndarray]]]:
+        """The links touching the floor (after reset_standing) and the centres of their collision
+        geoms that touch it, each as (link, position in the link's frame)."""
         mj, d = self.mj, self.d
         geoms = sorted({int(g) for c in d.contact[: d.ncon] for g in (c.geom1, c.geom2) if mj.geom_bodyid[g] != 0})
         bodies = sorted({mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[g]) for g in geoms})
-        text = self.path.read_text()
-        if not re.search(r"<robot\b", text):
-            raise ValueError(f"{self.path}: the rmp controller needs a URDF (its sole frames are added as links)")
-        extra, soles = [], []
-        for k, g in enumerate(geoms):
-            body = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[g])
+        points = []
+        for g in geoms:
             b = mj.geom_bodyid[g]
             local = d.xmat[b].reshape(3, 3).T @ (d.geom_xpos[g] - d.xpos[b])
-            name = f"sole_point_{k}"
-            soles.append(name)
-            extra.append(f'<link name="{name}"/><joint name="{name}_joint" type="fixed"><parent link="{body}"/>'
-                         f'<child link="{name}"/><origin xyz="{local[0]:.9g} {local[1]:.9g} {local[2]:.9g}"/></joint>')
-        self.support_robot = rmp.Model.from_urdf_string(text.replace("</robot>", "".join(extra) + "</robot>"))
-        return bodies, soles
+            points.append((mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b), local))
+        return bodies, points
 
     def tilt(self) -> float:
         """The torso's z axis from vertical (rad)."""
@@ -270,8 +261,9 @@ class RmpBalance:
     plus the integrated motion, `q_stand + (q_ref - q_ref(0))`, so that the
     torque that holds the robot up at rest (kp times the settled sag) is kept.
     The regulator's support polygon is the bounding box of the feet's contact
-    points (frames added to rmp's model at the collision spheres that touch the
-    floor after settling, `cop_margin` 0 by default). Level 3 (the CRB inertia
+    points (the regulator's `support_points`: the centres of the collision spheres
+    that touch the floor after settling, in their links' frames; `cop_margin` 0
+    by default). Level 3 (the CRB inertia
     target) is off by default (`inertia=1` turns it on): its world-axes target
     fights the whole body's tilt on the feet: with it the loop survives less
     (5.5 against 6.5 N s forward on fc12d49, 0.75 against 6.75 on 0636d04).
@@ -287,10 +279,10 @@ class RmpBalance:
         reg = {k: v for k, v in gains.items() if k not in ctl_keys}
         for k, v in TUNED.items():
             (ctl if k in ctl_keys else reg).setdefault(k, v)
-        feet, soles = sim.support()
-        robot = sim.support_robot
+        feet, points = sim.support()
+        robot = sim.robot
         self.robot = robot
-        self.regulator = rmp.BalanceRegulator(robot, soles, **reg)
+        self.regulator = rmp.BalanceRegulator(robot, feet, support_points=points, **reg)
         self.controller = rmp.BalanceController(robot, feet, DT, **ctl)
         self.q0 = sim.q()
         self.q_ref = self.q0.copy()

@@ -403,7 +403,9 @@ impl PyBalanceController {
 ///     angular_momentum_damping: ``D_k`` (1/s), damping of ``k_G`` toward 0.
 ///     hip_strategy: share (0 to 1) of the CoP beyond the support that
 ///         angular momentum makes up.
-///     cop_margin: how far (m) the CoP may go beyond the contact origins' bounding box.
+///     cop_margin: how far (m) the CoP may go beyond the support points' bounding box.
+///     support_points: ``[(frame, (x, y, z)), ...]``, points fixed in frames
+///         (m, in the frame), e.g. the soles' corners; default: the contacts' origins.
 ///     gravity: ``g`` (m/s^2).
 ///     horizon: how far ahead (s) the commands are: the controller's tick.
 #[pyclass(module = "rmp", name = "BalanceRegulator", frozen)]
@@ -439,7 +441,8 @@ impl PyBalanceRegulator {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (
         model, contacts, *, capture_point_gain = 3.0, height_stiffness = 100.0, height_damping = 20.0,
-        angular_momentum_damping = 5.0, hip_strategy = 1.0, cop_margin = 0.05, gravity = 9.81, horizon = 0.002
+        angular_momentum_damping = 5.0, hip_strategy = 1.0, cop_margin = 0.05, gravity = 9.81, horizon = 0.002,
+        support_points = None
     ))]
     fn new(
         model: &Bound<'_, PyModel>,
@@ -452,6 +455,7 @@ impl PyBalanceRegulator {
         cop_margin: f64,
         gravity: f64,
         horizon: f64,
+        support_points: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let model = model.get().model();
         let ids = frame_ids(model, &names(contacts, "contacts")?)?;
@@ -465,7 +469,17 @@ impl PyBalanceRegulator {
             gravity,
             horizon,
         };
-        let r = guard(|| BalanceRegulator::new(model, &ids, gains))?;
+        let mut r = guard(|| BalanceRegulator::new(model, &ids, gains))?;
+        if let Some(points) = support_points {
+            let points: Vec<(String, [f64; 3])> = points.extract().map_err(|_| {
+                InputError::new_err("support_points must be a sequence of (frame name, (x, y, z)) pairs")
+            })?;
+            let mut support = Vec::with_capacity(points.len());
+            for (name, p) in &points {
+                support.push((guard(|| model.frame_id(name))?, Vector3::from(*p)));
+            }
+            guard(|| r.set_support_points(&support))?;
+        }
         Ok(Self {
             inner: Mutex::new(r),
             nq: model.nq(),

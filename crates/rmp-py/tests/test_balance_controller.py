@@ -149,3 +149,34 @@ def test_bad_inputs_raise_input_errors():
         rmp.BalanceRegulator(m, ["left_sole"], hip_strategy=2.0)
     with pytest.raises(rmp.InputError, match="at least one contact"):
         rmp.BalanceRegulator(m, [])
+
+
+def test_regulator_support_points_against_pinocchio():
+    """support_points: the capture point c + cd / omega0 (Pinocchio's CoM and its velocity) at the
+    points' mean height, omega0 = sqrt(g / z) with z the CoM over that height; bad points are errors."""
+    from oracle import pin_frame_pose
+
+    robot = load_robot("g1")
+    feet = FEET["g1"]
+    corners = [(f, np.array([dx, dy, -0.03])) for f in feet for dx in (-0.05, 0.12) for dy in (-0.03, 0.03)]
+    reg = rmp.BalanceRegulator(robot.model, feet, horizon=DT,
+                               support_points=[(f, tuple(p)) if k % 2 else (f, p) for k, (f, p) in enumerate(corners)])
+    q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
+    pushed = np.array([0.0, 0.0, 0.0, 0.3, -0.1, 0.0])
+    reg.desired(q, base, z, np.zeros(6))
+    reg.desired(q, base, z, pushed)
+    world = np.array([pin_frame_pose(robot, q, base, f).act(p) for f, p in corners])
+    cd, _ = pin_com_velocity_and_k(robot, q, base, z, pushed)
+    pd = robot.pin_data()
+    com = np.array(pin.centerOfMass(robot.pmodel, pd, robot.pin_q(q, base)))
+    ground = world[:, 2].mean()
+    omega = np.sqrt(9.81 / (com[2] - ground))
+    np.testing.assert_allclose(reg.capture_point, [*(com[:2] + cd[:2] / omega), ground], atol=1e-9)
+    with pytest.raises(rmp.InputError, match="nope"):
+        rmp.BalanceRegulator(robot.model, feet, support_points=[("nope", (0.0, 0.0, 0.0))])
+    with pytest.raises(rmp.InputError, match="support_points"):
+        rmp.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (0.0, 0.0))])
+    with pytest.raises(rmp.InputError, match="at least one support point"):
+        rmp.BalanceRegulator(robot.model, feet, support_points=[])
+    with pytest.raises(rmp.InputError, match="support point 0"):
+        rmp.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (np.nan, 0.0, 0.0))])

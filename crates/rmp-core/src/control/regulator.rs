@@ -1,15 +1,16 @@
 //! [`BalanceRegulator`]: the desired RMP motion for balance.
 //!
 //! From the measured CoM `c`, its velocity `cd`, the centroidal angular
-//! momentum `k_G` and the support (the contact frames' origins), with the
-//! pendulum frequency `omega0 = sqrt(g / z)` (`z` the CoM height over the
-//! mean contact height):
+//! momentum `k_G` and the support points (the contact frames' origins, or
+//! points fixed in frames given by [`BalanceRegulator::set_support_points`],
+//! e.g. a sole's corners), with the pendulum frequency `omega0 = sqrt(g / z)`
+//! (`z` the CoM height over the support points' mean height):
 //!
 //! ```text
 //! xi   = c + cd / omega0                       instantaneous capture point (x, y)
-//! xi*  = support centre + nominal CoM offset   target (the offset at the first call)
+//! xi*  = support centre + nominal CoM offset   target (the support points' mean; offset at the first call)
 //! p    = xi + (k_xi / omega0) (xi - xi*)       CoP that drives xi -> xi* at rate k_xi
-//! p_c  = p clamped to the support box          (contact origins' bounding box grown by cop_margin)
+//! p_c  = p clamped to the support box          (support points' bounding box grown by cop_margin)
 //! cmp  = p_c + h_s (p - p_c)                   centroidal moment pivot (h_s: hip strategy)
 //! cdd  = omega0^2 (c - cmp)                    horizontal CoM acceleration (LIPM with CMP)
 //! kd*  = M g [p_c,y - cmp_y, cmp_x - p_c,x, 0] the moment that puts the CMP there
@@ -47,8 +48,9 @@ pub struct RegulatorGains {
     /// `h_s` (dimensionless, 0 to 1): the share of the CoP beyond the support
     /// that angular momentum makes up (the hip strategy); 0: none. Default 1.
     pub hip_strategy: f64,
-    /// How far (m) the CoP may go beyond the bounding box of the contact
-    /// frames' origins (about half a foot's width). Default 0.05.
+    /// How far (m) the CoP may go beyond the bounding box of the support
+    /// points (with the contact frames' origins, about half a foot's width;
+    /// 0 with a sole's corners). Default 0.05.
     pub cop_margin: f64,
     /// `g` (m/s^2). Default 9.81.
     pub gravity: f64,
@@ -106,7 +108,8 @@ struct Nominal {
 pub struct BalanceRegulator {
     model: Model,
     ws: Workspace,
-    contacts: Vec<usize>,
+    /// Support points: (frame, position in that frame).
+    support: Vec<(usize, Vector3<f64>)>,
     gains: RegulatorGains,
     nominal: Option<Nominal>,
     capture_point: Vector3<f64>,
@@ -156,12 +159,37 @@ impl BalanceRegulator {
         Ok(Self {
             model: model.clone(),
             ws: Workspace::new(model),
-            contacts: contacts.to_vec(),
+            support: contacts.iter().map(|&c| (c, Vector3::zeros())).collect(),
             gains,
             nominal: None,
             capture_point: Vector3::zeros(),
             desired: DesiredMotion::at_rest(Vector3::zeros()),
         })
+    }
+
+    /// Replaces the support points (by default the contact frames' origins)
+    /// by `points`: each a frame (index of [`Model::frames`]) and a point in
+    /// that frame (m), e.g. the corners of each sole in its foot's frame.
+    /// Resets the nominal state (the CoM offset is measured from their mean).
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for no points or a non-finite one;
+    /// [`RmpError::UnknownFrame`].
+    pub fn set_support_points(&mut self, points: &[(usize, Vector3<f64>)]) -> Result<()> {
+        if points.is_empty() {
+            return Err(RmpError::InvalidInput(
+                "the balance regulator needs at least one support point".into(),
+            ));
+        }
+        for (k, (f, p)) in points.iter().enumerate() {
+            if *f >= self.model.frames().len() {
+                return Err(RmpError::UnknownFrame(format!("#{f}")));
+            }
+            check_finite(&format!("support point {k}"), p.as_slice())?;
+        }
+        self.support = points.to_vec();
+        self.nominal = None;
+        Ok(())
     }
 
     /// The gains.
@@ -174,7 +202,7 @@ impl BalanceRegulator {
         self.nominal = None;
     }
 
-    /// The capture point of the last call (m, world; at the mean contact height).
+    /// The capture point of the last call (m, world; at the support points' mean height).
     pub fn capture_point(&self) -> Vector3<f64> {
         self.capture_point
     }
@@ -202,21 +230,21 @@ impl BalanceRegulator {
 
         let (mut lo, mut hi) = (Vector2::repeat(f64::INFINITY), Vector2::repeat(f64::NEG_INFINITY));
         let (mut centre, mut ground) = (Vector2::zeros(), 0.0);
-        for &f in &self.contacts {
-            let p = frame_pose(model, &self.ws, f).translation;
+        for (f, local) in &self.support {
+            let p = frame_pose(model, &self.ws, *f).transform_point(local);
             let xy = p.xy();
             lo = lo.inf(&xy);
             hi = hi.sup(&xy);
             centre += xy;
             ground += p.z;
         }
-        let count = self.contacts.len() as f64;
+        let count = self.support.len() as f64;
         centre /= count;
         ground /= count;
         let z = c.z - ground;
         if z <= 0.0 {
             return Err(RmpError::Undefined(format!(
-                "the CoM is {:.3} m above the mean contact height: no pendulum to balance",
+                "the CoM is {:.3} m above the support points' mean height: no pendulum to balance",
                 z
             )));
         }
@@ -265,4 +293,67 @@ fn row_times_velocity<R: Dim, S: RawStorage<f64, R, Dyn>>(
         0.0
     };
     base + qd.iter().enumerate().map(|(j, v)| m[(r, 6 + j)] * v).sum::<f64>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pushed forward at `v` with `k_xi = 0`, `h_s = 0`: `p = xi`, clamped to the support box, and
+    /// `com_velocity.x = v + h omega0^2 (c_x - p_c,x)`, with `omega0` from the support points' height.
+    #[test]
+    fn support_points_set_the_cop_clamp_and_the_ground() {
+        let model = Model::humanoid();
+        let soles = [
+            model.frame_id("left_sole").unwrap(),
+            model.frame_id("right_sole").unwrap(),
+        ];
+        let gains = RegulatorGains {
+            capture_point_gain: 0.0,
+            hip_strategy: 0.0,
+            cop_margin: 0.0,
+            ..RegulatorGains::default()
+        };
+        let (q, qd, base) = (vec![0.0; model.nq()], vec![0.0; model.nq()], Se3::identity());
+        let mut ws = Workspace::new(&model);
+        forward_kinematics(&model, &mut ws, &q, &base).unwrap();
+        let c = center_of_mass_from_kinematics(&model, &ws).unwrap();
+        let [l, r] = soles.map(|f| frame_pose(&model, &ws, f).translation);
+        let (sole_x, sole_z) = (l.x.max(r.x), 0.5 * (l.z + r.z));
+        let (v, h, g) = (0.3, gains.horizon, gains.gravity);
+        let push = Twist::new(0.0, 0.0, 0.0, v, 0.0, 0.0);
+
+        // The soles' origins: the capture point is ahead of them, the CoP held at the front one.
+        let mut reg = BalanceRegulator::new(&model, &soles, gains.clone()).unwrap();
+        reg.desired(&q, &base, &qd, &Twist::zeros()).unwrap();
+        let omega2 = g / (c.z - sole_z);
+        let want = v + h * omega2 * (c.x - sole_x);
+        assert!((reg.desired(&q, &base, &qd, &push).unwrap().com_velocity.x - want).abs() < 1e-12);
+
+        // Corners 1 m ahead of and behind each sole, 0.1 m below: the capture point is inside.
+        let corners: Vec<_> = soles
+            .iter()
+            .flat_map(|&f| [-1.0, 1.0].map(|dx| (f, Vector3::new(dx, 0.0, -0.1))))
+            .collect();
+        reg.set_support_points(&corners).unwrap();
+        reg.desired(&q, &base, &qd, &Twist::zeros()).unwrap();
+        let omega = (g / (c.z - sole_z + 0.1)).sqrt();
+        let xi = c.x + v / omega;
+        let want = v + h * omega * omega * (c.x - xi);
+        assert!((reg.desired(&q, &base, &qd, &push).unwrap().com_velocity.x - want).abs() < 1e-12);
+        assert!((reg.capture_point().x - xi).abs() < 1e-12);
+        assert!((reg.capture_point().z - (sole_z - 0.1)).abs() < 1e-12);
+
+        assert!(matches!(reg.set_support_points(&[]), Err(RmpError::InvalidInput(_))));
+        let far = model.frames().len();
+        assert!(matches!(
+            reg.set_support_points(&[(far, Vector3::zeros())]),
+            Err(RmpError::UnknownFrame(_))
+        ));
+        let nan = Vector3::new(f64::NAN, 0.0, 0.0);
+        assert!(matches!(
+            reg.set_support_points(&[(soles[0], nan)]),
+            Err(RmpError::InvalidInput(_))
+        ));
+    }
 }

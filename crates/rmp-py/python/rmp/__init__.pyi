@@ -671,11 +671,14 @@ class BalanceRegulator:
         cop_margin: float = 0.05,
         gravity: float = 9.81,
         horizon: float = 0.002,
+        support_points: Optional[Sequence[Tuple[str, ArrayLike]]] = None,
     ) -> Self:
         """Gains: ``capture_point_gain`` (1/s), ``height_stiffness`` (1/s^2),
         ``height_damping`` (1/s), ``angular_momentum_damping`` (1/s),
         ``hip_strategy`` (0 to 1), ``cop_margin`` (m), ``gravity`` (m/s^2),
-        ``horizon`` (s, the controller's tick)."""
+        ``horizon`` (s, the controller's tick). ``support_points``: (frame
+        name, point in that frame) pairs bounding the CoP, e.g. the soles'
+        corners (default: the contacts' origins)."""
     def desired(self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike) -> DesiredMotion:
         """The desired motion at the measured state."""
     def reset(self) -> None:
