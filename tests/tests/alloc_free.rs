@@ -231,13 +231,14 @@ fn kinematics_once_queries_do_not_allocate() {
     assert_eq!(allocations(|| tick(&mut ws)), 0);
 }
 
-/// The balance controller after its first tick (which sets clarabel's
-/// solvers up). rmp's own part (kinematics, Jacobians, QP data, bounds,
-/// contact projection) and the regulator allocate nothing; clarabel's
-/// `solve` does, the same small number per QP every tick: a tick of `k` QPs
-/// allocates `k` times what a tick of one QP does.
+/// The balance controller after its first tick. rmp's own part
+/// (kinematics, Jacobians, QP data, bounds, the exact active-set solve of
+/// each level, contact projection) and the regulator allocate nothing: this
+/// tick's levels are all certified by the exact solve, so it allocates
+/// nothing at all (a level that falls back to clarabel allocates inside
+/// clarabel's `solve`, a few times per QP).
 #[test]
-fn balance_tick_allocates_only_inside_the_solver() {
+fn balance_tick_does_not_allocate() {
     use rmp_core::control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
     let model = Model::humanoid();
     let feet = [
@@ -276,7 +277,5 @@ fn balance_tick_allocates_only_inside_the_solver() {
     };
     let (one, two, three) = (per_tick(2), per_tick(3), per_tick(4));
     eprintln!("balance tick heap allocations: {one} (1 QP), {two} (2 QPs), {three} (3 QPs)");
-    // Every allocation is the solver's: none outside the QP solves.
-    assert_eq!(two, 2 * one);
-    assert_eq!(three, 3 * one);
+    assert_eq!((one, two, three), (0, 0, 0));
 }

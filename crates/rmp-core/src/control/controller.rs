@@ -148,7 +148,8 @@ pub struct TickOutput {
     pub task_residuals: [f64; 3],
     /// Status of levels 2, 3 and 4.
     pub levels: [LevelStatus; 3],
-    /// Interior-point iterations of levels 2, 3 and 4.
+    /// Interior-point iterations of levels 2, 3 and 4 (0 for a level that
+    /// the exact active-set solve settled: see the [module docs](super)).
     pub iterations: [u32; 3],
     /// The measured CoM (m, world).
     pub com: Vector3<f64>,

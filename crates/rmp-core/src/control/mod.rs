@@ -38,22 +38,32 @@
 //! high joint speeds is given up rather than chased at the velocity limits),
 //! and weighs the base twist at level 4 ([`qp::POSTURE_REGULARIZATION`]).
 //!
-//! Each QP is solved by clarabel's interior-point method (tolerance
-//! [`qp::SOLVER_TOLERANCE`]). Should a level 3 or 4 fail (rare: two ticks in
-//! the 1500 of the closed-loop test), the result of the level above is kept
-//! and [`TickOutput::levels`] says so; a failed level 2 is an error. At the
-//! end the velocity is projected on the null space of `J_c`, so the contacts
-//! hold to rounding (`|J_c x| ~ 1e-15`), the bounds to the solver's tolerance.
+//! Each QP is first solved exactly by a small dense active-set guess: the
+//! joints of a working set at their bounds, the equality-constrained least
+//! squares on the others in the null space of the equality rows (a
+//! rank-revealing QR), joints that leave their bounds added, joints whose
+//! multiplier has the wrong sign dropped. A guess that is feasible with
+//! every multiplier of the right sign is the QP's optimum (the KKT
+//! conditions of a convex QP, checked to 1e-11); this settles nearly every
+//! level of a tick, in one or two guesses. A level that no guess certifies
+//! within ten (or whose equalities turn out inconsistent) goes to clarabel's
+//! interior-point method (tolerance [`qp::SOLVER_TOLERANCE`]), about one
+//! level in a thousand in the tests. Should a level 3 or 4 fail there (rare),
+//! the result of the level above is kept and [`TickOutput::levels`] says so;
+//! a failed level 2 is an error. At the end the velocity is projected on the
+//! null space of `J_c`, so the contacts hold to rounding (`|J_c x| ~ 1e-15`),
+//! the bounds exactly or to the solver's tolerance.
 //!
 //! ## Allocation
 //! [`BalanceController::new`] allocates every buffer of rmp's own; the
-//! Jacobians, the QP data, the bounds and the projection reuse them, and the
-//! regulator allocates nothing after its first call. clarabel sets a solver up
-//! (allocates) on the first tick that uses a level; later ticks overwrite its
-//! data in place (its data-update interface: presolve off, structural zeros
-//! kept, so the sparsity pattern never changes). Each later solve still makes
-//! one heap allocation inside clarabel: a tick makes one per QP solved, and
-//! nothing else allocates (`tests/tests/alloc_free.rs` counts them).
+//! Jacobians, the QP data, the exact solve, the bounds and the projection
+//! reuse them, and the regulator allocates nothing after its first call: a
+//! tick whose levels the exact solve certifies allocates nothing
+//! (`tests/tests/alloc_free.rs` counts). clarabel sets a solver up
+//! (allocates) on the first tick that falls back to it for a level; later
+//! fallbacks overwrite its data in place (its data-update interface:
+//! presolve off, structural zeros kept, so the sparsity pattern never
+//! changes) and still make a few heap allocations inside clarabel's solve.
 //!
 //! # The regulator
 //! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:

@@ -1,6 +1,7 @@
 //! One level of the hierarchy: a least-squares task under the contact
 //! equalities, the joint velocity bounds and the frozen optima of the levels
-//! above, solved by [clarabel](https://docs.rs/clarabel) (interior point).
+//! above, solved exactly by a dense active-set guess checked by the KKT
+//! conditions, else by [clarabel](https://docs.rs/clarabel) (interior point).
 //!
 //! ```text
 //! min_x  |J x - e|^2 + mu |x|^2
@@ -9,9 +10,10 @@
 //!        F_j x = f_j                   (each level j above, frozen at its optimum f_j)
 //! ```
 //!
-//! The matrices are stored dense (every entry a structural non-zero), so the
-//! sparsity pattern never changes: the solver is set up once, on the first
-//! solve (which allocates), and later solves overwrite its data in place.
+//! For clarabel the matrices are stored dense (every entry a structural
+//! non-zero), so the sparsity pattern never changes: the solver is set up
+//! once, on the first solve it gets (which allocates), and later solves
+//! overwrite its data in place.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -54,6 +56,7 @@ pub(crate) struct LevelQp {
     b: Vec<f64>,
     cones: Vec<SupportedConeT<f64>>,
     solver: Option<DefaultSolver<f64>>,
+    direct: Direct,
     /// The solution of the last solve.
     pub x: Vec<f64>,
     /// Interior-point iterations of the last solve.
@@ -89,6 +92,7 @@ impl Clone for LevelQp {
             b: self.b.clone(),
             cones: self.cones.clone(),
             solver: None,
+            direct: self.direct.clone(),
             x: self.x.clone(),
             iterations: self.iterations,
         }
@@ -167,6 +171,7 @@ impl LevelQp {
             b: vec![0.0; m],
             cones,
             solver: None,
+            direct: Direct::new(nx, equalities),
             x: vec![0.0; nx],
             iterations: 0,
         }
@@ -177,6 +182,48 @@ impl LevelQp {
     pub fn with_regularization(mut self, mu: f64) -> Self {
         self.regularization = mu;
         self
+    }
+
+    /// The exact solve (see [`Direct`]) into `x`; `false`: not certified.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_direct(
+        &mut self,
+        task: &DMatrix<f64>,
+        target: &[f64],
+        contacts: &DMatrix<f64>,
+        lo: &[f64],
+        hi: &[f64],
+        frozen: &DMatrix<f64>,
+        frozen_values: &[f64],
+        fixed: &[bool],
+        values: &[f64],
+    ) -> bool {
+        let nx = self.nx;
+        let d = &mut self.direct;
+        // P = J^T J + mu 1, q = -J^T e (rows of J mostly zero at the posture level).
+        d.p.fill(0.0);
+        d.q.fill(0.0);
+        for j in 0..nx {
+            d.p[j * nx + j] = self.regularization;
+        }
+        for r in 0..task.nrows() {
+            for i in 0..nx {
+                let t = task[(r, i)];
+                if t == 0.0 {
+                    continue;
+                }
+                d.q[i] -= t * target[r];
+                for j in 0..nx {
+                    d.p[i * nx + j] += t * task[(r, j)];
+                }
+            }
+        }
+        if !d.solve(self.offset, contacts, frozen, frozen_values, lo, hi, fixed, values) {
+            return false;
+        }
+        self.x.copy_from_slice(&d.x);
+        self.iterations = 0;
+        true
     }
 
     /// Fills the data and solves. `task` (`rows x nx`, weighted) and `target`
@@ -198,8 +245,28 @@ impl LevelQp {
         fixed: &[bool],
         values: &[f64],
     ) -> Result<SolverStatus> {
+        debug_assert_eq!(task.ncols(), self.nx);
+        if self.solve_direct(task, target, contacts, lo, hi, frozen, frozen_values, fixed, values) {
+            return Ok(SolverStatus::Solved);
+        }
+        self.solve_interior(task, target, contacts, lo, hi, frozen, frozen_values, fixed, values)
+    }
+
+    /// The same QP by clarabel.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_interior(
+        &mut self,
+        task: &DMatrix<f64>,
+        target: &[f64],
+        contacts: &DMatrix<f64>,
+        lo: &[f64],
+        hi: &[f64],
+        frozen: &DMatrix<f64>,
+        frozen_values: &[f64],
+        fixed: &[bool],
+        values: &[f64],
+    ) -> Result<SolverStatus> {
         let (nx, rc, nf) = (self.nx, self.contact_rows, self.frozen_rows);
-        debug_assert_eq!(task.ncols(), nx);
         // `M x_fixed` for row r of a matrix: moved to the right-hand side.
         let fixed_part =
             |m: &DMatrix<f64>, r: usize| -> f64 { (0..nx).filter(|&j| fixed[j]).map(|j| m[(r, j)] * values[j]).sum() };
@@ -306,5 +373,499 @@ impl LevelQp {
         }
         self.iterations = solver.solution.iterations;
         Ok(solver.solution.status)
+    }
+}
+
+/// The exact solve of a level whose optimum the bounds leave alone or
+/// hold at a few joints: an active-set guess checked by the KKT conditions.
+///
+/// The joints of the working set sit at a bound (or keep the value a level
+/// above fixed); on the others the QP is the equality-constrained least
+/// squares problem, solved in the null space of the equality rows
+/// (Householder QR with column pivoting, rank-revealing). A joint that
+/// leaves its bounds joins the working set; a joint of the working set whose
+/// multiplier has the wrong sign leaves it. When the point is feasible and
+/// every multiplier has the right sign it is the QP's optimum (the problem
+/// is convex); after [`ACTIVE_SET_GUESSES`] guesses, or on inconsistent
+/// equalities, the level goes to clarabel instead. Every buffer is allocated
+/// once, in [`LevelQp::new`].
+#[derive(Clone)]
+struct Direct {
+    /// `P` (full, column-major) and `q` of the whole problem.
+    p: Vec<f64>,
+    q: Vec<f64>,
+    /// 0 free, 1 fixed by a level above, 2 at the lower bound, 3 at the upper.
+    state: Vec<u8>,
+    /// The value of every non-free column; the solution.
+    x: Vec<f64>,
+    free: Vec<usize>,
+    /// `A = E_F^T` (free columns x equality rows), then its QR factors.
+    a: Vec<f64>,
+    rhs: Vec<f64>,
+    rdiag: Vec<f64>,
+    tau: Vec<f64>,
+    perm: Vec<usize>,
+    /// The rank of `A`.
+    rank: usize,
+    /// The null-space basis `N` (free x d), `P_FF N`, `N^T P_FF N`.
+    basis: Vec<f64>,
+    pn: Vec<f64>,
+    h: Vec<f64>,
+    /// Scratch vectors of the free columns, the null space and the rows.
+    y: Vec<f64>,
+    g: Vec<f64>,
+    z: Vec<f64>,
+    lambda: Vec<f64>,
+}
+
+/// Active-set guesses before a level goes to clarabel.
+const ACTIVE_SET_GUESSES: usize = 10;
+
+/// The rank decision of the QR: a pivot below this (relative to the first) is zero.
+const RANK_TOLERANCE: f64 = 1e-10;
+
+/// Equalities consistent, bounds held and multipliers signed to this
+/// (relative to the data): below the interior-point tolerance.
+const KKT_TOLERANCE: f64 = 1e-11;
+
+impl Direct {
+    fn new(nx: usize, m: usize) -> Self {
+        Self {
+            p: vec![0.0; nx * nx],
+            q: vec![0.0; nx],
+            state: vec![0; nx],
+            x: vec![0.0; nx],
+            free: Vec::with_capacity(nx),
+            a: vec![0.0; nx * m],
+            rhs: vec![0.0; m],
+            rdiag: vec![0.0; m],
+            tau: vec![0.0; m],
+            perm: vec![0; m],
+            rank: 0,
+            basis: vec![0.0; nx * nx],
+            pn: vec![0.0; nx * nx],
+            h: vec![0.0; nx * nx],
+            y: vec![0.0; nx],
+            g: vec![0.0; nx],
+            z: vec![0.0; nx],
+            lambda: vec![0.0; m],
+        }
+    }
+
+    /// Row `k` of the equalities `[contacts; frozen]` at column `j`.
+    fn e(contacts: &DMatrix<f64>, frozen: &DMatrix<f64>, k: usize, j: usize) -> f64 {
+        let rc = contacts.nrows();
+        if k < rc {
+            contacts[(k, j)]
+        } else {
+            frozen[(k - rc, j)]
+        }
+    }
+
+    /// The optimum of `min x^T P x / 2 + q^T x` s.t. `E x = f`, `lo <= x_joints
+    /// <= hi` and the `fixed` columns at `values` (`P`, `q` already set),
+    /// or `false` when no guess is certified.
+    #[allow(clippy::too_many_arguments)]
+    fn solve(
+        &mut self,
+        offset: usize,
+        contacts: &DMatrix<f64>,
+        frozen: &DMatrix<f64>,
+        frozen_values: &[f64],
+        lo: &[f64],
+        hi: &[f64],
+        fixed: &[bool],
+        values: &[f64],
+    ) -> bool {
+        let nx = self.q.len();
+        let m = contacts.nrows() + frozen_values.len();
+        for j in 0..nx {
+            self.state[j] = u8::from(fixed[j]);
+            self.x[j] = if fixed[j] { values[j] } else { 0.0 };
+        }
+        for _ in 0..ACTIVE_SET_GUESSES {
+            if !self.equality_solve(contacts, frozen, frozen_values, m) {
+                return false;
+            }
+            // Bounds: every joint outside joins the working set.
+            let mut violated = false;
+            for (i, &j) in self.free.iter().enumerate() {
+                if j < offset {
+                    continue;
+                }
+                let (l, h) = (lo[j - offset], hi[j - offset]);
+                let v = self.y[i];
+                if v > h + KKT_TOLERANCE * h.abs().max(1.0) {
+                    (self.state[j], self.x[j], violated) = (3, h, true);
+                } else if v < l - KKT_TOLERANCE * l.abs().max(1.0) {
+                    (self.state[j], self.x[j], violated) = (2, l, true);
+                }
+            }
+            if violated {
+                continue;
+            }
+            for (i, &j) in self.free.iter().enumerate() {
+                self.x[j] = self.y[i];
+            }
+            // Multipliers: the gradient G = P x + q, A lambda = -G_F.
+            let nf = self.free.len();
+            let mut scale: f64 = 1.0;
+            for j in 0..nx {
+                let mut s = self.q[j];
+                for k in 0..nx {
+                    s += self.p[j * nx + k] * self.x[k];
+                }
+                self.g[j] = s;
+                scale = scale.max(s.abs());
+            }
+            for (i, &j) in self.free.iter().enumerate() {
+                self.z[i] = -self.g[j];
+            }
+            let r = self.rank;
+            apply_reflectors(&self.a, &self.tau, nf, r, &mut self.z[..nf], false);
+            for k in (0..r).rev() {
+                let mut s = self.z[k];
+                for c in k + 1..r {
+                    s -= self.a[k + nf * c] * self.lambda[c];
+                }
+                self.lambda[k] = s / self.rdiag[k];
+            }
+            // lambda in row order: rows perm[k] for k < r, the rest 0.
+            let mut worst = (0.0, usize::MAX);
+            for j in offset..nx {
+                if self.state[j] < 2 {
+                    continue;
+                }
+                let mut s = self.g[j];
+                for k in 0..r {
+                    s += Self::e(contacts, frozen, self.perm[k], j) * self.lambda[k];
+                }
+                // At the upper bound the multiplier is -s, at the lower s.
+                let mu = if self.state[j] == 3 { -s } else { s };
+                if mu < worst.0 {
+                    worst = (mu, j);
+                }
+            }
+            if worst.0 >= -KKT_TOLERANCE * scale {
+                return true;
+            }
+            self.state[worst.1] = 0;
+        }
+        false
+    }
+
+    /// The equality-constrained least squares on the free columns into
+    /// `y` (free order); `false` when the equalities are inconsistent.
+    fn equality_solve(
+        &mut self,
+        contacts: &DMatrix<f64>,
+        frozen: &DMatrix<f64>,
+        frozen_values: &[f64],
+        m: usize,
+    ) -> bool {
+        let nx = self.q.len();
+        let rc = contacts.nrows();
+        self.free.clear();
+        self.free.extend((0..nx).filter(|&j| self.state[j] == 0));
+        let nf = self.free.len();
+        // A = E_F^T and the right-hand side f - E_W x_W.
+        for k in 0..m {
+            let mut f = if k < rc { 0.0 } else { frozen_values[k - rc] };
+            for j in 0..nx {
+                if self.state[j] != 0 {
+                    f -= Self::e(contacts, frozen, k, j) * self.x[j];
+                }
+            }
+            self.rhs[k] = f;
+            for (i, &j) in self.free.iter().enumerate() {
+                self.a[i + nf * k] = Self::e(contacts, frozen, k, j);
+            }
+        }
+        // Householder QR with column pivoting: A Pi = Q R.
+        for k in 0..m {
+            self.perm[k] = k;
+        }
+        let mut rank = 0;
+        let mut first = 0.0;
+        for k in 0..m.min(nf) {
+            let (mut best, mut col) = (-1.0, k);
+            for c in k..m {
+                let s: f64 = (k..nf).map(|i| self.a[i + nf * c].powi(2)).sum();
+                if s > best {
+                    (best, col) = (s, c);
+                }
+            }
+            let norm = best.sqrt();
+            if k == 0 {
+                first = norm;
+            }
+            if norm <= RANK_TOLERANCE * first || norm == 0.0 {
+                break;
+            }
+            if col != k {
+                for i in 0..nf {
+                    self.a.swap(i + nf * k, i + nf * col);
+                }
+                self.perm.swap(k, col);
+            }
+            let akk = self.a[k + nf * k];
+            let alpha = if akk > 0.0 { -norm } else { norm };
+            self.a[k + nf * k] = akk - alpha;
+            let vtv = best - akk * akk + (akk - alpha).powi(2);
+            self.tau[k] = 2.0 / vtv;
+            self.rdiag[k] = alpha;
+            for c in k + 1..m {
+                let s: f64 = (k..nf).map(|i| self.a[i + nf * k] * self.a[i + nf * c]).sum();
+                let t = self.tau[k] * s;
+                for i in k..nf {
+                    self.a[i + nf * c] -= t * self.a[i + nf * k];
+                }
+            }
+            rank = k + 1;
+        }
+        self.rank = rank;
+        // R^T u = Pi^T f: the first `rank` rows give u, the others must agree.
+        let mut fscale: f64 = 1.0;
+        for k in 0..m {
+            let mut s = self.rhs[self.perm[k]];
+            fscale = fscale.max(s.abs());
+            for i in 0..rank.min(k) {
+                s -= self.a[i + nf * k] * self.y[i];
+            }
+            if k < rank {
+                self.y[k] = s / self.rdiag[k];
+            } else if s.abs() > 1e-9 * fscale {
+                return false;
+            }
+        }
+        self.y[rank..nf].fill(0.0);
+        apply_reflectors(&self.a, &self.tau, nf, rank, &mut self.y[..nf], true);
+        // The null space: the last nf - rank columns of Q.
+        let d = nf - rank;
+        for c in 0..d {
+            let col = &mut self.basis[nf * c..nf * (c + 1)];
+            col.fill(0.0);
+            col[rank + c] = 1.0;
+            apply_reflectors(&self.a, &self.tau, nf, rank, col, true);
+        }
+        // The gradient at the particular solution: P_FF y + q_F + P_FW x_W.
+        for (i, &j) in self.free.iter().enumerate() {
+            let mut s = self.q[j];
+            for k in 0..nx {
+                let v = if self.state[k] == 0 { 0.0 } else { self.x[k] };
+                s += self.p[j * nx + k] * v;
+            }
+            for (l, &k) in self.free.iter().enumerate() {
+                s += self.p[j * nx + k] * self.y[l];
+            }
+            self.g[i] = s;
+        }
+        // H = N^T P_FF N, b = -N^T g; z = H^-1 b by Cholesky.
+        for c in 0..d {
+            for (i, &j) in self.free.iter().enumerate() {
+                let mut s = 0.0;
+                for (l, &k) in self.free.iter().enumerate() {
+                    s += self.p[j * nx + k] * self.basis[l + nf * c];
+                }
+                self.pn[i + nf * c] = s;
+            }
+        }
+        for c in 0..d {
+            for r in 0..=c {
+                let s: f64 = (0..nf).map(|i| self.basis[i + nf * r] * self.pn[i + nf * c]).sum();
+                self.h[r + d * c] = s;
+                self.h[c + d * r] = s;
+            }
+            self.z[c] = -(0..nf).map(|i| self.basis[i + nf * c] * self.g[i]).sum::<f64>();
+        }
+        if !cholesky_solve(&mut self.h[..d * d], d, &mut self.z[..d]) {
+            return false;
+        }
+        for c in 0..d {
+            let zc = self.z[c];
+            for i in 0..nf {
+                self.y[i] += zc * self.basis[i + nf * c];
+            }
+        }
+        true
+    }
+}
+
+/// `v := Q v` (`forward`) or `Q^T v`, `Q = H_0 ... H_{r-1}` the
+/// reflectors stored below the diagonal of `a` (`rows` rows, column-major).
+fn apply_reflectors(a: &[f64], tau: &[f64], rows: usize, r: usize, v: &mut [f64], forward: bool) {
+    let mut apply = |k: usize| {
+        let h = &a[rows * k..rows * (k + 1)];
+        let s: f64 = (k..rows).map(|i| h[i] * v[i]).sum();
+        let t = tau[k] * s;
+        for i in k..rows {
+            v[i] -= t * h[i];
+        }
+    };
+    if forward {
+        (0..r).rev().for_each(&mut apply);
+    } else {
+        (0..r).for_each(&mut apply);
+    }
+}
+
+/// Solves `H z = b` in place (`H` symmetric, `d x d`, column-major) by
+/// Cholesky; `false` when `H` is not positive definite.
+fn cholesky_solve(h: &mut [f64], d: usize, b: &mut [f64]) -> bool {
+    for j in 0..d {
+        let mut s = h[j + d * j];
+        for k in 0..j {
+            s -= h[j + d * k].powi(2);
+        }
+        if s.is_nan() || s <= 0.0 {
+            return false;
+        }
+        let l = s.sqrt();
+        h[j + d * j] = l;
+        for i in j + 1..d {
+            let mut s = h[i + d * j];
+            for k in 0..j {
+                s -= h[i + d * k] * h[j + d * k];
+            }
+            h[i + d * j] = s / l;
+        }
+    }
+    for i in 0..d {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= h[i + d * k] * b[k];
+        }
+        b[i] = s / h[i + d * i];
+    }
+    for i in (0..d).rev() {
+        let mut s = b[i];
+        for k in i + 1..d {
+            s -= h[k + d * i] * b[k];
+        }
+        b[i] = s / h[i + d * i];
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A tiny deterministic generator (xorshift).
+    struct Rng(u64);
+    impl Rng {
+        fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+        fn matrix(&mut self, rows: usize, cols: usize) -> DMatrix<f64> {
+            DMatrix::from_fn(rows, cols, |_, _| self.uniform())
+        }
+    }
+
+    /// `|J x - e|^2 + mu |x|^2`.
+    fn cost(task: &DMatrix<f64>, target: &[f64], mu: f64, x: &[f64]) -> f64 {
+        let x = nalgebra::DVector::from_column_slice(x);
+        let r = task * &x - nalgebra::DVector::from_column_slice(target);
+        r.norm_squared() + mu * x.norm_squared()
+    }
+
+    /// The exact solve is feasible and no worse than clarabel's optimum, on
+    /// random levels with and without active bounds, frozen rows and fixed
+    /// joints; with the bounds active it certifies most guesses.
+    #[test]
+    fn the_direct_solve_matches_the_interior_point_optimum() {
+        let mut rng = Rng(0x9e3779b97f4a7c15);
+        let (offset, n, rc, rows) = (6, 12, 6, 6);
+        let nx = offset + n;
+        let (mut direct, mut with_active) = (0, 0);
+        for case in 0..60 {
+            let scale = [0.1, 1.0, 10.0][case % 3];
+            let frozen_rows = if case % 2 == 0 { 0 } else { 3 };
+            let contacts = rng.matrix(rc, nx);
+            let task = rng.matrix(rows, nx);
+            let target: Vec<f64> = (0..rows).map(|_| scale * rng.uniform()).collect();
+            let lo: Vec<f64> = (0..n).map(|_| -0.6 - 0.4 * rng.uniform()).collect();
+            let hi: Vec<f64> = (0..n).map(|_| 0.6 + 0.4 * rng.uniform()).collect();
+            // Frozen rows and fixed joints from a level above: its optimum.
+            let above = rng.matrix(3, nx);
+            let above_target: Vec<f64> = (0..3).map(|_| scale * rng.uniform()).collect();
+            let mut first = LevelQp::new(nx, offset, rc, 0, false);
+            let none = vec![false; nx];
+            let zeros = vec![0.0; nx];
+            let empty = DMatrix::zeros(0, nx);
+            let status = first
+                .solve_interior(&above, &above_target, &contacts, &lo, &hi, &empty, &[], &none, &zeros)
+                .unwrap();
+            assert!(
+                matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+                "{status:?}"
+            );
+            let x0 = first.x.clone();
+            let (frozen, frozen_values, fixed) = if frozen_rows == 0 {
+                (empty.clone(), vec![], none.clone())
+            } else {
+                let values: Vec<f64> = (0..3).map(|r| (0..nx).map(|j| above[(r, j)] * x0[j]).sum()).collect();
+                let fixed: Vec<bool> = (0..nx)
+                    .map(|j| j >= offset && (x0[j] - lo[j - offset]).min(hi[j - offset] - x0[j]) < 1e-7)
+                    .collect();
+                (above.clone(), values, fixed)
+            };
+            let mu = REGULARIZATION;
+            let mut a = LevelQp::new(nx, offset, rc, frozen_rows, false);
+            let mut b = a.clone();
+            let args = (
+                &task,
+                &target[..],
+                &contacts,
+                &lo[..],
+                &hi[..],
+                &frozen,
+                &frozen_values[..],
+                &fixed[..],
+                &x0[..],
+            );
+            let status = b
+                .solve_interior(args.0, args.1, args.2, args.3, args.4, args.5, args.6, args.7, args.8)
+                .unwrap();
+            assert!(
+                matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
+                "{status:?}"
+            );
+            if !a.solve_direct(args.0, args.1, args.2, args.3, args.4, args.5, args.6, args.7, args.8) {
+                continue;
+            }
+            direct += 1;
+            let x = &a.x;
+            for j in 0..n {
+                assert!(
+                    x[offset + j] >= lo[j] - 1e-10 && x[offset + j] <= hi[j] + 1e-10,
+                    "case {case}: bound"
+                );
+                if fixed[offset + j] {
+                    assert_eq!(x[offset + j], x0[offset + j]);
+                }
+            }
+            let at_bound =
+                (0..n).any(|j| (x[offset + j] - lo[j]).min(hi[j] - x[offset + j]) < 1e-12 && !fixed[offset + j]);
+            with_active += usize::from(at_bound);
+            for r in 0..rc {
+                let s: f64 = (0..nx).map(|j| contacts[(r, j)] * x[j]).sum();
+                assert!(s.abs() < 1e-10, "case {case}: contact row {r} {s:e}");
+            }
+            for (r, f) in frozen_values.iter().enumerate() {
+                let s: f64 = (0..nx).map(|j| frozen[(r, j)] * x[j]).sum();
+                assert!((s - f).abs() < 1e-10 * (1.0 + f.abs()), "case {case}: frozen row {r}");
+            }
+            let (cd, ci) = (cost(&task, &target, mu, x), cost(&task, &target, mu, &b.x));
+            assert!(
+                cd <= ci + 1e-8 * (1.0 + ci),
+                "case {case}: direct {cd:e} > interior {ci:e}"
+            );
+        }
+        assert!(direct >= 45, "only {direct} of 60 certified");
+        assert!(with_active >= 10, "only {with_active} with an active bound");
     }
 }
