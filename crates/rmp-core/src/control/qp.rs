@@ -198,27 +198,23 @@ impl LevelQp {
         fixed: &[bool],
         values: &[f64],
     ) -> bool {
-        let nx = self.nx;
         let d = &mut self.direct;
-        // P = J^T J + mu 1, q = -J^T e (rows of J mostly zero at the posture level).
-        d.p.fill(0.0);
-        d.q.fill(0.0);
-        for j in 0..nx {
-            d.p[j * nx + j] = self.regularization;
-        }
-        for r in 0..task.nrows() {
-            for i in 0..nx {
-                let t = task[(r, i)];
-                if t == 0.0 {
-                    continue;
-                }
-                d.q[i] -= t * target[r];
-                for j in 0..nx {
-                    d.p[i * nx + j] += t * task[(r, j)];
-                }
-            }
-        }
-        if !d.solve(self.offset, contacts, frozen, frozen_values, lo, hi, fixed, values) {
+        let cost = Cost {
+            task,
+            target,
+            mu: self.regularization,
+        };
+        if !d.solve(
+            &cost,
+            self.offset,
+            contacts,
+            frozen,
+            frozen_values,
+            lo,
+            hi,
+            fixed,
+            values,
+        ) {
             return false;
         }
         self.x.copy_from_slice(&d.x);
@@ -391,9 +387,6 @@ impl LevelQp {
 /// once, in [`LevelQp::new`].
 #[derive(Clone)]
 struct Direct {
-    /// `P` (full, column-major) and `q` of the whole problem.
-    p: Vec<f64>,
-    q: Vec<f64>,
     /// 0 free, 1 fixed by a level above, 2 at the lower bound, 3 at the upper.
     state: Vec<u8>,
     /// The value of every non-free column; the solution.
@@ -407,10 +400,12 @@ struct Direct {
     perm: Vec<usize>,
     /// The rank of `A`.
     rank: usize,
-    /// The null-space basis `N` (free x d), `P_FF N`, `N^T P_FF N`.
+    /// The null-space basis `N` (free x d), `J_F N` (task rows x d), `N^T P_FF N`.
     basis: Vec<f64>,
-    pn: Vec<f64>,
+    jn: Vec<f64>,
     h: Vec<f64>,
+    /// The task residual `J x - e`.
+    residual: Vec<f64>,
     /// Scratch vectors of the free columns, the null space and the rows.
     y: Vec<f64>,
     g: Vec<f64>,
@@ -431,8 +426,6 @@ const KKT_TOLERANCE: f64 = 1e-11;
 impl Direct {
     fn new(nx: usize, m: usize) -> Self {
         Self {
-            p: vec![0.0; nx * nx],
-            q: vec![0.0; nx],
             state: vec![0; nx],
             x: vec![0.0; nx],
             free: Vec::with_capacity(nx),
@@ -443,7 +436,8 @@ impl Direct {
             perm: vec![0; m],
             rank: 0,
             basis: vec![0.0; nx * nx],
-            pn: vec![0.0; nx * nx],
+            jn: vec![0.0; nx.max(6) * nx],
+            residual: vec![0.0; nx.max(6)],
             h: vec![0.0; nx * nx],
             y: vec![0.0; nx],
             g: vec![0.0; nx],
@@ -462,12 +456,13 @@ impl Direct {
         }
     }
 
-    /// The optimum of `min x^T P x / 2 + q^T x` s.t. `E x = f`, `lo <= x_joints
-    /// <= hi` and the `fixed` columns at `values` (`P`, `q` already set),
-    /// or `false` when no guess is certified.
+    /// The optimum of the level (`cost`) s.t. `E x = f`, `lo <= x_joints
+    /// <= hi` and the `fixed` columns at `values`, into `x`; `false` when no
+    /// guess is certified.
     #[allow(clippy::too_many_arguments)]
     fn solve(
         &mut self,
+        cost: &Cost,
         offset: usize,
         contacts: &DMatrix<f64>,
         frozen: &DMatrix<f64>,
@@ -477,14 +472,14 @@ impl Direct {
         fixed: &[bool],
         values: &[f64],
     ) -> bool {
-        let nx = self.q.len();
+        let nx = self.x.len();
         let m = contacts.nrows() + frozen_values.len();
         for j in 0..nx {
             self.state[j] = u8::from(fixed[j]);
             self.x[j] = if fixed[j] { values[j] } else { 0.0 };
         }
         for _ in 0..ACTIVE_SET_GUESSES {
-            if !self.equality_solve(contacts, frozen, frozen_values, m) {
+            if !self.equality_solve(cost, contacts, frozen, frozen_values, m) {
                 return false;
             }
             // Bounds: every joint outside joins the working set.
@@ -507,14 +502,12 @@ impl Direct {
             for (i, &j) in self.free.iter().enumerate() {
                 self.x[j] = self.y[i];
             }
-            // Multipliers: the gradient G = P x + q, A lambda = -G_F.
+            // Multipliers: the gradient G = J^T (J x - e) + mu x, A lambda = -G_F.
             let nf = self.free.len();
+            cost.residual(&self.x, &mut self.residual);
             let mut scale: f64 = 1.0;
             for j in 0..nx {
-                let mut s = self.q[j];
-                for k in 0..nx {
-                    s += self.p[j * nx + k] * self.x[k];
-                }
+                let s = cost.column_dot(j, &self.residual) + cost.mu * self.x[j];
                 self.g[j] = s;
                 scale = scale.max(s.abs());
             }
@@ -558,12 +551,13 @@ impl Direct {
     /// `y` (free order); `false` when the equalities are inconsistent.
     fn equality_solve(
         &mut self,
+        cost: &Cost,
         contacts: &DMatrix<f64>,
         frozen: &DMatrix<f64>,
         frozen_values: &[f64],
         m: usize,
     ) -> bool {
-        let nx = self.q.len();
+        let nx = self.x.len();
         let rc = contacts.nrows();
         self.free.clear();
         self.free.extend((0..nx).filter(|&j| self.state[j] == 0));
@@ -638,56 +632,97 @@ impl Direct {
                 return false;
             }
         }
-        self.y[rank..nf].fill(0.0);
-        apply_reflectors(&self.a, &self.tau, nf, rank, &mut self.y[..nf], true);
-        // The null space: the last nf - rank columns of Q.
+        // x = Q [u; z]: z minimizes the cost over the null space N = Q[:, rank..],
+        // H z = b with H = (J_F N)^T (J_F N) + mu 1 (N orthonormal) and
+        // b = -(J_F N)^T (J x_p - e), x_p = Q [u; 0] (N^T x_p = 0).
         let d = nf - rank;
-        for c in 0..d {
-            let col = &mut self.basis[nf * c..nf * (c + 1)];
-            col.fill(0.0);
-            col[rank + c] = 1.0;
-            apply_reflectors(&self.a, &self.tau, nf, rank, col, true);
+        let rows = cost.task.nrows();
+        for &j in &self.free {
+            self.x[j] = 0.0;
         }
-        // The gradient at the particular solution: P_FF y + q_F + P_FW x_W.
-        for (i, &j) in self.free.iter().enumerate() {
-            let mut s = self.q[j];
-            for k in 0..nx {
-                let v = if self.state[k] == 0 { 0.0 } else { self.x[k] };
-                s += self.p[j * nx + k] * v;
-            }
-            for (l, &k) in self.free.iter().enumerate() {
-                s += self.p[j * nx + k] * self.y[l];
-            }
-            self.g[i] = s;
-        }
-        // H = N^T P_FF N, b = -N^T g; z = H^-1 b by Cholesky.
-        for c in 0..d {
-            for (i, &j) in self.free.iter().enumerate() {
-                let mut s = 0.0;
-                for (l, &k) in self.free.iter().enumerate() {
-                    s += self.p[j * nx + k] * self.basis[l + nf * c];
+        cost.residual(&self.x, &mut self.residual);
+        // `J_F N` at (k, c) is jn[k * stride + start + c * step].
+        let (stride, start, step) = if rows <= d {
+            // Few task rows: M = J_F Q row by row (Q^T on each row), J_F N = M[:, rank..].
+            for k in 0..rows {
+                let row = &mut self.jn[nf * k..nf * (k + 1)];
+                for (i, &j) in self.free.iter().enumerate() {
+                    row[i] = cost.task[(k, j)];
                 }
-                self.pn[i + nf * c] = s;
+                apply_reflectors(&self.a, &self.tau, nf, rank, row, false);
+                self.residual[k] += (0..rank).map(|i| row[i] * self.y[i]).sum::<f64>();
             }
-        }
+            (nf, rank, 1)
+        } else {
+            // Many (sparse) task rows: the basis N explicitly, then J_F N and J_F x_p.
+            for c in 0..d {
+                let col = &mut self.basis[nf * c..nf * (c + 1)];
+                col.fill(0.0);
+                col[rank + c] = 1.0;
+                apply_reflectors(&self.a, &self.tau, nf, rank, col, true);
+            }
+            self.g[..rank].copy_from_slice(&self.y[..rank]);
+            self.g[rank..nf].fill(0.0);
+            apply_reflectors(&self.a, &self.tau, nf, rank, &mut self.g[..nf], true);
+            let jn = &mut self.jn[..rows * d];
+            jn.fill(0.0);
+            for (i, &j) in self.free.iter().enumerate() {
+                let (column, xi) = (cost.task.column(j), self.g[i]);
+                for (k, &t) in column.iter().enumerate() {
+                    if t != 0.0 {
+                        self.residual[k] += t * xi;
+                        for c in 0..d {
+                            jn[k + rows * c] += t * self.basis[i + nf * c];
+                        }
+                    }
+                }
+            }
+            (1, 0, rows)
+        };
+        let jn = |k: usize, c: usize| self.jn[k * stride + start + c * step];
         for c in 0..d {
             for r in 0..=c {
-                let s: f64 = (0..nf).map(|i| self.basis[i + nf * r] * self.pn[i + nf * c]).sum();
+                let s: f64 = (0..rows).map(|k| jn(k, r) * jn(k, c)).sum();
                 self.h[r + d * c] = s;
                 self.h[c + d * r] = s;
             }
-            self.z[c] = -(0..nf).map(|i| self.basis[i + nf * c] * self.g[i]).sum::<f64>();
+            self.h[c + d * c] += cost.mu;
+            self.z[c] = -(0..rows).map(|k| jn(k, c) * self.residual[k]).sum::<f64>();
         }
         if !cholesky_solve(&mut self.h[..d * d], d, &mut self.z[..d]) {
             return false;
         }
-        for c in 0..d {
-            let zc = self.z[c];
-            for i in 0..nf {
-                self.y[i] += zc * self.basis[i + nf * c];
+        self.y[rank..nf].copy_from_slice(&self.z[..d]);
+        apply_reflectors(&self.a, &self.tau, nf, rank, &mut self.y[..nf], true);
+        true
+    }
+}
+
+/// A level's cost `|J x - e|^2 + mu |x|^2` (halved: `x^T P x / 2 + q^T x`).
+struct Cost<'a> {
+    task: &'a DMatrix<f64>,
+    target: &'a [f64],
+    mu: f64,
+}
+
+impl Cost<'_> {
+    /// `r := J x - e`.
+    fn residual(&self, x: &[f64], r: &mut [f64]) {
+        let rows = self.task.nrows();
+        r[..rows].copy_from_slice(self.target);
+        r[..rows].iter_mut().for_each(|v| *v = -*v);
+        for (j, &xj) in x.iter().enumerate() {
+            if xj != 0.0 {
+                for (v, t) in r.iter_mut().zip(self.task.column(j).iter()) {
+                    *v += t * xj;
+                }
             }
         }
-        true
+    }
+
+    /// Column `j` of `J` times `r`.
+    fn column_dot(&self, j: usize, r: &[f64]) -> f64 {
+        self.task.column(j).iter().zip(r).map(|(t, v)| t * v).sum()
     }
 }
 
