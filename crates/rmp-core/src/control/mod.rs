@@ -38,17 +38,19 @@
 //! high joint speeds is given up rather than chased at the velocity limits),
 //! and weighs the base twist at level 4 ([`qp::POSTURE_REGULARIZATION`]).
 //!
-//! Each QP is first solved exactly by a small dense active-set guess: the
-//! joints of a working set at their bounds, the equality-constrained least
-//! squares on the others in the null space of the equality rows (a
-//! rank-revealing QR), joints that leave their bounds added, joints whose
-//! multiplier has the wrong sign dropped. A guess that is feasible with
-//! every multiplier of the right sign is the QP's optimum (the KKT
-//! conditions of a convex QP, checked to 1e-11); this settles nearly every
-//! level of a tick, in one or two guesses. A level that no guess certifies
-//! within ten (or whose equalities turn out inconsistent) goes to clarabel's
-//! interior-point method (tolerance [`qp::SOLVER_TOLERANCE`]), about one
-//! level in a thousand in the tests. Should a level 3 or 4 fail there (rare),
+//! Each QP is first solved exactly by a small dense primal active-set
+//! method (Nocedal and Wright's algorithm 16.3): the joints of a working set
+//! at their bounds, the equality-constrained least squares on the others in
+//! the null space of the equality rows (a rank-revealing QR); from the
+//! optimum of the level above, steps up to the first bound in the way, which
+//! joins the set; a joint whose multiplier has the wrong sign leaves it. A
+//! point that is feasible with every multiplier of the right sign is the
+//! QP's optimum (the KKT conditions of a convex QP, checked to 1e-11); this
+//! settles nearly every level of a tick, in one iteration when no bound is
+//! active. A level that is not certified within `max(nx, 10)` iterations (or
+//! whose equalities turn out inconsistent) goes to clarabel's
+//! interior-point method (tolerance [`qp::SOLVER_TOLERANCE`]): rare, and
+//! then only for that level. Should a level 3 or 4 fail there (rare),
 //! the result of the level above is kept and [`TickOutput::levels`] says so;
 //! a failed level 2 is an error. At the end the velocity is projected on the
 //! null space of `J_c`, so the contacts hold to rounding (`|J_c x| ~ 1e-15`),

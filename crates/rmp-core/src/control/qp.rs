@@ -1,6 +1,6 @@
 //! One level of the hierarchy: a least-squares task under the contact
 //! equalities, the joint velocity bounds and the frozen optima of the levels
-//! above, solved exactly by a dense active-set guess checked by the KKT
+//! above, solved exactly by a dense active-set method checked by the KKT
 //! conditions, else by [clarabel](https://docs.rs/clarabel) (interior point).
 //!
 //! ```text
@@ -372,25 +372,30 @@ impl LevelQp {
     }
 }
 
-/// The exact solve of a level whose optimum the bounds leave alone or
-/// hold at a few joints: an active-set guess checked by the KKT conditions.
+/// The exact solve of a level: a primal active-set method (Nocedal and
+/// Wright, Numerical Optimization, algorithm 16.3) whose answer the KKT
+/// conditions certify.
 ///
 /// The joints of the working set sit at a bound (or keep the value a level
-/// above fixed); on the others the QP is the equality-constrained least
+/// above fixed); on the others the QP is an equality-constrained least
 /// squares problem, solved in the null space of the equality rows
-/// (Householder QR with column pivoting, rank-revealing). A joint that
-/// leaves its bounds joins the working set; a joint of the working set whose
-/// multiplier has the wrong sign leaves it. When the point is feasible and
-/// every multiplier has the right sign it is the QP's optimum (the problem
-/// is convex); after [`ACTIVE_SET_GUESSES`] guesses, or on inconsistent
-/// equalities, the level goes to clarabel instead. Every buffer is allocated
-/// once, in [`LevelQp::new`].
+/// (Householder QR with column pivoting, rank-revealing). From a feasible
+/// start (the optimum of the level above, else zero) each iteration steps
+/// toward that face's optimum up to the first bound in the way, which joins
+/// the working set; at a face's optimum, a joint whose multiplier has the
+/// wrong sign leaves it. A feasible point with every multiplier of the right
+/// sign is the QP's optimum (the problem is convex). After
+/// [`ACTIVE_SET_ITERATIONS`] iterations, or on inconsistent equalities, the
+/// level goes to clarabel instead. Every buffer is allocated once, in
+/// [`LevelQp::new`].
 #[derive(Clone)]
 struct Direct {
     /// 0 free, 1 fixed by a level above, 2 at the lower bound, 3 at the upper.
     state: Vec<u8>,
     /// The value of every non-free column; the solution.
     x: Vec<f64>,
+    /// The current (feasible) point of the active-set iteration.
+    current: Vec<f64>,
     free: Vec<usize>,
     /// `A = E_F^T` (free columns x equality rows), then its QR factors.
     a: Vec<f64>,
@@ -413,8 +418,8 @@ struct Direct {
     lambda: Vec<f64>,
 }
 
-/// Active-set guesses before a level goes to clarabel.
-const ACTIVE_SET_GUESSES: usize = 10;
+/// Active-set iterations (at least; `nx` with more variables) before a level goes to clarabel.
+const ACTIVE_SET_ITERATIONS: usize = 10;
 
 /// The rank decision of the QR: a pivot below this (relative to the first) is zero.
 const RANK_TOLERANCE: f64 = 1e-10;
@@ -428,6 +433,7 @@ impl Direct {
         Self {
             state: vec![0; nx],
             x: vec![0.0; nx],
+            current: vec![0.0; nx],
             free: Vec::with_capacity(nx),
             a: vec![0.0; nx * m],
             rhs: vec![0.0; m],
@@ -458,7 +464,7 @@ impl Direct {
 
     /// The optimum of the level (`cost`) s.t. `E x = f`, `lo <= x_joints
     /// <= hi` and the `fixed` columns at `values`, into `x`; `false` when no
-    /// guess is certified.
+    /// point is certified.
     #[allow(clippy::too_many_arguments)]
     fn solve(
         &mut self,
@@ -474,33 +480,63 @@ impl Direct {
     ) -> bool {
         let nx = self.x.len();
         let m = contacts.nrows() + frozen_values.len();
+        // The start: the values given when they satisfy the equalities (the
+        // optimum of the level above), else zero; within the bounds.
+        let mut consistent = true;
+        for k in 0..m {
+            let f = if k < contacts.nrows() {
+                0.0
+            } else {
+                frozen_values[k - contacts.nrows()]
+            };
+            let s: f64 = (0..nx).map(|j| Self::e(contacts, frozen, k, j) * values[j]).sum();
+            consistent &= (s - f).abs() <= 1e-7 * (1.0 + f.abs());
+        }
         for j in 0..nx {
             self.state[j] = u8::from(fixed[j]);
-            self.x[j] = if fixed[j] { values[j] } else { 0.0 };
+            let v = if fixed[j] || consistent { values[j] } else { 0.0 };
+            self.current[j] = if j >= offset && !fixed[j] {
+                v.clamp(lo[j - offset], hi[j - offset])
+            } else {
+                v
+            };
+            self.x[j] = self.current[j];
         }
-        for _ in 0..ACTIVE_SET_GUESSES {
+        for _ in 0..nx.max(ACTIVE_SET_ITERATIONS) {
             if !self.equality_solve(cost, contacts, frozen, frozen_values, m) {
                 return false;
             }
-            // Bounds: every joint outside joins the working set.
-            let mut violated = false;
+            // The step toward the face's optimum, up to the first bound it meets.
+            let (mut alpha, mut block) = (1.0, None);
             for (i, &j) in self.free.iter().enumerate() {
                 if j < offset {
                     continue;
                 }
                 let (l, h) = (lo[j - offset], hi[j - offset]);
-                let v = self.y[i];
-                if v > h + KKT_TOLERANCE * h.abs().max(1.0) {
-                    (self.state[j], self.x[j], violated) = (3, h, true);
+                let (c, v) = (self.current[j], self.y[i]);
+                let limit = if v > h + KKT_TOLERANCE * h.abs().max(1.0) {
+                    Some((h, 3))
                 } else if v < l - KKT_TOLERANCE * l.abs().max(1.0) {
-                    (self.state[j], self.x[j], violated) = (2, l, true);
+                    Some((l, 2))
+                } else {
+                    None
+                };
+                if let Some((b, side)) = limit {
+                    let a = ((b - c) / (v - c)).clamp(0.0, 1.0);
+                    if a < alpha {
+                        (alpha, block) = (a, Some((j, b, side)));
+                    }
                 }
             }
-            if violated {
+            if let Some((j, b, side)) = block {
+                for (i, &k) in self.free.iter().enumerate() {
+                    self.current[k] += alpha * (self.y[i] - self.current[k]);
+                }
+                (self.current[j], self.x[j], self.state[j]) = (b, b, side);
                 continue;
             }
             for (i, &j) in self.free.iter().enumerate() {
-                self.x[j] = self.y[i];
+                (self.x[j], self.current[j]) = (self.y[i], self.y[i]);
             }
             // Multipliers: the gradient G = J^T (J x - e) + mu x, A lambda = -G_F.
             let nf = self.free.len();
@@ -809,7 +845,7 @@ mod tests {
 
     /// The exact solve is feasible and no worse than clarabel's optimum, on
     /// random levels with and without active bounds, frozen rows and fixed
-    /// joints; with the bounds active it certifies most guesses.
+    /// joints; it certifies most of them, also with active bounds.
     #[test]
     fn the_direct_solve_matches_the_interior_point_optimum() {
         let mut rng = Rng(0x9e3779b97f4a7c15);
