@@ -336,7 +336,8 @@ impl PyBalanceController {
     /// Diagnostics of the last tick: ``contact_residual`` (max ``|J_c v|``),
     /// ``task_residuals`` (weighted residual norms of levels 2-4),
     /// ``levels`` (``"solved"``, ``"skipped"`` or ``"failed"`` for levels 2-4),
-    /// ``iterations`` (interior-point iterations of levels 2-4), and the
+    /// ``iterations`` (clarabel's iterations of levels 2-4; 0 for a level
+    /// solved by the exact active-set method), and the
     /// measured ``com``, ``com_velocity``, ``angular_momentum``, ``crb_inertia``.
     fn last_tick<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = self
