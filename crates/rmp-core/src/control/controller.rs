@@ -3,7 +3,7 @@
 use clarabel::solver::SolverStatus;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
 
-use super::qp::LevelQp;
+use super::qp::{Level, LevelQp};
 use super::DesiredMotion;
 use crate::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
 use crate::algorithm::shaping::robot_scales;
@@ -499,17 +499,17 @@ impl BalanceController {
         let mut levels = [LevelStatus::Skipped; 3];
         let mut iterations = [0; 3];
         self.fixed.fill(false);
-        let status = self.level2.solve(
-            &self.task[0],
-            &self.target[0],
-            &self.contact_matrix,
-            &self.lo,
-            &self.hi,
-            &self.frozen,
-            &[],
-            &self.fixed,
-            self.x.as_slice(),
-        )?;
+        let status = self.level2.solve(&Level {
+            task: &self.task[0],
+            target: &self.target[0],
+            contacts: &self.contact_matrix,
+            lo: &self.lo,
+            hi: &self.hi,
+            frozen: &self.frozen,
+            frozen_values: &[],
+            fixed: &self.fixed,
+            values: self.x.as_slice(),
+        })?;
         if !solved(status) {
             return Err(RmpError::Undefined(format!(
                 "the level-2 (CoM and angular momentum) QP failed: {status:?}"
@@ -521,17 +521,17 @@ impl BalanceController {
         freeze(&self.task[0], &self.x, &mut self.frozen, &mut self.frozen_values, 0);
         fix_at_bounds(&mut self.fixed, &self.x, offset, &self.lo, &self.hi);
         if level3 {
-            let status = self.level3.solve(
-                &self.task[1],
-                &self.target[1],
-                &self.contact_matrix,
-                &self.lo,
-                &self.hi,
-                &self.frozen,
-                &self.frozen_values[..6],
-                &self.fixed,
-                self.x.as_slice(),
-            )?;
+            let status = self.level3.solve(&Level {
+                task: &self.task[1],
+                target: &self.target[1],
+                contacts: &self.contact_matrix,
+                lo: &self.lo,
+                hi: &self.hi,
+                frozen: &self.frozen,
+                frozen_values: &self.frozen_values[..6],
+                fixed: &self.fixed,
+                values: self.x.as_slice(),
+            })?;
             iterations[1] = self.level3.iterations;
             if solved(status) {
                 levels[1] = LevelStatus::Solved;
@@ -549,17 +549,17 @@ impl BalanceController {
             } else {
                 (&mut self.level4_after2, 6)
             };
-            let status = qp.solve(
-                &self.task[2],
-                &self.target[2],
-                &self.contact_matrix,
-                &self.lo,
-                &self.hi,
-                &self.frozen,
-                &self.frozen_values[..rows],
-                &self.fixed,
-                self.x.as_slice(),
-            )?;
+            let status = qp.solve(&Level {
+                task: &self.task[2],
+                target: &self.target[2],
+                contacts: &self.contact_matrix,
+                lo: &self.lo,
+                hi: &self.hi,
+                frozen: &self.frozen,
+                frozen_values: &self.frozen_values[..rows],
+                fixed: &self.fixed,
+                values: self.x.as_slice(),
+            })?;
             iterations[2] = qp.iterations;
             if solved(status) {
                 levels[2] = LevelStatus::Solved;

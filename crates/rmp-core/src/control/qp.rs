@@ -37,6 +37,25 @@ pub const POSTURE_REGULARIZATION: f64 = 1e-6;
 pub const SOLVER_TOLERANCE: f64 = 1e-9;
 
 /// A level's QP: its data in the solver's (CSC) order and the solver.
+/// One level's data. `task` (`rows x nx`, weighted) and `target` give the
+/// cost; `contacts` the equality rows; `lo`, `hi` the joint velocity bounds;
+/// `frozen` the frozen task rows and `frozen_values` their optima
+/// (equalities); the columns with `fixed` set keep their value in `values`
+/// (joints held at a bound by a level above: see the module docs of
+/// `control`).
+#[derive(Clone, Copy)]
+pub(crate) struct Level<'a> {
+    pub task: &'a DMatrix<f64>,
+    pub target: &'a [f64],
+    pub contacts: &'a DMatrix<f64>,
+    pub lo: &'a [f64],
+    pub hi: &'a [f64],
+    pub frozen: &'a DMatrix<f64>,
+    pub frozen_values: &'a [f64],
+    pub fixed: &'a [bool],
+    pub values: &'a [f64],
+}
+
 pub(crate) struct LevelQp {
     nx: usize,
     /// Joint columns start here (6 with a floating base, else 0).
@@ -185,19 +204,18 @@ impl LevelQp {
     }
 
     /// The exact solve (see [`Direct`]) into `x`; `false`: not certified.
-    #[allow(clippy::too_many_arguments)]
-    fn solve_direct(
-        &mut self,
-        task: &DMatrix<f64>,
-        target: &[f64],
-        contacts: &DMatrix<f64>,
-        lo: &[f64],
-        hi: &[f64],
-        frozen: &DMatrix<f64>,
-        frozen_values: &[f64],
-        fixed: &[bool],
-        values: &[f64],
-    ) -> bool {
+    fn solve_direct(&mut self, level: &Level<'_>) -> bool {
+        let Level {
+            task,
+            target,
+            contacts,
+            lo,
+            hi,
+            frozen,
+            frozen_values,
+            fixed,
+            values,
+        } = *level;
         let d = &mut self.direct;
         let cost = Cost {
             task,
@@ -222,46 +240,28 @@ impl LevelQp {
         true
     }
 
-    /// Fills the data and solves. `task` (`rows x nx`, weighted) and `target`
-    /// give the cost; `contacts` the equality rows; `lo`, `hi` the joint
-    /// velocity bounds; `frozen` the frozen task rows and `frozen_values`
-    /// their optima (equalities); the columns with `fixed` set keep their
-    /// value in `values` (joints held at a bound by a level above: see the
-    /// module docs of `control`). Returns the solver status.
-    #[allow(clippy::too_many_arguments)]
-    pub fn solve(
-        &mut self,
-        task: &DMatrix<f64>,
-        target: &[f64],
-        contacts: &DMatrix<f64>,
-        lo: &[f64],
-        hi: &[f64],
-        frozen: &DMatrix<f64>,
-        frozen_values: &[f64],
-        fixed: &[bool],
-        values: &[f64],
-    ) -> Result<SolverStatus> {
-        debug_assert_eq!(task.ncols(), self.nx);
-        if self.solve_direct(task, target, contacts, lo, hi, frozen, frozen_values, fixed, values) {
+    /// Fills the data of `level` and solves it. Returns the solver status.
+    pub fn solve(&mut self, level: &Level<'_>) -> Result<SolverStatus> {
+        debug_assert_eq!(level.task.ncols(), self.nx);
+        if self.solve_direct(level) {
             return Ok(SolverStatus::Solved);
         }
-        self.solve_interior(task, target, contacts, lo, hi, frozen, frozen_values, fixed, values)
+        self.solve_interior(level)
     }
 
     /// The same QP by clarabel.
-    #[allow(clippy::too_many_arguments)]
-    fn solve_interior(
-        &mut self,
-        task: &DMatrix<f64>,
-        target: &[f64],
-        contacts: &DMatrix<f64>,
-        lo: &[f64],
-        hi: &[f64],
-        frozen: &DMatrix<f64>,
-        frozen_values: &[f64],
-        fixed: &[bool],
-        values: &[f64],
-    ) -> Result<SolverStatus> {
+    fn solve_interior(&mut self, level: &Level<'_>) -> Result<SolverStatus> {
+        let Level {
+            task,
+            target,
+            contacts,
+            lo,
+            hi,
+            frozen,
+            frozen_values,
+            fixed,
+            values,
+        } = *level;
         let (nx, rc, nf) = (self.nx, self.contact_rows, self.frozen_rows);
         // `M x_fixed` for row r of a matrix: moved to the right-hand side.
         let fixed_part =
@@ -868,7 +868,17 @@ mod tests {
             let zeros = vec![0.0; nx];
             let empty = DMatrix::zeros(0, nx);
             let status = first
-                .solve_interior(&above, &above_target, &contacts, &lo, &hi, &empty, &[], &none, &zeros)
+                .solve_interior(&Level {
+                    task: &above,
+                    target: &above_target,
+                    contacts: &contacts,
+                    lo: &lo,
+                    hi: &hi,
+                    frozen: &empty,
+                    frozen_values: &[],
+                    fixed: &none,
+                    values: &zeros,
+                })
                 .unwrap();
             assert!(
                 matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
@@ -887,25 +897,23 @@ mod tests {
             let mu = REGULARIZATION;
             let mut a = LevelQp::new(nx, offset, rc, frozen_rows, false);
             let mut b = a.clone();
-            let args = (
-                &task,
-                &target[..],
-                &contacts,
-                &lo[..],
-                &hi[..],
-                &frozen,
-                &frozen_values[..],
-                &fixed[..],
-                &x0[..],
-            );
-            let status = b
-                .solve_interior(args.0, args.1, args.2, args.3, args.4, args.5, args.6, args.7, args.8)
-                .unwrap();
+            let level = Level {
+                task: &task,
+                target: &target,
+                contacts: &contacts,
+                lo: &lo,
+                hi: &hi,
+                frozen: &frozen,
+                frozen_values: &frozen_values,
+                fixed: &fixed,
+                values: &x0,
+            };
+            let status = b.solve_interior(&level).unwrap();
             assert!(
                 matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved),
                 "{status:?}"
             );
-            if !a.solve_direct(args.0, args.1, args.2, args.3, args.4, args.5, args.6, args.7, args.8) {
+            if !a.solve_direct(&level) {
                 continue;
             }
             direct += 1;
