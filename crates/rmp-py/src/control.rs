@@ -125,15 +125,15 @@ fn desired_motion(obj: &Bound<'_, PyAny>) -> PyResult<DesiredMotion> {
     Ok(d)
 }
 
-/// The measured state `(q, base, qd, base_twist)`, validated.
+/// The measured state `(q, base, qd, base_twist)` of a robot with `n`
+/// joints, validated.
 fn state(
-    model: &Model,
+    n: usize,
     q: &Bound<'_, PyAny>,
     base: &Bound<'_, PyAny>,
     qd: &Bound<'_, PyAny>,
     base_twist: &Bound<'_, PyAny>,
 ) -> PyResult<(Vec<f64>, Se3, Vec<f64>, Twist)> {
-    let n = model.nq();
     Ok((
         vector(q, "q", n)?,
         pose(base, "base")?,
@@ -222,7 +222,7 @@ impl PyBalanceController {
             .inner
             .lock()
             .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
-        let (q, base, qd, v0) = state(controller.model(), q, base, qd, base_twist)?;
+        let (q, base, qd, v0) = state(controller.model().nq(), q, base, qd, base_twist)?;
         let c = &mut *controller;
         py.detach(|| {
             guard(|| {
@@ -424,9 +424,7 @@ impl PyBalanceRegulator {
         qd: &Bound<'_, PyAny>,
         base_twist: &Bound<'_, PyAny>,
     ) -> PyResult<DesiredMotion> {
-        let n = self.nq;
-        let (q, base, qd) = (vector(q, "q", n)?, pose(base, "base")?, vector(qd, "qd", n)?);
-        let v0 = Twist::from_column_slice(&vector(base_twist, "base_twist", 6)?);
+        let (q, base, qd, v0) = state(self.nq, q, base, qd, base_twist)?;
         let mut r = self
             .inner
             .lock()
