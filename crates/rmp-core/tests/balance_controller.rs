@@ -143,6 +143,7 @@ fn contacts_are_held_to_1e_9_every_tick() {
             com_velocity: Vector3::new(0.1 * rng.symmetric(), 0.1 * rng.symmetric(), 0.05 * rng.symmetric()),
             angular_momentum: Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()),
             crb_inertia: Some(ig * 1.05),
+            frame_motion: None,
         };
         let qd: Vec<f64> = (0..model.nq()).map(|_| rng.symmetric()).collect();
         let out = controller.tick(&q, &base, &qd, &rng.twist(0.5), &desired).unwrap();
@@ -177,6 +178,7 @@ fn a_reachable_level_2_task_is_met_and_lower_levels_do_not_degrade_it() {
             com_velocity: Vector3::new(0.05, -0.03, 0.02),
             angular_momentum: Vector3::new(0.2, -0.1, 0.3),
             crb_inertia: Some(ig * 0.9),
+            frame_motion: None,
         };
         let qd = vec![0.0; model.nq()];
         let v2 = velocity(only2.tick(&q, &base, &qd, &Twist::zeros(), &small).unwrap());
@@ -214,6 +216,7 @@ fn an_unreachable_level_2_task_keeps_its_optimum_below() {
         com_velocity: Vector3::new(3.0, 1.0, 0.0),
         angular_momentum: Vector3::new(0.0, 5.0, 0.0),
         crb_inertia: Some(ig * 1.2),
+        frame_motion: None,
     };
     let qd = vec![0.0; model.nq()];
     let errors = |last_level| {
@@ -256,6 +259,7 @@ fn joint_position_and_velocity_limits_hold() {
         com_velocity: Vector3::new(0.8, 0.8, 0.6),
         angular_momentum: Vector3::new(0.0, 0.0, 3.0),
         crb_inertia: None,
+        frame_motion: None,
     };
     let out = controller
         .tick(&q, &base, &vec![0.0; model.nq()], &Twist::zeros(), &desired)
@@ -409,6 +413,7 @@ fn the_regulator_returns_a_displaced_com() {
         com_velocity: Vector3::new(0.15, 0.1, 0.0),
         angular_momentum: Vector3::zeros(),
         crb_inertia: None,
+        frame_motion: None,
     };
     for _ in 0..100 {
         let out = controller.tick(&q, &base, &zero, &Twist::zeros(), &shift).unwrap();
@@ -527,6 +532,7 @@ fn level_3_drives_the_crb_inertia_at_its_rate() {
             com_velocity: Vector3::new(0.02, 0.0, 0.0),
             angular_momentum: Vector3::zeros(),
             crb_inertia: Some(goal),
+            frame_motion: None,
         };
         let target = (goal - ig) * gain;
         assert!(target.norm() / inertia_scale > 0.01, "a task worth testing");

@@ -1,6 +1,7 @@
 //! `rmp.BalanceController`, `rmp.BalanceRegulator` and `rmp.DesiredMotion`:
 //! the balance controller of `rmp_core::control`.
 
+use std::collections::HashMap;
 use std::sync::Mutex;
 
 use nalgebra::Vector3;
@@ -8,8 +9,8 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rmp_core::control::{
-    BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, DesiredMotion, LevelStatus,
-    RegulatorGains, TickOutput,
+    BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, DesiredMotion, FrameMotion,
+    LevelStatus, RegulatorGains, TickOutput,
 };
 use rmp_core::{Model, Se3, Twist};
 
@@ -51,6 +52,7 @@ impl PyDesiredMotion {
                 Some(o) => Some(matrix3(o, "crb_inertia")?),
                 None => None,
             },
+            frame_motion: None,
         };
         guard(|| inner.check())?;
         Ok(Self { inner })
@@ -120,9 +122,35 @@ fn desired_motion(obj: &Bound<'_, PyAny>) -> PyResult<DesiredMotion> {
             Some(o) => Some(matrix3(&o, "desired['crb_inertia']")?),
             None => None,
         },
+        frame_motion: None,
     };
     guard(|| d.check())?;
     Ok(d)
+}
+
+/// `(frame name, angular velocity (3,), linear velocity (3,))` as a [`FrameMotion`].
+fn parse_frame_motion(model: &Model, obj: &Bound<'_, PyAny>) -> PyResult<FrameMotion> {
+    let shape =
+        || InputError::new_err("frame_motion must be (frame name, angular_velocity (3,), linear_velocity (3,))");
+    let (frame, angular, linear) = obj
+        .extract::<(String, Bound<'_, PyAny>, Bound<'_, PyAny>)>()
+        .map_err(|_| shape())?;
+    Ok(FrameMotion {
+        frame: guard(|| model.frame_id(&frame))?,
+        angular_velocity: vector3(&angular, "frame_motion angular_velocity")?,
+        linear_velocity: vector3(&linear, "frame_motion linear_velocity")?,
+    })
+}
+
+/// `[(frame name, (x, y, z)), ...]` as frame indices and points.
+fn support_points_of(model: &Model, points: &Bound<'_, PyAny>) -> PyResult<Vec<(usize, Vector3<f64>)>> {
+    let points: Vec<(String, [f64; 3])> = points
+        .extract()
+        .map_err(|_| InputError::new_err("support_points must be a sequence of (frame name, (x, y, z)) pairs"))?;
+    points
+        .iter()
+        .map(|(name, p)| Ok((guard(|| model.frame_id(name))?, Vector3::from(*p))))
+        .collect()
 }
 
 /// The measured state `(q, base, qd, base_twist)` of a robot with `n`
@@ -181,6 +209,7 @@ fn level_name(s: LevelStatus) -> &'static str {
 ///     dt: the tick (s).
 ///     point_contacts: frames of point (3D) contacts.
 ///     com_weight: weight of the CoM velocity rows (per m/s).
+///     frame_weight: weight of a ``frame_motion``'s rows (per m/s, rad/s).
 ///     angular_momentum_weight: weight of the ``k_G / (M L)`` rows (per m/s;
 ///         ``M`` the mass, ``L`` the robot's RMS radius).
 ///     com_gain: CoM position feedback (1/s) on ``desired.com``.
@@ -209,6 +238,7 @@ fn outputs<'py>(py: Python<'py>, out: &(Vec<f64>, Twist)) -> PyResult<Bound<'py,
 }
 
 impl PyBalanceController {
+    #[allow(clippy::too_many_arguments)]
     fn run_tick(
         &self,
         py: Python<'_>,
@@ -216,13 +246,18 @@ impl PyBalanceController {
         base: &Bound<'_, PyAny>,
         qd: &Bound<'_, PyAny>,
         base_twist: &Bound<'_, PyAny>,
-        desired: DesiredMotion,
+        mut desired: DesiredMotion,
+        frame_motion: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(Vec<f64>, Twist)> {
         let mut controller = self
             .inner
             .lock()
             .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
         let (q, base, qd, v0) = state(controller.model().nq(), q, base, qd, base_twist)?;
+        if let Some(m) = frame_motion.filter(|o| !o.is_none()) {
+            desired.frame_motion = Some(parse_frame_motion(controller.model(), m)?);
+            guard(|| desired.check())?;
+        }
         let c = &mut *controller;
         py.detach(|| {
             guard(|| {
@@ -238,7 +273,7 @@ impl PyBalanceController {
     #[new]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (
-        model, contacts, dt, *, point_contacts = None, com_weight = 1.0, angular_momentum_weight = 1.0,
+        model, contacts, dt, *, point_contacts = None, com_weight = 1.0, frame_weight = 1.0, angular_momentum_weight = 1.0,
         com_gain = 0.0, inertia_gain = 2.0, posture_gain = 2.0, velocity_limit = None, position_margin = 0.01,
         inertia_damping = 1e-3, nominal_q = None, last_level = 4
     ))]
@@ -248,6 +283,7 @@ impl PyBalanceController {
         dt: f64,
         point_contacts: Option<&Bound<'_, PyAny>>,
         com_weight: f64,
+        frame_weight: f64,
         angular_momentum_weight: f64,
         com_gain: f64,
         inertia_gain: f64,
@@ -276,6 +312,7 @@ impl PyBalanceController {
         }
         let mut config = ControllerConfig {
             com_weight,
+            frame_weight,
             angular_momentum_weight,
             com_gain,
             inertia_gain,
@@ -304,6 +341,11 @@ impl PyBalanceController {
     /// ``qd`` (nq,), ``base_twist`` (6,) the body twist ``[w; v]``) and the
     /// desired motion (a :class:`DesiredMotion` or a dict with its keys),
     /// the commanded ``(qd, base_twist)``: shapes ``(nq,)`` and ``(6,)``.
+    /// ``frame_motion=(frame, angular_velocity, linear_velocity)`` adds a
+    /// frame's twist to level 2 (rad/s and m/s of its origin, world axes;
+    /// weighted by ``frame_weight``), e.g. a swing foot's.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (q, base, qd, base_twist, desired, *, frame_motion = None))]
     fn tick<'py>(
         &self,
         py: Python<'py>,
@@ -312,13 +354,16 @@ impl PyBalanceController {
         qd: &Bound<'py, PyAny>,
         base_twist: &Bound<'py, PyAny>,
         desired: &Bound<'py, PyAny>,
+        frame_motion: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let desired = desired_motion(desired)?;
-        let out = self.run_tick(py, q, base, qd, base_twist, desired)?;
+        let out = self.run_tick(py, q, base, qd, base_twist, desired, frame_motion)?;
         outputs(py, &out)
     }
 
     /// ``regulator.desired(...)`` then :meth:`tick`, in one call.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (q, base, qd, base_twist, regulator, *, frame_motion = None))]
     fn step<'py>(
         &self,
         py: Python<'py>,
@@ -327,10 +372,43 @@ impl PyBalanceController {
         qd: &Bound<'py, PyAny>,
         base_twist: &Bound<'py, PyAny>,
         regulator: &Bound<'py, PyBalanceRegulator>,
+        frame_motion: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let desired = regulator.get().run(py, q, base, qd, base_twist)?;
-        let out = self.run_tick(py, q, base, qd, base_twist, desired)?;
+        let out = self.run_tick(py, q, base, qd, base_twist, desired, frame_motion)?;
         outputs(py, &out)
+    }
+
+    /// Holds (``True``) or releases (``False``) the contact at ``frame`` from
+    /// the next tick on: a released foot can swing, driven by ``frame_motion``
+    /// in :meth:`tick`; held again, it is fixed where it then is.
+    fn set_contact_active(&self, frame: &str, active: bool) -> PyResult<()> {
+        let mut c = self
+            .inner
+            .lock()
+            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let id = guard(|| c.model().frame_id(frame))?;
+        let Some(index) = c.contacts().iter().position(|k| k.frame == id) else {
+            return Err(InputError::new_err(format!(
+                "'{frame}' is not one of the controller's contacts"
+            )));
+        };
+        guard(|| c.set_contact_active(index, active))
+    }
+
+    /// The contacts and whether each is held: ``{frame name: bool}``.
+    #[getter]
+    fn contact_active(&self) -> PyResult<HashMap<String, bool>> {
+        let c = self
+            .inner
+            .lock()
+            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let frames = c.model().frames();
+        Ok(c.contacts()
+            .iter()
+            .zip(c.contact_active())
+            .map(|(k, &a)| (frames[k.frame].name.clone(), a))
+            .collect())
     }
 
     /// Diagnostics of the last tick: ``contact_residual`` (max ``|J_c v|``),
@@ -470,19 +548,25 @@ impl PyBalanceRegulator {
         };
         let mut r = guard(|| BalanceRegulator::new(model, &ids, gains))?;
         if let Some(points) = support_points {
-            let points: Vec<(String, [f64; 3])> = points.extract().map_err(|_| {
-                InputError::new_err("support_points must be a sequence of (frame name, (x, y, z)) pairs")
-            })?;
-            let mut support = Vec::with_capacity(points.len());
-            for (name, p) in &points {
-                support.push((guard(|| model.frame_id(name))?, Vector3::from(*p)));
-            }
+            let support = support_points_of(model, points)?;
             guard(|| r.set_support_points(&support))?;
         }
         Ok(Self {
             inner: Mutex::new(r),
             nq: model.nq(),
         })
+    }
+
+    /// Replaces the support points (``[(frame, (x, y, z)), ...]``), e.g. the
+    /// stance foot's alone while the other swings; the nominal height,
+    /// offset and inertia are kept.
+    fn set_support_points(&self, points: &Bound<'_, PyAny>) -> PyResult<()> {
+        let mut r = self
+            .inner
+            .lock()
+            .map_err(|_| InputError::new_err("the regulator failed in another thread"))?;
+        let support = support_points_of(r.model(), points)?;
+        guard(|| r.set_support_points(&support))
     }
 
     /// The desired motion at the measured state (``q`` (nq,), ``base`` 4x4,

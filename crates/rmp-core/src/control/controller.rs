@@ -9,7 +9,7 @@ use crate::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
 use crate::algorithm::shaping::robot_scales;
 use crate::algorithm::{
     center_of_mass_from_kinematics, centroidal_momentum_matrix_from_kinematics, com_jacobian_from_kinematics,
-    crb_inertia_from_kinematics, forward_kinematics, frame_jacobian_from_kinematics, InertiaFrame,
+    crb_inertia_from_kinematics, forward_kinematics, frame_jacobian_from_kinematics, frame_pose, InertiaFrame,
 };
 use crate::validate::{check_finite, check_vector};
 use crate::{Model, Result, RmpError, Se3, Twist, Workspace, MAX_CONTACTS};
@@ -70,6 +70,11 @@ impl Contact {
 pub struct ControllerConfig {
     /// Weight of the CoM velocity rows of level 2 (per m/s). Default 1.
     pub com_weight: f64,
+    /// Weight of the rows of a [`FrameMotion`] at level 2 (per m/s and per
+    /// rad/s). Default 1.
+    ///
+    /// [`FrameMotion`]: super::FrameMotion
+    pub frame_weight: f64,
     /// Weight of the angular momentum rows of level 2, on `k_G / (M L)`
     /// (per m/s: the speed of a point at radius `L`). Default 1.
     pub angular_momentum_weight: f64,
@@ -110,6 +115,7 @@ impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
             com_weight: 1.0,
+            frame_weight: 1.0,
             angular_momentum_weight: 1.0,
             com_gain: 0.0,
             inertia_gain: 2.0,
@@ -184,6 +190,8 @@ pub struct BalanceController {
     model: Model,
     ws: Workspace,
     contacts: Vec<Contact>,
+    /// Which contacts are held (all, at construction).
+    active: Vec<bool>,
     dt: f64,
     config: ControllerConfig,
     velocity_limits: Vec<f64>,
@@ -237,6 +245,7 @@ impl BalanceController {
         let c = &config;
         for (name, value) in [
             ("com_weight", c.com_weight),
+            ("frame_weight", c.frame_weight),
             ("angular_momentum_weight", c.angular_momentum_weight),
             ("com_gain", c.com_gain),
             ("inertia_gain", c.inertia_gain),
@@ -288,7 +297,8 @@ impl BalanceController {
         let offset = if model.is_floating() { 6 } else { 0 };
         let nx = offset + n;
         let rc: usize = contacts.iter().map(Contact::rows).sum();
-        let frozen_rows = [0, 6, 12, 6];
+        // Level 2 has 12 rows: CoM, k_G and a frame's twist (zero without one).
+        let frozen_rows = [0, 12, 18, 12];
         let inertia_damping = c.inertia_damping.max(super::qp::REGULARIZATION);
         let output = TickOutput {
             joint_velocities: vec![0.0; n],
@@ -306,6 +316,7 @@ impl BalanceController {
             model: model.clone(),
             ws: Workspace::new(model),
             contacts: contacts.to_vec(),
+            active: vec![true; contacts.len()],
             dt,
             has_nominal: c.nominal_q.is_some(),
             config,
@@ -315,10 +326,10 @@ impl BalanceController {
             inertia_scale,
             offset,
             contact_matrix: DMatrix::zeros(rc, nx),
-            task: [DMatrix::zeros(6, nx), DMatrix::zeros(6, nx), DMatrix::zeros(n, nx)],
-            target: [vec![0.0; 6], vec![0.0; 6], vec![0.0; n]],
-            frozen: DMatrix::zeros(12, nx),
-            frozen_values: vec![0.0; 12],
+            task: [DMatrix::zeros(12, nx), DMatrix::zeros(6, nx), DMatrix::zeros(n, nx)],
+            target: [vec![0.0; 12], vec![0.0; 6], vec![0.0; n]],
+            frozen: DMatrix::zeros(18, nx),
+            frozen_values: vec![0.0; 18],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
             fixed: vec![false; nx],
@@ -342,6 +353,29 @@ impl BalanceController {
     /// The contacts held.
     pub fn contacts(&self) -> &[Contact] {
         &self.contacts
+    }
+
+    /// Which of [`BalanceController::contacts`] are held.
+    pub fn contact_active(&self) -> &[bool] {
+        &self.active
+    }
+
+    /// Holds (`true`) or releases contact `index` (of [`BalanceController::contacts`])
+    /// from the next tick on: a released foot can swing, driven by a
+    /// [`FrameMotion`] in the desired motion; holding it again fixes it
+    /// where it then is.
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for an index out of range.
+    ///
+    /// [`FrameMotion`]: super::FrameMotion
+    pub fn set_contact_active(&mut self, index: usize, active: bool) -> Result<()> {
+        let count = self.contacts.len();
+        let slot = self.active.get_mut(index).ok_or_else(|| {
+            RmpError::InvalidInput(format!("contact {index} out of range: the controller has {count}"))
+        })?;
+        *slot = active;
+        Ok(())
     }
 
     /// The tick (s).
@@ -390,6 +424,7 @@ impl BalanceController {
     /// # Errors
     /// [`RmpError::Shape`] / [`RmpError::InvalidInput`] for inputs of the
     /// wrong length or not finite (and as [`forward_kinematics`]);
+    /// [`RmpError::UnknownFrame`] for a frame motion's frame;
     /// [`RmpError::Undefined`] when the level-2 QP cannot be solved.
     pub fn tick(
         &mut self,
@@ -416,11 +451,19 @@ impl BalanceController {
         }
         self.measured[offset..].copy_from_slice(qd);
 
-        // Level 1: the contact rows, from each frame's body Jacobian.
+        // Level 1: the contact rows, from each frame's body Jacobian (zero
+        // rows for a released contact).
         let mut row = 0;
-        for contact in &self.contacts {
-            let jac = frame_jacobian_from_kinematics(model, &mut self.ws, contact.frame)?;
+        for (contact, &active) in self.contacts.iter().zip(&self.active) {
             let from = if contact.kind == ContactKind::Point { 3 } else { 0 };
+            if !active {
+                for r in row..row + 6 - from {
+                    self.contact_matrix.row_mut(r).fill(0.0);
+                }
+                row += 6 - from;
+                continue;
+            }
+            let jac = frame_jacobian_from_kinematics(model, &mut self.ws, contact.frame)?;
             for r in from..6 {
                 for j in 0..nx {
                     self.contact_matrix[(row, j)] = jac[(r, first + j)];
@@ -457,6 +500,31 @@ impl BalanceController {
         for r in 0..3 {
             self.target[0][r] = wc * com_task[r];
             self.target[0][3 + r] = wk * desired.angular_momentum[r];
+        }
+        // The frame's body twist [R^T w; R^T v] (its body Jacobian's rows).
+        if let Some(motion) = &desired.frame_motion {
+            if motion.frame >= model.frames().len() {
+                return Err(RmpError::UnknownFrame(format!("#{}", motion.frame)));
+            }
+            let rotation = frame_pose(model, &self.ws, motion.frame).rotation;
+            let wf = self.config.frame_weight;
+            let angular = rotation.transpose() * motion.angular_velocity;
+            let linear = rotation.transpose() * motion.linear_velocity;
+            for r in 0..3 {
+                self.target[0][6 + r] = wf * angular[r];
+                self.target[0][9 + r] = wf * linear[r];
+            }
+            let jac = frame_jacobian_from_kinematics(model, &mut self.ws, motion.frame)?;
+            for r in 0..6 {
+                for j in 0..nx {
+                    self.task[0][(6 + r, j)] = wf * jac[(r, first + j)];
+                }
+            }
+        } else {
+            for r in 6..12 {
+                self.task[0].row_mut(r).fill(0.0);
+                self.target[0][r] = 0.0;
+            }
         }
         let crb = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::Centroidal)?.rotational;
 
@@ -528,7 +596,7 @@ impl BalanceController {
                 lo: &self.lo,
                 hi: &self.hi,
                 frozen: &self.frozen,
-                frozen_values: &self.frozen_values[..6],
+                frozen_values: &self.frozen_values[..12],
                 fixed: &self.fixed,
                 values: self.x.as_slice(),
             })?;
@@ -544,10 +612,10 @@ impl BalanceController {
         if self.config.last_level >= 4 {
             let after3 = levels[1] == LevelStatus::Solved;
             let (qp, rows) = if after3 {
-                freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, 6);
-                (&mut self.level4_after3, 12)
+                freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, 12);
+                (&mut self.level4_after3, 18)
             } else {
-                (&mut self.level4_after2, 6)
+                (&mut self.level4_after2, 12)
             };
             let status = qp.solve(&Level {
                 task: &self.task[2],

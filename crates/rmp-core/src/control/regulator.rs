@@ -169,8 +169,10 @@ impl BalanceRegulator {
 
     /// Replaces the support points (by default the contact frames' origins)
     /// by `points`: each a frame (index of [`Model::frames`]) and a point in
-    /// that frame (m), e.g. the corners of each sole in its foot's frame.
-    /// Resets the nominal state (the CoM offset is measured from their mean).
+    /// that frame (m), e.g. the corners of each sole in its foot's frame, or
+    /// the stance foot's alone during a step. The nominal state is kept (the
+    /// CoM target is then the new points' mean plus the nominal offset);
+    /// [`BalanceRegulator::reset`] records it anew.
     ///
     /// # Errors
     /// [`RmpError::InvalidInput`] for no points or a non-finite one;
@@ -187,9 +189,14 @@ impl BalanceRegulator {
             }
             check_finite(&format!("support point {k}"), p.as_slice())?;
         }
-        self.support = points.to_vec();
-        self.nominal = None;
+        self.support.clear();
+        self.support.extend_from_slice(points);
         Ok(())
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
     }
 
     /// The gains.
@@ -274,6 +281,7 @@ impl BalanceRegulator {
             com_velocity: cd + Vector3::new(cdd.x, cdd.y, cdd_z) * h,
             angular_momentum: k + (kd - k * g.angular_momentum_damping) * h,
             crb_inertia: Some(nominal.inertia),
+            frame_motion: None,
         };
         Ok(&self.desired)
     }
