@@ -269,18 +269,8 @@ class RmpBalance:
     (5.5 against 6.5 N s forward on fc12d49, 0.75 against 6.75 on 0636d04).
     Other keywords go to the regulator or the controller."""
 
-    def __init__(self, sim: Sim, leak: float = 0.3, inertia: float = 0.0, step: float = 1.0,
-                 step_threshold: float = 0.6, swing_time: float = 0.35, step_height: float = 0.05,
-                 step_beyond: float = 0.04, foot_gain: float = 20.0, foot_measured: float = 1.0,
-                 land_after: float = 0.6, land_depth: float = 0.005, replan_until: float = 0.7, **gains: float):
+    def __init__(self, sim: Sim, leak: float = 0.3, inertia: float = 0.0, **gains: float):
         self.sim = sim
-        self.stepping = bool(step)
-        self.step_threshold, self.swing_time, self.step_height = step_threshold, swing_time, step_height
-        self.step_beyond, self.foot_gain, self.foot_measured = step_beyond, foot_gain, bool(foot_measured)
-        self.land_after, self.land_depth, self.replan_until = land_after, land_depth, replan_until
-        self.swing: dict | None = None  # the step under way
-        self.steps = 0
-        self.cooldown = 0.0  # s until the next step may start
         self.keep = 1.0 - DT / leak  # per tick, of the reference's velocity lead over the measured one
         self.inertia = bool(inertia)
         ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
@@ -292,7 +282,6 @@ class RmpBalance:
         feet, points = sim.support()
         robot = sim.robot
         self.robot = robot
-        self.feet, self.points = feet, points
         self.regulator = rmp.BalanceRegulator(robot, feet, support_points=points, **reg)
         self.controller = rmp.BalanceController(robot, feet, DT, **ctl)
         self.q0 = sim.q()
@@ -303,7 +292,6 @@ class RmpBalance:
         sim, robot = self.sim, self.robot
         q, qd = sim.q(), sim.qd()
         base, twist = sim.base()
-        frame_motion = self._step(q, base, qd, twist) if self.stepping else None
         want = self.regulator.desired(q, base, qd, twist)
         x = np.concatenate([twist, qd])
         jcom, ag = robot.com_jacobian(q, base), robot.centroidal_momentum_matrix(q, base)[:3]
@@ -312,106 +300,10 @@ class RmpBalance:
                    "com_velocity": want.com_velocity + lead * (jcom @ self.x_ref - jcom @ x),
                    "angular_momentum": want.angular_momentum + lead * (ag @ self.x_ref - ag @ x),
                    "crb_inertia": want.crb_inertia if self.inertia else None}
-        qd_ref, v0 = self.controller.tick(self.q_ref, base, self.x_ref[6:], self.x_ref[:6], desired,
-                                          frame_motion=frame_motion)
+        qd_ref, v0 = self.controller.tick(self.q_ref, base, self.x_ref[6:], self.x_ref[:6], desired)
         self.x_ref = np.concatenate([v0, qd_ref])
         self.q_ref = self.q_ref + qd_ref * DT
         return self.sim.q_stand + (self.q_ref - self.q0), qd_ref
-
-
-    # --- stepping -----------------------------------------------------------------
-    def _support_box(self, q: np.ndarray, base: np.ndarray, feet: list[str]) -> tuple[np.ndarray, np.ndarray]:
-        pts = [self._world(f, p, q, base) for f, p in self.points if f in feet]
-        pts = np.array(pts)[:, :2]
-        return pts.min(axis=0), pts.max(axis=0)
-
-    def _world(self, frame: str, p: np.ndarray, q: np.ndarray, base: np.ndarray) -> np.ndarray:
-        pose = self.robot.frame_pose(frame, q, base)
-        return pose[:3, :3] @ p + pose[:3, 3]
-
-    def _step(self, q: np.ndarray, base: np.ndarray, qd: np.ndarray, twist: np.ndarray):
-        """The swing foot's motion during a step, else None; starts and ends steps."""
-        sim, robot, dt = self.sim, self.robot, DT
-        self.cooldown = max(0.0, self.cooldown - dt)
-        c = robot.com(q, base)
-        cd = robot.com_jacobian(q, base) @ np.concatenate([twist, qd])
-        lo, hi = self._support_box(q, base, self.feet)
-        ground = np.mean([self._world(f, p, q, base)[2] for f, p in self.points])
-        omega = math.sqrt(9.81 / (c[2] - ground))
-        xi = c[:2] + cd[:2] / omega
-        if self.swing is None:
-            centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
-            if self.cooldown > 0.0 or np.all(np.abs(xi - centre) <= self.step_threshold * half):
-                return None
-            # Start a step: the foot on the capture point's side swings.
-            d = xi - c[:2]
-            left = next(f for f in self.feet if "left" in f)
-            right = next(f for f in self.feet if "right" in f)
-            if self.steps == 0:  # the first step: the foot on the push's side (a side step, not a crossover)
-                swing, stance = (left, right) if d[1] >= 0 else (right, left)
-            else:  # later steps: the foot nearer the capture point stands
-                near = {f: np.linalg.norm(xi - np.mean(self._support_box(q, base, [f]), axis=0)) for f in (left, right)}
-                stance = min(near, key=near.get)
-                swing = right if stance == left else left
-            self.steps += 1
-            s_lo, s_hi = self._support_box(q, base, [swing])
-            pose = robot.frame_pose(swing, self.q_ref, base)
-            self.swing = {"foot": swing, "stance": stance, "t": 0.0, "p0": pose[:3, 3].copy(),
-                          "R0": pose[:3, :3].copy(), "sole0": 0.5 * (s_lo + s_hi), "side": 1.0 if swing == left else -1.0}
-            self.controller.set_contact_active(swing, False)
-            self.regulator.set_support_points([(f, tuple(p)) for f, p in self.points if f == stance])
-        sw = self.swing
-        sw["t"] += dt
-        tau = min(1.0, sw["t"] / self.swing_time)
-        if tau < self.replan_until or "delta" not in sw:  # the landing point: the capture point at touchdown, and a margin beyond it
-            slo, shi = self._support_box(q, base, [sw["stance"]])
-            p_s = 0.5 * (slo + shi)
-            xi_t = p_s + (xi - p_s) * math.exp(omega * max(0.0, self.swing_time - sw["t"]))
-            away = xi_t - p_s
-            away[1] -= sw["side"] * 0.2  # the feet's nominal width
-            target = xi_t + self.step_beyond * away / max(np.linalg.norm(away), 1e-9)
-            rel = target - p_s
-            rel[1] = sw["side"] * min(max(sw["side"] * rel[1], 0.18), 0.45)
-            rel[0] = min(max(rel[0], -0.35), 0.40)
-            sw["delta"] = p_s + rel - sw["sole0"]
-            sw["xi_t"] = xi_t
-        # Min-jerk horizontally, a sin^2 bump vertically (ending 5 mm below the ground, to land).
-        sh = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-        shd = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / self.swing_time
-        if tau >= 1.0:
-            shd = 0.0
-        p_des = sw["p0"] + np.array([sh * sw["delta"][0], sh * sw["delta"][1],
-                                     self.step_height * math.sin(math.pi * tau) ** 2 - self.land_depth * sh])
-        v_des = np.array([shd * sw["delta"][0], shd * sw["delta"][1],
-                          self.step_height * math.pi * math.sin(2 * math.pi * tau) / self.swing_time * (tau < 1.0)
-                          - self.land_depth * shd])
-        pose = robot.frame_pose(sw["foot"], q if self.foot_measured else self.q_ref, base)
-        v = v_des + self.foot_gain * (p_des - pose[:3, 3])
-        err = sw["R0"] @ pose[:3, :3].T
-        w = self.foot_gain * rotation_log(err)
-        landed = (tau >= self.land_after and self._touching(sw["foot"])) or sw["t"] > 1.5 * self.swing_time
-        if landed:
-            self.controller.set_contact_active(sw["foot"], True)
-            self.regulator.set_support_points([(f, tuple(p)) for f, p in self.points])
-            self.swing = None
-            self.cooldown = 0.1
-            return None
-        return (sw["foot"], w, v)
-
-    def _touching(self, link: str) -> bool:
-        mj, d = self.sim.mj, self.sim.d
-        body = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, link)
-        return any(body in (mj.geom_bodyid[c.geom1], mj.geom_bodyid[c.geom2]) for c in d.contact[: d.ncon])
-
-
-def rotation_log(r: np.ndarray) -> np.ndarray:
-    """The rotation vector of a rotation matrix (rad)."""
-    cos = max(-1.0, min(1.0, 0.5 * (np.trace(r) - 1.0)))
-    angle = math.acos(cos)
-    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if angle < 1e-9:
-        return 0.5 * axis
-    return angle / (2.0 * math.sin(angle)) * axis
 
 
 # The regulator's and controller's gains of the rmp loop on the G1, others default.
