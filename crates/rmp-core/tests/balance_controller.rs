@@ -12,8 +12,8 @@ use rmp_core::algorithm::{
     frame_pose, InertiaFrame,
 };
 use rmp_core::control::{
-    BalanceController, BalanceRegulator, Contact, ControllerConfig, DesiredMotion, LevelStatus, RegulatorGains,
-    TickOutput,
+    BalanceController, BalanceRegulator, Contact, ControllerConfig, DesiredMotion, FrameMotion, LevelStatus,
+    RegulatorGains, TickOutput,
 };
 use rmp_core::spatial::exp_se3;
 use rmp_core::{BaseKind, Model, RmpError, Se3, Twist, Workspace};
@@ -560,4 +560,81 @@ fn level_3_drives_the_crb_inertia_at_its_rate() {
             "level 4 cost level 3 {e3:e} -> {e4:e}"
         );
     }
+}
+
+/// The body twist `J v` of `frame`, from its own Jacobian.
+fn frame_twist(model: &Model, q: &[f64], base: &Se3, frame: usize, v: &[f64]) -> Vec<f64> {
+    let mut ws = Workspace::new(model);
+    let j = nalgebra::DMatrix::from_column_slice(
+        6,
+        model.nv(),
+        frame_jacobian(model, &mut ws, q, base, frame).unwrap().as_slice(),
+    );
+    times(&j, 0..6, v)
+}
+
+#[test]
+fn a_released_foot_follows_its_frame_motion_while_the_other_is_held() {
+    let model = Model::humanoid();
+    let [left, right] = feet(&model);
+    let mut controller = BalanceController::new(&model, &[left, right], DT, ControllerConfig::default()).unwrap();
+    let (q, base) = random_standing(&model, &mut Rng(0x57E9));
+    let z = vec![0.0; model.nq()];
+    controller.set_contact_active(1, false).unwrap();
+    assert_eq!(controller.contact_active(), &[true, false]);
+    let mut desired = DesiredMotion::at_rest(controller.com_at(&q, &base).unwrap());
+    let (w, v) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.05, 0.02, 0.1));
+    desired.frame_motion = Some(FrameMotion {
+        frame: right.frame,
+        angular_velocity: w,
+        linear_velocity: v,
+    });
+    let out = controller.tick(&q, &base, &z, &Twist::zeros(), &desired).unwrap();
+    let x = velocity(out);
+    // The held foot does not move; the released one moves as asked (world
+    // axes: its body twist is [R^T w; R^T v]), and the CoM stays put.
+    let held = frame_twist(&model, &q, &base, left.frame, &x);
+    assert!(held.iter().all(|e| e.abs() < 1e-9), "{held:?}");
+    let mut ws = Workspace::new(&model);
+    forward_kinematics(&model, &mut ws, &q, &base).unwrap();
+    let r = frame_pose(&model, &ws, right.frame).rotation;
+    let want: Vec<f64> = (r.transpose() * w)
+        .iter()
+        .chain((r.transpose() * v).iter())
+        .copied()
+        .collect();
+    let got = frame_twist(&model, &q, &base, right.frame, &x);
+    for (g, e) in got.iter().zip(&want) {
+        assert!((g - e).abs() < SOLVER_TOL, "{got:?} against {want:?}");
+    }
+    let (ec, _) = level2_errors(&model, &q, &base, &x, &desired);
+    assert!(ec < SOLVER_TOL, "CoM velocity {ec}");
+
+    // Held again: both feet still, whatever the frame motion says (level 1 first).
+    controller.set_contact_active(1, true).unwrap();
+    let out = controller.tick(&q, &base, &z, &Twist::zeros(), &desired).unwrap();
+    assert!(contact_residual(&model, &q, &base, &velocity(out)) < 1e-9);
+
+    // Bad inputs: a contact out of range, an unknown frame, a NaN.
+    assert!(matches!(
+        controller.set_contact_active(2, false),
+        Err(RmpError::InvalidInput(_))
+    ));
+    let mut bad = desired;
+    bad.frame_motion = Some(FrameMotion {
+        frame: model.frames().len(),
+        ..desired.frame_motion.unwrap()
+    });
+    assert!(matches!(
+        controller.tick(&q, &base, &z, &Twist::zeros(), &bad),
+        Err(RmpError::UnknownFrame(_))
+    ));
+    bad.frame_motion = Some(FrameMotion {
+        linear_velocity: Vector3::new(0.0, f64::NAN, 0.0),
+        ..desired.frame_motion.unwrap()
+    });
+    assert!(matches!(
+        controller.tick(&q, &base, &z, &Twist::zeros(), &bad),
+        Err(RmpError::InvalidInput(_))
+    ));
 }

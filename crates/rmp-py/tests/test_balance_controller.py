@@ -180,3 +180,54 @@ def test_regulator_support_points_against_pinocchio():
         rmp.BalanceRegulator(robot.model, feet, support_points=[])
     with pytest.raises(rmp.InputError, match="support point 0"):
         rmp.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (np.nan, 0.0, 0.0))])
+
+
+def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
+    """One foot released: Pinocchio's LOCAL Jacobians give the held foot's twist 0 and the
+    released one's [R^T w; R^T v] (R its world rotation), and the CoM velocity asked; held
+    again, both stay; the regulator's support can shrink to the stance foot."""
+    from oracle import pin_frame_pose
+
+    stance, swing = FEET[robot.name]
+    ctrl = rmp.BalanceController(robot.model, (stance, swing), DT)
+    q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
+    base[:3, :3] = pin.rpy.rpyToMatrix(0.05, -0.1, 0.4)
+    ctrl.set_contact_active(swing, False)
+    assert ctrl.contact_active == {stance: True, swing: False}
+    w, v = np.array([0.1, -0.2, 0.3]), np.array([0.05, 0.02, 0.1])
+    desired = {"com": np.zeros(3), "com_velocity": [0.01, 0.0, 0.0], "angular_momentum": np.zeros(3)}
+    qd_cmd, v0_cmd = ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w, list(v)))
+    x = np.concatenate([v0_cmd, qd_cmd])
+    assert np.abs(pin_contact_rows(robot, q, base, [stance]) @ x).max() < 1e-9
+    r = pin_frame_pose(robot, q, base, swing).rotation
+    np.testing.assert_allclose(pin_contact_rows(robot, q, base, [swing]) @ x, np.concatenate([r.T @ w, r.T @ v]),
+                               atol=1e-6)
+    cd, _ = pin_com_velocity_and_k(robot, q, base, qd_cmd, v0_cmd)
+    np.testing.assert_allclose(cd, desired["com_velocity"], atol=1e-6)
+
+    ctrl.set_contact_active(swing, True)
+    qd_cmd, v0_cmd = ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w, v))
+    assert np.abs(pin_contact_rows(robot, q, base, [stance, swing]) @ np.concatenate([v0_cmd, qd_cmd])).max() < 1e-9
+
+    with pytest.raises(rmp.InputError, match="not one of the controller's contacts"):
+        ctrl.set_contact_active(robot.model.frame_names[0], False)
+    with pytest.raises(rmp.InputError, match="nope"):
+        ctrl.set_contact_active("nope", False)
+    with pytest.raises(rmp.InputError, match="frame_motion"):
+        ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w))
+    with pytest.raises(rmp.InputError, match="linear_velocity"):
+        ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w, [0.0, np.nan, 0.0]))
+
+    # The regulator on the stance foot alone, 2 cm under its frame (along the frame's z): the
+    # capture point sits at that height, and the nominal CoM height recorded on both feet is
+    # kept, so that the CoM, now higher over the support, is asked down (a fresh nominal
+    # would ask nothing).
+    reg = rmp.BalanceRegulator(robot.model, (stance, swing), horizon=DT)
+    reg.desired(q, base, z, np.zeros(6))
+    reg.set_support_points([(stance, (0.0, 0.0, -0.02))])
+    d = reg.desired(q, base, z, np.zeros(6))
+    below = pin_frame_pose(robot, q, base, stance).act(np.array([0.0, 0.0, -0.02]))
+    np.testing.assert_allclose(reg.capture_point[2], below[2], atol=1e-12)
+    assert d.com_velocity[2] < -1e-3
+    with pytest.raises(rmp.InputError, match="support_points"):
+        reg.set_support_points([(stance, (0.0, 0.0))])

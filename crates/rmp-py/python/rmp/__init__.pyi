@@ -596,6 +596,8 @@ class DesiredMotion:
 #: A :class:`DesiredMotion` or a dict with keys ``com``, ``com_velocity``,
 #: ``angular_momentum`` and optionally ``crb_inertia``.
 _Desired = Union[DesiredMotion, Mapping[str, Any]]
+#: ``(frame name, angular_velocity (3,), linear_velocity (3,))``, world axes.
+_FrameMotion = Tuple[str, ArrayLike, ArrayLike]
 
 @final
 class BalanceController:
@@ -614,6 +616,7 @@ class BalanceController:
         *,
         point_contacts: Optional[Sequence[str]] = None,
         com_weight: float = 1.0,
+        frame_weight: float = 1.0,
         angular_momentum_weight: float = 1.0,
         com_gain: float = 0.0,
         inertia_gain: float = 2.0,
@@ -630,14 +633,37 @@ class BalanceController:
         rad; ``nominal_q`` the posture of level 4 (default: the first tick's
         ``q``); ``last_level`` 2, 3 or 4."""
     def tick(
-        self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike, desired: _Desired
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        qd: ArrayLike,
+        base_twist: ArrayLike,
+        desired: _Desired,
+        *,
+        frame_motion: Optional[_FrameMotion] = None,
     ) -> Tuple[FloatArray, FloatArray]:
         """The commanded ``(qd (nq,), base_twist (6,))`` from the measured
-        state (``base`` 4x4, ``base_twist`` the body twist ``[w; v]``)."""
+        state (``base`` 4x4, ``base_twist`` the body twist ``[w; v]``).
+        ``frame_motion=(frame, angular_velocity, linear_velocity)`` adds that
+        frame's twist (rad/s, m/s of its origin, world axes) to level 2, e.g.
+        a swing foot's, its contact released by :meth:`set_contact_active`."""
     def step(
-        self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike, regulator: BalanceRegulator
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        qd: ArrayLike,
+        base_twist: ArrayLike,
+        regulator: BalanceRegulator,
+        *,
+        frame_motion: Optional[_FrameMotion] = None,
     ) -> Tuple[FloatArray, FloatArray]:
         """``regulator.desired(...)`` then :meth:`tick`."""
+    def set_contact_active(self, frame: str, active: bool) -> None:
+        """Holds (``True``) or releases (``False``) the contact at ``frame``
+        from the next tick on; held again, it is fixed where it then is."""
+    @property
+    def contact_active(self) -> Dict[str, bool]:
+        """The contacts and whether each is held."""
     def last_tick(self) -> Dict[str, Any]:
         """Diagnostics of the last tick: ``contact_residual``,
         ``task_residuals``, ``levels``, ``iterations``, and the measured
@@ -679,6 +705,9 @@ class BalanceRegulator:
         ``horizon`` (s, the controller's tick). ``support_points``: (frame
         name, point in that frame) pairs bounding the CoP, e.g. the soles'
         corners (default: the contacts' origins)."""
+    def set_support_points(self, points: Sequence[Tuple[str, ArrayLike]]) -> None:
+        """Replaces the support points, e.g. by the stance foot's alone
+        during a step; the nominal state is kept."""
     def desired(self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike) -> DesiredMotion:
         """The desired motion at the measured state."""
     def reset(self) -> None:
