@@ -197,9 +197,11 @@ fn level_name(s: LevelStatus) -> &'static str {
 
 /// A control-rate balance controller: each tick, joint velocities and the
 /// base twist from a hierarchy of QPs (strict priorities, clarabel): 1. the
-/// contacts held (6D at ``contacts``, 3D at ``point_contacts``); 2. the CoM
-/// velocity and the centroidal angular momentum; 3. the rate of the
-/// centroidal CRB inertia toward a target; 4. posture toward ``nominal_q``.
+/// contacts held (6D at ``contacts``, 3D at ``point_contacts``; a contact
+/// can be released for a step, :meth:`set_contact_active`); 2. the CoM
+/// velocity and the centroidal angular momentum (and a ``frame_motion``);
+/// 3. the rate of the centroidal CRB inertia toward a target; 4. posture
+/// toward ``nominal_q``.
 /// At every level the joints stay within their position limits over the
 /// tick (less ``position_margin``) and within their velocity limits.
 ///

@@ -603,7 +603,8 @@ _FrameMotion = Tuple[str, ArrayLike, ArrayLike]
 class BalanceController:
     """A control-rate balance controller: each tick, joint velocities and the
     base twist from a hierarchy of QPs with strict priorities (1. contacts
-    held, 2. CoM velocity and centroidal angular momentum, 3. rate of the
+    held, 2. CoM velocity and centroidal angular momentum (and a frame's
+    motion, e.g. a swing foot's), 3. rate of the
     centroidal CRB inertia toward a target, 4. posture), with joint position
     limits (as velocity bounds over the tick) and velocity limits at every
     level."""
