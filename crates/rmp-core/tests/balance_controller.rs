@@ -13,7 +13,7 @@ use rmp_core::algorithm::{
 };
 use rmp_core::control::{
     BalanceController, BalanceRegulator, Contact, ControllerConfig, DesiredMotion, FrameMotion, LevelStatus,
-    RegulatorGains, TickOutput,
+    RegulatorGains, TickOutput, MAX_FRAME_MOTIONS,
 };
 use rmp_core::spatial::exp_se3;
 use rmp_core::{BaseKind, Model, RmpError, Se3, Twist, Workspace};
@@ -143,7 +143,7 @@ fn contacts_are_held_to_1e_9_every_tick() {
             com_velocity: Vector3::new(0.1 * rng.symmetric(), 0.1 * rng.symmetric(), 0.05 * rng.symmetric()),
             angular_momentum: Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()),
             crb_inertia: Some(ig * 1.05),
-            frame_motion: None,
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         };
         let qd: Vec<f64> = (0..model.nq()).map(|_| rng.symmetric()).collect();
         let out = controller.tick(&q, &base, &qd, &rng.twist(0.5), &desired).unwrap();
@@ -178,7 +178,7 @@ fn a_reachable_level_2_task_is_met_and_lower_levels_do_not_degrade_it() {
             com_velocity: Vector3::new(0.05, -0.03, 0.02),
             angular_momentum: Vector3::new(0.2, -0.1, 0.3),
             crb_inertia: Some(ig * 0.9),
-            frame_motion: None,
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         };
         let qd = vec![0.0; model.nq()];
         let v2 = velocity(only2.tick(&q, &base, &qd, &Twist::zeros(), &small).unwrap());
@@ -216,7 +216,7 @@ fn an_unreachable_level_2_task_keeps_its_optimum_below() {
         com_velocity: Vector3::new(3.0, 1.0, 0.0),
         angular_momentum: Vector3::new(0.0, 5.0, 0.0),
         crb_inertia: Some(ig * 1.2),
-        frame_motion: None,
+        frame_motions: [None; MAX_FRAME_MOTIONS],
     };
     let qd = vec![0.0; model.nq()];
     let errors = |last_level| {
@@ -259,7 +259,7 @@ fn joint_position_and_velocity_limits_hold() {
         com_velocity: Vector3::new(0.8, 0.8, 0.6),
         angular_momentum: Vector3::new(0.0, 0.0, 3.0),
         crb_inertia: None,
-        frame_motion: None,
+        frame_motions: [None; MAX_FRAME_MOTIONS],
     };
     let out = controller
         .tick(&q, &base, &vec![0.0; model.nq()], &Twist::zeros(), &desired)
@@ -413,7 +413,7 @@ fn the_regulator_returns_a_displaced_com() {
         com_velocity: Vector3::new(0.15, 0.1, 0.0),
         angular_momentum: Vector3::zeros(),
         crb_inertia: None,
-        frame_motion: None,
+        frame_motions: [None; MAX_FRAME_MOTIONS],
     };
     for _ in 0..100 {
         let out = controller.tick(&q, &base, &zero, &Twist::zeros(), &shift).unwrap();
@@ -532,7 +532,7 @@ fn level_3_drives_the_crb_inertia_at_its_rate() {
             com_velocity: Vector3::new(0.02, 0.0, 0.0),
             angular_momentum: Vector3::zeros(),
             crb_inertia: Some(goal),
-            frame_motion: None,
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         };
         let target = (goal - ig) * gain;
         assert!(target.norm() / inertia_scale > 0.01, "a task worth testing");
@@ -584,15 +584,25 @@ fn a_released_foot_follows_its_frame_motion_while_the_other_is_held() {
     assert_eq!(controller.contact_active(), &[true, false]);
     let mut desired = DesiredMotion::at_rest(controller.com_at(&q, &base).unwrap());
     let (w, v) = (Vector3::new(0.1, -0.2, 0.3), Vector3::new(0.05, 0.02, 0.1));
-    desired.frame_motion = Some(FrameMotion {
-        frame: right.frame,
-        angular_velocity: w,
-        linear_velocity: v,
-    });
+    let torso = model.frame_id("torso").unwrap();
+    let w_torso = Vector3::new(-0.05, 0.08, 0.0);
+    desired.frame_motions = [
+        Some(FrameMotion {
+            frame: right.frame,
+            angular_velocity: Some(w),
+            linear_velocity: Some(v),
+        }),
+        Some(FrameMotion {
+            frame: torso,
+            angular_velocity: Some(w_torso),
+            linear_velocity: None,
+        }),
+    ];
     let out = controller.tick(&q, &base, &z, &Twist::zeros(), &desired).unwrap();
     let x = velocity(out);
     // The held foot does not move; the released one moves as asked (world
-    // axes: its body twist is [R^T w; R^T v]), and the CoM stays put.
+    // axes: its body twist is [R^T w; R^T v]), the torso turns as asked, and
+    // the CoM stays put.
     let held = frame_twist(&model, &q, &base, left.frame, &x);
     assert!(held.iter().all(|e| e.abs() < 1e-9), "{held:?}");
     let mut ws = Workspace::new(&model);
@@ -607,6 +617,9 @@ fn a_released_foot_follows_its_frame_motion_while_the_other_is_held() {
     for (g, e) in got.iter().zip(&want) {
         assert!((g - e).abs() < SOLVER_TOL, "{got:?} against {want:?}");
     }
+    let turn = frame_pose(&model, &ws, torso).rotation
+        * Vector3::from_column_slice(&frame_twist(&model, &q, &base, torso, &x)[..3]);
+    assert!((turn - w_torso).norm() < SOLVER_TOL, "torso {turn} against {w_torso}");
     let (ec, _) = level2_errors(&model, &q, &base, &x, &desired);
     assert!(ec < SOLVER_TOL, "CoM velocity {ec}");
 
@@ -620,18 +633,19 @@ fn a_released_foot_follows_its_frame_motion_while_the_other_is_held() {
         controller.set_contact_active(2, false),
         Err(RmpError::InvalidInput(_))
     ));
+    let foot = desired.frame_motions[0].unwrap();
     let mut bad = desired;
-    bad.frame_motion = Some(FrameMotion {
+    bad.frame_motions[1] = Some(FrameMotion {
         frame: model.frames().len(),
-        ..desired.frame_motion.unwrap()
+        ..foot
     });
     assert!(matches!(
         controller.tick(&q, &base, &z, &Twist::zeros(), &bad),
         Err(RmpError::UnknownFrame(_))
     ));
-    bad.frame_motion = Some(FrameMotion {
-        linear_velocity: Vector3::new(0.0, f64::NAN, 0.0),
-        ..desired.frame_motion.unwrap()
+    bad.frame_motions[1] = Some(FrameMotion {
+        linear_velocity: Some(Vector3::new(0.0, f64::NAN, 0.0)),
+        ..foot
     });
     assert!(matches!(
         controller.tick(&q, &base, &z, &Twist::zeros(), &bad),

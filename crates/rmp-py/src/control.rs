@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use rmp_core::control::{
     BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, DesiredMotion, FrameMotion,
-    LevelStatus, RegulatorGains, TickOutput,
+    LevelStatus, RegulatorGains, TickOutput, MAX_FRAME_MOTIONS,
 };
 use rmp_core::{Model, Se3, Twist};
 
@@ -52,7 +52,7 @@ impl PyDesiredMotion {
                 Some(o) => Some(matrix3(o, "crb_inertia")?),
                 None => None,
             },
-            frame_motion: None,
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         };
         guard(|| inner.check())?;
         Ok(Self { inner })
@@ -122,24 +122,47 @@ fn desired_motion(obj: &Bound<'_, PyAny>) -> PyResult<DesiredMotion> {
             Some(o) => Some(matrix3(&o, "desired['crb_inertia']")?),
             None => None,
         },
-        frame_motion: None,
+        frame_motions: [None; MAX_FRAME_MOTIONS],
     };
     guard(|| d.check())?;
     Ok(d)
 }
 
-/// `(frame name, angular velocity (3,), linear velocity (3,))` as a [`FrameMotion`].
-fn parse_frame_motion(model: &Model, obj: &Bound<'_, PyAny>) -> PyResult<FrameMotion> {
-    let shape =
-        || InputError::new_err("frame_motion must be (frame name, angular_velocity (3,), linear_velocity (3,))");
-    let (frame, angular, linear) = obj
-        .extract::<(String, Bound<'_, PyAny>, Bound<'_, PyAny>)>()
-        .map_err(|_| shape())?;
-    Ok(FrameMotion {
-        frame: guard(|| model.frame_id(&frame))?,
-        angular_velocity: vector3(&angular, "frame_motion angular_velocity")?,
-        linear_velocity: vector3(&linear, "frame_motion linear_velocity")?,
-    })
+/// `(frame name, angular velocity (3,) or None, linear velocity (3,) or None)`,
+/// or a sequence of up to [`MAX_FRAME_MOTIONS`] of them, as frame motions.
+fn parse_frame_motions(model: &Model, obj: &Bound<'_, PyAny>) -> PyResult<[Option<FrameMotion>; MAX_FRAME_MOTIONS]> {
+    let shape = || {
+        InputError::new_err(format!(
+            "frame_motion must be (frame name, angular_velocity (3,) or None, linear_velocity (3,) or None), \
+             or a list of up to {MAX_FRAME_MOTIONS} of them"
+        ))
+    };
+    let one = obj.extract::<(String, Bound<'_, PyAny>, Bound<'_, PyAny>)>();
+    let list = match one {
+        Ok(m) => vec![m],
+        Err(_) => obj
+            .extract::<Vec<(String, Bound<'_, PyAny>, Bound<'_, PyAny>)>>()
+            .map_err(|_| shape())?,
+    };
+    if list.len() > MAX_FRAME_MOTIONS {
+        return Err(shape());
+    }
+    let part = |o: &Bound<'_, PyAny>, what: &str| -> PyResult<Option<Vector3<f64>>> {
+        if o.is_none() {
+            Ok(None)
+        } else {
+            vector3(o, what).map(Some)
+        }
+    };
+    let mut out = [None; MAX_FRAME_MOTIONS];
+    for (slot, (frame, angular, linear)) in out.iter_mut().zip(&list) {
+        *slot = Some(FrameMotion {
+            frame: guard(|| model.frame_id(frame))?,
+            angular_velocity: part(angular, "frame_motion angular_velocity")?,
+            linear_velocity: part(linear, "frame_motion linear_velocity")?,
+        });
+    }
+    Ok(out)
 }
 
 /// `[(frame name, (x, y, z)), ...]` as frame indices and points.
@@ -257,7 +280,7 @@ impl PyBalanceController {
             .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
         let (q, base, qd, v0) = state(controller.model().nq(), q, base, qd, base_twist)?;
         if let Some(m) = frame_motion.filter(|o| !o.is_none()) {
-            desired.frame_motion = Some(parse_frame_motion(controller.model(), m)?);
+            desired.frame_motions = parse_frame_motions(controller.model(), m)?;
             guard(|| desired.check())?;
         }
         let c = &mut *controller;
@@ -343,9 +366,10 @@ impl PyBalanceController {
     /// ``qd`` (nq,), ``base_twist`` (6,) the body twist ``[w; v]``) and the
     /// desired motion (a :class:`DesiredMotion` or a dict with its keys),
     /// the commanded ``(qd, base_twist)``: shapes ``(nq,)`` and ``(6,)``.
-    /// ``frame_motion=(frame, angular_velocity, linear_velocity)`` adds a
-    /// frame's twist to level 2 (rad/s and m/s of its origin, world axes;
-    /// weighted by ``frame_weight``), e.g. a swing foot's.
+    /// ``frame_motion=(frame, angular_velocity, linear_velocity)`` (or a list
+    /// of up to two) adds frames' velocities to level 2 (rad/s, and m/s of
+    /// the origin, world axes; either may be ``None``, free; weighted by
+    /// ``frame_weight``), e.g. a swing foot's and the torso's angular velocity.
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (q, base, qd, base_twist, desired, *, frame_motion = None))]
     fn tick<'py>(

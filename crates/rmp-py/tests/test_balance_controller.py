@@ -15,6 +15,7 @@ FEET = {
     "humanoid": ("left_sole", "right_sole"),
     "g1": ("left_ankle_roll_link", "right_ankle_roll_link"),
 }
+TORSO = {"humanoid": "torso", "g1": "torso_link"}
 BENT = {
     "humanoid": {"left_hip_pitch": -0.3, "right_hip_pitch": -0.3, "left_knee": 0.6, "right_knee": 0.6,
                  "left_ankle_pitch": -0.3, "right_ankle_pitch": -0.3},
@@ -183,9 +184,10 @@ def test_regulator_support_points_against_pinocchio():
 
 
 def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
-    """One foot released: Pinocchio's LOCAL Jacobians give the held foot's twist 0 and the
-    released one's [R^T w; R^T v] (R its world rotation), and the CoM velocity asked; held
-    again, both stay; the regulator's support can shrink to the stance foot."""
+    """One foot released, its twist and the torso's angular velocity asked: Pinocchio's LOCAL
+    Jacobians give the held foot's twist 0, the released one's [R^T w; R^T v] (R its world
+    rotation), the torso's R_t^T w_t, and the CoM velocity asked; held again, both feet stay;
+    the regulator's support can shrink to the stance foot."""
     from oracle import pin_frame_pose
 
     stance, swing = FEET[robot.name]
@@ -196,12 +198,16 @@ def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
     assert ctrl.contact_active == {stance: True, swing: False}
     w, v = np.array([0.1, -0.2, 0.3]), np.array([0.05, 0.02, 0.1])
     desired = {"com": np.zeros(3), "com_velocity": [0.01, 0.0, 0.0], "angular_momentum": np.zeros(3)}
-    qd_cmd, v0_cmd = ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w, list(v)))
+    torso, w_torso = TORSO[robot.name], np.array([-0.05, 0.08, 0.0])
+    motions = [(swing, w, list(v)), (torso, w_torso, None)]
+    qd_cmd, v0_cmd = ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=motions)
     x = np.concatenate([v0_cmd, qd_cmd])
     assert np.abs(pin_contact_rows(robot, q, base, [stance]) @ x).max() < 1e-9
     r = pin_frame_pose(robot, q, base, swing).rotation
     np.testing.assert_allclose(pin_contact_rows(robot, q, base, [swing]) @ x, np.concatenate([r.T @ w, r.T @ v]),
                                atol=1e-6)
+    r_torso = pin_frame_pose(robot, q, base, torso).rotation
+    np.testing.assert_allclose((pin_contact_rows(robot, q, base, [torso]) @ x)[:3], r_torso.T @ w_torso, atol=1e-6)
     cd, _ = pin_com_velocity_and_k(robot, q, base, qd_cmd, v0_cmd)
     np.testing.assert_allclose(cd, desired["com_velocity"], atol=1e-6)
 
@@ -215,6 +221,8 @@ def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
         ctrl.set_contact_active("nope", False)
     with pytest.raises(rmp.InputError, match="frame_motion"):
         ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w))
+    with pytest.raises(rmp.InputError, match="up to 2"):
+        ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=[(swing, w, v)] * 3)
     with pytest.raises(rmp.InputError, match="linear_velocity"):
         ctrl.tick(q, base, z, np.zeros(6), desired, frame_motion=(swing, w, [0.0, np.nan, 0.0]))
 

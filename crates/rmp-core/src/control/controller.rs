@@ -4,7 +4,7 @@ use clarabel::solver::SolverStatus;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
 
 use super::qp::{Level, LevelQp};
-use super::DesiredMotion;
+use super::{DesiredMotion, MAX_FRAME_MOTIONS};
 use crate::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
 use crate::algorithm::shaping::robot_scales;
 use crate::algorithm::{
@@ -297,8 +297,9 @@ impl BalanceController {
         let offset = if model.is_floating() { 6 } else { 0 };
         let nx = offset + n;
         let rc: usize = contacts.iter().map(Contact::rows).sum();
-        // Level 2 has 12 rows: CoM, k_G and a frame's twist (zero without one).
-        let frozen_rows = [0, 12, 18, 12];
+        // Level 2: CoM, k_G and the frame motions' twists (zero rows when unused).
+        let level2_rows = 6 + 6 * MAX_FRAME_MOTIONS;
+        let frozen_rows = [0, level2_rows, level2_rows + 6, level2_rows];
         let inertia_damping = c.inertia_damping.max(super::qp::REGULARIZATION);
         let output = TickOutput {
             joint_velocities: vec![0.0; n],
@@ -326,10 +327,14 @@ impl BalanceController {
             inertia_scale,
             offset,
             contact_matrix: DMatrix::zeros(rc, nx),
-            task: [DMatrix::zeros(12, nx), DMatrix::zeros(6, nx), DMatrix::zeros(n, nx)],
-            target: [vec![0.0; 12], vec![0.0; 6], vec![0.0; n]],
-            frozen: DMatrix::zeros(18, nx),
-            frozen_values: vec![0.0; 18],
+            task: [
+                DMatrix::zeros(level2_rows, nx),
+                DMatrix::zeros(6, nx),
+                DMatrix::zeros(n, nx),
+            ],
+            target: [vec![0.0; level2_rows], vec![0.0; 6], vec![0.0; n]],
+            frozen: DMatrix::zeros(level2_rows + 6, nx),
+            frozen_values: vec![0.0; level2_rows + 6],
             lo: vec![0.0; n],
             hi: vec![0.0; n],
             fixed: vec![false; nx],
@@ -501,29 +506,31 @@ impl BalanceController {
             self.target[0][r] = wc * com_task[r];
             self.target[0][3 + r] = wk * desired.angular_momentum[r];
         }
-        // The frame's body twist [R^T w; R^T v] (its body Jacobian's rows).
-        if let Some(motion) = &desired.frame_motion {
+        // Each frame's body twist [R^T w; R^T v] (its body Jacobian's rows;
+        // zero rows for a free part or an unused slot).
+        for (slot, motion) in desired.frame_motions.iter().enumerate() {
+            let rows = 6 + 6 * slot;
+            for r in rows..rows + 6 {
+                self.task[0].row_mut(r).fill(0.0);
+                self.target[0][r] = 0.0;
+            }
+            let Some(motion) = motion else { continue };
             if motion.frame >= model.frames().len() {
                 return Err(RmpError::UnknownFrame(format!("#{}", motion.frame)));
             }
             let rotation = frame_pose(model, &self.ws, motion.frame).rotation;
             let wf = self.config.frame_weight;
-            let angular = rotation.transpose() * motion.angular_velocity;
-            let linear = rotation.transpose() * motion.linear_velocity;
-            for r in 0..3 {
-                self.target[0][6 + r] = wf * angular[r];
-                self.target[0][9 + r] = wf * linear[r];
-            }
             let jac = frame_jacobian_from_kinematics(model, &mut self.ws, motion.frame)?;
-            for r in 0..6 {
-                for j in 0..nx {
-                    self.task[0][(6 + r, j)] = wf * jac[(r, first + j)];
+            for (part, velocity) in [motion.angular_velocity, motion.linear_velocity].iter().enumerate() {
+                let Some(velocity) = velocity else { continue };
+                let body = rotation.transpose() * velocity;
+                for r in 0..3 {
+                    let row = rows + 3 * part + r;
+                    self.target[0][row] = wf * body[r];
+                    for j in 0..nx {
+                        self.task[0][(row, j)] = wf * jac[(3 * part + r, first + j)];
+                    }
                 }
-            }
-        } else {
-            for r in 6..12 {
-                self.task[0].row_mut(r).fill(0.0);
-                self.target[0][r] = 0.0;
             }
         }
         let crb = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::Centroidal)?.rotational;
@@ -596,7 +603,7 @@ impl BalanceController {
                 lo: &self.lo,
                 hi: &self.hi,
                 frozen: &self.frozen,
-                frozen_values: &self.frozen_values[..12],
+                frozen_values: &self.frozen_values[..self.task[0].nrows()],
                 fixed: &self.fixed,
                 values: self.x.as_slice(),
             })?;
@@ -612,10 +619,11 @@ impl BalanceController {
         if self.config.last_level >= 4 {
             let after3 = levels[1] == LevelStatus::Solved;
             let (qp, rows) = if after3 {
-                freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, 12);
-                (&mut self.level4_after3, 18)
+                let rows = self.task[0].nrows();
+                freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, rows);
+                (&mut self.level4_after3, rows + 6)
             } else {
-                (&mut self.level4_after2, 12)
+                (&mut self.level4_after2, self.task[0].nrows())
             };
             let status = qp.solve(&Level {
                 task: &self.task[2],

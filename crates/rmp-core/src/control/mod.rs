@@ -12,7 +12,8 @@
 //!    frames (6 rows per flat foot, the 3 linear rows per point contact);
 //! 2. the CoM velocity `J_com x = cd*` and the centroidal angular momentum
 //!    `A_G,k x = k*` (rows 1-3 of the centroidal momentum matrix), and
-//!    optionally a frame's twist (a swing foot's: [`FrameMotion`]);
+//!    optionally frames' angular and linear velocities (a swing foot's, a
+//!    torso's orientation: [`FrameMotion`]);
 //! 3. the rate of the centroidal CRB inertia toward its target,
 //!    `J_I x = K_I (I* - I_G)` (the CRB inertia Jacobian of eqs. 24-28, its
 //!    six rotational rows: inertia shaping of eqs. 30-38 at velocity level);
@@ -100,23 +101,28 @@ pub struct DesiredMotion {
     /// approached at the rate [`ControllerConfig::inertia_gain`]; `None`:
     /// level 3 is skipped.
     pub crb_inertia: Option<Matrix3<f64>>,
-    /// A frame's motion at level 2, beside the CoM and `k_G` (e.g. a swing
-    /// foot's during a step, its contact made inactive by
-    /// [`BalanceController::set_contact_active`]); `None`: no frame task.
-    pub frame_motion: Option<FrameMotion>,
+    /// Frames' motions at level 2, beside the CoM and `k_G`: e.g. a swing
+    /// foot's during a step (its contact released by
+    /// [`BalanceController::set_contact_active`]) and the torso's
+    /// orientation; `None`: an unused slot.
+    pub frame_motions: [Option<FrameMotion>; MAX_FRAME_MOTIONS],
 }
 
+/// How many [`FrameMotion`]s a [`DesiredMotion`] holds.
+pub const MAX_FRAME_MOTIONS: usize = 2;
+
 /// The desired motion of one frame: its angular velocity and its origin's
-/// linear velocity, both in world axes (rad/s, m/s). Weighted at level 2 by
-/// [`ControllerConfig::frame_weight`].
+/// linear velocity, both in world axes (rad/s, m/s), either of them left
+/// free with `None` (e.g. a torso's orientation alone). Weighted at level 2
+/// by [`ControllerConfig::frame_weight`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameMotion {
     /// Index in [`crate::Model::frames`].
     pub frame: usize,
-    /// Angular velocity (rad/s, world axes).
-    pub angular_velocity: Vector3<f64>,
-    /// Velocity of the frame's origin (m/s, world axes).
-    pub linear_velocity: Vector3<f64>,
+    /// Angular velocity (rad/s, world axes); `None`: free.
+    pub angular_velocity: Option<Vector3<f64>>,
+    /// Velocity of the frame's origin (m/s, world axes); `None`: free.
+    pub linear_velocity: Option<Vector3<f64>>,
 }
 
 impl DesiredMotion {
@@ -127,7 +133,7 @@ impl DesiredMotion {
             com_velocity: Vector3::zeros(),
             angular_momentum: Vector3::zeros(),
             crb_inertia: None,
-            frame_motion: None,
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         }
     }
 
@@ -139,9 +145,13 @@ impl DesiredMotion {
         check_finite("desired com", self.com.as_slice())?;
         check_finite("desired com_velocity", self.com_velocity.as_slice())?;
         check_finite("desired angular_momentum", self.angular_momentum.as_slice())?;
-        if let Some(f) = &self.frame_motion {
-            check_finite("desired frame angular_velocity", f.angular_velocity.as_slice())?;
-            check_finite("desired frame linear_velocity", f.linear_velocity.as_slice())?;
+        for f in self.frame_motions.iter().flatten() {
+            if let Some(w) = &f.angular_velocity {
+                check_finite("desired frame angular_velocity", w.as_slice())?;
+            }
+            if let Some(v) = &f.linear_velocity {
+                check_finite("desired frame linear_velocity", v.as_slice())?;
+            }
         }
         if let Some(i) = &self.crb_inertia {
             check_finite("desired crb_inertia", i.as_slice())?;

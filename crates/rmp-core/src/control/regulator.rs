@@ -281,7 +281,7 @@ impl BalanceRegulator {
             com_velocity: cd + Vector3::new(cdd.x, cdd.y, cdd_z) * h,
             angular_momentum: k + (kd - k * g.angular_momentum_damping) * h,
             crb_inertia: Some(nominal.inertia),
-            frame_motion: None,
+            frame_motions: [None; super::MAX_FRAME_MOTIONS],
         };
         Ok(&self.desired)
     }

@@ -596,8 +596,12 @@ class DesiredMotion:
 #: A :class:`DesiredMotion` or a dict with keys ``com``, ``com_velocity``,
 #: ``angular_momentum`` and optionally ``crb_inertia``.
 _Desired = Union[DesiredMotion, Mapping[str, Any]]
-#: ``(frame name, angular_velocity (3,), linear_velocity (3,))``, world axes.
-_FrameMotion = Tuple[str, ArrayLike, ArrayLike]
+#: ``(frame name, angular_velocity (3,) or None, linear_velocity (3,) or None)``,
+#: world axes (``None``: that part free), or a list of up to two of them.
+_FrameMotion = Union[
+    Tuple[str, Optional[ArrayLike], Optional[ArrayLike]],
+    Sequence[Tuple[str, Optional[ArrayLike], Optional[ArrayLike]]],
+]
 
 @final
 class BalanceController:
@@ -645,9 +649,11 @@ class BalanceController:
     ) -> Tuple[FloatArray, FloatArray]:
         """The commanded ``(qd (nq,), base_twist (6,))`` from the measured
         state (``base`` 4x4, ``base_twist`` the body twist ``[w; v]``).
-        ``frame_motion=(frame, angular_velocity, linear_velocity)`` adds that
-        frame's twist (rad/s, m/s of its origin, world axes) to level 2, e.g.
-        a swing foot's, its contact released by :meth:`set_contact_active`."""
+        ``frame_motion=(frame, angular_velocity, linear_velocity)``, or a list
+        of up to two, adds frames' velocities (rad/s, m/s of the origin, world
+        axes; ``None`` leaves a part free) to level 2, e.g. a swing foot's (its
+        contact released by :meth:`set_contact_active`) and the torso's
+        angular velocity."""
     def step(
         self,
         q: ArrayLike,
