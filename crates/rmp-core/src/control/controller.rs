@@ -593,7 +593,7 @@ impl BalanceController {
         levels[0] = LevelStatus::Solved;
         iterations[0] = self.level2.iterations;
         self.x.as_mut_slice().copy_from_slice(&self.level2.x);
-        freeze(&self.task[0], &self.x, &mut self.frozen, &mut self.frozen_values, 0);
+        let frozen2 = freeze(&self.task[0], &self.x, &mut self.frozen, &mut self.frozen_values, 0);
         fix_at_bounds(&mut self.fixed, &self.x, offset, &self.lo, &self.hi);
         if level3 {
             let status = self.level3.solve(&Level {
@@ -603,7 +603,7 @@ impl BalanceController {
                 lo: &self.lo,
                 hi: &self.hi,
                 frozen: &self.frozen,
-                frozen_values: &self.frozen_values[..self.task[0].nrows()],
+                frozen_values: &self.frozen_values[..frozen2],
                 fixed: &self.fixed,
                 values: self.x.as_slice(),
             })?;
@@ -619,11 +619,10 @@ impl BalanceController {
         if self.config.last_level >= 4 {
             let after3 = levels[1] == LevelStatus::Solved;
             let (qp, rows) = if after3 {
-                let rows = self.task[0].nrows();
-                freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, rows);
-                (&mut self.level4_after3, rows + 6)
+                let frozen3 = freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, frozen2);
+                (&mut self.level4_after3, frozen2 + frozen3)
             } else {
-                (&mut self.level4_after2, self.task[0].nrows())
+                (&mut self.level4_after2, frozen2)
             };
             let status = qp.solve(&Level {
                 task: &self.task[2],
@@ -720,16 +719,29 @@ fn solved(status: SolverStatus) -> bool {
     matches!(status, SolverStatus::Solved | SolverStatus::AlmostSolved)
 }
 
-/// Rows `from..from + task.nrows()` of `frozen` := `task`, and their values at `x`.
-fn freeze(task: &DMatrix<f64>, x: &DVector<f64>, frozen: &mut DMatrix<f64>, values: &mut [f64], from: usize) {
+/// The rows of `task` that are not all zero (an unused frame motion, a zero
+/// weight) copied to `frozen` from row `from` on, with their values at `x`;
+/// the rows below are zeroed. Returns how many were copied: the level below
+/// gets only those as equalities (a zero row would be `0 = 0`).
+fn freeze(task: &DMatrix<f64>, x: &DVector<f64>, frozen: &mut DMatrix<f64>, values: &mut [f64], from: usize) -> usize {
+    let mut row = from;
     for r in 0..task.nrows() {
+        if (0..task.ncols()).all(|j| task[(r, j)] == 0.0) {
+            continue;
+        }
         let mut s = 0.0;
         for j in 0..task.ncols() {
-            frozen[(from + r, j)] = task[(r, j)];
+            frozen[(row, j)] = task[(r, j)];
             s += task[(r, j)] * x[j];
         }
-        values[from + r] = s;
+        values[row] = s;
+        row += 1;
     }
+    for r in row..frozen.nrows() {
+        frozen.row_mut(r).fill(0.0);
+    }
+    values[row..].fill(0.0);
+    row - from
 }
 
 /// A joint within [`AT_BOUND`] of a bound at a level's optimum keeps its

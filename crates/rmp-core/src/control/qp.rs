@@ -319,8 +319,9 @@ impl LevelQp {
         for r in 0..rc {
             self.b[r] = -fixed_part(contacts, r);
         }
-        for (r, f) in frozen_values.iter().enumerate() {
-            self.b[rc + r] = f - fixed_part(frozen, r);
+        // Frozen rows past `frozen_values` are zero (see `freeze`): `0 = 0`.
+        for r in 0..nf {
+            self.b[rc + r] = frozen_values.get(r).map_or(0.0, |f| f - fixed_part(frozen, r));
         }
         let b0 = rc + nf;
         for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
