@@ -274,3 +274,37 @@ def test_db3_cut_short_is_reduced_as_far_as_it_reads(tmp_path, reference):
     (tmp_path / "head.db3").write_bytes(data[:100])
     with pytest.raises(rmp.LogError, match="head.db3"):
         rmp.reduce_log(tmp_path / "head.db3")
+
+
+def _set(key, value):
+    def edit(text):
+        doc = yaml.safe_load(text)
+        doc["rosbag2_bagfile_information"][key] = value
+        return yaml.safe_dump(doc)
+    return edit
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: _set("compression_mode", "FILE")(_set("compression_format", "zstd")(t)),
+     r"compressed \(zstd, mode FILE\); decompress it first: `ros2 bag decompress "),
+    (lambda t: t.replace("relative_file_paths:", "relative_file_paths: &paths", 1), "YAML anchors or aliases"),
+    (_set("relative_file_paths", ["../elsewhere.db3"]), "not a file inside the bag directory"),
+    (_set("relative_file_paths", ["/etc/hostname"]), "not a file inside the bag directory"),
+    (_set("relative_file_paths", []), "relative_file_paths is empty"),
+    (_set("relative_file_paths", [3]), "entry is not a string"),
+    (_set("relative_file_paths", "demo_0.db3"), "no relative_file_paths list"),
+    (lambda t: "rosbag2_bagfile_information: [unclosed\n", "not YAML"),
+    (lambda t: "a: 1\n", "not a rosbag2 metadata file"),
+    (lambda t: t + "#" * (16 << 20), "more than a bag's metadata can be"),
+], ids=["compressed", "anchor", "parent", "absolute", "empty", "not-a-string", "not-a-list", "not-yaml",
+        "foreign", "too-big"])
+def test_metadata_yaml_refusals(tmp_path, edit, message):
+    """A bag's metadata.yaml that rmp refuses, each with an error that names the problem
+    (and nothing outside the bag directory is opened)."""
+    bag = tmp_path / "bag"
+    write_rosbags(bag, demo_messages()[:50], "sqlite3")
+    meta = bag / "metadata.yaml"
+    meta.write_text(edit(meta.read_text()))
+    with pytest.raises(rmp.LogError, match=message) as caught:
+        rmp.reduce_log(bag)
+    assert "metadata.yaml" in str(caught.value)
