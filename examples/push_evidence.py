@@ -1,6 +1,6 @@
-"""The largest survived push of `rmp` and `posture` in 8 directions (examples/push_recovery.py --search).
+"""The largest survived push of `posture`, `rmp` and `rmp-velocity` in 8 directions (examples/push_recovery.py --search).
 
-Runs the bisection for both controllers at 0, 45, ..., 315 degrees (2 processes),
+Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes),
 prints a markdown table (with the LIPM's capture bound per direction, see
 capture_bound) and writes the raw figures (push_recovery.json) and a
 polar plot (push_recovery.png, needs matplotlib) into --out.
@@ -21,7 +21,7 @@ import push_recovery as pr
 from _draw import have_matplotlib
 
 DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
-CONTROLLERS = ["posture", "rmp"]
+CONTROLLERS = ["posture", "rmp", "rmp-velocity"]
 
 
 def capture_bound(sim: pr.Sim) -> dict[int, float]:
@@ -63,12 +63,13 @@ def one(job: tuple[str, str, float, float]) -> dict:
 
 def table(results: list[dict], bound: dict[int, float]) -> str:
     by = {(r["controller"], r["direction"]): r["max_impulse"] for r in results}
-    lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture | LIPM capture bound (N s) |",
-             "|---:|---:|---:|---:|---:|"]
+    lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture | rmp-velocity (N s) | rmp-velocity / posture "
+             "| LIPM capture bound (N s) |",
+             "|---:|---:|---:|---:|---:|---:|---:|"]
     for a in DIRECTIONS:
-        p, r = by[("posture", a)], by[("rmp", a)]
-        ratio = f"{r / p:.2f}" if p > 0 else "-"
-        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio} | {bound[a]:.2f} |")
+        p, r, v = by[("posture", a)], by[("rmp", a)], by[("rmp-velocity", a)]
+        ratio = (lambda x: f"{x / p:.2f}" if p > 0 else "-")
+        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio(r)} | {v:.2f} | {ratio(v)} | {bound[a]:.2f} |")
     return "\n".join(lines)
 
 

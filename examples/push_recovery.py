@@ -3,21 +3,23 @@
 The robot stands on flat ground; at t = 0.5 s its torso receives a horizontal
 impulse of NS N s in direction DEG (0 = forward, +x; 90 = left, +y), applied as
 a constant `xfrc_applied` force NS / 0.01 s on the torso body for 0.01 s
-(5 steps of 2 ms). Both controllers drive every joint by the same PD law and
+(5 steps of 2 ms). Every controller drives every joint by the same PD law and
 the same torque limits, tau = clip(kp (q_ref - q) + kd (qd_ref - qd), +-tau_max),
 applied by MuJoCo position actuators (force-limited, kd integrated implicitly);
 they differ only in the reference:
 
 - `posture`: q_ref = the standing pose, qd_ref = 0 (stiff posture holding);
-- `rmp`: at 500 Hz (every 2 ms step), the RMP state is read from MuJoCo's state,
+- `rmp`: at 500 Hz, the RMP state is read from MuJoCo's state,
   `rmp.BalanceRegulator` turns it into a desired RMP motion (CoM velocity,
-  centroidal angular momentum), `rmp.BalanceController.tick` solves the
-  prioritized QP (feet held; CoM, the angular-momentum weight 0 and the CRB
-  inertia level off by default; posture; joint limits) for joint velocities qd_ref, and these are
-  integrated into the PD target on top of the standing pose (see RmpBalance).
-  Velocities are integrated into PD targets rather than fed to inverse
-  dynamics: the loop then needs no contact-force model and the comparison with
-  `posture` is the PD law's, same gains, same limits.
+  centroidal angular momentum) and `rmp.BalanceController.tick` solves the
+  prioritized QP (feet held; CoM and k_G; posture; joint limits) at the
+  measured state for the velocity to reach in 50 ms; a torque QP (inverse
+  dynamics with contact forces at the sole spheres, friction pyramids and the
+  effort limits; daqp) turns that into joint torques, which the PD actuators
+  apply exactly (q_ref = q + tau / kp, qd_ref = qd); see RmpTorque;
+- `rmp-velocity`: the same regulator and controller, their joint velocities
+  integrated into the PD target on top of the standing pose (no dynamics
+  model; see RmpBalance).
 
 The run falls if the torso drops below half its standing height, or tilts past
 60 degrees from vertical, within --seconds. Before t = 0 the robot settles for
@@ -30,7 +32,7 @@ URDF or MJCF with a floating base that rmp loads can be given; gymnasium's
 humanoid.xml loads too, but its feet are spheres (two point contacts, no ankle),
 so it cannot stand still under posture holding and is no push-recovery test.
 
-    python examples/push_recovery.py [--model PATH] [--controller rmp|posture]
+    python examples/push_recovery.py [--model PATH] [--controller rmp|rmp-velocity|posture]
         [--impulse NS] [--direction DEG] [--seconds S] [--search] [--json OUT] [--mcap OUT]
         [--gain NAME=VALUE ...]
 
@@ -38,8 +40,9 @@ so it cannot stand still under posture holding and is no push-recovery test.
 (m, horizontal, from the CoM before the push)}, plus "controller_error" when the
 controller refused the state (counted as a fall); `--search` adds "max_impulse".
 
-Needs the test-only packages `mujoco`, `example-robot-data` (the G1) and, for
---mcap, `mcap-ros2-support` (crates/rmp-py/requirements-test.txt).
+Needs the test-only packages `mujoco`, `example-robot-data` (the G1), `daqp`
+(the torque QP of `rmp`) and, for --mcap, `mcap-ros2-support`
+(crates/rmp-py/requirements-test.txt).
 """
 
 from __future__ import annotations
@@ -314,7 +317,140 @@ class RmpBalance:
 # as the CoM swings back), off it survives 13.5; forward it changes nothing (6.5 survived, 7.5 not).
 TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0, "angular_momentum_weight": 0.0}
 
-CONTROLLERS = {"posture": PostureHold, "rmp": RmpBalance}
+
+
+class RmpTorque:
+    """rmp's regulator and controller on the measured state, realized through inverse dynamics.
+
+    Each tick: `BalanceRegulator.desired` at the measured state (horizon
+    `horizon`, s: the commands are the CoM velocity and angular momentum
+    `horizon` ahead) and `BalanceController.tick` at the measured state give
+    the commanded velocity `x*`; its acceleration `(x* - x) / horizon` is
+    realized by a small torque QP (daqp) over the joint accelerations and 3D
+    contact forces at the sole spheres:
+
+        min  |W (qacc - qacc*)|^2 + eps |f|^2
+        s.t. M_b qacc + h_b = J_b^T f          (the floating base's 6 rows of M qacc + h = S^T tau + J^T f)
+             J_foot qacc = -K_c J_foot qvel    (each held foot: 6 rows, its drift damped)
+             |f_x|, |f_y| <= mu f_z, f_z >= 0  (friction pyramids; the CoP inside the soles)
+             |tau| <= effort limit             (tau = (M qacc + h - J^T f) on the joints)
+
+    with MuJoCo's mass matrix, bias forces and contact Jacobians (W: weight
+    `base_weight` on the 6 base rows, 1 on the joints). The controller's
+    level 2 also turns the torso back to its standing orientation at
+    `torso_gain` (1/s; a frame motion, angular part only). The torque is applied
+    through the same PD actuators as `posture`'s: `q_ref = q + tau / kp`,
+    `qd_ref = qd` make `kp (q_ref - q) + kd (qd_ref - qd) = tau` (MuJoCo's
+    implicit damping adds `kd (qd - qd')`, a few N m during fast motions), so
+    the torque limits are the same. Other keywords go to the regulator or the
+    controller (defaults in TORQUE_TUNED)."""
+
+    def __init__(self, sim: Sim, horizon: float = 0.05, base_weight: float = 100.0, contact_damping: float = 20.0,
+                 friction: float = 0.7, force_regularization: float = 1e-4, torso_gain: float = 0.5,
+                 **gains: float):
+        import daqp  # test-only dependency (crates/rmp-py/requirements-test.txt)
+
+        self.daqp = daqp
+        self.sim, self.horizon, self.kc, self.mu, self.eps = sim, horizon, contact_damping, friction, force_regularization
+        ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
+                    "velocity_limit", "position_margin", "inertia_damping", "last_level", "frame_weight"}
+        ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
+        reg = {k: v for k, v in gains.items() if k not in ctl_keys}
+        for k, v in TORQUE_TUNED.items():
+            (ctl if k in ctl_keys else reg).setdefault(k, v)
+        feet, points = sim.support()
+        self.regulator = rmp.BalanceRegulator(sim.robot, feet, support_points=points, horizon=horizon, **reg)
+        self.controller = rmp.BalanceController(sim.robot, feet, DT, **ctl)
+        mj = sim.mj
+        bodies = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
+        self.feet = bodies
+        # The contact points: the bottoms of the feet's collision spheres.
+        self.spheres = [g for b in bodies for g in range(mj.ngeom)
+                        if mj.geom_bodyid[g] == b and mj.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+        nv, npt = mj.nv, len(self.spheres)
+        self.nv, self.n = nv, nv + 3 * npt
+        self.weight = np.ones(nv)
+        self.weight[:6] = base_weight
+        self.mass = np.zeros((nv, nv))
+        self.jp, self.jr = np.zeros((3, nv)), np.zeros((3, nv))
+        # Friction pyramid rows of one point: +-f_x - mu f_z <= 0, +-f_y - mu f_z <= 0.
+        self.pyramid = np.kron(np.eye(npt), np.array([[1, 0, -friction], [-1, 0, -friction],
+                                                      [0, 1, -friction], [0, -1, -friction]]))
+        self.torso_gain, self.torso_upright = torso_gain, None
+        self.torso_name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, sim.torso)
+        self.hessian = np.diag(np.concatenate([self.weight, np.full(3 * npt, force_regularization)]))
+
+    def reference(self) -> tuple[np.ndarray, np.ndarray]:
+        sim, mj, d = self.sim, self.sim.mj, self.sim.d
+        mujoco.mj_forward(mj, d)
+        q, qd = sim.q(), sim.qd()
+        base, twist = sim.base()
+        want = self.regulator.desired(q, base, qd, twist)
+        desired = {"com": want.com, "com_velocity": want.com_velocity, "angular_momentum": want.angular_momentum}
+        motion = None
+        if self.torso_gain > 0:  # the torso back to its standing orientation
+            rot = sim.robot.frame_pose(self.torso_name, q, base)[:3, :3]
+            if self.torso_upright is None:
+                self.torso_upright = rot.copy()
+            motion = (self.torso_name, self.torso_gain * rotation_vector(self.torso_upright @ rot.T), None)
+        qd_cmd, v0 = self.controller.tick(q, base, qd, twist, desired, frame_motion=motion)
+        qvel_cmd = np.zeros(self.nv)  # rmp's [w_b; v_b; qd] as MuJoCo's free-joint [v_world; w_b] and joints
+        qvel_cmd[:3], qvel_cmd[3:6], qvel_cmd[sim.vadr] = base[:3, :3] @ v0[3:], v0[:3], qd_cmd
+        qacc_target = (qvel_cmd - d.qvel) / self.horizon
+        mujoco.mj_fullM(mj, d, self.mass)
+        bias = d.qfrc_bias - d.qfrc_passive
+        jac = np.zeros((3 * len(self.spheres), self.nv))
+        for k, g in enumerate(self.spheres):
+            bottom = d.geom_xpos[g] - np.array([0.0, 0.0, mj.geom_size[g, 0]])
+            mujoco.mj_jac(mj, d, self.jp, self.jr, bottom, mj.geom_bodyid[g])
+            jac[3 * k:3 * k + 3] = self.jp
+        nv, n, nf = self.nv, self.n, self.n - self.nv
+        joints = sim.vadr
+        dynamics = np.hstack([self.mass[:6], -jac[:, :6].T])
+        feet = []
+        for b in self.feet:
+            mujoco.mj_jacBody(mj, d, self.jp, self.jr, b)
+            feet.append(np.vstack([self.jp, self.jr]))
+        feet = np.vstack(feet)
+        held = np.hstack([feet, np.zeros((feet.shape[0], nf))])
+        held_value = -self.kc * feet @ d.qvel
+        friction = np.hstack([np.zeros((self.pyramid.shape[0], nv)), self.pyramid])
+        torque = np.hstack([self.mass[joints], -jac[:, joints].T])
+        a = np.vstack([dynamics, held, friction, torque])
+        upper = np.concatenate([-bias[:6], held_value, np.zeros(len(self.pyramid)), sim.tau_max - bias[joints]])
+        lower = np.concatenate([-bias[:6], held_value, np.full(len(self.pyramid), -1e9), -sim.tau_max - bias[joints]])
+        sense = np.concatenate([np.full(6 + len(held_value), 5), np.zeros(len(self.pyramid) + len(joints))])
+        # Simple bounds first (daqp's convention): accelerations free, normal forces >= 0.
+        box_lo, box_hi = np.full(n, -1e6), np.full(n, 1e6)
+        box_lo[nv + 2::3] = 0.0
+        cost = np.concatenate([-self.weight * qacc_target, np.zeros(nf)])
+        z, _, flag, _ = self.daqp.solve(self.hessian, cost, a, np.concatenate([box_hi, upper]),
+                                        np.concatenate([box_lo, lower]),
+                                        np.concatenate([np.zeros(n), sense]).astype(np.int32))
+        if flag < 1:
+            raise rmp.UndefinedError(f"the torque QP failed (daqp exit flag {flag})")
+        tau = (self.mass @ z[:nv] + bias - jac.T @ z[nv:])[joints]
+        return q + tau / sim.kp, qd
+
+
+def rotation_vector(r: np.ndarray) -> np.ndarray:
+    """The rotation vector (axis times angle, rad) of a rotation matrix."""
+    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(r) - 1.0))))
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    return 0.5 * axis if angle < 1e-9 else angle / (2.0 * math.sin(angle)) * axis
+
+
+# The gains of the torque loop on the G1, others default (searched forward and to the left, 3 s runs:
+# horizon 0.02 s -> 7.5 / 13.25 N s, 0.05 s -> 7.75 / 14.75 (0.01 s: 1.25 / 2.25); base_weight 100 (1:
+# 7.5 / 13.25); the k_G task on (angular_momentum_weight 1, default damping and hip strategy): 8.25 / 15.75,
+# damping 2 /s 6.75 / 14.5, hip strategy 0: 7.75 / 15.25; capture_point_gain 1 (0: 6.75 / 11, 3: 8.25 / 15)).
+# torso_gain 0.5 /s with frame_weight 0.1 (the torso's orientation task, weak beside the CoM and k_G): without
+# it the torso stays bent after a push (31 degrees 4.5 s after 7.5 N s forward; 5.7 with it), at the cost of
+# 1 N s sideways (8.25 / 14.75 N s; torso_gain 2: 8.0 / 14.5).
+TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
+                "frame_weight": 0.1}
+
+CONTROLLERS = {"posture": PostureHold, "rmp": RmpTorque, "rmp-velocity": RmpBalance}
 
 
 class Logger:

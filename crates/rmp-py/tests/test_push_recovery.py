@@ -39,22 +39,34 @@ def test_posture_falls_forward_at_10_ns(sim):
     assert pr.run(sim, "posture", 10.0, 0.0, 5.0)["fell"]
 
 
+@pytest.mark.parametrize("controller", ["rmp", "rmp-velocity"])
 @pytest.mark.parametrize("direction", [0.0, 90.0, 180.0, 270.0])
-def test_rmp_recovers_from_a_small_push(sim, direction):
-    """rmp's controller in the loop (regulator, QP, velocities integrated into PD targets):
-    a 3 N s push each way, 1 s after it the G1 still stands."""
-    r = pr.run(sim, "rmp", 3.0, direction, 1.5)
+def test_rmp_recovers_from_a_small_push(sim, controller, direction):
+    """rmp's controller in the loop (regulator and QP; through the torque QP, or with its
+    velocities integrated into PD targets): a 3 N s push each way, 1 s after it the G1 still stands."""
+    r = pr.run(sim, controller, 3.0, direction, 1.5)
     assert not r["fell"], r
     assert "controller_error" not in r
     assert r["max_tilt"] < np.radians(15.0)
 
 
-def test_rmp_stands_still(sim):
-    """Unpushed, the rmp loop holds the settled G1: CoM within 5 mm, torso within 3 degrees."""
-    r = pr.run(sim, "rmp", 0.0, 0.0, 2.0)
+@pytest.mark.parametrize("controller", ["rmp", "rmp-velocity"])
+def test_rmp_stands_still(sim, controller):
+    """Unpushed, the rmp loops hold the settled G1: CoM within 5 mm, torso within 3 degrees."""
+    r = pr.run(sim, controller, 0.0, 0.0, 2.0)
     assert not r["fell"]
     assert r["com_excursion"] < 5e-3
     assert r["max_tilt"] < np.radians(3.0)
+
+
+def test_the_torque_loop_survives_a_push_that_topples_posture(sim):
+    """7.5 N s forward (posture's largest survived push is 6.5, docs/balance.md): posture falls
+    within 5 s; the torque loop stands, and by the end its torso is back within 8 degrees of
+    vertical (it stands at about 2)."""
+    assert pr.run(sim, "posture", 7.5, 0.0, 5.0)["fell"]
+    r = pr.run(sim, "rmp", 7.5, 0.0, 5.0)
+    assert not r["fell"], r
+    assert sim.tilt() < np.radians(8.0)
 
 
 def test_mcap_log_reduces_to_mujoco_com(sim, tmp_path):
