@@ -276,12 +276,7 @@ class RmpBalance:
         self.sim = sim
         self.keep = 1.0 - DT / leak  # per tick, of the reference's velocity lead over the measured one
         self.inertia = bool(inertia)
-        ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
-                    "velocity_limit", "position_margin", "inertia_damping", "last_level"}
-        ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
-        reg = {k: v for k, v in gains.items() if k not in ctl_keys}
-        for k, v in TUNED.items():
-            (ctl if k in ctl_keys else reg).setdefault(k, v)
+        ctl, reg = split_gains(gains, TUNED)
         feet, points = sim.support()
         robot = sim.robot
         self.robot = robot
@@ -309,14 +304,13 @@ class RmpBalance:
         return self.sim.q_stand + (self.q_ref - self.q0), qd_ref
 
 
-# The regulator's and controller's gains of the rmp loop on the G1, others default.
+# The regulator's and controller's gains of the rmp-velocity loop on the G1, others default.
 # capture_point_gain (searched at 0 and 90 deg on 0636d04: 3 -> 3.25 / 5.75 N s, 1 -> 5.75 / 10.5,
 # 0.5 -> 6.25 / 12, 0.25 -> 6.5 / 13.25, 0 -> 6.75 / 13.5): the capture point held where it is
 # (p = xi), its position left to posture. angular_momentum_weight 0 (the k_G task off, the CoM task
 # alone at level 2): with it on (1) the loop falls at 11 N s to the left (the torso pitched forward
 # as the CoM swings back), off it survives 13.5; forward it changes nothing (6.5 survived, 7.5 not).
 TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0, "angular_momentum_weight": 0.0}
-
 
 
 class RmpTorque:
@@ -351,13 +345,8 @@ class RmpTorque:
         import daqp  # test-only dependency (crates/rmp-py/requirements-test.txt)
 
         self.daqp = daqp
-        self.sim, self.horizon, self.kc, self.mu, self.eps = sim, horizon, contact_damping, friction, force_regularization
-        ctl_keys = {"com_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
-                    "velocity_limit", "position_margin", "inertia_damping", "last_level", "frame_weight"}
-        ctl = {k: int(v) if k == "last_level" else v for k, v in gains.items() if k in ctl_keys}
-        reg = {k: v for k, v in gains.items() if k not in ctl_keys}
-        for k, v in TORQUE_TUNED.items():
-            (ctl if k in ctl_keys else reg).setdefault(k, v)
+        self.sim, self.horizon, self.kc = sim, horizon, contact_damping
+        ctl, reg = split_gains(gains, TORQUE_TUNED)
         feet, points = sim.support()
         self.regulator = rmp.BalanceRegulator(sim.robot, feet, support_points=points, horizon=horizon, **reg)
         self.controller = rmp.BalanceController(sim.robot, feet, DT, **ctl)
@@ -451,6 +440,17 @@ TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_
                 "frame_weight": 0.1}
 
 CONTROLLERS = {"posture": PostureHold, "rmp": RmpTorque, "rmp-velocity": RmpBalance}
+
+# The keywords of rmp.BalanceController; the others go to rmp.BalanceRegulator.
+CONTROLLER_KEYS = {"com_weight", "frame_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
+                   "velocity_limit", "position_margin", "inertia_damping", "last_level"}
+
+
+def split_gains(gains: dict[str, float], tuned: dict[str, float]) -> tuple[dict, dict]:
+    """`--gain` keywords (over the loop's tuned defaults) as the controller's and the regulator's."""
+    merged = {**tuned, **gains}
+    ctl = {k: int(v) if k == "last_level" else v for k, v in merged.items() if k in CONTROLLER_KEYS}
+    return ctl, {k: v for k, v in merged.items() if k not in CONTROLLER_KEYS}
 
 
 class Logger:
