@@ -619,7 +619,13 @@ impl BalanceController {
         if self.config.last_level >= 4 {
             let after3 = levels[1] == LevelStatus::Solved;
             let (qp, rows) = if after3 {
-                let frozen3 = freeze(&self.task[1], &self.x, &mut self.frozen, &mut self.frozen_values, frozen2);
+                let frozen3 = freeze(
+                    &self.task[1],
+                    &self.x,
+                    &mut self.frozen,
+                    &mut self.frozen_values,
+                    frozen2,
+                );
                 (&mut self.level4_after3, frozen2 + frozen3)
             } else {
                 (&mut self.level4_after2, frozen2)
