@@ -168,6 +168,7 @@ fn benches(c: &mut Criterion) {
     }
 
     balance_tick(c, &with_soles);
+    balance_tick_swing(c, &with_soles);
     reduce_mcap(c);
 }
 
@@ -202,6 +203,54 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
                 black_box(
                     controller
                         .tick(black_box(&q), &base, &qd, &push, &desired)
+                        .unwrap()
+                        .base_twist,
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+/// One tick of a step: the second sole released, its twist and the torso's
+/// orientation as the two frame motions of level 2 (where the model has a
+/// `torso` or `torso_link` frame), the CoM held, all four levels.
+fn balance_tick_swing(c: &mut Criterion, cases: &[&Case]) {
+    use nalgebra::Vector3;
+    use rmp_core::control::{BalanceController, Contact, ContactKind, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_core::Twist;
+    let mut g = group(c, "balance_tick_swing");
+    for case in cases {
+        let soles = case.soles.unwrap_or_default();
+        let model = &case.model;
+        let q: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        let (base, qd) = (Se3::identity(), vec![0.0; model.nq()]);
+        let contacts = soles.map(|frame| Contact {
+            frame,
+            kind: ContactKind::Surface,
+        });
+        let mut controller = BalanceController::new(model, &contacts, 0.002, ControllerConfig::default()).unwrap();
+        controller.set_contact_active(1, false).unwrap();
+        let mut desired = DesiredMotion::at_rest(controller.com_at(&q, &base).unwrap());
+        let torso = model.frame_id("torso").or_else(|_| model.frame_id("torso_link")).ok();
+        desired.frame_motions = [
+            Some(FrameMotion {
+                frame: soles[1],
+                angular_velocity: Some(Vector3::zeros()),
+                linear_velocity: Some(Vector3::new(0.2, 0.0, 0.1)),
+            }),
+            torso.map(|frame| FrameMotion {
+                frame,
+                angular_velocity: Some(Vector3::new(0.0, -0.1, 0.0)),
+                linear_velocity: None,
+            }),
+        ];
+        controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
+        g.bench_function(case.id.as_str(), |b| {
+            b.iter(|| {
+                black_box(
+                    controller
+                        .tick(black_box(&q), &base, &qd, &Twist::zeros(), &desired)
                         .unwrap()
                         .base_twist,
                 )

@@ -279,3 +279,38 @@ fn balance_tick_does_not_allocate() {
     eprintln!("balance tick heap allocations: {one} (1 QP), {two} (2 QPs), {three} (3 QPs)");
     assert_eq!((one, two, three), (0, 0, 0));
 }
+
+/// A step's tick: one sole released, its twist and the torso's orientation
+/// as frame motions at level 2. Also allocation-free after the first tick.
+#[test]
+fn balance_tick_with_a_swing_foot_does_not_allocate() {
+    use nalgebra::Vector3;
+    use rmp_core::control::{BalanceController, Contact, ControllerConfig, DesiredMotion, FrameMotion};
+    let model = Model::humanoid();
+    let feet = [
+        Contact::surface(&model, "left_sole").unwrap(),
+        Contact::surface(&model, "right_sole").unwrap(),
+    ];
+    let (q, qd, base) = (vec![0.0; model.nq()], vec![0.0; model.nq()], Se3::identity());
+    let mut controller = BalanceController::new(&model, &feet, 0.002, ControllerConfig::default()).unwrap();
+    controller.set_contact_active(1, false).unwrap();
+    let mut desired = DesiredMotion::at_rest(controller.com_at(&q, &base).unwrap());
+    desired.frame_motions = [
+        Some(FrameMotion {
+            frame: feet[1].frame,
+            angular_velocity: Some(Vector3::zeros()),
+            linear_velocity: Some(Vector3::new(0.2, 0.0, 0.1)),
+        }),
+        Some(FrameMotion {
+            frame: model.frame_id("torso").unwrap(),
+            angular_velocity: Some(Vector3::new(0.0, -0.1, 0.0)),
+            linear_velocity: None,
+        }),
+    ];
+    controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
+    let n = allocations(|| {
+        let out = controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
+        assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+    });
+    assert_eq!(n, 0, "a swing tick allocated");
+}

@@ -206,6 +206,8 @@ pub struct BalanceController {
     contact_matrix: DMatrix<f64>,
     /// Weighted task rows and targets of levels 2, 3 and 4.
     task: [DMatrix<f64>; 3],
+    /// The rows of level 2 in use this tick (CoM, k_G and the frame motions' parts).
+    level2_rows: usize,
     target: [Vec<f64>; 3],
     /// The frozen rows (levels 2 and 3 stacked) and their optima.
     frozen: DMatrix<f64>,
@@ -333,6 +335,7 @@ impl BalanceController {
                 DMatrix::zeros(n, nx),
             ],
             target: [vec![0.0; level2_rows], vec![0.0; 6], vec![0.0; n]],
+            level2_rows: 6,
             frozen: DMatrix::zeros(level2_rows + 6, nx),
             frozen_values: vec![0.0; level2_rows + 6],
             lo: vec![0.0; n],
@@ -506,15 +509,11 @@ impl BalanceController {
             self.target[0][r] = wc * com_task[r];
             self.target[0][3 + r] = wk * desired.angular_momentum[r];
         }
-        // Each frame's body twist [R^T w; R^T v] (its body Jacobian's rows;
-        // zero rows for a free part or an unused slot).
-        for (slot, motion) in desired.frame_motions.iter().enumerate() {
-            let rows = 6 + 6 * slot;
-            for r in rows..rows + 6 {
-                self.task[0].row_mut(r).fill(0.0);
-                self.target[0][r] = 0.0;
-            }
-            let Some(motion) = motion else { continue };
+        // Each frame's body twist [R^T w; R^T v] (its body Jacobian's rows),
+        // the parts given packed after the CoM and k_G rows: level 2 has
+        // `level2_rows` rows, the ones below are zero.
+        let mut row = 6;
+        for motion in desired.frame_motions.iter().flatten() {
             if motion.frame >= model.frames().len() {
                 return Err(RmpError::UnknownFrame(format!("#{}", motion.frame)));
             }
@@ -525,13 +524,18 @@ impl BalanceController {
                 let Some(velocity) = velocity else { continue };
                 let body = rotation.transpose() * velocity;
                 for r in 0..3 {
-                    let row = rows + 3 * part + r;
                     self.target[0][row] = wf * body[r];
                     for j in 0..nx {
                         self.task[0][(row, j)] = wf * jac[(3 * part + r, first + j)];
                     }
+                    row += 1;
                 }
             }
+        }
+        self.level2_rows = row;
+        for r in row..self.task[0].nrows() {
+            self.task[0].row_mut(r).fill(0.0);
+            self.target[0][r] = 0.0;
         }
         let crb = crb_inertia_from_kinematics(model, &self.ws, InertiaFrame::Centroidal)?.rotational;
 
@@ -575,12 +579,12 @@ impl BalanceController {
         let mut iterations = [0; 3];
         self.fixed.fill(false);
         let status = self.level2.solve(&Level {
-            task: &self.task[0],
-            target: &self.target[0],
-            contacts: &self.contact_matrix,
+            task: self.task[0].rows(0, self.level2_rows),
+            target: &self.target[0][..self.level2_rows],
+            contacts: self.contact_matrix.as_view(),
             lo: &self.lo,
             hi: &self.hi,
-            frozen: &self.frozen,
+            frozen: self.frozen.as_view(),
             frozen_values: &[],
             fixed: &self.fixed,
             values: self.x.as_slice(),
@@ -597,12 +601,12 @@ impl BalanceController {
         fix_at_bounds(&mut self.fixed, &self.x, offset, &self.lo, &self.hi);
         if level3 {
             let status = self.level3.solve(&Level {
-                task: &self.task[1],
+                task: self.task[1].as_view(),
                 target: &self.target[1],
-                contacts: &self.contact_matrix,
+                contacts: self.contact_matrix.as_view(),
                 lo: &self.lo,
                 hi: &self.hi,
-                frozen: &self.frozen,
+                frozen: self.frozen.as_view(),
                 frozen_values: &self.frozen_values[..frozen2],
                 fixed: &self.fixed,
                 values: self.x.as_slice(),
@@ -631,12 +635,12 @@ impl BalanceController {
                 (&mut self.level4_after2, frozen2)
             };
             let status = qp.solve(&Level {
-                task: &self.task[2],
+                task: self.task[2].as_view(),
                 target: &self.target[2],
-                contacts: &self.contact_matrix,
+                contacts: self.contact_matrix.as_view(),
                 lo: &self.lo,
                 hi: &self.hi,
-                frozen: &self.frozen,
+                frozen: self.frozen.as_view(),
                 frozen_values: &self.frozen_values[..rows],
                 fixed: &self.fixed,
                 values: self.x.as_slice(),

@@ -19,7 +19,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::DMatrix;
+use nalgebra::DMatrixView;
 
 use crate::{Result, RmpError};
 
@@ -45,12 +45,12 @@ pub const SOLVER_TOLERANCE: f64 = 1e-9;
 /// `control`).
 #[derive(Clone, Copy)]
 pub(crate) struct Level<'a> {
-    pub task: &'a DMatrix<f64>,
+    pub task: DMatrixView<'a, f64>,
     pub target: &'a [f64],
-    pub contacts: &'a DMatrix<f64>,
+    pub contacts: DMatrixView<'a, f64>,
     pub lo: &'a [f64],
     pub hi: &'a [f64],
-    pub frozen: &'a DMatrix<f64>,
+    pub frozen: DMatrixView<'a, f64>,
     pub frozen_values: &'a [f64],
     pub fixed: &'a [bool],
     pub values: &'a [f64],
@@ -225,8 +225,8 @@ impl LevelQp {
         if !d.solve(
             &cost,
             self.offset,
-            contacts,
-            frozen,
+            &contacts,
+            &frozen,
             frozen_values,
             lo,
             hi,
@@ -264,8 +264,9 @@ impl LevelQp {
         } = *level;
         let (nx, rc, nf) = (self.nx, self.contact_rows, self.frozen_rows);
         // `M x_fixed` for row r of a matrix: moved to the right-hand side.
-        let fixed_part =
-            |m: &DMatrix<f64>, r: usize| -> f64 { (0..nx).filter(|&j| fixed[j]).map(|j| m[(r, j)] * values[j]).sum() };
+        let fixed_part = |m: &DMatrixView<'_, f64>, r: usize| -> f64 {
+            (0..nx).filter(|&j| fixed[j]).map(|j| m[(r, j)] * values[j]).sum()
+        };
         // P = J^T J + mu 1, q = -J^T (e - J x_fixed) on the free columns; a
         // fixed column is decoupled, with P = 1 and q = -value.
         let mut k = 0;
@@ -286,7 +287,7 @@ impl LevelQp {
         }
         self.q.fill(0.0);
         for r in 0..task.nrows() {
-            let e = target[r] - fixed_part(task, r);
+            let e = target[r] - fixed_part(&task, r);
             for j in 0..nx {
                 if !fixed[j] {
                     self.q[j] -= task[(r, j)] * e;
@@ -317,11 +318,11 @@ impl LevelQp {
             }
         }
         for r in 0..rc {
-            self.b[r] = -fixed_part(contacts, r);
+            self.b[r] = -fixed_part(&contacts, r);
         }
         // Frozen rows past `frozen_values` are zero (see `freeze`): `0 = 0`.
         for r in 0..nf {
-            self.b[rc + r] = frozen_values.get(r).map_or(0.0, |f| f - fixed_part(frozen, r));
+            self.b[rc + r] = frozen_values.get(r).map_or(0.0, |f| f - fixed_part(&frozen, r));
         }
         let b0 = rc + nf;
         for (j, (l, h)) in lo.iter().zip(hi).enumerate() {
@@ -454,7 +455,7 @@ impl Direct {
     }
 
     /// Row `k` of the equalities `[contacts; frozen]` at column `j`.
-    fn e(contacts: &DMatrix<f64>, frozen: &DMatrix<f64>, k: usize, j: usize) -> f64 {
+    fn e(contacts: &DMatrixView<'_, f64>, frozen: &DMatrixView<'_, f64>, k: usize, j: usize) -> f64 {
         let rc = contacts.nrows();
         if k < rc {
             contacts[(k, j)]
@@ -471,8 +472,8 @@ impl Direct {
         &mut self,
         cost: &Cost,
         offset: usize,
-        contacts: &DMatrix<f64>,
-        frozen: &DMatrix<f64>,
+        contacts: &DMatrixView<'_, f64>,
+        frozen: &DMatrixView<'_, f64>,
         frozen_values: &[f64],
         lo: &[f64],
         hi: &[f64],
@@ -589,8 +590,8 @@ impl Direct {
     fn equality_solve(
         &mut self,
         cost: &Cost,
-        contacts: &DMatrix<f64>,
-        frozen: &DMatrix<f64>,
+        contacts: &DMatrixView<'_, f64>,
+        frozen: &DMatrixView<'_, f64>,
         frozen_values: &[f64],
         m: usize,
     ) -> bool {
@@ -737,7 +738,7 @@ impl Direct {
 
 /// A level's cost `|J x - e|^2 + mu |x|^2` (halved: `x^T P x / 2 + q^T x`).
 struct Cost<'a> {
-    task: &'a DMatrix<f64>,
+    task: DMatrixView<'a, f64>,
     target: &'a [f64],
     mu: f64,
 }
@@ -822,6 +823,7 @@ fn cholesky_solve(h: &mut [f64], d: usize, b: &mut [f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
 
     /// A tiny deterministic generator (xorshift).
     struct Rng(u64);
@@ -870,12 +872,12 @@ mod tests {
             let empty = DMatrix::zeros(0, nx);
             let status = first
                 .solve_interior(&Level {
-                    task: &above,
+                    task: above.as_view(),
                     target: &above_target,
-                    contacts: &contacts,
+                    contacts: contacts.as_view(),
                     lo: &lo,
                     hi: &hi,
-                    frozen: &empty,
+                    frozen: empty.as_view(),
                     frozen_values: &[],
                     fixed: &none,
                     values: &zeros,
@@ -899,12 +901,12 @@ mod tests {
             let mut a = LevelQp::new(nx, offset, rc, frozen_rows, false);
             let mut b = a.clone();
             let level = Level {
-                task: &task,
+                task: task.as_view(),
                 target: &target,
-                contacts: &contacts,
+                contacts: contacts.as_view(),
                 lo: &lo,
                 hi: &hi,
-                frozen: &frozen,
+                frozen: frozen.as_view(),
                 frozen_values: &frozen_values,
                 fixed: &fixed,
                 values: &x0,
