@@ -1,8 +1,8 @@
 """The largest survived push of `posture`, `rmp` and `rmp-velocity` in 8 directions (examples/push_recovery.py --search).
 
 Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes),
-prints a markdown table (with the LIPM's capture bound per direction, see
-capture_bound) and writes the raw figures (push_recovery.json) and a
+prints a markdown table (with two bounds per direction: the rigid body's,
+tipping_bound, and the LIPM's, capture_bound) and writes the raw figures (push_recovery.json) and a
 polar plot (push_recovery.png, needs matplotlib) into --out.
 
     python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs]
@@ -24,14 +24,18 @@ DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
 CONTROLLERS = ["posture", "rmp", "rmp-velocity"]
 
 
-def capture_bound(sim: pr.Sim) -> dict[int, float]:
-    """Per direction, the largest impulse J = M omega0 d that the LIPM can capture without a step or
-    angular momentum: the capture point c + J / (M omega0) u (omega0 = sqrt(g / z)) inside the convex
-    hull of the floor contacts after settling, d the CoM's distance to the hull along u."""
+def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
+    """The settled robot's support polygon: the convex hull (counter-clockwise) of its floor contacts,
+    and their mean height."""
     sim.reset_standing()
     d = sim.d
     pts = sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]})
-    hull: list[tuple[float, float]] = []  # Andrew's monotone chain, counter-clockwise
+    return convex_hull(pts), float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
+
+
+def convex_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Andrew's monotone chain, counter-clockwise, of sorted points."""
+    hull: list[tuple[float, float]] = []
     for chain in (pts, pts[::-1]):
         start = len(hull)
         for p in chain:
@@ -40,9 +44,17 @@ def capture_bound(sim: pr.Sim) -> dict[int, float]:
                 hull.pop()
             hull.append(p)
         hull.pop()
-    com = d.subtree_com[sim.base_body]
+    return hull
+
+
+def capture_bound(sim: pr.Sim) -> dict[int, float]:
+    """Per direction, the largest impulse J = M omega0 d that the LIPM can capture without a step or
+    angular momentum: the capture point c + J / (M omega0) u (omega0 = sqrt(g / z)) inside the convex
+    hull of the floor contacts after settling, d the CoM's distance to the hull along u."""
+    hull, ground = support(sim)
+    com = sim.d.subtree_com[sim.base_body]
     mass = float(sim.mj.body_subtreemass[sim.base_body])
-    omega = math.sqrt(9.81 / (com[2] - float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))))
+    omega = math.sqrt(9.81 / (com[2] - ground))
     out = {}
     for a in DIRECTIONS:
         u = np.array([math.cos(math.radians(a)), math.sin(math.radians(a))])
@@ -55,21 +67,71 @@ def capture_bound(sim: pr.Sim) -> dict[int, float]:
     return out
 
 
+def tipping_bound(sim: pr.Sim) -> dict[int, float]:
+    """Per direction, the largest push on the torso that the settled robot survives as one rigid
+    body (tipping_impulse): what stiff posture holding can at best do."""
+    hull, ground = support(sim)
+    mj, d = sim.mj, sim.d
+    com = d.subtree_com[sim.base_body].copy()
+    mass = float(mj.body_subtreemass[sim.base_body])
+    inertia = composite_inertia(mj, d, com)
+    return {a: tipping_impulse(hull, ground, com, mass, inertia, d.xipos[sim.torso],
+                               np.array([math.cos(math.radians(a)), math.sin(math.radians(a)), 0.0]))
+            for a in DIRECTIONS}
+
+
+def composite_inertia(mj, d, com: np.ndarray) -> np.ndarray:
+    """The rotational inertia (world axes) of all of the model's bodies as one rigid body, about `com`."""
+    out = np.zeros((3, 3))
+    for b in range(1, mj.nbody):
+        r, rot = d.xipos[b] - com, d.ximat[b].reshape(3, 3)
+        out += rot @ np.diag(mj.body_inertia[b]) @ rot.T + mj.body_mass[b] * (r @ r * np.eye(3) - np.outer(r, r))
+    return out
+
+
+def tipping_impulse(hull: list[tuple[float, float]], ground: float, com: np.ndarray, mass: float,
+                    inertia: np.ndarray, point: np.ndarray, u: np.ndarray) -> float:
+    """The largest horizontal impulse J u at `point` after which a rigid body standing on the polygon
+    `hull` (at height `ground`) does not tip over one of its edges.
+
+    Tipping about an edge (unit vector e, counter-clockwise, through the hull point p): the ground's
+    impulse acts on the edge, so the body's angular momentum about it is the push's,
+    L = J e . ((point - p) x u); the body turns at L / I_e (I_e = e' I_c e + M r^2, r the CoM's distance
+    to the edge line) and goes over iff its kinetic energy L^2 / (2 I_e) exceeds the rise of its CoM
+    to above the edge, M g (r - h) (h the CoM's height): J = sqrt(2 I_e M g (r - h)) / (e . ((point - p) x u)),
+    the least over the edges the push turns the body over. A diagonal push on a corner is taken as
+    tipping about the nearer edge, not rolling about the corner."""
+    best = math.inf
+    for p, q in zip(hull, hull[1:] + hull[:1]):
+        e = np.array([q[0] - p[0], q[1] - p[1], 0.0])
+        e /= np.linalg.norm(e)
+        pivot = np.array([p[0], p[1], ground])
+        arm = float(e @ np.cross(point - pivot, u))
+        if arm <= 1e-12:  # this push turns the body away from that edge
+            continue
+        rel = com - pivot
+        normal = rel - (rel @ e) * e  # from the edge line to the CoM
+        r = float(np.linalg.norm(normal))
+        moment = float(e @ inertia @ e) + mass * r * r
+        best = min(best, math.sqrt(2.0 * moment * mass * 9.81 * (r - (com[2] - ground))) / arm)
+    return best
+
+
 def one(job: tuple[str, str, float, float]) -> dict:
     model, controller, direction, seconds = job
     sim = pr.Sim(pathlib.Path(model))
     return {"controller": controller, **pr.search(sim, controller, direction, seconds)}
 
 
-def table(results: list[dict], bound: dict[int, float]) -> str:
+def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float]) -> str:
     by = {(r["controller"], r["direction"]): r["max_impulse"] for r in results}
     lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture | rmp-velocity (N s) | rmp-velocity / posture "
-             "| LIPM capture bound (N s) |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             "| rigid-body tipping bound (N s) | LIPM capture bound (N s) |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for a in DIRECTIONS:
         p, r, v = by[("posture", a)], by[("rmp", a)], by[("rmp-velocity", a)]
         ratio = (lambda x: f"{x / p:.2f}" if p > 0 else "-")
-        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio(r)} | {v:.2f} | {ratio(v)} | {bound[a]:.2f} |")
+        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio(r)} | {v:.2f} | {ratio(v)} | {rigid[a]:.2f} | {bound[a]:.2f} |")
     return "\n".join(lines)
 
 
@@ -83,32 +145,34 @@ def main() -> None:
     jobs = [(model, c, float(a), args.seconds) for c in CONTROLLERS for a in DIRECTIONS]
     with multiprocessing.Pool(2) as pool:
         results = pool.map(one, jobs)
-    bound = capture_bound(pr.Sim(pathlib.Path(model)))
-    print(table(results, bound))
+    sim = pr.Sim(pathlib.Path(model))
+    bound, rigid = capture_bound(sim), tipping_bound(sim)
+    print(table(results, bound, rigid))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "push_recovery.json").write_text(json.dumps(results, indent=1) + "\n")
     if have_matplotlib():
-        plot(results, bound, args.out / "push_recovery.png")
+        plot(results, bound, rigid, args.out / "push_recovery.png")
 
 
-def plot(results: list[dict], bound: dict[int, float], out: pathlib.Path) -> None:
-    """The polar plot: each controller's largest survived impulse, and the LIPM's capture bound."""
+def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], out: pathlib.Path) -> None:
+    """The polar plot: each controller's largest survived impulse, the rigid-body and the LIPM bounds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(5, 5))
+    fig = plt.figure(figsize=(5.5, 6.2))
     ax = fig.add_subplot(projection="polar")
     closed = DIRECTIONS + DIRECTIONS[:1]
     ax.plot([math.radians(a) for a in closed], [bound[a] for a in closed], "k--", lw=1, label="LIPM capture bound")
+    ax.plot([math.radians(a) for a in closed], [rigid[a] for a in closed], "k:", lw=1, label="rigid-body tipping bound")
     for c in CONTROLLERS:
         r = sorted((x for x in results if x["controller"] == c), key=lambda x: x["direction"])
         theta = [math.radians(x["direction"]) for x in r] + [math.radians(r[0]["direction"])]
         imp = [x["max_impulse"] for x in r] + [r[0]["max_impulse"]]
         ax.plot(theta, imp, marker="o", label=c)
     ax.set_title("largest survived torso push (N s)\n0 deg = forward, 90 deg = left")
-    ax.legend(loc="lower left", bbox_to_anchor=(-0.1, -0.1))
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.06), ncol=2, fontsize="small")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"saved {out}")

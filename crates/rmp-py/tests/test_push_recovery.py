@@ -102,3 +102,54 @@ def test_capture_bound_is_the_lipm_reach_to_the_sole_edges(sim):
     assert bound[0] == pytest.approx(mass * omega * reach(0), rel=1e-9)
     assert bound[90] == pytest.approx(mass * omega * reach(1), rel=1e-9)
     assert 9.0 < bound[0] < bound[180] < bound[90]  # the toes are nearer the CoM than the heels
+
+
+BOX = """<mujoco><option timestep="0.001"/><worldbody><geom type="plane" size="5 5 0.1" friction="2"/>
+<body name="box" pos="0 0 0.31"><freejoint/>
+ <geom type="box" size="0.08 0.12 0.3" mass="20" contype="0" conaffinity="0"/>
+ <geom type="sphere" size="0.002" pos=" 0.07  0.11 -0.308" mass="0" friction="2"/>
+ <geom type="sphere" size="0.002" pos=" 0.07 -0.11 -0.308" mass="0" friction="2"/>
+ <geom type="sphere" size="0.002" pos="-0.07  0.11 -0.308" mass="0" friction="2"/>
+ <geom type="sphere" size="0.002" pos="-0.07 -0.11 -0.308" mass="0" friction="2"/>
+ <body name="head" pos="0.02 0 0.45"><geom type="sphere" size="0.06" mass="6" contype="0" conaffinity="0"/></body>
+</body></worldbody></mujoco>"""
+
+
+@pytest.mark.parametrize("direction", [0, 90, 180])
+def test_tipping_impulse_is_where_a_pushed_rigid_body_goes_over(direction):
+    """push_evidence.tipping_impulse against MuJoCo: a rigid box with an off-centre head, standing on
+    four 2 mm spheres, pushed on its head for 1 ms, stays up at 0.995x the bound and goes over (tilts
+    past 60 degrees within 3 s) at 1.01x. (The residual is the spheres rolling and the push's length:
+    with 1 cm spheres and a 10 ms push the body goes over at 1.03x.)"""
+    import push_evidence as pe
+
+    mj = mujoco.MjModel.from_xml_string(BOX)
+    head = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "head")
+
+    def settled() -> mujoco.MjData:
+        d = mujoco.MjData(mj)
+        for _ in range(1000):
+            mujoco.mj_step(mj, d)
+        mujoco.mj_forward(mj, d)
+        return d
+
+    d = settled()
+    hull = pe.convex_hull(sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]}))
+    assert len(hull) == 4
+    com = d.subtree_com[1].copy()
+    mass = float(mj.body_subtreemass[1])
+    u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction)), 0.0])
+    bound = pe.tipping_impulse(hull, float(np.mean([c.pos[2] for c in d.contact[: d.ncon]])), com, mass,
+                               pe.composite_inertia(mj, d, com), d.xipos[head].copy(), u)
+
+    def goes_over(impulse: float) -> bool:
+        d = settled()
+        for k in range(3000):
+            d.xfrc_applied[head, :3] = impulse / 0.001 * u if k == 0 else 0.0
+            mujoco.mj_step(mj, d)
+            if d.xmat[1][8] < 0.5:
+                return True
+        return False
+
+    assert not goes_over(0.995 * bound)
+    assert goes_over(1.01 * bound)
