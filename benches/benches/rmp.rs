@@ -172,26 +172,28 @@ fn benches(c: &mut Criterion) {
     reduce_mcap(c);
 }
 
+/// The case's two soles as surface contacts (the balance benchmarks').
+fn balance_contacts(case: &Case) -> [rmp_core::control::Contact; 2] {
+    use rmp_core::control::{Contact, ContactKind};
+    case.soles.unwrap_or_default().map(|frame| Contact {
+        frame,
+        kind: ContactKind::Surface,
+    })
+}
+
 /// One tick of the balance controller (`rmp_core::control`), both soles
 /// held, at the zero pose (clamped into the limits) pushed forward at
 /// 0.3 m/s: the regulator's desired motion (capture point, `k_G` damping,
 /// the nominal CRB inertia, so that all four levels run), then the three
 /// QPs. The regulator runs once, outside the timing.
 fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
-    use rmp_core::control::{
-        BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, RegulatorGains,
-    };
+    use rmp_core::control::{BalanceController, BalanceRegulator, ControllerConfig, RegulatorGains};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick");
     for case in cases {
-        let soles = case.soles.unwrap_or_default();
-        let model = &case.model;
+        let (model, soles, contacts) = (&case.model, case.soles.unwrap_or_default(), balance_contacts(case));
         let q: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
         let (base, qd) = (Se3::identity(), vec![0.0; model.nq()]);
-        let contacts = soles.map(|frame| Contact {
-            frame,
-            kind: ContactKind::Surface,
-        });
         let mut regulator = BalanceRegulator::new(model, &soles, RegulatorGains::default()).unwrap();
         regulator.desired(&q, &base, &qd, &Twist::zeros()).unwrap();
         let push = Twist::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
@@ -217,18 +219,13 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
 /// `torso` or `torso_link` frame), the CoM held, all four levels.
 fn balance_tick_swing(c: &mut Criterion, cases: &[&Case]) {
     use nalgebra::Vector3;
-    use rmp_core::control::{BalanceController, Contact, ContactKind, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_core::control::{BalanceController, ControllerConfig, DesiredMotion, FrameMotion};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick_swing");
     for case in cases {
-        let soles = case.soles.unwrap_or_default();
-        let model = &case.model;
+        let (model, soles, contacts) = (&case.model, case.soles.unwrap_or_default(), balance_contacts(case));
         let q: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
         let (base, qd) = (Se3::identity(), vec![0.0; model.nq()]);
-        let contacts = soles.map(|frame| Contact {
-            frame,
-            kind: ContactKind::Surface,
-        });
         let mut controller = BalanceController::new(model, &contacts, 0.002, ControllerConfig::default()).unwrap();
         controller.set_contact_active(1, false).unwrap();
         let mut desired = DesiredMotion::at_rest(controller.com_at(&q, &base).unwrap());
