@@ -104,6 +104,16 @@ def test_capture_bound_is_the_lipm_reach_to_the_sole_edges(sim):
     assert 9.0 < bound[0] < bound[180] < bound[90]  # the toes are nearer the CoM than the heels
 
 
+def test_posture_holding_does_not_beat_the_rigid_body_bound(sim):
+    """Stiff posture holding is at best the robot as one rigid body: pushed at 1.05x
+    push_evidence.tipping_bound (forward, to the left, backward), it falls within 5 s."""
+    import push_evidence as pe
+
+    bound = pe.tipping_bound(sim)
+    for direction in (0, 90, 180):
+        assert pr.run(sim, "posture", 1.05 * bound[direction], float(direction), 5.0)["fell"], direction
+
+
 BOX = """<mujoco><option timestep="0.001"/><worldbody><geom type="plane" size="5 5 0.1" friction="2"/>
 <body name="box" pos="0 0 0.31"><freejoint/>
  <geom type="box" size="0.08 0.12 0.3" mass="20" contype="0" conaffinity="0"/>
