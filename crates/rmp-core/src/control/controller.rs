@@ -206,8 +206,6 @@ pub struct BalanceController {
     contact_matrix: DMatrix<f64>,
     /// Weighted task rows and targets of levels 2, 3 and 4.
     task: [DMatrix<f64>; 3],
-    /// The rows of level 2 in use this tick (CoM, k_G and the frame motions' parts).
-    level2_rows: usize,
     target: [Vec<f64>; 3],
     /// The frozen rows (levels 2 and 3 stacked) and their optima.
     frozen: DMatrix<f64>,
@@ -335,7 +333,6 @@ impl BalanceController {
                 DMatrix::zeros(n, nx),
             ],
             target: [vec![0.0; level2_rows], vec![0.0; 6], vec![0.0; n]],
-            level2_rows: 6,
             frozen: DMatrix::zeros(level2_rows + 6, nx),
             frozen_values: vec![0.0; level2_rows + 6],
             lo: vec![0.0; n],
@@ -532,7 +529,7 @@ impl BalanceController {
                 }
             }
         }
-        self.level2_rows = row;
+        let level2_rows = row;
         for r in row..self.task[0].nrows() {
             self.task[0].row_mut(r).fill(0.0);
             self.target[0][r] = 0.0;
@@ -579,8 +576,8 @@ impl BalanceController {
         let mut iterations = [0; 3];
         self.fixed.fill(false);
         let status = self.level2.solve(&Level {
-            task: self.task[0].rows(0, self.level2_rows),
-            target: &self.target[0][..self.level2_rows],
+            task: self.task[0].rows(0, level2_rows),
+            target: &self.target[0][..level2_rows],
             contacts: self.contact_matrix.as_view(),
             lo: &self.lo,
             hi: &self.hi,

@@ -36,7 +36,6 @@ pub const POSTURE_REGULARIZATION: f64 = 1e-6;
 /// The interior-point tolerances (clarabel's `tol_gap_abs`, `tol_gap_rel`, `tol_feas`).
 pub const SOLVER_TOLERANCE: f64 = 1e-9;
 
-/// A level's QP: its data in the solver's (CSC) order and the solver.
 /// One level's data. `task` (`rows x nx`, weighted) and `target` give the
 /// cost; `contacts` the equality rows; `lo`, `hi` the joint velocity bounds;
 /// `frozen` the frozen task rows and `frozen_values` their optima
@@ -56,6 +55,7 @@ pub(crate) struct Level<'a> {
     pub values: &'a [f64],
 }
 
+/// A level's QP: its data in the solver's (CSC) order and the solver.
 pub(crate) struct LevelQp {
     nx: usize,
     /// Joint columns start here (6 with a floating base, else 0).
