@@ -2,7 +2,7 @@
 //! the balance controller of `rmp_core::control`.
 
 use std::collections::HashMap;
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -126,6 +126,14 @@ fn desired_motion(obj: &Bound<'_, PyAny>) -> PyResult<DesiredMotion> {
     };
     guard(|| d.check())?;
     Ok(d)
+}
+
+/// The lock of `what` (the controller or the regulator); a lock poisoned by
+/// a panic in another thread is an error, not a panic here.
+fn locked<'a, T>(inner: &'a Mutex<T>, what: &str) -> PyResult<MutexGuard<'a, T>> {
+    inner
+        .lock()
+        .map_err(|_| InputError::new_err(format!("the {what} failed in another thread")))
 }
 
 /// `(frame name, angular velocity (3,) or None, linear velocity (3,) or None)`,
@@ -274,10 +282,7 @@ impl PyBalanceController {
         mut desired: DesiredMotion,
         frame_motion: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<(Vec<f64>, Twist)> {
-        let mut controller = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let mut controller = locked(&self.inner, "controller")?;
         let (q, base, qd, v0) = state(controller.model().nq(), q, base, qd, base_twist)?;
         if let Some(m) = frame_motion.filter(|o| !o.is_none()) {
             desired.frame_motions = parse_frame_motions(controller.model(), m)?;
@@ -409,10 +414,7 @@ impl PyBalanceController {
     /// the next tick on: a released foot can swing, driven by ``frame_motion``
     /// in :meth:`tick`; held again, it is fixed where it then is.
     fn set_contact_active(&self, frame: &str, active: bool) -> PyResult<()> {
-        let mut c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let mut c = locked(&self.inner, "controller")?;
         let id = guard(|| c.model().frame_id(frame))?;
         let Some(index) = c.contacts().iter().position(|k| k.frame == id) else {
             return Err(InputError::new_err(format!(
@@ -425,10 +427,7 @@ impl PyBalanceController {
     /// The contacts and whether each is held: ``{frame name: bool}``.
     #[getter]
     fn contact_active(&self) -> PyResult<HashMap<String, bool>> {
-        let c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let c = locked(&self.inner, "controller")?;
         let frames = c.model().frames();
         Ok(c.contacts()
             .iter()
@@ -444,10 +443,7 @@ impl PyBalanceController {
     /// solved by the exact active-set method), and the
     /// measured ``com``, ``com_velocity``, ``angular_momentum``, ``crb_inertia``.
     fn last_tick<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let c = locked(&self.inner, "controller")?;
         let out = c.last_output();
         let d = PyDict::new(py);
         d.set_item("contact_residual", out.contact_residual)?;
@@ -464,19 +460,13 @@ impl PyBalanceController {
     /// The nominal posture of level 4, shape ``(nq,)``.
     #[getter]
     fn nominal_q<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let c = locked(&self.inner, "controller")?;
         Ok(to_numpy1(py, c.nominal_q()))
     }
 
     /// Sets the nominal posture of level 4.
     fn set_nominal_q(&self, q: &Bound<'_, PyAny>) -> PyResult<()> {
-        let mut c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let mut c = locked(&self.inner, "controller")?;
         let q = vector(q, "q", c.model().nq())?;
         guard(|| c.set_nominal_q(&q))
     }
@@ -484,10 +474,7 @@ impl PyBalanceController {
     /// The tick (s).
     #[getter]
     fn dt(&self) -> PyResult<f64> {
-        let c = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the controller failed in another thread"))?;
+        let c = locked(&self.inner, "controller")?;
         Ok(c.dt())
     }
 }
@@ -529,10 +516,7 @@ impl PyBalanceRegulator {
         base_twist: &Bound<'_, PyAny>,
     ) -> PyResult<DesiredMotion> {
         let (q, base, qd, v0) = state(self.nq, q, base, qd, base_twist)?;
-        let mut r = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the regulator failed in another thread"))?;
+        let mut r = locked(&self.inner, "regulator")?;
         let r = &mut *r;
         py.detach(|| guard(|| r.desired(&q, &base, &qd, &v0).copied()))
     }
@@ -587,10 +571,7 @@ impl PyBalanceRegulator {
     /// stance foot's alone while the other swings; the nominal height,
     /// offset and inertia are kept.
     fn set_support_points(&self, points: &Bound<'_, PyAny>) -> PyResult<()> {
-        let mut r = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the regulator failed in another thread"))?;
+        let mut r = locked(&self.inner, "regulator")?;
         let support = support_points_of(r.model(), points)?;
         guard(|| r.set_support_points(&support))
     }
@@ -612,20 +593,14 @@ impl PyBalanceRegulator {
 
     /// Forgets the nominal state: the next call records it anew.
     fn reset(&self) -> PyResult<()> {
-        self.inner
-            .lock()
-            .map_err(|_| InputError::new_err("the regulator failed in another thread"))?
-            .reset();
+        locked(&self.inner, "regulator")?.reset();
         Ok(())
     }
 
     /// The capture point of the last call (m, world, at the mean contact height), shape ``(3,)``.
     #[getter]
     fn capture_point<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let r = self
-            .inner
-            .lock()
-            .map_err(|_| InputError::new_err("the regulator failed in another thread"))?;
+        let r = locked(&self.inner, "regulator")?;
         Ok(to_numpy1(py, r.capture_point().as_slice()))
     }
 }
