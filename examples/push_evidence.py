@@ -1,6 +1,7 @@
-"""The largest survived push of `posture`, `rmp` and `rmp-velocity` in 8 directions (examples/push_recovery.py --search).
+"""The largest survived push of `posture`, `rmp`, `rmp-stance` and `rmp-velocity` in 8 directions (examples/push_recovery.py --search).
 
-Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes),
+Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes; for `rmp`,
+which steps, checked on a 0.25 N s grid below it, see `grid`),
 prints a markdown table (with two bounds per direction: the rigid body's,
 tipping_bound, and the LIPM's, capture_bound) and writes the raw figures (push_recovery.json) and a
 polar plot (push_recovery.png, needs matplotlib) into --out.
@@ -21,7 +22,7 @@ import push_recovery as pr
 from _draw import have_matplotlib
 
 DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
-CONTROLLERS = ["posture", "rmp", "rmp-velocity"]
+CONTROLLERS = ["posture", "rmp", "rmp-stance", "rmp-velocity"]
 
 
 def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
@@ -30,21 +31,7 @@ def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
     sim.reset_standing()
     d = sim.d
     pts = sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]})
-    return convex_hull(pts), float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
-
-
-def convex_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """Andrew's monotone chain, counter-clockwise, of sorted points."""
-    hull: list[tuple[float, float]] = []
-    for chain in (pts, pts[::-1]):
-        start = len(hull)
-        for p in chain:
-            while len(hull) >= start + 2 and ((hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1])
-                                               - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0])) <= 0:
-                hull.pop()
-            hull.append(p)
-        hull.pop()
-    return hull
+    return pr.convex_hull(pts), float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
 
 
 def capture_bound(sim: pr.Sim) -> dict[int, float]:
@@ -120,18 +107,34 @@ def tipping_impulse(hull: list[tuple[float, float]], ground: float, com: np.ndar
 def one(job: tuple[str, str, float, float]) -> dict:
     model, controller, direction, seconds = job
     sim = pr.Sim(pathlib.Path(model))
-    return {"controller": controller, **pr.search(sim, controller, direction, seconds)}
+    found = pr.search(sim, controller, direction, seconds)
+    if controller not in GRID:
+        return {"controller": controller, **found}
+    return {"controller": controller, **found, **grid(sim, controller, direction, seconds, found["max_impulse"])}
+
+
+# The controllers whose survival need not be monotone in the impulse (a step can catch a push that a
+# smaller one, stepping differently, does not): their bisection is checked on a grid below it.
+GRID = {"rmp"}
+
+
+def grid(sim: pr.Sim, controller: str, direction: float, seconds: float, found: float, tol: float = 0.25) -> dict:
+    """Every impulse tol, 2 tol, ... up to the bisection's `found`: "max_impulse" becomes the largest
+    with every grid impulse up to it survived, "bisected" keeps `found`, "falls" lists the others."""
+    falls = [float(j) for j in np.arange(tol, found + 1e-9, tol) if pr.run(sim, controller, float(j), direction, seconds)["fell"]]
+    return {"max_impulse": min(falls) - tol if falls else found, "bisected": found, "falls": falls}
 
 
 def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float]) -> str:
     by = {(r["controller"], r["direction"]): r["max_impulse"] for r in results}
-    lines = ["| direction (deg) | posture (N s) | rmp (N s) | rmp / posture | rmp-velocity (N s) | rmp-velocity / posture "
-             "| rigid-body tipping bound (N s) | LIPM capture bound (N s) |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    others = CONTROLLERS[1:]
+    lines = ["| direction (deg) | posture (N s) | " + " | ".join(f"{c} (N s) | {c} / posture" for c in others)
+             + " | rigid-body tipping bound (N s) | LIPM capture bound (N s) |",
+             "|---:" * (2 + 2 * len(others) + 2) + "|"]
     for a in DIRECTIONS:
-        p, r, v = by[("posture", a)], by[("rmp", a)], by[("rmp-velocity", a)]
-        ratio = (lambda x: f"{x / p:.2f}" if p > 0 else "-")
-        lines.append(f"| {a} | {p:.2f} | {r:.2f} | {ratio(r)} | {v:.2f} | {ratio(v)} | {rigid[a]:.2f} | {bound[a]:.2f} |")
+        p = by[("posture", a)]
+        cells = [f"{by[(c, a)]:.2f} | " + (f"{by[(c, a)] / p:.2f}" if p > 0 else "-") for c in others]
+        lines.append(f"| {a} | {p:.2f} | " + " | ".join(cells) + f" | {rigid[a]:.2f} | {bound[a]:.2f} |")
     return "\n".join(lines)
 
 

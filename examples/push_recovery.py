@@ -16,7 +16,11 @@ they differ only in the reference:
   measured state for the velocity to reach in 50 ms; a torque QP (inverse
   dynamics with contact forces at the sole spheres, friction pyramids and the
   effort limits; daqp) turns that into joint torques, which the PD actuators
-  apply exactly (q_ref = q + tau / kp, qd_ref = qd); see RmpTorque;
+  apply exactly (q_ref = q + tau / kp, qd_ref = qd); when the capture point
+  leaves the feet it takes a step (a foot released at level 1, its path a frame
+  motion at level 2 and an acceleration task of the torque QP, landing beyond
+  the capture point predicted for touchdown); see RmpTorque;
+- `rmp-stance`: the same loop with both feet kept down (no steps);
 - `rmp-velocity`: the same regulator and controller, their joint velocities
   integrated into the PD target on top of the standing pose (no dynamics
   model; see RmpBalance).
@@ -32,13 +36,16 @@ URDF or MJCF with a floating base that rmp loads can be given; gymnasium's
 humanoid.xml loads too, but its feet are spheres (two point contacts, no ankle),
 so it cannot stand still under posture holding and is no push-recovery test.
 
-    python examples/push_recovery.py [--model PATH] [--controller rmp|rmp-velocity|posture]
+    python examples/push_recovery.py [--model PATH] [--controller rmp|rmp-stance|rmp-velocity|posture]
         [--impulse NS] [--direction DEG] [--seconds S] [--search] [--json OUT] [--mcap OUT]
         [--gain NAME=VALUE ...]
 
 `--json` writes {"fell", "impulse", "direction", "max_tilt" (rad), "com_excursion"
 (m, horizontal, from the CoM before the push)}, plus "controller_error" when the
-controller refused the state (counted as a fall); `--search` adds "max_impulse".
+controller refused the state (counted as a fall), "steps" for `rmp` (per step: the
+foot, its start time, where it left, its target and landing point, xy in m, and
+its landing time);
+`--search` adds "max_impulse".
 
 Needs the test-only packages `mujoco`, `example-robot-data` (the G1), `daqp`
 (the torque QP of `rmp`) and, for --mcap, `mcap-ros2-support`
@@ -48,6 +55,7 @@ Needs the test-only packages `mujoco`, `example-robot-data` (the G1), `daqp`
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib.metadata
 import json
 import math
@@ -314,7 +322,8 @@ TUNED = {"cop_margin": 0.0, "horizon": DT, "capture_point_gain": 0.0, "angular_m
 
 
 class RmpTorque:
-    """rmp's regulator and controller on the measured state, realized through inverse dynamics.
+    """rmp's regulator and controller on the measured state, realized through inverse dynamics, with a step
+    when the capture point leaves the feet.
 
     Each tick: `BalanceRegulator.desired` at the measured state (horizon
     `horizon`, s: the commands are the CoM velocity and angular momentum
@@ -323,7 +332,7 @@ class RmpTorque:
     realized by a small torque QP (daqp) over the joint accelerations and 3D
     contact forces at the sole spheres:
 
-        min  |W (qacc - qacc*)|^2 + eps |f|^2
+        min  |W (qacc - qacc*)|^2 + eps |f|^2 (+ w_s |J_swing qacc - a_swing|^2 during a step)
         s.t. M_b qacc + h_b = J_b^T f          (the floating base's 6 rows of M qacc + h = S^T tau + J^T f)
              J_foot qacc = -K_c J_foot qvel    (each held foot: 6 rows, its drift damped)
              |f_x|, |f_y| <= mu f_z, f_z >= 0  (friction pyramids; the CoP inside the soles)
@@ -334,13 +343,43 @@ class RmpTorque:
     level 2 also turns the torso back to its standing orientation at
     `torso_gain` (1/s; a frame motion, angular part only). The torque is applied
     through the same PD actuators as `posture`'s: `q_ref = q + tau / kp`,
-    `qd_ref = qd` make `kp (q_ref - q) + kd (qd_ref - qd) = tau` (MuJoCo's
-    implicit damping adds `kd (qd - qd')`, a few N m during fast motions), so
-    the torque limits are the same. Other keywords go to the regulator or the
-    controller (defaults in TORQUE_TUNED)."""
+    `qd_ref = qd` make `kp (q_ref - q) + kd (qd_ref - qd) = tau`, and the torque
+    adds `kd dt qacc` for the damping MuJoCo integrates implicitly
+    (`kd (qd - qd')`), so the torque limits are the same.
+
+    **Steps** (`steps` 1; 0 keeps both feet down: the `rmp-stance` loop). A
+    step starts when the capture point `xi = c + cd / omega0` (the LIPM's,
+    omega0 = sqrt(g / z) at the standing CoM height) leaves the hull of the
+    sole spheres scaled by `first_trigger` about its centre (`next_trigger`
+    for the steps after the first, `dwell` s after a landing). The swing foot
+    is the one on the side of the capture point when it lies more than
+    `side_step` m sideways of the CoM (a side step), else the other one (for a
+    push forward or backward: the right foot), then the feet alternate. It
+    lands at the capture point predicted for touchdown with the CoP at the
+    stance sole's centre, `xi_T = p + (xi - p) exp(omega0 swing_time)`, plus
+    `step_margin` m beyond it, at least `min_width` m sideways from the stance
+    foot on its own side and at most `max_reach` m ahead or behind it, `sink`
+    m below where it left: a minimum-jerk path of `swing_time` s and
+    `swing_height` m, then down at 0.2 m/s until it touches the floor (after
+    half the swing at least). The swing foot is released at level 1
+    (`set_contact_active`), its path (with `swing_feedback` 1/s on the measured
+    pose) is a frame motion at level 2, its contact forces are zero in the
+    torque QP and its acceleration (PD `swing_kp`, `swing_kd` on the path,
+    weight `swing_weight`) is a task there; the regulator's support is the
+    stance sole; the CoM command is the LIPM's own motion with the CoP at the
+    point of the stance sole (`stance_cop_margin` m inside its spheres' box)
+    nearest the capture point, `k_G` asked to zero; each stance sphere pushes
+    at least `min_normal_force` N. On landing the foot is held again where it
+    is. The robot faces +x: sideways is world y. Other keywords go to the
+    regulator or the controller (defaults in TORQUE_TUNED)."""
 
     def __init__(self, sim: Sim, horizon: float = 0.05, base_weight: float = 100.0, contact_damping: float = 20.0,
                  friction: float = 0.7, force_regularization: float = 1e-4, torso_gain: float = 0.5,
+                 steps: float = 1.0, first_trigger: float = 0.9, next_trigger: float = 1.2, dwell: float = 0.1,
+                 side_step: float = 0.05, swing_time: float = 0.15, swing_height: float = 0.04,
+                 step_margin: float = 0.06, min_width: float = 0.2, max_reach: float = 0.35, sink: float = 0.01,
+                 swing_feedback: float = 30.0, swing_kp: float = 1500.0, swing_kd: float = 77.0,
+                 swing_weight: float = 3000.0, stance_cop_margin: float = 0.02, min_normal_force: float = 30.0,
                  **gains: float):
         import daqp  # test-only dependency (crates/rmp-py/requirements-test.txt)
 
@@ -348,14 +387,16 @@ class RmpTorque:
         self.sim, self.horizon, self.kc = sim, horizon, contact_damping
         ctl, reg = split_gains(gains, TORQUE_TUNED)
         feet, points = sim.support()
+        self.points = points
         self.regulator = rmp.BalanceRegulator(sim.robot, feet, support_points=points, horizon=horizon, **reg)
         self.controller = rmp.BalanceController(sim.robot, feet, DT, **ctl)
-        mj = sim.mj
-        bodies = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
-        self.feet = bodies
+        mj, d = sim.mj, sim.d
+        self.foot_names = feet
+        self.feet = [mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, f) for f in feet]
         # The contact points: the bottoms of the feet's collision spheres.
-        self.spheres = [g for b in bodies for g in range(mj.ngeom)
+        self.spheres = [g for b in self.feet for g in range(mj.ngeom)
                         if mj.geom_bodyid[g] == b and mj.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE]
+        self.sphere_foot = np.array([self.feet.index(mj.geom_bodyid[g]) for g in self.spheres])
         nv, npt = mj.nv, len(self.spheres)
         self.nv, self.n = nv, nv + 3 * npt
         self.weight = np.ones(nv)
@@ -368,24 +409,45 @@ class RmpTorque:
         self.torso_gain, self.torso_upright = torso_gain, None
         self.torso_name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, sim.torso)
         self.hessian = np.diag(np.concatenate([self.weight, np.full(3 * npt, force_regularization)]))
+        self.steps, self.triggers, self.dwell = bool(steps), (first_trigger, next_trigger), dwell
+        self.side_step, self.swing_time, self.swing_height = side_step, swing_time, swing_height
+        self.step_margin, self.min_width, self.max_reach, self.sink = step_margin, min_width, max_reach, sink
+        self.swing_feedback, self.swing_kp, self.swing_kd = swing_feedback, swing_kp, swing_kd
+        self.swing_weight, self.stance_cop_margin = swing_weight, stance_cop_margin
+        self.min_normal_force = min_normal_force
+        self.omega = math.sqrt(9.81 / d.subtree_com[sim.base_body][2])
+        self.swing: Swing | None = None
+        self.taken, self.last_swing, self.since_landing = 0, None, 0.0
+        self.record: list[dict] = []  # per step: foot, start time, from, target, landing (xy, m) and its time
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
         sim, mj, d = self.sim, self.sim.mj, self.sim.d
         mujoco.mj_forward(mj, d)
+        mujoco.mj_subtreeVel(mj, d)
+        if self.steps:
+            self._plan_step()
         q, qd = sim.q(), sim.qd()
         base, twist = sim.base()
         want = self.regulator.desired(q, base, qd, twist)
         desired = {"com": want.com, "com_velocity": want.com_velocity, "angular_momentum": want.angular_momentum}
-        motion = None
+        motions = []
+        if self.swing is not None:
+            desired["com_velocity"], desired["angular_momentum"] = self._single_support_com(want.com_velocity), np.zeros(3)
+            motions.append(self.swing.frame_motion(self))
         if self.torso_gain > 0:  # the torso back to its standing orientation
             rot = sim.robot.frame_pose(self.torso_name, q, base)[:3, :3]
             if self.torso_upright is None:
                 self.torso_upright = rot.copy()
-            motion = (self.torso_name, self.torso_gain * rotation_vector(self.torso_upright @ rot.T), None)
-        qd_cmd, v0 = self.controller.tick(q, base, qd, twist, desired, frame_motion=motion)
+            motions.append((self.torso_name, self.torso_gain * rotation_vector(self.torso_upright @ rot.T), None))
+        qd_cmd, v0 = self.controller.tick(q, base, qd, twist, desired, frame_motion=motions or None)
         qvel_cmd = np.zeros(self.nv)  # rmp's [w_b; v_b; qd] as MuJoCo's free-joint [v_world; w_b] and joints
         qvel_cmd[:3], qvel_cmd[3:6], qvel_cmd[sim.vadr] = base[:3, :3] @ v0[3:], v0[:3], qd_cmd
-        qacc_target = (qvel_cmd - d.qvel) / self.horizon
+        tau = self._torques((qvel_cmd - d.qvel) / self.horizon)
+        return q + tau / sim.kp, qd
+
+    def _torques(self, qacc_target: np.ndarray) -> np.ndarray:
+        """The torque QP (see the class doc) for `qacc_target`; the joint torques, with the implicit damping's share."""
+        sim, mj, d = self.sim, self.sim.mj, self.sim.d
         mujoco.mj_fullM(mj, d, self.mass)
         bias = d.qfrc_bias - d.qfrc_passive
         jac = np.zeros((3 * len(self.spheres), self.nv))
@@ -396,11 +458,8 @@ class RmpTorque:
         nv, n, nf = self.nv, self.n, self.n - self.nv
         joints = sim.vadr
         dynamics = np.hstack([self.mass[:6], -jac[:, :6].T])
-        feet = []
-        for b in self.feet:
-            mujoco.mj_jacBody(mj, d, self.jp, self.jr, b)
-            feet.append(np.vstack([self.jp, self.jr]))
-        feet = np.vstack(feet)
+        swing = None if self.swing is None else self.swing.foot
+        feet = np.vstack([self._foot_jacobian(k) for k in range(len(self.feet)) if k != swing])
         held = np.hstack([feet, np.zeros((feet.shape[0], nf))])
         held_value = -self.kc * feet @ d.qvel
         friction = np.hstack([np.zeros((self.pyramid.shape[0], nv)), self.pyramid])
@@ -413,13 +472,154 @@ class RmpTorque:
         box_lo, box_hi = np.full(n, -1e6), np.full(n, 1e6)
         box_lo[nv + 2::3] = 0.0
         cost = np.concatenate([-self.weight * qacc_target, np.zeros(nf)])
-        z, _, flag, _ = self.daqp.solve(self.hessian, cost, a, np.concatenate([box_hi, upper]),
+        hessian = self.hessian
+        if swing is not None:
+            for k in np.flatnonzero(self.sphere_foot == swing):  # the swing foot pushes nowhere
+                box_lo[nv + 3 * k:nv + 3 * k + 3] = box_hi[nv + 3 * k:nv + 3 * k + 3] = 0.0
+            for k in np.flatnonzero(self.sphere_foot != swing):
+                box_lo[nv + 3 * k + 2] = self.min_normal_force
+            js = self._foot_jacobian(swing)
+            hessian = hessian.copy()
+            hessian[:nv, :nv] += self.swing_weight * js.T @ js
+            cost[:nv] -= self.swing_weight * js.T @ self.swing.acceleration(self, js @ d.qvel)
+        z, _, flag, _ = self.daqp.solve(hessian, cost, a, np.concatenate([box_hi, upper]),
                                         np.concatenate([box_lo, lower]),
                                         np.concatenate([np.zeros(n), sense]).astype(np.int32))
         if flag < 1:
             raise rmp.UndefinedError(f"the torque QP failed (daqp exit flag {flag})")
         tau = (self.mass @ z[:nv] + bias - jac.T @ z[nv:])[joints]
-        return q + tau / sim.kp, qd
+        return tau + sim.kd * DT * z[:nv][joints]
+
+    def _foot_jacobian(self, k: int) -> np.ndarray:
+        """Foot k's world [linear; angular] Jacobian (6 x nv) at its body origin."""
+        mujoco.mj_jacBody(self.sim.mj, self.sim.d, self.jp, self.jr, self.feet[k])
+        return np.vstack([self.jp, self.jr])
+
+    def foot_pose(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Foot k's origin and rotation in the world."""
+        d, b = self.sim.d, self.feet[k]
+        return d.xpos[b].copy(), d.xmat[b].reshape(3, 3).copy()
+
+    def sole(self, k: int) -> np.ndarray:
+        """The xy of foot k's sphere centres."""
+        return np.array([self.sim.d.geom_xpos[g][:2] for g, f in zip(self.spheres, self.sphere_foot) if f == k])
+
+    def capture_point(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The LIPM's capture point (xy), the CoM and its velocity, from MuJoCo's state."""
+        d, b = self.sim.d, self.sim.base_body
+        c, v = d.subtree_com[b].copy(), d.subtree_linvel[b].copy()
+        return c[:2] + v[:2] / self.omega, c, v
+
+    def _plan_step(self) -> None:
+        """Lands the swing foot, or starts a step when the capture point leaves the scaled sole hull."""
+        d = self.sim.d
+        if self.swing is not None:
+            self.swing.elapsed += DT
+            if self.swing.elapsed > 0.5 * self.swing_time and self._touches(self.swing.foot):
+                self.controller.set_contact_active(self.foot_names[self.swing.foot], True)
+                self.regulator.set_support_points(self.points)
+                self.record[-1].update(landed=self.foot_pose(self.swing.foot)[0][:2].round(4).tolist(),
+                                       landed_at=round(d.time, 4))
+                self.swing, self.since_landing = None, 0.0
+            return
+        self.since_landing += DT
+        scale = self.triggers[min(self.taken, 1)]
+        if self.since_landing > self.dwell and not inside(self.capture_point()[0], np.vstack([self.sole(0), self.sole(1)]), scale):
+            self._start_step()
+
+    def _start_step(self) -> None:
+        """Picks the swing foot and its landing point (see the class doc) and releases it."""
+        xi, c, _ = self.capture_point()
+        ys = [self.foot_pose(k)[0][1] for k in range(2)]
+        side = xi[1] - c[1]
+        foot = int(np.argmin(ys)) if side >= 0 else int(np.argmax(ys))  # the foot away from the capture point
+        if self.taken == 0 and abs(side) > self.side_step:
+            foot = 1 - foot
+        elif self.taken > 0:
+            foot = 1 - self.last_swing
+        start, rot = self.foot_pose(foot)
+        stance = self.foot_pose(1 - foot)[0]
+        centre = self.sole(1 - foot).mean(axis=0)
+        xi_t = centre + (xi - centre) * math.exp(self.omega * self.swing_time)
+        away = (xi_t - centre) / (np.linalg.norm(xi_t - centre) + 1e-9)
+        target = xi_t + self.step_margin * away + start[:2] - self.sole(foot).mean(axis=0)
+        width = start[1] - stance[1]
+        if np.sign(target[1] - stance[1]) != np.sign(width) or abs(target[1] - stance[1]) < self.min_width:
+            target[1] = stance[1] + np.sign(width) * self.min_width
+        target[0] = stance[0] + np.clip(target[0] - stance[0], -self.max_reach, self.max_reach)
+        self.swing = Swing(foot, start, np.array([target[0], target[1], start[2] - self.sink]), rot)
+        self.taken, self.last_swing = self.taken + 1, foot
+        self.record.append({"foot": self.foot_names[foot], "at": round(self.sim.d.time, 4),
+                            "from": start[:2].round(4).tolist(), "target": self.swing.target[:2].round(4).tolist()})
+        self.controller.set_contact_active(self.foot_names[foot], False)
+        self.regulator.set_support_points([p for p in self.points if p[0] == self.foot_names[1 - foot]])
+
+    def _single_support_com(self, com_velocity: np.ndarray) -> np.ndarray:
+        """The LIPM's CoM velocity `horizon` ahead with the CoP at the stance sole's point nearest the capture point."""
+        xi, c, v = self.capture_point()
+        sole = self.sole(1 - self.swing.foot)
+        cop = np.clip(xi, sole.min(axis=0) + self.stance_cop_margin, sole.max(axis=0) - self.stance_cop_margin)
+        out = np.array(com_velocity, dtype=float)
+        out[:2] = v[:2] + self.horizon * self.omega**2 * (c[:2] - cop)
+        return out
+
+    def _touches(self, k: int) -> bool:
+        mj, d = self.sim.mj, self.sim.d
+        return any(self.feet[k] in (mj.geom_bodyid[c.geom1], mj.geom_bodyid[c.geom2]) for c in d.contact[: d.ncon])
+
+
+class Swing:
+    """A swing foot's path: minimum jerk from `start` to `target` in the loop's `swing_time`, lifted by
+    `swing_height` at mid-swing, then down at 0.2 m/s; its orientation held at `rot`."""
+
+    def __init__(self, foot: int, start: np.ndarray, target: np.ndarray, rot: np.ndarray):
+        self.foot, self.start, self.target, self.rot, self.elapsed = foot, start, target, rot, 0.0
+
+    def path(self, loop: RmpTorque) -> tuple[np.ndarray, np.ndarray]:
+        """The foot origin's position and velocity now."""
+        T, s = loop.swing_time, min(self.elapsed / loop.swing_time, 1.0)
+        blend, rate = 10 * s**3 - 15 * s**4 + 6 * s**5, (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+        p = self.start + blend * (self.target - self.start)
+        v = rate * (self.target - self.start)
+        p[2] += loop.swing_height * 16 * s**2 * (1 - s) ** 2
+        v[2] = -0.2 if s >= 1 else v[2] + loop.swing_height * 32 * s * (1 - s) * (1 - 2 * s) / T
+        return p, v
+
+    def frame_motion(self, loop: RmpTorque) -> tuple[str, np.ndarray, np.ndarray]:
+        """Level 2's frame motion: the path's velocity plus feedback on the measured pose."""
+        p, v = self.path(loop)
+        pos, rot = loop.foot_pose(self.foot)
+        k = loop.swing_feedback
+        return loop.foot_names[self.foot], k * rotation_vector(self.rot @ rot.T), v + k * (p - pos)
+
+    def acceleration(self, loop: RmpTorque, velocity: np.ndarray) -> np.ndarray:
+        """The torque QP's [linear; angular] acceleration task: PD on the path and the start orientation."""
+        p, v = self.path(loop)
+        pos, rot = loop.foot_pose(self.foot)
+        kp, kd = loop.swing_kp, loop.swing_kd
+        return np.concatenate([kp * (p - pos) + kd * (v - velocity[:3]), kp * rotation_vector(self.rot @ rot.T) - kd * velocity[3:]])
+
+
+def inside(point: np.ndarray, pts: np.ndarray, scale: float) -> bool:
+    """Whether `point` is inside the convex hull of `pts` (xy) scaled by `scale` about their mean."""
+    centre = pts.mean(axis=0)
+    hull = [centre + scale * (np.array(p) - centre) for p in convex_hull(sorted(map(tuple, pts)))]
+    return all((q[0] - p[0]) * (point[1] - p[1]) - (q[1] - p[1]) * (point[0] - p[0]) >= 0
+               for p, q in zip(hull, hull[1:] + hull[:1]))
+
+
+def convex_hull(pts: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Andrew's monotone chain, counter-clockwise, of sorted points."""
+    hull: list[tuple[float, float]] = []
+    for chain in (pts, pts[::-1]):
+        start = len(hull)
+        for p in chain:
+            while len(hull) >= start + 2 and ((hull[-1][0] - hull[-2][0]) * (p[1] - hull[-2][1])
+                                               - (hull[-1][1] - hull[-2][1]) * (p[0] - hull[-2][0])) <= 0:
+                hull.pop()
+            hull.append(p)
+        hull.pop()
+    return hull
 
 
 def rotation_vector(r: np.ndarray) -> np.ndarray:
@@ -433,13 +633,21 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # horizon 0.02 s -> 7.5 / 13.25 N s, 0.05 s -> 7.75 / 14.75 (0.01 s: 1.25 / 2.25); base_weight 100 (1:
 # 7.5 / 13.25); the k_G task on (angular_momentum_weight 1, default damping and hip strategy): 8.25 / 15.75,
 # damping 2 /s 6.75 / 14.5, hip strategy 0: 7.75 / 15.25; capture_point_gain 1 (0: 6.75 / 11, 3: 8.25 / 15)).
-# torso_gain 0.5 /s with frame_weight 0.1 (the torso's orientation task, weak beside the CoM and k_G): without
-# it the torso stays bent after a push (31 degrees 4.5 s after 7.5 N s forward; 5.7 with it), at the cost of
-# 1 N s sideways (8.25 / 14.75 N s; torso_gain 2: 8.0 / 14.5).
+# torso_gain 0.5 /s (the torso's orientation task): without it the torso stays bent after a push (31 degrees
+# 4.5 s after 7.5 N s forward; 5.7 with it). frame_weight 1 (the torso's and a swing foot's frame motions
+# beside the CoM and k_G; at 0.1, before the loop stepped, stance survived 8.25 / 14.75 N s).
+# The step's figures (RmpTorque's keywords; bisections at 0, 45, ..., 315 degrees, 5 s runs, in N s):
+# swing_time 0.2 s, step_margin 0.03 m and no side step (the unloaded foot always): 15.75 / 11.75 / 14.5 /
+# 13.5 / 18.25 / 13.5 / 14.5 / 12.75; with swing_time 0.15, step_margin 0.06, the side step (side_step
+# 0.05 m, min_width 0.2 m, next_trigger 1.2) the defaults' 16.25 / 12.5 / 14.5 / 17.5 / 16.0 / 17.5 / 15.0
+# / 13.5. Stepping in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm
+# behind its path, landing 0.1 s late) and stood with 1500 and 1000 or more; 12 N s forward fell with sink
+# 0 (a late landing) and stood with 0.01 m (3 s runs, swing_time 0.2).
 TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
-                "frame_weight": 0.1}
+                "frame_weight": 1.0}
 
-CONTROLLERS = {"posture": PostureHold, "rmp": RmpTorque, "rmp-velocity": RmpBalance}
+CONTROLLERS = {"posture": PostureHold, "rmp": RmpTorque, "rmp-stance": functools.partial(RmpTorque, steps=0.0),
+               "rmp-velocity": RmpBalance}
 
 # The keywords of rmp.BalanceController; the others go to rmp.BalanceRegulator.
 CONTROLLER_KEYS = {"com_weight", "frame_weight", "angular_momentum_weight", "com_gain", "inertia_gain", "posture_gain",
@@ -532,6 +740,8 @@ def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: fl
     if log:
         log.close()
     out = {"fell": fell, "impulse": impulse, "direction": direction, "max_tilt": max_tilt, "com_excursion": excursion}
+    if getattr(ctl, "steps", False):
+        out["steps"] = ctl.record
     return {**out, "controller_error": error} if error else out
 
 

@@ -69,6 +69,28 @@ def test_the_torque_loop_survives_a_push_that_topples_posture(sim):
     assert sim.tilt() < np.radians(8.0)
 
 
+@pytest.mark.parametrize("impulse, direction", [(12.0, 0.0), (14.0, 180.0)])
+def test_a_step_catches_a_push_that_the_stance_loop_cannot(sim, impulse, direction):
+    """Beyond the LIPM's capture bound without a step (9.75 N s forward, 11.74 backward:
+    docs/balance.md), the torque loop with its feet kept down falls, and with steps it stands for
+    5 s: the first step lands within 3 cm of its target, more than 10 cm from where it left in the
+    push's direction, and by the end the torso is back within 10 degrees of vertical."""
+    assert pr.run(sim, "rmp-stance", impulse, direction, 5.0)["fell"]
+    r = pr.run(sim, "rmp", impulse, direction, 5.0)
+    assert not r["fell"], r
+    first = r["steps"][0]
+    assert np.linalg.norm(np.subtract(first["landed"], first["target"])) < 0.03, first
+    u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
+    assert u @ np.subtract(first["landed"], first["from"]) > 0.1, first
+    assert sim.tilt() < np.radians(10.0)
+
+
+def test_no_step_without_a_push(sim):
+    """At rest and after a 3 N s push (the capture point well inside the feet) the loop takes no step."""
+    for impulse in (0.0, 3.0):
+        assert pr.run(sim, "rmp", impulse, 0.0, 2.0)["steps"] == []
+
+
 def test_mcap_log_reduces_to_mujoco_com(sim, tmp_path):
     """The --mcap log (JointState + /tf) reduced by rmp: the CoM at every sample is MuJoCo's."""
     out, trace = tmp_path / "push.mcap", []
@@ -144,7 +166,7 @@ def test_tipping_impulse_is_where_a_pushed_rigid_body_goes_over(direction):
         return d
 
     d = settled()
-    hull = pe.convex_hull(sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]}))
+    hull = pr.convex_hull(sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]}))
     assert len(hull) == 4
     com = d.subtree_com[1].copy()
     mass = float(mj.body_subtreemass[1])
