@@ -375,7 +375,7 @@ class RmpTorque:
 
     def __init__(self, sim: Sim, horizon: float = 0.05, base_weight: float = 100.0, contact_damping: float = 20.0,
                  friction: float = 0.7, force_regularization: float = 1e-4, torso_gain: float = 0.5,
-                 steps: float = 1.0, first_trigger: float = 0.9, next_trigger: float = 1.2, dwell: float = 0.1,
+                 steps: float = 1.0, first_trigger: float = 0.6, next_trigger: float = 1.2, dwell: float = 0.1,
                  side_step: float = 0.05, swing_time: float = 0.15, swing_height: float = 0.04,
                  step_margin: float = 0.06, min_width: float = 0.2, max_reach: float = 0.35, sink: float = 0.01,
                  swing_feedback: float = 30.0, swing_kp: float = 1500.0, swing_kd: float = 77.0,
@@ -639,8 +639,11 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # The step's figures (RmpTorque's keywords; bisections at 0, 45, ..., 315 degrees, 5 s runs, in N s):
 # swing_time 0.2 s, step_margin 0.03 m and no side step (the unloaded foot always): 15.75 / 11.75 / 14.5 /
 # 13.5 / 18.25 / 13.5 / 14.5 / 12.75; with swing_time 0.15, step_margin 0.06, the side step (side_step
-# 0.05 m, min_width 0.2 m, next_trigger 1.2) the defaults' 16.25 / 12.5 / 14.5 / 17.5 / 16.0 / 17.5 / 15.0
-# / 13.5. Stepping in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm
+# 0.05 m, min_width 0.2 m, next_trigger 1.2) and first_trigger 0.9: 16.25 / 12.5 / 14.5 / 17.5 / 16.0 /
+# 17.5 / 15.0 / 13.5; first_trigger 0.75: 16.25 / 15.75 / 13.75 / 18.0 / 17.0 / 17.25 / 13.75 / 15.5; 0.6
+# (the default: the step starts before the push has tipped the robot onto one sole): 15.5 / 15.75 / 15.25 /
+# 17.25 / 17.0 / 17.25 / 15.25 / 15.75. Sideways (90 / 270) with first_trigger 0.6: swing_time 0.12 and
+# step_margin 0.1 give 17.0 / 17.0 but 9.75 forward; 0.12 and 0.06: 15.75 / 16.0, 11.0 at 315. Stepping in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm
 # behind its path, landing 0.1 s late) and stood with 1500 and 1000 or more; 12 N s forward fell with sink
 # 0 (a late landing) and stood with 0.01 m (3 s runs, swing_time 0.2).
 TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
