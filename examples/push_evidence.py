@@ -158,17 +158,20 @@ def main() -> None:
 
 
 def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], out: pathlib.Path) -> None:
-    """The polar plot: each controller's largest survived impulse, the rigid-body and the LIPM bounds."""
+    """The polar plot: each controller's largest survived impulse, 1.5x posture's, the rigid-body and the LIPM bounds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(5.5, 6.2))
+    fig = plt.figure(figsize=(5.5, 7.0))
     ax = fig.add_subplot(projection="polar")
     closed = DIRECTIONS + DIRECTIONS[:1]
     ax.plot([math.radians(a) for a in closed], [bound[a] for a in closed], "k--", lw=1, label="LIPM capture bound")
     ax.plot([math.radians(a) for a in closed], [rigid[a] for a in closed], "k:", lw=1, label="rigid-body tipping bound")
+    posture = {x["direction"]: x["max_impulse"] for x in results if x["controller"] == "posture"}
+    ax.plot([math.radians(a) for a in closed], [1.5 * posture[a] for a in closed], color="gray", ls="-.", lw=1,
+            label="1.5x posture (the goal)")
     for c in CONTROLLERS:
         r = sorted((x for x in results if x["controller"] == c), key=lambda x: x["direction"])
         theta = [math.radians(x["direction"]) for x in r] + [math.radians(r[0]["direction"])]
