@@ -1,4 +1,5 @@
-"""The largest survived push of `posture`, `rmp`, `rmp-stance` and `rmp-velocity` in 8 directions (examples/push_recovery.py --search).
+"""The largest survived push of `posture`, `rmp`, `rmp-stance` and `rmp-velocity` in 8 directions
+(examples/push_recovery.py --search).
 
 Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes; for `rmp`,
 which steps, checked on a 0.25 N s grid below it, see `grid`),
@@ -23,6 +24,9 @@ from _draw import have_matplotlib
 
 DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
 CONTROLLERS = ["posture", "rmp", "rmp-stance", "rmp-velocity"]
+# The controllers whose survival need not be monotone in the impulse (a step can catch a push that a
+# smaller one, stepping differently, does not): their bisection is checked on a grid below it.
+GRID = {"rmp"}
 
 
 def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
@@ -113,15 +117,11 @@ def one(job: tuple[str, str, float, float]) -> dict:
     return {"controller": controller, **found, **grid(sim, controller, direction, seconds, found["max_impulse"])}
 
 
-# The controllers whose survival need not be monotone in the impulse (a step can catch a push that a
-# smaller one, stepping differently, does not): their bisection is checked on a grid below it.
-GRID = {"rmp"}
-
-
 def grid(sim: pr.Sim, controller: str, direction: float, seconds: float, found: float, tol: float = 0.25) -> dict:
     """Every impulse tol, 2 tol, ... up to the bisection's `found`: "max_impulse" becomes the largest
     with every grid impulse up to it survived, "bisected" keeps `found`, "falls" lists the others."""
-    falls = [float(j) for j in np.arange(tol, found + 1e-9, tol) if pr.run(sim, controller, float(j), direction, seconds)["fell"]]
+    falls = [float(j) for j in np.arange(tol, found + 1e-9, tol)
+             if pr.run(sim, controller, float(j), direction, seconds)["fell"]]
     return {"max_impulse": min(falls) - tol if falls else found, "bisected": found, "falls": falls}
 
 
@@ -158,7 +158,8 @@ def main() -> None:
 
 
 def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], out: pathlib.Path) -> None:
-    """The polar plot: each controller's largest survived impulse, 1.5x posture's, the rigid-body and the LIPM bounds."""
+    """The polar plot: each controller's largest survived impulse, 1.5x posture's, the rigid-body and the
+    LIPM bounds."""
     import matplotlib
 
     matplotlib.use("Agg")

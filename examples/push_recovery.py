@@ -44,8 +44,7 @@ so it cannot stand still under posture holding and is no push-recovery test.
 (m, horizontal, from the CoM before the push)}, plus "controller_error" when the
 controller refused the state (counted as a fall), "steps" for `rmp` (per step: the
 foot, its start time, where it left, its target and landing point, xy in m, and
-its landing time);
-`--search` adds "max_impulse".
+its landing time); `--search` adds "max_impulse".
 
 Needs the test-only packages `mujoco`, `example-robot-data` (the G1), `daqp`
 (the torque QP of `rmp`) and, for --mcap, `mcap-ros2-support`
@@ -353,8 +352,9 @@ class RmpTorque:
     sole spheres scaled by `first_trigger` about its centre (`next_trigger`
     for the steps after the first, `dwell` s after a landing). The swing foot
     is the one on the side of the capture point when it lies more than
-    `side_step` m sideways of the CoM (a side step), else the other one (for a
-    push forward or backward: the right foot), then the feet alternate. It
+    `side_step` m sideways of the CoM (a side step), else the one on the other
+    side (for a push forward or backward: the right foot), then the feet
+    alternate. It
     lands at the capture point predicted for touchdown with the CoP at the
     stance sole's centre, `xi_T = p + (xi - p) exp(omega0 swing_time)`, plus
     `step_margin` m beyond it, at least `min_width` m sideways from the stance
@@ -432,7 +432,8 @@ class RmpTorque:
         desired = {"com": want.com, "com_velocity": want.com_velocity, "angular_momentum": want.angular_momentum}
         motions = []
         if self.swing is not None:
-            desired["com_velocity"], desired["angular_momentum"] = self._single_support_com(want.com_velocity), np.zeros(3)
+            desired["com_velocity"] = self._single_support_com(want.com_velocity)
+            desired["angular_momentum"] = np.zeros(3)
             motions.append(self.swing.frame_motion(self))
         if self.torso_gain > 0:  # the torso back to its standing orientation
             rot = sim.robot.frame_pose(self.torso_name, q, base)[:3, :3]
@@ -524,7 +525,8 @@ class RmpTorque:
             return
         self.since_landing += DT
         scale = self.triggers[min(self.taken, 1)]
-        if self.since_landing > self.dwell and not inside(self.capture_point()[0], np.vstack([self.sole(0), self.sole(1)]), scale):
+        soles = np.vstack([self.sole(0), self.sole(1)])
+        if self.since_landing > self.dwell and not inside(self.capture_point()[0], soles, scale):
             self._start_step()
 
     def _start_step(self) -> None:
@@ -564,6 +566,7 @@ class RmpTorque:
         return out
 
     def _touches(self, k: int) -> bool:
+        """Whether foot k has a contact in MuJoCo."""
         mj, d = self.sim.mj, self.sim.d
         return any(self.feet[k] in (mj.geom_bodyid[c.geom1], mj.geom_bodyid[c.geom2]) for c in d.contact[: d.ncon])
 
@@ -597,7 +600,8 @@ class Swing:
         p, v = self.path(loop)
         pos, rot = loop.foot_pose(self.foot)
         kp, kd = loop.swing_kp, loop.swing_kd
-        return np.concatenate([kp * (p - pos) + kd * (v - velocity[:3]), kp * rotation_vector(self.rot @ rot.T) - kd * velocity[3:]])
+        return np.concatenate([kp * (p - pos) + kd * (v - velocity[:3]),
+                               kp * rotation_vector(self.rot @ rot.T) - kd * velocity[3:]])
 
 
 def inside(point: np.ndarray, pts: np.ndarray, scale: float) -> bool:
@@ -643,9 +647,10 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # 17.5 / 15.0 / 13.5; first_trigger 0.75: 16.25 / 15.75 / 13.75 / 18.0 / 17.0 / 17.25 / 13.75 / 15.5; 0.6
 # (the default: the step starts before the push has tipped the robot onto one sole): 15.5 / 15.75 / 15.25 /
 # 17.25 / 17.0 / 17.25 / 15.25 / 15.75. Sideways (90 / 270) with first_trigger 0.6: swing_time 0.12 and
-# step_margin 0.1 give 17.0 / 17.0 but 9.75 forward; 0.12 and 0.06: 15.75 / 16.0, 11.0 at 315. Stepping in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm
-# behind its path, landing 0.1 s late) and stood with 1500 and 1000 or more; 12 N s forward fell with sink
-# 0 (a late landing) and stood with 0.01 m (3 s runs, swing_time 0.2).
+# step_margin 0.1 give 17.0 / 17.0 but 9.75 forward; 0.12 and 0.06: 15.75 / 16.0, 11.0 at 315. Stepping
+# in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm behind its path,
+# landing 0.1 s late) and stood with swing_kp 1500 and swing_weight 1000 or more; 12 N s forward fell with
+# sink 0 (a late landing) and stood with 0.01 m (3 s runs, swing_time 0.2).
 TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
                 "frame_weight": 1.0}
 
