@@ -641,8 +641,9 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # 4.5 s after 7.5 N s forward; 5.7 with it). frame_weight 1 (the torso's and a swing foot's frame motions
 # beside the CoM and k_G; at 0.1, before the loop stepped, stance survived 8.25 / 14.75 N s).
 # The step's figures (RmpTorque's keywords; bisections at 0, 45, ..., 315 degrees, 5 s runs, in N s):
-# swing_time 0.2 s, step_margin 0.03 m and no side step (the unloaded foot always): 15.75 / 11.75 / 14.5 /
-# 13.5 / 18.25 / 13.5 / 14.5 / 12.75; with swing_time 0.15, step_margin 0.06, the side step (side_step
+# swing_time 0.2 s, step_margin 0.03 m and no side step (the unloaded foot always), in a scratch version that
+# started no step before 12 ms after the push (which the controller cannot know): 15.75 / 11.75 / 14.5 /
+# 13.5 / 18.25 / 13.5 / 14.5 / 12.75; this loop with swing_time 0.15, step_margin 0.06, the side step (side_step
 # 0.05 m, min_width 0.2 m, next_trigger 1.2) and first_trigger 0.9: 16.25 / 12.5 / 14.5 / 17.5 / 16.0 /
 # 17.5 / 15.0 / 13.5; first_trigger 0.75: 16.25 / 15.75 / 13.75 / 18.0 / 17.0 / 17.25 / 13.75 / 15.5; 0.6
 # (the default: the step starts before the push has tipped the robot onto one sole): 15.5 / 15.75 / 15.25 /
