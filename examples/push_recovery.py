@@ -423,8 +423,8 @@ class RmpTorque:
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
         sim, mj, d = self.sim, self.sim.mj, self.sim.d
         mujoco.mj_forward(mj, d)
-        mujoco.mj_subtreeVel(mj, d)
         if self.steps:
+            mujoco.mj_subtreeVel(mj, d)  # the CoM velocity of capture_point, which mj_forward leaves out
             self._plan_step()
         q, qd = sim.q(), sim.qd()
         base, twist = sim.base()
