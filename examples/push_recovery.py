@@ -43,8 +43,8 @@ so it cannot stand still under posture holding and is no push-recovery test.
 `--json` writes {"fell", "impulse", "direction", "max_tilt" (rad), "com_excursion"
 (m, horizontal, from the CoM before the push)}, plus "controller_error" when the
 controller refused the state (counted as a fall), "steps" for `rmp` (per step: the
-foot, its start time, where it left, its target and landing point, xy in m, and
-its landing time); `--search` adds "max_impulse".
+foot, its start time, where it left, its target and landing point, xy in m, its
+landing time, and "closing": true for a closing step); `--search` adds "max_impulse".
 
 Needs the test-only packages `mujoco`, `example-robot-data` (the G1), `daqp`
 (the torque QP of `rmp`) and, for --mcap, `mcap-ros2-support`
@@ -347,19 +347,21 @@ class RmpTorque:
     (`kd (qd - qd')`), so the torque limits are the same.
 
     **Steps** (`steps` 1; 0 keeps both feet down: the `rmp-stance` loop). A
-    step starts when the capture point `xi = c + cd / omega0` (the LIPM's,
+    step starts when the CoM's capture point `c + cd / omega0` (the LIPM's,
     omega0 = sqrt(g / z) at the standing CoM height) leaves the hull of the
     sole spheres scaled by `first_trigger` about its centre (`next_trigger`
-    for the steps after the first, `dwell` s after a landing). The swing foot
-    is the one on the side of the capture point when it lies more than
-    `side_step` m sideways of the CoM (a side step), else the one on the other
-    side (for a push forward or backward: the right foot), then the feet
-    alternate. It
-    lands at the capture point predicted for touchdown with the CoP at the
-    stance sole's centre, `xi_T = p + (xi - p) exp(omega0 swing_time)`, plus
-    `step_margin` m beyond it, at least `min_width` m sideways from the stance
-    foot on its own side and at most `max_reach` m ahead or behind it, `sink`
-    m below where it left: a minimum-jerk path of `swing_time` s and
+    for the steps after the first, `dwell` s after a landing). Its foot and
+    target use the capture point with the body's spin, `xi = c + (cd +
+    spin_capture (L x e_z) / (M z)) / omega0` (L the angular momentum about the
+    CoM, which the CoP must take out too). The swing foot is the one on the
+    side of `xi` when it lies more than `side_step` m sideways of the CoM (a
+    side step), else the one on the other side (for a push forward or
+    backward: the right foot), then the feet alternate. It lands at the
+    capture point predicted for touchdown with the CoP at the stance sole's
+    centre, `xi_T = p + (xi - p) exp(omega0 swing_time)`, plus `step_margin` m
+    beyond it, at least `min_width` and at most `max_width` m sideways from
+    the stance foot on its own side and at most `max_reach` m ahead or behind
+    it, `sink` m below the floor: a minimum-jerk path of `swing_time` s and
     `swing_height` m, then down at 0.2 m/s until it touches the floor (after
     half the swing at least). The swing foot is released at level 1
     (`set_contact_active`), its path (with `swing_feedback` 1/s on the measured
@@ -368,10 +370,18 @@ class RmpTorque:
     weight `swing_weight`) is a task there; the regulator's support is the
     stance sole; the CoM command is the LIPM's own motion with the CoP at the
     point of the stance sole (`stance_cop_margin` m inside its spheres' box)
-    nearest the capture point, `k_G` asked to zero; each stance sphere pushes
-    at least `min_normal_force` N. On landing the foot is held again where it
-    is. The robot faces +x: sideways is world y. Other keywords go to the
-    regulator or the controller (defaults in TORQUE_TUNED)."""
+    nearest `xi`, lowered by `swing_drop` m (at `drop_gain` 1/s: the leg
+    reaches farther), `k_G` asked to zero; each stance sphere pushes at least
+    `min_normal_force` N. On landing the foot is held again where it is; if
+    it landed more than `close_width` m sideways of the other foot, the other
+    foot takes a closing step to `close_to` m beside it (the same swing, the
+    CoM not lowered) as soon as the CoM's capture point is within
+    `close_reach` m of the landed foot sideways: legs that far apart cannot
+    keep both soles flat (the ankle rolls by at most 15 degrees), and a
+    closing step while the CoM is still between the feet leaves it on a
+    sole far from the CoM, which slides. The robot faces +x: sideways is world
+    y. Other keywords go to the regulator or the controller (defaults in
+    TORQUE_TUNED)."""
 
     def __init__(self, sim: Sim, horizon: float = 0.05, base_weight: float = 100.0, contact_damping: float = 20.0,
                  friction: float = 0.7, force_regularization: float = 1e-4, torso_gain: float = 0.5,
@@ -380,7 +390,8 @@ class RmpTorque:
                  step_margin: float = 0.06, min_width: float = 0.2, max_reach: float = 0.35, sink: float = 0.01,
                  swing_feedback: float = 30.0, swing_kp: float = 1500.0, swing_kd: float = 77.0,
                  swing_weight: float = 3000.0, stance_cop_margin: float = 0.02, min_normal_force: float = 30.0,
-                 **gains: float):
+                 swing_drop: float = 0.06, drop_gain: float = 10.0, spin_capture: float = 1.0, max_width: float = 0.47,
+                 close_width: float = 0.45, close_reach: float = 0.06, close_to: float = 0.24, **gains: float):
         import daqp  # test-only dependency (crates/rmp-py/requirements-test.txt)
 
         self.daqp = daqp
@@ -414,8 +425,11 @@ class RmpTorque:
         self.step_margin, self.min_width, self.max_reach, self.sink = step_margin, min_width, max_reach, sink
         self.swing_feedback, self.swing_kp, self.swing_kd = swing_feedback, swing_kp, swing_kd
         self.swing_weight, self.stance_cop_margin = swing_weight, stance_cop_margin
-        self.min_normal_force = min_normal_force
-        self.omega = math.sqrt(9.81 / d.subtree_com[sim.base_body][2])
+        self.min_normal_force, self.spin_capture = min_normal_force, spin_capture
+        self.swing_drop, self.drop_gain = swing_drop, drop_gain
+        self.max_width, self.close_width, self.close_reach, self.close_to = max_width, close_width, close_reach, close_to
+        self.height = d.subtree_com[sim.base_body][2]
+        self.omega = math.sqrt(9.81 / self.height)
         self.swing: Swing | None = None
         self.taken, self.last_swing, self.since_landing = 0, None, 0.0
         self.record: list[dict] = []  # per step: foot, start time, from, target, landing (xy, m) and its time
@@ -424,7 +438,7 @@ class RmpTorque:
         sim, mj, d = self.sim, self.sim.mj, self.sim.d
         mujoco.mj_forward(mj, d)
         if self.steps:
-            mujoco.mj_subtreeVel(mj, d)  # the CoM velocity of capture_point, which mj_forward leaves out
+            mujoco.mj_subtreeVel(mj, d)  # the CoM velocity and angular momentum of capture_point (not in mj_forward)
             self._plan_step()
         q, qd = sim.q(), sim.qd()
         base, twist = sim.base()
@@ -505,14 +519,22 @@ class RmpTorque:
         """The xy of foot k's sphere centres."""
         return np.array([self.sim.d.geom_xpos[g][:2] for g, f in zip(self.spheres, self.sphere_foot) if f == k])
 
-    def capture_point(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The LIPM's capture point (xy), the CoM and its velocity, from MuJoCo's state."""
+    def capture_point(self, spin: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The capture point (xy), the CoM and its velocity, from MuJoCo's state: the LIPM's `c + v / omega0`,
+        with `spin` plus `spin_capture (L x e_z) / (M z omega0)`, L the angular momentum about the CoM (the
+        CoM velocity that taking the body's spin out through the CoP adds)."""
         d, b = self.sim.d, self.sim.base_body
         c, v = d.subtree_com[b].copy(), d.subtree_linvel[b].copy()
-        return c[:2] + v[:2] / self.omega, c, v
+        lead = v[:2].copy()
+        if spin:
+            angular = d.subtree_angmom[b]
+            lead += self.spin_capture * np.array([angular[1], -angular[0]]) / (self.sim.mj.body_subtreemass[b] * self.height)
+        return c[:2] + lead / self.omega, c, v
 
     def _plan_step(self) -> None:
-        """Lands the swing foot, or starts a step when the capture point leaves the scaled sole hull."""
+        """Lands the swing foot; then closes the feet in if they landed wide apart, or starts a step when the
+        CoM's capture point (without the spin term: it arrives with the push and would start the step before
+        the push is all there) leaves the scaled sole hull."""
         d = self.sim.d
         if self.swing is not None:
             self.swing.elapsed += DT
@@ -524,9 +546,16 @@ class RmpTorque:
                 self.swing, self.since_landing = None, 0.0
             return
         self.since_landing += DT
+        xi = self.capture_point(spin=False)[0]
+        feet = [self.foot_pose(k)[0] for k in range(2)]
+        landed = self.last_swing
+        if (self.taken and abs(feet[0][1] - feet[1][1]) > self.close_width
+                and abs(xi[1] - feet[landed][1]) < self.close_reach):
+            self._close_in(1 - landed, feet)
+            return
         scale = self.triggers[min(self.taken, 1)]
         soles = np.vstack([self.sole(0), self.sole(1)])
-        if self.since_landing > self.dwell and not inside(self.capture_point()[0], soles, scale):
+        if self.since_landing > self.dwell and not inside(xi, soles, scale):
             self._start_step()
 
     def _start_step(self) -> None:
@@ -539,8 +568,7 @@ class RmpTorque:
             foot = 1 - foot
         elif self.taken > 0:
             foot = 1 - self.last_swing
-        start, rot = self.foot_pose(foot)
-        stance = self.foot_pose(1 - foot)[0]
+        start, stance = self.foot_pose(foot)[0], self.foot_pose(1 - foot)[0]
         centre = self.sole(1 - foot).mean(axis=0)
         xi_t = centre + (xi - centre) * math.exp(self.omega * self.swing_time)
         away = (xi_t - centre) / (np.linalg.norm(xi_t - centre) + 1e-9)
@@ -548,8 +576,21 @@ class RmpTorque:
         width = start[1] - stance[1]
         if np.sign(target[1] - stance[1]) != np.sign(width) or abs(target[1] - stance[1]) < self.min_width:
             target[1] = stance[1] + np.sign(width) * self.min_width
+        target[1] = stance[1] + np.clip(target[1] - stance[1], -self.max_width, self.max_width)
         target[0] = stance[0] + np.clip(target[0] - stance[0], -self.max_reach, self.max_reach)
-        self.swing = Swing(foot, start, np.array([target[0], target[1], start[2] - self.sink]), rot)
+        self._release(foot, target, self.swing_drop)
+
+    def _close_in(self, foot: int, feet: list[np.ndarray]) -> None:
+        """A closing step: foot `foot` to beside the other one, `close_to` m sideways of it."""
+        other = feet[1 - foot]
+        self._release(foot, np.array([other[0], other[1] + np.sign(feet[foot][1] - other[1]) * self.close_to]), 0.0)
+        self.record[-1]["closing"] = True
+
+    def _release(self, foot: int, target: np.ndarray, drop: float) -> None:
+        """Starts the swing of foot `foot` to `target` (xy; `sink` below the floor), the CoM lowered by `drop` m."""
+        start, rot = self.foot_pose(foot)
+        floor = min(start[2], self.foot_pose(1 - foot)[0][2])  # a foot that has lifted aims at the floor
+        self.swing = Swing(foot, start, np.array([target[0], target[1], floor - self.sink]), rot, drop)
         self.taken, self.last_swing = self.taken + 1, foot
         self.record.append({"foot": self.foot_names[foot], "at": round(self.sim.d.time, 4),
                             "from": start[:2].round(4).tolist(), "target": self.swing.target[:2].round(4).tolist()})
@@ -557,12 +598,15 @@ class RmpTorque:
         self.regulator.set_support_points([p for p in self.points if p[0] == self.foot_names[1 - foot]])
 
     def _single_support_com(self, com_velocity: np.ndarray) -> np.ndarray:
-        """The LIPM's CoM velocity `horizon` ahead with the CoP at the stance sole's point nearest the capture point."""
+        """The LIPM's CoM velocity `horizon` ahead with the CoP at the stance sole's point nearest the capture point,
+        the CoM lowered by the swing's drop (m, at `drop_gain` 1/s)."""
         xi, c, v = self.capture_point()
         sole = self.sole(1 - self.swing.foot)
         cop = np.clip(xi, sole.min(axis=0) + self.stance_cop_margin, sole.max(axis=0) - self.stance_cop_margin)
         out = np.array(com_velocity, dtype=float)
         out[:2] = v[:2] + self.horizon * self.omega**2 * (c[:2] - cop)
+        if self.swing.drop:
+            out[2] = self.drop_gain * (self.height - self.swing.drop - c[2])
         return out
 
     def _touches(self, k: int) -> bool:
@@ -573,10 +617,11 @@ class RmpTorque:
 
 class Swing:
     """A swing foot's path: minimum jerk from `start` to `target` in the loop's `swing_time`, lifted by
-    `swing_height` at mid-swing, then down at 0.2 m/s; its orientation held at `rot`."""
+    `swing_height` at mid-swing, then down at 0.2 m/s; its orientation held at `rot`; the CoM lowered by
+    `drop` m meanwhile."""
 
-    def __init__(self, foot: int, start: np.ndarray, target: np.ndarray, rot: np.ndarray):
-        self.foot, self.start, self.target, self.rot, self.elapsed = foot, start, target, rot, 0.0
+    def __init__(self, foot: int, start: np.ndarray, target: np.ndarray, rot: np.ndarray, drop: float):
+        self.foot, self.start, self.target, self.rot, self.drop, self.elapsed = foot, start, target, rot, drop, 0.0
 
     def path(self, loop: RmpTorque) -> tuple[np.ndarray, np.ndarray]:
         """The foot origin's position and velocity now."""
@@ -652,6 +697,15 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # in place unpushed fell with swing_kp 400 /s^2 and swing_weight 100 (the foot 2.5 cm behind its path,
 # landing 0.1 s late) and stood with swing_kp 1500 and swing_weight 1000 or more; 12 N s forward fell with
 # sink 0 (a late landing) and stood with 0.01 m (3 s runs, swing_time 0.2).
+# The side step (first falls on a 0.25 N s grid to the left / right, 5 s runs; the loop before these keywords:
+# bisection 15.25 / 15.25): swing_drop 0.06 m (no spin_capture): 18.0 to the left (a 0.5 N s grid from 15);
+# with spin_capture 1 (the trigger too): 20.0 / 20.0 (swing_drop 0.05: 20.0, 0.07: 19.0 to the left; at 20 N s
+# the trigger fired 2 ms into the push instead of 4, and the step landed 8 cm short); the trigger on the CoM's
+# capture point alone (spin_capture in the foot, target and CoP): 20.0 to the left; then max_width 0.47 m and the
+# closing step (close_width 0.45 m, close_reach 0.06 m): 21.25 / 21.25 (max_width 0.46: 20.75 / 20.5, 0.485:
+# 21.75 / 16.5). Closing in at once on landing (no close_reach): with close_width 0.4 the diagonal pushes closed in
+# too and fell from 7.5 N s at 45 and 315 degrees, with 0.45 from 10.25 N s at 60 degrees (the robot left on a sole
+# far from its CoM, which slid). A closing step only once the CoM had slowed below 0.3 m/s fell from 12 N s.
 TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
                 "frame_weight": 1.0}
 

@@ -2,6 +2,7 @@
 rmp's balance controller, and its MCAP log reduced by rmp."""
 
 import importlib.metadata
+import math
 import sys
 
 import numpy as np
@@ -69,12 +70,12 @@ def test_the_torque_loop_survives_a_push_that_topples_posture(sim):
     assert sim.tilt() < np.radians(8.0)
 
 
-@pytest.mark.parametrize("impulse, direction", [(12.0, 0.0), (14.0, 180.0)])
+@pytest.mark.parametrize("impulse, direction", [(12.0, 0.0), (13.0, 180.0), (19.0, 90.0), (19.0, 270.0)])
 def test_a_step_catches_a_push_that_the_stance_loop_cannot(sim, impulse, direction):
-    """Beyond the LIPM's capture bound without a step (9.75 N s forward, 11.74 backward:
-    docs/balance.md), the torque loop with its feet kept down falls, and with steps it stands for
-    5 s: the first step lands within 3 cm of its target, more than 10 cm from where it left in the
-    push's direction, and by the end the torso is back within 10 degrees of vertical."""
+    """Beyond the LIPM's capture bound without a step (9.75 N s forward, 11.74 backward, 18.49 and
+    18.52 sideways: docs/balance.md), the torque loop with its feet kept down falls, and with steps it
+    stands for 5 s: the first step lands within 3 cm of its target, more than 10 cm from where it left
+    in the push's direction, and by the end the torso is back within 10 degrees of vertical."""
     assert pr.run(sim, "rmp-stance", impulse, direction, 5.0)["fell"]
     r = pr.run(sim, "rmp", impulse, direction, 5.0)
     assert not r["fell"], r
@@ -83,6 +84,43 @@ def test_a_step_catches_a_push_that_the_stance_loop_cannot(sim, impulse, directi
     u = np.array([np.cos(np.radians(direction)), np.sin(np.radians(direction))])
     assert u @ np.subtract(first["landed"], first["from"]) > 0.1, first
     assert sim.tilt() < np.radians(10.0)
+
+
+@pytest.mark.parametrize("direction", [90.0, 270.0])
+def test_a_wide_side_step_is_followed_by_a_closing_step(sim, direction):
+    """19 N s sideways: the side step lands more than 0.45 m sideways of the other foot, which then
+    closes in (a legs-apart stance cannot keep both soles flat); the robot stands 5 s, its feet
+    ending 0.2-0.3 m apart sideways."""
+    r = pr.run(sim, "rmp", 19.0, direction, 5.0)
+    assert not r["fell"], r
+    side, closing = r["steps"][:2]
+    assert abs(side["landed"][1] - closing["from"][1]) > 0.45, r["steps"]
+    assert closing.get("closing") and "closing" not in side, r["steps"]
+    feet = [sim.d.xpos[b][1] for b in (sim.mj.body("left_ankle_roll_link").id, sim.mj.body("right_ankle_roll_link").id)]
+    assert 0.2 < abs(feet[0] - feet[1]) < 0.3, feet
+
+
+@pytest.mark.parametrize("direction", [90.0, 270.0])
+def test_rmp_survives_one_and_a_half_times_posture_sideways(sim, direction):
+    """The issue's goal where it is tightest (docs/balance.md): posture's largest survived push
+    (bisection to 0.25 N s) times 1.5, rounded up to the evidence's 0.25 N s grid, and the grid
+    point below it: the stepping loop stands 5 s after both."""
+    posture = pr.search(sim, "posture", direction, 5.0)["max_impulse"]
+    goal = math.ceil(1.5 * posture / 0.25) * 0.25
+    for impulse in (goal - 0.25, goal):
+        r = pr.run(sim, "rmp", impulse, direction, 5.0)
+        assert not r["fell"], (posture, r)
+
+
+def test_no_closing_step_while_the_com_is_between_the_feet(sim):
+    """10.25 N s at 60 degrees: the side step lands wide (more than 0.45 m), but the CoM stays between
+    the feet. Closing in at once (`close_reach` 1 m) leaves the robot on a sole far from its CoM, and
+    it falls; with the default it stands 5 s without a closing step."""
+    hasty = pr.run(sim, "rmp", 10.25, 60.0, 5.0, close_reach=1.0)
+    assert hasty["fell"] and hasty["steps"][1].get("closing"), hasty
+    r = pr.run(sim, "rmp", 10.25, 60.0, 5.0)
+    assert not r["fell"], r
+    assert not any(s.get("closing") for s in r["steps"]), r["steps"]
 
 
 def test_no_step_without_a_push(sim):
