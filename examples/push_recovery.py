@@ -356,7 +356,8 @@ class RmpTorque:
     CoM, which the CoP must take out too). The swing foot is the one on the
     side of `xi` when it lies more than `side_step` m sideways of the CoM (a
     side step), else the one on the other side (for a push forward or
-    backward: the right foot), then the feet alternate. It lands at the
+    backward: the right foot); a later step swings the foot whose sole's
+    centre is farther from `xi` (the nearer one stands). It lands at the
     capture point predicted for touchdown with the CoP at the stance sole's
     centre, `xi_T = p + (xi - p) exp(omega0 swing_time)`, plus `step_margin` m
     beyond it, at least `min_width` and at most `max_width` m sideways from
@@ -375,13 +376,14 @@ class RmpTorque:
     `min_normal_force` N. On landing the foot is held again where it is; if
     it landed more than `close_width` m sideways of the other foot, the other
     foot takes a closing step to `close_to` m beside it (the same swing, the
-    CoM not lowered) as soon as the CoM's capture point is within
-    `close_reach` m of the landed foot sideways: legs that far apart cannot
-    keep both soles flat (the ankle rolls by at most 15 degrees), and a
-    closing step while the CoM is still between the feet leaves it on a
-    sole far from the CoM, which slides. The robot faces +x: sideways is world
-    y. Other keywords go to the regulator or the controller (defaults in
-    TORQUE_TUNED)."""
+    CoM not lowered, at most `close_shift` m ahead or behind where it stood)
+    as soon as the CoM's capture point is within `close_reach` m of the
+    landed foot sideways: legs that far apart cannot keep both soles flat
+    (the ankle rolls by at most 15 degrees), a closing step while the CoM is
+    still between the feet leaves it on a sole far from the CoM, which
+    slides, and a diagonal one swings the leg across the stance foot, which
+    lifts and turns. The robot faces +x: sideways is world y. Other keywords
+    go to the regulator or the controller (defaults in TORQUE_TUNED)."""
 
     def __init__(self, sim: Sim, horizon: float = 0.05, base_weight: float = 100.0, contact_damping: float = 20.0,
                  friction: float = 0.7, force_regularization: float = 1e-4, torso_gain: float = 0.5,
@@ -391,7 +393,8 @@ class RmpTorque:
                  swing_feedback: float = 30.0, swing_kp: float = 1500.0, swing_kd: float = 77.0,
                  swing_weight: float = 3000.0, stance_cop_margin: float = 0.02, min_normal_force: float = 30.0,
                  swing_drop: float = 0.06, drop_gain: float = 10.0, spin_capture: float = 1.0, max_width: float = 0.47,
-                 close_width: float = 0.45, close_reach: float = 0.06, close_to: float = 0.24, **gains: float):
+                 close_width: float = 0.45, close_reach: float = 0.06, close_to: float = 0.24, close_shift: float = 0.04,
+                 **gains: float):
         import daqp  # test-only dependency (crates/rmp-py/requirements-test.txt)
 
         self.daqp = daqp
@@ -428,6 +431,7 @@ class RmpTorque:
         self.min_normal_force, self.spin_capture = min_normal_force, spin_capture
         self.swing_drop, self.drop_gain = swing_drop, drop_gain
         self.max_width, self.close_width, self.close_reach, self.close_to = max_width, close_width, close_reach, close_to
+        self.close_shift = close_shift
         self.height = d.subtree_com[sim.base_body][2]
         self.omega = math.sqrt(9.81 / self.height)
         self.swing: Swing | None = None
@@ -567,7 +571,7 @@ class RmpTorque:
         if self.taken == 0 and abs(side) > self.side_step:
             foot = 1 - foot
         elif self.taken > 0:
-            foot = 1 - self.last_swing
+            foot = int(np.argmax([np.linalg.norm(self.sole(k).mean(axis=0) - xi) for k in range(2)]))
         start, stance = self.foot_pose(foot)[0], self.foot_pose(1 - foot)[0]
         centre = self.sole(1 - foot).mean(axis=0)
         xi_t = centre + (xi - centre) * math.exp(self.omega * self.swing_time)
@@ -581,9 +585,11 @@ class RmpTorque:
         self._release(foot, target, self.swing_drop)
 
     def _close_in(self, foot: int, feet: list[np.ndarray]) -> None:
-        """A closing step: foot `foot` to beside the other one, `close_to` m sideways of it."""
-        other = feet[1 - foot]
-        self._release(foot, np.array([other[0], other[1] + np.sign(feet[foot][1] - other[1]) * self.close_to]), 0.0)
+        """A closing step: foot `foot` to `close_to` m sideways of the other one, beside it but at most
+        `close_shift` m ahead of or behind where it stands."""
+        other, own = feet[1 - foot], feet[foot]
+        x = own[0] + np.clip(other[0] - own[0], -self.close_shift, self.close_shift)
+        self._release(foot, np.array([x, other[1] + np.sign(own[1] - other[1]) * self.close_to]), 0.0)
         self.record[-1]["closing"] = True
 
     def _release(self, foot: int, target: np.ndarray, drop: float) -> None:
@@ -706,6 +712,11 @@ def rotation_vector(r: np.ndarray) -> np.ndarray:
 # 21.75 / 16.5). Closing in at once on landing (no close_reach): with close_width 0.4 the diagonal pushes closed in
 # too and fell from 7.5 N s at 45 and 315 degrees, with 0.45 from 10.25 N s at 60 degrees (the robot left on a sole
 # far from its CoM, which slid). A closing step only once the CoM had slowed below 0.3 m/s fell from 12 N s.
+# Between the table's directions (every 15 degrees, first falls on a 0.25 N s grid from 6 N s): the closing foot
+# beside the landed one (no close_shift) fell from 17.0 / 17.75 N s at 75 / 285 degrees (the landed foot lifted,
+# turned by 37 degrees and slid 11 cm under the diagonal swing); close_shift 0.04 m: from 20.5 / 20.5, but at 60
+# degrees from 12.5 (the feet alternating, the right foot stepped with the CoM 0.3 m from the left sole it stood
+# on); a later step by the foot farther from the capture point: from 16.75 at 60, 1.5x posture or more in all 24.
 TORQUE_TUNED = {"cop_margin": 0.0, "capture_point_gain": 1.0, "angular_momentum_weight": 1.0, "velocity_limit": 20.0,
                 "frame_weight": 1.0}
 

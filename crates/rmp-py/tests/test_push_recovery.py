@@ -100,9 +100,11 @@ def test_a_wide_side_step_is_followed_by_a_closing_step(sim, direction):
     assert 0.2 < abs(feet[0] - feet[1]) < 0.3, feet
 
 
-@pytest.mark.parametrize("direction", [90.0, 270.0])
-def test_rmp_survives_one_and_a_half_times_posture_sideways(sim, direction):
-    """The issue's goal where it is tightest (docs/balance.md): posture's largest survived push
+@pytest.mark.parametrize("direction", [60.0, 75.0, 90.0, 270.0, 285.0])
+def test_rmp_survives_one_and_a_half_times_posture(sim, direction):
+    """The issue's goal where it is tightest (docs/balance.md: sideways, and 75 and 285 degrees, the
+    only directions of 24 below it before the closing step kept to its side; 60, below it before a
+    later step's foot was the one farther from the capture point): posture's largest survived push
     (bisection to 0.25 N s) times 1.5, rounded up to the evidence's 0.25 N s grid, and the grid
     point below it: the stepping loop stands 5 s after both."""
     posture = pr.search(sim, "posture", direction, 5.0)["max_impulse"]
@@ -112,13 +114,40 @@ def test_rmp_survives_one_and_a_half_times_posture_sideways(sim, direction):
         assert not r["fell"], (posture, r)
 
 
+@pytest.mark.parametrize("direction", [75.0, 285.0])
+def test_a_closing_step_keeps_to_its_side(sim, direction):
+    """18 N s at 75 (285) degrees: the side step lands 0.1 m ahead of the other foot. Closing in
+    beside it (`close_shift` 1 m: 0.1 m forward and 0.3 m across) swings the leg across the stance
+    foot, which lifts and turns, and the robot falls; with the default the closing foot moves at
+    most 4 cm forward and the robot stands 5 s."""
+    diagonal = pr.run(sim, "rmp", 18.0, direction, 5.0, close_shift=1.0)
+    assert diagonal["fell"], diagonal
+    closing = diagonal["steps"][1]
+    assert closing.get("closing") and closing["target"][0] - closing["from"][0] > 0.08, diagonal["steps"]
+    r = pr.run(sim, "rmp", 18.0, direction, 5.0)
+    assert not r["fell"], r
+    closing = r["steps"][1]  # the record rounds to 0.1 mm
+    assert closing.get("closing") and abs(closing["target"][0] - closing["from"][0]) <= 0.04 + 2e-4, r["steps"]
+
+
+def test_a_later_step_is_taken_by_the_foot_farther_from_the_capture_point(sim):
+    """12.5 N s at 60 degrees: the left foot steps out wide (no closing step: the CoM stays between
+    the feet), and when the capture point leaves the feet again, forward, it is nearer the right
+    sole: the left foot steps again, and the robot stands 5 s (alternating, the right foot stepped
+    with the CoM 0.3 m from the left sole it stood on, and the robot fell: docs/balance.md)."""
+    r = pr.run(sim, "rmp", 12.5, 60.0, 5.0)
+    assert not r["fell"], r
+    assert [s["foot"] for s in r["steps"][:2]] == ["left_ankle_roll_link"] * 2, r["steps"]
+    assert r["steps"][1]["target"][0] > r["steps"][1]["from"][0] + 0.1, r["steps"]
+
+
 def test_no_closing_step_while_the_com_is_between_the_feet(sim):
-    """10.25 N s at 60 degrees: the side step lands wide (more than 0.45 m), but the CoM stays between
+    """12 N s at 60 degrees: the side step lands wide (more than 0.45 m), but the CoM stays between
     the feet. Closing in at once (`close_reach` 1 m) leaves the robot on a sole far from its CoM, and
     it falls; with the default it stands 5 s without a closing step."""
-    hasty = pr.run(sim, "rmp", 10.25, 60.0, 5.0, close_reach=1.0)
+    hasty = pr.run(sim, "rmp", 12.0, 60.0, 5.0, close_reach=1.0)
     assert hasty["fell"] and hasty["steps"][1].get("closing"), hasty
-    r = pr.run(sim, "rmp", 10.25, 60.0, 5.0)
+    r = pr.run(sim, "rmp", 12.0, 60.0, 5.0)
     assert not r["fell"], r
     assert not any(s.get("closing") for s in r["steps"]), r["steps"]
 
