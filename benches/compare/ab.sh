@@ -5,7 +5,7 @@
 #
 #   benches/compare/ab.sh OLD_BIN NEW_BIN [URDF...]
 #
-# Keep a copy of the old binary first: cp target/release/rmp_compare bench-out/rmp_compare.old
+# Keep a copy of the old binary first: cp target/dist/rmp_compare bench-out/rmp_compare.old
 # Prints, per model and algorithm, the median over ROUNDS (default 5) of each
 # side's medians and the new/old ratio.
 set -euo pipefail

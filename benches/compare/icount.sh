@@ -7,12 +7,12 @@
 #   benches/compare/icount.sh [URDF...]      (after run.sh has built everything)
 #
 # For each algorithm: Ir(N iterations) - Ir(0 iterations), divided by N, for
-# target/release/rmp_profile and bench-out/compare/pin_harness_hdr
+# target/dist/rmp_profile and bench-out/compare/pin_harness_hdr
 # (PIN_PROFILE=<algo>:<N>), on the same seeded configurations.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 OUT="$ROOT/bench-out/compare"
-RMP="${RMP_PROFILE_BIN:-$ROOT/target/release/rmp_profile}"
+RMP="${RMP_PROFILE_BIN:-$ROOT/target/dist/rmp_profile}"
 PIN="$OUT/pin_harness_hdr"
 N="${N:-2000}"
 if [[ $# -gt 0 ]]; then
@@ -35,7 +35,7 @@ printf '| model | ours | Pinocchio | ours Ir/call | Pinocchio Ir/call | ratio |\
 for urdf in "${URDFS[@]}"; do
     id="$(basename "$urdf" .urdf)"
     csv="$OUT/$id.csv"
-    [[ -f "$csv" ]] || "$ROOT/target/release/rmp_compare" configs "$urdf" "$csv"
+    [[ -f "$csv" ]] || "$ROOT/target/dist/rmp_compare" configs "$urdf" "$csv"
     for pair in "${PAIRS[@]}"; do
         read -r ours theirs n m <<<"$pair"
         a="$(per_call "$n" "ir '$RMP' $ours $n '$urdf'" "ir '$RMP' $ours 0 '$urdf'")"

@@ -3,7 +3,7 @@ write instead -- the official MCAP reader with the mcap-ros2 decoder, and
 Pinocchio per message (CoM, centroidal CRB inertia, centroidal momentum rate,
 CoP, ellipsoid) -- on the same log. Prints messages per second and the ratio.
 
-    .venv/bin/python benches/compare/python_pipeline.py [--robot humanoid|g1] [--duration 60] [--rmp-cli target/release/rmp-cli]
+    .venv/bin/python benches/compare/python_pipeline.py [--robot humanoid|g1] [--duration 60] [--rmp-cli target/dist/rmp-cli]
 
 It writes a log -- `--robot humanoid`: `rmp-cli simulate --duration D` (the
 demo motion, 100 Hz joint states); `--robot g1`: the Unitree G1 standing and
@@ -101,7 +101,7 @@ def main() -> None:
     parser.add_argument("--robot", choices=["humanoid", "g1"], default="humanoid",
                         help="humanoid: the demo motion at 100 Hz; g1: the Unitree G1 at 500 Hz")
     parser.add_argument("--duration", type=float, default=60.0, help="seconds of motion")
-    parser.add_argument("--rmp-cli", default="target/release/rmp-cli", help="the rmp-cli binary (release build)")
+    parser.add_argument("--rmp-cli", default="target/dist/rmp-cli", help="the rmp-cli binary (dist build: cargo build --profile dist -p rmp-cli)")
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:

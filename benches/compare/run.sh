@@ -11,8 +11,8 @@
 #   1. a venv (RMP_VENV, default .venv at the repository root; created if
 #      missing) with pin, example-robot-data, and the header-only packages the
 #      pin wheel lacks for C++ use (cmeel-eigen, cmeel-urdfdom-headers);
-#   2. our timing binary: cargo build --release -p rmp-benches --bin rmp_compare
-#      (the workspace release profile: fat LTO, codegen-units = 1; default
+#   2. our timing binary: cargo build --profile dist -p rmp-benches --bin rmp_compare
+#      (the dist profile: fat LTO, codegen-units = 1; default
 #      x86-64 target, no target-cpu=native);
 #   3. the C++ harness against the wheel's headers and libraries, with
 #      g++ -O3 -DNDEBUG and no -march=native (the same spirit as rustc's
@@ -72,9 +72,9 @@ else
 fi
 
 # --- 2. our side -----------------------------------------------------------------
-echo "== cargo build --release -p rmp-benches --bin rmp_compare" >&2
-cargo build --release --quiet -p rmp-benches --bin rmp_compare
-RMP="$ROOT/target/release/rmp_compare"
+echo "== cargo build --profile dist -p rmp-benches --bin rmp_compare" >&2
+cargo build --profile dist --quiet -p rmp-benches --bin rmp_compare
+RMP="$ROOT/target/dist/rmp_compare"
 
 # --- 3. Pinocchio's side ------------------------------------------------------------
 # Rebuilt only when the source or the flags change.
