@@ -4,17 +4,22 @@
 #   0. style: cargo fmt --check, clippy -D warnings, rustdoc -D warnings
 #   1. cargo test --workspace            (Rust unit, integration and doc tests)
 #   2. a venv at .venv (created if missing) with the test requirements
-#      (maturin, numpy, pytest, Pinocchio `pin`, example-robot-data, mcap)
-#   3. the abi3 wheel of crates/rmp-py built with maturin (same target/ as
-#      cargo) and installed into the venv
+#      (maturin, numpy, pytest, pytest-xdist, Pinocchio `pin`,
+#      example-robot-data, mcap, MuJoCo, ...)
+#   3. the abi3 wheel of crates/rmp-py built with maturin in the `test`
+#      profile, so that it reuses every crate step 1 compiled, and installed
+#      into the venv
 #   4. the .pyi stub checked against the module (mypy's stubtest)
-#   5. pytest on crates/rmp-py/tests (Pinocchio cross-checks included)
-# Exits non-zero as soon as any step fails.
+#   5. pytest on crates/rmp-py/tests, on every core (pytest-xdist); the
+#      tests that run the rmp-cli binary use the one step 1 built
+# Exits non-zero as soon as any step fails, and prints the time of each step
+# at the end.
 #
 # Environment knobs: PYTHON (interpreter used to create the venv, default
 # python3), RMP_VENV (venv path, default .venv), RMP_SKIP_CARGO_TEST=1 (only
 # the Python half, for quick iteration on the bindings; it skips the style
-# checks too).
+# checks too), RMP_PYTEST_WORKERS (pytest-xdist's -n, default auto).
+# Arguments are passed on to pytest.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -23,9 +28,28 @@ cd "$ROOT"
 PYTHON="${PYTHON:-python3}"
 VENV="${RMP_VENV:-$ROOT/.venv}"
 REQS="$ROOT/crates/rmp-py/requirements-test.txt"
-start=$(date +%s)
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
 
-step() { printf '\n=== %s (t=%ss) ===\n' "$*" "$(( $(date +%s) - start ))"; }
+start=$(date +%s)
+phase_names=()
+phase_starts=()
+step() {
+    phase_names+=("$*")
+    phase_starts+=("$(date +%s)")
+    printf '\n=== %s (t=%ss) ===\n' "$*" "$(( $(date +%s) - start ))"
+}
+report_times() {
+    local rc=$? now i next
+    now=$(date +%s)
+    printf '\n=== time per step ===\n'
+    for i in "${!phase_names[@]}"; do
+        next="${phase_starts[$((i + 1))]:-$now}"
+        printf '%6ss  %s\n' "$(( next - phase_starts[i] ))" "${phase_names[$i]}"
+    done
+    printf '%6ss  total\n' "$(( now - start ))"
+    return "$rc"
+}
+trap report_times EXIT
 
 # --- 0. style ----------------------------------------------------------------
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
@@ -40,17 +64,19 @@ fi
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
     step "cargo test --workspace"
     log="$(mktemp)"
-    trap 'rm -f "$log"' EXIT
     # Full output goes to the log; the summary lines are printed below. On
     # failure the whole log is shown.
     if ! cargo test --workspace --no-fail-fast --color never >"$log" 2>&1; then
         cat "$log"
+        rm -f "$log"
         echo "cargo test --workspace FAILED" >&2
         exit 1
     fi
     grep -E '^(     Running|   Doc-tests|test result:)' "$log" || true
-    awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) s += $i } }
-         END { printf "cargo: %d passed, %d failed, %d ignored\n", p, f, s }' "$log"
+    read -r cargo_passed cargo_failed cargo_ignored < <(awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i; if ($(i+1) ~ /^ignored/) s += $i } }
+         END { printf "%d %d %d\n", p, f, s }' "$log")
+    echo "cargo: $cargo_passed passed, $cargo_failed failed, $cargo_ignored ignored"
+    rm -f "$log"
 fi
 
 # --- 2. venv -----------------------------------------------------------------
@@ -68,13 +94,15 @@ if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
     echo "$want" >"$stamp"
 fi
 "$VPY" -m pip --disable-pip-version-check list 2>/dev/null \
-    | grep -iE '^(maturin|numpy|pytest|pin|example-robot-data|mcap|mcap-ros2-support) ' || true
+    | grep -iE '^(maturin|numpy|pytest|pytest-xdist|pin|example-robot-data|mcap|mujoco) ' || true
 
 # --- 3. wheel ----------------------------------------------------------------
-step "maturin build --release (abi3 wheel)"
-wheels="$ROOT/target/wheels"
+# The test profile (opt-level 1) shares its compiled crates with step 1; a
+# user's `pip install ./crates/rmp-py` builds the optimized release instead.
+step "maturin build --profile test (abi3 wheel)"
+wheels="$TARGET/wheels"
 rm -f "$wheels"/reaction_mass_pendulum-*.whl
-"$VENV/bin/maturin" build --release --quiet -m crates/rmp-py/Cargo.toml \
+"$VENV/bin/maturin" build --profile test --quiet -m crates/rmp-py/Cargo.toml \
     --interpreter "$VPY" --out "$wheels"
 wheel="$(ls -t "$wheels"/reaction_mass_pendulum-*.whl | head -n1)"
 echo "built $(basename "$wheel")"
@@ -87,7 +115,28 @@ step "stubtest rmp (the .pyi against the module)"
 
 # --- 5. pytest -----------------------------------------------------------------
 step "pytest crates/rmp-py/tests"
+# The rmp-cli binary the Python tests run: step 1's (cargo test builds it for
+# the CLI's integration tests); without step 1, the tests build it themselves.
+if [[ -z "${RMP_CLI:-}" && -x "$TARGET/debug/rmp-cli" && "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
+    export RMP_CLI="$TARGET/debug/rmp-cli"
+fi
 # Run from outside the source tree so that `import rmp` is the installed wheel.
 cd "$ROOT/crates/rmp-py"
-# pytest's summary line is the last line of the run.
-"$VPY" -m pytest -q -p no:cacheprovider tests "$@"
+pylog="$(mktemp)"
+set +e
+"$VPY" -m pytest -q -p no:cacheprovider -n "${RMP_PYTEST_WORKERS:-auto}" tests "$@" 2>&1 | tee "$pylog"
+py_status=${PIPESTATUS[0]}
+set -e
+count() { { grep -Eo "[0-9]+ $1" "$pylog" || true; } | tail -n1 | cut -d' ' -f1; }
+pytest_passed=$(count passed)
+pytest_failed=$(( $(count failed) + $(count 'errors?') + 0 ))
+pytest_skipped=$(count skipped)
+rm -f "$pylog"
+report_times
+trap - EXIT
+# The suite's closing line: cargo's and pytest's counts together.
+printf 'suite: %d passed, %d failed, %d skipped\n' \
+    "$(( ${cargo_passed:-0} + ${pytest_passed:-0} ))" \
+    "$(( ${cargo_failed:-0} + ${pytest_failed:-0} ))" \
+    "$(( ${cargo_ignored:-0} + ${pytest_skipped:-0} ))"
+exit "$py_status"

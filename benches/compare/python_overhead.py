@@ -1,8 +1,11 @@
-"""Python call overhead and batch throughput of rmp (issue 6).
+"""Python call overhead, kinematics once, and batch throughput of rmp.
 
     RAYON_NUM_THREADS=1 .venv/bin/python benches/compare/python_overhead.py
 
-Prints the time of a single `m.com(q, base)` call, and the per-sample time of
+Prints the time of a single `m.com(q, base)` call; of a control tick's
+quantities (CoM, CoM Jacobian, centroidal momentum matrix, both soles'
+Jacobians, centroidal CRB inertia) by one-shot calls against one
+`m.kinematics(q, base)` and reads from it; and the per-sample time of
 `m.com_batch`, `m.crb_inertia_batch` and `m.crb_inertia_jacobian_batch` on 64
 seeded configurations (the size of criterion's cycled input set) and on 2000.
 With RAYON_NUM_THREADS=1 the batch figures are single-threaded and compare
@@ -24,6 +27,29 @@ def per_call(fn, number: int, repeat: int = 7) -> tuple[float, float]:
     return float(rounds.min()), float(np.median(rounds))
 
 
+def tick(m: rmp.Model, q: np.ndarray, base: np.ndarray):
+    """A balance tick's quantities, by one-shot calls and by kinematics once."""
+
+    def one_shot():
+        m.com(q, base)
+        m.com_jacobian(q, base)
+        m.centroidal_momentum_matrix(q, base)
+        m.frame_jacobian("left_sole", q, base)
+        m.frame_jacobian("right_sole", q, base)
+        m.crb_inertia(q, base, "centroidal")
+
+    def once():
+        k = m.kinematics(q, base)
+        k.com()
+        k.com_jacobian()
+        k.centroidal_momentum_matrix()
+        k.frame_jacobian("left_sole")
+        k.frame_jacobian("right_sole")
+        k.crb_inertia("centroidal")
+
+    return one_shot, once
+
+
 def main() -> None:
     m = rmp.Model.humanoid()
     rng = np.random.default_rng(0)
@@ -31,6 +57,10 @@ def main() -> None:
     q, base = np.zeros(m.nq), np.eye(4)
     best, median = per_call(lambda: m.com(q, base), number=20000)
     print(f"m.com(q, base) single call: {best * 1e6:.2f} us (median of rounds {median * 1e6:.2f} us)")
+    tick_one_shot, tick_once = tick(m, q, base)
+    for name, fn in [("tick, one-shot calls", tick_one_shot), ("tick, kinematics once", tick_once)]:
+        best, median = per_call(fn, number=2000)
+        print(f"{name:<24} {best * 1e6:8.2f} us (median of rounds {median * 1e6:.2f} us)")
     for n in (64, 2000):
         Q = rng.uniform(limits[:, 0], limits[:, 1], size=(n, m.nq))
         bases = np.tile(np.eye(4), (n, 1, 1))

@@ -10,7 +10,8 @@
 //! released, batch variants in parallel (rayon).
 //!
 //! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
-//! and its methods, one section per algorithm), `shaping`, `rmp_state`,
+//! and its methods, one section per algorithm), `kinematics` (`rmp.Kinematics`:
+//! the kinematics once, several quantities), `shaping`, `rmp_state`,
 //! `pendulum`, `reduce_log` (through `rmp-reduce`), with
 //! `convert` and `errors` at the boundary.
 #![warn(missing_docs)]
@@ -18,6 +19,7 @@
 mod control;
 mod convert;
 mod errors;
+mod kinematics;
 mod load_warnings;
 mod model;
 mod pendulum;
@@ -32,6 +34,7 @@ use pyo3::prelude::*;
 fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<kinematics::PyKinematics>()?;
     m.add_class::<control::PyBalanceController>()?;
     m.add_class::<control::PyBalanceRegulator>()?;
     m.add_class::<control::PyDesiredMotion>()?;

@@ -318,7 +318,7 @@ fn ground(
     Ok(g)
 }
 
-fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
+pub(crate) fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
     frame
         .parse::<InertiaFrame>()
         .map_err(|e| InputError::new_err(e.to_string()))
@@ -590,6 +590,24 @@ impl PyModel {
     }
 
     // ---- kinematics ----------------------------------------------------
+
+    /// Runs the forward kinematics once at ``(q, base)``, for several
+    /// quantities at one configuration: ``k = model.kinematics(q, base)``, then
+    /// ``k.com()``, ``k.crb_inertia(frame)``, ``k.frame_jacobian(name)``, ...
+    /// (see :class:`Kinematics`), each equal to the one-shot method's result.
+    ///
+    /// Args:
+    ///     q: joint vector, shape ``(nq,)``, in :attr:`joint_names` order.
+    ///     base: world-from-base 4x4 homogeneous transform.
+    fn kinematics(
+        slf: &Bound<'_, Self>,
+        q: &Bound<'_, PyAny>,
+        base: &Bound<'_, PyAny>,
+    ) -> PyResult<crate::kinematics::PyKinematics> {
+        let this = slf.get();
+        let (q, base) = (this.q(q)?, pose(base, "base")?);
+        crate::kinematics::PyKinematics::new(slf.py(), slf.clone().unbind(), q, base)
+    }
 
     /// The world pose (4x4) of a link or frame (any name of
     /// :attr:`frame_names` or :attr:`link_names`).

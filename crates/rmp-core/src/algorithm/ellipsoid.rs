@@ -2,7 +2,8 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use super::crb_inertia::{crb_inertia, InertiaFrame};
+use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
+use super::kinematics::forward_kinematics;
 use crate::spatial::Se3;
 use crate::{Model, Result, RmpError, Workspace};
 
@@ -205,7 +206,7 @@ fn canonical_sign(v: &Vector3<f64>) -> bool {
 /// The equimomental ellipsoid of the robot's centroidal CRB inertia (eq. 18).
 ///
 /// # Errors
-/// As [`crb_inertia`]; [`RmpError::Undefined`] for a massless robot or one
+/// As [`forward_kinematics`]; [`RmpError::Undefined`] for a massless robot or one
 /// whose centroidal inertia is not physical (possible only when non-physical
 /// link inertias were loaded, see [`Model::warnings`]).
 ///
@@ -219,7 +220,16 @@ fn canonical_sign(v: &Vector3<f64>) -> bool {
 /// assert!(e.rotation.column(0).z > 0.99);
 /// ```
 pub fn equimomental_ellipsoid(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> Result<Ellipsoid> {
-    let world = crb_inertia(model, ws, q, base, InertiaFrame::World)?;
+    forward_kinematics(model, ws, q, base)?;
+    equimomental_ellipsoid_from_kinematics(model, ws)
+}
+
+/// [`equimomental_ellipsoid`] from the last [`forward_kinematics`] on `ws`.
+///
+/// # Errors
+/// As [`equimomental_ellipsoid`], but for the inputs' checks.
+pub fn equimomental_ellipsoid_from_kinematics(model: &Model, ws: &Workspace) -> Result<Ellipsoid> {
+    let world = crb_inertia_from_kinematics(model, ws, InertiaFrame::World)?;
     if world.mass <= 0.0 {
         return Err(RmpError::Undefined("the robot has no mass, so no ellipsoid".into()));
     }

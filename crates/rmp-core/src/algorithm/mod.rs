@@ -18,7 +18,7 @@ pub use cop::{center_of_pressure, ContactWrench, Ground};
 pub use crb_inertia::{
     center_of_mass, center_of_mass_from_kinematics, crb_inertia, crb_inertia_from_kinematics, InertiaFrame,
 };
-pub use ellipsoid::{equimomental_ellipsoid, Ellipsoid};
+pub use ellipsoid::{equimomental_ellipsoid, equimomental_ellipsoid_from_kinematics, Ellipsoid};
 pub use jacobian::{com_jacobian, com_jacobian_from_kinematics, frame_jacobian, frame_jacobian_from_kinematics};
 pub use kinematics::{forward_kinematics, frame_pose};
 pub use momentum::{

@@ -29,6 +29,7 @@ __all__ = [
     "ForceLaw",
     "Error",
     "InputError",
+    "Kinematics",
     "LogError",
     "ModelError",
     "PhysicsWarning",
@@ -226,6 +227,16 @@ class Model:
         """
 
     # ---- kinematics -----------------------------------------------------
+    def kinematics(self, q: ArrayLike, base: ArrayLike) -> Kinematics:
+        """Runs the forward kinematics once at ``(q, base)``, for several
+        quantities at one configuration: ``k = model.kinematics(q, base)``, then
+        ``k.com()``, ``k.crb_inertia(frame)``, ``k.frame_jacobian(name)``, ...
+        (see :class:`Kinematics`), each equal to the one-shot method's result.
+
+        Args:
+            q: joint vector, shape ``(nq,)``, in :attr:`joint_names` order.
+            base: world-from-base 4x4 homogeneous transform.
+        """
     def frame_jacobian(self, name: str, q: ArrayLike, base: ArrayLike) -> FloatArray:
         """The body Jacobian of a link or frame, shape ``(6, nv)``: its body
         twist (angular-first) is ``J [v0; qdot]`` (base columns zero for a
@@ -427,6 +438,39 @@ class Model:
 # the RMP as a mechanical model (section 4)
 # ---------------------------------------------------------------------------
 @final
+class Kinematics:
+    """The forward kinematics of a model at one configuration, made by
+    :meth:`Model.kinematics`. Every method reads from it without running the
+    kinematics again, and returns exactly (to the bit) what the one-shot
+    method of :class:`Model` returns for the same ``q`` and ``base``.
+    Immutable and thread-safe."""
+
+    @property
+    def model(self) -> Model:
+        """The model these kinematics belong to."""
+    @property
+    def q(self) -> FloatArray:
+        """The joint vector they were evaluated at (a copy), shape ``(nq,)``."""
+    @property
+    def base(self) -> FloatArray:
+        """The world-from-base 4x4 transform they were evaluated at (a copy)."""
+    def com(self) -> FloatArray:
+        """The CoM ``r_G`` in world coordinates, shape ``(3,)``: as :meth:`Model.com`."""
+    def crb_inertia(self, frame: _InertiaFrameName = "world") -> FloatArray:
+        """The CRB inertia (eq. 12), 6x6, angular-first: as :meth:`Model.crb_inertia`."""
+    def frame_pose(self, name: str) -> FloatArray:
+        """The world pose (4x4) of a link or frame: as :meth:`Model.frame_pose`."""
+    def frame_jacobian(self, name: str) -> FloatArray:
+        """The body Jacobian of a link or frame, shape ``(6, nv)``: as :meth:`Model.frame_jacobian`."""
+    def com_jacobian(self) -> FloatArray:
+        """The CoM Jacobian, shape ``(3, nv)``: as :meth:`Model.com_jacobian`."""
+    def centroidal_momentum_matrix(self) -> FloatArray:
+        """The centroidal momentum matrix ``A_G``, shape ``(6, nv)``: as
+        :meth:`Model.centroidal_momentum_matrix`."""
+    def equimomental_ellipsoid(self) -> Tuple[FloatArray, FloatArray]:
+        """The equimomental ellipsoid (eq. 18), ``(semi_axes, rotation)``: as
+        :meth:`Model.equimomental_ellipsoid`."""
+
 class Trajectory:
     """A sampled motion returned by ``simulate``: sample ``i`` is the state at
     time ``t[i]`` (``t[0] = 0`` is the initial state)."""
