@@ -1,4 +1,4 @@
-"""Python call overhead and batch throughput of rmp (issue 6).
+"""Python call overhead and batch throughput of rmp.
 
     RAYON_NUM_THREADS=1 .venv/bin/python benches/compare/python_overhead.py
 

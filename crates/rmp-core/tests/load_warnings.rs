@@ -1,4 +1,4 @@
-//! Loading real-world URDFs (issue 10): what urdfdom and Pinocchio load, rmp
+//! Loading real-world URDFs: what urdfdom and Pinocchio load, rmp
 //! loads; non-physical link inertias and other doubtful input are warnings,
 //! and strict mode refuses each of them. Also the limits as URDF means them and
 //! inertia shaping honouring mimic joints' limits.

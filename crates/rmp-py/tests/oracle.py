@@ -34,7 +34,7 @@ import rmp
 
 import pinocchio as pin  # the oracle: a hard requirement of this suite
 
-#: Relative tolerance of the Pinocchio cross-checks (issue 2 acceptance).
+#: Relative tolerance of the Pinocchio cross-checks of the model methods.
 RTOL = 1e-9
 
 REPO = Path(__file__).resolve().parents[3]

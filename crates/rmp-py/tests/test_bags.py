@@ -1,4 +1,4 @@
-"""ROS 2 bags as users record them (issue 14): rosbag2 directories and ``.db3``
+"""ROS 2 bags as users record them: rosbag2 directories and ``.db3``
 files written by the ``rosbags`` library (sqlite3 and MCAP storage, a split
 bag), and joint states split over several topics written by the official
 ``mcap-ros2-support`` writer. Each is reduced by ``rmp.reduce_log`` and must

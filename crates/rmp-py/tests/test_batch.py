@@ -1,4 +1,4 @@
-"""Batch variants (issue 6): ``(N, nq)`` and ``(N, 4, 4)`` in, the single-call
+"""Batch variants: ``(N, nq)`` and ``(N, 4, 4)`` in, the single-call
 results stacked out, computed in parallel with the GIL released."""
 
 import threading

@@ -1,5 +1,5 @@
 """Centroidal momentum ``h_G`` and its analytic rate against Pinocchio's
-``computeCentroidalMomentumTimeVariation`` (issue 4 acceptance: 1e-8 relative)."""
+``computeCentroidalMomentumTimeVariation`` (to 1e-8 relative)."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,5 @@
 """CoP, ground reaction force and normal moment (appendix 8.1) from Pinocchio's
-centroidal momentum rate (issue 4 acceptance: 1e-8 relative)."""
+centroidal momentum rate (to 1e-8 relative)."""
 
 import numpy as np
 import pytest

@@ -1,5 +1,5 @@
 """The CRB inertia Jacobian (eqs. 24-37) against central finite differences of
-Pinocchio's CRB inertia (issue 3 acceptance: every column to 1e-6 relative),
+Pinocchio's CRB inertia (every column to 1e-6 relative),
 free floating, single and double support, world / centroidal / base frames."""
 
 import numpy as np

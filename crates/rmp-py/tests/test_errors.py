@@ -1,5 +1,5 @@
 """Bad input gets a precise Python exception whose message names the problem,
-never a ``PanicException`` (issue 2 and issue 7 acceptance)."""
+never a ``PanicException``, for wrong shapes and values as for hostile files."""
 
 import math
 import re
@@ -93,7 +93,7 @@ BAD_URDFS = [
 
 
 #: Refused only with ``strict=True``; otherwise loaded with a PhysicsWarning
-#: (issue 10, tests/test_load_warnings.py).
+#: (see tests/test_load_warnings.py).
 STRICT_ONLY = {"inertia_not_positive_definite", "inertia_triangle_inequality"}
 
 
@@ -157,7 +157,7 @@ def nonrigid(kind):
 
 
 def calls(model, q, base):
-    """Every issue-2 method that takes ``(q, base)``."""
+    """Every model method that takes ``(q, base)``."""
     return [
         lambda: model.com(q, base),
         lambda: model.crb_inertia(q, base),
@@ -256,7 +256,7 @@ def test_errors_are_not_panics(model):
 
 
 # ---------------------------------------------------------------------------
-# hostile inputs (issue 7): a clear error or a correct result, never a crash,
+# hostile inputs: a clear error or a correct result, never a crash,
 # hang or huge allocation
 # ---------------------------------------------------------------------------
 def chain_urdf(n):

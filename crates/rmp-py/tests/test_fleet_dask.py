@@ -1,4 +1,4 @@
-"""examples/fleet_dask.py (issue 14): four logs of different kinds reduced on a
+"""examples/fleet_dask.py: four logs of different kinds reduced on a
 2-worker ``distributed.LocalCluster`` into one Parquet dataset whose rows, log
 by log, equal the single-process reduction."""
 

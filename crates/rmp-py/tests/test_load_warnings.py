@@ -1,5 +1,5 @@
 """``rmp.PhysicsWarning``: non-physical link inertias load as given, with one
-Python warning per link; ``strict=True`` refuses them (issue 10)."""
+Python warning per link; ``strict=True`` refuses them."""
 
 import warnings
 

@@ -102,7 +102,7 @@ def test_a_wide_side_step_is_followed_by_a_closing_step(sim, direction):
 
 @pytest.mark.parametrize("direction", [60.0, 75.0, 90.0, 270.0, 285.0])
 def test_rmp_survives_one_and_a_half_times_posture(sim, direction):
-    """The issue's goal where it is tightest (docs/balance.md: sideways; 75 and 285 degrees, the only
+    """The goal of 1.5x posture where it is tightest (docs/balance.md: sideways; 75 and 285 degrees, the only
     directions of 24 below it before the closing step kept to its side; 60, which with that change
     alone fell from 12.5 N s, before a later step's foot was chosen by the capture point): posture's
     largest survived push (bisection to 0.25 N s) times 1.5, rounded up to the evidence's 0.25 N s

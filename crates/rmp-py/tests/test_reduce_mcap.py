@@ -1,4 +1,4 @@
-"""``rmp.reduce_mcap`` (issue 5): ROS 2 logs written with the official
+"""``rmp.reduce_mcap``: ROS 2 logs written with the official
 ``mcap-ros2-support`` writer from an analytic motion, reduced by the Rust
 pipeline of ``rmp-cli reduce``, checked against Pinocchio at every sample."""
 
@@ -176,7 +176,7 @@ def test_reduce_matches_pinocchio_at_every_sample(talos_log):
         hg, dhg, com = pin_centroidal(robot, q, base, motion.qd(t), motion.base_twist(t), motion.qdd(t), motion.base_acc(t))
         cop_ref, _, _ = reference_cop(mass, com, dhg, (0, 0, -9.81), (0, 0, 1), 0.0)
         worst["cop"] = max(worst["cop"], np.linalg.norm(out["cop"][i] - cop_ref))
-        # k_G and omega = Ig^-1 k_G (issue 13) from Pinocchio's hg and Ig
+        # k_G and omega = Ig^-1 k_G from Pinocchio's hg and Ig
         worst["k_G"] = max(worst["k_G"], np.linalg.norm(out["angular_momentum"][i] - hg[:3]))
         omega_ref = np.linalg.solve(ig_ref, hg[:3])
         worst["omega"] = max(worst["omega"], np.linalg.norm(out["angular_velocity"][i] - omega_ref))
@@ -316,7 +316,7 @@ class Jump(Motion):
 
 
 def test_flight_samples_are_reduced_with_nan_cop(tmp_path):
-    """Issue 13: without a ground reaction the samples are written, with ``flight`` True and
+    """Without a ground reaction the samples are written, with ``flight`` True and
     the CoP, leg and tilt NaN; the ellipsoid, CoM and momenta as usual (the
     CoM against Pinocchio), and ``info["flight_samples"]`` counts them."""
     robot, q, base = standing_talos()

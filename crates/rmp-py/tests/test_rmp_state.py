@@ -1,6 +1,6 @@
 """The 11 RMP coordinates (Table 1): they reconstruct the CoM and the centroidal
 inertia (Pinocchio) to 1e-9, semi-axes agree with the radii, and the state is
-continuous along a trajectory (issue 4 acceptance)."""
+continuous along a trajectory."""
 
 import numpy as np
 import pytest
@@ -115,7 +115,7 @@ def test_coordinate_names():
                                              "x_cop", "y_cop"]
 
 
-# ---- issue 13: upright, orientation, momentum, flight ------------------------
+# ---- upright, orientation, momentum, flight ---------------------------------
 
 DEMO_LOG = __import__("pathlib").Path(__file__).resolve().parents[3] / "crates" / "rmp-cli" / "data" / "demo.mcap"
 
@@ -320,7 +320,7 @@ def test_demo_log_is_smooth_near_upright(humanoid):
     assert thetas.max() > 1.55 and tilts.min() < 0.02, (thetas.max(), tilts.min())
     worst = _check_smooth(states, legs, inertias)
     assert worst["quaternion"] < 0.05 and worst["euler"] < 0.1, worst
-    # The reported symptom (issue 13): phi jumped by up to 1.37 rad per sample
+    # The symptom before phi was held: phi jumped by up to 1.37 rad per sample
     # and wound to -12 rad. Held near upright, it no longer winds (it stays
     # within one turn) and its jumps are bounded by the release rule.
     phis = np.array([s.phi for s in states])

@@ -1,4 +1,4 @@
-"""Every URDF of example-robot-data that Pinocchio loads, rmp loads too (issue 10),
+"""Every URDF of example-robot-data that Pinocchio loads, rmp loads too,
 and agrees with Pinocchio on it: joint names, total mass, CoM and centroidal
 CRB inertia at seeded random poses, to ``RTOL`` (1e-9).
 

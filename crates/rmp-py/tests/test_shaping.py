@@ -1,5 +1,5 @@
 """Inertia shaping (eq. 38), verified with Pinocchio's kinematics on the
-returned ``q`` and ``base`` (issue 3 acceptance)."""
+returned ``q`` and ``base``."""
 
 import numpy as np
 import pytest
