@@ -6,9 +6,9 @@
 #   2. a venv at .venv (created if missing) with the test requirements
 #      (maturin, numpy, pytest, pytest-xdist, Pinocchio `pin`,
 #      example-robot-data, mcap, MuJoCo, ...)
-#   3. the abi3 wheel of crates/rmp-py built with maturin in the `test`
-#      profile, so that it reuses every crate step 1 compiled, and installed
-#      into the venv
+#   3. the abi3 wheel of crates/rmp-py built with maturin in the same
+#      `suite` profile as step 1, so that it reuses every crate step 1
+#      compiled, and installed into the venv
 #   4. the .pyi stub checked against the module (mypy's stubtest)
 #   5. pytest on crates/rmp-py/tests, on every core (pytest-xdist); the
 #      tests that run the rmp-cli binary use the one step 1 built
@@ -62,14 +62,14 @@ fi
 
 # --- 1. Rust -----------------------------------------------------------------
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
-    step "cargo test --workspace"
+    step "cargo test --workspace --profile suite"
     log="$(mktemp)"
     # Full output goes to the log; the summary lines are printed below. On
     # failure the whole log is shown.
-    if ! cargo test --workspace --no-fail-fast --color never >"$log" 2>&1; then
+    if ! cargo test --workspace --profile suite --no-fail-fast --color never >"$log" 2>&1; then
         cat "$log"
         rm -f "$log"
-        echo "cargo test --workspace FAILED" >&2
+        echo "cargo test --workspace --profile suite FAILED" >&2
         exit 1
     fi
     grep -E '^(     Running|   Doc-tests|test result:)' "$log" || true
@@ -97,12 +97,12 @@ fi
     | grep -iE '^(maturin|numpy|pytest|pytest-xdist|pin|example-robot-data|mcap|mujoco) ' || true
 
 # --- 3. wheel ----------------------------------------------------------------
-# The test profile (opt-level 1) shares its compiled crates with step 1; a
+# The suite profile (opt-level 1) shares its compiled crates with step 1; a
 # user's `pip install ./crates/rmp-py` builds the optimized release instead.
-step "maturin build --profile test (abi3 wheel)"
+step "maturin build --profile suite (abi3 wheel)"
 wheels="$TARGET/wheels"
 rm -f "$wheels"/reaction_mass_pendulum-*.whl
-"$VENV/bin/maturin" build --profile test --quiet -m crates/rmp-py/Cargo.toml \
+"$VENV/bin/maturin" build --profile suite --quiet -m crates/rmp-py/Cargo.toml \
     --interpreter "$VPY" --out "$wheels"
 wheel="$(ls -t "$wheels"/reaction_mass_pendulum-*.whl | head -n1)"
 echo "built $(basename "$wheel")"
@@ -117,8 +117,8 @@ step "stubtest rmp (the .pyi against the module)"
 step "pytest crates/rmp-py/tests"
 # The rmp-cli binary the Python tests run: step 1's (cargo test builds it for
 # the CLI's integration tests); without step 1, the tests build it themselves.
-if [[ -z "${RMP_CLI:-}" && -x "$TARGET/debug/rmp-cli" && "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
-    export RMP_CLI="$TARGET/debug/rmp-cli"
+if [[ -z "${RMP_CLI:-}" && -x "$TARGET/suite/rmp-cli" && "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
+    export RMP_CLI="$TARGET/suite/rmp-cli"
 fi
 # Run from outside the source tree so that `import rmp` is the installed wheel.
 cd "$ROOT/crates/rmp-py"
