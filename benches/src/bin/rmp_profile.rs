@@ -1,7 +1,7 @@
 //! Runs one algorithm many times, for a profiler:
 //!
 //! ```text
-//! valgrind --tool=callgrind target/release/rmp_profile crb_inertia_jacobian 2000 [urdf]
+//! valgrind --tool=callgrind target/dist/rmp_profile crb_inertia_jacobian 2000 [urdf]
 //! ```
 //!
 //! Algorithms: `forward_kinematics`, `crb_inertia`, `centroidal_momentum_matrix`,
