@@ -268,7 +268,7 @@ fn balance_tick_swing(c: &mut Criterion, cases: &[&Case]) {
 fn reduce_mcap(c: &mut Criterion) {
     use rmp_core::algorithm::{rmp_sample, Ground};
     use rmp_core::{Model, Twist};
-    use rmp_reduce::mcap_out::McapSink;
+    use rmp_reduce::output::mcap::McapSink;
     use rmp_reduce::{reduce_log, ReduceOptions, ThreadedSink};
 
     let log = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/rmp-cli/data/demo.mcap");

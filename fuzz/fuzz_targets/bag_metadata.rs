@@ -1,5 +1,5 @@
 //! Arbitrary bytes as a rosbag2 bag directory's `metadata.yaml` ->
-//! `rmp_reduce::log_in::LogInput::open` and `topics`. Any `Err` is fine (not
+//! `rmp_reduce::input::log::LogInput::open` and `topics`. Any `Err` is fine (not
 //! YAML, not rosbag2's, compressed, a listed file missing or outside the
 //! directory); a panic, abort, hang or huge allocation (an alias bomb) is a
 //! bug. Seeded with rosbags' metadata of the demo bag (fuzz/seeds/bag_metadata).
@@ -8,7 +8,7 @@
 use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
-use rmp_reduce::log_in::LogInput;
+use rmp_reduce::input::log::LogInput;
 
 fn bag() -> &'static tempfile::TempDir {
     static BAG: OnceLock<tempfile::TempDir> = OnceLock::new();

@@ -1,4 +1,4 @@
-//! Bytes -> `rmp_reduce::ros_msgs::decode::<JointState>` and the in-place
+//! Bytes -> `rmp_reduce::input::ros_msgs::decode::<JointState>` and the in-place
 //! `JointStateView` the reducer reads (CDR with its encapsulation header, as
 //! rosbag2 stores it). An error is fine; a panic, or an allocation beyond
 //! libFuzzer's -malloc_limit_mb (a length field trusted), is a bug. A message
@@ -8,7 +8,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use rmp_reduce::ros_msgs;
+use rmp_reduce::input::ros_msgs;
 
 fuzz_target!(|data: &[u8]| {
     let view = ros_msgs::JointStateView::parse(data);

@@ -1,4 +1,4 @@
-//! Bytes -> `rmp_reduce::ros_msgs::decode::<Odometry>` (CDR with its encapsulation
+//! Bytes -> `rmp_reduce::input::ros_msgs::decode::<Odometry>` (CDR with its encapsulation
 //! header, as rosbag2 stores it). An error is fine; a panic, or an allocation
 //! beyond libFuzzer's -malloc_limit_mb (a length field trusted), is a bug.
 //! A message that decodes must re-encode and decode to the same value.
@@ -6,7 +6,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use rmp_reduce::ros_msgs;
+use rmp_reduce::input::ros_msgs;
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(msg) = ros_msgs::decode::<ros_msgs::Odometry>(data) {

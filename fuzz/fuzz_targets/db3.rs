@@ -1,5 +1,5 @@
 //! Arbitrary bytes as a rosbag2 `.db3` file (SQLite storage) ->
-//! `rmp_reduce::reduce::reduce_log` with the shipped humanoid URDF, MCAP
+//! `rmp_reduce::reduce_log` with the shipped humanoid URDF, MCAP
 //! output into a temporary directory. Any `Err` is fine (not SQLite, not a
 //! bag, no joint states, ...); a panic, abort, hang or huge allocation is a
 //! bug, and so is an output left behind by a failed run. Seeded with a

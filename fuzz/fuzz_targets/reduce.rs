@@ -1,4 +1,4 @@
-//! Arbitrary bytes as an MCAP log -> `rmp_reduce::reduce::reduce_log` with the
+//! Arbitrary bytes as an MCAP log -> `rmp_reduce::reduce_log` with the
 //! shipped humanoid URDF (`--urdf`), MCAP output into a temporary directory.
 //! Any `Err` is fine (not MCAP, no joint states, ...); a panic, abort, hang or
 //! huge allocation is a bug, and so is an output left behind by a failed run.

@@ -1,5 +1,5 @@
 //! `rmp-cli plot`: a picture of a reduced trajectory (an rmp MCAP, CSV or
-//! Parquet output, read by [`rmp_reduce::reduced_in`]), drawn with plotters
+//! Parquet output, read by [`rmp_reduce::input::reduced`]), drawn with plotters
 //! as PNG or SVG: the CoM and CoP ground tracks, and over time the leg length
 //! `r_l`, the leg's tilt from the vertical `pi/2 - theta` (signed: `theta` is
 //! its elevation, `phi` held near upright), the ellipsoid's semi-axes (along
@@ -23,8 +23,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
+use rmp_reduce::input::reduced::{read_columns, Reduced};
 use rmp_reduce::output::AtomicFile;
-use rmp_reduce::reduced_in::{read_columns, Reduced};
 
 use crate::cli::PlotArgs;
 use crate::exit::Status;

@@ -13,8 +13,8 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use rmp_reduce::figures::FiguresSink;
-use rmp_reduce::log_in::{log_stem, LogInput};
-use rmp_reduce::mcap_out::McapOptions;
+use rmp_reduce::input::log::{log_stem, LogInput};
+use rmp_reduce::output::mcap::McapOptions;
 use rmp_reduce::{
     default_output, describe_skips, reduce_log, FileSink, OutputFormat, ReduceError, ReduceOptions, ReduceSummary,
     ThreadedSink,

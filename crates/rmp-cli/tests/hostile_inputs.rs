@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use rmp_reduce::ros_msgs::{self, schemas, type_names};
+use rmp_reduce::input::ros_msgs::{self, schemas, type_names};
 
 const LIMIT_BYTES: u64 = 2_000_000_000;
 const T0: u64 = 1_700_000_000_000_000_000;

@@ -186,9 +186,12 @@ fn simulate_reproduces_the_demo_log() {
     for (x, y) in a.iter().zip(&b) {
         assert_eq!((&x.0, &x.1, x.2), (&y.0, &y.1, y.2), "{stale}");
         if x.0 == "/joint_states" {
-            let (jx, jy): (rmp_reduce::ros_msgs::JointState, rmp_reduce::ros_msgs::JointState) = (
-                rmp_reduce::ros_msgs::decode(&x.3).unwrap(),
-                rmp_reduce::ros_msgs::decode(&y.3).unwrap(),
+            let (jx, jy): (
+                rmp_reduce::input::ros_msgs::JointState,
+                rmp_reduce::input::ros_msgs::JointState,
+            ) = (
+                rmp_reduce::input::ros_msgs::decode(&x.3).unwrap(),
+                rmp_reduce::input::ros_msgs::decode(&y.3).unwrap(),
             );
             assert_eq!(jx.name, jy.name, "{stale}");
             assert!(
@@ -214,8 +217,8 @@ fn simulate_reproduces_the_demo_log() {
         "different phase: no /tf at a joint-state time"
     );
     // names are not in model order
-    let first: rmp_reduce::ros_msgs::JointState =
-        rmp_reduce::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3).unwrap();
+    let first: rmp_reduce::input::ros_msgs::JointState =
+        rmp_reduce::input::ros_msgs::decode(&msgs.iter().find(|m| m.0 == "/joint_states").unwrap().3).unwrap();
     let model_names: Vec<String> = Model::humanoid().joint_names().map(str::to_string).collect();
     assert_ne!(first.name, model_names);
     let mut sorted = first.name.clone();

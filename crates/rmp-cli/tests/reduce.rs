@@ -347,9 +347,9 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
             q.push(0.01);
             qd.push(0.0);
         }
-        let msg = rmp_reduce::ros_msgs::JointState {
-            header: rmp_reduce::ros_msgs::Header {
-                stamp: rmp_reduce::ros_msgs::Time::from_nanos(ns(t)),
+        let msg = rmp_reduce::input::ros_msgs::JointState {
+            header: rmp_reduce::input::ros_msgs::Header {
+                stamp: rmp_reduce::input::ros_msgs::Time::from_nanos(ns(t)),
                 frame_id: String::new(),
             },
             name: pub_names,
@@ -357,11 +357,11 @@ fn write_log(path: &Path, spec: &Spec, tamper: &mut dyn FnMut(usize, &mut Vec<u8
             velocity: if spec.velocity { qd } else { Vec::new() },
             effort: Vec::new(),
         };
-        let mut bytes = rmp_reduce::ros_msgs::encode(&msg).unwrap();
+        let mut bytes = rmp_reduce::input::ros_msgs::encode(&msg).unwrap();
         tamper(i, &mut bytes);
         w.raw(
             "/joint_states",
-            rmp_reduce::ros_msgs::type_names::JOINT_STATE,
+            rmp_reduce::input::ros_msgs::type_names::JOINT_STATE,
             ns(t),
             &bytes,
         );
@@ -578,9 +578,10 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
             }
             if i == 60 {
                 // first position value -> NaN: find it by decoding and re-encoding
-                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
+                let mut js: rmp_reduce::input::ros_msgs::JointState =
+                    rmp_reduce::input::ros_msgs::decode(bytes).unwrap();
                 js.position[5] = f64::NAN;
-                *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
+                *bytes = rmp_reduce::input::ros_msgs::encode(&js).unwrap();
             }
             if i == 70 {
                 // a string length far past the end
@@ -589,15 +590,17 @@ fn nan_and_corrupt_cdr_are_skipped_and_counted() {
             }
             if i == 80 {
                 // fewer positions than names
-                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
+                let mut js: rmp_reduce::input::ros_msgs::JointState =
+                    rmp_reduce::input::ros_msgs::decode(bytes).unwrap();
                 js.position.pop();
-                *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
+                *bytes = rmp_reduce::input::ros_msgs::encode(&js).unwrap();
             }
             if i == 90 {
                 // the stamp of the previous sample (non-increasing time)
-                let mut js: rmp_reduce::ros_msgs::JointState = rmp_reduce::ros_msgs::decode(bytes).unwrap();
-                js.header.stamp = rmp_reduce::ros_msgs::Time::from_nanos(ns(0.89));
-                *bytes = rmp_reduce::ros_msgs::encode(&js).unwrap();
+                let mut js: rmp_reduce::input::ros_msgs::JointState =
+                    rmp_reduce::input::ros_msgs::decode(bytes).unwrap();
+                js.header.stamp = rmp_reduce::input::ros_msgs::Time::from_nanos(ns(0.89));
+                *bytes = rmp_reduce::input::ros_msgs::encode(&js).unwrap();
             }
         },
     );

@@ -9,8 +9,8 @@ use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
-use rmp_reduce::mcap_out::McapOptions;
-use rmp_reduce::parquet_out::{Label, ParquetSink};
+use rmp_reduce::output::mcap::McapOptions;
+use rmp_reduce::output::parquet::{Label, ParquetSink};
 use rmp_reduce::record::COORDINATE_NAMES;
 use rmp_reduce::{reduce_to_records, Collected, FileSink, OutputFormat, ReduceOptions, ReduceSummary, RmpRecord};
 

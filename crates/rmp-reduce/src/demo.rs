@@ -30,8 +30,8 @@ use rmp_core::spatial::{exp_so3, log_se3};
 use rmp_core::{Model, Se3, Workspace};
 
 use crate::error::{ReduceError, Result};
+use crate::input::ros_msgs::{self, schemas, type_names};
 use crate::output::AtomicFile;
-use crate::ros_msgs::{self, schemas, type_names};
 
 const LEG_JOINTS: [&str; 6] = ["hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll"];
 /// Half the distance between the soles (m).

@@ -16,7 +16,7 @@ use std::collections::VecDeque;
 use rmp_core::spatial::{log_se3, Twist};
 use rmp_core::Se3;
 
-use crate::joints::JointSample;
+use crate::input::joints::JointSample;
 use crate::record::KinematicSample;
 
 /// Weights `w` with `f'(t_at) = sum_k w[k] f_k` for the quadratic through

@@ -3,13 +3,23 @@
 //! ROS 2 robot logs in, Reaction Mass Pendulum trajectories out: the library
 //! behind `rmp-cli reduce` and Python's `rmp.reduce_mcap`.
 //!
-//! [`reduce_log`] streams a log (memory bounded whatever its size) through
-//! [`mcap_in`] (indexed or linear MCAP reading) → [`ros_msgs`] (bounds-checked
-//! CDR) → [`joints`] (names to the model's joint vector) and the base pose
-//! ([`tf`], [`interp`]) → [`diff`] (finite differences) → [`record`] (one
-//! [`RmpRecord`] per sample, from `rmp-core`) → a [`Sink`] ([`mcap_out`],
-//! [`csv_out`], `parquet_out` (feature `parquet`), in memory as
-//! [`Collected`], or [`figures`]).
+//! [`reduce_log`] streams a log (memory bounded whatever its size) the way
+//! the modules are laid out:
+//!
+//! - [`input`]: [`input::log`] (MCAP files, rosbag2 `.db3` files and bag
+//!   directories) over [`input::mcap`] (indexed or linear MCAP reading) →
+//!   [`input::ros_msgs`] (bounds-checked CDR) → [`input::joints`] (names to
+//!   the model's joint vector) and the base pose ([`input::tf`]);
+//!   [`input::reduced`] reads the outputs back;
+//! - the reduction: [`interp`] (the base pose at the joint-state times) →
+//!   [`diff`] (finite differences) → [`record`] (one [`RmpRecord`] per
+//!   sample, from `rmp-core`), driven by [`pipeline`]; [`fields`] is the one
+//!   table of what a record writes, [`figures`] a run's summary;
+//! - [`output`]: a [`Sink`] ([`output::mcap`], [`output::csv`],
+//!   `output::parquet` (feature `parquet`), in memory as [`Collected`], or
+//!   [`figures`]).
+//!
+//! [`demo`] writes the synthetic log of `rmp-cli simulate`.
 //!
 //! Errors are [`ReduceError`]s that name the file, topic or option at fault;
 //! samples that cannot be reduced are skipped and counted by [`SkipReason`].
@@ -23,26 +33,16 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod csv_out;
 pub mod demo;
 pub mod diff;
 pub mod error;
 pub mod fields;
 pub mod figures;
+pub mod input;
 pub mod interp;
-pub mod joints;
-pub mod log_in;
-pub mod mcap_in;
-pub mod mcap_out;
-pub mod mcap_records;
 pub mod output;
-#[cfg(feature = "parquet")]
-pub mod parquet_out;
 pub mod pipeline;
 pub mod record;
-pub mod reduced_in;
-pub mod ros_msgs;
-pub mod tf;
 
 pub use error::{ReduceError, Result, SkipReason};
 pub use output::{default_output, Collected, FileSink, OutputFormat, RunInfo, Sink, ThreadedSink};

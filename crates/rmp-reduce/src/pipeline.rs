@@ -3,13 +3,13 @@
 //!
 //! The pipeline streams; memory is bounded whatever the log's size:
 //!
-//! 1. [`crate::log_in`] delivers the joint-state and base-pose messages one
+//! 1. [`crate::input::log`] delivers the joint-state and base-pose messages one
 //!    at a time (in log-time order when the storage is indexed).
 //! 2. Each `JointState` is decoded, matched to the model's joints by name and
 //!    checked (NaN/inf, array lengths, increasing time); bad samples are
 //!    skipped and counted. Joint states of several topics are merged
-//!    ([`crate::joints::JointMerger`]).
-//! 3. It waits in a small queue until the base-pose stream ([`crate::tf`],
+//!    ([`crate::input::joints::JointMerger`]).
+//! 3. It waits in a small queue until the base-pose stream ([`crate::input::tf`],
 //!    [`crate::interp`]) can give its pose (the interpolation needs two poses
 //!    after it), at most [`PENDING_LIMIT`] samples.
 //! 4. A 3-sample window gives velocities (unless measured) and accelerations
@@ -26,14 +26,14 @@ use sha2::{Digest, Sha256};
 
 use crate::diff::{Differentiator, PosedSample};
 use crate::error::{ReduceError, Result, ResultExt, SkipReason};
+use crate::input::joints::{JointMerger, JointSample, Update};
+use crate::input::log::LogInput;
+use crate::input::mcap::{Flow, MsgRef, ReadFilter};
+use crate::input::ros_msgs::{self, normalize_type_name, type_names};
+use crate::input::tf::{self, BaseSource};
 use crate::interp::{PoseTrack, Query};
-use crate::joints::{JointMerger, JointSample, Update};
-use crate::log_in::LogInput;
-use crate::mcap_in::{Flow, MsgRef, ReadFilter};
 use crate::output::{Collected, RunInfo, Sink};
 use crate::record::Reducer;
-use crate::ros_msgs::{self, normalize_type_name, type_names};
-use crate::tf::{self, BaseSource};
 
 /// Joint samples waiting for their base pose, at most.
 pub const PENDING_LIMIT: usize = 20_000;
@@ -765,7 +765,7 @@ mod tests {
     /// thread is the run's error.
     #[test]
     fn threaded_sink_writes_the_same_bytes() {
-        use crate::mcap_out::McapOptions;
+        use crate::output::mcap::McapOptions;
         use crate::{FileSink, OutputFormat, ThreadedSink};
         let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
         let dir = tempfile::tempdir().unwrap();

@@ -6,7 +6,7 @@
 
 use std::sync::OnceLock;
 
-use rmp_reduce::mcap_out::McapSink;
+use rmp_reduce::output::mcap::McapSink;
 use rmp_reduce::{reduce_log, ReduceOptions};
 
 struct Env {

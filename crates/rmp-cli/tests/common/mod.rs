@@ -12,7 +12,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rmp_core::algorithm::{center_of_mass, centroidal_momentum_matrix};
 use rmp_core::spatial::log_se3;
 use rmp_core::{Model, Se3, Workspace};
-use rmp_reduce::ros_msgs::{self, schemas, type_names};
+use rmp_reduce::input::ros_msgs::{self, schemas, type_names};
 
 pub const G: f64 = rmp_reduce::record::GRAVITY;
 

@@ -17,8 +17,8 @@ use serde_json::Value;
 
 use crate::error::{ReduceError, Result};
 use crate::fields::{csv_header, Field, Shape, FIELDS};
-use crate::mcap_in::{self, Flow, ReadFilter};
-use crate::mcap_out::STATE_TOPIC;
+use crate::input::mcap::{self as mcap_in, Flow, ReadFilter};
+use crate::output::mcap::STATE_TOPIC;
 
 /// The formats of an rmp output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -282,7 +282,7 @@ fn read_parquet(path: &Path, file: File, names: &[&str]) -> Result<Reduced> {
         .into_iter()
         .flatten()
         .filter_map(|kv| {
-            let key = kv.key.strip_prefix(crate::parquet_out::METADATA_PREFIX)?;
+            let key = kv.key.strip_prefix(crate::output::parquet::METADATA_PREFIX)?;
             Some((key.to_string(), kv.value.clone().unwrap_or_default()))
         })
         .collect();
@@ -392,7 +392,7 @@ mod tests {
     /// reduction made, bit for bit (NaN as NaN), with the run's provenance.
     #[test]
     fn every_format_reads_back_the_records() {
-        use crate::mcap_out::McapOptions;
+        use crate::output::mcap::McapOptions;
         use crate::{reduce_log, reduce_to_records, FileSink, OutputFormat, ReduceOptions};
         let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
         let opts = ReduceOptions::new(&demo);

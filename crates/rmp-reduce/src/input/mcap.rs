@@ -34,7 +34,7 @@ use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryRead
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 
 use crate::error::{ReduceError, Result};
-use crate::mcap_records::{check_record, parse_channel, parse_message, parse_schema, Cursor};
+use crate::input::mcap_records::{check_record, parse_channel, parse_message, parse_schema, Cursor};
 
 /// Largest record or (de)compressed chunk accepted: 256 MiB.
 pub const RECORD_LIMIT: usize = 256 << 20;
@@ -137,7 +137,7 @@ pub fn open_mcap(path: &Path) -> Result<(File, u64)> {
 }
 
 /// Checks every record of the summary section (lengths within records, see
-/// [`crate::mcap_records`]) before the `mcap` crate parses them. `false`
+/// [`crate::input::mcap_records`]) before the `mcap` crate parses them. `false`
 /// for no summary, a bad footer or a malformed record.
 fn summary_is_sane(file: &mut File, size: u64) -> bool {
     // magic (8) | ... | footer record: opcode 0x02, length 20, summary start, summary offset start, crc | magic (8)

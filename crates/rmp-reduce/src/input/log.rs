@@ -5,7 +5,7 @@
 //!
 //! [`LogInput::open`] tells them apart (a directory; the MCAP magic; the
 //! SQLite header) and [`LogInput::read_messages`] delivers their messages as
-//! [`crate::mcap_in`] does for one MCAP file: one at a time, filtered by topic
+//! [`crate::input::mcap`] does for one MCAP file: one at a time, filtered by topic
 //! and log time, damage part-way reported rather than fatal. Memory is bounded
 //! by the largest message (sqlite) or chunk (MCAP), never by the bag's size.
 
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use rusqlite::{Connection, OpenFlags};
 
 use crate::error::{ReduceError, Result};
-use crate::mcap_in::{self, Flow, MsgRef, ReadFilter, ReadReport};
+use crate::input::mcap::{self as mcap_in, Flow, MsgRef, ReadFilter, ReadReport};
 
 /// The bag metadata file of a rosbag2 directory.
 pub const BAG_METADATA: &str = "metadata.yaml";

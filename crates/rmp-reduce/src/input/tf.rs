@@ -15,9 +15,9 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rmp_core::Se3;
 
 use crate::error::{ReduceError, Result};
+use crate::input::mcap::MsgRef;
+use crate::input::ros_msgs::{self, normalize_type_name, type_names};
 use crate::interp::PoseTrack;
-use crate::mcap_in::MsgRef;
-use crate::ros_msgs::{self, normalize_type_name, type_names};
 
 /// The default tf topics.
 pub const TF_TOPIC: &str = "/tf";
@@ -425,7 +425,7 @@ impl BaseSource {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros_msgs::{Header, Time, TransformStamped};
+    use crate::input::ros_msgs::{Header, Time, TransformStamped};
 
     fn tf(parent: &str, child: &str, sec: i32, x: f64) -> TransformStamped {
         TransformStamped {

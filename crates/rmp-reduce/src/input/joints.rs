@@ -13,7 +13,7 @@ use std::collections::{HashMap, HashSet};
 use rmp_core::Model;
 
 use crate::error::{ReduceError, SkipReason};
-use crate::ros_msgs::JointStateView;
+use crate::input::ros_msgs::JointStateView;
 
 /// A decoded joint-state sample in model order.
 #[derive(Debug, Clone)]
@@ -254,7 +254,7 @@ impl JointMerger {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ros_msgs::{encode, JointState};
+    use crate::input::ros_msgs::{encode, JointState};
 
     fn message(names: &[&str], position: &[f64], velocity: &[f64]) -> Vec<u8> {
         encode(&JointState {
