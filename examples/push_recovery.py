@@ -55,7 +55,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import importlib.metadata
 import json
 import math
 import pathlib
@@ -65,6 +64,7 @@ import mujoco
 import numpy as np
 
 import rmp
+from _robots import g1_urdf
 
 DT = 0.002  # simulation step = control period (500 Hz)
 PUSH_TIME = 0.5  # s
@@ -76,15 +76,6 @@ GAINS = [("ankle", 300.0, 40.0), ("knee", 300.0, 20.0), ("hip", 300.0, 20.0), ("
 # Standing pose of the G1 (rad), by joint-name pattern: knees slightly bent, feet flat.
 G1_POSE = {"hip_pitch": -0.2, "knee": 0.42, "ankle_pitch": -0.23, "elbow": 0.9,
            "left_shoulder_roll": 0.2, "right_shoulder_roll": -0.2}
-
-
-def g1_urdf() -> pathlib.Path:
-    """example-robot-data's G1 (the package ships its robots as files only)."""
-    dist = importlib.metadata.distribution("example-robot-data")
-    for f in dist.files or []:
-        if str(f).replace("\\", "/").endswith("g1_description/urdf/g1_29dof_rev_1_0.urdf"):
-            return pathlib.Path(dist.locate_file(f)).resolve()
-    raise FileNotFoundError("example-robot-data's g1_29dof_rev_1_0.urdf not found")
 
 
 def robot_spec(path: pathlib.Path) -> mujoco.MjSpec:

@@ -11,11 +11,15 @@ The throughput benchmarks (``reduce_throughput.py``) reduce such logs.
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import math
 import pathlib
+import sys
 
 from mcap_ros2.writer import Writer
+
+# the G1 of example-robot-data, found as the examples find it
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "examples"))
+from _robots import g1_urdf  # noqa: E402
 
 HEADER = "builtin_interfaces/Time stamp\nstring frame_id\n"
 TIME = "int32 sec\nuint32 nanosec\n"
@@ -33,15 +37,6 @@ TF_MESSAGE = (
     + SEP + "MSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"
 )
 STRING = "string data\n"
-
-
-def g1_urdf() -> pathlib.Path:
-    """example-robot-data's G1 (the package ships its robots as files only)."""
-    dist = importlib.metadata.distribution("example-robot-data")
-    for f in dist.files or []:
-        if str(f).replace("\\", "/").endswith("g1_description/urdf/g1_29dof_rev_1_0.urdf"):
-            return pathlib.Path(dist.locate_file(f)).resolve()
-    raise FileNotFoundError("example-robot-data's g1_29dof_rev_1_0.urdf not found")
 
 
 def write_log(out: pathlib.Path, seconds: float, rate: float) -> int:

@@ -4,8 +4,11 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-/// Exit codes, shown by `--help` (and documented in the README).
-pub const EXIT_CODES: &str = "\
+/// The exit codes' text: one literal, so that [`EXIT_CODES`] and
+/// `reduce --help`'s longer text (`concat!`) share it.
+macro_rules! exit_codes {
+    () => {
+        "\
 Exit codes:
   0  success
   1  error: missing or unreadable file, not a ROS 2 log, no joint states,
@@ -14,7 +17,12 @@ Exit codes:
   2  usage error (bad or missing arguments)
   3  the log is truncated or corrupt part-way: everything readable before the
      damage was reduced and written, and a warning says \"truncated\" and how
-     many messages were recovered";
+     many messages were recovered"
+    };
+}
+
+/// Exit codes, shown by `--help` (and documented in the README).
+pub const EXIT_CODES: &str = exit_codes!();
 
 /// Reaction Mass Pendulum (RMP) reduction of humanoid robots: URDF models and
 /// ROS 2 MCAP logs.
@@ -87,7 +95,8 @@ impl From<Format> for rmp_reduce::OutputFormat {
     }
 }
 
-const REDUCE_HELP: &str = "\
+const REDUCE_HELP: &str = concat!(
+    "\
 Input: ROS 2 logs (cdr): an .mcap file, a .db3 file (rosbag2 sqlite3) or a
 rosbag2 bag directory (metadata.yaml beside its storage files, split files read
 in order). Several inputs are reduced in parallel (--jobs) into -o OUT_DIR, one
@@ -122,15 +131,9 @@ nothing behind. Parquet has the CSV's columns: int64 times, float64 numbers
 (NaN where the CSV has nan), the flight flag as boolean; zstd, row groups of
 65536 rows, the run's provenance as rmp.* key-value metadata.
 
-Exit codes:
-  0  success
-  1  error: missing or unreadable file, not a ROS 2 log, no joint states,
-     missing joints, unusable URDF, nothing could be reduced (one line on stderr;
-     with several inputs: some failed, each named)
-  2  usage error (bad or missing arguments)
-  3  the log is truncated or corrupt part-way: everything readable before the
-     damage was reduced and written, and a warning says \"truncated\" and how
-     many messages were recovered";
+",
+    exit_codes!()
+);
 
 /// `rmp-cli reduce`.
 #[derive(Debug, Args)]

@@ -143,6 +143,144 @@ fn duration_dt(duration: f64, dt: f64) -> PyResult<()> {
     Ok(())
 }
 
+/// The `#[pymethods]` block of a pendulum class: the methods both pendulums
+/// have (constructor, `mass`, `gravity`, `__repr__`, the dynamics and energy
+/// of the core type, `simulate`), written once with each one's docstring
+/// given by the caller, then the pendulum's own methods (`$own`).
+macro_rules! pendulum_pymethods {
+    (
+        $class:ident($core:ident), $repr:literal, coordinates: $n:literal, forces: $f:literal;
+        $(#[$inverse_dynamics:meta])* fn inverse_dynamics;
+        $(#[$mass_matrix:meta])* fn mass_matrix;
+        $(#[$bias_forces:meta])* fn bias_forces;
+        $(#[$energy:meta])* fn energy;
+        $(#[$kinetic_energy:meta])* fn kinetic_energy;
+        $(#[$potential_energy:meta])* fn potential_energy;
+        $(#[$com_position:meta])* fn com_position;
+        $(#[$point_mass_positions:meta])* fn point_mass_positions;
+        $(#[$ground_reaction_force:meta])* fn ground_reaction_force;
+        $(#[$simulate:meta])* fn simulate;
+        $($own:tt)*
+    ) => {
+        #[pymethods]
+        impl $class {
+            #[new]
+            #[pyo3(signature = (mass, gravity = 9.81))]
+            fn new(mass: f64, gravity: f64) -> PyResult<Self> {
+                let inner = $core::new(mass, gravity).map_err(to_py)?;
+                Ok(Self { inner })
+            }
+
+            /// Total mass ``M`` (kg).
+            #[getter]
+            fn mass(&self) -> f64 {
+                self.inner.mass
+            }
+
+            /// Gravity ``g`` (m/s^2).
+            #[getter]
+            fn gravity(&self) -> f64 {
+                self.inner.gravity
+            }
+
+            fn __repr__(&self) -> String {
+                format!(concat!($repr, "(mass={}, gravity={})"), self.inner.mass, self.inner.gravity)
+            }
+
+            $(#[$inverse_dynamics])*
+            fn inverse_dynamics<'py>(
+                &self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+                xd: &Bound<'py, PyAny>,
+                xdd: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let (x, xd, xdd) = (array::<$n>(x, "x")?, array::<$n>(xd, "xd")?, array::<$n>(xdd, "xdd")?);
+                Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
+            }
+
+            $(#[$mass_matrix])*
+            fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                let x = array::<$n>(x, "x")?;
+                Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
+            }
+
+            $(#[$bias_forces])*
+            fn bias_forces<'py>(
+                &self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+                xd: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let (x, xd) = (array::<$n>(x, "x")?, array::<$n>(xd, "xd")?);
+                Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
+            }
+
+            $(#[$energy])*
+            fn energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+                let (x, xd) = (array::<$n>(x, "x")?, array::<$n>(xd, "xd")?);
+                Ok(self.inner.energy(&x, &xd))
+            }
+
+            $(#[$kinetic_energy])*
+            fn kinetic_energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
+                let (x, xd) = (array::<$n>(x, "x")?, array::<$n>(xd, "xd")?);
+                Ok(self.inner.kinetic_energy(&x, &xd))
+            }
+
+            $(#[$potential_energy])*
+            fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+                let x = array::<$n>(x, "x")?;
+                Ok(self.inner.potential_energy(&x))
+            }
+
+            $(#[$com_position])*
+            fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let x = array::<$n>(x, "x")?;
+                Ok(to_numpy1(py, &self.inner.com_position(&x)))
+            }
+
+            $(#[$point_mass_positions])*
+            fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                let x = array::<$n>(x, "x")?;
+                Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
+            }
+
+            $(#[$ground_reaction_force])*
+            fn ground_reaction_force<'py>(
+                &self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+                xd: &Bound<'py, PyAny>,
+                xdd: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                let (x, xd, xdd) = (array::<$n>(x, "x")?, array::<$n>(xd, "xd")?, array::<$n>(xdd, "xdd")?);
+                Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
+            }
+
+            $(#[$simulate])*
+            #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
+            fn simulate(
+                &self,
+                py: Python<'_>,
+                x0: &Bound<'_, PyAny>,
+                xd0: &Bound<'_, PyAny>,
+                duration: f64,
+                dt: f64,
+                forces: Option<&Bound<'_, PyAny>>,
+            ) -> PyResult<PyTrajectory> {
+                let (x0, xd0) = (array::<$n>(x0, "x0")?, array::<$n>(xd0, "xd0")?);
+                duration_dt(duration, dt)?;
+                let forces = parse_forces::<$f>(forces)?;
+                let inner = self.inner;
+                simulate_with::<$n, $f>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
+            }
+
+            $($own)*
+        }
+    };
+}
+
 // ---------------------------------------------------------------------------
 // 2D reaction wheel pendulum
 // ---------------------------------------------------------------------------
@@ -172,46 +310,45 @@ pub struct PyReactionWheelPendulum {
 
 type V4 = [f64; 4];
 
-#[pymethods]
-impl PyReactionWheelPendulum {
-    #[new]
-    #[pyo3(signature = (mass, gravity = 9.81))]
-    fn new(mass: f64, gravity: f64) -> PyResult<Self> {
-        let inner = ReactionWheelPendulum::new(mass, gravity).map_err(to_py)?;
-        Ok(Self { inner })
-    }
-
-    /// Total mass ``M`` (kg).
-    #[getter]
-    fn mass(&self) -> f64 {
-        self.inner.mass
-    }
-
-    /// Gravity ``g`` (m/s^2).
-    #[getter]
-    fn gravity(&self) -> f64 {
-        self.inner.gravity
-    }
-
-    fn __repr__(&self) -> String {
-        format!(
-            "rmp.ReactionWheelPendulum(mass={}, gravity={})",
-            self.inner.mass, self.inner.gravity
-        )
-    }
-
+pendulum_pymethods! {
+    PyReactionWheelPendulum(ReactionWheelPendulum), "rmp.ReactionWheelPendulum", coordinates: 4, forces: 4;
     /// Inverse dynamics (eqs. 20-23): the forces ``(tau_theta, tau, f_l, f)``,
     /// shape ``(4,)``, that give accelerations ``xdd`` at state ``(x, xd)``.
-    fn inverse_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-        xdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
-    }
+    fn inverse_dynamics;
+    /// Mass matrix ``M(x)`` of eqs. 20-23, 4x4 (rows/columns ``theta, alpha, r_l, r``).
+    fn mass_matrix;
+    /// Bias forces ``b(x, xd)`` (Coriolis, centrifugal, gravity):
+    /// ``forces = M(x) xdd + b``.
+    fn bias_forces;
+    /// Mechanical energy ``E_k + E_p`` (J), ``E_p = M g r_l sin(theta)``.
+    fn energy;
+    /// Kinetic energy (corrected eq. 19).
+    fn kinetic_energy;
+    /// Potential energy ``M g r_l sin(theta)`` (zero at the CoP height).
+    fn potential_energy;
+    /// CoM position ``r_l (cos theta, sin theta)`` relative to the CoP, shape ``(2,)``.
+    fn com_position;
+    /// Positions of the two point masses ``[p+, p-]``, shape ``(2, 2)``.
+    fn point_mass_positions;
+    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(2,)``.
+    fn ground_reaction_force;
+    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``.
+    ///
+    /// Args:
+    ///     x0, xd0: initial coordinates and velocities, shape ``(4,)``.
+    ///     duration: seconds (>= 0); the last sample lands on it.
+    ///     dt: nominal step (s); the step used is ``duration / ceil(duration / dt)``.
+    ///     forces: ``None`` (passive), a constant ``(4,)`` array, or a callable
+    ///         ``forces(t, x, xd) -> (tau_theta, tau, f_l, f)``.
+    ///
+    /// Returns:
+    ///     Trajectory: ``t``, ``x``, ``xd``, ``energy``.
+    ///
+    /// Raises:
+    ///     ValueError: bad input, or a singular / non-finite state reached
+    ///         (the message gives the time). An exception raised by ``forces``
+    ///         propagates unchanged.
+    fn simulate;
 
     /// Forward dynamics: the accelerations ``xdd``, shape ``(4,)``, under
     /// ``forces = (tau_theta, tau, f_l, f)``.
@@ -231,42 +368,6 @@ impl PyReactionWheelPendulum {
         Ok(to_numpy1(py, &xdd))
     }
 
-    /// Mass matrix ``M(x)`` of eqs. 20-23, 4x4 (rows/columns ``theta, alpha, r_l, r``).
-    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x: V4 = array(x, "x")?;
-        Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
-    }
-
-    /// Bias forces ``b(x, xd)`` (Coriolis, centrifugal, gravity):
-    /// ``forces = M(x) xdd + b``.
-    fn bias_forces<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
-    }
-
-    /// Mechanical energy ``E_k + E_p`` (J), ``E_p = M g r_l sin(theta)``.
-    fn energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(self.inner.energy(&x, &xd))
-    }
-
-    /// Kinetic energy (corrected eq. 19).
-    fn kinetic_energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(self.inner.kinetic_energy(&x, &xd))
-    }
-
-    /// Potential energy ``M g r_l sin(theta)`` (zero at the CoP height).
-    fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let x: V4 = array(x, "x")?;
-        Ok(self.inner.potential_energy(&x))
-    }
-
     /// The wheel torque ``tau = -M g r_l cos(theta_c)`` that holds the leg
     /// still at ``theta = theta_c`` with ``tau_theta = 0``.
     ///
@@ -283,67 +384,10 @@ impl PyReactionWheelPendulum {
         Ok(self.inner.balance_torque(theta, leg_length))
     }
 
-    /// CoM position ``r_l (cos theta, sin theta)`` relative to the CoP, shape ``(2,)``.
-    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let x: V4 = array(x, "x")?;
-        Ok(to_numpy1(py, &self.inner.com_position(&x)))
-    }
-
-    /// Positions of the two point masses ``[p+, p-]``, shape ``(2, 2)``.
-    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x: V4 = array(x, "x")?;
-        Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
-    }
-
     /// Angular momentum about the CoM, ``k_G = M r^2 (theta' + alpha')``.
     fn centroidal_angular_momentum(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
         let (x, xd): (V4, V4) = (array(x, "x")?, array(xd, "xd")?);
         Ok(self.inner.centroidal_angular_momentum(&x, &xd))
-    }
-
-    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(2,)``.
-    fn ground_reaction_force<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-        xdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd, xdd): (V4, V4, V4) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
-    }
-
-    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``.
-    ///
-    /// Args:
-    ///     x0, xd0: initial coordinates and velocities, shape ``(4,)``.
-    ///     duration: seconds (>= 0); the last sample lands on it.
-    ///     dt: nominal step (s); the step used is ``duration / ceil(duration / dt)``.
-    ///     forces: ``None`` (passive), a constant ``(4,)`` array, or a callable
-    ///         ``forces(t, x, xd) -> (tau_theta, tau, f_l, f)``.
-    ///
-    /// Returns:
-    ///     Trajectory: ``t``, ``x``, ``xd``, ``energy``.
-    ///
-    /// Raises:
-    ///     ValueError: bad input, or a singular / non-finite state reached
-    ///         (the message gives the time). An exception raised by ``forces``
-    ///         propagates unchanged.
-    #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
-    fn simulate(
-        &self,
-        py: Python<'_>,
-        x0: &Bound<'_, PyAny>,
-        xd0: &Bound<'_, PyAny>,
-        duration: f64,
-        dt: f64,
-        forces: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyTrajectory> {
-        let (x0, xd0): (V4, V4) = (array(x0, "x0")?, array(xd0, "xd0")?);
-        duration_dt(duration, dt)?;
-        let forces = parse_forces::<4>(forces)?;
-        let inner = self.inner;
-        simulate_with::<4, 4>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
     }
 }
 
@@ -374,43 +418,47 @@ pub struct PyRmp3d {
     inner: Rmp3d,
 }
 
-#[pymethods]
-impl PyRmp3d {
-    #[new]
-    #[pyo3(signature = (mass, gravity = 9.81))]
-    fn new(mass: f64, gravity: f64) -> PyResult<Self> {
-        let inner = Rmp3d::new(mass, gravity).map_err(to_py)?;
-        Ok(Self { inner })
-    }
-
-    /// Total mass ``M`` (kg).
-    #[getter]
-    fn mass(&self) -> f64 {
-        self.inner.mass
-    }
-
-    /// Gravity ``g`` (m/s^2).
-    #[getter]
-    fn gravity(&self) -> f64 {
-        self.inner.gravity
-    }
-
-    fn __repr__(&self) -> String {
-        format!("rmp.Rmp3d(mass={}, gravity={})", self.inner.mass, self.inner.gravity)
-    }
-
+pendulum_pymethods! {
+    PyRmp3d(Rmp3d), "rmp.Rmp3d", coordinates: 11, forces: 9;
     /// Inverse dynamics: the 11 generalized forces (the nine actuator forces,
     /// then the horizontal ground reaction ``R_x, R_y``) for accelerations ``xdd``.
-    fn inverse_dynamics<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-        xdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.inverse_dynamics(&x, &xd, &xdd)))
-    }
+    fn inverse_dynamics;
+    /// Mass matrix ``M(x)``, 11x11 (rank 9: the leg is massless).
+    fn mass_matrix;
+    /// Bias forces ``b(x, xd)``: ``forces = M(x) xdd + b``.
+    fn bias_forces;
+    /// Mechanical energy ``E_k + E_p`` (J).
+    fn energy;
+    /// Kinetic energy ``1/2 xd^T M(x) xd``.
+    fn kinetic_energy;
+    /// Potential energy ``M g r_l sin(theta)``.
+    fn potential_energy;
+    /// The CoM ``p_cop + r_l (cos theta cos phi, cos theta sin phi, sin theta)``, shape ``(3,)``.
+    fn com_position;
+    /// The six point masses, shape ``(6, 3)``.
+    fn point_mass_positions;
+    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(3,)``.
+    fn ground_reaction_force;
+    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
+    /// the CoP moves with zero acceleration. The integration runs in a chart
+    /// without singularities (the leg vector ``CoM - CoP`` in Cartesian
+    /// coordinates, a quaternion and body angular velocity for the
+    /// ellipsoid), so it starts from and passes through the upright posture
+    /// ``theta = pi/2`` and the Euler gimbal lock; the trajectory is reported
+    /// in Table 1 coordinates (``phi`` held while the leg is vertical; a rate
+    /// undefined at a sample is NaN there). A nonzero ``tau_phi`` on a
+    /// vertical leg, or Euler torques in gimbal lock, raise ``ValueError``.
+    ///
+    /// Args:
+    ///     x0, xd0: initial coordinates and velocities, shape ``(11,)``.
+    ///     duration: seconds (>= 0).
+    ///     dt: nominal step (s).
+    ///     forces: ``None`` (passive), a constant ``(9,)`` array, or a callable
+    ///         ``forces(t, x, xd) -> (9,)``.
+    ///
+    /// Returns:
+    ///     Trajectory: ``t``, ``x`` ``(N, 11)``, ``xd``, ``energy``.
+    fn simulate;
 
     /// Forward dynamics: all 11 accelerations under the nine actuator
     /// ``forces`` with the CoP accelerating at ``cop_acceleration``.
@@ -437,57 +485,10 @@ impl PyRmp3d {
         Ok(to_numpy1(py, &xdd))
     }
 
-    /// Mass matrix ``M(x)``, 11x11 (rank 9: the leg is massless).
-    fn mass_matrix<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x: V11 = array(x, "x")?;
-        Ok(to_numpy2(py, &self.inner.mass_matrix(&x)))
-    }
-
-    /// Bias forces ``b(x, xd)``: ``forces = M(x) xdd + b``.
-    fn bias_forces<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(to_numpy1(py, &self.inner.bias_forces(&x, &xd)))
-    }
-
-    /// Mechanical energy ``E_k + E_p`` (J).
-    fn energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(self.inner.energy(&x, &xd))
-    }
-
-    /// Kinetic energy ``1/2 xd^T M(x) xd``.
-    fn kinetic_energy(&self, x: &Bound<'_, PyAny>, xd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
-        Ok(self.inner.kinetic_energy(&x, &xd))
-    }
-
-    /// Potential energy ``M g r_l sin(theta)``.
-    fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let x: V11 = array(x, "x")?;
-        Ok(self.inner.potential_energy(&x))
-    }
-
     /// The body rotation ``R = Rz(alpha) Ry(beta) Rx(gamma)``, 3x3.
     fn body_rotation<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x: V11 = array(x, "x")?;
         Ok(to_numpy2(py, &self.inner.body_rotation(&x)))
-    }
-
-    /// The CoM ``p_cop + r_l (cos theta cos phi, cos theta sin phi, sin theta)``, shape ``(3,)``.
-    fn com_position<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let x: V11 = array(x, "x")?;
-        Ok(to_numpy1(py, &self.inner.com_position(&x)))
-    }
-
-    /// The six point masses, shape ``(6, 3)``.
-    fn point_mass_positions<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x: V11 = array(x, "x")?;
-        Ok(states_to_numpy(py, &self.inner.point_mass_positions(&x)))
     }
 
     /// The body's rotational inertia about the CoM (world axes), 3x3:
@@ -506,53 +507,5 @@ impl PyRmp3d {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, xd): (V11, V11) = (array(x, "x")?, array(xd, "xd")?);
         Ok(to_numpy1(py, &self.inner.centroidal_angular_momentum(&x, &xd)))
-    }
-
-    /// Ground reaction force ``f_r = M (r_G'' - g)``, shape ``(3,)``.
-    fn ground_reaction_force<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        xd: &Bound<'py, PyAny>,
-        xdd: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (x, xd, xdd): (V11, V11, V11) = (array(x, "x")?, array(xd, "xd")?, array(xdd, "xdd")?);
-        Ok(to_numpy1(py, &self.inner.ground_reaction_force(&x, &xd, &xdd)))
-    }
-
-    /// Simulates ``duration`` seconds with fixed-step RK4 from ``(x0, xd0)``;
-    /// the CoP moves with zero acceleration. The integration runs in a chart
-    /// without singularities (the leg vector ``CoM - CoP`` in Cartesian
-    /// coordinates, a quaternion and body angular velocity for the
-    /// ellipsoid), so it starts from and passes through the upright posture
-    /// ``theta = pi/2`` and the Euler gimbal lock; the trajectory is reported
-    /// in Table 1 coordinates (``phi`` held while the leg is vertical; a rate
-    /// undefined at a sample is NaN there). A nonzero ``tau_phi`` on a
-    /// vertical leg, or Euler torques in gimbal lock, raise ``ValueError``.
-    ///
-    /// Args:
-    ///     x0, xd0: initial coordinates and velocities, shape ``(11,)``.
-    ///     duration: seconds (>= 0).
-    ///     dt: nominal step (s).
-    ///     forces: ``None`` (passive), a constant ``(9,)`` array, or a callable
-    ///         ``forces(t, x, xd) -> (9,)``.
-    ///
-    /// Returns:
-    ///     Trajectory: ``t``, ``x`` ``(N, 11)``, ``xd``, ``energy``.
-    #[pyo3(signature = (x0, xd0, duration = 2.0, dt = 1e-3, forces = None))]
-    fn simulate(
-        &self,
-        py: Python<'_>,
-        x0: &Bound<'_, PyAny>,
-        xd0: &Bound<'_, PyAny>,
-        duration: f64,
-        dt: f64,
-        forces: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<PyTrajectory> {
-        let (x0, xd0): (V11, V11) = (array(x0, "x0")?, array(xd0, "xd0")?);
-        duration_dt(duration, dt)?;
-        let forces = parse_forces::<9>(forces)?;
-        let inner = self.inner;
-        simulate_with::<11, 9>(py, forces, move |law| inner.simulate(&x0, &xd0, duration, dt, law))
     }
 }
