@@ -500,9 +500,13 @@ fn clear_errors() {
         &world(r#"<body><joint name="shoulder" type="ball"/><geom size="1"/></body>"#),
         "'shoulder' is a ball joint",
     );
-    invalid(
+    parse(
         &world(r#"<body><geom name="shell" type="mesh" mesh="m"/></body>"#),
-        "geom 'shell' of body 'body1' is a mesh",
+        "mesh 'm': no <mesh> asset of that name",
+    );
+    invalid(
+        &world(r#"<body><geom name="ground" type="hfield" hfield="h"/></body>"#),
+        "geom 'ground' of body 'body1' is a hfield",
     );
     invalid(
         &world(r#"<body><geom type="capsule" mesh="arm"/></body>"#),
@@ -529,8 +533,12 @@ fn clear_errors() {
         r#"<geom size="1"/><body><joint/><geom size="1"/></body>"#,
     ));
     invalid(
-        &world(r#"<body name="a"><geom size="1"/><site name="a"/></body>"#),
-        "frame name 'a' is used twice",
+        &world(r#"<body name="a"><geom size="1"/><site name="s"/><site name="s"/></body>"#),
+        "site name 's' is used twice",
+    );
+    invalid(
+        &world(r#"<body name="a"><geom size="1"/><body name="a"><geom size="1"/></body></body>"#),
+        "body name 'a' is used twice",
     );
     // a mesh geom is fine when the body's inertia comes from its <inertial>
     assert_eq!(
@@ -664,4 +672,80 @@ fn corrupted_models_never_panic() {
         let outcome = std::panic::catch_unwind(|| Model::from_mjcf_str(&text, "."));
         assert!(outcome.is_ok(), "panic on:\n{text}");
     }
+}
+
+#[test]
+fn massless_mesh_geoms_need_no_mesh_file() {
+    // Visual meshes as real models write them: a class with density 0, an
+    // explicit mass 0, a group outside inertiagrouprange; none of the mesh
+    // files exists. Only the sphere (1000 kg/m^3, r = 0.1) has mass.
+    let xml = r#"<mujoco><compiler inertiagrouprange="0 2"/>
+      <asset><mesh name="shell" file="no/such/shell.stl"/></asset>
+      <default><default class="visual"><geom type="mesh" density="0" contype="0" conaffinity="0"/></default></default>
+      <worldbody><body name="b"><freejoint/>
+        <geom size="0.1"/>
+        <geom class="visual" mesh="shell"/>
+        <geom type="mesh" mesh="shell" mass="0"/>
+        <geom type="mesh" mesh="shell" group="3"/>
+        <geom type="box" mesh="shell" density="0"/>
+        <geom type="sdf" mesh="shell" mass="0"/>
+      </body></worldbody></mujoco>"#;
+    let m = load(xml);
+    let sphere = 1000.0 * 4.0 / 3.0 * PI * 0.1_f64.powi(3);
+    assert_close(m.total_mass(), sphere, 1e-15, "mass");
+    let i = m.bodies()[0].inertia.rotational_at_com();
+    assert_mat(&i, &(Matrix3::identity() * 0.4 * sphere * 0.01), "inertia");
+    // a negative mass or density is still MuJoCo's error, mesh or not
+    for bad in [r#"mass="-1""#, r#"density="-1""#] {
+        let e = load_err(&world(&format!(r#"<body><geom type="mesh" mesh="m" {bad}/></body>"#)));
+        assert!(matches!(&e, RmpError::MjcfParse(m) if m.contains("negative")), "{e}");
+    }
+}
+
+#[test]
+fn sites_named_like_bodies_become_site_frames() {
+    // MuJoCo's bodies and sites have separate name spaces: the body keeps its
+    // name, the site is `site:<name>`, whether the site comes before the body
+    // (`leg` sits in the trunk, above the body `leg`; `body3` is the unnamed
+    // body's name) or after it (`pelvis`).
+    let xml = r#"<mujoco><compiler angle="radian"/><worldbody>
+      <body name="pelvis"><freejoint/><geom size="0.1"/>
+        <site name="pelvis" pos="0 0 0.3"/>
+        <site name="leg" pos="0.1 0 0"/>
+        <site name="body3" pos="0 0.2 0"/>
+        <body name="leg" pos="0 0 -0.5"><joint axis="0 1 0"/><geom size="0.1"/><site name="foot" pos="0 0 -0.4"/></body>
+        <body pos="0 0.3 0"><joint axis="1 0 0"/><geom size="0.1"/></body>
+      </body></worldbody></mujoco>"#;
+    let m = load(xml);
+    let names: Vec<&str> = m.frame_names().collect();
+    for name in [
+        "pelvis",
+        "site:pelvis",
+        "leg",
+        "site:leg",
+        "body3",
+        "site:body3",
+        "foot",
+    ] {
+        assert!(names.contains(&name), "{name} missing from {names:?}");
+    }
+    assert_eq!(names.len(), 7);
+    let at = |name: &str| {
+        let f = frame(&m, name);
+        (m.bodies()[f.body].name.clone(), f.body_from_frame.translation)
+    };
+    assert_eq!(at("pelvis"), ("pelvis".into(), Vector3::zeros()));
+    assert_eq!(at("site:pelvis"), ("pelvis".into(), Vector3::new(0.0, 0.0, 0.3)));
+    assert_eq!(at("site:leg"), ("pelvis".into(), Vector3::new(0.1, 0.0, 0.0)));
+    assert_eq!(at("leg").0, "leg");
+    assert_eq!(at("site:body3"), ("pelvis".into(), Vector3::new(0.0, 0.2, 0.0)));
+    assert_eq!(at("body3").0, "body3");
+    // a literal `site:` name that the renaming would take is refused
+    let e = load_err(&world(
+        r#"<body name="a"><geom size="1"/><site name="site:a"/><site name="a"/></body>"#,
+    ));
+    assert!(
+        matches!(&e, RmpError::InvalidModel(m) if m.contains("site name 'site:a' is used twice")),
+        "{e}"
+    );
 }

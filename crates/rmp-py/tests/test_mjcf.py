@@ -430,7 +430,7 @@ def test_include_and_floating_override(tmp_path):
     "body, message",
     [
         ('<body><joint type="ball" name="shoulder"/><geom size="0.1"/></body>', "ball joint"),
-        ('<body><geom type="mesh" mesh="m" name="shell"/></body>', "mesh"),
+        ('<body><geom type="mesh" mesh="m" name="shell"/></body>', "mesh 'm': no <mesh> asset"),
         ('<body><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>', "A + B >= C"),
         ('<body><geom size="0.1" class="nope"/></body>', "unknown default class 'nope'"),
         ('<body><geom size="0.1" quat="1 0 0 0" euler="0 0 1"/></body>', "several orientations"),
@@ -490,3 +490,230 @@ def test_errors_name_the_file(tmp_path):
     path.write_text('<mujoco><worldbody><body>\n<joint type="ball" name="neck"/></body></worldbody></mujoco>')
     with pytest.raises(ValueError, match=r"robot\.xml line 2: joint 'neck' is a ball joint"):
         rmp.Model.from_mjcf(path)
+
+
+# ---- meshes, and names MuJoCo keeps apart ----------------------------------
+
+
+def write_binary_stl(path, triangles):
+    """A binary STL of float32 triangles (n, 3, 3), counter-clockwise from outside."""
+    tri = np.asarray(triangles, dtype="<f4").reshape(-1, 3, 3)
+    rec = np.zeros(len(tri), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
+    rec["v"] = tri
+    with open(path, "wb") as f:
+        f.write(b"\0" * 80 + np.uint32(len(tri)).tobytes() + rec.tobytes())
+
+
+def box_triangles(lo, hi):
+    """The 12 outward triangles of the box [lo, hi]."""
+    corner = lambda i: [hi[k] if (i >> k) & 1 else lo[k] for k in range(3)]  # noqa: E731
+    quads = [(0, 2, 3, 1), (4, 5, 7, 6), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    return [[corner(a), corner(b), corner(c)] for q in quads for a, b, c in ((q[0], q[1], q[2]), (q[0], q[2], q[3]))]
+
+
+def assert_same_inertia(pair, seed=41):
+    np.testing.assert_allclose(pair.model.total_mass, pair.mass, rtol=1e-12, atol=TOL)
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        pair.random_state(rng)
+        q, base, qd, twist = pair.rmp_inputs()
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(pair.model.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(pair.model.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(pair.model.centroidal_momentum(q, base, qd, twist), pair.centroidal_momentum(), atol=TOL)
+
+
+MASSLESS_MESHES = """
+<mujoco>
+  <compiler inertiagrouprange="0 3"/>
+  <asset><mesh name="shell" file="shell.stl"/></asset>
+  <default>
+    <default class="visual"><geom type="mesh" density="0" contype="0" conaffinity="0" group="2"/></default>
+  </default>
+  <worldbody>
+    <body name="torso" pos="0 0 1"><freejoint/>
+      <geom size="0.1"/>
+      <geom class="visual" mesh="shell"/>
+      <geom type="mesh" mesh="shell" mass="0" pos="0.1 0 0"/>
+      <geom type="mesh" mesh="shell" group="4"/>
+      <body name="arm" pos="0.2 0 0"><joint axis="0 1 0"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.04"/>
+        <geom class="visual" mesh="shell" pos="0.3 0 0"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_massless_mesh_geoms_count_for_nothing(tmp_path):
+    """Visual meshes (density 0 by class, mass 0, a group outside
+    inertiagrouprange): MuJoCo gives them no mass; rmp loads them without
+    reading the mesh file."""
+    write_binary_stl(tmp_path / "shell.stl", box_triangles([-0.1, -0.05, 0], [0.2, 0.05, 0.3]))
+    path = tmp_path / "robot.xml"
+    path.write_text(MASSLESS_MESHES)
+    pair = Pair(rmp.Model.from_mjcf(path), mujoco.MjModel.from_xml_path(str(path)))
+    assert_same_inertia(pair)
+    (tmp_path / "shell.stl").unlink()
+    np.testing.assert_allclose(rmp.Model.from_mjcf(path).total_mass, pair.mass, rtol=1e-12)
+
+
+NAME_SPACES = """
+<mujoco>
+  <worldbody>
+    <body name="pelvis" pos="0 0 1" euler="10 20 30"><freejoint/>
+      <geom size="0.1"/>
+      <site name="pelvis" pos="0 0 0.1" euler="0 30 0"/>
+      <site name="thigh" pos="0.1 0 0"/>
+      <body name="thigh" pos="0 0 -0.2"><joint name="thigh" axis="0 1 0"/>
+        <geom name="thigh" type="capsule" fromto="0 0 0 0 0 -0.4" size="0.05"/>
+        <site name="knee" pos="0 0 -0.4"/>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_sites_named_like_bodies_are_site_frames():
+    """MuJoCo's bodies, joints, geoms and sites have separate name spaces: a
+    site named like a body is rmp's frame `site:<name>`, at MuJoCo's site pose."""
+    pair = Pair(rmp.Model.from_mjcf_string(NAME_SPACES), mujoco.MjModel.from_xml_string(NAME_SPACES))
+    m, mj = pair.model, pair.mj
+    assert m.joint_names == ["thigh"]
+    assert {"pelvis", "thigh", "site:pelvis", "site:thigh", "knee"} <= set(m.frame_names)
+    bodies = {mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b) for b in range(mj.nbody)}
+    rng = np.random.default_rng(43)
+    for _ in range(3):
+        pair.random_state(rng)
+        q, base, _, _ = pair.rmp_inputs()
+        for s in range(mj.nsite):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_SITE, s)
+            frame = f"site:{name}" if name in bodies else name
+            pose = m.frame_pose(frame, q, base)
+            np.testing.assert_allclose(pose[:3, 3], pair.data.site_xpos[s], atol=TOL, err_msg=name)
+            np.testing.assert_allclose(pose[:3, :3], pair.data.site_xmat[s].reshape(3, 3), atol=TOL, err_msg=name)
+        for b in range(1, mj.nbody):
+            name = mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+            np.testing.assert_allclose(m.frame_pose(name, q, base)[:3, 3], pair.data.xpos[b], atol=TOL, err_msg=name)
+
+
+def prism_faces(polygon_faces, n, side_loops):
+    """Faces of a prism over a polygon of n corners (bottom 0..n-1, top n..2n-1):
+    the caps (given counter-clockwise from above) and the side quads."""
+    faces = [tuple(reversed(f)) for f in polygon_faces] + [tuple(i + n for i in f) for f in polygon_faces]
+    for a, b in side_loops:
+        faces.append((a, b, b + n, a + n))
+    return faces
+
+
+def write_obj(path, vertices, faces):
+    with open(path, "w") as f:
+        f.write("o mesh\n")
+        for v in vertices:
+            f.write("v {:.9g} {:.9g} {:.9g}\n".format(*v))
+        for face in faces:
+            f.write("f " + " ".join(str(i + 1) for i in face) + "\n")
+
+
+def triangles(vertices, faces):
+    tris = []
+    for face in faces:
+        for k in range(1, len(face) - 1):
+            tris.append([vertices[face[0]], vertices[face[k]], vertices[face[k + 1]]])
+    return tris
+
+
+#: An L-shaped prism (not convex) and a wedge (convex, no symmetry).
+L_CORNERS = [(0, 0), (0.3, 0), (0.3, 0.1), (0.1, 0.1), (0.1, 0.25), (0, 0.25)]
+WEDGE_CORNERS = [(0, 0), (0.3, 0), (0.1, 0.2)]
+
+
+def prism(corners, height, caps):
+    n = len(corners)
+    vertices = [(x, y, 0.0) for x, y in corners] + [(x, y, height) for x, y in corners]
+    return vertices, prism_faces(caps, n, [(k, (k + 1) % n) for k in range(n)])
+
+
+MESH_MODEL = """
+<mujoco>
+  <compiler meshdir="meshes" angle="radian"/>
+  <asset>
+    <mesh name="wedge" file="wedge.stl"/>
+    <mesh name="ell" file="ell.obj" inertia="exact"/>
+    <mesh name="placed" file="wedge.stl" scale="1.5 -0.8 1.2" refpos="0.1 0.2 0.05" refquat="0.9 0.1 -0.3 0.2"/>
+    <mesh name="skin" file="ell.obj" inertia="shell"/>
+    <mesh name="legacy_ell" file="ell.obj"/>
+    <mesh name="tet" file="tet.msh"/>
+    <mesh class="big" file="ell.obj" name="big_ell" inertia="exact"/>
+  </asset>
+  <default>
+    <default class="heavy"><geom density="2500"/></default>
+    <default class="big"><mesh scale="2 1 1.5"/></default>
+  </default>
+  <worldbody>
+    <body name="torso" pos="0 0 1"><freejoint/>
+      <geom type="mesh" mesh="wedge"/>
+      <geom type="mesh" mesh="ell" pos="0.1 0 0" euler="0.3 0.2 0.1" class="heavy"/>
+      <body name="arm" pos="0.3 0 0"><joint axis="0 1 0"/>
+        <geom type="mesh" mesh="placed" mass="2.5" pos="0.05 0.1 0" quat="0.8 0.2 0.3 -0.1"/>
+      </body>
+      <body name="leg" pos="0 0 -0.3"><joint axis="1 0 0"/>
+        <geom type="mesh" mesh="skin" mass="1.2"/>
+        <geom type="mesh" mesh="legacy_ell" density="300" pos="0 0.1 -0.2"/>
+      </body>
+      <body name="tail" pos="-0.2 0 0"><joint axis="0 0 1"/>
+        <geom type="mesh" mesh="tet" density="700"/>
+        <body name="fin"><joint axis="1 0 0"/><geom type="mesh" mesh="big_ell" mass="0.4"/></body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def write_mesh_model(tmp_path):
+    meshes = tmp_path / "meshes"
+    meshes.mkdir()
+    wedge, wedge_faces = prism(WEDGE_CORNERS, 0.15, [(0, 1, 2)])
+    write_binary_stl(meshes / "wedge.stl", triangles(wedge, wedge_faces))
+    ell, ell_faces = prism(L_CORNERS, 0.12, [(0, 1, 2, 3), (0, 3, 4, 5)])
+    write_obj(meshes / "ell.obj", ell, ell_faces)
+    tet = np.array([[0, 0, 0], [0.2, 0, 0], [0, 0.1, 0], [0.05, 0.05, 0.3]], "<f4")
+    faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], "<i4")
+    (meshes / "tet.msh").write_bytes(np.array([4, 0, 0, 4], "<i4").tobytes() + tet.tobytes() + faces.tobytes())
+    path = tmp_path / "robot.xml"
+    path.write_text(MESH_MODEL)
+    return path
+
+
+def test_mesh_inertia_against_mujoco(tmp_path):
+    """Mesh geoms' mass, CoM and inertia as MuJoCo computes them: binary STL,
+    OBJ quads and MSH files under meshdir; density (given, default, by class)
+    and mass; scale (mirroring too), refpos, refquat, a mesh default class;
+    the legacy (default), exact and shell inertia of a convex wedge and a
+    non-convex L-shaped prism."""
+    path = write_mesh_model(tmp_path)
+    pair = Pair(rmp.Model.from_mjcf(path), mujoco.MjModel.from_xml_path(str(path)))
+    mj = pair.mj
+    for b in range(1, mj.nbody):
+        assert mj.body_mass[b] > 0.1, mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, b)
+    # every body's mass moves the CoM and inertia differently at each state
+    assert_same_inertia(pair, seed=47)
+
+
+def test_mesh_files_that_mujoco_refuses_are_refused(tmp_path):
+    """An ASCII STL and a truncated binary STL: MuJoCo refuses both, rmp too,
+    naming the file."""
+    (tmp_path / "a.stl").write_text("solid a\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid a\n")
+    write_binary_stl(tmp_path / "b.stl", box_triangles([0, 0, 0], [1, 1, 1]))
+    (tmp_path / "b.stl").write_bytes((tmp_path / "b.stl").read_bytes()[:-10])
+    for name in ("a.stl", "b.stl"):
+        xml = f'<mujoco><asset><mesh name="m" file="{name}"/></asset><worldbody><body><freejoint/><geom type="mesh" mesh="m"/></body></worldbody></mujoco>'
+        path = tmp_path / "robot.xml"
+        path.write_text(xml)
+        with pytest.raises(ValueError):
+            mujoco.MjModel.from_xml_path(str(path))
+        with pytest.raises(ValueError, match=re.escape(name)):
+            rmp.Model.from_mjcf(path)

@@ -2,6 +2,7 @@
 //! a URDF or an MJCF file (see [`mjcf`] for MuJoCo's conventions; chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
 //! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
 
+pub mod mesh;
 pub mod mjcf;
 mod urdf;
 mod xml;
@@ -359,8 +360,10 @@ impl Model {
     /// roots, duplicate names, unsupported joints, zero axes, non-finite
     /// origins, axes, NaN limits or mimic factors);
     /// [`RmpError::NonPhysicalInertia`] for a non-finite `<inertial>`, a
-    /// negative mass, a total mass that is not positive, or (strict) a
-    /// non-physical link inertia.
+    /// negative mass, or (strict) a non-physical link inertia. A robot
+    /// without mass (no `<inertial>` at all: a kinematic stub) loads; what
+    /// needs mass (CoM, centroidal quantities, the ellipsoid, the RMP state,
+    /// shaping) is then [`RmpError::Undefined`] at that call.
     pub fn from_urdf_str_with(xml: &str, options: &LoadOptions) -> Result<Self> {
         urdf::build(xml, options)
     }
@@ -611,7 +614,10 @@ impl Model {
     pub fn frame_names(&self) -> impl ExactSizeIterator<Item = &str> {
         self.frames.iter().map(|f| f.name.as_str())
     }
-    /// Index of a frame by name.
+    /// Index of a frame by name: a URDF link; an MJCF body or named site,
+    /// where a site named like a body is `site:<name>` (MuJoCo keeps the two
+    /// in separate name spaces, e.g. the body `pelvis` and its site
+    /// `pelvis` are the frames `pelvis` and `site:pelvis`).
     ///
     /// # Errors
     /// [`RmpError::UnknownFrame`].

@@ -30,9 +30,12 @@
 //!   rmp's base velocity is the body twist `[omega_body; R^T v_world]`.
 //! - **Frames.** Every body (by name; unnamed ones are `body<id>`, `<id>`
 //!   MuJoCo's body index) and every named `<site>`, so that contacts can be
-//!   named by body or site. Unnamed joints are `joint<id>`. Sites of the
-//!   worldbody are frames of the `world` base only (with a top-level base
-//!   body they are not attached to the robot and left out).
+//!   named by body or site. MuJoCo keeps bodies and sites in separate name
+//!   spaces while rmp's frames share one: a body keeps its name, and a site
+//!   named like a body becomes the frame `site:<name>` (the site `pelvis` of
+//!   the body `pelvis` is `site:pelvis`). Unnamed joints are `joint<id>`.
+//!   Sites of the worldbody are frames of the `world` base only (with a
+//!   top-level base body they are not attached to the robot and left out).
 //! - **Orientation.** `quat` (`w x y z`, normalised), `axisangle`, `euler`
 //!   (`<compiler eulerseq>`, lower case moving axes, upper case fixed axes),
 //!   `xyaxes`, `zaxis`, geom and site `fromto`; angles in `<compiler angle>`
@@ -44,13 +47,26 @@
 //!   (`diaginertia` or `fullinertia`, `pos`, orientation), or, with
 //!   `<compiler inertiafromgeom="true">` or "auto" (the default) and no
 //!   `<inertial>`, the geoms whose `group` is in `inertiagrouprange`
-//!   (sphere, capsule, cylinder, ellipsoid, box; `density` 1000 unless given,
-//!   or `mass`; `shellinertia`), combined about their joint CoM. Then
+//!   (sphere, capsule, cylinder, ellipsoid, box, mesh; `density` 1000 unless
+//!   given, or `mass`; `shellinertia`), combined about their joint CoM. A massless
+//!   geom (`mass="0"`, or `density="0"` without `mass`, given or by its
+//!   class) counts for nothing whatever its type, so a visual mesh needs no
+//!   mesh file; `contype` / `conaffinity` play no part.
+//! - **Meshes** (`<asset><mesh>`, [`super::mesh`]): a `file` (binary STL,
+//!   OBJ, MuJoCo's MSH; relative to `<compiler meshdir>`, else `assetdir`,
+//!   themselves relative to the main file's directory) or `vertex` / `face`
+//!   data; `scale`, `refpos`, `refquat` (`v' = scale R^T (v - refpos)`), and
+//!   the mesh's `inertia`: `legacy` (MuJoCo's default: every face's
+//!   tetrahedron counted positive), `exact` (signed tetrahedra) or `shell`;
+//!   a mesh class in `<default>`. The mesh geom's frame is the mesh's
+//!   principal frame at the geom's pose, as MuJoCo places it. Then
 //!   `boundmass`, `boundinertia`, the check `A + B >= C` of the principal
 //!   moments (or `balanceinertia`) and `settotalmass`. Geoms of the worldbody
 //!   have no mass.
 //! - **Not supported** (clear errors): ball joints, free joints below the top
-//!   level, mesh / hfield / SDF geoms whose inertia would be needed,
+//!   level, hfield / SDF geoms and primitives fitted to a mesh whose inertia
+//!   would be needed, mesh `inertia="convex"` (the convex hull's), ASCII STL
+//!   (MuJoCo refuses it too),
 //!   `<replicate>`, `<attach>`, `<composite>`, `<flexcomp>`,
 //!   `<compiler coordinate="global">`, free-joint alignment of a childless
 //!   body (`align`, `<compiler alignfree>`).
@@ -58,13 +74,15 @@
 mod inertia;
 mod tree;
 
+use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 use self::inertia::{Bounds, GeomInertia, Inertial, Shape, MJ_EPS};
 use self::tree::{Document, Element};
+use super::mesh::{self, read_mesh_file, MeshInertia, MeshPlacement, MeshProperties, TriangleMesh};
 use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
 use crate::spatial::{stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
@@ -75,7 +93,7 @@ pub use self::tree::{MAX_INCLUDES, MAX_INCLUDE_DEPTH};
 /// includes) and builds the model.
 pub(super) fn build(xml: &str, name: &str, base_dir: &Path) -> Result<Model> {
     let doc = tree::load(xml, name, base_dir)?;
-    Builder::new(&doc)?.run()
+    Builder::new(&doc, base_dir)?.run()
 }
 
 const ORIENTATIONS: [&str; 5] = ["quat", "axisangle", "euler", "xyaxes", "zaxis"];
@@ -96,16 +114,20 @@ struct Compiler {
     settotalmass: f64,
     autolimits: bool,
     alignfree: bool,
+    /// `meshdir`, else `assetdir`: where relative mesh files are.
+    meshdir: Option<String>,
+    assetdir: Option<String>,
 }
 
 type Attrs = Vec<(String, String)>;
 
-/// A `<default>` class: the attributes it gives joints, geoms and sites.
+/// A `<default>` class: the attributes it gives joints, geoms, sites and meshes.
 #[derive(Debug, Clone, Default)]
 struct Class {
     joint: Attrs,
     geom: Attrs,
     site: Attrs,
+    mesh: Attrs,
 }
 
 /// An element with the defaults of its class.
@@ -158,12 +180,19 @@ struct Builder<'d> {
     bodies: Vec<Body>,
     joints: Vec<Joint>,
     frames: Vec<Frame>,
-    frame_names: HashSet<String>,
+    /// Each frame name so far: its index in `frames` and whether a site gave it.
+    frame_names: HashMap<String, (usize, FrameOf)>,
     joint_names: HashSet<String>,
     /// MuJoCo body ids given so far (the world is 0).
     mj_bodies: usize,
     /// MuJoCo joint ids given so far (free joints count).
     mj_joints: usize,
+    /// The directory of the main file: mesh files are relative to it.
+    base_dir: &'d Path,
+    /// The `<mesh>` assets by name.
+    meshes: HashMap<String, &'d Element>,
+    /// Mesh mass properties computed so far, by mesh name.
+    mesh_cache: RefCell<HashMap<String, MeshProperties>>,
 }
 
 fn parse_error(msg: String) -> RmpError {
@@ -199,7 +228,7 @@ fn translation(p: Vector3<f64>) -> Se3 {
 }
 
 impl<'d> Builder<'d> {
-    fn new(doc: &'d Document) -> Result<Self> {
+    fn new(doc: &'d Document, base_dir: &'d Path) -> Result<Self> {
         let mut b = Builder {
             doc,
             compiler: Compiler {
@@ -215,21 +244,41 @@ impl<'d> Builder<'d> {
                 settotalmass: -1.0,
                 autolimits: true,
                 alignfree: false,
+                meshdir: None,
+                assetdir: None,
             },
             classes: HashMap::from([("main".to_string(), Class::default())]),
             bodies: Vec::new(),
             joints: Vec::new(),
             frames: Vec::new(),
-            frame_names: HashSet::new(),
+            frame_names: HashMap::new(),
             joint_names: HashSet::new(),
             mj_bodies: 1,
             mj_joints: 0,
+            base_dir,
+            meshes: HashMap::new(),
+            mesh_cache: RefCell::new(HashMap::new()),
         };
         for el in doc.root.children.iter().filter(|c| c.tag == "compiler") {
             b.read_compiler(el)?;
         }
         for el in doc.root.children.iter().filter(|c| c.tag == "default") {
             b.read_default(el, None)?;
+        }
+        for asset in doc.root.children.iter().filter(|c| c.tag == "asset") {
+            for mesh in asset.children.iter().filter(|c| c.tag == "mesh") {
+                // MuJoCo names an unnamed mesh after its file, without directory or extension.
+                let name = match (mesh.attr("name"), mesh.attr("file")) {
+                    (Some(n), _) => n.to_string(),
+                    (None, Some(f)) => Path::new(f)
+                        .file_stem()
+                        .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+                    (None, None) => continue,
+                };
+                if b.meshes.insert(name.clone(), mesh).is_some() {
+                    return Err(b.err(mesh, format!("repeated mesh name '{name}'")));
+                }
+            }
         }
         Ok(b)
     }
@@ -444,6 +493,8 @@ impl<'d> Builder<'d> {
                 "boundmass" => self.compiler.bounds.boundmass = self.numbers(el, key, v, 1, 1)?[0],
                 "boundinertia" => self.compiler.bounds.boundinertia = self.numbers(el, key, v, 1, 1)?[0],
                 "settotalmass" => self.compiler.settotalmass = self.numbers(el, key, v, 1, 1)?[0],
+                "meshdir" => self.compiler.meshdir = Some(v.to_string()),
+                "assetdir" => self.compiler.assetdir = Some(v.to_string()),
                 _ => {}
             }
         }
@@ -469,6 +520,7 @@ impl<'d> Builder<'d> {
                 "joint" => &mut class.joint,
                 "geom" => &mut class.geom,
                 "site" => &mut class.site,
+                "mesh" => &mut class.mesh,
                 _ => continue,
             };
             for (k, v) in &child.attrs {
@@ -635,18 +687,35 @@ impl<'d> Builder<'d> {
         })
     }
 
-    fn add_frame(&mut self, name: String, body: usize, body_from_frame: Se3, el: &Element) -> Result<()> {
-        if !self.frame_names.insert(name.clone()) {
-            return Err(invalid(format!(
-                "{}: frame name '{name}' is used twice (bodies and named sites share rmp's frame names)",
-                self.doc.locate(el)
-            )));
+    /// Adds a frame named `name` for a body or a site. MuJoCo keeps bodies
+    /// and sites in separate name spaces, rmp's frames share one: a body
+    /// keeps its name, and a site named like a body (whichever comes first)
+    /// becomes `site:<name>`.
+    fn add_frame(&mut self, name: String, of: FrameOf, frame: Frame, el: &Element) -> Result<()> {
+        let used_twice =
+            |what: &str, name: &str| invalid(format!("{}: {what} name '{name}' is used twice", self.doc.locate(el)));
+        let name = match (self.frame_names.get(&name).copied(), of) {
+            (None, _) => name,
+            (Some((_, FrameOf::Body)), FrameOf::Body) => return Err(used_twice("body", &name)),
+            (Some((_, FrameOf::Site)), FrameOf::Site) => return Err(used_twice("site", &name)),
+            (Some((_, FrameOf::Body)), FrameOf::Site) => format!("site:{name}"),
+            (Some((site, FrameOf::Site)), FrameOf::Body) => {
+                // A site took the name of a body defined after it (an unnamed
+                // body's `body<id>`, or a child body's name): it moves aside.
+                let renamed = format!("site:{name}");
+                if self.frame_names.contains_key(&renamed) {
+                    return Err(used_twice("site", &renamed));
+                }
+                self.frames[site].name.clone_from(&renamed);
+                self.frame_names.insert(renamed, (site, FrameOf::Site));
+                name
+            }
+        };
+        if of == FrameOf::Site && self.frame_names.contains_key(&name) {
+            return Err(used_twice("site", &name));
         }
-        self.frames.push(Frame {
-            name,
-            body,
-            body_from_frame,
-        });
+        self.frame_names.insert(name.clone(), (self.frames.len(), of));
+        self.frames.push(Frame { name, ..frame });
         Ok(())
     }
 
@@ -708,7 +777,7 @@ impl<'d> Builder<'d> {
             }
             None => {
                 self.bodies.push(root_body("world".into(), String::new()));
-                self.add_frame("world".into(), 0, Se3::identity(), &doc.root)?;
+                self.add_frame("world".into(), FrameOf::Body, frame(0, Se3::identity()), &doc.root)?;
                 for (prefix, site, cc) in &world.sites {
                     self.site(site, *cc, 0, prefix)?;
                 }
@@ -853,7 +922,7 @@ impl<'d> Builder<'d> {
         if !(body_from_mj.is_finite()) {
             return Err(invalid(format!("body '{name}': its pose overflows")));
         }
-        self.add_frame(name.clone(), body, body_from_mj, el)?;
+        self.add_frame(name.clone(), FrameOf::Body, frame(body, body_from_mj), el)?;
 
         let inertia = self.body_inertia(&name, &contents)?;
         let b = &mut self.bodies[body];
@@ -886,7 +955,12 @@ impl<'d> Builder<'d> {
             None => self.pose(spec)?,
         };
         match el.attr("name") {
-            Some(name) => self.add_frame(name.to_string(), body, *body_from_enclosing * pose, el),
+            Some(name) => self.add_frame(
+                name.to_string(),
+                FrameOf::Site,
+                frame(body, *body_from_enclosing * pose),
+                el,
+            ),
             None => Ok(()),
         }
     }
@@ -955,9 +1029,167 @@ impl<'d> Builder<'d> {
         }
     }
 
+    /// A mesh geom's mass and inertia: the mesh's at the geom's density (or
+    /// scaled to its `mass`), its principal frame placed at the geom's pose
+    /// (MuJoCo moves the geom frame to the mesh's inertial frame).
+    fn mesh_geom(&self, spec: Spec<'_>, body: &str) -> Result<GeomInertia> {
+        let el = spec.el;
+        let name = spec
+            .get("mesh")
+            .ok_or_else(|| self.err(el, format!("mesh geom of body '{body}' needs a 'mesh'")))?;
+        if spec.get("fromto").is_some() {
+            return Err(self.err(el, "fromto cannot be used with mesh geom"));
+        }
+        if spec.get("shellinertia") == Some("true") {
+            return Err(self.err(
+                el,
+                "for mesh geoms, inertia should be specified in the mesh asset (inertia=\"shell\")",
+            ));
+        }
+        let mesh = self.mesh_properties(el, name)?;
+        let pose = self.pose(spec)?;
+        let mass = match self.scalar(el, "mass", spec.get("mass"))? {
+            Some(_) if mesh.measure <= MJ_EPS => 0.0,
+            Some(m) => m,
+            None => self.scalar(el, "density", spec.get("density"))?.unwrap_or(1000.0) * mesh.measure,
+        };
+        if !mass.is_finite() {
+            return Err(self.err(el, "its mass overflows"));
+        }
+        Ok(GeomInertia {
+            mass,
+            pos: pose.transform_point(&mesh.com),
+            rotation: pose.rotation * mesh.axes,
+            moments: mesh.moments.map(|i| mass * i / mesh.measure),
+        })
+    }
+
+    /// The mass properties (unit density) of the mesh asset `name`, read and
+    /// computed once (`geom` is the geom using it, for messages).
+    fn mesh_properties(&self, geom: &Element, name: &str) -> Result<MeshProperties> {
+        if let Some(p) = self.mesh_cache.borrow().get(name) {
+            return Ok(*p);
+        }
+        let el = *self
+            .meshes
+            .get(name)
+            .ok_or_else(|| self.err(geom, format!("mesh '{name}': no <mesh> asset of that name")))?;
+        let class_name = el.attr("class").unwrap_or("main");
+        let class = self
+            .classes
+            .get(class_name)
+            .ok_or_else(|| self.err(el, format!("unknown default class '{class_name}'")))?;
+        let spec = Spec { el, class: &class.mesh };
+        let kind = match spec.get("inertia").unwrap_or("legacy") {
+            "legacy" => MeshInertia::Legacy,
+            "exact" => MeshInertia::Exact,
+            "shell" => MeshInertia::Shell,
+            "convex" => {
+                return Err(invalid(format!(
+                    "{}: mesh '{name}': inertia=\"convex\" (the convex hull's inertia) is not supported; \
+                     use \"legacy\" (the default), \"exact\" or \"shell\", or give the body an <inertial>",
+                    self.doc.locate(el)
+                )))
+            }
+            other => {
+                return Err(self.err(
+                    el,
+                    format!("inertia must be convex, legacy, exact or shell; got '{other}'"),
+                ))
+            }
+        };
+        let refquat = match spec.get("refquat") {
+            Some(t) => {
+                let q = self.numbers(el, "refquat", t, 4, 4)?;
+                let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+                if n < MJ_EPS {
+                    return Err(self.err(el, "refquat is zero"));
+                }
+                quat_matrix(q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+            }
+            None => Matrix3::identity(),
+        };
+        let placement = MeshPlacement {
+            refpos: self.vec3(el, "refpos", spec.get("refpos"), Vector3::zeros())?,
+            refrot: refquat,
+            scale: self.vec3(el, "scale", spec.get("scale"), Vector3::repeat(1.0))?,
+        };
+        let surface = match (el.attr("file"), el.attr("vertex")) {
+            (Some(_), Some(_)) => return Err(self.err(el, "a mesh takes a file or vertex data, not both")),
+            (Some(file), None) => {
+                let path = self.mesh_path(file);
+                read_mesh_file(&path).map_err(|e| match e {
+                    RmpError::MjcfParse(m) => parse_error(format!("{}: {m}", self.doc.locate(el))),
+                    RmpError::Io { kind, message } => RmpError::Io {
+                        kind,
+                        message: format!("{}: mesh '{name}': {message}", self.doc.locate(el)),
+                    },
+                    other => other,
+                })?
+            }
+            (None, Some(text)) => self.inline_mesh(el, text)?,
+            (None, None) => return Err(self.err(el, format!("mesh '{name}' has neither a file nor vertex data"))),
+        };
+        let props = mesh::properties(&surface, &placement, kind)
+            .map_err(|m| invalid(format!("{}: mesh '{name}': {m}", self.doc.locate(el))))?;
+        self.mesh_cache.borrow_mut().insert(name.to_string(), props);
+        Ok(props)
+    }
+
+    /// Where a mesh file is: as given if absolute, else under `meshdir` (or
+    /// `assetdir`), itself relative to the main file's directory unless absolute.
+    fn mesh_path(&self, file: &str) -> PathBuf {
+        let file = Path::new(file);
+        if file.is_absolute() {
+            return file.to_path_buf();
+        }
+        match self.compiler.meshdir.as_ref().or(self.compiler.assetdir.as_ref()) {
+            Some(dir) => self.base_dir.join(dir).join(file),
+            None => self.base_dir.join(file),
+        }
+    }
+
+    /// A mesh given by `vertex` (and `face`) attributes, as `f32` as MuJoCo keeps it.
+    fn inline_mesh(&self, el: &Element, vertex: &str) -> Result<TriangleMesh> {
+        let v = self.numbers(el, "vertex", vertex, 0, usize::MAX)?;
+        if v.len() % 3 != 0 {
+            return Err(self.err(el, "vertex data must be a multiple of 3"));
+        }
+        let vertices = v.chunks(3).map(|c| [c[0] as f32, c[1] as f32, c[2] as f32]).collect();
+        let f = match el.attr("face") {
+            Some(t) => self.numbers(el, "face", t, 0, usize::MAX)?,
+            None => Vec::new(),
+        };
+        if f.len() % 3 != 0 {
+            return Err(self.err(el, "face data must be a multiple of 3"));
+        }
+        if f.iter().any(|&i| i.fract() != 0.0 || i < 0.0 || i > u32::MAX as f64) {
+            return Err(self.err(el, "face data must be vertex indices"));
+        }
+        let faces = f.chunks(3).map(|c| [c[0] as u32, c[1] as u32, c[2] as u32]).collect();
+        Ok(TriangleMesh { vertices, faces })
+    }
+
+    /// Whether a geom is massless by its attributes alone (`mass="0"`, or no
+    /// `mass` and `density="0"`), as `mjCGeom::Compile` decides before it
+    /// looks at the geom's shape or mesh; negative values are errors.
+    fn zero_mass(&self, spec: Spec<'_>) -> Result<bool> {
+        let negative = || self.err(spec.el, "mass, inertia or density are negative");
+        match self.scalar(spec.el, "mass", spec.get("mass"))? {
+            Some(m) if m < 0.0 => Err(negative()),
+            Some(m) => Ok(m == 0.0),
+            None => match self.scalar(spec.el, "density", spec.get("density"))? {
+                Some(d) if d < 0.0 => Err(negative()),
+                Some(d) => Ok(d == 0.0),
+                None => Ok(false),
+            },
+        }
+    }
+
     /// A geom's mass and inertia (MuJoCo's `mjCGeom::Compile`), in the frame
     /// of its enclosing body or frame; `None` when it does not count
-    /// (`group` outside `inertiagrouprange`, or massless).
+    /// (`group` outside `inertiagrouprange`, or massless: then neither its
+    /// shape nor its mesh is read).
     fn geom(&self, el: &Element, childclass: Option<&str>, body: &str) -> Result<Option<GeomInertia>> {
         let spec = self.spec(el, childclass, |c| &c.geom)?;
         let group = match self.scalar(el, "group", spec.get("group"))? {
@@ -968,6 +1200,10 @@ impl<'d> Builder<'d> {
         if group < self.compiler.group_range.0 || group > self.compiler.group_range.1 {
             return Ok(None);
         }
+        if self.zero_mass(spec)? {
+            // MuJoCo gives it no mass whatever its shape or mesh: nothing to read.
+            return Ok(None);
+        }
         let kind = spec.get("type").unwrap_or("sphere");
         let shape = match kind {
             "sphere" => Shape::Sphere,
@@ -976,7 +1212,8 @@ impl<'d> Builder<'d> {
             "ellipsoid" => Shape::Ellipsoid,
             "box" => Shape::Box,
             "plane" => return Ok(None),
-            "mesh" | "hfield" | "sdf" => {
+            "mesh" => return self.mesh_geom(spec, body).map(Some),
+            "hfield" | "sdf" => {
                 let geom = el
                     .attr("name")
                     .map_or_else(|| "(unnamed)".to_string(), |n| format!("'{n}'"));
@@ -991,7 +1228,7 @@ impl<'d> Builder<'d> {
         if let Some(mesh) = spec.get("mesh") {
             // MuJoCo fits the primitive to the mesh (its size and pose come from the mesh).
             return Err(invalid(format!(
-                "{}: a {kind} geom of body '{body}' is fitted to mesh '{mesh}': rmp does not read meshes; give \
+                "{}: a {kind} geom of body '{body}' is fitted to mesh '{mesh}': rmp does not fit primitives to meshes; give \
                  the body an <inertial> (or put the geom in a group outside <compiler inertiagrouprange>)",
                 self.doc.locate(el)
             )));
@@ -1037,17 +1274,11 @@ impl<'d> Builder<'d> {
             None => false,
         };
         let volume = inertia::measure(shape, size, shell);
+        // Neither is negative nor zero (`zero_mass`).
         let mass = match self.scalar(el, "mass", spec.get("mass"))? {
-            Some(m) if m < 0.0 => return Err(self.err(el, "mass, inertia or density are negative")),
-            Some(m) if m == 0.0 || volume <= MJ_EPS => 0.0,
+            Some(_) if volume <= MJ_EPS => 0.0,
             Some(m) => m,
-            None => {
-                let density = self.scalar(el, "density", spec.get("density"))?.unwrap_or(1000.0);
-                if density < 0.0 {
-                    return Err(self.err(el, "mass, inertia or density are negative"));
-                }
-                density * volume
-            }
+            None => self.scalar(el, "density", spec.get("density"))?.unwrap_or(1000.0) * volume,
         };
         if !mass.is_finite() {
             return Err(self.err(el, "its mass overflows"));
@@ -1089,6 +1320,22 @@ fn merge_words(base: &str, over: &str) -> String {
     let over: Vec<&str> = over.split_whitespace().collect();
     let rest = base.split_whitespace().skip(over.len());
     over.iter().copied().chain(rest).collect::<Vec<_>>().join(" ")
+}
+
+/// What gave a frame its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FrameOf {
+    Body,
+    Site,
+}
+
+/// An unnamed frame of rmp body `body` (the name is set by `add_frame`).
+fn frame(body: usize, body_from_frame: Se3) -> Frame {
+    Frame {
+        name: String::new(),
+        body,
+        body_from_frame,
+    }
 }
 
 fn root_body(name: String, joint_name: String) -> Body {
