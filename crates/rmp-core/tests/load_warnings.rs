@@ -139,12 +139,6 @@ fn what_no_computation_can_use_is_still_an_error() {
             );
         }
     }
-    // A robot without mass: no CoM, no centroidal inertia.
-    let massless = r#"<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="continuous"><parent link="a"/><child link="b"/></joint></robot>"#;
-    let e = Model::from_urdf_str(massless, BaseKind::Floating)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("total mass is 0"), "{e}");
 }
 
 #[test]
@@ -519,7 +513,7 @@ fn a_floating_joint_from_a_massless_world_link_is_the_floating_base() {
             plain.bodies()[1].parent_from_joint.translation
         );
     }
-    // Anywhere else, or below a root with mass, a floating or planar joint is refused by name.
+    // Anywhere else, or below a root with mass, a floating joint is refused by name.
     let heavy = xml.replace(
         r#"<link name="world"/>"#,
         &format!(r#"<link name="world"><inertial><mass value="1"/><inertia {GOOD}/></inertial></link>"#),
@@ -531,9 +525,11 @@ fn a_floating_joint_from_a_massless_world_link_is_the_floating_base() {
         e.contains("joint 'float' has type Floating") && e.contains("massless root link"),
         "{e}"
     );
+    // A planar joint there is three coordinates of q (tests/planar.rs), the world a body.
     let planar = xml.replace(r#"type="floating""#, r#"type="planar""#);
-    let e = Model::from_urdf_str(&planar, BaseKind::Floating)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("joint 'float' has type Planar"), "{e}");
+    let m = Model::from_urdf_str(&planar, BaseKind::Floating).unwrap();
+    assert_eq!(
+        m.joint_names().collect::<Vec<_>>(),
+        ["float_x", "float_y", "float_yaw", "j"]
+    );
 }

@@ -78,8 +78,6 @@ def test_strict_refuses_and_filters_apply(tmp_path):
 def test_what_no_computation_can_use_is_still_an_error():
     with pytest.raises(ValueError, match="negative"):
         rmp.Model.from_urdf_string(urdf().replace('<mass value="2"/>', '<mass value="-2"/>'))
-    with pytest.raises(ValueError, match="total mass is 0"):
-        rmp.Model.from_urdf_string('<robot name="r"><link name="a"/></robot>')
 
 
 #: b's <inertial> as CAD tools and hand edits leave them: urdfdom stops at the

@@ -189,9 +189,15 @@ impl InertiaShaper {
     /// # Errors
     /// [`RmpError::InvalidInput`] for a NaN target, a non-physical target
     /// inertia (not positive definite, triangle inequality violated), no
-    /// target at all, bad weights, unknown contacts or joints.
+    /// target at all, bad weights, unknown contacts or joints;
+    /// [`RmpError::Undefined`] for a robot without mass.
     pub fn new(model: &Model, target: &ShapingTarget, options: ShapingOptions) -> Result<Self> {
         let bad = |m: String| Err(RmpError::InvalidInput(m));
+        if model.total_mass() <= 0.0 {
+            return Err(RmpError::Undefined(
+                "the robot has no mass, so no inertia or CoM to shape".into(),
+            ));
+        }
         if target.inertia.is_none() && target.com.is_none() {
             return bad("give a target inertia, a target CoM, or both".into());
         }

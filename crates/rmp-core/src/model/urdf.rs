@@ -477,9 +477,13 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
                         });
                         Frame { name: robot.links[link].name.clone(), body, body_from_frame: Se3::identity() }
                     }
+                    JointType::Planar => {
+                        let body = planar_chain(joint, &robot.links[link].name, parent_frame.body, body_from_joint, &mut bodies, &mut joints)?;
+                        Frame { name: robot.links[link].name.clone(), body, body_from_frame: Se3::identity() }
+                    }
                     ref other => {
                         return Err(invalid(format!(
-                            "joint '{}' has type {other:?}; only revolute, continuous, prismatic and fixed are supported (and floating as the one joint of a massless root link)",
+                            "joint '{}' has type {other:?}; only revolute, continuous, prismatic, planar and fixed are supported (and floating as the one joint of a massless root link)",
                             joint.name
                         )))
                     }
@@ -550,12 +554,6 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
             model.total_mass()
         )));
     }
-    if model.total_mass() <= 0.0 {
-        return Err(RmpError::NonPhysicalInertia(format!(
-            "the total mass is {}: no link has a positive <inertial> mass, so the robot has no CoM or centroidal inertia",
-            model.total_mass()
-        )));
-    }
     for w in warnings {
         model.push_warning(w);
     }
@@ -590,6 +588,65 @@ type Leader = std::result::Result<(usize, f64, f64), String>;
 ///
 /// # Errors
 /// [`RmpError::InvalidModel`] for a non-finite multiplier or offset.
+/// A planar joint as three 1-dof joints: slides along `u` and `w`, then a
+/// rotation about the axis `a`, `(u, w, a)` being the joint frame turned by
+/// the smallest rotation taking `e_z` to `a` (for `a = e_z`, the joint
+/// frame's own x and y). They are the coordinates `<joint>_x`, `<joint>_y`,
+/// `<joint>_yaw` of `q`, unlimited (urdfdom reads no planar limits), moving
+/// the massless bodies `<link>/<joint>_x`, `<link>/<joint>_y` and then
+/// `link`: the child frame is `H Trans(x u + y w) Rot(a, yaw)`, Pinocchio's
+/// `JointModelPlanar` for `a = e_z`. Returns the index of `link`'s body.
+fn planar_chain(
+    joint: &urdf_rs::Joint,
+    link: &str,
+    parent: usize,
+    parent_from_joint: Se3,
+    bodies: &mut Vec<Body>,
+    joints: &mut Vec<Joint>,
+) -> Result<usize> {
+    let axis = Vector3::from(joint.axis.xyz.0);
+    let norm = axis.norm();
+    if !norm.is_finite() || norm < 1e-12 {
+        return Err(invalid(format!("joint '{}' has a zero or non-finite axis", joint.name)));
+    }
+    let a = axis / norm;
+    let turn = nalgebra::Rotation3::rotation_between(&Vector3::z(), &a)
+        .unwrap_or_else(|| nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let (u, w) = (turn * Vector3::x(), turn * Vector3::y());
+    let steps = [
+        ("x", stack(&Vector3::zeros(), &u), true),
+        ("y", stack(&Vector3::zeros(), &w), true),
+        ("yaw", stack(&a, &Vector3::zeros()), false),
+    ];
+    let mut parent = parent;
+    for (k, (suffix, screw, prismatic)) in steps.into_iter().enumerate() {
+        let body = bodies.len();
+        let name = format!("{}_{suffix}", joint.name);
+        joints.push(Joint {
+            name: name.clone(),
+            body,
+            lower: f64::NEG_INFINITY,
+            upper: f64::INFINITY,
+        });
+        bodies.push(Body {
+            name: if k == 2 {
+                link.to_string()
+            } else {
+                format!("{link}/{name}")
+            },
+            parent: Some(parent),
+            joint_name: name,
+            parent_from_joint: if k == 0 { parent_from_joint } else { Se3::identity() },
+            screw,
+            coordinate: JointCoordinate::Active(joints.len() - 1),
+            prismatic,
+            inertia: SpatialInertia::zero(),
+        });
+        parent = body;
+    }
+    Ok(parent)
+}
+
 fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Result<Vec<Option<Leader>>> {
     let movable = |j: &urdf_rs::Joint| {
         matches!(
