@@ -111,8 +111,8 @@ class Model:
         Raises:
             FileNotFoundError: the file does not exist.
             ValueError: the URDF is malformed or not a robot tree, a mass is
-                negative or a number NaN/inf, the total mass is not positive;
-                the message names the link, joint or value at fault.
+                negative or a number NaN/inf; the message names the link,
+                joint or value at fault.
         """
 
     @staticmethod
@@ -139,7 +139,7 @@ class Model:
         :attr:`joint_names` order (MuJoCo's ``qpos`` order without the free
         joint); the base is the top-level body's frame (for a free joint,
         ``qpos[:3]`` and the ``w x y z`` quaternion ``qpos[3:7]``); every body
-        and named site is a frame.
+        and named site is a frame (a site named like a body is ``site:<name>``).
 
         Args:
             path: the MJCF file.
@@ -148,9 +148,10 @@ class Model:
 
         Raises:
             FileNotFoundError: the file does not exist.
-            OSError: an included file cannot be read.
-            ValueError: malformed MJCF, a ball joint, a mesh geom whose inertia
-                is needed, an inertia MuJoCo rejects; the message names it.
+            OSError: an included file or a mesh file cannot be read.
+            ValueError: malformed MJCF, a ball joint, a mesh MuJoCo refuses, an
+                hfield or SDF geom whose inertia is needed, an inertia MuJoCo
+                rejects; the message names it.
         """
 
     @staticmethod
