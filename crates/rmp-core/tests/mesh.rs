@@ -368,8 +368,21 @@ fn mesh_errors_name_the_mesh_and_the_file() {
     assert!(e.contains("nope.stl"), "{e}");
     let e = err("", geom);
     assert!(e.contains("mesh 'm'") && e.contains("no <mesh"), "{e}");
-    let e = err(r#"<mesh name="m" file="a.stl" inertia="convex"/>"#, geom);
-    assert!(e.contains("convex"), "{e}");
+    let e = err(
+        r#"<mesh name="m" vertex="0 0 0 1 0 0 0 1 0 1 1 0 2 2 0"/>"#,
+        r#"<geom type="mesh" mesh="m"/>"#,
+    );
+    assert!(e.contains("no faces"), "{e}");
+    let e = err(
+        r#"<mesh name="m" vertex="0 0 0 1 0 0 0 1 0 1 1 0 2 2 0" inertia="convex"/>"#,
+        geom,
+    );
+    assert!(e.contains("flat or collinear"), "{e}");
+    let e = err(
+        r#"<mesh name="m" file="a.stl" inertia="convex" maxhullvert="8"/>"#,
+        geom,
+    );
+    assert!(e.contains("maxhullvert"), "{e}");
     let e = err(r#"<mesh name="m" file="a.stl" inertia="solid"/>"#, geom);
     assert!(e.contains("inertia"), "{e}");
     // a flat mesh has no volume; reversed faces a negative one
@@ -392,4 +405,56 @@ fn mesh_errors_name_the_mesh_and_the_file() {
         r#"<geom type="mesh" mesh="m" shellinertia="true"/>"#,
     );
     assert!(e.contains("mesh asset"), "{e}");
+}
+
+#[test]
+fn convex_inertia_is_the_hull_solid() {
+    // Two separate boxes: their hull is the prism of height 0.5 over the
+    // pentagon (0,0) (1,0) (1,0.25) (0.25,1) (0,1), whose area and centroid
+    // follow from the shoelace formulas.
+    let dir = scratch("convex");
+    let mut tris = box_triangles([0.0, 0.0, 0.0], [1.0, 0.25, 0.5]);
+    tris.extend(box_triangles([0.0, 0.5, 0.0], [0.25, 1.0, 0.5]));
+    std::fs::write(dir.join("two.stl"), binary_stl(&tris)).unwrap();
+    let pentagon = [(0.0, 0.0), (1.0, 0.0), (1.0, 0.25), (0.25, 1.0), (0.0, 1.0)];
+    let (mut area2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    for k in 0..5 {
+        let ((x0, y0), (x1, y1)) = (pentagon[k], pentagon[(k + 1) % 5]);
+        let cross = x0 * y1 - x1 * y0;
+        area2 += cross;
+        cx += (x0 + x1) * cross;
+        cy += (y0 + y1) * cross;
+    }
+    let (area, centroid) = (area2 / 2.0, Vector3::new(cx / (3.0 * area2), cy / (3.0 * area2), 0.25));
+    let geom = r#"<geom type="mesh" mesh="m" density="2"/>"#;
+    let got = body(&dir, r#"<mesh name="m" file="two.stl" inertia="convex"/>"#, geom).unwrap();
+    assert!((got.0 - 2.0 * area * 0.5).abs() < 1e-12, "mass {}", got.0);
+    assert!((got.1 - centroid).norm() < 1e-12, "CoM {} vs {centroid}", got.1);
+    // the hull of the bare vertices (a point cloud) is the same solid
+    let mut vertex = String::new();
+    for t in &tris {
+        for v in t {
+            vertex += &format!("{} {} {} ", v[0], v[1], v[2]);
+        }
+    }
+    let cloud = body(
+        &dir,
+        &format!(r#"<mesh name="m" vertex="{vertex}" inertia="convex"/>"#),
+        geom,
+    )
+    .unwrap();
+    close(&cloud, &got, 1e-12, "point cloud");
+    // a convex mesh's hull is itself: the solid box
+    std::fs::write(
+        dir.join("box.stl"),
+        binary_stl(&box_triangles([0.5, -1.0, 0.25], [1.5, 1.0, 1.0])),
+    )
+    .unwrap();
+    let boxed = body(&dir, r#"<mesh name="m" file="box.stl" inertia="convex"/>"#, geom).unwrap();
+    close(
+        &boxed,
+        &solid_box(2.0 * 1.5, [0.5, 1.0, 0.375], [1.0, 0.0, 0.625]),
+        1e-12,
+        "box hull",
+    );
 }

@@ -647,6 +647,7 @@ MESH_MODEL = """
     <mesh name="legacy_ell" file="ell.obj"/>
     <mesh name="tet" file="tet.msh"/>
     <mesh class="big" file="ell.obj" name="big_ell" inertia="exact"/>
+    <mesh name="hull" file="ell.obj" inertia="convex" refquat="0.7 0.1 0.7 0.1"/>
   </asset>
   <default>
     <default class="heavy"><geom density="2500"/></default>
@@ -666,6 +667,7 @@ MESH_MODEL = """
       <body name="tail" pos="-0.2 0 0"><joint axis="0 0 1"/>
         <geom type="mesh" mesh="tet" density="700"/>
         <body name="fin"><joint axis="1 0 0"/><geom type="mesh" mesh="big_ell" mass="0.4"/></body>
+        <body name="knob" pos="0 0.2 0"><joint axis="0 1 0"/><geom type="mesh" mesh="hull" density="900"/></body>
       </body>
     </body>
   </worldbody>
@@ -692,8 +694,8 @@ def test_mesh_inertia_against_mujoco(tmp_path):
     """Mesh geoms' mass, CoM and inertia as MuJoCo computes them: binary STL,
     OBJ quads and MSH files under meshdir; density (given, default, by class)
     and mass; scale (mirroring too), refpos, refquat, a mesh default class;
-    the legacy (default), exact and shell inertia of a convex wedge and a
-    non-convex L-shaped prism."""
+    the legacy (default), exact, shell and convex (hull) inertia of a convex
+    wedge and a non-convex L-shaped prism."""
     path = write_mesh_model(tmp_path)
     pair = Pair(rmp.Model.from_mjcf(path), mujoco.MjModel.from_xml_path(str(path)))
     mj = pair.mj

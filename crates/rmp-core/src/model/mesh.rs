@@ -16,7 +16,9 @@
 //!   (vertices, normals, texture coordinates, faces), then the float arrays
 //!   and the `i32` face indices, the file exactly that long.
 //!
-//! Coordinates are `f32`, as MuJoCo stores them.
+//! Coordinates are `f32`, as MuJoCo stores them. The convex hull (for
+//! `inertia="convex"`; MuJoCo uses qhull) is built incrementally here: any
+//! triangulation of the same hull gives the same volume integrals.
 
 use std::path::Path;
 
@@ -278,6 +280,8 @@ pub(crate) enum MeshInertia {
     Exact,
     /// A thin shell of uniform surface density.
     Shell,
+    /// The solid convex hull of the vertices (MuJoCo computes it with qhull).
+    Convex,
 }
 
 /// Where a mesh asset's vertices go: `v' = scale * R^T (v - refpos)`.
@@ -327,14 +331,14 @@ pub(crate) fn properties(
     if mesh.vertices.len() < 4 {
         return Err("at least 4 vertices required".into());
     }
-    if mesh.faces.is_empty() {
-        return Err("the mesh has no faces (rmp does not compute the convex hull of a point cloud)".into());
-    }
     let raw: Vec<Vector3<f64>> = mesh
         .vertices
         .iter()
         .map(|v| Vector3::new(v[0] as f64, v[1] as f64, v[2] as f64))
         .collect();
+    if mesh.faces.is_empty() && kind != MeshInertia::Convex {
+        return Err("the mesh has no faces (only inertia=\"convex\" takes a point cloud)".into());
+    }
     let mut faces: Vec<[usize; 3]> = Vec::with_capacity(mesh.faces.len());
     for (i, f) in mesh.faces.iter().enumerate() {
         if let Some(&bad) = f.iter().find(|&&k| k as usize >= raw.len()) {
@@ -342,6 +346,7 @@ pub(crate) fn properties(
         }
         faces.push(f.map(|k| k as usize));
     }
+
     if kind == MeshInertia::Exact {
         // Two faces with the same directed edge face the same way across it.
         let mut edges: Vec<(usize, usize)> = Vec::with_capacity(3 * faces.len());
@@ -369,6 +374,14 @@ pub(crate) fn properties(
         .iter()
         .map(|p| (at.refrot.transpose() * (p - at.refpos)).component_mul(&at.scale))
         .collect();
+    // The hull of the placed vertices, outward whatever the scale's sign.
+    let hull = match kind {
+        MeshInertia::Convex => convex_hull(&v)?,
+        _ => Vec::new(),
+    };
+    if faces.is_empty() {
+        faces.clone_from(&hull); // a point cloud: its hull is its surface
+    }
     let tri = |f: &[usize; 3]| triangle(&v[f[0]], &v[f[1]], &v[f[2]]);
 
     let mut area = 0.0;
@@ -383,10 +396,11 @@ pub(crate) fn properties(
     }
     facecen /= area;
 
-    // Volume (or area) and centre of mass.
+    // Volume (or area) and centre of mass, of the hull for `Convex`.
+    let solid = if kind == MeshInertia::Convex { &hull } else { &faces };
     let mut total = 0.0;
     let mut com = Vector3::zeros();
-    for f in &faces {
+    for f in solid {
         let (center, normal, a) = tri(f);
         let mut w = match kind {
             MeshInertia::Shell => a,
@@ -411,7 +425,7 @@ pub(crate) fn properties(
     let c = if kind == MeshInertia::Shell { 12.0 } else { 20.0 };
     let mut p = Matrix3::zeros();
     let mut measure = 0.0;
-    for f in &faces {
+    for f in solid {
         let (d, e, g) = (v[f[0]] - com, v[f[1]] - com, v[f[2]] - com);
         let (center, normal, a) = triangle(&d, &e, &g);
         let mut w = match kind {
@@ -441,4 +455,99 @@ pub(crate) fn properties(
         axes: eig.eigenvectors,
         moments: [m[0], m[1], m[2]],
     })
+}
+
+/// The convex hull of `points` as outward triangles (indices into `points`),
+/// by incremental construction: a first tetrahedron of extreme points, then
+/// each point outside the hull so far (farther than a tolerance relative to
+/// the points' extent) replaces the faces it sees by a fan from their
+/// horizon. Points on or within the hull are not vertices of it; any
+/// triangulation of the hull's facets gives the same volume integrals.
+fn convex_hull(points: &[Vector3<f64>]) -> std::result::Result<Vec<[usize; 3]>, String> {
+    use std::collections::HashMap;
+    let flat = || "the mesh's points are flat or collinear: its convex hull has no volume".to_string();
+    let extent = points.iter().fold(0.0f64, |m, p| m.max(p.abs().max()));
+    let eps = 1e-12 * extent.max(f64::MIN_POSITIVE);
+    // The first tetrahedron: extreme in x, farthest from it, from their line, from their plane.
+    let far = |from: &dyn Fn(&Vector3<f64>) -> f64| {
+        (0..points.len())
+            .map(|i| (i, from(&points[i])))
+            .fold((0, -1.0), |best, x| if x.1 > best.1 { x } else { best })
+    };
+    let (a, _) = far(&|p| -p.x);
+    let (b, dab) = far(&|p| (p - points[a]).norm());
+    if dab <= eps {
+        return Err(flat());
+    }
+    let ab = (points[b] - points[a]) / dab;
+    let (c, dc) = far(&|p| (p - points[a]).cross(&ab).norm());
+    if dc <= eps {
+        return Err(flat());
+    }
+    let normal = ab.cross(&(points[c] - points[a])).normalize();
+    let (d, dd) = far(&|p| (p - points[a]).dot(&normal).abs());
+    if dd <= eps {
+        return Err(flat());
+    }
+    struct Face {
+        v: [usize; 3],
+        n: Vector3<f64>,
+        alive: bool,
+    }
+    let mut faces: Vec<Face> = Vec::new();
+    let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
+    let add = |faces: &mut Vec<Face>, edges: &mut HashMap<(usize, usize), usize>, v: [usize; 3]| {
+        let n = (points[v[1]] - points[v[0]]).cross(&(points[v[2]] - points[v[0]]));
+        let id = faces.len();
+        for k in 0..3 {
+            edges.insert((v[k], v[(k + 1) % 3]), id);
+        }
+        faces.push(Face { v, n, alive: true });
+    };
+    // Outward: the tetrahedron's fourth point is behind each face.
+    let side = (points[d] - points[a]).dot(&normal);
+    let tet = if side < 0.0 {
+        [[a, b, c], [a, d, b], [b, d, c], [c, d, a]]
+    } else {
+        [[a, c, b], [a, b, d], [b, c, d], [c, a, d]]
+    };
+    for f in tet {
+        add(&mut faces, &mut edges, f);
+    }
+    let above = |f: &Face, p: &Vector3<f64>| f.n.dot(&(p - points[f.v[0]])) > eps * f.n.norm();
+    let mut visible = Vec::new();
+    let mut horizon = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        if [a, b, c, d].contains(&i) {
+            continue;
+        }
+        visible.clear();
+        visible.extend((0..faces.len()).filter(|&f| faces[f].alive && above(&faces[f], p)));
+        if visible.is_empty() {
+            continue;
+        }
+        horizon.clear();
+        for &f in &visible {
+            let v = faces[f].v;
+            for k in 0..3 {
+                let (s, t) = (v[k], v[(k + 1) % 3]);
+                match edges.get(&(t, s)) {
+                    Some(&g) if visible.contains(&g) => {}
+                    Some(_) => horizon.push((s, t)),
+                    None => return Err("internal: the hull so far is not closed".into()),
+                }
+            }
+        }
+        for &f in &visible {
+            faces[f].alive = false;
+            let v = faces[f].v;
+            for k in 0..3 {
+                edges.remove(&(v[k], v[(k + 1) % 3]));
+            }
+        }
+        for &(s, t) in &horizon {
+            add(&mut faces, &mut edges, [s, t, i]);
+        }
+    }
+    Ok(faces.into_iter().filter(|f| f.alive).map(|f| f.v).collect())
 }

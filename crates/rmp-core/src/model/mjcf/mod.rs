@@ -57,7 +57,8 @@
 //!   themselves relative to the main file's directory) or `vertex` / `face`
 //!   data; `scale`, `refpos`, `refquat` (`v' = scale R^T (v - refpos)`), and
 //!   the mesh's `inertia`: `legacy` (MuJoCo's default: every face's
-//!   tetrahedron counted positive), `exact` (signed tetrahedra) or `shell`;
+//!   tetrahedron counted positive), `exact` (signed tetrahedra), `shell` or
+//!   `convex` (the solid convex hull of the vertices);
 //!   a mesh class in `<default>`. The mesh geom's frame is the mesh's
 //!   principal frame at the geom's pose, as MuJoCo places it. Then
 //!   `boundmass`, `boundinertia`, the check `A + B >= C` of the principal
@@ -65,7 +66,7 @@
 //!   have no mass.
 //! - **Not supported** (clear errors): ball joints, free joints below the top
 //!   level, hfield / SDF geoms and primitives fitted to a mesh whose inertia
-//!   would be needed, mesh `inertia="convex"` (the convex hull's), ASCII STL
+//!   would be needed, `inertia="convex"` with `maxhullvert`, ASCII STL
 //!   (MuJoCo refuses it too),
 //!   `<replicate>`, `<attach>`, `<composite>`, `<flexcomp>`,
 //!   `<compiler coordinate="global">`, free-joint alignment of a childless
@@ -1085,11 +1086,13 @@ impl<'d> Builder<'d> {
             "exact" => MeshInertia::Exact,
             "shell" => MeshInertia::Shell,
             "convex" => {
-                return Err(invalid(format!(
-                    "{}: mesh '{name}': inertia=\"convex\" (the convex hull's inertia) is not supported; \
-                     use \"legacy\" (the default), \"exact\" or \"shell\", or give the body an <inertial>",
-                    self.doc.locate(el)
-                )))
+                if spec.get("maxhullvert").is_some_and(|v| v.trim() != "-1") {
+                    return Err(invalid(format!(
+                        "{}: mesh '{name}': inertia=\"convex\" with maxhullvert (a simplified hull) is not supported",
+                        self.doc.locate(el)
+                    )));
+                }
+                MeshInertia::Convex
             }
             other => {
                 return Err(self.err(
