@@ -595,7 +595,8 @@ type Leader = std::result::Result<(usize, f64, f64), String>;
 /// `<joint>_yaw` of `q`, unlimited (urdfdom reads no planar limits), moving
 /// the massless bodies `<link>/<joint>_x`, `<link>/<joint>_y` and then
 /// `link`: the child frame is `H Trans(x u + y w) Rot(a, yaw)`, Pinocchio's
-/// `JointModelPlanar` for `a = e_z`. Returns the index of `link`'s body.
+/// `JointModelPlanar` for `a = e_z` (Pinocchio ignores the axis and always
+/// uses the joint frame's xy plane). Returns the index of `link`'s body.
 fn planar_chain(
     joint: &urdf_rs::Joint,
     link: &str,
