@@ -122,7 +122,9 @@ impl PyKinematics {
     /// :meth:`Model.frame_jacobian`.
     fn frame_jacobian<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let id = self.frame_id(name)?;
-        let jac = self.read(py, |m, ws| algorithm::frame_jacobian_from_kinematics(m, ws, id).cloned())?;
+        let jac = self.read(py, |m, ws| {
+            algorithm::frame_jacobian_from_kinematics(m, ws, id).cloned()
+        })?;
         Ok(to_numpy2(py, &jac))
     }
 
@@ -153,6 +155,10 @@ impl PyKinematics {
     }
 
     fn __repr__(&self) -> String {
-        format!("rmp.Kinematics(model={:?}, nq={})", self.model.get().model().name(), self.q.len())
+        format!(
+            "rmp.Kinematics(model={:?}, nq={})",
+            self.model.get().model().name(),
+            self.q.len()
+        )
     }
 }

@@ -458,11 +458,13 @@ pub(crate) fn properties(
 }
 
 /// The convex hull of `points` as outward triangles (indices into `points`),
-/// by incremental construction: a first tetrahedron of extreme points, then
-/// each point outside the hull so far (farther than a tolerance relative to
-/// the points' extent) replaces the faces it sees by a fan from their
-/// horizon. Points on or within the hull are not vertices of it; any
-/// triangulation of the hull's facets gives the same volume integrals.
+/// by quickhull: a first tetrahedron of extreme points; each face keeps the
+/// points outside it (farther than a tolerance relative to the points'
+/// extent); the farthest point of a face replaces the faces it sees (found
+/// from that face across edges) by a fan from their horizon, and the points
+/// of the replaced faces go to the new faces they are outside of. Points on
+/// or within the hull are not vertices of it; any triangulation of the
+/// hull's facets gives the same volume integrals.
 fn convex_hull(points: &[Vector3<f64>]) -> std::result::Result<Vec<[usize; 3]>, String> {
     use std::collections::HashMap;
     let flat = || "the mesh's points are flat or collinear: its convex hull has no volume".to_string();
@@ -492,8 +494,17 @@ fn convex_hull(points: &[Vector3<f64>]) -> std::result::Result<Vec<[usize; 3]>, 
     struct Face {
         v: [usize; 3],
         n: Vector3<f64>,
+        norm: f64,
         alive: bool,
+        outside: Vec<usize>,
     }
+    let height = |f: &Face, p: usize| {
+        if f.norm > 0.0 {
+            f.n.dot(&(points[p] - points[f.v[0]])) / f.norm
+        } else {
+            0.0
+        }
+    };
     let mut faces: Vec<Face> = Vec::new();
     let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
     let add = |faces: &mut Vec<Face>, edges: &mut HashMap<(usize, usize), usize>, v: [usize; 3]| {
@@ -502,7 +513,14 @@ fn convex_hull(points: &[Vector3<f64>]) -> std::result::Result<Vec<[usize; 3]>, 
         for k in 0..3 {
             edges.insert((v[k], v[(k + 1) % 3]), id);
         }
-        faces.push(Face { v, n, alive: true });
+        faces.push(Face {
+            v,
+            n,
+            norm: n.norm(),
+            alive: true,
+            outside: Vec::new(),
+        });
+        id
     };
     // Outward: the tetrahedron's fourth point is behind each face.
     let side = (points[d] - points[a]).dot(&normal);
@@ -511,43 +529,145 @@ fn convex_hull(points: &[Vector3<f64>]) -> std::result::Result<Vec<[usize; 3]>, 
     } else {
         [[a, c, b], [a, b, d], [b, c, d], [c, a, d]]
     };
-    for f in tet {
-        add(&mut faces, &mut edges, f);
+    let first: Vec<usize> = tet.into_iter().map(|f| add(&mut faces, &mut edges, f)).collect();
+    // Each point goes to the first face it is outside of, if any.
+    let assign = |faces: &mut Vec<Face>, candidates: &[usize], p: usize| {
+        if let Some(&f) = candidates.iter().find(|&&f| height(&faces[f], p) > eps) {
+            faces[f].outside.push(p);
+        }
+    };
+    for p in (0..points.len()).filter(|p| ![a, b, c, d].contains(p)) {
+        assign(&mut faces, &first, p);
     }
-    let above = |f: &Face, p: &Vector3<f64>| f.n.dot(&(p - points[f.v[0]])) > eps * f.n.norm();
-    let mut visible = Vec::new();
-    let mut horizon = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        if [a, b, c, d].contains(&i) {
+    let mut work: Vec<usize> = first;
+    let (mut visible, mut horizon, mut stack, mut orphans, mut fresh) = (vec![], vec![], vec![], vec![], vec![]);
+    let mut seen: HashMap<usize, bool> = HashMap::new();
+    while let Some(start) = work.pop() {
+        if !faces[start].alive || faces[start].outside.is_empty() {
             continue;
         }
+        let apex = faces[start]
+            .outside
+            .iter()
+            .copied()
+            .fold((usize::MAX, f64::NEG_INFINITY), |best, p| {
+                let h = height(&faces[start], p);
+                if h > best.1 {
+                    (p, h)
+                } else {
+                    best
+                }
+            });
+        let apex = apex.0;
+        // The faces the apex sees: a connected region around `start`.
         visible.clear();
-        visible.extend((0..faces.len()).filter(|&f| faces[f].alive && above(&faces[f], p)));
-        if visible.is_empty() {
-            continue;
+        seen.clear();
+        stack.clear();
+        stack.push(start);
+        seen.insert(start, true);
+        while let Some(f) = stack.pop() {
+            visible.push(f);
+            let v = faces[f].v;
+            for k in 0..3 {
+                let Some(&g) = edges.get(&(v[(k + 1) % 3], v[k])) else {
+                    return Err("internal: the hull so far is not closed".into());
+                };
+                if let std::collections::hash_map::Entry::Vacant(e) = seen.entry(g) {
+                    let sees = height(&faces[g], apex) > eps;
+                    e.insert(sees);
+                    if sees {
+                        stack.push(g);
+                    }
+                }
+            }
         }
         horizon.clear();
+        orphans.clear();
         for &f in &visible {
             let v = faces[f].v;
             for k in 0..3 {
                 let (s, t) = (v[k], v[(k + 1) % 3]);
-                match edges.get(&(t, s)) {
-                    Some(&g) if visible.contains(&g) => {}
-                    Some(_) => horizon.push((s, t)),
-                    None => return Err("internal: the hull so far is not closed".into()),
+                let across = edges.get(&(t, s)).and_then(|g| seen.get(g)).copied();
+                if across != Some(true) {
+                    horizon.push((s, t));
                 }
             }
         }
         for &f in &visible {
             faces[f].alive = false;
+            orphans.append(&mut faces[f].outside);
             let v = faces[f].v;
             for k in 0..3 {
                 edges.remove(&(v[k], v[(k + 1) % 3]));
             }
         }
+        fresh.clear();
         for &(s, t) in &horizon {
-            add(&mut faces, &mut edges, [s, t, i]);
+            fresh.push(add(&mut faces, &mut edges, [s, t, apex]));
         }
+        for &p in orphans.iter().filter(|&&p| p != apex) {
+            assign(&mut faces, &fresh, p);
+        }
+        work.extend_from_slice(&fresh);
     }
     Ok(faces.into_iter().filter(|f| f.alive).map(|f| f.v).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points spread over a sphere (a golden-angle spiral) and some inside:
+    /// every point is within the hull, the hull is closed (each edge once
+    /// each way), Euler's `V - E + F = 2`, and its volume just under the
+    /// sphere's.
+    #[test]
+    fn the_hull_of_a_sphere_cloud_is_closed_and_contains_every_point() {
+        let n = 4000;
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let mut points: Vec<Vector3<f64>> = (0..n)
+            .map(|i| {
+                let z = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - z * z).sqrt();
+                let t = golden * i as f64;
+                Vector3::new(r * t.cos(), r * t.sin(), z)
+            })
+            .collect();
+        points.extend((0..500).map(|i| Vector3::new(0.5, -0.3, 0.2) * ((i % 7) as f64 / 10.0)));
+        let hull = convex_hull(&points).unwrap();
+        let mut directed = std::collections::HashSet::new();
+        for f in &hull {
+            for k in 0..3 {
+                assert!(directed.insert((f[k], f[(k + 1) % 3])), "an edge twice the same way");
+            }
+        }
+        assert!(
+            directed.iter().all(|&(s, t)| directed.contains(&(t, s))),
+            "the hull is not closed"
+        );
+        let vertices: std::collections::HashSet<usize> = hull.iter().flatten().copied().collect();
+        assert_eq!(
+            vertices.len(),
+            n,
+            "every sphere point is a hull vertex, no inner point is"
+        );
+        assert_eq!(
+            vertices.len() as i64 - (directed.len() / 2) as i64 + hull.len() as i64,
+            2
+        );
+        let mut volume = 0.0;
+        for f in &hull {
+            let (p, q, r) = (points[f[0]], points[f[1]], points[f[2]]);
+            let normal = (q - p).cross(&(r - p));
+            volume += p.dot(&normal) / 6.0;
+            for x in &points {
+                assert!(
+                    normal.dot(&(x - p)) <= 1e-12 * normal.norm(),
+                    "a point outside the hull"
+                );
+            }
+        }
+        let sphere = 4.0 / 3.0 * std::f64::consts::PI;
+        assert!(volume < sphere && volume > 0.998 * sphere, "{volume} vs {sphere}");
+    }
 }
