@@ -719,3 +719,25 @@ def test_mesh_files_that_mujoco_refuses_are_refused(tmp_path):
             mujoco.MjModel.from_xml_path(str(path))
         with pytest.raises(ValueError, match=re.escape(name)):
             rmp.Model.from_mjcf(path)
+
+
+def test_convex_hull_of_a_point_cloud_against_mujoco(tmp_path):
+    """An OBJ of vertices only (a point cloud: 1500 points on an ellipsoid and
+    500 inside): its convex hull's mass, CoM and inertia, rmp's quickhull
+    against MuJoCo's qhull."""
+    rng = np.random.default_rng(53)
+    u = rng.normal(size=(1500, 3))
+    surface = u / np.linalg.norm(u, axis=1, keepdims=True) * [0.2, 0.1, 0.3] + [0.05, 0, 0.1]
+    inner = rng.uniform(-0.05, 0.05, size=(500, 3))
+    with open(tmp_path / "cloud.obj", "w") as f:
+        for v in np.vstack([surface, inner]).astype(np.float32):
+            f.write("v {:.9g} {:.9g} {:.9g}\n".format(*v))
+    xml = """<mujoco><asset><mesh name="cloud" file="cloud.obj" inertia="convex"/></asset><worldbody>
+      <body name="trunk"><freejoint/><geom type="sphere" size="0.05"/>
+        <body name="pod" pos="0.3 0 0"><joint axis="0 1 0"/><geom type="mesh" mesh="cloud" density="800"/></body>
+      </body></worldbody></mujoco>"""
+    path = tmp_path / "robot.xml"
+    path.write_text(xml)
+    pair = Pair(rmp.Model.from_mjcf(path), mujoco.MjModel.from_xml_path(str(path)))
+    assert pair.mj.body_mass[2] > 1.0
+    assert_same_inertia(pair, seed=59)
