@@ -435,9 +435,6 @@ class Model:
         """:meth:`crb_inertia_jacobian` for ``N`` configurations (parallel, GIL
         released): ``(N, 9, 6 + nq)`` without contacts, else ``(N, 9, nq)``."""
 
-# ---------------------------------------------------------------------------
-# the RMP as a mechanical model (section 4)
-# ---------------------------------------------------------------------------
 @final
 class Kinematics:
     """The forward kinematics of a model at one configuration, made by
@@ -472,6 +469,10 @@ class Kinematics:
         """The equimomental ellipsoid (eq. 18), ``(semi_axes, rotation)``: as
         :meth:`Model.equimomental_ellipsoid`."""
 
+# ---------------------------------------------------------------------------
+# the RMP as a mechanical model (section 4)
+# ---------------------------------------------------------------------------
+@final
 class Trajectory:
     """A sampled motion returned by ``simulate``: sample ``i`` is the state at
     time ``t[i]`` (``t[0] = 0`` is the initial state)."""
