@@ -78,6 +78,35 @@ fn per_configuration_algorithms_do_not_allocate() {
 }
 
 #[test]
+fn dynamics_do_not_allocate() {
+    for kind in [rmp_core::BaseKind::Floating, rmp_core::BaseKind::Fixed] {
+        let model = Model::humanoid().with_base_kind(kind);
+        let mut ws = Workspace::new(&model);
+        let n = model.nq();
+        let q: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).sin()).collect();
+        let qdot: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
+        let qddot: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 0.7).sin()).collect();
+        let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
+        let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
+        let gravity = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+        let motion = GeneralizedMotion {
+            qdot: &qdot,
+            v0,
+            qddot: &qddot,
+            a0: Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2),
+        };
+        let mut sink = 0.0;
+        let count = allocations(|| {
+            sink += mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
+            sink += bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap()[0];
+            sink += inverse_dynamics(&model, &mut ws, &q, &base, &motion, &gravity).unwrap()[0];
+        });
+        assert_eq!(count, 0, "heap allocations in the dynamics ({kind:?} base)");
+        assert!(sink.is_finite());
+    }
+}
+
+#[test]
 fn the_rmp_reduction_does_not_allocate() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);

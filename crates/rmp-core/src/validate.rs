@@ -36,3 +36,18 @@ pub fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
     }
     Ok(())
 }
+
+/// `ws` holds the dynamics buffers of `model`: `6 + nq` rows with a floating
+/// base, `nq` with a fixed one (`RmpError::Shape` otherwise, e.g. for a
+/// workspace made before [`Model::with_base_kind`]). Returns that size.
+pub(crate) fn check_dynamics_workspace(model: &Model, ws: &Workspace) -> Result<usize> {
+    check_workspace(model, ws)?;
+    let dim = crate::workspace::dynamics_dim(model);
+    if ws.mass_matrix.nrows() != dim || ws.generalized_force.len() != dim {
+        return Err(RmpError::Shape(format!(
+            "the workspace's dynamics buffers are for {} velocities, the model has {dim} (a workspace made for the other base kind?)",
+            ws.mass_matrix.nrows()
+        )));
+    }
+    Ok(dim)
+}

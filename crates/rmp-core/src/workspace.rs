@@ -2,10 +2,10 @@
 //! (Pinocchio's `Data`). Algorithms write into it and return references to it;
 //! after [`Workspace::new`] no algorithm allocates.
 
-use nalgebra::{DMatrix, Matrix3xX, Matrix6xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3};
 
 use crate::model::Model;
-use crate::spatial::{Matrix9xX, Se3, SpatialInertia, Twist};
+use crate::spatial::{Matrix9xX, Se3, SpatialInertia, Twist, Wrench};
 
 /// Most contacts a [`Workspace`] holds buffers for (feet, hands, knees, ...).
 pub const MAX_CONTACTS: usize = 8;
@@ -50,6 +50,23 @@ pub struct Workspace {
     /// Contact closure rows `C` (`C qdot = 0`), `6 MAX_CONTACTS x n`; the
     /// algorithms use the top rows.
     pub contact_constraint: DMatrix<f64>,
+    /// `f_k`: the net wrench on each body (world coordinates), then on the
+    /// subtree it roots, from the Newton-Euler passes.
+    pub body_wrench: Vec<Wrench>,
+    /// Output of the mass matrix, `(6+n) x (6+n)` (floating base) or `n x n` (fixed).
+    pub mass_matrix: DMatrix<f64>,
+    /// Output of the bias forces and inverse dynamics, `6+n` (floating base) or `n` (fixed).
+    pub generalized_force: DVector<f64>,
+}
+
+/// The number of generalized velocities of the dynamics: `6 + nq` with a
+/// floating base (the base body twist first), `nq` with a fixed one.
+pub(crate) fn dynamics_dim(model: &Model) -> usize {
+    if model.is_floating() {
+        model.nv()
+    } else {
+        model.nq()
+    }
 }
 
 impl Workspace {
@@ -74,6 +91,9 @@ impl Workspace {
             reduced_crb_inertia_jacobian: Matrix9xX::zeros(model.nq()),
             base_elimination: Matrix6xX::zeros(model.nq()),
             contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nq()),
+            body_wrench: vec![Wrench::zeros(); nb],
+            mass_matrix: DMatrix::zeros(dynamics_dim(model), dynamics_dim(model)),
+            generalized_force: DVector::zeros(dynamics_dim(model)),
         }
     }
 }

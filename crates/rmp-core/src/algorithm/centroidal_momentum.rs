@@ -47,7 +47,7 @@ pub(crate) struct Centroidal {
 
 /// The dual cross product `V x* f = [w x m + v x f; w x f]` (`= -ad*_V f`).
 #[inline]
-fn cross_dual(v: &Twist, f: &Wrench) -> Wrench {
+pub(crate) fn cross_dual(v: &Twist, f: &Wrench) -> Wrench {
     let (w, lin, m, force) = (angular(v), linear(v), angular(f), linear(f));
     stack(&(w.cross(&m) + lin.cross(&force)), &w.cross(&force))
 }

@@ -1,0 +1,194 @@
+//! The bias forces `h(q, nu) = C(q, nu) nu + g(q)` and inverse dynamics
+//! `tau = M(q) dnu/dt + h(q, nu)` by the recursive Newton-Euler algorithm
+//! (RNEA, Featherstone's *Rigid Body Dynamics Algorithms*, ch. 5), in world
+//! (spatial) coordinates, O(n) and allocation-free.
+//!
+//! The generalized velocity `nu` and force `tau` are ordered as in
+//! [`mass_matrix`](fn@super::mass_matrix): with a floating base the base body twist
+//! `v0 = T0^-1 dT0/dt` (angular-first) and the wrench on the base in the base
+//! frame `[m; f]` first, then the joints in [`Model::joint_names`] order.
+//!
+//! - Forward pass: world twists `V_0 = Ad_{T0} v0`, `V_k = V_p(k) + S_k qd_k`,
+//!   and world accelerations `A_0 = Ad_{T0} a0 - [0; g]`,
+//!   `A_k = A_p(k) + (V_k x S_k) qd_k + S_k qdd_k` (as in
+//!   [`centroidal_momentum`](mod@super::centroidal_momentum); `S_k` is body `k`'s
+//!   world screw, a mimic joint's rate is `rho_k qd[c_k]` by
+//!   [`Model::body_column`]). Starting from `-g` instead of adding a gravity
+//!   force to every body is Featherstone's fictitious base acceleration: a
+//!   uniform field is the same as the world accelerating upwards.
+//! - Each body's net wrench is the rate of its momentum,
+//!   `f_k = I_k^w A_k + V_k x* (I_k^w V_k)` with `I_k^w` its world inertia.
+//! - Backward pass: `F_k = f_k + sum_children F_c` is what joint `k` transmits,
+//!   so `tau[c_k] += rho_k S_k^T F_k`, and the base takes `Ad_{T0}^T F_0`.
+//!
+//! A fixed base has `V_0 = 0` and `A_0 = -[0; g]`; its base twist and
+//! acceleration are only checked.
+
+use nalgebra::{DVector, Vector3};
+
+use super::centroidal_momentum::cross_dual;
+use super::kinematics::forward_kinematics;
+use crate::spatial::{ad_apply, stack, Se3, Twist};
+use crate::validate::{check_dynamics_workspace, check_finite, check_vector};
+use crate::{Model, Result, Workspace};
+
+/// A generalized velocity and acceleration in rmp's order, the input of
+/// [`inverse_dynamics`].
+#[derive(Debug, Clone, Copy)]
+pub struct GeneralizedMotion<'a> {
+    /// Joint rates `qdot` (length `nq`).
+    pub qdot: &'a [f64],
+    /// The base body twist `v0 = T0^-1 dT0/dt`, angular-first.
+    pub v0: Twist,
+    /// Joint accelerations `qddot` (length `nq`).
+    pub qddot: &'a [f64],
+    /// The base acceleration `a0 = dv0/dt`, the time derivative of `v0`.
+    pub a0: Twist,
+}
+
+/// The bias forces `h(q, nu) = C(q, nu) nu + g(q)`: the generalized forces that
+/// hold the robot at zero acceleration, Coriolis, centrifugal and gravity
+/// terms, so that `M(q) dnu/dt + h = tau`. Length `6 + nq` with a floating base
+/// (the wrench on the base in the base frame, `[m; f]`, then the joints),
+/// `nq` with a fixed one.
+///
+/// # Arguments
+/// `q` (length `nq`), `base` = `T0`, `qdot` (length `nq`), the base body twist
+/// `v0`, and `gravity` the gravity acceleration in world coordinates (e.g.
+/// `(0, 0, -`[`STANDARD_GRAVITY`](super::cop::STANDARD_GRAVITY)`)`, as in [`Ground`](super::Ground)).
+///
+/// # Errors
+/// As [`forward_kinematics`]; [`RmpError::Shape`](crate::RmpError::Shape) /
+/// [`RmpError::InvalidInput`](crate::RmpError::InvalidInput) for `qdot`, `v0`
+/// or `gravity`.
+///
+/// # Example
+/// ```
+/// use nalgebra::Vector3;
+/// use rmp_core::{algorithm::bias_forces, Model, Se3, Twist, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// let zeros = vec![0.0; model.nq()];
+/// let g = Vector3::new(0.0, 0.0, -9.81);
+/// // At rest, the base must carry the robot's weight: f_z = M 9.81 (base frame = world).
+/// let h = bias_forces(&model, &mut ws, &zeros, &Se3::identity(), &zeros, &Twist::zeros(), &g).unwrap();
+/// assert!((h[5] - 9.81 * model.total_mass()).abs() < 1e-9);
+/// ```
+pub fn bias_forces<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    qdot: &[f64],
+    v0: &Twist,
+    gravity: &Vector3<f64>,
+) -> Result<&'w DVector<f64>> {
+    check_vector("qdot", qdot, model.nq())?;
+    check_finite("base twist v0", v0.as_slice())?;
+    newton_euler(model, ws, q, base, (qdot, v0), None, gravity)?;
+    Ok(&ws.generalized_force)
+}
+
+/// Inverse dynamics `tau = M(q) dnu/dt + h(q, nu)`: the generalized forces
+/// (ordered as in [`bias_forces`]) that give the robot the acceleration of
+/// `motion`. With a floating base, `tau`'s first six entries are the wrench
+/// the base would need from outside (zero for a free-flying robot's motion).
+///
+/// # Errors
+/// As [`bias_forces`], also for `qddot` and `a0`.
+///
+/// # Example
+/// ```
+/// use nalgebra::Vector3;
+/// use rmp_core::algorithm::{inverse_dynamics, GeneralizedMotion};
+/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// let zeros = vec![0.0; model.nq()];
+/// // Free fall: accelerating the base at g with the joints frozen takes no force.
+/// let motion = GeneralizedMotion {
+///     qdot: &zeros, v0: Twist::zeros(), qddot: &zeros,
+///     a0: Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.81),
+/// };
+/// let g = Vector3::new(0.0, 0.0, -9.81);
+/// let tau = inverse_dynamics(&model, &mut ws, &zeros, &Se3::identity(), &motion, &g).unwrap();
+/// assert!(tau.norm() < 1e-9);
+/// ```
+pub fn inverse_dynamics<'w>(
+    model: &Model,
+    ws: &'w mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    motion: &GeneralizedMotion<'_>,
+    gravity: &Vector3<f64>,
+) -> Result<&'w DVector<f64>> {
+    check_vector("qdot", motion.qdot, model.nq())?;
+    check_finite("base twist v0", motion.v0.as_slice())?;
+    check_vector("qddot", motion.qddot, model.nq())?;
+    check_finite("base acceleration a0", motion.a0.as_slice())?;
+    let accelerations = Some((motion.qddot, &motion.a0));
+    newton_euler(model, ws, q, base, (motion.qdot, &motion.v0), accelerations, gravity)?;
+    Ok(&ws.generalized_force)
+}
+
+/// The two passes of the module docs into `ws.generalized_force`; the rates
+/// `(qdot, v0)` and `accelerations = (qddot, a0)` are checked by the callers;
+/// `None` is zero acceleration.
+fn newton_euler(
+    model: &Model,
+    ws: &mut Workspace,
+    q: &[f64],
+    base: &Se3,
+    (qdot, v0): (&[f64], &Twist),
+    accelerations: Option<(&[f64], &Twist)>,
+    gravity: &Vector3<f64>,
+) -> Result<()> {
+    check_finite("gravity", gravity.as_slice())?;
+    check_dynamics_workspace(model, ws)?;
+    forward_kinematics(model, ws, q, base)?;
+    let floating = model.is_floating();
+    let uplift = stack(&Vector3::zeros(), &-gravity);
+    let (v_base, a_base) = match (floating, accelerations) {
+        (false, _) => (Twist::zeros(), uplift),
+        (true, None) => (base.act_twist(v0), uplift),
+        (true, Some((_, a0))) => (base.act_twist(v0), base.act_twist(a0) + uplift),
+    };
+
+    let bodies = model.bodies();
+    for (k, body) in bodies.iter().enumerate() {
+        let (v, a) = match (body.parent, model.body_column(k)) {
+            (Some(p), Some((col, rate))) => {
+                let s = ws.world_screw[k];
+                let qd = rate * qdot[col];
+                let v = ws.world_twist[p] + s * qd;
+                let mut a = ws.world_acceleration[p] + ad_apply(&v, &s) * qd;
+                if let Some((qddot, _)) = accelerations {
+                    a += s * (rate * qddot[col]);
+                }
+                (v, a)
+            }
+            (Some(p), None) => (ws.world_twist[p], ws.world_acceleration[p]),
+            (None, _) => (v_base, a_base),
+        };
+        ws.world_twist[k] = v;
+        ws.world_acceleration[k] = a;
+        let inertia = body.inertia.transformed(&ws.world_from_body[k]);
+        ws.body_wrench[k] = inertia.momentum(&a) + cross_dual(&v, &inertia.momentum(&v));
+    }
+
+    let offset = if floating { 6 } else { 0 };
+    ws.generalized_force.fill(0.0);
+    for k in (1..bodies.len()).rev() {
+        let transmitted = ws.body_wrench[k];
+        if let Some((col, rate)) = model.body_column(k) {
+            ws.generalized_force[offset + col] += rate * ws.world_screw[k].dot(&transmitted);
+        }
+        let parent = bodies[k].parent.unwrap_or(0);
+        ws.body_wrench[parent] += transmitted;
+    }
+    if floating {
+        let base_wrench = ws.world_from_body[0].inverse().act_wrench(&ws.body_wrench[0]);
+        ws.generalized_force.fixed_rows_mut::<6>(0).copy_from(&base_wrench);
+    }
+    Ok(())
+}

@@ -1,0 +1,87 @@
+//! The joint-space mass matrix `M(q)` by the composite-rigid-body algorithm
+//! (CRBA, Featherstone's *Rigid Body Dynamics Algorithms*, ch. 6), in world
+//! (spatial) coordinates.
+//!
+//! The generalized velocity is `nu = [v0; qdot]` (floating base: the base body
+//! twist `v0 = T0^-1 dT0/dt`, angular-first, then the joints in
+//! [`Model::joint_names`] order) or `nu = qdot` (fixed base), and the kinetic
+//! energy is `T = 1/2 nu^T M nu`.
+//!
+//! With `S_k = Ad_{T_k} s_k` body `k`'s joint screw in world coordinates
+//! (`ws.world_screw[k]`), `rho_k` its rate factor (1, or a mimic joint's
+//! multiplier: its rate is `rho_k qdot[c_k]`) and `Ic_k` the world inertia of
+//! the subtree rooted at `k`, each pair of bodies `j`, `k` with `j` on the
+//! path from the base to `k` contributes `rho_j rho_k S_j^T Ic_k S_k` to
+//! `M[c_j, c_k]` and to `M[c_k, c_j]` (once when `j = k`): the subtree below
+//! the deeper joint is what both move. The base block is the CRB inertia in
+//! the base frame, `Ad_{T0}^T Ic_0 Ad_{T0}`, and the base-joint block
+//! `Ad_{T0}^T Ic_k S_k rho_k`.
+
+use nalgebra::DMatrix;
+
+use super::crb_inertia::subtree_inertias;
+use super::kinematics::forward_kinematics;
+use crate::spatial::Se3;
+use crate::validate::check_dynamics_workspace;
+use crate::{Model, Result, Workspace};
+
+/// The mass matrix `M(q)`: `(6 + nq) x (6 + nq)` with a floating base (rows
+/// and columns: the base body twist, angular-first, then `q`), `nq x nq` with
+/// a fixed base. Symmetric positive definite for a robot whose every joint
+/// moves some mass. It does not depend on the base pose `T0`, which is taken
+/// for the kinematics only.
+///
+/// # Errors
+/// As [`forward_kinematics`].
+///
+/// # Example
+/// ```
+/// use rmp_core::{algorithm::mass_matrix, Model, Se3, Workspace};
+/// let model = Model::humanoid();
+/// let mut ws = Workspace::new(&model);
+/// let m = mass_matrix(&model, &mut ws, &vec![0.0; model.nq()], &Se3::identity()).unwrap();
+/// assert_eq!(m.nrows(), 6 + model.nq());
+/// // Translating the whole robot: the linear block is the total mass.
+/// assert!((m[(3, 3)] - model.total_mass()).abs() < 1e-12);
+/// ```
+pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w DMatrix<f64>> {
+    check_dynamics_workspace(model, ws)?;
+    forward_kinematics(model, ws, q, base)?;
+    subtree_inertias(model, ws);
+    let floating = model.is_floating();
+    let offset = if floating { 6 } else { 0 };
+    let base_from_world = ws.world_from_body[0].inverse();
+    let m = &mut ws.mass_matrix;
+    m.fill(0.0);
+    if floating {
+        let base_inertia = ws.subtree_inertia[0].transformed(&base_from_world).matrix();
+        m.fixed_view_mut::<6, 6>(0, 0).copy_from(&base_inertia);
+    }
+    let bodies = model.bodies();
+    for k in 1..bodies.len() {
+        let Some((col_k, rate_k)) = model.body_column(k) else {
+            continue;
+        };
+        // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
+        let force = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * rate_k;
+        let mut ancestor = Some(k);
+        while let Some(j) = ancestor {
+            if let Some((col_j, rate_j)) = model.body_column(j) {
+                let entry = rate_j * ws.world_screw[j].dot(&force);
+                m[(offset + col_j, offset + col_k)] += entry;
+                if j != k {
+                    m[(offset + col_k, offset + col_j)] += entry;
+                }
+            }
+            ancestor = bodies[j].parent;
+        }
+        if floating {
+            let base_force = base_from_world.act_wrench(&force);
+            for (r, value) in base_force.iter().enumerate() {
+                m[(r, 6 + col_k)] += value;
+                m[(6 + col_k, r)] += value;
+            }
+        }
+    }
+    Ok(&ws.mass_matrix)
+}
