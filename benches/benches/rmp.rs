@@ -17,7 +17,8 @@ use rmp_benches::{cases, Case};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::{
-    center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame,
+    bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
+    mass_matrix, InertiaFrame,
 };
 use rmp_core::{Se3, Workspace};
 
@@ -82,6 +83,31 @@ fn benches(c: &mut Criterion) {
     per_config(c, &cases, "com_jacobian", |case, ws, i| {
         let cfg = &case.configs[i];
         black_box(com_jacobian(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    per_config(c, &cases, "mass_matrix", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(mass_matrix(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    // Joint rates: the next configuration's joint vector (any finite values do).
+    let gravity = Vector3::new(0.0, 0.0, -9.81);
+    let v0 = rmp_core::Twist::new(0.1, -0.2, 0.3, 0.4, -0.1, 0.2);
+    per_config(c, &cases, "bias_forces", |case, ws, i| {
+        let cfg = &case.configs[i];
+        let qdot = &case.configs[(i + 1) % case.configs.len()].q;
+        black_box(
+            bias_forces(
+                &case.model,
+                ws,
+                black_box(&cfg.q),
+                black_box(&cfg.base),
+                black_box(qdot),
+                &v0,
+                &gravity,
+            )
+            .unwrap(),
+        );
     });
 
     per_config(c, &cases, "crb_inertia_jacobian", |case, ws, i| {

@@ -28,6 +28,9 @@ ROWS = [
     ("CoM Jacobian vs `jacobianCenterOfMass`", "com_jac", "com_jac", 1.0, "le"),
     ("9 x (6+n) CRB inertia Jacobian vs one `ccrba`", "crb_jac", "ccrba", 1.5, "le"),
     ("9 x (6+n) CRB inertia Jacobian vs FD of `ccrba` (2(6+n) calls)", "crb_jac", "ccrba_fd", 25.0, "ge_inv"),
+    # crba fills the upper triangle only; ours the whole matrix.
+    ("mass matrix vs `crba`", "mass_matrix", "crba", 1.0, "le"),
+    ("bias forces vs `rnea(q, v, 0)`", "bias_forces", "rnea", 1.0, "le"),
 ]
 
 

@@ -12,11 +12,15 @@
 //   com_jac   jacobianCenterOfMass(model, data, q)  (FK + subtree CoMs + Jcom)
 //   ccrba_fd  the 9 x nv Jacobian of (Ig, m c) by central differences of
 //             ccrba: 2 nv ccrba calls with q (+) +-h e_k (pinocchio::integrate)
+//   crba      crba(model, data, q)                  (the upper triangle of M)
+//   rnea      rnea(model, data, q, v, 0)            (the bias forces h(q, v))
 // Output: RESULT pin<label> <model> <algo> <median ns> <min ns> <batches> <calls/batch>.
 #include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
+#include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/parsers/urdf.hpp>
 
@@ -156,6 +160,8 @@ int main(int argc, char **argv) {
   if (qs.empty()) return 1;
   const size_t nc = qs.size();
   const Eigen::VectorXd v0 = Eigen::VectorXd::Zero(model.nv);
+  // The timed velocity of rnea (the cost does not depend on its values).
+  const Eigen::VectorXd v = Eigen::VectorXd::LinSpaced(model.nv, -1.0, 1.0);
 
   // FD of ccrba: the 9 x nv Jacobian of the strung-out centroidal inertia.
   const double h = 1e-6;
@@ -188,6 +194,13 @@ int main(int argc, char **argv) {
   std::printf("CHECK %s %s Ag_norm %.12e\n", side.c_str(), id.c_str(), data.Ag.norm());
   pin::jacobianCenterOfMass(model, data, qs[0]);
   std::printf("CHECK %s %s Jcom_norm %.12e\n", side.c_str(), id.c_str(), data.Jcom.norm());
+  // Norms are the same in both libraries' velocity orders (a permutation).
+  pin::crba(model, data, qs[0]);
+  data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose().triangularView<Eigen::StrictlyLower>();
+  std::printf("CHECK %s %s M_norm %.12e\n", side.c_str(), id.c_str(), data.M.norm());
+  // At rest the bias forces are gravity's (Pinocchio's default, -9.81 along z).
+  pin::rnea(model, data, qs[0], v0, v0);
+  std::printf("CHECK %s %s g_norm %.12e\n", side.c_str(), id.c_str(), data.tau.norm());
   std::fflush(stdout);
 
   // Profiling mode (for callgrind): PIN_PROFILE=<algo>:<iterations> runs one
@@ -203,6 +216,8 @@ int main(int argc, char **argv) {
       else if (algo == "cmm") pin::computeCentroidalMap(model, data, q);
       else if (algo == "com_jac") pin::jacobianCenterOfMass(model, data, q);
       else if (algo == "ccrba_fd") ccrba_fd(q);
+      else if (algo == "crba") pin::crba(model, data, q);
+      else if (algo == "rnea") pin::rnea(model, data, q, v, v0);
       else return 2;
       escape(data);
     }
@@ -232,6 +247,14 @@ int main(int argc, char **argv) {
   report("ccrba_fd", time_per_call(measure_s, [&](size_t i) {
     ccrba_fd(qs[i % nc]);
     escape(fd);
+  }));
+  report("crba", time_per_call(measure_s, [&](size_t i) {
+    pin::crba(model, data, qs[i % nc]);
+    escape(data.M);
+  }));
+  report("rnea", time_per_call(measure_s, [&](size_t i) {
+    pin::rnea(model, data, qs[i % nc], v, v0);
+    escape(data.tau);
   }));
   return 0;
 }

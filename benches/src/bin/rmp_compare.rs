@@ -27,9 +27,10 @@ use rmp_benches::{
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::{
-    center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame,
+    bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
+    mass_matrix, InertiaFrame,
 };
-use rmp_core::{BaseKind, Model, Se3, Workspace};
+use rmp_core::{BaseKind, Model, Se3, Twist, Workspace};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -96,6 +97,13 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
     println!("CHECK rmp {id} Ag_norm {:.12e}", cmm.norm());
     let jcom = com_jacobian(model, &mut ws, &c0.q, &c0.base).map_err(|e| e.to_string())?;
     println!("CHECK rmp {id} Jcom_norm {:.12e}", jcom.norm());
+    let mass = mass_matrix(model, &mut ws, &c0.q, &c0.base).map_err(|e| e.to_string())?;
+    println!("CHECK rmp {id} M_norm {:.12e}", mass.norm());
+    let gravity = Vector3::new(0.0, 0.0, -9.81);
+    let rest = vec![0.0; model.nq()];
+    let g =
+        bias_forces(model, &mut ws, &c0.q, &c0.base, &rest, &Twist::zeros(), &gravity).map_err(|e| e.to_string())?;
+    println!("CHECK rmp {id} g_norm {:.12e}", g.norm());
 
     let budget = TimingBudget {
         measure: Duration::from_millis(
@@ -152,6 +160,34 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
             black_box(
                 crb_inertia_jacobian(model, &mut ws, black_box(&c.q), black_box(&c.base), InertiaFrame::World).unwrap(),
             );
+        }),
+    );
+    report(
+        "mass_matrix",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            black_box(mass_matrix(model, &mut ws, black_box(&c.q), black_box(&c.base)).unwrap());
+        }),
+    );
+    // The timed velocity (the cost does not depend on its values).
+    let qdot: Vec<f64> = (0..model.nq())
+        .map(|j| (j as f64 / model.nq() as f64) * 2.0 - 1.0)
+        .collect();
+    let v0 = Twist::new(-1.0, -0.8, -0.6, -0.4, -0.2, 0.0);
+    report(
+        "bias_forces",
+        time_per_call(&budget, |i| {
+            let c = &configs[i % nc];
+            let h = bias_forces(
+                model,
+                &mut ws,
+                black_box(&c.q),
+                black_box(&c.base),
+                &qdot,
+                &v0,
+                &gravity,
+            );
+            black_box(h.unwrap());
         }),
     );
     // Ours only (no Pinocchio counterpart): the same as the criterion groups

@@ -295,6 +295,14 @@ fn contact_names(contacts: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<String>> {
         .map_err(|_| InputError::new_err("contacts must be a list of link or frame names"))
 }
 
+/// `gravity` as a world vector, `(0, 0, -9.81)` when not given.
+fn gravity_or_standard(gravity: Option<&Bound<'_, PyAny>>) -> PyResult<nalgebra::Vector3<f64>> {
+    match given(gravity) {
+        Some(v) => crate::convert::vector3(v, "gravity"),
+        None => Ok(algorithm::Ground::default().gravity),
+    }
+}
+
 /// The ground of `center_of_pressure` / `rmp_state`, validated.
 fn ground(
     gravity: Option<&Bound<'_, PyAny>>,
@@ -957,6 +965,107 @@ impl PyModel {
             algorithm::centroidal_momentum_rate(m, ws, &q, &base, &qd, &v0, &qdd, &a0)
         })?;
         Ok(to_numpy1(py, dh.as_slice()))
+    }
+
+    // ---- mass_matrix / bias_forces -----------------------------------------
+
+    /// The joint-space mass matrix ``M(q)`` (composite-rigid-body algorithm):
+    /// the kinetic energy is ``1/2 nu^T M nu``. Shape ``(6 + nq, 6 + nq)`` with
+    /// a floating base, ``nu = [v0; qd]`` with ``v0`` the base body twist
+    /// (angular-first); ``(nq, nq)`` with a fixed base, ``nu = qd``. Mimic
+    /// joints are not in ``nu``: their rates follow their leaders'. ``M`` does
+    /// not depend on ``base``.
+    ///
+    /// Args:
+    ///     q: joint vector ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let (q, base) = (self.q(q)?, pose(base, "base")?);
+        let m = self.run(py, |m, ws| algorithm::mass_matrix(m, ws, &q, &base).cloned())?;
+        Ok(to_numpy2(py, &m))
+    }
+
+    /// The bias forces ``h = C(q, nu) nu + g(q)`` (recursive Newton-Euler with
+    /// zero acceleration): the generalized forces that hold the robot at zero
+    /// acceleration, so that ``M(q) dnu/dt + h = tau``. Shape ``(6 + nq,)``
+    /// with a floating base (first the wrench on the base in the base frame,
+    /// ``[moment; force]``, then the joints), ``(nq,)`` with a fixed base.
+    ///
+    /// Args:
+    ///     q: joint vector ``(nq,)``.
+    ///     base: world-from-base 4x4 transform.
+    ///     qd: joint rates ``(nq,)``.
+    ///     base_twist: base body twist ``T0^-1 dT0/dt``, angular-first ``(6,)``
+    ///         (checked but unused with a fixed base).
+    ///     gravity: gravity acceleration ``(3,)``, world coordinates; default
+    ///         ``(0, 0, -9.81)``.
+    #[pyo3(signature = (q, base, qd, base_twist, gravity = None))]
+    fn bias_forces<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_twist: &Bound<'py, PyAny>,
+        gravity: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.nq();
+        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
+        let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
+        let gravity = gravity_or_standard(gravity)?;
+        let h = self.run(py, |m, ws| {
+            algorithm::bias_forces(m, ws, &q, &base, &qd, &v0, &gravity).cloned()
+        })?;
+        Ok(to_numpy1(py, h.as_slice()))
+    }
+
+    /// Inverse dynamics ``tau = M(q) dnu/dt + h(q, nu)`` (recursive
+    /// Newton-Euler): the generalized forces, ordered as in
+    /// :meth:`bias_forces`, that give the robot these accelerations. With a
+    /// floating base the first six are the wrench the base needs from outside.
+    ///
+    /// Args:
+    ///     q, base, qd, base_twist, gravity: as :meth:`bias_forces`.
+    ///     qdd: joint accelerations ``(nq,)``.
+    ///     base_acc: the time derivative of ``base_twist``, angular-first ``(6,)``.
+    #[pyo3(signature = (q, base, qd, base_twist, qdd, base_acc, gravity = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        base_twist: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        base_acc: &Bound<'py, PyAny>,
+        gravity: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.model.nq();
+        let (q, base, qd, qdd) = (
+            self.q(q)?,
+            pose(base, "base")?,
+            vector(qd, "qd", n)?,
+            vector(qdd, "qdd", n)?,
+        );
+        let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
+        let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
+        let gravity = gravity_or_standard(gravity)?;
+        let tau = self.run(py, |m, ws| {
+            let motion = algorithm::GeneralizedMotion {
+                qdot: &qd,
+                v0,
+                qddot: &qdd,
+                a0,
+            };
+            algorithm::inverse_dynamics(m, ws, &q, &base, &motion, &gravity).cloned()
+        })?;
+        Ok(to_numpy1(py, tau.as_slice()))
     }
 
     // ---- cop -----------------------------------------------------------

@@ -369,6 +369,35 @@ class Model:
         derivative of ``base_twist``. It equals the total external wrench about
         the CoM (Newton-Euler)."""
 
+    # ---- mass_matrix / bias_forces ----------------------------------------
+    def mass_matrix(self, q: ArrayLike, base: ArrayLike) -> FloatArray:
+        """The joint-space mass matrix ``M(q)`` (CRBA), kinetic energy
+        ``1/2 nu^T M nu``: shape ``(6 + nq, 6 + nq)`` with a floating base
+        (``nu = [v0; qd]``, ``v0`` the base body twist, angular-first),
+        ``(nq, nq)`` with a fixed base. Independent of ``base``."""
+
+    def bias_forces(
+        self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike, gravity: Optional[ArrayLike] = None
+    ) -> FloatArray:
+        """The bias forces ``h = C(q, nu) nu + g(q)`` (RNEA at zero
+        acceleration), so that ``M dnu/dt + h = tau``: shape ``(6 + nq,)``
+        with a floating base (the base wrench ``[moment; force]`` in the base
+        frame first), ``(nq,)`` with a fixed one. ``gravity`` is world
+        coordinates, default ``(0, 0, -9.81)``."""
+
+    def inverse_dynamics(
+        self,
+        q: ArrayLike,
+        base: ArrayLike,
+        qd: ArrayLike,
+        base_twist: ArrayLike,
+        qdd: ArrayLike,
+        base_acc: ArrayLike,
+        gravity: Optional[ArrayLike] = None,
+    ) -> FloatArray:
+        """Inverse dynamics ``tau = M(q) dnu/dt + h(q, nu)`` (RNEA), ordered as
+        :meth:`bias_forces`; ``base_acc`` is the time derivative of ``base_twist``."""
+
     # ---- cop ------------------------------------------------------------
     def center_of_pressure(
         self,
