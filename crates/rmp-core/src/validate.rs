@@ -43,10 +43,10 @@ pub fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
 pub(crate) fn check_dynamics_workspace(model: &Model, ws: &Workspace) -> Result<usize> {
     check_workspace(model, ws)?;
     let dim = crate::workspace::dynamics_dim(model);
-    if ws.mass_matrix.nrows() != dim || ws.generalized_force.len() != dim {
+    if ws.generalized_force.len() != dim {
         return Err(RmpError::Shape(format!(
             "the workspace's dynamics buffers are for {} velocities, the model has {dim} (a workspace made for the other base kind?)",
-            ws.mass_matrix.nrows()
+            ws.generalized_force.len()
         )));
     }
     Ok(dim)

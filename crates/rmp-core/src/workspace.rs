@@ -1,6 +1,7 @@
 //! [`Workspace`]: every buffer an algorithm needs, allocated once per model
 //! (Pinocchio's `Data`). Algorithms write into it and return references to it;
-//! after [`Workspace::new`] no algorithm allocates.
+//! after [`Workspace::new`] no algorithm allocates (but the first
+//! [`mass_matrix`](crate::algorithm::mass_matrix()) call, once).
 
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3};
 
@@ -53,7 +54,11 @@ pub struct Workspace {
     /// `f_k`: the net wrench on each body (world coordinates), then on the
     /// subtree it roots, from the Newton-Euler passes.
     pub body_wrench: Vec<Wrench>,
-    /// Output of the mass matrix, `(6+n) x (6+n)` (floating base) or `n x n` (fixed).
+    /// Output of the mass matrix, `(6+n) x (6+n)` (floating base) or `n x n`
+    /// (fixed). Empty until the first
+    /// [`mass_matrix`](crate::algorithm::mass_matrix()) call, which allocates
+    /// it: the only buffer quadratic in `n`, for a model whose users may never
+    /// need it (20000 joints would take 3.2 GB).
     pub mass_matrix: DMatrix<f64>,
     /// Output of the bias forces and inverse dynamics, `6+n` (floating base) or `n` (fixed).
     pub generalized_force: DVector<f64>,
@@ -92,7 +97,7 @@ impl Workspace {
             base_elimination: Matrix6xX::zeros(model.nq()),
             contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nq()),
             body_wrench: vec![Wrench::zeros(); nb],
-            mass_matrix: DMatrix::zeros(dynamics_dim(model), dynamics_dim(model)),
+            mass_matrix: DMatrix::zeros(0, 0),
             generalized_force: DVector::zeros(dynamics_dim(model)),
         }
     }

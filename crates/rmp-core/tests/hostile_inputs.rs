@@ -356,6 +356,10 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
             .iter()
             .all(|x| x.is_finite()));
         assert_eq!(com_jacobian(&model, &mut ws, &q, &base).unwrap().ncols(), N + 6);
+        // The dynamics' passes are loops too (the mass matrix, 20006^2, is left out).
+        let gravity = Vector3::new(0.0, 0.0, -9.81);
+        let h = bias_forces(&model, &mut ws, &q, &base, &z, &Twist::zeros(), &gravity).unwrap();
+        assert!(h.len() == N + 6 && h.iter().all(|x| x.is_finite()));
         assert_eq!(frame_jacobian(&model, &mut ws, &q, &base, tip).unwrap().ncols(), N + 6);
         assert_eq!(
             centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap().ncols(),

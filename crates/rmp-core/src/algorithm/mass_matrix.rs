@@ -31,6 +31,9 @@ use crate::{Model, Result, Workspace};
 /// moves some mass. It does not depend on the base pose `T0`, which is taken
 /// for the kinematics only.
 ///
+/// The first call on a workspace allocates its `dim x dim` buffer
+/// ([`Workspace::mass_matrix`]); later calls allocate nothing.
+///
 /// # Errors
 /// As [`forward_kinematics`].
 ///
@@ -45,8 +48,12 @@ use crate::{Model, Result, Workspace};
 /// assert!((m[(3, 3)] - model.total_mass()).abs() < 1e-12);
 /// ```
 pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w DMatrix<f64>> {
-    check_dynamics_workspace(model, ws)?;
+    let dim = check_dynamics_workspace(model, ws)?;
     forward_kinematics(model, ws, q, base)?;
+    if ws.mass_matrix.nrows() != dim {
+        // The first call: the buffer is allocated here, once.
+        ws.mass_matrix = DMatrix::zeros(dim, dim);
+    }
     subtree_inertias(model, ws);
     let floating = model.is_floating();
     let offset = if floating { 6 } else { 0 };
