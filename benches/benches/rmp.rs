@@ -199,21 +199,21 @@ fn benches(c: &mut Criterion) {
 }
 
 /// The case's two soles as surface contacts (the balance benchmarks').
-fn balance_contacts(case: &Case) -> [rmp_core::control::Contact; 2] {
-    use rmp_core::control::{Contact, ContactKind};
+fn balance_contacts(case: &Case) -> [rmp_control::Contact; 2] {
+    use rmp_control::{Contact, ContactKind};
     case.soles.unwrap_or_default().map(|frame| Contact {
         frame,
         kind: ContactKind::Surface,
     })
 }
 
-/// One tick of the balance controller (`rmp_core::control`), both soles
+/// One tick of the balance controller (`rmp_control`), both soles
 /// held, at the zero pose (clamped into the limits) pushed forward at
 /// 0.3 m/s: the regulator's desired motion (capture point, `k_G` damping,
 /// the nominal CRB inertia, so that all four levels run), then the three
 /// QPs. The regulator runs once, outside the timing.
 fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
-    use rmp_core::control::{BalanceController, BalanceRegulator, ControllerConfig, RegulatorGains};
+    use rmp_control::{BalanceController, BalanceRegulator, ControllerConfig, RegulatorGains};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick");
     for case in cases {
@@ -245,7 +245,7 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
 /// `torso` or `torso_link` frame), the CoM held, all four levels.
 fn balance_tick_swing(c: &mut Criterion, cases: &[&Case]) {
     use nalgebra::Vector3;
-    use rmp_core::control::{BalanceController, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_control::{BalanceController, ControllerConfig, DesiredMotion, FrameMotion};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick_swing");
     for case in cases {

@@ -95,7 +95,8 @@ fn dynamics_do_not_allocate() {
             qddot: &qddot,
             a0: Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2),
         };
-        let mut sink = 0.0;
+        // The first call allocates the mass matrix (quadratic in n), once.
+        let mut sink = mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
         let count = allocations(|| {
             sink += mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
             sink += bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap()[0];
@@ -268,7 +269,7 @@ fn kinematics_once_queries_do_not_allocate() {
 /// clarabel's `solve`, a few times per QP).
 #[test]
 fn balance_tick_does_not_allocate() {
-    use rmp_core::control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
+    use rmp_control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
     let model = Model::humanoid();
     let feet = [
         Contact::surface(&model, "left_sole").unwrap(),
@@ -297,7 +298,7 @@ fn balance_tick_does_not_allocate() {
             .map(|_| {
                 allocations(|| {
                     let out = controller.tick(&q, &base, &qd, &push, &desired).unwrap();
-                    assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+                    assert!(out.levels.iter().all(|l| *l != rmp_control::LevelStatus::Failed));
                 })
             })
             .collect();
@@ -314,7 +315,7 @@ fn balance_tick_does_not_allocate() {
 #[test]
 fn balance_tick_with_a_swing_foot_does_not_allocate() {
     use nalgebra::Vector3;
-    use rmp_core::control::{BalanceController, Contact, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_control::{BalanceController, Contact, ControllerConfig, DesiredMotion, FrameMotion};
     let model = Model::humanoid();
     let feet = [
         Contact::surface(&model, "left_sole").unwrap(),
@@ -339,7 +340,7 @@ fn balance_tick_with_a_swing_foot_does_not_allocate() {
     controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
     let n = allocations(|| {
         let out = controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
-        assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+        assert!(out.levels.iter().all(|l| *l != rmp_control::LevelStatus::Failed));
     });
     assert_eq!(n, 0, "a swing tick allocated");
 }

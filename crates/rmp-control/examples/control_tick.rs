@@ -1,7 +1,7 @@
 //! A 1 kHz control tick: forward kinematics once, then every quantity a
 //! centroidal controller reads, with no heap allocation after set-up.
 //!
-//! `cargo run --release -p rmp-core --example control_tick`
+//! `cargo run --release -p rmp-control --example control_tick`
 
 use std::time::{Duration, Instant};
 

@@ -3,16 +3,16 @@
 use clarabel::solver::SolverStatus;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
 
-use super::qp::{Level, LevelQp};
-use super::{DesiredMotion, MAX_FRAME_MOTIONS};
-use crate::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
-use crate::algorithm::shaping::robot_scales;
-use crate::algorithm::{
+use crate::motion::{DesiredMotion, MAX_FRAME_MOTIONS};
+use crate::qp::{Level, LevelQp};
+use rmp_core::algorithm::crb_inertia_jacobian::crb_inertia_jacobian;
+use rmp_core::algorithm::shaping::robot_scales;
+use rmp_core::algorithm::{
     center_of_mass_from_kinematics, centroidal_momentum_matrix_from_kinematics, com_jacobian_from_kinematics,
     crb_inertia_from_kinematics, forward_kinematics, frame_jacobian_from_kinematics, frame_pose, InertiaFrame,
 };
-use crate::validate::{check_finite, check_vector};
-use crate::{Model, Result, RmpError, Se3, Twist, Workspace, MAX_CONTACTS};
+use rmp_core::validate::{check_finite, check_vector};
+use rmp_core::{Model, Result, RmpError, Se3, Twist, Workspace, MAX_CONTACTS};
 
 /// How a contact frame touches the ground.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,7 +73,7 @@ pub struct ControllerConfig {
     /// Weight of the rows of a [`FrameMotion`] at level 2 (per m/s and per
     /// rad/s). Default 1.
     ///
-    /// [`FrameMotion`]: super::FrameMotion
+    /// [`FrameMotion`]: crate::FrameMotion
     pub frame_weight: f64,
     /// Weight of the angular momentum rows of level 2, on `k_G / (M L)`
     /// (per m/s: the speed of a point at radius `L`). Default 1.
@@ -82,7 +82,7 @@ pub struct ControllerConfig {
     /// `com_velocity + K_c (com - c)`. Default 0 (a [`BalanceRegulator`]
     /// puts its feedback in `com_velocity`).
     ///
-    /// [`BalanceRegulator`]: super::BalanceRegulator
+    /// [`BalanceRegulator`]: crate::BalanceRegulator
     pub com_gain: f64,
     /// Inertia feedback `K_I` (1/s): the level-3 task is the rate
     /// `dI_G/dt = K_I (I* - I_G)` of the centroidal rotational CRB inertia.
@@ -172,7 +172,7 @@ pub struct TickOutput {
 ///
 /// # Example
 /// ```
-/// use rmp_core::control::{BalanceController, Contact, ControllerConfig, DesiredMotion};
+/// use rmp_control::{BalanceController, Contact, ControllerConfig, DesiredMotion};
 /// use rmp_core::{Model, Se3, Twist};
 /// let model = Model::humanoid();
 /// let feet = [Contact::surface(&model, "left_sole")?, Contact::surface(&model, "right_sole")?];
@@ -300,7 +300,7 @@ impl BalanceController {
         // Level 2: CoM, k_G and the frame motions' twists (zero rows when unused).
         let level2_rows = 6 + 6 * MAX_FRAME_MOTIONS;
         let frozen_rows = [0, level2_rows, level2_rows + 6, level2_rows];
-        let inertia_damping = c.inertia_damping.max(super::qp::REGULARIZATION);
+        let inertia_damping = c.inertia_damping.max(crate::qp::REGULARIZATION);
         let output = TickOutput {
             joint_velocities: vec![0.0; n],
             base_twist: Twist::zeros(),
@@ -373,7 +373,7 @@ impl BalanceController {
     /// # Errors
     /// [`RmpError::InvalidInput`] for an index out of range.
     ///
-    /// [`FrameMotion`]: super::FrameMotion
+    /// [`FrameMotion`]: crate::FrameMotion
     pub fn set_contact_active(&mut self, index: usize, active: bool) -> Result<()> {
         let count = self.contacts.len();
         let slot = self.active.get_mut(index).ok_or_else(|| {

@@ -21,7 +21,7 @@ use clarabel::solver::{
 };
 use nalgebra::DMatrixView;
 
-use crate::{Result, RmpError};
+use rmp_core::{Result, RmpError};
 
 /// Tikhonov regularization `mu` of every level (in the squared task units):
 /// it makes `P` positive definite and picks the smallest velocity among a
@@ -392,8 +392,8 @@ impl LevelQp {
 /// [`LevelQp::new`].
 #[derive(Clone)]
 struct Direct {
-    /// 0 free, 1 fixed by a level above, 2 at the lower bound, 3 at the upper.
-    state: Vec<u8>,
+    /// Each column's place in the working set.
+    state: Vec<ColumnState>,
     /// The value of every non-free column; the solution.
     x: Vec<f64>,
     /// The current (feasible) point of the active-set iteration.
@@ -420,6 +420,19 @@ struct Direct {
     lambda: Vec<f64>,
 }
 
+/// Where a column of the exact solve stands in the active-set iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ColumnState {
+    /// Free: solved for by the equality-constrained least squares.
+    Free,
+    /// Fixed by a level above (a joint it left at a bound).
+    Fixed,
+    /// Held at its lower bound (in the working set).
+    AtLower,
+    /// Held at its upper bound (in the working set).
+    AtUpper,
+}
+
 /// Active-set iterations (at least; `nx` with more variables) before a level goes to clarabel.
 const ACTIVE_SET_ITERATIONS: usize = 10;
 
@@ -433,7 +446,7 @@ const KKT_TOLERANCE: f64 = 1e-11;
 impl Direct {
     fn new(nx: usize, m: usize) -> Self {
         Self {
-            state: vec![0; nx],
+            state: vec![ColumnState::Free; nx],
             x: vec![0.0; nx],
             current: vec![0.0; nx],
             free: Vec::with_capacity(nx),
@@ -495,7 +508,11 @@ impl Direct {
             consistent &= (s - f).abs() <= 1e-7 * (1.0 + f.abs());
         }
         for j in 0..nx {
-            self.state[j] = u8::from(fixed[j]);
+            self.state[j] = if fixed[j] {
+                ColumnState::Fixed
+            } else {
+                ColumnState::Free
+            };
             let v = if fixed[j] || consistent { values[j] } else { 0.0 };
             self.current[j] = if j >= offset && !fixed[j] {
                 v.clamp(lo[j - offset], hi[j - offset])
@@ -517,9 +534,9 @@ impl Direct {
                 let (l, h) = (lo[j - offset], hi[j - offset]);
                 let (c, v) = (self.current[j], self.y[i]);
                 let limit = if v > h + KKT_TOLERANCE * h.abs().max(1.0) {
-                    Some((h, 3))
+                    Some((h, ColumnState::AtUpper))
                 } else if v < l - KKT_TOLERANCE * l.abs().max(1.0) {
-                    Some((l, 2))
+                    Some((l, ColumnState::AtLower))
                 } else {
                     None
                 };
@@ -564,7 +581,7 @@ impl Direct {
             // lambda in row order: rows perm[k] for k < r, the rest 0.
             let mut worst = (0.0, usize::MAX);
             for j in offset..nx {
-                if self.state[j] < 2 {
+                if !matches!(self.state[j], ColumnState::AtLower | ColumnState::AtUpper) {
                     continue;
                 }
                 let mut s = self.g[j];
@@ -572,7 +589,7 @@ impl Direct {
                     s += Self::e(contacts, frozen, self.perm[k], j) * self.lambda[k];
                 }
                 // At the upper bound the multiplier is -s, at the lower s.
-                let mu = if self.state[j] == 3 { -s } else { s };
+                let mu = if self.state[j] == ColumnState::AtUpper { -s } else { s };
                 if mu < worst.0 {
                     worst = (mu, j);
                 }
@@ -580,7 +597,7 @@ impl Direct {
             if worst.0 >= -KKT_TOLERANCE * scale {
                 return true;
             }
-            self.state[worst.1] = 0;
+            self.state[worst.1] = ColumnState::Free;
         }
         false
     }
@@ -598,13 +615,14 @@ impl Direct {
         let nx = self.x.len();
         let rc = contacts.nrows();
         self.free.clear();
-        self.free.extend((0..nx).filter(|&j| self.state[j] == 0));
+        self.free
+            .extend((0..nx).filter(|&j| self.state[j] == ColumnState::Free));
         let nf = self.free.len();
         // A = E_F^T and the right-hand side f - E_W x_W.
         for k in 0..m {
             let mut f = if k < rc { 0.0 } else { frozen_values[k - rc] };
             for j in 0..nx {
-                if self.state[j] != 0 {
+                if self.state[j] != ColumnState::Free {
                     f -= Self::e(contacts, frozen, k, j) * self.x[j];
                 }
             }

@@ -26,13 +26,13 @@
 
 use nalgebra::{Dim, Dyn, Matrix, Matrix3, RawStorage, Vector2, Vector3};
 
-use super::DesiredMotion;
-use crate::algorithm::{
+use crate::motion::{DesiredMotion, MAX_FRAME_MOTIONS};
+use rmp_core::algorithm::{
     center_of_mass_from_kinematics, centroidal_momentum_matrix_from_kinematics, com_jacobian_from_kinematics,
     crb_inertia_from_kinematics, forward_kinematics, frame_pose, InertiaFrame,
 };
-use crate::validate::{check_finite, check_vector};
-use crate::{Model, Result, RmpError, Se3, Twist, Workspace};
+use rmp_core::validate::{check_finite, check_vector};
+use rmp_core::{Model, Result, RmpError, Se3, Twist, Workspace};
 
 /// Gains of a [`BalanceRegulator`], with their units.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,7 +88,7 @@ struct Nominal {
 ///
 /// # Example
 /// ```
-/// use rmp_core::control::{BalanceRegulator, RegulatorGains};
+/// use rmp_control::{BalanceRegulator, RegulatorGains};
 /// use rmp_core::{Model, Se3, Twist};
 /// let model = Model::humanoid();
 /// let feet = [model.frame_id("left_sole")?, model.frame_id("right_sole")?];
@@ -281,7 +281,7 @@ impl BalanceRegulator {
             com_velocity: cd + Vector3::new(cdd.x, cdd.y, cdd_z) * h,
             angular_momentum: k + (kd - k * g.angular_momentum_damping) * h,
             crb_inertia: Some(nominal.inertia),
-            frame_motions: [None; super::MAX_FRAME_MOTIONS],
+            frame_motions: [None; MAX_FRAME_MOTIONS],
         };
         Ok(&self.desired)
     }

@@ -1,4 +1,4 @@
-//! The balance controller and regulator (`control/`): contacts held, strict
+//! The balance controller and regulator (rmp-control): contacts held, strict
 //! priorities, joint limits, and the regulator in a kinematic closed loop.
 //! Every check recomputes what it asserts with rmp's kinematics (frame and CoM
 //! Jacobians, momentum matrix, FK), not with the controller's own numbers.
@@ -7,13 +7,13 @@ mod common;
 
 use common::Rng;
 use nalgebra::{Matrix3, Vector3};
+use rmp_control::{
+    BalanceController, BalanceRegulator, Contact, ControllerConfig, DesiredMotion, FrameMotion, LevelStatus,
+    RegulatorGains, TickOutput, MAX_FRAME_MOTIONS,
+};
 use rmp_core::algorithm::{
     center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, frame_jacobian,
     frame_pose, InertiaFrame,
-};
-use rmp_core::control::{
-    BalanceController, BalanceRegulator, Contact, ControllerConfig, DesiredMotion, FrameMotion, LevelStatus,
-    RegulatorGains, TickOutput, MAX_FRAME_MOTIONS,
 };
 use rmp_core::spatial::exp_se3;
 use rmp_core::{BaseKind, Model, RmpError, Se3, Twist, Workspace};

@@ -20,7 +20,6 @@
 #![warn(missing_docs)]
 
 pub mod algorithm;
-pub mod control;
 pub mod error;
 mod linalg;
 pub mod model;

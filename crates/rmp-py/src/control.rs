@@ -1,5 +1,5 @@
 //! `rmp.BalanceController`, `rmp.BalanceRegulator` and `rmp.DesiredMotion`:
-//! the balance controller of `rmp_core::control`.
+//! the balance controller of `rmp_control`.
 
 use std::collections::HashMap;
 use std::sync::{Mutex, MutexGuard};
@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use rmp_core::control::{
+use rmp_control::{
     BalanceController, BalanceRegulator, Contact, ContactKind, ControllerConfig, DesiredMotion, FrameMotion,
     LevelStatus, RegulatorGains, TickOutput, MAX_FRAME_MOTIONS,
 };

@@ -626,8 +626,13 @@ impl InertiaShaper {
 
 /// `(M L^2, M L)` with `L = sqrt(trace(I_G) / (2 M))`, the RMS radius about
 /// the CoM, at the zero pose (clamped into the limits); `L = 1` m for a
-/// robot without extent.
-pub(crate) fn robot_scales(model: &Model) -> Result<(f64, f64)> {
+/// robot without extent: the scales of inertias and of first moments that
+/// make the shaping's (and the balance controller's) costs unit-free.
+/// Allocates a workspace: call it once per model.
+///
+/// # Errors
+/// [`RmpError::InvalidInput`] for a robot without mass.
+pub fn robot_scales(model: &Model) -> Result<(f64, f64)> {
     let mut ws = Workspace::new(model);
     let mut q = vec![0.0; model.nq()];
     clamp_to_limits(model, &mut q);
