@@ -17,7 +17,8 @@ use rmp_benches::{cases, Case};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::{
-    center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame,
+    bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
+    mass_matrix, InertiaFrame,
 };
 use rmp_core::{Se3, Workspace};
 
@@ -82,6 +83,31 @@ fn benches(c: &mut Criterion) {
     per_config(c, &cases, "com_jacobian", |case, ws, i| {
         let cfg = &case.configs[i];
         black_box(com_jacobian(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    per_config(c, &cases, "mass_matrix", |case, ws, i| {
+        let cfg = &case.configs[i];
+        black_box(mass_matrix(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
+    });
+
+    // Joint rates: the next configuration's joint vector (any finite values do).
+    let gravity = Vector3::new(0.0, 0.0, -9.81);
+    let v0 = rmp_core::Twist::new(0.1, -0.2, 0.3, 0.4, -0.1, 0.2);
+    per_config(c, &cases, "bias_forces", |case, ws, i| {
+        let cfg = &case.configs[i];
+        let qdot = &case.configs[(i + 1) % case.configs.len()].q;
+        black_box(
+            bias_forces(
+                &case.model,
+                ws,
+                black_box(&cfg.q),
+                black_box(&cfg.base),
+                black_box(qdot),
+                &v0,
+                &gravity,
+            )
+            .unwrap(),
+        );
     });
 
     per_config(c, &cases, "crb_inertia_jacobian", |case, ws, i| {
@@ -173,21 +199,21 @@ fn benches(c: &mut Criterion) {
 }
 
 /// The case's two soles as surface contacts (the balance benchmarks').
-fn balance_contacts(case: &Case) -> [rmp_core::control::Contact; 2] {
-    use rmp_core::control::{Contact, ContactKind};
+fn balance_contacts(case: &Case) -> [rmp_control::Contact; 2] {
+    use rmp_control::{Contact, ContactKind};
     case.soles.unwrap_or_default().map(|frame| Contact {
         frame,
         kind: ContactKind::Surface,
     })
 }
 
-/// One tick of the balance controller (`rmp_core::control`), both soles
+/// One tick of the balance controller (`rmp_control`), both soles
 /// held, at the zero pose (clamped into the limits) pushed forward at
 /// 0.3 m/s: the regulator's desired motion (capture point, `k_G` damping,
 /// the nominal CRB inertia, so that all four levels run), then the three
 /// QPs. The regulator runs once, outside the timing.
 fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
-    use rmp_core::control::{BalanceController, BalanceRegulator, ControllerConfig, RegulatorGains};
+    use rmp_control::{BalanceController, BalanceRegulator, ControllerConfig, RegulatorGains};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick");
     for case in cases {
@@ -219,7 +245,7 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
 /// `torso` or `torso_link` frame), the CoM held, all four levels.
 fn balance_tick_swing(c: &mut Criterion, cases: &[&Case]) {
     use nalgebra::Vector3;
-    use rmp_core::control::{BalanceController, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_control::{BalanceController, ControllerConfig, DesiredMotion, FrameMotion};
     use rmp_core::Twist;
     let mut g = group(c, "balance_tick_swing");
     for case in cases {

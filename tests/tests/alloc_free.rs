@@ -78,6 +78,36 @@ fn per_configuration_algorithms_do_not_allocate() {
 }
 
 #[test]
+fn dynamics_do_not_allocate() {
+    for kind in [rmp_core::BaseKind::Floating, rmp_core::BaseKind::Fixed] {
+        let model = Model::humanoid().with_base_kind(kind);
+        let mut ws = Workspace::new(&model);
+        let n = model.nq();
+        let q: Vec<f64> = (0..n).map(|i| 0.1 * (i as f64).sin()).collect();
+        let qdot: Vec<f64> = (0..n).map(|i| 0.2 * (i as f64).cos()).collect();
+        let qddot: Vec<f64> = (0..n).map(|i| 0.3 * (i as f64 * 0.7).sin()).collect();
+        let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
+        let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
+        let gravity = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+        let motion = GeneralizedMotion {
+            qdot: &qdot,
+            v0,
+            qddot: &qddot,
+            a0: Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2),
+        };
+        // The first call allocates the mass matrix (quadratic in n), once.
+        let mut sink = mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
+        let count = allocations(|| {
+            sink += mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
+            sink += bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap()[0];
+            sink += inverse_dynamics(&model, &mut ws, &q, &base, &motion, &gravity).unwrap()[0];
+        });
+        assert_eq!(count, 0, "heap allocations in the dynamics ({kind:?} base)");
+        assert!(sink.is_finite());
+    }
+}
+
+#[test]
 fn the_rmp_reduction_does_not_allocate() {
     let model = Model::humanoid();
     let mut ws = Workspace::new(&model);
@@ -239,7 +269,7 @@ fn kinematics_once_queries_do_not_allocate() {
 /// clarabel's `solve`, a few times per QP).
 #[test]
 fn balance_tick_does_not_allocate() {
-    use rmp_core::control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
+    use rmp_control::{BalanceController, BalanceRegulator, Contact, ControllerConfig, RegulatorGains};
     let model = Model::humanoid();
     let feet = [
         Contact::surface(&model, "left_sole").unwrap(),
@@ -268,7 +298,7 @@ fn balance_tick_does_not_allocate() {
             .map(|_| {
                 allocations(|| {
                     let out = controller.tick(&q, &base, &qd, &push, &desired).unwrap();
-                    assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+                    assert!(out.levels.iter().all(|l| *l != rmp_control::LevelStatus::Failed));
                 })
             })
             .collect();
@@ -285,7 +315,7 @@ fn balance_tick_does_not_allocate() {
 #[test]
 fn balance_tick_with_a_swing_foot_does_not_allocate() {
     use nalgebra::Vector3;
-    use rmp_core::control::{BalanceController, Contact, ControllerConfig, DesiredMotion, FrameMotion};
+    use rmp_control::{BalanceController, Contact, ControllerConfig, DesiredMotion, FrameMotion};
     let model = Model::humanoid();
     let feet = [
         Contact::surface(&model, "left_sole").unwrap(),
@@ -310,7 +340,7 @@ fn balance_tick_with_a_swing_foot_does_not_allocate() {
     controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
     let n = allocations(|| {
         let out = controller.tick(&q, &base, &qd, &Twist::zeros(), &desired).unwrap();
-        assert!(out.levels.iter().all(|l| *l != rmp_core::control::LevelStatus::Failed));
+        assert!(out.levels.iter().all(|l| *l != rmp_control::LevelStatus::Failed));
     });
     assert_eq!(n, 0, "a swing tick allocated");
 }
