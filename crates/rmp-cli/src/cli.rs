@@ -129,7 +129,10 @@ Output: OUT defaults to LOG with the extension .rmp.mcap, .rmp.csv or
 file in the same directory and renamed at the end, so a failed run leaves
 nothing behind. Parquet has the CSV's columns: int64 times, float64 numbers
 (NaN where the CSV has nan), the flight flag as boolean; zstd, row groups of
-65536 rows, the run's provenance as rmp.* key-value metadata.
+65536 rows, the run's provenance as rmp.* entries of the file's key-value
+metadata and of the Arrow schema's, each column's description and unit in its
+Arrow field metadata. The semi-axes (semi_axis_x, _y, _z in every output and
+in the summary) are along the ellipsoid's own axes, not sorted by size.
 
 ",
     exit_codes!()

@@ -30,7 +30,7 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool, strict: bool
         }),
         Some(p) => {
             let xml = rmp_core::model::read_urdf_file(p)?;
-            Model::from_urdf_str_with(&xml, &options).with_context(|| format!("{}", p.display()))
+            Ok(Model::from_urdf_str_with(&xml, &options).map_err(|e| e.in_file(p))?)
         }
     }
 }
@@ -38,8 +38,8 @@ pub fn load_model(path: Option<&std::path::Path>, fixed_base: bool, strict: bool
 /// Runs `inspect`.
 pub fn run(args: &InspectArgs) -> Result<Status> {
     let model = match &args.model {
-        Some(p) => Model::from_file(p, args.fixed_base.then_some(BaseKind::Fixed), args.strict)
-            .with_context(|| format!("{}", p.display()))?,
+        // its errors name the file
+        Some(p) => Model::from_file(p, args.fixed_base.then_some(BaseKind::Fixed), args.strict)?,
         None => load_model(args.urdf.as_deref(), args.fixed_base, args.strict)?,
     };
     let source = args

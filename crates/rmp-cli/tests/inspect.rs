@@ -96,7 +96,7 @@ fn inspect_warns_once_per_non_physical_link_and_strict_refuses() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.starts_with("error: ") && err.contains("non-physical inertia: link 'b'"),
+        err.starts_with("error: ") && err.contains(&format!("non-physical inertia: {}: link 'b'", p.display())),
         "{err}"
     );
 }
@@ -157,6 +157,22 @@ fn inspect_bad_urdfs_fail_with_one_line() {
         assert_eq!(o.status.code(), Some(1), "{name}: {err}");
         assert_eq!(err.lines().count(), 1, "{name}: {err}");
         assert!(err.starts_with("error: "), "{name}: {err}");
+        // the file is named once, whichever option gave it
+        assert_eq!(err.matches(name).count(), 1, "{name}: {err}");
+        let o = run_path(&["inspect".as_ref(), "--model".as_ref(), p.as_os_str()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "--model {name}: {err}");
+        assert_eq!(err.matches(name).count(), 1, "--model {name}: {err}");
+    }
+    // not XML at all, through the library's file loaders too
+    let p = dir.path().join("prose.urdf");
+    std::fs::write(&p, "this is not a robot\n").unwrap();
+    for err in [
+        Model::from_file(&p, None, false).unwrap_err(),
+        Model::from_urdf_file(&p, rmp_core::BaseKind::Floating).unwrap_err(),
+    ] {
+        let text = err.to_string();
+        assert!(text.contains(&p.display().to_string()), "{text}");
     }
     std::fs::write(dir.path().join("bin.urdf"), [0xff, 0xfe, 0x00]).unwrap();
     let o = run_path(&["inspect".as_ref(), dir.path().join("bin.urdf").as_os_str()]);

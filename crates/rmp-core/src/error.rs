@@ -46,5 +46,20 @@ pub enum RmpError {
     },
 }
 
+impl RmpError {
+    /// The error of a robot file's contents, its message naming the file
+    /// `path` (`malformed URDF: robot.urdf: ...`, as MJCF messages name theirs).
+    /// Other errors (I/O errors name the file already) are returned as they are.
+    pub fn in_file(self, path: &std::path::Path) -> Self {
+        let named = |message: String| format!("{}: {message}", path.display());
+        match self {
+            Self::UrdfParse(m) => Self::UrdfParse(named(m)),
+            Self::InvalidModel(m) => Self::InvalidModel(named(m)),
+            Self::NonPhysicalInertia(m) => Self::NonPhysicalInertia(named(m)),
+            other => other,
+        }
+    }
+}
+
 /// Result alias of `rmp-core`.
 pub type Result<T> = std::result::Result<T, RmpError>;

@@ -217,14 +217,21 @@ impl PyModel {
         vector(obj, "q", self.model.nq())
     }
 
-    fn load(xml: &str, floating_base: bool, strict: bool) -> PyResult<Self> {
+    /// `file`: the file `xml` was read from (messages then name it), else text.
+    fn load(xml: &str, floating_base: bool, strict: bool, file: Option<&std::path::Path>) -> PyResult<Self> {
         let base_kind = if floating_base {
             BaseKind::Floating
         } else {
             BaseKind::Fixed
         };
         let options = rmp_core::LoadOptions { base_kind, strict };
-        guard(|| Model::from_urdf_str_with(xml, &options)).map(|m| Self::new(m, Some(xml.to_owned())))
+        guard(|| {
+            Model::from_urdf_str_with(xml, &options).map_err(|e| match file {
+                Some(path) => e.in_file(path),
+                None => e,
+            })
+        })
+        .map(|m| Self::new(m, Some(xml.to_owned())))
     }
 }
 
@@ -354,7 +361,7 @@ impl PyModel {
     #[pyo3(signature = (path, floating_base = true, *, strict = false))]
     fn from_urdf(py: Python<'_>, path: PathBuf, floating_base: bool, strict: bool) -> PyResult<Self> {
         let xml = read_urdf_file(&path)?;
-        let model = py.detach(move || Self::load(&xml, floating_base, strict))?;
+        let model = py.detach(move || Self::load(&xml, floating_base, strict, Some(&path)))?;
         crate::load_warnings::emit(py, &model.model)?;
         Ok(model)
     }
@@ -379,7 +386,7 @@ impl PyModel {
     #[pyo3(signature = (xml, floating_base = true, *, strict = false))]
     fn from_urdf_string(py: Python<'_>, xml: &str, floating_base: bool, strict: bool) -> PyResult<Self> {
         let xml = xml.to_owned();
-        let model = py.detach(move || Self::load(&xml, floating_base, strict))?;
+        let model = py.detach(move || Self::load(&xml, floating_base, strict, None))?;
         crate::load_warnings::emit(py, &model.model)?;
         Ok(model)
     }

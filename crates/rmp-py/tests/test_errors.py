@@ -117,6 +117,8 @@ def test_bad_urdf_file(tmp_path, xml, patterns):
     with pytest.raises(ValueError) as info:
         rmp.Model.from_urdf(str(path))
     assert re.search(patterns[0], str(info.value), re.IGNORECASE)
+    assert str(info.value).count(str(path)) == 1, info.value
+    assert isinstance(info.value, rmp.ModelError)
 
 
 def test_missing_file(tmp_path):

@@ -89,6 +89,22 @@ def test_parquet_file_layout(outputs):
     assert b"(m)" in field.metadata[b"description"]
 
 
+def test_parquet_schema_metadata_and_units(outputs):
+    """What pyarrow shows: the provenance in the table's schema metadata, and
+    a unit on every column but the flag (the coordinates' own, one by one)."""
+    schema = pq.read_table(outputs["parquet"]).schema
+    meta = {k.decode(): v.decode() for k, v in (schema.metadata or {}).items()}
+    assert meta["rmp.robot"] == "rmp_humanoid" and meta["rmp.samples"] == "400", meta
+    units = {f.name: (f.metadata or {}).get(b"unit", b"").decode() for f in schema}
+    expected = {"timestamp_sec": "s", "timestamp_nsec": "ns", "com_z": "m", "semi_axis_z": "m",
+                "orientation_w": "1", "coord_r1": "m", "coord_alpha": "rad", "coord_theta": "rad",
+                "coord_x_cop": "m", "angular_velocity_x": "rad/s", "flight": ""}
+    assert {k: units[k] for k in expected} == expected
+    assert all(units[name] for name in units if name != "flight"), units
+    flight = schema.field("flight").metadata[b"description"].decode()
+    assert "are NaN" in flight, flight  # as written: NaN, never null (test_flight_is_nan_in_both)
+
+
 def test_parquet_equals_binding(outputs):
     """The CLI's Parquet rows are the binding's arrays for the same log."""
     res = rmp.reduce_mcap(str(DEMO_LOG))

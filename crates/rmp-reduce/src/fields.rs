@@ -53,6 +53,32 @@ const XYZ: [&str; 3] = ["x", "y", "z"];
 const XYZW: [&str; 4] = ["x", "y", "z", "w"];
 const SYMMETRIC3: [&str; 6] = ["xx", "xy", "xz", "yy", "yz", "zz"];
 
+/// The unit of a field's values, as written beside them (Parquet column
+/// metadata `unit`; `1` is dimensionless).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unit {
+    /// Every component in this unit.
+    All(&'static str),
+    /// One unit per component, in order (the RMP coordinates).
+    Each(&'static [&'static str]),
+    /// A yes/no flag: no unit.
+    None,
+}
+
+impl Unit {
+    /// The unit of component `k` (`None` for a flag).
+    pub fn of(self, k: usize) -> Option<&'static str> {
+        match self {
+            Unit::All(u) => Some(u),
+            Unit::Each(units) => units.get(k).copied(),
+            Unit::None => None,
+        }
+    }
+}
+
+/// The units of the 11 RMP coordinates, in [`COORDINATE_NAMES`] order.
+const COORDINATE_UNITS: [&str; 11] = ["m", "m", "m", "rad", "rad", "rad", "m", "rad", "rad", "m", "m"];
+
 /// The most components a field has.
 pub const MAX_COMPONENTS: usize = 11;
 
@@ -69,6 +95,8 @@ pub struct Field {
     pub shape: Shape,
     /// What it is, with its unit.
     pub description: &'static str,
+    /// The unit of its values.
+    pub unit: Unit,
     /// Writes its values into `out[..shape.count()]`.
     pub values: fn(&RmpRecord, &mut [f64; MAX_COMPONENTS]),
 }
@@ -85,6 +113,7 @@ pub const FIELDS: &[Field] = &[
         csv: "mass",
         shape: Shape::Scalar,
         description: "Total mass M (kg)",
+        unit: Unit::All("kg"),
         values: |r, o| o[0] = r.mass,
     },
     Field {
@@ -93,6 +122,7 @@ pub const FIELDS: &[Field] = &[
         csv: "com",
         shape: Shape::Object(&XYZ),
         description: "Center of mass (m)",
+        unit: Unit::All("m"),
         values: |r, o| put(o, r.com.as_slice()),
     },
     Field {
@@ -101,6 +131,7 @@ pub const FIELDS: &[Field] = &[
         csv: "cop",
         shape: Shape::Object(&XYZ),
         description: "Center of pressure on the ground plane (m)",
+        unit: Unit::All("m"),
         values: |r, o| put(o, r.cop.as_slice()),
     },
     Field {
@@ -109,6 +140,7 @@ pub const FIELDS: &[Field] = &[
         csv: "inertia",
         shape: Shape::Symmetric3,
         description: "Centroidal CRB rotational inertia, world axes (kg m^2)",
+        unit: Unit::All("kg m^2"),
         values: |r, o| {
             let i = &r.inertia;
             put(o, &[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]]);
@@ -119,7 +151,8 @@ pub const FIELDS: &[Field] = &[
         name: "semi_axes",
         csv: "semi_axis",
         shape: Shape::Object(&XYZ),
-        description: "Semi-axes of the equimomental ellipsoid along its principal axes (m)",
+        description: "Semi-axes of the equimomental ellipsoid along its own x, y, z axes (the columns of the orientation's rotation), continuous in time, not sorted by size (m)",
+        unit: Unit::All("m"),
         values: |r, o| put(o, r.semi_axes.as_slice()),
     },
     Field {
@@ -127,7 +160,8 @@ pub const FIELDS: &[Field] = &[
         name: "orientation",
         csv: "orientation",
         shape: Shape::Object(&XYZW),
-        description: "Principal axes in the world (the rotation whose columns they are), as a quaternion whose sign is continuous from sample to sample",
+        description: "Principal axes in the world (the rotation whose columns they are), as a quaternion whose sign is continuous from sample to sample (1)",
+        unit: Unit::All("1"),
         values: |r, o| {
             let q = r.orientation.as_ref();
             put(o, &[q.i, q.j, q.k, q.w]);
@@ -139,6 +173,7 @@ pub const FIELDS: &[Field] = &[
         csv: "moment_gap",
         shape: Shape::Scalar,
         description: "Smallest relative gap between principal moments; near 0 the axes in that plane are free to turn (1)",
+        unit: Unit::All("1"),
         values: |r, o| o[0] = r.moment_gap,
     },
     Field {
@@ -147,6 +182,7 @@ pub const FIELDS: &[Field] = &[
         csv: "leg_length",
         shape: Shape::Scalar,
         description: "Leg length r_l, CoP to CoM (m)",
+        unit: Unit::All("m"),
         values: |r, o| o[0] = r.leg_length,
     },
     Field {
@@ -155,6 +191,7 @@ pub const FIELDS: &[Field] = &[
         csv: "theta",
         shape: Shape::Scalar,
         description: "Leg elevation above the ground (rad)",
+        unit: Unit::All("rad"),
         values: |r, o| o[0] = r.theta,
     },
     Field {
@@ -163,6 +200,7 @@ pub const FIELDS: &[Field] = &[
         csv: "phi",
         shape: Shape::Scalar,
         description: "Leg azimuth about world z from world x, held near upright (rad)",
+        unit: Unit::All("rad"),
         values: |r, o| o[0] = r.phi,
     },
     Field {
@@ -171,6 +209,7 @@ pub const FIELDS: &[Field] = &[
         csv: "tilt",
         shape: Shape::Object(&XY),
         description: "The unit leg vector's components along the ground's x and y axes, smooth through upright (1)",
+        unit: Unit::All("1"),
         values: |r, o| put(o, r.tilt.as_slice()),
     },
     Field {
@@ -179,6 +218,7 @@ pub const FIELDS: &[Field] = &[
         csv: "coord",
         shape: Shape::Array(&COORDINATE_NAMES),
         description: "The 11 RMP generalized coordinates of Table 1",
+        unit: Unit::Each(&COORDINATE_UNITS),
         values: |r, o| put(o, &r.coordinates),
     },
     Field {
@@ -187,6 +227,7 @@ pub const FIELDS: &[Field] = &[
         csv: "angular_momentum",
         shape: Shape::Object(&XYZ),
         description: "Centroidal angular momentum k_G, world axes (N m s)",
+        unit: Unit::All("N m s"),
         values: |r, o| put(o, r.angular_momentum.as_slice()),
     },
     Field {
@@ -195,6 +236,7 @@ pub const FIELDS: &[Field] = &[
         csv: "angular_velocity",
         shape: Shape::Object(&XYZ),
         description: "Angular velocity consistent with the momentum, I_G^-1 k_G, world axes (rad/s)",
+        unit: Unit::All("rad/s"),
         values: |r, o| put(o, r.angular_velocity.as_slice()),
     },
     Field {
@@ -202,7 +244,8 @@ pub const FIELDS: &[Field] = &[
         name: "flight",
         csv: "flight",
         shape: Shape::Flag,
-        description: "The ground does not push: no CoP; the CoP and leg fields are null",
+        description: "The ground does not push: no CoP; cop, leg_length, theta, phi, tilt and the coordinates r_l to y_cop are NaN (null in the JSON message)",
+        unit: Unit::None,
         values: |r, o| o[0] = if r.flight { 1.0 } else { 0.0 },
     },
 ];
@@ -400,6 +443,33 @@ pub fn state_schema() -> Value {
 mod tests {
     use super::*;
     use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
+
+    /// Every field has a unit per component, the one its description ends
+    /// with when it has one unit; only the flag has none.
+    #[test]
+    fn units_agree_with_the_descriptions() {
+        for f in FIELDS {
+            match f.unit {
+                Unit::All(u) => assert!(f.description.ends_with(&format!("({u})")), "{}: {u}", f.name),
+                Unit::Each(units) => assert_eq!(units.len(), f.shape.count(), "{}", f.name),
+                Unit::None => assert_eq!(f.shape, Shape::Flag, "{}", f.name),
+            }
+            for k in 0..f.shape.count() {
+                assert_eq!(f.unit.of(k).is_none(), f.shape == Shape::Flag, "{} {k}", f.name);
+            }
+        }
+        let coordinates = FIELDS.iter().find(|f| f.name == "coordinates").unwrap();
+        let unit_of = |name: &str| {
+            coordinates
+                .unit
+                .of(COORDINATE_NAMES.iter().position(|n| *n == name).unwrap())
+        };
+        assert_eq!(unit_of("r1"), Some("m"));
+        assert_eq!(unit_of("gamma"), Some("rad"));
+        assert_eq!(unit_of("r_l"), Some("m"));
+        assert_eq!(unit_of("phi"), Some("rad"));
+        assert_eq!(unit_of("y_cop"), Some("m"));
+    }
 
     fn record() -> RmpRecord {
         RmpRecord {

@@ -16,9 +16,10 @@ const QUANTITIES: [(&str, &str); 12] = [
     ("CoP y", "m"),
     ("leg length r_l", "m"),
     ("leg elevation theta", "rad"),
-    ("semi-axis a1", "m"),
-    ("semi-axis a2", "m"),
-    ("semi-axis a3", "m"),
+    // as the CSV and Parquet columns and the plot's legend name them
+    ("semi_axis_x", "m"),
+    ("semi_axis_y", "m"),
+    ("semi_axis_z", "m"),
     ("|k_G|", "N m s"),
     ("Izz centroidal", "kg m^2"),
 ];
@@ -54,8 +55,6 @@ impl Default for Figures {
 impl Figures {
     /// Adds one reduced state.
     pub fn observe(&mut self, r: &RmpRecord) {
-        let mut axes = [r.semi_axes.x, r.semi_axes.y, r.semi_axes.z];
-        axes.sort_by(|a, b| b.total_cmp(a));
         let values = [
             r.com.x,
             r.com.y,
@@ -64,9 +63,9 @@ impl Figures {
             r.cop.y,
             r.leg_length,
             r.theta,
-            axes[0],
-            axes[1],
-            axes[2],
+            r.semi_axes.x,
+            r.semi_axes.y,
+            r.semi_axes.z,
             r.angular_momentum.norm(),
             r.inertia[(2, 2)],
         ];
@@ -187,11 +186,29 @@ mod tests {
         };
         assert_eq!(row("CoM z"), ["0.7000", "0.6000", "0.5000"]);
         assert_eq!(row("Izz"), ["3.0000", "2.0000", "1.0000"]);
-        // Semi-axes are reported longest first, |k_G| as a norm.
-        assert_eq!(row("semi-axis a1"), ["0.3000", "0.3000", "0.3000"]);
+        // Semi-axes axis by axis (not sorted by size), |k_G| as a norm.
+        assert_eq!(row("semi_axis_x"), ["0.1000", "0.1000", "0.1000"]);
+        assert_eq!(row("semi_axis_y"), ["0.3000", "0.3000", "0.3000"]);
+        assert_eq!(row("semi_axis_z"), ["0.2000", "0.2000", "0.2000"]);
         assert_eq!(row("|k_G|"), ["5.0000", "5.0000", "5.0000"]);
         assert!(text.starts_with("RMP over 2 samples (mass 2.000 kg)"));
         assert_eq!(Figures::default().to_string(), "no RMP samples\n");
+    }
+
+    /// The semi-axes' rows are named as the CSV / Parquet columns of the
+    /// same values.
+    #[test]
+    fn semi_axes_are_named_as_their_columns() {
+        let header = crate::fields::csv_header();
+        let semi_axes: Vec<&str> = QUANTITIES
+            .iter()
+            .map(|(name, _)| *name)
+            .filter(|n| n.starts_with("semi"))
+            .collect();
+        assert_eq!(semi_axes, ["semi_axis_x", "semi_axis_y", "semi_axis_z"]);
+        for name in semi_axes {
+            assert!(header.iter().any(|h| h == name), "{name} is no output column");
+        }
     }
 
     /// A flight sample counts, but its NaN leg and CoP stay out of their figures.

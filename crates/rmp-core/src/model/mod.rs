@@ -373,7 +373,8 @@ impl Model {
     /// # Errors
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str`].
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>, base_kind: BaseKind) -> Result<Self> {
-        Self::from_urdf_str(&read_urdf_file(path.as_ref())?, base_kind)
+        let path = path.as_ref();
+        Self::from_urdf_str(&read_urdf_file(path)?, base_kind).map_err(|e| e.in_file(path))
     }
 
     /// Reads and builds a model from a URDF file.
@@ -381,7 +382,8 @@ impl Model {
     /// # Errors
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_urdf_str_with`].
     pub fn from_urdf_file_with(path: impl AsRef<std::path::Path>, options: &LoadOptions) -> Result<Self> {
-        Self::from_urdf_str_with(&read_urdf_file(path.as_ref())?, options)
+        let path = path.as_ref();
+        Self::from_urdf_str_with(&read_urdf_file(path)?, options).map_err(|e| e.in_file(path))
     }
 
     /// Builds a model from MJCF (MuJoCo XML) text; `<include>`d files are
@@ -445,7 +447,7 @@ impl Model {
                     base_kind: base_kind.unwrap_or_default(),
                     strict,
                 };
-                return Self::from_urdf_str_with(&xml, &options);
+                return Self::from_urdf_str_with(&xml, &options).map_err(|e| e.in_file(path));
             }
             Some(RobotFormat::Mjcf) => {
                 let dir = path

@@ -35,7 +35,9 @@ class ReduceResult(Mapping[str, Any]):
     inertia: np.ndarray
     """Centroidal rotational inertia, world axes (kg m^2), ``(N, 3, 3)``."""
     semi_axes: np.ndarray
-    """Semi-axes of the equimomental ellipsoid (m), ``(N, 3)``."""
+    """Semi-axes of the equimomental ellipsoid (m), ``(N, 3)``: along the
+    columns of ``rotation`` (the outputs' ``semi_axis_x``, ``_y``, ``_z``),
+    continuous in time, not sorted by size."""
     orientation: np.ndarray
     """Principal axes as a quaternion ``(x, y, z, w)``, ``(N, 4)``, its sign
     continuous from sample to sample."""

@@ -7,10 +7,14 @@
 //!   of a flight sample), never null;
 //! - flags (`flight`): `boolean`, where the CSV writes `0` / `1`.
 //!
-//! Each column carries its field's description and unit as Arrow field
-//! metadata (`description`); the file's key-value metadata holds the run's
-//! provenance ([`RunInfo::to_map`], the keys of the MCAP output's `rmp`
-//! metadata record prefixed with `rmp.`).
+//! Each column carries its field's description and its unit as Arrow field
+//! metadata (`description`, `unit`: `m`, `rad`, `1` for dimensionless, none
+//! for the flag). The run's provenance ([`RunInfo::to_map`], the keys of the
+//! MCAP output's `rmp` metadata record prefixed with `rmp.`) is both the
+//! file's key-value metadata and the embedded Arrow schema's metadata, which
+//! is what `pyarrow.parquet.read_table(...).schema.metadata` shows. That
+//! schema is written when the run is over, so the writer does not embed the
+//! one it starts with.
 //!
 //! Memory stays bounded whatever the log's length: states are buffered
 //! [`BATCH_ROWS`] at a time in Arrow builders, and the writer holds at most
@@ -26,14 +30,15 @@ use std::sync::Arc;
 use arrow_array::builder::{BooleanBuilder, Float64Builder, Int64Builder, StringBuilder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field as ArrowField, Schema, SchemaRef};
-use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_writer::ArrowWriterOptions;
+use parquet::arrow::{encode_arrow_schema, ArrowWriter, ARROW_SCHEMA_META_KEY};
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
 
 use crate::error::{ReduceError, Result};
-use crate::fields::{csv_header, Shape, FIELDS, MAX_COMPONENTS};
+use crate::fields::{csv_header, Shape, Unit, FIELDS, MAX_COMPONENTS};
 use crate::output::{AtomicFile, RunInfo, Sink};
 use crate::record::RmpRecord;
 
@@ -78,13 +83,18 @@ pub fn schema() -> Schema {
     let mut names = names.into_iter();
     let mut fields = Vec::with_capacity(names.len());
     let times = [
-        "Sample time, whole seconds (s)",
-        "Sample time, nanoseconds past the second (ns)",
-        "Log time of the source joint-state message (ns)",
+        ("Sample time, whole seconds (s)", "s"),
+        ("Sample time, nanoseconds past the second (ns)", "ns"),
+        ("Log time of the source joint-state message (ns)", "ns"),
     ];
-    for description in times {
+    for (description, unit) in times {
         let name = names.next().unwrap_or_default();
-        fields.push(described(ArrowField::new(name, DataType::Int64, false), description));
+        fields.push(described(
+            ArrowField::new(name, DataType::Int64, false),
+            description,
+            Unit::All(unit),
+            0,
+        ));
     }
     for f in FIELDS {
         let data_type = if f.shape == Shape::Flag {
@@ -92,19 +102,27 @@ pub fn schema() -> Schema {
         } else {
             DataType::Float64
         };
-        for _ in 0..f.shape.count() {
+        for k in 0..f.shape.count() {
             let name = names.next().unwrap_or_default();
             fields.push(described(
                 ArrowField::new(name, data_type.clone(), false),
                 f.description,
+                f.unit,
+                k,
             ));
         }
     }
     Schema::new(fields)
 }
 
-fn described(field: ArrowField, description: &str) -> ArrowField {
-    field.with_metadata(HashMap::from([("description".to_string(), description.to_string())]))
+/// `field` with its `description` and the `unit` of its component `k` as
+/// Arrow field metadata.
+fn described(field: ArrowField, description: &str, unit: Unit, k: usize) -> ArrowField {
+    let mut metadata = HashMap::from([("description".to_string(), description.to_string())]);
+    if let Some(unit) = unit.of(k) {
+        metadata.insert("unit".to_string(), unit.to_string());
+    }
+    field.with_metadata(metadata)
 }
 
 /// A constant string column before the others, naming each row's source
@@ -154,6 +172,8 @@ impl ParquetSink {
             let field = described(
                 ArrowField::new(&l.column, DataType::Utf8, false),
                 "The source of the row",
+                Unit::None,
+                0,
             );
             fields.insert(0, field);
             // one value throughout: a dictionary of one entry
@@ -169,7 +189,12 @@ impl ParquetSink {
             // measured values rarely repeat: plain encoding, zstd does the rest
             .set_dictionary_enabled(false)
             .build();
-        let writer = ArrowWriter::try_new(file, schema.clone(), Some(props)).map_err(|e| parquet_err(dest, e))?;
+        // the Arrow schema is embedded by `finish`, with the run's provenance
+        let options = ArrowWriterOptions::new()
+            .with_properties(props)
+            .with_skip_arrow_metadata(true);
+        let writer =
+            ArrowWriter::try_new_with_options(file, schema.clone(), options).map_err(|e| parquet_err(dest, e))?;
         let mut label = label;
         let columns = schema
             .fields()
@@ -259,9 +284,20 @@ impl Sink for ParquetSink {
 
     fn finish(mut self, info: &RunInfo) -> Result<()> {
         self.flush_batch()?;
-        for (k, v) in info.to_map() {
-            self.writer
-                .append_key_value_metadata(KeyValue::new(format!("{METADATA_PREFIX}{k}"), v));
+        let provenance: HashMap<String, String> = info
+            .to_map()
+            .into_iter()
+            .map(|(k, v)| (format!("{METADATA_PREFIX}{k}"), v))
+            .collect();
+        let schema = Schema::new_with_metadata(self.schema.fields().clone(), provenance.clone());
+        self.writer.append_key_value_metadata(KeyValue::new(
+            ARROW_SCHEMA_META_KEY.to_string(),
+            encode_arrow_schema(&schema),
+        ));
+        let mut provenance: Vec<(String, String)> = provenance.into_iter().collect();
+        provenance.sort();
+        for (k, v) in provenance {
+            self.writer.append_key_value_metadata(KeyValue::new(k, v));
         }
         let ParquetSink { writer, out, dest, .. } = self;
         let file = writer.into_inner().map_err(|e| parquet_err(&dest, e))?;
@@ -352,6 +388,36 @@ mod tests {
         let kv: HashMap<String, Option<String>> = kv.into_iter().map(|e| (e.key, e.value)).collect();
         assert_eq!(kv["rmp.robot"].as_deref(), Some("rmp_humanoid"));
         assert_eq!(kv["rmp.samples"].as_deref(), Some(n.to_string().as_str()));
+        // the embedded Arrow schema alone (what pyarrow shows) has them too,
+        // and each column's unit
+        let embedded = KeyValue::new(ARROW_SCHEMA_META_KEY.to_string(), kv[ARROW_SCHEMA_META_KEY].clone());
+        let arrow = parquet::arrow::parquet_to_arrow_schema(
+            parquet::file::reader::FileReader::metadata(&meta)
+                .file_metadata()
+                .schema_descr(),
+            Some(&vec![embedded]),
+        )
+        .unwrap();
+        assert_eq!(arrow.metadata()["rmp.robot"], "rmp_humanoid");
+        assert_eq!(arrow.metadata()["rmp.samples"], n.to_string());
+        let unit = |name: &str| arrow.field_with_name(name).unwrap().metadata().get("unit").cloned();
+        let expected = [
+            ("timestamp_sec", Some("s")),
+            ("log_time", Some("ns")),
+            ("com_x", Some("m")),
+            ("inertia_xy", Some("kg m^2")),
+            ("orientation_w", Some("1")),
+            ("coord_r1", Some("m")),
+            ("coord_alpha", Some("rad")),
+            ("coord_r_l", Some("m")),
+            ("coord_phi", Some("rad")),
+            ("coord_y_cop", Some("m")),
+            ("angular_momentum_z", Some("N m s")),
+            ("flight", None),
+        ];
+        for (name, want) in expected {
+            assert_eq!(unit(name).as_deref(), want, "{name}");
+        }
 
         let mut row = 0u64;
         let mut line = Vec::new();
