@@ -13,6 +13,9 @@ pub const MAX_CONTACTS: usize = 8;
 /// Mutable per-configuration state of the algorithms, sized for one [`Model`].
 #[derive(Debug, Clone)]
 pub struct Workspace {
+    /// The joint vector `q` of the last forward kinematics (the rate factors
+    /// of coupled joints depend on it).
+    pub q: Vec<f64>,
     /// `H_i exp(s_i q_i)`: body `i` in its parent's frame.
     pub parent_from_body: Vec<Se3>,
     /// `G_i = T0^-1 T_i`: body `i` in the base frame, filled by
@@ -58,6 +61,7 @@ impl Workspace {
         let nb = model.bodies().len();
         let nv = model.nv();
         Self {
+            q: vec![0.0; model.nq()],
             parent_from_body: vec![Se3::identity(); nb],
             base_from_body: vec![Se3::identity(); nb],
             world_from_body: vec![Se3::identity(); nb],

@@ -18,7 +18,9 @@
 //! - finally the CoM `c` as reference point: `k_G = k_O - c x l`, and
 //!   `dk_G/dt = dk_O/dt - c x dl/dt` because `dc/dt x l = dc/dt x M dc/dt = 0`.
 //!
-//! A mimic joint contributes `qd_k = m qd_leader`, `qdd_k = m qdd_leader`.
+//! A mimic joint contributes `qd_k = m qd_leader`, `qdd_k = m qdd_leader`; a
+//! coupled joint `q_k = f(q_l)` contributes `qd_k = f'(q_l) qd_l` and
+//! `qdd_k = f'(q_l) qdd_l + f''(q_l) qd_l^2`.
 //! With a fixed base `V_0 = A_0 = 0` and the base arguments are only checked.
 //! Gravity plays no part here: `dh_G/dt` is the rate of the momentum, which
 //! equals the sum of external wrenches gravity included (see [`super::cop`]).
@@ -94,13 +96,13 @@ pub(crate) fn centroidal_pass(
     let mut dh_o = Wrench::zeros();
     for (k, body) in model.bodies().iter().enumerate() {
         // V_k, A_k from the parent's (the base link has no joint).
-        let (v, a) = match (body.parent, model.body_column(k)) {
-            (Some(p), Some((col, factor))) => {
+        let (v, a) = match (body.parent, model.body_column_bias(k, q, qdot)) {
+            (Some(p), Some((col, factor, bias))) => {
                 let s = ws.world_screw[k];
                 let qd = factor * qdot[col];
                 let v = ws.world_twist[p] + s * qd;
                 let a = if with_rate {
-                    ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * (factor * qddot[col])
+                    ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * (factor * qddot[col] + bias)
                 } else {
                     Twist::zeros()
                 };

@@ -80,17 +80,17 @@ fn rate_column(frame: InertiaFrame, total: &SpatialInertia, sub: &SpatialInertia
     col
 }
 
-/// Calls `f(column, factor, body)` for every body with a joint column on the
+/// Calls `f(column, factor, body)` (the rate factor at `q`) for every body with a joint column on the
 /// chain from body `from` towards the root, stopping before body `stop`
 /// (`None`: through the root).
 #[inline]
-fn for_chain(model: &Model, from: usize, stop: Option<usize>, mut f: impl FnMut(usize, f64, usize)) {
+fn for_chain(model: &Model, q: &[f64], from: usize, stop: Option<usize>, mut f: impl FnMut(usize, f64, usize)) {
     let mut body = Some(from);
     while let Some(k) = body {
         if Some(k) == stop {
             break;
         }
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, q) {
             f(col, factor, k);
         }
         body = model.bodies()[k].parent;
@@ -153,7 +153,7 @@ pub fn crb_inertia_jacobian<'w>(
         }
     }
     for k in 1..model.bodies().len() {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, q) {
             let c = column(&ws.subtree_inertia[k], &ws.world_screw[k]) * factor;
             add_to_column(jac, 6 + col, &c);
         }
@@ -216,7 +216,7 @@ fn contact_rows(
     let screws = &ws.world_screw;
     if let Some(b1) = first {
         let elimination = ws.base_elimination.as_mut_slice();
-        for_chain(model, b1, None, |col, factor, k| {
+        for_chain(model, q, b1, None, |col, factor, k| {
             add_to_column(elimination, col, &(base.inverse_act_twist(&screws[k]) * -factor));
         });
     }
@@ -239,14 +239,14 @@ fn contact_rows(
         match first {
             Some(b1) => {
                 let shared = common_ancestor(model, bc, b1);
-                for_chain(model, bc, Some(shared), |col, factor, k| {
+                for_chain(model, q, bc, Some(shared), |col, factor, k| {
                     add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))
                 });
-                for_chain(model, b1, Some(shared), |col, factor, k| {
+                for_chain(model, q, b1, Some(shared), |col, factor, k| {
                     add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * -factor))
                 });
             }
-            None => for_chain(model, bc, None, |col, factor, k| {
+            None => for_chain(model, q, bc, None, |col, factor, k| {
                 add(col, &(world_from_contact.inverse_act_twist(&screws[k]) * factor))
             }),
         }
@@ -287,7 +287,7 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     if let (true, Some(&c1)) = (model.is_floating() && frame != InertiaFrame::Base, contacts.first()) {
         let total = ws.subtree_inertia[0];
         let (screws, reduced) = (&ws.world_screw, ws.reduced_crb_inertia_jacobian.as_mut_slice());
-        for_chain(model, model.frames()[c1].body, None, |col, factor, k| {
+        for_chain(model, q, model.frames()[c1].body, None, |col, factor, k| {
             add_to_column(
                 reduced,
                 col,
@@ -418,7 +418,7 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     // The columns moving each contact.
     let chain = |c: usize| {
         let mut cols = Vec::new();
-        for_chain(model, model.frames()[c].body, None, |col, _, _| cols.push(col));
+        for_chain(model, q, model.frames()[c].body, None, |col, _, _| cols.push(col));
         cols
     };
     let (left_cols, right_cols) = (chain(left), chain(right));

@@ -52,7 +52,7 @@ pub fn frame_jacobian_from_kinematics<'w>(
     }
     let mut body = Some(frame.body);
     while let Some(k) = body {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, &ws.q) {
             let column = world_from_frame.inverse_act_twist(&ws.world_screw[k]) * factor;
             add_to_column(ws.jacobian.as_mut_slice(), 6 + col, &column);
         }
@@ -101,7 +101,7 @@ pub fn com_jacobian_from_kinematics<'w>(model: &Model, ws: &'w mut Workspace) ->
         ws.com_jacobian.fixed_view_mut::<3, 3>(0, 3).copy_from(&r);
     }
     for k in 1..model.bodies().len() {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, &ws.q) {
             let (screw, h, m) = (&ws.world_screw[k], &ws.subtree_first_moment[k], ws.subtree_mass[k]);
             let rate = angular(screw).cross(h) + linear(screw) * m;
             add_to_column(ws.com_jacobian.as_mut_slice(), 6 + col, &(rate * (factor / mass)));

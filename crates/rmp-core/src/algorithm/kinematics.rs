@@ -31,6 +31,7 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
     if !base.is_finite() {
         return Err(RmpError::InvalidInput("base pose contains NaN or inf".into()));
     }
+    ws.q.copy_from_slice(q);
     ws.world_from_body[0] = *base;
     ws.parent_from_body[0] = Se3::identity();
     for (i, body) in model.bodies().iter().enumerate().skip(1) {

@@ -42,7 +42,7 @@ pub fn spatial_momentum(
         world += ws.subtree_inertia[0].momentum(&base.act_twist(v0));
     }
     for k in 1..model.bodies().len() {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, &ws.q) {
             world += ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * (factor * qdot[col]);
         }
     }
@@ -93,7 +93,7 @@ pub fn centroidal_momentum_matrix_from_kinematics<'w>(
         }
     }
     for k in 1..model.bodies().len() {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, &ws.q) {
             let h = about_point(&ws.subtree_inertia[k].momentum(&ws.world_screw[k]), &c) * factor;
             add_to_column(jac, 6 + col, &h);
         }
@@ -117,7 +117,7 @@ pub fn mechanical_connection<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64]
         .ok_or_else(|| RmpError::Undefined("the CRB inertia is singular, so A(q) is undefined".into()))?;
     ws.connection.fill(0.0);
     for k in 1..model.bodies().len() {
-        if let Some((col, factor)) = model.body_column(k) {
+        if let Some((col, factor)) = model.body_column(k, &ws.q) {
             let h: Vector6<f64> = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * factor;
             let mut dst = ws.connection.column_mut(col);
             dst += chol.solve(&h);

@@ -2,7 +2,9 @@
 //! a URDF or an MJCF file (see [`mjcf`] for MuJoCo's conventions; chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
 //! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
 
+pub mod coupling;
 pub mod mjcf;
+pub mod osim;
 mod urdf;
 mod xml;
 
@@ -39,6 +41,15 @@ pub enum JointCoordinate {
         multiplier: f64,
         /// Offset (rad or m).
         offset: f64,
+    },
+    /// A nonlinear function of one coordinate (OpenSim's `CustomJoint`
+    /// transform axes and coupled coordinates): not in `q`; its value and
+    /// derivatives are [`Model::coupled_joints`]`[index]`'s.
+    Coupled {
+        /// Index in `q` of the coordinate it follows.
+        leader: usize,
+        /// Index in [`Model::coupled_joints`].
+        index: usize,
     },
 }
 
@@ -257,6 +268,8 @@ pub struct Model {
     mimic_joints: Vec<MimicJoint>,
     /// Per joint of `q`: its limits intersected with those its followers imply.
     ranges: Vec<(f64, f64)>,
+    /// The joints that are nonlinear functions of a coordinate, by body order.
+    coupled_joints: Vec<coupling::CoupledJoint>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -500,6 +513,7 @@ impl Model {
             warnings: Vec::new(),
             mimic_joints: Vec::new(),
             ranges,
+            coupled_joints: Vec::new(),
         }
     }
 
@@ -529,6 +543,25 @@ impl Model {
             }
         }
         self.mimic_joints = mimics;
+    }
+
+    /// Sets the coupled joints; each body they name gets the coordinate
+    /// [`JointCoordinate::Coupled`].
+    #[cfg_attr(not(test), expect(dead_code, reason = "the .osim reader, next"))]
+    pub(crate) fn set_coupled_joints(&mut self, coupled: Vec<coupling::CoupledJoint>) {
+        for (index, c) in coupled.iter().enumerate() {
+            self.bodies[c.body].coordinate = JointCoordinate::Coupled {
+                leader: c.leader,
+                index,
+            };
+        }
+        self.coupled_joints = coupled;
+    }
+
+    /// The joints whose value is a nonlinear function of a coordinate of `q`
+    /// (not in `q`).
+    pub fn coupled_joints(&self) -> &[coupling::CoupledJoint] {
+        &self.coupled_joints
     }
 
     /// Adds a load warning.
@@ -631,7 +664,7 @@ impl Model {
             .copied()
             .ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
     }
-    /// The joint value of body `i` (`q_i` of eq. 15, mimic joints resolved).
+    /// The joint value of body `i` (`q_i` of eq. 15, mimic and coupled joints resolved).
     #[inline]
     pub fn body_joint_value(&self, i: usize, q: &[f64]) -> f64 {
         match self.bodies[i].coordinate {
@@ -642,15 +675,35 @@ impl Model {
                 multiplier,
                 offset,
             } => multiplier * q[leader] + offset,
+            JointCoordinate::Coupled { leader, index } => self.coupled_joints[index].value_d1_d2(q[leader]).0,
         }
     }
-    /// The column of `q` that body `i`'s joint moves, with its rate factor.
+    /// The column `c` of `q` that body `i`'s joint moves, with its rate factor
+    /// `d q_i / d q_c` at the configuration `q` (1 for a joint of `q`, the
+    /// multiplier of a mimic joint, `f'(q_c)` for a coupled joint).
     #[inline]
-    pub fn body_column(&self, i: usize) -> Option<(usize, f64)> {
+    pub fn body_column(&self, i: usize, q: &[f64]) -> Option<(usize, f64)> {
         match self.bodies[i].coordinate {
             JointCoordinate::Root => None,
             JointCoordinate::Active(j) => Some((j, 1.0)),
             JointCoordinate::Mimic { leader, multiplier, .. } => Some((leader, multiplier)),
+            JointCoordinate::Coupled { leader, index } => {
+                Some((leader, self.coupled_joints[index].value_d1_d2(q[leader]).1))
+            }
+        }
+    }
+    /// [`Model::body_column`] with the joint's acceleration bias: `(c, f',
+    /// f'' qdot[c]^2)`, so that body `i`'s joint rate is `f' qdot[c]` and its
+    /// acceleration `f' qddot[c] + f'' qdot[c]^2` (the bias is 0 but for
+    /// coupled joints).
+    #[inline]
+    pub fn body_column_bias(&self, i: usize, q: &[f64], qdot: &[f64]) -> Option<(usize, f64, f64)> {
+        match self.bodies[i].coordinate {
+            JointCoordinate::Coupled { leader, index } => {
+                let (_, d1, d2) = self.coupled_joints[index].value_d1_d2(q[leader]);
+                Some((leader, d1, d2 * qdot[leader] * qdot[leader]))
+            }
+            _ => self.body_column(i, q).map(|(c, factor)| (c, factor, 0.0)),
         }
     }
 

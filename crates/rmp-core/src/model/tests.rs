@@ -72,7 +72,7 @@ fn mimic_joints_follow_their_leader_and_are_not_in_q() {
     let m = Model::from_urdf_str(&xml, BaseKind::Floating).unwrap();
     assert_eq!(m.nq(), 1);
     assert!((m.body_joint_value(2, &[0.3]) - (-0.6 + 0.1)).abs() < 1e-15);
-    assert_eq!(m.body_column(2), Some((0, -2.0)));
+    assert_eq!(m.body_column(2, &[0.3]), Some((0, -2.0)));
 }
 
 #[test]

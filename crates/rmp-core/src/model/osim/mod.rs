@@ -1,0 +1,3 @@
+//! OpenSim models (`.osim`).
+
+pub mod functions;
