@@ -13,6 +13,10 @@ pub enum RmpError {
     /// attribute value that MuJoCo itself rejects (the message names it).
     #[error("malformed MJCF: {0}")]
     MjcfParse(String),
+    /// The OpenSim model text (`.osim`) could not be parsed, or holds a value
+    /// that OpenSim rejects (the message names the element and its line).
+    #[error("malformed OpenSim model: {0}")]
+    OsimParse(String),
     /// The URDF parsed but does not describe a usable robot tree.
     #[error("invalid robot model: {0}")]
     InvalidModel(String),

@@ -270,6 +270,8 @@ pub struct Model {
     ranges: Vec<(f64, f64)>,
     /// The joints that are nonlinear functions of a coordinate, by body order.
     coupled_joints: Vec<coupling::CoupledJoint>,
+    /// The gravity the robot file states (world frame), if it states one.
+    gravity: Option<Vector3<f64>>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -306,14 +308,17 @@ pub enum RobotFormat {
     Urdf,
     /// MJCF, MuJoCo's XML (root element `<mujoco>`).
     Mjcf,
+    /// An OpenSim model, `.osim` (root element `<OpenSimDocument>`).
+    Osim,
 }
 
-/// The format of a robot description, told by its root element (`<robot>`
-/// or `<mujoco>`); `None` for anything else.
+/// The format of a robot description, told by its root element (`<robot>`,
+/// `<mujoco>` or `<OpenSimDocument>`); `None` for anything else.
 pub fn robot_format(xml: &str) -> Option<RobotFormat> {
     match xml::root_tag(xml)? {
         "robot" => Some(RobotFormat::Urdf),
         "mujoco" => Some(RobotFormat::Mjcf),
+        "OpenSimDocument" => Some(RobotFormat::Osim),
         _ => None,
     }
 }
@@ -438,9 +443,35 @@ impl Model {
         mjcf::build(&xml, &path.display().to_string(), &dir)
     }
 
-    /// Reads a URDF or MJCF file, told apart by its root element. The base is
-    /// `base_kind` if given, else floating for URDF and as
-    /// [`Model::from_mjcf_str`] decides for MJCF. `strict` refuses a URDF's
+    /// Builds a model from an OpenSim model's text (`.osim`, OpenSim 4.x); see
+    /// [`osim`] for what is read. The base (the ground) is fixed at the world
+    /// origin, the world is OpenSim's ground frame (Y up, [`Model::gravity`]),
+    /// and the root joint's coordinates (`pelvis_tx`, ...) are in `q`.
+    ///
+    /// # Errors
+    /// [`RmpError::OsimParse`] for malformed XML, the limits of
+    /// [`Model::from_urdf_str`], a bad or non-finite number, an unknown
+    /// function type, a coordinate declared twice, a missing frame;
+    /// [`RmpError::InvalidModel`] for OpenSim 3.x documents and what rmp does
+    /// not support (`BallJoint`, reversed joints, loops, couplers of several
+    /// coordinates); [`RmpError::NonPhysicalInertia`] for a negative or zero
+    /// total mass.
+    pub fn from_osim_str(xml: &str) -> Result<Self> {
+        osim::build(xml, "OpenSim model text")
+    }
+
+    /// Reads and builds a model from an OpenSim model file (`.osim`).
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_osim_str`].
+    pub fn from_osim_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        let path = path.as_ref();
+        osim::build(&xml::read_bounded(path, "OpenSim model")?, &path.display().to_string())
+    }
+
+    /// Reads a URDF, MJCF or OpenSim file, told apart by its root element. The base is
+    /// `base_kind` if given, else floating for URDF, as
+    /// [`Model::from_mjcf_str`] decides for MJCF, and fixed for OpenSim. `strict` refuses a URDF's
     /// load warnings ([`LoadOptions::strict`]; MJCF has none).
     ///
     /// # Errors
@@ -457,6 +488,7 @@ impl Model {
                 };
                 return Self::from_urdf_str_with(&xml, &options);
             }
+            Some(RobotFormat::Osim) => osim::build(&xml, &path.display().to_string())?,
             Some(RobotFormat::Mjcf) => {
                 let dir = path
                     .parent()
@@ -465,7 +497,7 @@ impl Model {
             }
             None => {
                 return Err(RmpError::InvalidModel(format!(
-                    "'{}' is neither URDF (<robot>) nor MJCF (<mujoco>)",
+                    "'{}' is neither URDF (<robot>), MJCF (<mujoco>) nor OpenSim (<OpenSimDocument>)",
                     path.display()
                 )))
             }
@@ -514,6 +546,7 @@ impl Model {
             mimic_joints: Vec::new(),
             ranges,
             coupled_joints: Vec::new(),
+            gravity: None,
         }
     }
 
@@ -547,7 +580,6 @@ impl Model {
 
     /// Sets the coupled joints; each body they name gets the coordinate
     /// [`JointCoordinate::Coupled`].
-    #[cfg_attr(not(test), expect(dead_code, reason = "the .osim reader, next"))]
     pub(crate) fn set_coupled_joints(&mut self, coupled: Vec<coupling::CoupledJoint>) {
         for (index, c) in coupled.iter().enumerate() {
             self.bodies[c.body].coordinate = JointCoordinate::Coupled {
@@ -562,6 +594,19 @@ impl Model {
     /// (not in `q`).
     pub fn coupled_joints(&self) -> &[coupling::CoupledJoint] {
         &self.coupled_joints
+    }
+
+    /// Sets the gravity the robot file states.
+    pub(crate) fn set_gravity(&mut self, gravity: Vector3<f64>) {
+        self.gravity = Some(gravity);
+    }
+
+    /// The gravity acceleration the robot file states, world coordinates:
+    /// an OpenSim model's `<gravity>` (its ground has Y up: `(0, -9.80665, 0)`);
+    /// `None` for URDF and MJCF, whose world is Z up (rmp's default
+    /// [`Ground`](crate::algorithm::Ground)).
+    pub fn gravity(&self) -> Option<Vector3<f64>> {
+        self.gravity
     }
 
     /// Adds a load warning.
