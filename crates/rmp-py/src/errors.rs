@@ -36,9 +36,10 @@ pub fn to_py(err: RmpError) -> PyErr {
     match err {
         RmpError::Io { kind, message } => io_to_py(kind, message),
         RmpError::Undefined(_) => UndefinedError::new_err(err.to_string()),
-        RmpError::UrdfParse(_) | RmpError::InvalidModel(_) | RmpError::NonPhysicalInertia(_) => {
-            ModelError::new_err(err.to_string())
-        }
+        RmpError::UrdfParse(_)
+        | RmpError::OsimParse(_)
+        | RmpError::InvalidModel(_)
+        | RmpError::NonPhysicalInertia(_) => ModelError::new_err(err.to_string()),
         other => InputError::new_err(other.to_string()),
     }
 }

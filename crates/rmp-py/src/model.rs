@@ -45,6 +45,8 @@ enum Source {
     Urdf(String),
     /// MJCF text and the directory of its includes.
     Mjcf(String, PathBuf),
+    /// OpenSim model text.
+    Osim(String),
 }
 
 impl PyModel {
@@ -56,6 +58,11 @@ impl PyModel {
     fn new(model: Model, urdf: Option<String>) -> Self {
         let ws = Mutex::new(Workspace::new(&model));
         let source = urdf.map_or(Source::Humanoid, Source::Urdf);
+        Self { model, ws, source }
+    }
+
+    fn with_source(model: Model, source: Source) -> Self {
+        let ws = Mutex::new(Workspace::new(&model));
         Self { model, ws, source }
     }
 
@@ -436,6 +443,55 @@ impl PyModel {
         py.detach(move || Self::load_mjcf(xml, dir, None, floating_base))
     }
 
+    /// Loads an OpenSim model (``.osim``, OpenSim 4.x). The base is the
+    /// ground, fixed at the world origin: the world is OpenSim's ground frame
+    /// (Y up, :attr:`gravity`) and the root joint's coordinates (``pelvis_tx``,
+    /// ``pelvis_tilt``, ...) are in ``q``, in radians and meters. ``q`` holds
+    /// the coordinates that are neither locked (they stay at their default)
+    /// nor the dependent ones of a coordinate coupler (they follow); every
+    /// body is a frame.
+    ///
+    /// Args:
+    ///     path: the ``.osim`` file (``str`` or ``os.PathLike``).
+    ///
+    /// Raises:
+    ///     FileNotFoundError: the file does not exist.
+    ///     ValueError: malformed XML, an OpenSim 3.x document, an unknown
+    ///         function or joint type (``BallJoint`` is not supported), a
+    ///         coordinate declared twice, a non-finite number; the message
+    ///         names the element and its line.
+    #[staticmethod]
+    fn from_osim(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let xml = read_robot_file(&path, "OpenSim model")?;
+        py.detach(move || {
+            let model = guard(|| Model::from_osim_file(&path))?;
+            Ok(Self::with_source(model, Source::Osim(xml)))
+        })
+    }
+
+    /// Builds a model from OpenSim model text; as :meth:`from_osim`.
+    ///
+    /// Raises:
+    ///     ValueError: as for :meth:`from_osim`.
+    #[staticmethod]
+    fn from_osim_string(py: Python<'_>, xml: &str) -> PyResult<Self> {
+        let xml = xml.to_owned();
+        py.detach(move || {
+            let model = guard(|| Model::from_osim_str(&xml))?;
+            Ok(Self::with_source(model, Source::Osim(xml)))
+        })
+    }
+
+    /// The gravity acceleration the robot file states, world coordinates
+    /// (``(3,)``): an OpenSim model's ``<gravity>``, ``(0, -9.80665, 0)``
+    /// with its Y-up ground; ``None`` for URDF and MJCF (Z up).
+    #[getter]
+    fn gravity<'py>(&self, py: Python<'py>) -> Option<Bound<'py, numpy::PyArray1<f64>>> {
+        self.model
+            .gravity()
+            .map(|g| numpy::PyArray1::from_slice(py, g.as_slice()))
+    }
+
     /// The humanoid shipped with rmp (28 joints, floating base, sole frames
     /// ``left_sole`` and ``right_sole``); needs no file or download.
     #[staticmethod]
@@ -517,7 +573,7 @@ impl PyModel {
         to_numpy2(py, &m)
     }
 
-    /// Pickling: a model is rebuilt from its URDF or MJCF text (an MJCF
+    /// Pickling: a model is rebuilt from its URDF, MJCF or OpenSim text (an MJCF
     /// model's includes are read again from their directory).
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, pyo3::types::PyTuple>)> {
         let py = slf.py();
@@ -532,6 +588,7 @@ impl PyModel {
                 cls.getattr("from_mjcf_string")?,
                 (xml.clone(), dir.clone(), me.model.is_floating()).into_pyobject(py)?,
             )),
+            Source::Osim(xml) => Ok((cls.getattr("from_osim_string")?, (xml.clone(),).into_pyobject(py)?)),
             Source::Humanoid => Ok((cls.getattr("humanoid")?, pyo3::types::PyTuple::empty(py))),
         }
     }

@@ -165,6 +165,34 @@ class Model:
         """
 
     @staticmethod
+    def from_osim(path: Union[str, "os.PathLike[str]"]) -> "Model":
+        """Loads an OpenSim model (``.osim``, OpenSim 4.x). The base is the
+        ground, fixed at the world origin: the world is OpenSim's ground frame
+        (Y up, :attr:`gravity`) and the root joint's coordinates (``pelvis_tx``,
+        ``pelvis_tilt``, ...) are in ``q``, in radians and meters. ``q`` holds
+        the coordinates that are neither locked (they stay at their default)
+        nor the dependent ones of a coordinate coupler (they follow); every
+        body is a frame.
+
+        Raises:
+            FileNotFoundError: the file does not exist.
+            ValueError: malformed XML, an OpenSim 3.x document, an unknown
+                function or joint type (``BallJoint`` is not supported), a
+                coordinate declared twice, a non-finite number; the message
+                names the element and its line.
+        """
+
+    @staticmethod
+    def from_osim_string(xml: str) -> "Model":
+        """Builds a model from OpenSim model text; as :meth:`from_osim`."""
+
+    @property
+    def gravity(self) -> Optional[npt.NDArray[np.float64]]:
+        """The gravity the robot file states, world coordinates ``(3,)``: an
+        OpenSim model's ``<gravity>`` (``(0, -9.80665, 0)``, Y up); ``None`` for
+        URDF and MJCF (Z up)."""
+
+    @staticmethod
     def humanoid() -> "Model":
         """The humanoid shipped with rmp (28 joints, floating base, sole frames
         ``left_sole`` and ``right_sole``); needs no file or download."""

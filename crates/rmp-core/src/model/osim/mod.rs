@@ -363,7 +363,7 @@ impl<'a, 'i> Reader<'a, 'i> {
             located.insert(j.child.0.clone(), (last, last_from_body));
         }
         for (j, joint) in q_joints.iter_mut().enumerate() {
-            joint.body = out.first_body[j].unwrap_or(0);
+            joint.body = out.first_body[j].map_or(0, |(body, _)| body);
         }
         for c in self.set_objects(model, "ConstraintSet") {
             if c.tag_name().name() != "CoordinateCouplerConstraint" {
@@ -403,10 +403,7 @@ impl<'a, 'i> Reader<'a, 'i> {
     fn joint_coordinates(&self, joint: Node<'a, 'i>) -> Result<Vec<Coordinate<'a, 'i>>> {
         let jname = joint.attribute("name").unwrap_or_default().to_string();
         let mut out = Vec::new();
-        for c in child(joint, "coordinates")
-            .into_iter()
-            .flat_map(|cs| children(cs, "Coordinate"))
-        {
+        for c in self.coordinate_nodes(joint) {
             if c.attribute("name").is_none_or(str::is_empty) {
                 return Err(self.err(c, "a coordinate needs a name"));
             }
@@ -422,6 +419,30 @@ impl<'a, 'i> Reader<'a, 'i> {
             });
         }
         Ok(out)
+    }
+
+    /// A joint's `<Coordinate>`s in OpenSim's order: a `CustomJoint`'s as
+    /// they first appear in its transform axes (OpenSim reorders them so),
+    /// the others in their list order.
+    fn coordinate_nodes(&self, joint: Node<'a, 'i>) -> Vec<Node<'a, 'i>> {
+        let mut nodes: Vec<Node> = child(joint, "coordinates")
+            .into_iter()
+            .flat_map(|cs| children(cs, "Coordinate"))
+            .collect();
+        if joint.tag_name().name() == "CustomJoint" {
+            let axes: Vec<&str> = child(joint, "SpatialTransform")
+                .into_iter()
+                .flat_map(|st| children(st, "TransformAxis"))
+                .flat_map(|ax| child(ax, "coordinates").map(text).unwrap_or("").split_whitespace())
+                .collect();
+            let first = |n: &Node| {
+                axes.iter()
+                    .position(|a| Some(*a) == n.attribute("name"))
+                    .unwrap_or(usize::MAX)
+            };
+            nodes.sort_by_key(first); // stable: unused coordinates keep their order, last
+        }
+        nodes
     }
 
     /// Enforced coordinate couplers: dependent -> (independent, scaled function).
@@ -591,9 +612,9 @@ impl<'a, 'i> Reader<'a, 'i> {
             .ok_or_else(|| self.err(j, "a joint needs a name"))?
             .to_string();
         let kind = j.tag_name().name();
-        let coords: Vec<String> = child(j, "coordinates")
-            .into_iter()
-            .flat_map(|cs| children(cs, "Coordinate"))
+        let coords: Vec<String> = self
+            .coordinate_nodes(j)
+            .iter()
             .map(|c| c.attribute("name").unwrap_or_default().to_string())
             .collect();
         let need = |n: usize| -> Result<()> {
@@ -775,6 +796,7 @@ impl<'a, 'i> Reader<'a, 'i> {
         out: &mut Builder,
     ) -> Result<(usize, Se3)> {
         let (mut last, mut pending) = (parent, start);
+        let first = out.bodies.len();
         for (axis, prismatic) in j
             .translations
             .iter()
@@ -844,7 +866,13 @@ impl<'a, 'i> Reader<'a, 'i> {
                     JointCoordinate::Root // set by set_coupled_joints
                 }
             };
-            out.first_body[leader].get_or_insert(index);
+            // The body a coordinate moves as itself (OpenSim: slope +-1) names its motion.
+            let pure = matches!(linear, Some((m, 0.0)) if m.abs() == 1.0);
+            out.first_body[leader] = match out.first_body[leader] {
+                Some((_, false)) | None if pure => Some((index, true)),
+                None => Some((index, false)),
+                kept => kept,
+            };
             let screw = if prismatic {
                 Twist::new(0.0, 0.0, 0.0, axis.axis.x, axis.axis.y, axis.axis.z)
             } else {
@@ -863,9 +891,17 @@ impl<'a, 'i> Reader<'a, 'i> {
             last = index;
             pending = Se3::identity();
         }
-        // The last moving body carries the child body's name.
+        // The last moving body carries the child body's name (its frame is
+        // the child's, added by the caller); the others are frames of their own.
         if last != parent {
             out.bodies[last].name = j.child.0.clone();
+        }
+        for index in first..last {
+            out.frames.push(Frame {
+                name: out.bodies[index].name.clone(),
+                body: index,
+                body_from_frame: Se3::identity(),
+            });
         }
         Ok((last, pending))
     }
@@ -889,8 +925,9 @@ struct Builder {
     mimics: Vec<MimicJoint>,
     coupled: Vec<CoupledJoint>,
     warnings: Vec<LoadWarning>,
-    /// Per joint of `q`: the first body it moves.
-    first_body: Vec<Option<usize>>,
+    /// Per joint of `q`: the first body it moves as itself (`true`), else
+    /// the first it moves through a function.
+    first_body: Vec<Option<(usize, bool)>>,
 }
 
 impl Builder {

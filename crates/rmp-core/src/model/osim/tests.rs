@@ -107,6 +107,8 @@ fn a_leg_loads_with_its_coordinates_limits_and_gravity() {
     assert_eq!(m.bodies().len(), 4);
     assert_eq!(m.coupled_joints().len(), 1);
     assert_eq!(m.coupled_joints()[0].name, "knee/translation1");
+    // A joint of q names the body it moves as itself: the knee's rotation, not its translation.
+    assert!(!m.bodies()[m.joints()[1].body].prismatic);
     for f in ["ground", "thigh", "shank"] {
         assert!(m.frame_id(f).is_ok(), "{f}");
     }
@@ -318,11 +320,20 @@ fn gait2392_loads_with_its_23_coordinates() {
     // The knees' translations are splines of the knee angles (4 coupled joints).
     assert_eq!(m.coupled_joints().len(), 4);
     assert!(m.warnings().is_empty(), "{:?}", m.warnings());
-    // 12 bodies, the sum of the file's masses.
-    let masses: f64 = [
-        11.777, 9.3014, 3.7075, 0.1, 1.25, 0.2166, 9.3014, 3.7075, 0.1, 1.25, 0.2166, 34.2366,
-    ]
-    .iter()
-    .sum();
-    assert!((m.total_mass() - masses).abs() < 0.05 * masses, "{}", m.total_mass());
+    // The sum of the file's <mass> entries, found by a plain text scan.
+    let text = gait2392();
+    let masses: f64 = text
+        .split("<mass>")
+        .skip(1)
+        .map(|rest| rest[..rest.find('<').unwrap()].trim().parse::<f64>().unwrap())
+        .sum();
+    assert!(
+        (m.total_mass() - masses).abs() < 1e-12 * masses,
+        "{} vs {masses}",
+        m.total_mass()
+    );
+    assert_eq!(
+        m.frame_id("tibia_r").map(|f| m.frames()[f].name.as_str()),
+        Ok("tibia_r")
+    );
 }
