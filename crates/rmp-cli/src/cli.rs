@@ -58,7 +58,7 @@ pub enum Command {
 pub struct InspectArgs {
     /// URDF file; the shipped humanoid when omitted.
     pub urdf: Option<PathBuf>,
-    /// Robot file, URDF or MJCF (MuJoCo XML), told apart by its root element.
+    /// Robot file, URDF, MJCF (MuJoCo XML) or OpenSim (.osim), told apart by its root element.
     #[arg(long, value_name = "PATH", conflicts_with = "urdf")]
     pub model: Option<PathBuf>,
     /// Fix the base in the world (default: floating for URDF; for MJCF,

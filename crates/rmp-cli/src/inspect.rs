@@ -1,6 +1,6 @@
 //! `rmp-cli inspect [URDF | --model PATH] [--fixed-base] [--strict] [--json]`:
-//! a model summary and its RMP at the zero pose (`--model` takes URDF or
-//! MJCF). The model's load warnings (e.g. a non-physical link inertia) go to
+//! a model summary and its RMP at the zero pose (`--model` takes URDF, MJCF
+//! or OpenSim). The model's load warnings (e.g. a non-physical link inertia) go to
 //! stderr, once each; `--strict` makes them errors.
 
 use std::fmt::Write as _;

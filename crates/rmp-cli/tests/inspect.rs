@@ -139,6 +139,20 @@ fn inspect_model_takes_mjcf_and_urdf() {
     assert!(stderr(&o).contains("neither URDF"), "{}", stderr(&o));
 }
 
+#[test]
+fn inspect_model_takes_an_opensim_model() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../rmp-py/tests/data/opensim/subject01_simbody_adjusted.osim");
+    let o = run_path(&["inspect".as_ref(), "--model".as_ref(), p.as_os_str(), "--json".as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let model = Model::from_osim_file(&p).unwrap();
+    assert_eq!(v["base"], "fixed");
+    assert_eq!(v["joints"].as_array().unwrap().len(), 23);
+    assert_eq!(v["joints"][3]["name"], "pelvis_tx");
+    assert!((v["total_mass"].as_f64().unwrap() - model.total_mass()).abs() < 1e-12);
+}
+
 /// Malformed URDFs: exit 1, one line naming the problem, no panic.
 #[test]
 fn inspect_bad_urdfs_fail_with_one_line() {

@@ -293,7 +293,7 @@ pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
     xml::read_bounded(path, "URDF")
 }
 
-/// Reads a robot file, URDF or MJCF, with the bounds of [`read_urdf_file`].
+/// Reads a robot file, URDF, MJCF or OpenSim, with the bounds of [`read_urdf_file`].
 ///
 /// # Errors
 /// [`RmpError::Io`] naming the file and the problem.
@@ -475,8 +475,8 @@ impl Model {
     /// load warnings ([`LoadOptions::strict`]; MJCF has none).
     ///
     /// # Errors
-    /// [`RmpError::InvalidModel`] when the root element is neither `<robot>`
-    /// nor `<mujoco>`, else as the loader of its format.
+    /// [`RmpError::InvalidModel`] when the root element is none of `<robot>`,
+    /// `<mujoco>` and `<OpenSimDocument>`, else as the loader of its format.
     pub fn from_file(path: impl AsRef<std::path::Path>, base_kind: Option<BaseKind>, strict: bool) -> Result<Self> {
         let path = path.as_ref();
         let xml = xml::read_bounded(path, "robot file")?;

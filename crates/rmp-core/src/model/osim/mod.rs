@@ -58,9 +58,51 @@ fn parse_err(msg: String) -> RmpError {
 /// Builds a model from `.osim` text; `shown` names it in messages.
 pub(super) fn build(xml: &str, shown: &str) -> Result<Model> {
     super::xml::prescan(xml, "OpenSim", |m| parse_err(format!("{shown}: {m}")))?;
+    let renamed;
+    let xml = if xml.contains("::") {
+        renamed = without_scoped_tag_names(xml);
+        &renamed
+    } else {
+        xml
+    };
     let doc = Document::parse(xml).map_err(|e| parse_err(format!("{shown}: {e}")))?;
     let reader = Reader { doc: &doc, shown };
     reader.run()
+}
+
+/// OpenSim writes C++-scoped element names (`<HuntCrossleyForce::ContactParametersSet>`),
+/// which are not XML names (a name has at most one colon); rmp never reads
+/// them, so each `::` in a tag name becomes `__` (lines and columns unchanged).
+fn without_scoped_tag_names(xml: &str) -> String {
+    let b = xml.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        out.push(b[i]);
+        if b[i] == b'<' {
+            let mut j = i + 1;
+            if b.get(j) == Some(&b'/') {
+                out.push(b'/');
+                j += 1;
+            }
+            while j < b.len()
+                && (b[j].is_ascii_alphanumeric() || b[j] == b'_' || b[j] == b':' || b[j] == b'.' || b[j] == b'-')
+            {
+                if b[j] == b':' && b.get(j + 1) == Some(&b':') {
+                    out.extend_from_slice(b"__");
+                    j += 2;
+                } else {
+                    out.push(b[j]);
+                    j += 1;
+                }
+            }
+            i = j;
+            continue;
+        }
+        i += 1;
+    }
+    // Only ASCII bytes were replaced by ASCII bytes: still UTF-8.
+    String::from_utf8(out).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 /// The element children of `node` named `tag`.

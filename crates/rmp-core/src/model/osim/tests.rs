@@ -144,6 +144,15 @@ fn body_poses_follow_the_spatial_transform_by_hand() {
 }
 
 #[test]
+fn scoped_element_names_of_forces_are_read_past() {
+    let forces = r#"<ForceSet><objects><HuntCrossleyForce name="c"><HuntCrossleyForce::ContactParametersSet name="p"><objects>
+        <HuntCrossleyForce::ContactParameters><stiffness>1e8</stiffness></HuntCrossleyForce::ContactParameters>
+        </objects></HuntCrossleyForce::ContactParametersSet></HuntCrossleyForce></objects></ForceSet>"#;
+    let m = Model::from_osim_str(&leg().replace("</Model>", &format!("{forces}</Model>"))).unwrap();
+    assert_eq!(m.nq(), 2);
+}
+
+#[test]
 fn natural_cubic_spline_is_read_as_opensim_reads_it_a_simm_spline() {
     let a = Model::from_osim_str(&leg()).unwrap();
     let b = Model::from_osim_str(&leg().replace(&knee("SimmSpline"), &knee("NaturalCubicSpline"))).unwrap();
