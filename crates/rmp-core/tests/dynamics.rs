@@ -35,7 +35,16 @@ const MIMIC_URDF: &str = r#"<robot name="mimic">
 
 const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
 
-/// The four test models: humanoid and mimic model, floating and fixed base.
+/// OpenSim's gait2392 subject: its knees' translations and the patellae are
+/// splines of the knee angles (coupled joints, with `f''` terms).
+const GAIT2392: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../rmp-py/tests/data/opensim/subject01_simbody_adjusted.osim"
+));
+
+/// The five test models: humanoid and mimic model, floating and fixed base,
+/// and gait2392 as OpenSim has it (fixed at the ground, its pelvis moved by
+/// six coordinates of `q`: a floating base on top would repeat them).
 fn models() -> Vec<Model> {
     let mut out = Vec::new();
     for kind in [BaseKind::Floating, BaseKind::Fixed] {
@@ -43,6 +52,9 @@ fn models() -> Vec<Model> {
         out.push(Model::from_urdf_str(MIMIC_URDF, kind).unwrap());
     }
     assert_eq!(out[1].nq(), 2);
+    let gait = Model::from_osim_str(GAIT2392).unwrap();
+    assert!(!gait.is_floating() && !gait.coupled_joints().is_empty());
+    out.push(gait);
     out
 }
 

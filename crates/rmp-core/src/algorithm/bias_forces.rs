@@ -12,8 +12,8 @@
 //!   and world accelerations `A_0 = Ad_{T0} a0 - [0; g]`,
 //!   `A_k = A_p(k) + (V_k x S_k) qd_k + S_k qdd_k` (as in
 //!   [`centroidal_momentum`](mod@super::centroidal_momentum); `S_k` is body `k`'s
-//!   world screw, a mimic joint's rate is `rho_k qd[c_k]` by
-//!   [`Model::body_column`]). Starting from `-g` instead of adding a gravity
+//!   world screw, a mimic or coupled joint's rate is `rho_k qd[c_k]`, its acceleration
+//!   `rho_k qdd[c_k] + f''_k qd[c_k]^2` by [`Model::body_column_bias`]). Starting from `-g` instead of adding a gravity
 //!   force to every body is Featherstone's fictitious base acceleration: a
 //!   uniform field is the same as the world accelerating upwards.
 //! - Each body's net wrench is the rate of its momentum,
@@ -156,12 +156,13 @@ fn newton_euler(
 
     let bodies = model.bodies();
     for (k, body) in bodies.iter().enumerate() {
-        let (v, a) = match (body.parent, model.body_column(k)) {
-            (Some(p), Some((col, rate))) => {
+        let (v, a) = match (body.parent, model.body_column_bias(k, q, qdot)) {
+            (Some(p), Some((col, rate, bias))) => {
                 let s = ws.world_screw[k];
                 let qd = rate * qdot[col];
                 let v = ws.world_twist[p] + s * qd;
-                let mut a = ws.world_acceleration[p] + ad_apply(&v, &s) * qd;
+                // A coupled joint's acceleration has the bias f''(q_c) qd_c^2.
+                let mut a = ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * bias;
                 if let Some((qddot, _)) = accelerations {
                     a += s * (rate * qddot[col]);
                 }
@@ -180,7 +181,7 @@ fn newton_euler(
     ws.generalized_force.fill(0.0);
     for k in (1..bodies.len()).rev() {
         let transmitted = ws.body_wrench[k];
-        if let Some((col, rate)) = model.body_column(k) {
+        if let Some((col, rate)) = model.body_column(k, q) {
             ws.generalized_force[offset + col] += rate * ws.world_screw[k].dot(&transmitted);
         }
         let parent = bodies[k].parent.unwrap_or(0);

@@ -66,14 +66,14 @@ pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &S
     }
     let bodies = model.bodies();
     for k in 1..bodies.len() {
-        let Some((col_k, rate_k)) = model.body_column(k) else {
+        let Some((col_k, rate_k)) = model.body_column(k, q) else {
             continue;
         };
         // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
         let force = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * rate_k;
         let mut ancestor = Some(k);
         while let Some(j) = ancestor {
-            if let Some((col_j, rate_j)) = model.body_column(j) {
+            if let Some((col_j, rate_j)) = model.body_column(j, q) {
                 let entry = rate_j * ws.world_screw[j].dot(&force);
                 m[(offset + col_j, offset + col_k)] += entry;
                 if j != k {

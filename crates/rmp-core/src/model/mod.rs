@@ -2,8 +2,10 @@
 //! a URDF or an MJCF file (see [`mjcf`] for MuJoCo's conventions; chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
 //! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
 
+pub mod coupling;
 pub mod mesh;
 pub mod mjcf;
+pub mod osim;
 mod urdf;
 mod xml;
 
@@ -40,6 +42,15 @@ pub enum JointCoordinate {
         multiplier: f64,
         /// Offset (rad or m).
         offset: f64,
+    },
+    /// A nonlinear function of one coordinate (OpenSim's `CustomJoint`
+    /// transform axes and coupled coordinates): not in `q`; its value and
+    /// derivatives are [`Model::coupled_joints`]`[index]`'s.
+    Coupled {
+        /// Index in `q` of the coordinate it follows.
+        leader: usize,
+        /// Index in [`Model::coupled_joints`].
+        index: usize,
     },
 }
 
@@ -258,6 +269,10 @@ pub struct Model {
     mimic_joints: Vec<MimicJoint>,
     /// Per joint of `q`: its limits intersected with those its followers imply.
     ranges: Vec<(f64, f64)>,
+    /// The joints that are nonlinear functions of a coordinate, by body order.
+    coupled_joints: Vec<coupling::CoupledJoint>,
+    /// The gravity the robot file states (world frame), if it states one.
+    gravity: Option<Vector3<f64>>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -279,7 +294,7 @@ pub fn read_urdf_file(path: &std::path::Path) -> Result<String> {
     xml::read_bounded(path, "URDF")
 }
 
-/// Reads a robot file, URDF or MJCF, with the bounds of [`read_urdf_file`].
+/// Reads a robot file, URDF, MJCF or OpenSim, with the bounds of [`read_urdf_file`].
 ///
 /// # Errors
 /// [`RmpError::Io`] naming the file and the problem.
@@ -294,14 +309,17 @@ pub enum RobotFormat {
     Urdf,
     /// MJCF, MuJoCo's XML (root element `<mujoco>`).
     Mjcf,
+    /// An OpenSim model, `.osim` (root element `<OpenSimDocument>`).
+    Osim,
 }
 
-/// The format of a robot description, told by its root element (`<robot>`
-/// or `<mujoco>`); `None` for anything else.
+/// The format of a robot description, told by its root element (`<robot>`,
+/// `<mujoco>` or `<OpenSimDocument>`); `None` for anything else.
 pub fn robot_format(xml: &str) -> Option<RobotFormat> {
     match xml::root_tag(xml)? {
         "robot" => Some(RobotFormat::Urdf),
         "mujoco" => Some(RobotFormat::Mjcf),
+        "OpenSimDocument" => Some(RobotFormat::Osim),
         _ => None,
     }
 }
@@ -430,14 +448,40 @@ impl Model {
         mjcf::build(&xml, &path.display().to_string(), &dir)
     }
 
-    /// Reads a URDF or MJCF file, told apart by its root element. The base is
-    /// `base_kind` if given, else floating for URDF and as
-    /// [`Model::from_mjcf_str`] decides for MJCF. `strict` refuses a URDF's
+    /// Builds a model from an OpenSim model's text (`.osim`, OpenSim 4.x); see
+    /// [`osim`] for what is read. The base (the ground) is fixed at the world
+    /// origin, the world is OpenSim's ground frame (Y up, [`Model::gravity`]),
+    /// and the root joint's coordinates (`pelvis_tx`, ...) are in `q`.
+    ///
+    /// # Errors
+    /// [`RmpError::OsimParse`] for malformed XML, the limits of
+    /// [`Model::from_urdf_str`], a bad or non-finite number, an unknown
+    /// function type, a coordinate declared twice, a missing frame;
+    /// [`RmpError::InvalidModel`] for OpenSim 3.x documents and what rmp does
+    /// not support (`BallJoint`, reversed joints, loops, couplers of several
+    /// coordinates); [`RmpError::NonPhysicalInertia`] for a negative or zero
+    /// total mass.
+    pub fn from_osim_str(xml: &str) -> Result<Self> {
+        osim::build(xml, "OpenSim model text")
+    }
+
+    /// Reads and builds a model from an OpenSim model file (`.osim`).
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_osim_str`].
+    pub fn from_osim_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        let path = path.as_ref();
+        osim::build(&xml::read_bounded(path, "OpenSim model")?, &path.display().to_string())
+    }
+
+    /// Reads a URDF, MJCF or OpenSim file, told apart by its root element. The base is
+    /// `base_kind` if given, else floating for URDF, as
+    /// [`Model::from_mjcf_str`] decides for MJCF, and fixed for OpenSim. `strict` refuses a URDF's
     /// load warnings ([`LoadOptions::strict`]; MJCF has none).
     ///
     /// # Errors
-    /// [`RmpError::InvalidModel`] when the root element is neither `<robot>`
-    /// nor `<mujoco>`, else as the loader of its format.
+    /// [`RmpError::InvalidModel`] when the root element is none of `<robot>`,
+    /// `<mujoco>` and `<OpenSimDocument>`, else as the loader of its format.
     pub fn from_file(path: impl AsRef<std::path::Path>, base_kind: Option<BaseKind>, strict: bool) -> Result<Self> {
         let path = path.as_ref();
         let xml = xml::read_bounded(path, "robot file")?;
@@ -449,6 +493,7 @@ impl Model {
                 };
                 return Self::from_urdf_str_with(&xml, &options).map_err(|e| e.in_file(path));
             }
+            Some(RobotFormat::Osim) => osim::build(&xml, &path.display().to_string())?,
             Some(RobotFormat::Mjcf) => {
                 let dir = path
                     .parent()
@@ -457,7 +502,7 @@ impl Model {
             }
             None => {
                 return Err(RmpError::InvalidModel(format!(
-                    "'{}' is neither URDF (<robot>) nor MJCF (<mujoco>)",
+                    "'{}' is neither URDF (<robot>), MJCF (<mujoco>) nor OpenSim (<OpenSimDocument>)",
                     path.display()
                 )))
             }
@@ -505,6 +550,8 @@ impl Model {
             warnings: Vec::new(),
             mimic_joints: Vec::new(),
             ranges,
+            coupled_joints: Vec::new(),
+            gravity: None,
         }
     }
 
@@ -534,6 +581,37 @@ impl Model {
             }
         }
         self.mimic_joints = mimics;
+    }
+
+    /// Sets the coupled joints; each body they name gets the coordinate
+    /// [`JointCoordinate::Coupled`].
+    pub(crate) fn set_coupled_joints(&mut self, coupled: Vec<coupling::CoupledJoint>) {
+        for (index, c) in coupled.iter().enumerate() {
+            self.bodies[c.body].coordinate = JointCoordinate::Coupled {
+                leader: c.leader,
+                index,
+            };
+        }
+        self.coupled_joints = coupled;
+    }
+
+    /// The joints whose value is a nonlinear function of a coordinate of `q`
+    /// (not in `q`).
+    pub fn coupled_joints(&self) -> &[coupling::CoupledJoint] {
+        &self.coupled_joints
+    }
+
+    /// Sets the gravity the robot file states.
+    pub(crate) fn set_gravity(&mut self, gravity: Vector3<f64>) {
+        self.gravity = Some(gravity);
+    }
+
+    /// The gravity acceleration the robot file states, world coordinates:
+    /// an OpenSim model's `<gravity>` (its ground has Y up: `(0, -9.80665, 0)`);
+    /// `None` for URDF and MJCF, whose world is Z up (rmp's default
+    /// [`Ground`](crate::algorithm::Ground)).
+    pub fn gravity(&self) -> Option<Vector3<f64>> {
+        self.gravity
     }
 
     /// Adds a load warning.
@@ -639,7 +717,7 @@ impl Model {
             .copied()
             .ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
     }
-    /// The joint value of body `i` (`q_i` of eq. 15, mimic joints resolved).
+    /// The joint value of body `i` (`q_i` of eq. 15, mimic and coupled joints resolved).
     #[inline]
     pub fn body_joint_value(&self, i: usize, q: &[f64]) -> f64 {
         match self.bodies[i].coordinate {
@@ -650,15 +728,35 @@ impl Model {
                 multiplier,
                 offset,
             } => multiplier * q[leader] + offset,
+            JointCoordinate::Coupled { leader, index } => self.coupled_joints[index].value_d1_d2(q[leader]).0,
         }
     }
-    /// The column of `q` that body `i`'s joint moves, with its rate factor.
+    /// The column `c` of `q` that body `i`'s joint moves, with its rate factor
+    /// `d q_i / d q_c` at the configuration `q` (1 for a joint of `q`, the
+    /// multiplier of a mimic joint, `f'(q_c)` for a coupled joint).
     #[inline]
-    pub fn body_column(&self, i: usize) -> Option<(usize, f64)> {
+    pub fn body_column(&self, i: usize, q: &[f64]) -> Option<(usize, f64)> {
         match self.bodies[i].coordinate {
             JointCoordinate::Root => None,
             JointCoordinate::Active(j) => Some((j, 1.0)),
             JointCoordinate::Mimic { leader, multiplier, .. } => Some((leader, multiplier)),
+            JointCoordinate::Coupled { leader, index } => {
+                Some((leader, self.coupled_joints[index].value_d1_d2(q[leader]).1))
+            }
+        }
+    }
+    /// [`Model::body_column`] with the joint's acceleration bias: `(c, f',
+    /// f'' qdot[c]^2)`, so that body `i`'s joint rate is `f' qdot[c]` and its
+    /// acceleration `f' qddot[c] + f'' qdot[c]^2` (the bias is 0 but for
+    /// coupled joints).
+    #[inline]
+    pub fn body_column_bias(&self, i: usize, q: &[f64], qdot: &[f64]) -> Option<(usize, f64, f64)> {
+        match self.bodies[i].coordinate {
+            JointCoordinate::Coupled { leader, index } => {
+                let (_, d1, d2) = self.coupled_joints[index].value_d1_d2(q[leader]);
+                Some((leader, d1, d2 * qdot[leader] * qdot[leader]))
+            }
+            _ => self.body_column(i, q).map(|(c, factor)| (c, factor, 0.0)),
         }
     }
 
