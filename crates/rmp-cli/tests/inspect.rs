@@ -257,3 +257,25 @@ fn simulate_reproduces_the_demo_log() {
     want.sort();
     assert_eq!(sorted, want);
 }
+
+/// `reduce --model x.osim` on a robot log: exit 1 saying that OpenSim motions
+/// are not reduced (not a URDF parse error), and no output file.
+#[test]
+fn reduce_refuses_an_opensim_model_for_a_robot_log() {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../rmp-py/tests/data/opensim/subject01_simbody_adjusted.osim");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.mcap");
+    let demo = common::demo();
+    let o = run_path(&[
+        "reduce".as_ref(),
+        demo.as_os_str(),
+        "--model".as_ref(),
+        p.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("OpenSim model (.osim) cannot reduce a robot log"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

@@ -413,6 +413,14 @@ pub fn reduce_log<S: Sink>(
             let dir = opts.model.as_deref().and_then(Path::parent).unwrap_or(Path::new("."));
             Model::from_mjcf_str(&urdf_text, dir).map(|m| if opts.fixed_base { m.with_base_kind(kind) } else { m })
         }
+        // An OpenSim model's motions are OpenSim tables, not robot logs, and
+        // its ground is Y up: refused here rather than misread as a URDF.
+        Some(rmp_core::model::RobotFormat::Osim) => Err(rmp_core::RmpError::InvalidModel(
+            "an OpenSim model (.osim) cannot reduce a robot log: rmp reads OpenSim models \
+             (Model::from_osim_file, rmp.Model.from_osim, rmp-cli inspect) but does not reduce \
+             OpenSim motions (.mot / .sto) yet"
+                .into(),
+        )),
         _ => Model::from_urdf_str_with(
             &urdf_text,
             &LoadOptions {
