@@ -166,9 +166,10 @@ fn malformed_urdfs() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             "cycle",
         ),
         (
+            // planar joints load; a floating joint below a link with mass does not
             "unsupported joint",
-            GOOD.replace("revolute", "planar").into_bytes(),
-            "Planar",
+            GOOD.replace("revolute", "floating").into_bytes(),
+            "Floating",
         ),
         (
             "unknown joint type",
