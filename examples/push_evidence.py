@@ -7,7 +7,7 @@ prints a markdown table (with two bounds per direction: the rigid body's,
 tipping_bound, and the LIPM's, capture_bound) and writes the raw figures (push_recovery.json) and a
 polar plot (push_recovery.png, needs matplotlib) into --out.
 
-    python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs]
+    python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs/book/src/images]
 """
 
 from __future__ import annotations
@@ -142,7 +142,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=pathlib.Path, default=None, help="URDF or MJCF (default: the G1)")
     parser.add_argument("--seconds", type=float, default=5.0)
-    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs"))
+    parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/book/src/images"))
     args = parser.parse_args()
     model = str(args.model or pr.g1_urdf())
     jobs = [(model, c, float(a), args.seconds) for c in CONTROLLERS for a in DIRECTIONS]

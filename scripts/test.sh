@@ -2,7 +2,8 @@
 # The whole test suite of rmp, runnable on a fresh machine with only the
 # toolchains (cargo, python3):
 #   0. style: cargo fmt --check, clippy -D warnings, rustdoc -D warnings
-#   1. cargo test --workspace            (Rust unit, integration and doc tests)
+#   1. cargo test --workspace            (Rust unit, integration and doc tests,
+#      among them every Rust block of the README and of the guide)
 #   2. a venv at .venv (created if missing) with the test requirements
 #      (maturin, numpy, pytest, pytest-xdist, Pinocchio `pin`,
 #      example-robot-data, mcap, MuJoCo, ...)
@@ -10,8 +11,13 @@
 #      `suite` profile as step 1, so that it reuses every crate step 1
 #      compiled, and installed into the venv
 #   4. the .pyi stub checked against the module (mypy's stubtest)
-#   5. pytest on crates/rmp-py/tests, on every core (pytest-xdist); the
-#      tests that run the rmp-cli binary use the one step 1 built
+#   5. the docs: the user guide (mdbook build docs/book -> target/book; mdbook
+#      is installed into ~/.cargo/bin when it is not on PATH) and the Python
+#      API reference rendered by pdoc from the installed wheel's docstrings
+#      and stubs (-> target/pydoc)
+#   6. pytest on crates/rmp-py/tests, on every core (pytest-xdist); the
+#      tests that run the rmp-cli binary use the one step 1 built (they
+#      include every Python block of the README and of the guide)
 # Exits non-zero as soon as any step fails, and prints the time of each step
 # at the end.
 #
@@ -113,7 +119,21 @@ step "stubtest rmp (the .pyi against the module)"
 # Run from outside the source tree so that `import rmp` is the installed wheel.
 (cd "$ROOT/crates/rmp-py/tests" && "$VPY" -m mypy.stubtest rmp)
 
-# --- 5. pytest -----------------------------------------------------------------
+# --- 5. docs -------------------------------------------------------------------
+step "docs: mdbook build docs/book, pdoc rmp"
+if ! command -v mdbook >/dev/null 2>&1; then
+    export PATH="$HOME/.cargo/bin:$PATH"
+    if ! command -v mdbook >/dev/null 2>&1; then
+        cargo install mdbook --version 0.5.4 --locked --no-default-features --features search \
+            --root "$HOME/.cargo" --quiet
+    fi
+fi
+mdbook build docs/book                                  # -> target/book (docs/book/book.toml)
+# From outside the source tree, so that pdoc documents the installed wheel.
+(cd "$ROOT/crates/rmp-py/tests" && "$VPY" -m pdoc rmp -o "$ROOT/target/pydoc")
+echo "docs: target/book/index.html, target/pydoc/rmp.html"
+
+# --- 6. pytest -----------------------------------------------------------------
 step "pytest crates/rmp-py/tests"
 # The rmp-cli binary the Python tests run: step 1's (cargo test builds it for
 # the CLI's integration tests); without step 1, the tests build it themselves.

@@ -28,6 +28,11 @@ pub mod spatial;
 pub mod validate;
 pub mod workspace;
 
+/// The `nalgebra` rmp-core is built with: its vectors and matrices are the
+/// ones the API takes and returns, so a dependent crate needs no `nalgebra`
+/// dependency of its own (nor a matching version).
+pub use nalgebra;
+
 pub use algorithm::InertiaFrame;
 pub use error::{Result, RmpError};
 pub use model::{BaseKind, LoadOptions, LoadWarning, Model};

@@ -61,7 +61,7 @@ def test_rmp_stands_still(sim, controller):
 
 
 def test_the_torque_loop_survives_a_push_that_topples_posture(sim):
-    """7.5 N s forward (posture's largest survived push is 6.5, docs/balance.md): posture falls
+    """7.5 N s forward (posture's largest survived push is 6.5, docs/book/src/balance.md): posture falls
     within 5 s; the torque loop stands, and by the end its torso is back within 8 degrees of
     vertical (it stands at about 2)."""
     assert pr.run(sim, "posture", 7.5, 0.0, 5.0)["fell"]
@@ -73,7 +73,7 @@ def test_the_torque_loop_survives_a_push_that_topples_posture(sim):
 @pytest.mark.parametrize("impulse, direction", [(12.0, 0.0), (13.0, 180.0), (19.0, 90.0), (19.0, 270.0)])
 def test_a_step_catches_a_push_that_the_stance_loop_cannot(sim, impulse, direction):
     """Beyond the LIPM's capture bound without a step (9.75 N s forward, 11.74 backward, 18.49 and
-    18.52 sideways: docs/balance.md), the torque loop with its feet kept down falls, and with steps it
+    18.52 sideways: docs/book/src/balance.md), the torque loop with its feet kept down falls, and with steps it
     stands for 5 s: the first step lands within 3 cm of its target, more than 10 cm from where it left
     in the push's direction, and by the end the torso is back within 10 degrees of vertical."""
     assert pr.run(sim, "rmp-stance", impulse, direction, 5.0)["fell"]
@@ -102,7 +102,7 @@ def test_a_wide_side_step_is_followed_by_a_closing_step(sim, direction):
 
 @pytest.mark.parametrize("direction", [60.0, 75.0, 90.0, 270.0, 285.0])
 def test_rmp_survives_one_and_a_half_times_posture(sim, direction):
-    """The goal of 1.5x posture where it is tightest (docs/balance.md: sideways; 75 and 285 degrees, the only
+    """The goal of 1.5x posture where it is tightest (docs/book/src/balance.md: sideways; 75 and 285 degrees, the only
     directions of 24 below it before the closing step kept to its side; 60, which with that change
     alone fell from 12.5 N s, before a later step's foot was chosen by the capture point): posture's
     largest survived push (bisection to 0.25 N s) times 1.5, rounded up to the evidence's 0.25 N s
@@ -134,7 +134,7 @@ def test_a_later_step_is_taken_by_the_foot_farther_from_the_capture_point(sim):
     """12.5 N s at 60 degrees: the left foot steps out wide (no closing step: the CoM stays between
     the feet), and when the capture point leaves the feet again, forward, it is nearer the right
     sole: the left foot steps again, and the robot stands 5 s (alternating, the right foot stepped
-    with the CoM 0.3 m from the left sole it stood on, and the robot fell: docs/balance.md)."""
+    with the CoM 0.3 m from the left sole it stood on, and the robot fell: docs/book/src/balance.md)."""
     r = pr.run(sim, "rmp", 12.5, 60.0, 5.0)
     assert not r["fell"], r
     assert [s["foot"] for s in r["steps"][:2]] == ["left_ankle_roll_link"] * 2, r["steps"]
