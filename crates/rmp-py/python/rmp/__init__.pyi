@@ -11,6 +11,10 @@ shape (28,), got (3,)``). Every exception rmp defines derives from
 ``rmp.Error`` and keeps ``ValueError`` as a base.
 """
 
+# Annotations stay unevaluated, so that a tool that executes this stub (pdoc)
+# accepts forward references such as `-> Kinematics`.
+from __future__ import annotations
+
 import os
 from collections.abc import Iterator, Mapping
 from typing import Any, Callable, Dict, List, Literal, Optional, Sequence, Tuple, Union, final
