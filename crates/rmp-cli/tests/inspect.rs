@@ -276,6 +276,10 @@ fn reduce_refuses_an_opensim_model_for_a_robot_log() {
         out.as_os_str(),
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("OpenSim model (.osim) cannot reduce a robot log"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("OpenSim model (.osim) cannot reduce a robot log"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
 }
