@@ -79,10 +79,13 @@
 
 #![warn(missing_docs)]
 
+pub mod config;
 mod controller;
 mod motion;
+pub mod planner;
 pub mod qp;
 mod regulator;
+pub mod swing;
 
 pub use controller::{BalanceController, Contact, ContactKind, ControllerConfig, LevelStatus, TickOutput};
 pub use motion::{DesiredMotion, FrameMotion, MAX_FRAME_MOTIONS};
