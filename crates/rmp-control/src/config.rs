@@ -189,7 +189,6 @@ fn standard_gravity() -> f64 {
 /// The stepping parameters in SI units (from [`StepConfig::resolve`]); each
 /// field is the [`StepParams`] field of the same name times its unit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[allow(missing_docs)]
 pub struct StepLimits {
     /// `omega0 = sqrt(g / l)` (1/s).
     pub omega0: f64,
@@ -197,48 +196,53 @@ pub struct StepLimits {
     pub mass: f64,
     /// `l` (m).
     pub leg_length: f64,
+    /// [`StepParams::first_trigger`] in SI (dimensionless).
     pub first_trigger: f64,
+    /// [`StepParams::next_trigger`] in SI (dimensionless).
     pub next_trigger: f64,
-    /// (s)
+    /// [`StepParams::dwell`] in SI (s).
     pub dwell: f64,
-    /// (m)
+    /// [`StepParams::side_step`] in SI (m).
     pub side_step: f64,
-    /// (s)
+    /// [`StepParams::swing_time`] in SI (s).
     pub swing_time: f64,
-    /// (m)
+    /// [`StepParams::swing_height`] in SI (m).
     pub swing_height: f64,
-    /// (m)
+    /// [`StepParams::step_margin`] in SI (m).
     pub step_margin: f64,
-    /// (m)
+    /// [`StepParams::min_width`] in SI (m).
     pub min_width: f64,
-    /// (m)
+    /// [`StepParams::max_width`] in SI (m).
     pub max_width: f64,
-    /// (m)
+    /// [`StepParams::max_reach`] in SI (m).
     pub max_reach: f64,
-    /// (m)
+    /// [`StepParams::sink`] in SI (m).
     pub sink: f64,
+    /// [`StepParams::spin_capture`] in SI (dimensionless).
     pub spin_capture: f64,
-    /// (m)
+    /// [`StepParams::close_width`] in SI (m).
     pub close_width: f64,
-    /// (m)
+    /// [`StepParams::close_reach`] in SI (m).
     pub close_reach: f64,
-    /// (m)
+    /// [`StepParams::close_to`] in SI (m).
     pub close_to: f64,
-    /// (m)
+    /// [`StepParams::close_shift`] in SI (m).
     pub close_shift: f64,
-    /// (m/s)
+    /// [`StepParams::touchdown_speed`] in SI (m/s).
     pub touchdown_speed: f64,
+    /// [`StepParams::min_swing_fraction`] in SI (dimensionless).
     pub min_swing_fraction: f64,
+    /// [`StepParams::replan_fraction`] in SI (dimensionless).
     pub replan_fraction: f64,
-    /// (m)
+    /// [`StepParams::touchdown_height`] in SI (m).
     pub touchdown_height: f64,
-    /// (m/s)
+    /// [`StepParams::touchdown_rest_speed`] in SI (m/s).
     pub touchdown_rest_speed: f64,
-    /// (1/s)
+    /// [`StepParams::swing_feedback`] in SI (1/s).
     pub swing_feedback: f64,
-    /// (1/s^2)
+    /// [`StepParams::swing_kp`] in SI (1/s^2).
     pub swing_kp: f64,
-    /// (1/s)
+    /// [`StepParams::swing_kd`] in SI (1/s).
     pub swing_kd: f64,
 }
 
@@ -290,7 +294,9 @@ impl StepConfig {
     ) -> Result<Self, ConfigError> {
         let mut frames = [0; 2];
         for (slot, foot) in frames.iter_mut().zip([&left, &right]) {
-            *slot = model.frame_id(&foot.frame).map_err(|_| ConfigError::MissingFrame(foot.frame.clone()))?;
+            *slot = model
+                .frame_id(&foot.frame)
+                .map_err(|_| ConfigError::MissingFrame(foot.frame.clone()))?;
         }
         let mut ws = Workspace::new(model);
         let com = center_of_mass(model, &mut ws, q, base).map_err(|e| ConfigError::Parse(e.to_string()))?;
@@ -326,7 +332,9 @@ impl StepConfig {
     /// Checks that the frames of `model` include both feet.
     pub fn check_frames(&self, model: &Model) -> Result<(), ConfigError> {
         for foot in [&self.left, &self.right] {
-            model.frame_id(&foot.frame).map_err(|_| ConfigError::MissingFrame(foot.frame.clone()))?;
+            model
+                .frame_id(&foot.frame)
+                .map_err(|_| ConfigError::MissingFrame(foot.frame.clone()))?;
         }
         Ok(())
     }
@@ -375,9 +383,16 @@ impl StepConfig {
         if p.min_width > p.max_width {
             return Err(ConfigError::Inconsistent("min_width".into(), "larger than max_width"));
         }
-        for (name, value) in [("min_swing_fraction", p.min_swing_fraction), ("replan_fraction", p.replan_fraction)] {
+        for (name, value) in [
+            ("min_swing_fraction", p.min_swing_fraction),
+            ("replan_fraction", p.replan_fraction),
+        ] {
             if value > 1.0 {
-                return Err(ConfigError::OutOfRange { name: name.into(), bound: "at most 1", value });
+                return Err(ConfigError::OutOfRange {
+                    name: name.into(),
+                    bound: "at most 1",
+                    value,
+                });
             }
         }
         let l = self.leg_length;
@@ -428,7 +443,11 @@ fn positive(name: &str, value: f64) -> Result<(), ConfigError> {
     if value > 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::OutOfRange { name: name.into(), bound: "positive", value })
+        Err(ConfigError::OutOfRange {
+            name: name.into(),
+            bound: "positive",
+            value,
+        })
     }
 }
 
@@ -437,7 +456,11 @@ fn non_negative(name: &str, value: f64) -> Result<(), ConfigError> {
     if value >= 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::OutOfRange { name: name.into(), bound: "non-negative", value })
+        Err(ConfigError::OutOfRange {
+            name: name.into(),
+            bound: "non-negative",
+            value,
+        })
     }
 }
 
@@ -453,10 +476,17 @@ fn check_sole(foot: &FootConfig) -> Result<(), ConfigError> {
         return Err(ConfigError::DegenerateSole(name.clone(), "fewer than 3 vertices"));
     }
     if sole.len() > MAX_SOLE_VERTICES {
-        return Err(ConfigError::DegenerateSole(name.clone(), "more than MAX_SOLE_VERTICES vertices"));
+        return Err(ConfigError::DegenerateSole(
+            name.clone(),
+            "more than MAX_SOLE_VERTICES vertices",
+        ));
     }
     let n = sole.len();
-    let extent = sole.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+    let extent = sole
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
     let tolerance = 1e-12 * extent * extent;
     let mut area2 = 0.0;
     let mut sign = 0.0;

@@ -179,7 +179,11 @@ impl StepPlanner {
             }
             let len = foot.sole.len();
             let centroid = vertices[..len].iter().sum::<Vector2<f64>>() / len as f64;
-            Sole { vertices, len, centroid }
+            Sole {
+                vertices,
+                len,
+                centroid,
+            }
         };
         Ok(Self {
             limits,
@@ -242,14 +246,21 @@ impl StepPlanner {
         if let Some(landed) = self.last_swing {
             let other = 1 - landed;
             let heading = mean_heading(&state.feet);
-            let width = lateral(heading, state.feet[other].position.xy() - state.feet[landed].position.xy());
+            let width = lateral(
+                heading,
+                state.feet[other].position.xy() - state.feet[landed].position.xy(),
+            );
             let reach = lateral(heading, plain - state.feet[landed].position.xy());
             if width.abs() > self.limits.close_width && reach.abs() < self.limits.close_reach {
                 let step = self.closing_step(state, other);
                 return self.start(state, step);
             }
         }
-        let scale = if self.steps_taken == 0 { self.limits.first_trigger } else { self.limits.next_trigger };
+        let scale = if self.steps_taken == 0 {
+            self.limits.first_trigger
+        } else {
+            self.limits.next_trigger
+        };
         if self.since_landing > self.limits.dwell && !self.inside_support(state, plain, scale) {
             let foot = self.choose_foot(state);
             let floor = floor(state);
@@ -386,7 +397,9 @@ fn floor(state: &MeasuredState) -> f64 {
 
 /// The mean heading of the two feet.
 fn mean_heading(feet: &[FootState; 2]) -> f64 {
-    let (s, c) = feet.iter().fold((0.0, 0.0), |(s, c), f| (s + f.yaw.sin(), c + f.yaw.cos()));
+    let (s, c) = feet
+        .iter()
+        .fold((0.0, 0.0), |(s, c), f| (s + f.yaw.sin(), c + f.yaw.cos()));
     s.atan2(c)
 }
 

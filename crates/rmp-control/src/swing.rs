@@ -32,7 +32,10 @@ impl Quintic {
         let c3 = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * d - 3.0 * a0 * d2) / (2.0 * d3);
         let c4 = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * d + 3.0 * a0 * d2) / (2.0 * d3 * d);
         let c5 = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * d - a0 * d2) / (2.0 * d3 * d2);
-        Self { coefficients: [p0, v0, 0.5 * a0, c3, c4, c5], duration: d }
+        Self {
+            coefficients: [p0, v0, 0.5 * a0, c3, c4, c5],
+            duration: d,
+        }
     }
 
     /// Position, velocity, acceleration at `tau` (clamped to `[0, d]`).
@@ -78,10 +81,25 @@ impl SwingTrajectory {
     }
 
     /// A swing from `start` leaving at `velocity` (the lift-off velocity).
-    pub fn with_start_velocity(shape: SwingShape, start: Vector3<f64>, velocity: Vector3<f64>, target: Vector3<f64>) -> Self {
+    pub fn with_start_velocity(
+        shape: SwingShape,
+        start: Vector3<f64>,
+        velocity: Vector3<f64>,
+        target: Vector3<f64>,
+    ) -> Self {
         let end_velocity = Vector3::new(0.0, 0.0, -shape.touchdown_speed);
-        let segment = Quintic::new([start, velocity, Vector3::zeros()], target, end_velocity, shape.duration);
-        Self { shape, segment, segment_start: 0.0, target }
+        let segment = Quintic::new(
+            [start, velocity, Vector3::zeros()],
+            target,
+            end_velocity,
+            shape.duration,
+        );
+        Self {
+            shape,
+            segment,
+            segment_start: 0.0,
+            target,
+        }
     }
 
     /// The target (m).
@@ -99,7 +117,8 @@ impl SwingTrajectory {
         &self.shape
     }
 
-    /// Position, velocity and acceleration at `t` s after lift-off.
+    /// Position, velocity and acceleration at `t` s after lift-off (at a
+    /// time before the last re-target: the state at the re-target).
     pub fn sample(&self, t: f64) -> [Vector3<f64>; 3] {
         let [mut p, mut v, mut a] = self.segment.eval(t - self.segment_start);
         let late = t - self.end_time();

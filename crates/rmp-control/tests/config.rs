@@ -98,17 +98,32 @@ fn every_invalid_config_gives_its_error() {
     assert_eq!(out_of_range(error_of(|c| c.params.swing_kp = -1.0)), "swing_kp");
     assert_eq!(out_of_range(error_of(|c| c.params.swing_time = 0.0)), "swing_time");
     assert_eq!(out_of_range(error_of(|c| c.mass = -35.0)), "mass");
-    assert_eq!(out_of_range(error_of(|c| c.params.replan_fraction = 1.5)), "replan_fraction");
-    assert_eq!(error_of(|c| c.params.swing_kd = f64::NAN), ConfigError::NotFinite("swing_kd".into()));
-    assert_eq!(error_of(|c| c.leg_length = f64::INFINITY), ConfigError::NotFinite("leg_length".into()));
-    assert_eq!(error_of(|c| c.left.sole[1][0] = f64::NAN), ConfigError::NotFinite("left_sole.sole".into()));
+    assert_eq!(
+        out_of_range(error_of(|c| c.params.replan_fraction = 1.5)),
+        "replan_fraction"
+    );
+    assert_eq!(
+        error_of(|c| c.params.swing_kd = f64::NAN),
+        ConfigError::NotFinite("swing_kd".into())
+    );
+    assert_eq!(
+        error_of(|c| c.leg_length = f64::INFINITY),
+        ConfigError::NotFinite("leg_length".into())
+    );
+    assert_eq!(
+        error_of(|c| c.left.sole[1][0] = f64::NAN),
+        ConfigError::NotFinite("left_sole.sole".into())
+    );
     assert!(matches!(
         error_of(|c| c.params.min_width = 1.0),
         ConfigError::Inconsistent(name, _) if name == "min_width"
     ));
     // An arrow head: every vertex but one turns left.
     let arrow = vec![[0.1, 0.0], [-0.1, 0.05], [0.0, 0.0], [-0.1, -0.05]];
-    assert_eq!(error_of(|c| c.right.sole = arrow), ConfigError::NonConvexSole("right_sole".into()));
+    assert_eq!(
+        error_of(|c| c.right.sole = arrow),
+        ConfigError::NonConvexSole("right_sole".into())
+    );
     // A pentagram: the same turn at every vertex, wound twice.
     let star: Vec<[f64; 2]> = (0..5)
         .map(|k| {
@@ -116,7 +131,10 @@ fn every_invalid_config_gives_its_error() {
             [0.1 * a.cos(), 0.1 * a.sin()]
         })
         .collect();
-    assert_eq!(error_of(|c| c.left.sole = star), ConfigError::NonConvexSole("left_sole".into()));
+    assert_eq!(
+        error_of(|c| c.left.sole = star),
+        ConfigError::NonConvexSole("left_sole".into())
+    );
     let degenerate = |e: ConfigError| match e {
         ConfigError::DegenerateSole(name, _) => name,
         other => panic!("{other:?}"),
@@ -126,7 +144,10 @@ fn every_invalid_config_gives_its_error() {
     assert_eq!(degenerate(error_of(|c| c.left.sole = collinear)), "left_sole");
     let repeated = vec![[0.0, 0.0], [0.1, 0.0], [0.1, 0.0], [0.0, 0.1]];
     assert_eq!(degenerate(error_of(|c| c.right.sole = repeated)), "right_sole");
-    assert_eq!(degenerate(error_of(|c| c.right.sole = vec![[0.0, 0.0]; 17])), "right_sole");
+    assert_eq!(
+        degenerate(error_of(|c| c.right.sole = vec![[0.0, 0.0]; 17])),
+        "right_sole"
+    );
 }
 
 #[test]
@@ -135,9 +156,14 @@ fn toml_errors_are_typed() {
     assert!(matches!(StepConfig::from_toml("mass = ["), Err(ConfigError::Parse(_))));
     let unknown = good.replace("[params]", "[params]\nswing_heigth = 0.1");
     assert!(matches!(StepConfig::from_toml(&unknown), Err(ConfigError::Parse(m)) if m.contains("swing_heigth")));
-    let nan = good.replace("[params]", "[params]\nswing_kd = nan").replacen("swing_kd = ", "#", 2);
+    let nan = good
+        .replace("[params]", "[params]\nswing_kd = nan")
+        .replacen("swing_kd = ", "#", 2);
     let nan = nan.replacen("#", "swing_kd = ", 1);
-    assert_eq!(StepConfig::from_toml(&nan), Err(ConfigError::NotFinite("swing_kd".into())));
+    assert_eq!(
+        StepConfig::from_toml(&nan),
+        Err(ConfigError::NotFinite("swing_kd".into()))
+    );
     let negative = good.replace("mass = 35.0", "mass = -1.0");
     assert!(matches!(StepConfig::from_toml(&negative), Err(ConfigError::OutOfRange { name, .. }) if name == "mass"));
 }
@@ -163,7 +189,16 @@ fn from_model_takes_the_mass_and_the_leg_length_and_checks_the_frames() {
     let model = Model::humanoid();
     let q = vec![0.0; model.nq()];
     let feet = |l: &str, r: &str| {
-        (FootConfig { frame: l.into(), sole: step_common::sole() }, FootConfig { frame: r.into(), sole: step_common::sole() })
+        (
+            FootConfig {
+                frame: l.into(),
+                sole: step_common::sole(),
+            },
+            FootConfig {
+                frame: r.into(),
+                sole: step_common::sole(),
+            },
+        )
     };
     let (l, r) = feet("left_sole", "right_sole");
     let c = StepConfig::from_model(&model, &q, &Se3::identity(), l, r, StepParams::default()).unwrap();

@@ -15,8 +15,14 @@ pub fn sole() -> Vec<[f64; 2]> {
 /// Both feet, 35 kg, a 0.7 m leg, the default parameters.
 pub fn config() -> StepConfig {
     StepConfig {
-        left: FootConfig { frame: "left_sole".into(), sole: sole() },
-        right: FootConfig { frame: "right_sole".into(), sole: sole() },
+        left: FootConfig {
+            frame: "left_sole".into(),
+            sole: sole(),
+        },
+        right: FootConfig {
+            frame: "right_sole".into(),
+            sole: sole(),
+        },
         mass: 35.0,
         leg_length: 0.7,
         gravity: 9.81,
@@ -42,7 +48,12 @@ impl Rng {
 
 /// A foot on the floor at `(x, y)` facing `yaw`.
 pub fn foot(x: f64, y: f64, yaw: f64) -> FootState {
-    FootState { position: Vector3::new(x, y, 0.0), yaw, vertical_speed: 0.0, contact: Some(true) }
+    FootState {
+        position: Vector3::new(x, y, 0.0),
+        yaw,
+        vertical_speed: 0.0,
+        contact: Some(true),
+    }
 }
 
 /// Standing with the feet `width` apart, the CoM at rest between them at
