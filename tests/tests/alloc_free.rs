@@ -344,3 +344,42 @@ fn balance_tick_with_a_swing_foot_does_not_allocate() {
     });
     assert_eq!(n, 0, "a swing tick allocated");
 }
+
+/// The step planner's ticks (standing, starting a step, re-planning it,
+/// landing) and the swing's samples allocate nothing.
+#[test]
+fn step_planner_ticks_do_not_allocate() {
+    use nalgebra::Vector3;
+    use rmp_control::config::{FootConfig, StepConfig, StepParams};
+    use rmp_control::planner::{CentroidalState, FootState, MeasuredState, StepPlanner};
+    let sole = vec![[0.12, 0.03], [-0.05, 0.03], [-0.05, -0.03], [0.12, -0.03]];
+    let config = StepConfig {
+        left: FootConfig { frame: "left_sole".into(), sole: sole.clone() },
+        right: FootConfig { frame: "right_sole".into(), sole },
+        mass: 35.0,
+        leg_length: 0.7,
+        gravity: 9.81,
+        params: StepParams::default(),
+    };
+    let mut planner = StepPlanner::new(&config).unwrap();
+    let foot = |y: f64| FootState { position: Vector3::new(0.0, y, 0.0), yaw: 0.0, vertical_speed: 0.0, contact: None };
+    let mut state = MeasuredState {
+        centroidal: CentroidalState {
+            com: Vector3::new(0.0, 0.0, 0.7),
+            com_velocity: Vector3::zeros(),
+            angular_momentum: Vector3::new(0.5, -1.0, 0.0),
+        },
+        feet: [foot(0.12), foot(-0.12)],
+    };
+    let n = allocations(|| {
+        for tick in 0..200 {
+            state.centroidal.com_velocity.x = if tick < 10 { 0.0 } else { 0.8 };
+            planner.update(&state, 0.002);
+            if let Some(swing) = planner.swing() {
+                std::hint::black_box(swing.trajectory.sample(swing.elapsed));
+            }
+        }
+    });
+    assert!(planner.steps_taken() >= 1);
+    assert_eq!(n, 0, "a step planner tick allocated");
+}
