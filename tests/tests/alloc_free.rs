@@ -1,6 +1,10 @@
 //! Real-time safety: no algorithm allocates on the heap after
 //! `Workspace::new` (a counting global allocator proves it).
 
+// A global allocator is an `unsafe impl`: the one place the workspace's
+// `unsafe_code = "deny"` gives way, to count allocations in tests.
+#![allow(unsafe_code)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
