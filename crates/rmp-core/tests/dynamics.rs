@@ -366,3 +366,37 @@ fn bad_inputs_are_errors() {
         Err(RmpError::Shape(_))
     ));
 }
+
+/// The frame acceleration bias `dJ/dt nu` against a central difference of the
+/// body twist `J(q(t)) nu` along the motion with constant `nu`
+/// (`q(t) = q + t qdot`, `T0(t) = T0 exp(t v0)`).
+#[test]
+fn frame_acceleration_bias_matches_finite_differences_of_the_body_twist() {
+    use rmp_core::algorithm::{frame_acceleration_from_dynamics, frame_jacobian};
+    use rmp_core::spatial::exp_se3;
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let n = model.nq();
+    let q: Vec<f64> = (0..n).map(|i| 0.3 * (1.7 * i as f64).sin()).collect();
+    let qdot: Vec<f64> = (0..n).map(|i| 0.8 * (0.9 * i as f64).cos()).collect();
+    let base = exp_se3(&Twist::new(0.2, -0.1, 0.4, 0.1, 0.3, 0.8));
+    let v0 = Twist::new(0.3, -0.5, 0.2, 0.4, -0.2, 0.1);
+    let gravity = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+    let mut nu = nalgebra::DVector::zeros(6 + n);
+    nu.fixed_rows_mut::<6>(0).copy_from(&v0);
+    nu.rows_mut(6, n).copy_from_slice(&qdot);
+    for name in ["left_sole", "right_hand", "head"] {
+        let frame = model.frame_id(name).unwrap();
+        bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap();
+        let bias = frame_acceleration_from_dynamics(&model, &ws, frame, &gravity).unwrap();
+        let mut twist_at = |t: f64| {
+            let qt: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + t * b).collect();
+            let bt = base * exp_se3(&(v0 * t));
+            frame_jacobian(&model, &mut ws, &qt, &bt, frame).unwrap() * &nu
+        };
+        let h = 1e-5;
+        let fd = (twist_at(h) - twist_at(-h)) / (2.0 * h);
+        let err = (fd - nalgebra::DVector::from_column_slice(bias.as_slice())).norm();
+        assert!(err < 1e-7 * (1.0 + bias.norm()), "{name}: |FD - bias| = {err:e}, |bias| = {}", bias.norm());
+    }
+}

@@ -27,7 +27,7 @@
 use nalgebra::{DVector, Vector3};
 
 use super::centroidal_momentum::cross_dual;
-use super::kinematics::forward_kinematics;
+use super::kinematics::{forward_kinematics, frame_pose};
 use crate::spatial::{ad_apply, stack, Se3, Twist};
 use crate::validate::{check_dynamics_workspace, check_finite, check_vector};
 use crate::{Model, Result, Workspace};
@@ -129,6 +129,42 @@ pub fn inverse_dynamics<'w>(
     let accelerations = Some((motion.qddot, &motion.a0));
     newton_euler(model, ws, q, base, (motion.qdot, &motion.v0), accelerations, gravity)?;
     Ok(&ws.generalized_force)
+}
+
+/// A frame's body acceleration `d v_i/dt = J_i dnu/dt + dJ_i/dt nu` (the time
+/// derivative of its body twist `v_i = J_i nu`, angular-first, in the frame's
+/// axes, as [`frame_jacobian`](fn@super::frame_jacobian)) for the motion of the
+/// last [`bias_forces`] or [`inverse_dynamics`] on `ws`, which had gravity
+/// `gravity`. After [`bias_forces`] (zero acceleration) it is the bias
+/// `dJ_i/dt nu`.
+///
+/// With `T_i` the frame's pose and `V = Ad_{T_i} v_i` its world twist,
+/// `d v_i/dt = Ad_{T_i^-1} dV/dt - ad(v_i) v_i = Ad_{T_i^-1} dV/dt`; `dV/dt` is
+/// the forward pass's world acceleration of the frame's body less the
+/// fictitious uplift `[0; -g]` that every body carries.
+///
+/// # Errors
+/// [`RmpError::UnknownFrame`](crate::RmpError::UnknownFrame) for a frame index
+/// the model does not have; [`RmpError::InvalidInput`](crate::RmpError::InvalidInput)
+/// for a non-finite `gravity`; [`RmpError::Shape`](crate::RmpError::Shape) for
+/// a workspace of another model.
+pub fn frame_acceleration_from_dynamics(
+    model: &Model,
+    ws: &Workspace,
+    frame: usize,
+    gravity: &Vector3<f64>,
+) -> Result<Twist> {
+    check_finite("gravity", gravity.as_slice())?;
+    let body = model
+        .frames()
+        .get(frame)
+        .ok_or_else(|| crate::RmpError::UnknownFrame(format!("#{frame}")))?
+        .body;
+    let world_acceleration = ws.world_acceleration.get(body).ok_or_else(|| {
+        crate::RmpError::Shape(format!("the workspace has {} bodies, the model more", ws.world_acceleration.len()))
+    })?;
+    let acceleration = world_acceleration - stack(&Vector3::zeros(), &-gravity);
+    Ok(frame_pose(model, ws, frame).inverse_act_twist(&acceleration))
 }
 
 /// The two passes of the module docs into `ws.generalized_force`; the rates

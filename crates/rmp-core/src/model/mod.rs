@@ -186,6 +186,10 @@ pub struct Joint {
     pub lower: f64,
     /// Upper limit; `+inf` when unlimited.
     pub upper: f64,
+    /// Effort limit `|tau| <= effort` (N m or N): URDF's `<limit effort>`;
+    /// `+inf` when unknown (no or a zero `effort`, and MJCF models, whose
+    /// actuator ranges are not read).
+    pub effort: f64,
 }
 
 /// A URDF mimic joint (`<mimic joint="leader" multiplier="m" offset="o"/>`):

@@ -45,7 +45,7 @@ const READ: &[(&str, Children)] = &[
             ("parent", &["link"]),
             ("child", &["link"]),
             ("axis", &["xyz"]),
-            ("limit", &["lower", "upper"]),
+            ("limit", &["lower", "upper", "effort"]),
             ("mimic", &["joint", "multiplier", "offset"]),
         ],
     ),
@@ -65,8 +65,8 @@ type Children = &'static [(&'static str, &'static [&'static str])];
 ///   a texture without a filename, and a link whose visual or collision fails
 ///   to parse is still loaded (`parseURDF` ignores `parseLink`'s result).
 /// - Joint `<dynamics>`, `<calibration>`, `<safety_controller>` and every
-///   `<limit>` attribute but `lower`/`upper` are dropped (rmp uses none of
-///   them; urdf-rs requires `velocity` and `k_velocity`).
+///   `<limit>` attribute but `lower`/`upper`/`effort` are dropped (rmp uses
+///   none of them; urdf-rs requires `velocity` and `k_velocity`).
 /// - A revolute or prismatic joint without `<limit>` gets
 ///   `lower="-inf" upper="inf"`: unlimited (urdfdom refuses the joint; urdf-rs
 ///   would read it as locked at 0). A `<limit>` element without
@@ -461,7 +461,9 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
                                     warnings.push(LoadWarning { link: robot.links[link].name.clone(), message });
                                 }
                                 let (lower, upper) = range;
-                                joints.push(Joint { name: joint.name.clone(), body, lower, upper });
+                                let effort = joint.limit.effort;
+                                let effort = if effort.is_finite() && effort > 0.0 { effort } else { f64::INFINITY };
+                                joints.push(Joint { name: joint.name.clone(), body, lower, upper, effort });
                                 JointCoordinate::Active(joints.len() - 1)
                             }
                         };

@@ -899,6 +899,7 @@ impl<'d> Builder<'d> {
                         body: index,
                         lower: j.lower,
                         upper: j.upper,
+                        effort: f64::INFINITY,
                     });
                     self.bodies.push(Body {
                         name: if k == last {
