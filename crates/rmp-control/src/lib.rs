@@ -71,6 +71,13 @@
 //! presolve off, structural zeros kept, so the sparsity pattern never
 //! changes) and still make a few heap allocations inside clarabel's solve.
 //!
+//! # The torque-level QP
+//! [`TorqueQp`] is the core of a torque-controlled balance controller: joint
+//! torques from weighted acceleration tasks (CoM, `dk_G/dt`, frames, posture)
+//! under the floating base's Newton-Euler equations, held contacts, contact
+//! wrench cones and effort limits, by an exact dual active-set method that
+//! allocates nothing (see [`torque`]).
+//!
 //! # The regulator
 //! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:
 //! capture-point feedback for the CoM, a height hold, damping of `k_G` (and
@@ -86,7 +93,12 @@ pub mod planner;
 pub mod qp;
 mod regulator;
 pub mod swing;
+pub mod torque;
 
 pub use controller::{BalanceController, Contact, ContactKind, ControllerConfig, LevelStatus, TickOutput};
 pub use motion::{DesiredMotion, FrameMotion, MAX_FRAME_MOTIONS};
 pub use regulator::{BalanceRegulator, RegulatorGains};
+pub use torque::{
+    ContactShape, FrameAccelerationTask, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams, TorqueSolution,
+    TorqueState, TorqueTargets,
+};

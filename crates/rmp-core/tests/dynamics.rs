@@ -397,6 +397,10 @@ fn frame_acceleration_bias_matches_finite_differences_of_the_body_twist() {
         let h = 1e-5;
         let fd = (twist_at(h) - twist_at(-h)) / (2.0 * h);
         let err = (fd - nalgebra::DVector::from_column_slice(bias.as_slice())).norm();
-        assert!(err < 1e-7 * (1.0 + bias.norm()), "{name}: |FD - bias| = {err:e}, |bias| = {}", bias.norm());
+        assert!(
+            err < 1e-7 * (1.0 + bias.norm()),
+            "{name}: |FD - bias| = {err:e}, |bias| = {}",
+            bias.norm()
+        );
     }
 }

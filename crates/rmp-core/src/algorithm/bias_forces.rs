@@ -161,7 +161,10 @@ pub fn frame_acceleration_from_dynamics(
         .ok_or_else(|| crate::RmpError::UnknownFrame(format!("#{frame}")))?
         .body;
     let world_acceleration = ws.world_acceleration.get(body).ok_or_else(|| {
-        crate::RmpError::Shape(format!("the workspace has {} bodies, the model more", ws.world_acceleration.len()))
+        crate::RmpError::Shape(format!(
+            "the workspace has {} bodies, the model more",
+            ws.world_acceleration.len()
+        ))
     })?;
     let acceleration = world_acceleration - stack(&Vector3::zeros(), &-gravity);
     Ok(frame_pose(model, ws, frame).inverse_act_twist(&acceleration))

@@ -1,0 +1,289 @@
+//! The torque-level QP on the shipped humanoid, both feet down, seeded random
+//! states: every property is recomputed with rmp-core's dynamics (RNEA, body
+//! Jacobians, the frame acceleration bias), not with the QP's own matrices.
+
+mod common;
+
+use common::Rng;
+use nalgebra::{DVector, Vector3};
+use rmp_control::{
+    ContactShape, FrameAccelerationTask, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams, TorqueState,
+    TorqueTargets,
+};
+use rmp_core::algorithm::{frame_acceleration_from_dynamics, frame_jacobian, inverse_dynamics, GeneralizedMotion};
+use rmp_core::spatial::exp_se3;
+use rmp_core::{Model, RmpError, Se3, Twist, Workspace};
+
+const HALF_LENGTH: f64 = 0.1;
+const HALF_WIDTH: f64 = 0.05;
+const FRICTION: f64 = 0.7;
+const MIN_FORCE: f64 = 5.0;
+
+fn feet(model: &Model) -> Vec<TorqueContact> {
+    ["left_sole", "right_sole"]
+        .iter()
+        .map(|name| TorqueContact {
+            frame: model.frame_id(name).unwrap(),
+            shape: ContactShape::Rectangle {
+                half_length: HALF_LENGTH,
+                half_width: HALF_WIDTH,
+            },
+            friction: FRICTION,
+            min_normal_force: MIN_FORCE,
+        })
+        .collect()
+}
+
+/// A seeded state near the zero pose: joints within a few tenths of a
+/// radian, slow rates, a tilted base.
+struct State {
+    q: Vec<f64>,
+    qdot: Vec<f64>,
+    base: Se3,
+    v0: Twist,
+}
+
+fn random_state(model: &Model, seed: u64) -> State {
+    let mut rng = Rng(seed);
+    let n = model.nq();
+    let q = (0..n)
+        .map(|j| {
+            let (lo, hi) = model.joint_range(j);
+            (0.2 * rng.symmetric()).clamp(lo, hi)
+        })
+        .collect();
+    let qdot = (0..n).map(|_| 0.3 * rng.symmetric()).collect();
+    State {
+        q,
+        qdot,
+        base: exp_se3(&rng.twist(0.1)),
+        v0: rng.twist(0.1),
+    }
+}
+
+fn solve_state(qp: &mut TorqueQp, s: &State, com: Vector3<f64>) -> Result<rmp_control::TorqueSolution, TorqueQpError> {
+    let state = TorqueState {
+        q: &s.q,
+        base: &s.base,
+        qdot: &s.qdot,
+        v0: &s.v0,
+    };
+    let nominal = vec![0.0; s.q.len()];
+    let targets = TorqueTargets {
+        com_acceleration: com,
+        angular_momentum_rate: Vector3::zeros(),
+        nominal_q: &nominal,
+        frames: &[],
+    };
+    qp.solve(&state, &targets).cloned()
+}
+
+#[test]
+fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
+    let model = Model::humanoid();
+    let contacts = feet(&model);
+    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
+    let mut ws = Workspace::new(&model);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let n = model.nq();
+    for seed in 1..=8 {
+        let s = random_state(&model, seed);
+        let sol = solve_state(&mut qp, &s, Vector3::new(0.2, -0.1, 0.0)).unwrap();
+        // Newton-Euler: ID(q, nu, nu_dot) = [0; tau] + sum J_c^T f.
+        let a0 = Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]);
+        let motion = GeneralizedMotion {
+            qdot: &s.qdot,
+            v0: s.v0,
+            qddot: &sol.nu_dot.as_slice()[6..],
+            a0,
+        };
+        let id = inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g)
+            .unwrap()
+            .clone();
+        let mut applied = DVector::zeros(6 + n);
+        applied.rows_mut(6, n).copy_from(&sol.tau);
+        for (c, w) in contacts.iter().zip(&sol.wrenches) {
+            applied += frame_jacobian(&model, &mut ws, &s.q, &s.base, c.frame)
+                .unwrap()
+                .transpose()
+                * w;
+        }
+        let residual = (&id - &applied).norm();
+        assert!(
+            residual < 1e-9 * (1.0 + id.norm()),
+            "seed {seed}: Newton-Euler residual {residual:e}"
+        );
+        // Contacts held: the soles' body accelerations are zero.
+        inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g).unwrap();
+        for c in &contacts {
+            let acc = frame_acceleration_from_dynamics(&model, &ws, c.frame, &g).unwrap();
+            assert!(acc.norm() < 1e-9, "seed {seed}: contact acceleration {acc}");
+        }
+        // Cones: fz >= min, friction (pyramid of mu / sqrt 2 per axis), CoP in
+        // the sole, |tz| <= mu (X + Y) fz.
+        let tol = 1e-8;
+        let mu = FRICTION / std::f64::consts::SQRT_2;
+        for (k, w) in sol.wrenches.iter().enumerate() {
+            let fz = w[5];
+            assert!(fz >= MIN_FORCE - tol, "seed {seed} foot {k}: fz {fz}");
+            assert!(
+                w[3].abs() <= mu * fz + tol && w[4].abs() <= mu * fz + tol,
+                "seed {seed} foot {k}: friction {w}"
+            );
+            let cop = sol.cop[k].unwrap();
+            assert!((cop.x - (-w[1] / fz)).abs() < 1e-12 && (cop.y - w[0] / fz).abs() < 1e-12);
+            assert!(
+                cop.x.abs() <= HALF_LENGTH + tol && cop.y.abs() <= HALF_WIDTH + tol,
+                "seed {seed}: CoP {cop}"
+            );
+            assert!(
+                w[2].abs() <= mu * (HALF_LENGTH + HALF_WIDTH) * fz + tol,
+                "seed {seed}: yaw torque {}",
+                w[2]
+            );
+        }
+        // Effort limits (from the URDF).
+        for (j, joint) in model.joints().iter().enumerate() {
+            assert!(joint.effort.is_finite());
+            assert!(
+                sol.tau[j].abs() <= joint.effort * (1.0 + 1e-9),
+                "seed {seed}: {} tau {}",
+                joint.name,
+                sol.tau[j]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_com_task_is_met_when_it_is_feasible() {
+    // A small CoM acceleration, the only task (no posture, no k_G): the net
+    // contact force gives the CoM acceleration M (c_dd - g) = sum f; it is the
+    // target up to the regularizations' pull (1e-9 here).
+    let model = Model::humanoid();
+    let contacts = feet(&model);
+    let params = TorqueQpParams {
+        posture_weight: 0.0,
+        angular_momentum_weight: 0.0,
+        acceleration_regularization: 1e-9,
+        force_regularization: 1e-9,
+        ..TorqueQpParams::default()
+    };
+    let mut qp = TorqueQp::new(&model, &contacts, params).unwrap();
+    let s = random_state(&model, 3);
+    let target = Vector3::new(0.3, 0.1, -0.2);
+    let sol = solve_state(&mut qp, &s, target).unwrap();
+    // Net external force = M (c_dd - g): the contact forces in world axes.
+    let mut ws = Workspace::new(&model);
+    let mut force = Vector3::zeros();
+    for (c, w) in contacts.iter().zip(&sol.wrenches) {
+        rmp_core::algorithm::forward_kinematics(&model, &mut ws, &s.q, &s.base).unwrap();
+        let pose = rmp_core::algorithm::frame_pose(&model, &ws, c.frame);
+        force += pose.rotation * Vector3::new(w[3], w[4], w[5]);
+    }
+    let com_acc = force / model.total_mass() + Vector3::new(0.0, 0.0, -9.81);
+    assert!(
+        (com_acc - target).norm() < 1e-4,
+        "CoM acceleration {com_acc} vs {target}"
+    );
+}
+
+#[test]
+fn an_impossible_minimum_force_is_infeasible() {
+    let model = Model::humanoid();
+    let mut contacts = feet(&model);
+    for c in &mut contacts {
+        c.min_normal_force = 1e5;
+    }
+    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
+    let s = random_state(&model, 2);
+    assert_eq!(
+        solve_state(&mut qp, &s, Vector3::zeros()).unwrap_err(),
+        TorqueQpError::Infeasible
+    );
+}
+
+#[test]
+fn a_nan_state_is_an_error_naming_it() {
+    let model = Model::humanoid();
+    let mut qp = TorqueQp::new(&model, &feet(&model), TorqueQpParams::default()).unwrap();
+    let mut s = random_state(&model, 4);
+    s.qdot[3] = f64::NAN;
+    match solve_state(&mut qp, &s, Vector3::zeros()) {
+        Err(TorqueQpError::Input(RmpError::InvalidInput(m))) => assert!(m.contains("qdot[3]"), "{m}"),
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    let mut s = random_state(&model, 4);
+    s.v0[0] = f64::INFINITY;
+    assert!(matches!(
+        solve_state(&mut qp, &s, Vector3::zeros()),
+        Err(TorqueQpError::Input(_))
+    ));
+}
+
+#[test]
+fn the_same_input_gives_the_same_bits() {
+    let model = Model::humanoid();
+    let mut qp = TorqueQp::new(&model, &feet(&model), TorqueQpParams::default()).unwrap();
+    let mut other = TorqueQp::new(&model, &feet(&model), TorqueQpParams::default()).unwrap();
+    let s = random_state(&model, 5);
+    let a = solve_state(&mut qp, &s, Vector3::new(0.1, 0.0, 0.0)).unwrap();
+    solve_state(&mut qp, &random_state(&model, 6), Vector3::zeros()).unwrap();
+    let b = solve_state(&mut qp, &s, Vector3::new(0.1, 0.0, 0.0)).unwrap();
+    let c = solve_state(&mut other, &s, Vector3::new(0.1, 0.0, 0.0)).unwrap();
+    for x in [&b, &c] {
+        assert_eq!(
+            a.tau.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            x.tau.as_slice().iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
+
+#[test]
+fn a_lifted_foot_carries_nothing_and_a_frame_task_moves_it() {
+    let model = Model::humanoid();
+    let contacts = feet(&model);
+    let params = TorqueQpParams {
+        posture_weight: 0.0,
+        ..TorqueQpParams::default()
+    };
+    let mut qp = TorqueQp::new(&model, &contacts, params).unwrap();
+    qp.set_contact_active(1, false).unwrap();
+    let s = random_state(&model, 7);
+    let state = TorqueState {
+        q: &s.q,
+        base: &s.base,
+        qdot: &s.qdot,
+        v0: &s.v0,
+    };
+    let nominal = vec![0.0; s.q.len()];
+    let up = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+    let task = FrameAccelerationTask {
+        frame: contacts[1].frame,
+        acceleration: up,
+        angular_weight: 10.0,
+        linear_weight: 10.0,
+    };
+    let targets = TorqueTargets {
+        com_acceleration: Vector3::zeros(),
+        angular_momentum_rate: Vector3::zeros(),
+        nominal_q: &nominal,
+        frames: &[task],
+    };
+    let sol = qp.solve(&state, &targets).unwrap().clone();
+    assert_eq!(sol.wrenches[1].norm(), 0.0);
+    assert!(sol.cop[1].is_none());
+    let mut ws = Workspace::new(&model);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let a0 = Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]);
+    let motion = GeneralizedMotion {
+        qdot: &s.qdot,
+        v0: s.v0,
+        qddot: &sol.nu_dot.as_slice()[6..],
+        a0,
+    };
+    inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g).unwrap();
+    let acc = frame_acceleration_from_dynamics(&model, &ws, contacts[1].frame, &g).unwrap();
+    assert!((acc - up).norm() < 1e-3, "swing foot acceleration {acc}");
+    assert!(qp.set_contact_active(2, true).is_err());
+}
