@@ -195,6 +195,7 @@ fn benches(c: &mut Criterion) {
 
     balance_tick(c, &with_soles);
     balance_tick_swing(c, &with_soles);
+    balance_tick_torque(c);
     reduce_mcap(c);
 }
 
@@ -237,6 +238,49 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
             })
         });
     }
+    g.finish();
+}
+
+/// One solve of the torque-level QP (`rmp_control::TorqueQp`) on the shipped
+/// humanoid, both soles down (10 x 5 cm rectangles), at the zero pose pushed
+/// forward at 0.3 m/s, a CoM acceleration of 0.5 m/s^2 asked.
+fn balance_tick_torque(c: &mut Criterion) {
+    use nalgebra::Vector3;
+    use rmp_control::{ContactShape, TorqueContact, TorqueQp, TorqueQpParams, TorqueState, TorqueTargets};
+    use rmp_core::{Model, Twist};
+    let model = Model::humanoid();
+    let contacts: Vec<TorqueContact> = ["left_sole", "right_sole"]
+        .iter()
+        .map(|name| TorqueContact {
+            frame: model.frame_id(name).unwrap(),
+            shape: ContactShape::Rectangle {
+                half_length: 0.1,
+                half_width: 0.05,
+            },
+            friction: 0.7,
+            min_normal_force: 5.0,
+        })
+        .collect();
+    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
+    let (q, qd, base) = (vec![0.0; model.nq()], vec![0.0; model.nq()], Se3::identity());
+    let push = Twist::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qd,
+        v0: &push,
+    };
+    let targets = TorqueTargets {
+        com_acceleration: Vector3::new(0.5, 0.0, 0.0),
+        angular_momentum_rate: Vector3::zeros(),
+        nominal_q: &q,
+        frames: &[],
+    };
+    qp.solve(&state, &targets).unwrap();
+    let mut g = group(c, "balance_tick_torque");
+    g.bench_function("humanoid", |b| {
+        b.iter(|| black_box(qp.solve(black_box(&state), &targets).unwrap().tau[0]))
+    });
     g.finish();
 }
 

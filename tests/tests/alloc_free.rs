@@ -393,4 +393,45 @@ fn step_planner_ticks_do_not_allocate() {
     });
     assert!(planner.steps_taken() >= 1);
     assert_eq!(n, 0, "a step planner tick allocated");
+
+#[test]
+fn torque_qp_solve_does_not_allocate() {
+    use nalgebra::Vector3;
+    use rmp_control::{ContactShape, TorqueContact, TorqueQp, TorqueQpParams, TorqueState, TorqueTargets};
+    let model = Model::humanoid();
+    let contacts: Vec<TorqueContact> = ["left_sole", "right_sole"]
+        .iter()
+        .map(|name| TorqueContact {
+            frame: model.frame_id(name).unwrap(),
+            shape: ContactShape::Rectangle {
+                half_length: 0.1,
+                half_width: 0.05,
+            },
+            friction: 0.7,
+            min_normal_force: 5.0,
+        })
+        .collect();
+    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
+    let q: Vec<f64> = (0..model.nq()).map(|i| 0.1 * (i as f64).sin()).collect();
+    let qdot: Vec<f64> = (0..model.nq()).map(|i| 0.2 * (i as f64).cos()).collect();
+    let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, -0.02, 0.1, 0.0, 0.0, 0.7));
+    let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qdot,
+        v0: &v0,
+    };
+    let nominal = vec![0.0; model.nq()];
+    let targets = TorqueTargets {
+        com_acceleration: Vector3::new(0.5, -0.2, 0.0),
+        angular_momentum_rate: Vector3::zeros(),
+        nominal_q: &nominal,
+        frames: &[],
+    };
+    qp.solve(&state, &targets).unwrap(); // sizes rmp-core's mass-matrix buffer
+    let n = allocations(|| {
+        qp.solve(&state, &targets).unwrap();
+    });
+    assert_eq!(n, 0, "a torque QP solve allocated {n} times");
 }

@@ -120,11 +120,10 @@ impl DualSolver {
         let mut r_norm = 1.0_f64;
 
         for i in 0..meq {
-            let row = e_rows.row(i);
-            self.direction(row.transpose().as_view());
+            self.direction(e_rows, i);
             let iq = self.active.len();
-            let zn = row.dot(&self.z.transpose());
-            let violation = row.dot(&self.x.transpose()) - e[i];
+            let zn = row_dot(e_rows, i, &self.z);
+            let violation = row_dot(e_rows, i, &self.x) - e[i];
             if zn.abs() <= f64::EPSILON * r_norm {
                 return Err(DualFailure::DependentEqualities);
             }
@@ -148,9 +147,8 @@ impl DualSolver {
                 if self.is_active[i] {
                     continue;
                 }
-                let row = c_rows.row(i);
-                let slack = row.dot(&self.x.transpose()) - c[i];
-                let scale = 1.0 + row.norm();
+                let slack = row_dot(c_rows, i, &self.x) - c[i];
+                let scale = 1.0 + c_rows.row(i).norm();
                 if slack < -FEASIBILITY_TOLERANCE * scale && slack / scale < worst_violation {
                     worst_violation = slack / scale;
                     worst = Some(i);
@@ -161,8 +159,7 @@ impl DualSolver {
             };
             self.u[self.active.len()] = 0.0;
             loop {
-                let row = c_rows.row(p);
-                self.direction(row.transpose().as_view());
+                self.direction(c_rows, p);
                 let iq = self.active.len();
                 // Partial step: the largest that keeps the active
                 // inequalities' multipliers non-negative.
@@ -177,9 +174,9 @@ impl DualSolver {
                         }
                     }
                 }
-                let zn = row.dot(&self.z.transpose());
-                let slack = row.dot(&self.x.transpose()) - c[p];
-                let full = if self.z.norm() > 1e-14 * (1.0 + row.norm()) && zn > 0.0 {
+                let zn = row_dot(c_rows, p, &self.z);
+                let slack = row_dot(c_rows, p, &self.x) - c[p];
+                let full = if self.z.norm() > 1e-14 * (1.0 + c_rows.row(p).norm()) && zn > 0.0 {
                     -slack / zn
                 } else {
                     f64::INFINITY
@@ -210,12 +207,19 @@ impl DualSolver {
         Err(DualFailure::NotConverged)
     }
 
-    /// `d = J^T normal`, the primal step `z = J_2 d_2` and the dual step
-    /// `step_r = R^-1 d_1` for the current active set.
-    fn direction(&mut self, normal: nalgebra::DVectorView<'_, f64>) {
+    /// `d = J^T normal` (the normal: row `i` of `rows`), the primal step
+    /// `z = J_2 d_2` and the dual step `step_r = R^-1 d_1` for the current
+    /// active set.
+    fn direction(&mut self, rows: &DMatrix<f64>, i: usize) {
         let n = self.n;
         let iq = self.active.len();
-        self.d.gemv_tr(1.0, &self.j, &normal, 0.0);
+        for col in 0..n {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += self.j[(k, col)] * rows[(i, k)];
+            }
+            self.d[col] = s;
+        }
         self.z.fill(0.0);
         for col in iq..n {
             let dk = self.d[col];
@@ -329,7 +333,13 @@ impl DualSolver {
         }
     }
 
+    /// The inequality index of an active constraint's id (`None`: an equality).
     fn inequality_slot(&self, id: usize) -> Option<usize> {
         id.checked_sub(self.equality_count)
     }
+}
+
+/// `rows[i, :] . v`, without a temporary.
+fn row_dot(rows: &DMatrix<f64>, i: usize, v: &DVector<f64>) -> f64 {
+    (0..v.len()).map(|k| rows[(i, k)] * v[k]).sum()
 }

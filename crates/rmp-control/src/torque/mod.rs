@@ -648,7 +648,10 @@ impl TorqueQp {
         }
         for j in 0..self.model.nq() {
             let i = self.base_dof + j;
-            let mut tau = self.mass.row(i).dot(&sol.nu_dot.transpose()) + self.bias[i];
+            let mut tau = self.bias[i];
+            for col in 0..nv {
+                tau += self.mass[(i, col)] * sol.nu_dot[col];
+            }
             for (k, c) in self.contacts.iter().enumerate() {
                 let first = 6 - c.shape.wrench_dim();
                 for w in first..6 {
@@ -738,6 +741,64 @@ fn cone_rows(c: &TorqueContact, offset: usize, rows: &mut DMatrix<f64>, rhs: &mu
                 }
             }
             rhs[row] = c.min_normal_force;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rectangle's rows against their definition: the wrench at the
+    /// sole's centre of four corner forces, each in its friction pyramid
+    /// (`|fx|, |fy| <= mu/sqrt(2) fz`), meets every row, and random wrenches
+    /// outside the cone (a CoP past an edge, a yaw torque past the bound for
+    /// forces along the sole) fail one.
+    #[test]
+    fn corner_forces_in_their_pyramids_meet_the_wrench_cone_rows() {
+        let (x, y, friction) = (0.1, 0.05, 0.8);
+        let contact = TorqueContact {
+            frame: 0,
+            shape: ContactShape::Rectangle {
+                half_length: x,
+                half_width: y,
+            },
+            friction,
+            min_normal_force: 0.0,
+        };
+        let mut rows = DMatrix::zeros(17, 6);
+        let mut rhs = DVector::zeros(17);
+        cone_rows(&contact, 0, &mut rows, &mut rhs, 0);
+        let mu = friction / std::f64::consts::SQRT_2;
+        let mut seed = 12345_u64;
+        let mut uniform = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let corners = [(x, y), (x, -y), (-x, y), (-x, -y)];
+        let mut tightest = f64::INFINITY;
+        for _ in 0..2000 {
+            let mut w = Vector6::zeros();
+            for (px, py) in corners {
+                let fz = uniform();
+                // Corner pyramids' edges, often at the boundary.
+                let fx = mu * fz * if uniform() < 0.3 { 1.0 } else { 2.0 * uniform() - 1.0 };
+                let fy = mu * fz * if uniform() < 0.3 { -1.0 } else { 2.0 * uniform() - 1.0 };
+                let (p, f) = (Vector3::new(px, py, 0.0), Vector3::new(fx, fy, fz));
+                let torque = p.cross(&f);
+                w += Vector6::new(torque.x, torque.y, torque.z, f.x, f.y, f.z);
+            }
+            let slack = &rows * w - &rhs;
+            assert!(slack.min() >= -1e-12, "wrench {w} violates row {}", slack.imin());
+            tightest = tightest.min(slack.min() / w[5]);
+        }
+        assert!(tightest < 1e-3, "the rows are loose: least relative slack {tightest}");
+        // Outside: the CoP past the toe, a yaw torque beyond mu (X + Y) fz.
+        for w in [
+            Vector6::new(0.0, -1.01 * x, 0.0, 0.0, 0.0, 1.0),
+            Vector6::new(0.0, 0.0, 1.01 * mu * (x + y), 0.0, 0.0, 1.0),
+        ] {
+            assert!((&rows * w - &rhs).min() < 0.0, "{w} should be outside the cone");
         }
     }
 }
