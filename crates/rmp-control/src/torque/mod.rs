@@ -19,7 +19,7 @@
 //!
 //! Inequalities:
 //! - torque limits `|M_j nu_dot + h_j - J_c,j^T f| <= effort_j` for the joints
-//!   with a finite [`Joint::effort`](rmp_core::Joint);
+//!   with a finite [`Joint::effort`](rmp_core::model::Joint::effort);
 //! - the contact cones ([`ContactShape`]), normal along the frame's `z`.
 //!
 //! Cost: `sum_t w_t |A_t nu_dot + b_t - a_t*|^2` over the tasks of
