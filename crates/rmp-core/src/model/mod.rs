@@ -187,8 +187,8 @@ pub struct Joint {
     /// Upper limit; `+inf` when unlimited.
     pub upper: f64,
     /// Effort limit `|tau| <= effort` (N m or N): URDF's `<limit effort>`;
-    /// `+inf` when unknown (no or a zero `effort`, and MJCF models, whose
-    /// actuator ranges are not read).
+    /// `+inf` when unknown (no or a zero `effort`, a planar joint's
+    /// coordinates, MJCF and OpenSim models, whose actuator ranges are not read).
     pub effort: f64,
 }
 

@@ -630,6 +630,7 @@ fn planar_chain(
             body,
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
+            effort: f64::INFINITY,
         });
         bodies.push(Body {
             name: if k == 2 {

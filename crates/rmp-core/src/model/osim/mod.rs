@@ -357,6 +357,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                     body: 0, // the first body it moves, set below
                     lower,
                     upper,
+                    effort: f64::INFINITY,
                 });
             }
         }
