@@ -393,6 +393,7 @@ fn step_planner_ticks_do_not_allocate() {
     });
     assert!(planner.steps_taken() >= 1);
     assert_eq!(n, 0, "a step planner tick allocated");
+}
 
 #[test]
 fn torque_qp_solve_does_not_allocate() {
