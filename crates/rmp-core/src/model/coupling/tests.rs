@@ -138,12 +138,14 @@ pub(crate) fn spline_coupled_model() -> Model {
             body: 1,
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
+            effort: f64::INFINITY,
         },
         Joint {
             name: "ankle".into(),
             body: 4,
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
+            effort: f64::INFINITY,
         },
     ];
     let frames = vec![
