@@ -273,12 +273,20 @@ fn joint_limits_as_urdf_means_them() {
         limits(r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#, "continuous"),
         (-inf, inf)
     );
-    // effort and velocity are not read (urdfdom requires both, urdf-rs velocity).
+    // velocity is not read (urdfdom and urdf-rs require it): any text loads.
+    // effort is read (the torque QP's limits), absent meaning unlimited.
     assert_eq!(limits(r#"<limit lower="-1" upper="1"/>"#, "revolute"), (-1.0, 1.0));
     assert_eq!(
-        limits(r#"<limit lower="-1" upper="1" effort="x" velocity="NaN"/>"#, "revolute"),
+        limits(r#"<limit lower="-1" upper="1" effort="1" velocity="NaN"/>"#, "revolute"),
         (-1.0, 1.0)
     );
+    // A non-numeric effort is a malformed file, as urdfdom has it.
+    let bad = robot(GOOD, "").replace(
+        r#"<limit lower="-1" upper="1" effort="1" velocity="1"/>"#,
+        r#"<limit lower="-1" upper="1" effort="x" velocity="1"/>"#,
+    );
+    let err = Model::from_urdf_str(&bad, BaseKind::Floating).unwrap_err().to_string();
+    assert!(err.contains("invalid float literal"), "{err}");
 }
 
 #[test]
