@@ -63,7 +63,7 @@ def test_one_configuration_is_not_changed_by_calls_at_another():
 def test_bad_inputs_are_refused():
     """A wrong-length q or a non-rigid base at creation, an unknown frame at a read: InputError."""
     m = rmp.Model.humanoid()
-    with pytest.raises(rmp.InputError, match="length"):
+    with pytest.raises(rmp.InputError, match=r"q must have shape"):
         m.kinematics(np.zeros(m.nq + 1), np.eye(4))
     with pytest.raises(rmp.InputError):
         m.kinematics(np.zeros(m.nq), 2 * np.eye(4))
