@@ -54,6 +54,31 @@ fn benches(c: &mut Criterion) {
         black_box(&ws.world_from_body);
     });
 
+    // The sines and cosines of all joint angles: one libm call per joint
+    // against the batch kernel (`rmp_core::trig`).
+    let mut g = group(c, "sin_cos");
+    for case in &cases {
+        let (mut s, mut co) = (vec![0.0; case.model.nq()], vec![0.0; case.model.nq()]);
+        let mut i = 0usize;
+        g.bench_function(format!("{}/libm", case.id), |b| {
+            b.iter(|| {
+                for (k, x) in black_box(&case.configs[i % case.configs.len()].q).iter().enumerate() {
+                    (s[k], co[k]) = x.sin_cos();
+                }
+                i += 1;
+                black_box((&s, &co));
+            })
+        });
+        g.bench_function(format!("{}/batch", case.id), |b| {
+            b.iter(|| {
+                rmp_core::trig::sin_cos(black_box(&case.configs[i % case.configs.len()].q), &mut s, &mut co);
+                i += 1;
+                black_box((&s, &co));
+            })
+        });
+    }
+    g.finish();
+
     // FK + centroidal CRB inertia + CoM: the centroidal inertia is computed
     // from the world inertia, so one call yields both (the CoM is the world
     // inertia's first moment over the mass; `center_of_mass` alone is below).

@@ -25,6 +25,7 @@ mod linalg;
 pub mod model;
 pub mod pendulum;
 pub mod spatial;
+pub mod trig;
 pub mod validate;
 pub mod workspace;
 
