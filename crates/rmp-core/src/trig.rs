@@ -99,7 +99,22 @@ fn sin_cos_reduced(x: f64) -> (f64, f64) {
 /// `sin[i], cos[i] = sin angles[i], cos angles[i]` for every `i`, to within
 /// one ulp of libm (see the module docs). The three slices must have the
 /// same length; only the common prefix is written otherwise.
+///
+/// The CPU's vector extensions are detected once, at the first call: the
+/// same arithmetic (no fused multiply-adds, so the same bits) runs on AVX2 or
+/// AVX-512 lanes where the machine has them, on SSE2 (x86-64's baseline) or
+/// NEON otherwise.
 pub fn sin_cos(angles: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    sin_cos_dispatched(angles, sin, cos);
+}
+
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
+fn sin_cos_dispatched(angles: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+    sin_cos_lanes(angles, sin, cos);
+}
+
+#[inline(always)]
+fn sin_cos_lanes(angles: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     debug_assert!(angles.len() == sin.len() && angles.len() == cos.len());
     let n = angles.len().min(sin.len()).min(cos.len());
     let (angles, sin, cos) = (&angles[..n], &mut sin[..n], &mut cos[..n]);
@@ -136,6 +151,11 @@ pub fn sin_cos_one(x: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The baseline build of [`sin_cos`]'s loop (no run-time dispatch).
+    fn sin_cos_portable(angles: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+        sin_cos_lanes(angles, sin, cos);
+    }
 
     /// Distance in ulps between `a` and the reference `b`: the number of
     /// doubles between them (both finite, any signs).
@@ -227,6 +247,21 @@ mod tests {
         }
         let (worst, at) = worst_against_libm(&angles);
         assert!(worst <= 1, "{worst} ulps at {at}");
+    }
+
+    /// The dispatched build (AVX2/AVX-512 where this CPU has them) and the
+    /// baseline one give the same bits.
+    #[test]
+    fn the_dispatched_and_the_portable_builds_agree_bit_for_bit() {
+        let angles: Vec<f64> = uniforms(5, 100_003).iter().map(|u| (2.0 * u - 1.0) * 2.0e5).collect();
+        let (mut s1, mut c1) = (vec![0.0; angles.len()], vec![0.0; angles.len()]);
+        let (mut s2, mut c2) = (s1.clone(), c1.clone());
+        sin_cos(&angles, &mut s1, &mut c1);
+        sin_cos_portable(&angles, &mut s2, &mut c2);
+        for i in 0..angles.len() {
+            assert_eq!(s1[i].to_bits(), s2[i].to_bits(), "sin {}", angles[i]);
+            assert_eq!(c1[i].to_bits(), c2[i].to_bits(), "cos {}", angles[i]);
+        }
     }
 
     #[test]
