@@ -20,7 +20,7 @@ use rmp_core::algorithm::{
     bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
     mass_matrix, InertiaFrame,
 };
-use rmp_core::{Se3, Workspace};
+use rmp_core::{GeneralizedAcceleration, RobotState, Se3, Workspace};
 
 fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
     let mut g = c.benchmark_group(name);
@@ -125,10 +125,12 @@ fn benches(c: &mut Criterion) {
             bias_forces(
                 &case.model,
                 ws,
-                black_box(&cfg.q),
-                black_box(&cfg.base),
-                black_box(qdot),
-                &v0,
+                &RobotState {
+                    q: black_box(&cfg.q),
+                    base: black_box(cfg.base),
+                    qdot: black_box(qdot),
+                    v0,
+                },
                 &gravity,
             )
             .unwrap(),
@@ -396,7 +398,14 @@ fn reduce_mcap(c: &mut Criterion) {
     let math = |ws: &mut Workspace| {
         for k in 0..messages as usize {
             let c = &configs[k % configs.len()];
-            black_box(rmp_sample(&model, ws, &c.q, &c.base, &qd, &v0, &qdd, &v0, &ground, None).expect("rmp_sample"));
+            let state = RobotState {
+                q: &c.q,
+                base: c.base,
+                qdot: &qd,
+                v0,
+            };
+            let acceleration = GeneralizedAcceleration { qddot: &qdd, a0: v0 };
+            black_box(rmp_sample(&model, ws, &state, &acceleration, &ground, None).expect("rmp_sample"));
         }
     };
     let mut g = c.benchmark_group("reduce_mcap");

@@ -9,7 +9,7 @@ use libfuzzer_sys::fuzz_target;
 use rmp_core::algorithm::{
     center_of_mass, centroidal_momentum_rate, crb_inertia, equimomental_ellipsoid, forward_kinematics,
 };
-use rmp_core::{InertiaFrame, Model, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, InertiaFrame, Model, RobotState, Se3, Twist, Workspace};
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -28,5 +28,15 @@ fuzz_target!(|data: &[u8]| {
     }
     let _ = center_of_mass(&model, &mut ws, &q, &base);
     let _ = equimomental_ellipsoid(&model, &mut ws, &q, &base);
-    let _ = centroidal_momentum_rate(&model, &mut ws, &q, &base, &ones, &Twist::zeros(), &ones, &Twist::zeros());
+    let moving = RobotState {
+        q: &q,
+        base,
+        qdot: &ones,
+        v0: Twist::zeros(),
+    };
+    let accelerating = GeneralizedAcceleration {
+        qddot: &ones,
+        a0: Twist::zeros(),
+    };
+    let _ = centroidal_momentum_rate(&model, &mut ws, &moving, &accelerating);
 });

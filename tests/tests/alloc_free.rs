@@ -9,7 +9,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use rmp_core::algorithm::*;
-use rmp_core::{InertiaFrame, Model, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, InertiaFrame, Model, RobotState, Se3, Twist, Workspace};
 
 struct CountingAllocator;
 
@@ -74,7 +74,17 @@ fn per_configuration_algorithms_do_not_allocate() {
         sink += com_jacobian(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
         sink += centroidal_momentum_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
         sink += mechanical_connection(&model, &mut ws, &q).unwrap()[(0, 0)];
-        sink += spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap()[0];
+        sink += spatial_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &qdot,
+                v0,
+            },
+        )
+        .unwrap()[0];
         sink += equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap().semi_axes.x;
     });
     assert_eq!(n, 0, "heap allocations in the hot path");
@@ -93,9 +103,13 @@ fn dynamics_do_not_allocate() {
         let base = rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.3, 0.0, 0.1, 0.7));
         let v0 = Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1);
         let gravity = nalgebra::Vector3::new(0.0, 0.0, -9.81);
-        let motion = GeneralizedMotion {
+        let state = RobotState {
+            q: &q,
+            base,
             qdot: &qdot,
             v0,
+        };
+        let acceleration = GeneralizedAcceleration {
             qddot: &qddot,
             a0: Twist::new(0.2, 0.1, -0.3, 0.1, 0.4, 0.2),
         };
@@ -103,8 +117,8 @@ fn dynamics_do_not_allocate() {
         let mut sink = mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
         let count = allocations(|| {
             sink += mass_matrix(&model, &mut ws, &q, &base).unwrap()[(0, 0)];
-            sink += bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap()[0];
-            sink += inverse_dynamics(&model, &mut ws, &q, &base, &motion, &gravity).unwrap()[0];
+            sink += bias_forces(&model, &mut ws, &state, &gravity).unwrap()[0];
+            sink += inverse_dynamics(&model, &mut ws, &state, &acceleration, &gravity).unwrap()[0];
         });
         assert_eq!(count, 0, "heap allocations in the dynamics ({kind:?} base)");
         assert!(sink.is_finite());
@@ -135,56 +149,33 @@ fn the_rmp_reduction_does_not_allocate() {
         None,
     )
     .unwrap();
+    let state = RobotState {
+        q: &q,
+        base,
+        qdot: &qdot,
+        v0,
+    };
+    let acceleration = GeneralizedAcceleration { qddot: &qddot, a0 };
+    // Pulled down at 3 g: flight.
+    let falling = GeneralizedAcceleration {
+        qddot: &qddot,
+        a0: Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -30.0),
+    };
     let mut sink = 0.0;
     let count = allocations(|| {
-        sink += centroidal_momentum(&model, &mut ws, &q, &base, &qdot, &v0).unwrap()[0];
-        sink += centroidal_momentum_rate(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0).unwrap()[0];
-        let c = center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground).unwrap();
+        sink += centroidal_momentum(&model, &mut ws, &state).unwrap()[0];
+        sink += centroidal_momentum_rate(&model, &mut ws, &state, &acceleration).unwrap()[0];
+        let c = center_of_pressure(&model, &mut ws, &state, &acceleration, &ground).unwrap();
         let s = rmp_state(&model, &mut ws, &q, &base, Some(&c.cop), &ground, Some(&previous)).unwrap();
         sink += s.coordinates().iter().sum::<f64>();
-        sink += rmp_sample(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            &qdot,
-            &v0,
-            &qddot,
-            &a0,
-            &ground,
-            Some(&previous),
-        )
-        .unwrap()
-        .state
-        .theta;
-        let s = rmp_state_with_velocity(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            &qdot,
-            &v0,
-            Some(&c.cop),
-            &ground,
-            Some(&previous),
-        )
-        .unwrap();
+        sink += rmp_sample(&model, &mut ws, &state, &acceleration, &ground, Some(&previous))
+            .unwrap()
+            .state
+            .theta;
+        let s = rmp_state_with_velocity(&model, &mut ws, &state, Some(&c.cop), &ground, Some(&previous)).unwrap();
         sink += s.angular_velocity.unwrap().x + s.tilt.x + s.quaternion.w;
-        // Flight (pulled down at 3 g) is a state, not an error: no allocation either.
-        let falling = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -30.0);
-        let f = rmp_sample(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            &qdot,
-            &v0,
-            &qddot,
-            &falling,
-            &ground,
-            Some(&previous),
-        )
-        .unwrap();
+        // Flight is a state, not an error: no allocation either.
+        let f = rmp_sample(&model, &mut ws, &state, &falling, &ground, Some(&previous)).unwrap();
         assert!(f.state.flight && f.contact.is_none());
         sink += f.state.quaternion.w;
         // Errors carry messages (allocated): only the success path is real-time.

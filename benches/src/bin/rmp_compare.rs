@@ -30,7 +30,7 @@ use rmp_core::algorithm::{
     bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
     mass_matrix, InertiaFrame,
 };
-use rmp_core::{BaseKind, Model, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, Model, RobotState, Se3, Twist, Workspace};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -101,8 +101,13 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
     println!("CHECK rmp {id} M_norm {:.12e}", mass.norm());
     let gravity = Vector3::new(0.0, 0.0, -9.81);
     let rest = vec![0.0; model.nq()];
-    let g =
-        bias_forces(model, &mut ws, &c0.q, &c0.base, &rest, &Twist::zeros(), &gravity).map_err(|e| e.to_string())?;
+    let at_rest = RobotState {
+        q: &c0.q,
+        base: c0.base,
+        qdot: &rest,
+        v0: Twist::zeros(),
+    };
+    let g = bias_forces(model, &mut ws, &at_rest, &gravity).map_err(|e| e.to_string())?;
     println!("CHECK rmp {id} g_norm {:.12e}", g.norm());
 
     let budget = TimingBudget {
@@ -178,15 +183,13 @@ fn time(urdf: &Path, configs_path: &Path) -> Result<(), String> {
         "bias_forces",
         time_per_call(&budget, |i| {
             let c = &configs[i % nc];
-            let h = bias_forces(
-                model,
-                &mut ws,
-                black_box(&c.q),
-                black_box(&c.base),
-                &qdot,
-                &v0,
-                &gravity,
-            );
+            let state = RobotState {
+                q: black_box(&c.q),
+                base: black_box(c.base),
+                qdot: &qdot,
+                v0,
+            };
+            let h = bias_forces(model, &mut ws, &state, &gravity);
             black_box(h.unwrap());
         }),
     );

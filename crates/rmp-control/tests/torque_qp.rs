@@ -10,9 +10,9 @@ use rmp_control::{
     ContactShape, FrameAccelerationTask, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams, TorqueState,
     TorqueTargets,
 };
-use rmp_core::algorithm::{frame_acceleration_from_dynamics, frame_jacobian, inverse_dynamics, GeneralizedMotion};
+use rmp_core::algorithm::{frame_acceleration_from_dynamics, frame_jacobian, inverse_dynamics};
 use rmp_core::spatial::exp_se3;
-use rmp_core::{Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 const HALF_LENGTH: f64 = 0.1;
 const HALF_WIDTH: f64 = 0.05;
@@ -61,6 +61,16 @@ fn random_state(model: &Model, seed: u64) -> State {
     }
 }
 
+/// `s` as rmp-core's algorithms take it.
+fn robot_state(s: &State) -> RobotState<'_> {
+    RobotState {
+        q: &s.q,
+        base: s.base,
+        qdot: &s.qdot,
+        v0: s.v0,
+    }
+}
+
 fn solve_state(qp: &mut TorqueQp, s: &State, com: Vector3<f64>) -> Result<rmp_control::TorqueSolution, TorqueQpError> {
     let state = TorqueState {
         q: &s.q,
@@ -91,13 +101,11 @@ fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
         let sol = solve_state(&mut qp, &s, Vector3::new(0.2, -0.1, 0.0)).unwrap();
         // Newton-Euler: ID(q, nu, nu_dot) = [0; tau] + sum J_c^T f.
         let a0 = Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]);
-        let motion = GeneralizedMotion {
-            qdot: &s.qdot,
-            v0: s.v0,
+        let acceleration = GeneralizedAcceleration {
             qddot: &sol.nu_dot.as_slice()[6..],
             a0,
         };
-        let id = inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g)
+        let id = inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g)
             .unwrap()
             .clone();
         let mut applied = DVector::zeros(6 + n);
@@ -114,7 +122,7 @@ fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
             "seed {seed}: Newton-Euler residual {residual:e}"
         );
         // Contacts held: the soles' body accelerations are zero.
-        inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g).unwrap();
+        inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g).unwrap();
         for c in &contacts {
             let acc = frame_acceleration_from_dynamics(&model, &ws, c.frame, &g).unwrap();
             assert!(acc.norm() < 1e-9, "seed {seed}: contact acceleration {acc}");
@@ -276,13 +284,11 @@ fn a_lifted_foot_carries_nothing_and_a_frame_task_moves_it() {
     let mut ws = Workspace::new(&model);
     let g = Vector3::new(0.0, 0.0, -9.81);
     let a0 = Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]);
-    let motion = GeneralizedMotion {
-        qdot: &s.qdot,
-        v0: s.v0,
+    let acceleration = GeneralizedAcceleration {
         qddot: &sol.nu_dot.as_slice()[6..],
         a0,
     };
-    inverse_dynamics(&model, &mut ws, &s.q, &s.base, &motion, &g).unwrap();
+    inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g).unwrap();
     let acc = frame_acceleration_from_dynamics(&model, &ws, contacts[1].frame, &g).unwrap();
     assert!((acc - up).norm() < 1e-3, "swing foot acceleration {acc}");
     assert!(qp.set_contact_active(2, true).is_err());

@@ -10,7 +10,7 @@ use rmp_core::algorithm::{
     center_of_mass, centroidal_momentum, centroidal_momentum_matrix, centroidal_momentum_rate, crb_inertia,
 };
 use rmp_core::spatial::{exp_se3, log_se3, stack};
-use rmp_core::{BaseKind, InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 /// A state `(q, T0, qdot, v0)` with its accelerations `(qddot, a0)`.
 struct State {
@@ -20,6 +20,24 @@ struct State {
     v0: Twist,
     qddot: Vec<f64>,
     a0: Twist,
+}
+
+impl State {
+    fn robot(&self) -> RobotState<'_> {
+        RobotState {
+            q: &self.q,
+            base: self.base,
+            qdot: &self.qdot,
+            v0: self.v0,
+        }
+    }
+
+    fn acceleration(&self) -> GeneralizedAcceleration<'_> {
+        GeneralizedAcceleration {
+            qddot: &self.qddot,
+            a0: self.a0,
+        }
+    }
 }
 
 fn random_state(rng: &mut Rng, model: &Model, speed: f64, accel: f64) -> State {
@@ -80,7 +98,7 @@ fn momentum_equals_the_momentum_matrix_times_the_velocity() {
     let mut worst: f64 = 0.0;
     for _ in 0..10 {
         let s = random_state(&mut rng, &model, 1.5, 0.0);
-        let h = centroidal_momentum(&model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0).unwrap();
+        let h = centroidal_momentum(&model, &mut ws, &s.robot()).unwrap();
         let velocity = DVector::from_iterator(model.nv(), s.v0.iter().chain(&s.qdot).copied());
         let ag = centroidal_momentum_matrix(&model, &mut ws, &s.q, &s.base).unwrap();
         let expected: Vector6<f64> = (ag * velocity).fixed_rows::<6>(0).into_owned();
@@ -101,7 +119,7 @@ fn momentum_equals_the_sum_of_link_momenta_from_fd_twists() {
         let dir = DVector::from_iterator(model.nv(), s.v0.iter().chain(&s.qdot).copied());
         let c = center_of_mass(&model, &mut ws, &s.q, &s.base).unwrap();
         let expected = fd_momentum_about(&model, &s.q, &s.base, &dir, &c);
-        let h = centroidal_momentum(&model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0).unwrap();
+        let h = centroidal_momentum(&model, &mut ws, &s.robot()).unwrap();
         worst = worst.max(rel(&h, &expected));
     }
     println!("h_G vs FD link momenta: worst relative error {worst:.2e}");
@@ -112,8 +130,28 @@ fn momentum_equals_the_sum_of_link_momenta_from_fd_twists() {
 fn fd_rate(model: &Model, ws: &mut Workspace, s: &State, tau: f64) -> Vector6<f64> {
     let (qp, bp, qdp, vp) = along(s, tau);
     let (qm, bm, qdm, vm) = along(s, -tau);
-    let hp = centroidal_momentum(model, ws, &qp, &bp, &qdp, &vp).unwrap();
-    let hm = centroidal_momentum(model, ws, &qm, &bm, &qdm, &vm).unwrap();
+    let hp = centroidal_momentum(
+        model,
+        ws,
+        &RobotState {
+            q: &qp,
+            base: bp,
+            qdot: &qdp,
+            v0: vp,
+        },
+    )
+    .unwrap();
+    let hm = centroidal_momentum(
+        model,
+        ws,
+        &RobotState {
+            q: &qm,
+            base: bm,
+            qdot: &qdm,
+            v0: vm,
+        },
+    )
+    .unwrap();
     (hp - hm) / (2.0 * tau)
 }
 
@@ -123,7 +161,7 @@ fn check_rate_against_fd(model: &Model, seed: u64, samples: usize) -> f64 {
     let mut worst: f64 = 0.0;
     for _ in 0..samples {
         let s = random_state(&mut rng, model, 1.5, 2.0);
-        let rate = centroidal_momentum_rate(model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0, &s.qddot, &s.a0).unwrap();
+        let rate = centroidal_momentum_rate(model, &mut ws, &s.robot(), &s.acceleration()).unwrap();
         // A fixed base stays at T0 whatever v0 and a0 say (they are ignored).
         let s = if model.is_floating() {
             s
@@ -181,7 +219,7 @@ fn rate_matches_central_differences_with_mimic_and_prismatic_joints() {
     let s = random_state(&mut rng, &model, 1.5, 0.0);
     let dir = DVector::from_iterator(model.nv(), s.v0.iter().chain(&s.qdot).copied());
     let c = center_of_mass(&model, &mut ws, &s.q, &s.base).unwrap();
-    let h = centroidal_momentum(&model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0).unwrap();
+    let h = centroidal_momentum(&model, &mut ws, &s.robot()).unwrap();
     assert!(rel(&h, &fd_momentum_about(&model, &s.q, &s.base, &dir, &c)) < 1e-7);
 }
 
@@ -200,7 +238,7 @@ fn linear_momentum_rate_is_mass_times_the_com_acceleration() {
             center_of_mass(&model, &mut ws, &q, &base).unwrap()
         };
         let accel = (com(tau) - 2.0 * com(0.0) + com(-tau)) / (tau * tau);
-        let rate = centroidal_momentum_rate(&model, &mut ws, &s.q, &s.base, &s.qdot, &s.v0, &s.qddot, &s.a0).unwrap();
+        let rate = centroidal_momentum_rate(&model, &mut ws, &s.robot(), &s.acceleration()).unwrap();
         let dl = Vector3::new(rate[3], rate[4], rate[5]);
         let expected = accel * model.total_mass();
         worst = worst.max((dl - expected).norm() / expected.norm().max(1.0));
@@ -229,10 +267,17 @@ fn a_rigid_robot_spinning_about_its_com_obeys_euler_equations() {
         let w_dot = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 5.0;
         let v0 = base.inverse_act_twist(&stack(&omega, &c.cross(&omega)));
         let a0 = base.inverse_act_twist(&stack(&w_dot, &c.cross(&w_dot)));
-        let h = centroidal_momentum(&model, &mut ws, &q, &base, &zeros, &v0).unwrap();
+        let rigid = RobotState {
+            q: &q,
+            base,
+            qdot: &zeros,
+            v0,
+        };
+        let h = centroidal_momentum(&model, &mut ws, &rigid).unwrap();
         let expected_h = stack(&(ig * omega), &Vector3::zeros());
         assert!(rel(&h, &expected_h) < 1e-12, "{h} vs {expected_h}");
-        let rate = centroidal_momentum_rate(&model, &mut ws, &q, &base, &zeros, &v0, &zeros, &a0).unwrap();
+        let spin_up = GeneralizedAcceleration { qddot: &zeros, a0 };
+        let rate = centroidal_momentum_rate(&model, &mut ws, &rigid, &spin_up).unwrap();
         let expected = stack(&(ig * w_dot + omega.cross(&(ig * omega))), &Vector3::zeros());
         assert!(rel(&rate, &expected) < 1e-12, "{rate} vs {expected}");
     }
@@ -257,7 +302,18 @@ fn torque_free_tumbling_keeps_the_angular_momentum() {
     let (c_dot, a) = (Vector3::new(0.3, -0.1, 0.8), Vector3::new(0.0, 0.0, -9.81));
     let v0 = base.inverse_act_twist(&stack(&omega, &(c_dot + c.cross(&omega))));
     let a0 = base.inverse_act_twist(&stack(&w_dot, &(a + c_dot.cross(&omega) + c.cross(&w_dot))));
-    let rate = centroidal_momentum_rate(&model, &mut ws, &q, &base, &zeros, &v0, &zeros, &a0).unwrap();
+    let rate = centroidal_momentum_rate(
+        &model,
+        &mut ws,
+        &RobotState {
+            q: &q,
+            base,
+            qdot: &zeros,
+            v0,
+        },
+        &GeneralizedAcceleration { qddot: &zeros, a0 },
+    )
+    .unwrap();
     let expected = stack(&Vector3::zeros(), &(a * model.total_mass()));
     assert!((rate - expected).norm() < 1e-10 * expected.norm(), "{rate}");
 }
@@ -272,33 +328,94 @@ fn bad_inputs_are_errors() {
     nan[5] = f64::NAN;
     let short = vec![0.0; n - 1];
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &nan, &base, &z, &v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &nan,
+                base,
+                qdot: &z,
+                v0: v
+            }
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &short, &base, &z, &v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &short,
+                base,
+                qdot: &z,
+                v0: v
+            }
+        ),
         Err(RmpError::Shape(_))
     ));
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &z, &base, &nan, &v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &nan,
+                v0: v
+            }
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &z, &base, &short, &v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &short,
+                v0: v
+            }
+        ),
         Err(RmpError::Shape(_))
     ));
     let bad_v = Twist::new(0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0);
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &z, &base, &z, &bad_v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &z,
+                v0: bad_v
+            }
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     let bad_base = Se3::from_translation(Vector3::new(f64::INFINITY, 0.0, 0.0));
     assert!(matches!(
-        centroidal_momentum(&model, &mut ws, &z, &bad_base, &z, &v),
+        centroidal_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base: bad_base,
+                qdot: &z,
+                v0: v
+            }
+        ),
         Err(RmpError::InvalidInput(_))
     ));
-    let rate =
-        |ws: &mut Workspace, qdd: &[f64], a: &Twist| centroidal_momentum_rate(&model, ws, &z, &base, &z, &v, qdd, a);
+    let rest = RobotState {
+        q: &z,
+        base,
+        qdot: &z,
+        v0: v,
+    };
+    let rate = |ws: &mut Workspace, qddot: &[f64], a0: &Twist| {
+        centroidal_momentum_rate(&model, ws, &rest, &GeneralizedAcceleration { qddot, a0: *a0 })
+    };
     assert!(matches!(rate(&mut ws, &nan, &v), Err(RmpError::InvalidInput(_))));
     assert!(matches!(rate(&mut ws, &short, &v), Err(RmpError::Shape(_))));
     assert!(matches!(rate(&mut ws, &z, &bad_v), Err(RmpError::InvalidInput(_))));
@@ -306,7 +423,7 @@ fn bad_inputs_are_errors() {
     let other = Model::from_urdf_str(MIMIC_URDF, BaseKind::Floating).unwrap();
     let mut other_ws = Workspace::new(&other);
     assert!(matches!(
-        centroidal_momentum(&model, &mut other_ws, &z, &base, &z, &v),
+        centroidal_momentum(&model, &mut other_ws, &rest),
         Err(RmpError::Shape(_))
     ));
 }

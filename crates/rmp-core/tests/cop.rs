@@ -10,7 +10,7 @@ use rmp_core::algorithm::{
     center_of_mass, center_of_pressure, centroidal_momentum, crb_inertia, ContactWrench, Ground,
 };
 use rmp_core::spatial::{exp_se3, stack};
-use rmp_core::{InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 const G: f64 = 9.81;
 
@@ -22,7 +22,22 @@ fn still_cop(
     ground: &Ground,
 ) -> rmp_core::Result<ContactWrench> {
     let z = vec![0.0; model.nq()];
-    center_of_pressure(model, ws, q, base, &z, &Twist::zeros(), &z, &Twist::zeros(), ground)
+    let still = RobotState {
+        q,
+        base: *base,
+        qdot: &z,
+        v0: Twist::zeros(),
+    };
+    center_of_pressure(
+        model,
+        ws,
+        &still,
+        &GeneralizedAcceleration {
+            qddot: &z,
+            a0: Twist::zeros(),
+        },
+        ground,
+    )
 }
 
 #[test]
@@ -108,7 +123,19 @@ fn a_translating_rigid_robot_follows_the_zmp_formula() {
         let v_lin = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric());
         let a_lin = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * 3.0;
         let (v0, a0) = (stack(&Vector3::zeros(), &v_lin), stack(&Vector3::zeros(), &a_lin));
-        let c = center_of_pressure(&model, &mut ws, &q, &base, &z, &v0, &z, &a0, &Ground::default()).unwrap();
+        let c = center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &z,
+                v0,
+            },
+            &GeneralizedAcceleration { qddot: &z, a0 },
+            &Ground::default(),
+        )
+        .unwrap();
         let com = brute_com(&model, &q, &base);
         let acc = base.rotation * a_lin;
         let x = com.x - com.z * acc.x / (acc.z + G);
@@ -144,7 +171,19 @@ fn a_spinning_rigid_robot_shifts_the_cop_by_its_angular_momentum_rate() {
         let v0 = base.inverse_act_twist(&stack(&omega, &com.cross(&omega)));
         let a0 = base.inverse_act_twist(&stack(&w_dot, &com.cross(&w_dot)));
         let ground = Ground::flat(-0.3);
-        let c = center_of_pressure(&model, &mut ws, &q, &base, &z, &v0, &z, &a0, &ground).unwrap();
+        let c = center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &z,
+                v0,
+            },
+            &GeneralizedAcceleration { qddot: &z, a0 },
+            &ground,
+        )
+        .unwrap();
         let dk = ig * w_dot + omega.cross(&(ig * omega));
         let expected = Vector3::new(com.x - dk.y / (m * G), com.y + dk.x / (m * G), -0.3);
         assert!((c.cop - expected).norm() < 1e-12, "{} vs {expected}", c.cop);
@@ -164,15 +203,17 @@ fn free_fall_has_no_cop() {
         // At rest, the base accelerating with gravity: a0 = [0; R0^T g].
         let g = Ground::default().gravity;
         let a0 = stack(&Vector3::zeros(), &(base.rotation.transpose() * g));
+        let at_rest = RobotState {
+            q: &q,
+            base,
+            qdot: &z,
+            v0: Twist::zeros(),
+        };
         let r = center_of_pressure(
             &model,
             &mut ws,
-            &q,
-            &base,
-            &z,
-            &Twist::zeros(),
-            &z,
-            &a0,
+            &at_rest,
+            &GeneralizedAcceleration { qddot: &z, a0 },
             &Ground::default(),
         );
         match r {
@@ -186,12 +227,8 @@ fn free_fall_has_no_cop() {
             center_of_pressure(
                 &model,
                 &mut ws,
-                &q,
-                &base,
-                &z,
-                &Twist::zeros(),
-                &z,
-                &a0,
+                &at_rest,
+                &GeneralizedAcceleration { qddot: &z, a0 },
                 &Ground::default()
             ),
             Err(RmpError::Undefined(_))
@@ -227,7 +264,19 @@ fn the_cop_balances_the_fd_momentum_rate_on_a_tilted_offset_plane() {
             height: 0.5 * rng.symmetric(),
         };
         let n = ground.normal.normalize();
-        let c = match center_of_pressure(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0, &ground) {
+        let robot = RobotState {
+            q: &q,
+            base,
+            qdot: &qdot,
+            v0,
+        };
+        let c = match center_of_pressure(
+            &model,
+            &mut ws,
+            &robot,
+            &GeneralizedAcceleration { qddot: &qddot, a0 },
+            &ground,
+        ) {
             Ok(c) => c,
             Err(RmpError::Undefined(_)) => continue, // a random state may not push
             Err(e) => panic!("{e}"),
@@ -238,7 +287,17 @@ fn the_cop_balances_the_fd_momentum_rate_on_a_tilted_offset_plane() {
             let qdt: Vec<f64> = (0..n_q).map(|j| qdot[j] + t * qddot[j]).collect();
             let bt = base * exp_se3(&(v0 * t + a0 * (0.5 * t * t)));
             (
-                centroidal_momentum(&model, &mut ws, &qt, &bt, &qdt, &(v0 + a0 * t)).unwrap(),
+                centroidal_momentum(
+                    &model,
+                    &mut ws,
+                    &RobotState {
+                        q: &qt,
+                        base: bt,
+                        qdot: &qdt,
+                        v0: v0 + a0 * t,
+                    },
+                )
+                .unwrap(),
                 brute_com(&model, &qt, &bt),
             )
         };
@@ -298,20 +357,64 @@ fn bad_inputs_are_errors() {
     let mut nan = z.clone();
     nan[0] = f64::NAN;
     assert!(matches!(
-        center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &short, &v, &g),
+        center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &z,
+                v0: v
+            },
+            &GeneralizedAcceleration { qddot: &short, a0: v },
+            &g
+        ),
         Err(RmpError::Shape(_))
     ));
     assert!(matches!(
-        center_of_pressure(&model, &mut ws, &z, &base, &nan, &v, &z, &v, &g),
+        center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &nan,
+                v0: v
+            },
+            &GeneralizedAcceleration { qddot: &z, a0: v },
+            &g
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     assert!(matches!(
-        center_of_pressure(&model, &mut ws, &short, &base, &z, &v, &z, &v, &g),
+        center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &short,
+                base,
+                qdot: &z,
+                v0: v
+            },
+            &GeneralizedAcceleration { qddot: &z, a0: v },
+            &g
+        ),
         Err(RmpError::Shape(_))
     ));
     let bad_a = Twist::new(f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0);
     assert!(matches!(
-        center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &z, &bad_a, &g),
+        center_of_pressure(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &z,
+                base,
+                qdot: &z,
+                v0: v
+            },
+            &GeneralizedAcceleration { qddot: &z, a0: bad_a },
+            &g
+        ),
         Err(RmpError::InvalidInput(_))
     ));
 }

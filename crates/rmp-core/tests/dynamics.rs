@@ -11,10 +11,9 @@ use common::*;
 use nalgebra::{Cholesky, DMatrix, DVector, Vector3};
 use rmp_core::algorithm::{
     bias_forces, center_of_mass, centroidal_momentum_rate, frame_jacobian, inverse_dynamics, mass_matrix,
-    GeneralizedMotion,
 };
 use rmp_core::spatial::{ad, exp_se3, stack};
-use rmp_core::{BaseKind, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 /// Mimic joints: `b` follows `a` in `a`'s subtree (ratio -2, offset 0.3), `e`
 /// follows `a` in another branch (ratio 0.5) behind a fixed joint and a
@@ -220,9 +219,19 @@ fn bias_forces_satisfy_the_lagrangian_equations() {
             } else {
                 rng.twist(1.0)
             };
-            let h = bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &GRAVITY)
-                .unwrap()
-                .clone();
+            let h = bias_forces(
+                &model,
+                &mut ws,
+                &RobotState {
+                    q: &q,
+                    base,
+                    qdot: &qdot,
+                    v0,
+                },
+                &GRAVITY,
+            )
+            .unwrap()
+            .clone();
             let expected = lagrangian_bias(&model, &mut ws, &q, &base, &nu);
             worst = worst.max(rel(&h, &expected));
         }
@@ -249,17 +258,21 @@ fn inverse_dynamics_is_mass_matrix_times_acceleration_plus_bias() {
                 }
             };
             let (qdot, qddot) = (joints(&nu), joints(&accel));
-            let motion = GeneralizedMotion {
+            let state = RobotState {
+                q: &q,
+                base,
                 qdot: &qdot,
                 v0: base_part(&nu),
+            };
+            let acceleration = GeneralizedAcceleration {
                 qddot: &qddot,
                 a0: base_part(&accel),
             };
-            let tau = inverse_dynamics(&model, &mut ws, &q, &base, &motion, &GRAVITY)
+            let tau = inverse_dynamics(&model, &mut ws, &state, &acceleration, &GRAVITY)
                 .unwrap()
                 .clone();
             let m = mass_matrix(&model, &mut ws, &q, &base).unwrap().clone();
-            let h = bias_forces(&model, &mut ws, &q, &base, &qdot, &motion.v0, &GRAVITY).unwrap();
+            let h = bias_forces(&model, &mut ws, &state, &GRAVITY).unwrap();
             let expected = m * accel + h;
             assert!(
                 rel(&tau, &expected) < 1e-12,
@@ -284,13 +297,14 @@ fn floating_base_rows_are_the_momentum_rate_minus_gravity() {
             let qdot: Vec<f64> = (0..model.nq()).map(|_| rng.symmetric()).collect();
             let qddot: Vec<f64> = (0..model.nq()).map(|_| 2.0 * rng.symmetric()).collect();
             let (v0, a0) = (rng.twist(1.0), rng.twist(2.0));
-            let motion = GeneralizedMotion {
+            let state = RobotState {
+                q: &q,
+                base,
                 qdot: &qdot,
                 v0,
-                qddot: &qddot,
-                a0,
             };
-            let tau = inverse_dynamics(&model, &mut ws, &q, &base, &motion, &GRAVITY).unwrap();
+            let acceleration = GeneralizedAcceleration { qddot: &qddot, a0 };
+            let tau = inverse_dynamics(&model, &mut ws, &state, &acceleration, &GRAVITY).unwrap();
             let wrench = base.act_wrench(&tau.fixed_rows::<6>(0).into_owned());
             let com = center_of_mass(&model, &mut ws, &q, &base).unwrap();
             let force = Vector3::new(wrench[3], wrench[4], wrench[5]);
@@ -298,7 +312,7 @@ fn floating_base_rows_are_the_momentum_rate_minus_gravity() {
                 &(Vector3::new(wrench[0], wrench[1], wrench[2]) - com.cross(&force)),
                 &force,
             );
-            let rate = centroidal_momentum_rate(&model, &mut ws, &q, &base, &qdot, &v0, &qddot, &a0).unwrap();
+            let rate = centroidal_momentum_rate(&model, &mut ws, &state, &acceleration).unwrap();
             let expected = rate - stack(&Vector3::zeros(), &(GRAVITY * model.total_mass()));
             assert!((about_com - expected).norm() < 1e-10 * expected.norm().max(1.0));
         }
@@ -322,39 +336,82 @@ fn bad_inputs_are_errors() {
         Err(RmpError::Shape(_))
     ));
     assert!(matches!(
-        bias_forces(&model, &mut ws, &q, &base, &nan, &v0, &GRAVITY),
+        bias_forces(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &nan,
+                v0
+            },
+            &GRAVITY
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     assert!(matches!(
-        bias_forces(&model, &mut ws, &q, &base, &ok[1..], &v0, &GRAVITY),
+        bias_forces(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &ok[1..],
+                v0
+            },
+            &GRAVITY
+        ),
         Err(RmpError::Shape(_))
     ));
     let bad_twist = Twist::new(0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0);
     assert!(matches!(
-        bias_forces(&model, &mut ws, &q, &base, &ok, &bad_twist, &GRAVITY),
+        bias_forces(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &ok,
+                v0: bad_twist
+            },
+            &GRAVITY
+        ),
         Err(RmpError::InvalidInput(_))
     ));
     assert!(matches!(
-        bias_forces(&model, &mut ws, &q, &base, &ok, &v0, &Vector3::new(0.0, f64::NAN, 0.0)),
+        bias_forces(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &ok,
+                v0
+            },
+            &Vector3::new(0.0, f64::NAN, 0.0)
+        ),
         Err(RmpError::InvalidInput(_))
     ));
-    let motion = GeneralizedMotion {
+    let state = RobotState {
+        q: &q,
+        base,
         qdot: &ok,
         v0,
+    };
+    let nan_qddot = GeneralizedAcceleration {
         qddot: &nan,
         a0: Twist::zeros(),
     };
     assert!(matches!(
-        inverse_dynamics(&model, &mut ws, &q, &base, &motion, &GRAVITY),
+        inverse_dynamics(&model, &mut ws, &state, &nan_qddot, &GRAVITY),
         Err(RmpError::InvalidInput(_))
     ));
-    let motion = GeneralizedMotion {
+    let bad_a0 = GeneralizedAcceleration {
         qddot: &ok,
         a0: bad_twist,
-        ..motion
     };
     assert!(matches!(
-        inverse_dynamics(&model, &mut ws, &q, &base, &motion, &GRAVITY),
+        inverse_dynamics(&model, &mut ws, &state, &bad_a0, &GRAVITY),
         Err(RmpError::InvalidInput(_))
     ));
     // A workspace made for the floating-base model has the wrong sizes for the fixed one.
@@ -362,7 +419,17 @@ fn bad_inputs_are_errors() {
     let err = mass_matrix(&fixed, &mut ws, &q, &base).unwrap_err();
     assert!(matches!(err, RmpError::Shape(_)), "{err}");
     assert!(matches!(
-        bias_forces(&fixed, &mut ws, &q, &base, &ok, &v0, &GRAVITY),
+        bias_forces(
+            &fixed,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &ok,
+                v0
+            },
+            &GRAVITY
+        ),
         Err(RmpError::Shape(_))
     ));
 }
@@ -387,7 +454,18 @@ fn frame_acceleration_bias_matches_finite_differences_of_the_body_twist() {
     nu.rows_mut(6, n).copy_from_slice(&qdot);
     for name in ["left_sole", "right_hand", "head"] {
         let frame = model.frame_id(name).unwrap();
-        bias_forces(&model, &mut ws, &q, &base, &qdot, &v0, &gravity).unwrap();
+        bias_forces(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &qdot,
+                v0,
+            },
+            &gravity,
+        )
+        .unwrap();
         let bias = frame_acceleration_from_dynamics(&model, &ws, frame, &gravity).unwrap();
         let mut twist_at = |t: f64| {
             let qt: Vec<f64> = q.iter().zip(&qdot).map(|(a, b)| a + t * b).collect();

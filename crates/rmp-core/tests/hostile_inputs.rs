@@ -15,7 +15,7 @@ use rmp_core::algorithm::crb_inertia_jacobian::{
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::*;
 use rmp_core::model::{MAX_URDF_BYTES, MAX_XML_DEPTH};
-use rmp_core::{BaseKind, InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 const LINK: &str = r#"<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
 
@@ -358,7 +358,17 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
         assert_eq!(com_jacobian(&model, &mut ws, &q, &base).unwrap().ncols(), N + 6);
         // The dynamics' passes are loops too (the mass matrix, 20006^2, is left out).
         let gravity = Vector3::new(0.0, 0.0, -9.81);
-        let h = bias_forces(&model, &mut ws, &q, &base, &z, &Twist::zeros(), &gravity).unwrap();
+        let rest = RobotState {
+            q: &q,
+            base,
+            qdot: &z,
+            v0: Twist::zeros(),
+        };
+        let still = GeneralizedAcceleration {
+            qddot: &z,
+            a0: Twist::zeros(),
+        };
+        let h = bias_forces(&model, &mut ws, &rest, &gravity).unwrap();
         assert!(h.len() == N + 6 && h.iter().all(|x| x.is_finite()));
         assert_eq!(frame_jacobian(&model, &mut ws, &q, &base, tip).unwrap().ncols(), N + 6);
         assert_eq!(
@@ -366,29 +376,21 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
             N + 6
         );
         assert_eq!(mechanical_connection(&model, &mut ws, &q).unwrap().ncols(), N);
-        let v0 = Twist::new(0.0, 0.0, 0.1, 0.2, 0.0, 0.0);
-        assert!(spatial_momentum(&model, &mut ws, &q, &base, &v0, &z)
+        let moving = RobotState {
+            v0: Twist::new(0.0, 0.0, 0.1, 0.2, 0.0, 0.0),
+            ..rest
+        };
+        assert!(spatial_momentum(&model, &mut ws, &moving)
             .unwrap()
             .iter()
             .all(|x| x.is_finite()));
-        assert!(centroidal_momentum(&model, &mut ws, &q, &base, &z, &v0)
+        assert!(centroidal_momentum(&model, &mut ws, &moving)
             .unwrap()
             .iter()
             .all(|x| x.is_finite()));
-        let dh = centroidal_momentum_rate(&model, &mut ws, &q, &base, &z, &v0, &z, &Twist::zeros()).unwrap();
+        let dh = centroidal_momentum_rate(&model, &mut ws, &moving, &still).unwrap();
         assert!(dh.iter().all(|x| x.is_finite()));
-        let cop = center_of_pressure(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            &z,
-            &Twist::zeros(),
-            &z,
-            &Twist::zeros(),
-            &Ground::default(),
-        )
-        .unwrap();
+        let cop = center_of_pressure(&model, &mut ws, &rest, &still, &Ground::default()).unwrap();
         assert!(cop.cop.iter().all(|x| x.is_finite()));
         let e = equimomental_ellipsoid(&model, &mut ws, &q, &base).unwrap();
         assert!(e.semi_axes.iter().all(|x| x.is_finite() && *x > 0.0));

@@ -10,7 +10,7 @@ use rmp_core::algorithm::{
     crb_inertia_jacobian::crb_inertia_jacobian, equimomental_ellipsoid, forward_kinematics, frame_jacobian, frame_pose,
     rmp_state, Ground,
 };
-use rmp_core::{BaseKind, InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, InertiaFrame, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 /// A two-link arm on a floating base; `inertial` is put in every link.
 fn arm(inertial: &str) -> String {
@@ -75,7 +75,16 @@ fn a_urdf_without_inertials_loads_with_kinematics_and_no_mass() {
     assert_no_mass(center_of_mass(&stub, &mut ws, &q, &base), "CoM");
     assert_no_mass(com_jacobian(&stub, &mut ws, &q, &base).cloned(), "CoM Jacobian");
     assert_no_mass(
-        centroidal_momentum(&stub, &mut ws, &q, &base, &[0.3, 0.2], &Twist::zeros()),
+        centroidal_momentum(
+            &stub,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &[0.3, 0.2],
+                v0: Twist::zeros(),
+            },
+        ),
         "centroidal momentum",
     );
     assert_no_mass(

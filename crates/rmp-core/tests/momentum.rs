@@ -7,7 +7,7 @@ use nalgebra::{DVector, Vector6};
 use rmp_core::algorithm::{
     center_of_mass, centroidal_momentum_matrix, crb_inertia, mechanical_connection, spatial_momentum,
 };
-use rmp_core::{InertiaFrame, Model, Twist, Workspace};
+use rmp_core::{InertiaFrame, Model, RobotState, Twist, Workspace};
 
 #[test]
 fn centroidal_momentum_matrix_matches_summed_link_momenta() {
@@ -41,7 +41,17 @@ fn mechanical_connection_satisfies_eq_17() {
         // 0h from the FD link momenta, moved into the base frame.
         let world = fd_momentum_about(&model, &q, &base, &dir, &nalgebra::Vector3::zeros());
         let expected = base.inverse().act_wrench(&world);
-        let h0 = spatial_momentum(&model, &mut ws, &q, &base, &v0, &qdot).unwrap();
+        let h0 = spatial_momentum(
+            &model,
+            &mut ws,
+            &RobotState {
+                q: &q,
+                base,
+                qdot: &qdot,
+                v0,
+            },
+        )
+        .unwrap();
         assert!((h0 - expected).norm() < 1e-7 * (1.0 + expected.norm()));
         let i0 = crb_inertia(&model, &mut ws, &q, &base, InertiaFrame::Base).unwrap();
         let a = mechanical_connection(&model, &mut ws, &q).unwrap();

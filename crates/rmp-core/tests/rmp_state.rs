@@ -9,7 +9,7 @@ use nalgebra::{Matrix3, Vector3};
 use rmp_core::algorithm::rmp_state::{COORDINATE_NAMES, PHI_RELEASE_TILT};
 use rmp_core::algorithm::{center_of_mass, crb_inertia, equimomental_ellipsoid, rmp_state, Ground, RmpState};
 use rmp_core::spatial::exp_se3;
-use rmp_core::{InertiaFrame, Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 use std::f64::consts::PI;
 
@@ -383,20 +383,15 @@ fn one_pass_sample_equals_the_separate_algorithms() {
         let small = |rng: &mut Rng| (0..model.nq()).map(|_| 0.3 * rng.symmetric()).collect::<Vec<f64>>();
         let (qd, qdd) = (small(&mut rng), small(&mut rng));
         let (v0, a0) = (rng.twist(0.2), rng.twist(0.2));
-        let sample = rmp_sample(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            &qd,
-            &v0,
-            &qdd,
-            &a0,
-            &ground,
-            previous.as_ref(),
-        )
-        .unwrap();
-        let contact = center_of_pressure(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0, &ground).unwrap();
+        let robot = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let acceleration = GeneralizedAcceleration { qddot: &qdd, a0 };
+        let sample = rmp_sample(&model, &mut ws, &robot, &acceleration, &ground, previous.as_ref()).unwrap();
+        let contact = center_of_pressure(&model, &mut ws, &robot, &acceleration, &ground).unwrap();
         let state = rmp_state(
             &model,
             &mut ws,
@@ -407,8 +402,8 @@ fn one_pass_sample_equals_the_separate_algorithms() {
             previous.as_ref(),
         )
         .unwrap();
-        let h = centroidal_momentum(&model, &mut ws, &q, &base, &qd, &v0).unwrap();
-        let dh = centroidal_momentum_rate(&model, &mut ws, &q, &base, &qd, &v0, &qdd, &a0).unwrap();
+        let h = centroidal_momentum(&model, &mut ws, &robot).unwrap();
+        let dh = centroidal_momentum_rate(&model, &mut ws, &robot, &acceleration).unwrap();
         assert!((sample.contact.unwrap().cop - contact.cop).norm() < 1e-12);
         assert!((sample.contact.unwrap().force - contact.force).norm() < 1e-9);
         assert!((sample.momentum - h).norm() < 1e-12 && (sample.momentum_rate - dh).norm() < 1e-9);
@@ -616,11 +611,20 @@ fn flight_gives_the_rmp_without_its_leg() {
     // Pulled down at 2 g: the ground would have to pull, no CoP.
     let a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -2.0 * 9.81);
     let v0 = Twist::new(0.3, -0.1, 0.2, 0.0, 0.0, -1.0);
+    let (robot, falling) = (
+        RobotState {
+            q: &z,
+            base,
+            qdot: &z,
+            v0,
+        },
+        GeneralizedAcceleration { qddot: &z, a0 },
+    );
     assert!(matches!(
-        center_of_pressure(&model, &mut ws, &z, &base, &z, &v0, &z, &a0, &g),
+        center_of_pressure(&model, &mut ws, &robot, &falling, &g),
         Err(RmpError::Undefined(_))
     ));
-    let sample = rmp_sample(&model, &mut ws, &z, &base, &z, &v0, &z, &a0, &g, Some(&standing)).unwrap();
+    let sample = rmp_sample(&model, &mut ws, &robot, &falling, &g, Some(&standing)).unwrap();
     let s = sample.state;
     assert!(s.flight && sample.contact.is_none());
     let c = s.coordinates();
@@ -648,8 +652,14 @@ fn angular_velocity_reproduces_the_angular_momentum() {
         let (q, base) = (rng.q(&model), rng.base());
         let qd: Vec<f64> = (0..model.nq()).map(|_| rng.symmetric()).collect();
         let v0 = rng.twist(1.0);
-        let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &qd, &v0, None, &g, None).unwrap();
-        let h = centroidal_momentum(&model, &mut ws, &q, &base, &qd, &v0).unwrap();
+        let robot = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let s = rmp_state_with_velocity(&model, &mut ws, &robot, None, &g, None).unwrap();
+        let h = centroidal_momentum(&model, &mut ws, &robot).unwrap();
         let k = Vector3::new(h[0], h[1], h[2]);
         assert!((s.angular_momentum.unwrap() - k).norm() < 1e-12 * k.norm().max(1.0));
         // I_G omega = k_G with I_G from the centroidal CRB inertia.
@@ -662,7 +672,20 @@ fn angular_velocity_reproduces_the_angular_momentum() {
     let (q, base) = (rng.q(&model), rng.base());
     let v0 = rng.twist(1.0);
     let z = vec![0.0; model.nq()];
-    let s = rmp_state_with_velocity(&model, &mut ws, &q, &base, &z, &v0, None, &g, None).unwrap();
+    let s = rmp_state_with_velocity(
+        &model,
+        &mut ws,
+        &RobotState {
+            q: &q,
+            base,
+            qdot: &z,
+            v0,
+        },
+        None,
+        &g,
+        None,
+    )
+    .unwrap();
     assert!((s.angular_velocity.unwrap() - base.rotation * Vector3::new(v0[0], v0[1], v0[2])).norm() < 1e-10);
 }
 

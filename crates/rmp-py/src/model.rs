@@ -12,7 +12,7 @@ use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError};
 use pyo3::prelude::*;
 use rmp_core::algorithm::{self, InertiaFrame};
-use rmp_core::{BaseKind, Model, RmpError, Se3, Workspace};
+use rmp_core::{BaseKind, GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Workspace};
 
 use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
 use crate::errors::{guard, InputError, ModelError};
@@ -993,7 +993,13 @@ impl PyModel {
         let n = self.model.nq();
         let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
-        let h = self.run(py, |m, ws| algorithm::centroidal_momentum(m, ws, &q, &base, &qd, &v0))?;
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let h = self.run(py, |m, ws| algorithm::centroidal_momentum(m, ws, &state))?;
         Ok(to_numpy1(py, h.as_slice()))
     }
 
@@ -1025,8 +1031,15 @@ impl PyModel {
         );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let acceleration = GeneralizedAcceleration { qddot: &qdd, a0 };
         let dh = self.run(py, |m, ws| {
-            algorithm::centroidal_momentum_rate(m, ws, &q, &base, &qd, &v0, &qdd, &a0)
+            algorithm::centroidal_momentum_rate(m, ws, &state, &acceleration)
         })?;
         Ok(to_numpy1(py, dh.as_slice()))
     }
@@ -1082,9 +1095,13 @@ impl PyModel {
         let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let gravity = gravity_or_standard(gravity)?;
-        let h = self.run(py, |m, ws| {
-            algorithm::bias_forces(m, ws, &q, &base, &qd, &v0, &gravity).cloned()
-        })?;
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let h = self.run(py, |m, ws| algorithm::bias_forces(m, ws, &state, &gravity).cloned())?;
         Ok(to_numpy1(py, h.as_slice()))
     }
 
@@ -1120,14 +1137,15 @@ impl PyModel {
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
         let gravity = gravity_or_standard(gravity)?;
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let acceleration = GeneralizedAcceleration { qddot: &qdd, a0 };
         let tau = self.run(py, |m, ws| {
-            let motion = algorithm::GeneralizedMotion {
-                qdot: &qd,
-                v0,
-                qddot: &qdd,
-                a0,
-            };
-            algorithm::inverse_dynamics(m, ws, &q, &base, &motion, &gravity).cloned()
+            algorithm::inverse_dynamics(m, ws, &state, &acceleration, &gravity).cloned()
         })?;
         Ok(to_numpy1(py, tau.as_slice()))
     }
@@ -1177,8 +1195,15 @@ impl PyModel {
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
         let ground = ground(gravity, normal, ground_height)?;
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let acceleration = GeneralizedAcceleration { qddot: &qdd, a0 };
         let c = self.run(py, |m, ws| {
-            algorithm::center_of_pressure(m, ws, &q, &base, &qd, &v0, &qdd, &a0, &ground)
+            algorithm::center_of_pressure(m, ws, &state, &acceleration, &ground)
         })?;
         Ok((
             to_numpy1(py, c.cop.as_slice()),
@@ -1244,7 +1269,13 @@ impl PyModel {
         let s = self.run(py, |m, ws| match &velocities {
             None => algorithm::rmp_state(m, ws, &q, &base, cop.as_ref(), &ground, previous.as_ref()),
             Some((qd, v0)) => {
-                algorithm::rmp_state_with_velocity(m, ws, &q, &base, qd, v0, cop.as_ref(), &ground, previous.as_ref())
+                let state = RobotState {
+                    q: &q,
+                    base,
+                    qdot: qd,
+                    v0: *v0,
+                };
+                algorithm::rmp_state_with_velocity(m, ws, &state, cop.as_ref(), &ground, previous.as_ref())
             }
         })?;
         Ok(crate::rmp_state::PyRmpState { inner: s })

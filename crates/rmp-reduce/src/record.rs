@@ -14,7 +14,7 @@
 use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 use rmp_core::algorithm::{rmp_sample, Ground, RmpState};
 use rmp_core::spatial::Twist;
-use rmp_core::{Model, RmpError, Se3, Workspace};
+use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Workspace};
 
 /// Gravity (m/s²) along `-z` of the world: `rmp-core`'s standard ground.
 pub const GRAVITY: f64 = rmp_core::algorithm::cop::STANDARD_GRAVITY;
@@ -124,15 +124,18 @@ impl<'m> Reducer<'m> {
         } else {
             (Twist::zeros(), Twist::zeros())
         };
+        let state = RobotState {
+            q: &s.q,
+            base: s.base,
+            qdot: &s.qd,
+            v0,
+        };
+        let acceleration = GeneralizedAcceleration { qddot: &s.qdd, a0 };
         let sample = rmp_sample(
             model,
             &mut self.ws,
-            &s.q,
-            &s.base,
-            &s.qd,
-            &v0,
-            &s.qdd,
-            &a0,
+            &state,
+            &acceleration,
             &self.ground,
             self.prev.as_ref(),
         )?;

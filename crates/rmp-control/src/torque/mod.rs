@@ -42,7 +42,7 @@ use rmp_core::algorithm::{
     bias_forces, centroidal_momentum_matrix_from_kinematics, centroidal_momentum_rate,
     frame_acceleration_from_dynamics, frame_jacobian_from_kinematics, mass_matrix,
 };
-use rmp_core::{Model, RmpError, Se3, Twist, Workspace};
+use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
 use dual::{DualFailure, DualSolver};
 
@@ -169,6 +169,18 @@ pub struct TorqueState<'a> {
     pub qdot: &'a [f64],
     /// Base body twist `v0`, angular-first.
     pub v0: &'a Twist,
+}
+
+impl TorqueState<'_> {
+    /// The same state as rmp-core's algorithms take it.
+    fn robot_state(&self) -> RobotState<'_> {
+        RobotState {
+            q: self.q,
+            base: *self.base,
+            qdot: self.qdot,
+            v0: *self.v0,
+        }
+    }
 }
 
 /// This tick's task targets.
@@ -467,15 +479,7 @@ impl TorqueQp {
     fn build_dynamics(&mut self, state: &TorqueState<'_>) -> Result<(), TorqueQpError> {
         let (model, ws) = (&self.model, &mut self.ws);
         self.mass.copy_from(mass_matrix(model, ws, state.q, state.base)?);
-        let h = bias_forces(
-            model,
-            ws,
-            state.q,
-            state.base,
-            state.qdot,
-            state.v0,
-            &self.params.gravity,
-        )?;
+        let h = bias_forces(model, ws, &state.robot_state(), &self.params.gravity)?;
         self.bias.copy_from(h);
         for (k, c) in self.contacts.iter().enumerate() {
             self.contact_bias[k] = frame_acceleration_from_dynamics(model, ws, c.frame, &self.params.gravity)?;
@@ -492,15 +496,7 @@ impl TorqueQp {
         self.gradient.fill(0.0);
         // Frame tasks first: they run forward kinematics' Jacobians on ws.
         for task in targets.frames {
-            bias_forces(
-                &self.model,
-                &mut self.ws,
-                state.q,
-                state.base,
-                state.qdot,
-                state.v0,
-                &p.gravity,
-            )?;
+            bias_forces(&self.model, &mut self.ws, &state.robot_state(), &p.gravity)?;
             let bias = frame_acceleration_from_dynamics(&self.model, &self.ws, task.frame, &p.gravity)?;
             let jac = frame_jacobian_from_kinematics(&self.model, &mut self.ws, task.frame)?;
             for r in 0..6 {
@@ -515,16 +511,11 @@ impl TorqueQp {
             }
         }
         // Centroidal tasks: rows of A_G and the bias dA_G/dt nu.
-        let rate = centroidal_momentum_rate(
-            &self.model,
-            &mut self.ws,
-            state.q,
-            state.base,
-            state.qdot,
-            state.v0,
-            &self.zeros,
-            &Twist::zeros(),
-        )?;
+        let no_acceleration = GeneralizedAcceleration {
+            qddot: &self.zeros,
+            a0: Twist::zeros(),
+        };
+        let rate = centroidal_momentum_rate(&self.model, &mut self.ws, &state.robot_state(), &no_acceleration)?;
         let ag = centroidal_momentum_matrix_from_kinematics(&self.model, &mut self.ws)?;
         let mass = self.model.total_mass();
         for r in 0..3 {

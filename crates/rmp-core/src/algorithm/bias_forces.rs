@@ -28,23 +28,9 @@ use nalgebra::{DVector, Vector3};
 
 use super::centroidal_momentum::cross_dual;
 use super::kinematics::{forward_kinematics, frame_pose};
-use crate::spatial::{ad_apply, stack, Se3, Twist};
-use crate::validate::{check_dynamics_workspace, check_finite, check_vector};
-use crate::{Model, Result, Workspace};
-
-/// A generalized velocity and acceleration in rmp's order, the input of
-/// [`inverse_dynamics`].
-#[derive(Debug, Clone, Copy)]
-pub struct GeneralizedMotion<'a> {
-    /// Joint rates `qdot` (length `nq`).
-    pub qdot: &'a [f64],
-    /// The base body twist `v0 = T0^-1 dT0/dt`, angular-first.
-    pub v0: Twist,
-    /// Joint accelerations `qddot` (length `nq`).
-    pub qddot: &'a [f64],
-    /// The base acceleration `a0 = dv0/dt`, the time derivative of `v0`.
-    pub a0: Twist,
-}
+use crate::spatial::{ad_apply, stack, Twist};
+use crate::validate::{check_dynamics_workspace, check_finite};
+use crate::{GeneralizedAcceleration, Model, Result, RobotState, Workspace};
 
 /// The bias forces `h(q, nu) = C(q, nu) nu + g(q)`: the generalized forces that
 /// hold the robot at zero acceleration, Coriolis, centrifugal and gravity
@@ -53,8 +39,8 @@ pub struct GeneralizedMotion<'a> {
 /// `nq` with a fixed one.
 ///
 /// # Arguments
-/// `q` (length `nq`), `base` = `T0`, `qdot` (length `nq`), the base body twist
-/// `v0`, and `gravity` the gravity acceleration in world coordinates (e.g.
+/// The robot's `state` `(q, T0, qdot, v0)` and `gravity`, the gravity
+/// acceleration in world coordinates (e.g.
 /// `(0, 0, -`[`STANDARD_GRAVITY`](super::cop::STANDARD_GRAVITY)`)`, as in [`Ground`](super::Ground)).
 ///
 /// # Errors
@@ -65,33 +51,30 @@ pub struct GeneralizedMotion<'a> {
 /// # Example
 /// ```
 /// use nalgebra::Vector3;
-/// use rmp_core::{algorithm::bias_forces, Model, Se3, Twist, Workspace};
+/// use rmp_core::{algorithm::bias_forces, Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let zeros = vec![0.0; model.nq()];
 /// let g = Vector3::new(0.0, 0.0, -9.81);
 /// // At rest, the base must carry the robot's weight: f_z = M 9.81 (base frame = world).
-/// let h = bias_forces(&model, &mut ws, &zeros, &Se3::identity(), &zeros, &Twist::zeros(), &g).unwrap();
+/// let rest = RobotState { q: &zeros, base: Se3::identity(), qdot: &zeros, v0: Twist::zeros() };
+/// let h = bias_forces(&model, &mut ws, &rest, &g).unwrap();
 /// assert!((h[5] - 9.81 * model.total_mass()).abs() < 1e-9);
 /// ```
 pub fn bias_forces<'w>(
     model: &Model,
     ws: &'w mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
+    state: &RobotState<'_>,
     gravity: &Vector3<f64>,
 ) -> Result<&'w DVector<f64>> {
-    check_vector("qdot", qdot, model.nq())?;
-    check_finite("base twist v0", v0.as_slice())?;
-    newton_euler(model, ws, q, base, (qdot, v0), None, gravity)?;
+    state.check_velocity(model)?;
+    newton_euler(model, ws, state, None, gravity)?;
     Ok(&ws.generalized_force)
 }
 
 /// Inverse dynamics `tau = M(q) dnu/dt + h(q, nu)`: the generalized forces
-/// (ordered as in [`bias_forces`]) that give the robot the acceleration of
-/// `motion`. With a floating base, `tau`'s first six entries are the wrench
+/// (ordered as in [`bias_forces`]) that give the robot at `state` the
+/// `acceleration`. With a floating base, `tau`'s first six entries are the wrench
 /// the base would need from outside (zero for a free-flying robot's motion).
 ///
 /// # Errors
@@ -100,34 +83,28 @@ pub fn bias_forces<'w>(
 /// # Example
 /// ```
 /// use nalgebra::Vector3;
-/// use rmp_core::algorithm::{inverse_dynamics, GeneralizedMotion};
-/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// use rmp_core::algorithm::inverse_dynamics;
+/// use rmp_core::{GeneralizedAcceleration, Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let zeros = vec![0.0; model.nq()];
 /// // Free fall: accelerating the base at g with the joints frozen takes no force.
-/// let motion = GeneralizedMotion {
-///     qdot: &zeros, v0: Twist::zeros(), qddot: &zeros,
-///     a0: Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.81),
-/// };
+/// let rest = RobotState { q: &zeros, base: Se3::identity(), qdot: &zeros, v0: Twist::zeros() };
+/// let falling = GeneralizedAcceleration { qddot: &zeros, a0: Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -9.81) };
 /// let g = Vector3::new(0.0, 0.0, -9.81);
-/// let tau = inverse_dynamics(&model, &mut ws, &zeros, &Se3::identity(), &motion, &g).unwrap();
+/// let tau = inverse_dynamics(&model, &mut ws, &rest, &falling, &g).unwrap();
 /// assert!(tau.norm() < 1e-9);
 /// ```
 pub fn inverse_dynamics<'w>(
     model: &Model,
     ws: &'w mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    motion: &GeneralizedMotion<'_>,
+    state: &RobotState<'_>,
+    acceleration: &GeneralizedAcceleration<'_>,
     gravity: &Vector3<f64>,
 ) -> Result<&'w DVector<f64>> {
-    check_vector("qdot", motion.qdot, model.nq())?;
-    check_finite("base twist v0", motion.v0.as_slice())?;
-    check_vector("qddot", motion.qddot, model.nq())?;
-    check_finite("base acceleration a0", motion.a0.as_slice())?;
-    let accelerations = Some((motion.qddot, &motion.a0));
-    newton_euler(model, ws, q, base, (motion.qdot, &motion.v0), accelerations, gravity)?;
+    state.check_velocity(model)?;
+    acceleration.check(model)?;
+    newton_euler(model, ws, state, Some(acceleration), gravity)?;
     Ok(&ws.generalized_force)
 }
 
@@ -170,27 +147,26 @@ pub fn frame_acceleration_from_dynamics(
     Ok(frame_pose(model, ws, frame).inverse_act_twist(&acceleration))
 }
 
-/// The two passes of the module docs into `ws.generalized_force`; the rates
-/// `(qdot, v0)` and `accelerations = (qddot, a0)` are checked by the callers;
-/// `None` is zero acceleration.
+/// The two passes of the module docs into `ws.generalized_force`; the
+/// state's rates and the `acceleration` are checked by the callers; `None` is
+/// zero acceleration.
 fn newton_euler(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    (qdot, v0): (&[f64], &Twist),
-    accelerations: Option<(&[f64], &Twist)>,
+    state: &RobotState<'_>,
+    acceleration: Option<&GeneralizedAcceleration<'_>>,
     gravity: &Vector3<f64>,
 ) -> Result<()> {
     check_finite("gravity", gravity.as_slice())?;
     check_dynamics_workspace(model, ws)?;
-    forward_kinematics(model, ws, q, base)?;
+    let RobotState { q, base, qdot, v0 } = *state;
+    forward_kinematics(model, ws, q, &base)?;
     let floating = model.is_floating();
     let uplift = stack(&Vector3::zeros(), &-gravity);
-    let (v_base, a_base) = match (floating, accelerations) {
+    let (v_base, a_base) = match (floating, acceleration) {
         (false, _) => (Twist::zeros(), uplift),
-        (true, None) => (base.act_twist(v0), uplift),
-        (true, Some((_, a0))) => (base.act_twist(v0), base.act_twist(a0) + uplift),
+        (true, None) => (base.act_twist(&v0), uplift),
+        (true, Some(a)) => (base.act_twist(&v0), base.act_twist(&a.a0) + uplift),
     };
 
     let bodies = model.bodies();
@@ -202,8 +178,8 @@ fn newton_euler(
                 let v = ws.world_twist[p] + s * qd;
                 // A coupled joint's acceleration has the bias f''(q_c) qd_c^2.
                 let mut a = ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * bias;
-                if let Some((qddot, _)) = accelerations {
-                    a += s * (rate * qddot[col]);
+                if let Some(acceleration) = acceleration {
+                    a += s * (rate * acceleration.qddot[col]);
                 }
                 (v, a)
             }

@@ -28,9 +28,8 @@
 use nalgebra::Vector3;
 
 use super::kinematics::forward_kinematics;
-use crate::spatial::{ad_apply, angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
-use crate::validate::{check_finite, check_vector};
-use crate::{Model, Result, RmpError, Workspace};
+use crate::spatial::{ad_apply, angular, linear, stack, SpatialInertia, Twist, Wrench};
+use crate::{GeneralizedAcceleration, Model, Result, RmpError, RobotState, Workspace};
 
 /// Mass, CoM, centroidal momentum and (optionally) its rate from one pass.
 #[derive(Debug, Clone, Copy)]
@@ -61,31 +60,27 @@ fn about_point(h: &Wrench, c: &Vector3<f64>) -> Wrench {
     stack(&(angular(h) - c.cross(&l)), &l)
 }
 
-/// The forward pass of the module docs. `accelerations = Some((qddot, a0))`
-/// also computes the rate. Checks every input first.
+/// The forward pass of the module docs; `acceleration` also computes the
+/// rate. Checks every input first.
 pub(crate) fn centroidal_pass(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
-    accelerations: Option<(&[f64], &Twist)>,
+    state: &RobotState<'_>,
+    acceleration: Option<&GeneralizedAcceleration<'_>>,
 ) -> Result<Centroidal> {
-    check_vector("qdot", qdot, model.nq())?;
-    check_finite("base twist v0", v0.as_slice())?;
-    if let Some((qddot, a0)) = accelerations {
-        check_vector("qddot", qddot, model.nq())?;
-        check_finite("base acceleration a0", a0.as_slice())?;
+    state.check_velocity(model)?;
+    if let Some(acceleration) = acceleration {
+        acceleration.check(model)?;
     }
-    forward_kinematics(model, ws, q, base)?;
+    let RobotState { q, base, qdot, v0 } = *state;
+    forward_kinematics(model, ws, q, &base)?;
 
-    let with_rate = accelerations.is_some();
-    let (qddot, a0) = accelerations.unwrap_or((&[], v0));
+    let with_rate = acceleration.is_some();
+    let qddot = acceleration.map_or(&[][..], |a| a.qddot);
     let (v_base, a_base) = if model.is_floating() {
         (
-            base.act_twist(v0),
-            if with_rate { base.act_twist(a0) } else { Twist::zeros() },
+            base.act_twist(&v0),
+            acceleration.map_or_else(Twist::zeros, |a| base.act_twist(&a.a0)),
         )
     } else {
         (Twist::zeros(), Twist::zeros())
@@ -139,12 +134,10 @@ pub(crate) fn centroidal_pass(
 }
 
 /// The centroidal momentum `h_G = [k_G; l]`: angular momentum about the CoM and
-/// linear momentum, world axes, for joint rates `qdot` and base body twist
-/// `v0 = T0^-1 dT0/dt` (angular-first). Equals `A_G [v0; qdot]` with `A_G` the
+/// linear momentum, world axes, at the robot's `state` (joint rates `qdot`
+/// and base body twist `v0 = T0^-1 dT0/dt`, angular-first). Equals
+/// `A_G [v0; qdot]` with `A_G` the
 /// [`centroidal_momentum_matrix`](super::centroidal_momentum_matrix).
-///
-/// # Arguments
-/// `q` (length `nq`), `base` = `T0`, `qdot` (length `nq`), `v0`.
 ///
 /// # Returns
 /// `[k_G; l]` (`l = M dr_G/dt`).
@@ -156,30 +149,25 @@ pub(crate) fn centroidal_pass(
 /// # Example
 /// ```
 /// use rmp_core::algorithm::centroidal_momentum;
-/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// use rmp_core::{Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let (q, qdot) = (vec![0.0; model.nq()], vec![0.0; model.nq()]);
 /// // The whole robot translating at 1 m/s along x: l = M (1, 0, 0), k_G = 0.
 /// let v0 = Twist::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0);
-/// let h = centroidal_momentum(&model, &mut ws, &q, &Se3::identity(), &qdot, &v0).unwrap();
+/// let state = RobotState { q: &q, base: Se3::identity(), qdot: &qdot, v0 };
+/// let h = centroidal_momentum(&model, &mut ws, &state).unwrap();
 /// assert!((h[3] - model.total_mass()).abs() < 1e-12);
 /// assert!(h.fixed_rows::<3>(0).norm() < 1e-12);
 /// ```
-pub fn centroidal_momentum(
-    model: &Model,
-    ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
-) -> Result<Wrench> {
-    Ok(centroidal_pass(model, ws, q, base, qdot, v0, None)?.momentum)
+pub fn centroidal_momentum(model: &Model, ws: &mut Workspace, state: &RobotState<'_>) -> Result<Wrench> {
+    Ok(centroidal_pass(model, ws, state, None)?.momentum)
 }
 
 /// The analytic rate of the centroidal momentum `dh_G/dt = [dk_G/dt; dl/dt]`
-/// (world axes, about the moving CoM), for joint accelerations `qddot` and base
-/// acceleration `a0 = dv0/dt` (the time derivative of the base body twist).
+/// (world axes, about the moving CoM) at `state`, for the joint accelerations
+/// `qddot` and base acceleration `a0 = dv0/dt` (the time derivative of the
+/// base body twist) of `acceleration`.
 /// No finite differences: one recursive pass (see the module docs).
 ///
 /// Newton-Euler: `dl/dt = M d^2 r_G/dt^2` and `dh_G/dt` is the total external
@@ -191,34 +179,29 @@ pub fn centroidal_momentum(
 /// # Example
 /// ```
 /// use rmp_core::algorithm::centroidal_momentum_rate;
-/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// use rmp_core::{GeneralizedAcceleration, Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let zeros = vec![0.0; model.nq()];
 /// // Joints frozen, the base accelerating at 2 m/s^2 along z from rest.
-/// let a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, 2.0);
-/// let dh = centroidal_momentum_rate(&model, &mut ws, &zeros, &Se3::identity(), &zeros,
-///                                   &Twist::zeros(), &zeros, &a0).unwrap();
+/// let rest = RobotState { q: &zeros, base: Se3::identity(), qdot: &zeros, v0: Twist::zeros() };
+/// let lift = GeneralizedAcceleration { qddot: &zeros, a0: Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, 2.0) };
+/// let dh = centroidal_momentum_rate(&model, &mut ws, &rest, &lift).unwrap();
 /// assert!((dh[5] - 2.0 * model.total_mass()).abs() < 1e-12);
 /// ```
-#[allow(clippy::too_many_arguments)]
 pub fn centroidal_momentum_rate(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
-    qddot: &[f64],
-    a0: &Twist,
+    state: &RobotState<'_>,
+    acceleration: &GeneralizedAcceleration<'_>,
 ) -> Result<Wrench> {
-    Ok(centroidal_pass(model, ws, q, base, qdot, v0, Some((qddot, a0)))?.rate)
+    Ok(centroidal_pass(model, ws, state, Some(acceleration))?.rate)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spatial::ad;
+    use crate::spatial::{ad, Se3};
 
     #[test]
     fn dual_cross_is_minus_ad_transpose() {
@@ -235,8 +218,14 @@ mod tests {
         let (q, ok) = (vec![0.0; n], vec![0.0; n]);
         let base = Se3::identity();
         let v0 = Twist::zeros();
-        let rate = |qd: &[f64], v: &Twist, qdd: &[f64], a: &Twist, ws: &mut Workspace| {
-            centroidal_momentum_rate(&model, ws, &q, &base, qd, v, qdd, a)
+        let rate = |qdot: &[f64], v0: &Twist, qddot: &[f64], a0: &Twist, ws: &mut Workspace| {
+            let state = RobotState {
+                q: &q,
+                base,
+                qdot,
+                v0: *v0,
+            };
+            centroidal_momentum_rate(&model, ws, &state, &GeneralizedAcceleration { qddot, a0: *a0 })
         };
         assert!(matches!(
             rate(&ok[1..], &v0, &ok, &v0, &mut ws),

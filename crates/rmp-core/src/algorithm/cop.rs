@@ -27,8 +27,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::centroidal_momentum::centroidal_pass;
-use crate::spatial::{angular, linear, Se3, Twist, Wrench};
-use crate::{Model, Result, RmpError, Workspace};
+use crate::spatial::{angular, linear, Wrench};
+use crate::{GeneralizedAcceleration, Model, Result, RmpError, RobotState, Workspace};
 
 /// `n . f_r` must exceed this fraction of `max(M |g|, |f_r|)` for a CoP to exist.
 pub const FLIGHT_TOLERANCE: f64 = 1e-9;
@@ -196,7 +196,8 @@ impl ContactWrench {
 
 /// The CoP, ground reaction force `f_r = M (r_G'' - g)` and normal reaction
 /// moment `n . m_r` (appendix 8.1, on the plane `n . x = h`, see the module
-/// docs) at the state `(q, T0, qdot, v0, qddot, a0)`, `a0 = dv0/dt`.
+/// docs) at the robot's `state` `(q, T0, qdot, v0)` with `acceleration`
+/// `(qddot, a0)`, `a0 = dv0/dt`.
 ///
 /// # Errors
 /// As [`centroidal_momentum_rate`](super::centroidal_momentum_rate);
@@ -206,30 +207,26 @@ impl ContactWrench {
 /// # Example
 /// ```
 /// use rmp_core::algorithm::{center_of_mass, center_of_pressure, Ground};
-/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// use rmp_core::{GeneralizedAcceleration, Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let z = vec![0.0; model.nq()];
 /// let base = Se3::from_translation(nalgebra::Vector3::new(0.0, 0.0, 0.68));
-/// let (v, a) = (Twist::zeros(), Twist::zeros());
-/// let c = center_of_pressure(&model, &mut ws, &z, &base, &z, &v, &z, &a, &Ground::default()).unwrap();
+/// let standing = RobotState { q: &z, base, qdot: &z, v0: Twist::zeros() };
+/// let still = GeneralizedAcceleration { qddot: &z, a0: Twist::zeros() };
+/// let c = center_of_pressure(&model, &mut ws, &standing, &still, &Ground::default()).unwrap();
 /// let com = center_of_mass(&model, &mut ws, &z, &base).unwrap();
 /// assert!((c.cop.xy() - com.xy()).norm() < 1e-12 && c.cop.z.abs() < 1e-12);
 /// ```
-#[allow(clippy::too_many_arguments)]
 pub fn center_of_pressure(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
-    qddot: &[f64],
-    a0: &Twist,
+    state: &RobotState<'_>,
+    acceleration: &GeneralizedAcceleration<'_>,
     ground: &Ground,
 ) -> Result<ContactWrench> {
     ground.unit_normal()?;
-    let c = centroidal_pass(model, ws, q, base, qdot, v0, Some((qddot, a0)))?;
+    let c = centroidal_pass(model, ws, state, Some(acceleration))?;
     ContactWrench::from_centroidal(c.mass, &c.com, &c.rate, ground)
 }
 

@@ -15,7 +15,7 @@ pub mod momentum;
 pub mod rmp_state;
 pub mod shaping;
 
-pub use bias_forces::{bias_forces, frame_acceleration_from_dynamics, inverse_dynamics, GeneralizedMotion};
+pub use bias_forces::{bias_forces, frame_acceleration_from_dynamics, inverse_dynamics};
 pub use centroidal_momentum::{centroidal_momentum, centroidal_momentum_rate};
 pub use cop::{center_of_pressure, ContactWrench, Ground};
 pub use crb_inertia::{

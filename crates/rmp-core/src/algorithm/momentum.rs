@@ -6,9 +6,8 @@ use nalgebra::{Cholesky, Matrix6xX, Vector6};
 use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
 use crate::linalg::{add_to_column, set_column};
-use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Twist, Wrench};
-use crate::validate::check_vector;
-use crate::{Model, Result, RmpError, Workspace};
+use crate::spatial::{angular, linear, stack, Se3, SpatialInertia, Wrench};
+use crate::{Model, Result, RmpError, RobotState, Workspace};
 
 /// A momentum about the world origin moved to the point `c`: `k_c = k_O - c x l`.
 #[inline]
@@ -18,28 +17,20 @@ fn about_point(h: &Wrench, c: &nalgebra::Vector3<f64>) -> Wrench {
 }
 
 /// The spatial momentum of the robot about and along the base frame,
-/// `0h = sum_i 0I_i 0v_i = 0I (v0 + A qdot)` (eq. 17), for base body twist
-/// `v0` and joint rates `qdot`.
+/// `0h = sum_i 0I_i 0v_i = 0I (v0 + A qdot)` (eq. 17), at the robot's `state`
+/// (base body twist `v0`, joint rates `qdot`).
 ///
 /// # Errors
-/// As [`forward_kinematics`]; [`RmpError::Shape`] / [`RmpError::InvalidInput`] for `qdot`.
-pub fn spatial_momentum(
-    model: &Model,
-    ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    v0: &Twist,
-    qdot: &[f64],
-) -> Result<Wrench> {
-    forward_kinematics(model, ws, q, base)?;
-    check_vector("qdot", qdot, model.nq())?;
-    if v0.iter().any(|x| !x.is_finite()) {
-        return Err(RmpError::InvalidInput("base twist is not finite".into()));
-    }
+/// As [`forward_kinematics`]; [`RmpError::Shape`] / [`RmpError::InvalidInput`]
+/// for `qdot` or `v0` ([`RobotState::check_velocity`]).
+pub fn spatial_momentum(model: &Model, ws: &mut Workspace, state: &RobotState<'_>) -> Result<Wrench> {
+    let RobotState { q, base, qdot, v0 } = *state;
+    forward_kinematics(model, ws, q, &base)?;
+    state.check_velocity(model)?;
     subtree_inertias(model, ws);
     let mut world = Wrench::zeros();
     if model.is_floating() {
-        world += ws.subtree_inertia[0].momentum(&base.act_twist(v0));
+        world += ws.subtree_inertia[0].momentum(&base.act_twist(&v0));
     }
     for k in 1..model.bodies().len() {
         if let Some((col, factor)) = model.body_column(k, &ws.q) {

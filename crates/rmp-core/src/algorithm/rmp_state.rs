@@ -122,8 +122,8 @@ use super::cop::{ContactWrench, Ground};
 use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
 use super::ellipsoid::{align_degenerate_axes, moment_gap, Ellipsoid};
 use super::kinematics::forward_kinematics;
-use crate::spatial::{Se3, Twist, Wrench};
-use crate::{Model, Result, RmpError, Workspace};
+use crate::spatial::{Se3, Wrench};
+use crate::{GeneralizedAcceleration, Model, Result, RmpError, RobotState, Workspace};
 
 use std::f64::consts::{PI, TAU};
 
@@ -558,8 +558,8 @@ pub fn rmp_state(
     )
 }
 
-/// [`rmp_state`] with velocities: joint rates `qdot` and base body twist `v0`
-/// (as [`centroidal_momentum`](fn@super::centroidal_momentum)) also give
+/// [`rmp_state`] with velocities: the joint rates `qdot` and base body twist
+/// `v0` of `state` (as [`centroidal_momentum`](fn@super::centroidal_momentum)) also give
 /// [`RmpState::angular_momentum`] `k_G` and [`RmpState::angular_velocity`]
 /// `omega = I_G^-1 k_G` (world axes), from the same pass.
 ///
@@ -570,31 +570,28 @@ pub fn rmp_state(
 /// # Example
 /// ```
 /// use rmp_core::algorithm::{rmp_state_with_velocity, Ground};
-/// use rmp_core::{Model, Se3, Twist, Workspace};
+/// use rmp_core::{Model, RobotState, Se3, Twist, Workspace};
 /// let model = Model::humanoid();
 /// let mut ws = Workspace::new(&model);
 /// let z = vec![0.0; model.nq()];
 /// // The rigid robot spinning at 0.5 rad/s about world z through the base origin:
 /// // k_G = I_G omega, so omega comes back.
 /// let v0 = Twist::new(0.0, 0.0, 0.5, 0.0, 0.0, 0.0);
-/// let s = rmp_state_with_velocity(&model, &mut ws, &z, &Se3::identity(), &z, &v0, None, &Ground::default(), None).unwrap();
+/// let spinning = RobotState { q: &z, base: Se3::identity(), qdot: &z, v0 };
+/// let s = rmp_state_with_velocity(&model, &mut ws, &spinning, None, &Ground::default(), None).unwrap();
 /// assert!((s.angular_velocity.unwrap() - nalgebra::Vector3::new(0.0, 0.0, 0.5)).norm() < 1e-12);
 /// assert!(s.flight);
 /// ```
-#[allow(clippy::too_many_arguments)]
 pub fn rmp_state_with_velocity(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
+    state: &RobotState<'_>,
     cop: Option<&Vector3<f64>>,
     ground: &Ground,
     previous: Option<&RmpState>,
 ) -> Result<RmpState> {
     ground.unit_normal()?;
-    let c = centroidal_pass(model, ws, q, base, qdot, v0, None)?;
+    let c = centroidal_pass(model, ws, state, None)?;
     let inertia = c.inertia.about_point(&c.com).rotational;
     let k = c.momentum.fixed_rows::<3>(0).into_owned();
     RmpState::from_centroidal(c.mass, &c.com, &inertia, Some(&k), cop, ground, previous)
@@ -617,8 +614,9 @@ pub struct RmpSample {
     pub momentum_rate: Wrench,
 }
 
-/// The RMP of a humanoid in motion: one forward-kinematics and momentum pass
-/// gives the CoM, the centroidal inertia, `h_G` and `dh_G/dt`, hence the CoP
+/// The RMP of a humanoid in motion (`state` with `acceleration`): one
+/// forward-kinematics and momentum pass gives the CoM, the centroidal
+/// inertia, `h_G` and `dh_G/dt`, hence the CoP
 /// on `ground` and the RMP state (with continuity from `previous`), including
 /// `k_G` and `omega = I_G^-1 k_G`. Equal to
 /// [`center_of_pressure`](super::center_of_pressure) followed by
@@ -629,21 +627,16 @@ pub struct RmpSample {
 /// # Errors
 /// As [`centroidal_momentum_rate`](super::centroidal_momentum_rate),
 /// [`ContactWrench::from_centroidal_or_flight`] and [`RmpState::from_centroidal`].
-#[allow(clippy::too_many_arguments)]
 pub fn rmp_sample(
     model: &Model,
     ws: &mut Workspace,
-    q: &[f64],
-    base: &Se3,
-    qdot: &[f64],
-    v0: &Twist,
-    qddot: &[f64],
-    a0: &Twist,
+    state: &RobotState<'_>,
+    acceleration: &GeneralizedAcceleration<'_>,
     ground: &Ground,
     previous: Option<&RmpState>,
 ) -> Result<RmpSample> {
     ground.unit_normal()?;
-    let c = centroidal_pass(model, ws, q, base, qdot, v0, Some((qddot, a0)))?;
+    let c = centroidal_pass(model, ws, state, Some(acceleration))?;
     let contact = ContactWrench::from_centroidal_or_flight(c.mass, &c.com, &c.rate, ground)?;
     let inertia = c.inertia.about_point(&c.com).rotational;
     let k = c.momentum.fixed_rows::<3>(0).into_owned();

@@ -11,7 +11,7 @@ use crate::algorithm::{
 };
 use crate::model::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
 use crate::spatial::{exp_se3, log_se3, Se3, SpatialInertia, Twist};
-use crate::{InertiaFrame, Workspace};
+use crate::{GeneralizedAcceleration, InertiaFrame, RobotState, Workspace};
 
 fn knee_spline() -> Function {
     // gait2392's tibial translation along x (m) as a spline of the knee angle.
@@ -297,18 +297,34 @@ fn momentum_matrix_and_momentum_rate_match_finite_differences() {
     let v0 = Twist::new(0.3, -0.2, 0.5, 0.4, 0.1, -0.3);
     for (q, base) in states() {
         let a_g = centroidal_momentum_matrix(&m, &mut ws, &q, &base).unwrap().clone();
-        let h = centroidal_momentum(&m, &mut ws, &q, &base, &qd, &v0).unwrap();
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qd,
+            v0,
+        };
+        let h = centroidal_momentum(&m, &mut ws, &state).unwrap();
         let mut v = nalgebra::DVector::zeros(m.nv());
         v.rows_mut(0, 6).copy_from(&v0);
         v[6] = qd[0];
         v[7] = qd[1];
         assert!((a_g * &v - h).norm() < 1e-12);
         // Along q(t) = q + qd t + qdd t^2 / 2, qdot(t) = qd + qdd t, T0(t) = T0 exp(v0 t): a0 = 0.
-        let rate = centroidal_momentum_rate(&m, &mut ws, &q, &base, &qd, &v0, &qdd, &Twist::zeros()).unwrap();
+        let acceleration = GeneralizedAcceleration {
+            qddot: &qdd,
+            a0: Twist::zeros(),
+        };
+        let rate = centroidal_momentum_rate(&m, &mut ws, &state, &acceleration).unwrap();
         let at = |t: f64, ws: &mut Workspace| {
             let qt = [0, 1].map(|j| q[j] + qd[j] * t + 0.5 * qdd[j] * t * t);
             let qdt = [0, 1].map(|j| qd[j] + qdd[j] * t);
-            centroidal_momentum(&m, ws, &qt, &(base * exp_se3(&(v0 * t))), &qdt, &v0).unwrap()
+            let state_t = RobotState {
+                q: &qt,
+                base: base * exp_se3(&(v0 * t)),
+                qdot: &qdt,
+                v0,
+            };
+            centroidal_momentum(&m, ws, &state_t).unwrap()
         };
         let dt = 1e-5;
         let fd = (at(dt, &mut ws) - at(-dt, &mut ws)) / (2.0 * dt);
