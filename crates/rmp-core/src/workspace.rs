@@ -17,6 +17,11 @@ pub struct Workspace {
     /// The joint vector `q` of the last forward kinematics (the rate factors
     /// of coupled joints depend on it).
     pub q: Vec<f64>,
+    /// Per body: its joint's value `q_i` (zero for the root), and `sin q_i`,
+    /// `cos q_i`, of the last forward kinematics.
+    pub(crate) joint_value: Vec<f64>,
+    pub(crate) joint_sin: Vec<f64>,
+    pub(crate) joint_cos: Vec<f64>,
     /// `H_i exp(s_i q_i)`: body `i` in its parent's frame.
     pub parent_from_body: Vec<Se3>,
     /// `G_i = T0^-1 T_i`: body `i` in the base frame, filled by
@@ -84,6 +89,9 @@ impl Workspace {
         let nv = model.nv();
         Self {
             q: vec![0.0; model.nq()],
+            joint_value: vec![0.0; nb],
+            joint_sin: vec![0.0; nb],
+            joint_cos: vec![1.0; nb],
             parent_from_body: vec![Se3::identity(); nb],
             base_from_body: vec![Se3::identity(); nb],
             world_from_body: vec![Se3::identity(); nb],

@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 
 use crate::model::{JointShape, Model};
 use crate::spatial::{stack, Se3};
+use crate::trig;
 use crate::validate::check_workspace;
 use crate::{Result, RmpError, Workspace};
 
@@ -34,10 +35,15 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
     ws.q.copy_from_slice(q);
     ws.world_from_body[0] = *base;
     ws.parent_from_body[0] = Se3::identity();
+    // Every joint's sine and cosine in one vectorized pass.
+    for i in 1..model.bodies().len() {
+        ws.joint_value[i] = model.body_joint_value(i, q);
+    }
+    trig::sin_cos(&ws.joint_value, &mut ws.joint_sin, &mut ws.joint_cos);
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let parent = body.parent.unwrap_or(0);
         let shape = model.joint_shape(i);
-        let local = body.parent_from_body_shaped(shape, model.body_joint_value(i, q));
+        let local = body.parent_from_body_sin_cos(shape, ws.joint_value[i], ws.joint_sin[i], ws.joint_cos[i]);
         ws.parent_from_body[i] = local;
         let t = ws.world_from_body[parent] * local;
         ws.world_from_body[i] = t;

@@ -131,12 +131,15 @@ impl Body {
     /// multiplied by it in closed form, mixing two of its columns.
     #[inline]
     pub fn parent_from_body(&self, qi: f64) -> Se3 {
-        self.parent_from_body_shaped(JointShape::of(self), qi)
+        let (s, c) = crate::trig::sin_cos_one(qi);
+        self.parent_from_body_sin_cos(JointShape::of(self), qi, s, c)
     }
 
-    /// [`Body::parent_from_body`] with the joint's shape known.
+    /// [`Body::parent_from_body`] with the joint's shape and `(sin qi, cos qi)`
+    /// known (forward kinematics computes every joint's in one pass:
+    /// [`crate::trig::sin_cos`]).
     #[inline]
-    pub(crate) fn parent_from_body_shaped(&self, shape: JointShape, qi: f64) -> Se3 {
+    pub(crate) fn parent_from_body_sin_cos(&self, shape: JointShape, qi: f64, s: f64, c: f64) -> Se3 {
         let h = &self.parent_from_joint;
         let rotation = match shape {
             JointShape::Prismatic => {
@@ -144,7 +147,6 @@ impl Body {
                 return Se3::new(h.rotation, h.translation + h.rotation * (axis * qi));
             }
             JointShape::RevoluteAxis { axis, sign } => {
-                let (s, c) = qi.sin_cos();
                 // Constant column indices for each axis.
                 match axis {
                     0 => rotate_about_axis::<0>(&h.rotation, sign, s, c),
@@ -154,7 +156,6 @@ impl Body {
             }
             JointShape::Revolute => {
                 let a = Vector3::new(self.screw[0], self.screw[1], self.screw[2]);
-                let (s, c) = qi.sin_cos();
                 let joint = Matrix3::from_diagonal_element(c) + skew(&a) * s + (a * a.transpose()) * (1.0 - c);
                 h.rotation * joint
             }
