@@ -410,22 +410,6 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
             .unwrap()
             .nrows();
         assert_eq!(rows, 6);
-        // Double support, eqs. 36-37: the last six joints as the dependent leg.
-        let leg: Vec<usize> = (N - 6..N).collect();
-        match crb_inertia_jacobian_double_support_explicit(
-            &model,
-            &mut ws,
-            &q,
-            &base,
-            InertiaFrame::World,
-            mid,
-            tip,
-            &leg,
-        ) {
-            // The two contacts share the chain above `mid`: not eqs. 36-37's disjoint legs.
-            Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),
-            Err(e) => assert!(matches!(e, RmpError::InvalidInput(_)), "{e}"),
-        }
         // Inertia shaping: a few iterations towards a nearby CoM, tip held.
         let target = ShapingTarget {
             inertia: None,
@@ -447,13 +431,30 @@ fn a_20000_link_chain_runs_every_algorithm_on_a_small_stack() {
 #[test]
 fn contact_nullspace_is_quadratic_in_the_joints_so_runs_on_a_shorter_chain() {
     // contact_nullspace returns a dense n x k basis from an n x n SVD, so a
-    // 20000-joint chain would need 3.2 GB; it runs here on 300 joints.
+    // 20000-joint chain would need 3.2 GB; it runs here on 300 joints, and
+    // with it the double-support Jacobian, whose null-space form it serves.
     let model = Model::from_urdf_str(&chain(300), BaseKind::Floating).unwrap();
     let mut ws = Workspace::new(&model);
     let q = vec![0.01; 300];
     let (a, b) = (model.frame_id("l100").unwrap(), model.frame_id("l300").unwrap());
     let n = contact_nullspace(&model, &mut ws, &q, &Se3::identity(), &[a, b]).unwrap();
     assert_eq!((n.nrows(), n.ncols()), (300, 294));
+    // Double support, eqs. 36-37: the last six joints as the dependent leg.
+    let leg: Vec<usize> = (300 - 6..300).collect();
+    match crb_inertia_jacobian_double_support_explicit(
+        &model,
+        &mut ws,
+        &q,
+        &Se3::identity(),
+        InertiaFrame::World,
+        a,
+        b,
+        &leg,
+    ) {
+        // The two contacts share the chain above `l100`: not eqs. 36-37's disjoint legs.
+        Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),
+        Err(e) => assert!(matches!(e, RmpError::InvalidInput(_)), "{e}"),
+    }
 }
 
 // ---------------------------------------------------------------------------
