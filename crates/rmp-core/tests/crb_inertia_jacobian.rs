@@ -211,17 +211,13 @@ fn explicit_double_support_form_agrees_with_the_nullspace_form() {
         q[model.joint_id(j).unwrap()] = 0.8; // bent knees: J_r* invertible
     }
     let base = rng.base();
-    let form = crb_inertia_jacobian_double_support_explicit(
-        &model,
-        &mut ws,
-        &q,
-        &base,
-        InertiaFrame::World,
+    let support = DoubleSupport {
         left,
         right,
-        &right_leg,
-    )
-    .unwrap();
+        dependent_leg: &right_leg,
+    };
+    let form = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, InertiaFrame::World, &support)
+        .unwrap();
     assert_eq!(form.form, DoubleSupportForm::Explicit);
     let explicit = form.jacobian;
     let general = crb_inertia_jacobian_with_contacts(&model, &mut ws, &q, &base, InertiaFrame::World, &[left, right])
@@ -335,10 +331,13 @@ fn two_hands_sharing_the_waist_fall_back_to_the_nullspace_form() {
     let mut q = rng.q(&model);
     q[model.joint_id("right_elbow").unwrap()] = 1.0;
     let base = rng.base();
+    let support = DoubleSupport {
+        left,
+        right,
+        dependent_leg: &right_arm,
+    };
     for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
-        let r =
-            crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, frame, left, right, &right_arm)
-                .unwrap();
+        let r = crb_inertia_jacobian_double_support_explicit(&model, &mut ws, &q, &base, frame, &support).unwrap();
         assert_eq!(r.form, DoubleSupportForm::NullSpace);
         let c = contact_constraint(&model, &mut ws, &q, &base, &[left, right])
             .unwrap()

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use nalgebra::Vector3;
 use rmp_core::algorithm::crb_inertia_jacobian::{
     contact_constraint, contact_nullspace, crb_inertia_jacobian, crb_inertia_jacobian_double_support_explicit,
-    crb_inertia_jacobian_with_contacts, DoubleSupportForm,
+    crb_inertia_jacobian_with_contacts, DoubleSupport, DoubleSupportForm,
 };
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::*;
@@ -441,15 +441,18 @@ fn contact_nullspace_is_quadratic_in_the_joints_so_runs_on_a_shorter_chain() {
     assert_eq!((n.nrows(), n.ncols()), (300, 294));
     // Double support, eqs. 36-37: the last six joints as the dependent leg.
     let leg: Vec<usize> = (300 - 6..300).collect();
+    let support = DoubleSupport {
+        left: a,
+        right: b,
+        dependent_leg: &leg,
+    };
     match crb_inertia_jacobian_double_support_explicit(
         &model,
         &mut ws,
         &q,
         &Se3::identity(),
         InertiaFrame::World,
-        a,
-        b,
-        &leg,
+        &support,
     ) {
         // The two contacts share the chain above `l100`: not eqs. 36-37's disjoint legs.
         Ok(j) => assert!(j.form == DoubleSupportForm::NullSpace && j.jacobian.ncols() == j.motion.ncols()),

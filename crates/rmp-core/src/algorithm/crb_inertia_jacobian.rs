@@ -374,9 +374,22 @@ pub struct DoubleSupportJacobian {
     pub form: DoubleSupportForm,
 }
 
-/// The chapter's explicit double-support Jacobian (eqs. 36-37): independent
-/// coordinates are every joint but `dependent_leg` (the six joints of the
-/// leg ending at `right`); the base is eliminated through `left` and
+/// The two held contacts of eqs. 36-37 and the leg whose joints they make
+/// dependent.
+#[derive(Debug, Clone, Copy)]
+pub struct DoubleSupport<'a> {
+    /// The contact frame the base is eliminated through.
+    pub left: usize,
+    /// The contact frame at the end of the dependent leg.
+    pub right: usize,
+    /// The six joints of the leg ending at `right`, any order.
+    pub dependent_leg: &'a [usize],
+}
+
+/// The chapter's explicit double-support Jacobian (eqs. 36-37) for the
+/// contacts of `support`: independent coordinates are every joint but
+/// `dependent_leg` (the six joints of the leg ending at `right`); the base
+/// is eliminated through `left` and
 /// `dq_r = J_r*^-1 J_l* dq_l`, with `J_c* = Ad_{G_c} J_{c,q}`.
 ///
 /// That form assumes the two chains are disjoint: the joints moving `right`
@@ -391,17 +404,19 @@ pub struct DoubleSupportJacobian {
 /// # Errors
 /// [`RmpError::InvalidInput`] unless `dependent_leg` has 6 distinct joints and
 /// the base is floating; as [`crb_inertia_jacobian`] otherwise.
-#[allow(clippy::too_many_arguments)] // the chapter's inputs, one by one
 pub fn crb_inertia_jacobian_double_support_explicit(
     model: &Model,
     ws: &mut Workspace,
     q: &[f64],
     base: &Se3,
     frame: InertiaFrame,
-    left: usize,
-    right: usize,
-    dependent_leg: &[usize],
+    support: &DoubleSupport<'_>,
 ) -> Result<DoubleSupportJacobian> {
+    let DoubleSupport {
+        left,
+        right,
+        dependent_leg,
+    } = *support;
     let n = model.nq();
     let mut sorted = dependent_leg.to_vec();
     sorted.sort_unstable();
@@ -424,7 +439,11 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     let (left_cols, right_cols) = (chain(left), chain(right));
     let disjoint = right_cols.iter().all(|j| sorted.contains(j)) && !left_cols.iter().any(|j| sorted.contains(j));
     let explicit = if disjoint {
-        explicit_form(model, ws, q, base, frame, left, right, &sorted)?
+        let sorted_support = DoubleSupport {
+            dependent_leg: &sorted,
+            ..*support
+        };
+        explicit_form(model, ws, q, base, frame, &sorted_support)?
     } else {
         None
     };
@@ -440,18 +459,21 @@ pub fn crb_inertia_jacobian_double_support_explicit(
     })
 }
 
-/// Eqs. 36-37 for disjoint chains; `None` when `J_r*` is singular.
-#[allow(clippy::too_many_arguments)]
+/// Eqs. 36-37 for disjoint chains, `support.dependent_leg` sorted; `None`
+/// when `J_r*` is singular.
 fn explicit_form(
     model: &Model,
     ws: &mut Workspace,
     q: &[f64],
     base: &Se3,
     frame: InertiaFrame,
-    left: usize,
-    right: usize,
-    sorted: &[usize],
+    support: &DoubleSupport<'_>,
 ) -> Result<Option<DoubleSupportJacobian>> {
+    let DoubleSupport {
+        left,
+        right,
+        dependent_leg: sorted,
+    } = *support;
     let n = model.nq();
     let j_i = crb_inertia_jacobian(model, ws, q, base, frame)?.clone_owned();
     let star = |ws: &mut Workspace, c: usize| -> Result<DMatrix<f64>> {
