@@ -7,9 +7,10 @@
 #   2. a venv at .venv (created if missing) with the test requirements
 #      (maturin, numpy, pytest, pytest-xdist, Pinocchio `pin`,
 #      example-robot-data, mcap, MuJoCo, ...)
-#   3. the abi3 wheel of crates/rmp-py built with maturin in the same
-#      `suite` profile as step 1, so that it reuses every crate step 1
-#      compiled, and installed into the venv
+#   3. the abi3 wheel of crates/rmp-py built with maturin in the dev
+#      profile, whose settings `cargo test` uses too, so that it reuses every
+#      crate step 1 compiled (it compiles only the pyo3 crates and rmp-py),
+#      and installed into the venv
 #   4. the .pyi stub checked against the module (mypy's stubtest)
 #   5. the docs: the user guide (mdbook build docs/book -> target/book; mdbook
 #      is installed into ~/.cargo/bin when it is not on PATH) and the Python
@@ -68,14 +69,14 @@ fi
 
 # --- 1. Rust -----------------------------------------------------------------
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
-    step "cargo test --workspace --profile suite"
+    step "cargo test --workspace"
     log="$(mktemp)"
     # Full output goes to the log; the summary lines are printed below. On
     # failure the whole log is shown.
-    if ! cargo test --workspace --profile suite --no-fail-fast --color never >"$log" 2>&1; then
+    if ! cargo test --workspace --no-fail-fast --color never >"$log" 2>&1; then
         cat "$log"
         rm -f "$log"
-        echo "cargo test --workspace --profile suite FAILED" >&2
+        echo "cargo test --workspace FAILED" >&2
         exit 1
     fi
     grep -E '^(     Running|   Doc-tests|test result:)' "$log" || true
@@ -103,12 +104,13 @@ fi
     | grep -iE '^(maturin|numpy|pytest|pytest-xdist|pin|example-robot-data|mcap|mujoco) ' || true
 
 # --- 3. wheel ----------------------------------------------------------------
-# The suite profile (opt-level 1) shares its compiled crates with step 1; a
-# user's `pip install ./crates/rmp-py` builds the optimized release instead.
-step "maturin build --profile suite (abi3 wheel)"
+# The dev profile (opt-level 1, as `cargo test`) shares its compiled crates
+# with step 1; a user's `pip install ./crates/rmp-py` builds the optimized
+# release instead.
+step "maturin build --profile dev (abi3 wheel)"
 wheels="$TARGET/wheels"
 rm -f "$wheels"/reaction_mass_pendulum-*.whl
-"$VENV/bin/maturin" build --profile suite --quiet -m crates/rmp-py/Cargo.toml \
+"$VENV/bin/maturin" build --profile dev --quiet -m crates/rmp-py/Cargo.toml \
     --interpreter "$VPY" --out "$wheels"
 wheel="$(ls -t "$wheels"/reaction_mass_pendulum-*.whl | head -n1)"
 echo "built $(basename "$wheel")"
@@ -137,8 +139,8 @@ echo "docs: target/book/index.html, target/pydoc/rmp.html"
 step "pytest crates/rmp-py/tests"
 # The rmp-cli binary the Python tests run: step 1's (cargo test builds it for
 # the CLI's integration tests); without step 1, the tests build it themselves.
-if [[ -z "${RMP_CLI:-}" && -x "$TARGET/suite/rmp-cli" && "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
-    export RMP_CLI="$TARGET/suite/rmp-cli"
+if [[ -z "${RMP_CLI:-}" && -x "$TARGET/debug/rmp-cli" && "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
+    export RMP_CLI="$TARGET/debug/rmp-cli"
 fi
 # Run from outside the source tree so that `import rmp` is the installed wheel.
 cd "$ROOT/crates/rmp-py"
