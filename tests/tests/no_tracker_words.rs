@@ -21,15 +21,15 @@ fn tracked_files(root: &Path) -> Vec<PathBuf> {
         .arg(root)
         .args(["ls-files", "-z"])
         .output();
-    if let Ok(out) = listed {
-        if out.status.success() {
-            return out
-                .stdout
-                .split(|&b| b == 0)
-                .filter(|name| !name.is_empty())
-                .map(|name| root.join(String::from_utf8_lossy(name).as_ref()))
-                .collect();
-        }
+    if let Ok(out) = listed
+        && out.status.success()
+    {
+        return out
+            .stdout
+            .split(|&b| b == 0)
+            .filter(|name| !name.is_empty())
+            .map(|name| root.join(String::from_utf8_lossy(name).as_ref()))
+            .collect();
     }
     let mut files = Vec::new();
     let mut pending = vec![root.to_path_buf()];

@@ -102,15 +102,15 @@ fn kinematic_subset(xml: &str, strict: bool, warnings: &mut Vec<LoadWarning>) ->
         if (e.name == "link" || e.name == "joint") && e.ns == robot.ns {
             e.attributes.retain(|(_, ns), _| ns.is_none());
             let mut e = reduce(e);
-            if e.name == "link" {
-                if let Some(message) = repair_inertial(&mut e) {
-                    let link = e.get_attribute("name", None).unwrap_or_default().to_string();
-                    let warning = LoadWarning { link, message };
-                    if strict {
-                        return Err(RmpError::UrdfParse(format!("{warning} (strict)")));
-                    }
-                    warnings.push(warning);
+            if e.name == "link"
+                && let Some(message) = repair_inertial(&mut e)
+            {
+                let link = e.get_attribute("name", None).unwrap_or_default().to_string();
+                let warning = LoadWarning { link, message };
+                if strict {
+                    return Err(RmpError::UrdfParse(format!("{warning} (strict)")));
                 }
+                warnings.push(warning);
             }
             kept.push(xml::Xml::ElementNode(e));
         }
@@ -561,10 +561,10 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
     }
     let before = model.warnings().len();
     model.set_mimic_joints(mimic_joints);
-    if options.strict {
-        if let Some(w) = model.warnings().get(before) {
-            return Err(invalid(format!("{w} (strict)")));
-        }
+    if options.strict
+        && let Some(w) = model.warnings().get(before)
+    {
+        return Err(invalid(format!("{w} (strict)")));
     }
     Ok(model)
 }
@@ -700,18 +700,18 @@ fn resolve_mimics(robot: &urdf_rs::Robot, index: &HashMap<&str, usize>) -> Resul
                 }
             }
         }
-        if let Err(reason) = &mut resolved {
-            if reason.is_empty() {
-                *reason = format!("joint '{}': its chain of mimic joints is a cycle", joint.name);
-            }
+        if let Err(reason) = &mut resolved
+            && reason.is_empty()
+        {
+            *reason = format!("joint '{}': its chain of mimic joints is a cycle", joint.name);
         }
-        if let Ok((_, m, o)) = resolved {
-            if !m.is_finite() || !o.is_finite() {
-                return Err(invalid(format!(
-                    "mimic joint '{}': its chain of multipliers and offsets overflows",
-                    joint.name
-                )));
-            }
+        if let Ok((_, m, o)) = resolved
+            && (!m.is_finite() || !o.is_finite())
+        {
+            return Err(invalid(format!(
+                "mimic joint '{}': its chain of multipliers and offsets overflows",
+                joint.name
+            )));
         }
         out.push(Some(resolved));
     }
