@@ -37,6 +37,7 @@ pub fn to_py(err: RmpError) -> PyErr {
         RmpError::Io { kind, message } => io_to_py(kind, message),
         RmpError::Undefined(_) => UndefinedError::new_err(err.to_string()),
         RmpError::UrdfParse(_)
+        | RmpError::MjcfParse(_)
         | RmpError::OsimParse(_)
         | RmpError::InvalidModel(_)
         | RmpError::NonPhysicalInertia(_) => ModelError::new_err(err.to_string()),

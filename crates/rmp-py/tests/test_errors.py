@@ -121,6 +121,20 @@ def test_bad_urdf_file(tmp_path, xml, patterns):
     assert isinstance(info.value, rmp.ModelError)
 
 
+@pytest.mark.parametrize(
+    "load",
+    [
+        lambda: rmp.Model.from_urdf_string("<robot name='r'><link name='a'>"),
+        lambda: rmp.Model.from_mjcf_string("<mujoco><worldbody><body name='b'><joint type='hinge' axis='0 0'/>"),
+        lambda: rmp.Model.from_osim_string("<OpenSimDocument Version='40000'><Model name='m'><BodySet>"),
+    ],
+    ids=["urdf", "mjcf", "osim"],
+)
+def test_a_malformed_robot_file_is_a_model_error_in_every_format(load):
+    with pytest.raises(rmp.ModelError, match="malformed"):
+        load()
+
+
 def test_missing_file(tmp_path):
     missing = tmp_path / "no_such_robot.urdf"
     with pytest.raises(FileNotFoundError, match="no_such_robot.urdf"):
