@@ -392,3 +392,52 @@ fn three_and_more_contacts_match_finite_differences() {
         }
     }
 }
+
+/// `d^2/dt^2 I = J_I nu_dot + (dJ_I/dt) nu` against central second
+/// differences of the inertia itself along `q(t) = q + t qd + t^2/2 qdd`,
+/// `T0(t) = T0 exp(t v0 + t^2/2 a0)` (body twist `v0`, body acceleration
+/// `a0` at `t = 0`), Richardson-extrapolated (error O(h^4)), in the world
+/// and centroidal frames, at seeded random states; the drift read after
+/// `bias_forces` with gravity on (it must not depend on it).
+#[test]
+fn the_inertia_drift_matches_second_differences_along_trajectories() {
+    use rmp_core::algorithm::bias_forces;
+    let model = Model::humanoid();
+    let mut ws = Workspace::new(&model);
+    let mut rng = Rng(2024);
+    let n = model.nq();
+    let mut worst: f64 = 0.0;
+    for trial in 0..6 {
+        let (q, base) = (rng.q(&model), rng.base());
+        let qd: Vec<f64> = (0..n).map(|_| 2.0 * rng.symmetric()).collect();
+        let qdd: Vec<f64> = (0..n).map(|_| 5.0 * rng.symmetric()).collect();
+        let (v0, a0) = (rng.twist(1.0), rng.twist(3.0));
+        let at = |t: f64| {
+            let qt: Vec<f64> = (0..n).map(|j| q[j] + t * qd[j] + 0.5 * t * t * qdd[j]).collect();
+            (qt, base * exp_se3(&(v0 * t + a0 * (0.5 * t * t))))
+        };
+        let gravity = nalgebra::Vector3::new(0.3, -0.2, -9.81);
+        for frame in [InertiaFrame::World, InertiaFrame::Centroidal] {
+            let second = |h: f64| {
+                let ((qp, bp), (qm, bm)) = (at(h), at(-h));
+                (strung(&model, &qp, &bp, frame) - 2.0 * strung(&model, &q, &base, frame)
+                    + strung(&model, &qm, &bm, frame))
+                    / (h * h)
+            };
+            let fd = (4.0 * second(5e-4) - second(1e-3)) / 3.0;
+            let nu_dot = DVector::from_iterator(6 + n, a0.iter().chain(&qdd).copied());
+            let jac = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame)
+                .unwrap()
+                .clone_owned();
+            bias_forces(&model, &mut ws, &q, &base, &qd, &v0, &gravity).unwrap();
+            let drift = crb_inertia_drift(&model, &ws, &gravity, frame).unwrap();
+            let analytic = jac * nu_dot + drift;
+            let err = (analytic - fd).norm() / fd.norm();
+            assert!(err < 1e-6, "trial {trial} {frame:?}: relative error {err:e}");
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("the inertia drift against second differences: worst relative error {worst:e}");
+    let err = crb_inertia_drift(&model, &ws, &nalgebra::Vector3::zeros(), InertiaFrame::Base).unwrap_err();
+    assert!(err.to_string().contains("world or the centroidal"), "{err}");
+}

@@ -494,3 +494,87 @@ fn explicit_form(
         form: DoubleSupportForm::Explicit,
     }))
 }
+
+/// The strung-out 9-vector `(Ibar; h)` of a symmetric inertia-shaped matrix
+/// back as its parts (mass 0: the rate of an inertia keeps its mass).
+fn rate_as_inertia(rate: &Vector9) -> SpatialInertia {
+    SpatialInertia {
+        mass: 0.0,
+        first_moment: Vector3::new(rate[6], rate[7], rate[8]),
+        rotational: nalgebra::Matrix3::new(
+            rate[0], rate[1], rate[2], rate[1], rate[3], rate[4], rate[2], rate[4], rate[5],
+        ),
+    }
+}
+
+/// The drift of the CRB inertia's second time derivative, `(dJ_I/dt) nu`
+/// (9-vector, `World` or `Centroidal` frame), so that
+/// `d^2/dt^2 I = J_I nu_dot + (dJ_I/dt) nu` with `J_I` of
+/// [`crb_inertia_jacobian`] and `nu = [v0; qdot]`. Reads the workspace of a
+/// [`bias_forces`](crate::algorithm::bias_forces()) call at `(q, base, qdot,
+/// v0)` with `gravity` (its world twists and accelerations); allocates
+/// nothing, O(n).
+///
+/// # Derivation
+/// Body `i`'s inertia about the world origin, `I_i = Ad_{T_i^-1}^T Ibar_i
+/// Ad_{T_i^-1}`, moves with its world twist `V_i` as `dI_i/dt = rho(I_i,
+/// V_i)`, `rho(X, V) = -ad_V^T X - X ad_V` (eqs. 26-27 with the footnote's
+/// `d/dt Ad_T = ad_V Ad_T`; `rho` is the module's `inertia_rate`, valid for
+/// any symmetric `X` of the inertia's form, a rate's mass being 0). `rho` is
+/// bilinear, so
+///
+/// ```text
+/// d^2 I_i/dt^2 = rho(I_i, dV_i/dt) + rho(rho(I_i, V_i), V_i).
+/// ```
+///
+/// With `dV_i/dt = J_i nu_dot + A_i^0` (`J_i` the body's world Jacobian,
+/// `A_i^0` its acceleration at `nu_dot = 0`: the Newton-Euler forward pass's
+/// less the uplift `[0; -g]` it carries), the terms in `nu_dot` sum, body by
+/// body, to the columns `rho(subtree, screw)` of eq. 25, i.e. `J_I nu_dot`;
+/// the rest is the drift of the world inertia,
+/// `sum_i rho(I_i, A_i^0) + rho(rho(I_i, V_i), V_i)`. The centroidal
+/// rotational inertia is `I_G = Ibar + S(h) S(h) / M` (`h = M c`, eq. 9), so
+/// `d^2 I_G = d^2 Ibar + (S(d^2 h) S(h) + S(h) S(d^2 h) + 2 S(dh) S(dh)) / M`
+/// and its drift adds `(S(h_0) S(h) + S(h) S(h_0) + 2 S(dh) S(dh)) / M`
+/// (`h_0` the drift of `d^2 h`, `dh = J_G nu` the linear momentum, eq. 28).
+/// The last three entries are the drift of `d^2 (m c)`, in both frames.
+///
+/// # Errors
+/// [`RmpError::InvalidInput`] for the base frame (its inertia's drift needs
+/// the base's own motion taken out) or a non-finite `gravity`;
+/// [`RmpError::Undefined`] for the centroidal frame of a massless robot.
+pub fn crb_inertia_drift(
+    model: &Model,
+    ws: &Workspace,
+    gravity: &Vector3<f64>,
+    frame: InertiaFrame,
+) -> Result<Vector9> {
+    if frame == InertiaFrame::Base {
+        return Err(RmpError::InvalidInput(
+            "the CRB inertia drift is computed in the world or the centroidal frame".into(),
+        ));
+    }
+    crate::validate::check_finite("gravity", gravity.as_slice())?;
+    let uplift = crate::spatial::stack(&Vector3::zeros(), &-gravity);
+    let mut drift = Vector9::zeros();
+    let (mut mass, mut h, mut dh) = (0.0, Vector3::zeros(), Vector3::zeros());
+    for (k, body) in model.bodies().iter().enumerate() {
+        let inertia = body.inertia.transformed(&ws.world_from_body[k]);
+        let (v, a) = (&ws.world_twist[k], ws.world_acceleration[k] - uplift);
+        let rate = inertia_rate(&inertia, v);
+        drift += inertia_rate(&inertia, &a) + inertia_rate(&rate_as_inertia(&rate), v);
+        mass += inertia.mass;
+        h += inertia.first_moment;
+        dh += Vector3::new(rate[6], rate[7], rate[8]);
+    }
+    if frame == InertiaFrame::Centroidal {
+        if mass <= 0.0 {
+            return Err(RmpError::Undefined(
+                "the robot has no mass, so no centroidal inertia".into(),
+            ));
+        }
+        let h0 = Vector3::new(drift[6], drift[7], drift[8]);
+        drift += (strung_skew_sym(&h0, &h) + strung_skew_sym(&dh, &dh)) / mass;
+    }
+    Ok(drift)
+}
