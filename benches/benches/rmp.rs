@@ -222,7 +222,7 @@ fn benches(c: &mut Criterion) {
 
     balance_tick(c, &with_soles);
     balance_tick_swing(c, &with_soles);
-    balance_tick_torque(c);
+    balance_tick_torque(c, &with_soles);
     reduce_mcap(c);
 }
 
@@ -268,46 +268,81 @@ fn balance_tick(c: &mut Criterion, cases: &[&Case]) {
     g.finish();
 }
 
-/// One solve of the torque-level QP (`rmp_control::TorqueQp`) on the shipped
-/// humanoid, both soles down (10 x 5 cm rectangles), at the zero pose pushed
-/// forward at 0.3 m/s, a CoM acceleration of 0.5 m/s^2 asked.
-fn balance_tick_torque(c: &mut Criterion) {
-    use nalgebra::Vector3;
-    use rmp_control::{ContactShape, TorqueContact, TorqueQp, TorqueQpParams, TorqueState, TorqueTargets};
-    use rmp_core::{Model, Twist};
-    let model = Model::humanoid();
-    let contacts: Vec<TorqueContact> = ["left_sole", "right_sole"]
-        .iter()
-        .map(|name| TorqueContact {
-            frame: model.frame_id(name).unwrap(),
-            shape: ContactShape::Rectangle {
-                half_length: 0.1,
-                half_width: 0.05,
-            },
-            friction: 0.7,
-            min_normal_force: 5.0,
-        })
-        .collect();
-    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
-    let (q, qd, base) = (vec![0.0; model.nq()], vec![0.0; model.nq()], Se3::identity());
-    let push = Twist::new(0.0, 0.0, 0.0, 0.3, 0.0, 0.0);
-    let state = TorqueState {
-        q: &q,
-        base: &base,
-        qdot: &qd,
-        v0: &push,
-    };
-    let targets = TorqueTargets {
-        com_acceleration: Vector3::new(0.5, 0.0, 0.0),
-        angular_momentum_rate: Vector3::zeros(),
-        nominal_q: &q,
-        frames: &[],
-    };
-    qp.solve(&state, &targets).unwrap();
+/// The sole polygon of a case's feet in the foot frame (m): the shipped
+/// humanoid's 20 x 10 cm box under `left_sole`, the G1's four collision
+/// spheres' centres about `*_ankle_roll_link` (12 cm ahead and 3 cm to
+/// either side, 5 cm behind and 2.5 cm to either side).
+fn bench_sole(case: &Case) -> Vec<[f64; 2]> {
+    let frame = &case.model.frames()[case.soles.unwrap_or_default()[0]].name;
+    if frame.ends_with("ankle_roll_link") {
+        vec![[0.12, 0.03], [-0.05, 0.025], [-0.05, -0.025], [0.12, -0.03]]
+    } else {
+        vec![[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]]
+    }
+}
+
+/// One tick of the whole torque-level balance loop
+/// (`rmp_control::TorqueBalanceController`: step planner, regulator, the
+/// velocity hierarchy and the torque QP), at 1 kHz, at the zero pose
+/// (clamped into the limits) pushed forward at 0.5 m/s. `stance`: both soles
+/// held, stepping off (the planner still runs); `swing`: the push has
+/// started a step, the swing sole released, its path a frame motion of the
+/// hierarchy and an acceleration task of the QP. Each iteration ticks a
+/// copy of the controller made before the timing (`iter_batched`), so that
+/// every tick is the same one (the copies are made and dropped outside
+/// the timing).
+fn balance_tick_torque(c: &mut Criterion, cases: &[&Case]) {
+    use criterion::BatchSize;
+    use rmp_control::config::{FootConfig, StepConfig, StepParams};
+    use rmp_control::planner::PlannerEvent;
+    use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState};
+    use rmp_core::Twist;
     let mut g = group(c, "balance_tick_torque");
-    g.bench_function("humanoid", |b| {
-        b.iter(|| black_box(qp.solve(black_box(&state), &targets).unwrap().tau[0]))
-    });
+    for case in cases {
+        let model = &case.model;
+        let soles = case.soles.unwrap_or_default();
+        let q: Vec<f64> = model.joints().iter().map(|j| 0.0f64.clamp(j.lower, j.upper)).collect();
+        let (base, qd) = (Se3::identity(), vec![0.0; model.nq()]);
+        let foot = |k: usize| FootConfig {
+            frame: model.frames()[soles[k]].name.clone(),
+            sole: bench_sole(case),
+        };
+        let config = StepConfig::from_model(model, &q, &base, foot(0), foot(1), StepParams::default()).unwrap();
+        let push = Twist::new(0.0, 0.0, 0.0, 0.5, 0.0, 0.0);
+        let state = TorqueState {
+            q: &q,
+            base: &base,
+            qdot: &qd,
+            v0: &push,
+        };
+        for (name, stepping) in [("stance", false), ("swing", true)] {
+            let settings = TorqueBalanceSettings {
+                stepping,
+                ..TorqueBalanceSettings::default()
+            };
+            let mut controller = TorqueBalanceController::new(model, &config, settings).unwrap();
+            let dt = controller.settings().dt;
+            controller.tick(0.0, &state).unwrap();
+            if stepping {
+                assert!(
+                    matches!(controller.last_event(), PlannerEvent::Started(_)),
+                    "{}: the push starts no step",
+                    case.id
+                );
+            }
+            controller.tick(dt, &state).unwrap();
+            g.bench_function(format!("{name}/{}", case.id), |b| {
+                b.iter_batched(
+                    || controller.clone(),
+                    |mut copy| {
+                        let tau = copy.tick(2.0 * dt, black_box(&state)).unwrap().tau[0];
+                        (copy, tau) // dropped after the timing
+                    },
+                    BatchSize::SmallInput,
+                )
+            });
+        }
+    }
     g.finish();
 }
 

@@ -431,3 +431,59 @@ fn torque_qp_solve_does_not_allocate() {
     });
     assert_eq!(n, 0, "a torque QP solve allocated {n} times");
 }
+
+/// The whole torque-level loop (planner, regulator, hierarchy, torque QP):
+/// standing, then pushed into a step (the start, the swing ticks, a landing).
+#[test]
+fn torque_balance_ticks_do_not_allocate() {
+    use rmp_control::config::{FootConfig, StepConfig, StepParams};
+    use rmp_control::planner::PlannerEvent;
+    use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState};
+    let model = Model::humanoid();
+    let (q, base, qd) = (vec![0.0; model.nq()], Se3::identity(), vec![0.0; model.nq()]);
+    let sole = vec![[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]];
+    let foot = |frame: &str| FootConfig {
+        frame: frame.into(),
+        sole: sole.clone(),
+    };
+    let config = StepConfig::from_model(
+        &model,
+        &q,
+        &base,
+        foot("left_sole"),
+        foot("right_sole"),
+        StepParams::default(),
+    )
+    .unwrap();
+    let mut controller = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default()).unwrap();
+    let dt = controller.settings().dt;
+    let rest = Twist::zeros();
+    let push = Twist::new(0.0, 0.0, 0.0, 0.5, 0.0, 0.0);
+    let tick = |c: &mut TorqueBalanceController, k: usize, v0: &Twist| {
+        let state = TorqueState {
+            q: &q,
+            base: &base,
+            qdot: &qd,
+            v0,
+        };
+        c.tick(k as f64 * dt, &state).unwrap();
+        c.last_event()
+    };
+    tick(&mut controller, 0, &rest); // the regulator's nominal state, the solvers' first calls
+    let mut events = Vec::with_capacity(400);
+    let n = allocations(|| {
+        for k in 1..400 {
+            let v0 = if k < 5 { rest } else { push };
+            events.push(tick(&mut controller, k, &v0));
+        }
+    });
+    assert!(
+        events.iter().any(|e| matches!(e, PlannerEvent::Started(_))),
+        "no step started"
+    );
+    assert!(
+        events.iter().any(|e| matches!(e, PlannerEvent::Landed(_))),
+        "no landing"
+    );
+    assert_eq!(n, 0, "torque balance ticks allocated {n} times");
+}

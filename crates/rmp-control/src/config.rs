@@ -125,6 +125,19 @@ pub struct StepParams {
     /// Damping of the swing acceleration task (`omega0`): 77 /s (about
     /// critical, `2 sqrt(kp)`).
     pub swing_kd: f64,
+    /// Weight of the torque QP's CRB inertia rate task (see
+    /// [`TorqueQp::set_inertia_target`](crate::TorqueQp::set_inertia_target)),
+    /// relative to a CoM task of weight 1 per `(m/s^2)^2`, on `d^2 I_G/dt^2 /
+    /// (M l)` (m/s^2: the acceleration of a point at radius `l`), so its SI
+    /// weight is `inertia_weight / (M l)^2` per `(kg m^2/s^2)^2`.
+    /// Default 0: off (not shown to help balance in the 1 kHz example; the
+    /// CoM and `dk_G/dt` tasks already decide the motion).
+    pub inertia_weight: f64,
+    /// Stiffness of the inertia task (`omega0^2`): 25 /s^2, a 0.2 s time
+    /// constant, slower than the posture's 100 /s^2.
+    pub inertia_stiffness: f64,
+    /// Damping of the inertia task (`omega0`): 10 /s (critical for 25).
+    pub inertia_damping: f64,
 }
 
 impl Default for StepParams {
@@ -157,6 +170,9 @@ impl Default for StepParams {
             swing_feedback: 30.0 / omega,
             swing_kp: 1500.0 / (omega * omega),
             swing_kd: 77.0 / omega,
+            inertia_weight: 0.0,
+            inertia_stiffness: 25.0 / (omega * omega),
+            inertia_damping: 10.0 / omega,
         }
     }
 }
@@ -244,6 +260,12 @@ pub struct StepLimits {
     pub swing_kp: f64,
     /// [`StepParams::swing_kd`] in SI (1/s).
     pub swing_kd: f64,
+    /// [`StepParams::inertia_weight`] in SI (per `(kg m^2/s^2)^2`).
+    pub inertia_weight: f64,
+    /// [`StepParams::inertia_stiffness`] in SI (1/s^2).
+    pub inertia_stiffness: f64,
+    /// [`StepParams::inertia_damping`] in SI (1/s).
+    pub inertia_damping: f64,
 }
 
 /// Why a stepping configuration is not usable; each names the parameter.
@@ -377,6 +399,9 @@ impl StepConfig {
             ("swing_feedback", p.swing_feedback),
             ("swing_kp", p.swing_kp),
             ("swing_kd", p.swing_kd),
+            ("inertia_weight", p.inertia_weight),
+            ("inertia_stiffness", p.inertia_stiffness),
+            ("inertia_damping", p.inertia_damping),
         ] {
             non_negative(name, value)?;
         }
@@ -426,6 +451,9 @@ impl StepConfig {
             swing_feedback: p.swing_feedback * omega0,
             swing_kp: p.swing_kp * omega0 * omega0,
             swing_kd: p.swing_kd * omega0,
+            inertia_weight: p.inertia_weight / (self.mass * l).powi(2),
+            inertia_stiffness: p.inertia_stiffness * omega0 * omega0,
+            inertia_damping: p.inertia_damping * omega0,
         })
     }
 }

@@ -78,6 +78,11 @@
 //! wrench cones and effort limits, by an exact dual active-set method that
 //! allocates nothing (see [`torque`]).
 //!
+//! # The torque-level balance loop
+//! [`TorqueBalanceController`] runs the whole loop of a tick on the measured
+//! state: the step planner, the regulator, the velocity hierarchy and the
+//! torque QP (see [`torque_balance`]).
+//!
 //! # The regulator
 //! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:
 //! capture-point feedback for the CoM, a height hold, damping of `k_G` (and
@@ -94,6 +99,7 @@ pub mod qp;
 mod regulator;
 pub mod swing;
 pub mod torque;
+pub mod torque_balance;
 
 pub use controller::{BalanceController, Contact, ContactKind, ControllerConfig, LevelStatus, TickOutput};
 pub use motion::{DesiredMotion, FrameMotion, MAX_FRAME_MOTIONS};
@@ -102,3 +108,4 @@ pub use torque::{
     ContactShape, FrameAccelerationTask, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams, TorqueSolution,
     TorqueState, TorqueTargets,
 };
+pub use torque_balance::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings};

@@ -187,7 +187,10 @@ impl BalanceRegulator {
             if *f >= self.model.frames().len() {
                 return Err(RmpError::UnknownFrame(format!("#{f}")));
             }
-            check_finite(&format!("support point {k}"), p.as_slice())?;
+            if !p.iter().all(|x| x.is_finite()) {
+                // The name is formatted only for the error: a step's support change allocates nothing.
+                check_finite(&format!("support point {k}"), p.as_slice())?;
+            }
         }
         self.support.clear();
         self.support.extend_from_slice(points);

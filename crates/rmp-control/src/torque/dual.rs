@@ -29,6 +29,7 @@ pub(crate) enum DualFailure {
 }
 
 /// The solver's buffers; `h` and `g` are overwritten by a solve.
+#[derive(Clone)]
 pub(crate) struct DualSolver {
     n: usize,
     j: DMatrix<f64>,

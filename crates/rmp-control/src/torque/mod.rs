@@ -23,7 +23,8 @@
 //! - the contact cones ([`ContactShape`]), normal along the frame's `z`.
 //!
 //! Cost: `sum_t w_t |A_t nu_dot + b_t - a_t*|^2` over the tasks of
-//! [`TorqueQpParams`] and [`TorqueTargets`], plus
+//! [`TorqueQpParams`] and [`TorqueTargets`] (and the CRB inertia rate task
+//! of [`TorqueQp::set_inertia_target`], off by default), plus
 //! `eps_a |nu_dot|^2 + eps_f |f|^2` (strict convexity).
 //!
 //! # Solver
@@ -37,10 +38,11 @@ mod dual;
 
 use std::fmt;
 
-use nalgebra::{DMatrix, DVector, Vector2, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3, Vector6};
+use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_drift, crb_inertia_jacobian, Vector9};
 use rmp_core::algorithm::{
     bias_forces, centroidal_momentum_matrix_from_kinematics, centroidal_momentum_rate,
-    frame_acceleration_from_dynamics, frame_jacobian_from_kinematics, mass_matrix,
+    frame_acceleration_from_dynamics, frame_jacobian_from_kinematics, mass_matrix, InertiaFrame,
 };
 use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Twist, Workspace};
 
@@ -141,6 +143,17 @@ pub struct TorqueQpParams {
     /// Default 1e-6: spreads the load between the feet when the tasks do not
     /// decide it.
     pub force_regularization: f64,
+    /// Weight of the CRB inertia rate task (see [`TorqueQp::set_inertia_target`]),
+    /// per `(kg m^2/s^2)^2` on each of the six strung-out entries of
+    /// `d^2 I_G/dt^2`. Default 0: off (the task has not been shown to help
+    /// balance; the CoM and `dk_G/dt` tasks already decide the motion).
+    pub inertia_weight: f64,
+    /// Stiffness `K_I` of the inertia task (1/s^2): `d^2 I_G* = K_I (I* -
+    /// I_G) - D_I dI_G/dt`. Default 25: a 0.2 s time constant, slower
+    /// than the posture's (`posture_stiffness` 100).
+    pub inertia_stiffness: f64,
+    /// Damping `D_I` of the inertia task (1/s). Default 10 (critical for 25).
+    pub inertia_damping: f64,
 }
 
 impl Default for TorqueQpParams {
@@ -154,6 +167,9 @@ impl Default for TorqueQpParams {
             posture_damping: 20.0,
             acceleration_regularization: 1e-6,
             force_regularization: 1e-6,
+            inertia_weight: 0.0,
+            inertia_stiffness: 25.0,
+            inertia_damping: 10.0,
         }
     }
 }
@@ -247,6 +263,7 @@ pub struct TorqueSolution {
 }
 
 /// The torque-level whole-body QP with its buffers (see the module docs).
+#[derive(Clone)]
 pub struct TorqueQp {
     model: Model,
     ws: Workspace,
@@ -262,6 +279,10 @@ pub struct TorqueQp {
     bias: DVector<f64>,
     jacobians: Vec<DMatrix<f64>>,
     contact_bias: Vec<Vector6<f64>>,
+    /// The inertia task's target `I*` (`None`: no task).
+    inertia_target: Option<Matrix3<f64>>,
+    /// `(dJ_I/dt) nu` of this tick (strung-out, centroidal).
+    inertia_drift: Vector9,
     zeros: Vec<f64>,
     hessian: DMatrix<f64>,
     gradient: DVector<f64>,
@@ -321,6 +342,9 @@ impl TorqueQp {
             ("posture_damping", params.posture_damping),
             ("acceleration_regularization", params.acceleration_regularization),
             ("force_regularization", params.force_regularization),
+            ("inertia_weight", params.inertia_weight),
+            ("inertia_stiffness", params.inertia_stiffness),
+            ("inertia_damping", params.inertia_damping),
         ];
         for (name, w) in weights {
             if !(w.is_finite() && w >= 0.0) {
@@ -366,6 +390,8 @@ impl TorqueQp {
             bias: DVector::zeros(nv),
             jacobians: vec![DMatrix::zeros(6, nv); contacts.len()],
             contact_bias: vec![Vector6::zeros(); contacts.len()],
+            inertia_target: None,
+            inertia_drift: Vector9::zeros(),
             zeros: vec![0.0; nq],
             hessian: DMatrix::zeros(n, n),
             gradient: DVector::zeros(n),
@@ -399,6 +425,32 @@ impl TorqueQp {
             .get_mut(index)
             .ok_or_else(|| RmpError::InvalidInput(format!("contact {index} out of range: the QP has {count}")))?;
         *slot = active;
+        Ok(())
+    }
+
+    /// Sets (or, with `None`, removes) the target `I*` (kg m^2, world axes,
+    /// about the CoM) of the CRB inertia rate task: the six rotational rows
+    /// of the centroidal CRB inertia Jacobian `J_I` (eqs. 24-28) as the
+    /// acceleration task `J_I nu_dot + (dJ_I/dt) nu = K_I (I* - I_G) - D_I
+    /// J_I nu` on the strung-out `(Ixx, Ixy, Ixz, Iyy, Iyz, Izz)`, weight
+    /// [`TorqueQpParams::inertia_weight`] (the task is off while it is 0).
+    /// The drift `(dJ_I/dt) nu` is rmp-core's
+    /// [`crb_inertia_drift`]
+    /// (its doc has the derivation).
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for a target that is not finite and symmetric.
+    pub fn set_inertia_target(&mut self, target: Option<Matrix3<f64>>) -> Result<(), TorqueQpError> {
+        if let Some(t) = &target {
+            let scale = t.norm().max(f64::MIN_POSITIVE);
+            if !t.iter().all(|x| x.is_finite()) || (t - t.transpose()).norm() > 1e-9 * scale {
+                return Err(RmpError::InvalidInput(format!(
+                    "the inertia target must be finite and symmetric, got {t}"
+                ))
+                .into());
+            }
+        }
+        self.inertia_target = target;
         Ok(())
     }
 
@@ -481,9 +533,46 @@ impl TorqueQp {
         self.mass.copy_from(mass_matrix(model, ws, state.q, state.base)?);
         let h = bias_forces(model, ws, &state.robot_state(), &self.params.gravity)?;
         self.bias.copy_from(h);
+        if self.inertia_target.is_some() && self.params.inertia_weight > 0.0 {
+            self.inertia_drift = crb_inertia_drift(model, ws, &self.params.gravity, InertiaFrame::Centroidal)?;
+        }
         for (k, c) in self.contacts.iter().enumerate() {
             self.contact_bias[k] = frame_acceleration_from_dynamics(model, ws, c.frame, &self.params.gravity)?;
             self.jacobians[k].copy_from(frame_jacobian_from_kinematics(model, ws, c.frame)?);
+        }
+        Ok(())
+    }
+
+    fn inertia_task_on(&self) -> bool {
+        self.inertia_target.is_some() && self.params.inertia_weight > 0.0
+    }
+
+    /// The CRB inertia rate task's rows (see [`TorqueQp::set_inertia_target`]).
+    fn add_inertia_task(&mut self, state: &TorqueState<'_>) -> Result<(), TorqueQpError> {
+        let Some(target) = self.inertia_target else {
+            return Ok(());
+        };
+        let p = &self.params;
+        crb_inertia_jacobian(&self.model, &mut self.ws, state.q, state.base, InertiaFrame::Centroidal)?;
+        // Its pass leaves the whole robot's inertia about the world origin at the root.
+        let inertia = self.ws.subtree_inertia[0].rotational_at_com();
+        let jac = &self.ws.crb_inertia_jacobian;
+        let skip = 6 - self.base_dof;
+        let entries = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+        for (r, &(i, k)) in entries.iter().enumerate() {
+            let row = jac.row(r);
+            let mut rate = 0.0;
+            for (col, a) in row.iter().enumerate() {
+                rate += a * if col < 6 { state.v0[col] } else { state.qdot[col - 6] };
+            }
+            let desired = p.inertia_stiffness * (target[(i, k)] - inertia[(i, k)]) - p.inertia_damping * rate;
+            add_task_row(
+                &mut self.hessian,
+                &mut self.gradient,
+                row.iter().skip(skip),
+                desired - self.inertia_drift[r],
+                p.inertia_weight,
+            );
         }
         Ok(())
     }
@@ -537,6 +626,10 @@ impl TorqueQp {
                 p.com_weight / (mass * mass),
             );
         }
+        if self.inertia_task_on() {
+            self.add_inertia_task(state)?;
+        }
+        let p = &self.params;
         // Posture: qdd_j = kp (q_nom - q) - kd qdot.
         for j in 0..self.model.nq() {
             let i = self.base_dof + j;
