@@ -293,3 +293,87 @@ fn a_lifted_foot_carries_nothing_and_a_frame_task_moves_it() {
     assert!((acc - up).norm() < 1e-3, "swing foot acceleration {acc}");
     assert!(qp.set_contact_active(2, true).is_err());
 }
+
+/// The centroidal rotational CRB inertia `I_G` (strung out, 6 entries) at
+/// `(q, base)`, from rmp-core's CRB inertia.
+fn strung_inertia(model: &Model, q: &[f64], base: &Se3) -> nalgebra::SVector<f64, 6> {
+    let mut ws = Workspace::new(model);
+    let i = rmp_core::algorithm::crb_inertia(model, &mut ws, q, base, rmp_core::InertiaFrame::Centroidal)
+        .unwrap()
+        .rotational;
+    nalgebra::SVector::<f64, 6>::from_column_slice(&[i[(0, 0)], i[(0, 1)], i[(0, 2)], i[(1, 1)], i[(1, 2)], i[(2, 2)]])
+}
+
+/// The CRB inertia rate task moves `I_G`'s second derivative as commanded:
+/// along `q + t qd + t^2/2 qdd`, `T0 exp(t v0 + t^2/2 a0)` with the QP's
+/// accelerations, central second differences of `I_G` (rmp-core's CRB
+/// inertia, not the QP's matrices) meet `K_I (I* - I_G) - D_I dI_G/dt` (its
+/// rate by first differences) when the task dominates, and miss it by far
+/// with the task off.
+#[test]
+fn the_inertia_task_sets_the_second_derivative_of_the_crb_inertia() {
+    let model = Model::humanoid();
+    let s = random_state(&model, 77);
+    let n = model.nq();
+    let (base, v0) = (s.base, s.v0);
+    let i0 = strung_inertia(&model, &s.q, &base);
+    // Target: I_G with its xx entry 5 % larger and an xy product.
+    let mut target = rmp_core::algorithm::crb_inertia(
+        &model,
+        &mut Workspace::new(&model),
+        &s.q,
+        &base,
+        rmp_core::InertiaFrame::Centroidal,
+    )
+    .unwrap()
+    .rotational;
+    target[(0, 0)] *= 1.05;
+    target[(0, 1)] += 0.01;
+    target[(1, 0)] += 0.01;
+    let path = |t: f64, qdd: &[f64], a0: &Twist| {
+        let q: Vec<f64> = (0..n).map(|j| s.q[j] + t * s.qdot[j] + 0.5 * t * t * qdd[j]).collect();
+        (
+            q.clone(),
+            strung_inertia(&model, &q, &(base * exp_se3(&(v0 * t + a0 * (0.5 * t * t))))),
+        )
+    };
+    let mut misses = [0.0; 2];
+    for (k, weight) in [1e4, 0.0].into_iter().enumerate() {
+        let params = TorqueQpParams {
+            inertia_weight: weight,
+            ..TorqueQpParams::default()
+        };
+        let (kp, kd) = (params.inertia_stiffness, params.inertia_damping);
+        let mut qp = TorqueQp::new(&model, &feet(&model), params).unwrap();
+        qp.set_inertia_target(Some(target)).unwrap();
+        let com = Vector3::zeros();
+        let solution = solve_state(&mut qp, &s, com).unwrap();
+        let a0 = Twist::from_iterator(solution.nu_dot.rows(0, 6).iter().copied());
+        let qdd: Vec<f64> = solution.nu_dot.rows(6, n).iter().copied().collect();
+        let h = 1e-4;
+        let (plus, minus) = (path(h, &qdd, &a0).1, path(-h, &qdd, &a0).1);
+        let second = (plus - 2.0 * i0 + minus) / (h * h);
+        let rate = (plus - minus) / (2.0 * h);
+        let t = [
+            target[(0, 0)],
+            target[(0, 1)],
+            target[(0, 2)],
+            target[(1, 1)],
+            target[(1, 2)],
+            target[(2, 2)],
+        ];
+        let commanded = (nalgebra::SVector::<f64, 6>::from_column_slice(&t) - i0) * kp - rate * kd;
+        misses[k] = (second - commanded).norm() / commanded.norm();
+        eprintln!("inertia weight {weight}: relative miss {:.2e}", misses[k]);
+    }
+    assert!(
+        misses[0] < 1e-3,
+        "the dominant task misses its command by {:.2e}",
+        misses[0]
+    );
+    assert!(
+        misses[1] > 0.1,
+        "without the task the command is met anyway ({:.2e})",
+        misses[1]
+    );
+}
