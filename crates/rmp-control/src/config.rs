@@ -16,10 +16,11 @@
 //! `examples/push_recovery.py` (`RmpTorque`), divided by its standing CoM
 //! height taken as [`G1_REFERENCE_HEIGHT`] (m) and `omega0 = sqrt(g / l)`.
 //!
-//! rmp-core's [`Model`] keeps neither collision geometry nor effort or
-//! velocity limits (its loaders read joint position limits only), so the
-//! sole polygons are given by the caller ([`FootConfig::sole`]); the joint
-//! limits belong to the torque loop, not to the step planner.
+//! rmp-core's [`Model`] keeps no collision geometry, so the sole polygons
+//! are given by the caller ([`FootConfig::sole`]) or read from the URDF's
+//! collision boxes and spheres ([`StepConfig::fill_soles_from_urdf`],
+//! [`crate::sole`]); the joint limits belong to the torque loop, not to the
+//! step planner.
 
 use rmp_core::algorithm::{center_of_mass, forward_kinematics, frame_pose};
 use rmp_core::{Model, Se3, Workspace};
@@ -45,6 +46,9 @@ pub struct FootConfig {
     pub frame: String,
     /// The sole's contact polygon in the foot frame's xy plane (m), convex,
     /// counter-clockwise or clockwise, 3 to [`MAX_SOLE_VERTICES`] vertices.
+    /// Empty (or absent in TOML): read from the robot file's collision
+    /// geometry by [`StepConfig::fill_soles_from_urdf`].
+    #[serde(default)]
     pub sole: Vec<[f64; 2]>,
 }
 
@@ -300,6 +304,10 @@ pub enum ConfigError {
     /// A sole polygon that is not convex.
     #[error("sole of `{0}` is not convex")]
     NonConvexSole(String),
+    /// No sole polygon given and none to read from the robot file's
+    /// collision geometry (the frame, why).
+    #[error("no sole for `{0}` in the robot file: {1}")]
+    NoSoleGeometry(String, String),
 }
 
 impl StepConfig {
@@ -344,6 +352,27 @@ impl StepConfig {
         let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         config.resolve()?;
         Ok(config)
+    }
+
+    /// Reads a TOML configuration, fills the feet without a `sole` from the
+    /// URDF text `urdf` of `model` ([`StepConfig::fill_soles_from_urdf`]),
+    /// and validates it.
+    pub fn from_toml_with_urdf(text: &str, model: &Model, urdf: &str) -> Result<Self, ConfigError> {
+        let mut config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        config.fill_soles_from_urdf(urdf, model)?;
+        Ok(config)
+    }
+
+    /// Fills each foot whose `sole` is empty with the polygon of its
+    /// collision geometry in the URDF text `urdf` of `model`
+    /// ([`sole_from_urdf`](crate::sole::sole_from_urdf)), then validates.
+    pub fn fill_soles_from_urdf(&mut self, urdf: &str, model: &Model) -> Result<(), ConfigError> {
+        for foot in [&mut self.left, &mut self.right] {
+            if foot.sole.is_empty() {
+                foot.sole = crate::sole::sole_from_urdf(urdf, model, &foot.frame)?;
+            }
+        }
+        self.resolve().map(|_| ())
     }
 
     /// The configuration as TOML.

@@ -97,6 +97,7 @@ mod motion;
 pub mod planner;
 pub mod qp;
 mod regulator;
+pub mod sole;
 pub mod swing;
 pub mod torque;
 pub mod torque_balance;

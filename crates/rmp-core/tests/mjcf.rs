@@ -749,3 +749,50 @@ fn sites_named_like_bodies_become_site_frames() {
         "{e}"
     );
 }
+
+/// `<motor>` actuators give their joints' effort limits, `|gear|` times the
+/// smaller of the force and control bounds that apply, class defaults
+/// included. MuJoCo 4.0 parses this model to (`actuator_gear[:, 0]`,
+/// `actuator_forcelimited`, `actuator_forcerange`, `actuator_ctrllimited`,
+/// `actuator_ctrlrange`): ja (2, no, -, yes, [-1, 1]); jb (50, yes, [-3,
+/// 2.5], yes, [-1, 1]); jc (-4, no, -, yes, [-0.5, 3]); jd (2, no, -, no, -).
+#[test]
+fn motor_ranges_times_gear_are_the_joints_effort_limits() {
+    let xml = r#"<mujoco model="motors">
+  <default>
+    <motor ctrlrange="-1 1" gear="2"/>
+    <default class="strong"><motor gear="50" forcerange="-3 2.5"/></default>
+  </default>
+  <worldbody>
+    <body name="base"><freejoint/><geom type="box" size="0.1 0.1 0.1" mass="5"/>
+      <body name="a" pos="0 0 -0.2"><joint name="ja" axis="0 1 0"/><geom type="sphere" size="0.05" mass="1"/>
+        <body name="b" pos="0 0 -0.2"><joint name="jb" axis="1 0 0"/><geom type="sphere" size="0.05" mass="1"/>
+          <body name="c" pos="0 0 -0.2"><joint name="jc" axis="0 0 1"/><geom type="sphere" size="0.05" mass="1"/>
+            <body name="d" pos="0 0 -0.2"><joint name="jd" axis="0 0 1"/><geom type="sphere" size="0.05" mass="1"/>
+              <body name="e" pos="0 0 -0.2"><joint name="je" axis="0 0 1"/><geom type="sphere" size="0.05" mass="1"/></body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="ja"/>
+    <motor joint="jb" class="strong"/>
+    <motor joint="jc" gear="-4" ctrlrange="-0.5 3" ctrllimited="true"/>
+    <motor joint="jd" ctrllimited="false"/>
+  </actuator>
+</mujoco>"#;
+    let model = rmp_core::Model::from_mjcf_str(xml, ".").unwrap();
+    let effort = |name: &str| model.joints()[model.joint_id(name).unwrap()].effort;
+    // ja: 2 * 1; jb: 50 * min(3, 1); jc: |-4| * 3; jd: no limit applies; je: no motor.
+    assert_eq!(effort("ja"), 2.0);
+    assert_eq!(effort("jb"), 50.0);
+    assert_eq!(effort("jc"), 12.0);
+    assert_eq!(effort("jd"), f64::INFINITY);
+    assert_eq!(effort("je"), f64::INFINITY);
+    // A reversed range names the problem.
+    let bad = xml.replace(r#"ctrlrange="-0.5 3""#, r#"ctrlrange="3 -0.5""#);
+    let err = rmp_core::Model::from_mjcf_str(&bad, ".").unwrap_err().to_string();
+    assert!(err.contains("ctrlrange[0] should not be larger"), "{err}");
+}

@@ -188,8 +188,10 @@ pub struct Joint {
     /// Upper limit; `+inf` when unlimited.
     pub upper: f64,
     /// Effort limit `|tau| <= effort` (N m or N): URDF's `<limit effort>`;
-    /// `+inf` when unknown (no or a zero `effort`, a planar joint's
-    /// coordinates, MJCF and OpenSim models, whose actuator ranges are not read).
+    /// in MJCF, `|gear|` times the `forcerange` / `ctrlrange` bound of the
+    /// `<motor>` driving the joint; `+inf` when unknown (no or a zero
+    /// `effort`, no limited motor, a planar joint's coordinates, OpenSim
+    /// models, whose actuators are not read).
     pub effort: f64,
 }
 

@@ -122,13 +122,15 @@ struct Compiler {
 
 type Attrs = Vec<(String, String)>;
 
-/// A `<default>` class: the attributes it gives joints, geoms, sites and meshes.
+/// A `<default>` class: the attributes it gives joints, geoms, sites,
+/// meshes and motor actuators.
 #[derive(Debug, Clone, Default)]
 struct Class {
     joint: Attrs,
     geom: Attrs,
     site: Attrs,
     mesh: Attrs,
+    motor: Attrs,
 }
 
 /// An element with the defaults of its class.
@@ -522,6 +524,7 @@ impl<'d> Builder<'d> {
                 "geom" => &mut class.geom,
                 "site" => &mut class.site,
                 "mesh" => &mut class.mesh,
+                "motor" => &mut class.motor,
                 _ => continue,
             };
             for (k, v) in &child.attrs {
@@ -806,7 +809,74 @@ impl<'d> Builder<'d> {
                 b.inertia = inertia::scaled(&b.inertia, k);
             }
         }
+        self.read_motors()?;
         Ok(Model::assemble(name, base_kind, self.bodies, self.joints, self.frames))
+    }
+
+    /// The effort limits of the joints that `<motor>` actuators drive: the
+    /// actuator force is the control (a motor's gain is 1) clamped to
+    /// `forcerange` when force-limited, the control within `ctrlrange` when
+    /// control-limited, and the joint torque `gear` times it, so
+    /// `effort = |gear| min(max|forcerange|, max|ctrlrange|)` over the limits
+    /// that apply (MuJoCo's `actuator_forcerange`, `actuator_ctrlrange`,
+    /// `actuator_gear`); a joint without a limited motor stays unbounded.
+    fn read_motors(&mut self) -> Result<()> {
+        let doc = self.doc;
+        for actuator in doc.root.children.iter().filter(|c| c.tag == "actuator") {
+            for motor in actuator.children.iter().filter(|c| c.tag == "motor") {
+                let spec = self.spec(motor, None, |c| &c.motor)?;
+                let Some(joint) = spec.get("joint").map(str::to_string) else {
+                    continue; // a tendon's or a site's motor drives no joint of q
+                };
+                let gear = match spec.get("gear") {
+                    Some(t) => self.numbers(motor, "gear", t, 1, 6)?[0],
+                    None => 1.0,
+                };
+                let mut bound = f64::INFINITY;
+                for (key, limited) in [("forcerange", "forcelimited"), ("ctrlrange", "ctrllimited")] {
+                    if let Some(range) = self.actuator_range(motor, &spec, key, limited)? {
+                        bound = bound.min(range[0].abs().max(range[1].abs()));
+                    }
+                }
+                let effort = gear.abs() * bound;
+                if let Some(j) = self.joints.iter_mut().find(|j| j.name == joint) {
+                    j.effort = if effort > 0.0 { effort } else { f64::INFINITY };
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A motor's `forcerange` or `ctrlrange` when it applies: `*limited`
+    /// true, or "auto" (the default) with a range given and `<compiler
+    /// autolimits>` on.
+    fn actuator_range(&self, el: &Element, spec: &Spec<'_>, key: &str, limited: &str) -> Result<Option<[f64; 2]>> {
+        let range = match spec.get(key) {
+            Some(t) => {
+                let r = self.numbers(el, key, t, 2, 2)?;
+                [r[0], r[1]]
+            }
+            None => [0.0, 0.0],
+        };
+        let given = range != [0.0, 0.0];
+        let applies = match spec.get(limited).unwrap_or("auto") {
+            "true" => true,
+            "false" => false,
+            "auto" => {
+                if !self.compiler.autolimits && given {
+                    return Err(self.err(
+                        el,
+                        format!("a motor has a {key} but not '{limited}', and <compiler autolimits> is false"),
+                    ));
+                }
+                given
+            }
+            other => return Err(self.err(el, format!("{limited} must be true, false or auto; got '{other}'"))),
+        };
+        if applies && range[0] > range[1] {
+            return Err(self.err(el, format!("{key}[0] should not be larger than {key}[1]")));
+        }
+        Ok(applies.then_some(range))
     }
 
     /// MuJoCo moves a free body without child bodies to its inertial frame when
