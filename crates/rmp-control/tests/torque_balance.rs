@@ -1,0 +1,262 @@
+//! The whole torque-level loop's inputs: a missing foot frame, a non-convex
+//! sole, negative gains, a NaN state and a stale state each give a typed
+//! error naming the problem (never a panic, never a NaN torque), and the
+//! controller ticks on afterwards.
+
+use rmp_control::config::{ConfigError, FootConfig, StepConfig, StepParams};
+use rmp_control::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, TorqueQpError, TorqueState};
+use rmp_core::{Model, Se3, Twist};
+
+fn sole() -> Vec<[f64; 2]> {
+    vec![[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]]
+}
+
+fn foot(frame: &str) -> FootConfig {
+    FootConfig {
+        frame: frame.into(),
+        sole: sole(),
+    }
+}
+
+fn config(model: &Model) -> StepConfig {
+    let q = vec![0.0; model.nq()];
+    StepConfig::from_model(
+        model,
+        &q,
+        &Se3::identity(),
+        foot("left_sole"),
+        foot("right_sole"),
+        StepParams::default(),
+    )
+    .unwrap()
+}
+
+fn controller(model: &Model) -> TorqueBalanceController {
+    TorqueBalanceController::new(model, &config(model), TorqueBalanceSettings::default()).unwrap()
+}
+
+#[test]
+fn a_missing_foot_frame_is_named() {
+    let model = Model::humanoid();
+    let mut config = config(&model);
+    config.right.frame = "right_toe".into();
+    let err = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default())
+        .err()
+        .unwrap();
+    assert_eq!(
+        err,
+        TorqueBalanceError::Config(ConfigError::MissingFrame("right_toe".into()))
+    );
+    assert!(err.to_string().contains("right_toe"), "{err}");
+}
+
+#[test]
+fn a_non_convex_or_off_centre_sole_is_an_error() {
+    let model = Model::humanoid();
+    let mut config = config(&model);
+    config.left.sole = vec![[0.1, 0.05], [0.0, 0.0], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]];
+    let err = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default())
+        .err()
+        .unwrap();
+    assert_eq!(
+        err,
+        TorqueBalanceError::Config(ConfigError::NonConvexSole("left_sole".into()))
+    );
+    // A convex sole that does not contain the foot frame's origin.
+    config.left.sole = vec![[0.2, 0.05], [0.1, 0.05], [0.1, -0.05], [0.2, -0.05]];
+    let err = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default())
+        .err()
+        .unwrap();
+    assert!(
+        matches!(err, TorqueBalanceError::Setting(ref m) if m.contains("left_sole") && m.contains("origin")),
+        "{err}"
+    );
+}
+
+#[test]
+fn negative_gains_are_named_wherever_they_are() {
+    let model = Model::humanoid();
+    let base = TorqueBalanceSettings::default();
+    let cases: Vec<(TorqueBalanceSettings, &str)> = vec![
+        (
+            TorqueBalanceSettings {
+                hierarchy: rmp_control::ControllerConfig {
+                    inertia_gain: -2.0,
+                    ..base.hierarchy.clone()
+                },
+                ..base.clone()
+            },
+            "inertia_gain",
+        ),
+        (
+            TorqueBalanceSettings {
+                regulator: rmp_control::RegulatorGains {
+                    capture_point_gain: -3.0,
+                    ..base.regulator.clone()
+                },
+                ..base.clone()
+            },
+            "capture_point_gain",
+        ),
+        (
+            TorqueBalanceSettings {
+                qp: rmp_control::TorqueQpParams {
+                    posture_stiffness: -100.0,
+                    ..base.qp.clone()
+                },
+                ..base.clone()
+            },
+            "posture_stiffness",
+        ),
+        (
+            TorqueBalanceSettings {
+                swing_weight: -1.0,
+                ..base.clone()
+            },
+            "swing_weight",
+        ),
+        (
+            TorqueBalanceSettings {
+                dt: -0.001,
+                ..base.clone()
+            },
+            "dt",
+        ),
+    ];
+    for (settings, name) in cases {
+        let err = TorqueBalanceController::new(&model, &config(&model), settings)
+            .err()
+            .unwrap();
+        assert!(err.to_string().contains(name), "{name}: {err}");
+    }
+    // A stepping gain, in the configuration.
+    let mut config = config(&model);
+    config.params.swing_kp = -1.0;
+    let err = TorqueBalanceController::new(&model, &config, base).err().unwrap();
+    assert!(
+        matches!(err, TorqueBalanceError::Config(ConfigError::OutOfRange { ref name, .. }) if name == "swing_kp"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_nan_or_short_state_is_an_error_naming_it_and_the_next_tick_is_fine() {
+    let model = Model::humanoid();
+    let mut controller = controller(&model);
+    let n = model.nq();
+    let (q, qd, base, v0) = (vec![0.0; n], vec![0.0; n], Se3::identity(), Twist::zeros());
+    let mut time = 0.0;
+    let mut bad_q = q.clone();
+    bad_q[3] = f64::NAN;
+    let mut bad_qd = qd.clone();
+    bad_qd[7] = f64::NAN;
+    let bad_v0 = Twist::new(0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0);
+    let bad_base = Se3::from_translation(nalgebra::Vector3::new(0.0, f64::INFINITY, 0.0));
+    let short = vec![0.0; n - 1];
+    let cases: [(TorqueState<'_>, &str); 5] = [
+        (
+            TorqueState {
+                q: &bad_q,
+                base: &base,
+                qdot: &qd,
+                v0: &v0,
+            },
+            "q",
+        ),
+        (
+            TorqueState {
+                q: &q,
+                base: &base,
+                qdot: &bad_qd,
+                v0: &v0,
+            },
+            "qdot",
+        ),
+        (
+            TorqueState {
+                q: &q,
+                base: &base,
+                qdot: &qd,
+                v0: &bad_v0,
+            },
+            "v0",
+        ),
+        (
+            TorqueState {
+                q: &q,
+                base: &bad_base,
+                qdot: &qd,
+                v0: &v0,
+            },
+            "base",
+        ),
+        (
+            TorqueState {
+                q: &short,
+                base: &base,
+                qdot: &qd,
+                v0: &v0,
+            },
+            "q",
+        ),
+    ];
+    for (state, name) in cases {
+        let err = controller.tick(time, &state).err().unwrap();
+        assert!(matches!(err, TorqueBalanceError::Rmp(_)), "{name}: {err}");
+        assert!(err.to_string().contains(name), "{name}: {err}");
+        time += 0.001;
+    }
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qd,
+        v0: &v0,
+    };
+    let tau = controller.tick(time, &state).unwrap().tau.clone();
+    assert!(tau.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn a_stale_state_is_refused() {
+    let model = Model::humanoid();
+    let mut controller = controller(&model);
+    let n = model.nq();
+    let (q, qd, base, v0) = (vec![0.0; n], vec![0.0; n], Se3::identity(), Twist::zeros());
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qd,
+        v0: &v0,
+    };
+    controller.tick(1.0, &state).unwrap();
+    for time in [1.0, 0.999, f64::NAN] {
+        let err = controller.tick(time, &state).err().unwrap();
+        assert!(
+            matches!(err, TorqueBalanceError::StaleState { previous, .. } if previous == 1.0),
+            "{err}"
+        );
+        assert!(err.to_string().contains("stale"), "{err}");
+    }
+    let tau = controller.tick(1.001, &state).unwrap().tau.clone();
+    assert!(tau.iter().all(|t| t.is_finite()));
+}
+
+#[test]
+fn an_impossible_load_is_a_qp_error_not_a_nan_torque() {
+    let model = Model::humanoid();
+    let settings = TorqueBalanceSettings {
+        min_normal_force: 1e5, // more than the robot weighs on each foot
+        ..TorqueBalanceSettings::default()
+    };
+    let mut controller = TorqueBalanceController::new(&model, &config(&model), settings).unwrap();
+    let n = model.nq();
+    let (q, qd, base, v0) = (vec![0.0; n], vec![0.0; n], Se3::identity(), Twist::zeros());
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qd,
+        v0: &v0,
+    };
+    let err = controller.tick(0.0, &state).err().unwrap();
+    assert_eq!(err, TorqueBalanceError::Qp(TorqueQpError::Infeasible), "{err}");
+}
