@@ -281,22 +281,25 @@ fn bench_sole(case: &Case) -> Vec<[f64; 2]> {
     }
 }
 
+/// Ticks of `balance_tick_torque` per copy of the controller.
+const TICKS_PER_COPY: u64 = 50;
+
 /// One tick of the whole torque-level balance loop
 /// (`rmp_control::TorqueBalanceController`: step planner, regulator, the
 /// velocity hierarchy and the torque QP), at 1 kHz, at the zero pose
 /// (clamped into the limits) pushed forward at 0.5 m/s. `stance`: both soles
 /// held, stepping off (the planner still runs); `swing`: the push has
 /// started a step, the swing sole released, its path a frame motion of the
-/// hierarchy and an acceleration task of the QP. Each iteration ticks a
-/// copy of the controller made before the timing (`iter_batched`), so that
-/// every tick is the same one (the copies are made and dropped outside
-/// the timing).
+/// hierarchy and an acceleration task of the QP. The ticks run on a copy
+/// of the controller made outside the timing, [`TICKS_PER_COPY`] ticks 1 ms
+/// apart per copy (the swing stays in its first 50 ms, re-planned every
+/// tick, before any touchdown may count), each tick timed on its own.
 fn balance_tick_torque(c: &mut Criterion, cases: &[&Case]) {
-    use criterion::BatchSize;
     use rmp_control::config::{FootConfig, StepConfig, StepParams};
     use rmp_control::planner::PlannerEvent;
     use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState};
     use rmp_core::Twist;
+    use std::time::Instant;
     let mut g = group(c, "balance_tick_torque");
     for case in cases {
         let model = &case.model;
@@ -332,14 +335,22 @@ fn balance_tick_torque(c: &mut Criterion, cases: &[&Case]) {
             }
             controller.tick(dt, &state).unwrap();
             g.bench_function(format!("{name}/{}", case.id), |b| {
-                b.iter_batched(
-                    || controller.clone(),
-                    |mut copy| {
-                        let tau = copy.tick(2.0 * dt, black_box(&state)).unwrap().tau[0];
-                        (copy, tau) // dropped after the timing
-                    },
-                    BatchSize::SmallInput,
-                )
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    let mut done = 0;
+                    while done < iters {
+                        let mut copy = controller.clone();
+                        let run = TICKS_PER_COPY.min(iters - done);
+                        for k in 0..run {
+                            let time = (2 + k) as f64 * dt;
+                            let start = Instant::now();
+                            black_box(copy.tick(time, black_box(&state)).unwrap().tau[0]);
+                            total += start.elapsed();
+                        }
+                        done += run;
+                    }
+                    total
+                })
             });
         }
     }

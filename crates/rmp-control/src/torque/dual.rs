@@ -41,6 +41,12 @@ pub(crate) struct DualSolver {
     active: Vec<usize>,
     is_active: Vec<bool>,
     equality_count: usize,
+    /// The constraints' normals as columns (equalities, then inequalities):
+    /// read once per solve from the row-major rows, so that every product
+    /// with a normal walks contiguous memory.
+    normals: DMatrix<f64>,
+    /// `1 + |normal|` of each inequality, the scale of its violation.
+    scales: Vec<f64>,
     /// The solution.
     pub x: DVector<f64>,
 }
@@ -50,8 +56,8 @@ pub(crate) struct DualSolver {
 const FEASIBILITY_TOLERANCE: f64 = 1e-10;
 
 impl DualSolver {
-    /// Buffers for `n` variables and `m` inequalities.
-    pub(crate) fn new(n: usize, m: usize) -> Self {
+    /// Buffers for `n` variables, `meq` equalities and `m` inequalities.
+    pub(crate) fn new(n: usize, meq: usize, m: usize) -> Self {
         Self {
             n,
             j: DMatrix::zeros(n, n),
@@ -63,6 +69,8 @@ impl DualSolver {
             active: Vec::with_capacity(n + 1),
             is_active: vec![false; m],
             equality_count: 0,
+            normals: DMatrix::zeros(n, meq + m),
+            scales: vec![0.0; m],
             x: DVector::zeros(n),
         }
     }
@@ -81,6 +89,17 @@ impl DualSolver {
         let meq = e_rows.nrows();
         let min = c_rows.nrows();
         self.equality_count = meq;
+        for (offset, rows) in [(0, e_rows), (meq, c_rows)] {
+            for r in 0..rows.nrows() {
+                for k in 0..n {
+                    self.normals[(k, offset + r)] = rows[(r, k)];
+                }
+            }
+        }
+        for i in 0..min {
+            let column = self.normals.column(meq + i);
+            self.scales[i] = 1.0 + column.iter().map(|a| a * a).sum::<f64>().sqrt();
+        }
         // H = L L^T in the lower triangle of h.
         for col in 0..n {
             let mut diag = h[(col, col)];
@@ -121,10 +140,10 @@ impl DualSolver {
         let mut r_norm = 1.0_f64;
 
         for i in 0..meq {
-            self.direction(e_rows, i);
+            self.direction(i);
             let iq = self.active.len();
-            let zn = row_dot(e_rows, i, &self.z);
-            let violation = row_dot(e_rows, i, &self.x) - e[i];
+            let zn = self.normal_dot(i, &self.z);
+            let violation = self.normal_dot(i, &self.x) - e[i];
             if zn.abs() <= f64::EPSILON * r_norm {
                 return Err(DualFailure::DependentEqualities);
             }
@@ -148,8 +167,8 @@ impl DualSolver {
                 if self.is_active[i] {
                     continue;
                 }
-                let slack = row_dot(c_rows, i, &self.x) - c[i];
-                let scale = 1.0 + c_rows.row(i).norm();
+                let slack = self.normal_dot(meq + i, &self.x) - c[i];
+                let scale = self.scales[i];
                 if slack < -FEASIBILITY_TOLERANCE * scale && slack / scale < worst_violation {
                     worst_violation = slack / scale;
                     worst = Some(i);
@@ -160,7 +179,7 @@ impl DualSolver {
             };
             self.u[self.active.len()] = 0.0;
             loop {
-                self.direction(c_rows, p);
+                self.direction(meq + p);
                 let iq = self.active.len();
                 // Partial step: the largest that keeps the active
                 // inequalities' multipliers non-negative.
@@ -175,9 +194,9 @@ impl DualSolver {
                         }
                     }
                 }
-                let zn = row_dot(c_rows, p, &self.z);
-                let slack = row_dot(c_rows, p, &self.x) - c[p];
-                let full = if self.z.norm() > 1e-14 * (1.0 + c_rows.row(p).norm()) && zn > 0.0 {
+                let zn = self.normal_dot(meq + p, &self.z);
+                let slack = self.normal_dot(meq + p, &self.x) - c[p];
+                let full = if self.z.norm() > 1e-14 * self.scales[p] && zn > 0.0 {
                     -slack / zn
                 } else {
                     f64::INFINITY
@@ -208,16 +227,17 @@ impl DualSolver {
         Err(DualFailure::NotConverged)
     }
 
-    /// `d = J^T normal` (the normal: row `i` of `rows`), the primal step
-    /// `z = J_2 d_2` and the dual step `step_r = R^-1 d_1` for the current
-    /// active set.
-    fn direction(&mut self, rows: &DMatrix<f64>, i: usize) {
+    /// `d = J^T normal` (the normal: constraint `i`'s, equalities first),
+    /// the primal step `z = J_2 d_2` and the dual step `step_r = R^-1 d_1`
+    /// for the current active set.
+    fn direction(&mut self, i: usize) {
         let n = self.n;
         let iq = self.active.len();
+        let normal = self.normals.column(i);
         for col in 0..n {
             let mut s = 0.0;
             for k in 0..n {
-                s += self.j[(k, col)] * rows[(i, k)];
+                s += self.j[(k, col)] * normal[k];
             }
             self.d[col] = s;
         }
@@ -340,7 +360,10 @@ impl DualSolver {
     }
 }
 
-/// `rows[i, :] . v`, without a temporary.
-fn row_dot(rows: &DMatrix<f64>, i: usize, v: &DVector<f64>) -> f64 {
-    (0..v.len()).map(|k| rows[(i, k)] * v[k]).sum()
+impl DualSolver {
+    /// Constraint `i`'s normal (equalities first) `. v`, in order.
+    fn normal_dot(&self, i: usize, v: &DVector<f64>) -> f64 {
+        let normal = self.normals.column(i);
+        (0..v.len()).map(|k| normal[k] * v[k]).sum()
+    }
 }

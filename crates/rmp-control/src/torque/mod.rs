@@ -399,7 +399,7 @@ impl TorqueQp {
             eq_rhs: DVector::zeros(meq),
             in_rows: DMatrix::zeros(min, n),
             in_rhs: DVector::zeros(min),
-            solver: DualSolver::new(n, min),
+            solver: DualSolver::new(n, meq, min),
             solution: TorqueSolution {
                 tau: DVector::zeros(nq),
                 nu_dot: DVector::zeros(nv),
@@ -583,9 +583,9 @@ impl TorqueQp {
         let nv = self.nv;
         self.hessian.fill(0.0);
         self.gradient.fill(0.0);
-        // Frame tasks first: they run forward kinematics' Jacobians on ws.
+        // Frame tasks first: their biases read the Newton-Euler pass of
+        // build_dynamics, which the centroidal rate below overwrites.
         for task in targets.frames {
-            bias_forces(&self.model, &mut self.ws, &state.robot_state(), &p.gravity)?;
             let bias = frame_acceleration_from_dynamics(&self.model, &self.ws, task.frame, &p.gravity)?;
             let jac = frame_jacobian_from_kinematics(&self.model, &mut self.ws, task.frame)?;
             for r in 0..6 {
