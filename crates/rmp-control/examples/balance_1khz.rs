@@ -34,7 +34,7 @@ use rmp_control::config::{FootConfig, StepConfig, StepParams};
 use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState};
 use rmp_core::algorithm::{bias_forces, frame_acceleration_from_dynamics, frame_jacobian_from_kinematics, mass_matrix};
 use rmp_core::spatial::exp_se3;
-use rmp_core::{BaseKind, Model, Se3, Twist, Workspace};
+use rmp_core::{BaseKind, Model, RobotState, Se3, Twist, Workspace};
 
 /// The control period and the simulation step (s).
 const DT: f64 = 0.001;
@@ -177,16 +177,13 @@ impl Simulation {
 
             // The robot's dynamics with both feet held.
             let mass = mass_matrix(&self.model, &mut self.ws, &self.q, &self.base)?.clone();
-            let h = bias_forces(
-                &self.model,
-                &mut self.ws,
-                &self.q,
-                &self.base,
-                &self.qd,
-                &self.v0,
-                &gravity,
-            )?
-            .clone();
+            let robot = RobotState {
+                q: &self.q,
+                base: self.base,
+                qdot: &self.qd,
+                v0: self.v0,
+            };
+            let h = bias_forces(&self.model, &mut self.ws, &robot, &gravity)?.clone();
             let nu = DVector::from_iterator(nv, self.v0.iter().chain(&self.qd).copied());
             let mut kkt = DMatrix::zeros(nv + 12, nv + 12);
             let mut rhs = DVector::zeros(nv + 12);

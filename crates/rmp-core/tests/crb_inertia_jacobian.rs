@@ -429,7 +429,13 @@ fn the_inertia_drift_matches_second_differences_along_trajectories() {
             let jac = crb_inertia_jacobian(&model, &mut ws, &q, &base, frame)
                 .unwrap()
                 .clone_owned();
-            bias_forces(&model, &mut ws, &q, &base, &qd, &v0, &gravity).unwrap();
+            let state = rmp_core::RobotState {
+                q: &q,
+                base,
+                qdot: &qd,
+                v0,
+            };
+            bias_forces(&model, &mut ws, &state, &gravity).unwrap();
             let drift = crb_inertia_drift(&model, &ws, &gravity, frame).unwrap();
             let analytic = jac * nu_dot + drift;
             let err = (analytic - fd).norm() / fd.norm();
