@@ -16,10 +16,11 @@
 //! `examples/push_recovery.py` (`RmpTorque`), divided by its standing CoM
 //! height taken as [`G1_REFERENCE_HEIGHT`] (m) and `omega0 = sqrt(g / l)`.
 //!
-//! rmp-core's [`Model`] keeps neither collision geometry nor effort or
-//! velocity limits (its loaders read joint position limits only), so the
-//! sole polygons are given by the caller ([`FootConfig::sole`]); the joint
-//! limits belong to the torque loop, not to the step planner.
+//! rmp-core's [`Model`] keeps no collision geometry, so the sole polygons
+//! are given by the caller ([`FootConfig::sole`]) or read from the URDF's
+//! collision boxes and spheres ([`StepConfig::fill_soles_from_urdf`],
+//! [`crate::sole`]); the joint limits belong to the torque loop, not to the
+//! step planner.
 
 use rmp_core::algorithm::{center_of_mass, forward_kinematics, frame_pose};
 use rmp_core::{Model, Se3, Workspace};
@@ -45,6 +46,9 @@ pub struct FootConfig {
     pub frame: String,
     /// The sole's contact polygon in the foot frame's xy plane (m), convex,
     /// counter-clockwise or clockwise, 3 to [`MAX_SOLE_VERTICES`] vertices.
+    /// Empty (or absent in TOML): read from the robot file's collision
+    /// geometry by [`StepConfig::fill_soles_from_urdf`].
+    #[serde(default)]
     pub sole: Vec<[f64; 2]>,
 }
 
@@ -125,6 +129,19 @@ pub struct StepParams {
     /// Damping of the swing acceleration task (`omega0`): 77 /s (about
     /// critical, `2 sqrt(kp)`).
     pub swing_kd: f64,
+    /// Weight of the torque QP's CRB inertia rate task (see
+    /// [`TorqueQp::set_inertia_target`](crate::TorqueQp::set_inertia_target)),
+    /// relative to a CoM task of weight 1 per `(m/s^2)^2`, on `d^2 I_G/dt^2 /
+    /// (M l)` (m/s^2: the acceleration of a point at radius `l`), so its SI
+    /// weight is `inertia_weight / (M l)^2` per `(kg m^2/s^2)^2`.
+    /// Default 0: off (not shown to help balance in the 1 kHz example; the
+    /// CoM and `dk_G/dt` tasks already decide the motion).
+    pub inertia_weight: f64,
+    /// Stiffness of the inertia task (`omega0^2`): 25 /s^2, a 0.2 s time
+    /// constant, slower than the posture's 100 /s^2.
+    pub inertia_stiffness: f64,
+    /// Damping of the inertia task (`omega0`): 10 /s (critical for 25).
+    pub inertia_damping: f64,
 }
 
 impl Default for StepParams {
@@ -157,6 +174,9 @@ impl Default for StepParams {
             swing_feedback: 30.0 / omega,
             swing_kp: 1500.0 / (omega * omega),
             swing_kd: 77.0 / omega,
+            inertia_weight: 0.0,
+            inertia_stiffness: 25.0 / (omega * omega),
+            inertia_damping: 10.0 / omega,
         }
     }
 }
@@ -244,6 +264,12 @@ pub struct StepLimits {
     pub swing_kp: f64,
     /// [`StepParams::swing_kd`] in SI (1/s).
     pub swing_kd: f64,
+    /// [`StepParams::inertia_weight`] in SI (per `(kg m^2/s^2)^2`).
+    pub inertia_weight: f64,
+    /// [`StepParams::inertia_stiffness`] in SI (1/s^2).
+    pub inertia_stiffness: f64,
+    /// [`StepParams::inertia_damping`] in SI (1/s).
+    pub inertia_damping: f64,
 }
 
 /// Why a stepping configuration is not usable; each names the parameter.
@@ -278,6 +304,10 @@ pub enum ConfigError {
     /// A sole polygon that is not convex.
     #[error("sole of `{0}` is not convex")]
     NonConvexSole(String),
+    /// No sole polygon given and none to read from the robot file's
+    /// collision geometry (the frame, why).
+    #[error("no sole for `{0}` in the robot file: {1}")]
+    NoSoleGeometry(String, String),
 }
 
 impl StepConfig {
@@ -322,6 +352,27 @@ impl StepConfig {
         let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
         config.resolve()?;
         Ok(config)
+    }
+
+    /// Reads a TOML configuration, fills the feet without a `sole` from the
+    /// URDF text `urdf` of `model` ([`StepConfig::fill_soles_from_urdf`]),
+    /// and validates it.
+    pub fn from_toml_with_urdf(text: &str, model: &Model, urdf: &str) -> Result<Self, ConfigError> {
+        let mut config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        config.fill_soles_from_urdf(urdf, model)?;
+        Ok(config)
+    }
+
+    /// Fills each foot whose `sole` is empty with the polygon of its
+    /// collision geometry in the URDF text `urdf` of `model`
+    /// ([`sole_from_urdf`](crate::sole::sole_from_urdf)), then validates.
+    pub fn fill_soles_from_urdf(&mut self, urdf: &str, model: &Model) -> Result<(), ConfigError> {
+        for foot in [&mut self.left, &mut self.right] {
+            if foot.sole.is_empty() {
+                foot.sole = crate::sole::sole_from_urdf(urdf, model, &foot.frame)?;
+            }
+        }
+        self.resolve().map(|_| ())
     }
 
     /// The configuration as TOML.
@@ -377,6 +428,9 @@ impl StepConfig {
             ("swing_feedback", p.swing_feedback),
             ("swing_kp", p.swing_kp),
             ("swing_kd", p.swing_kd),
+            ("inertia_weight", p.inertia_weight),
+            ("inertia_stiffness", p.inertia_stiffness),
+            ("inertia_damping", p.inertia_damping),
         ] {
             non_negative(name, value)?;
         }
@@ -426,6 +480,9 @@ impl StepConfig {
             swing_feedback: p.swing_feedback * omega0,
             swing_kp: p.swing_kp * omega0 * omega0,
             swing_kd: p.swing_kd * omega0,
+            inertia_weight: p.inertia_weight / (self.mass * l).powi(2),
+            inertia_stiffness: p.inertia_stiffness * omega0 * omega0,
+            inertia_damping: p.inertia_damping * omega0,
         })
     }
 }
