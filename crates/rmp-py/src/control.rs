@@ -1,4 +1,4 @@
-//! `rmp.BalanceController`, `rmp.BalanceRegulator` and `rmp.DesiredMotion`:
+//! `rmp.control.BalanceController`, `BalanceRegulator` and `DesiredMotion`:
 //! the balance controller of `rmp_control`.
 
 use std::collections::HashMap;
@@ -29,7 +29,7 @@ use crate::model::PyModel;
 ///     crb_inertia: target centroidal rotational CRB inertia (3x3, kg m^2),
 ///         approached at the controller's ``inertia_gain``; ``None`` skips
 ///         level 3.
-#[pyclass(module = "rmp", name = "DesiredMotion", frozen)]
+#[pyclass(module = "rmp.control", name = "DesiredMotion", frozen)]
 pub struct PyDesiredMotion {
     pub inner: DesiredMotion,
 }
@@ -85,7 +85,7 @@ impl PyDesiredMotion {
     fn __repr__(&self) -> String {
         let v = |x: &Vector3<f64>| format!("[{:.4}, {:.4}, {:.4}]", x.x, x.y, x.z);
         format!(
-            "rmp.DesiredMotion(com={}, com_velocity={}, angular_momentum={}, crb_inertia={})",
+            "rmp.control.DesiredMotion(com={}, com_velocity={}, angular_momentum={}, crb_inertia={})",
             v(&self.inner.com),
             v(&self.inner.com_velocity),
             v(&self.inner.angular_momentum),
@@ -254,7 +254,7 @@ fn level_name(s: LevelStatus) -> &'static str {
 ///     inertia_damping: damping of level 3 (see the Rust docs), default 1e-3.
 ///     nominal_q: posture of level 4; ``None``: the ``q`` of the first tick.
 ///     last_level: last level solved (2, 3 or 4).
-#[pyclass(module = "rmp", name = "BalanceController", frozen)]
+#[pyclass(module = "rmp.control", name = "BalanceController", frozen)]
 pub struct PyBalanceController {
     inner: Mutex<BalanceController>,
 }
@@ -500,7 +500,7 @@ impl PyBalanceController {
 ///         (m, in the frame), e.g. the soles' corners; default: the contacts' origins.
 ///     gravity: ``g`` (m/s^2).
 ///     horizon: how far ahead (s) the commands are: the controller's tick.
-#[pyclass(module = "rmp", name = "BalanceRegulator", frozen)]
+#[pyclass(module = "rmp.control", name = "BalanceRegulator", frozen)]
 pub struct PyBalanceRegulator {
     inner: Mutex<BalanceRegulator>,
     nq: usize,

@@ -240,3 +240,27 @@ pub fn to_numpy1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 pub fn pose_to_numpy<'py>(py: Python<'py>, t: &Se3) -> Bound<'py, PyArray2<f64>> {
     to_numpy2(py, &t.to_matrix())
 }
+
+/// An `(n, 2)` float array of finite points (e.g. a sole polygon's vertices).
+pub fn points2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<[f64; 2]>> {
+    let arr = float_array(obj, name)?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(InputError::new_err(format!(
+            "{name} must have shape (n, 2), got {}",
+            shape_str(&shape)
+        )));
+    }
+    let view = arr.as_array();
+    let values = finite_row_major(view.iter(), name, shape[0], 2)?;
+    Ok(values.chunks(2).map(|p| [p[0], p[1]]).collect())
+}
+
+/// A float scalar, finite.
+pub fn finite_scalar(value: f64, name: &str) -> PyResult<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(not_finite(name, "", value))
+    }
+}

@@ -9,6 +9,10 @@
 //! `RuntimeError`, never `PanicException`; the algorithms run with the GIL
 //! released, batch variants in parallel (rayon).
 //!
+//! `rmp.control` binds `rmp-control`: `control` (the velocity-level
+//! controller and regulator), `control_config`, `control_planner`,
+//! `control_swing`, `control_torque` (the stems of rmp-control's modules).
+//!
 //! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
 //! and its methods, one section per algorithm), `kinematics` (`rmp.Kinematics`:
 //! the kinematics once, several quantities), `shaping`, `rmp_state`,
@@ -17,6 +21,10 @@
 #![warn(missing_docs)]
 
 mod control;
+mod control_config;
+mod control_planner;
+mod control_swing;
+mod control_torque;
 mod convert;
 mod errors;
 mod kinematics;
@@ -38,6 +46,33 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyBalanceController>()?;
     m.add_class::<control::PyBalanceRegulator>()?;
     m.add_class::<control::PyDesiredMotion>()?;
+    m.add_class::<control_config::PyFootConfig>()?;
+    m.add_class::<control_config::PyStepParams>()?;
+    m.add_class::<control_config::PyStepLimits>()?;
+    m.add_class::<control_config::PyStepConfig>()?;
+    m.add_class::<control_swing::PySwingShape>()?;
+    m.add_class::<control_swing::PySwingTrajectory>()?;
+    m.add_class::<control_swing::PyFootSignal>()?;
+    m.add_class::<control_swing::PyTouchdownThresholds>()?;
+    m.add_class::<control_planner::PyCentroidalState>()?;
+    m.add_class::<control_planner::PyFootState>()?;
+    m.add_class::<control_planner::PyMeasuredState>()?;
+    m.add_class::<control_planner::PyStepKind>()?;
+    m.add_class::<control_planner::PyPlannedStep>()?;
+    m.add_class::<control_planner::PyPlannerEvent>()?;
+    m.add_class::<control_planner::PyActiveSwing>()?;
+    m.add_class::<control_planner::PyStepPlanner>()?;
+    m.add_function(wrap_pyfunction!(control_planner::py_capture_point, m)?)?;
+    m.add_function(wrap_pyfunction!(control_planner::py_convex_hull, m)?)?;
+    m.add_function(wrap_pyfunction!(control_planner::py_inside_convex, m)?)?;
+    m.add_class::<control_torque::PyContactShape>()?;
+    m.add_class::<control_torque::PyTorqueContact>()?;
+    m.add_class::<control_torque::PyTorqueQpParams>()?;
+    m.add_class::<control_torque::PyTorqueState>()?;
+    m.add_class::<control_torque::PyFrameAccelerationTask>()?;
+    m.add_class::<control_torque::PyTorqueTargets>()?;
+    m.add_class::<control_torque::PyTorqueSolution>()?;
+    m.add_class::<control_torque::PyTorqueQp>()?;
     m.add_class::<pendulum::PyReactionWheelPendulum>()?;
     m.add_class::<pendulum::PyRmp3d>()?;
     m.add_class::<pendulum::PyTrajectory>()?;

@@ -1,4 +1,4 @@
-"""rmp.BalanceController / BalanceRegulator / DesiredMotion: contacts held,
+"""rmp.control.BalanceController / BalanceRegulator / DesiredMotion: contacts held,
 CoM velocity and centroidal momentum checked with Pinocchio's kinematics,
 limits, errors."""
 
@@ -62,13 +62,13 @@ def robot(request):
 def test_contacts_held_and_level_2_met_against_pinocchio(robot):
     rng = np.random.default_rng(16)
     feet = FEET[robot.name]
-    ctrl = rmp.BalanceController(robot.model, feet, DT)
+    ctrl = rmp.control.BalanceController(robot.model, feet, DT)
     q0 = standing(robot)
     for _ in range(5):
         q = np.clip(q0 + 0.05 * rng.standard_normal(robot.model.nq), robot.lower + 0.05, robot.upper - 0.05)
         base = np.eye(4)
         base[:3, 3] = rng.normal(scale=0.3, size=3)
-        desired = rmp.DesiredMotion(np.zeros(3), [0.03, -0.02, 0.01], [0.05, -0.02, 0.03])
+        desired = rmp.control.DesiredMotion(np.zeros(3), [0.03, -0.02, 0.01], [0.05, -0.02, 0.03])
         qd_cmd, v0_cmd = ctrl.tick(q, base, np.zeros(robot.model.nq), np.zeros(6), desired)
         assert qd_cmd.shape == (robot.model.nq,) and v0_cmd.shape == (6,)
         v = np.concatenate([v0_cmd, qd_cmd])
@@ -87,11 +87,11 @@ def test_contacts_held_and_level_2_met_against_pinocchio(robot):
 
 def test_regulator_and_step_with_a_dict(robot):
     feet = FEET[robot.name]
-    ctrl = rmp.BalanceController(robot.model, feet, DT)
-    reg = rmp.BalanceRegulator(robot.model, feet, horizon=DT)
+    ctrl = rmp.control.BalanceController(robot.model, feet, DT)
+    reg = rmp.control.BalanceRegulator(robot.model, feet, horizon=DT)
     q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
     d = reg.desired(q, base, z, np.zeros(6))
-    assert isinstance(d, rmp.DesiredMotion)
+    assert isinstance(d, rmp.control.DesiredMotion)
     np.testing.assert_allclose(d.com_velocity, 0.0, atol=1e-12)
     assert d.crb_inertia is not None and d.crb_inertia.shape == (3, 3)
     # Pushed forward: the command slows the CoM (x) down.
@@ -115,14 +115,14 @@ def test_velocity_limits_and_position_margin():
     knee = names.index("left_knee")
     q = standing(robot)
     q[knee] = robot.lower[knee] + 0.003  # inside the 0.01 margin
-    ctrl = rmp.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=1.0)
+    ctrl = rmp.control.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=1.0)
     desired = {"com": np.zeros(3), "com_velocity": [0.5, 0.5, 0.5], "angular_momentum": [0.0, 0.0, 2.0]}
     qd, _ = ctrl.tick(q, np.eye(4), np.zeros(robot.model.nq), np.zeros(6), desired)
     assert np.abs(qd).max() <= 1.0 + 1e-7
     assert qd[knee] >= -1e-7
     limits = np.full(robot.model.nq, 2.0)
     limits[knee] = 0.1
-    ctrl = rmp.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=limits)
+    ctrl = rmp.control.BalanceController(robot.model, FEET["humanoid"], DT, velocity_limit=limits)
     qd, _ = ctrl.tick(standing(robot), np.eye(4), np.zeros(robot.model.nq), np.zeros(6), desired)
     assert abs(qd[knee]) <= 0.1 + 1e-7
 
@@ -130,14 +130,14 @@ def test_velocity_limits_and_position_margin():
 def test_bad_inputs_raise_input_errors():
     m = rmp.Model.humanoid()
     with pytest.raises(rmp.InputError, match="nope"):
-        rmp.BalanceController(m, ["nope"], DT)
+        rmp.control.BalanceController(m, ["nope"], DT)
     with pytest.raises(rmp.InputError, match="dt"):
-        rmp.BalanceController(m, ["left_sole"], 0.0)
+        rmp.control.BalanceController(m, ["left_sole"], 0.0)
     with pytest.raises(rmp.InputError, match="sequence"):
-        rmp.BalanceController(m, "left_sole", DT)
-    ctrl = rmp.BalanceController(m, ["left_sole", "right_sole"], DT)
+        rmp.control.BalanceController(m, "left_sole", DT)
+    ctrl = rmp.control.BalanceController(m, ["left_sole", "right_sole"], DT)
     q = np.zeros(m.nq)
-    d = rmp.DesiredMotion(np.zeros(3), np.zeros(3), np.zeros(3))
+    d = rmp.control.DesiredMotion(np.zeros(3), np.zeros(3), np.zeros(3))
     with pytest.raises(rmp.InputError, match="q must have shape"):
         ctrl.tick(q[:3], np.eye(4), q, np.zeros(6), d)
     with pytest.raises(rmp.InputError, match="base_twist"):
@@ -145,11 +145,11 @@ def test_bad_inputs_raise_input_errors():
     with pytest.raises(rmp.InputError, match="com_velocity"):
         ctrl.tick(q, np.eye(4), q, np.zeros(6), {"com": np.zeros(3), "angular_momentum": np.zeros(3)})
     with pytest.raises(rmp.InputError):
-        rmp.DesiredMotion(np.zeros(3), [np.nan, 0, 0], np.zeros(3))
+        rmp.control.DesiredMotion(np.zeros(3), [np.nan, 0, 0], np.zeros(3))
     with pytest.raises(rmp.InputError, match="hip_strategy"):
-        rmp.BalanceRegulator(m, ["left_sole"], hip_strategy=2.0)
+        rmp.control.BalanceRegulator(m, ["left_sole"], hip_strategy=2.0)
     with pytest.raises(rmp.InputError, match="at least one contact"):
-        rmp.BalanceRegulator(m, [])
+        rmp.control.BalanceRegulator(m, [])
 
 
 def test_regulator_support_points_against_pinocchio():
@@ -160,7 +160,7 @@ def test_regulator_support_points_against_pinocchio():
     robot = load_robot("g1")
     feet = FEET["g1"]
     corners = [(f, np.array([dx, dy, -0.03])) for f in feet for dx in (-0.05, 0.12) for dy in (-0.03, 0.03)]
-    reg = rmp.BalanceRegulator(robot.model, feet, horizon=DT,
+    reg = rmp.control.BalanceRegulator(robot.model, feet, horizon=DT,
                                support_points=[(f, tuple(p)) if k % 2 else (f, p) for k, (f, p) in enumerate(corners)])
     q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
     pushed = np.array([0.0, 0.0, 0.0, 0.3, -0.1, 0.0])
@@ -174,13 +174,13 @@ def test_regulator_support_points_against_pinocchio():
     omega = np.sqrt(9.81 / (com[2] - ground))
     np.testing.assert_allclose(reg.capture_point, [*(com[:2] + cd[:2] / omega), ground], atol=1e-9)
     with pytest.raises(rmp.InputError, match="nope"):
-        rmp.BalanceRegulator(robot.model, feet, support_points=[("nope", (0.0, 0.0, 0.0))])
+        rmp.control.BalanceRegulator(robot.model, feet, support_points=[("nope", (0.0, 0.0, 0.0))])
     with pytest.raises(rmp.InputError, match="support_points"):
-        rmp.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (0.0, 0.0))])
+        rmp.control.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (0.0, 0.0))])
     with pytest.raises(rmp.InputError, match="at least one support point"):
-        rmp.BalanceRegulator(robot.model, feet, support_points=[])
+        rmp.control.BalanceRegulator(robot.model, feet, support_points=[])
     with pytest.raises(rmp.InputError, match="support point 0"):
-        rmp.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (np.nan, 0.0, 0.0))])
+        rmp.control.BalanceRegulator(robot.model, feet, support_points=[(feet[0], (np.nan, 0.0, 0.0))])
 
 
 def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
@@ -191,7 +191,7 @@ def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
     from oracle import pin_frame_pose
 
     stance, swing = FEET[robot.name]
-    ctrl = rmp.BalanceController(robot.model, (stance, swing), DT)
+    ctrl = rmp.control.BalanceController(robot.model, (stance, swing), DT)
     q, base, z = standing(robot), np.eye(4), np.zeros(robot.model.nq)
     base[:3, :3] = pin.rpy.rpyToMatrix(0.05, -0.1, 0.4)
     ctrl.set_contact_active(swing, False)
@@ -230,7 +230,7 @@ def test_a_released_foot_follows_its_frame_motion_against_pinocchio(robot):
     # capture point sits at that height, and the nominal CoM height recorded on both feet is
     # kept, so that the CoM, now higher over the support, is asked down (a fresh nominal
     # would ask nothing).
-    reg = rmp.BalanceRegulator(robot.model, (stance, swing), horizon=DT)
+    reg = rmp.control.BalanceRegulator(robot.model, (stance, swing), horizon=DT)
     reg.desired(q, base, z, np.zeros(6))
     reg.set_support_points([(stance, (0.0, 0.0, -0.02))])
     d = reg.desired(q, base, z, np.zeros(6))

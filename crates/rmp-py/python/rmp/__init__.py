@@ -34,9 +34,6 @@ from ._errors import (
     UndefinedError,
 )
 from ._rmp import (
-    BalanceController,
-    BalanceRegulator,
-    DesiredMotion,
     Kinematics,
     Model,
     ReactionWheelPendulum,
@@ -47,6 +44,7 @@ from ._rmp import (
     __version__,
 )
 from ._reduce import ReduceResult, reduce_log, reduce_mcap, reduce_to_file
+from . import control
 
 #: Anything numpy converts to a float64 array.
 ArrayLike = npt.ArrayLike
@@ -57,9 +55,6 @@ ForceLaw = Union[None, ArrayLike, Callable[[float, FloatArray, FloatArray], Arra
 
 __all__ = [
     "ArrayLike",
-    "BalanceController",
-    "BalanceRegulator",
-    "DesiredMotion",
     "FloatArray",
     "ForceLaw",
     "Error",
@@ -77,6 +72,7 @@ __all__ = [
     "Trajectory",
     "UndefinedError",
     "__version__",
+    "control",
     "reduce_log",
     "reduce_mcap",
     "reduce_to_file",

@@ -24,11 +24,10 @@ from typing_extensions import Self
 import numpy as np
 import numpy.typing as npt
 
+from . import control as control
+
 __all__ = [
     "ArrayLike",
-    "BalanceController",
-    "BalanceRegulator",
-    "DesiredMotion",
     "FloatArray",
     "ForceLaw",
     "Error",
@@ -46,6 +45,7 @@ __all__ = [
     "Trajectory",
     "UndefinedError",
     "__version__",
+    "control",
     "reduce_log",
     "reduce_mcap",
     "reduce_to_file",
@@ -668,167 +668,6 @@ class Rmp3d:
         in a singularity-free chart (Cartesian leg vector, quaternion), so it
         runs from and through ``theta = pi/2``; reported in Table 1
         coordinates (``phi`` held on a vertical leg, undefined rates NaN)."""
-
-# ---------------------------------------------------------------------------
-# balance control
-# ---------------------------------------------------------------------------
-@final
-class DesiredMotion:
-    """A desired RMP motion, the input of :meth:`BalanceController.tick`."""
-
-    def __new__(
-        cls,
-        com: ArrayLike,
-        com_velocity: ArrayLike,
-        angular_momentum: ArrayLike,
-        crb_inertia: Optional[ArrayLike] = None,
-    ) -> Self:
-        """``com`` (m, world; fed back with the controller's ``com_gain``),
-        ``com_velocity`` (m/s), ``angular_momentum`` ``k_G`` (kg m^2/s, about
-        the CoM, world axes), ``crb_inertia`` the target centroidal rotational
-        CRB inertia (3x3, kg m^2; ``None`` skips level 3)."""
-    @property
-    def com(self) -> FloatArray:
-        """CoM position reference (m), ``(3,)``."""
-    @property
-    def com_velocity(self) -> FloatArray:
-        """CoM velocity (m/s), ``(3,)``."""
-    @property
-    def angular_momentum(self) -> FloatArray:
-        """Centroidal angular momentum (kg m^2/s), ``(3,)``."""
-    @property
-    def crb_inertia(self) -> Optional[FloatArray]:
-        """Target centroidal rotational CRB inertia (3x3), or ``None``."""
-
-#: A :class:`DesiredMotion` or a dict with keys ``com``, ``com_velocity``,
-#: ``angular_momentum`` and optionally ``crb_inertia``.
-_Desired = Union[DesiredMotion, Mapping[str, Any]]
-#: ``(frame name, angular_velocity (3,) or None, linear_velocity (3,) or None)``,
-#: world axes (``None``: that part free), or a list of up to two of them.
-_FrameMotion = Union[
-    Tuple[str, Optional[ArrayLike], Optional[ArrayLike]],
-    Sequence[Tuple[str, Optional[ArrayLike], Optional[ArrayLike]]],
-]
-
-@final
-class BalanceController:
-    """A control-rate balance controller: each tick, joint velocities and the
-    base twist from a hierarchy of QPs with strict priorities (1. contacts
-    held, 2. CoM velocity and centroidal angular momentum (and a frame's
-    motion, e.g. a swing foot's), 3. rate of the
-    centroidal CRB inertia toward a target, 4. posture), with joint position
-    limits (as velocity bounds over the tick) and velocity limits at every
-    level."""
-
-    def __new__(
-        cls,
-        model: Model,
-        contacts: Sequence[str],
-        dt: float,
-        *,
-        point_contacts: Optional[Sequence[str]] = None,
-        com_weight: float = 1.0,
-        frame_weight: float = 1.0,
-        angular_momentum_weight: float = 1.0,
-        com_gain: float = 0.0,
-        inertia_gain: float = 2.0,
-        posture_gain: float = 2.0,
-        velocity_limit: Union[None, float, ArrayLike] = None,
-        position_margin: float = 0.01,
-        inertia_damping: float = 1e-3,
-        nominal_q: Optional[ArrayLike] = None,
-        last_level: int = 4,
-    ) -> Self:
-        """``contacts``: flat (6D) foot frames; ``point_contacts``: point (3D)
-        contact frames; ``dt`` the tick (s); weights per m/s; gains in 1/s;
-        ``velocity_limit`` rad/s (one or per joint; default 5); the margin in
-        rad; ``nominal_q`` the posture of level 4 (default: the first tick's
-        ``q``); ``last_level`` 2, 3 or 4."""
-    def tick(
-        self,
-        q: ArrayLike,
-        base: ArrayLike,
-        qd: ArrayLike,
-        base_twist: ArrayLike,
-        desired: _Desired,
-        *,
-        frame_motion: Optional[_FrameMotion] = None,
-    ) -> Tuple[FloatArray, FloatArray]:
-        """The commanded ``(qd (nq,), base_twist (6,))`` from the measured
-        state (``base`` 4x4, ``base_twist`` the body twist ``[w; v]``).
-        ``frame_motion=(frame, angular_velocity, linear_velocity)``, or a list
-        of up to two, adds frames' velocities (rad/s, m/s of the origin, world
-        axes; ``None`` leaves a part free) to level 2, e.g. a swing foot's (its
-        contact released by :meth:`set_contact_active`) and the torso's
-        angular velocity."""
-    def step(
-        self,
-        q: ArrayLike,
-        base: ArrayLike,
-        qd: ArrayLike,
-        base_twist: ArrayLike,
-        regulator: BalanceRegulator,
-        *,
-        frame_motion: Optional[_FrameMotion] = None,
-    ) -> Tuple[FloatArray, FloatArray]:
-        """``regulator.desired(...)`` then :meth:`tick`."""
-    def set_contact_active(self, frame: str, active: bool) -> None:
-        """Holds (``True``) or releases (``False``) the contact at ``frame``
-        from the next tick on; held again, it is fixed where it then is."""
-    @property
-    def contact_active(self) -> Dict[str, bool]:
-        """The contacts and whether each is held."""
-    def last_tick(self) -> Dict[str, Any]:
-        """Diagnostics of the last tick: ``contact_residual``,
-        ``task_residuals``, ``levels``, ``iterations``, and the measured
-        ``com``, ``com_velocity``, ``angular_momentum``, ``crb_inertia``."""
-    @property
-    def nominal_q(self) -> FloatArray:
-        """The nominal posture of level 4, ``(nq,)``."""
-    def set_nominal_q(self, q: ArrayLike) -> None:
-        """Sets the nominal posture of level 4."""
-    @property
-    def dt(self) -> float:
-        """The tick (s)."""
-
-@final
-class BalanceRegulator:
-    """The desired RMP motion for balance: capture-point feedback, CoM height
-    hold, damping of ``k_G`` (and the hip strategy), and the nominal CRB
-    inertia as the level-3 target; the nominal state is recorded at the
-    first call."""
-
-    def __new__(
-        cls,
-        model: Model,
-        contacts: Sequence[str],
-        *,
-        capture_point_gain: float = 3.0,
-        height_stiffness: float = 100.0,
-        height_damping: float = 20.0,
-        angular_momentum_damping: float = 5.0,
-        hip_strategy: float = 1.0,
-        cop_margin: float = 0.05,
-        gravity: float = 9.81,
-        horizon: float = 0.002,
-        support_points: Optional[Sequence[Tuple[str, ArrayLike]]] = None,
-    ) -> Self:
-        """Gains: ``capture_point_gain`` (1/s), ``height_stiffness`` (1/s^2),
-        ``height_damping`` (1/s), ``angular_momentum_damping`` (1/s),
-        ``hip_strategy`` (0 to 1), ``cop_margin`` (m), ``gravity`` (m/s^2),
-        ``horizon`` (s, the controller's tick). ``support_points``: (frame
-        name, point in that frame) pairs bounding the CoP, e.g. the soles'
-        corners (default: the contacts' origins)."""
-    def set_support_points(self, points: Sequence[Tuple[str, ArrayLike]]) -> None:
-        """Replaces the support points, e.g. by the stance foot's alone
-        during a step; the nominal state is kept."""
-    def desired(self, q: ArrayLike, base: ArrayLike, qd: ArrayLike, base_twist: ArrayLike) -> DesiredMotion:
-        """The desired motion at the measured state."""
-    def reset(self) -> None:
-        """Forgets the nominal state: the next call records it anew."""
-    @property
-    def capture_point(self) -> FloatArray:
-        """The capture point of the last call (m, world), ``(3,)``."""
 
 # ---------------------------------------------------------------------------
 # inertia shaping
