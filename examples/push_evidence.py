@@ -1,13 +1,12 @@
-"""The largest survived push of `posture`, `rmp`, `rmp-stance` and `rmp-velocity` in 8 directions
-(examples/push_recovery.py --search).
+"""The largest survived push of `posture` and `rmp` in 8 directions (examples/push_recovery.py --search).
 
-Runs the bisection for each controller at 0, 45, ..., 315 degrees (2 processes; for `rmp`,
-which steps, checked on a 0.25 N s grid below it, see `grid`),
-prints a markdown table (with two bounds per direction: the rigid body's,
-tipping_bound, and the LIPM's, capture_bound) and writes the raw figures (push_recovery.json) and a
-polar plot (push_recovery.png, needs matplotlib) into --out.
+Runs the grid search for each controller at 0, 45, ..., 315 degrees (--jobs processes, niced): the
+impulses --step, 2 --step, ... N s until the first fall, the figure the grid point below it. Prints a markdown
+table (with two bounds per direction: the rigid body's, tipping_bound, and the LIPM's, capture_bound)
+and writes the raw figures (push_recovery.json) and a polar plot (push_recovery.png, needs matplotlib)
+into --out.
 
-    python examples/push_evidence.py [--model PATH] [--seconds S] [--out docs/book/src/images]
+    python examples/push_evidence.py [--model PATH] [--seconds S] [--jobs N] [--step NS] [--nice N] [--out docs/book/src/images]
 """
 
 from __future__ import annotations
@@ -18,15 +17,16 @@ import math
 import multiprocessing
 import pathlib
 
+import os
+
 import numpy as np
 import push_recovery as pr
 from _draw import have_matplotlib
 
+import rmp
+
 DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
-CONTROLLERS = ["posture", "rmp", "rmp-stance", "rmp-velocity"]
-# The controllers whose survival need not be monotone in the impulse (a step can catch a push that a
-# smaller one, stepping differently, does not): their bisection is checked on a grid below it.
-GRID = {"rmp"}
+CONTROLLERS = ["posture", "rmp"]
 
 
 def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
@@ -35,7 +35,7 @@ def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
     sim.reset_standing()
     d = sim.d
     pts = sorted({(float(c.pos[0]), float(c.pos[1])) for c in d.contact[: d.ncon]})
-    return pr.convex_hull(pts), float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
+    return [tuple(p) for p in rmp.control.convex_hull(pts)], float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
 
 
 def capture_bound(sim: pr.Sim) -> dict[int, float]:
@@ -43,8 +43,8 @@ def capture_bound(sim: pr.Sim) -> dict[int, float]:
     angular momentum: the capture point c + J / (M omega0) u (omega0 = sqrt(g / z)) inside the convex
     hull of the floor contacts after settling, d the CoM's distance to the hull along u."""
     hull, ground = support(sim)
-    com = sim.d.subtree_com[sim.base_body]
-    mass = float(sim.mj.body_subtreemass[sim.base_body])
+    com = sim.d.subtree_com[1]
+    mass = float(sim.mj.body_subtreemass[1])
     omega = math.sqrt(9.81 / (com[2] - ground))
     out = {}
     for a in DIRECTIONS:
@@ -63,8 +63,8 @@ def tipping_bound(sim: pr.Sim) -> dict[int, float]:
     body (tipping_impulse): what stiff posture holding can at best do."""
     hull, ground = support(sim)
     mj, d = sim.mj, sim.d
-    com = d.subtree_com[sim.base_body].copy()
-    mass = float(mj.body_subtreemass[sim.base_body])
+    com = d.subtree_com[1].copy()
+    mass = float(mj.body_subtreemass[1])
     inertia = composite_inertia(mj, d, com)
     return {a: tipping_impulse(hull, ground, com, mass, inertia, d.xipos[sim.torso],
                                np.array([math.cos(math.radians(a)), math.sin(math.radians(a)), 0.0]))
@@ -108,21 +108,11 @@ def tipping_impulse(hull: list[tuple[float, float]], ground: float, com: np.ndar
     return best
 
 
-def one(job: tuple[str, str, float, float]) -> dict:
-    model, controller, direction, seconds = job
-    sim = pr.Sim(pathlib.Path(model))
-    found = pr.search(sim, controller, direction, seconds)
-    if controller not in GRID:
-        return {"controller": controller, **found}
-    return {"controller": controller, **found, **grid(sim, controller, direction, seconds, found["max_impulse"])}
-
-
-def grid(sim: pr.Sim, controller: str, direction: float, seconds: float, found: float, tol: float = 0.25) -> dict:
-    """Every impulse tol, 2 tol, ... up to the bisection's `found`: "max_impulse" becomes the largest
-    with every grid impulse up to it survived, "bisected" keeps `found`, "falls" lists the others."""
-    falls = [float(j) for j in np.arange(tol, found + 1e-9, tol)
-             if pr.run(sim, controller, float(j), direction, seconds)["fell"]]
-    return {"max_impulse": min(falls) - tol if falls else found, "bisected": found, "falls": falls}
+def one(job: tuple[str, str, float, float, float, int]) -> dict:
+    model, controller, direction, seconds, step, niceness = job
+    os.nice(niceness)  # a shared machine: the searches yield to interactive work
+    found = pr.search(pr.Sim(pathlib.Path(model)), controller, direction, seconds, step)
+    return {"controller": controller, **{k: v for k, v in found.items() if k != "final_qpos"}}
 
 
 def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float]) -> str:
@@ -142,12 +132,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=pathlib.Path, default=None, help="URDF or MJCF (default: the G1)")
     parser.add_argument("--seconds", type=float, default=5.0)
+    parser.add_argument("--jobs", type=int, default=2, help="parallel searches")
+    parser.add_argument("--step", type=float, default=0.25, help="the grid (N s)")
+    parser.add_argument("--nice", type=int, default=10, help="the searches' niceness")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/book/src/images"))
     args = parser.parse_args()
     model = str(args.model or pr.g1_urdf())
-    jobs = [(model, c, float(a), args.seconds) for c in CONTROLLERS for a in DIRECTIONS]
-    with multiprocessing.Pool(2) as pool:
-        results = pool.map(one, jobs)
+    jobs = [(model, c, float(a), args.seconds, args.step, args.nice)  # rmp first: longer
+            for c in reversed(CONTROLLERS) for a in DIRECTIONS]
+    with multiprocessing.Pool(args.jobs) as pool:
+        results = pool.map(one, jobs, chunksize=1)
     sim = pr.Sim(pathlib.Path(model))
     bound, rigid = capture_bound(sim), tipping_bound(sim)
     print(table(results, bound, rigid))
