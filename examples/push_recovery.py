@@ -14,7 +14,8 @@ centre. A run falls if the torso drops below half its height or tilts past 60 de
 
 --json: "fell", "impulse", "direction", "max_tilt" (rad), "com_excursion" (m), "final_qpos", with --mcap
 "com_trace" (MuJoCo's CoM per logged sample); for rmp "steps" (planner events), "unlimited_ticks" and
-the worst ratios of the effort-limited QP's torques, tangential forces and CoPs to their limits.
+the effort-limited QP's worst torque / limit ratio and excesses (N, N m) of tangential forces and CoP
+moments over their cones' bounds (0: none).
 --search runs --step, 2 --step, ... N s until the first fall ("first_fall"; "max_impulse" the grid
 point below). Needs mujoco, example-robot-data and, for --mcap, mcap-ros2-support.
 """
@@ -174,7 +175,7 @@ class Rmp:
         self.friction = 0.7
         self.steps: list[dict] = []
         self.unlimited_ticks = 0
-        self.worst = {"torque_ratio": 0.0, "friction_ratio": 0.0, "cop_ratio": 0.0}
+        self.worst = {"torque_ratio": 0.0, "friction_excess": 0.0, "cop_excess": 0.0}
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
         sim = self.sim
@@ -186,21 +187,20 @@ class Rmp:
             self.steps.append({"t": round(sim.d.time, 4), "kind": event.kind, "foot": event.foot,
                                "target": None if step is None else step.target.round(4).tolist()})
         if self.control.unlimited_ticks == self.unlimited_ticks:
-            self.record(out)  # the worst ratios of the effort-limited QP's ticks
+            self.record(out)  # the worst figures of the effort-limited QP's ticks
         self.unlimited_ticks = self.control.unlimited_ticks
         tau = out.tau + sim.kd * DT * out.nu_dot[6:]
         return q + tau / sim.kp, qd
 
     def record(self, out: rmp.control.TorqueSolution) -> None:
-        """The worst ratios to the limits: torques, friction, CoP."""
+        """The worst ratio of a torque to its limit, and the worst excess (N, N m) of a tangential force
+        over its friction pyramid's bound and of a CoP moment over the sole's (fz times the half size)."""
         w = self.worst
         w["torque_ratio"] = max(w["torque_ratio"], float(np.max(np.abs(out.tau) / self.sim.effort)))
-        for wrench, cop, contact in zip(out.wrenches, out.cop, self.control.qp.contacts):
-            if cop is None:
-                continue
+        for (tx, ty, _, fx, fy, fz), contact in zip(out.wrenches, self.control.qp.contacts):
             s = contact.shape
-            w["friction_ratio"] = max(w["friction_ratio"], float(np.abs(wrench[3:5]).max() / (self.friction / math.sqrt(2) * wrench[5])))
-            w["cop_ratio"] = max(w["cop_ratio"], abs(cop[0]) / s.half_length, abs(cop[1]) / s.half_width)
+            w["friction_excess"] = max(w["friction_excess"], max(abs(fx), abs(fy)) - self.friction / math.sqrt(2) * fz)
+            w["cop_excess"] = max(w["cop_excess"], abs(tx) - s.half_width * fz, abs(ty) - s.half_length * fz)
 
 
 class Posture:

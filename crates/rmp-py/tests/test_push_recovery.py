@@ -53,9 +53,16 @@ def test_rmp_stands_still_unpushed(tmp_path, g1):
     """Unpushed, rmp's controller holds the settled G1 without a step: CoM within 5 mm, torso within
     3 degrees, and its QP's torques, friction and CoP inside their limits."""
     r = run(tmp_path, "--controller", "rmp", "--impulse", "0", "--seconds", "1")
-    assert not r["fell"] and r["steps"] == [], r
+    assert not r["fell"] and r["steps"] == [] and r["unlimited_ticks"] == 0, r
     assert r["com_excursion"] < 5e-3 and r["max_tilt"] < np.radians(3.0), r
-    assert max(r["torque_ratio"], r["friction_ratio"], r["cop_ratio"]) <= 1.0 + 1e-9, r
+    within_limits(r)
+
+
+def within_limits(r: dict) -> None:
+    """The torques within their efforts (to 1e-9 relative), the tangential forces and CoP moments within
+    their cones to 1e-6 N and N m (rounding of forces of some 300 N)."""
+    assert r["torque_ratio"] <= 1.0 + 1e-9, r
+    assert r["friction_excess"] <= 1e-6 and r["cop_excess"] <= 1e-6, r
 
 
 @pytest.mark.slow
@@ -66,7 +73,7 @@ def test_rmp_keeps_contacts_and_torques_within_limits(tmp_path, g1, direction):
     not the robot stands."""
     r = run(tmp_path, "--controller", "rmp", "--impulse", "12", "--direction", direction, "--seconds", "2")
     assert r["steps"], r
-    assert max(r["torque_ratio"], r["friction_ratio"], r["cop_ratio"]) <= 1.0 + 1e-9, r
+    within_limits(r)
 
 
 @pytest.mark.slow
