@@ -7,6 +7,7 @@ and writes the raw figures (push_recovery.json) and a polar plot (push_recovery.
 into --out.
 
     python examples/push_evidence.py [--model PATH] [--seconds S] [--jobs N] [--step NS] [--nice N] [--out docs/book/src/images]
+    python examples/push_evidence.py --bounds OUT.json   # the bounds and the settled support only
 """
 
 from __future__ import annotations
@@ -130,14 +131,22 @@ def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float])
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--model", type=pathlib.Path, default=None, help="URDF or MJCF (default: the G1)")
+    parser.add_argument("--model", type=pathlib.Path, default=None, help="URDF (default: the G1)")
     parser.add_argument("--seconds", type=float, default=5.0)
     parser.add_argument("--jobs", type=int, default=2, help="parallel searches")
     parser.add_argument("--step", type=float, default=0.25, help="the grid (N s)")
     parser.add_argument("--nice", type=int, default=10, help="the searches' niceness")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/book/src/images"))
+    parser.add_argument("--bounds", type=pathlib.Path, help="only write the two bounds and the support here (JSON)")
     args = parser.parse_args()
     model = str(args.model or pr.g1_urdf())
+    if args.bounds:
+        sim = pr.Sim(pathlib.Path(model))
+        hull, ground = support(sim)
+        args.bounds.write_text(json.dumps({
+            "capture": capture_bound(sim), "tipping": tipping_bound(sim), "hull": hull, "ground": ground,
+            "com": sim.d.subtree_com[1].tolist(), "mass": float(sim.mj.body_subtreemass[1])}))
+        return
     jobs = [(model, c, float(a), args.seconds, args.step, args.nice)  # rmp first: longer
             for c in reversed(CONTROLLERS) for a in DIRECTIONS]
     with multiprocessing.Pool(args.jobs) as pool:
