@@ -8,7 +8,7 @@
 //! length against the model separately (see [`RobotState::check_velocity`]).
 
 use crate::spatial::{Se3, Twist};
-use crate::validate::{check_finite, check_vector};
+use crate::validate::check_finite;
 use crate::{Model, Result};
 
 /// The robot's state at one instant: configuration `(q, T0)` and velocity
@@ -18,17 +18,18 @@ use crate::{Model, Result};
 /// ```
 /// use rmp_core::{Model, RobotState, Se3, Twist};
 /// let model = Model::humanoid();
-/// let (q, qdot) = (vec![0.0; model.nq()], vec![0.0; model.nq()]);
+/// let (q, qdot) = (model.neutral(), vec![0.0; model.nqdot()]);
 /// let state = RobotState { q: &q, base: Se3::identity(), qdot: &qdot, v0: Twist::zeros() };
 /// assert_eq!(state.q.len(), model.nq());
 /// ```
 #[derive(Debug, Clone, Copy)]
 pub struct RobotState<'a> {
-    /// Joint coordinates `q` (length [`Model::nq`]).
+    /// Joint coordinates `q` (length [`Model::nq`], a ball joint's four its unit quaternion).
     pub q: &'a [f64],
     /// Base pose `T0` (world from base).
     pub base: Se3,
-    /// Joint rates `qdot` (one per joint velocity coordinate: length [`Model::nq`]).
+    /// Joint rates `qdot` (one per joint velocity coordinate: length
+    /// [`Model::nqdot`], a ball joint's three its child-frame angular velocity).
     pub qdot: &'a [f64],
     /// The base body twist `v0 = T0^-1 dT0/dt`, angular-first (checked, unused,
     /// with a fixed base).
@@ -43,7 +44,7 @@ impl RobotState<'_> {
     /// [`RmpError::Shape`](crate::RmpError::Shape) /
     /// [`RmpError::InvalidInput`](crate::RmpError::InvalidInput) naming the argument.
     pub fn check_velocity(&self, model: &Model) -> Result<()> {
-        check_vector("qdot", self.qdot, model.nq())?;
+        model.check_qdot("qdot", self.qdot)?;
         check_finite("base twist v0", self.v0.as_slice())
     }
 }
@@ -65,7 +66,7 @@ impl GeneralizedAcceleration<'_> {
     /// # Errors
     /// As [`RobotState::check_velocity`].
     pub fn check(&self, model: &Model) -> Result<()> {
-        check_vector("qddot", self.qddot, model.nq())?;
+        model.check_qdot("qddot", self.qddot)?;
         check_finite("base acceleration a0", self.a0.as_slice())
     }
 }

@@ -31,14 +31,17 @@ pub fn check_finite(name: &str, values: &[f64]) -> Result<()> {
 
 /// `ws` was made for `model` (`RmpError::Shape` otherwise).
 pub fn check_workspace(model: &Model, ws: &Workspace) -> Result<()> {
-    if ws.world_from_body.len() != model.bodies().len() || ws.connection.ncols() != model.nq() {
+    if ws.world_from_body.len() != model.bodies().len()
+        || ws.connection.ncols() != model.nqdot()
+        || ws.q.len() != model.nq()
+    {
         return Err(RmpError::Shape("the workspace was created for another model".into()));
     }
     Ok(())
 }
 
-/// `ws` holds the dynamics buffers of `model`: `6 + nq` rows with a floating
-/// base, `nq` with a fixed one (`RmpError::Shape` otherwise, e.g. for a
+/// `ws` holds the dynamics buffers of `model`: `6 + nqdot` rows with a floating
+/// base, `nqdot` with a fixed one (`RmpError::Shape` otherwise, e.g. for a
 /// workspace made before [`Model::with_base_kind`]). Returns that size.
 pub(crate) fn check_dynamics_workspace(model: &Model, ws: &Workspace) -> Result<usize> {
     check_workspace(model, ws)?;

@@ -48,7 +48,7 @@ pub struct Workspace {
     pub jacobian: Matrix6xX<f64>,
     /// Output of the CoM Jacobian, `3 x (6+n)`.
     pub com_jacobian: Matrix3xX<f64>,
-    /// Output of the mechanical connection `A(q)`, `6 x n`.
+    /// Output of the mechanical connection `A(q)`, `6 x nqdot`.
     pub connection: Matrix6xX<f64>,
     /// Output of the CRB inertia Jacobian, `9 x (6+n)`.
     pub crb_inertia_jacobian: Matrix9xX,
@@ -72,13 +72,13 @@ pub struct Workspace {
     pub generalized_force: DVector<f64>,
 }
 
-/// The number of generalized velocities of the dynamics: `6 + nq` with a
-/// floating base (the base body twist first), `nq` with a fixed one.
+/// The number of generalized velocities of the dynamics: `6 + nqdot` with a
+/// floating base (the base body twist first), `nqdot` with a fixed one.
 pub(crate) fn dynamics_dim(model: &Model) -> usize {
     if model.is_floating() {
         model.nv()
     } else {
-        model.nq()
+        model.nqdot()
     }
 }
 
@@ -103,11 +103,11 @@ impl Workspace {
             world_acceleration: vec![Twist::zeros(); nb],
             jacobian: Matrix6xX::zeros(nv),
             com_jacobian: Matrix3xX::zeros(nv),
-            connection: Matrix6xX::zeros(model.nq()),
+            connection: Matrix6xX::zeros(model.nqdot()),
             crb_inertia_jacobian: Matrix9xX::zeros(nv),
-            reduced_crb_inertia_jacobian: Matrix9xX::zeros(model.nq()),
-            base_elimination: Matrix6xX::zeros(model.nq()),
-            contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nq()),
+            reduced_crb_inertia_jacobian: Matrix9xX::zeros(model.nqdot()),
+            base_elimination: Matrix6xX::zeros(model.nqdot()),
+            contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nqdot()),
             body_wrench: vec![Wrench::zeros(); nb],
             mass_matrix: DMatrix::zeros(0, 0),
             generalized_force: DVector::zeros(dynamics_dim(model)),

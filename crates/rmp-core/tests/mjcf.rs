@@ -496,9 +496,13 @@ fn clear_errors() {
             "want InvalidModel '{needle}', got {e}"
         );
     };
-    invalid(
-        &world(r#"<body><joint name="shoulder" type="ball"/><geom size="1"/></body>"#),
-        "'shoulder' is a ball joint",
+    parse(
+        &world(r#"<body><joint name="shoulder" type="socket"/><geom size="1"/></body>"#),
+        "unknown joint type 'socket'",
+    );
+    parse(
+        &world(r#"<body name="arm"><joint type="ball"/><joint type="hinge"/><geom size="1"/></body>"#),
+        "ball followed by rotation in body 'arm'",
     );
     parse(
         &world(r#"<body><geom name="shell" type="mesh" mesh="m"/></body>"#),

@@ -429,7 +429,7 @@ def test_include_and_floating_override(tmp_path):
 @pytest.mark.parametrize(
     "body, message",
     [
-        ('<body><joint type="ball" name="shoulder"/><geom size="0.1"/></body>', "ball joint"),
+        ('<body><joint type="socket" name="shoulder"/><geom size="0.1"/></body>', "unknown joint type 'socket'"),
         ('<body><geom type="mesh" mesh="m" name="shell"/></body>', "mesh 'm': no <mesh> asset"),
         ('<body><inertial pos="0 0 0" mass="1" diaginertia="1 1 3"/></body>', "A + B >= C"),
         ('<body><geom size="0.1" class="nope"/></body>', "unknown default class 'nope'"),
@@ -487,8 +487,8 @@ def test_cop_along_a_rollout_matches_mujoco_contact_forces():
 
 def test_errors_name_the_file(tmp_path):
     path = tmp_path / "robot.xml"
-    path.write_text('<mujoco><worldbody><body>\n<joint type="ball" name="neck"/></body></worldbody></mujoco>')
-    with pytest.raises(ValueError, match=r"robot\.xml line 2: joint 'neck' is a ball joint"):
+    path.write_text('<mujoco><worldbody><body>\n<joint type="socket" name="neck"/></body></worldbody></mujoco>')
+    with pytest.raises(ValueError, match=r"robot\.xml line 2: unknown joint type 'socket'"):
         rmp.Model.from_mjcf(path)
 
 

@@ -10,7 +10,8 @@
 //!
 //! - Forward pass: world twists `V_0 = Ad_{T0} v0`, `V_k = V_p(k) + S_k qd_k`,
 //!   and world accelerations `A_0 = Ad_{T0} a0 - [0; g]`,
-//!   `A_k = A_p(k) + (V_k x S_k) qd_k + S_k qdd_k` (as in
+//!   `A_k = A_p(k) + (V_k x S_k) qd_k + S_k qdd_k` (a ball joint's three
+//!   columns all with the child's `V_k`: [`Model::joint_parent`]; as in
 //!   [`centroidal_momentum`](mod@super::centroidal_momentum); `S_k` is body `k`'s
 //!   world screw, a mimic or coupled joint's rate is `rho_k qd[c_k]`, its acceleration
 //!   `rho_k qdd[c_k] + f''_k qd[c_k]^2` by [`Model::body_column_bias`]). Starting from `-g` instead of adding a gravity
@@ -176,8 +177,11 @@ fn newton_euler(
                 let s = ws.world_screw[k];
                 let qd = rate * qdot[col];
                 let v = ws.world_twist[p] + s * qd;
+                // (V_k x S_k) qd = (V_j x S_k) qd, V_j the joint's parent's
+                // twist (a ball joint's axes share theirs: Model::joint_parent).
                 // A coupled joint's acceleration has the bias f''(q_c) qd_c^2.
-                let mut a = ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * bias;
+                let relative_to = ws.world_twist[model.joint_parent(k).unwrap_or(p)];
+                let mut a = ws.world_acceleration[p] + ad_apply(&relative_to, &s) * qd + s * bias;
                 if let Some(acceleration) = acceleration {
                     a += s * (rate * acceleration.qddot[col]);
                 }

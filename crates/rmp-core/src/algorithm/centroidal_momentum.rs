@@ -97,7 +97,10 @@ pub(crate) fn centroidal_pass(
                 let qd = factor * qdot[col];
                 let v = ws.world_twist[p] + s * qd;
                 let a = if with_rate {
-                    ws.world_acceleration[p] + ad_apply(&v, &s) * qd + s * (factor * qddot[col] + bias)
+                    // (V_k x S_k) qd with V_k the joint parent's twist (Model::joint_parent:
+                    // a ball joint's three columns are fixed in its child frame).
+                    let relative_to = ws.world_twist[model.joint_parent(k).unwrap_or(p)];
+                    ws.world_acceleration[p] + ad_apply(&relative_to, &s) * qd + s * (factor * qddot[col] + bias)
                 } else {
                     Twist::zeros()
                 };

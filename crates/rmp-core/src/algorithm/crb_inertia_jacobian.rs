@@ -204,7 +204,7 @@ fn contact_rows(
     kinematics_done: bool,
 ) -> Result<usize> {
     check_contacts(model, contacts)?;
-    let n = model.nq();
+    let n = model.nqdot();
     ws.base_elimination.as_mut_slice().fill(0.0);
     if !contacts.is_empty() && !kinematics_done {
         forward_kinematics(model, ws, q, base)?;
@@ -278,7 +278,7 @@ pub fn crb_inertia_jacobian_with_contacts<'w>(
     crb_inertia_jacobian(model, ws, q, base, frame)?;
     // In the base frame the CRB pass ran FK with T0 = 1; the contacts need T0.
     contact_rows(model, ws, q, base, contacts, frame != InertiaFrame::Base)?;
-    let n = model.nq();
+    let n = model.nqdot();
     ws.reduced_crb_inertia_jacobian
         .copy_from(&ws.crb_inertia_jacobian.columns(6, n));
     // + J_I,0 B: J_I,0 v0 is the whole robot's rate under the world twist
@@ -312,7 +312,7 @@ pub fn contact_constraint<'w>(
     contacts: &[usize],
 ) -> Result<nalgebra::DMatrixView<'w, f64>> {
     let rows = contact_rows(model, ws, q, base, contacts, false)?;
-    Ok(ws.contact_constraint.view((0, 0), (rows, model.nq())))
+    Ok(ws.contact_constraint.view((0, 0), (rows, model.nqdot())))
 }
 
 /// An orthonormal basis `N` (n x k) of the joint motions that keep every
@@ -328,7 +328,7 @@ pub fn contact_nullspace(
     base: &Se3,
     contacts: &[usize],
 ) -> Result<DMatrix<f64>> {
-    let n = model.nq();
+    let n = model.nqdot();
     let c = contact_constraint(model, ws, q, base, contacts)?;
     if c.nrows() == 0 {
         return Ok(DMatrix::identity(n, n));
@@ -417,7 +417,7 @@ pub fn crb_inertia_jacobian_double_support_explicit(
         right,
         dependent_leg,
     } = *support;
-    let n = model.nq();
+    let n = model.nqdot();
     let mut sorted = dependent_leg.to_vec();
     sorted.sort_unstable();
     sorted.dedup();
@@ -474,7 +474,7 @@ fn explicit_form(
         right,
         dependent_leg: sorted,
     } = *support;
-    let n = model.nq();
+    let n = model.nqdot();
     let j_i = crb_inertia_jacobian(model, ws, q, base, frame)?.clone_owned();
     let star = |ws: &mut Workspace, c: usize| -> Result<DMatrix<f64>> {
         let jc = super::jacobian::frame_jacobian(model, ws, q, base, c)?

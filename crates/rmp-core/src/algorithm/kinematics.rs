@@ -1,8 +1,9 @@
-//! Forward kinematics: `T_i = T_p(i) H_i exp(s_i q_i)` (section 3.1).
+//! Forward kinematics: `T_i = T_p(i) H_i exp(s_i q_i)` (section 3.1), and
+//! `T_i = T_p(i) H_i R(quaternion)` for a ball joint.
 
 use nalgebra::Vector3;
 
-use crate::model::{JointShape, Model};
+use crate::model::{JointCoordinate, JointShape, Model};
 use crate::spatial::{stack, Se3};
 use crate::trig;
 use crate::validate::check_workspace;
@@ -15,7 +16,8 @@ use crate::{Result, RmpError, Workspace};
 ///
 /// # Errors
 /// [`RmpError::Shape`] if `q` has the wrong length or the workspace belongs
-/// to another model; [`RmpError::InvalidInput`] for NaN/inf in `q` or `base`.
+/// to another model; [`RmpError::InvalidInput`] for NaN/inf in `q` or
+/// `base`, or a ball joint quaternion that is not a unit one ([`Model::check_q`]).
 ///
 /// # Example
 /// ```
@@ -43,7 +45,10 @@ pub fn forward_kinematics(model: &Model, ws: &mut Workspace, q: &[f64], base: &S
     for (i, body) in model.bodies().iter().enumerate().skip(1) {
         let parent = body.parent.unwrap_or(0);
         let shape = model.joint_shape(i);
-        let local = body.parent_from_body_sin_cos(shape, ws.joint_value[i], ws.joint_sin[i], ws.joint_cos[i]);
+        let local = match body.coordinate {
+            JointCoordinate::Ball { quaternion, axis: 0 } => body.parent_from_ball(&q[quaternion..quaternion + 4]),
+            _ => body.parent_from_body_sin_cos(shape, ws.joint_value[i], ws.joint_sin[i], ws.joint_cos[i]),
+        };
         ws.parent_from_body[i] = local;
         let t = ws.world_from_body[parent] * local;
         ws.world_from_body[i] = t;

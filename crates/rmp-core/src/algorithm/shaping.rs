@@ -251,21 +251,21 @@ impl InertiaShaper {
         if options.tol.is_nan() || options.tol < 0.0 || options.max_iters == 0 {
             return bad("tol must be >= 0 and max_iters >= 1".into());
         }
-        let n = model.nq();
+        let n = model.nqdot();
         let free_base = model.is_floating() && options.contacts.is_empty();
         let offset = if free_base { 6 } else { 0 };
         let nx = offset + n;
         let mut active = vec![true; nx];
         if let Some(joints) = &options.active_joints {
             if let Some(&j) = joints.iter().find(|&&j| j >= n) {
-                return bad(format!("active joint index {j} is out of range (nq = {n})"));
+                return bad(format!("active joint index {j} is out of range (nqdot = {n})"));
             }
             for (j, a) in active.iter_mut().skip(offset).enumerate() {
                 *a = joints.contains(&j);
             }
         }
         let mut ws = Workspace::new(model);
-        let probe = vec![0.0; n];
+        let probe = model.neutral();
         let rows = contact_constraint(model, &mut ws, &probe, &Se3::identity(), &options.contacts)?.nrows();
         let shaper = Self {
             ws,
@@ -289,7 +289,7 @@ impl InertiaShaper {
             jpt: DMatrix::zeros(nx, 9),
             dx: DVector::zeros(nx),
             u: DVector::zeros(rows),
-            q_trial: vec![0.0; n],
+            q_trial: vec![0.0; model.nq()],
             contacts_broken: false,
             options,
         };
@@ -393,7 +393,7 @@ impl InertiaShaper {
 
     /// `cst_raw = C^T` from the constraint rows in the workspace.
     fn copy_constraint(&mut self, model: &Model) {
-        let c = self.ws.contact_constraint.view((0, 0), (self.rows, model.nq()));
+        let c = self.ws.contact_constraint.view((0, 0), (self.rows, model.nqdot()));
         self.cst_raw.tr_copy_from(&c);
     }
 
@@ -454,9 +454,7 @@ impl InertiaShaper {
             self.gram = chol.unpack_dirty();
             // dq = C^T u: the least-norm correction of the contact error.
             self.dx.gemv(1.0, &self.cst, &self.u, 0.0);
-            for (x, d) in q.iter_mut().zip(self.dx.iter()) {
-                *x += d;
-            }
+            model.integrate(q, self.dx.as_slice(), 1.0);
             clamp_to_limits(model, q);
         }
     }
@@ -480,8 +478,9 @@ impl InertiaShaper {
             self.apply_masks(true);
             self.direction(&e)?;
             let mut held_more = false;
-            for (j, &x) in q.iter().enumerate() {
-                let (col, (lower, upper)) = (offset + j, model.joint_range(j));
+            // A ball joint's quaternion entries are unlimited (and not a column each).
+            for (j, &x) in q.iter().enumerate().filter(|&(j, _)| !model.is_ball_coordinate(j)) {
+                let (col, (lower, upper)) = (offset + model.velocity_index(j), model.joint_range(j));
                 let d = self.dx[col];
                 let at_upper = d > 0.0 && x >= upper - LIMIT_MARGIN * (1.0 + upper.abs());
                 let at_lower = d < 0.0 && x <= lower + LIMIT_MARGIN * (1.0 + lower.abs());
@@ -500,9 +499,7 @@ impl InertiaShaper {
         let alpha = (MAX_STEP / self.dx.amax().max(f64::MIN_POSITIVE)).min(1.0);
         self.q_trial.copy_from_slice(q);
         let base0 = *base;
-        for (x, d) in q.iter_mut().zip(self.dx.iter().skip(offset)) {
-            *x += alpha * d;
-        }
+        model.integrate(q, &self.dx.as_slice()[offset..], alpha);
         clamp_to_limits(model, q);
         if self.free_base {
             *base = *base * exp_se3(&(Twist::from_fn(|i, _| self.dx[i]) * alpha));
@@ -634,7 +631,7 @@ impl InertiaShaper {
 /// [`RmpError::InvalidInput`] for a robot without mass.
 pub fn robot_scales(model: &Model) -> Result<(f64, f64)> {
     let mut ws = Workspace::new(model);
-    let mut q = vec![0.0; model.nq()];
+    let mut q = model.neutral();
     clamp_to_limits(model, &mut q);
     let world = crb_inertia(model, &mut ws, &q, &Se3::identity(), InertiaFrame::World)?;
     if world.mass.is_nan() || world.mass <= 0.0 {

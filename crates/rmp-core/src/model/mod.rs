@@ -1,6 +1,19 @@
 //! The robot model: an immutable kinematic tree of rigid bodies built once from
 //! a URDF or an MJCF file (see [`mjcf`] for MuJoCo's conventions; chapter section 3.1: `n + 1` links, the base link indexed 0, 1-dof
 //! joints `T_i = T_p(i) H_i exp(s_i q_i)`).
+//!
+//! # Coordinates and velocities
+//! `q` (length [`Model::nq`]) holds one value per 1-dof joint and four per
+//! ball joint: its unit quaternion `(w, x, y, z)`, MuJoCo's `qpos` order.
+//! `qdot` (length [`Model::nqdot`]) holds one rate per 1-dof joint and three
+//! per ball joint: the child's angular velocity relative to its parent, in
+//! the child (joint) frame, as MuJoCo's `qvel` and Pinocchio's
+//! `JointModelSpherical` define it. Without ball joints `nq == nqdot`.
+//! [`Model::joint_names`] names the entries of `q` (a ball joint `b` is
+//! `b_qw, b_qx, b_qy, b_qz`), [`Model::velocity_names`] those of `qdot`
+//! (`b_wx, b_wy, b_wz`). A ball joint is three bodies in [`Model::bodies`]:
+//! two massless ones carrying the `x` and `y` columns, then the child,
+//! all at the child's pose.
 
 pub mod coupling;
 pub mod mesh;
@@ -42,6 +55,17 @@ pub enum JointCoordinate {
         multiplier: f64,
         /// Offset (rad or m).
         offset: f64,
+    },
+    /// One axis of a ball joint: the joint's quaternion is `q[quaternion..quaternion + 4]`
+    /// (`w, x, y, z`), its angular velocity about the child frame's axis
+    /// `axis` (0, 1, 2) one column of `qdot`. The body of axis 0 turns by the
+    /// quaternion; those of axes 1 and 2 are welded to it (identity `H_i`), so
+    /// that all three carry the child frame and the screws `[e_axis; 0]`.
+    Ball {
+        /// Index in `q` of the quaternion's `w`.
+        quaternion: usize,
+        /// 0, 1 or 2: the child-frame axis of this column.
+        axis: usize,
     },
     /// A nonlinear function of one coordinate (OpenSim's `CustomJoint`
     /// transform axes and coupled coordinates): not in `q`; its value and
@@ -91,10 +115,19 @@ pub(crate) enum JointShape {
     Revolute,
     /// Prismatic.
     Prismatic,
+    /// The body of a ball joint's axis 0: turned by the joint's quaternion.
+    Ball,
+    /// The bodies of a ball joint's axes 1 and 2: welded to the previous one.
+    Welded,
 }
 
 impl JointShape {
     fn of(body: &Body) -> Self {
+        match body.coordinate {
+            JointCoordinate::Ball { axis: 0, .. } => return Self::Ball,
+            JointCoordinate::Ball { .. } => return Self::Welded,
+            _ => {}
+        }
         if body.prismatic {
             return Self::Prismatic;
         }
@@ -129,10 +162,19 @@ impl Body {
     /// (1 - cos q) a a^T` for its unit axis `a` (one `sin_cos`); about a
     /// coordinate axis (`a = +-e_k`, the common case) `H_i`'s rotation is
     /// multiplied by it in closed form, mixing two of its columns.
+    /// A ball joint's bodies ignore `qi`: see [`Body::parent_from_ball`].
     #[inline]
     pub fn parent_from_body(&self, qi: f64) -> Se3 {
         let (s, c) = crate::trig::sin_cos_one(qi);
         self.parent_from_body_sin_cos(JointShape::of(self), qi, s, c)
+    }
+
+    /// `H_i R(quaternion)`: a ball joint's child frame in its parent's frame,
+    /// for a quaternion `(w, x, y, z)` of any nonzero norm (it is normalized).
+    #[inline]
+    pub fn parent_from_ball(&self, quaternion: &[f64]) -> Se3 {
+        let h = &self.parent_from_joint;
+        Se3::new(h.rotation * ball_rotation(quaternion), h.translation)
     }
 
     /// [`Body::parent_from_body`] with the joint's shape and `(sin qi, cos qi)`
@@ -154,6 +196,7 @@ impl Body {
                     _ => rotate_about_axis::<2>(&h.rotation, sign, s, c),
                 }
             }
+            JointShape::Ball | JointShape::Welded => return *h,
             JointShape::Revolute => {
                 let a = Vector3::new(self.screw[0], self.screw[1], self.screw[2]);
                 let joint = Matrix3::from_diagonal_element(c) + skew(&a) * s + (a * a.transpose()) * (1.0 - c);
@@ -162,6 +205,34 @@ impl Body {
         };
         Se3::new(rotation, h.translation)
     }
+}
+
+/// The rotation matrix of the quaternion `(w, x, y, z)`, normalized first.
+pub fn ball_rotation(quaternion: &[f64]) -> Matrix3<f64> {
+    let q = nalgebra::Quaternion::new(quaternion[0], quaternion[1], quaternion[2], quaternion[3]);
+    nalgebra::UnitQuaternion::from_quaternion(q)
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// How far from 1 the norm of a ball joint's quaternion in `q` may be:
+/// `1e-6` (a unit quaternion stored as `f32` is within about `1.2e-7`).
+/// Within it the quaternion is used normalized; beyond it [`Model::check_q`]
+/// refuses `q` (a zero or half-filled quaternion, or angles in its slots,
+/// is a mistake that normalizing would hide).
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+
+/// A ball joint (MJCF `type="ball"`): 4 entries of `q`, 3 of `qdot`.
+#[derive(Debug, Clone)]
+pub struct BallJoint {
+    /// The joint's name (its coordinates are `<name>_qw, ..`, `<name>_wx, ..`).
+    pub name: String,
+    /// Index in `q` of the quaternion's `w`.
+    pub quaternion: usize,
+    /// Index in `qdot` of the angular velocity's `x`.
+    pub velocity: usize,
+    /// The body of axis 0 (axes 1 and 2, and the child, follow it).
+    pub body: usize,
 }
 
 /// A named frame rigidly attached to a body: every URDF link is one, including
@@ -278,6 +349,15 @@ pub struct Model {
     coupled_joints: Vec<coupling::CoupledJoint>,
     /// The gravity the robot file states (world frame), if it states one.
     gravity: Option<Vector3<f64>>,
+    /// Per entry of `q`: its column in `qdot` (a ball joint's four entries
+    /// all give the joint's first column).
+    velocity_of_q: Vec<usize>,
+    /// The length of `qdot`.
+    nqdot: usize,
+    /// The ball joints, in `q` order.
+    balls: Vec<BallJoint>,
+    /// Per column of `qdot`: its name.
+    velocity_names: Vec<String>,
 }
 
 /// The largest URDF text [`Model::from_urdf_str`] accepts: 16 MiB. Real robot
@@ -421,8 +501,8 @@ impl Model {
     /// cycles, nesting over [`MAX_INCLUDE_DEPTH`] or more than
     /// [`MAX_INCLUDES`] includes, and values MuJoCo
     /// rejects (bad numbers, orientations, ranges, unknown classes);
-    /// [`RmpError::InvalidModel`] for what rmp does not support (ball joints,
-    /// mesh geoms whose inertia is needed, ...);
+    /// [`RmpError::InvalidModel`] for what rmp does not support (free joints
+    /// below the top level, fitted primitives whose inertia is needed, ...);
     /// [`RmpError::NonPhysicalInertia`] for an inertia MuJoCo refuses;
     /// [`RmpError::Io`] for an unreadable include.
     ///
@@ -463,7 +543,7 @@ impl Model {
     /// [`Model::from_urdf_str`], a bad or non-finite number, an unknown
     /// function type, a coordinate declared twice, a missing frame;
     /// [`RmpError::InvalidModel`] for OpenSim 3.x documents and what rmp does
-    /// not support (`BallJoint`, reversed joints, loops, couplers of several
+    /// not support (`EllipsoidJoint`, reversed joints, loops, couplers of several
     /// coordinates); [`RmpError::NonPhysicalInertia`] for a negative or zero
     /// total mass.
     pub fn from_osim_str(xml: &str) -> Result<Self> {
@@ -542,6 +622,40 @@ impl Model {
         let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
         let shapes = bodies.iter().map(JointShape::of).collect();
         let ranges = joints.iter().map(|j| (j.lower, j.upper)).collect();
+        let mut balls = Vec::new();
+        for (body, b) in bodies.iter().enumerate() {
+            if let JointCoordinate::Ball { quaternion, axis: 0 } = b.coordinate {
+                let name = joints[quaternion]
+                    .name
+                    .strip_suffix("_qw")
+                    .unwrap_or(&joints[quaternion].name);
+                balls.push(BallJoint {
+                    name: name.to_string(),
+                    quaternion,
+                    velocity: 0,
+                    body,
+                });
+            }
+        }
+        balls.sort_by_key(|b| b.quaternion);
+        let (mut velocity_of_q, mut velocity_names) = (Vec::with_capacity(joints.len()), Vec::new());
+        let mut next_ball = balls.iter_mut().peekable();
+        let mut j = 0;
+        while j < joints.len() {
+            match next_ball.next_if(|b| b.quaternion == j) {
+                Some(ball) => {
+                    ball.velocity = velocity_names.len();
+                    velocity_of_q.extend([ball.velocity; 4]);
+                    velocity_names.extend(["wx", "wy", "wz"].map(|a| format!("{}_{a}", ball.name)));
+                    j += 4;
+                }
+                None => {
+                    velocity_of_q.push(velocity_names.len());
+                    velocity_names.push(joints[j].name.clone());
+                    j += 1;
+                }
+            }
+        }
         Self {
             name,
             base_kind,
@@ -557,6 +671,10 @@ impl Model {
             ranges,
             coupled_joints: Vec::new(),
             gravity: None,
+            nqdot: velocity_names.len(),
+            velocity_of_q,
+            balls,
+            velocity_names,
         }
     }
 
@@ -663,13 +781,99 @@ impl Model {
     pub fn is_floating(&self) -> bool {
         self.base_kind == BaseKind::Floating
     }
-    /// `n`, the length of `q`.
+    /// The length of `q`: one per 1-dof joint, four per ball joint.
     pub fn nq(&self) -> usize {
         self.joints.len()
     }
-    /// `6 + n`, the number of Jacobian columns (base body twist, then `qdot`).
+    /// The length of `qdot` (and `qddot`, joint torques): one per 1-dof
+    /// joint, three per ball joint; `nq` without ball joints.
+    pub fn nqdot(&self) -> usize {
+        self.nqdot
+    }
+    /// `6 + nqdot`, the number of Jacobian columns (base body twist, then
+    /// `qdot`): Pinocchio's `nv` of the robot with a free-flyer root.
     pub fn nv(&self) -> usize {
-        6 + self.joints.len()
+        6 + self.nqdot
+    }
+    /// The ball joints, in `q` order.
+    pub fn ball_joints(&self) -> &[BallJoint] {
+        &self.balls
+    }
+    /// Names of the entries of `qdot`, in order: the joint names, a ball
+    /// joint `b` as `b_wx, b_wy, b_wz`.
+    pub fn velocity_names(&self) -> impl ExactSizeIterator<Item = &str> {
+        self.velocity_names.iter().map(String::as_str)
+    }
+    /// The column of `qdot` of the entry `j` of `q` (for a ball joint's
+    /// quaternion entries, the joint's first column).
+    ///
+    /// # Panics
+    /// If `j >= nq`.
+    pub fn velocity_index(&self, j: usize) -> usize {
+        self.velocity_of_q[j]
+    }
+    /// Whether the entry `j` of `q` is part of a ball joint's quaternion.
+    pub fn is_ball_coordinate(&self, j: usize) -> bool {
+        self.balls.iter().any(|b| (b.quaternion..b.quaternion + 4).contains(&j))
+    }
+    /// The neutral configuration: zeros, ball joints at the identity
+    /// quaternion `(1, 0, 0, 0)` (MuJoCo's `qpos0` for them).
+    pub fn neutral(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.nq()];
+        for b in &self.balls {
+            q[b.quaternion] = 1.0;
+        }
+        q
+    }
+    /// `q <- q (+) scale dqdot`: each 1-dof coordinate moves by `scale
+    /// dqdot[c]`, each ball joint's quaternion turns by the rotation
+    /// `exp(scale w)` about its child frame, `w` its three columns, and is
+    /// renormalized (`R <- R exp(S(scale w))`, the motion that the
+    /// angular velocity `w` held for time `scale` gives).
+    ///
+    /// # Panics
+    /// If `q` is not `nq` long or `dqdot` not `nqdot`.
+    pub fn integrate(&self, q: &mut [f64], dqdot: &[f64], scale: f64) {
+        assert!(q.len() == self.nq() && dqdot.len() == self.nqdot);
+        let mut j = 0;
+        for ball in &self.balls {
+            for k in j..ball.quaternion {
+                q[k] += scale * dqdot[self.velocity_of_q[k]];
+            }
+            let (c, w) = (ball.velocity, ball.quaternion);
+            let turn =
+                nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(dqdot[c], dqdot[c + 1], dqdot[c + 2]) * scale);
+            let now = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                q[w],
+                q[w + 1],
+                q[w + 2],
+                q[w + 3],
+            ));
+            let next = (now * turn).into_inner();
+            q[w..w + 4].copy_from_slice(&[next.w, next.i, next.j, next.k]);
+            j = w + 4;
+        }
+        for k in j..q.len() {
+            q[k] += scale * dqdot[self.velocity_of_q[k]];
+        }
+    }
+    /// The velocity `dqdot` (length `nqdot`) that [`Model::integrate`]s
+    /// `from` into `to` in unit time: coordinate differences, and for a ball
+    /// joint the log map `log(R_from^T R_to)` (the child-frame rotation
+    /// vector, the shorter way round).
+    ///
+    /// # Panics
+    /// If `from` or `to` is not `nq` long or `dqdot` not `nqdot`.
+    pub fn difference(&self, from: &[f64], to: &[f64], dqdot: &mut [f64]) {
+        assert!(from.len() == self.nq() && to.len() == self.nq() && dqdot.len() == self.nqdot);
+        for (j, (a, b)) in from.iter().zip(to).enumerate() {
+            dqdot[self.velocity_of_q[j]] = b - a;
+        }
+        for ball in &self.balls {
+            let (w, c) = (ball.quaternion, ball.velocity);
+            let rotation = ball_rotation(&from[w..w + 4]).transpose() * ball_rotation(&to[w..w + 4]);
+            dqdot[c..c + 3].copy_from_slice(crate::spatial::log_so3(&rotation).as_slice());
+        }
     }
     /// Total mass `M`.
     pub fn total_mass(&self) -> f64 {
@@ -734,20 +938,41 @@ impl Model {
                 offset,
             } => multiplier * q[leader] + offset,
             JointCoordinate::Coupled { leader, index } => self.coupled_joints[index].value_d1_d2(q[leader]).0,
+            JointCoordinate::Ball { .. } => 0.0,
         }
     }
-    /// The column `c` of `q` that body `i`'s joint moves, with its rate factor
-    /// `d q_i / d q_c` at the configuration `q` (1 for a joint of `q`, the
-    /// multiplier of a mimic joint, `f'(q_c)` for a coupled joint).
+    /// The body whose world twist body `i`'s joint rate is relative to: its
+    /// parent, but for a ball joint's axes 1 and 2 the parent of the joint's
+    /// first body (all three columns are fixed in the child frame, so the
+    /// rate of each is the child's twist crossed with it, `V_c x S_k =
+    /// V_p x S_k + (sum_j S_j w_j) x S_k`, summing to `V_p x (sum_k S_k w_k)`).
+    #[inline]
+    pub fn joint_parent(&self, i: usize) -> Option<usize> {
+        let steps = match self.bodies[i].coordinate {
+            JointCoordinate::Ball { axis, .. } => axis + 1,
+            _ => 1,
+        };
+        let mut body = Some(i);
+        for _ in 0..steps {
+            body = body.and_then(|b| self.bodies[b].parent);
+        }
+        body
+    }
+    /// The column `c` of `qdot` that body `i`'s joint moves, with its rate factor
+    /// `d q_i / d q_c` at the configuration `q` (1 for a joint of `q` and a
+    /// ball joint's axis, the multiplier of a mimic joint, `f'(q_c)` for a
+    /// coupled joint).
     #[inline]
     pub fn body_column(&self, i: usize, q: &[f64]) -> Option<(usize, f64)> {
+        let column = |j: usize| self.velocity_of_q[j];
         match self.bodies[i].coordinate {
             JointCoordinate::Root => None,
-            JointCoordinate::Active(j) => Some((j, 1.0)),
-            JointCoordinate::Mimic { leader, multiplier, .. } => Some((leader, multiplier)),
+            JointCoordinate::Active(j) => Some((column(j), 1.0)),
+            JointCoordinate::Mimic { leader, multiplier, .. } => Some((column(leader), multiplier)),
             JointCoordinate::Coupled { leader, index } => {
-                Some((leader, self.coupled_joints[index].value_d1_d2(q[leader]).1))
+                Some((column(leader), self.coupled_joints[index].value_d1_d2(q[leader]).1))
             }
+            JointCoordinate::Ball { quaternion, axis } => Some((column(quaternion) + axis, 1.0)),
         }
     }
     /// [`Model::body_column`] with the joint's acceleration bias: `(c, f',
@@ -759,22 +984,38 @@ impl Model {
         match self.bodies[i].coordinate {
             JointCoordinate::Coupled { leader, index } => {
                 let (_, d1, d2) = self.coupled_joints[index].value_d1_d2(q[leader]);
-                Some((leader, d1, d2 * qdot[leader] * qdot[leader]))
+                let c = self.velocity_of_q[leader];
+                Some((c, d1, d2 * qdot[c] * qdot[c]))
             }
             _ => self.body_column(i, q).map(|(c, factor)| (c, factor, 0.0)),
         }
     }
 
-    /// Checks that `q` has length `nq` and finite entries.
+    /// What `nq` and `nqdot` are, for a length error: empty without ball joints.
+    fn lengths_note(&self) -> String {
+        if self.nq() == self.nqdot {
+            String::new()
+        } else {
+            format!(
+                " (nq = {} positions, a ball joint's quaternion 4 of them; nqdot = {} velocities)",
+                self.nq(),
+                self.nqdot
+            )
+        }
+    }
+
+    /// Checks that `q` has length `nq`, finite entries, and unit ball joint
+    /// quaternions (to [`QUATERNION_NORM_TOLERANCE`]).
     ///
     /// # Errors
     /// [`RmpError::Shape`] or [`RmpError::InvalidInput`].
     pub fn check_q(&self, q: &[f64]) -> Result<()> {
         if q.len() != self.nq() {
             return Err(RmpError::Shape(format!(
-                "q must have length {}, got {}",
+                "q must have length {}, got {}{}",
                 self.nq(),
-                q.len()
+                q.len(),
+                self.lengths_note()
             )));
         }
         if let Some(i) = q.iter().position(|x| !x.is_finite()) {
@@ -783,7 +1024,36 @@ impl Model {
                 self.joints[i].name
             )));
         }
+        for b in &self.balls {
+            let w = b.quaternion;
+            let norm = q[w..w + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
+            if (norm - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                return Err(RmpError::InvalidInput(format!(
+                    "q[{w}..{}] (ball joint '{}', quaternion w, x, y, z) has norm {norm}, not 1: \
+                     a ball joint's quaternion must be a unit quaternion (Model::neutral gives the identity)",
+                    w + 4,
+                    b.name
+                )));
+            }
+        }
         Ok(())
+    }
+
+    /// Checks that a velocity-like vector (`qdot`, `qddot`, torques) has
+    /// length `nqdot` and finite entries.
+    ///
+    /// # Errors
+    /// [`RmpError::Shape`] or [`RmpError::InvalidInput`], naming `name`.
+    pub fn check_qdot(&self, name: &str, values: &[f64]) -> Result<()> {
+        if values.len() != self.nqdot {
+            return Err(RmpError::Shape(format!(
+                "{name} must have length {}, got {}{}",
+                self.nqdot,
+                values.len(),
+                self.lengths_note()
+            )));
+        }
+        crate::validate::check_finite(name, values)
     }
 }
 

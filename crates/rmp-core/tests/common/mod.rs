@@ -21,9 +21,10 @@ impl Rng {
     pub fn twist(&mut self, scale: f64) -> Twist {
         Twist::from_fn(|_, _| scale * self.symmetric())
     }
-    /// `q` uniform within limits (+-pi where unlimited).
+    /// `q` uniform within limits (+-pi where unlimited), ball joint
+    /// quaternions random unit ones.
     pub fn q(&mut self, model: &Model) -> Vec<f64> {
-        model
+        let mut q: Vec<f64> = model
             .joints()
             .iter()
             .map(|j| {
@@ -34,7 +35,13 @@ impl Rng {
                 };
                 lo + (hi - lo) * self.uniform()
             })
-            .collect()
+            .collect();
+        for b in model.ball_joints() {
+            let quaternion = &mut q[b.quaternion..b.quaternion + 4];
+            let norm = quaternion.iter().map(|x| x * x).sum::<f64>().sqrt();
+            quaternion.iter_mut().for_each(|x| *x /= norm);
+        }
+        q
     }
     pub fn base(&mut self) -> Se3 {
         exp_se3(&self.twist(1.5))
@@ -55,11 +62,20 @@ pub fn moved(q: &[f64], base: &Se3, direction: &DVector<f64>, t: f64) -> (Vec<f6
     (q2, *base * exp_se3(&(v0 * t)))
 }
 
+/// [`moved`] for any model: `T0 exp(t v0)`, `q (+) t qdot` ([`Model::integrate`]:
+/// ball joints turn by `exp(t w)` about their child frame).
+pub fn moved_on(model: &Model, q: &[f64], base: &Se3, direction: &DVector<f64>, t: f64) -> (Vec<f64>, Se3) {
+    let v0 = Twist::from_fn(|i, _| direction[i]);
+    let mut q2 = q.to_vec();
+    model.integrate(&mut q2, &direction.as_slice()[6..], t);
+    (q2, *base * exp_se3(&(v0 * t)))
+}
+
 /// The body twist of every body along `direction`, by central differences of FK.
 pub fn fd_body_twists(model: &Model, q: &[f64], base: &Se3, direction: &DVector<f64>) -> Vec<Twist> {
     let h = 1e-6;
-    let (qp, bp) = moved(q, base, direction, h);
-    let (qm, bm) = moved(q, base, direction, -h);
+    let (qp, bp) = moved_on(model, q, base, direction, h);
+    let (qm, bm) = moved_on(model, q, base, direction, -h);
     let (plus, minus) = (body_poses(model, &qp, &bp), body_poses(model, &qm, &bm));
     plus.iter()
         .zip(&minus)

@@ -12,7 +12,10 @@
 //!   base is MuJoCo's world frame, a massless body named `world`, fixed unless
 //!   overridden, and static bodies are welded to it. Bodies without joints are
 //!   welded to their parent.
-//! - **Joints.** `hinge` and `slide`. Several joints in one body are applied
+//! - **Joints.** `hinge`, `slide` and `ball` (three bodies and a quaternion
+//!   in `q`: see [`crate::model`]'s coordinates; its `range`, a cone on the
+//!   rotation angle, is not kept; a hinge or ball after a ball in one body is
+//!   refused, as MuJoCo does). Several joints in one body are applied
 //!   in order, as MuJoCo does, each about its own axis through its `pos`
 //!   (given in the body frame): they become a chain of massless intermediate
 //!   bodies named `body/joint`, the last one carrying the MJCF body. Since
@@ -21,7 +24,8 @@
 //! - **Joint order** (`q`): depth-first pre-order of the body tree in document
 //!   order, joints of a body in document order: MuJoCo's own `qpos` order
 //!   with the free joint left out.
-//! - **`q` = `qpos - qpos0`**: MuJoCo defines the body poses of the file at
+//! - **`q` = `qpos - qpos0`** (a ball joint's entries are its `qpos`, the
+//!   quaternion, and its `qvel` is rmp's `qdot`): MuJoCo defines the body poses of the file at
 //!   `qpos0`, where a hinge or slide joint's `qpos0` is its `ref` (in the
 //!   compiler's angle unit for hinges); `springref` does not move anything.
 //!   Joint limits are `range - ref`. A free joint's `qpos` (position, then
@@ -64,7 +68,7 @@
 //!   `boundmass`, `boundinertia`, the check `A + B >= C` of the principal
 //!   moments (or `balanceinertia`) and `settotalmass`. Geoms of the worldbody
 //!   have no mass.
-//! - **Not supported** (clear errors): ball joints, free joints below the top
+//! - **Not supported** (clear errors): free joints below the top
 //!   level, hfield / SDF geoms and primitives fitted to a mesh whose inertia
 //!   would be needed, `inertia="convex"` with `maxhullvert`, ASCII STL
 //!   (MuJoCo refuses it too),
@@ -151,6 +155,7 @@ enum JointKind {
     Free,
     Hinge,
     Slide,
+    Ball,
 }
 
 struct MjJoint {
@@ -597,7 +602,7 @@ impl<'d> Builder<'d> {
         Ok(())
     }
 
-    fn joint_kind(&self, el: &Element, childclass: Option<&str>, name: &str) -> Result<JointKind> {
+    fn joint_kind(&self, el: &Element, childclass: Option<&str>) -> Result<JointKind> {
         if el.tag == "freejoint" {
             return Ok(JointKind::Free);
         }
@@ -606,10 +611,7 @@ impl<'d> Builder<'d> {
             "hinge" => Ok(JointKind::Hinge),
             "slide" => Ok(JointKind::Slide),
             "free" => Ok(JointKind::Free),
-            "ball" => Err(invalid(format!(
-                "{}: joint '{name}' is a ball joint; rmp supports hinge, slide and (on the top-level body) free joints",
-                self.doc.locate(el)
-            ))),
+            "ball" => Ok(JointKind::Ball),
             other => Err(self.err(el, format!("unknown joint type '{other}'"))),
         }
     }
@@ -625,7 +627,7 @@ impl<'d> Builder<'d> {
                 self.doc.locate(el)
             )));
         }
-        let kind = self.joint_kind(el, childclass, &name)?;
+        let kind = self.joint_kind(el, childclass)?;
         let unlimited = (f64::NEG_INFINITY, f64::INFINITY);
         if kind == JointKind::Free {
             return Ok(MjJoint {
@@ -639,6 +641,18 @@ impl<'d> Builder<'d> {
         }
         let spec = self.spec(el, childclass, |c| &c.joint)?;
         let pos = self.vec3(el, "pos", spec.get("pos"), Vector3::zeros())?;
+        if kind == JointKind::Ball {
+            // MuJoCo ignores a ball joint's axis and ref (its qpos0 is the
+            // identity); its range is a cone on the rotation angle, not kept.
+            return Ok(MjJoint {
+                name,
+                kind,
+                pos,
+                axis: Vector3::z(),
+                lower: unlimited.0,
+                upper: unlimited.1,
+            });
+        }
         let axis = self.vec3(el, "axis", spec.get("axis"), Vector3::z())?;
         if axis.norm() < MJ_EPS {
             return Err(self.err(el, format!("joint '{name}' has a zero axis")));
@@ -746,7 +760,7 @@ impl<'d> Builder<'d> {
             self.collect(el, Se3::identity(), cc, false, &mut contents)?;
             let mut kinds = Vec::new();
             for (j, jc) in &contents.joints {
-                kinds.push(self.joint_kind(j, *jc, j.attr("name").unwrap_or("(unnamed)"))?);
+                kinds.push(self.joint_kind(j, *jc)?);
             }
             own_kinds.push(kinds);
         }
@@ -876,9 +890,18 @@ impl<'d> Builder<'d> {
                 let mut body = parent;
                 let mut anchor: Option<Vector3<f64>> = None;
                 let last = joints.len().saturating_sub(1);
+                // MuJoCo's compiler refuses a rotation after a ball joint in one body.
+                if let Some(ball) = joints.iter().position(|j| j.kind == JointKind::Ball) {
+                    if joints[ball + 1..]
+                        .iter()
+                        .any(|j| matches!(j.kind, JointKind::Hinge | JointKind::Ball))
+                    {
+                        return Err(self.err(el, format!("ball followed by rotation in body '{name}'")));
+                    }
+                }
                 for (k, j) in joints.into_iter().enumerate() {
-                    // A hinge's rmp body sits at its anchor; a slide's anchor does not matter.
-                    let p = if j.kind == JointKind::Hinge {
+                    // A hinge's or ball's rmp body sits at its anchor; a slide's anchor does not matter.
+                    let p = if matches!(j.kind, JointKind::Hinge | JointKind::Ball) {
                         j.pos
                     } else {
                         Vector3::zeros()
@@ -887,6 +910,11 @@ impl<'d> Builder<'d> {
                         None => here * translation(p),
                         Some(prev) => translation(p - prev),
                     };
+                    if j.kind == JointKind::Ball {
+                        body = self.ball_bodies(j, parent_from_joint, body, &name, k == last);
+                        anchor = Some(p);
+                        continue;
+                    }
                     let prismatic = j.kind == JointKind::Slide;
                     let screw = if prismatic {
                         stack(&Vector3::zeros(), &j.axis)
@@ -946,6 +974,49 @@ impl<'d> Builder<'d> {
             self.walk_body(child, Some(body), body_from_mj * *prefix, *ccc)?;
         }
         Ok(())
+    }
+
+    /// A ball joint `j` of the MJCF body `body_name`: the entries `<j>_qw,
+    /// _qx, _qy, _qz` of `q` and three rmp bodies under `parent`,
+    /// `<body>/<j>_wx` (turned by the quaternion, at `parent_from_joint`),
+    /// `<body>/<j>_wy` and then `<body>` if `j` is the body's last joint
+    /// (else `<body>/<j>`), the two welded to the first: they carry the
+    /// child-frame axes x, y, z. Returns the last one's index.
+    fn ball_bodies(&mut self, j: MjJoint, parent_from_joint: Se3, parent: usize, body_name: &str, last: bool) -> usize {
+        let quaternion = self.joints.len();
+        for part in ["qw", "qx", "qy", "qz"] {
+            self.joints.push(Joint {
+                name: format!("{}_{part}", j.name),
+                body: self.bodies.len(),
+                lower: f64::NEG_INFINITY,
+                upper: f64::INFINITY,
+                effort: f64::INFINITY,
+            });
+        }
+        let mut body = parent;
+        for (axis, part) in ["wx", "wy", "wz"].into_iter().enumerate() {
+            let index = self.bodies.len();
+            let joint_name = format!("{}_{part}", j.name);
+            self.bodies.push(Body {
+                name: match (axis, last) {
+                    (2, true) => body_name.to_string(),
+                    (2, false) => format!("{body_name}/{}", j.name),
+                    _ => format!("{body_name}/{joint_name}"),
+                },
+                parent: Some(body),
+                joint_name,
+                parent_from_joint: if axis == 0 { parent_from_joint } else { Se3::identity() },
+                screw: stack(
+                    &Vector3::from_fn(|i, _| if i == axis { 1.0 } else { 0.0 }),
+                    &Vector3::zeros(),
+                ),
+                coordinate: JointCoordinate::Ball { quaternion, axis },
+                prismatic: false,
+                inertia: SpatialInertia::zero(),
+            });
+            body = index;
+        }
+        body
     }
 
     /// A named site becomes a frame of `body` (`body_from_enclosing`: the pose

@@ -9,7 +9,11 @@
 //!   Ixz Iyz` about the mass center, body axes). Each is a [`Frame`] named after it.
 //! - `<JointSet>`: `CustomJoint` (its `SpatialTransform`), `PinJoint`
 //!   (rotation about z), `SliderJoint` (translation along x), `WeldJoint`,
-//!   `UniversalJoint` (x then y), `GimbalJoint` (x, y, z), `PlanarJoint`
+//!   `UniversalJoint` (x then y), `GimbalJoint` and `BallJoint` (x, y, z:
+//!   a `BallJoint`'s coordinates are body-fixed X-Y-Z Euler angles, so it is
+//!   a chain of three 1-dof bodies whose `q` is what motion tables hold and
+//!   whose `qdot` is their rates, not OpenSim's generalized speeds, which for
+//!   a ball are the angular velocity), `PlanarJoint`
 //!   (rotation about z, translations along x, y) and `FreeJoint` (rotations
 //!   about x, y, z, translations along x, y, z), their parent and child frames
 //!   (`PhysicalOffsetFrame`s, chained, or bodies). Each is a `SpatialTransform`
@@ -30,7 +34,7 @@
 //!
 //! Read past: forces (muscles), wrap objects, markers, contact geometry,
 //! controllers, probes, geometry. Refused with a clear error: OpenSim 3.x
-//! documents, `BallJoint`, `EllipsoidJoint` and other joint types, reversed
+//! documents, `EllipsoidJoint` and other joint types, reversed
 //! joints, transform axes of several coordinates, other constraints' effects
 //! (read past: `PointOnLineConstraint` and the like do not change the tree,
 //! so they are ignored, and said so in [`Model::warnings`]).
@@ -699,7 +703,11 @@ impl<'a, 'i> Reader<'a, 'i> {
                 need(2)?;
                 (vec![axis("rotation1", x, coords.first()), axis("rotation2", y, coords.get(1))], vec![])
             }
-            "GimbalJoint" => {
+            // A BallJoint's coordinates are body-fixed X-Y-Z Euler angles
+            // (Simbody's Ball in Euler-angle mode), what motion tables hold:
+            // the Gimbal chain, with qdot their rates (OpenSim's speeds are
+            // the angular velocity instead, not the rates of its coordinates).
+            "GimbalJoint" | "BallJoint" => {
                 need(3)?;
                 (
                     vec![
@@ -732,15 +740,9 @@ impl<'a, 'i> Reader<'a, 'i> {
                     ],
                 )
             }
-            "BallJoint" => {
-                return Err(RmpError::InvalidModel(format!(
-                    "{}: BallJoint is not supported yet (rmp's joints have one degree of freedom each; a ball joint's quaternion has no such chain)",
-                    self.at(j)
-                )))
-            }
             other => {
                 return Err(RmpError::InvalidModel(format!(
-                    "{}: joint type '{other}' is not supported (rmp reads CustomJoint, PinJoint, SliderJoint, WeldJoint, UniversalJoint, GimbalJoint, PlanarJoint, FreeJoint)",
+                    "{}: joint type '{other}' is not supported (rmp reads CustomJoint, PinJoint, SliderJoint, WeldJoint, UniversalJoint, GimbalJoint, BallJoint, PlanarJoint, FreeJoint)",
                     self.at(j)
                 )))
             }

@@ -211,6 +211,7 @@ fn every_supported_joint_type_loads() {
         ("SliderJoint", &["x"][..], 2),
         ("UniversalJoint", &["a", "b"][..], 3),
         ("GimbalJoint", &["a", "b", "c"][..], 4),
+        ("BallJoint", &["a", "b", "c"][..], 4),
         ("PlanarJoint", &["rz", "tx", "ty"][..], 4),
         ("FreeJoint", &["rx", "ry", "rz", "tx", "ty", "tz"][..], 7),
     ] {
@@ -230,6 +231,28 @@ fn every_supported_joint_type_loads() {
     let pose = frame_pose(&m, &ws, m.frame_id("b").unwrap());
     let want = Se3::from_translation(Vector3::new(1.0, 2.0, 0.0)) * Se3::from_xyz_rpy([0.0; 3], [0.0, 0.0, 0.5]);
     assert!((pose.to_matrix() - want.to_matrix()).norm() < 1e-15);
+}
+
+/// A BallJoint's coordinates are OpenSim's body-fixed X-Y-Z Euler angles
+/// (BallJoint.h: "a fixed 1-2-3 (X-Y-Z) body-fixed Euler sequence"): the
+/// child turns by `Rx(a) Ry(b) Rz(c)`, composed here from elementary rotations.
+#[test]
+fn a_ball_joint_turns_by_its_body_fixed_xyz_angles() {
+    let joint = r#"<BallJoint name="ball"><socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>
+        <coordinates><Coordinate name="rx"/><Coordinate name="ry"/><Coordinate name="rz"/></coordinates></BallJoint>"#;
+    let m = Model::from_osim_str(&doc(&body("b", 1.0, "0.1 -0.2 0.3"), joint, "")).unwrap();
+    assert_eq!(m.joint_names().collect::<Vec<_>>(), ["rx", "ry", "rz"]);
+    assert_eq!((m.nq(), m.nqdot()), (3, 3));
+    let (a, b, c) = (0.7, -1.2, 2.5);
+    let mut ws = Workspace::new(&m);
+    forward_kinematics(&m, &mut ws, &[a, b, c], &Se3::identity()).unwrap();
+    let pose = frame_pose(&m, &ws, m.frame_id("b").unwrap());
+    let turn = |axis: Vector3<f64>, angle: f64| {
+        nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), angle)
+    };
+    let want = turn(Vector3::x(), a) * turn(Vector3::y(), b) * turn(Vector3::z(), c);
+    assert!((pose.rotation - want.matrix()).norm() < 1e-15);
+    assert!(pose.translation.norm() < 1e-15);
 }
 
 fn osim_err(xml: &str) -> RmpError {
@@ -279,12 +302,6 @@ fn bad_documents_get_typed_errors_naming_the_element() {
     invalid(
         leg().replace("Version=\"40000\"", "Version=\"30000\""),
         "OpenSim 3.x document (Version=\"30000\")",
-    );
-    invalid(
-        leg()
-            .replace("<PinJoint", "<BallJoint")
-            .replace("</PinJoint>", "</BallJoint>"),
-        "BallJoint is not supported",
     );
     invalid(
         leg()
