@@ -60,6 +60,44 @@ fn inspect_fixed_base_and_a_urdf_file() {
     assert!((v["zero_pose"]["com"][2].as_f64().unwrap() - 0.5).abs() < 1e-12);
 }
 
+/// A kinematic stub (no `<inertial>` anywhere): the kinematic facts, and
+/// "no mass" where the RMP would be; exit 0, nothing on stderr.
+#[test]
+fn inspect_a_massless_robot_prints_its_kinematics_and_says_it_has_no_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("stub.urdf");
+    std::fs::write(
+        &p,
+        r#"<robot name="stub"><link name="base"/><link name="arm"/><link name="tool"/>
+           <joint name="shoulder" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/><limit lower="-1.5" upper="2" effort="1" velocity="1"/></joint>
+           <joint name="flange" type="fixed"><parent link="arm"/><child link="tool"/><origin xyz="0 0 0.4"/></joint></robot>"#,
+    )
+    .unwrap();
+    let o = run_path(&["inspect".as_ref(), p.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    let text = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "model: stub",
+        "2 bodies, 3 frames",
+        "1 in q",
+        "total mass: 0.0000 kg",
+        "shoulder",
+        "[-1.5000, 2.0000]",
+        "no mass: no link has an <inertial>",
+    ] {
+        assert!(text.contains(needle), "{needle:?} not in {text}");
+    }
+    assert!(!text.contains("CoM"), "{text}");
+    let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--json".as_ref()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["massless"], true);
+    assert!(v["zero_pose"].is_null());
+    assert_eq!(v["joints"][0]["name"], "shoulder");
+    assert_eq!(v["frames"].as_array().unwrap().len(), 3);
+}
+
 /// A non-physical link inertia: loaded as given, one warning line on stderr
 /// naming the link; `--strict` refuses it (exit 1, one error line).
 #[test]

@@ -236,9 +236,11 @@ impl BalanceController {
     /// weights or limits, a frame listed twice or more than
     /// [`MAX_CONTACTS`] contacts; [`RmpError::UnknownFrame`];
     /// [`RmpError::Shape`] for `nominal_q` or `velocity_limits` of the wrong
-    /// length; [`RmpError::InvalidInput`] also for a massless robot.
+    /// length; [`RmpError::InvalidInput`] also for a massless robot and a
+    /// robot with ball joints.
     pub fn new(model: &Model, contacts: &[Contact], dt: f64, config: ControllerConfig) -> Result<Self> {
         let bad = |m: String| Err(RmpError::InvalidInput(m));
+        crate::check_one_velocity_per_coordinate(model)?;
         if !(dt.is_finite() && dt > 0.0) {
             return bad(format!("the tick dt must be positive and finite, got {dt}"));
         }

@@ -95,6 +95,20 @@ mod regulator;
 pub mod swing;
 pub mod torque;
 
+/// Balance control treats every entry of `q` as a coordinate with its own
+/// velocity: a model with ball joints (`nq != nqdot`) is refused.
+fn check_one_velocity_per_coordinate(model: &rmp_core::Model) -> Result<(), rmp_core::RmpError> {
+    if model.nq() == model.nqdot() {
+        return Ok(());
+    }
+    Err(rmp_core::RmpError::InvalidInput(format!(
+        "balance control does not support ball joints yet ('{}' has nq = {} positions, nqdot = {} velocities)",
+        model.name(),
+        model.nq(),
+        model.nqdot()
+    )))
+}
+
 pub use controller::{BalanceController, Contact, ContactKind, ControllerConfig, LevelStatus, TickOutput};
 pub use motion::{DesiredMotion, FrameMotion, MAX_FRAME_MOTIONS};
 pub use regulator::{BalanceRegulator, RegulatorGains};

@@ -123,9 +123,10 @@ impl BalanceRegulator {
     /// # Errors
     /// [`RmpError::InvalidInput`] for no contacts or bad gains (negative,
     /// not finite; `gravity` and `horizon` must be positive, `hip_strategy`
-    /// within 0 and 1); [`RmpError::UnknownFrame`].
+    /// within 0 and 1) and for a robot with ball joints; [`RmpError::UnknownFrame`].
     pub fn new(model: &Model, contacts: &[usize], gains: RegulatorGains) -> Result<Self> {
         let bad = |m: String| Err(RmpError::InvalidInput(m));
+        crate::check_one_velocity_per_coordinate(model)?;
         if contacts.is_empty() {
             return bad("the balance regulator needs at least one contact".into());
         }

@@ -187,3 +187,177 @@ def test_strict_refuses_a_robot_with_non_physical_inertias():
     xml = path.read_text()
     with pytest.raises(ValueError, match="triangle inequality"):
         rmp.Model.from_urdf_string(xml, strict=True)
+
+
+# ---- MJCF: gymnasium's and dm_control's asset folders, and the test models ----
+
+mujoco = pytest.importorskip("mujoco")
+
+#: The MJCF models written for rmp's tests: ball joints, mesh inertia, sites
+#: named like their bodies.
+TEST_MJCF = [Path(__file__).resolve().parents[2] / "rmp-core" / "tests" / "data" / "ball_walker.xml"]
+
+
+def package_dir(name: str) -> Path | None:
+    """An installed package's directory, found without importing it."""
+    import importlib.util
+
+    spec = importlib.util.find_spec(name)
+    return None if spec is None or spec.origin is None else Path(spec.origin).parent
+
+
+def mjcf_corpus() -> list[Path]:
+    """Every ``.xml`` of gymnasium's MuJoCo assets and of dm_control's suite and
+    locomotion walkers that MuJoCo itself compiles (the others are fragments:
+    included files, textures), then the test models."""
+    dirs = []
+    gym = package_dir("gymnasium")
+    if gym is not None:
+        dirs.append(gym / "envs" / "mujoco" / "assets")
+    dmc = package_dir("dm_control")
+    if dmc is not None:
+        dirs += [dmc / "suite", dmc / "locomotion"]
+    files = sorted(f for d in dirs for f in d.glob("**/*.xml"))
+    return [f for f in files if mujoco_model(f) is not None] + TEST_MJCF
+
+
+def mjcf_id(path: Path) -> str:
+    parts = path.parts
+    for anchor in ("gymnasium", "dm_control", "rmp-core"):
+        if anchor in parts:
+            return "/".join(parts[parts.index(anchor):])
+    return path.name
+
+
+@functools.lru_cache(maxsize=None)
+def mujoco_model(path: Path):
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError:
+        return None
+
+
+#: What rmp refuses of the MJCF corpus, and the words of its error.
+MJCF_REFUSED: dict[str, str] = {}
+
+
+class MjcfRobot:
+    """An rmp model and MuJoCo's of the same file, with MuJoCo's state as rmp's
+    inputs: q is qpos (hinge and slide entries minus qpos0, ball joints' quaternions
+    as they are) but the free joint's; qd is qvel but the free joint's."""
+
+    def __init__(self, model, mj):
+        self.model, self.mj, self.data = model, mj, mujoco.MjData(mj)
+        self.free = mj.njnt > 0 and mj.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
+        self.first = 1 if self.free else 0
+        # The robot: the free body's subtree (static scenery beside it is not in
+        # the rmp model), else every body but the world.
+        self.root = mj.jnt_bodyid[0] if self.free else 0
+        self.bodies = [b for b in range(1, mj.nbody) if not self.free or mj.body_rootid[b] == self.root]
+
+    def random_state(self, rng):
+        mj, d = self.mj, self.data
+        d.qpos[:] = mj.qpos0
+        for j in range(mj.njnt):
+            adr, kind = mj.jnt_qposadr[j], mj.jnt_type[j]
+            if kind == mujoco.mjtJoint.mjJNT_FREE:
+                d.qpos[adr:adr + 3] = rng.normal(size=3)
+                quat = rng.normal(size=4)
+                d.qpos[adr + 3:adr + 7] = quat / np.linalg.norm(quat)
+            elif kind == mujoco.mjtJoint.mjJNT_BALL:
+                quat = rng.normal(size=4)
+                d.qpos[adr:adr + 4] = quat / np.linalg.norm(quat)
+            else:
+                d.qpos[adr] += rng.uniform(-1.0, 1.0)
+        d.qvel[:] = rng.normal(size=mj.nv)
+        mujoco.mj_forward(mj, d)
+
+    def inputs(self):
+        mj, d = self.mj, self.data
+        q = []
+        for j in range(self.first, mj.njnt):
+            adr = mj.jnt_qposadr[j]
+            if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
+                q.extend(d.qpos[adr:adr + 4])
+            else:
+                q.append(d.qpos[adr] - mj.qpos0[adr])
+        base = np.eye(4)
+        if self.free:
+            base[:3, :3] = d.xmat[self.root].reshape(3, 3)
+            base[:3, 3] = d.xpos[self.root]
+        elif self.model.link_names[0] != "world":  # a jointless top-level body is the base
+            b = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, self.model.link_names[0])
+            base[:3, :3], base[:3, 3] = d.xmat[b].reshape(3, 3), d.xpos[b]
+        return np.array(q), base
+
+    def centroidal(self):
+        """MuJoCo's CoM, centroidal inertia and centroidal momentum matrix (each
+        body's mj_jac at its CoM), columns MuJoCo's qvel."""
+        mj, d = self.mj, self.data
+        mass = mj.body_mass[self.bodies]
+        com = (mass[:, None] * d.xipos[self.bodies]).sum(axis=0) / mass.sum()
+        inertia, cmm = np.zeros((3, 3)), np.zeros((6, mj.nv))
+        jacp, jacr = np.zeros((3, mj.nv)), np.zeros((3, mj.nv))
+        for b in self.bodies:
+            r = d.ximat[b].reshape(3, 3)
+            i_world = r @ np.diag(mj.body_inertia[b]) @ r.T
+            off, m = d.xipos[b] - com, mj.body_mass[b]
+            inertia += i_world + m * (off @ off * np.eye(3) - np.outer(off, off))
+            mujoco.mj_jac(mj, d, jacp, jacr, d.xipos[b], b)
+            cmm[:3] += i_world @ jacr + m * np.cross(off, jacp.T).T
+            cmm[3:] += m * jacp
+        return com, inertia, cmm
+
+    def rmp_columns(self, base):
+        """P with rmp's [v0; qd] = P qvel (zero base columns for a fixed base)."""
+        nv = self.mj.nv
+        p = np.zeros((6 + nv - 6 * self.free, nv))
+        if self.free:
+            p[:3, 3:6] = np.eye(3)
+            p[3:6, :3] = base[:3, :3].T
+            p[6:, 6:] = np.eye(nv - 6)
+        else:
+            p[6:, :] = np.eye(nv)
+        return p
+
+
+MJCF = mjcf_corpus()
+
+
+def test_the_mjcf_corpus_is_there():
+    """gymnasium 1.4.0's 14 models and dm_control 1.0.38's suite and walkers."""
+    ids = [mjcf_id(p) for p in MJCF]
+    assert "dm_control/suite/humanoid_CMU.xml" in ids, ids
+    assert "gymnasium/envs/mujoco/assets/humanoid.xml" in ids, ids
+    assert len(MJCF) >= 30, ids
+
+
+@pytest.mark.parametrize("path", MJCF, ids=mjcf_id)
+def test_mjcf_loads_and_agrees_with_mujoco(path: Path):
+    """Mass, CoM, centroidal inertia and centroidal momentum matrix at seeded
+    random states, to 1e-9 (relative to the robot's scale); a refusal is
+    expected only where MJCF_REFUSED says, with its words."""
+    key = mjcf_id(path)
+    if key in MJCF_REFUSED:
+        with pytest.raises(ValueError, match=MJCF_REFUSED[key]):
+            rmp.Model.from_mjcf(str(path))
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", rmp.PhysicsWarning)
+        model = rmp.Model.from_mjcf(str(path))
+    robot = MjcfRobot(model, mujoco_model(path))
+    mj = robot.mj
+    assert model.nqdot == mj.nv - 6 * robot.free
+    total = mj.body_mass[robot.bodies].sum()
+    assert_close(model.total_mass, total, what="total mass")
+    if total <= 0.0:
+        return
+    rng = np.random.default_rng(20090612)
+    for k in range(4):
+        robot.random_state(rng)
+        q, base = robot.inputs()
+        com, inertia, cmm = robot.centroidal()
+        assert_close(model.com(q, base), com, what=f"CoM, state {k}")
+        assert_close(model.crb_inertia(q, base, "centroidal")[:3, :3], inertia, what=f"centroidal inertia, state {k}")
+        got = model.centroidal_momentum_matrix(q, base) @ robot.rmp_columns(base)
+        assert_close(got, cmm, what=f"CMM, state {k}")

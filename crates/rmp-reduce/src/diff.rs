@@ -121,17 +121,54 @@ impl Median {
 /// Velocities and accelerations by finite differences over a sliding window
 /// of three samples (one-sided at the ends of a run of samples, and next to
 /// gaps of more than [`JOINT_GAP_PERIODS`] periods).
+///
+/// A ball joint's quaternion is differentiated on the sphere, as the base
+/// pose is: in the chart `log(R_here^T R_k)` at the sample, whose first and
+/// second derivatives there are the child-frame angular velocity and
+/// acceleration (never by differencing quaternion components).
 #[derive(Debug, Default)]
 pub struct Differentiator {
     window: VecDeque<PosedSample>,
     prev: Option<PosedSample>,
     first_done: bool,
     period: Median,
+    layout: VelocityLayout,
     /// The samples ready, in time order (the caller drains it).
     pub out: Vec<KinematicSample>,
 }
 
+/// Where each entry of `q` goes in `qdot`, and which entries are ball joint
+/// quaternions; the identity (`qdot` as long as `q`) by default.
+#[derive(Debug, Default, Clone)]
+struct VelocityLayout {
+    /// Per entry of `q`: its column of `qdot`, or `None` for a quaternion entry.
+    column: Vec<Option<usize>>,
+    /// Per ball joint: the index in `q` of its quaternion's `w`, its first column.
+    balls: Vec<(usize, usize)>,
+    /// The length of `qdot`.
+    nqdot: usize,
+}
+
 impl Differentiator {
+    /// A differentiator for `model`'s joint vector: its ball joints'
+    /// quaternions (`q`, length `nq`) become angular velocities (`qdot`,
+    /// length `nqdot`). [`Differentiator::default`] treats every entry of
+    /// `q` as a coordinate.
+    pub fn for_model(model: &rmp_core::Model) -> Self {
+        let column = (0..model.nq())
+            .map(|j| (!model.is_ball_coordinate(j)).then(|| model.velocity_index(j)))
+            .collect();
+        let balls = model.ball_joints().iter().map(|b| (b.quaternion, b.velocity)).collect();
+        Self {
+            layout: VelocityLayout {
+                column,
+                balls,
+                nqdot: model.nqdot(),
+            },
+            ..Self::default()
+        }
+    }
+
     /// Adds the next sample (later than the last).
     pub fn push(&mut self, s: PosedSample) {
         if let Some(last) = self.window.back() {
@@ -146,10 +183,10 @@ impl Differentiator {
         if self.window.len() == 3 {
             let nodes: [&PosedSample; 3] = [&self.window[0], &self.window[1], &self.window[2]];
             if !self.first_done {
-                self.out.push(differentiate(&nodes, 0));
+                self.out.push(differentiate(&self.layout, &nodes, 0));
                 self.first_done = true;
             }
-            self.out.push(differentiate(&nodes, 1));
+            self.out.push(differentiate(&self.layout, &nodes, 1));
             self.prev = self.window.pop_front();
         }
     }
@@ -157,16 +194,16 @@ impl Differentiator {
     /// Ends the current run: its last samples get one-sided differences.
     pub fn flush(&mut self) {
         match self.window.len() {
-            1 if !self.first_done => self.out.push(differentiate(&[&self.window[0]], 0)),
+            1 if !self.first_done => self.out.push(differentiate(&self.layout, &[&self.window[0]], 0)),
             2 if !self.first_done => {
                 let nodes = [&self.window[0], &self.window[1]];
-                self.out.push(differentiate(&nodes, 0));
-                self.out.push(differentiate(&nodes, 1));
+                self.out.push(differentiate(&self.layout, &nodes, 0));
+                self.out.push(differentiate(&self.layout, &nodes, 1));
             }
             2 => {
                 let last = match &self.prev {
-                    Some(p) => differentiate(&[p, &self.window[0], &self.window[1]], 2),
-                    None => differentiate(&[&self.window[0], &self.window[1]], 1),
+                    Some(p) => differentiate(&self.layout, &[p, &self.window[0], &self.window[1]], 2),
+                    None => differentiate(&self.layout, &[&self.window[0], &self.window[1]], 1),
                 };
                 self.out.push(last);
             }
@@ -179,7 +216,7 @@ impl Differentiator {
 }
 
 /// The state at `nodes[at]`: derivatives of the polynomial through the nodes.
-fn differentiate(nodes: &[&PosedSample], at: usize) -> KinematicSample {
+fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize) -> KinematicSample {
     let here = nodes[at];
     let m = nodes.len();
     let mut ts = [0.0; 5];
@@ -188,26 +225,40 @@ fn differentiate(nodes: &[&PosedSample], at: usize) -> KinematicSample {
     }
     let w = fornberg_weights(0.0, &ts[..m]);
     let nq = here.js.q.len();
-    let qd = match &here.js.qd {
-        Some(v) => v.clone(),
-        None => (0..nq)
-            .map(|i| (0..m).map(|k| w[1][k] * nodes[k].js.q[i]).sum())
-            .collect(),
-    };
+    // Without a model's layout, every entry of q is a coordinate.
+    let column = |j: usize| if layout.column.is_empty() { Some(j) } else { layout.column[j] };
+    let nqdot = if layout.column.is_empty() { nq } else { layout.nqdot };
+    let (mut qd, mut qdd) = (vec![0.0; nqdot], vec![0.0; nqdot]);
     let all_measured = m >= 2 && nodes.iter().all(|n| n.js.qd.is_some());
-    let qdd: Vec<f64> = if all_measured {
-        (0..nq)
-            .map(|i| {
-                (0..m)
-                    .map(|k| w[1][k] * nodes[k].js.qd.as_ref().map_or(0.0, |v| v[i]))
-                    .sum()
-            })
-            .collect()
-    } else {
-        (0..nq)
-            .map(|i| (0..m).map(|k| w[2][k] * nodes[k].js.q[i]).sum())
-            .collect()
-    };
+    for j in 0..nq {
+        let Some(c) = column(j) else { continue };
+        qd[c] = match &here.js.qd {
+            Some(v) => v[j],
+            None => (0..m).map(|k| w[1][k] * nodes[k].js.q[j]).sum(),
+        };
+        qdd[c] = if all_measured {
+            (0..m)
+                .map(|k| w[1][k] * nodes[k].js.qd.as_ref().map_or(0.0, |v| v[j]))
+                .sum()
+        } else {
+            (0..m).map(|k| w[2][k] * nodes[k].js.q[j]).sum()
+        };
+    }
+    // Ball joints: the chart log(R_here^T R_k) at this sample.
+    for &(quaternion, c) in &layout.balls {
+        let rotation = |n: &PosedSample| rmp_core::model::ball_rotation(&n.js.q[quaternion..quaternion + 4]);
+        let inverse = rotation(here).transpose();
+        for (k, n) in nodes.iter().enumerate() {
+            if k == at {
+                continue;
+            }
+            let xi = rmp_core::spatial::log_so3(&(inverse * rotation(n)));
+            for a in 0..3 {
+                qd[c + a] += w[1][k] * xi[a];
+                qdd[c + a] += w[2][k] * xi[a];
+            }
+        }
+    }
     // base: chart at this sample's pose, xi_k = log(T_here^-1 T_k)
     let inv = here.base.inverse();
     let mut v0 = Twist::zeros();
@@ -267,6 +318,50 @@ mod tests {
             assert!((ks.v0[3] - 0.4 * t).abs() < 1e-7, "v0 at {t}");
             assert!((ks.a0[3] - 0.4).abs() < 1e-4, "a0 at {t}");
         }
+    }
+
+    /// A ball joint turning as `R(t) = R0 exp(t w + t^2/2 a)` about its child
+    /// frame, beside a hinge: its rows of `qd` and `qdd` are the angular
+    /// velocity and acceleration `R^T dR/dt` (second-order accurate), not
+    /// the rates of the quaternion's components.
+    #[test]
+    fn ball_joints_are_differentiated_on_the_sphere() {
+        let xml = r#"<mujoco><worldbody><body name="b"><freejoint/><geom size="0.1"/>
+            <body name="c"><joint name="s" type="ball"/><geom size="0.1"/>
+            <body name="d"><joint name="k"/><geom size="0.1"/></body></body></body></worldbody></mujoco>"#;
+        let model = rmp_core::Model::from_mjcf_str(xml, ".").unwrap();
+        assert_eq!((model.nq(), model.nqdot()), (5, 4));
+        let (w, a) = (nalgebra::Vector3::new(0.8, -1.5, 2.0), nalgebra::Vector3::new(-3.0, 1.0, 4.0));
+        let start = nalgebra::UnitQuaternion::from_euler_angles(0.3, -0.7, 1.9);
+        let at = |t: f64| {
+            let q = start * nalgebra::UnitQuaternion::from_scaled_axis(w * t + a * (0.5 * t * t));
+            vec![q.w, q.i, q.j, q.k, 0.5 * t]
+        };
+        let mut d = Differentiator::for_model(&model);
+        let times = [0.0, 0.001, 0.0021, 0.003, 0.0042];
+        for &t in &times {
+            d.push(posed(t, at(t), 0.0));
+        }
+        d.flush();
+        for (ks, &t) in d.out.iter().zip(&times).skip(1).take(3) {
+            // The body angular velocity of exp(phi(t)) is J_r(phi) phi'(t).
+            let phi = w * t + a * (0.5 * t * t);
+            let rate = w + a * t;
+            let want = right_jacobian(&phi) * rate;
+            assert_eq!((ks.qd.len(), ks.qdd.len()), (4, 4));
+            let got = nalgebra::Vector3::new(ks.qd[0], ks.qd[1], ks.qd[2]);
+            assert!((got - want).norm() < 1e-5, "qd at {t}: {got} vs {want}");
+            let got = nalgebra::Vector3::new(ks.qdd[0], ks.qdd[1], ks.qdd[2]);
+            assert!((got - a).norm() < 2e-2, "qdd at {t}: {got} vs {a}");
+            assert!((ks.qd[3] - 0.5).abs() < 1e-9 && ks.qdd[3].abs() < 1e-6);
+        }
+    }
+
+    /// `J_r(phi) = 1 - (1 - cos t)/t^2 S(phi) + (t - sin t)/t^3 S(phi)^2`, `t = |phi|`.
+    fn right_jacobian(phi: &nalgebra::Vector3<f64>) -> nalgebra::Matrix3<f64> {
+        let t = phi.norm();
+        let s = rmp_core::spatial::skew(phi);
+        nalgebra::Matrix3::identity() - s * ((1.0 - t.cos()) / (t * t)) + s * s * ((t - t.sin()) / (t * t * t))
     }
 
     #[test]

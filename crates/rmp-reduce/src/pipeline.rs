@@ -569,7 +569,7 @@ pub fn reduce_log<S: Sink>(
         base,
         fixed_track,
         pending: VecDeque::new(),
-        diff: Differentiator::default(),
+        diff: Differentiator::for_model(&model),
         reducer: Reducer::new(&model, opts.ground_height),
         sink,
         frame: opts.world_frame.clone().unwrap_or_else(|| "world".into()),

@@ -280,9 +280,11 @@ impl TorqueQp {
     /// [`RmpError::UnknownFrame`] for a contact's frame, and
     /// [`RmpError::InvalidInput`] for a non-positive friction, a negative or
     /// non-finite minimum force, a point contact with fewer than 3 edges, a
-    /// non-positive sole size, or negative or non-finite parameters.
+    /// non-positive sole size, negative or non-finite parameters, or a robot
+    /// with ball joints.
     pub fn new(model: &Model, contacts: &[TorqueContact], params: TorqueQpParams) -> Result<Self, TorqueQpError> {
         let bad = |m: String| Err(TorqueQpError::Input(RmpError::InvalidInput(m)));
+        crate::check_one_velocity_per_coordinate(model)?;
         for (i, c) in contacts.iter().enumerate() {
             if c.frame >= model.frames().len() {
                 return Err(RmpError::UnknownFrame(format!("#{} (contact {i})", c.frame)).into());
