@@ -221,7 +221,31 @@ impl PyModel {
     }
 
     fn q(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        vector(obj, "q", self.model.nq())
+        vector(obj, "q", self.model.nq()).map_err(|e| self.with_lengths(e))
+    }
+
+    /// A velocity-like vector (`qd`, `qdd`): length `nqdot`.
+    fn qdot(&self, obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+        vector(obj, name, self.model.nqdot()).map_err(|e| self.with_lengths(e))
+    }
+
+    /// A length error, with what `nq` and `nqdot` are when they differ (ball joints).
+    fn with_lengths(&self, e: PyErr) -> PyErr {
+        let m = &self.model;
+        if m.nq() == m.nqdot() {
+            return e;
+        }
+        Python::attach(|py| {
+            if !e.is_instance_of::<InputError>(py) || !e.value(py).to_string().contains("must have shape") {
+                return e;
+            }
+            InputError::new_err(format!(
+                "{} (nq = {} positions, a ball joint's quaternion 4 of them; nqdot = {} velocities)",
+                e.value(py),
+                m.nq(),
+                m.nqdot()
+            ))
+        })
     }
 
     /// `file`: the file `xml` was read from (messages then name it), else text.
@@ -551,17 +575,47 @@ impl PyModel {
         self.model.frame_names().map(str::to_string).collect()
     }
 
-    /// ``n``, the length of ``q``.
+    /// The length of ``q``: one per 1-dof joint, four per ball joint (its
+    /// unit quaternion ``w, x, y, z``, MuJoCo's ``qpos`` order).
     #[getter]
     fn nq(&self) -> usize {
         self.model.nq()
     }
 
-    /// ``6 + n``, the length of a velocity ``[v0; qdot]`` (the Jacobians'
-    /// columns; also ``6 + n`` for a fixed base, whose first six are zero).
+    /// ``6 + nqdot``, the length of a velocity ``[v0; qdot]`` (the Jacobians'
+    /// columns; also for a fixed base, whose first six are zero).
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv()
+    }
+
+    /// The length of ``qd`` (and ``qdd``): one per 1-dof joint, three per
+    /// ball joint (its child-frame angular velocity); ``nq`` without ball joints.
+    #[getter]
+    fn nqdot(&self) -> usize {
+        self.model.nqdot()
+    }
+
+    /// Names of the entries of ``qd``, in order: :attr:`joint_names`, but a
+    /// ball joint ``b`` is ``b_wx, b_wy, b_wz`` (in :attr:`joint_names`, the
+    /// four entries of its quaternion ``b_qw, b_qx, b_qy, b_qz``).
+    #[getter]
+    fn velocity_names(&self) -> Vec<String> {
+        self.model.velocity_names().map(str::to_string).collect()
+    }
+
+    /// The names of the ball joints (MJCF ``type="ball"``).
+    #[getter]
+    fn ball_joints(&self) -> Vec<String> {
+        self.model.ball_joints().iter().map(|b| b.name.clone()).collect()
+    }
+
+    /// The neutral joint vector, shape ``(nq,)``: zeros, and each ball joint's
+    /// quaternion the identity ``(1, 0, 0, 0)``. A ball joint's quaternion
+    /// must be a unit one (to 1e-6; it is used normalized): any other is an
+    /// :class:`InputError` naming the joint.
+    fn neutral<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        to_numpy1(py, &self.model.neutral())
     }
 
     /// Total mass ``M`` (kg).
@@ -919,7 +973,7 @@ impl PyModel {
     ) -> PyResult<crate::shaping::PyShapingResult> {
         use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
         let frame = parse_frame(frame)?;
-        let (q0, base0) = (vector(q0, "q0", self.model.nq())?, pose(base0, "base0")?);
+        let (q0, base0) = (vector(q0, "q0", self.model.nq()).map_err(|e| self.with_lengths(e))?, pose(base0, "base0")?);
         let inertia = given(target_inertia)
             .map(|t| crate::convert::matrix3(t, "target_inertia"))
             .transpose()?;
@@ -940,9 +994,16 @@ impl PyModel {
                         .extract()
                         .map_err(|_| InputError::new_err("active_joints must be a list of joint names"))?
                 };
+                // Columns of qdot: a ball joint (by its name) moves three.
                 let mut ids = Vec::with_capacity(names.len());
                 for name in &names {
-                    ids.push(self.model.joint_id(name).map_err(crate::errors::to_py)?);
+                    match self.model.ball_joints().iter().find(|b| &b.name == name) {
+                        Some(ball) => ids.extend(ball.velocity..ball.velocity + 3),
+                        None => {
+                            let j = self.model.joint_id(name).map_err(crate::errors::to_py)?;
+                            ids.push(self.model.velocity_index(j));
+                        }
+                    }
                 }
                 Some(ids)
             }
@@ -990,8 +1051,7 @@ impl PyModel {
         qd: &Bound<'py, PyAny>,
         base_twist: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.nq();
-        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
+        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, self.qdot(qd, "qd")?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let state = RobotState {
             q: &q,
@@ -1022,12 +1082,11 @@ impl PyModel {
         qdd: &Bound<'py, PyAny>,
         base_acc: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.nq();
         let (q, base, qd, qdd) = (
             self.q(q)?,
             pose(base, "base")?,
-            vector(qd, "qd", n)?,
-            vector(qdd, "qdd", n)?,
+            self.qdot(qd, "qd")?,
+            self.qdot(qdd, "qdd")?,
         );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
@@ -1091,8 +1150,7 @@ impl PyModel {
         base_twist: &Bound<'py, PyAny>,
         gravity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.nq();
-        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, vector(qd, "qd", n)?);
+        let (q, base, qd) = (self.q(q)?, pose(base, "base")?, self.qdot(qd, "qd")?);
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let gravity = gravity_or_standard(gravity)?;
         let state = RobotState {
@@ -1127,12 +1185,11 @@ impl PyModel {
         base_acc: &Bound<'py, PyAny>,
         gravity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let n = self.model.nq();
         let (q, base, qd, qdd) = (
             self.q(q)?,
             pose(base, "base")?,
-            vector(qd, "qd", n)?,
-            vector(qdd, "qdd", n)?,
+            self.qdot(qd, "qd")?,
+            self.qdot(qdd, "qdd")?,
         );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
@@ -1185,12 +1242,11 @@ impl PyModel {
         normal: Option<&Bound<'py, PyAny>>,
         ground_height: f64,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, f64)> {
-        let n = self.model.nq();
         let (q, base, qd, qdd) = (
             self.q(q)?,
             pose(base, "base")?,
-            vector(qd, "qd", n)?,
-            vector(qdd, "qdd", n)?,
+            self.qdot(qd, "qd")?,
+            self.qdot(qdd, "qdd")?,
         );
         let v0 = rmp_core::Twist::from(crate::convert::array::<6>(base_twist, "base_twist")?);
         let a0 = rmp_core::Twist::from(crate::convert::array::<6>(base_acc, "base_acc")?);
@@ -1258,7 +1314,7 @@ impl PyModel {
             (None, None) => None,
             (None, Some(_)) => return Err(InputError::new_err("base_twist needs qd (the joint rates) too")),
             (Some(qd), twist) => {
-                let qd = vector(qd, "qd", self.model.nq())?;
+                let qd = self.qdot(qd, "qd")?;
                 let v0 = match twist {
                     Some(t) => rmp_core::Twist::from(crate::convert::array::<6>(t, "base_twist")?),
                     None => rmp_core::Twist::zeros(),
@@ -1353,9 +1409,9 @@ impl PyModel {
         let contacts = self.contact_ids(contacts)?;
         let (q, poses) = self.batch_inputs(Q, bases)?;
         let cols = if contacts.is_empty() {
-            6 + self.model.nq()
+            self.model.nv()
         } else {
-            self.model.nq()
+            self.model.nqdot()
         };
         let out = self.run_batch(py, &q, &poses, 9 * cols, |m, ws, qi, base, o| {
             use algorithm::crb_inertia_jacobian as cij;

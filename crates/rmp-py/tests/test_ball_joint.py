@@ -43,7 +43,7 @@ def random_state(mj, d, rng):
     d.qpos[:] = mj.qpos0
     for j in range(mj.njnt):
         adr = mj.jnt_qposadr[j]
-        if mj.jnt_type[j] in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL):
+        if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE or mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
             at = adr + (3 if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else 0)
             quat = rng.normal(size=4)
             d.qpos[at : at + 4] = quat / np.linalg.norm(quat)
@@ -189,3 +189,94 @@ def test_non_unit_quaternions_and_wrong_lengths_are_input_errors(walker):
         m.com(bad, np.eye(4))
     with pytest.raises(rmp.InputError, match=r"qd must have .*26.*got.*33.*nq = 33"):
         m.centroidal_momentum(q, np.eye(4), np.zeros(m.nq), np.zeros(6))
+
+
+# ---- Pinocchio's JointModelSpherical ------------------------------------------
+
+pin = pytest.importorskip("pinocchio")
+
+#: A floating trunk and a tree of ball joints and a hinge: name, parent, joint
+#: (ball or hinge about y), placement in the parent (translation, w x y z).
+TREE = [
+    ("a", "trunk", "ball", (0.1, 0.2, -0.3), (0.9, 0.1, -0.3, 0.2)),
+    ("b", "a", "hinge", (0.0, 0.05, -0.4), (0.8, 0.0, 0.4, -0.1)),
+    ("c", "b", "ball", (0.02, 0.0, -0.35), (1.0, 0.0, 0.0, 0.0)),
+    ("d", "trunk", "ball", (-0.1, -0.2, 0.25), (0.6, -0.5, 0.2, 0.3)),
+]
+
+
+def random_inertia(rng):
+    """mass, CoM, rotational inertia about the CoM (principal moments in [0.05, 0.1])."""
+    r, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return rng.uniform(1, 5), rng.uniform(-0.1, 0.1, 3), r @ np.diag(rng.uniform(0.05, 0.1, 3)) @ r.T
+
+
+def twin_models():
+    """The same robot built with Pinocchio's API and written as MJCF for rmp."""
+    rng = np.random.default_rng(9)
+    inertias = {name: random_inertia(rng) for name in ["trunk"] + [t[0] for t in TREE]}
+    pm = pin.Model()
+    ids = {"trunk": pm.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")}
+
+    def inertial(name):
+        m, c, i = inertias[name]
+        full = " ".join(f"{x:.17g}" for x in (i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2]))
+        return f'<inertial pos="{c[0]:.17g} {c[1]:.17g} {c[2]:.17g}" mass="{m:.17g}" fullinertia="{full}"/>'
+
+    pm.appendBodyToJoint(ids["trunk"], pin.Inertia(*inertias["trunk"]), pin.SE3.Identity())
+    xml = {"trunk": [f'<body name="trunk"><freejoint/>{inertial("trunk")}']}
+    for name, parent, kind, t, quat in TREE:
+        w, x, y, z = np.asarray(quat) / np.linalg.norm(quat)
+        placement = pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.array(t))
+        joint = pin.JointModelSpherical() if kind == "ball" else pin.JointModelRY()
+        ids[name] = pm.addJoint(ids[parent], joint, placement, f"j{name}")
+        pm.appendBodyToJoint(ids[name], pin.Inertia(*inertias[name]), pin.SE3.Identity())
+        mj_joint = f'<joint name="j{name}" type="ball"/>' if kind == "ball" else f'<joint name="j{name}" axis="0 1 0"/>'
+        xml[name] = [f'<body name="{name}" pos="{t[0]} {t[1]} {t[2]}" quat="{w:.17g} {x:.17g} {y:.17g} {z:.17g}">'
+                     f'{mj_joint}{inertial(name)}']
+
+    def write(name):
+        kids = [write(t[0]) for t in TREE if t[1] == name]
+        return xml[name][0] + "".join(kids) + "</body>"
+
+    text = f'<mujoco><compiler angle="radian"/><worldbody>{write("trunk")}</worldbody></mujoco>'
+    return rmp.Model.from_mjcf_string(text), pm
+
+
+def test_against_pinocchio_spherical_joints():
+    """Mass matrix (crba), bias forces (nonLinearEffects), CoM and CMM (ccrba).
+    Pinocchio's q is the free-flyer (position, quaternion x y z w) and each
+    spherical joint's quaternion x y z w; its velocity the free-flyer's local
+    [v; omega] and each joint's child-frame omega: rmp's nu is T nu_pin with T
+    swapping the base's linear and angular blocks; Pinocchio's momentum is
+    linear-first."""
+    model, pm = twin_models()
+    pd = pm.createData()
+    assert (model.nq, model.nqdot) == (pm.nq - 7, pm.nv - 6)
+    rng = np.random.default_rng(10)
+    t = np.eye(pm.nv)
+    t[:6, :6] = np.block([[np.zeros((3, 3)), np.eye(3)], [np.eye(3), np.zeros((3, 3))]])
+    swap = t[:6, :6]
+    for _ in range(5):
+        pq = pin.randomConfiguration(pm, -np.ones(pm.nq), np.ones(pm.nq))
+        v = rng.normal(size=pm.nv)
+        base = pin.XYZQUATToSE3(pq[:7]).homogeneous
+        q = []
+        for j in pm.joints[2:]:
+            if j.nq == 4:
+                x, y, z, w = pq[j.idx_q : j.idx_q + 4]
+                q += [w, x, y, z]
+            else:
+                q.append(pq[j.idx_q])
+        q = np.array(q)
+        nu = t @ v
+        twist, qd = nu[:6], nu[6:]
+        mass = pin.crba(pm, pd, pq)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        np.testing.assert_allclose(t.T @ model.mass_matrix(q, base) @ t, mass, atol=1e-10)
+        h = pin.nonLinearEffects(pm, pd, pq, v)
+        np.testing.assert_allclose(t.T @ model.bias_forces(q, base, qd, twist, gravity=pm.gravity.linear), h, atol=1e-10)
+        np.testing.assert_allclose(model.com(q, base), pin.centerOfMass(pm, pd, pq), atol=1e-12)
+        pin.ccrba(pm, pd, pq, v)
+        np.testing.assert_allclose(swap @ model.centroidal_momentum_matrix(q, base) @ t, pd.Ag, atol=1e-10)
+        np.testing.assert_allclose(swap @ model.centroidal_momentum(q, base, qd, twist), pd.hg.vector, atol=1e-10)

@@ -208,8 +208,8 @@ def package_dir(name: str) -> Path | None:
 
 def mjcf_corpus() -> list[Path]:
     """Every ``.xml`` of gymnasium's MuJoCo assets and of dm_control's suite and
-    locomotion walkers that MuJoCo itself compiles (the others are fragments:
-    included files, textures), then the test models."""
+    locomotion folders that MuJoCo itself compiles to at least one body (the
+    others are fragments: included files, materials), then the test models."""
     dirs = []
     gym = package_dir("gymnasium")
     if gym is not None:
@@ -218,7 +218,8 @@ def mjcf_corpus() -> list[Path]:
     if dmc is not None:
         dirs += [dmc / "suite", dmc / "locomotion"]
     files = sorted(f for d in dirs for f in d.glob("**/*.xml"))
-    return [f for f in files if mujoco_model(f) is not None] + TEST_MJCF
+    # A fragment may compile to an empty world (materials, defaults): not a robot.
+    return [f for f in files if mujoco_model(f) is not None and mujoco_model(f).nbody > 1] + TEST_MJCF
 
 
 def mjcf_id(path: Path) -> str:

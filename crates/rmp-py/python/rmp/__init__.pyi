@@ -223,10 +223,26 @@ class Model:
         included (e.g. Talos' ``left_sole_link``)."""
     @property
     def nq(self) -> int:
-        """``n``, the length of ``q``."""
+        """The length of ``q``: one per 1-dof joint, four per ball joint (its
+        unit quaternion ``w, x, y, z``, MuJoCo's ``qpos`` order)."""
+    @property
+    def nqdot(self) -> int:
+        """The length of ``qd`` and ``qdd``: one per 1-dof joint, three per ball
+        joint (its child-frame angular velocity); ``nq`` without ball joints."""
     @property
     def nv(self) -> int:
-        """``6 + nq``: the length of ``[v0; qdot]`` and the Jacobians' column count."""
+        """``6 + nqdot``: the length of ``[v0; qdot]`` and the Jacobians' column count."""
+    @property
+    def velocity_names(self) -> list[str]:
+        """Names of the entries of ``qd``: :attr:`joint_names`, but a ball joint
+        ``b`` is ``b_wx, b_wy, b_wz`` (its quaternion in ``q``: ``b_qw .. b_qz``)."""
+    @property
+    def ball_joints(self) -> list[str]:
+        """The names of the ball joints (MJCF ``type="ball"``)."""
+    def neutral(self) -> FloatArray:
+        """The neutral ``q``, shape ``(nq,)``: zeros, ball joints at the identity
+        quaternion ``(1, 0, 0, 0)``. A ball joint's quaternion must be a unit one
+        (to 1e-6; it is used normalized): any other is an :class:`InputError`."""
     @property
     def total_mass(self) -> float:
         """Total mass ``M`` (kg)."""
