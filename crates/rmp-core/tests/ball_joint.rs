@@ -12,10 +12,10 @@ use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inerti
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::{
     bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
-    frame_jacobian, frame_pose, inverse_dynamics, mass_matrix, spatial_momentum, GeneralizedMotion,
+    frame_jacobian, frame_pose, inverse_dynamics, mass_matrix, spatial_momentum,
 };
 use rmp_core::spatial::{exp_se3, log_se3, Twist};
-use rmp_core::{BaseKind, InertiaFrame, Model, RmpError, Se3, Workspace};
+use rmp_core::{BaseKind, GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Workspace};
 
 const WALKER: &str = include_str!("data/ball_walker.xml");
 
@@ -133,7 +133,13 @@ fn a_non_unit_quaternion_and_wrong_lengths_are_refused_by_name() {
         other => panic!("{other:?}"),
     }
     let zeros = vec![0.0; 33];
-    match spatial_momentum(&m, &mut ws, &q, &Se3::identity(), &Twist::zeros(), &zeros) {
+    let state = RobotState {
+        q: &q,
+        base: Se3::identity(),
+        qdot: &zeros,
+        v0: Twist::zeros(),
+    };
+    match spatial_momentum(&m, &mut ws, &state) {
         Err(RmpError::Shape(msg)) => assert!(
             msg.starts_with("qdot must have length 26, got 33") && msg.contains("nq = 33"),
             "{msg}"
@@ -211,7 +217,13 @@ fn momentum_and_the_cmm_match_differences_on_the_sphere() {
         let qdot: Vec<f64> = dir.as_slice()[6..].to_vec();
         // World momentum about the origin, from finite-difference body twists.
         let fd_world = fd_momentum_about(&m, &q, &base, &dir, &Vector3::zeros());
-        let base_frame = spatial_momentum(&m, &mut ws, &q, &base, &v0, &qdot).unwrap();
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &qdot,
+            v0,
+        };
+        let base_frame = spatial_momentum(&m, &mut ws, &state).unwrap();
         let world = base.act_wrench(&base_frame);
         assert!(
             (world - fd_world).norm() < 1e-7 * (1.0 + world.norm()),
@@ -349,13 +361,17 @@ fn inverse_dynamics_balances_the_power_along_a_path() {
         let h = 1e-4;
         let power_fd = (energy(h) - energy(-h)) / (2.0 * h);
         let mut ws = Workspace::new(&m);
-        let motion = GeneralizedMotion {
+        let state = RobotState {
+            q: &q,
+            base,
             qdot: &nu.as_slice()[6..],
             v0: Twist::from_fn(|i, _| nu[i]),
+        };
+        let acceleration = GeneralizedAcceleration {
             qddot: &acc.as_slice()[6..],
             a0: Twist::from_fn(|i, _| acc[i]),
         };
-        let tau = inverse_dynamics(&m, &mut ws, &q, &base, &motion, &g)
+        let tau = inverse_dynamics(&m, &mut ws, &state, &acceleration, &g)
             .unwrap()
             .clone_owned();
         let power = nu.dot(&tau);
@@ -364,9 +380,7 @@ fn inverse_dynamics_balances_the_power_along_a_path() {
             "{power} vs {power_fd}"
         );
         // The bias forces are the inverse dynamics at zero acceleration.
-        let h_bias = bias_forces(&m, &mut ws, &q, &base, motion.qdot, &motion.v0, &g)
-            .unwrap()
-            .clone_owned();
+        let h_bias = bias_forces(&m, &mut ws, &state, &g).unwrap().clone_owned();
         let mm = mass_matrix(&m, &mut ws, &q, &base).unwrap().clone_owned();
         assert!((&mm * &acc + h_bias - &tau).norm() < 1e-9 * (1.0 + tau.norm()));
     }

@@ -973,7 +973,10 @@ impl PyModel {
     ) -> PyResult<crate::shaping::PyShapingResult> {
         use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
         let frame = parse_frame(frame)?;
-        let (q0, base0) = (vector(q0, "q0", self.model.nq()).map_err(|e| self.with_lengths(e))?, pose(base0, "base0")?);
+        let (q0, base0) = (
+            vector(q0, "q0", self.model.nq()).map_err(|e| self.with_lengths(e))?,
+            pose(base0, "base0")?,
+        );
         let inertia = given(target_inertia)
             .map(|t| crate::convert::matrix3(t, "target_inertia"))
             .transpose()?;

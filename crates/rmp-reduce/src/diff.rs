@@ -226,7 +226,13 @@ fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize) -> 
     let w = fornberg_weights(0.0, &ts[..m]);
     let nq = here.js.q.len();
     // Without a model's layout, every entry of q is a coordinate.
-    let column = |j: usize| if layout.column.is_empty() { Some(j) } else { layout.column[j] };
+    let column = |j: usize| {
+        if layout.column.is_empty() {
+            Some(j)
+        } else {
+            layout.column[j]
+        }
+    };
     let nqdot = if layout.column.is_empty() { nq } else { layout.nqdot };
     let (mut qd, mut qdd) = (vec![0.0; nqdot], vec![0.0; nqdot]);
     let all_measured = m >= 2 && nodes.iter().all(|n| n.js.qd.is_some());
@@ -331,7 +337,10 @@ mod tests {
             <body name="d"><joint name="k"/><geom size="0.1"/></body></body></body></worldbody></mujoco>"#;
         let model = rmp_core::Model::from_mjcf_str(xml, ".").unwrap();
         assert_eq!((model.nq(), model.nqdot()), (5, 4));
-        let (w, a) = (nalgebra::Vector3::new(0.8, -1.5, 2.0), nalgebra::Vector3::new(-3.0, 1.0, 4.0));
+        let (w, a) = (
+            nalgebra::Vector3::new(0.8, -1.5, 2.0),
+            nalgebra::Vector3::new(-3.0, 1.0, 4.0),
+        );
         let start = nalgebra::UnitQuaternion::from_euler_angles(0.3, -0.7, 1.9);
         let at = |t: f64| {
             let q = start * nalgebra::UnitQuaternion::from_scaled_axis(w * t + a * (0.5 * t * t));
