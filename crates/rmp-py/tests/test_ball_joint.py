@@ -170,7 +170,7 @@ def test_mass_matrix_and_bias_forces_match_mujoco(walker):
         q, base, qd, twist = rmp_inputs(mj, d)
         p = free_map(base, mj.nv)
         full = np.zeros((mj.nv, mj.nv))
-        mujoco.mj_fullM(mj, full, d.qM)
+        mujoco.mj_fullM(mj, d, full)
         mass = m.mass_matrix(q, base)
         np.testing.assert_allclose(p.T @ mass @ p, full, atol=TOL)
         base_acc = np.concatenate([np.zeros(3), -np.cross(twist[:3], twist[3:])])

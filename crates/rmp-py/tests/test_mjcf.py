@@ -488,7 +488,7 @@ def test_cop_along_a_rollout_matches_mujoco_contact_forces():
 def test_errors_name_the_file(tmp_path):
     path = tmp_path / "robot.xml"
     path.write_text('<mujoco><worldbody><body>\n<joint type="socket" name="neck"/></body></worldbody></mujoco>')
-    with pytest.raises(ValueError, match=r"robot\.xml line 2: unknown joint type 'socket'"):
+    with pytest.raises(ValueError, match=r"robot\.xml line 2: <joint>: unknown joint type 'socket'"):
         rmp.Model.from_mjcf(path)
 
 

@@ -182,7 +182,7 @@ def test_bad_files_raise_errors_that_name_the_problem(tmp_path):
         (text.replace('Version="40000"', 'Version="30000"'), "OpenSim 3.x document"),
         (text.replace("<SimmSpline>", "<StepFunction>", 1).replace("</SimmSpline>", "</StepFunction>", 1), "StepFunction"),
         (re.sub(r"<mass>[^<]*", "<mass>nan", text, count=1), "not a finite number"),
-        (text.replace("<CustomJoint name=\"back\"", "<BallJoint name=\"back\"").replace("</CustomJoint>\n\t\t\t</objects>", "</BallJoint>\n\t\t\t</objects>"), "BallJoint"),
+        (text.replace("<CustomJoint name=\"back\"", "<EllipsoidJoint name=\"back\"").replace("</CustomJoint>\n\t\t\t</objects>", "</EllipsoidJoint>\n\t\t\t</objects>"), "EllipsoidJoint"),
         ("<OpenSimDocument Version=\"40000\"><Model>", "malformed OpenSim model"),
     ]
     for xml, needle in cases:
