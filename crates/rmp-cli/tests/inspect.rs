@@ -88,7 +88,7 @@ fn inspect_a_massless_robot_prints_its_kinematics_and_says_it_has_no_mass() {
     ] {
         assert!(text.contains(needle), "{needle:?} not in {text}");
     }
-    assert!(!text.contains("CoM"), "{text}");
+    assert!(!text.contains("CoM (m)") && !text.contains("semi-axes"), "{text}");
     let o = run_path(&["inspect".as_ref(), p.as_os_str(), "--json".as_ref()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -11,8 +11,8 @@ use nalgebra::{DVector, Matrix3, SVector, Vector3};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::shaping::{InertiaShaper, ShapingOptions, ShapingTarget};
 use rmp_core::algorithm::{
-    bias_forces, center_of_mass, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics,
-    frame_jacobian, frame_pose, inverse_dynamics, mass_matrix, spatial_momentum,
+    bias_forces, center_of_mass, centroidal_momentum_matrix, centroidal_momentum_rate, com_jacobian, crb_inertia,
+    forward_kinematics, frame_jacobian, frame_pose, inverse_dynamics, mass_matrix, spatial_momentum,
 };
 use rmp_core::spatial::{exp_se3, log_se3, Twist};
 use rmp_core::{BaseKind, GeneralizedAcceleration, InertiaFrame, Model, RmpError, RobotState, Se3, Workspace};
@@ -412,4 +412,59 @@ fn shaping_turns_ball_joints_and_keeps_their_quaternions_unit() {
     }
     let com = center_of_mass(&m, &mut ws, &result.q, &Se3::identity()).unwrap();
     assert!((com - com0 - Vector3::new(0.04, -0.03, -0.02)).norm() < 1e-4);
+}
+
+/// The centroidal momentum rate against differences of `h_G` along the path
+/// `T0 exp(t v0 + t^2/2 a0)`, `q (+) (t qdot + t^2/2 qddot)` (velocity `nu`,
+/// acceleration `dnu/dt` at 0), `h_G(t)` summed from body twists differenced
+/// along the path.
+#[test]
+fn the_centroidal_momentum_rate_matches_differences_along_a_path() {
+    let mut rng = Rng(97);
+    for (m, q, base, nu) in states(97, 3) {
+        let acc = direction(&mut rng, &m);
+        let at = |t: f64| {
+            let path = &nu * t + &acc * (0.5 * t * t);
+            let mut qt = q.clone();
+            m.integrate(&mut qt, &path.as_slice()[6..], 1.0);
+            (qt, base * exp_se3(&Twist::from_fn(|i, _| path[i])))
+        };
+        let momentum = |t: f64| {
+            let eps = 1e-5;
+            let ((qp, bp), (qm, bm), (qt, bt)) = (at(t + eps), at(t - eps), at(t));
+            let (plus, minus, now) = (
+                body_poses(&m, &qp, &bp),
+                body_poses(&m, &qm, &bm),
+                body_poses(&m, &qt, &bt),
+            );
+            let mut ws = Workspace::new(&m);
+            let com = center_of_mass(&m, &mut ws, &qt, &bt).unwrap();
+            let mut h = Twist::zeros();
+            for (i, b) in m.bodies().iter().enumerate() {
+                let v = log_se3(&minus[i].inverse_compose(&plus[i])) / (2.0 * eps);
+                let w = now[i].act_wrench(&b.inertia.momentum(&v));
+                let l = Vector3::new(w[3], w[4], w[5]);
+                let k = Vector3::new(w[0], w[1], w[2]) - com.cross(&l);
+                h += Twist::new(k.x, k.y, k.z, l.x, l.y, l.z);
+            }
+            h
+        };
+        let h = 1e-4;
+        let fd = (momentum(h) - momentum(-h)) / (2.0 * h);
+        let state = RobotState {
+            q: &q,
+            base,
+            qdot: &nu.as_slice()[6..],
+            v0: Twist::from_fn(|i, _| nu[i]),
+        };
+        let acceleration = GeneralizedAcceleration {
+            qddot: &acc.as_slice()[6..],
+            a0: Twist::from_fn(|i, _| acc[i]),
+        };
+        let mut ws = Workspace::new(&m);
+        let rate = centroidal_momentum_rate(&m, &mut ws, &state, &acceleration).unwrap();
+        let scale = 1.0 + rate.norm();
+        let err = (rate - fd).norm();
+        assert!(err < 1e-6 * scale, "{err}: {rate} vs {fd}");
+    }
 }

@@ -553,9 +553,10 @@ impl PyModel {
         self.model.is_floating()
     }
 
-    /// Names of the joints of ``q``, in order: the movable 1-dof joints
+    /// Names of the entries of ``q``, in order: the movable 1-dof joints
     /// (revolute, continuous, prismatic; not mimic joints), depth-first from
-    /// the URDF root.
+    /// the URDF root; a ball joint ``b`` is its quaternion's four entries
+    /// ``b_qw, b_qx, b_qy, b_qz`` (:attr:`velocity_names` names ``qd``).
     #[getter]
     fn joint_names(&self) -> Vec<String> {
         self.model.joint_names().map(str::to_string).collect()
