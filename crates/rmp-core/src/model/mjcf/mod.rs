@@ -891,13 +891,12 @@ impl<'d> Builder<'d> {
                 let mut anchor: Option<Vector3<f64>> = None;
                 let last = joints.len().saturating_sub(1);
                 // MuJoCo's compiler refuses a rotation after a ball joint in one body.
-                if let Some(ball) = joints.iter().position(|j| j.kind == JointKind::Ball) {
-                    if joints[ball + 1..]
+                if let Some(ball) = joints.iter().position(|j| j.kind == JointKind::Ball)
+                    && joints[ball + 1..]
                         .iter()
                         .any(|j| matches!(j.kind, JointKind::Hinge | JointKind::Ball))
-                    {
-                        return Err(self.err(el, format!("ball followed by rotation in body '{name}'")));
-                    }
+                {
+                    return Err(self.err(el, format!("ball followed by rotation in body '{name}'")));
                 }
                 for (k, j) in joints.into_iter().enumerate() {
                     // A hinge's or ball's rmp body sits at its anchor; a slide's anchor does not matter.
