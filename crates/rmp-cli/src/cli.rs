@@ -40,9 +40,9 @@ pub enum Command {
     /// Summarize a robot model and its RMP at the zero pose.
     #[command(after_help = EXIT_CODES)]
     Inspect(InspectArgs),
-    /// Reduce ROS 2 logs (MCAP, .db3, bag directories) to RMP trajectories (MCAP for Foxglove, CSV or Parquet).
+    /// Reduce ROS 2 logs (MCAP, .db3, bag directories) or OpenSim motions (.mot, .sto) to RMP trajectories (MCAP for Foxglove, CSV or Parquet).
     #[command(after_help = REDUCE_HELP)]
-    Reduce(ReduceArgs),
+    Reduce(Box<ReduceArgs>),
     /// Draw a reduced trajectory (an rmp MCAP, CSV or Parquet output) as PNG
     /// or SVG: ground tracks, leg, ellipsoid and momentum over time.
     #[command(after_help = EXIT_CODES)]
@@ -113,6 +113,22 @@ stream, or inside a gap of more than 4 periods, are skipped and reported.
 Robot: --model (URDF or MJCF; --urdf is an alias), else the log's
 /robot_description (std_msgs/msg/String).
 
+OpenSim motions: a LOG ending in .mot or .sto is an OpenSim table (IK, RRA,
+CMC or forward-simulation coordinates; header up to 'endheader', a 'time'
+column, columns named by coordinate) reduced with --model subject.osim.
+Coordinates the table lacks keep the model's default value. Angles are in
+degrees if the header says inDegrees=yes or has no inDegrees line, radians if
+inDegrees=no; --angles deg|rad overrides both (a warning flags a file that says
+radians but holds angles beyond 2 pi). --speeds FILE.sto gives measured
+velocities (the same rows). --grf FILE.mot adds the force plates (OpenSim
+external loads: [P]ground_force_vx/vy/vz, [P]ground_force_px/py/pz,
+[P]ground_torque_x/y/z, any number of plates by prefix P) as the fields
+measured_force and measured_cop (NaN without --grf), and the summary prints the
+RMS and max distance between the kinematic and the measured CoP. Outputs are in
+a Z-up world: OpenSim's Y-up ground turned +90 deg about x (world x = OpenSim x,
+forward; y = -OpenSim z, left; z = OpenSim y, up); the ground plane is
+z = --ground-height, normal to gravity.
+
 Times: sample times are the header stamps (the log time when a stamp is zero).
 --start/--end filter on log time, inclusive: an integer is nanoseconds
 (1700000000123456789 or 1700000000123456789ns); a number with a decimal point
@@ -141,11 +157,13 @@ in the summary) are along the ellipsoid's own axes, not sorted by size.
 /// `rmp-cli reduce`.
 #[derive(Debug, Args)]
 pub struct ReduceArgs {
-    /// The ROS 2 logs: .mcap files, .db3 files or rosbag2 bag directories.
+    /// The ROS 2 logs: .mcap files, .db3 files or rosbag2 bag directories;
+    /// or OpenSim motion tables (.mot, .sto) with --model subject.osim.
     #[arg(required = true, value_name = "LOG")]
     pub logs: Vec<PathBuf>,
     /// Robot file, URDF or MJCF (told apart by the root element); default: the
-    /// log's /robot_description. `--urdf` is the same option.
+    /// log's /robot_description. `--urdf` is the same option. For an OpenSim
+    /// motion table, its OpenSim model (.osim).
     #[arg(long, visible_alias = "urdf", value_name = "PATH")]
     pub model: Option<PathBuf>,
     /// Scenes per second of log time in the MCAP output (`/rmp/scene`, for
@@ -194,9 +212,25 @@ pub struct ReduceArgs {
     /// Last log time to reduce (inclusive).
     #[arg(long, value_parser = parse_time)]
     pub end: Option<u64>,
+    /// Force plates of an OpenSim motion: an external-loads .mot
+    /// (ground_force_v*, ground_force_p*, ground_torque_*, per plate prefix).
+    #[arg(long, value_name = "FILE.mot")]
+    pub grf: Option<PathBuf>,
+    /// Coordinate speeds of an OpenSim motion (.sto, the same rows): measured
+    /// velocities instead of finite differences.
+    #[arg(long, value_name = "FILE.sto")]
+    pub speeds: Option<PathBuf>,
+    /// The unit of an OpenSim motion's angles (and speeds), overriding the
+    /// files' inDegrees: deg or rad.
+    #[arg(long, value_name = "deg|rad", value_parser = parse_angles)]
+    pub angles: Option<rmp_reduce::input::motion::AngleUnit>,
     /// No progress bar and no summary line (warnings and errors still print).
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+fn parse_angles(s: &str) -> Result<rmp_reduce::input::motion::AngleUnit, String> {
+    s.parse()
 }
 
 /// `rmp-cli plot`.

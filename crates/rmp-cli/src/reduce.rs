@@ -1,4 +1,4 @@
-//! `rmp-cli reduce`: ROS 2 logs to RMP trajectories, through
+//! `rmp-cli reduce`: ROS 2 logs (and OpenSim motion tables) to RMP trajectories, through
 //! [`rmp_reduce::reduce_log`], with a progress bar and a summary. One log is
 //! reduced with its encoding on a writer thread and its figures printed;
 //! several are reduced in parallel (`--jobs`), one log per thread, and
@@ -105,6 +105,9 @@ fn options(args: &ReduceArgs, log: &Path) -> ReduceOptions {
         start: args.start,
         end: args.end,
         tool: format!("rmp-cli {}", env!("CARGO_PKG_VERSION")),
+        grf: args.grf.clone(),
+        speeds: args.speeds.clone(),
+        angles: args.angles,
     }
 }
 

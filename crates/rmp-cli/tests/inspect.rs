@@ -258,8 +258,8 @@ fn simulate_reproduces_the_demo_log() {
     assert_eq!(sorted, want);
 }
 
-/// `reduce --model x.osim` on a robot log: exit 1 saying that OpenSim motions
-/// are not reduced (not a URDF parse error), and no output file.
+/// `reduce --model x.osim` on a robot log: exit 1 saying that an OpenSim
+/// model reduces motion tables (not a URDF parse error), and no output file.
 #[test]
 fn reduce_refuses_an_opensim_model_for_a_robot_log() {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -277,7 +277,7 @@ fn reduce_refuses_an_opensim_model_for_a_robot_log() {
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("OpenSim model (.osim) cannot reduce a robot log"),
+        stderr(&o).contains("OpenSim model (.osim) reduces OpenSim motion tables"),
         "{}",
         stderr(&o)
     );

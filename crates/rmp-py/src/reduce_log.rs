@@ -9,6 +9,7 @@ use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_reduce::fields::{Shape, FIELDS, MAX_COMPONENTS};
+use rmp_reduce::input::motion::AngleUnit;
 use rmp_reduce::output::mcap::McapOptions;
 use rmp_reduce::output::parquet::{Label, ParquetSink};
 use rmp_reduce::record::COORDINATE_NAMES;
@@ -55,7 +56,8 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 ///     ``theta``, ``phi`` (held near upright), ``tilt`` (N, 2; the leg's
 ///     ground-plane components, smooth through upright), ``moment_gap``,
 ///     ``coordinates`` (N, 11), ``angular_momentum`` (N, 3; ``k_G``),
-///     ``angular_velocity`` (N, 3; ``I_G^-1 k_G``), ``flight`` (bool; the CoP
+///     ``angular_velocity`` (N, 3; ``I_G^-1 k_G``), ``measured_cop`` and
+///     ``measured_force`` (N, 3; the force plates', NaN without them), ``flight`` (bool; the CoP
 ///     and leg are NaN in flight); and ``coordinate_names``, ``frame`` (world frame),
 ///     ``info`` (provenance, samples, ``skipped`` counts by reason key such
 ///     as ``"pose_gap"``, damage) and
@@ -66,11 +68,12 @@ fn matrices(records: &[RmpRecord], f: impl Fn(&RmpRecord) -> nalgebra::Matrix3<f
 ///     FileNotFoundError: the log or the URDF does not exist (and the rest of
 ///         the ``OSError`` family for files that cannot be read).
 ///     rmp.LogError: not a ROS 2 log, no joint states, joints missing from the
-///         log, no sample reduced.
+///         log, no sample reduced; a malformed motion table (naming its file
+///         and line), a column that is no coordinate of the model.
 ///     rmp.ModelError: an unusable URDF.
 ///     rmp.InputError: bad arguments (``start`` after ``end``, ...).
 #[pyfunction]
-#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false, output = None, log_column = None))]
+#[pyo3(signature = (path, urdf = None, joints_topics = Vec::new(), base_topic = None, base_frame = None, world_frame = None, fixed_base = false, ground_height = 0.0, start = None, end = None, strict = false, output = None, log_column = None, model = None, grf = None, speeds = None, angles = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn reduce_log<'py>(
     py: Python<'py>,
@@ -87,7 +90,27 @@ pub fn reduce_log<'py>(
     strict: bool,
     output: Option<PathBuf>,
     log_column: Option<String>,
+    model: Option<PathBuf>,
+    grf: Option<PathBuf>,
+    speeds: Option<PathBuf>,
+    angles: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if urdf.is_some() && model.is_some() {
+        return Err(InputError::new_err("pass the robot file as urdf= or model=, not both"));
+    }
+    let urdf = urdf.or(model);
+    let angles = angles
+        .map(|a| a.parse::<AngleUnit>())
+        .transpose()
+        .map_err(InputError::new_err)?;
+    for (what, p) in [("force plates", &grf), ("speeds", &speeds)] {
+        if let Some(p) = p.as_ref().filter(|p| !p.exists()) {
+            return Err(PyFileNotFoundError::new_err(format!(
+                "{what} not found: '{}'",
+                p.display()
+            )));
+        }
+    }
     let format = output.as_deref().map(OutputFormat::of_path);
     if log_column.is_some() && format != Some(OutputFormat::Parquet) {
         return Err(InputError::new_err(
@@ -126,6 +149,9 @@ pub fn reduce_log<'py>(
     opts.start = start;
     opts.end = end;
     opts.tool = format!("rmp (Python) {}", env!("CARGO_PKG_VERSION"));
+    opts.grf = grf;
+    opts.speeds = speeds;
+    opts.angles = angles;
 
     let outcome = py.detach(move || {
         std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

@@ -36,6 +36,9 @@ pub struct Figures {
     min: [f64; 12],
     max: [f64; 12],
     sum: [f64; 12],
+    /// Distance between the kinematic and the measured CoP: samples, sum of
+    /// squares, max.
+    cop_gap: (usize, f64, f64),
 }
 
 impl Default for Figures {
@@ -48,6 +51,7 @@ impl Default for Figures {
             min: [f64::INFINITY; 12],
             max: [f64::NEG_INFINITY; 12],
             sum: [0.0; 12],
+            cop_gap: (0, 0.0, 0.0),
         }
     }
 }
@@ -75,9 +79,25 @@ impl Figures {
             self.sum[k] += v;
             self.counts[k] += 1;
         }
+        let gap = (r.cop - r.measured_cop).norm();
+        if !gap.is_nan() {
+            self.cop_gap.0 += 1;
+            self.cop_gap.1 += gap * gap;
+            self.cop_gap.2 = self.cop_gap.2.max(gap);
+        }
         self.mass = r.mass;
         self.count += 1;
         self.flight += usize::from(r.flight);
+    }
+}
+
+impl Figures {
+    /// The RMS and the largest distance (m) between the kinematic CoP and
+    /// the force plates' CoP, and the number of samples with both; `None`
+    /// when no sample has both.
+    pub fn cop_distance(&self) -> Option<(f64, f64, usize)> {
+        let (n, sq, max) = self.cop_gap;
+        (n > 0).then(|| ((sq / n as f64).sqrt(), max, n))
     }
 }
 
@@ -103,6 +123,12 @@ impl fmt::Display for Figures {
                 f,
                 "  {label:<26} {:>10.4} {mean:>10.4} {:>10.4}",
                 self.min[k], self.max[k]
+            )?;
+        }
+        if let Some((rms, max, n)) = self.cop_distance() {
+            writeln!(
+                f,
+                "  kinematic CoP vs force plates: RMS {rms:.4} m, max {max:.4} m over {n} samples"
             )?;
         }
         Ok(())
@@ -152,6 +178,8 @@ mod tests {
             stamp: 0,
             mass: 2.0,
             com: Vector3::new(0.0, 0.0, com_z),
+            measured_force: nalgebra::Vector3::repeat(f64::NAN),
+            measured_cop: nalgebra::Vector3::repeat(f64::NAN),
             cop: Vector3::zeros(),
             inertia: Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, izz)),
             semi_axes: Vector3::new(0.1, 0.3, 0.2),
@@ -209,6 +237,26 @@ mod tests {
         for name in semi_axes {
             assert!(header.iter().any(|h| h == name), "{name} is no output column");
         }
+    }
+
+    /// The CoP distance: RMS and max over the samples with both CoPs.
+    #[test]
+    fn cop_distance_to_the_force_plates() {
+        let mut f = Figures::default();
+        f.observe(&record(0.5, 1.0));
+        assert!(f.cop_distance().is_none() && !f.to_string().contains("force plates"));
+        for gap in [0.03, 0.04] {
+            let mut r = record(0.5, 1.0);
+            r.measured_cop = Vector3::new(gap, 0.0, 0.0);
+            f.observe(&r);
+        }
+        let (rms, max, n) = f.cop_distance().unwrap();
+        assert_eq!(n, 2);
+        assert!((rms - (0.0025f64 / 2.0).sqrt()).abs() < 1e-15 && max == 0.04);
+        assert!(
+            f.to_string().contains("RMS 0.0354 m, max 0.0400 m over 2 samples"),
+            "{f}"
+        );
     }
 
     /// A flight sample counts, but its NaN leg and CoP stay out of their figures.

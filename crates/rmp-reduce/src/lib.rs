@@ -19,6 +19,9 @@
 //!   `output::parquet` (feature `parquet`), in memory as [`Collected`], or
 //!   [`figures`]).
 //!
+//! [`motion`] reduces OpenSim motion tables (`.mot` / `.sto`, read by
+//! [`input::motion`], with force plates from [`input::grf`]) the same way.
+//!
 //! [`demo`] writes the synthetic log of `rmp-cli simulate`.
 //!
 //! Errors are [`ReduceError`]s that name the file, topic or option at fault;
@@ -40,6 +43,7 @@ pub mod fields;
 pub mod figures;
 pub mod input;
 pub mod interp;
+pub mod motion;
 pub mod output;
 pub mod pipeline;
 pub mod record;

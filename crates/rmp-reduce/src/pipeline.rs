@@ -29,6 +29,7 @@ use crate::error::{ReduceError, Result, ResultExt, SkipReason};
 use crate::input::joints::{JointMerger, JointSample, Update};
 use crate::input::log::LogInput;
 use crate::input::mcap::{Flow, MsgRef, ReadFilter};
+use crate::input::motion::{is_motion_path, AngleUnit};
 use crate::input::ros_msgs::{self, normalize_type_name, type_names};
 use crate::input::tf::{self, BaseSource};
 use crate::interp::{PoseTrack, Query};
@@ -71,6 +72,14 @@ pub struct ReduceOptions {
     pub end: Option<u64>,
     /// The program named in the output's metadata (`rmp-cli 0.1.0`).
     pub tool: String,
+    /// Force plates of a motion table: an OpenSim external-loads `.mot`
+    /// ([`crate::input::grf`]).
+    pub grf: Option<PathBuf>,
+    /// Coordinate speeds of a motion table (an OpenSim `.sto`, the same
+    /// rows): measured velocities instead of finite differences.
+    pub speeds: Option<PathBuf>,
+    /// The unit of a motion table's angles, overriding its `inDegrees`.
+    pub angles: Option<AngleUnit>,
 }
 
 impl ReduceOptions {
@@ -89,6 +98,9 @@ impl ReduceOptions {
             start: None,
             end: None,
             tool: format!("rmp-reduce {}", env!("CARGO_PKG_VERSION")),
+            grf: None,
+            speeds: None,
+            angles: None,
         }
     }
 }
@@ -367,7 +379,8 @@ impl<S: Sink> Pipeline<'_, '_, S> {
 
 /// Reduces the log of `opts` into the sink that `make_sink` opens (called
 /// once the robot and the log are known to be usable), and returns what the
-/// sink gives back with the run's summary.
+/// sink gives back with the run's summary. A motion table (`.mot` / `.sto`)
+/// is reduced by [`crate::motion::reduce_motion`].
 ///
 /// `progress(done, total)` reports bytes; `warn` gets each warning once.
 ///
@@ -380,6 +393,20 @@ pub fn reduce_log<S: Sink>(
     progress: &mut dyn FnMut(u64, u64),
     warn: &mut dyn FnMut(String),
 ) -> Result<(S::Output, ReduceSummary)> {
+    if is_motion_path(&opts.log) {
+        return crate::motion::reduce_motion(opts, make_sink, progress, warn);
+    }
+    let motion_only = [
+        (opts.grf.is_some(), "--grf"),
+        (opts.speeds.is_some(), "--speeds"),
+        (opts.angles.is_some(), "--angles"),
+    ];
+    if let Some((_, name)) = motion_only.iter().find(|(given, _)| *given) {
+        return Err(ReduceError::InvalidOptions(format!(
+            "{name} applies to OpenSim motion tables (.mot / .sto), not to the robot log {}",
+            opts.log.display()
+        )));
+    }
     let started = Instant::now();
     // the log first: a clear error for a missing file or one that is not a log
     let log = LogInput::open(&opts.log)?;
@@ -413,12 +440,11 @@ pub fn reduce_log<S: Sink>(
             let dir = opts.model.as_deref().and_then(Path::parent).unwrap_or(Path::new("."));
             Model::from_mjcf_str(&urdf_text, dir).map(|m| if opts.fixed_base { m.with_base_kind(kind) } else { m })
         }
-        // An OpenSim model's motions are OpenSim tables, not robot logs, and
-        // its ground is Y up: refused here rather than misread as a URDF.
+        // An OpenSim model's motions are OpenSim tables, not robot logs:
+        // refused here rather than misread as a URDF.
         Some(rmp_core::model::RobotFormat::Osim) => Err(rmp_core::RmpError::InvalidModel(
-            "an OpenSim model (.osim) cannot reduce a robot log: rmp reads OpenSim models \
-             (Model::from_osim_file, rmp.Model.from_osim, rmp-cli inspect) but does not reduce \
-             OpenSim motions (.mot / .sto) yet"
+            "an OpenSim model (.osim) reduces OpenSim motion tables (.mot / .sto: \
+             rmp-cli reduce trial.mot --model subject.osim), not robot logs"
                 .into(),
         )),
         _ => Model::from_urdf_str_with(

@@ -53,6 +53,13 @@ pub struct RmpRecord {
     pub com: Vector3<f64>,
     /// CoP on the ground plane, world (m).
     pub cop: Vector3<f64>,
+    /// Total ground reaction force measured by force plates, world (N); NaN
+    /// without force plates.
+    pub measured_force: Vector3<f64>,
+    /// CoP measured by force plates, on the same ground plane, world (m); NaN
+    /// without force plates or when they carry less than
+    /// [`MIN_NORMAL_FORCE`](crate::input::grf::MIN_NORMAL_FORCE).
+    pub measured_cop: Vector3<f64>,
     /// Centroidal rotational inertia, world axes (kg m²).
     pub inertia: Matrix3<f64>,
     /// Semi-axes of the equimomental ellipsoid, matching the columns of `axes` (m).
@@ -99,10 +106,15 @@ pub struct Reducer<'m> {
 impl<'m> Reducer<'m> {
     /// A reducer for `model` with the ground plane at `z = ground_height`.
     pub fn new(model: &'m Model, ground_height: f64) -> Self {
+        Self::with_ground(model, Ground::flat(ground_height))
+    }
+
+    /// A reducer for `model` on `ground` (its gravity, normal and height).
+    pub fn with_ground(model: &'m Model, ground: Ground) -> Self {
         Self {
             model,
             ws: Workspace::new(model),
-            ground: Ground::flat(ground_height),
+            ground,
             prev: None,
         }
     }
@@ -146,6 +158,8 @@ impl<'m> Reducer<'m> {
             mass: state.mass,
             com: state.com,
             cop: state.cop,
+            measured_force: Vector3::repeat(f64::NAN),
+            measured_cop: Vector3::repeat(f64::NAN),
             inertia: state.centroidal_inertia(),
             semi_axes: state.semi_axes,
             axes: state.rotation,

@@ -970,6 +970,10 @@ def reduce_log(
     start: Optional[int] = None,
     end: Optional[int] = None,
     strict: bool = False,
+    model: Union[None, str, "os.PathLike[str]"] = None,
+    grf: Union[None, str, "os.PathLike[str]"] = None,
+    speeds: Union[None, str, "os.PathLike[str]"] = None,
+    angles: Optional[Literal["deg", "rad"]] = None,
 ) -> ReduceResult:
     """Reduces a ROS 2 log (a ``.mcap`` file, a ``.db3`` file or a rosbag2
     bag directory; ``sensor_msgs/JointState`` plus a base pose from ``/tf``,
@@ -984,10 +988,19 @@ def reduce_log(
     ``cop``, ``inertia`` (N, 3, 3), ``semi_axes``, ``rotation`` (N, 3, 3),
     ``orientation`` (N, 4; x, y, z, w), ``leg_length``, ``theta``, ``phi``,
     ``coordinates`` (N, 11), ``angular_momentum``, ``tilt`` (N, 2),
-    ``moment_gap``, ``angular_velocity`` (N, 3), ``flight`` (bool); plus ``coordinate_names``,
+    ``moment_gap``, ``angular_velocity`` (N, 3), ``measured_cop`` and
+    ``measured_force`` (N, 3; the force plates', NaN without ``grf``),
+    ``flight`` (bool); plus ``coordinate_names``,
     ``frame``, ``info`` (provenance, counts, skipped, damage) and
     ``warnings``. A truncated log is reduced as far as it reads (with a
     warning and ``info["damage"]``).
+
+    An OpenSim motion table (``path`` ending in ``.mot`` / ``.sto``) is
+    reduced with its ``.osim`` model (``model=`` or ``urdf=``), optionally its
+    force plates (``grf=``, an external-loads ``.mot``), its speeds
+    (``speeds=``) and an angle unit overriding the files' ``inDegrees``
+    (``angles=``); outputs are in a Z-up world (OpenSim's Y-up ground turned
+    +90 degrees about x: x forward, y = -OpenSim z, z = OpenSim y).
 
     Raises:
         FileNotFoundError: the log or the URDF does not exist (and the rest of
@@ -1015,6 +1028,10 @@ def reduce_to_file(
     end: Optional[int] = None,
     strict: bool = False,
     log_column: Optional[str] = None,
+    model: Union[None, str, "os.PathLike[str]"] = None,
+    grf: Union[None, str, "os.PathLike[str]"] = None,
+    speeds: Union[None, str, "os.PathLike[str]"] = None,
+    angles: Optional[Literal["deg", "rad"]] = None,
 ) -> Dict[str, Any]:
     """Reduces a log as :func:`reduce_log` does, streaming the trajectory into
     ``output`` (``.csv``, ``.parquet``, else MCAP) with bounded memory; returns
@@ -1031,6 +1048,8 @@ class ReduceResult(Mapping[str, Any]):
     mass: FloatArray
     com: FloatArray
     cop: FloatArray
+    measured_cop: FloatArray
+    measured_force: FloatArray
     inertia: FloatArray
     semi_axes: FloatArray
     orientation: FloatArray
@@ -1056,6 +1075,8 @@ class ReduceResult(Mapping[str, Any]):
         mass: FloatArray,
         com: FloatArray,
         cop: FloatArray,
+        measured_cop: FloatArray,
+        measured_force: FloatArray,
         inertia: FloatArray,
         semi_axes: FloatArray,
         orientation: FloatArray,

@@ -32,6 +32,13 @@ class ReduceResult(Mapping[str, Any]):
     """Center of mass, world (m), ``(N, 3)``."""
     cop: np.ndarray
     """Center of pressure on the ground plane, world (m), ``(N, 3)``."""
+    measured_cop: np.ndarray
+    """Center of pressure measured by the force plates (``grf=``), on the
+    plane of ``cop`` (m), ``(N, 3)``; NaN without force plates, outside their
+    time span, or where they carry under 20 N."""
+    measured_force: np.ndarray
+    """Total ground reaction force of the force plates, world axes (N),
+    ``(N, 3)``; NaN without force plates or outside their time span."""
     inertia: np.ndarray
     """Centroidal rotational inertia, world axes (kg m^2), ``(N, 3, 3)``."""
     semi_axes: np.ndarray
@@ -109,11 +116,14 @@ def reduce_log(path: Any, urdf: Any = None,
                base_topic: Optional[str] = None, base_frame: Optional[str] = None,
                world_frame: Optional[str] = None, fixed_base: bool = False,
                ground_height: float = 0.0, start: Optional[int] = None,
-               end: Optional[int] = None, strict: bool = False) -> ReduceResult:
+               end: Optional[int] = None, strict: bool = False, model: Any = None,
+               grf: Any = None, speeds: Any = None,
+               angles: Optional[str] = None) -> ReduceResult:
     return ReduceResult(**_native_reduce_log(
         path, urdf=urdf, joints_topics=_topics(joints_topic), base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
-        ground_height=ground_height, start=start, end=end, strict=strict))
+        ground_height=ground_height, start=start, end=end, strict=strict, model=model,
+        grf=grf, speeds=speeds, angles=angles))
 
 
 def reduce_to_file(path: Any, output: Any, urdf: Any = None,
@@ -122,7 +132,8 @@ def reduce_to_file(path: Any, output: Any, urdf: Any = None,
                    world_frame: Optional[str] = None, fixed_base: bool = False,
                    ground_height: float = 0.0, start: Optional[int] = None,
                    end: Optional[int] = None, strict: bool = False,
-                   log_column: Optional[str] = None) -> dict[str, Any]:
+                   log_column: Optional[str] = None, model: Any = None, grf: Any = None,
+                   speeds: Any = None, angles: Optional[str] = None) -> dict[str, Any]:
     """Reduces a ROS 2 log as :func:`reduce_log` does, streaming the
     trajectory into ``output`` instead of memory (memory bounded whatever the
     log's length; the GIL released): ``.csv`` is CSV, ``.parquet`` Parquet,
@@ -137,7 +148,7 @@ def reduce_to_file(path: Any, output: Any, urdf: Any = None,
         path, urdf=urdf, joints_topics=_topics(joints_topic), base_topic=base_topic,
         base_frame=base_frame, world_frame=world_frame, fixed_base=fixed_base,
         ground_height=ground_height, start=start, end=end, strict=strict, output=output,
-        log_column=log_column)
+        log_column=log_column, model=model, grf=grf, speeds=speeds, angles=angles)
     return {"info": result["info"], "warnings": result["warnings"]}
 
 

@@ -81,6 +81,13 @@ const COP_COLOR: Color = Color {
     b: 0.1,
     a: 1.0,
 };
+/// The force plates' CoP: white, beside the red kinematic one.
+const MEASURED_COP_COLOR: Color = Color {
+    r: 0.95,
+    g: 0.95,
+    b: 0.95,
+    a: 1.0,
+};
 const LEG_COLOR: Color = Color {
     r: 0.15,
     g: 0.3,
@@ -90,7 +97,8 @@ const LEG_COLOR: Color = Color {
 
 /// The scene of one sample: the ellipsoid (a sphere primitive sized twice the
 /// semi-axes, posed on the principal axes at the CoM), CoM and CoP markers,
-/// and the leg CoP → CoM as a line, in `frame`. Updates `scene` in place, so
+/// the force plates' CoP (when measured) and the leg CoP → CoM as a line,
+/// in `frame`. Updates `scene` in place, so
 /// that its vectors and strings keep their capacity from sample to sample.
 fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
     let identity = nalgebra::UnitQuaternion::identity();
@@ -126,6 +134,9 @@ fn update_scene(scene: &mut SceneUpdate, r: &RmpRecord, frame: &str) {
         marker(&r.com, COM_COLOR),
         marker(&r.cop, COP_COLOR),
     ]);
+    if r.measured_cop.iter().all(|x| x.is_finite()) {
+        entity.spheres.push(marker(&r.measured_cop, MEASURED_COP_COLOR));
+    }
     if entity.lines.is_empty() {
         entity.lines.push(LinePrimitive {
             r#type: foxglove::messages::line_primitive::Type::LineStrip as i32,
@@ -326,6 +337,8 @@ mod tests {
             stamp: 1_500_000_000,
             mass: 10.0,
             com: nalgebra::Vector3::new(0.0, 0.0, 0.5),
+            measured_force: nalgebra::Vector3::repeat(f64::NAN),
+            measured_cop: nalgebra::Vector3::repeat(f64::NAN),
             cop: nalgebra::Vector3::new(0.01, 0.0, 0.0),
             inertia: nalgebra::Matrix3::identity(),
             semi_axes: nalgebra::Vector3::new(0.5, 0.3, 0.2),

@@ -320,6 +320,8 @@ mod tests {
             stamp: 1_700_000_000_000_000_000 + 10_000_000 * k + 7,
             mass: 49.25,
             com: Vector3::new(0.1 + x, -0.2, 0.68),
+            measured_force: nalgebra::Vector3::repeat(f64::NAN),
+            measured_cop: nalgebra::Vector3::repeat(f64::NAN),
             cop: if k % 3 == 2 {
                 Vector3::from_element(f64::NAN)
             } else {
