@@ -412,17 +412,21 @@ fn reduce_csv(dir: &Path, log: &Path, extra: &[&str]) -> (Output, PathBuf) {
     (run_limited(&args), out)
 }
 
-/// The CSV's rows, every field but the first (time) parsed; asserts that
-/// every number is finite (no NaN leaked into the output).
+/// The CSV's rows, every field but the force plates' (NaN without them, by
+/// definition) parsed; asserts that every number is finite (no NaN leaked
+/// into the output).
 fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let header = lines.next().expect("a CSV header");
     assert!(header.contains("mass"), "{header}");
+    let measured: Vec<bool> = header.split(',').map(|h| h.starts_with("measured_")).collect();
     lines
         .map(|l| {
             l.split(',')
-                .filter_map(|f| f.parse::<f64>().ok())
+                .zip(&measured)
+                .filter(|(_, m)| !**m)
+                .filter_map(|(f, _)| f.parse::<f64>().ok())
                 .inspect(|x| assert!(x.is_finite(), "non-finite value in output row: {l}"))
                 .collect()
         })
