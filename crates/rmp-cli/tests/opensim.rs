@@ -147,8 +147,9 @@ fn rra_trial_with_force_plates_in_every_format() {
     let (names, rows) = table(&grf);
     let at = |n: &str| names.iter().position(|x| x == n).unwrap();
     let mut checked = 0;
+    let col = |name: &str| &cols[name];
     for i in 0..n {
-        let t = cols["timestamp_sec"][i] + cols["timestamp_nsec"][i] * 1e-9;
+        let t = col("timestamp_sec")[i] + col("timestamp_nsec")[i] * 1e-9;
         let Some(r) = rows.iter().find(|r| (r[0] - t).abs() < 1e-9) else {
             continue;
         };
@@ -162,13 +163,13 @@ fn rra_trial_with_force_plates_in_every_format() {
             px += f * r[at(&format!("{plate}ground_force_px"))] + r[at(&format!("{plate}ground_torque_z"))];
             pz += f * r[at(&format!("{plate}ground_force_pz"))] - r[at(&format!("{plate}ground_torque_x"))];
         }
-        let (x, y) = (cols["measured_cop_x"][i], cols["measured_cop_y"][i]);
+        let (x, y) = (col("measured_cop_x")[i], col("measured_cop_y")[i]);
         assert!(
             (x - px / fy).abs() < 1e-9 && (y + pz / fy).abs() < 1e-9,
             "t = {t}: ({x}, {y})"
         );
-        assert!((cols["measured_cop_z"][i] + 0.0075).abs() < 1e-12);
-        assert!((cols["measured_force_z"][i] - fy).abs() < 1e-9);
+        assert!((col("measured_cop_z")[i] + 0.0075).abs() < 1e-12);
+        assert!((col("measured_force_z")[i] - fy).abs() < 1e-9);
         checked += 1;
     }
     assert!(checked >= 25, "{checked} samples on plate rows");

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 use rmp_control::config::{ConfigError, FootConfig, StepConfig, StepLimits, StepParams};
 
 use crate::convert::{points2, pose, reshape2, vector};
-use crate::errors::InputError;
+use crate::errors::{no_panic, InputError};
 use crate::model::PyModel;
 
 /// A configuration error as `rmp.InputError`: every variant names the
@@ -294,8 +294,10 @@ impl PyStepConfig {
         let q = vector(q, "q", model.nq())?;
         let base = pose(base, "base")?;
         let params = params.map(|p| p.inner.clone()).unwrap_or_default();
-        let inner = StepConfig::from_model(model, &q, &base, left.inner.clone(), right.inner.clone(), params)
-            .map_err(config_to_py)?;
+        let inner = no_panic(|| {
+            StepConfig::from_model(model, &q, &base, left.inner.clone(), right.inner.clone(), params)
+                .map_err(config_to_py)
+        })?;
         Ok(Self { inner })
     }
 
@@ -303,7 +305,7 @@ impl PyStepConfig {
     #[staticmethod]
     fn from_toml(text: &str) -> PyResult<Self> {
         Ok(Self {
-            inner: StepConfig::from_toml(text).map_err(config_to_py)?,
+            inner: no_panic(|| StepConfig::from_toml(text).map_err(config_to_py))?,
         })
     }
 

@@ -12,7 +12,7 @@ use rmp_control::planner::{
 use crate::control_config::{config_to_py, PyStepConfig, PyStepLimits};
 use crate::control_swing::PySwingTrajectory;
 use crate::convert::{array, finite_scalar, points2, reshape2, to_numpy1, vector3};
-use crate::errors::InputError;
+use crate::errors::{no_panic, InputError};
 
 fn vector2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vector2<f64>> {
     Ok(Vector2::from(array::<2>(obj, name)?))
@@ -350,7 +350,7 @@ impl PyStepPlanner {
     #[new]
     fn new(config: &PyStepConfig) -> PyResult<Self> {
         Ok(Self {
-            inner: StepPlanner::new(&config.inner).map_err(config_to_py)?,
+            inner: no_panic(|| StepPlanner::new(&config.inner).map_err(config_to_py))?,
         })
     }
 
@@ -362,7 +362,7 @@ impl PyStepPlanner {
             return Err(InputError::new_err(format!("dt must be positive, got {dt}")));
         }
         Ok(PyPlannerEvent {
-            inner: self.inner.update(&state.inner, dt),
+            inner: no_panic(|| Ok(self.inner.update(&state.inner, dt)))?,
         })
     }
 
@@ -391,7 +391,7 @@ impl PyStepPlanner {
     fn inside_support(&mut self, state: &PyMeasuredState, point: &Bound<'_, PyAny>, scale: f64) -> PyResult<bool> {
         let point = vector2(point, "point")?;
         let scale = finite_scalar(scale, "scale")?;
-        Ok(self.inner.inside_support(&state.inner, point, scale))
+        no_panic(|| Ok(self.inner.inside_support(&state.inner, point, scale)))
     }
 
     /// ``origin`` (xy) clamped into the region reachable from ``stance`` by
@@ -434,7 +434,7 @@ pub fn py_convex_hull<'py>(py: Python<'py>, points: &Bound<'py, PyAny>) -> PyRes
         .map(|p| Vector2::new(p[0], p[1]))
         .collect();
     let mut hull = vec![Vector2::zeros(); pts.len() + 1];
-    let m = convex_hull(&mut pts, &mut hull);
+    let m = no_panic(|| Ok(convex_hull(&mut pts, &mut hull)))?;
     let flat = hull[..m].iter().flat_map(|p| [p.x, p.y]).collect();
     reshape2(py, flat, m, 2)
 }

@@ -12,7 +12,7 @@ use rmp_control::{
 use rmp_core::{Model, Se3, Twist};
 
 use crate::convert::{array, finite_scalar, pose, pose_to_numpy, reshape2, to_numpy1, vector3};
-use crate::errors::{guard, to_py, InputError, UndefinedError};
+use crate::errors::{guard, no_panic, to_py, InputError, UndefinedError};
 use crate::model::PyModel;
 
 /// A torque QP error as its Python exception: bad input as rmp-core's
@@ -501,7 +501,7 @@ impl PyTorqueQp {
             });
         }
         let params = params.map(|p| p.inner.clone()).unwrap_or_default();
-        let inner = TorqueQp::new(&model, &list, params).map_err(torque_to_py)?;
+        let inner = no_panic(|| TorqueQp::new(&model, &list, params).map_err(torque_to_py))?;
         Ok(Self {
             inner,
             model,
@@ -561,10 +561,8 @@ impl PyTorqueQp {
                 nominal_q: &targets.nominal_q,
                 frames: &frames,
             };
-            qp.solve(&state, &targets).cloned()
+            no_panic(|| qp.solve(&state, &targets).cloned().map_err(torque_to_py))
         });
-        Ok(PyTorqueSolution {
-            inner: solution.map_err(torque_to_py)?,
-        })
+        Ok(PyTorqueSolution { inner: solution? })
     }
 }

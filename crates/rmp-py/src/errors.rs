@@ -6,7 +6,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::io::ErrorKind;
 
 use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyRuntimeError};
-use pyo3::PyErr;
+use pyo3::{PyErr, PyResult};
 use rmp_core::RmpError;
 use rmp_reduce::ReduceError;
 
@@ -73,9 +73,14 @@ fn panic_message(payload: &(dyn Any + Send)) -> String {
 /// Runs `f`, turning a Rust panic into a `RuntimeError` (never a
 /// `PanicException`) and an [`RmpError`] into its Python exception.
 pub fn guard<R>(f: impl FnOnce() -> Result<R, RmpError>) -> Result<R, PyErr> {
+    no_panic(|| f().map_err(to_py))
+}
+
+/// Runs `f`, turning a Rust panic into a `RuntimeError` (never a
+/// `PanicException`); its own errors pass through.
+pub fn no_panic<R>(f: impl FnOnce() -> PyResult<R>) -> PyResult<R> {
     match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(Ok(r)) => Ok(r),
-        Ok(Err(e)) => Err(to_py(e)),
+        Ok(r) => r,
         Err(payload) => Err(PyRuntimeError::new_err(format!(
             "internal error in rmp (please report it): {}",
             panic_message(payload.as_ref())

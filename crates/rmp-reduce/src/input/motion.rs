@@ -323,7 +323,8 @@ impl ModelCoordinates {
             use rmp_core::model::JointCoordinate as C;
             let leader = match body.coordinate {
                 C::Active(j) | C::Mimic { leader: j, .. } | C::Coupled { leader: j, .. } => j,
-                C::Root => continue,
+                // A ball joint's entries are its quaternion's, not angles.
+                C::Root | C::Ball { .. } => continue,
             };
             if !body.prismatic {
                 if let Some(r) = rotational.get_mut(leader) {
@@ -331,7 +332,7 @@ impl ModelCoordinates {
                 }
             }
         }
-        let mut defaults = vec![0.0; names.len()];
+        let mut defaults = model.neutral();
         let mut fixed = HashSet::new();
         if let Some(doc) = osim.and_then(|t| roxmltree::Document::parse(t).ok()) {
             let index: HashMap<&str, usize> = names.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect();
