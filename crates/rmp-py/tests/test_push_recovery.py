@@ -2,8 +2,8 @@
 posture holding against rmp.control.StepBalance. Properties, not tuned figures: the unpushed
 robot stands still, 10 N s topples posture, rmp's contact wrenches and torques stay within their
 limits, a run is deterministic, --search returns the lowest failing impulse of its grid, and the
---mcap log reduces to MuJoCo's CoM. The closed-loop runs of several seconds are marked `slow`
-(deselected by default: `pytest -m slow` runs them)."""
+--mcap log reduces to MuJoCo's CoM. The closed-loop runs of a few seconds are marked `slow`
+(`pytest -m "not slow"` leaves them out)."""
 
 import importlib.metadata
 import json
