@@ -176,6 +176,9 @@ float_fields!(
     swing_feedback,
     swing_kp,
     swing_kd,
+    inertia_weight,
+    inertia_stiffness,
+    inertia_damping,
 ]
 
     #[new]
@@ -228,6 +231,9 @@ float_fields!(
         swing_feedback,
         swing_kp,
         swing_kd,
+        inertia_weight,
+        inertia_stiffness,
+        inertia_damping,
     ]
 );
 

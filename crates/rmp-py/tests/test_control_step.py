@@ -59,15 +59,17 @@ def test_toml_round_trip(robot):
 
 def test_resolve_scales_by_the_lipm_units(robot):
     """Lengths times l, times over omega0 = sqrt(g / l), speeds times sqrt(g l), rates times
-    omega0, stiffnesses times omega0^2: computed here by hand for every field."""
-    config = config_for(robot)
+    omega0, stiffnesses times omega0^2, the inertia task's weight over (M l)^2: computed here
+    by hand for every field."""
+    config = config_for(robot, inertia_weight=2.0)
     p, si = config.params.as_dict(), config.resolve()
     l, g = config.leg_length, config.gravity
     omega = math.sqrt(g / l)
     unit = {"first_trigger": 1, "next_trigger": 1, "spin_capture": 1, "min_swing_fraction": 1, "replan_fraction": 1,
             "dwell": 1 / omega, "swing_time": 1 / omega, "touchdown_speed": math.sqrt(g * l),
             "touchdown_rest_speed": math.sqrt(g * l), "swing_feedback": omega, "swing_kd": omega,
-            "swing_kp": omega**2}
+            "swing_kp": omega**2, "inertia_weight": 1 / (config.mass * l) ** 2,
+            "inertia_stiffness": omega**2, "inertia_damping": omega}
     assert si.omega0 == pytest.approx(omega, rel=1e-15)
     assert (si.mass, si.leg_length) == (config.mass, l)
     for name, value in p.items():

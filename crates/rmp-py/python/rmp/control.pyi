@@ -312,6 +312,16 @@ class StepParams:
     @property
     def swing_kd(self) -> float:
         """Damping of the swing acceleration task (``omega0``)."""
+    @property
+    def inertia_weight(self) -> float:
+        """Weight of the torque QP's CRB inertia rate task, on ``d2 I_G/dt2 / (M l)``
+        relative to the CoM task's (0: off)."""
+    @property
+    def inertia_stiffness(self) -> float:
+        """Stiffness of the inertia task (``omega0^2``)."""
+    @property
+    def inertia_damping(self) -> float:
+        """Damping of the inertia task (``omega0``)."""
 
 @final
 class StepLimits:
@@ -396,6 +406,15 @@ class StepLimits:
         """(1/s^2)"""
     @property
     def swing_kd(self) -> float:
+        """(1/s)"""
+    @property
+    def inertia_weight(self) -> float:
+        """(per (kg m^2/s^2)^2)"""
+    @property
+    def inertia_stiffness(self) -> float:
+        """(1/s^2)"""
+    @property
+    def inertia_damping(self) -> float:
         """(1/s)"""
 
 @final
