@@ -77,9 +77,10 @@ cargo build --profile dist --quiet -p rmp-benches --bin rmp_compare
 RMP="$ROOT/target/dist/rmp_compare"
 
 # --- 3. Pinocchio's side ------------------------------------------------------------
-# Rebuilt only when the source or the flags change.
+# Rebuilt only when the source or the flags change. The definitions are those
+# of the pinocchio CMake target (pinocchioTargets.cmake), which the wheel ships.
 FLAGS=(-std=c++17 -O3 -DNDEBUG
-    -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+    -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12
     -DPINOCCHIO_WITH_URDFDOM -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3
     -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0
     -I"$PREFIX/include" -I"$PREFIX/include/eigen3" -I"$PREFIX/include/urdfdom_headers" -I"$PREFIX/include/urdfdom"

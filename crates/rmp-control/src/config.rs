@@ -495,7 +495,7 @@ fn finite(name: &str, value: f64) -> Result<(), ConfigError> {
     }
 }
 
-fn positive(name: &str, value: f64) -> Result<(), ConfigError> {
+pub(crate) fn positive(name: &str, value: f64) -> Result<(), ConfigError> {
     finite(name, value)?;
     if value > 0.0 {
         Ok(())
@@ -508,7 +508,7 @@ fn positive(name: &str, value: f64) -> Result<(), ConfigError> {
     }
 }
 
-fn non_negative(name: &str, value: f64) -> Result<(), ConfigError> {
+pub(crate) fn non_negative(name: &str, value: f64) -> Result<(), ConfigError> {
     finite(name, value)?;
     if value >= 0.0 {
         Ok(())

@@ -83,6 +83,12 @@
 //! state: the step planner, the regulator, the velocity hierarchy and the
 //! torque QP (see [`torque_balance`]).
 //!
+//! # The reaction mass as a flywheel
+//! [`flywheel`] bounds what turning the reaction mass adds to capture: the
+//! reach beyond the support of the capture point that a torque-limited,
+//! angle-limited upper body can still bring back, with the body's spin at
+//! the start (the flywheel LIPM, its optimal bang-bang torque derived).
+//!
 //! # The regulator
 //! [`BalanceRegulator`] makes a [`DesiredMotion`] from the measured state:
 //! capture-point feedback for the CoM, a height hold, damping of `k_G` (and
@@ -93,6 +99,7 @@
 
 pub mod config;
 mod controller;
+pub mod flywheel;
 mod motion;
 pub mod planner;
 pub mod qp;
