@@ -10,7 +10,7 @@
 //! released, batch variants in parallel (rayon).
 //!
 //! `rmp.control` binds `rmp-control`: `control` (the velocity-level
-//! controller and regulator), `control_config`, `control_planner`,
+//! controller and regulator), `control_config`, `control_flywheel`, `control_planner`,
 //! `control_swing`, `control_torque` (the stems of rmp-control's modules).
 //!
 //! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
@@ -22,6 +22,7 @@
 
 mod control;
 mod control_config;
+mod control_flywheel;
 mod control_planner;
 mod control_swing;
 mod control_torque;
@@ -50,6 +51,8 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control_config::PyStepParams>()?;
     m.add_class::<control_config::PyStepLimits>()?;
     m.add_class::<control_config::PyStepConfig>()?;
+    m.add_class::<control_flywheel::PyLipm>()?;
+    m.add_class::<control_flywheel::PyReactionMass>()?;
     m.add_class::<control_swing::PySwingShape>()?;
     m.add_class::<control_swing::PySwingTrajectory>()?;
     m.add_class::<control_swing::PyFootSignal>()?;

@@ -27,9 +27,11 @@ __all__ = [
     "FootSignal",
     "FootState",
     "FrameAccelerationTask",
+    "Lipm",
     "MeasuredState",
     "PlannedStep",
     "PlannerEvent",
+    "ReactionMass",
     "StepBalance",
     "StepConfig",
     "StepKind",
@@ -465,6 +467,38 @@ class StepConfig:
     def gravity(self) -> float: ...
     @property
     def params(self) -> StepParams: ...
+
+# ---------------------------------------------------------------------------
+# the reaction mass as a flywheel
+# ---------------------------------------------------------------------------
+@final
+class Lipm:
+    """The LIPM of a standing robot: ``M``, ``omega0 = sqrt(g / z)``, ``g``."""
+
+    def __new__(cls, mass: float, omega0: float, gravity: float = 9.81) -> Self: ...
+    @property
+    def mass(self) -> float: ...
+    @property
+    def omega0(self) -> float: ...
+    @property
+    def gravity(self) -> float: ...
+
+@final
+class ReactionMass:
+    """What the reaction mass can do about one horizontal axis: ``|dk/dt| <=
+    max_torque`` (N m), ``|int k dt| <= angular_budget`` (kg m^2 rad)."""
+
+    def __new__(cls, max_torque: float, angular_budget: float) -> Self: ...
+    @property
+    def max_torque(self) -> float: ...
+    @property
+    def angular_budget(self) -> float: ...
+    def profile(self, momentum: float = 0.0, displacement: float = 0.0) -> Optional[Tuple[float, float]]:
+        """``(accelerate, brake)`` (s) of the largest reach, or ``None``."""
+    def reach(self, lipm: Lipm, momentum: float = 0.0, displacement: float = 0.0) -> Optional[float]:
+        """How far beyond the CoP's bound the capture point may lie (m), or ``None``."""
+    def capture_impulse(self, lipm: Lipm, distance: float, height: float) -> float:
+        """The largest impulse (N s) at ``height`` above the CoM captured with the CoP ``distance`` ahead."""
 
 # ---------------------------------------------------------------------------
 # swing
