@@ -1,5 +1,5 @@
 //! Where reduced states go. The formats' sinks ([`mcap`], [`csv`],
-//! [`parquet`] with the `parquet` feature) build on [`sink`] (the [`Sink`]
+//! `parquet` with the `parquet` feature) build on [`sink`] (the [`Sink`]
 //! trait, [`RunInfo`], [`AtomicFile`]); this module picks one by
 //! [`OutputFormat`] ([`FileSink`]).
 
