@@ -37,6 +37,7 @@ from _robots import g1_urdf
 from _ros2_log import Ros2Log
 
 DT, PUSH_TIME, PUSH_WINDOW, SETTLE = 0.002, 0.5, 0.01, 2.0  # s
+ARMATURE = 0.01  # kg m^2, MuJoCo's rotor inertia on each joint (not in the URDF, nor in rmp's model)
 # PD gains by joint-name pattern (first match): (kp N m/rad, kd N m s/rad); the same for both controllers.
 GAINS = [("ankle", 300.0, 40.0), ("knee", 300.0, 20.0), ("hip", 300.0, 20.0), ("waist", 300.0, 20.0), ("", 50.0, 2.0)]
 # Standing pose of the G1 (rad), by joint-name pattern: knees slightly bent, feet flat.
@@ -78,7 +79,7 @@ def mujoco_spec(text: str) -> mujoco.MjSpec:
     spec.worldbody.first_body().add_freejoint()
     for j in spec.joints:
         if j.type != mujoco.mjtJoint.mjJNT_FREE:
-            j.armature = 0.01
+            j.armature = ARMATURE
     spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1], name="floor")
     spec.option.timestep, spec.option.integrator = DT, mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     return spec
@@ -189,7 +190,7 @@ class Rmp:
         if self.control.unlimited_ticks == self.unlimited_ticks:
             self.record(out)  # the worst figures of the effort-limited QP's ticks
         self.unlimited_ticks = self.control.unlimited_ticks
-        tau = out.tau + sim.kd * DT * out.nu_dot[6:]
+        tau = out.tau + (sim.kd * DT + ARMATURE) * out.nu_dot[6:]
         return q + tau / sim.kp, qd
 
     def record(self, out: rmp.control.TorqueSolution) -> None:

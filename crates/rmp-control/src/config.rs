@@ -75,6 +75,12 @@ pub struct StepParams {
     pub swing_time: f64,
     /// Swing apex height above the straight line (`l`): 4 cm.
     pub swing_height: f64,
+    /// How far the CoM is lowered below its standing height during a capture
+    /// step's swing (`l`; a closing step keeps the height): 6 cm on the G1.
+    /// The stance leg bends, so the swing leg reaches farther and the lower
+    /// CoM (a larger `omega0`) is captured by a shorter step; the old
+    /// MuJoCo loop survived 18 against 15.25 N s to the left with it.
+    pub swing_drop: f64,
     /// Distance beyond the predicted touchdown capture point (`l`): 6 cm,
     /// the landed foot's CoP can then push the CoM back.
     pub step_margin: f64,
@@ -156,6 +162,7 @@ impl Default for StepParams {
             side_step: 0.05 / l,
             swing_time: 0.15 * omega,
             swing_height: 0.04 / l,
+            swing_drop: 0.06 / l,
             step_margin: 0.06 / l,
             min_width: 0.2 / l,
             max_width: 0.47 / l,
@@ -228,6 +235,8 @@ pub struct StepLimits {
     pub swing_time: f64,
     /// [`StepParams::swing_height`] in SI (m).
     pub swing_height: f64,
+    /// [`StepParams::swing_drop`] in SI (m).
+    pub swing_drop: f64,
     /// [`StepParams::step_margin`] in SI (m).
     pub step_margin: f64,
     /// [`StepParams::min_width`] in SI (m).
@@ -412,6 +421,7 @@ impl StepConfig {
             ("dwell", p.dwell),
             ("side_step", p.side_step),
             ("swing_height", p.swing_height),
+            ("swing_drop", p.swing_drop),
             ("step_margin", p.step_margin),
             ("min_width", p.min_width),
             ("max_reach", p.max_reach),
@@ -462,6 +472,7 @@ impl StepConfig {
             side_step: p.side_step * l,
             swing_time: p.swing_time / omega0,
             swing_height: p.swing_height * l,
+            swing_drop: p.swing_drop * l,
             step_margin: p.step_margin * l,
             min_width: p.min_width * l,
             max_width: p.max_width * l,

@@ -46,6 +46,7 @@ fn the_defaults_at_the_g1_height_are_the_tuned_constants() {
         (l.side_step, 0.05),
         (l.swing_time, 0.15),
         (l.swing_height, 0.04),
+        (l.swing_drop, 0.06),
         (l.step_margin, 0.06),
         (l.min_width, 0.2),
         (l.max_width, 0.47),

@@ -128,7 +128,9 @@ class StepBalance:
       capture_point_gain omega0``) in double support, at the point of the
       stance sole nearest ``xi`` in single support; the CoM height held at
       its standing value (stiffness ``height_stiffness omega0^2``, critically
-      damped);
+      damped), lowered by the configuration's ``swing_drop`` during a
+      capture step's swing (the stance leg bends and the swing leg reaches
+      farther; a closing step keeps the height);
     - ``dk_G/dt = -angular_momentum_damping omega0 k_G``;
     - the swing foot along its :class:`SwingTrajectory` (PD with the
       configuration's ``swing_kp``, ``swing_kd``, weight ``swing_weight``),
@@ -308,7 +310,10 @@ class StepBalance:
             cop = (stance[:3, :3] @ local)[:2] + stance[:2, 3]
         acc = np.zeros(3)
         acc[:2] = omega**2 * (com[:2] - cop)
-        acc[2] = g["height_kp"] * (self._standing_com[2] - com[2]) - g["height_kd"] * com_velocity[2]
+        height = self._standing_com[2]
+        if swing is not None and swing.step.kind == StepKind.Capture:
+            height -= self.limits.swing_drop
+        acc[2] = g["height_kp"] * (height - com[2]) - g["height_kd"] * com_velocity[2]
         return acc
 
     def _swing_task(self, swing: ActiveSwing, poses, twists) -> FrameAccelerationTask:

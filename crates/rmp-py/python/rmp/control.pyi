@@ -261,6 +261,9 @@ class StepParams:
     def swing_height(self) -> float:
         """Swing apex height (``l``)."""
     @property
+    def swing_drop(self) -> float:
+        """CoM lowering during a capture step's swing (``l``)."""
+    @property
     def step_margin(self) -> float:
         """Distance beyond the predicted capture point (``l``)."""
     @property
@@ -357,6 +360,9 @@ class StepLimits:
         """(s)"""
     @property
     def swing_height(self) -> float:
+        """(m)"""
+    @property
+    def swing_drop(self) -> float:
         """(m)"""
     @property
     def step_margin(self) -> float:
