@@ -220,6 +220,21 @@ def test_step_balance_tick_meets_newton_euler_and_releases_a_foot(robot):
     assert np.all(out.wrenches[ctl.event.foot] == 0.0) and ctl.qp.contact_active[ctl.event.foot] is False
 
 
+def test_step_balance_swing_com_weight_has_its_own_qp_with_the_same_contacts(robot):
+    """With swing_com_weight the swing ticks use a second QP: a started step releases the foot in
+    both QPs, and the swing tick's solution is that QP's (its wrench on the released foot zero)."""
+    ctl = balance(robot, swing_com_weight=100.0)
+    assert ctl.swing_qp is not ctl.qp
+    q, base = standing(robot)
+    out = ctl.tick(q, base, np.zeros(robot.nq), np.array([0, 0, 0, 0.8, 0, 0.0]), (True, True))
+    assert ctl.event.kind == "started"
+    foot = ctl.event.foot
+    assert ctl.qp.contact_active[foot] is False and ctl.swing_qp.contact_active[foot] is False
+    assert np.all(out.wrenches[foot] == 0.0)
+    with pytest.raises(rmp.InputError, match="swing_com_weight"):
+        balance(robot, swing_com_weight=float("nan"))
+
+
 def test_step_balance_bad_inputs(robot):
     ctl = balance(robot)
     q, base = standing(robot)

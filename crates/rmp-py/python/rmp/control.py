@@ -162,6 +162,12 @@ class StepBalance:
         min_normal_force: least normal force of a stance sole (N).
         params: the :class:`TorqueQpParams`.
         unlimited_model: the same robot without effort limits, or ``None``.
+        swing_com_weight: the QP's CoM weight while a foot swings, or
+            ``None`` (the ``params``' weight). With the default 10 against the
+            swing foot's 1000 the QP lifts the swing foot partly by pushing the
+            whole body up: the stance sole unloads, lifts and turns. 100 on the
+            G1 in MuJoCo (1 N s grid, 3 s runs): forward 17 against 8 N s
+            survived, backward 10 against 11, to the left 12 against 15.
     """
 
     model: "object"
@@ -172,6 +178,7 @@ class StepBalance:
     feet: Tuple[str, str]
     qp: TorqueQp
     unlimited: Optional[TorqueQp]
+    swing_qp: TorqueQp
     unlimited_ticks: int
     planner: StepPlanner
     nominal_q: np.ndarray
@@ -196,6 +203,7 @@ class StepBalance:
         swing_weight: float = 1000.0,
         torso_stiffness: float = 7.0,
         torso_weight: float = 10.0,
+        swing_com_weight: Optional[float] = None,
         unlimited_model=None,
     ):
         if not (math.isfinite(dt) and dt > 0.0):
@@ -210,6 +218,22 @@ class StepBalance:
         #: The torque QP (contact 0 the left sole, 1 the right).
         self.qp = TorqueQp(model, contacts, params)
         self.unlimited = None if unlimited_model is None else TorqueQp(unlimited_model, contacts, params)
+        #: The torque QPs of the ticks with a foot in the air: ``qp`` and
+        #: ``unlimited`` unless ``swing_com_weight`` is given.
+        self.swing_qp, self._swing_unlimited = self.qp, self.unlimited
+        if swing_com_weight is not None:
+            if not (math.isfinite(swing_com_weight) and swing_com_weight >= 0.0):
+                raise InputError(f"swing_com_weight must be finite and >= 0, got {swing_com_weight}")
+            base = TorqueQpParams() if params is None else params
+            swing_params = TorqueQpParams(
+                gravity=base.gravity, com_weight=float(swing_com_weight),
+                angular_momentum_weight=base.angular_momentum_weight, posture_weight=base.posture_weight,
+                posture_stiffness=base.posture_stiffness, posture_damping=base.posture_damping,
+                acceleration_regularization=base.acceleration_regularization,
+                force_regularization=base.force_regularization)
+            self.swing_qp = TorqueQp(model, contacts, swing_params)
+            if unlimited_model is not None:
+                self._swing_unlimited = TorqueQp(unlimited_model, contacts, swing_params)
         #: The ticks solved without the effort limits.
         self.unlimited_ticks = 0
         #: The step planner.
@@ -267,7 +291,7 @@ class StepBalance:
         centroidal = CentroidalState(com, com_velocity, spin)
         self.event = event = self.planner.update(MeasuredState(centroidal, feet), self.dt)
         if event.kind in ("started", "landed"):
-            for qp in (self.qp, self.unlimited):
+            for qp in {id(q): q for q in (self.qp, self.unlimited, self.swing_qp, self._swing_unlimited)}.values():
                 if qp is not None:
                     qp.set_contact_active(event.foot, event.kind == "landed")
         if event.kind == "started":
@@ -285,13 +309,14 @@ class StepBalance:
             self.nominal_q,
             tasks,
         )
+        qp, unlimited = (self.qp, self.unlimited) if swing is None else (self.swing_qp, self._swing_unlimited)
         try:
-            return self.qp.solve(state, targets)
+            return qp.solve(state, targets)
         except UndefinedError:
-            if self.unlimited is None:
+            if unlimited is None:
                 raise
             self.unlimited_ticks += 1
-            return self.unlimited.solve(state, targets)
+            return unlimited.solve(state, targets)
 
     def _com_acceleration(self, com, com_velocity, poses, swing) -> np.ndarray:
         omega, g = self.limits.omega0, self._gains

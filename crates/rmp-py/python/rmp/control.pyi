@@ -847,6 +847,7 @@ class StepBalance:
     feet: Tuple[str, str]
     qp: TorqueQp
     unlimited: Optional[TorqueQp]
+    swing_qp: TorqueQp
     unlimited_ticks: int
     planner: StepPlanner
     nominal_q: FloatArray
@@ -870,6 +871,7 @@ class StepBalance:
         swing_weight: float = 1000.0,
         torso_stiffness: float = 7.0,
         torso_weight: float = 10.0,
+        swing_com_weight: Optional[float] = None,
         unlimited_model: Optional[Model] = None,
     ) -> None: ...
     def tick(
