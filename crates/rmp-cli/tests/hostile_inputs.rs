@@ -1125,8 +1125,21 @@ fn fuzz_regressions_cdr() {
             );
         }
     }
-    for (_, data) in regressions("cdr_tf_message") {
+    for (path, data) in regressions("cdr_tf_message") {
         cdr_path::<ros_msgs::TfMessage>(&data);
+        // the reducer's in-place reader reads exactly what decode reads
+        let view = ros_msgs::TfMessageView::parse(&data);
+        match ros_msgs::decode::<ros_msgs::TfMessage>(&data) {
+            Ok(msg) => {
+                let v = view.expect("the view parses whatever decode reads");
+                let frames: Vec<(&str, &str)> = v.transforms().map(|t| (t.frame_id, t.child_frame_id)).collect();
+                let want: Vec<(&str, &str)> = (msg.transforms.iter())
+                    .map(|t| (t.header.frame_id.as_str(), t.child_frame_id.as_str()))
+                    .collect();
+                assert_eq!(frames, want, "{}", path.display());
+            }
+            Err(_) => assert!(view.is_err(), "the view reads what decode refuses: {}", path.display()),
+        }
     }
     for (_, data) in regressions("cdr_pose_stamped") {
         cdr_path::<ros_msgs::PoseStamped>(&data);

@@ -45,6 +45,20 @@ pub fn normalize_type_name(name: &str) -> String {
     }
 }
 
+/// Whether the type name `name` is `canonical` once normalized (as
+/// [`normalize_type_name`] does), without allocating.
+pub fn is_type_name(name: &str, canonical: &str) -> bool {
+    match name.split_once('/') {
+        Some((package, ty)) if !ty.contains('/') => {
+            canonical
+                .strip_prefix(package)
+                .and_then(|rest| rest.strip_prefix("/msg/"))
+                == Some(ty)
+        }
+        _ => name == canonical,
+    }
+}
+
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Time {
@@ -329,6 +343,31 @@ struct CdrCursor<'a> {
 }
 
 impl<'a> CdrCursor<'a> {
+    /// A cursor at the start of the body of `bytes`, a whole message with its
+    /// encapsulation header (plain CDR, either byte order).
+    fn new(bytes: &'a [u8]) -> Result<Self> {
+        if bytes.len() < 4 {
+            return Err(ReduceError::MalformedLog(format!(
+                "CDR message of {} bytes is shorter than its 4-byte encapsulation header",
+                bytes.len()
+            )));
+        }
+        let big_endian = match (bytes[0], bytes[1]) {
+            (0x00, 0x01) => false,
+            (0x00, 0x00) => true,
+            (a, b) => {
+                return Err(ReduceError::MalformedLog(format!(
+                    "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
+                )))
+            }
+        };
+        Ok(Self {
+            body: &bytes[4..],
+            at: 0,
+            big_endian,
+        })
+    }
+
     fn short(&self, what: &str) -> ReduceError {
         ReduceError::MalformedLog(format!(
             "corrupt CDR: {what} at byte {} runs past the end of the message",
@@ -363,6 +402,63 @@ impl<'a> CdrCursor<'a> {
         Ok(bytes.split_last().map_or(bytes, |(_, text)| text))
     }
 
+    fn f64(&mut self, what: &str) -> Result<f64> {
+        let b: [u8; 8] = self.take(8, 8, what)?.try_into().map_err(|_| self.short(what))?;
+        Ok(if self.big_endian {
+            f64::from_be_bytes(b)
+        } else {
+            f64::from_le_bytes(b)
+        })
+    }
+
+    /// A string as UTF-8 text (decode refuses what is not).
+    fn text(&mut self, what: &str) -> Result<&'a str> {
+        let bytes = self.string(what)?;
+        std::str::from_utf8(bytes)
+            .map_err(|e| ReduceError::MalformedLog(format!("corrupt CDR: {what} is not UTF-8 ({e})")))
+    }
+
+    /// A `builtin_interfaces/Time`.
+    fn time(&mut self, what: &str) -> Result<Time> {
+        let sec = self.u32(what)? as i32;
+        let nanosec = self.u32(what)?;
+        Ok(Time { sec, nanosec })
+    }
+
+    /// A `geometry_msgs/Vector3` (or `Point`).
+    fn vector3(&mut self, what: &str) -> Result<Vector3> {
+        Ok(Vector3 {
+            x: self.f64(what)?,
+            y: self.f64(what)?,
+            z: self.f64(what)?,
+        })
+    }
+
+    /// A `geometry_msgs/Quaternion`.
+    fn quaternion(&mut self, what: &str) -> Result<Quaternion> {
+        Ok(Quaternion {
+            x: self.f64(what)?,
+            y: self.f64(what)?,
+            z: self.f64(what)?,
+            w: self.f64(what)?,
+        })
+    }
+
+    /// A `geometry_msgs/TransformStamped`.
+    fn transform_stamped(&mut self) -> Result<TransformView<'a>> {
+        let stamp = self.time("a transform's stamp")?;
+        let frame_id = self.text("a transform's frame id")?;
+        let child_frame_id = self.text("a transform's child frame id")?;
+        let translation = self.vector3("a translation")?;
+        let rotation = self.quaternion("a rotation")?;
+        Ok(TransformView {
+            stamp,
+            frame_id,
+            child_frame_id,
+            transform: Transform { translation, rotation },
+        })
+    }
+
     /// A `float64[]`: its offset and count.
     fn f64s(&mut self, what: &str) -> Result<(usize, usize)> {
         let count = self.u32(what)? as usize;
@@ -384,26 +480,8 @@ impl<'a> JointStateView<'a> {
     /// [`ReduceError::MalformedLog`] for a short buffer, an unsupported
     /// encapsulation, or a length running past the end of the message.
     pub fn parse(bytes: &'a [u8]) -> Result<Self> {
-        if bytes.len() < 4 {
-            return Err(ReduceError::MalformedLog(format!(
-                "CDR message of {} bytes is shorter than its 4-byte encapsulation header",
-                bytes.len()
-            )));
-        }
-        let big_endian = match (bytes[0], bytes[1]) {
-            (0x00, 0x01) => false,
-            (0x00, 0x00) => true,
-            (a, b) => {
-                return Err(ReduceError::MalformedLog(format!(
-                    "unsupported CDR encapsulation {a:02x} {b:02x} (only plain CDR, as ROS 2 writes it, is supported)"
-                )))
-            }
-        };
-        let mut c = CdrCursor {
-            body: &bytes[4..],
-            at: 0,
-            big_endian,
-        };
+        let mut c = CdrCursor::new(bytes)?;
+        let big_endian = c.big_endian;
         let sec = c.u32("the stamp")? as i32;
         let nanosec = c.u32("the stamp")?;
         c.string("the frame id")?;
@@ -482,6 +560,78 @@ impl<'a> JointStateView<'a> {
     /// `velocity[k]` (`k < lens()[1]`).
     pub fn velocity(&self, k: usize) -> f64 {
         self.f64_at(1, k)
+    }
+}
+
+/// One `geometry_msgs/msg/TransformStamped` of a [`TfMessageView`], its
+/// frame ids borrowed from the message's bytes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TransformView<'a> {
+    /// The header stamp.
+    pub stamp: Time,
+    /// The parent frame (the header's `frame_id`).
+    pub frame_id: &'a str,
+    /// The child frame.
+    pub child_frame_id: &'a str,
+    /// parent_from_child.
+    pub transform: Transform,
+}
+
+/// A `tf2_msgs/msg/TFMessage` read in place from its CDR bytes: nothing is
+/// copied or allocated. [`Self::parse`] reads the whole message as [`decode`]
+/// does (every length checked against the bytes that remain, frame ids
+/// UTF-8-checked) and fails where it fails, so a message is used whole or
+/// not at all.
+#[derive(Debug, Clone, Copy)]
+pub struct TfMessageView<'a> {
+    body: &'a [u8],
+    big_endian: bool,
+    /// Where the first transform starts in `body`.
+    first_at: usize,
+    count: usize,
+}
+
+impl<'a> TfMessageView<'a> {
+    /// Reads and checks the message (plain CDR, either byte order).
+    ///
+    /// # Errors
+    /// [`ReduceError::MalformedLog`] for a short buffer, an unsupported
+    /// encapsulation, a length running past the end of the message, or a
+    /// frame id that is not UTF-8.
+    pub fn parse(bytes: &'a [u8]) -> Result<Self> {
+        let mut c = CdrCursor::new(bytes)?;
+        let count = c.u32("the transform count")? as usize;
+        let first_at = c.at;
+        for _ in 0..count {
+            c.transform_stamped()?;
+        }
+        Ok(Self {
+            body: c.body,
+            big_endian: c.big_endian,
+            first_at,
+            count,
+        })
+    }
+
+    /// The number of transforms.
+    pub fn len(&self) -> usize {
+        self.count
+    }
+
+    /// Whether the message has no transform.
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The transforms, in order.
+    pub fn transforms(&self) -> impl Iterator<Item = TransformView<'a>> {
+        let mut c = CdrCursor {
+            body: self.body,
+            at: self.first_at,
+            big_endian: self.big_endian,
+        };
+        // parse read every transform: none fails here
+        (0..self.count).map_while(move |_| c.transform_stamped().ok())
     }
 }
 
@@ -605,6 +755,106 @@ mod tests {
             }
         }
         assert!(compared > 1000, "{compared} damaged messages that still decode");
+    }
+
+    /// The in-place `TFMessage` view reads what serde's decode reads: on
+    /// well-formed messages (no transform, empty and odd-length frame ids,
+    /// both byte orders) the same transforms; on thousands of damaged ones
+    /// (truncated, a byte changed, a non-UTF-8 frame id) it parses exactly
+    /// when decode succeeds, and then gives the same values, bit for bit.
+    #[test]
+    fn tf_message_view_agrees_with_decode() {
+        let transform = |parent: &str, child: &str, k: f64| TransformStamped {
+            header: Header {
+                stamp: Time {
+                    sec: 7 + k as i32,
+                    nanosec: 123_456,
+                },
+                frame_id: parent.into(),
+            },
+            child_frame_id: child.into(),
+            transform: Transform {
+                translation: Vector3 {
+                    x: 0.5 * k,
+                    y: -1.25,
+                    z: 0.75 + k,
+                },
+                rotation: Quaternion {
+                    x: 0.1,
+                    y: -0.2 * k,
+                    z: 0.3,
+                    w: 0.9,
+                },
+            },
+        };
+        let messages = [
+            TfMessage { transforms: vec![] },
+            TfMessage {
+                transforms: vec![transform("world", "pelvis", 1.0)],
+            },
+            TfMessage {
+                transforms: vec![
+                    transform("odom", "base_link", 0.0),
+                    transform("", "a", 2.0),
+                    transform("base_link", "left_hip_pitch_link", 3.0),
+                ],
+            },
+        ];
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let same = |v: &TfMessageView<'_>, d: &TfMessage| {
+            let bits = |t: &Transform| {
+                let (p, q) = (t.translation, t.rotation);
+                [p.x, p.y, p.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+            };
+            v.len() == d.transforms.len()
+                && v.transforms().count() == d.transforms.len()
+                && v.transforms().zip(&d.transforms).all(|(a, b)| {
+                    a.stamp == b.header.stamp
+                        && a.frame_id == b.header.frame_id
+                        && a.child_frame_id == b.child_frame_id
+                        && bits(&a.transform) == bits(&b.transform)
+                })
+        };
+        let (mut decoded, mut refused) = (0, 0);
+        for msg in &messages {
+            let good = encode(msg).unwrap();
+            let mut big = vec![0x00, 0x00, 0x00, 0x00];
+            cdr_encoding::to_writer::<_, BigEndian, _>(&mut big, msg).unwrap();
+            for bytes in [&good, &big] {
+                let v = TfMessageView::parse(bytes).unwrap();
+                assert!(same(&v, msg));
+            }
+            for _ in 0..3000 {
+                let mut b = if next() % 2 == 0 { good.clone() } else { big.clone() };
+                match next() % 4 {
+                    0 => b.truncate((next() as usize) % (b.len() + 1)),
+                    1 => {
+                        // a frame id byte made invalid UTF-8, or any byte
+                        let at = (next() as usize) % b.len();
+                        b[at] = 0xff;
+                    }
+                    _ => {
+                        let at = (next() as usize) % b.len();
+                        b[at] = next() as u8;
+                    }
+                }
+                match (decode::<TfMessage>(&b), TfMessageView::parse(&b)) {
+                    (Ok(d), Ok(v)) => {
+                        assert!(same(&v, &d), "{b:?}");
+                        decoded += 1;
+                    }
+                    (Err(_), Err(_)) => refused += 1,
+                    (d, v) => panic!("decode {:?} but view {:?} on {b:?}", d.map(|_| ()), v.map(|_| ())),
+                }
+            }
+        }
+        assert!(decoded > 1000 && refused > 1000, "{decoded} decoded, {refused} refused");
     }
 
     /// Bytes of a JointState laid out by hand from the CDR rules (not by the
@@ -743,5 +993,18 @@ mod tests {
         );
         assert_eq!(normalize_type_name("sensor_msgs/JointState"), type_names::JOINT_STATE);
         assert_eq!(normalize_type_name(type_names::JOINT_STATE), type_names::JOINT_STATE);
+        for name in [
+            "sensor_msgs/JointState",
+            "sensor_msgs/msg/JointState",
+            "sensor_msgs/srv/JointState",
+            "sensor_msgs/JointStates",
+            "sensor/JointState",
+            "JointState",
+            "sensor_msgs/msg/JointState/x",
+            "",
+        ] {
+            let want = normalize_type_name(name) == type_names::JOINT_STATE;
+            assert_eq!(is_type_name(name, type_names::JOINT_STATE), want, "{name}");
+        }
     }
 }

@@ -9,7 +9,7 @@
 //! (normally `world` or `odom`) as first resolved. A chain made only of
 //! `/tf_static` transforms gives a constant pose.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rmp_core::Se3;
@@ -51,9 +51,42 @@ pub fn stamp_or_log_time(stamp: ros_msgs::Time, log_time: u64) -> i64 {
 
 #[derive(Debug, Clone)]
 struct Edge {
-    parent: String,
+    /// The parent frame's id in [`TfTree`].
+    parent: usize,
     parent_from_child: Se3,
     is_static: bool,
+}
+
+/// Every `parent -> child` transform seen (latest value), frames named by
+/// ids so that a message that only updates known edges allocates nothing.
+#[derive(Debug, Clone, Default)]
+struct TfTree {
+    ids: HashMap<String, usize>,
+    names: Vec<String>,
+    /// By child frame id: the edge to its parent, once seen.
+    edges: Vec<Option<Edge>>,
+}
+
+impl TfTree {
+    /// The id of frame `name`, given one on first sight.
+    fn intern(&mut self, name: &str) -> usize {
+        if let Some(&id) = self.ids.get(name) {
+            return id;
+        }
+        let id = self.names.len();
+        self.ids.insert(name.to_string(), id);
+        self.names.push(name.to_string());
+        self.edges.push(None);
+        id
+    }
+
+    fn edge(&self, child: usize) -> Option<&Edge> {
+        self.edges.get(child).and_then(Option::as_ref)
+    }
+
+    fn has_edges(&self) -> bool {
+        self.edges.iter().any(Option::is_some)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -87,8 +120,13 @@ pub struct BaseSource {
     base_frame: String,
     world_frame: Option<String>,
     mode: Option<Mode>,
-    edges: HashMap<String, Edge>,
-    chain_children: HashSet<String>,
+    tree: TfTree,
+    /// The child frames (ids) on the resolved chain.
+    chain_children: Vec<usize>,
+    /// The children (ids) a message updated, with their stamps (reused).
+    updated: Vec<(usize, i64)>,
+    /// The children a chain walk passes (reused).
+    walked: Vec<usize>,
     /// The interpolated track.
     pub track: PoseTrack,
     /// Counters.
@@ -118,8 +156,10 @@ impl BaseSource {
             base_frame,
             world_frame: world_frame.map(str::to_string),
             mode: None,
-            edges: HashMap::new(),
-            chain_children: HashSet::new(),
+            tree: TfTree::default(),
+            chain_children: Vec::new(),
+            updated: Vec::new(),
+            walked: Vec::new(),
             track: PoseTrack::new(),
             stats: BaseStats::default(),
             warnings: Vec::new(),
@@ -158,13 +198,12 @@ impl BaseSource {
             .world_frame
             .as_deref()
             .map_or_else(|| "a world frame".to_string(), |w| format!("'{w}'"));
-        if self.edges.is_empty() {
+        if !self.tree.has_edges() {
             return Some(format!("no usable pose on {} (base frame '{base}')", self.topic));
         }
-        let mut seen: Vec<String> = self
-            .edges
-            .iter()
-            .map(|(child, e)| format!("{} -> {child}", e.parent))
+        let names = &self.tree.names;
+        let mut seen: Vec<String> = (self.tree.edges.iter().enumerate())
+            .filter_map(|(child, e)| e.as_ref().map(|e| format!("{} -> {}", names[e.parent], names[child])))
             .collect();
         seen.sort();
         let more = seen.len().saturating_sub(12);
@@ -236,8 +275,8 @@ impl BaseSource {
             return Ok(());
         }
         match mode {
-            Mode::Tf => match ros_msgs::decode::<ros_msgs::TfMessage>(m.data) {
-                Ok(msg) => self.on_tf(&msg, is_static, m.log_time),
+            Mode::Tf => match ros_msgs::TfMessageView::parse(m.data) {
+                Ok(msg) => self.on_tf(msg.transforms(), is_static, m.log_time),
                 Err(e) => self.note_corrupt(m, &e),
             },
             Mode::PoseStamped => match ros_msgs::decode::<ros_msgs::PoseStamped>(m.data) {
@@ -309,43 +348,47 @@ impl BaseSource {
         }
     }
 
-    fn on_tf(&mut self, msg: &ros_msgs::TfMessage, is_static: bool, log_time: u64) {
-        let mut updated: Vec<(String, i64)> = Vec::new();
-        for tr in &msg.transforms {
+    fn on_tf<'a>(
+        &mut self,
+        transforms: impl Iterator<Item = ros_msgs::TransformView<'a>>,
+        is_static: bool,
+        log_time: u64,
+    ) {
+        self.updated.clear();
+        for tr in transforms {
             let Some(pose) = pose_to_se3(&tr.transform.translation, &tr.transform.rotation) else {
                 self.stats.invalid += 1;
                 continue;
             };
-            if tr.child_frame_id.is_empty() || tr.child_frame_id == tr.header.frame_id {
+            if tr.child_frame_id.is_empty() || tr.child_frame_id == tr.frame_id {
                 self.stats.invalid += 1;
                 continue;
             }
-            let stamp = stamp_or_log_time(tr.header.stamp, log_time);
-            self.edges.insert(
-                tr.child_frame_id.clone(),
-                Edge {
-                    parent: tr.header.frame_id.clone(),
-                    parent_from_child: pose,
-                    is_static,
-                },
-            );
-            updated.push((tr.child_frame_id.clone(), stamp));
+            let stamp = stamp_or_log_time(tr.stamp, log_time);
+            let parent = self.tree.intern(tr.frame_id);
+            let child = self.tree.intern(tr.child_frame_id);
+            self.tree.edges[child] = Some(Edge {
+                parent,
+                parent_from_child: pose,
+                is_static,
+            });
+            self.updated.push((child, stamp));
         }
-        if updated.is_empty() {
+        if self.updated.is_empty() {
             return;
         }
         // Was the chain touched? (Always try while it is unresolved.)
         let resolved_before = !self.chain_children.is_empty();
-        if resolved_before && !updated.iter().any(|(c, _)| self.chain_children.contains(c)) {
+        if resolved_before && !self.updated.iter().any(|(c, _)| self.chain_children.contains(c)) {
             return;
         }
-        let Some((pose, root, all_static, children)) = self.resolve() else {
+        let Some((pose, root, all_static)) = self.resolve() else {
             return;
         };
         if self.world_frame.is_none() {
-            self.world_frame = Some(root);
+            self.world_frame = Some(self.tree.names[root].clone());
         }
-        self.chain_children = children;
+        std::mem::swap(&mut self.chain_children, &mut self.walked);
         if all_static {
             if !self.track.is_constant() && self.stats.knots == 0 {
                 self.track.set_constant(pose);
@@ -356,9 +399,8 @@ impl BaseSource {
         if self.track.is_constant() {
             return; // a chain first seen static stays so
         }
-        let t = updated
-            .iter()
-            .filter(|(c, _)| self.chain_children.contains(c) && self.edges.get(c).is_some_and(|e| !e.is_static))
+        let t = (self.updated.iter())
+            .filter(|(c, _)| self.chain_children.contains(c) && self.tree.edge(*c).is_some_and(|e| !e.is_static))
             .map(|(_, s)| *s)
             .max();
         if let Some(t) = t {
@@ -366,55 +408,72 @@ impl BaseSource {
         }
     }
 
-    /// world_from_base through the stored edges: (pose, root frame, all
-    /// static, the children on the chain). Tries the locked candidate, or
-    /// each candidate in turn and locks the first that resolves.
-    fn resolve(&mut self) -> Option<(Se3, String, bool, HashSet<String>)> {
-        let order: Vec<usize> = match self.locked {
-            Some(k) => vec![k],
-            None => (0..self.candidates.len()).collect(),
+    /// world_from_base through the stored edges: (pose, root frame id, all
+    /// static), the children on the chain left in `walked`. Tries the locked
+    /// candidate, or each candidate in turn and locks the first that resolves.
+    fn resolve(&mut self) -> Option<(Se3, usize, bool)> {
+        let order = match self.locked {
+            Some(k) => k..k + 1,
+            None => 0..self.candidates.len(),
         };
         for k in order {
             let (frame, base_from_frame) = &self.candidates[k];
-            if let Some((world_from_frame, root, all_static, children)) = self.walk(frame) {
+            let chain = Chain {
+                tree: &self.tree,
+                candidates: &self.candidates,
+                world_frame: self.world_frame.as_deref(),
+            };
+            if let Some((world_from_frame, root, all_static)) = chain.walk(frame, &mut self.walked) {
                 let pose = world_from_frame.compose(&base_from_frame.inverse());
                 if self.locked.is_none() {
                     self.locked = Some(k);
                     self.base_frame = frame.clone();
                 }
-                return Some((pose, root, all_static, children));
+                return Some((pose, root, all_static));
             }
         }
         None
     }
+}
 
-    fn walk(&self, from: &str) -> Option<(Se3, String, bool, HashSet<String>)> {
-        let mut cur = from;
+/// What a walk up the tf tree reads.
+struct Chain<'s> {
+    tree: &'s TfTree,
+    candidates: &'s [(String, Se3)],
+    world_frame: Option<&'s str>,
+}
+
+impl Chain<'_> {
+    /// world_from_frame for frame `from`: (pose, root frame id, all static),
+    /// with the children passed in `children`.
+    fn walk(&self, from: &str, children: &mut Vec<usize>) -> Option<(Se3, usize, bool)> {
+        children.clear();
+        let mut cur = *self.tree.ids.get(from)?;
         let mut acc = Se3::identity();
         let mut all_static = true;
-        let mut children = HashSet::new();
         for _ in 0..MAX_CHAIN {
-            if self.world_frame.as_deref() == Some(cur) {
-                return (!children.is_empty()).then(|| (acc, cur.to_string(), all_static, children));
+            let name = self.tree.names[cur].as_str();
+            if self.world_frame == Some(name) {
+                return (!children.is_empty()).then_some((acc, cur, all_static));
             }
             // another frame of the base body (e.g. robot_state_publisher's
             // static transform of a welded link): that frame's own chain decides
-            if cur != from && self.candidates.iter().any(|c| c.0 == cur) {
+            if name != from && self.candidates.iter().any(|c| c.0 == name) {
                 return None;
             }
-            match self.edges.get(cur) {
+            match self.tree.edge(cur) {
                 Some(edge) => {
-                    if !children.insert(cur.to_string()) {
+                    if children.contains(&cur) {
                         return None; // a cycle
                     }
+                    children.push(cur);
                     acc = edge.parent_from_child.compose(&acc);
                     all_static &= edge.is_static;
-                    cur = edge.parent.as_str();
+                    cur = edge.parent;
                 }
                 None => {
                     // the root of the tree: usable only if no world frame was asked for
-                    return (self.world_frame.is_none() && !children.is_empty())
-                        .then(|| (acc, cur.to_string(), all_static, children));
+                    return (self.world_frame.is_none() && !children.is_empty()).then_some((acc, cur, all_static));
                 }
             }
         }
@@ -441,33 +500,25 @@ mod tests {
         }
     }
 
+    /// The transforms as a `TFMessage` view gives them.
+    fn views(transforms: &[TransformStamped]) -> impl Iterator<Item = ros_msgs::TransformView<'_>> {
+        transforms.iter().map(|t| ros_msgs::TransformView {
+            stamp: t.header.stamp,
+            frame_id: &t.header.frame_id,
+            child_frame_id: &t.child_frame_id,
+            transform: t.transform,
+        })
+    }
+
     #[test]
     fn composes_the_chain_to_the_root() {
         let mut src = BaseSource::new(TF_TOPIC, "pelvis", None);
         // robot-internal transforms are ignored; world->odom static, odom->pelvis dynamic
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![tf("world", "odom", 0, 10.0)],
-            },
-            true,
-            1,
-        );
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![tf("pelvis", "left_thigh", 1, 0.1)],
-            },
-            false,
-            1,
-        );
+        src.on_tf(views(&[tf("world", "odom", 0, 10.0)]), true, 1);
+        src.on_tf(views(&[tf("pelvis", "left_thigh", 1, 0.1)]), false, 1);
         assert_eq!(src.stats.knots, 0);
         for s in 1..6 {
-            src.on_tf(
-                &ros_msgs::TfMessage {
-                    transforms: vec![tf("odom", "pelvis", s, s as f64)],
-                },
-                false,
-                1,
-            );
+            src.on_tf(views(&[tf("odom", "pelvis", s, s as f64)]), false, 1);
         }
         assert_eq!(src.world_frame(), Some("world"));
         assert_eq!(src.stats.knots, 5);
@@ -481,21 +532,9 @@ mod tests {
     #[test]
     fn static_chain_is_constant_and_world_frame_is_honoured() {
         let mut src = BaseSource::new(TF_TOPIC, "base", Some("map"));
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![tf("world", "base", 0, 1.0)],
-            },
-            true,
-            1,
-        );
+        src.on_tf(views(&[tf("world", "base", 0, 1.0)]), true, 1);
         assert!(!src.track.is_constant(), "world is not the requested map frame");
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![tf("map", "world", 0, 2.0)],
-            },
-            true,
-            1,
-        );
+        src.on_tf(views(&[tf("map", "world", 0, 2.0)]), true, 1);
         assert!(src.track.is_constant());
         match src.track.query(123) {
             crate::interp::Query::Pose(p) => assert!((p.translation.x - 3.0).abs() < 1e-12),
@@ -514,13 +553,7 @@ mod tests {
             None,
         );
         for s in 1..5 {
-            src.on_tf(
-                &ros_msgs::TfMessage {
-                    transforms: vec![tf("odom", "base_link", s, 1.0)],
-                },
-                false,
-                1,
-            );
+            src.on_tf(views(&[tf("odom", "base_link", s, 1.0)]), false, 1);
         }
         assert_eq!(src.base_frame(), "base_link");
         src.track.finish();
@@ -548,17 +581,11 @@ mod tests {
         );
         let mut t = tf("pelvis", "imu", 0, 0.0);
         t.transform.translation.z = 0.1;
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, true, 1);
+        src.on_tf(views(&[t]), true, 1);
         assert!(!src.track.is_constant());
         assert_eq!(src.world_frame(), None);
         for s in 1..5 {
-            src.on_tf(
-                &ros_msgs::TfMessage {
-                    transforms: vec![tf("odom", "pelvis", s, 2.0)],
-                },
-                false,
-                1,
-            );
+            src.on_tf(views(&[tf("odom", "pelvis", s, 2.0)]), false, 1);
         }
         assert_eq!((src.base_frame(), src.world_frame()), ("pelvis", Some("odom")));
         assert_eq!(src.stats.knots, 4);
@@ -568,13 +595,7 @@ mod tests {
     fn invalid_poses_are_counted() {
         let mut src = BaseSource::new(TF_TOPIC, "base", None);
         let mut t = tf("odom", "base", 1, f64::NAN);
-        src.on_tf(
-            &ros_msgs::TfMessage {
-                transforms: vec![t.clone()],
-            },
-            false,
-            1,
-        );
+        src.on_tf(views(&[t.clone()]), false, 1);
         t.transform.translation.x = 0.0;
         t.transform.rotation = ros_msgs::Quaternion {
             x: 0.0,
@@ -582,7 +603,7 @@ mod tests {
             z: 0.0,
             w: 0.0,
         };
-        src.on_tf(&ros_msgs::TfMessage { transforms: vec![t] }, false, 1);
+        src.on_tf(views(&[t]), false, 1);
         assert_eq!(src.stats.invalid, 2);
         assert_eq!(src.stats.knots, 0);
     }
