@@ -92,29 +92,68 @@ pub const JOINT_GAP_PERIODS: f64 = 5.0;
 
 /// A joint sample with its base pose.
 #[derive(Debug, Clone)]
-pub struct PosedSample {
+struct PosedSample {
     /// The joint sample.
-    pub js: JointSample,
+    js: JointSample,
     /// World from base at its time.
-    pub base: Se3,
+    base: Se3,
 }
 
-/// Running median of the joint-state intervals (ns).
-#[derive(Debug, Default)]
-struct Median {
-    intervals: VecDeque<i64>,
-    value: Option<f64>,
-}
-
-impl Median {
-    fn push(&mut self, dt: i64) {
-        if self.intervals.len() == 31 {
-            self.intervals.pop_front();
+impl Default for PosedSample {
+    fn default() -> Self {
+        Self {
+            js: JointSample::default(),
+            base: Se3::identity(),
         }
-        self.intervals.push_back(dt);
-        let mut v: Vec<i64> = self.intervals.iter().copied().collect();
-        v.sort_unstable();
-        self.value = Some(v[v.len() / 2] as f64);
+    }
+}
+
+/// Intervals a [`RunningMedian`] holds.
+const MEDIAN_WINDOW: usize = 31;
+
+/// Running median of the last [`MEDIAN_WINDOW`] intervals (ns), in fixed
+/// storage: pushing allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RunningMedian {
+    /// The intervals, oldest at `next` once full.
+    intervals: [i64; MEDIAN_WINDOW],
+    len: usize,
+    next: usize,
+    /// The median of the intervals held (the upper one of an even count).
+    pub(crate) value: Option<f64>,
+}
+
+impl RunningMedian {
+    /// Adds an interval, forgetting the oldest once full.
+    pub(crate) fn push(&mut self, dt: i64) {
+        self.intervals[self.next] = dt;
+        self.next = (self.next + 1) % MEDIAN_WINDOW;
+        self.len = (self.len + 1).min(MEDIAN_WINDOW);
+        let mut sorted = [0; MEDIAN_WINDOW];
+        let sorted = &mut sorted[..self.len];
+        sorted.copy_from_slice(&self.intervals[..self.len]);
+        sorted.sort_unstable();
+        self.value = Some(sorted[self.len / 2] as f64);
+    }
+}
+
+/// Kinematic samples ready for the reduction, in storage that is reused:
+/// once it has grown to the most samples ever ready at once (two), nothing
+/// is allocated.
+#[derive(Debug, Default)]
+struct ReadySamples {
+    slots: Vec<KinematicSample>,
+    len: usize,
+}
+
+impl ReadySamples {
+    /// The next slot to fill, appended to the ready ones.
+    fn next_slot(&mut self) -> &mut KinematicSample {
+        if self.len == self.slots.len() {
+            self.slots.push(KinematicSample::default());
+        }
+        self.len += 1;
+        &mut self.slots[self.len - 1]
     }
 }
 
@@ -126,15 +165,20 @@ impl Median {
 /// pose is: in the chart `log(R_here^T R_k)` at the sample, whose first and
 /// second derivatives there are the child-frame angular velocity and
 /// acceleration (never by differencing quaternion components).
+///
+/// Samples are copied into storage the differentiator keeps (three window
+/// slots and the one before), and the results are written into reused
+/// [`KinematicSample`]s: after the first few samples it allocates nothing.
 #[derive(Debug, Default)]
 pub struct Differentiator {
     window: VecDeque<PosedSample>,
     prev: Option<PosedSample>,
+    /// Slots no longer in the window, for the next samples.
+    spare: Vec<PosedSample>,
     first_done: bool,
-    period: Median,
+    period: RunningMedian,
     layout: VelocityLayout,
-    /// The samples ready, in time order (the caller drains it).
-    pub out: Vec<KinematicSample>,
+    out: ReadySamples,
 }
 
 /// Where each entry of `q` goes in `qdot`, and which entries are ball joint
@@ -169,54 +213,68 @@ impl Differentiator {
         }
     }
 
-    /// Adds the next sample (later than the last).
-    pub fn push(&mut self, s: PosedSample) {
+    /// Adds the next sample (later than the last), posed at `base`.
+    pub fn push(&mut self, js: &JointSample, base: Se3) {
         if let Some(last) = self.window.back() {
-            let dt = s.js.t - last.js.t;
+            let dt = js.t - last.js.t;
             if self.period.value.is_some_and(|p| dt as f64 > JOINT_GAP_PERIODS * p) {
                 self.flush();
             } else {
                 self.period.push(dt);
             }
         }
-        self.window.push_back(s);
+        let mut slot = self.spare.pop().unwrap_or_default();
+        slot.js.copy_from(js);
+        slot.base = base;
+        self.window.push_back(slot);
         if self.window.len() == 3 {
             let nodes: [&PosedSample; 3] = [&self.window[0], &self.window[1], &self.window[2]];
             if !self.first_done {
-                self.out.push(differentiate(&self.layout, &nodes, 0));
+                differentiate(&self.layout, &nodes, 0, self.out.next_slot());
                 self.first_done = true;
             }
-            self.out.push(differentiate(&self.layout, &nodes, 1));
-            self.prev = self.window.pop_front();
+            differentiate(&self.layout, &nodes, 1, self.out.next_slot());
+            let oldest = self.window.pop_front();
+            if let Some(old) = std::mem::replace(&mut self.prev, oldest) {
+                self.spare.push(old);
+            }
         }
     }
 
     /// Ends the current run: its last samples get one-sided differences.
     pub fn flush(&mut self) {
+        let out = &mut self.out;
         match self.window.len() {
-            1 if !self.first_done => self.out.push(differentiate(&self.layout, &[&self.window[0]], 0)),
+            1 if !self.first_done => differentiate(&self.layout, &[&self.window[0]], 0, out.next_slot()),
             2 if !self.first_done => {
                 let nodes = [&self.window[0], &self.window[1]];
-                self.out.push(differentiate(&self.layout, &nodes, 0));
-                self.out.push(differentiate(&self.layout, &nodes, 1));
+                differentiate(&self.layout, &nodes, 0, out.next_slot());
+                differentiate(&self.layout, &nodes, 1, out.next_slot());
             }
-            2 => {
-                let last = match &self.prev {
-                    Some(p) => differentiate(&self.layout, &[p, &self.window[0], &self.window[1]], 2),
-                    None => differentiate(&self.layout, &[&self.window[0], &self.window[1]], 1),
-                };
-                self.out.push(last);
-            }
+            2 => match &self.prev {
+                Some(p) => differentiate(&self.layout, &[p, &self.window[0], &self.window[1]], 2, out.next_slot()),
+                None => differentiate(&self.layout, &[&self.window[0], &self.window[1]], 1, out.next_slot()),
+            },
             _ => {}
         }
-        self.window.clear();
-        self.prev = None;
+        self.spare.extend(self.window.drain(..).chain(self.prev.take()));
         self.first_done = false;
+    }
+
+    /// The samples ready, in time order, until [`Self::clear_ready`].
+    pub fn ready(&self) -> &[KinematicSample] {
+        &self.out.slots[..self.out.len]
+    }
+
+    /// Marks the ready samples as used (their storage is kept for the next).
+    pub fn clear_ready(&mut self) {
+        self.out.len = 0;
     }
 }
 
-/// The state at `nodes[at]`: derivatives of the polynomial through the nodes.
-fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize) -> KinematicSample {
+/// The state at `nodes[at]`, written into `out`: derivatives of the
+/// polynomial through the nodes.
+fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize, out: &mut KinematicSample) {
     let here = nodes[at];
     let m = nodes.len();
     let mut ts = [0.0; 5];
@@ -234,7 +292,11 @@ fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize) -> 
         }
     };
     let nqdot = if layout.column.is_empty() { nq } else { layout.nqdot };
-    let (mut qd, mut qdd) = (vec![0.0; nqdot], vec![0.0; nqdot]);
+    let (qd, qdd) = (&mut out.qd, &mut out.qdd);
+    qd.clear();
+    qd.resize(nqdot, 0.0);
+    qdd.clear();
+    qdd.resize(nqdot, 0.0);
     let all_measured = m >= 2 && nodes.iter().all(|n| n.js.qd.is_some());
     for j in 0..nq {
         let Some(c) = column(j) else { continue };
@@ -277,32 +339,28 @@ fn differentiate(layout: &VelocityLayout, nodes: &[&PosedSample], at: usize) -> 
         v0 += xi * w[1][k];
         a0 += xi * w[2][k];
     }
-    KinematicSample {
-        log_time: here.js.log_time,
-        stamp: u64::try_from(here.js.t).unwrap_or(0),
-        q: here.js.q.clone(),
-        qd,
-        qdd,
-        base: here.base,
-        v0,
-        a0,
-    }
+    out.log_time = here.js.log_time;
+    out.stamp = u64::try_from(here.js.t).unwrap_or(0);
+    out.q.clear();
+    out.q.extend_from_slice(&here.js.q);
+    out.base = here.base;
+    out.v0 = v0;
+    out.a0 = a0;
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn posed(t_s: f64, q: Vec<f64>, x: f64) -> PosedSample {
-        PosedSample {
-            js: JointSample {
-                log_time: 0,
-                t: (t_s * 1e9) as i64,
-                q,
-                qd: None,
-            },
-            base: Se3::from_translation(nalgebra::Vector3::new(x, 0.0, 0.0)),
-        }
+    /// Pushes joint positions `q` at `t_s` seconds, the base at `x` along world x.
+    fn push(d: &mut Differentiator, t_s: f64, q: Vec<f64>, x: f64) {
+        let js = JointSample {
+            log_time: 0,
+            t: (t_s * 1e9) as i64,
+            q,
+            qd: None,
+        };
+        d.push(&js, Se3::from_translation(nalgebra::Vector3::new(x, 0.0, 0.0)));
     }
 
     /// Quadratic joint and base tracks: the window's derivatives are exact,
@@ -313,11 +371,11 @@ mod tests {
         let mut d = Differentiator::default();
         let times = [0.0, 0.01, 0.021, 0.03, 0.042, 0.05];
         for &t in &times {
-            d.push(posed(t, vec![f(t)], 0.2 * t * t));
+            push(&mut d, t, vec![f(t)], 0.2 * t * t);
         }
         d.flush();
-        assert_eq!(d.out.len(), times.len());
-        for (ks, &t) in d.out.iter().zip(&times) {
+        assert_eq!(d.ready().len(), times.len());
+        for (ks, &t) in d.ready().iter().zip(&times) {
             assert_eq!(ks.stamp, (t * 1e9) as u64);
             assert!((ks.qd[0] - (2.0 - 6.0 * t)).abs() < 1e-6, "qd at {t}: {}", ks.qd[0]);
             assert!((ks.qdd[0] + 6.0).abs() < 1e-4, "qdd at {t}: {}", ks.qdd[0]);
@@ -349,10 +407,10 @@ mod tests {
         let mut d = Differentiator::for_model(&model);
         let times = [0.0, 0.001, 0.0021, 0.003, 0.0042];
         for &t in &times {
-            d.push(posed(t, at(t), 0.0));
+            push(&mut d, t, at(t), 0.0);
         }
         d.flush();
-        for (ks, &t) in d.out.iter().zip(&times).skip(1).take(3) {
+        for (ks, &t) in d.ready().iter().zip(&times).skip(1).take(3) {
             // The body angular velocity of exp(phi(t)) is J_r(phi) phi'(t).
             let phi = w * t + a * (0.5 * t * t);
             let rate = w + a * t;
@@ -377,18 +435,18 @@ mod tests {
     fn differentiator_breaks_at_gaps_and_handles_short_runs() {
         let mut d = Differentiator::default();
         for t in [0.0, 0.01, 0.02, 0.03, 1.0, 1.01] {
-            d.push(posed(t, vec![t], 0.0));
+            push(&mut d, t, vec![t], 0.0);
         }
         d.flush();
-        assert_eq!(d.out.len(), 6);
+        assert_eq!(d.ready().len(), 6);
         // after the gap, a two-sample run: linear, no acceleration
-        assert!((d.out[4].qd[0] - 1.0).abs() < 1e-9);
-        assert_eq!(d.out[4].qdd[0], 0.0);
+        assert!((d.ready()[4].qd[0] - 1.0).abs() < 1e-9);
+        assert_eq!(d.ready()[4].qdd[0], 0.0);
         let mut d = Differentiator::default();
-        d.push(posed(0.0, vec![1.0], 0.0));
+        push(&mut d, 0.0, vec![1.0], 0.0);
         d.flush();
-        assert_eq!(d.out.len(), 1);
-        assert_eq!(d.out[0].qd[0], 0.0);
+        assert_eq!(d.ready().len(), 1);
+        assert_eq!(d.ready()[0].qd[0], 0.0);
     }
 
     #[test]

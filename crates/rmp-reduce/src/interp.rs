@@ -31,14 +31,13 @@ use std::collections::VecDeque;
 use nalgebra::{Quaternion, Rotation3, UnitQuaternion, Vector3};
 use rmp_core::Se3;
 
-use crate::diff::{fornberg_weights, MAX_NODES};
+use crate::diff::{fornberg_weights, RunningMedian, MAX_NODES};
 use crate::error::SkipReason;
 
 /// Samples at most this many pose periods outside the pose stream are extrapolated.
 pub const EXTRAPOLATE_PERIODS: f64 = 2.0;
 /// A knot interval longer than this many pose periods is a gap.
 pub const GAP_PERIODS: f64 = 4.0;
-const PERIOD_WINDOW: usize = 31;
 /// Knots used on each side of a knot for its derivatives.
 const STENCIL: usize = 2;
 
@@ -84,30 +83,12 @@ struct Knot {
     x: [f64; 7],
 }
 
-/// Running median of the last knot intervals.
-#[derive(Debug, Clone, Default)]
-struct PeriodEstimator {
-    intervals: VecDeque<i64>,
-    median: Option<f64>,
-}
-
-impl PeriodEstimator {
-    fn push(&mut self, dt: i64) {
-        if self.intervals.len() == PERIOD_WINDOW {
-            self.intervals.pop_front();
-        }
-        self.intervals.push_back(dt);
-        let mut sorted: Vec<i64> = self.intervals.iter().copied().collect();
-        sorted.sort_unstable();
-        self.median = Some(sorted[sorted.len() / 2] as f64);
-    }
-}
-
 /// A stream of timed poses, queried in non-decreasing time order.
 #[derive(Debug, Clone, Default)]
 pub struct PoseTrack {
     knots: VecDeque<Knot>,
-    period: PeriodEstimator,
+    /// The median of the last 31 knot intervals.
+    period: RunningMedian,
     finished: bool,
     constant: Option<Se3>,
     /// Poses rejected as not later than the previous one.
@@ -176,7 +157,7 @@ impl PoseTrack {
     }
 
     fn period_ns(&self) -> Option<f64> {
-        self.period.median
+        self.period.value
     }
 
     fn is_gap(&self, dt: i64) -> bool {

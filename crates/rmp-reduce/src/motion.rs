@@ -30,7 +30,7 @@ use rmp_core::algorithm::Ground;
 use rmp_core::model::RobotFormat;
 use rmp_core::{BaseKind, LoadOptions, Model, Se3};
 
-use crate::diff::{Differentiator, PosedSample};
+use crate::diff::Differentiator;
 use crate::error::{ReduceError, Result, SkipReason};
 use crate::input::grf::ForcePlates;
 use crate::input::motion::{joint_samples, ModelCoordinates, MotionInputs, MotionTable};
@@ -217,8 +217,8 @@ pub fn reduce_motion<S: Sink>(
     let mut diff = Differentiator::default();
     let (mut written, mut flight, mut failed) = (0u64, 0u64, 0u64);
     let mut first_error: Option<String> = None;
-    let mut reduce = |ready: Vec<KinematicSample>, sink: &mut S| -> Result<()> {
-        for ks in &ready {
+    let mut reduce = |ready: &[KinematicSample], sink: &mut S| -> Result<()> {
+        for ks in ready {
             match reducer.reduce(ks) {
                 Ok(mut rec) => {
                     if let Some(w) = plates.as_ref().and_then(|p| p.at(ks.stamp as f64 * 1e-9)) {
@@ -241,12 +241,13 @@ pub fn reduce_motion<S: Sink>(
         Ok(())
     };
     for (k, js) in samples.into_iter().filter(|s| in_window(&s)).enumerate() {
-        diff.push(PosedSample { js, base });
-        reduce(std::mem::take(&mut diff.out), &mut sink)?;
+        diff.push(&js, base);
+        reduce(diff.ready(), &mut sink)?;
+        diff.clear_ready();
         progress(k as u64 + 1, total as u64);
     }
     diff.flush();
-    reduce(std::mem::take(&mut diff.out), &mut sink)?;
+    reduce(diff.ready(), &mut sink)?;
     if let Some(e) = &first_error {
         warn(format!("reduction failed for some samples; first: {e}"));
     }

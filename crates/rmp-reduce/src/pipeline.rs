@@ -24,13 +24,13 @@ use std::time::{Duration, Instant};
 use rmp_core::{BaseKind, LoadOptions, Model, Se3};
 use sha2::{Digest, Sha256};
 
-use crate::diff::{Differentiator, PosedSample};
+use crate::diff::Differentiator;
 use crate::error::{ReduceError, Result, ResultExt, SkipReason};
 use crate::input::joints::{JointMerger, JointSample, Update};
 use crate::input::log::LogInput;
 use crate::input::mcap::{Flow, MsgRef, ReadFilter};
 use crate::input::motion::{is_motion_path, AngleUnit};
-use crate::input::ros_msgs::{self, normalize_type_name, type_names};
+use crate::input::ros_msgs::{self, is_type_name, normalize_type_name, type_names};
 use crate::input::tf::{self, BaseSource};
 use crate::interp::{PoseTrack, Query};
 use crate::output::{Collected, RunInfo, Sink};
@@ -186,13 +186,17 @@ struct Pipeline<'m, 'w, S> {
     merger: JointMerger,
     /// Topic indices (of the merger) whose type has been checked.
     checked_topics: Vec<bool>,
-    /// The stamp being merged: (stamp, log time, the topics that gave it).
-    open_stamp: Option<(i64, u64, Vec<usize>)>,
+    /// The stamp being merged: (stamp, log time).
+    open_stamp: Option<(i64, u64)>,
+    /// The topics that gave the open stamp.
+    open_topics: Vec<usize>,
     base: Option<BaseSource>,
     /// The topics `base` reads.
     base_topics: Vec<String>,
     fixed_track: PoseTrack,
     pending: VecDeque<JointSample>,
+    /// Samples used, their storage kept for the next ones.
+    spare: Vec<JointSample>,
     diff: Differentiator,
     reducer: Reducer<'m>,
     sink: S,
@@ -223,7 +227,7 @@ impl<S: Sink> Pipeline<'_, '_, S> {
     fn on_message(&mut self, m: MsgRef<'_>) -> Result<Flow> {
         let is_joint_state = match &self.joint_topics {
             Some(topics) => topics.contains(m.topic),
-            None => normalize_type_name(m.schema_name) == type_names::JOINT_STATE,
+            None => is_type_name(m.schema_name, type_names::JOINT_STATE),
         };
         if is_joint_state {
             self.on_joint_state(&m)?;
@@ -285,15 +289,15 @@ impl<S: Sink> Pipeline<'_, '_, S> {
         let t = tf::stamp_or_log_time(js.stamp, m.log_time);
         // one sample per stamp: a later stamp closes the open one; a topic
         // cannot give the same stamp twice, nor go back in time
-        let late = match &self.open_stamp {
-            Some((open, _, topics)) => t < *open || (t == *open && topics.contains(&topic)),
+        let late = match self.open_stamp {
+            Some((open, _)) => t < open || (t == open && self.open_topics.contains(&topic)),
             None => self.last_t.is_some_and(|last| t <= last),
         };
         if late {
             self.skip(SkipReason::NonIncreasingTimestamp);
             return Ok(());
         }
-        if self.open_stamp.as_ref().is_some_and(|(open, _, _)| t > *open) {
+        if self.open_stamp.is_some_and(|(open, _)| t > open) {
             self.close_stamp();
         }
         if let Update::Skip(reason) = self.merger.update(topic, &js, &mut *self.warn) {
@@ -309,22 +313,24 @@ impl<S: Sink> Pipeline<'_, '_, S> {
                     .context(format!("message #{} at log time {}", m.index, m.log_time)));
             }
         }
-        let (_, _, topics) = self.open_stamp.get_or_insert_with(|| (t, m.log_time, Vec::new()));
-        topics.push(topic);
+        self.open_stamp.get_or_insert((t, m.log_time));
+        self.open_topics.push(topic);
         Ok(())
     }
 
     /// The merged joint vector at the open stamp becomes a sample.
     fn close_stamp(&mut self) {
-        let Some((t, log_time, _)) = self.open_stamp.take() else {
+        let Some((t, log_time)) = self.open_stamp.take() else {
             return;
         };
-        match self.merger.sample(log_time, t) {
-            Some(sample) => {
-                self.last_t = Some(t);
-                self.pending.push_back(sample);
-            }
-            None => self.skip(SkipReason::MissingJoints),
+        self.open_topics.clear();
+        let mut sample = self.spare.pop().unwrap_or_default();
+        if self.merger.sample_into(log_time, t, &mut sample) {
+            self.last_t = Some(t);
+            self.pending.push_back(sample);
+        } else {
+            self.spare.push(sample);
+            self.skip(SkipReason::MissingJoints);
         }
     }
 
@@ -340,10 +346,11 @@ impl<S: Sink> Pipeline<'_, '_, S> {
                 break;
             };
             match answer {
-                Query::Pose(base) => self.diff.push(PosedSample { js: sample, base }),
+                Query::Pose(base) => self.diff.push(&sample, base),
                 Query::Skip(reason) => self.skip(reason.skip_reason()),
                 Query::Wait => self.skip(SkipReason::PoseLag),
             }
+            self.spare.push(sample);
             if let Some(b) = self.base.as_mut() {
                 b.track.discard_before(t);
             }
@@ -357,8 +364,7 @@ impl<S: Sink> Pipeline<'_, '_, S> {
     }
 
     fn reduce_ready(&mut self) -> Result<()> {
-        let ready = std::mem::take(&mut self.diff.out);
-        for ks in &ready {
+        for ks in self.diff.ready() {
             match self.reducer.reduce(ks) {
                 Ok(rec) => {
                     self.sink.write(&rec, &self.frame)?;
@@ -369,10 +375,11 @@ impl<S: Sink> Pipeline<'_, '_, S> {
                     if self.first_reduce_error.is_none() {
                         self.first_reduce_error = Some(format!("sample at {} ns: {e}", ks.stamp));
                     }
-                    self.skip(SkipReason::ReductionFailed);
+                    *self.skipped.entry(SkipReason::ReductionFailed).or_insert(0) += 1;
                 }
             }
         }
+        self.diff.clear_ready();
         Ok(())
     }
 }
@@ -592,9 +599,11 @@ pub fn reduce_log<S: Sink>(
         base_topics: base.as_ref().map(BaseSource::topics).unwrap_or_default(),
         checked_topics: Vec::new(),
         open_stamp: None,
+        open_topics: Vec::new(),
         base,
         fixed_track,
         pending: VecDeque::new(),
+        spare: Vec::new(),
         diff: Differentiator::for_model(&model),
         reducer: Reducer::new(&model, opts.ground_height),
         sink,

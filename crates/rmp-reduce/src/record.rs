@@ -40,6 +40,22 @@ pub struct KinematicSample {
     pub a0: Twist,
 }
 
+impl Default for KinematicSample {
+    /// No joints, at rest at the identity base pose, at time 0.
+    fn default() -> Self {
+        Self {
+            log_time: 0,
+            stamp: 0,
+            q: Vec::new(),
+            qd: Vec::new(),
+            qdd: Vec::new(),
+            base: Se3::identity(),
+            v0: Twist::zeros(),
+            a0: Twist::zeros(),
+        }
+    }
+}
+
 /// One RMP state: what `/rmp/state` and the CSV rows hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RmpRecord {

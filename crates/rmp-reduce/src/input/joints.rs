@@ -16,7 +16,7 @@ use crate::error::{ReduceError, SkipReason};
 use crate::input::ros_msgs::JointStateView;
 
 /// A decoded joint-state sample in model order.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct JointSample {
     /// Log time of the (first) message at this stamp (ns).
     pub log_time: u64,
@@ -26,6 +26,30 @@ pub struct JointSample {
     pub q: Vec<f64>,
     /// Measured velocities, if every joint's latest message had them.
     pub qd: Option<Vec<f64>>,
+}
+
+impl JointSample {
+    /// Becomes a copy of `other`, in the storage it has (no allocation once
+    /// it has held a sample as long, with velocities if `other` has them).
+    pub fn copy_from(&mut self, other: &JointSample) {
+        self.log_time = other.log_time;
+        self.t = other.t;
+        self.q.clear();
+        self.q.extend_from_slice(&other.q);
+        set_velocities(&mut self.qd, other.qd.as_deref());
+    }
+}
+
+/// `slot = velocities`, reusing the vector `slot` holds.
+fn set_velocities(slot: &mut Option<Vec<f64>>, velocities: Option<&[f64]>) {
+    match (slot.as_mut(), velocities) {
+        (Some(held), Some(v)) => {
+            held.clear();
+            held.extend_from_slice(v);
+        }
+        (None, Some(v)) => *slot = Some(v.to_vec()),
+        (_, None) => *slot = None,
+    }
 }
 
 /// One topic's name list, matched to `q` indices.
@@ -239,15 +263,20 @@ impl JointMerger {
         Ok(())
     }
 
-    /// The held joint vector as a sample at `t` (`None` until every joint
-    /// has a value).
-    pub fn sample(&self, log_time: u64, t: i64) -> Option<JointSample> {
-        self.is_complete().then(|| JointSample {
-            log_time,
-            t,
-            q: self.q.clone(),
-            qd: self.held_velocity.iter().all(|v| *v).then(|| self.qd.clone()),
-        })
+    /// The held joint vector as a sample at `t`, written into `out` (its
+    /// storage reused); `false`, and `out` untouched, until every joint has
+    /// a value.
+    pub fn sample_into(&self, log_time: u64, t: i64, out: &mut JointSample) -> bool {
+        if !self.is_complete() {
+            return false;
+        }
+        out.log_time = log_time;
+        out.t = t;
+        out.q.clear();
+        out.q.extend_from_slice(&self.q);
+        let measured = self.held_velocity.iter().all(|v| *v);
+        set_velocities(&mut out.qd, measured.then_some(self.qd.as_slice()));
+        true
     }
 }
 
@@ -283,12 +312,16 @@ mod tests {
         let first = legs_at(0.1);
         let js = JointStateView::parse(&first).unwrap();
         assert_eq!(merger.update(a, &js, &mut warn), Update::Updated);
-        assert!(merger.sample(1, 1).is_none(), "the arms are not known yet");
+        let sample = |merger: &JointMerger, log_time, t| {
+            let mut s = JointSample::default();
+            merger.sample_into(log_time, t, &mut s).then_some(s)
+        };
+        assert!(sample(&merger, 1, 1).is_none(), "the arms are not known yet");
         assert_eq!(merger.uncovered(), arms.to_vec());
         let arms_msg = message(arms, &vec![0.5; arms.len()], &[]);
         let js = JointStateView::parse(&arms_msg).unwrap();
         assert_eq!(merger.update(b, &js, &mut warn), Update::Updated);
-        let s = merger.sample(7, 2).unwrap();
+        let s = sample(&merger, 7, 2).unwrap();
         assert_eq!((s.log_time, s.t), (7, 2));
         assert!(s.q[..12].iter().all(|&x| x == 0.1) && s.q[12..].iter().all(|&x| x == 0.5));
         assert!(s.qd.is_none(), "the arms have no measured velocity");
@@ -296,7 +329,7 @@ mod tests {
         let second = legs_at(0.2);
         let js = JointStateView::parse(&second).unwrap();
         assert_eq!(merger.update(a, &js, &mut warn), Update::Updated);
-        let s = merger.sample(8, 3).unwrap();
+        let s = sample(&merger, 8, 3).unwrap();
         assert!(s.q[..12].iter().all(|&x| x == 0.2) && s.q[12..].iter().all(|&x| x == 0.5));
         // a NaN message changes nothing; a mismatched one neither
         let bad = message(legs, &[f64::NAN; 12], &[]);
@@ -311,12 +344,12 @@ mod tests {
             merger.update(a, &js, &mut warn),
             Update::Skip(SkipReason::MismatchedArrays)
         );
-        assert!(merger.sample(9, 4).unwrap().q[..12].iter().all(|&x| x == 0.2));
+        assert!(sample(&merger, 9, 4).unwrap().q[..12].iter().all(|&x| x == 0.2));
         // every joint with a velocity: measured velocities
         let arms_v = message(arms, &vec![0.6; arms.len()], &vec![1.5; arms.len()]);
         let js = JointStateView::parse(&arms_v).unwrap();
         assert_eq!(merger.update(b, &js, &mut warn), Update::Updated);
-        let qd = merger.sample(10, 5).unwrap().qd.unwrap();
+        let qd = sample(&merger, 10, 5).unwrap().qd.unwrap();
         assert!(qd[..12].iter().all(|&v| v == -0.2) && qd[12..].iter().all(|&v| v == 1.5));
         assert!(warnings.borrow().is_empty(), "{warnings:?}");
         // a joint on both topics is said once

@@ -297,6 +297,7 @@ fn read_indexed(
         let checking = CrcCheckingDecompressor {
             compression,
             expected_crc: Arc::clone(&expected_crc),
+            zstd: None,
         };
         if let Err(e) = reader.add_decompressor(checking) {
             report.damage = Some(format!("cannot set up chunk decompression: {e}"));
@@ -431,18 +432,26 @@ enum Compression {
 ///
 /// `IndexedReader` hands a decompressor the whole compressed chunk and an
 /// output buffer of the chunk's uncompressed size; the CRC to expect is set
-/// in `expected_crc` just before each chunk is inserted.
+/// in `expected_crc` just before each chunk is inserted. The zstd context is
+/// made once, for every chunk.
 struct CrcCheckingDecompressor {
     compression: Compression,
     expected_crc: Arc<AtomicU64>,
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
 }
 
 impl CrcCheckingDecompressor {
-    fn decode(&self, src: &[u8], dst: &mut [u8]) -> std::result::Result<usize, String> {
+    fn decode(&mut self, src: &[u8], dst: &mut [u8]) -> std::result::Result<usize, String> {
         match self.compression {
-            Compression::Zstd => zstd::bulk::Decompressor::new()
-                .and_then(|mut d| d.decompress_to_buffer(src, dst))
-                .map_err(|e| format!("zstd: {e}")),
+            Compression::Zstd => {
+                let context = match &mut self.zstd {
+                    Some(context) => context,
+                    None => self
+                        .zstd
+                        .insert(zstd::bulk::Decompressor::new().map_err(|e| format!("zstd: {e}"))?),
+                };
+                context.decompress_to_buffer(src, dst).map_err(|e| format!("zstd: {e}"))
+            }
             Compression::Lz4 => {
                 let mut decoder = lz4::Decoder::new(src).map_err(|e| format!("lz4: {e}"))?;
                 let mut wrote = 0;
