@@ -635,6 +635,57 @@ impl<'a> TfMessageView<'a> {
     }
 }
 
+/// A `geometry_msgs/msg/PoseStamped`, or the start of a
+/// `nav_msgs/msg/Odometry` up to its pose (as [`OdometryPose`] decodes it),
+/// read in place from its CDR bytes: nothing is copied or allocated. It
+/// parses exactly when [`decode`] of [`PoseStamped`] (or [`OdometryPose`])
+/// succeeds, and reads the same values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StampedPoseView<'a> {
+    /// The header stamp.
+    pub stamp: Time,
+    /// The header's frame id (the world frame).
+    pub frame_id: &'a str,
+    /// Odometry's child frame id (the base frame); empty for a PoseStamped.
+    pub child_frame_id: &'a str,
+    /// world_from_base.
+    pub pose: Pose,
+}
+
+impl<'a> StampedPoseView<'a> {
+    /// Reads a `PoseStamped`.
+    ///
+    /// # Errors
+    /// As [`TfMessageView::parse`].
+    pub fn parse_pose_stamped(bytes: &'a [u8]) -> Result<Self> {
+        Self::parse(bytes, false)
+    }
+
+    /// Reads an `Odometry` up to its pose (the covariance and twist that
+    /// follow are not read).
+    ///
+    /// # Errors
+    /// As [`TfMessageView::parse`].
+    pub fn parse_odometry(bytes: &'a [u8]) -> Result<Self> {
+        Self::parse(bytes, true)
+    }
+
+    fn parse(bytes: &'a [u8], odometry: bool) -> Result<Self> {
+        let mut c = CdrCursor::new(bytes)?;
+        let stamp = c.time("the stamp")?;
+        let frame_id = c.text("the frame id")?;
+        let child_frame_id = if odometry { c.text("the child frame id")? } else { "" };
+        let position = c.vector3("the position")?;
+        let orientation = c.quaternion("the orientation")?;
+        Ok(Self {
+            stamp,
+            frame_id,
+            child_frame_id,
+            pose: Pose { position, orientation },
+        })
+    }
+}
+
 /// Encodes a message as little-endian plain CDR with its encapsulation header.
 pub fn encode<T: Serialize>(value: &T) -> Result<Vec<u8>> {
     let mut out = vec![0x00, 0x01, 0x00, 0x00];
@@ -847,6 +898,86 @@ mod tests {
                 match (decode::<TfMessage>(&b), TfMessageView::parse(&b)) {
                     (Ok(d), Ok(v)) => {
                         assert!(same(&v, &d), "{b:?}");
+                        decoded += 1;
+                    }
+                    (Err(_), Err(_)) => refused += 1,
+                    (d, v) => panic!("decode {:?} but view {:?} on {b:?}", d.map(|_| ()), v.map(|_| ())),
+                }
+            }
+        }
+        assert!(decoded > 1000 && refused > 1000, "{decoded} decoded, {refused} refused");
+    }
+
+    /// The in-place pose views read what serde's decode reads, PoseStamped
+    /// and Odometry alike: on thousands of damaged messages they parse
+    /// exactly when decode succeeds, with the same values, bit for bit.
+    #[test]
+    fn stamped_pose_views_agree_with_decode() {
+        let header = Header {
+            stamp: Time { sec: 3, nanosec: 99 },
+            frame_id: "odom".into(),
+        };
+        let pose = Pose {
+            position: Vector3 {
+                x: 1.0,
+                y: -2.0,
+                z: 0.5,
+            },
+            orientation: Quaternion {
+                x: 0.1,
+                y: 0.2,
+                z: -0.3,
+                w: 0.9,
+            },
+        };
+        let stamped = PoseStamped {
+            header: header.clone(),
+            pose,
+        };
+        let odometry = Odometry {
+            header,
+            child_frame_id: "base_link".into(),
+            pose: PoseWithCovariance {
+                pose,
+                covariance: Covariance36([0.25; 36]),
+            },
+            twist: TwistWithCovariance::default(),
+        };
+        let bits = |p: &Pose| {
+            let (a, q) = (p.position, p.orientation);
+            [a.x, a.y, a.z, q.x, q.y, q.z, q.w].map(f64::to_bits)
+        };
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng
+        };
+        let (mut decoded, mut refused) = (0, 0);
+        for (good, odom) in [(encode(&stamped).unwrap(), false), (encode(&odometry).unwrap(), true)] {
+            for _ in 0..3000 {
+                let mut b = good.clone();
+                let at = (next() as usize) % b.len();
+                match next() % 3 {
+                    0 => b.truncate(at),
+                    1 => b[at] = 0xff,
+                    _ => b[at] = next() as u8,
+                }
+                let (d, v) = if odom {
+                    let d = decode::<OdometryPose>(&b).map(|m| (m.header, m.child_frame_id, m.pose));
+                    (d, StampedPoseView::parse_odometry(&b))
+                } else {
+                    let d = decode::<PoseStamped>(&b).map(|m| (m.header, String::new(), m.pose));
+                    (d, StampedPoseView::parse_pose_stamped(&b))
+                };
+                match (d, v) {
+                    (Ok((h, child, p)), Ok(v)) => {
+                        assert_eq!(
+                            (v.stamp, v.frame_id, v.child_frame_id),
+                            (h.stamp, &*h.frame_id, &*child)
+                        );
+                        assert_eq!(bits(&v.pose), bits(&p));
                         decoded += 1;
                     }
                     (Err(_), Err(_)) => refused += 1,

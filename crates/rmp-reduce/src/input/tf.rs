@@ -279,10 +279,10 @@ impl BaseSource {
                 Ok(msg) => self.on_tf(msg.transforms(), is_static, m.log_time),
                 Err(e) => self.note_corrupt(m, &e),
             },
-            Mode::PoseStamped => match ros_msgs::decode::<ros_msgs::PoseStamped>(m.data) {
+            Mode::PoseStamped => match ros_msgs::StampedPoseView::parse_pose_stamped(m.data) {
                 Ok(msg) => {
-                    let t = stamp_or_log_time(msg.header.stamp, m.log_time);
-                    self.check_frames(&msg.header.frame_id, None);
+                    let t = stamp_or_log_time(msg.stamp, m.log_time);
+                    self.check_frames(msg.frame_id, None);
                     let offset = self.candidates.first().map_or_else(Se3::identity, |c| c.1);
                     let pose =
                         pose_to_se3(&msg.pose.position, &msg.pose.orientation).map(|p| p.compose(&offset.inverse()));
@@ -290,14 +290,14 @@ impl BaseSource {
                 }
                 Err(e) => self.note_corrupt(m, &e),
             },
-            Mode::Odometry => match ros_msgs::decode::<ros_msgs::OdometryPose>(m.data) {
+            Mode::Odometry => match ros_msgs::StampedPoseView::parse_odometry(m.data) {
                 Ok(msg) => {
-                    let t = stamp_or_log_time(msg.header.stamp, m.log_time);
+                    let t = stamp_or_log_time(msg.stamp, m.log_time);
                     let found = self.candidates.iter().position(|c| c.0 == msg.child_frame_id);
-                    if let Some(k) = found {
+                    if let Some(k) = found.filter(|&k| self.base_frame != self.candidates[k].0) {
                         self.base_frame = self.candidates[k].0.clone();
                     }
-                    self.check_frames(&msg.header.frame_id, Some(&msg.child_frame_id));
+                    self.check_frames(msg.frame_id, Some(msg.child_frame_id));
                     let offset = self
                         .candidates
                         .get(found.unwrap_or(0))
