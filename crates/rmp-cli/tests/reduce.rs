@@ -27,6 +27,27 @@ fn files_in(dir: &Path) -> BTreeSet<String> {
         .collect()
 }
 
+/// SHA-256 of the demo log reduced to CSV by the binary built from commit
+/// b80be34, before the pipeline reused its buffers and read `/tf` in place.
+/// A deliberate change of the reduction's numbers changes it, with the
+/// reason in its commit.
+const DEMO_CSV_SHA256: &str = "4dbf00440d841367737c91ed8cc7873165d70dbf66d5c072348b8a03b5ce1420";
+
+/// The reduction of the demo is bit for bit the reference's: every number
+/// of every row, in the same shortest round-trip text.
+#[test]
+fn demo_csv_is_byte_identical_to_the_reference() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("demo.csv");
+    let o = run_path(&["reduce".as_ref(), demo().as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let digest: String = Sha256::digest(std::fs::read(&out).unwrap())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(digest, DEMO_CSV_SHA256);
+}
+
 /// The demo reduced to MCAP: one state per joint state, at its log time, and
 /// a scene at most 60 times a second (the default `--scene-rate`), with the CoM, mass and centroidal inertia of `rmp-core` at that
 /// sample's joints and the analytic pelvis pose (the log's /tf is at another
