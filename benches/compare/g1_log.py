@@ -5,7 +5,7 @@ and ``/tf`` (``world -> pelvis``) at ``--rate`` Hz, and ``/robot_description``.
 
     .venv/bin/python benches/compare/g1_log.py OUT.mcap [--seconds 60] [--rate 500]
 
-The throughput benchmarks (``reduce_throughput.py``) reduce such logs.
+``reduce_vs_python.py`` and ``python_pipeline.py`` reduce such logs.
 """
 
 from __future__ import annotations
