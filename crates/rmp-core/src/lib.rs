@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod algorithm;
+pub mod batch;
 pub mod error;
 mod linalg;
 pub mod model;

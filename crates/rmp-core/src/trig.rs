@@ -122,20 +122,35 @@ fn sin_cos_lanes(angles: &[f64], sin: &mut [f64], cos: &mut [f64]) {
         .chunks_exact(LANES)
         .zip(sin.chunks_exact_mut(LANES).zip(cos.chunks_exact_mut(LANES)));
     for (x, (s, c)) in &mut chunks {
-        if x.iter().all(|v| v.abs() <= REDUCTION_LIMIT) {
-            for lane in 0..LANES {
-                (s[lane], c[lane]) = sin_cos_reduced(x[lane]);
-            }
-        } else {
-            for lane in 0..LANES {
-                (s[lane], c[lane]) = sin_cos_one(x[lane]);
-            }
-        }
+        let x: &[f64; LANES] = x.try_into().unwrap_or(&[0.0; LANES]);
+        let (sin_x, cos_x) = sin_cos_array(x);
+        s.copy_from_slice(&sin_x);
+        c.copy_from_slice(&cos_x);
     }
     let done = n - n % LANES;
     for i in done..n {
         (sin[i], cos[i]) = sin_cos_one(angles[i]);
     }
+}
+
+/// `(sin x[i], cos x[i])` of a few angles side by side (lanes), each equal to
+/// [`sin_cos_one`]`(x[i])` to the bit: branch-free when every angle is within
+/// [`REDUCTION_LIMIT`], one angle at a time otherwise. Inlined into its
+/// caller, so that a caller compiled for AVX2 or AVX-512 (the batch kernels
+/// of [`crate::batch`]) runs it on those lanes.
+#[inline(always)]
+pub(crate) fn sin_cos_array<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let (mut s, mut c) = ([0.0; N], [0.0; N]);
+    if x.iter().all(|v| v.abs() <= REDUCTION_LIMIT) {
+        for lane in 0..N {
+            (s[lane], c[lane]) = sin_cos_reduced(x[lane]);
+        }
+    } else {
+        for lane in 0..N {
+            (s[lane], c[lane]) = sin_cos_one(x[lane]);
+        }
+    }
+    (s, c)
 }
 
 /// `(sin x, cos x)` of one angle, by the same kernel (libm beyond its range).

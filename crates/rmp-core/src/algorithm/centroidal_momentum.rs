@@ -121,19 +121,30 @@ pub(crate) fn centroidal_pass(
         }
         total += inertia;
     }
-    if total.mass <= 0.0 {
-        return Err(RmpError::Undefined(
-            "the robot has no mass, so no center of mass".into(),
-        ));
+    Centroidal::from_world(total, &h_o, &dh_o)
+}
+
+impl Centroidal {
+    /// From the sums of the pass about the world origin: the CRB inertia
+    /// `total`, the momentum `h_O` and its rate `dh_O/dt`, moved to the CoM.
+    ///
+    /// # Errors
+    /// [`RmpError::Undefined`] for a massless robot.
+    pub(crate) fn from_world(total: SpatialInertia, h_o: &Wrench, dh_o: &Wrench) -> Result<Self> {
+        if total.mass <= 0.0 {
+            return Err(RmpError::Undefined(
+                "the robot has no mass, so no center of mass".into(),
+            ));
+        }
+        let com = total.com();
+        Ok(Self {
+            mass: total.mass,
+            com,
+            momentum: about_point(h_o, &com),
+            rate: about_point(dh_o, &com),
+            inertia: total,
+        })
     }
-    let com = total.com();
-    Ok(Centroidal {
-        mass: total.mass,
-        com,
-        momentum: about_point(&h_o, &com),
-        rate: about_point(&dh_o, &com),
-        inertia: total,
-    })
 }
 
 /// The centroidal momentum `h_G = [k_G; l]`: angular momentum about the CoM and

@@ -117,7 +117,7 @@
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
 
-use super::centroidal_momentum::centroidal_pass;
+use super::centroidal_momentum::{centroidal_pass, Centroidal};
 use super::cop::{ContactWrench, Ground};
 use super::crb_inertia::{crb_inertia_from_kinematics, InertiaFrame};
 use super::ellipsoid::{align_degenerate_axes, moment_gap, Ellipsoid};
@@ -637,17 +637,25 @@ pub fn rmp_sample(
 ) -> Result<RmpSample> {
     ground.unit_normal()?;
     let c = centroidal_pass(model, ws, state, Some(acceleration))?;
-    let contact = ContactWrench::from_centroidal_or_flight(c.mass, &c.com, &c.rate, ground)?;
-    let inertia = c.inertia.about_point(&c.com).rotational;
-    let k = c.momentum.fixed_rows::<3>(0).into_owned();
-    let cop = contact.as_ref().map(|w| &w.cop);
-    let state = RmpState::from_centroidal(c.mass, &c.com, &inertia, Some(&k), cop, ground, previous)?;
-    Ok(RmpSample {
-        state,
-        contact,
-        momentum: c.momentum,
-        momentum_rate: c.rate,
-    })
+    RmpSample::from_centroidal(&c, ground, previous)
+}
+
+impl RmpSample {
+    /// The sample from one centroidal pass (with the rate): the contact, the
+    /// centroidal inertia `I_G` and the state.
+    pub(crate) fn from_centroidal(c: &Centroidal, ground: &Ground, previous: Option<&RmpState>) -> Result<Self> {
+        let contact = ContactWrench::from_centroidal_or_flight(c.mass, &c.com, &c.rate, ground)?;
+        let inertia = c.inertia.about_point(&c.com).rotational;
+        let k = c.momentum.fixed_rows::<3>(0).into_owned();
+        let cop = contact.as_ref().map(|w| &w.cop);
+        let state = RmpState::from_centroidal(c.mass, &c.com, &inertia, Some(&k), cop, ground, previous)?;
+        Ok(Self {
+            state,
+            contact,
+            momentum: c.momentum,
+            momentum_rate: c.rate,
+        })
+    }
 }
 
 #[cfg(test)]
