@@ -487,3 +487,47 @@ fn torque_balance_ticks_do_not_allocate() {
     );
     assert_eq!(n, 0, "torque balance ticks allocated {n} times");
 }
+
+#[test]
+fn the_batch_calls_do_not_allocate_after_the_batch_workspace() {
+    use rmp_core::batch::*;
+    let model = Model::humanoid();
+    let (nq, max) = (model.nq(), 64);
+    let mut batch = BatchWorkspace::new(&model, max);
+    let qs: Vec<f64> = (0..max * nq).map(|i| 0.1 * (i as f64 * 0.37).sin()).collect();
+    let rates: Vec<f64> = (0..max * model.nqdot())
+        .map(|i| 0.2 * (i as f64 * 0.11).cos())
+        .collect();
+    let bases: Vec<Se3> = (0..max)
+        .map(|k| rmp_core::spatial::exp_se3(&Twist::new(0.05, 0.02, 0.01 * k as f64, 0.0, 0.1, 0.7)))
+        .collect();
+    let twists = vec![Twist::new(0.1, -0.1, 0.2, 0.3, 0.0, -0.1); max];
+    let ground = Ground::default();
+    let mut sink = 0.0;
+    // Full chunks and a remainder; a sequence and independent samples.
+    for n in [max, 13] {
+        let (q, b) = (&qs[..n * nq], &bases[..n]);
+        let motion = BatchMotion {
+            q,
+            bases: b,
+            qdot: &rates[..n * model.nqdot()],
+            v0: &twists[..n],
+            qddot: &rates[..n * model.nqdot()],
+            a0: &twists[..n],
+        };
+        let count = allocations(|| {
+            forward_kinematics_batch(&model, &mut batch, q, b).unwrap();
+            sink += batch.world_from_body(n - 1, 5).translation.x;
+            sink += center_of_mass_batch(&model, &mut batch, q, b).unwrap()[n - 1].z;
+            for frame in [InertiaFrame::World, InertiaFrame::Base, InertiaFrame::Centroidal] {
+                sink += crb_inertia_batch(&model, &mut batch, q, b, frame).unwrap()[0].rotational[(0, 0)];
+            }
+            for continuity in [Continuity::Independent, Continuity::Sequence(None)] {
+                let samples = rmp_sample_batch(&model, &mut batch, &motion, &ground, continuity).unwrap();
+                sink += samples[n - 1].state.quaternion.w;
+            }
+        });
+        assert_eq!(count, 0, "heap allocations in the batch calls (N = {n})");
+    }
+    assert!(sink.is_finite());
+}
