@@ -95,6 +95,8 @@ fn benches(c: &mut Criterion) {
         black_box(ig);
     });
 
+    batch_groups(c, &cases);
+
     per_config(c, &cases, "center_of_mass", |case, ws, i| {
         let cfg = &case.configs[i];
         black_box(center_of_mass(&case.model, ws, black_box(&cfg.q), black_box(&cfg.base)).unwrap());
@@ -224,6 +226,90 @@ fn benches(c: &mut Criterion) {
     balance_tick_swing(c, &with_soles);
     balance_tick_torque(c, &with_soles);
     reduce_mcap(c);
+}
+
+/// The batch calls (`rmp_core::batch`): each iteration evaluates the case's
+/// 64 configurations, by one batch call (id `<model>`) and by the single
+/// call in a loop (id `loop/<model>`), so that the ratio of the two is
+/// measured in one run; throughput in configurations.
+fn batch_groups(c: &mut Criterion, cases: &[Case]) {
+    use rmp_core::algorithm::{rmp_sample, Ground};
+    use rmp_core::batch::{
+        crb_inertia_batch, forward_kinematics_batch, rmp_sample_batch, BatchMotion, BatchWorkspace, Continuity,
+    };
+    use rmp_core::Twist;
+    for name in ["forward_kinematics_batch", "crb_inertia_batch", "rmp_sample_batch"] {
+        let mut g = group(c, name);
+        for case in cases {
+            let (model, n) = (&case.model, case.configs.len());
+            g.throughput(criterion::Throughput::Elements(n as u64));
+            let qs: Vec<f64> = case.configs.iter().flat_map(|cfg| cfg.q.iter().copied()).collect();
+            let bases: Vec<Se3> = case.configs.iter().map(|cfg| cfg.base).collect();
+            // The rates of `reduce_mcap`'s `rmp_sample` benchmark.
+            let (qd, qdd) = (vec![0.1; n * model.nqdot()], vec![0.2; n * model.nqdot()]);
+            let twists = vec![Twist::new(0.01, -0.02, 0.03, 0.1, 0.0, 0.05); n];
+            let ground = Ground::flat(-1.0);
+            let motion = BatchMotion {
+                q: &qs,
+                bases: &bases,
+                qdot: &qd,
+                v0: &twists,
+                qddot: &qdd,
+                a0: &twists,
+            };
+            let mut batch = BatchWorkspace::new(model, n);
+            let mut ws = Workspace::new(model);
+            g.bench_function(case.id.as_str(), |b| {
+                b.iter(|| match name {
+                    "forward_kinematics_batch" => {
+                        forward_kinematics_batch(model, &mut batch, black_box(&qs), black_box(&bases)).unwrap();
+                        black_box(&batch);
+                    }
+                    "crb_inertia_batch" => {
+                        let frame = InertiaFrame::Centroidal;
+                        black_box(crb_inertia_batch(model, &mut batch, black_box(&qs), &bases, frame).unwrap());
+                    }
+                    _ => {
+                        let motion = black_box(&motion);
+                        black_box(
+                            rmp_sample_batch(model, &mut batch, motion, &ground, Continuity::Independent).unwrap(),
+                        );
+                    }
+                })
+            });
+            g.bench_function(format!("loop/{}", case.id), |b| {
+                b.iter(|| {
+                    for (k, cfg) in case.configs.iter().enumerate() {
+                        let (q, base) = (black_box(&cfg.q), black_box(&cfg.base));
+                        match name {
+                            "forward_kinematics_batch" => {
+                                forward_kinematics(model, &mut ws, q, base).unwrap();
+                                black_box(&ws.world_from_body);
+                            }
+                            "crb_inertia_batch" => {
+                                black_box(crb_inertia(model, &mut ws, q, base, InertiaFrame::Centroidal).unwrap());
+                            }
+                            _ => {
+                                let rates = k * model.nqdot()..(k + 1) * model.nqdot();
+                                let state = RobotState {
+                                    q,
+                                    base: *base,
+                                    qdot: &qd[rates.clone()],
+                                    v0: twists[k],
+                                };
+                                let acceleration = GeneralizedAcceleration {
+                                    qddot: &qdd[rates],
+                                    a0: twists[k],
+                                };
+                                black_box(rmp_sample(model, &mut ws, &state, &acceleration, &ground, None).unwrap());
+                            }
+                        }
+                    }
+                })
+            });
+        }
+        g.finish();
+    }
 }
 
 /// The case's two soles as surface contacts (the balance benchmarks').

@@ -5,7 +5,10 @@
 //! ```
 //!
 //! Algorithms: `forward_kinematics`, `crb_inertia`, `centroidal_momentum_matrix`,
-//! `com_jacobian`, `crb_inertia_jacobian`, `crb_inertia_jacobian_double_support`.
+//! `com_jacobian`, `crb_inertia_jacobian`, `crb_inertia_jacobian_double_support`,
+//! `rmp_sample` (one configuration per iteration), and the batch calls
+//! `forward_kinematics_batch`, `crb_inertia_batch`, `rmp_sample_batch`
+//! (one iteration evaluates all 64 configurations at once).
 //! Without a URDF, the shipped humanoid.
 
 use std::hint::black_box;
@@ -14,7 +17,11 @@ use std::process::ExitCode;
 use rmp_benches::Case;
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
 use rmp_core::algorithm::{centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
-use rmp_core::{Model, Workspace};
+use rmp_core::algorithm::{rmp_sample, Ground};
+use rmp_core::batch::{
+    crb_inertia_batch, forward_kinematics_batch, rmp_sample_batch, BatchMotion, BatchWorkspace, Continuity,
+};
+use rmp_core::{GeneralizedAcceleration, Model, RobotState, Se3, Twist, Workspace};
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -35,6 +42,22 @@ fn main() -> ExitCode {
     let (model, configs) = (&case.model, &case.configs);
     let mut ws = Workspace::new(model);
     let soles = case.soles.unwrap_or_default();
+    // The batch inputs: every configuration, with the rates of the `rmp_sample` benchmarks.
+    let n = configs.len();
+    let qs: Vec<f64> = configs.iter().flat_map(|c| c.q.iter().copied()).collect();
+    let bases: Vec<Se3> = configs.iter().map(|c| c.base).collect();
+    let (qd, qdd) = (vec![0.1; n * model.nqdot()], vec![0.2; n * model.nqdot()]);
+    let twists = vec![Twist::new(0.01, -0.02, 0.03, 0.1, 0.0, 0.05); n];
+    let motion = BatchMotion {
+        q: &qs,
+        bases: &bases,
+        qdot: &qd,
+        v0: &twists,
+        qddot: &qdd,
+        a0: &twists,
+    };
+    let ground = Ground::flat(-1.0);
+    let mut batch = BatchWorkspace::new(model, n);
     for i in 0..iters {
         let c = &configs[i % configs.len()];
         let (q, base) = (black_box(&c.q), black_box(&c.base));
@@ -55,6 +78,37 @@ fn main() -> ExitCode {
                 &soles,
             ))
             .is_ok(),
+            "rmp_sample" => {
+                let k = i % n;
+                let state = RobotState {
+                    q,
+                    base: *base,
+                    qdot: &qd[k * model.nqdot()..(k + 1) * model.nqdot()],
+                    v0: twists[k],
+                };
+                let acceleration = GeneralizedAcceleration {
+                    qddot: &qdd[k * model.nqdot()..(k + 1) * model.nqdot()],
+                    a0: twists[k],
+                };
+                black_box(rmp_sample(model, &mut ws, &state, &acceleration, &ground, None)).is_ok()
+            }
+            "forward_kinematics_batch" => forward_kinematics_batch(model, &mut batch, black_box(&qs), &bases).is_ok(),
+            "crb_inertia_batch" => black_box(crb_inertia_batch(
+                model,
+                &mut batch,
+                black_box(&qs),
+                &bases,
+                InertiaFrame::Centroidal,
+            ))
+            .is_ok(),
+            "rmp_sample_batch" => black_box(rmp_sample_batch(
+                model,
+                &mut batch,
+                black_box(&motion),
+                &ground,
+                Continuity::Independent,
+            ))
+            .is_ok(),
             other => {
                 eprintln!("rmp_profile: unknown algorithm '{other}'");
                 return ExitCode::FAILURE;
@@ -65,6 +119,7 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
         black_box(&ws);
+        black_box(&batch);
     }
     ExitCode::SUCCESS
 }

@@ -36,27 +36,36 @@ impl Lanes {
 
     /// Lane `l` of the result is `f(l)`.
     #[inline(always)]
-    pub(crate) fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
-        Self(std::array::from_fn(f))
-    }
-
-    #[inline(always)]
-    fn zip(self, other: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+    pub(crate) fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
         let mut out = [0.0; LANES];
         for (l, o) in out.iter_mut().enumerate() {
-            *o = f(self.0[l], other.0[l]);
+            *o = f(l);
         }
         Self(out)
     }
 }
 
-impl Add for Lanes {
-    type Output = Self;
-    #[inline(always)]
-    fn add(self, other: Self) -> Self {
-        self.zip(other, |a, b| a + b)
-    }
+/// `impl $trait for Lanes`: `$assign` lane by lane (a loop, no closure, so that
+/// it compiles into the dispatched kernel's vector instructions).
+macro_rules! lanewise {
+    ($trait:ident, $method:ident, $assign:tt) => {
+        impl $trait for Lanes {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut out = self.0;
+                for (o, b) in out.iter_mut().zip(other.0) {
+                    *o $assign b;
+                }
+                Self(out)
+            }
+        }
+    };
 }
+
+lanewise!(Add, add, +=);
+lanewise!(Sub, sub, -=);
+lanewise!(Mul, mul, *=);
 
 impl AddAssign for Lanes {
     #[inline(always)]
@@ -65,27 +74,11 @@ impl AddAssign for Lanes {
     }
 }
 
-impl Sub for Lanes {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(self, other: Self) -> Self {
-        self.zip(other, |a, b| a - b)
-    }
-}
-
-impl Mul for Lanes {
-    type Output = Self;
-    #[inline(always)]
-    fn mul(self, other: Self) -> Self {
-        self.zip(other, |a, b| a * b)
-    }
-}
-
 impl Mul<f64> for Lanes {
     type Output = Self;
     #[inline(always)]
     fn mul(self, k: f64) -> Self {
-        self.zip(Self::splat(k), |a, b| a * b)
+        self * Self::splat(k)
     }
 }
 
@@ -126,6 +119,25 @@ pub(crate) fn cross(a: &V3, b: &V3) -> V3 {
 #[inline(always)]
 pub(crate) fn dot(a: &V3, b: &V3) -> Lanes {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// `a . v` for a constant `v`, in the order of [`dot`].
+#[inline(always)]
+pub(crate) fn dot_constant(a: &V3, v: &Vector3<f64>) -> Lanes {
+    a[0] * v.x + a[1] * v.y + a[2] * v.z
+}
+
+/// Column `j` of `r`.
+#[inline(always)]
+fn column(r: &[[Lanes; 3]; 3], j: usize) -> V3 {
+    [r[0][j], r[1][j], r[2][j]]
+}
+
+/// The row `row` of a matrix times the matrix of `columns`: one row of a
+/// product, each entry summed as nalgebra's (`a_i0 b_0j + a_i1 b_1j + a_i2 b_2j`).
+#[inline(always)]
+fn row_times(row: &V3, columns: &[V3; 3]) -> V3 {
+    [dot(row, &columns[0]), dot(row, &columns[1]), dot(row, &columns[2])]
 }
 
 /// The constant vector `v` in every lane.
@@ -189,13 +201,21 @@ pub(crate) fn cross_dual(v: &T6, f: &T6) -> T6 {
 /// `a + b`, entry by entry.
 #[inline(always)]
 pub(crate) fn add6(a: &T6, b: &T6) -> T6 {
-    std::array::from_fn(|i| a[i] + b[i])
+    let mut out = *a;
+    for (o, b) in out.iter_mut().zip(b) {
+        *o += *b;
+    }
+    out
 }
 
 /// `a k`, entry by entry.
 #[inline(always)]
 pub(crate) fn scale6(a: &T6, k: Lanes) -> T6 {
-    std::array::from_fn(|i| a[i] * k)
+    let mut out = *a;
+    for o in out.iter_mut() {
+        *o = *o * k;
+    }
+    out
 }
 
 /// A rigid transform `(R, p)` per lane; `r[row][column]`.
@@ -212,7 +232,11 @@ impl LanePose {
     #[inline(always)]
     pub(crate) fn splat(t: &Se3) -> Self {
         Self {
-            r: std::array::from_fn(|i| std::array::from_fn(|j| Lanes::splat(t.rotation[(i, j)]))),
+            r: [
+                splat3(&t.rotation.row(0).transpose()),
+                splat3(&t.rotation.row(1).transpose()),
+                splat3(&t.rotation.row(2).transpose()),
+            ],
             p: splat3(&t.translation),
         }
     }
@@ -250,25 +274,29 @@ impl LanePose {
     /// `R v`, as nalgebra's matrix-vector product.
     #[inline(always)]
     pub(crate) fn rotate(&self, v: &V3) -> V3 {
-        std::array::from_fn(|i| self.r[i][0] * v[0] + self.r[i][1] * v[1] + self.r[i][2] * v[2])
+        [dot(&self.r[0], v), dot(&self.r[1], v), dot(&self.r[2], v)]
     }
 
     /// `R v` for a constant `v`.
     #[inline(always)]
     pub(crate) fn rotate_constant(&self, v: &Vector3<f64>) -> V3 {
-        std::array::from_fn(|i| self.r[i][0] * v.x + self.r[i][1] * v.y + self.r[i][2] * v.z)
+        [
+            dot_constant(&self.r[0], v),
+            dot_constant(&self.r[1], v),
+            dot_constant(&self.r[2], v),
+        ]
     }
 
     /// `self * other`, as [`Se3::compose`]: `(R1 R2, R1 p2 + p1)`.
     #[inline(always)]
     pub(crate) fn compose(&self, other: &Self) -> Self {
-        let r = std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                self.r[i][0] * other.r[0][j] + self.r[i][1] * other.r[1][j] + self.r[i][2] * other.r[2][j]
-            })
-        });
+        let columns = [column(&other.r, 0), column(&other.r, 1), column(&other.r, 2)];
         Self {
-            r,
+            r: [
+                row_times(&self.r[0], &columns),
+                row_times(&self.r[1], &columns),
+                row_times(&self.r[2], &columns),
+            ],
             p: add3(&self.rotate(&other.p), &self.p),
         }
     }
@@ -277,14 +305,15 @@ impl LanePose {
     #[inline(always)]
     pub(crate) fn inverse_compose(&self, other: &Self) -> Self {
         let d = sub3(&other.p, &self.p);
-        let r = std::array::from_fn(|i| {
-            std::array::from_fn(|j| {
-                self.r[0][i] * other.r[0][j] + self.r[1][i] * other.r[1][j] + self.r[2][i] * other.r[2][j]
-            })
-        });
+        let rows = [column(&self.r, 0), column(&self.r, 1), column(&self.r, 2)];
+        let columns = [column(&other.r, 0), column(&other.r, 1), column(&other.r, 2)];
         Self {
-            r,
-            p: std::array::from_fn(|i| self.r[0][i] * d[0] + self.r[1][i] * d[1] + self.r[2][i] * d[2]),
+            r: [
+                row_times(&rows[0], &columns),
+                row_times(&rows[1], &columns),
+                row_times(&rows[2], &columns),
+            ],
+            p: [dot(&rows[0], &d), dot(&rows[1], &d), dot(&rows[2], &d)],
         }
     }
 
@@ -320,9 +349,6 @@ pub(crate) struct LaneInertia {
     pub(crate) rotational: [Lanes; 6],
 }
 
-/// The index in [`LaneInertia::rotational`] of entry `(i, j)`.
-const SYMMETRIC: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
-
 impl LaneInertia {
     /// The inertia of nothing.
     #[inline(always)]
@@ -343,12 +369,18 @@ impl LaneInertia {
         let u = add3(&rh, &scale3(p, Lanes::splat(0.5 * m)));
         let diag = dot(p, &u) * 2.0;
         let i_bar = &inertia.rotational;
-        let ri: [[Lanes; 3]; 3] = std::array::from_fn(|i| {
-            std::array::from_fn(|k| r[i][0] * i_bar[(0, k)] + r[i][1] * i_bar[(1, k)] + r[i][2] * i_bar[(2, k)])
-        });
-        let e = |i: usize, j: usize| {
-            ri[i][0] * r[j][0] + ri[i][1] * r[j][1] + ri[i][2] * r[j][2] - (p[i] * u[j] + u[i] * p[j])
-        };
+        // R Ibar, row by row: the columns of Ibar are constant.
+        let i_columns = [
+            splat3(&i_bar.column(0).into_owned()),
+            splat3(&i_bar.column(1).into_owned()),
+            splat3(&i_bar.column(2).into_owned()),
+        ];
+        let ri = [
+            row_times(&r[0], &i_columns),
+            row_times(&r[1], &i_columns),
+            row_times(&r[2], &i_columns),
+        ];
+        let e = |i: usize, j: usize| transformed_entry(&ri, r, p, &u, i, j);
         Self {
             mass: m,
             first_moment: add3(&rh, &scale3(p, Lanes::splat(m))),
@@ -363,19 +395,17 @@ impl LaneInertia {
         }
     }
 
-    /// Entry `(i, j)` of the rotational inertia.
-    #[inline(always)]
-    fn entry(&self, i: usize, j: usize) -> Lanes {
-        self.rotational[SYMMETRIC[i][j]]
-    }
-
     /// The spatial momentum `I v = [Ibar w + h x v; m v - h x w]` (eq. 11),
     /// as [`SpatialInertia::momentum`].
     #[inline(always)]
     pub(crate) fn momentum(&self, v: &T6) -> T6 {
         let (w, lin) = (angular(v), linear(v));
-        let iw: V3 =
-            std::array::from_fn(|i| self.entry(i, 0) * w[0] + self.entry(i, 1) * w[1] + self.entry(i, 2) * w[2]);
+        let rows = [
+            [self.rotational[0], self.rotational[1], self.rotational[2]],
+            [self.rotational[1], self.rotational[3], self.rotational[4]],
+            [self.rotational[2], self.rotational[4], self.rotational[5]],
+        ];
+        let iw = [dot(&rows[0], &w), dot(&rows[1], &w), dot(&rows[2], &w)];
         let m = Lanes::splat(self.mass);
         stack(
             &add3(&iw, &cross(&self.first_moment, &lin)),
@@ -397,6 +427,12 @@ impl LaneInertia {
             rotational: Matrix3::new(e(0), e(1), e(2), e(1), e(3), e(4), e(2), e(4), e(5)),
         }
     }
+}
+
+/// Entry `(i, j)` of `R Ibar R^T - (p u^T + u p^T)` ([`SpatialInertia::transformed`]).
+#[inline(always)]
+fn transformed_entry(ri: &[V3; 3], r: &[V3; 3], p: &V3, u: &V3, i: usize, j: usize) -> Lanes {
+    dot(&ri[i], &r[j]) - (p[i] * u[j] + u[i] * p[j])
 }
 
 impl AddAssign for LaneInertia {

@@ -219,7 +219,17 @@ fn kinematics_chunk(model: &Model, chunk: &Chunk<'_>, poses: &mut [LanePose]) {
         let shape = model.joint_shape(i);
         let local = match (shape, body.coordinate) {
             (JointShape::RevoluteAxis { axis, sign }, _) => {
-                let angle = Lanes::from_fn(|l| model.body_joint_value(i, chunk.q(l)));
+                let angle = match body.coordinate {
+                    // The common case without a call: the joint is q[j].
+                    JointCoordinate::Active(j) => {
+                        let mut angle = Lanes::splat(0.0);
+                        for (l, a) in angle.0.iter_mut().enumerate() {
+                            *a = chunk.qs[chunk.config(l) * chunk.nq + j];
+                        }
+                        angle
+                    }
+                    _ => Lanes::from_fn(|l| model.body_joint_value(i, chunk.q(l))),
+                };
                 let (s, c) = crate::trig::sin_cos_array(&angle.0);
                 LanePose::revolute_about_axis(&body.parent_from_joint, axis, sign, Lanes(s), Lanes(c))
             }
@@ -236,36 +246,30 @@ fn kinematics_chunk(model: &Model, chunk: &Chunk<'_>, poses: &mut [LanePose]) {
     }
 }
 
-/// Runs `chunk_pass(chunk, poses of the chunk)` after the chunk's forward
-/// kinematics, for every chunk of the batch.
-#[inline(always)]
-fn for_each_chunk(
-    model: &Model,
-    ws: &mut BatchWorkspace,
-    qs: &[f64],
-    bases: &[Se3],
-    mut chunk_pass: impl FnMut(&Chunk<'_>, &[LanePose], &mut BatchWorkspace),
-) {
-    let (n, nb, nq) = (bases.len(), ws.bodies, model.nq());
-    let mut poses = std::mem::take(&mut ws.world_from_body);
-    for (c, chunk_poses) in poses.chunks_exact_mut(nb).take(n.div_ceil(LANES)).enumerate() {
-        let chunk = Chunk {
+impl<'a> Chunk<'a> {
+    /// Chunk `c` of the batch `(qs, bases)`.
+    #[inline(always)]
+    fn new(qs: &'a [f64], bases: &'a [Se3], nq: usize, c: usize) -> Self {
+        Self {
             qs,
             bases,
             nq,
             first: c * LANES,
-            n,
-        };
-        kinematics_chunk(model, &chunk, chunk_poses);
-        chunk_pass(&chunk, chunk_poses, ws);
+            n: bases.len(),
+        }
     }
-    ws.world_from_body = poses;
-    ws.len = n;
 }
 
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn kinematics_pass(model: &Model, ws: &mut BatchWorkspace, qs: &[f64], bases: &[Se3]) {
-    for_each_chunk(model, ws, qs, bases, |_, _, _| {});
+    // Each pass loops over the chunks itself (no closure: a closure would
+    // not be inlined into the dispatched code).
+    let nb = ws.bodies;
+    for c in 0..bases.len().div_ceil(LANES) {
+        let chunk = Chunk::new(qs, bases, model.nq(), c);
+        kinematics_chunk(model, &chunk, &mut ws.world_from_body[c * nb..(c + 1) * nb]);
+    }
+    ws.len = bases.len();
 }
 
 /// Forward kinematics of `N = bases.len()` configurations: every body pose
@@ -303,7 +307,11 @@ pub fn forward_kinematics_batch(model: &Model, ws: &mut BatchWorkspace, qs: &[f6
 
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn first_moment_pass(model: &Model, ws: &mut BatchWorkspace, qs: &[f64], bases: &[Se3]) {
-    for_each_chunk(model, ws, qs, bases, |chunk, poses, ws| {
+    let nb = ws.bodies;
+    for c in 0..bases.len().div_ceil(LANES) {
+        let chunk = Chunk::new(qs, bases, model.nq(), c);
+        let poses = &mut ws.world_from_body[c * nb..(c + 1) * nb];
+        kinematics_chunk(model, &chunk, poses);
         // sum_i m_i T_i c_i = sum_i (R_i h_i + m_i p_i), added in that order.
         let mut sum = [Lanes::splat(0.0); 3];
         for (body, t) in model.bodies().iter().zip(poses) {
@@ -314,7 +322,8 @@ fn first_moment_pass(model: &Model, ws: &mut BatchWorkspace, qs: &[f64], bases: 
             let l = k - chunk.first;
             ws.com[k] = Vector3::new(sum[0].0[l], sum[1].0[l], sum[2].0[l]) / model.total_mass();
         }
-    });
+    }
+    ws.len = bases.len();
 }
 
 /// The CoM `r_G = (1/M) sum_i m_i T_i c_i` (world) of `N = bases.len()`
@@ -341,7 +350,12 @@ pub fn center_of_mass_batch<'w>(
 
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn inertia_pass(model: &Model, ws: &mut BatchWorkspace, qs: &[f64], bases: &[Se3], base_frame: bool) {
-    for_each_chunk(model, ws, qs, bases, |chunk, poses, ws| {
+    let nb = ws.bodies;
+    for c in 0..bases.len().div_ceil(LANES) {
+        let chunk = Chunk::new(qs, bases, model.nq(), c);
+        let poses = &mut ws.world_from_body[c * nb..(c + 1) * nb];
+        kinematics_chunk(model, &chunk, poses);
+        let poses = &*poses;
         // I = sum_i Ad*_{X_i^-1} I_i Ad_{X_i^-1} (eq. 12), X_i = T_i (world)
         // or G_i = T0^-1 T_i (base).
         let mut sum = LaneInertia::zero();
@@ -355,7 +369,8 @@ fn inertia_pass(model: &Model, ws: &mut BatchWorkspace, qs: &[f64], bases: &[Se3
         for k in chunk.configs() {
             ws.inertia[k] = sum.lane(k - chunk.first);
         }
-    });
+    }
+    ws.len = bases.len();
 }
 
 /// The CRB inertia `I = sum_i Ad*_{T_i^-1} I_i Ad_{T_i^-1}` (eq. 12) in
@@ -473,19 +488,12 @@ pub enum Continuity<'a> {
 #[inline(always)]
 fn momentum_chunk(
     model: &Model,
-    ws: &mut BatchWorkspace,
+    (world_twist, world_acceleration): (&mut [T6], &mut [T6]),
     chunk: &Chunk<'_>,
     poses: &[LanePose],
     motion: &BatchMotion<'_>,
 ) -> (LaneInertia, T6, T6) {
     let nqdot = model.nqdot();
-    let rates = |l: usize| {
-        let k = chunk.config(l);
-        (
-            &motion.qdot[k * nqdot..(k + 1) * nqdot],
-            &motion.qddot[k * nqdot..(k + 1) * nqdot],
-        )
-    };
     let mut total = LaneInertia::zero();
     let mut h_o = [Lanes::splat(0.0); 6];
     let mut dh_o = [Lanes::splat(0.0); 6];
@@ -517,32 +525,45 @@ fn momentum_chunk(
                 let mut qd = Lanes::splat(0.0);
                 let mut qdd = Lanes::splat(0.0);
                 let mut moving = false;
-                for l in 0..LANES {
-                    let (qdot, qddot) = rates(l);
-                    if let Some((col, factor, bias)) = model.body_column_bias(k, chunk.q(l), qdot) {
-                        qd.0[l] = factor * qdot[col];
-                        qdd.0[l] = factor * qddot[col] + bias;
-                        moving = true;
+                if let JointCoordinate::Active(j) = body.coordinate {
+                    // Model::body_column_bias of a joint of q, without the call: its
+                    // column, rate factor 1 and bias 0.
+                    let col = model.velocity_index(j);
+                    for l in 0..LANES {
+                        let row = chunk.config(l) * nqdot;
+                        qd.0[l] = 1.0 * motion.qdot[row + col];
+                        qdd.0[l] = 1.0 * motion.qddot[row + col] + 0.0;
+                    }
+                    moving = true;
+                } else {
+                    for l in 0..LANES {
+                        let rates = chunk.config(l) * nqdot..(chunk.config(l) + 1) * nqdot;
+                        let (qdot, qddot) = (&motion.qdot[rates.clone()], &motion.qddot[rates]);
+                        if let Some((col, factor, bias)) = model.body_column_bias(k, chunk.q(l), qdot) {
+                            qd.0[l] = factor * qdot[col];
+                            qdd.0[l] = factor * qddot[col] + bias;
+                            moving = true;
+                        }
                     }
                 }
                 if moving {
-                    let v = lanes::add6(&ws.world_twist[p], &lanes::scale6(&s, qd));
-                    let relative_to = &ws.world_twist[model.joint_parent(k).unwrap_or(p)];
+                    let v = lanes::add6(&world_twist[p], &lanes::scale6(&s, qd));
+                    let relative_to = &world_twist[model.joint_parent(k).unwrap_or(p)];
                     let a = lanes::add6(
                         &lanes::add6(
-                            &ws.world_acceleration[p],
+                            &world_acceleration[p],
                             &lanes::scale6(&lanes::ad_apply(relative_to, &s), qd),
                         ),
                         &lanes::scale6(&s, qdd),
                     );
                     (v, a)
                 } else {
-                    (ws.world_twist[p], ws.world_acceleration[p])
+                    (world_twist[p], world_acceleration[p])
                 }
             }
         };
-        ws.world_twist[k] = v;
-        ws.world_acceleration[k] = a;
+        world_twist[k] = v;
+        world_acceleration[k] = a;
         // I_k^w (eq. 10), h_k = I_k^w V_k (eq. 11), d/dt h_k = I_k^w A_k + V_k x* h_k.
         let inertia = LaneInertia::transformed(&body.inertia, t);
         let h_k = inertia.momentum(&v);
@@ -553,7 +574,8 @@ fn momentum_chunk(
     (total, h_o, dh_o)
 }
 
-/// The outcome of the momentum pass: the failing configuration, if any.
+/// The momentum pass, then each configuration's [`RmpSample`]; stops at the
+/// first failing configuration.
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn sample_pass(
     model: &Model,
@@ -562,34 +584,28 @@ fn sample_pass(
     ground: &Ground,
     continuity: Continuity<'_>,
 ) -> Result<()> {
-    let mut failed = None;
     ws.samples.clear();
-    for_each_chunk(model, ws, motion.q, motion.bases, |chunk, poses, ws| {
-        if failed.is_some() {
-            return;
-        }
-        let (total, h_o, dh_o) = momentum_chunk(model, ws, chunk, poses, motion);
+    let nb = ws.bodies;
+    for c in 0..motion.bases.len().div_ceil(LANES) {
+        let chunk = Chunk::new(motion.q, motion.bases, model.nq(), c);
+        let poses = &mut ws.world_from_body[c * nb..(c + 1) * nb];
+        kinematics_chunk(model, &chunk, poses);
+        let rates = (&mut ws.world_twist[..], &mut ws.world_acceleration[..]);
+        let (total, h_o, dh_o) = momentum_chunk(model, rates, &chunk, poses, motion);
         for k in chunk.configs() {
             let l = k - chunk.first;
-            let sample =
-                Centroidal::from_world(total.lane(l), &lanes::twist_lane(&h_o, l), &lanes::twist_lane(&dh_o, l))
-                    .and_then(|c| {
-                        let previous = match continuity {
-                            Continuity::Independent => None,
-                            Continuity::Sequence(first) => ws.samples.last().map(|s| &s.state).or(first),
-                        };
-                        RmpSample::from_centroidal(&c, ground, previous)
-                    });
-            match sample {
-                Ok(s) => ws.samples.push(s),
-                Err(e) => {
-                    failed = Some(at_config(k, e));
-                    return;
-                }
-            }
+            let c = Centroidal::from_world(total.lane(l), &lanes::twist_lane(&h_o, l), &lanes::twist_lane(&dh_o, l))
+                .map_err(|e| at_config(k, e))?;
+            let previous = match continuity {
+                Continuity::Independent => None,
+                Continuity::Sequence(first) => ws.samples.last().map(|s| &s.state).or(first),
+            };
+            let sample = RmpSample::from_centroidal(&c, ground, previous).map_err(|e| at_config(k, e))?;
+            ws.samples.push(sample);
         }
-    });
-    failed.map_or(Ok(()), Err)
+    }
+    ws.len = motion.bases.len();
+    Ok(())
 }
 
 /// The RMP sample of `N = motion.bases.len()` states (what
