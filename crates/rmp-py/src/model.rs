@@ -12,6 +12,7 @@ use numpy::{PyArray1, PyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError};
 use pyo3::prelude::*;
 use rmp_core::algorithm::{self, InertiaFrame};
+use rmp_core::batch::{self, BatchWorkspace};
 use rmp_core::{BaseKind, GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Workspace};
 
 use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
@@ -209,15 +210,76 @@ impl PyModel {
             })
         })?;
         if let Some((i, e)) = failed {
-            let err = crate::errors::to_py(e);
-            let msg = format!("sample {i}: {}", err.value(py));
-            return Err(if err.is_instance_of::<crate::errors::UndefinedError>(py) {
-                crate::errors::UndefinedError::new_err(msg)
-            } else {
-                InputError::new_err(msg)
-            });
+            return Err(sample_error(py, i, e));
         }
         Ok(out)
+    }
+
+    /// Runs `f(model, batch workspace, qs, bases, out)` on chunks of up to
+    /// [`BATCH_CHUNK`] configurations (`rmp_core::batch`: the configurations
+    /// of a chunk side by side in vector lanes), the chunks in parallel
+    /// (rayon, one batch workspace per worker) with the GIL released; `out`
+    /// is the chunk's `width` outputs per configuration. The results are the
+    /// single calls' to the bit. When a chunk fails, its configurations are
+    /// rerun one at a time with `single`, so that the error raised names the
+    /// first failing sample, as [`PyModel::run_batch`]'s does.
+    fn run_chunked<F, G>(
+        &self,
+        py: Python<'_>,
+        q: &[f64],
+        bases: &[Se3],
+        width: usize,
+        f: F,
+        single: G,
+    ) -> PyResult<Vec<f64>>
+    where
+        F: Fn(&Model, &mut BatchWorkspace, &[f64], &[Se3], &mut [f64]) -> Result<(), RmpError> + Sync + Send,
+        G: Fn(&Model, &mut Workspace, &[f64], &Se3, &mut [f64]) -> Result<(), RmpError> + Sync + Send,
+    {
+        use rayon::prelude::*;
+        let (model, nq, n) = (&self.model, self.model.nq(), bases.len());
+        let rows = |range: std::ops::Range<usize>| {
+            if nq == 0 {
+                &[][..]
+            } else {
+                &q[range.start * nq..range.end * nq]
+            }
+        };
+        let chunk = |c: usize| c * BATCH_CHUNK..(c * BATCH_CHUNK + BATCH_CHUNK).min(n);
+        let mut out = vec![0.0; n * width];
+        let run = |ws: &mut BatchWorkspace, c: usize, o: &mut [f64]| {
+            let range = chunk(c);
+            f(model, ws, rows(range.clone()), &bases[range], o).map_err(|e| (c, e))
+        };
+        let failed = py.detach(|| {
+            guard(|| {
+                let chunk_out = (BATCH_CHUNK * width).max(1);
+                // One thread (or one chunk): a plain loop, without waking the pool.
+                let result = if rayon::current_num_threads() == 1 || n <= BATCH_CHUNK {
+                    let mut ws = BatchWorkspace::new(model, BATCH_CHUNK.min(n));
+                    out.chunks_mut(chunk_out)
+                        .enumerate()
+                        .try_for_each(|(c, o)| run(&mut ws, c, o))
+                } else {
+                    out.par_chunks_mut(chunk_out)
+                        .enumerate()
+                        .try_for_each_init(|| BatchWorkspace::new(model, BATCH_CHUNK), |ws, (c, o)| run(ws, c, o))
+                };
+                let Err((c, batch_error)) = result else { return Ok(None) };
+                let mut ws = Workspace::new(model);
+                let mut scratch = vec![0.0; width];
+                for k in chunk(c) {
+                    if let Err(e) = single(model, &mut ws, rows(k..k + 1), &bases[k], &mut scratch) {
+                        return Ok(Some((k, e)));
+                    }
+                }
+                Ok(Some((chunk(c).start, batch_error)))
+            })
+        })?;
+        match failed {
+            Some((i, e)) => Err(sample_error(py, i, e)),
+            None => Ok(out),
+        }
     }
 
     fn q(&self, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
@@ -362,6 +424,22 @@ fn ground(
     g.height = height;
     g.unit_normal().map_err(crate::errors::to_py)?;
     Ok(g)
+}
+
+/// Configurations per call of `rmp_core::batch` in the batch methods (the
+/// share of a parallel worker).
+const BATCH_CHUNK: usize = 64;
+
+/// The error of sample `i` of a batch call: `UndefinedError` or `ValueError`
+/// with the message `sample i: ...`.
+fn sample_error(py: Python<'_>, i: usize, e: RmpError) -> PyErr {
+    let err = crate::errors::to_py(e);
+    let msg = format!("sample {i}: {}", err.value(py));
+    if err.is_instance_of::<crate::errors::UndefinedError>(py) {
+        crate::errors::UndefinedError::new_err(msg)
+    } else {
+        InputError::new_err(msg)
+    }
 }
 
 pub(crate) fn parse_frame(frame: &str) -> PyResult<InertiaFrame> {
@@ -1343,8 +1421,10 @@ impl PyModel {
 
     // ---- batch ---------------------------------------------------------
 
-    /// :meth:`com` for ``N`` configurations at once, in parallel with the GIL
-    /// released.
+    /// :meth:`com` for ``N`` configurations at once, equal to the bit to
+    /// :meth:`com` of each: the configurations go through the kinematic tree
+    /// side by side in vector lanes (``rmp_core::batch``), in chunks of 64,
+    /// the chunks in parallel, with the GIL released.
     ///
     /// Args:
     ///     Q: joint vectors, shape ``(N, nq)``.
@@ -1361,15 +1441,23 @@ impl PyModel {
         bases: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (q, poses) = self.batch_inputs(Q, bases)?;
-        let out = self.run_batch(py, &q, &poses, 3, |m, ws, qi, base, o| {
+        let batch = |m: &Model, ws: &mut BatchWorkspace, qs: &[f64], b: &[Se3], o: &mut [f64]| {
+            for (o, com) in o.chunks_exact_mut(3).zip(batch::center_of_mass_batch(m, ws, qs, b)?) {
+                o.copy_from_slice(com.as_slice());
+            }
+            Ok(())
+        };
+        let out = self.run_chunked(py, &q, &poses, 3, batch, |m, ws, qi, base, o| {
             o.copy_from_slice(algorithm::center_of_mass(m, ws, qi, base)?.as_slice());
             Ok(())
         })?;
         crate::convert::reshape2(py, out, poses.len(), 3)
     }
 
-    /// :meth:`crb_inertia` for ``N`` configurations at once (parallel, GIL
-    /// released): shape ``(N, 6, 6)``.
+    /// :meth:`crb_inertia` for ``N`` configurations at once, equal to the
+    /// bit to :meth:`crb_inertia` of each (side by side in vector lanes,
+    /// chunks of 64 in parallel, GIL released, as :meth:`com_batch`): shape
+    /// ``(N, 6, 6)``.
     ///
     /// Args:
     ///     Q: ``(N, nq)``; bases: ``(N, 4, 4)`` or ``(4, 4)``; frame: as :meth:`crb_inertia`.
@@ -1384,7 +1472,16 @@ impl PyModel {
     ) -> PyResult<Bound<'py, numpy::PyArray3<f64>>> {
         let frame = parse_frame(frame)?;
         let (q, poses) = self.batch_inputs(Q, bases)?;
-        let out = self.run_batch(py, &q, &poses, 36, |m, ws, qi, base, o| {
+        let batch = |m: &Model, ws: &mut BatchWorkspace, qs: &[f64], b: &[Se3], o: &mut [f64]| {
+            for (o, inertia) in o
+                .chunks_exact_mut(36)
+                .zip(batch::crb_inertia_batch(m, ws, qs, b, frame)?)
+            {
+                crate::convert::write_row_major(&inertia.matrix(), o);
+            }
+            Ok(())
+        };
+        let out = self.run_chunked(py, &q, &poses, 36, batch, |m, ws, qi, base, o| {
             let mat = algorithm::crb_inertia(m, ws, qi, base, frame)?.matrix();
             crate::convert::write_row_major(&mat, o);
             Ok(())
@@ -1393,7 +1490,8 @@ impl PyModel {
     }
 
     /// :meth:`crb_inertia_jacobian` for ``N`` configurations at once
-    /// (parallel, GIL released): ``(N, 9, 6 + nq)`` without contacts, else
+    /// (one :meth:`crb_inertia_jacobian` call per configuration, in
+    /// parallel, GIL released): ``(N, 9, 6 + nq)`` without contacts, else
     /// ``(N, 9, nq)``.
     ///
     /// Args:

@@ -1,11 +1,13 @@
 """Batch variants: ``(N, nq)`` and ``(N, 4, 4)`` in, the single-call
 results stacked out, computed in parallel with the GIL released."""
 
+import os
 import threading
 
 import numpy as np
 import pytest
 
+import rmp
 from oracle import random_base
 
 
@@ -107,3 +109,40 @@ def test_batch_runs_with_gil_released(talos, rng):
         stop.set()
         t.join()
     assert len(ticks) > 3
+
+
+WALKER = os.path.join(os.path.dirname(__file__), "..", "..", "rmp-core", "tests", "data", "ball_walker.xml")
+
+
+def random_walker_q(model, rng):
+    """Random coordinates, each ball joint's four a random unit quaternion."""
+    q = rng.uniform(-1.0, 1.0, size=model.nq)
+    for k, name in enumerate(model.joint_names):
+        if name.endswith("_qw"):
+            q[k : k + 4] /= np.linalg.norm(q[k : k + 4])
+    return q
+
+
+@pytest.mark.parametrize("n", [1, 64, 200])
+def test_batch_equals_the_per_configuration_calls_over_several_chunks(robot, rng, n):
+    """Beyond one chunk of 64 (200 = three chunks and a remainder of 8, run
+    in parallel), every row is the single call's, to the bit."""
+    qs, bases = make_batch(robot, rng, n)
+    m = robot.model
+    assert np.array_equal(m.com_batch(qs, bases), np.array([m.com(q, b) for q, b in zip(qs, bases)]))
+    for frame in ["world", "base", "centroidal"]:
+        ref = np.array([m.crb_inertia(q, b, frame=frame) for q, b in zip(qs, bases)])
+        assert np.array_equal(m.crb_inertia_batch(qs, bases, frame=frame), ref)
+
+
+def test_batch_of_a_ball_joint_model_and_the_failing_sample_named(rng):
+    model = rmp.Model.from_mjcf(WALKER)
+    qs = np.array([random_walker_q(model, rng) for _ in range(150)])
+    bases = np.array([random_base(rng) for _ in range(150)])
+    assert np.array_equal(model.com_batch(qs, bases), np.array([model.com(q, b) for q, b in zip(qs, bases)]))
+    ref = np.array([model.crb_inertia(q, b, frame="centroidal") for q, b in zip(qs, bases)])
+    assert np.array_equal(model.crb_inertia_batch(qs, bases, frame="centroidal"), ref)
+    # A quaternion of norm 2 in sample 130 (the third chunk): that sample is named.
+    qs[130, :4] *= 2.0
+    with pytest.raises(ValueError, match=r"^sample 130: .*unit quaternion"):
+        model.com_batch(qs, bases)

@@ -494,13 +494,16 @@ class Model:
 
     # ---- batch ----------------------------------------------------------
     def com_batch(self, Q: ArrayLike, bases: ArrayLike) -> FloatArray:
-        """:meth:`com` for ``N`` configurations, in parallel with the GIL
-        released: ``Q`` ``(N, nq)``, ``bases`` ``(N, 4, 4)`` or one ``(4, 4)``;
-        returns ``(N, 3)``."""
+        """:meth:`com` for ``N`` configurations, equal to the bit to :meth:`com`
+        of each: ``Q`` ``(N, nq)``, ``bases`` ``(N, 4, 4)`` or one ``(4, 4)``;
+        returns ``(N, 3)``. The configurations go through the kinematic tree
+        side by side in vector lanes (``rmp_core::batch``), in chunks of 64,
+        the chunks in parallel, with the GIL released."""
 
     def crb_inertia_batch(self, Q: ArrayLike, bases: ArrayLike, frame: _InertiaFrameName = "world") -> FloatArray:
-        """:meth:`crb_inertia` for ``N`` configurations (parallel, GIL
-        released): ``(N, 6, 6)``."""
+        """:meth:`crb_inertia` for ``N`` configurations, equal to the bit to
+        :meth:`crb_inertia` of each (vector lanes, chunks of 64 in parallel,
+        GIL released, as :meth:`com_batch`): ``(N, 6, 6)``."""
 
     def crb_inertia_jacobian_batch(
         self,
@@ -509,7 +512,8 @@ class Model:
         contacts: Union[None, str, Sequence[str]] = None,
         frame: _InertiaFrameName = "world",
     ) -> FloatArray:
-        """:meth:`crb_inertia_jacobian` for ``N`` configurations (parallel, GIL
+        """:meth:`crb_inertia_jacobian` for ``N`` configurations (one
+        :meth:`crb_inertia_jacobian` per configuration, in parallel, GIL
         released): ``(N, 9, 6 + nq)`` without contacts, else ``(N, 9, nq)``."""
 
 @final
