@@ -16,8 +16,13 @@
 # fuzz/artifacts/TARGET/. Keep it as tests/fuzz-regressions/TARGET/NAME and fix
 # it; the hostile_inputs tests replay that directory in the normal suite.
 #
-# Prints one line per target (runs, seconds, result) and exits 1 if any target
-# failed.
+# Prints one line per target (runs, seconds, CPU seconds, libFuzzer's final
+# cov: and ft:, how long before the end the last new coverage came, result)
+# and exits 1 if any target failed; each run's log, every line stamped with
+# the Unix time, is kept as fuzz/artifacts/TARGET/last-run.log.
+#
+# The mjcf corpus is also seeded from gymnasium's and dm_control's MJCF files
+# when the Python environment has them ($VIRTUAL_ENV, else .venv).
 set -uo pipefail
 
 secs="${1:-60}"
@@ -49,8 +54,10 @@ seed() {
             cp -n "$root/crates/rmp-core/models/humanoid.urdf" "$dir"/ 2>/dev/null
             for f in "$root"/crates/rmp-py/tests/data/*.urdf; do [ -f "$f" ] && cp -n "$f" "$dir"/; done ;;
         mjcf)
-            # gymnasium's MJCF robots, when the test venv has them
-            for f in "$root"/.venv/lib/python3*/site-packages/gymnasium/envs/mujoco/assets/*.xml; do
+            # rmp's MJCF test models; gymnasium's and dm_control's, when the venv has them
+            for f in "$root"/crates/rmp-core/tests/data/*.xml \
+                "${VIRTUAL_ENV:-$root/.venv}"/lib/python3*/site-packages/gymnasium/envs/mujoco/assets/*.xml \
+                "${VIRTUAL_ENV:-$root/.venv}"/lib/python3*/site-packages/dm_control/suite/*.xml; do
                 [ -f "$f" ] && cp -n "$f" "$dir"/
             done ;;
         reduce)
@@ -61,29 +68,43 @@ seed() {
 
 failed=0
 summary=()
+# Prefixes each line with the Unix time, so that the log tells when coverage last grew.
+stamp() {
+    local line
+    while IFS= read -r line; do printf '%(%s)T %s\n' -1 "$line"; done
+}
+
 for t in "${targets[@]}"; do
     seed "$t"
-    log="$(mktemp)"
     mkdir -p "artifacts/$t"
-    nice -n 10 cargo +nightly fuzz run "$t" "corpus/$t" -- \
-        -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
-        -print_final_stats=1 >"$log" 2>&1
-    rc=$?
+    log="artifacts/$t/last-run.log"
+    cpu="$(mktemp)"
+    start="$(date +%s)"
+    { TIMEFORMAT='%U %S'; time {
+        nice -n 10 cargo +nightly fuzz run "$t" "corpus/$t" -- \
+            -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
+            -print_final_stats=1 2>&1 | stamp >"$log"
+        echo "${PIPESTATUS[0]}" >"$cpu.rc"
+    }; } 2>"$cpu"
+    rc="$(cat "$cpu.rc")"
+    end="$(date +%s)"
+    cpu_s="$(awk '{printf "%.0f", $1 + $2}' "$cpu")"
+    rm -f "$cpu" "$cpu.rc"
     runs="$(grep -oE 'Done [0-9]+ runs' "$log" | grep -oE '[0-9]+' | tail -1)"
     [ -z "$runs" ] && runs="$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$' | tail -1)"
-    cov="$(grep -oE 'cov: [0-9]+' "$log" | tail -1)"
+    cov="$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$log" | tail -1)"
+    last_new="$(grep -E '[[:space:]]NEW[[:space:]]' "$log" | tail -1 | cut -d' ' -f1)"
+    since="${last_new:+last new coverage $((end - last_new)) s before the end}"
     if [ "$rc" -eq 0 ]; then
         result="ok"
     else
-        result="FAILED (exit $rc): $(grep -E '^(==[0-9]+==ERROR|SUMMARY|thread .* panicked)' "$log" | head -2 | tr '\n' ' ')"
-        result="$result; input: $(grep -oE 'artifacts/[^ ]+' "$log" | tail -1)"
+        result="FAILED (exit $rc): $(grep -E '(==[0-9]+==ERROR|SUMMARY|thread .* panicked)' "$log" | head -2 | cut -d' ' -f2- | tr '\n' ' ')"
+        result="$result; input: $(grep -oE 'artifacts/[^ ]+' "$log" | grep -v last-run | tail -1)"
         failed=1
-        cp "$log" "artifacts/$t/last-run.log"
     fi
-    line="$t: ${runs:-?} runs in ${secs} s, ${cov:-cov: ?}, corpus $(ls "corpus/$t" | wc -l) inputs: $result"
+    line="$t: ${runs:-?} runs in $((end - start)) s ($cpu_s s CPU), ${cov:-cov: ?}, ${since:-no new coverage}, corpus $(ls "corpus/$t" | wc -l) inputs: $result"
     echo "$line"
     summary+=("$line")
-    rm -f "$log"
 done
 
 echo "---- fuzz summary (${secs} s per target)"

@@ -469,6 +469,89 @@ fn base_choice() {
     assert_eq!(m.joint_names().collect::<Vec<_>>(), ["joint0"]);
 }
 
+/// Free top-level bodies beside the robot (props: a ball, a target) are left
+/// out with a warning naming each; the robot is the free body with the most
+/// bodies, whatever its place; ids of unnamed bodies and joints stay MuJoCo's.
+#[test]
+fn free_props_beside_the_robot_are_left_out() {
+    let xml = world(
+        r#"<geom type="plane" size="5 5 0.1"/>
+        <body name="ball" pos="1 0 0.1"><freejoint name="ball_root"/><geom size="0.1" mass="0.5"/></body>
+        <body name="robot" pos="0 0 1"><freejoint/><geom size="0.1" mass="3"/>
+          <body><joint axis="0 1 0"/><geom size="0.05" mass="1"/></body></body>
+        <body name="target"><freejoint/><geom size="0.1" mass="9"/><body name="target_arm"><geom size="0.1"/></body></body>"#,
+    );
+    let m = load(&xml);
+    assert_eq!(
+        (m.base_kind(), m.bodies()[0].name.as_str(), m.total_mass()),
+        (BaseKind::Floating, "robot", 4.0)
+    );
+    // MuJoCo's ids: world 0, ball 1, robot 2, its child 3; joints: ball_root 0,
+    // the robot's free joint 1, its hinge 2.
+    assert_eq!(m.frame_names().collect::<Vec<_>>(), ["robot", "body3"]);
+    assert_eq!(m.joint_names().collect::<Vec<_>>(), ["joint2"]);
+    let left_out: Vec<_> = m.warnings().iter().map(|w| w.link.as_str()).collect();
+    assert_eq!(left_out, ["ball", "target"]);
+    assert!(m.warnings()[1].message.contains("its 2 bodies"), "{}", m.warnings()[1]);
+    assert!(m.warnings()[0].message.contains("'robot'"), "{}", m.warnings()[0]);
+    let e = Model::from_mjcf_str_with(&xml, ".", true).expect_err("strict refuses a left-out body");
+    assert!(
+        matches!(&e, RmpError::InvalidModel(msg) if msg.contains("body 'ball'") && msg.contains("line 2")),
+        "{e}"
+    );
+    // Two free bodies of one body each: the first is the robot.
+    let m = load(&world(
+        r#"<body name="a"><freejoint/><geom size="0.1"/></body><body name="b"><freejoint/><geom size="0.1"/></body>"#,
+    ));
+    assert_eq!((m.bodies()[0].name.as_str(), m.warnings()[0].link.as_str()), ("a", "b"));
+    // One free body alone has nothing left out.
+    assert!(load(&world(r#"<body><freejoint/><geom size="0.1"/></body>"#))
+        .warnings()
+        .is_empty());
+}
+
+/// A ball joint's `range` is `0` and a cone's angle (`<compiler angle>`:
+/// degrees by default), kept as `max_angle`; MuJoCo's rules for `limited`.
+#[test]
+fn ball_joint_range_is_a_cone_limit() {
+    let ball = |compiler: &str, joint: &str| {
+        format!(
+            r#"<mujoco><compiler {compiler}/><worldbody><body><freejoint/><geom size="0.1"/>
+            <body pos="0 0 1"><joint name="b" type="ball" {joint}/><geom size="0.1"/></body></body></worldbody></mujoco>"#
+        )
+    };
+    let max_angle = |xml: &str| load(xml).ball_joints()[0].max_angle;
+    assert!((max_angle(&ball("", r#"range="0 60""#)) - PI / 3.0).abs() < 1e-15);
+    assert_eq!(max_angle(&ball(r#"angle="radian""#, r#"range="0 1.25""#)), 1.25);
+    assert_eq!(max_angle(&ball("", "")), f64::INFINITY);
+    assert_eq!(max_angle(&ball("", r#"range="0 60" limited="false""#)), f64::INFINITY);
+    // auto: limited when range[0] < range[1] (MuJoCo 3.x / 4.x)
+    assert_eq!(max_angle(&ball("", r#"range="5 0""#)), f64::INFINITY);
+    assert_eq!(max_angle(&ball("", r#"range="0 0" limited="true""#)), 0.0);
+    // the quaternion's entries stay unbounded
+    let m = load(&ball("", r#"range="0 60""#));
+    assert!((0..4).all(|j| m.joint_range(j) == (f64::NEG_INFINITY, f64::INFINITY)));
+    let parse = |xml: &str, needle: &str| {
+        let e = load_err(xml);
+        assert!(
+            matches!(&e, RmpError::MjcfParse(m) if m.contains(needle)),
+            "want MjcfParse '{needle}', got {e}"
+        );
+    };
+    parse(
+        &ball("", r#"range="10 60""#),
+        "joint 'b': range[0] should be 0 in a ball joint",
+    );
+    parse(
+        &ball("", r#"range="0 -5" limited="true""#),
+        "largest rotation angle, is negative",
+    );
+    parse(
+        &ball(r#"autolimits="false""#, r#"range="0 60""#),
+        "joint 'b' has a range but not 'limited'",
+    );
+}
+
 #[test]
 fn format_detection() {
     assert_eq!(

@@ -50,6 +50,15 @@ enum Source {
     Osim(String),
 }
 
+/// How an MJCF model is loaded.
+#[derive(Clone, Copy)]
+struct MjcfOptions {
+    /// `None`: as the file says; else floating (`true`) or fixed.
+    floating_base: Option<bool>,
+    /// Refuse what is otherwise a load warning.
+    strict: bool,
+}
+
 impl PyModel {
     /// The core model.
     pub(crate) fn model(&self) -> &Model {
@@ -68,11 +77,12 @@ impl PyModel {
     }
 
     /// `file`: the file `xml` was read from (messages then name it), else text.
-    fn load_mjcf(xml: String, dir: PathBuf, file: Option<PathBuf>, floating_base: Option<bool>) -> PyResult<Self> {
+    fn load_mjcf(xml: String, dir: PathBuf, file: Option<PathBuf>, options: MjcfOptions) -> PyResult<Self> {
+        let MjcfOptions { floating_base, strict } = options;
         let model = guard(|| {
             let model = match &file {
-                Some(path) => Model::from_mjcf_file(path)?,
-                None => Model::from_mjcf_str(&xml, &dir)?,
+                Some(path) => Model::from_mjcf_file_with(path, strict)?,
+                None => Model::from_mjcf_str_with(&xml, &dir, strict)?,
             };
             Ok(match floating_base {
                 Some(true) => model.with_base_kind(BaseKind::Floating),
@@ -518,25 +528,36 @@ impl PyModel {
     /// joint, ``qpos[:3]`` and the ``w x y z`` quaternion ``qpos[3:7]``); every
     /// body and named site is a frame (a site named like a body is ``site:<name>``).
     ///
+    /// Beside other free top-level bodies (props such as a ball), the robot is
+    /// the free body with the most bodies; the others are left out.
+    ///
     /// Args:
     ///     path: the MJCF file (``str`` or ``os.PathLike``).
     ///     floating_base: ``None`` (default): floating when the top-level body
     ///         has a free joint, else fixed; ``True`` / ``False`` override.
+    ///     strict: refuse (``ValueError``) what is otherwise a
+    ///         :class:`PhysicsWarning`.
+    ///
+    /// Warns:
+    ///     PhysicsWarning: once per free top-level body left out (not the robot's).
     ///
     /// Raises:
     ///     FileNotFoundError: the file does not exist.
     ///     OSError: an included file or a mesh file cannot be read.
-    ///     ValueError: malformed MJCF, a ball joint, a mesh MuJoCo refuses, an
-    ///         hfield or SDF geom whose inertia is needed, an inertia MuJoCo
-    ///         rejects; the message names it.
+    ///     ValueError: malformed MJCF, a mesh MuJoCo refuses, an hfield or SDF
+    ///         geom whose inertia is needed, an inertia MuJoCo rejects, and
+    ///         (strict) what :class:`PhysicsWarning` reports; the message names it.
     #[staticmethod]
-    #[pyo3(signature = (path, floating_base = None))]
-    fn from_mjcf(py: Python<'_>, path: PathBuf, floating_base: Option<bool>) -> PyResult<Self> {
+    #[pyo3(signature = (path, floating_base = None, *, strict = false))]
+    fn from_mjcf(py: Python<'_>, path: PathBuf, floating_base: Option<bool>, strict: bool) -> PyResult<Self> {
         let xml = read_robot_file(&path, "MJCF")?;
         let dir = path
             .parent()
             .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf);
-        py.detach(move || Self::load_mjcf(xml, dir, Some(path), floating_base))
+        let options = MjcfOptions { floating_base, strict };
+        let model = py.detach(move || Self::load_mjcf(xml, dir, Some(path), options))?;
+        crate::load_warnings::emit(py, &model.model)?;
+        Ok(model)
     }
 
     /// Builds a robot from MJCF text, its ``<include>`` files read relative
@@ -546,19 +567,27 @@ impl PyModel {
     ///     xml: the MJCF document.
     ///     base_dir: the directory of included files.
     ///     floating_base: as for :meth:`from_mjcf`.
+    ///     strict: as for :meth:`from_mjcf`.
+    ///
+    /// Warns:
+    ///     PhysicsWarning: as :meth:`from_mjcf`.
     ///
     /// Raises:
     ///     ValueError: as for :meth:`from_mjcf`.
     #[staticmethod]
-    #[pyo3(signature = (xml, base_dir = None, floating_base = None))]
+    #[pyo3(signature = (xml, base_dir = None, floating_base = None, *, strict = false))]
     fn from_mjcf_string(
         py: Python<'_>,
         xml: &str,
         base_dir: Option<PathBuf>,
         floating_base: Option<bool>,
+        strict: bool,
     ) -> PyResult<Self> {
         let (xml, dir) = (xml.to_owned(), base_dir.unwrap_or_else(|| PathBuf::from(".")));
-        py.detach(move || Self::load_mjcf(xml, dir, None, floating_base))
+        let options = MjcfOptions { floating_base, strict };
+        let model = py.detach(move || Self::load_mjcf(xml, dir, None, options))?;
+        crate::load_warnings::emit(py, &model.model)?;
+        Ok(model)
     }
 
     /// Loads an OpenSim model (``.osim``, OpenSim 4.x). The base is the
@@ -689,6 +718,16 @@ impl PyModel {
         self.model.ball_joints().iter().map(|b| b.name.clone()).collect()
     }
 
+    /// The ball joints' cone limits, shape ``(len(ball_joints),)``, in
+    /// :attr:`ball_joints` order: each one's largest rotation angle from the
+    /// identity (rad; MJCF ``range="0 angle"``, MuJoCo's ``jnt_range[:, 1]``),
+    /// ``inf`` when unlimited.
+    #[getter]
+    fn ball_joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let angles: Vec<f64> = self.model.ball_joints().iter().map(|b| b.max_angle).collect();
+        to_numpy1(py, &angles)
+    }
+
     /// The neutral joint vector, shape ``(nq,)``: zeros, and each ball joint's
     /// quaternion the identity ``(1, 0, 0, 0)``. A ball joint's quaternion
     /// must be a unit one (to 1e-6; it is used normalized): any other is an
@@ -703,8 +742,9 @@ impl PyModel {
         self.model.total_mass()
     }
 
-    /// URDF joint limits, shape ``(nq, 2)``: ``[lower, upper]`` per joint of
-    /// ``q`` (``-inf, inf`` for continuous joints).
+    /// Joint limits, shape ``(nq, 2)``: ``[lower, upper]`` per joint of
+    /// ``q`` (``-inf, inf`` for continuous joints and a ball joint's
+    /// quaternion entries: its cone is :attr:`ball_joint_limits`).
     #[getter]
     fn joint_limits<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let joints = self.model.joints();

@@ -404,6 +404,97 @@ def test_static_scenery_beside_a_floating_robot():
         np.testing.assert_allclose(m.frame_pose("body4", q, base)[:3, 3], pair.data.xpos[4], atol=TOL)
 
 
+PROPS = """
+<mujoco>
+  <worldbody>
+    <geom name="floor" type="plane" size="5 5 0.1"/>
+    <body name="ball" pos="1 0 0.2"><freejoint name="ball_root"/><geom size="0.15"/></body>
+    <body name="robot" pos="0 0 1">
+      <freejoint/>
+      <geom type="capsule" fromto="0 0 0 0 0 0.5" size="0.1"/>
+      <body><joint axis="0 1 0"/><geom type="capsule" fromto="0 0 0 0.4 0 0" size="0.05"/></body>
+      <body pos="0 0.2 0"><joint name="hip" axis="1 0 0"/><geom type="box" size="0.05 0.1 0.2"/></body>
+    </body>
+    <body name="target" pos="-1 0 0"><freejoint/><geom type="box" size="0.3 0.3 0.1"/></body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_free_props_beside_a_floating_robot():
+    """Free top-level bodies beside the robot (a ball before it, a target after
+    it) are left out, each a PhysicsWarning naming it (strict: a ValueError);
+    the robot, the free body with the most bodies, agrees with MuJoCo's
+    subtree of it; unnamed bodies and joints keep MuJoCo's ids."""
+    with pytest.warns(rmp.PhysicsWarning) as caught:
+        m = rmp.Model.from_mjcf_string(PROPS)
+    messages = [str(w.message) for w in caught]
+    assert len(messages) == 2 and messages[0].startswith("link 'ball': a free body beside the robot"), messages
+    assert messages[1].startswith("link 'target':"), messages
+    with pytest.raises(ValueError, match="body 'ball': a free body beside the robot"):
+        rmp.Model.from_mjcf_string(PROPS, strict=True)
+    mj = mujoco.MjModel.from_xml_string(PROPS)
+    pair = Pair(m, mj)
+    robot = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_BODY, "robot")
+    pair.root, pair.off = robot, mj.jnt_qposadr[2]
+    pair.bodies = [b for b in range(1, mj.nbody) if mj.body_rootid[b] == robot]
+    assert m.floating_base and m.link_names[0] == "robot" and "ball" not in m.frame_names
+    # MuJoCo's ids: world 0, ball 1, robot 2, its unnamed child 3; joints
+    # ball_root 0, the robot's free joint 1, the unnamed hinge 2.
+    assert mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, 3) is None and "body3" in m.frame_names
+    assert m.joint_names == ["joint2", "hip"]
+    np.testing.assert_allclose(m.total_mass, mj.body_subtreemass[robot], rtol=TOL)
+    rng = np.random.default_rng(31)
+    d = pair.data
+    for _ in range(5):
+        d.qpos[:] = mj.qpos0
+        for j in range(4):  # ball_root, the robot's free joint, its two hinges; the target stays
+            adr = mj.jnt_qposadr[j]
+            if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                quat = rng.normal(size=4)
+                d.qpos[adr : adr + 7] = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat)])
+            else:
+                d.qpos[adr] += rng.uniform(-1.2, 1.2)
+        mujoco.mj_forward(mj, d)
+        q = d.qpos[pair.off : pair.off + 2] - mj.qpos0[pair.off : pair.off + 2]
+        base = np.eye(4)
+        base[:3, :3], base[:3, 3] = d.xmat[robot].reshape(3, 3), d.xpos[robot]
+        com, inertia = pair.centroidal_inertia()
+        np.testing.assert_allclose(m.com(q, base), com, atol=TOL)
+        np.testing.assert_allclose(m.crb_inertia(q, base, "centroidal")[:3, :3], inertia, atol=TOL)
+        np.testing.assert_allclose(m.frame_pose("body3", q, base)[:3, 3], d.xpos[3], atol=TOL)
+
+
+BALLS = """
+<mujoco>
+  <compiler angle="{angle}"/>
+  <default><default class="cone"><joint type="ball" range="0 {a}"/></default></default>
+  <worldbody>
+    <body name="pelvis"><freejoint/><geom size="0.1"/>
+      <body name="l" pos="0 0.2 0"><joint name="hip_l" class="cone"/><geom size="0.05"/></body>
+      <body name="r" pos="0 -0.2 0"><joint name="hip_r" type="ball" range="0 {b}"/><geom size="0.05"/></body>
+      <body name="n" pos="0 0 0.3"><joint name="neck" type="ball"/><geom size="0.05"/></body>
+      <body name="w" pos="0 0 -0.3"><joint name="wrist" type="ball" range="0 {b}" limited="false"/><geom size="0.05"/></body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+@pytest.mark.parametrize("angle, a, b", [("degree", 45, 120), ("radian", 0.5, 2.0)])
+def test_ball_joint_cone_limits_are_mujocos(angle, a, b):
+    """A ball joint's range (0 and the largest rotation angle, in the compiler's
+    unit): rmp's ball_joint_limits are MuJoCo's jnt_range[:, 1] in radians where
+    jnt_limited, else inf."""
+    xml = BALLS.format(angle=angle, a=a, b=b)
+    m, mj = rmp.Model.from_mjcf_string(xml), mujoco.MjModel.from_xml_string(xml)
+    balls = [j for j in range(mj.njnt) if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL]
+    assert m.ball_joints == [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, j) for j in balls]
+    want = [mj.jnt_range[j, 1] if mj.jnt_limited[j] else np.inf for j in balls]
+    np.testing.assert_allclose(m.ball_joint_limits, want, rtol=1e-15)
+    assert np.isinf(m.joint_limits).all()  # the quaternions' entries stay unbounded
+
+
 def test_include_and_floating_override(tmp_path):
     (tmp_path / "parts").mkdir()
     (tmp_path / "parts" / "leg.xml").write_text(

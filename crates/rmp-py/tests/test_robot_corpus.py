@@ -238,13 +238,15 @@ def mujoco_model(path: Path):
         return None
 
 
-#: What rmp refuses of the MJCF corpus, and the words of its error: a second
-#: free body (the dog's and the quadruped's ball) leaves no single floating base.
-MJCF_REFUSED: dict[str, str] = {
-    "dm_control/suite/dog.xml": "free joint 'root' of body 'torso': a free joint is supported only as the only joint "
-                                "of the single top-level body",
-    "dm_control/suite/quadruped.xml": "free joint 'root' of body 'torso': a free joint is supported only as the only "
-                                      "joint of the single top-level body",
+#: What rmp refuses of the MJCF corpus, and the words of its error (none now:
+#: the dog's and the quadruped's second free body, a ball, is left out).
+MJCF_REFUSED: dict[str, str] = {}
+
+#: The models with free bodies beside the robot (props), each left out with a
+#: PhysicsWarning naming it.
+MJCF_PROPS = {
+    "dm_control/suite/dog.xml": ["ball"],
+    "dm_control/suite/quadruped.xml": ["ball"],
 }
 
 #: Where rmp and MuJoCo disagree by more than 1e-9, and by how much (cause not
@@ -256,19 +258,34 @@ MJCF_DISAGREE = {
 }
 
 
+def robot_root(mj) -> int:
+    """The robot's root body as rmp chooses it, from MuJoCo's model: among the
+    free top-level bodies, the one with the most bodies in its subtree (the
+    first of those); 0 (the world) when there is no free top-level body."""
+    free = [mj.jnt_bodyid[j] for j in range(mj.njnt)
+            if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE and mj.body_parentid[mj.jnt_bodyid[j]] == 0]
+    if not free:
+        return 0
+    size = {b: int(np.sum(mj.body_rootid == b)) for b in free}
+    return max(free, key=lambda b: (size[b], -b))
+
+
 class MjcfRobot:
     """An rmp model and MuJoCo's of the same file, with MuJoCo's state as rmp's
     inputs: q is qpos (hinge and slide entries minus qpos0, ball joints' quaternions
-    as they are) but the free joint's; qd is qvel but the free joint's."""
+    as they are) but the free joint's; qd is qvel but the free joint's. Only the
+    robot counts: the subtree of its free body (static scenery and other free
+    bodies beside it are not in the rmp model), else every body but the world."""
 
     def __init__(self, model, mj):
         self.model, self.mj, self.data = model, mj, mujoco.MjData(mj)
-        self.free = mj.njnt > 0 and mj.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-        self.first = 1 if self.free else 0
-        # The robot: the free body's subtree (static scenery beside it is not in
-        # the rmp model), else every body but the world.
-        self.root = mj.jnt_bodyid[0] if self.free else 0
+        self.root = robot_root(mj)
+        self.free = self.root != 0
         self.bodies = [b for b in range(1, mj.nbody) if not self.free or mj.body_rootid[b] == self.root]
+        in_robot = set(self.bodies)
+        self.joints = [j for j in range(mj.njnt) if mj.jnt_bodyid[j] in in_robot]
+        self.dofs = [v for v in range(mj.nv) if mj.dof_bodyid[v] in in_robot]
+        self.first = 1 if self.free else 0  # the free joint is the robot's first
 
     def random_state(self, rng):
         mj, d = self.mj, self.data
@@ -290,7 +307,7 @@ class MjcfRobot:
     def inputs(self):
         mj, d = self.mj, self.data
         q = []
-        for j in range(self.first, mj.njnt):
+        for j in self.joints[self.first:]:
             adr = mj.jnt_qposadr[j]
             if mj.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
                 q.extend(d.qpos[adr:adr + 4])
@@ -321,11 +338,12 @@ class MjcfRobot:
             mujoco.mj_jac(mj, d, jacp, jacr, d.xipos[b], b)
             cmm[:3] += i_world @ jacr + m * np.cross(off, jacp.T).T
             cmm[3:] += m * jacp
-        return com, inertia, cmm
+        return com, inertia, cmm[:, self.dofs]
 
     def rmp_columns(self, base):
-        """P with rmp's [v0; qd] = P qvel (zero base columns for a fixed base)."""
-        nv = self.mj.nv
+        """P with rmp's [v0; qd] = P qvel (the robot's entries of qvel; zero base
+        columns for a fixed base)."""
+        nv = len(self.dofs)
         p = np.zeros((6 + nv - 6 * self.free, nv))
         if self.free:
             p[:3, 3:6] = np.eye(3)
@@ -359,12 +377,18 @@ def test_mjcf_loads_and_agrees_with_mujoco(path: Path):
         with pytest.raises(ValueError, match=MJCF_REFUSED[key]):
             rmp.Model.from_mjcf(str(path))
         return
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", rmp.PhysicsWarning)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", rmp.PhysicsWarning)
         model = rmp.Model.from_mjcf(str(path))
+    left_out = [str(w.message).split("'")[1] for w in caught if "a free body beside the robot" in str(w.message)]
+    assert left_out == MJCF_PROPS.get(key, []), [str(w.message) for w in caught]
+    if left_out:
+        with pytest.raises(ValueError, match=f"body '{left_out[0]}': a free body beside the robot"):
+            rmp.Model.from_mjcf(str(path), strict=True)
     robot = MjcfRobot(model, mujoco_model(path))
     mj = robot.mj
-    assert model.nqdot == mj.nv - 6 * robot.free
+    assert model.nqdot == len(robot.dofs) - 6 * robot.free
+    assert model.link_names[0] == mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_BODY, robot.root) or not robot.free
     total = mj.body_mass[robot.bodies].sum()
     assert_close(model.total_mass, total, what="total mass")
     if total <= 0.0:

@@ -233,6 +233,9 @@ pub struct BallJoint {
     pub velocity: usize,
     /// The body of axis 0 (axes 1 and 2, and the child, follow it).
     pub body: usize,
+    /// The largest rotation angle from the identity (rad), a cone limit
+    /// (MJCF `range="0 angle"`, MuJoCo's `jnt_range[1]`); `inf` when unlimited.
+    pub max_angle: f64,
 }
 
 /// A named frame rigidly attached to a body: every URDF link is one, including
@@ -289,11 +292,12 @@ pub struct MimicJoint {
 
 /// Something in a robot file that rmp loads as given but that is probably a
 /// mistake, e.g. a link inertia that no rigid body has (CAD exports round
-/// principal moments below zero or past the triangle inequality). The model
-/// keeps these in [`Model::warnings`]; the library never prints them.
+/// principal moments below zero or past the triangle inequality), or that it
+/// leaves out (an MJCF free body beside the robot). The model keeps these in
+/// [`Model::warnings`]; the library never prints them.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LoadWarning {
-    /// The URDF link it concerns (for a joint: the joint's child link).
+    /// The URDF link or MJCF body it concerns (for a joint: the joint's child link).
     pub link: String,
     /// What is wrong, e.g. `principal moments ... violate the triangle inequality`.
     pub message: String,
@@ -491,11 +495,14 @@ impl Model {
         Self::from_urdf_str_with(&read_urdf_file(path)?, options).map_err(|e| e.in_file(path))
     }
 
-    /// Builds a model from MJCF (MuJoCo XML) text; `<include>`d files are
-    /// read relative to `base_dir`. The base floats when the single top-level
-    /// body has a free joint and is fixed otherwise ([`Model::with_base_kind`]
-    /// overrides); [`mjcf`] states the conventions (`q = qpos - qpos0`, joint
-    /// order, frames, inertia from geoms).
+    /// Builds a model from MJCF (MuJoCo XML) text, warnings collected (not
+    /// strict); `<include>`d files are read relative to `base_dir`. The base
+    /// floats when the single top-level body has a free joint and is fixed
+    /// otherwise ([`Model::with_base_kind`] overrides); beside other free
+    /// top-level bodies (props such as a ball), the robot is the free body
+    /// with the most bodies and the others are left out, each a
+    /// [`LoadWarning`]. [`mjcf`] states the conventions (`q = qpos - qpos0`,
+    /// joint order, frames, inertia from geoms).
     ///
     /// # Errors
     /// [`RmpError::MjcfParse`] for malformed XML, the limits of
@@ -519,20 +526,39 @@ impl Model {
     /// assert_eq!((model.nq(), model.base_kind()), (1, BaseKind::Floating));
     /// ```
     pub fn from_mjcf_str(xml: &str, base_dir: impl AsRef<std::path::Path>) -> Result<Self> {
-        mjcf::build(xml, "MJCF text", base_dir.as_ref())
+        Self::from_mjcf_str_with(xml, base_dir, false)
     }
 
-    /// Reads and builds a model from an MJCF file (its includes relative to its directory).
+    /// As [`Model::from_mjcf_str`]; `strict` refuses what is otherwise a
+    /// [`LoadWarning`] (a free body left out) with [`RmpError::InvalidModel`].
+    ///
+    /// # Errors
+    /// As [`Model::from_mjcf_str`], and (strict) a second free top-level body.
+    pub fn from_mjcf_str_with(xml: &str, base_dir: impl AsRef<std::path::Path>, strict: bool) -> Result<Self> {
+        mjcf::build(xml, "MJCF text", base_dir.as_ref(), strict)
+    }
+
+    /// Reads and builds a model from an MJCF file (its includes relative to
+    /// its directory), not strict.
     ///
     /// # Errors
     /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_mjcf_str`].
     pub fn from_mjcf_file(path: impl AsRef<std::path::Path>) -> Result<Self> {
+        Self::from_mjcf_file_with(path, false)
+    }
+
+    /// Reads and builds a model from an MJCF file; `strict` as for
+    /// [`Model::from_mjcf_str_with`].
+    ///
+    /// # Errors
+    /// [`RmpError::Io`] when the file cannot be read, else as [`Model::from_mjcf_str_with`].
+    pub fn from_mjcf_file_with(path: impl AsRef<std::path::Path>, strict: bool) -> Result<Self> {
         let path = path.as_ref();
         let xml = xml::read_bounded(path, "MJCF")?;
         let dir = path
             .parent()
             .map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
-        mjcf::build(&xml, &path.display().to_string(), &dir)
+        mjcf::build(&xml, &path.display().to_string(), &dir, strict)
     }
 
     /// Builds a model from an OpenSim model's text (`.osim`, OpenSim 4.x); see
@@ -564,7 +590,7 @@ impl Model {
     /// Reads a URDF, MJCF or OpenSim file, told apart by its root element. The base is
     /// `base_kind` if given, else floating for URDF, as
     /// [`Model::from_mjcf_str`] decides for MJCF, and fixed for OpenSim. `strict` refuses a URDF's
-    /// load warnings ([`LoadOptions::strict`]; MJCF has none).
+    /// or an MJCF model's load warnings ([`LoadOptions::strict`], [`Model::from_mjcf_str_with`]).
     ///
     /// # Errors
     /// [`RmpError::InvalidModel`] when the root element is none of `<robot>`,
@@ -585,7 +611,7 @@ impl Model {
                 let dir = path
                     .parent()
                     .map_or_else(|| std::path::PathBuf::from("."), std::path::Path::to_path_buf);
-                mjcf::build(&xml, &path.display().to_string(), &dir)?
+                mjcf::build(&xml, &path.display().to_string(), &dir, strict)?
             }
             None => {
                 return Err(RmpError::InvalidModel(format!(
@@ -636,6 +662,7 @@ impl Model {
                     quaternion,
                     velocity: 0,
                     body,
+                    max_angle: f64::INFINITY,
                 });
             }
         }
@@ -706,6 +733,15 @@ impl Model {
             }
         }
         self.mimic_joints = mimics;
+    }
+
+    /// Sets each ball joint's largest rotation angle, in `q` order (as
+    /// [`Model::ball_joints`]).
+    pub(crate) fn set_ball_max_angles(&mut self, angles: Vec<f64>) {
+        debug_assert_eq!(angles.len(), self.balls.len());
+        for (ball, angle) in self.balls.iter_mut().zip(angles) {
+            ball.max_angle = angle;
+        }
     }
 
     /// Sets the coupled joints; each body they name gets the coordinate

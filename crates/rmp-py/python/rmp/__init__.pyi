@@ -82,7 +82,8 @@ class PhysicsWarning(UserWarning):
     """A robot file was loaded with something that is probably a mistake: a
     link inertia no rigid body has (not positive semi-definite, or violating
     the triangle inequality), an inverted joint range, a mimic joint without a
-    movable leader. The model uses the file as given (as Pinocchio does);
+    movable leader; or left out of the model: an MJCF free body beside the
+    robot (a prop). The model uses the file as given (as Pinocchio does);
     ``strict=True`` refuses it instead. Emitted once per occurrence at load."""
 
 @final
@@ -135,7 +136,9 @@ class Model:
         """
 
     @staticmethod
-    def from_mjcf(path: Union[str, "os.PathLike[str]"], floating_base: Optional[bool] = None) -> "Model":
+    def from_mjcf(
+        path: Union[str, "os.PathLike[str]"], floating_base: Optional[bool] = None, *, strict: bool = False
+    ) -> "Model":
         """Loads a robot from an MJCF (MuJoCo XML) file; ``<include>`` files are
         read relative to the including file.
 
@@ -145,25 +148,39 @@ class Model:
         ``qpos[:3]`` and the ``w x y z`` quaternion ``qpos[3:7]``); every body
         and named site is a frame (a site named like a body is ``site:<name>``).
 
+        Beside other free top-level bodies (props such as a ball), the robot
+        is the free body with the most bodies; the others are left out.
+
         Args:
             path: the MJCF file.
             floating_base: ``None``: floating when the top-level body has a free
                 joint, else fixed; ``True`` / ``False`` override.
+            strict: refuse (``ValueError``) what is otherwise a :class:`PhysicsWarning`.
+
+        Warns:
+            PhysicsWarning: once per free top-level body left out (not the robot's).
 
         Raises:
             FileNotFoundError: the file does not exist.
             OSError: an included file or a mesh file cannot be read.
-            ValueError: malformed MJCF, a ball joint, a mesh MuJoCo refuses, an
-                hfield or SDF geom whose inertia is needed, an inertia MuJoCo
-                rejects; the message names it.
+            ValueError: malformed MJCF, a mesh MuJoCo refuses, an hfield or SDF
+                geom whose inertia is needed, an inertia MuJoCo rejects, and
+                (strict) what :class:`PhysicsWarning` reports; the message names it.
         """
 
     @staticmethod
     def from_mjcf_string(
-        xml: str, base_dir: Optional[Union[str, "os.PathLike[str]"]] = None, floating_base: Optional[bool] = None
+        xml: str,
+        base_dir: Optional[Union[str, "os.PathLike[str]"]] = None,
+        floating_base: Optional[bool] = None,
+        *,
+        strict: bool = False,
     ) -> "Model":
         """Builds a robot from MJCF text, its ``<include>`` files read relative
         to ``base_dir`` (default: the current directory); as :meth:`from_mjcf`.
+
+        Warns:
+            PhysicsWarning: as :meth:`from_mjcf`.
 
         Raises:
             ValueError: as for :meth:`from_mjcf`.
@@ -239,6 +256,12 @@ class Model:
     @property
     def ball_joints(self) -> list[str]:
         """The names of the ball joints (MJCF ``type="ball"``)."""
+    @property
+    def ball_joint_limits(self) -> FloatArray:
+        """The ball joints' cone limits, shape ``(len(ball_joints),)``, in
+        :attr:`ball_joints` order: each one's largest rotation angle from the
+        identity (rad; MJCF ``range="0 angle"``, MuJoCo's ``jnt_range[:, 1]``),
+        ``inf`` when unlimited."""
     def neutral(self) -> FloatArray:
         """The neutral ``q``, shape ``(nq,)``: zeros, ball joints at the identity
         quaternion ``(1, 0, 0, 0)``. A ball joint's quaternion must be a unit one
@@ -248,8 +271,9 @@ class Model:
         """Total mass ``M`` (kg)."""
     @property
     def joint_limits(self) -> FloatArray:
-        """URDF limits, shape ``(nq, 2)``: ``[lower, upper]`` per joint of ``q``
-        (``-inf, inf`` for continuous joints)."""
+        """Joint limits, shape ``(nq, 2)``: ``[lower, upper]`` per joint of ``q``
+        (``-inf, inf`` for continuous joints and a ball joint's quaternion
+        entries: its cone is :attr:`ball_joint_limits`)."""
 
     # ---- crb_inertia ----------------------------------------------------
     def com(self, q: ArrayLike, base: ArrayLike) -> FloatArray:

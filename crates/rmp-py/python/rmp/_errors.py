@@ -33,5 +33,6 @@ class PhysicsWarning(UserWarning):
     """A robot file was loaded with something that is probably a mistake: a
     link inertia no rigid body has (not positive semi-definite, or violating
     the triangle inequality), an inverted joint range, a mimic joint without a
-    movable leader. The model uses the file as given (as Pinocchio does);
+    movable leader; or left out of the model: an MJCF free body beside the
+    robot (a prop). The model uses the file as given (as Pinocchio does);
     ``strict=True`` refuses it instead. Emitted once per occurrence at load."""

@@ -7,15 +7,20 @@
 //!   frame is its body frame: floating with a free joint, fixed without
 //!   ([`Model::with_base_kind`] overrides). So is the one free top-level body
 //!   beside static top-level bodies (no joint in their subtree): those are
-//!   scenery, left out of the model. Otherwise (hinge / slide joints on a
+//!   scenery, left out of the model. Beside other free top-level bodies (props:
+//!   dm_control's dog and quadruped have a free `ball`), the robot is the free
+//!   body with the most bodies in its subtree (the first of those in document
+//!   order); each other one is left out with a [`LoadWarning`] naming it, or
+//!   refused when strict. Otherwise (hinge / slide joints on a
 //!   top-level body, as in planar walkers, or several top-level bodies) the
 //!   base is MuJoCo's world frame, a massless body named `world`, fixed unless
 //!   overridden, and static bodies are welded to it. Bodies without joints are
 //!   welded to their parent.
 //! - **Joints.** `hinge`, `slide` and `ball` (three bodies and a quaternion
-//!   in `q`: see [`crate::model`]'s coordinates; its `range`, a cone on the
-//!   rotation angle, is not kept; a hinge or ball after a ball in one body is
-//!   refused, as MuJoCo does). Several joints in one body are applied
+//!   in `q`: see [`crate::model`]'s coordinates; its `range`, `0` and the
+//!   largest rotation angle from the identity, a cone, is kept as
+//!   [`BallJoint::max_angle`](super::BallJoint::max_angle), in radians; a
+//!   hinge or ball after a ball in one body is refused, as MuJoCo does). Several joints in one body are applied
 //!   in order, as MuJoCo does, each about its own axis through its `pos`
 //!   (given in the body frame): they become a chain of massless intermediate
 //!   bodies named `body/joint`, the last one carrying the MJCF body. Since
@@ -88,7 +93,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 use self::inertia::{Bounds, GeomInertia, Inertial, Shape, MJ_EPS};
 use self::tree::{Document, Element};
 use super::mesh::{self, read_mesh_file, MeshInertia, MeshPlacement, MeshProperties, TriangleMesh};
-use super::{BaseKind, Body, Frame, Joint, JointCoordinate, Model};
+use super::{BaseKind, Body, Frame, Joint, JointCoordinate, LoadWarning, Model};
 use crate::spatial::{stack, Se3, SpatialInertia};
 use crate::{Result, RmpError};
 
@@ -96,9 +101,10 @@ pub use self::tree::{MAX_INCLUDES, MAX_INCLUDE_DEPTH};
 
 /// Parses MJCF text (`name` is how messages call it; `base_dir` resolves its
 /// includes) and builds the model.
-pub(super) fn build(xml: &str, name: &str, base_dir: &Path) -> Result<Model> {
+/// `strict` refuses what is otherwise a [`LoadWarning`] (a free body left out).
+pub(super) fn build(xml: &str, name: &str, base_dir: &Path, strict: bool) -> Result<Model> {
     let doc = tree::load(xml, name, base_dir)?;
-    Builder::new(&doc, base_dir)?.run()
+    Builder::new(&doc, base_dir, strict)?.run()
 }
 
 const ORIENTATIONS: [&str; 5] = ["quat", "axisangle", "euler", "xyaxes", "zaxis"];
@@ -165,6 +171,8 @@ struct MjJoint {
     kind: JointKind,
     pos: Vector3<f64>,
     axis: Vector3<f64>,
+    /// The limits of `q` (hinge, slide); for a ball joint `0` and the largest
+    /// rotation angle (`inf` when unlimited).
     lower: f64,
     upper: f64,
 }
@@ -201,6 +209,12 @@ struct Builder<'d> {
     meshes: HashMap<String, &'d Element>,
     /// Mesh mass properties computed so far, by mesh name.
     mesh_cache: RefCell<HashMap<String, MeshProperties>>,
+    /// Each ball joint's largest rotation angle (`inf`: unlimited), in `q` order.
+    ball_max_angles: Vec<f64>,
+    /// Refuse what would otherwise be a load warning.
+    strict: bool,
+    /// What was loaded but flagged (bodies left out).
+    warnings: Vec<LoadWarning>,
 }
 
 fn parse_error(msg: String) -> RmpError {
@@ -236,7 +250,7 @@ fn translation(p: Vector3<f64>) -> Se3 {
 }
 
 impl<'d> Builder<'d> {
-    fn new(doc: &'d Document, base_dir: &'d Path) -> Result<Self> {
+    fn new(doc: &'d Document, base_dir: &'d Path, strict: bool) -> Result<Self> {
         let mut b = Builder {
             doc,
             compiler: Compiler {
@@ -266,6 +280,9 @@ impl<'d> Builder<'d> {
             base_dir,
             meshes: HashMap::new(),
             mesh_cache: RefCell::new(HashMap::new()),
+            ball_max_angles: Vec::new(),
+            strict,
+            warnings: Vec::new(),
         };
         for el in doc.root.children.iter().filter(|c| c.tag == "compiler") {
             b.read_compiler(el)?;
@@ -644,30 +661,6 @@ impl<'d> Builder<'d> {
         }
         let spec = self.spec(el, childclass, |c| &c.joint)?;
         let pos = self.vec3(el, "pos", spec.get("pos"), Vector3::zeros())?;
-        if kind == JointKind::Ball {
-            // MuJoCo ignores a ball joint's axis and ref (its qpos0 is the
-            // identity); its range is a cone on the rotation angle, not kept.
-            return Ok(MjJoint {
-                name,
-                kind,
-                pos,
-                axis: Vector3::z(),
-                lower: unlimited.0,
-                upper: unlimited.1,
-            });
-        }
-        let axis = self.vec3(el, "axis", spec.get("axis"), Vector3::z())?;
-        if axis.norm() < MJ_EPS {
-            return Err(self.err(el, format!("joint '{name}' has a zero axis")));
-        }
-        let to_q = |x: f64| {
-            if kind == JointKind::Hinge {
-                self.angle(x)
-            } else {
-                x
-            }
-        };
-        let reference = to_q(self.scalar(el, "ref", spec.get("ref"))?.unwrap_or(0.0));
         let range = match spec.get("range") {
             Some(t) => self.numbers(el, "range", t, 2, 2)?,
             None => vec![0.0, 0.0],
@@ -687,6 +680,45 @@ impl<'d> Builder<'d> {
             }
             other => return Err(self.err(el, format!("limited must be true, false or auto; got '{other}'"))),
         };
+        if kind == JointKind::Ball {
+            // MuJoCo ignores a ball joint's axis and ref (its qpos0 is the
+            // identity); its range is `0` and the largest rotation angle.
+            let max_angle = if limited {
+                if range[0] != 0.0 {
+                    return Err(self.err(el, format!("joint '{name}': range[0] should be 0 in a ball joint")));
+                }
+                let angle = self.angle(range[1]);
+                if angle < 0.0 {
+                    return Err(self.err(
+                        el,
+                        format!("joint '{name}': a ball joint's range[1], its largest rotation angle, is negative"),
+                    ));
+                }
+                angle
+            } else {
+                f64::INFINITY
+            };
+            return Ok(MjJoint {
+                name,
+                kind,
+                pos,
+                axis: Vector3::z(),
+                lower: 0.0,
+                upper: max_angle,
+            });
+        }
+        let axis = self.vec3(el, "axis", spec.get("axis"), Vector3::z())?;
+        if axis.norm() < MJ_EPS {
+            return Err(self.err(el, format!("joint '{name}' has a zero axis")));
+        }
+        let to_q = |x: f64| {
+            if kind == JointKind::Hinge {
+                self.angle(x)
+            } else {
+                x
+            }
+        };
+        let reference = to_q(self.scalar(el, "ref", spec.get("ref"))?.unwrap_or(0.0));
         let (lower, upper) = if limited {
             if range[0] >= range[1] {
                 return Err(self.err(el, format!("joint '{name}': range[0] should be smaller than range[1]")));
@@ -755,7 +787,7 @@ impl<'d> Builder<'d> {
         let name = doc.root.attr("model").unwrap_or("MuJoCo Model").to_string();
 
         // The base: the single top-level body if it has a free joint or no joint;
-        // the one free top-level body beside static ones (scenery); else the world.
+        // the robot's free body beside other free bodies and static ones; else the world.
         let mut own_kinds = Vec::with_capacity(world.bodies.len());
         for (_, el, cc) in &world.bodies {
             let cc = el.attr("childclass").or(*cc);
@@ -770,15 +802,15 @@ impl<'d> Builder<'d> {
         let free: Vec<usize> = (0..own_kinds.len())
             .filter(|&k| own_kinds[k] == [JointKind::Free])
             .collect();
-        let root = match (own_kinds.as_slice(), free.as_slice()) {
-            ([kinds], _) if kinds.is_empty() => Some((0, BaseKind::Fixed)),
-            (_, [k]) if (0..world.bodies.len()).all(|o| o == *k || !has_joints(world.bodies[o].1)) => {
-                Some((*k, BaseKind::Floating))
-            }
+        let others_static = (0..world.bodies.len()).all(|o| free.contains(&o) || !has_joints(world.bodies[o].1));
+        let root = match own_kinds.as_slice() {
+            [kinds] if kinds.is_empty() => Some((0, BaseKind::Fixed)),
+            _ if !free.is_empty() && others_static => Some((robot_among(&free, &world.bodies), BaseKind::Floating)),
             _ => None,
         };
         let base_kind = match root {
             Some((k, kind)) => {
+                let mut left_out = Vec::new();
                 for (o, (_, el, cc)) in world.bodies.iter().enumerate() {
                     if o == k {
                         if kind == BaseKind::Floating {
@@ -786,11 +818,19 @@ impl<'d> Builder<'d> {
                         }
                         self.walk_body(el, None, Se3::identity(), *cc)?;
                     } else {
-                        // Static scenery beside the floating robot: not part of it,
-                        // but its bodies still take MuJoCo body ids.
+                        if free.contains(&o) {
+                            let name = el
+                                .attr("name")
+                                .map_or_else(|| format!("body{}", self.mj_bodies), str::to_string);
+                            left_out.push((name, count_bodies(el), *el));
+                        }
+                        // Static scenery and other free bodies beside the floating robot:
+                        // not part of it, but they still take MuJoCo body and joint ids.
                         self.mj_bodies += count_bodies(el);
+                        self.mj_joints += count_joints(el);
                     }
                 }
+                self.leave_out_free_bodies(left_out)?;
                 kind
             }
             None => {
@@ -824,7 +864,12 @@ impl<'d> Builder<'d> {
             }
         }
         self.read_motors()?;
-        Ok(Model::assemble(name, base_kind, self.bodies, self.joints, self.frames))
+        let mut model = Model::assemble(name, base_kind, self.bodies, self.joints, self.frames);
+        model.set_ball_max_angles(self.ball_max_angles);
+        for w in self.warnings {
+            model.push_warning(w);
+        }
+        Ok(model)
     }
 
     /// The effort limits of the joints that `<motor>` actuators drive: the
@@ -891,6 +936,25 @@ impl<'d> Builder<'d> {
             return Err(self.err(el, format!("{key}[0] should not be larger than {key}[1]")));
         }
         Ok(applies.then_some(range))
+    }
+
+    /// The free top-level bodies `left_out` beside the robot (props such as a
+    /// ball; each with its name and its number of bodies): left out of the
+    /// model with a warning naming each, or refused when strict.
+    fn leave_out_free_bodies(&mut self, left_out: Vec<(String, usize, &Element)>) -> Result<()> {
+        let robot = self.bodies[0].name.clone();
+        for (name, count, el) in left_out {
+            let message = format!(
+                "a free body beside the robot (the free body '{robot}', the one with the most bodies): \
+                 left out of the model with its {count} bod{}; rmp models one robot",
+                if count == 1 { "y" } else { "ies" }
+            );
+            if self.strict {
+                return Err(invalid(format!("{}: body '{name}': {message}", self.doc.locate(el))));
+            }
+            self.warnings.push(LoadWarning { link: name, message });
+        }
+        Ok(())
     }
 
     /// MuJoCo moves a free body without child bodies to its inertial frame when
@@ -1053,6 +1117,7 @@ impl<'d> Builder<'d> {
     /// child-frame axes x, y, z. Returns the last one's index.
     fn ball_bodies(&mut self, j: MjJoint, parent_from_joint: Se3, parent: usize, body_name: &str, last: bool) -> usize {
         let quaternion = self.joints.len();
+        self.ball_max_angles.push(j.upper);
         for part in ["qw", "qx", "qy", "qz"] {
             self.joints.push(Joint {
                 name: format!("{}_{part}", j.name),
@@ -1443,6 +1508,31 @@ fn has_joints(el: &Element) -> bool {
         "body" | "frame" => has_joints(c),
         _ => false,
     })
+}
+
+/// The number of joints (free ones included) in a body's subtree.
+fn count_joints(el: &Element) -> usize {
+    el.children
+        .iter()
+        .map(|c| match c.tag.as_str() {
+            "joint" | "freejoint" => 1,
+            "body" | "frame" => count_joints(c),
+            _ => 0,
+        })
+        .sum()
+}
+
+/// The robot among the free top-level bodies `free` (indices into `bodies`):
+/// the one with the most bodies in its subtree, the first in document order
+/// of those.
+fn robot_among(free: &[usize], bodies: &[(Se3, &Element, Option<&str>)]) -> usize {
+    let mut best = free[0];
+    for &k in &free[1..] {
+        if count_bodies(bodies[k].1) > count_bodies(bodies[best].1) {
+            best = k;
+        }
+    }
+    best
 }
 
 /// The number of bodies in a body's subtree, itself included.
