@@ -249,12 +249,19 @@ MJCF_PROPS = {
     "dm_control/suite/quadruped.xml": ["ball"],
 }
 
-#: Where rmp and MuJoCo disagree by more than 1e-9, and by how much (cause not
-#: yet found): the fused fruit fly's centroidal inertia, relative 1.05e-9 at
-#: one of the four states (CoM, mass and CMM agree).
+#: Where rmp and MuJoCo disagree by more than 1e-9, and why: the fused fruit
+#: fly's centroidal inertia, relative 0.73e-9 to 1.05e-9 at the four states (CoM,
+#: mass and CMM agree). MuJoCo's compiler diagonalizes each mesh's unit-density
+#: inertia (about 3e-7 for a leg segment) by a Jacobi iteration (mjuu_eig3) that
+#: stops at an absolute 1e-12 off-diagonal and keeps the diagonal only: for
+#: tarsus_T2_2_right_body.msh it drops 9.3e-8 of the tensor (that iteration run
+#: on rmp's exact tensor gives MuJoCo's mesh_quat to 9e-12). With MuJoCo's body
+#: poses and rmp's per-body tensors the fly's centroidal inertia equals rmp's to
+#: 5e-15 at all four states: the whole difference is MuJoCo's truncation, which
+#: rmp does not copy.
 MJCF_DISAGREE = {
     "dm_control/locomotion/walkers/assets/build_fruitfly/assets/drosophila_fused.xml":
-        "centroidal inertia 1.05e-9 relative at one state",
+        "MuJoCo keeps a truncated diagonalization of the fly's tiny mesh inertias: 1.05e-9 at one state",
 }
 
 
