@@ -1015,7 +1015,8 @@ impl<'d> Builder<'d> {
                 if let Some(free) = joints.iter().find(|j| j.kind == JointKind::Free) {
                     return Err(invalid(format!(
                         "{}: free joint '{}' of body '{name}': a free joint is supported only as the only joint \
-                         of the single top-level body (the floating base)",
+                         of a top-level body whose top-level neighbours are free or have no joints (the robot is \
+                         then the free body with the most bodies)",
                         self.doc.locate(el),
                         free.name
                     )));
