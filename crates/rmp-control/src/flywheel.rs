@@ -154,7 +154,8 @@ impl ReactionMass {
     /// For `height >= 0` that condition holds for every larger `J` (`B`
     /// falls as `L_0` grows) and the result is its root to 1e-12 relative;
     /// for `height < 0` it is the first failure on a grid of 1e-3 of the
-    /// LIPM's bound `M omega0 distance`, refined within its cell. NaN when
+    /// impulse past which nothing is captured, `M omega0 (distance + tau /
+    /// (M g))`, refined within its cell. NaN when
     /// `distance` or `height` is not finite.
     pub fn capture_impulse(&self, lipm: &Lipm, distance: f64, height: f64) -> f64 {
         if !(distance.is_finite() && height.is_finite()) {
@@ -164,14 +165,14 @@ impl ReactionMass {
             Some(b) => j / (lipm.mass * lipm.omega0) - distance <= b,
             None => false,
         };
-        let lipm_bound = lipm.mass * lipm.omega0 * distance.max(0.0);
         let mut lo = 0.0;
         if !captured(lo) {
             return 0.0;
         }
-        // the reach never exceeds tau / (M g): past this impulse nothing is captured
+        // the reach never exceeds tau / (M g): past this impulse nothing is
+        // captured (not negative, as J = 0 is captured)
         let upper = lipm.mass * lipm.omega0 * (distance + self.max_torque / (lipm.mass * lipm.gravity));
-        let mut hi = upper.max(lipm_bound) * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+        let mut hi = upper * (1.0 + 1e-9) + f64::MIN_POSITIVE;
         if height < 0.0 {
             let step = 1e-3 * hi;
             while lo + step < hi && captured(lo + step) {
