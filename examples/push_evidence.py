@@ -50,13 +50,18 @@ def capture_bound(sim: pr.Sim) -> dict[int, float]:
     out = {}
     for a in DIRECTIONS:
         u = np.array([math.cos(math.radians(a)), math.sin(math.radians(a))])
-        reach = math.inf
-        for p, q in zip(hull, hull[1:] + hull[:1]):
-            n = np.array([q[1] - p[1], p[0] - q[0]])  # outward normal of a counter-clockwise edge
-            if n @ u > 1e-12:
-                reach = min(reach, float(n @ (np.array(p) - com[:2]) / (n @ u)))
-        out[a] = mass * omega * reach
+        out[a] = mass * omega * edge_distance(hull, com[:2], u)
     return out
+
+
+def edge_distance(hull: list[tuple[float, float]], point: np.ndarray, u: np.ndarray) -> float:
+    """How far `point` can move along `u` before it leaves the counter-clockwise polygon `hull`."""
+    reach = math.inf
+    for p, q in zip(hull, hull[1:] + hull[:1]):
+        n = np.array([q[1] - p[1], p[0] - q[0]])  # the outward normal of a counter-clockwise edge
+        if n @ u > 1e-12:
+            reach = min(reach, float(n @ (np.array(p) - point) / (n @ u)))
+    return reach
 
 
 def tipping_bound(sim: pr.Sim) -> dict[int, float]:

@@ -44,16 +44,6 @@ from _robots import g1_urdf
 from rmp import control
 
 
-def edge_distance(hull: list[tuple[float, float]], point: np.ndarray, u: np.ndarray) -> float:
-    """How far `point` can move along `u` before it leaves the counter-clockwise polygon `hull`."""
-    reach = math.inf
-    for p, q in zip(hull, hull[1:] + hull[:1]):
-        n = np.array([q[1] - p[1], p[0] - q[0]])  # the outward normal of a counter-clockwise edge
-        if n @ u > 1e-12:
-            reach = min(reach, float(n @ (np.array(p) - point) / (n @ u)))
-    return reach
-
-
 def hip_pivot(sim: pr.Sim, q: np.ndarray, base: np.ndarray) -> np.ndarray:
     """The midpoint of the hip links (each `*hip_pitch_joint`'s `*_link`), else the base origin."""
     links = [n.replace("_joint", "_link") for n in sim.names if "hip_pitch" in n]
@@ -111,7 +101,7 @@ def bounds(sim: pr.Sim, directions: list[float], max_angle: float) -> list[dict]
     out = []
     for a in directions:
         u = np.array([math.cos(math.radians(a)), math.sin(math.radians(a)), 0.0])
-        d = edge_distance(hull, com[:2], u[:2])
+        d = pe.edge_distance(hull, com[:2], u[:2])
         wheel, figures = reaction_mass(sim, q, base, u, max_angle)
         j_lipm = mass * lipm.omega0 * d
         out.append({
