@@ -2,8 +2,9 @@
 posture holding against rmp.control.StepBalance. Properties, not tuned figures: the unpushed
 robot stands still, 10 N s topples posture, rmp's contact wrenches and torques stay within their
 limits, a run is deterministic, --search returns the lowest failing impulse of its grid, and the
---mcap log reduces to MuJoCo's CoM. The closed-loop runs of a few seconds are marked `slow`
-(`pytest -m "not slow"` leaves them out)."""
+--mcap log reduces to MuJoCo's CoM; Talos (box feet) and Romeo (mesh feet) stand under the gains, pose and
+soles the example derives for them, and topple when pushed past their capture bound. The closed-loop runs
+of a few seconds are marked `slow` (`pytest -m "not slow"` leaves them out)."""
 
 import importlib.metadata
 import json
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 
 import rmp
-from oracle import REPO, erd_urdf
+from oracle import REPO, erd_robots_dir, erd_urdf
 
 pytest.importorskip("mujoco")
 EXAMPLE = REPO / "examples" / "push_recovery.py"
@@ -105,3 +106,29 @@ def test_mcap_log_reduces_to_mujoco_com(tmp_path, g1):
     com = np.array(r["com_trace"])
     assert red.com.shape == com.shape
     np.testing.assert_allclose(red.com, com, atol=1e-6)
+
+
+#: Other humanoids: URDF, forward push (N s) past the ankle strategy's capture bound. That bound is the CoM
+#: speed d sqrt(g / l) that a CoP at the toes (d ahead of the CoM, l its height) can still stop: Talos
+#: 90.3 kg, d = 0.105 m (its 21 cm foot box), l = 0.92 m: 0.34 m/s, 31 N s; Romeo 40.5 kg, d = 0.122 m (its
+#: 24 cm foot mesh), l = 0.69 m: 0.46 m/s, 19 N s. The pushes are 1.5 times these.
+OTHER_ROBOTS = {"talos": ("talos_data/robots/talos_reduced_box.urdf", 46.0),
+                "romeo": ("romeo_description/urdf/romeo_small.urdf", 28.0)}
+
+
+@pytest.mark.parametrize("name", sorted(OTHER_ROBOTS))
+def test_other_robot_stands_under_posture_and_a_large_push_topples_it(tmp_path, name):
+    """Unpushed for 3 s, the settled robot stands: CoM within 1 cm, torso within 5 degrees (it leans by its
+    legs' static PD deflection, about 4 degrees on both); pushed 1.5 times past its capture bound, it falls."""
+    if name == "romeo":
+        pytest.importorskip("coal")  # reads the Collada foot meshes
+    try:
+        urdf = erd_robots_dir() / OTHER_ROBOTS[name][0]
+    except (FileNotFoundError, importlib.metadata.PackageNotFoundError) as e:
+        pytest.skip(f"example-robot-data: {e}")
+    if not urdf.is_file():
+        pytest.skip(f"{urdf} missing")
+    r = run(tmp_path, "--model", str(urdf), "--controller", "posture", "--impulse", "0", "--seconds", "3")
+    assert not r["fell"] and r["com_excursion"] < 1e-2 and r["max_tilt"] < np.radians(5.0), r
+    push = str(OTHER_ROBOTS[name][1])
+    assert run(tmp_path, "--model", str(urdf), "--controller", "posture", "--impulse", push, "--seconds", "3")["fell"]
