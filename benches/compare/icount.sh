@@ -30,7 +30,8 @@ per_call() { # <iterations> <command for N> <command for 0>
 }
 # ours / Pinocchio pairs: <our algorithm> <Pinocchio algorithm> <our iterations> <Pinocchio's>
 PAIRS=("forward_kinematics fk $N $N" "crb_inertia ccrba $N $N" "centroidal_momentum_matrix cmm $N $N"
-    "com_jacobian com_jac $N $N" "crb_inertia_jacobian ccrba $N $N" "crb_inertia_jacobian ccrba_fd $N $((N / 40 + 1))")
+    "com_jacobian com_jac $N $N" "crb_inertia_jacobian ccrba $N $N" "crb_inertia_jacobian ccrba_fd $N $((N / 40 + 1))"
+    "mass_matrix crba $N $N" "bias_forces rnea $N $N")
 printf '| model | ours | Pinocchio | ours Ir/call | Pinocchio Ir/call | ratio |\n| --- | --- | --- | ---: | ---: | ---: |\n'
 for urdf in "${URDFS[@]}"; do
     id="$(basename "$urdf" .urdf)"

@@ -6,7 +6,7 @@
 //!
 //! Algorithms: `forward_kinematics`, `crb_inertia`, `centroidal_momentum_matrix`,
 //! `com_jacobian`, `crb_inertia_jacobian`, `crb_inertia_jacobian_double_support`,
-//! `rmp_sample` (one configuration per iteration), and the batch calls
+//! `mass_matrix`, `bias_forces`, `rmp_sample` (one configuration per iteration), and the batch calls
 //! `forward_kinematics_batch`, `crb_inertia_batch`, `rmp_sample_batch`
 //! (one iteration evaluates all 64 configurations at once).
 //! Without a URDF, the shipped humanoid.
@@ -16,11 +16,14 @@ use std::process::ExitCode;
 
 use rmp_benches::Case;
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_jacobian, crb_inertia_jacobian_with_contacts};
-use rmp_core::algorithm::{centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, InertiaFrame};
+use rmp_core::algorithm::{
+    bias_forces, centroidal_momentum_matrix, com_jacobian, crb_inertia, forward_kinematics, mass_matrix, InertiaFrame,
+};
 use rmp_core::algorithm::{rmp_sample, Ground};
 use rmp_core::batch::{
     crb_inertia_batch, forward_kinematics_batch, rmp_sample_batch, BatchMotion, BatchWorkspace, Continuity,
 };
+use rmp_core::nalgebra::Vector3;
 use rmp_core::{GeneralizedAcceleration, Model, RobotState, Se3, Twist, Workspace};
 
 fn main() -> ExitCode {
@@ -78,6 +81,17 @@ fn main() -> ExitCode {
                 &soles,
             ))
             .is_ok(),
+            "mass_matrix" => black_box(mass_matrix(model, &mut ws, q, base)).is_ok(),
+            "bias_forces" => {
+                let k = i % n;
+                let state = RobotState {
+                    q,
+                    base: *base,
+                    qdot: &qd[k * model.nqdot()..(k + 1) * model.nqdot()],
+                    v0: twists[k],
+                };
+                black_box(bias_forces(model, &mut ws, &state, &Vector3::new(0.0, 0.0, -9.81))).is_ok()
+            }
             "rmp_sample" => {
                 let k = i % n;
                 let state = RobotState {

@@ -22,6 +22,9 @@ pub struct Workspace {
     pub(crate) joint_value: Vec<f64>,
     pub(crate) joint_sin: Vec<f64>,
     pub(crate) joint_cos: Vec<f64>,
+    /// Each body's velocity column and rate factor ([`Model::body_column`]);
+    /// `usize::MAX` for the root. Filled by the mass matrix.
+    pub(crate) body_column: Vec<(usize, f64)>,
     /// `H_i exp(s_i q_i)`: body `i` in its parent's frame.
     pub parent_from_body: Vec<Se3>,
     /// `G_i = T0^-1 T_i`: body `i` in the base frame, filled by
@@ -92,6 +95,7 @@ impl Workspace {
             joint_value: vec![0.0; nb],
             joint_sin: vec![0.0; nb],
             joint_cos: vec![1.0; nb],
+            body_column: vec![(usize::MAX, 0.0); nb],
             parent_from_body: vec![Se3::identity(); nb],
             base_from_body: vec![Se3::identity(); nb],
             world_from_body: vec![Se3::identity(); nb],

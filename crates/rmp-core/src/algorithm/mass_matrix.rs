@@ -55,29 +55,38 @@ pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &S
         ws.mass_matrix = DMatrix::zeros(dim, dim);
     }
     subtree_inertias(model, ws);
+    let bodies = model.bodies();
+    for (k, column) in ws.body_column.iter_mut().enumerate() {
+        *column = model.body_column(k, q).unwrap_or((usize::MAX, 0.0));
+    }
     let floating = model.is_floating();
     let offset = if floating { 6 } else { 0 };
     let base_from_world = ws.world_from_body[0].inverse();
-    let m = &mut ws.mass_matrix;
+    let m = ws.mass_matrix.as_mut_slice(); // column-major, dim x dim
     m.fill(0.0);
     if floating {
         let base_inertia = ws.subtree_inertia[0].transformed(&base_from_world).matrix();
-        m.fixed_view_mut::<6, 6>(0, 0).copy_from(&base_inertia);
+        for c in 0..6 {
+            m[c * dim..c * dim + 6].copy_from_slice(base_inertia.column(c).as_slice());
+        }
     }
-    let bodies = model.bodies();
     for k in 1..bodies.len() {
-        let Some((col_k, rate_k)) = model.body_column(k, q) else {
+        let (col_k, rate_k) = ws.body_column[k];
+        if col_k == usize::MAX {
             continue;
-        };
+        }
+        let ck = offset + col_k;
         // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
         let force = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * rate_k;
         let mut ancestor = Some(k);
         while let Some(j) = ancestor {
-            if let Some((col_j, rate_j)) = model.body_column(j, q) {
+            let (col_j, rate_j) = ws.body_column[j];
+            if col_j != usize::MAX {
+                let cj = offset + col_j;
                 let entry = rate_j * ws.world_screw[j].dot(&force);
-                m[(offset + col_j, offset + col_k)] += entry;
+                m[ck * dim + cj] += entry;
                 if j != k {
-                    m[(offset + col_k, offset + col_j)] += entry;
+                    m[cj * dim + ck] += entry;
                 }
             }
             ancestor = bodies[j].parent;
@@ -85,8 +94,8 @@ pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &S
         if floating {
             let base_force = base_from_world.act_wrench(&force);
             for (r, value) in base_force.iter().enumerate() {
-                m[(r, 6 + col_k)] += value;
-                m[(6 + col_k, r)] += value;
+                m[ck * dim + r] += value;
+                m[r * dim + ck] += value;
             }
         }
     }
