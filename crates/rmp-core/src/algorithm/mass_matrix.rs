@@ -78,16 +78,15 @@ pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &S
         let ck = offset + col_k;
         // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
         let force = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * rate_k;
-        let mut ancestor = Some(k);
+        m[ck * dim + ck] += rate_k * ws.world_screw[k].dot(&force);
+        let mut ancestor = bodies[k].parent;
         while let Some(j) = ancestor {
             let (col_j, rate_j) = ws.body_column[j];
             if col_j != usize::MAX {
                 let cj = offset + col_j;
                 let entry = rate_j * ws.world_screw[j].dot(&force);
                 m[ck * dim + cj] += entry;
-                if j != k {
-                    m[cj * dim + ck] += entry;
-                }
+                m[cj * dim + ck] += entry;
             }
             ancestor = bodies[j].parent;
         }
