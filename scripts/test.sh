@@ -4,7 +4,8 @@
 #   0. style: cargo fmt --check, clippy -D warnings, rustdoc -D warnings
 #   1. cargo test --workspace            (Rust unit, integration and doc tests,
 #      among them every Rust block of the README and of the guide)
-#   2. a venv at .venv (created if missing) with the test requirements
+#   2. a venv at .venv (created if missing, in the background while steps 0
+#      and 1 compile) with the test requirements
 #      (maturin, numpy, pytest, pytest-xdist, Pinocchio `pin`,
 #      example-robot-data, mcap, MuJoCo, ...)
 #   3. the abi3 wheel of crates/rmp-py built with maturin in the dev
@@ -47,6 +48,11 @@ step() {
 }
 report_times() {
     local rc=$? now i next
+    # a failure before step 2 leaves no pip running behind
+    if [[ -n "${venv_pid:-}" ]]; then
+        pkill -P "$venv_pid" 2>/dev/null || true
+        kill "$venv_pid" 2>/dev/null || true
+    fi
     now=$(date +%s)
     printf '\n=== time per step ===\n'
     for i in "${!phase_names[@]}"; do
@@ -57,6 +63,26 @@ report_times() {
     return "$rc"
 }
 trap report_times EXIT
+
+# The venv (step 2) is made in the background from the start: pip mostly
+# downloads and unpacks while cargo compiles; step 2 waits for it.
+VPY="$VENV/bin/python"
+setup_venv() {
+    if [[ ! -x "$VPY" ]]; then
+        "$PYTHON" -m venv "$VENV"
+    fi
+    # Install only when the requirements changed since the last successful install.
+    local stamp="$VENV/.rmp-requirements.sha256" want
+    want="$(sha256sum "$REQS" | cut -d' ' -f1)"
+    if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
+        "$VPY" -m pip install --quiet --disable-pip-version-check --upgrade pip
+        "$VPY" -m pip install --quiet --disable-pip-version-check -r "$REQS"
+        echo "$want" >"$stamp"
+    fi
+}
+venv_log="$(mktemp)"
+setup_venv >"$venv_log" 2>&1 &
+venv_pid=$!
 
 # --- 0. style ----------------------------------------------------------------
 if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
@@ -88,18 +114,13 @@ fi
 
 # --- 2. venv -----------------------------------------------------------------
 step "python venv at $VENV"
-if [[ ! -x "$VENV/bin/python" ]]; then
-    "$PYTHON" -m venv "$VENV"
+if ! wait "$venv_pid"; then
+    cat "$venv_log"
+    echo "python venv at $VENV FAILED" >&2
+    exit 1
 fi
-VPY="$VENV/bin/python"
-# Install only when the requirements changed since the last successful install.
-stamp="$VENV/.rmp-requirements.sha256"
-want="$(sha256sum "$REQS" | cut -d' ' -f1)"
-if [[ ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
-    "$VPY" -m pip install --quiet --disable-pip-version-check --upgrade pip
-    "$VPY" -m pip install --quiet --disable-pip-version-check -r "$REQS"
-    echo "$want" >"$stamp"
-fi
+cat "$venv_log"
+rm -f "$venv_log"
 "$VPY" -m pip --disable-pip-version-check list 2>/dev/null \
     | grep -iE '^(maturin|numpy|pytest|pytest-xdist|pin|example-robot-data|mcap|mujoco) ' || true
 
