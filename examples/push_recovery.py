@@ -13,7 +13,7 @@ times its CoM height (GAINS); the G1 stands in G1_POSE, other robots in a pose d
 kinematics (KNEE_BEND). A run falls if the torso (Sim) drops below half its height or tilts past 60 degrees
 (or no QP solves).
 
-    python examples/push_recovery.py [--model URDF] [--controller posture|rmp] [--impulse NS]
+    python examples/push_recovery.py [--model URDF] [--controller posture|rmp|stance] [--impulse NS]
         [--direction DEG] [--seconds S] [--search] [--step NS] [--json OUT] [--mcap OUT]
 
 Other humanoids of example-robot-data (_robots.talos_urdf(), romeo_urdf()), e.g.
@@ -326,6 +326,8 @@ class Sim:
 class Rmp:
     """rmp.control.StepBalance on the measured state; its torques through the PD actuators."""
 
+    stepping = True
+
     def __init__(self, sim: Sim):
         self.sim = sim
         q, base, _, _ = sim.state()
@@ -337,7 +339,7 @@ class Rmp:
         soles = (sim.soles[left.frame], sim.soles[right.frame])
         torso = "torso_link" if "torso_link" in sim.robot.frame_names else None
         self.control = rmp.control.StepBalance(sim.robot, config, soles, q, DT, torso=torso,
-                                               unlimited_model=sim.unlimited)
+                                               unlimited_model=sim.unlimited, stepping=self.stepping)
         self.friction = 0.7
         self.steps: list[dict] = []
         self.unlimited_ticks = 0
@@ -348,7 +350,7 @@ class Rmp:
         q, base, qd, twist = sim.state()
         out = self.control.tick(q, base, qd, twist, sim.contacts())
         event = self.control.event
-        if event.kind in ("started", "landed"):
+        if event is not None and event.kind in ("started", "landed"):
             step = event.step
             self.steps.append({"t": round(sim.d.time, 4), "kind": event.kind, "foot": event.foot,
                                "target": None if step is None else step.target.round(4).tolist()})
@@ -379,7 +381,13 @@ class Posture:
         return self.sim.q_stand, np.zeros(len(self.sim.names))
 
 
-CONTROLLERS = {"posture": Posture, "rmp": Rmp}
+class Stance(Rmp):
+    """`rmp` without steps (StepBalance(stepping=False)): the LIPM's capture-point control on both soles."""
+
+    stepping = False
+
+
+CONTROLLERS = {"posture": Posture, "rmp": Rmp, "stance": Stance}
 
 
 def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: float,

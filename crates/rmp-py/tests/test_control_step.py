@@ -235,6 +235,16 @@ def test_step_balance_swing_com_weight_has_its_own_qp_with_the_same_contacts(rob
         balance(robot, swing_com_weight=float("nan"))
 
 
+def test_step_balance_in_stance_keeps_both_soles(robot):
+    """With stepping=False the 0.8 m/s state that starts a step (above) keeps both soles held and
+    loaded; the tick still meets the floating base's Newton-Euler rows."""
+    ctl = balance(robot, stepping=False)
+    q, base = standing(robot)
+    out = ctl.tick(q, base, np.zeros(robot.nq), np.array([0, 0, 0, 0.8, 0, 0.0]), (True, True))
+    assert ctl.event is None and ctl.qp.contact_active == [True, True]
+    assert np.all(out.wrenches[:, 5] > 0.0)
+
+
 def test_step_balance_bad_inputs(robot):
     ctl = balance(robot)
     q, base = standing(robot)

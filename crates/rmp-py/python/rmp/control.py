@@ -162,6 +162,9 @@ class StepBalance:
         min_normal_force: least normal force of a stance sole (N).
         params: the :class:`TorqueQpParams`.
         unlimited_model: the same robot without effort limits, or ``None``.
+        stepping: ``False`` balances in stance: the planner is not run
+            (:attr:`event` stays ``None``), both soles stay held and the CoP
+            is placed for capture-point feedback as in double support.
         swing_com_weight: the QP's CoM weight while a foot swings, or
             ``None`` (the ``params``' weight). With the default 10 against the
             swing foot's 1000 the QP lifts the swing foot partly by pushing the
@@ -205,6 +208,7 @@ class StepBalance:
         torso_weight: float = 10.0,
         swing_com_weight: Optional[float] = None,
         unlimited_model=None,
+        stepping: bool = True,
     ):
         if not (math.isfinite(dt) and dt > 0.0):
             raise InputError(f"dt must be positive, got {dt}")
@@ -258,6 +262,8 @@ class StepBalance:
         self.event: Optional[PlannerEvent] = None
         #: The capture point (xy, with the body's spin) of the last tick.
         self.capture = np.zeros(2)
+        #: Whether the planner may step (``stepping``).
+        self.stepping = bool(stepping)
 
     def tick(self, q, base, qdot, v0, contacts: Optional[Sequence[Optional[bool]]] = None) -> TorqueSolution:
         """One tick at the measured state (``q`` (nq,), ``base`` 4x4, ``qdot``
@@ -289,12 +295,12 @@ class StepBalance:
             for p, t, s in zip(poses, twists, signals)
         )
         centroidal = CentroidalState(com, com_velocity, spin)
-        self.event = event = self.planner.update(MeasuredState(centroidal, feet), self.dt)
-        if event.kind in ("started", "landed"):
+        self.event = event = self.planner.update(MeasuredState(centroidal, feet), self.dt) if self.stepping else None
+        if event is not None and event.kind in ("started", "landed"):
             for qp in {id(q): q for q in (self.qp, self.unlimited, self.swing_qp, self._swing_unlimited)}.values():
                 if qp is not None:
                     qp.set_contact_active(event.foot, event.kind == "landed")
-        if event.kind == "started":
+        if event is not None and event.kind == "started":
             self._swing_heading = feet[event.foot].yaw
         self.capture = capture_point(centroidal, self.limits, self.limits.spin_capture)
         swing = self.planner.swing

@@ -853,6 +853,7 @@ class StepBalance:
     nominal_q: FloatArray
     event: Optional[PlannerEvent]
     capture: FloatArray
+    stepping: bool
     def __init__(
         self,
         model: Model,
@@ -873,6 +874,7 @@ class StepBalance:
         torso_weight: float = 10.0,
         swing_com_weight: Optional[float] = None,
         unlimited_model: Optional[Model] = None,
+        stepping: bool = True,
     ) -> None: ...
     def tick(
         self,
