@@ -6,12 +6,14 @@
 //!
 //! Per round (default 5), on one thread: `rmp_sample` as many times as the
 //! log has samples (seeded random configurations of the log's robot, as the
-//! criterion group `reduce_mcap` does), then `rmp_reduce::reduce_log` of the
-//! log with its records discarded (read, decode, interpolate, differentiate,
-//! reduce), then with them written to a CSV file. Prints the best round of
-//! each in samples per second, the 1-minute load average at each round, and
-//! each reduction's rate as a share of `rmp_sample`'s (median of the rounds'
-//! ratios: each round's three runs share their minute).
+//! criterion group `reduce_mcap` does), the same samples by
+//! `rmp_sample_batch` in blocks of [`BLOCK`] (what the reducer calls), then
+//! `rmp_reduce::reduce_log` of the log with its records discarded (read,
+//! decode, interpolate, differentiate, reduce), then with them written to a
+//! CSV file. Prints the best round of each in samples per second, the
+//! 1-minute load average at each round, and each rate as a share of
+//! `rmp_sample`'s (median of the rounds' ratios: each round's runs share
+//! their minute).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -19,9 +21,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use rmp_core::algorithm::{rmp_sample, Ground};
+use rmp_core::batch::{rmp_sample_batch, BatchMotion, BatchWorkspace, Continuity};
 use rmp_core::{BaseKind, GeneralizedAcceleration, Model, RobotState, Twist, Workspace};
 use rmp_reduce::output::csv::CsvSink;
 use rmp_reduce::pipeline::robot_description_from_log;
+use rmp_reduce::record::BLOCK;
 use rmp_reduce::{reduce_log, ReduceOptions, RmpRecord, RunInfo, Sink};
 
 /// A sink that drops every record.
@@ -81,6 +85,38 @@ fn run(log: &Path, rounds: usize) -> anyhow::Result<()> {
         }
         Ok(t0.elapsed().as_secs_f64())
     };
+    // the configurations in rows, as many as one block takes
+    let rows = configs.len().min(BLOCK);
+    let qs: Vec<f64> = configs[..rows].iter().flat_map(|c| c.q.iter().copied()).collect();
+    let bases: Vec<_> = configs[..rows].iter().map(|c| c.base).collect();
+    let (qds, qdds) = (vec![0.1; rows * model.nqdot()], vec![0.2; rows * model.nqdot()]);
+    let twists = vec![v0; rows];
+    let mut batch = BatchWorkspace::new(&model, rows);
+    let mut batched = || -> anyhow::Result<f64> {
+        let t0 = Instant::now();
+        let mut left = samples as usize;
+        while left > 0 {
+            let n = left.min(rows);
+            let (nq, nqdot) = (model.nq(), model.nqdot());
+            let motion = BatchMotion {
+                q: &qs[..n * nq],
+                bases: &bases[..n],
+                qdot: &qds[..n * nqdot],
+                v0: &twists[..n],
+                qddot: &qdds[..n * nqdot],
+                a0: &twists[..n],
+            };
+            black_box(rmp_sample_batch(
+                &model,
+                &mut batch,
+                &motion,
+                &ground,
+                Continuity::Independent,
+            )?);
+            left -= n;
+        }
+        Ok(t0.elapsed().as_secs_f64())
+    };
     let timed = |make: &dyn Fn() -> anyhow::Result<()>| -> anyhow::Result<f64> {
         let t0 = Instant::now();
         make()?;
@@ -94,10 +130,12 @@ fn run(log: &Path, rounds: usize) -> anyhow::Result<()> {
         reduce_log(&opts, || CsvSink::create(&csv), &mut |_, _| {}, &mut |_| {})?;
         Ok(())
     };
-    let (mut t_bare, mut t_discard, mut t_csv, mut loads) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut t_bare, mut t_batch, mut t_discard, mut t_csv, mut loads) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for _ in 0..rounds {
         loads.push(load_average());
         t_bare.push(bare()?);
+        t_batch.push(batched()?);
         t_discard.push(timed(&discard)?);
         t_csv.push(timed(&to_csv)?);
     }
@@ -119,6 +157,7 @@ fn run(log: &Path, rounds: usize) -> anyhow::Result<()> {
         n / best(&t_bare)
     );
     for (name, t) in [
+        ("rmp_sample_batch, blocks of the reducer's size", &t_batch),
         ("reduce_log, records discarded", &t_discard),
         ("reduce_log, CSV file", &t_csv),
     ] {

@@ -51,4 +51,4 @@ pub mod record;
 pub use error::{ReduceError, Result, SkipReason};
 pub use output::{default_output, Collected, FileSink, OutputFormat, RunInfo, Sink, ThreadedSink};
 pub use pipeline::{describe_skips, reduce_log, reduce_to_records, ReduceOptions, ReduceSummary};
-pub use record::{KinematicSample, Reducer, RmpRecord};
+pub use record::{BlockReducer, KinematicSample, Reducer, RmpRecord};

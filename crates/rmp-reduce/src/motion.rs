@@ -36,7 +36,7 @@ use crate::input::grf::ForcePlates;
 use crate::input::motion::{joint_samples, ModelCoordinates, MotionInputs, MotionTable};
 use crate::output::{RunInfo, Sink};
 use crate::pipeline::{sha256_hex, ReduceOptions, ReduceSummary};
-use crate::record::{KinematicSample, Reducer};
+use crate::record::{BlockReducer, KinematicSample, RmpRecord};
 
 /// The world frame's name in the outputs of a motion.
 pub const WORLD_FRAME: &str = "world";
@@ -213,15 +213,15 @@ pub fn reduce_motion<S: Sink>(
     };
 
     let mut sink = make_sink()?;
-    let mut reducer = Reducer::with_ground(&model, ground);
+    let mut reducer = BlockReducer::new(&model, ground);
     let mut diff = Differentiator::default();
     let (mut written, mut flight, mut failed) = (0u64, 0u64, 0u64);
     let mut first_error: Option<String> = None;
-    let mut reduce = |ready: &[KinematicSample], sink: &mut S| -> Result<()> {
-        for ks in ready {
-            match reducer.reduce(ks) {
+    let mut reduce = |ready: &[KinematicSample], sink: &mut S, at_end: bool| -> Result<()> {
+        let mut out = |stamp: u64, result: std::result::Result<RmpRecord, rmp_core::RmpError>| -> Result<()> {
+            match result {
                 Ok(mut rec) => {
-                    if let Some(w) = plates.as_ref().and_then(|p| p.at(ks.stamp as f64 * 1e-9)) {
+                    if let Some(w) = plates.as_ref().and_then(|p| p.at(stamp as f64 * 1e-9)) {
                         let w = w.rotated(&rotation);
                         rec.measured_force = w.force;
                         if let Some(cop) = w.center_of_pressure(&Vector3::z(), opts.ground_height) {
@@ -234,20 +234,27 @@ pub fn reduce_motion<S: Sink>(
                 }
                 Err(e) => {
                     failed += 1;
-                    first_error.get_or_insert_with(|| format!("sample at {} ns: {e}", ks.stamp));
+                    first_error.get_or_insert_with(|| format!("sample at {stamp} ns: {e}"));
                 }
             }
+            Ok(())
+        };
+        for ks in ready {
+            reducer.push(ks, &mut out)?;
+        }
+        if at_end {
+            reducer.flush(&mut out)?;
         }
         Ok(())
     };
     for (k, js) in samples.into_iter().filter(|s| in_window(&s)).enumerate() {
         diff.push(&js, base);
-        reduce(diff.ready(), &mut sink)?;
+        reduce(diff.ready(), &mut sink, false)?;
         diff.clear_ready();
         progress(k as u64 + 1, total as u64);
     }
     diff.flush();
-    reduce(diff.ready(), &mut sink)?;
+    reduce(diff.ready(), &mut sink, true)?;
     if let Some(e) = &first_error {
         warn(format!("reduction failed for some samples; first: {e}"));
     }

@@ -14,13 +14,16 @@
 //!    after it), at most [`PENDING_LIMIT`] samples.
 //! 4. A 3-sample window gives velocities (unless measured) and accelerations
 //!    by finite differences ([`crate::diff::Differentiator`]).
-//! 5. [`crate::record::Reducer`] reduces the state, and a
-//!    [`crate::output::Sink`] writes it.
+//! 5. [`crate::record::BlockReducer`] reduces the states in blocks of
+//!    [`crate::record::BLOCK`] (one batch call of `rmp-core` each; the last,
+//!    partial block at the end of the log), and a [`crate::output::Sink`]
+//!    writes each record.
 
 use std::collections::{BTreeMap, BTreeSet, HashSet, VecDeque};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use rmp_core::algorithm::Ground;
 use rmp_core::{BaseKind, LoadOptions, Model, Se3};
 use sha2::{Digest, Sha256};
 
@@ -34,7 +37,7 @@ use crate::input::ros_msgs::{self, is_type_name, normalize_type_name, type_names
 use crate::input::tf::{self, BaseSource};
 use crate::interp::{PoseTrack, Query};
 use crate::output::{Collected, RunInfo, Sink};
-use crate::record::Reducer;
+use crate::record::{BlockReducer, RmpRecord};
 
 /// Joint samples waiting for their base pose, at most.
 pub const PENDING_LIMIT: usize = 20_000;
@@ -198,7 +201,7 @@ struct Pipeline<'m, 'w, S> {
     /// Samples used, their storage kept for the next ones.
     spare: Vec<JointSample>,
     diff: Differentiator,
-    reducer: Reducer<'m>,
+    reducer: BlockReducer<'m>,
     sink: S,
     frame: String,
     window: (u64, u64),
@@ -354,32 +357,53 @@ impl<S: Sink> Pipeline<'_, '_, S> {
             if let Some(b) = self.base.as_mut() {
                 b.track.discard_before(t);
             }
-            self.reduce_ready()?;
+            self.reduce_ready(false)?;
         }
         if at_end {
             self.diff.flush();
-            self.reduce_ready()?;
+            self.reduce_ready(true)?;
         }
         Ok(())
     }
 
-    fn reduce_ready(&mut self) -> Result<()> {
-        for ks in self.diff.ready() {
-            match self.reducer.reduce(ks) {
+    /// Hands the differentiated samples to the block reducer, and the
+    /// records of each block to the sink; `at_end`: the last, partial block
+    /// too.
+    fn reduce_ready(&mut self, at_end: bool) -> Result<()> {
+        let Self {
+            diff,
+            reducer,
+            sink,
+            frame,
+            written,
+            flight,
+            first_reduce_error,
+            skipped,
+            ..
+        } = self;
+        let mut out = |stamp: u64, result: std::result::Result<RmpRecord, rmp_core::RmpError>| -> Result<()> {
+            match result {
                 Ok(rec) => {
-                    self.sink.write(&rec, &self.frame)?;
-                    self.written += 1;
-                    self.flight += u64::from(rec.flight);
+                    sink.write(&rec, frame)?;
+                    *written += 1;
+                    *flight += u64::from(rec.flight);
                 }
                 Err(e) => {
-                    if self.first_reduce_error.is_none() {
-                        self.first_reduce_error = Some(format!("sample at {} ns: {e}", ks.stamp));
+                    if first_reduce_error.is_none() {
+                        *first_reduce_error = Some(format!("sample at {stamp} ns: {e}"));
                     }
-                    *self.skipped.entry(SkipReason::ReductionFailed).or_insert(0) += 1;
+                    *skipped.entry(SkipReason::ReductionFailed).or_insert(0) += 1;
                 }
             }
+            Ok(())
+        };
+        for ks in diff.ready() {
+            reducer.push(ks, &mut out)?;
         }
-        self.diff.clear_ready();
+        diff.clear_ready();
+        if at_end {
+            reducer.flush(&mut out)?;
+        }
         Ok(())
     }
 }
@@ -605,7 +629,7 @@ pub fn reduce_log<S: Sink>(
         pending: VecDeque::new(),
         spare: Vec::new(),
         diff: Differentiator::for_model(&model),
-        reducer: Reducer::new(&model, opts.ground_height),
+        reducer: BlockReducer::new(&model, Ground::flat(opts.ground_height)),
         sink,
         frame: opts.world_frame.clone().unwrap_or_else(|| "world".into()),
         window: (start, end),

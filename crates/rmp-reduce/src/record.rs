@@ -10,9 +10,14 @@
 //!   state (axes never swap or flip between samples, the quaternion keeps its
 //!   sign, angles unwrapped, `phi` held near upright);
 //! - [`centroidal_momentum`](fn@rmp_core::algorithm::centroidal_momentum): `k_G`, and `omega = I_G^-1 k_G`.
+//!
+//! All three come from one [`rmp_sample`] call per sample ([`Reducer`]), or
+//! from one [`rmp_sample_batch`] call per block of [`BLOCK`] samples
+//! ([`BlockReducer`], what the pipelines use): the same records to the bit.
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
-use rmp_core::algorithm::{rmp_sample, Ground, RmpState};
+use rmp_core::algorithm::{rmp_sample, Ground, RmpSample, RmpState};
+use rmp_core::batch::{rmp_sample_batch, BatchMotion, BatchWorkspace, Continuity};
 use rmp_core::spatial::Twist;
 use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Workspace};
 
@@ -159,44 +164,216 @@ impl<'m> Reducer<'m> {
             v0,
         };
         let acceleration = GeneralizedAcceleration { qddot: &s.qdd, a0 };
+        self.reduce_state(s.log_time, s.stamp, &state, &acceleration)
+    }
+
+    /// [`Reducer::reduce`] of a state already in `rmp-core`'s terms (the
+    /// base twists as the model's base kind takes them).
+    fn reduce_state(
+        &mut self,
+        log_time: u64,
+        stamp: u64,
+        state: &RobotState<'_>,
+        acceleration: &GeneralizedAcceleration<'_>,
+    ) -> Result<RmpRecord, RmpError> {
         let sample = rmp_sample(
-            model,
+            self.model,
             &mut self.ws,
-            &state,
-            &acceleration,
+            state,
+            acceleration,
             &self.ground,
             self.prev.as_ref(),
         )?;
-        let (state, h) = (sample.state, sample.momentum);
-        let record = RmpRecord {
-            log_time: s.log_time,
-            stamp: s.stamp,
-            mass: state.mass,
-            com: state.com,
-            cop: state.cop,
-            measured_force: Vector3::repeat(f64::NAN),
-            measured_cop: Vector3::repeat(f64::NAN),
-            inertia: state.centroidal_inertia(),
-            semi_axes: state.semi_axes,
-            axes: state.rotation,
-            orientation: state.quaternion,
-            moment_gap: state.moment_gap,
-            leg_length: state.leg_length,
-            theta: state.theta,
-            phi: state.phi,
-            tilt: state.tilt,
-            coordinates: state.coordinates(),
-            angular_momentum: Vector3::new(h[0], h[1], h[2]),
-            angular_velocity: state.angular_velocity.unwrap_or_else(|| Vector3::repeat(f64::NAN)),
-            flight: state.flight,
-        };
-        if !record_is_finite(&record) {
-            return Err(RmpError::InvalidInput(
-                "the reduction produced non-finite values".into(),
-            ));
-        }
-        self.prev = Some(state);
+        let record = to_record(log_time, stamp, &sample)?;
+        self.prev = Some(sample.state);
         Ok(record)
+    }
+}
+
+/// The record of `sample`.
+///
+/// # Errors
+/// [`RmpError::InvalidInput`] if a value is not finite (but the CoP and leg
+/// fields of a flight state).
+fn to_record(log_time: u64, stamp: u64, sample: &RmpSample) -> Result<RmpRecord, RmpError> {
+    let (state, h) = (&sample.state, &sample.momentum);
+    let record = RmpRecord {
+        log_time,
+        stamp,
+        mass: state.mass,
+        com: state.com,
+        cop: state.cop,
+        measured_force: Vector3::repeat(f64::NAN),
+        measured_cop: Vector3::repeat(f64::NAN),
+        inertia: state.centroidal_inertia(),
+        semi_axes: state.semi_axes,
+        axes: state.rotation,
+        orientation: state.quaternion,
+        moment_gap: state.moment_gap,
+        leg_length: state.leg_length,
+        theta: state.theta,
+        phi: state.phi,
+        tilt: state.tilt,
+        coordinates: state.coordinates(),
+        angular_momentum: Vector3::new(h[0], h[1], h[2]),
+        angular_velocity: state.angular_velocity.unwrap_or_else(|| Vector3::repeat(f64::NAN)),
+        flight: state.flight,
+    };
+    if !record_is_finite(&record) {
+        return Err(RmpError::InvalidInput(
+            "the reduction produced non-finite values".into(),
+        ));
+    }
+    Ok(record)
+}
+
+/// Samples a [`BlockReducer`] buffers before one batch call.
+pub const BLOCK: usize = 64;
+
+/// A [`Reducer`] that evaluates its samples in blocks of [`BLOCK`] through
+/// `rmp-core`'s batch path ([`rmp_sample_batch`], about 0.4x the cost of a
+/// single call per sample), with the same records, errors and continuity as
+/// [`Reducer::reduce`] called on each sample in turn.
+///
+/// [`BlockReducer::push`] copies a sample into the block; a full block, or
+/// [`BlockReducer::flush`], reduces the samples buffered and hands each
+/// result, in order, to `out`. The ellipsoid's continuity runs through the
+/// block ([`Continuity::Sequence`]) from the last state accepted before it.
+/// A sample the batch call cannot take (wrong lengths) is reduced alone in
+/// its place; when the batch call fails, or a record is not finite, the
+/// block is reduced on from that sample by [`Reducer::reduce`], so that a
+/// failing sample fails as it does alone and the samples after it are
+/// continuous with the last accepted one. Nothing is allocated after
+/// [`BlockReducer::new`] (but the error of a failing sample).
+pub struct BlockReducer<'m> {
+    single: Reducer<'m>,
+    batch: BatchWorkspace,
+    /// `(log_time, stamp)` of the samples buffered.
+    times: Vec<(u64, u64)>,
+    /// Their rows, as [`BatchMotion`] takes them.
+    q: Vec<f64>,
+    bases: Vec<Se3>,
+    qd: Vec<f64>,
+    v0: Vec<Twist>,
+    qdd: Vec<f64>,
+    a0: Vec<Twist>,
+}
+
+impl<'m> BlockReducer<'m> {
+    /// A block reducer for `model` on `ground`.
+    pub fn new(model: &'m Model, ground: Ground) -> Self {
+        let (nq, nqdot) = (model.nq(), model.nqdot());
+        Self {
+            single: Reducer::with_ground(model, ground),
+            batch: BatchWorkspace::new(model, BLOCK),
+            times: Vec::with_capacity(BLOCK),
+            q: Vec::with_capacity(BLOCK * nq),
+            bases: Vec::with_capacity(BLOCK),
+            qd: Vec::with_capacity(BLOCK * nqdot),
+            v0: Vec::with_capacity(BLOCK),
+            qdd: Vec::with_capacity(BLOCK * nqdot),
+            a0: Vec::with_capacity(BLOCK),
+        }
+    }
+
+    /// Buffers `s` (the next sample of the motion); a full block is reduced,
+    /// its results handed to `out` with each sample's stamp.
+    ///
+    /// # Errors
+    /// The first error of `out`, which ends the block there.
+    pub fn push<E>(
+        &mut self,
+        s: &KinematicSample,
+        out: &mut impl FnMut(u64, Result<RmpRecord, RmpError>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let model = self.single.model;
+        if s.q.len() != model.nq() || s.qd.len() != model.nqdot() || s.qdd.len() != model.nqdot() {
+            self.flush(out)?;
+            return out(s.stamp, self.single.reduce(s));
+        }
+        let (v0, a0) = if model.is_floating() {
+            (s.v0, s.a0)
+        } else {
+            (Twist::zeros(), Twist::zeros())
+        };
+        self.times.push((s.log_time, s.stamp));
+        self.q.extend_from_slice(&s.q);
+        self.bases.push(s.base);
+        self.qd.extend_from_slice(&s.qd);
+        self.v0.push(v0);
+        self.qdd.extend_from_slice(&s.qdd);
+        self.a0.push(a0);
+        if self.times.len() == BLOCK {
+            self.flush(out)?;
+        }
+        Ok(())
+    }
+
+    /// Reduces the samples buffered (a partial block: the end of a motion),
+    /// handing each result to `out` in order.
+    ///
+    /// # Errors
+    /// The first error of `out`, which ends the block there.
+    pub fn flush<E>(
+        &mut self,
+        out: &mut impl FnMut(u64, Result<RmpRecord, RmpError>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let result = self.reduce_block(out);
+        self.times.clear();
+        self.q.clear();
+        self.bases.clear();
+        self.qd.clear();
+        self.v0.clear();
+        self.qdd.clear();
+        self.a0.clear();
+        result
+    }
+
+    fn reduce_block<E>(
+        &mut self,
+        out: &mut impl FnMut(u64, Result<RmpRecord, RmpError>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        if self.times.is_empty() {
+            return Ok(());
+        }
+        let single = &mut self.single;
+        let motion = BatchMotion {
+            q: &self.q,
+            bases: &self.bases,
+            qdot: &self.qd,
+            v0: &self.v0,
+            qddot: &self.qdd,
+            a0: &self.a0,
+        };
+        let continuity = Continuity::Sequence(single.prev.as_ref());
+        // the samples the batch call gave records for
+        let mut done = 0;
+        if let Ok(samples) = rmp_sample_batch(single.model, &mut self.batch, &motion, &single.ground, continuity) {
+            for (sample, &(log_time, stamp)) in samples.iter().zip(&self.times) {
+                let Ok(record) = to_record(log_time, stamp, sample) else {
+                    break;
+                };
+                single.prev = Some(sample.state);
+                done += 1;
+                out(stamp, Ok(record))?;
+            }
+        }
+        let (nq, nqdot) = (single.model.nq(), single.model.nqdot());
+        for (k, &(log_time, stamp)) in self.times.iter().enumerate().skip(done) {
+            let rates = k * nqdot..(k + 1) * nqdot;
+            let state = RobotState {
+                q: &self.q[k * nq..(k + 1) * nq],
+                base: self.bases[k],
+                qdot: &self.qd[rates.clone()],
+                v0: self.v0[k],
+            };
+            let acceleration = GeneralizedAcceleration {
+                qddot: &self.qdd[rates],
+                a0: self.a0[k],
+            };
+            out(stamp, single.reduce_state(log_time, stamp, &state, &acceleration))?;
+        }
+        Ok(())
     }
 }
 
@@ -349,5 +526,103 @@ mod tests {
         assert_eq!(rec.com, standing_still.com);
         assert_eq!(rec.semi_axes, standing_still.semi_axes);
         assert_eq!(rec.coordinates[..6], standing_still.coordinates[..6]);
+    }
+
+    /// A motion of `n` samples, stamped 0, 1000, 2000, ... ns: the base turning about the vertical through
+    /// two full turns (so the ellipsoid's unwrapped yaw passes pi: only the
+    /// continuity with the sample before gives it), the arms sweeping, some
+    /// samples in free fall.
+    fn turning(model: &Model, n: usize) -> Vec<KinematicSample> {
+        (0..n)
+            .map(|k| {
+                let mut s = standing(model);
+                let x = k as f64 / n as f64;
+                let yaw = 4.0 * std::f64::consts::PI * x;
+                s.log_time = k as u64;
+                s.stamp = 1_000 * k as u64;
+                s.base = Se3::from_xyz_rpy([0.1, 0.0, 0.7], [0.0, 0.05, yaw]);
+                s.q[15] = 1.2 * x;
+                s.q[23] = -0.8 * x;
+                s.qd.iter_mut().enumerate().for_each(|(j, v)| *v = 0.01 * j as f64);
+                s.qdd[14] = 0.3;
+                s.v0 = Twist::new(0.0, 0.0, 1.5, 0.1, 0.0, 0.0);
+                if k % 37 == 5 {
+                    s.a0 = Twist::new(0.0, 0.0, 0.0, 0.0, 0.0, -GRAVITY);
+                }
+                s
+            })
+            .collect()
+    }
+
+    /// Blocks give what one call per sample gives: the same records, the
+    /// same errors for the same samples (a NaN joint, rows of the wrong
+    /// length, on both sides of a block's boundary and in the last partial
+    /// block), the samples after a failing one continuous with the one before
+    /// it, and the continuity carried from block to block.
+    #[test]
+    fn blocks_give_the_single_calls_results() {
+        let model = Model::humanoid();
+        let n = 2 * BLOCK + 11;
+        let mut samples = turning(&model, n);
+        for k in [3, BLOCK - 1, BLOCK, 2 * BLOCK + 4] {
+            samples[k].q[7] = f64::NAN;
+        }
+        samples[BLOCK + 9].qd.pop();
+        samples[2 * BLOCK + 6].q.push(0.0);
+        let mut r = Reducer::new(&model, 0.0);
+        let carried: Vec<_> = samples.iter().map(|s| r.reduce(s)).collect();
+        let single: Vec<_> = samples
+            .iter()
+            .zip(&carried)
+            .map(|(s, r)| (s.stamp, format!("{r:?}")))
+            .collect();
+        let mut blocks = Vec::new();
+        let mut r = BlockReducer::new(&model, Ground::flat(0.0));
+        let mut out = |stamp, result: Result<RmpRecord, RmpError>| -> Result<(), ()> {
+            blocks.push((stamp, format!("{result:?}")));
+            Ok(())
+        };
+        for s in &samples {
+            r.push(s, &mut out).unwrap();
+        }
+        r.flush(&mut out).unwrap();
+        assert_eq!(single.len(), n);
+        let failed = single.iter().filter(|(_, r)| r.starts_with("Err")).count();
+        assert_eq!(failed, 6, "{single:?}");
+        for (k, (a, b)) in single.iter().zip(&blocks).enumerate() {
+            assert_eq!(a, b, "sample {k}");
+        }
+        assert_eq!(blocks.len(), n);
+        // the test sees the continuity: at the start of the last block the
+        // yaw has turned past pi, which a fresh reducer wraps
+        let k = 2 * BLOCK;
+        let fresh = Reducer::new(&model, 0.0).reduce(&samples[k]).unwrap();
+        let alpha = carried[k].as_ref().unwrap().coordinates[3];
+        assert!(
+            alpha > std::f64::consts::PI && fresh.coordinates[3] <= std::f64::consts::PI,
+            "{alpha} {}",
+            fresh.coordinates[3]
+        );
+    }
+
+    /// An error of `out` is the caller's, from the push that filled the
+    /// block, and ends the block: nothing of it is left for the next flush.
+    #[test]
+    fn an_error_of_out_ends_the_block() {
+        let model = Model::humanoid();
+        let samples = turning(&model, BLOCK);
+        let mut r = BlockReducer::new(&model, Ground::flat(0.0));
+        let handed = std::cell::Cell::new(0);
+        let mut out = |_, _| -> Result<(), &str> {
+            handed.set(handed.get() + 1);
+            if handed.get() == 3 {
+                Err("disk full")
+            } else {
+                Ok(())
+            }
+        };
+        let failed: Vec<usize> = (0..BLOCK).filter(|&k| r.push(&samples[k], &mut out).is_err()).collect();
+        r.flush(&mut out).unwrap();
+        assert_eq!((failed, handed.get()), (vec![BLOCK - 1], 3));
     }
 }

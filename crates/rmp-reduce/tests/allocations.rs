@@ -1,7 +1,7 @@
 //! The reduction allocates nothing per sample, counted by a global
 //! allocator on the reducing thread over whole reductions (read, decode,
-//! interpolate, differentiate, reduce, write CSV) of logs of N and 2N
-//! samples. What does allocate is a run's setup (the model, the log's
+//! interpolate, differentiate, reduce in blocks through `rmp-core`'s batch
+//! path, write CSV) of logs of N and 2N samples. What does allocate is a run's setup (the model, the log's
 //! summary, the reader, the output file) and the first samples (buffers
 //! reaching their size).
 
@@ -15,6 +15,7 @@ use std::path::Path;
 
 use rmp_reduce::demo::{write_demo, SimOptions};
 use rmp_reduce::output::csv::CsvSink;
+use rmp_reduce::record::BLOCK;
 use rmp_reduce::{reduce_log, ReduceOptions, RmpRecord, RunInfo, Sink};
 
 /// Counts allocations and reallocations made on a thread while it counts.
@@ -116,8 +117,9 @@ fn chunks(log: &Path) -> u64 {
 }
 
 /// The demo motion for 8 s and 16 s (800 and 1600 samples; one MCAP chunk
-/// and two): not one allocation between consecutive records after the
-/// tenth, the second chunk's load included; the totals differ only by what the log's summary costs per
+/// and two; full blocks of [`BLOCK`] samples and a last partial one): not
+/// one allocation between consecutive records after the tenth, the second
+/// chunk's load and every block's batch call included; the totals differ only by what the log's summary costs per
 /// chunk index (the `mcap` crate's `ChunkIndex` holds a map and a string,
 /// the reader copies them): at most 8 per chunk, against five or more per
 /// sample before the pipeline reused its buffers.
@@ -141,6 +143,7 @@ fn allocations_do_not_grow_with_the_samples() {
         unreachable!()
     };
     assert!(n >= 790 && n2 >= 2 * n - 10, "{n} and {n2} samples");
+    assert!(n % BLOCK as u64 != 0, "{n} samples: the last block is not partial");
     assert!(
         chunks_long > chunks_short && chunks_long >= 2,
         "{chunks_short} and {chunks_long} chunks"
