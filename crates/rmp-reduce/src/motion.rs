@@ -8,7 +8,8 @@
 //!    ([`crate::input::motion::joint_samples`]); velocities and
 //!    accelerations come from the reducer's finite differences
 //!    ([`crate::diff::Differentiator`]), or the velocities from a speeds
-//!    table.
+//!    table; the states are reduced in blocks
+//!    ([`crate::record::BlockReducer`]), as a log's are.
 //! 3. **Frame.** Outputs are in a Z-up world: the model's ground turned by
 //!    the smallest rotation that takes its gravity to `-z`
 //!    ([`world_from_ground`]). For OpenSim's Y-up ground (gravity

@@ -231,7 +231,7 @@ fn to_record(log_time: u64, stamp: u64, sample: &RmpSample) -> Result<RmpRecord,
 pub const BLOCK: usize = 64;
 
 /// A [`Reducer`] that evaluates its samples in blocks of [`BLOCK`] through
-/// `rmp-core`'s batch path ([`rmp_sample_batch`], about 0.4x the cost of a
+/// `rmp-core`'s batch path ([`rmp_sample_batch`], 0.4-0.5x the cost of a
 /// single call per sample), with the same records, errors and continuity as
 /// [`Reducer::reduce`] called on each sample in turn.
 ///
@@ -240,10 +240,10 @@ pub const BLOCK: usize = 64;
 /// result, in order, to `out`. The ellipsoid's continuity runs through the
 /// block ([`Continuity::Sequence`]) from the last state accepted before it.
 /// A sample the batch call cannot take (wrong lengths) is reduced alone in
-/// its place; when the batch call fails, or a record is not finite, the
-/// block is reduced on from that sample by [`Reducer::reduce`], so that a
-/// failing sample fails as it does alone and the samples after it are
-/// continuous with the last accepted one. Nothing is allocated after
+/// its place; when the batch call fails the block is reduced by
+/// [`Reducer::reduce`], and from a record that is not finite on, the rest
+/// of it: a failing sample fails as it does alone and the samples after it
+/// are continuous with the last accepted one. Nothing is allocated after
 /// [`BlockReducer::new`] (but the error of a failing sample).
 pub struct BlockReducer<'m> {
     single: Reducer<'m>,
