@@ -367,9 +367,9 @@ impl<S: Sink> Pipeline<'_, '_, S> {
     }
 
     /// Hands the differentiated samples to the block reducer, and the
-    /// records of each block to the sink; `at_end`: the last, partial block
-    /// too.
-    fn reduce_ready(&mut self, at_end: bool) -> Result<()> {
+    /// records of each block to the sink; `flush`: the partial block too
+    /// (at the end of the log, or before the output's frame changes).
+    fn reduce_ready(&mut self, flush: bool) -> Result<()> {
         let Self {
             diff,
             reducer,
@@ -401,7 +401,7 @@ impl<S: Sink> Pipeline<'_, '_, S> {
             reducer.push(ks, &mut out)?;
         }
         diff.clear_ready();
-        if at_end {
+        if flush {
             reducer.flush(&mut out)?;
         }
         Ok(())
@@ -660,11 +660,12 @@ pub fn reduce_log<S: Sink>(
     let report = log
         .read_messages(&filter, progress, |m| {
             let flow = pipeline.on_message(m)?;
-            if let Some(b) = &pipeline.base {
-                if let Some(w) = b.world_frame() {
-                    if pipeline.frame != w {
-                        pipeline.frame = w.to_string();
-                    }
+            if let Some(w) = pipeline.base.as_ref().and_then(BaseSource::world_frame) {
+                if pipeline.frame != w {
+                    let w = w.to_string();
+                    // the samples reduced so far are written in the frame they were reduced in
+                    pipeline.reduce_ready(true)?;
+                    pipeline.frame = w;
                 }
             }
             Ok(flow)
