@@ -151,12 +151,7 @@ impl<'m> Reducer<'m> {
     /// # Errors
     /// Whatever the core rejects (non-finite values, a non-rigid base).
     pub fn reduce(&mut self, s: &KinematicSample) -> Result<RmpRecord, RmpError> {
-        let model = self.model;
-        let (v0, a0) = if model.is_floating() {
-            (s.v0, s.a0)
-        } else {
-            (Twist::zeros(), Twist::zeros())
-        };
+        let (v0, a0) = base_twists(self.model, s);
         let state = RobotState {
             q: &s.q,
             base: s.base,
@@ -187,6 +182,15 @@ impl<'m> Reducer<'m> {
         let record = to_record(log_time, stamp, &sample)?;
         self.prev = Some(sample.state);
         Ok(record)
+    }
+}
+
+/// `(v0, a0)` of `s` as `model` takes them: zero for a fixed base.
+fn base_twists(model: &Model, s: &KinematicSample) -> (Twist, Twist) {
+    if model.is_floating() {
+        (s.v0, s.a0)
+    } else {
+        (Twist::zeros(), Twist::zeros())
     }
 }
 
@@ -291,11 +295,7 @@ impl<'m> BlockReducer<'m> {
             self.flush(out)?;
             return out(s.stamp, self.single.reduce(s));
         }
-        let (v0, a0) = if model.is_floating() {
-            (s.v0, s.a0)
-        } else {
-            (Twist::zeros(), Twist::zeros())
-        };
+        let (v0, a0) = base_twists(model, s);
         self.times.push((s.log_time, s.stamp));
         self.q.extend_from_slice(&s.q);
         self.bases.push(s.base);
@@ -329,6 +329,7 @@ impl<'m> BlockReducer<'m> {
         result
     }
 
+    /// [`BlockReducer::flush`] but for emptying the block.
     fn reduce_block<E>(
         &mut self,
         out: &mut impl FnMut(u64, Result<RmpRecord, RmpError>) -> Result<(), E>,
