@@ -4,6 +4,13 @@
 # release or after touching a parser.
 #
 #   scripts/fuzz.sh [SECONDS] [TARGET...]     # default: 60 s for every target
+#   FUZZ_PLATEAU=1800 scripts/fuzz.sh 14400 mjcf   # until a plateau, at most 4 h
+#   FUZZ_NICE=19 ...                             # the niceness (default 10)
+#
+# With FUZZ_PLATEAU=N a target stops as soon as its fuzzer has spent N CPU
+# seconds without a new input (libFuzzer's NEW lines: new coverage edges or
+# features), or after SECONDS, whichever comes first; the CPU time is the
+# fuzzing process's own (/proc), so other work on the machine does not count.
 #
 # Needs the nightly toolchain and cargo-fuzz (installed from crates.io when
 # missing). Builds into fuzz/target (not the main target/), with debug
@@ -42,7 +49,7 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
     cargo install cargo-fuzz --locked || exit 2
 fi
 
-nice -n 10 cargo +nightly fuzz build || exit 2
+nice -n "${FUZZ_NICE:-10}" cargo +nightly fuzz build || exit 2
 
 seed() {
     local t="$1" dir="corpus/$1"
@@ -66,6 +73,28 @@ seed() {
     true
 }
 
+# Stops the fuzzer of target $1 (log $2) once it has spent $3 CPU seconds
+# since its last NEW line; notes the stop in $2.plateau.
+watch_plateau() {
+    local t="$1" log="$2" plateau="$3" pid="" news=-1 n cpu last=0 tck
+    tck="$(getconf CLK_TCK)"
+    while sleep 5; do
+        if [ -z "$pid" ]; then
+            pid="$(pgrep -n -f "/release/$t( |$)")" || pid=""
+            continue
+        fi
+        [ -r "/proc/$pid/stat" ] || return 0
+        cpu="$(awk -v tck="$tck" '{print int(($14 + $15) / tck)}' "/proc/$pid/stat")" || return 0
+        n="$(grep -cE '[[:space:]]NEW[[:space:]]' "$log")"
+        if [ "$n" != "$news" ]; then news="$n"; last="$cpu"; fi
+        if [ $((cpu - last)) -ge "$plateau" ]; then
+            echo "plateau: no new coverage for $((cpu - last)) CPU s (the last at $last CPU s)" >"$log.plateau"
+            kill -INT "$pid"
+            return 0
+        fi
+    done
+}
+
 failed=0
 summary=()
 # Prefixes each line with the Unix time, so that the log tells when coverage last grew.
@@ -80,13 +109,24 @@ for t in "${targets[@]}"; do
     log="artifacts/$t/last-run.log"
     cpu="$(mktemp)"
     start="$(date +%s)"
+    rm -f "$log.plateau"
+    watcher=""
+    if [ -n "${FUZZ_PLATEAU:-}" ]; then
+        watch_plateau "$t" "$log" "$FUZZ_PLATEAU" &
+        watcher=$!
+    fi
     { TIMEFORMAT='%U %S'; time {
-        nice -n 10 cargo +nightly fuzz run "$t" "corpus/$t" -- \
+        nice -n "${FUZZ_NICE:-10}" cargo +nightly fuzz run "$t" "corpus/$t" -- \
             -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
-            -print_final_stats=1 2>&1 | stamp >"$log"
+            -print_final_stats=1 -interrupted_exitcode=0 2>&1 | stamp >"$log"
         echo "${PIPESTATUS[0]}" >"$cpu.rc"
     }; } 2>"$cpu"
     rc="$(cat "$cpu.rc")"
+    [ -n "$watcher" ] && kill "$watcher" 2>/dev/null
+    plateau=""
+    if [ -n "${FUZZ_PLATEAU:-}" ]; then
+        plateau="; $(cat "$log.plateau" 2>/dev/null || echo "no plateau of $FUZZ_PLATEAU CPU s within $secs s")"
+    fi
     end="$(date +%s)"
     cpu_s="$(awk '{printf "%.0f", $1 + $2}' "$cpu")"
     rm -f "$cpu" "$cpu.rc"
@@ -102,7 +142,7 @@ for t in "${targets[@]}"; do
         result="$result; input: $(grep -oE 'artifacts/[^ ]+' "$log" | grep -v last-run | tail -1)"
         failed=1
     fi
-    line="$t: ${runs:-?} runs in $((end - start)) s ($cpu_s s CPU), ${cov:-cov: ?}, ${since:-no new coverage}, corpus $(ls "corpus/$t" | wc -l) inputs: $result"
+    line="$t: ${runs:-?} runs in $((end - start)) s ($cpu_s s CPU), ${cov:-cov: ?}, ${since:-no new coverage}$plateau, corpus $(ls "corpus/$t" | wc -l) inputs: $result"
     echo "$line"
     summary+=("$line")
 done
