@@ -965,7 +965,7 @@ impl Model {
             .ok_or_else(|| RmpError::UnknownJoint(name.to_string()))
     }
     /// The joint value of body `i` (`q_i` of eq. 15, mimic and coupled joints resolved).
-    #[inline]
+    #[inline(always)]
     pub fn body_joint_value(&self, i: usize, q: &[f64]) -> f64 {
         match self.bodies[i].coordinate {
             JointCoordinate::Root => 0.0,
@@ -975,9 +975,17 @@ impl Model {
                 multiplier,
                 offset,
             } => multiplier * q[leader] + offset,
-            JointCoordinate::Coupled { leader, index } => self.coupled_joints[index].value_d1_d2(q[leader]).0,
+            JointCoordinate::Coupled { leader, index } => self.coupled_value(index, q[leader]).0,
             JointCoordinate::Ball { .. } => 0.0,
         }
+    }
+    /// A coupled joint's value and its first two derivatives at its leader's
+    /// `x`: out of line, so that the per-body lookups around it stay small
+    /// enough to inline in the kinematic loops.
+    #[cold]
+    #[inline(never)]
+    fn coupled_value(&self, index: usize, x: f64) -> (f64, f64, f64) {
+        self.coupled_joints[index].value_d1_d2(x)
     }
     /// The body whose world twist body `i`'s joint rate is relative to: its
     /// parent, but for a ball joint's axes 1 and 2 the parent of the joint's
@@ -1000,7 +1008,7 @@ impl Model {
     /// `d q_i / d q_c` at the configuration `q` (1 for a joint of `q` and a
     /// ball joint's axis, the multiplier of a mimic joint, `f'(q_c)` for a
     /// coupled joint).
-    #[inline]
+    #[inline(always)]
     pub fn body_column(&self, i: usize, q: &[f64]) -> Option<(usize, f64)> {
         let column = |j: usize| self.velocity_of_q[j];
         match self.bodies[i].coordinate {
@@ -1008,7 +1016,7 @@ impl Model {
             JointCoordinate::Active(j) => Some((column(j), 1.0)),
             JointCoordinate::Mimic { leader, multiplier, .. } => Some((column(leader), multiplier)),
             JointCoordinate::Coupled { leader, index } => {
-                Some((column(leader), self.coupled_joints[index].value_d1_d2(q[leader]).1))
+                Some((column(leader), self.coupled_value(index, q[leader]).1))
             }
             JointCoordinate::Ball { quaternion, axis } => Some((column(quaternion) + axis, 1.0)),
         }
@@ -1021,7 +1029,7 @@ impl Model {
     pub fn body_column_bias(&self, i: usize, q: &[f64], qdot: &[f64]) -> Option<(usize, f64, f64)> {
         match self.bodies[i].coordinate {
             JointCoordinate::Coupled { leader, index } => {
-                let (_, d1, d2) = self.coupled_joints[index].value_d1_d2(q[leader]);
+                let (_, d1, d2) = self.coupled_value(index, q[leader]);
                 let c = self.velocity_of_q[leader];
                 Some((c, d1, d2 * qdot[c] * qdot[c]))
             }
