@@ -64,6 +64,15 @@ fn main() -> ExitCode {
     for i in 0..iters {
         let c = &configs[i % configs.len()];
         let (q, base) = (black_box(&c.q), black_box(&c.base));
+        // The state of `rmp_sample` and `bias_forces`: configuration i's pose, lane k's rates.
+        let k = i % n;
+        let rows = k * model.nqdot()..(k + 1) * model.nqdot();
+        let state = RobotState {
+            q,
+            base: *base,
+            qdot: &qd[rows.clone()],
+            v0: twists[k],
+        };
         let ok = match algo.as_str() {
             "forward_kinematics" => forward_kinematics(model, &mut ws, q, base).is_ok(),
             "crb_inertia" => black_box(crb_inertia(model, &mut ws, q, base, InertiaFrame::Centroidal)).is_ok(),
@@ -82,26 +91,10 @@ fn main() -> ExitCode {
             ))
             .is_ok(),
             "mass_matrix" => black_box(mass_matrix(model, &mut ws, q, base)).is_ok(),
-            "bias_forces" => {
-                let k = i % n;
-                let state = RobotState {
-                    q,
-                    base: *base,
-                    qdot: &qd[k * model.nqdot()..(k + 1) * model.nqdot()],
-                    v0: twists[k],
-                };
-                black_box(bias_forces(model, &mut ws, &state, &Vector3::new(0.0, 0.0, -9.81))).is_ok()
-            }
+            "bias_forces" => black_box(bias_forces(model, &mut ws, &state, &Vector3::new(0.0, 0.0, -9.81))).is_ok(),
             "rmp_sample" => {
-                let k = i % n;
-                let state = RobotState {
-                    q,
-                    base: *base,
-                    qdot: &qd[k * model.nqdot()..(k + 1) * model.nqdot()],
-                    v0: twists[k],
-                };
                 let acceleration = GeneralizedAcceleration {
-                    qddot: &qdd[k * model.nqdot()..(k + 1) * model.nqdot()],
+                    qddot: &qdd[rows],
                     a0: twists[k],
                 };
                 black_box(rmp_sample(model, &mut ws, &state, &acceleration, &ground, None)).is_ok()
