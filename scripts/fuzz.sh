@@ -88,8 +88,8 @@ watch_plateau() {
         n="$(grep -cE '[[:space:]]NEW[[:space:]]' "$log")"
         if [ "$n" != "$news" ]; then news="$n"; last="$cpu"; fi
         if [ $((cpu - last)) -ge "$plateau" ]; then
-            echo "plateau: no new coverage for $((cpu - last)) CPU s (the last at $last CPU s)" >"$log.plateau"
-            kill -INT "$pid"
+            echo "plateau: no new coverage in $((cpu - last)) CPU s (stopped at $cpu CPU s)" >"$log.plateau"
+            kill -USR1 "$pid"  # libFuzzer: a graceful exit, final stats, status 0
             return 0
         fi
     done
@@ -118,7 +118,7 @@ for t in "${targets[@]}"; do
     { TIMEFORMAT='%U %S'; time {
         nice -n "${FUZZ_NICE:-10}" cargo +nightly fuzz run "$t" "corpus/$t" -- \
             -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=512 \
-            -print_final_stats=1 -interrupted_exitcode=0 2>&1 | stamp >"$log"
+            -print_final_stats=1 2>&1 | stamp >"$log"
         echo "${PIPESTATUS[0]}" >"$cpu.rc"
     }; } 2>"$cpu"
     rc="$(cat "$cpu.rc")"
