@@ -187,6 +187,7 @@ class StepBalance:
     nominal_q: np.ndarray
     event: Optional[PlannerEvent]
     capture: np.ndarray
+    stepping: bool
 
     def __init__(
         self,
