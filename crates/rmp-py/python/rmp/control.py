@@ -162,15 +162,15 @@ class StepBalance:
         min_normal_force: least normal force of a stance sole (N).
         params: the :class:`TorqueQpParams`.
         unlimited_model: the same robot without effort limits, or ``None``.
-        stepping: ``False`` balances in stance: the planner is not run
-            (:attr:`event` stays ``None``), both soles stay held and the CoP
-            is placed for capture-point feedback as in double support.
         swing_com_weight: the QP's CoM weight while a foot swings, or
             ``None`` (the ``params``' weight). With the default 10 against the
             swing foot's 1000 the QP lifts the swing foot partly by pushing the
             whole body up: the stance sole unloads, lifts and turns. 100 on the
             G1 in MuJoCo (1 N s grid, 3 s runs): forward 17 against 8 N s
             survived, backward 10 against 11, to the left 12 against 15.
+        stepping: ``False`` balances in stance: the planner is not run
+            (:attr:`event` stays ``None``), both soles stay held and the CoP
+            is placed for capture-point feedback as in double support.
     """
 
     model: "object"
