@@ -69,8 +69,12 @@ pub struct Workspace {
     /// (fixed). Empty until the first
     /// [`mass_matrix`](crate::algorithm::mass_matrix()) call, which allocates
     /// it: the only buffer quadratic in `n`, for a model whose users may never
-    /// need it (20000 joints would take 3.2 GB).
-    pub mass_matrix: DMatrix<f64>,
+    /// need it (20000 joints would take 3.2 GB). Read it through what that
+    /// call returns: the entries it never writes must stay zero.
+    pub(crate) mass_matrix: DMatrix<f64>,
+    /// Each body's parent and column when `mass_matrix` was last zeroed: the
+    /// sparsity its zeros stand for (bodies off each other's path).
+    pub(crate) mass_matrix_pattern: Vec<(usize, usize)>,
     /// Output of the bias forces and inverse dynamics, `6+n` (floating base) or `n` (fixed).
     pub generalized_force: DVector<f64>,
 }
@@ -114,6 +118,7 @@ impl Workspace {
             contact_constraint: DMatrix::zeros(6 * MAX_CONTACTS, model.nqdot()),
             body_wrench: vec![Wrench::zeros(); nb],
             mass_matrix: DMatrix::zeros(0, 0),
+            mass_matrix_pattern: vec![(usize::MAX, usize::MAX); nb],
             generalized_force: DVector::zeros(dynamics_dim(model)),
         }
     }

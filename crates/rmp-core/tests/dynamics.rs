@@ -154,6 +154,56 @@ fn mass_matrix_does_not_depend_on_the_base_pose() {
     }
 }
 
+/// Three revolute joints, as a chain (`star = false`) or each on the base.
+fn three_joints(star: bool) -> Model {
+    let link = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><mass value="1"/><origin xyz="0.1 0.05 0"/><inertia ixx="0.01" iyy="0.02" izz="0.03" ixy="0" ixz="0" iyz="0"/></inertial></link>"#
+        )
+    };
+    let joint = |name: &str, parent: &str, child: &str| {
+        format!(
+            r#"<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><origin xyz="0.2 0 0"/><axis xyz="0 0.6 0.8"/><limit lower="-2" upper="2" effort="1" velocity="1"/></joint>"#
+        )
+    };
+    let parents = if star {
+        ["base", "base", "base"]
+    } else {
+        ["base", "a", "b"]
+    };
+    let links: String = ["base", "a", "b", "c"].iter().map(|l| link(l)).collect();
+    let joints: String = ["a", "b", "c"]
+        .iter()
+        .zip(parents)
+        .map(|(child, parent)| joint(&format!("j{child}"), parent, child))
+        .collect();
+    Model::from_urdf_str(
+        &format!(r#"<robot name="three">{links}{joints}</robot>"#),
+        BaseKind::Floating,
+    )
+    .unwrap()
+}
+
+#[test]
+fn mass_matrix_of_a_workspace_reused_on_another_tree_of_the_same_size() {
+    // The entries of bodies off each other's path are zero in the star, not
+    // in the chain: none of the chain's may be left in the star's matrix.
+    let (chain, star) = (three_joints(false), three_joints(true));
+    let q = [0.3, -0.4, 0.5];
+    let mut reused = Workspace::new(&chain);
+    let chain_m = mass_matrix(&chain, &mut reused, &q, &Se3::identity()).unwrap().clone();
+    assert!(
+        chain_m[(6, 8)].abs() > 1e-3,
+        "the chain couples its first and last joints"
+    );
+    let star_m = mass_matrix(&star, &mut reused, &q, &Se3::identity()).unwrap().clone();
+    let fresh = mass_matrix(&star, &mut Workspace::new(&star), &q, &Se3::identity())
+        .unwrap()
+        .clone();
+    assert_eq!(star_m, fresh);
+    assert_eq!(star_m[(6, 8)], 0.0);
+}
+
 /// The potential energy `V = -M g . r_G`, from the CoM.
 fn potential(model: &Model, ws: &mut Workspace, q: &[f64], base: &Se3) -> f64 {
     -model.total_mass() * GRAVITY.dot(&center_of_mass(model, ws, q, base).unwrap())

@@ -21,7 +21,8 @@ use nalgebra::DMatrix;
 
 use super::crb_inertia::subtree_inertias;
 use super::kinematics::forward_kinematics;
-use crate::spatial::Se3;
+use crate::model::NO_PARENT;
+use crate::spatial::{Se3, SpatialInertia, Twist};
 use crate::validate::check_dynamics_workspace;
 use crate::{Model, Result, Workspace};
 
@@ -50,53 +51,107 @@ use crate::{Model, Result, Workspace};
 pub fn mass_matrix<'w>(model: &Model, ws: &'w mut Workspace, q: &[f64], base: &Se3) -> Result<&'w DMatrix<f64>> {
     let dim = check_dynamics_workspace(model, ws)?;
     forward_kinematics(model, ws, q, base)?;
-    if ws.mass_matrix.nrows() != dim {
+    let mut zeros_hold = ws.mass_matrix.nrows() == dim;
+    if !zeros_hold {
         // The first call: the buffer is allocated here, once.
         ws.mass_matrix = DMatrix::zeros(dim, dim);
     }
     subtree_inertias(model, ws);
-    let bodies = model.bodies();
+    let parents = model.parents();
     for (k, column) in ws.body_column.iter_mut().enumerate() {
         *column = model.body_column(k, q).unwrap_or((usize::MAX, 0.0));
+        // The entries a call writes depend on the tree and the columns only.
+        let pattern = (parents[k], column.0);
+        if ws.mass_matrix_pattern[k] != pattern {
+            ws.mass_matrix_pattern[k] = pattern;
+            zeros_hold = false;
+        }
     }
-    let floating = model.is_floating();
-    let offset = if floating { 6 } else { 0 };
-    let base_from_world = ws.world_from_body[0].inverse();
+    // With mimic or coupled joints several bodies add into one column;
+    // otherwise each entry is written by one pair of bodies, and the entries
+    // of bodies off each other's path stay zero from the last fill.
+    let shared_columns = !model.mimic_joints().is_empty() || !model.coupled_joints().is_empty();
+    let parts = Parts {
+        parents,
+        dim,
+        base_from_world: model.is_floating().then(|| ws.world_from_body[0].inverse()),
+        body_column: &ws.body_column,
+        subtree_inertia: &ws.subtree_inertia,
+        world_screw: &ws.world_screw,
+    };
     let m = ws.mass_matrix.as_mut_slice(); // column-major, dim x dim
-    m.fill(0.0);
-    if floating {
-        let base_inertia = ws.subtree_inertia[0].transformed(&base_from_world).matrix();
-        for c in 0..6 {
-            m[c * dim..c * dim + 6].copy_from_slice(base_inertia.column(c).as_slice());
-        }
+    if shared_columns || !zeros_hold {
+        m.fill(0.0);
     }
-    for k in 1..bodies.len() {
-        let (col_k, rate_k) = ws.body_column[k];
-        if col_k == usize::MAX {
-            continue;
-        }
-        let ck = offset + col_k;
-        // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
-        let force = ws.subtree_inertia[k].momentum(&ws.world_screw[k]) * rate_k;
-        m[ck * dim + ck] += rate_k * ws.world_screw[k].dot(&force);
-        let mut ancestor = bodies[k].parent;
-        while let Some(j) = ancestor {
-            let (col_j, rate_j) = ws.body_column[j];
-            if col_j != usize::MAX {
-                let cj = offset + col_j;
-                let entry = rate_j * ws.world_screw[j].dot(&force);
-                m[ck * dim + cj] += entry;
-                m[cj * dim + ck] += entry;
-            }
-            ancestor = bodies[j].parent;
-        }
-        if floating {
-            let base_force = base_from_world.act_wrench(&force);
-            for (r, value) in base_force.iter().enumerate() {
-                m[ck * dim + r] += value;
-                m[r * dim + ck] += value;
-            }
-        }
-    }
+    write_entries(&parts, m, shared_columns);
     Ok(&ws.mass_matrix)
+}
+
+/// What the entries of `M` are made of, after FK and the subtree inertias.
+struct Parts<'a> {
+    parents: &'a [usize],
+    dim: usize,
+    /// `T0^-1` with a floating base.
+    base_from_world: Option<Se3>,
+    body_column: &'a [(usize, f64)],
+    subtree_inertia: &'a [SpatialInertia],
+    world_screw: &'a [Twist],
+}
+
+/// Writes every entry of `m` (column-major) a body pair contributes to: added
+/// when `add` (columns shared by several bodies, `m` zeroed before), else
+/// assigned. Runs on AVX2 or AVX-512 where the CPU has them (the same
+/// arithmetic, no fused multiply-adds: the same bits).
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
+fn write_entries(parts: &Parts, m: &mut [f64], add: bool) {
+    parts.write(m, add);
+}
+
+impl Parts<'_> {
+    #[inline(always)]
+    fn write(&self, m: &mut [f64], add: bool) {
+        let put = |slot: &mut f64, value: f64| {
+            if add {
+                *slot += value;
+            } else {
+                *slot = value;
+            }
+        };
+        let dim = self.dim;
+        let offset = if self.base_from_world.is_some() { 6 } else { 0 };
+        if let Some(base_from_world) = &self.base_from_world {
+            let base_inertia = self.subtree_inertia[0].transformed(base_from_world).matrix();
+            for c in 0..6 {
+                m[c * dim..c * dim + 6].copy_from_slice(base_inertia.column(c).as_slice());
+            }
+        }
+        for k in 1..self.parents.len() {
+            let (col_k, rate_k) = self.body_column[k];
+            if col_k == usize::MAX {
+                continue;
+            }
+            let ck = offset + col_k;
+            // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
+            let force = self.subtree_inertia[k].momentum(&self.world_screw[k]) * rate_k;
+            put(&mut m[ck * dim + ck], rate_k * self.world_screw[k].dot(&force));
+            let mut j = self.parents[k];
+            while j != NO_PARENT {
+                let (col_j, rate_j) = self.body_column[j];
+                if col_j != usize::MAX {
+                    let cj = offset + col_j;
+                    let entry = rate_j * self.world_screw[j].dot(&force);
+                    put(&mut m[ck * dim + cj], entry);
+                    put(&mut m[cj * dim + ck], entry);
+                }
+                j = self.parents[j];
+            }
+            if let Some(base_from_world) = &self.base_from_world {
+                let base_force = base_from_world.act_wrench(&force);
+                for (r, value) in base_force.iter().enumerate() {
+                    put(&mut m[ck * dim + r], *value);
+                    put(&mut m[r * dim + ck], *value);
+                }
+            }
+        }
+    }
 }

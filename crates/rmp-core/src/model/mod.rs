@@ -222,6 +222,9 @@ pub fn ball_rotation(quaternion: &[f64]) -> Matrix3<f64> {
 /// is a mistake that normalizing would hide).
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
 
+/// [`Model::parents`]' entry for the root body.
+pub const NO_PARENT: usize = usize::MAX;
+
 /// A ball joint (MJCF `type="ball"`): 4 entries of `q`, 3 of `qdot`.
 #[derive(Debug, Clone)]
 pub struct BallJoint {
@@ -345,6 +348,9 @@ pub struct Model {
     total_mass: f64,
     /// Per body, how its joint transform is evaluated (body 0's entry is unused).
     shapes: Vec<JointShape>,
+    /// Each body's parent, [`NO_PARENT`] for the root: the ancestor walks'
+    /// compact copy of `bodies[i].parent`.
+    parents: Vec<usize>,
     /// What the loader accepted but flagged.
     warnings: Vec<LoadWarning>,
     /// The mimic joints (followers), by body order.
@@ -649,6 +655,7 @@ impl Model {
         let joint_index = joints.iter().enumerate().map(|(i, j)| (j.name.clone(), i)).collect();
         let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
         let shapes = bodies.iter().map(JointShape::of).collect();
+        let parents = bodies.iter().map(|b| b.parent.unwrap_or(NO_PARENT)).collect();
         let ranges = joints.iter().map(|j| (j.lower, j.upper)).collect();
         let mut balls = Vec::new();
         for (body, b) in bodies.iter().enumerate() {
@@ -695,6 +702,7 @@ impl Model {
             joint_index,
             total_mass,
             shapes,
+            parents,
             warnings: Vec::new(),
             mimic_joints: Vec::new(),
             ranges,
@@ -799,6 +807,13 @@ impl Model {
     /// If `j >= nq`.
     pub fn joint_range(&self, j: usize) -> (f64, f64) {
         self.ranges[j]
+    }
+
+    /// Each body's parent index ([`Body::parent`] in one compact slice),
+    /// [`NO_PARENT`] for the root.
+    #[inline]
+    pub fn parents(&self) -> &[usize] {
+        &self.parents
     }
 
     /// Body `i`'s joint shape.
