@@ -7,6 +7,9 @@
 #   FUZZ_PLATEAU=1800 scripts/fuzz.sh 14400 mjcf   # until a plateau, at most 4 h
 #   FUZZ_NICE=19 ...                             # the niceness (default 10)
 #
+# Do not SIGSTOP a running fuzzer: its per-input timeout is wall-clock time,
+# and the input in flight when it resumes is reported as a hang.
+#
 # With FUZZ_PLATEAU=N a target stops as soon as its fuzzer has spent N CPU
 # seconds without a new input (libFuzzer's NEW lines: new coverage edges or
 # features), or after SECONDS, whichever comes first; the CPU time is the
