@@ -32,8 +32,8 @@ use crate::{Model, Result, Workspace};
 /// moves some mass. It does not depend on the base pose `T0`, which is taken
 /// for the kinematics only.
 ///
-/// The first call on a workspace allocates its `dim x dim` buffer
-/// ([`Workspace::mass_matrix`]); later calls allocate nothing.
+/// The first call on a workspace allocates its `dim x dim` buffer, which
+/// the returned reference borrows; later calls allocate nothing.
 ///
 /// # Errors
 /// As [`forward_kinematics`].
