@@ -8,7 +8,9 @@
 #   FUZZ_NICE=19 ...                             # the niceness (default 10)
 #
 # Do not SIGSTOP a running fuzzer: its per-input timeout is wall-clock time,
-# and the input in flight when it resumes is reported as a hang.
+# and the input in flight when it resumes is reported as a hang. Niceness
+# orders processes within one session's autogroup only: run detached
+# (setsid), also nice the group (echo 19 > /proc/$PID/autogroup).
 #
 # With FUZZ_PLATEAU=N a target stops as soon as its fuzzer has spent N CPU
 # seconds without a new input (libFuzzer's NEW lines: new coverage edges or
