@@ -104,53 +104,46 @@ struct Parts<'a> {
 /// arithmetic, no fused multiply-adds: the same bits).
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn write_entries(parts: &Parts, m: &mut [f64], add: bool) {
-    parts.write(m, add);
-}
-
-impl Parts<'_> {
-    #[inline(always)]
-    fn write(&self, m: &mut [f64], add: bool) {
-        let put = |slot: &mut f64, value: f64| {
-            if add {
-                *slot += value;
-            } else {
-                *slot = value;
-            }
-        };
-        let dim = self.dim;
-        let offset = if self.base_from_world.is_some() { 6 } else { 0 };
-        if let Some(base_from_world) = &self.base_from_world {
-            let base_inertia = self.subtree_inertia[0].transformed(base_from_world).matrix();
-            for c in 0..6 {
-                m[c * dim..c * dim + 6].copy_from_slice(base_inertia.column(c).as_slice());
-            }
+    let put = |slot: &mut f64, value: f64| {
+        if add {
+            *slot += value;
+        } else {
+            *slot = value;
         }
-        for k in 1..self.parents.len() {
-            let (col_k, rate_k) = self.body_column[k];
-            if col_k == usize::MAX {
-                continue;
+    };
+    let dim = parts.dim;
+    let offset = if parts.base_from_world.is_some() { 6 } else { 0 };
+    if let Some(base_from_world) = &parts.base_from_world {
+        let base_inertia = parts.subtree_inertia[0].transformed(base_from_world).matrix();
+        for c in 0..6 {
+            m[c * dim..c * dim + 6].copy_from_slice(base_inertia.column(c).as_slice());
+        }
+    }
+    for k in 1..parts.parents.len() {
+        let (col_k, rate_k) = parts.body_column[k];
+        if col_k == usize::MAX {
+            continue;
+        }
+        let ck = offset + col_k;
+        // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
+        let force = parts.subtree_inertia[k].momentum(&parts.world_screw[k]) * rate_k;
+        put(&mut m[ck * dim + ck], rate_k * parts.world_screw[k].dot(&force));
+        let mut j = parts.parents[k];
+        while j != NO_PARENT {
+            let (col_j, rate_j) = parts.body_column[j];
+            if col_j != usize::MAX {
+                let cj = offset + col_j;
+                let entry = rate_j * parts.world_screw[j].dot(&force);
+                put(&mut m[ck * dim + cj], entry);
+                put(&mut m[cj * dim + ck], entry);
             }
-            let ck = offset + col_k;
-            // F_k = Ic_k S_k rho_k: the wrench (world) of the subtree moving with joint k.
-            let force = self.subtree_inertia[k].momentum(&self.world_screw[k]) * rate_k;
-            put(&mut m[ck * dim + ck], rate_k * self.world_screw[k].dot(&force));
-            let mut j = self.parents[k];
-            while j != NO_PARENT {
-                let (col_j, rate_j) = self.body_column[j];
-                if col_j != usize::MAX {
-                    let cj = offset + col_j;
-                    let entry = rate_j * self.world_screw[j].dot(&force);
-                    put(&mut m[ck * dim + cj], entry);
-                    put(&mut m[cj * dim + ck], entry);
-                }
-                j = self.parents[j];
-            }
-            if let Some(base_from_world) = &self.base_from_world {
-                let base_force = base_from_world.act_wrench(&force);
-                for (r, value) in base_force.iter().enumerate() {
-                    put(&mut m[ck * dim + r], *value);
-                    put(&mut m[r * dim + ck], *value);
-                }
+            j = parts.parents[j];
+        }
+        if let Some(base_from_world) = &parts.base_from_world {
+            let base_force = base_from_world.act_wrench(&force);
+            for (r, value) in base_force.iter().enumerate() {
+                put(&mut m[ck * dim + r], *value);
+                put(&mut m[r * dim + ck], *value);
             }
         }
     }
