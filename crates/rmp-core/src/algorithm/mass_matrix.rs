@@ -98,12 +98,18 @@ struct Parts<'a> {
     world_screw: &'a [Twist],
 }
 
-/// Writes every entry of `m` (column-major) a body pair contributes to: added
-/// when `add` (columns shared by several bodies, `m` zeroed before), else
-/// assigned. Runs on AVX2 or AVX-512 where the CPU has them (the same
+/// [`entry_pass`] on AVX2 or AVX-512 where the CPU has them (the same
 /// arithmetic, no fused multiply-adds: the same bits).
 #[multiversion::multiversion(targets("x86_64+avx512f+avx512dq", "x86_64+avx2+fma", "aarch64+neon"))]
 fn write_entries(parts: &Parts, m: &mut [f64], add: bool) {
+    entry_pass(parts, m, add);
+}
+
+/// Writes every entry of `m` (column-major) a body pair contributes to: added
+/// when `add` (columns shared by several bodies, `m` zeroed before), else
+/// assigned.
+#[inline(always)]
+fn entry_pass(parts: &Parts, m: &mut [f64], add: bool) {
     let put = |slot: &mut f64, value: f64| {
         if add {
             *slot += value;
@@ -146,5 +152,45 @@ fn write_entries(parts: &Parts, m: &mut [f64], add: bool) {
                 put(&mut m[r * dim + ck], *value);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dispatched entry pass (AVX2 or AVX-512 on a CPU that has them) and
+    /// the baseline build write the same bits.
+    #[test]
+    fn the_dispatched_and_the_portable_entry_passes_agree_bit_for_bit() {
+        let model = Model::humanoid();
+        let mut ws = Workspace::new(&model);
+        let q: Vec<f64> = (0..model.nq()).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
+        let rotation = nalgebra::Rotation3::from_euler_angles(0.2, -0.4, 1.1);
+        let base = Se3::new(*rotation.matrix(), nalgebra::Vector3::new(0.3, -1.0, 0.8));
+        let dispatched = mass_matrix(&model, &mut ws, &q, &base).unwrap().clone();
+        let dim = dispatched.nrows();
+        let parts = Parts {
+            parents: model.parents(),
+            dim,
+            base_from_world: Some(ws.world_from_body[0].inverse()),
+            body_column: &ws.body_column,
+            subtree_inertia: &ws.subtree_inertia,
+            world_screw: &ws.world_screw,
+        };
+        for add in [false, true] {
+            let mut portable = vec![0.0; dim * dim];
+            entry_pass(&parts, &mut portable, add);
+            for (i, (a, b)) in dispatched.as_slice().iter().zip(&portable).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "entry ({}, {}), add = {add}",
+                    i % dim,
+                    i / dim
+                );
+            }
+        }
+        assert!(dispatched[(dim - 1, dim - 1)] > 0.0);
     }
 }
