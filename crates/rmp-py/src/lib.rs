@@ -33,6 +33,7 @@ mod load_warnings;
 mod model;
 mod pendulum;
 mod reduce_log;
+mod rmp_batch;
 mod rmp_state;
 mod shaping;
 

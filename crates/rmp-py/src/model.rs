@@ -17,6 +17,7 @@ use rmp_core::{BaseKind, GeneralizedAcceleration, Model, RmpError, RobotState, S
 
 use crate::convert::{pose, pose_to_numpy, to_numpy1, to_numpy2, vector};
 use crate::errors::{guard, InputError, ModelError};
+use crate::rmp_batch;
 
 /// A robot model loaded from URDF or MJCF: a tree of rigid bodies with a
 /// floating (or fixed) base, the joint vector ``q`` of its movable 1-dof joints
@@ -1568,5 +1569,83 @@ impl PyModel {
             Ok(())
         })?;
         crate::convert::reshape3(py, out, poses.len(), 9, cols)
+    }
+
+    /// The RMP sample of ``N`` states at once: for each, what
+    /// :meth:`center_of_pressure` and :meth:`rmp_state` (with ``qd``) give,
+    /// equal to those calls (the same algorithm, checked sample by sample in
+    /// the tests), from one pass through the kinematic tree per chunk of 64
+    /// configurations side by side in vector lanes (``rmp_core::batch``);
+    /// one thread, GIL released.
+    ///
+    /// Args:
+    ///     Q: ``(N, nq)``; bases: ``(N, 4, 4)`` or ``(4, 4)``.
+    ///     Qd, Qdd: joint rates and accelerations, ``(N, nqdot)``.
+    ///     base_twists, base_accs: base body twists (angular-first) and their
+    ///         time derivatives, ``(N, 6)``.
+    ///     sequence: the rows are consecutive samples of one motion, each
+    ///         state continuous with the one before (``previous`` of
+    ///         :meth:`rmp_state`); ``False``: every row on its own.
+    ///     gravity, normal, ground_height: as :meth:`center_of_pressure`.
+    ///
+    /// Returns:
+    ///     A dict of arrays with one row per sample: ``coordinates``
+    ///     ``(N, 11)`` (:attr:`RmpState.coordinate_names`); ``com``, ``cop``,
+    ///     ``force`` (the ground reaction), ``semi_axes``,
+    ///     ``angular_momentum``, ``angular_velocity`` ``(N, 3)``; ``rotation``
+    ///     ``(N, 3, 3)``; ``quaternion`` ``(N, 4)`` (x, y, z, w); ``tilt``
+    ///     ``(N, 2)``; ``normal_moment``, ``moment_gap`` ``(N,)``;
+    ///     ``momentum`` and ``momentum_rate`` ``(N, 6)`` (``h_G = [k_G; l]``
+    ///     and its rate); ``flight`` ``(N,)`` bool. In flight the CoP, the
+    ///     force, the normal moment and the leg coordinates are NaN.
+    ///
+    /// Raises:
+    ///     ValueError: bad shapes or non-finite values.
+    ///     UndefinedError / ValueError: a sample the RMP is not defined for,
+    ///         naming the first one (``sample i: ...``).
+    #[pyo3(
+        name = "rmp_sample_batch",
+        signature = (Q, bases, Qd, base_twists, Qdd, base_accs, sequence = true, gravity = None, normal = None, ground_height = 0.0)
+    )]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn rmp_sample_batch<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        bases: &Bound<'py, PyAny>,
+        Qd: &Bound<'py, PyAny>,
+        base_twists: &Bound<'py, PyAny>,
+        Qdd: &Bound<'py, PyAny>,
+        base_accs: &Bound<'py, PyAny>,
+        sequence: bool,
+        gravity: Option<&Bound<'py, PyAny>>,
+        normal: Option<&Bound<'py, PyAny>>,
+        ground_height: f64,
+    ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let (q, poses) = self.batch_inputs(Q, bases)?;
+        let (n, nqdot) = (poses.len(), self.model.nqdot());
+        let qd = crate::convert::matrix(Qd, "Qd", n, nqdot)?;
+        let qdd = crate::convert::matrix(Qdd, "Qdd", n, nqdot)?;
+        let twists = |obj: &Bound<'py, PyAny>, name: &str| -> PyResult<Vec<rmp_core::Twist>> {
+            let rows = crate::convert::matrix(obj, name, n, 6)?;
+            Ok(rows.chunks_exact(6).map(rmp_core::Twist::from_row_slice).collect())
+        };
+        let (v0, a0) = (twists(base_twists, "base_twists")?, twists(base_accs, "base_accs")?);
+        let ground = ground(gravity, normal, ground_height)?;
+        let motion = batch::BatchMotion {
+            q: &q,
+            bases: &poses,
+            qdot: &qd,
+            v0: &v0,
+            qddot: &qdd,
+            a0: &a0,
+        };
+        let model = &self.model;
+        let mut out = vec![0.0; n * rmp_batch::WIDTH];
+        let failed = py.detach(|| guard(|| Ok(rmp_batch::run(model, &motion, &ground, sequence, &mut out))))?;
+        if let Some((i, e)) = failed {
+            return Err(sample_error(py, i, e));
+        }
+        rmp_batch::to_dict(py, &out, n)
     }
 }

@@ -146,3 +146,72 @@ def test_batch_of_a_ball_joint_model_and_the_failing_sample_named(rng):
     qs[130, :4] *= 2.0
     with pytest.raises(ValueError, match=r"^sample 130: .*unit quaternion"):
         model.com_batch(qs, bases)
+
+
+def random_motion(model, rng, qs):
+    """Rates, accelerations and base twists for the rows of ``qs``, moderate
+    enough that the ground keeps pushing."""
+    n = len(qs)
+    return (
+        rng.uniform(-0.5, 0.5, size=(n, model.nqdot)),
+        rng.uniform(-0.2, 0.2, size=(n, 6)),
+        rng.uniform(-1.0, 1.0, size=(n, model.nqdot)),
+        rng.uniform(-0.5, 0.5, size=(n, 6)),
+    )
+
+
+@pytest.mark.parametrize("sequence", [True, False])
+def test_rmp_sample_batch_equals_center_of_pressure_and_rmp_state(robot, rng, sequence):
+    """Each row is what center_of_pressure and rmp_state (with qd, and the
+    previous row's state when the rows are a sequence) give, over three
+    chunks and a remainder; a sample with the base falling faster than gravity
+    is the flight state."""
+    n = 150
+    qs, bases = make_batch(robot, rng, n)
+    qds, twists, qdds, accs = random_motion(robot.model, rng, qs)
+    accs[70, 3:] = bases[70][:3, :3].T @ np.array([0.0, 0.0, -30.0])  # falling at 3 g: flight
+    m = robot.model
+    out = m.rmp_sample_batch(qs, bases, qds, twists, qdds, accs, sequence=sequence)
+    previous = None
+    for i in range(n):
+        args = (qs[i], bases[i], qds[i], twists[i], qdds[i], accs[i])
+        if i == 70:
+            with pytest.raises(rmp.UndefinedError):
+                m.center_of_pressure(*args)
+            cop = None
+        else:
+            cop, force, normal_moment = m.center_of_pressure(*args)
+            np.testing.assert_allclose(out["force"][i], force, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(out["normal_moment"][i], normal_moment, rtol=1e-12, atol=1e-12)
+        s = m.rmp_state(qs[i], bases[i], cop=cop, previous=previous, qd=qds[i], base_twist=twists[i])
+        assert out["flight"][i] == s.flight == (i == 70)
+        for key in ["com", "cop", "coordinates", "semi_axes", "rotation", "quaternion", "tilt", "angular_momentum", "angular_velocity"]:
+            np.testing.assert_allclose(out[key][i], getattr(s, key), rtol=1e-10, atol=1e-10, err_msg=f"{key}[{i}]")
+        np.testing.assert_allclose(out["moment_gap"][i], s.moment_gap, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(out["momentum"][i], m.centroidal_momentum(*args[:4]), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(out["momentum_rate"][i], m.centroidal_momentum_rate(*args), rtol=1e-12, atol=1e-12)
+        previous = s if sequence else None
+    assert np.isnan(out["cop"][70]).all() and np.isnan(out["force"][70]).all()
+    assert out["coordinates"].shape == (n, 11) and out["rotation"].shape == (n, 3, 3)
+    assert out["flight"].dtype == np.bool_
+
+
+def test_rmp_sample_batch_errors(rng):
+    model = rmp.Model.from_mjcf(WALKER)
+    n = 100
+    qs = np.array([random_walker_q(model, rng) for _ in range(n)])
+    bases = np.array([random_base(rng) for _ in range(n)])
+    qds, twists, qdds, accs = random_motion(model, rng, qs)
+    assert model.rmp_sample_batch(qs, bases, qds, twists, qdds, accs)["com"].shape == (n, 3)
+    with pytest.raises(ValueError, match=r"Qd must have shape \(100, %d\)" % model.nqdot):
+        model.rmp_sample_batch(qs, bases, qds[:, :-1], twists, qdds, accs)
+    with pytest.raises(ValueError, match=r"base_accs must have shape \(100, 6\)"):
+        model.rmp_sample_batch(qs, bases, qds, twists, qdds, accs[:50])
+    qdds[3, 2] = np.nan
+    with pytest.raises(ValueError, match=r"Qdd\[3, 2\] is not finite"):
+        model.rmp_sample_batch(qs, bases, qds, twists, qdds, accs)
+    qdds[3, 2] = 0.0
+    # A quaternion of norm 2 in sample 90 (the second chunk): that sample is named.
+    qs[90, :4] *= 2.0
+    with pytest.raises(ValueError, match=r"^sample 90: .*unit quaternion"):
+        model.rmp_sample_batch(qs, bases, qds, twists, qdds, accs)

@@ -540,6 +540,41 @@ class Model:
         :meth:`crb_inertia_jacobian` per configuration, in parallel, GIL
         released): ``(N, 9, 6 + nq)`` without contacts, else ``(N, 9, nq)``."""
 
+    def rmp_sample_batch(
+        self,
+        Q: ArrayLike,
+        bases: ArrayLike,
+        Qd: ArrayLike,
+        base_twists: ArrayLike,
+        Qdd: ArrayLike,
+        base_accs: ArrayLike,
+        sequence: bool = True,
+        gravity: Optional[ArrayLike] = None,
+        normal: Optional[ArrayLike] = None,
+        ground_height: float = 0.0,
+    ) -> Dict[str, npt.NDArray[Any]]:
+        """The RMP sample of ``N`` states: for each, what
+        :meth:`center_of_pressure` and :meth:`rmp_state` (with ``qd``) give,
+        in chunks of 64 side by side in vector lanes, one thread, GIL
+        released. ``Q`` ``(N, nq)``, ``bases`` ``(N, 4, 4)`` or ``(4, 4)``,
+        ``Qd`` and ``Qdd`` ``(N, nqdot)``, ``base_twists`` and ``base_accs``
+        ``(N, 6)``; with ``sequence`` each row is continuous with the one
+        before (``previous`` of :meth:`rmp_state`).
+
+        Returns:
+            Arrays with one row per sample: ``coordinates`` ``(N, 11)``;
+            ``com``, ``cop``, ``force``, ``semi_axes``, ``angular_momentum``,
+            ``angular_velocity`` ``(N, 3)``; ``rotation`` ``(N, 3, 3)``;
+            ``quaternion`` ``(N, 4)`` (x, y, z, w); ``tilt`` ``(N, 2)``;
+            ``normal_moment``, ``moment_gap`` ``(N,)``; ``momentum``,
+            ``momentum_rate`` ``(N, 6)``; ``flight`` ``(N,)`` bool (then CoP,
+            force, normal moment and leg coordinates are NaN).
+
+        Raises:
+            ValueError: bad shapes or values; UndefinedError / ValueError for
+                the first sample the RMP is not defined for (``sample i: ...``).
+        """
+
 @final
 class Kinematics:
     """The forward kinematics of a model at one configuration, made by
