@@ -438,7 +438,7 @@ fn torque_qp_solve_does_not_allocate() {
 fn torque_balance_ticks_do_not_allocate() {
     use rmp_control::config::{FootConfig, StepConfig, StepParams};
     use rmp_control::planner::PlannerEvent;
-    use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState};
+    use rmp_control::{TorqueBalanceController, TorqueBalanceSettings, TorqueState, UprightTask};
     let model = Model::humanoid();
     let (q, base, qd) = (vec![0.0; model.nq()], Se3::identity(), vec![0.0; model.nq()]);
     let sole = vec![[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]];
@@ -455,7 +455,12 @@ fn torque_balance_ticks_do_not_allocate() {
         StepParams::default(),
     )
     .unwrap();
-    let mut controller = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default()).unwrap();
+    // with the upright task on the chest: every task of a tick is counted
+    let settings = TorqueBalanceSettings {
+        upright: Some(UprightTask::new("chest")),
+        ..TorqueBalanceSettings::default()
+    };
+    let mut controller = TorqueBalanceController::new(&model, &config, settings).unwrap();
     let dt = controller.settings().dt;
     let rest = Twist::zeros();
     let push = Twist::new(0.0, 0.0, 0.0, 0.5, 0.0, 0.0);

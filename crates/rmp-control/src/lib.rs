@@ -130,4 +130,4 @@ pub use torque::{
     ContactShape, FrameAccelerationTask, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams, TorqueSolution,
     TorqueState, TorqueTargets,
 };
-pub use torque_balance::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings};
+pub use torque_balance::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, UprightTask};

@@ -23,7 +23,10 @@
 //!    hierarchy's joint velocities: with `q_nom = q + (k_d / k_p) qd*` the
 //!    QP's posture target `k_p (q_nom - q) - k_d qd` is `k_d (qd* - qd)`.
 //!    The CRB inertia rate task (weight [`StepParams::inertia_weight`], off
-//!    by default) drives `I_G` toward the regulator's nominal inertia.
+//!    by default) drives `I_G` toward the regulator's nominal inertia. An
+//!    [`UprightTask`] (the torso, off by default) holds a frame at the
+//!    orientation it had at the first tick: `alpha* = k_p log(R_0 R^T) - k_d
+//!    omega` (world axes), `k_p = stiffness omega0^2`, critically damped.
 //!
 //! The QP's sole of each foot is the largest rectangle centred on the foot
 //! frame's origin, along its axes, inside the configured sole polygon (the
@@ -82,6 +85,37 @@ pub struct TorqueBalanceSettings {
     /// Whether the planner may start steps (false: both feet stay down).
     /// Default true.
     pub stepping: bool,
+    /// A frame (the torso) held at its orientation of the first tick, or
+    /// `None` (the default): the posture task alone keeps the upper body.
+    pub upright: Option<UprightTask>,
+}
+
+/// A frame held at the orientation it had at the controller's first tick by
+/// an angular acceleration task of the torque QP (the module docs give the
+/// law).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UprightTask {
+    /// The frame's name (e.g. the torso link).
+    pub frame: String,
+    /// Stiffness in units of `omega0^2` (the LIPM's, from the leg length), so
+    /// that one value suits robots of any size; the damping is critical.
+    /// Default 7: the orientation error's time constant `1 / (sqrt(7)
+    /// omega0)`, about a third of the LIPM's, fast against the fall it resists.
+    pub stiffness: f64,
+    /// Weight of its angular rows, per `(rad/s^2)^2`. Default 10: the CoM
+    /// task's weight, below the swing foot's (the torso gives way first).
+    pub weight: f64,
+}
+
+impl UprightTask {
+    /// The task on `frame` with the default stiffness and weight.
+    pub fn new(frame: &str) -> Self {
+        Self {
+            frame: frame.to_string(),
+            stiffness: 7.0,
+            weight: 10.0,
+        }
+    }
 }
 
 impl Default for TorqueBalanceSettings {
@@ -98,6 +132,7 @@ impl Default for TorqueBalanceSettings {
             min_normal_force: 5.0,
             swing_weight: 100.0,
             stepping: true,
+            upright: None,
         }
     }
 }
@@ -203,6 +238,8 @@ pub struct TorqueBalanceController {
     nominal_q: Vec<f64>,
     /// The orientation of the swing foot at lift-off.
     swing_rotation: nalgebra::Matrix3<f64>,
+    /// The upright task's frame and its orientation at the first tick.
+    upright: Option<(usize, Option<nalgebra::Matrix3<f64>>)>,
     last_time: Option<f64>,
     last_event: PlannerEvent,
 }
@@ -245,6 +282,19 @@ impl TorqueBalanceController {
                 )));
             }
         }
+        let upright = match &settings.upright {
+            None => None,
+            Some(task) => {
+                for (name, value) in [("upright stiffness", task.stiffness), ("upright weight", task.weight)] {
+                    if !(value.is_finite() && value >= 0.0) {
+                        return Err(TorqueBalanceError::Setting(format!(
+                            "{name} = {value} must be finite and >= 0"
+                        )));
+                    }
+                }
+                Some((model.frame_id(&task.frame)?, None))
+            }
+        };
         let mut feet = [Foot {
             frame: 0,
             vertices: [Vector3::zeros(); crate::config::MAX_SOLE_VERTICES],
@@ -303,6 +353,7 @@ impl TorqueBalanceController {
             support,
             nominal_q: vec![0.0; model.nq()],
             swing_rotation: nalgebra::Matrix3::identity(),
+            upright,
             last_time: None,
             last_event: PlannerEvent::None,
             settings,
@@ -389,7 +440,7 @@ impl TorqueBalanceController {
             acceleration: Twist::zeros(),
             angular_weight: 0.0,
             linear_weight: 0.0,
-        }; 1];
+        }; 2];
         let mut frame_count = 0;
         if let Some(swing) = &swing {
             let (motion, task) = self.swing_tasks(swing, state)?;
@@ -397,6 +448,10 @@ impl TorqueBalanceController {
             desired.frame_motions[0] = Some(motion);
             frame_tasks[0] = task;
             frame_count = 1;
+        }
+        if let Some(task) = self.upright_task(state)? {
+            frame_tasks[frame_count] = task;
+            frame_count += 1;
         }
 
         // 3. The hierarchy's velocity.
@@ -455,6 +510,33 @@ impl TorqueBalanceController {
             };
         }
         Ok((centroidal, feet))
+    }
+
+    /// The upright frame's acceleration task (the module docs give the law),
+    /// its reference orientation recorded at the first tick; `None` without
+    /// an [`UprightTask`].
+    fn upright_task(&mut self, state: &TorqueState<'_>) -> Result<Option<FrameAccelerationTask>, TorqueBalanceError> {
+        let (Some(settings), Some((frame, reference))) = (&self.settings.upright, &mut self.upright) else {
+            return Ok(None);
+        };
+        let frame = *frame;
+        let rotation = frame_pose(&self.model, &self.ws, frame).rotation;
+        let reference = *reference.get_or_insert(rotation);
+        let twist = body_twist(frame_jacobian_from_kinematics(&self.model, &mut self.ws, frame)?, state);
+        let omega = rotation * twist.fixed_rows::<3>(0);
+        let omega0 = self.limits.omega0;
+        let (kp, kd) = (
+            settings.stiffness * omega0 * omega0,
+            2.0 * settings.stiffness.sqrt() * omega0,
+        );
+        // World angular acceleration, then the body one: d/dt (R^T w) = R^T dw/dt.
+        let angular = rotation.transpose() * (kp * log_so3(&(reference * rotation.transpose())) - kd * omega);
+        Ok(Some(FrameAccelerationTask {
+            frame,
+            acceleration: Twist::new(angular.x, angular.y, angular.z, 0.0, 0.0, 0.0),
+            angular_weight: settings.weight,
+            linear_weight: 0.0,
+        }))
     }
 
     /// The swing foot's level-2 velocity and its acceleration task, from its

@@ -3,9 +3,14 @@
 //! error naming the problem (never a panic, never a NaN torque), and the
 //! controller ticks on afterwards.
 
+use nalgebra::Vector3;
 use rmp_control::config::{ConfigError, FootConfig, StepConfig, StepParams};
-use rmp_control::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, TorqueQpError, TorqueState};
-use rmp_core::{Model, Se3, Twist};
+use rmp_control::{
+    TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, TorqueQpError, TorqueState, UprightTask,
+};
+use rmp_core::algorithm::{forward_kinematics, frame_jacobian, frame_pose};
+use rmp_core::spatial::log_so3;
+use rmp_core::{Model, Se3, Twist, Workspace};
 
 fn sole() -> Vec<[f64; 2]> {
     vec![[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]]
@@ -259,4 +264,81 @@ fn an_impossible_load_is_a_qp_error_not_a_nan_torque() {
     };
     let err = controller.tick(0.0, &state).err().unwrap();
     assert_eq!(err, TorqueBalanceError::Qp(TorqueQpError::Infeasible), "{err}");
+}
+
+/// The chest's world angular acceleration in the QP's solution at `q1`
+/// (zero velocity, so `J nu_dot`), after a first tick at `q0` that records
+/// the upright task's reference; and the rotation back to that reference.
+fn torso_acceleration(
+    model: &Model,
+    settings: TorqueBalanceSettings,
+    q0: &[f64],
+    q1: &[f64],
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (qd, v0, base) = (vec![0.0; model.nq()], Twist::zeros(), Se3::identity());
+    let mut c = TorqueBalanceController::new(model, &config(model), settings).unwrap();
+    let state = |q| TorqueState {
+        q,
+        base: &base,
+        qdot: &qd,
+        v0: &v0,
+    };
+    c.tick(0.0, &state(q0)).unwrap();
+    let nu_dot = c.tick(0.001, &state(q1)).unwrap().nu_dot.clone();
+    let chest = model.frame_id("chest").unwrap();
+    let mut ws = Workspace::new(model);
+    forward_kinematics(model, &mut ws, q0, &base).unwrap();
+    let r0 = frame_pose(model, &ws, chest).rotation;
+    let jacobian = frame_jacobian(model, &mut ws, q1, &base, chest).unwrap().clone();
+    let r1 = frame_pose(model, &ws, chest).rotation;
+    let body = jacobian * nu_dot;
+    (r1 * body.fixed_rows::<3>(0), log_so3(&(r0 * r1.transpose())))
+}
+
+/// The upright task turns a tilted upper body back toward its first tick's
+/// orientation: with the waist pitched 0.15 rad between two ticks (the feet
+/// unchanged), the QP's chest angular acceleration points back along the
+/// tilt and is closer to the task's law `k_p log(R_0 R^T)` than without the
+/// task; a negative stiffness and an unknown frame are named.
+#[test]
+fn the_upright_task_turns_a_tilted_chest_back() {
+    let model = Model::humanoid();
+    let q0 = vec![0.0; model.nq()];
+    let mut q1 = q0.clone();
+    let waist = model.joint_names().position(|n| n == "waist_pitch").unwrap();
+    q1[waist] = 0.15;
+    let upright = UprightTask::new("chest");
+    let with = TorqueBalanceSettings {
+        upright: Some(upright.clone()),
+        ..TorqueBalanceSettings::default()
+    };
+    let (with_task, back) = torso_acceleration(&model, with, &q0, &q1);
+    let (without_task, _) = torso_acceleration(&model, TorqueBalanceSettings::default(), &q0, &q1);
+    let omega0 = config(&model).resolve().unwrap().omega0;
+    let law = upright.stiffness * omega0 * omega0 * back;
+    assert!(back.norm() > 0.1, "the tilt {back}");
+    assert!(with_task.dot(&back) > 0.0, "{with_task} against {back}");
+    assert!(
+        (with_task - law).norm() < (without_task - law).norm(),
+        "with the task {with_task}, without {without_task}, the law {law}"
+    );
+    for (task, needle) in [
+        (
+            UprightTask {
+                stiffness: -1.0,
+                ..upright.clone()
+            },
+            "upright stiffness = -1",
+        ),
+        (UprightTask::new("no_such_frame"), "no_such_frame"),
+    ] {
+        let settings = TorqueBalanceSettings {
+            upright: Some(task),
+            ..TorqueBalanceSettings::default()
+        };
+        let err = TorqueBalanceController::new(&model, &config(&model), settings)
+            .err()
+            .expect("refused");
+        assert!(err.to_string().contains(needle), "{err}");
+    }
 }
