@@ -89,7 +89,7 @@ if [[ "${RMP_SKIP_CARGO_TEST:-0}" != 1 ]]; then
     step "style: cargo fmt --check, clippy, rustdoc"
     cargo fmt --all --check
     cargo clippy --workspace --all-targets --quiet -- -D warnings
-    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --quiet
+    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --lib --quiet
     echo "style: clean"
 fi
 
