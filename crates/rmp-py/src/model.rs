@@ -1573,8 +1573,8 @@ impl PyModel {
 
     /// The RMP sample of ``N`` states at once: for each, what
     /// :meth:`center_of_pressure` and :meth:`rmp_state` (with ``qd``) give,
-    /// equal to those calls (the same algorithm, checked sample by sample in
-    /// the tests), from one pass through the kinematic tree per chunk of 64
+    /// equal to those calls to rounding (the tests compare them row by row),
+    /// from one pass through the kinematic tree per chunk of 64
     /// configurations side by side in vector lanes (``rmp_core::batch``);
     /// one thread, GIL released.
     ///
