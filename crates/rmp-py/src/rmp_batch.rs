@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rmp_core::algorithm::{self, Ground, RmpSample, RmpState};
 use rmp_core::batch::{self, BatchMotion, BatchWorkspace, Continuity};
-use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Workspace};
+use rmp_core::{Model, RmpError, Workspace};
 
 /// The fields of a packed row, in order, with their shapes per sample
 /// (`flight` is packed as 0.0 / 1.0 and returned as bools).
@@ -142,17 +142,9 @@ fn first_failure(
     batch_error: RmpError,
 ) -> (usize, RmpError) {
     let mut ws = Workspace::new(model);
-    let (nq, nqdot) = (model.nq(), model.nqdot());
     for k in 0..chunk.bases.len() {
-        let state = RobotState {
-            q: &chunk.q[k * nq..(k + 1) * nq],
-            base: chunk.bases[k],
-            qdot: &chunk.qdot[k * nqdot..(k + 1) * nqdot],
-            v0: chunk.v0[k],
-        };
-        let acceleration = GeneralizedAcceleration {
-            qddot: &chunk.qddot[k * nqdot..(k + 1) * nqdot],
-            a0: chunk.a0[k],
+        let Some((state, acceleration)) = chunk.get(model, k) else {
+            break; // the rows were checked before the batch call
         };
         let prev = if sequence { previous.as_ref() } else { None };
         match algorithm::rmp_sample(model, &mut ws, &state, &acceleration, ground, prev) {

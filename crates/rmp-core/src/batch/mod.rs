@@ -426,21 +426,24 @@ pub struct BatchMotion<'a> {
 }
 
 impl<'a> BatchMotion<'a> {
-    /// Configuration `k`'s state and acceleration (no checks).
-    fn sample(&self, k: usize, nq: usize, nqdot: usize) -> (RobotState<'a>, GeneralizedAcceleration<'a>) {
+    /// Configuration `k`'s state and acceleration for `model` (the inputs of
+    /// the single [`rmp_sample`](crate::algorithm::rmp_sample())); `None`
+    /// when the slices are too short to hold it. Nothing else is checked.
+    pub fn get(&self, model: &Model, k: usize) -> Option<(RobotState<'a>, GeneralizedAcceleration<'a>)> {
+        let (nq, nqdot) = (model.nq(), model.nqdot());
         let rates = k * nqdot..(k + 1) * nqdot;
-        (
+        Some((
             RobotState {
-                q: &self.q[k * nq..(k + 1) * nq],
-                base: self.bases[k],
-                qdot: &self.qdot[rates.clone()],
-                v0: self.v0[k],
+                q: self.q.get(k * nq..(k + 1) * nq)?,
+                base: *self.bases.get(k)?,
+                qdot: self.qdot.get(rates.clone())?,
+                v0: *self.v0.get(k)?,
             },
             GeneralizedAcceleration {
-                qddot: &self.qddot[rates],
-                a0: self.a0[k],
+                qddot: self.qddot.get(rates)?,
+                a0: *self.a0.get(k)?,
             },
-        )
+        ))
     }
 
     /// Checks the lengths and every velocity and acceleration (the
@@ -463,7 +466,12 @@ impl<'a> BatchMotion<'a> {
             }
         }
         for k in 0..n {
-            let (state, acceleration) = self.sample(k, model.nq(), nqdot);
+            let Some((state, acceleration)) = self.get(model, k) else {
+                return Err(RmpError::Shape(format!(
+                    "q must hold {n} rows of nq = {} values",
+                    model.nq()
+                )));
+            };
             state.check_velocity(model).map_err(|e| at_config(k, e))?;
             acceleration.check(model).map_err(|e| at_config(k, e))?;
         }
