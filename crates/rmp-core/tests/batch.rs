@@ -236,6 +236,7 @@ fn rmp_samples_equal_the_single_calls_bit_for_bit() {
                     .unwrap()
                     .to_vec();
                 assert_eq!(samples.len(), n);
+                assert!(m.batch().get(&model, n).is_none(), "no row past the end");
                 let mut previous = match continuity {
                     Continuity::Independent => None,
                     Continuity::Sequence(p) => p.copied(),
@@ -251,6 +252,11 @@ fn rmp_samples_equal_the_single_calls_bit_for_bit() {
                         qddot: &m.qddot[k * nqdot..(k + 1) * nqdot],
                         a0: m.a0[k],
                     };
+                    // BatchMotion::get gives the same row
+                    let (row, row_acceleration) = m.batch().get(&model, k).expect("a row of the batch");
+                    assert!(row.q == state.q && row.qdot == state.qdot && row.v0 == state.v0);
+                    assert!(row.base == state.base && row_acceleration.qddot == acceleration.qddot);
+                    assert!(row_acceleration.a0 == acceleration.a0);
                     let single =
                         rmp_sample(&model, &mut ws, &state, &acceleration, &ground, previous.as_ref()).unwrap();
                     let values = |s: &rmp_core::algorithm::RmpSample| {
