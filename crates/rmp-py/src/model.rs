@@ -439,7 +439,7 @@ fn ground(
 
 /// Configurations per call of `rmp_core::batch` in the batch methods (the
 /// share of a parallel worker).
-const BATCH_CHUNK: usize = 64;
+pub(crate) const BATCH_CHUNK: usize = 64;
 
 /// The error of sample `i` of a batch call: `UndefinedError` or `ValueError`
 /// with the message `sample i: ...`.

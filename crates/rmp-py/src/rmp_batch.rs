@@ -9,6 +9,8 @@ use rmp_core::algorithm::{self, Ground, RmpSample, RmpState};
 use rmp_core::batch::{self, BatchMotion, BatchWorkspace, Continuity};
 use rmp_core::{Model, RmpError, Workspace};
 
+use crate::model::BATCH_CHUNK;
+
 /// The fields of a packed row, in order, with their shapes per sample
 /// (`flight` is packed as 0.0 / 1.0 and returned as bools).
 const FIELDS: [(&str, &[usize]); 15] = [
@@ -43,9 +45,6 @@ pub const WIDTH: usize = {
     }
     width
 };
-
-/// Configurations per `rmp_sample_batch` call.
-const CHUNK: usize = 64;
 
 /// Writes `sample` into `row` in [`FIELDS`] order.
 fn pack(sample: &RmpSample, row: &mut [f64]) {
@@ -96,7 +95,7 @@ fn rows<'a>(model: &Model, motion: &BatchMotion<'a>, range: std::ops::Range<usiz
 }
 
 /// Packs the samples of `motion` into `out` (`WIDTH` per sample), in chunks
-/// of [`CHUNK`], each chunk continuous with the last state of the one before
+/// of [`BATCH_CHUNK`], each chunk continuous with the last state of the one before
 /// when `sequence`. On a failing chunk its samples are rerun one at a time,
 /// so that the error returned is the first failing sample's, with its index.
 pub fn run(
@@ -107,10 +106,10 @@ pub fn run(
     out: &mut [f64],
 ) -> Option<(usize, RmpError)> {
     let n = motion.bases.len();
-    let mut ws = BatchWorkspace::new(model, CHUNK.min(n).max(1));
+    let mut ws = BatchWorkspace::new(model, BATCH_CHUNK.min(n).max(1));
     let mut last: Option<RmpState> = None;
-    for start in (0..n).step_by(CHUNK) {
-        let range = start..(start + CHUNK).min(n);
+    for start in (0..n).step_by(BATCH_CHUNK) {
+        let range = start..(start + BATCH_CHUNK).min(n);
         let chunk = rows(model, motion, range.clone());
         let continuity = if sequence {
             Continuity::Sequence(last.as_ref())
