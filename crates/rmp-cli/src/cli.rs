@@ -77,12 +77,30 @@ pub struct InspectArgs {
 /// Output formats of `reduce`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
-    /// MCAP (zstd): `/rmp/state` JSON, `/rmp/scene` foxglove.SceneUpdate, metadata.
+    /// MCAP (zstd): `/rmp/state` rmp.State (protobuf, or JSON with --state-encoding json), `/rmp/scene` foxglove.SceneUpdate, metadata.
     Mcap,
     /// CSV: one row per sample, header first.
     Csv,
     /// Parquet (zstd): the CSV's columns, float64 (int64 times, boolean flags).
     Parquet,
+}
+
+/// Message encodings of `/rmp/state` in the MCAP output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StateEncoding {
+    /// Protobuf `rmp.State`, its schema in the file (40 % of JSON's size, faster).
+    Protobuf,
+    /// JSON with a JSON schema, for tools that read JSON messages only.
+    Json,
+}
+
+impl From<StateEncoding> for rmp_reduce::output::mcap::StateEncoding {
+    fn from(e: StateEncoding) -> Self {
+        match e {
+            StateEncoding::Protobuf => Self::Protobuf,
+            StateEncoding::Json => Self::Json,
+        }
+    }
 }
 
 impl From<Format> for rmp_reduce::OutputFormat {
@@ -170,6 +188,10 @@ pub struct ReduceArgs {
     /// Foxglove's 3D panel); 0 writes no scene. `/rmp/state` has every sample.
     #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
     pub scene_rate: f64,
+    /// Message encoding of `/rmp/state` in the MCAP output: the same fields
+    /// and names either way (plot `/rmp/state.cop.x` in Foxglove).
+    #[arg(long, value_enum, value_name = "ENCODING", default_value_t = StateEncoding::Protobuf)]
+    pub state_encoding: StateEncoding,
     /// Output file, or a directory (an existing one, a path ending in `/`, or
     /// any path with several inputs) for OUT_DIR/STEM.EXT per input
     /// (default: beside each LOG, with extension .rmp.mcap, .rmp.csv or .rmp.parquet).

@@ -45,6 +45,7 @@ pub fn run(args: &ReduceArgs) -> Result<Status> {
     let jobs = plan(args, out_dir.map(PathBuf::as_path), format)?;
     let mcap = McapOptions {
         scene_rate: args.scene_rate,
+        state_encoding: args.state_encoding.into(),
         ..McapOptions::default()
     };
     match jobs.as_slice() {

@@ -232,6 +232,51 @@ fn demo_to_csv_matches_mcap() {
     }
 }
 
+/// `--state-encoding json` writes the same states as the default protobuf
+/// (every field, NaN as null), each channel with its own schema encoding.
+#[test]
+fn json_and_protobuf_states_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let (proto, json) = (dir.path().join("p.mcap"), dir.path().join("j.mcap"));
+    for (out, extra) in [(&proto, None), (&json, Some("json"))] {
+        let mut args: Vec<std::ffi::OsString> = vec!["reduce".into(), demo().into(), "-o".into(), out.into()];
+        if let Some(e) = extra {
+            args.extend(["--state-encoding".into(), e.into()]);
+        }
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(AsRef::as_ref).collect();
+        let o = run_path(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    }
+    let encoding = |path: &Path| {
+        let bytes = std::fs::read(path).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        let channel = summary
+            .channels
+            .values()
+            .find(|c| c.topic == "/rmp/state")
+            .unwrap()
+            .clone();
+        let schema = channel.schema.as_ref().unwrap();
+        (
+            channel.message_encoding.clone(),
+            schema.name.clone(),
+            schema.encoding.clone(),
+        )
+    };
+    assert_eq!(
+        encoding(&proto),
+        ("protobuf".into(), "rmp.State".into(), "protobuf".into())
+    );
+    assert_eq!(
+        encoding(&json),
+        ("json".into(), "rmp.State".into(), "jsonschema".into())
+    );
+    let (p, j) = (states(&proto), states(&json));
+    assert_eq!(p.len(), 400);
+    assert_eq!(p, j);
+    assert!(std::fs::metadata(&proto).unwrap().len() < std::fs::metadata(&json).unwrap().len());
+}
+
 /// `--urdf` overrides /robot_description: a heavier pelvis shows in the mass.
 #[test]
 fn urdf_option_is_used() {

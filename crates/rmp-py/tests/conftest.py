@@ -1,9 +1,13 @@
 """Fixtures of the Python suite (the helpers they use live in ``oracle.py``)."""
 
+import json
+import os
+import subprocess
+
 import numpy as np
 import pytest
 
-from oracle import Robot, load_robot, random_base
+from oracle import REPO, Robot, load_robot, random_base
 
 #: Every robot the cross-checks run on.
 ROBOT_NAMES = ["talos_reduced", "simple_humanoid", "humanoid", "features"]
@@ -44,3 +48,20 @@ def states(robot, rng):
     for _ in range(N_SAMPLES - 1):
         out.append((robot.random_q(rng), random_base(rng)))
     return out
+
+
+@pytest.fixture(scope="session")
+def rmp_cli() -> str:
+    """The rmp-cli binary: ``$RMP_CLI``, else built (up to date) by cargo."""
+    if os.environ.get("RMP_CLI"):
+        return os.environ["RMP_CLI"]
+    proc = subprocess.run(
+        ["cargo", "build", "--quiet", "-p", "rmp-cli", "--bin", "rmp-cli", "--message-format=json"],
+        cwd=REPO, capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    for line in proc.stdout.splitlines():
+        msg = json.loads(line)
+        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
+                and msg["target"]["name"] == "rmp-cli":
+            return msg["executable"]
+    raise AssertionError("cargo built no rmp-cli executable")

@@ -4,8 +4,6 @@ CSV has ``nan``), typed (int64 times, float64 numbers, boolean flags), zstd,
 with the run's provenance in the key-value metadata; and the rows equal the
 Python binding's arrays."""
 
-import json
-import os
 import subprocess
 
 import numpy as np
@@ -19,23 +17,6 @@ from oracle import REPO
 from test_reduce_mcap import Jump, standing_talos, write_log
 
 DEMO_LOG = REPO / "crates" / "rmp-cli" / "data" / "demo.mcap"
-
-
-@pytest.fixture(scope="module")
-def rmp_cli() -> str:
-    """The rmp-cli binary: ``$RMP_CLI``, else built (up to date) by cargo."""
-    if os.environ.get("RMP_CLI"):
-        return os.environ["RMP_CLI"]
-    proc = subprocess.run(
-        ["cargo", "build", "--quiet", "-p", "rmp-cli", "--bin", "rmp-cli", "--message-format=json"],
-        cwd=REPO, capture_output=True, text=True, timeout=1800)
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    for line in proc.stdout.splitlines():
-        msg = json.loads(line)
-        if msg.get("reason") == "compiler-artifact" and msg.get("executable") \
-                and msg["target"]["name"] == "rmp-cli":
-            return msg["executable"]
-    raise AssertionError("cargo built no rmp-cli executable")
 
 
 @pytest.fixture(scope="module")

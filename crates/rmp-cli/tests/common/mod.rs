@@ -76,12 +76,60 @@ pub fn metadata(path: &Path) -> BTreeMap<String, String> {
     mcap::read::metadata(&bytes, idx).unwrap().metadata
 }
 
+/// The `/rmp/state` messages of an output, by log time, as JSON values: JSON
+/// messages parsed, protobuf ones decoded by `prost-reflect` through the
+/// schema in the file and laid out as the JSON message is (NaN as `null`,
+/// the timestamp as `sec` / `nsec`).
 pub fn states(path: &Path) -> Vec<(u64, serde_json::Value)> {
-    read_all(path)
-        .into_iter()
-        .filter(|(t, ..)| t == "/rmp/state")
-        .map(|(_, _, lt, d)| (lt, serde_json::from_slice(&d).unwrap()))
+    let bytes = std::fs::read(path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/rmp/state")
+        .map(|m| {
+            let value = match m.channel.message_encoding.as_str() {
+                "json" => serde_json::from_slice(&m.data).unwrap(),
+                "protobuf" => {
+                    let schema = m.channel.schema.as_ref().expect("a schema");
+                    assert_eq!(schema.encoding, "protobuf");
+                    let pool = prost_reflect::DescriptorPool::decode(&*schema.data).unwrap();
+                    let desc = pool.get_message_by_name(&schema.name).unwrap();
+                    let msg = prost_reflect::DynamicMessage::decode(desc, &*m.data).unwrap();
+                    protobuf_as_json(&prost_reflect::Value::Message(msg))
+                }
+                other => panic!("/rmp/state encoded as {other}"),
+            };
+            (m.log_time, value)
+        })
         .collect()
+}
+
+fn protobuf_as_json(v: &prost_reflect::Value) -> serde_json::Value {
+    use prost_reflect::{ReflectMessage, Value as P};
+    use serde_json::Value as J;
+    match v {
+        P::F64(x) => serde_json::Number::from_f64(*x).map_or(J::Null, J::Number),
+        P::Bool(b) => J::Bool(*b),
+        P::I64(x) => J::from(*x),
+        P::I32(x) => J::from(*x),
+        P::List(items) => J::Array(items.iter().map(protobuf_as_json).collect()),
+        P::Message(m) => {
+            let timestamp = m.descriptor().full_name() == "google.protobuf.Timestamp";
+            m.descriptor()
+                .fields()
+                .map(|f| {
+                    let name = match (timestamp, f.name()) {
+                        (true, "seconds") => "sec",
+                        (true, "nanos") => "nsec",
+                        (_, name) => name,
+                    };
+                    (name.to_string(), protobuf_as_json(&m.get_field(&f)))
+                })
+                .collect::<serde_json::Map<_, _>>()
+                .into()
+        }
+        other => panic!("no such value in rmp.State: {other:?}"),
+    }
 }
 
 pub fn v3(v: &serde_json::Value) -> Vector3<f64> {

@@ -498,6 +498,7 @@ fn read_sqlite(
                 topic: &topic.name,
                 schema_name: &topic.type_name,
                 schema_encoding: "ros2msg",
+                schema_data: &[],
                 message_encoding: &topic.encoding,
                 log_time: u64::try_from(timestamp).unwrap_or(0),
                 data,

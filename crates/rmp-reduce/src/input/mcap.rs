@@ -69,6 +69,9 @@ pub struct MsgRef<'a> {
     pub schema_name: &'a str,
     /// Schema encoding (e.g. `ros2msg`).
     pub schema_encoding: &'a str,
+    /// Schema data (a `.msg` text, a protobuf `FileDescriptorSet`, ...),
+    /// empty if schemaless.
+    pub schema_data: &'a [u8],
     /// Message encoding (e.g. `cdr`).
     pub message_encoding: &'a str,
     /// Log time (ns).
@@ -374,6 +377,7 @@ fn read_indexed(
                     topic: &channel.topic,
                     schema_name: schema.map_or("", |s| s.name.as_str()),
                     schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
+                    schema_data: schema.map_or(&[][..], |s| &s.data),
                     message_encoding: &channel.message_encoding,
                     log_time: header.log_time,
                     data,
@@ -518,6 +522,7 @@ struct ChannelInfo {
     topic: String,
     schema_name: String,
     schema_encoding: String,
+    schema_data: std::sync::Arc<[u8]>,
     message_encoding: String,
 }
 
@@ -534,7 +539,8 @@ fn read_linear(
             .with_record_length_limit(RECORD_LIMIT)
             .with_validate_chunk_crcs(true),
     );
-    let mut schemas: std::collections::HashMap<u16, (String, String)> = std::collections::HashMap::new();
+    type SchemaInfo = (String, String, std::sync::Arc<[u8]>);
+    let mut schemas: std::collections::HashMap<u16, SchemaInfo> = std::collections::HashMap::new();
     let mut channels: std::collections::HashMap<u16, ChannelInfo> = std::collections::HashMap::new();
     let mut pos: u64 = 0;
     let mut last_progress: u64 = 0;
@@ -567,8 +573,8 @@ fn read_linear(
                 let bad = |what: &str| format!("corrupt {what} record near byte {pos}");
                 match opcode {
                     0x03 => match parse_schema(data) {
-                        Some((id, name, encoding)) if check_record(opcode, data).is_ok() => {
-                            schemas.insert(id, (name.to_string(), encoding.to_string()));
+                        Some((id, name, encoding, schema)) if check_record(opcode, data).is_ok() => {
+                            schemas.insert(id, (name.to_string(), encoding.to_string(), schema.into()));
                         }
                         _ => {
                             report.damage = Some(bad("schema"));
@@ -577,13 +583,15 @@ fn read_linear(
                     },
                     0x04 => match parse_channel(data) {
                         Some((id, schema_id, topic, encoding)) if check_record(opcode, data).is_ok() => {
-                            let (schema_name, schema_encoding) = schemas.get(&schema_id).cloned().unwrap_or_default();
+                            let (schema_name, schema_encoding, schema_data) =
+                                schemas.get(&schema_id).cloned().unwrap_or_default();
                             channels.insert(
                                 id,
                                 ChannelInfo {
                                     topic: topic.to_string(),
                                     schema_name,
                                     schema_encoding,
+                                    schema_data,
                                     message_encoding: encoding.to_string(),
                                 },
                             );
@@ -611,6 +619,7 @@ fn read_linear(
                             topic: &channel.topic,
                             schema_name: &channel.schema_name,
                             schema_encoding: &channel.schema_encoding,
+                            schema_data: &channel.schema_data,
                             message_encoding: &channel.message_encoding,
                             log_time,
                             data: payload,

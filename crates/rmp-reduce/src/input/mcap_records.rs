@@ -175,14 +175,14 @@ pub fn check_record(opcode: u8, body: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// A Schema record: (id, name, encoding).
-pub fn parse_schema(body: &[u8]) -> Option<(u16, &str, &str)> {
+/// A Schema record: (id, name, encoding, data).
+pub fn parse_schema(body: &[u8]) -> Option<(u16, &str, &str, &[u8])> {
     let mut c = Cursor::new(body);
     let id = c.u16()?;
     let name = c.string()?;
     let encoding = c.string()?;
-    c.bytes32()?;
-    Some((id, name, encoding))
+    let data = c.bytes32()?;
+    Some((id, name, encoding, data))
 }
 
 /// A Channel record: (id, schema id, topic, message encoding).
@@ -224,7 +224,10 @@ mod tests {
     fn accepts_good_and_rejects_long_lengths() {
         let good = schema_body(26);
         assert!(check_record(0x03, &good).is_ok());
-        assert_eq!(parse_schema(&good), Some((7, "sensor_msgs/msg/JointState", "ros2msg")));
+        assert_eq!(
+            parse_schema(&good),
+            Some((7, "sensor_msgs/msg/JointState", "ros2msg", &b"abc"[..]))
+        );
         for bad in [u32::MAX, 0x7FFF_FFFF, 1 << 20, 27 + 4 + 7 + 4 + 3 + 1] {
             let b = schema_body(bad);
             assert!(check_record(0x03, &b).is_err(), "{bad}");

@@ -4,7 +4,8 @@
 //!
 //! Columns are named as in the CSV header ([`csv_header`]): `com_x`,
 //! `semi_axis_z`, `flight`, ... in every format. Flags read as `1.0` / `0.0`,
-//! JSON `null` and CSV `nan` as NaN. Only the chosen columns are kept, so
+//! JSON `null` and CSV `nan` as NaN. Protobuf states are decoded through the
+//! schema the file carries, JSON ones by name. Only the chosen columns are kept, so
 //! memory grows with their number, not with the file's width. Extra columns
 //! (a `log` column added by a fleet run, say) are ignored.
 
@@ -13,6 +14,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
 use std::path::Path;
 
+use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, Value as ProtoValue};
 use serde_json::Value;
 
 use crate::error::{ReduceError, Result};
@@ -23,7 +25,7 @@ use crate::output::mcap::STATE_TOPIC;
 /// The formats of an rmp output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ReducedFormat {
-    /// MCAP with `/rmp/state` JSON messages.
+    /// MCAP with `/rmp/state` messages (protobuf or JSON).
     Mcap,
     /// CSV with the [`csv_header`] columns.
     Csv,
@@ -169,7 +171,43 @@ fn stamp(sec: u64, nsec: u64) -> Option<u64> {
     sec.checked_mul(1_000_000_000)?.checked_add(nsec)
 }
 
-/// The value of one component of `field` in a `/rmp/state` message.
+/// One `/rmp/state` message, decoded.
+enum StateMessage {
+    Json(Value),
+    Protobuf(DynamicMessage),
+}
+
+impl StateMessage {
+    /// The sample time (ns), if the message has a valid one.
+    fn stamp(&self) -> Option<u64> {
+        match self {
+            Self::Json(msg) => {
+                let time = |key: &str| msg.get("timestamp").and_then(|t| t.get(key)).and_then(Value::as_u64);
+                stamp(time("sec")?, time("nsec")?)
+            }
+            Self::Protobuf(msg) => {
+                let ts = msg.get_field_by_name("timestamp")?;
+                let ts = ts.as_message()?;
+                let sec = ts.get_field_by_name("seconds")?.as_i64()?;
+                let nsec = ts.get_field_by_name("nanos")?.as_i32()?;
+                if !(0..1_000_000_000).contains(&nsec) {
+                    return None;
+                }
+                stamp(u64::try_from(sec).ok()?, nsec as u64)
+            }
+        }
+    }
+
+    /// The value of component `k` of `field`: flags as `1.0` / `0.0`, JSON
+    /// `null` as NaN.
+    fn value(&self, field: &Field, k: usize) -> Option<f64> {
+        match self {
+            Self::Json(msg) => json_value(msg, field, k),
+            Self::Protobuf(msg) => protobuf_value(msg, field, k),
+        }
+    }
+}
+
 fn json_value(msg: &Value, field: &Field, k: usize) -> Option<f64> {
     let mut v = msg;
     if let Some(g) = field.group {
@@ -185,6 +223,60 @@ fn json_value(msg: &Value, field: &Field, k: usize) -> Option<f64> {
         Value::Null => Some(f64::NAN),
         Value::Bool(b) => Some(if *b { 1.0 } else { 0.0 }),
         other => other.as_f64(),
+    }
+}
+
+fn protobuf_value(msg: &DynamicMessage, field: &Field, k: usize) -> Option<f64> {
+    let number = |v: &ProtoValue| match v {
+        ProtoValue::F64(x) => Some(*x),
+        ProtoValue::Bool(b) => Some(if *b { 1.0 } else { 0.0 }),
+        _ => None,
+    };
+    let group;
+    let parent = match field.group {
+        Some(g) => {
+            group = msg.get_field_by_name(g)?;
+            group.as_message()?
+        }
+        None => msg,
+    };
+    let v = parent.get_field_by_name(field.name)?;
+    match field.shape {
+        Shape::Scalar | Shape::Flag => number(&v),
+        Shape::Array(_) => number(v.as_list()?.get(k)?),
+        shape => number(&*v.as_message()?.get_field_by_name(shape.components()[k])?),
+    }
+}
+
+/// The message type of a protobuf `/rmp/state` channel, from its schema (a
+/// `FileDescriptorSet`) and schema name; kept while the schema stays the same.
+#[derive(Default)]
+struct ProtobufSchema {
+    data: Vec<u8>,
+    message: Option<MessageDescriptor>,
+}
+
+impl ProtobufSchema {
+    fn message(&mut self, path: &Path, name: &str, data: &[u8]) -> Result<MessageDescriptor> {
+        if let Some(m) = self
+            .message
+            .as_ref()
+            .filter(|m| self.data == data && m.full_name() == name)
+        {
+            return Ok(m.clone());
+        }
+        let pool = DescriptorPool::decode(data).map_err(|e| {
+            not_rmp(
+                path,
+                format!("its {STATE_TOPIC} schema is not a protobuf FileDescriptorSet ({e})"),
+            )
+        })?;
+        let message = pool
+            .get_message_by_name(name)
+            .ok_or_else(|| not_rmp(path, format!("its {STATE_TOPIC} schema does not define '{name}'")))?;
+        self.data = data.to_vec();
+        self.message = Some(message.clone());
+        Ok(message)
     }
 }
 
@@ -204,25 +296,30 @@ fn read_mcap(path: &Path, names: &[&str], known: &[(String, &'static Field, usiz
         topics: Some(BTreeSet::from([STATE_TOPIC.to_string()])),
         ..ReadFilter::default()
     };
+    let mut schema = ProtobufSchema::default();
     let report = mcap_in::read_messages(path, &filter, &mut |_, _| {}, |m| {
         let at = || format!("{} {STATE_TOPIC} message {}", path.display(), m.index + 1);
-        if m.message_encoding != "json" {
-            return Err(not_rmp(
-                path,
-                format!("its {STATE_TOPIC} is encoded as '{}', not json", m.message_encoding),
-            ));
-        }
-        let msg: Value =
-            serde_json::from_slice(m.data).map_err(|e| ReduceError::MalformedLog(format!("{}: {e}", at())))?;
-        let time = |key: &str| msg.get("timestamp").and_then(|t| t.get(key)).and_then(Value::as_u64);
-        let t = match (time("sec"), time("nsec")) {
-            (Some(s), Some(ns)) => stamp(s, ns),
-            _ => None,
+        let malformed = |e: &dyn std::fmt::Display| ReduceError::MalformedLog(format!("{}: {e}", at()));
+        let msg = match m.message_encoding {
+            "json" => StateMessage::Json(serde_json::from_slice(m.data).map_err(|e| malformed(&e))?),
+            "protobuf" => {
+                let desc = schema.message(path, m.schema_name, m.schema_data)?;
+                StateMessage::Protobuf(DynamicMessage::decode(desc, m.data).map_err(|e| malformed(&e))?)
+            }
+            other => {
+                return Err(not_rmp(
+                    path,
+                    format!("its {STATE_TOPIC} is encoded as '{other}', not protobuf or json"),
+                ))
+            }
         };
-        let t = t.ok_or_else(|| ReduceError::MalformedLog(format!("{}: no valid timestamp", at())))?;
+        let t = msg
+            .stamp()
+            .ok_or_else(|| ReduceError::MalformedLog(format!("{}: no valid timestamp", at())))?;
         out.stamps.push(t);
         for ((field, k), (col, name)) in wanted.iter().zip(out.columns.iter_mut().zip(names)) {
-            let v = json_value(&msg, field, *k)
+            let v = msg
+                .value(field, *k)
                 .ok_or_else(|| ReduceError::MalformedLog(format!("{}: no number for {name}", at())))?;
             col.push(v);
         }
@@ -388,11 +485,12 @@ mod tests {
         assert_eq!(find("flight"), Some(("flight", 0)));
     }
 
-    /// The demo log reduced to each format reads back as the records the
-    /// reduction made, bit for bit (NaN as NaN), with the run's provenance.
+    /// The demo log reduced to each format (MCAP with protobuf and with
+    /// JSON states) reads back as the records the reduction made, bit for bit
+    /// (NaN as NaN), with the run's provenance.
     #[test]
     fn every_format_reads_back_the_records() {
-        use crate::output::mcap::McapOptions;
+        use crate::output::mcap::{McapOptions, StateEncoding};
         use crate::{reduce_log, reduce_to_records, FileSink, OutputFormat, ReduceOptions};
         let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../rmp-cli/data/demo.mcap");
         let opts = ReduceOptions::new(&demo);
@@ -401,13 +499,20 @@ mod tests {
         let names: Vec<String> = value_columns().into_iter().map(|(n, _, _)| n).collect();
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         let dir = tempfile::tempdir().unwrap();
-        let mut formats = vec![(OutputFormat::Mcap, "out.mcap"), (OutputFormat::Csv, "out.csv")];
+        let json = McapOptions {
+            state_encoding: StateEncoding::Json,
+            ..McapOptions::default()
+        };
+        let mut formats = vec![
+            (OutputFormat::Mcap, "out.mcap", McapOptions::default()),
+            (OutputFormat::Mcap, "json.mcap", json),
+            (OutputFormat::Csv, "out.csv", McapOptions::default()),
+        ];
         if cfg!(feature = "parquet") {
-            formats.push((OutputFormat::Parquet, "out.parquet"));
+            formats.push((OutputFormat::Parquet, "out.parquet", McapOptions::default()));
         }
-        for (format, name) in formats {
+        for (format, name, mcap) in formats {
             let path = dir.path().join(name);
-            let mcap = McapOptions::default();
             reduce_log(
                 &opts,
                 || FileSink::create(&path, format, &mcap),
@@ -417,13 +522,9 @@ mod tests {
             .unwrap();
             let got = read_columns(&path, &names).unwrap();
             assert_eq!(got.damage, None);
-            assert_eq!(got.stamps.len(), records.len(), "{format:?}");
+            assert_eq!(got.stamps.len(), records.len(), "{name}");
             if format != OutputFormat::Csv {
-                assert_eq!(
-                    got.metadata.get("samples"),
-                    Some(&records.len().to_string()),
-                    "{format:?}"
-                );
+                assert_eq!(got.metadata.get("samples"), Some(&records.len().to_string()), "{name}");
             }
             let mut values = [0.0; crate::fields::MAX_COMPONENTS];
             for (row, r) in records.iter().enumerate() {
@@ -435,7 +536,7 @@ mod tests {
                         let g = got.columns[c][row];
                         assert!(
                             g.to_bits() == v.to_bits() || (g.is_nan() && v.is_nan()),
-                            "{format:?} row {row} {}: {g} vs {v}",
+                            "{name} row {row} {}: {g} vs {v}",
                             names[c]
                         );
                         c += 1;
@@ -460,5 +561,48 @@ mod tests {
         assert!(err.contains("'nonsense' is not a column"), "{err}");
         let err = read_columns(dir.path(), &["com_x"]).unwrap_err().to_string();
         assert!(err.contains("is a directory"), "{err}");
+    }
+
+    /// A protobuf `/rmp/state` whose schema is no descriptor set, or does not
+    /// define the schema's message, or a message that does not decode: each
+    /// named.
+    #[test]
+    fn a_bad_protobuf_state_is_named() {
+        use crate::output::protobuf::{state_descriptor_set, STATE_MESSAGE};
+        let dir = tempfile::tempdir().unwrap();
+        let write = |name: &str, schema_name: &str, schema: &[u8], data: &[u8]| {
+            let path = dir.path().join(name);
+            let mut w = mcap::Writer::new(std::io::BufWriter::new(File::create(&path).unwrap())).unwrap();
+            let s = w.add_schema(schema_name, "protobuf", schema).unwrap();
+            let c = w.add_channel(s, STATE_TOPIC, "protobuf", &BTreeMap::new()).unwrap();
+            let header = mcap::records::MessageHeader {
+                channel_id: c,
+                sequence: 0,
+                log_time: 1,
+                publish_time: 1,
+            };
+            w.write_to_known_channel(&header, data).unwrap();
+            w.finish().unwrap();
+            path
+        };
+        let good = state_descriptor_set();
+        let cases = [
+            (
+                write("junk.mcap", STATE_MESSAGE, b"\xff\xff\xff", b""),
+                "is not a protobuf FileDescriptorSet",
+            ),
+            (
+                write("other.mcap", "rmp.Other", &good, b""),
+                "does not define 'rmp.Other'",
+            ),
+            (
+                write("cut.mcap", STATE_MESSAGE, &good, b"\x0a\x40"),
+                "/rmp/state message 1",
+            ),
+        ];
+        for (path, want) in cases {
+            let err = read_columns(&path, &["com_x"]).unwrap_err().to_string();
+            assert!(err.contains(want), "{err}");
+        }
     }
 }

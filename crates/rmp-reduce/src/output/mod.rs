@@ -9,6 +9,7 @@ pub mod csv;
 pub mod mcap;
 #[cfg(feature = "parquet")]
 pub mod parquet;
+pub mod protobuf;
 pub mod sink;
 
 pub use sink::{AtomicFile, Collected, RunInfo, Sink, ThreadedSink};
