@@ -26,7 +26,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use mcap::sans_io::decompressor::{DecompressResult, Decompressor};
 use mcap::sans_io::indexed_reader::{IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder};
@@ -296,17 +296,55 @@ fn read_indexed(
         }
     };
     let expected_crc = Arc::new(AtomicU64::new(NO_CRC));
+    let prefetched = Arc::new(Mutex::new(Prefetched::default()));
     for compression in [Compression::Zstd, Compression::Lz4] {
         let checking = CrcCheckingDecompressor {
             compression,
             expected_crc: Arc::clone(&expected_crc),
             zstd: None,
+            prefetched: Arc::clone(&prefetched),
         };
         if let Err(e) = reader.add_decompressor(checking) {
             report.damage = Some(format!("cannot set up chunk decompression: {e}"));
             return Ok(report);
         }
     }
+    std::thread::scope(|scope| {
+        let mut prefetcher = Prefetcher::start(scope, file, summary, filter);
+        read_indexed_events(
+            file,
+            size,
+            summary,
+            filter,
+            progress,
+            on_message,
+            &mut reader,
+            &expected_crc,
+            &mut |offset: u64| {
+                if let Some(p) = prefetcher.as_mut() {
+                    p.hand_over(offset, &prefetched);
+                }
+            },
+            report,
+        )
+    })
+}
+
+/// The event loop of [`read_indexed`]; `before_insert(offset)` runs before
+/// the compressed chunk at `offset` is handed to the reader.
+#[allow(clippy::too_many_arguments)]
+fn read_indexed_events(
+    file: &mut File,
+    size: u64,
+    summary: &mcap::Summary,
+    filter: &ReadFilter,
+    progress: Progress<'_>,
+    on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
+    reader: &mut IndexedReader,
+    expected_crc: &AtomicU64,
+    before_insert: &mut dyn FnMut(u64),
+    mut report: ReadReport,
+) -> Result<ReadReport> {
     let mut buffer = Vec::new();
     while let Some(event) = reader.next_event() {
         match event {
@@ -346,7 +384,10 @@ fn read_indexed(
                                 break;
                             }
                         }
-                        Ok(crc) => expected_crc.store(crc.map_or(NO_CRC, u64::from), Ordering::Relaxed),
+                        Ok(crc) => {
+                            expected_crc.store(crc.map_or(NO_CRC, u64::from), Ordering::Relaxed);
+                            before_insert(offset);
+                        }
                         Err(e) => {
                             report.damage = Some(format!("cannot read chunk at byte {start}: {e}"));
                             break;
@@ -442,6 +483,9 @@ struct CrcCheckingDecompressor {
     compression: Compression,
     expected_crc: Arc<AtomicU64>,
     zstd: Option<zstd::bulk::Decompressor<'static>>,
+    /// The chunk's records, decompressed and CRC-checked by the
+    /// [`Prefetcher`], if it has them; the buffer stays for reuse.
+    prefetched: Arc<Mutex<Prefetched>>,
 }
 
 impl CrcCheckingDecompressor {
@@ -480,6 +524,16 @@ impl Decompressor for CrcCheckingDecompressor {
 
     fn decompress(&mut self, src: &[u8], dst: &mut [u8]) -> mcap::McapResult<DecompressResult> {
         let fail = |m: String| Err(mcap::McapError::DecompressionError(m));
+        if let Ok(mut p) = self.prefetched.lock() {
+            if p.ready && p.data.len() == dst.len() {
+                p.ready = false;
+                dst.copy_from_slice(&p.data);
+                return Ok(DecompressResult {
+                    consumed: src.len(),
+                    wrote: dst.len(),
+                });
+            }
+        }
         if src.is_empty() {
             return fail(format!(
                 "the chunk decompresses to fewer bytes than its index says ({} missing)",
@@ -513,6 +567,179 @@ impl Decompressor for CrcCheckingDecompressor {
             Compression::Zstd => "zstd",
             Compression::Lz4 => "lz4",
         }
+    }
+}
+
+/// A chunk's records decompressed ahead of the reader, for the
+/// [`CrcCheckingDecompressor`] to take.
+#[derive(Debug, Default)]
+struct Prefetched {
+    /// `data` holds the records of the chunk being inserted, CRC-checked.
+    ready: bool,
+    data: Vec<u8>,
+}
+
+/// A compressed chunk the reader may ask for.
+#[derive(Debug, Clone, Copy)]
+struct ChunkJob {
+    /// Where its compressed records start (the offset the reader asks for).
+    offset: u64,
+    /// Where the chunk record starts (its CRC is 33 bytes in).
+    chunk_start: u64,
+    compressed: usize,
+    uncompressed: usize,
+    compression: Compression,
+}
+
+/// Decompresses, on a second thread, the chunk the reader will most likely
+/// ask for next (the next one in file order that the filter keeps) while
+/// the messages of the current one are handled. A chunk asked for out of
+/// that order, or one whose prefetch failed (a read error, bad data, a CRC
+/// mismatch), is decompressed in line as without a prefetcher, so that what
+/// the reader delivers and the damage it reports do not change.
+struct Prefetcher {
+    jobs: std::sync::mpsc::SyncSender<(ChunkJob, Vec<u8>)>,
+    done: std::sync::mpsc::Receiver<(u64, Vec<u8>, bool)>,
+    /// The chunk being decompressed ahead.
+    pending: Option<u64>,
+    /// The compressed chunks the filter keeps, in file order.
+    chunks: Vec<ChunkJob>,
+    /// A buffer for the next job.
+    spare: Vec<u8>,
+}
+
+impl Prefetcher {
+    /// Starts the thread on the first chunk; `None` when there is nothing to
+    /// prefetch or the file cannot be shared (positional reads are Unix-only).
+    fn start<'scope>(
+        scope: &'scope std::thread::Scope<'scope, '_>,
+        file: &File,
+        summary: &mcap::Summary,
+        filter: &ReadFilter,
+    ) -> Option<Self> {
+        let keeps_topic = |c: &mcap::records::ChunkIndex| {
+            filter.topics.as_ref().is_none_or(|topics| {
+                c.message_index_offsets
+                    .keys()
+                    .any(|id| summary.channels.get(id).is_some_and(|ch| topics.contains(&ch.topic)))
+            })
+        };
+        let mut chunks: Vec<ChunkJob> = summary
+            .chunk_indexes
+            .iter()
+            .filter(|c| filter.start.is_none_or(|s| c.message_end_time >= s))
+            .filter(|c| filter.end.is_none_or(|e| c.message_start_time <= e))
+            .filter(|c| keeps_topic(c))
+            .filter_map(|c| {
+                let compression = match c.compression.as_str() {
+                    "zstd" => Compression::Zstd,
+                    "lz4" => Compression::Lz4,
+                    _ => return None,
+                };
+                Some(ChunkJob {
+                    offset: c.compressed_data_offset().ok()?,
+                    chunk_start: c.chunk_start_offset,
+                    compressed: usize::try_from(c.compressed_size).ok().filter(|&n| n <= RECORD_LIMIT)?,
+                    uncompressed: usize::try_from(c.uncompressed_size)
+                        .ok()
+                        .filter(|&n| n <= RECORD_LIMIT)?,
+                    compression,
+                })
+            })
+            .collect();
+        chunks.sort_by_key(|c| c.offset);
+        if chunks.is_empty() || !cfg!(unix) {
+            return None;
+        }
+        let file = file.try_clone().ok()?;
+        let (jobs, job_rx) = std::sync::mpsc::sync_channel::<(ChunkJob, Vec<u8>)>(1);
+        let (done_tx, done) = std::sync::mpsc::sync_channel(1);
+        std::thread::Builder::new()
+            .name("rmp-prefetch".into())
+            .spawn_scoped(scope, move || {
+                let mut decoder = CrcCheckingDecompressor {
+                    compression: Compression::Zstd,
+                    expected_crc: Arc::new(AtomicU64::new(NO_CRC)),
+                    zstd: None,
+                    prefetched: Arc::default(),
+                };
+                let mut compressed = Vec::new();
+                for (job, mut data) in job_rx {
+                    let ok = decompress_ahead(&file, &job, &mut decoder, &mut compressed, &mut data).is_some();
+                    if done_tx.send((job.offset, data, ok)).is_err() {
+                        break;
+                    }
+                }
+            })
+            .ok()?;
+        let mut p = Self {
+            jobs,
+            done,
+            pending: None,
+            chunks,
+            spare: Vec::new(),
+        };
+        p.request(0);
+        Some(p)
+    }
+
+    fn request(&mut self, index: usize) {
+        if let Some(&job) = self.chunks.get(index) {
+            if self.jobs.send((job, std::mem::take(&mut self.spare))).is_ok() {
+                self.pending = Some(job.offset);
+            }
+        }
+    }
+
+    /// The reader asks for the chunk at `offset`: puts its prefetched records
+    /// (if that is the chunk decompressed ahead, and it went well) in
+    /// `slot`, then starts on the chunk after it.
+    fn hand_over(&mut self, offset: u64, slot: &Mutex<Prefetched>) {
+        let Ok(mut slot) = slot.lock() else { return };
+        slot.ready = false;
+        if let Some(pending) = self.pending.take() {
+            if let Ok((at, data, ok)) = self.done.recv() {
+                if pending == offset && at == offset {
+                    self.spare = std::mem::replace(&mut slot.data, data);
+                    slot.ready = ok;
+                } else {
+                    self.spare = data;
+                }
+            }
+        }
+        drop(slot);
+        let next = self.chunks.partition_point(|c| c.offset <= offset);
+        self.request(next);
+    }
+}
+
+/// Reads, decompresses and CRC-checks `job` into `data` (`None` on any
+/// failure: the reader then does it in line and reports what went wrong).
+fn decompress_ahead(
+    file: &File,
+    job: &ChunkJob,
+    decoder: &mut CrcCheckingDecompressor,
+    compressed: &mut Vec<u8>,
+    data: &mut Vec<u8>,
+) -> Option<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileExt;
+        let mut crc = [0u8; 4];
+        file.read_exact_at(&mut crc, job.chunk_start.checked_add(33)?).ok()?;
+        let crc = u32::from_le_bytes(crc);
+        compressed.resize(job.compressed, 0);
+        file.read_exact_at(compressed, job.offset).ok()?;
+        data.resize(job.uncompressed, 0);
+        decoder.compression = job.compression;
+        let wrote = decoder.decode(compressed, data).ok()?;
+        (wrote == data.len()).then_some(())?;
+        check_crc((crc != 0).then_some(crc), data).ok()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (file, job, decoder, compressed, data);
+        None
     }
 }
 
@@ -711,6 +938,50 @@ mod tests {
                 .collect();
             assert_eq!(got, want);
         }
+    }
+
+    /// A chunked log read whole (the prefetcher decompressing each next
+    /// chunk ahead) delivers every message in order; with bytes flipped in
+    /// the compressed data of a middle chunk, the prefetch of that chunk
+    /// fails and the reader, decompressing it in line, delivers exactly the
+    /// messages before it and names the chunk.
+    #[test]
+    fn prefetched_chunks_read_as_in_line_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("log.mcap");
+        write_log(&p, true, 400);
+        let (got, report) = collect(&p, &ReadFilter::default());
+        assert!(report.indexed && report.damage.is_none());
+        let all: Vec<_> = (0..400u64)
+            .map(|i| (if i % 2 == 0 { "/a" } else { "/b" }.to_string(), 1000 + i))
+            .collect();
+        assert_eq!(got, all);
+        let mut bytes = std::fs::read(&p).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+        assert!(
+            summary.chunk_indexes.len() >= 6,
+            "{} chunks",
+            summary.chunk_indexes.len()
+        );
+        let victim = &summary.chunk_indexes[summary.chunk_indexes.len() / 2];
+        let data = victim.compressed_data_offset().unwrap() as usize;
+        for b in &mut bytes[data + 8..data + 24] {
+            *b ^= 0x5A;
+        }
+        let bad = dir.path().join("bad.mcap");
+        std::fs::write(&bad, &bytes).unwrap();
+        let (got, report) = collect(&bad, &ReadFilter::default());
+        let before: Vec<_> = all
+            .iter()
+            .filter(|(_, t)| *t < victim.message_start_time)
+            .cloned()
+            .collect();
+        assert_eq!(got, before);
+        let damage = report.damage.expect("damage reported");
+        assert!(
+            damage.starts_with(&format!("corrupt chunk at byte {}", victim.chunk_start_offset)),
+            "{damage}"
+        );
     }
 
     #[test]
