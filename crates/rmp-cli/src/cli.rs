@@ -88,7 +88,7 @@ pub enum Format {
 /// Message encodings of `/rmp/state` in the MCAP output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StateEncoding {
-    /// Protobuf `rmp.State`, its schema in the file (40 % of JSON's size, faster).
+    /// Protobuf `rmp.State`, its schema in the file (a third of the JSON's bytes, faster to write).
     Protobuf,
     /// JSON with a JSON schema, for tools that read JSON messages only.
     Json,

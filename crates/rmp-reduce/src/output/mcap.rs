@@ -163,7 +163,7 @@ fn mcap_err(what: &'static str) -> impl Fn(mcap::McapError) -> ReduceError {
 /// The message encoding of `/rmp/state`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum StateEncoding {
-    /// Protobuf `rmp.State`: 40 % of the JSON's bytes and no number
+    /// Protobuf `rmp.State`: a third of the JSON's bytes and no number
     /// formatting, which makes the reduction a quarter faster.
     #[default]
     Protobuf,

@@ -16,7 +16,7 @@
 //!   zz`), the components numbered from 1.
 //!
 //! Every value is written, zeros too, and NaN stays NaN (JSON's `null`). A
-//! sample takes 520 bytes against the JSON message's 1.3 kB, and no number
+//! message takes 472 bytes (the JSON one about 1.3 kB) and no number
 //! formatting.
 
 use prost::Message as _;
