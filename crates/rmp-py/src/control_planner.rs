@@ -342,7 +342,7 @@ impl PyActiveSwing {
 ///     config: the :class:`StepConfig`.
 #[pyclass(module = "rmp.control", name = "StepPlanner")]
 pub struct PyStepPlanner {
-    inner: StepPlanner,
+    pub(crate) inner: StepPlanner,
 }
 
 #[pymethods]

@@ -19,7 +19,7 @@ use crate::model::PyModel;
 /// (`rmp.InputError` naming the argument), dependent contact equalities
 /// (e.g. two contacts on one frame) as `rmp.InputError`, no solution at this
 /// state (infeasible, or not converged) as `rmp.UndefinedError`.
-fn torque_to_py(err: TorqueQpError) -> PyErr {
+pub(crate) fn torque_to_py(err: TorqueQpError) -> PyErr {
     match err {
         TorqueQpError::Input(e) => to_py(e),
         TorqueQpError::DependentConstraints => InputError::new_err(err.to_string()),
@@ -147,7 +147,7 @@ impl PyTorqueContact {
 #[pyclass(module = "rmp.control", name = "TorqueQpParams", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyTorqueQpParams {
-    inner: TorqueQpParams,
+    pub(crate) inner: TorqueQpParams,
 }
 
 #[pymethods]
@@ -242,10 +242,10 @@ impl PyTorqueQpParams {
 /// naming the argument), against the model's ``nq`` by :meth:`TorqueQp.solve`.
 #[pyclass(module = "rmp.control", name = "TorqueState", frozen)]
 pub struct PyTorqueState {
-    q: Vec<f64>,
-    base: Se3,
-    qdot: Vec<f64>,
-    v0: Twist,
+    pub(crate) q: Vec<f64>,
+    pub(crate) base: Se3,
+    pub(crate) qdot: Vec<f64>,
+    pub(crate) v0: Twist,
 }
 
 /// A finite 1-d float vector of any length, naming `name` on error.
@@ -428,7 +428,7 @@ impl PyTorqueTargets {
 /// inactive contact or zero normal force).
 #[pyclass(module = "rmp.control", name = "TorqueSolution", frozen)]
 pub struct PyTorqueSolution {
-    inner: TorqueSolution,
+    pub(crate) inner: TorqueSolution,
 }
 
 #[pymethods]

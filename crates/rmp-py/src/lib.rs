@@ -11,7 +11,8 @@
 //!
 //! `rmp.control` binds `rmp-control`: `control` (the velocity-level
 //! controller and regulator), `control_config`, `control_flywheel`, `control_planner`,
-//! `control_swing`, `control_torque` (the stems of rmp-control's modules).
+//! `control_swing`, `control_torque`, `control_torque_balance` (the stems of
+//! rmp-control's modules).
 //!
 //! Modules follow the algorithm stems of `rmp-core`: `model` (`rmp.Model`
 //! and its methods, one section per algorithm), `kinematics` (`rmp.Kinematics`:
@@ -26,6 +27,7 @@ mod control_flywheel;
 mod control_planner;
 mod control_swing;
 mod control_torque;
+mod control_torque_balance;
 mod convert;
 mod errors;
 mod kinematics;
@@ -77,6 +79,7 @@ fn _rmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control_torque::PyTorqueTargets>()?;
     m.add_class::<control_torque::PyTorqueSolution>()?;
     m.add_class::<control_torque::PyTorqueQp>()?;
+    m.add_class::<control_torque_balance::PyTorqueBalanceController>()?;
     m.add_class::<pendulum::PyReactionWheelPendulum>()?;
     m.add_class::<pendulum::PyRmp3d>()?;
     m.add_class::<pendulum::PyTrajectory>()?;

@@ -6,7 +6,9 @@ Velocity level: :class:`BalanceController` (a hierarchy of QPs: contacts,
 CoM and ``k_G``, CRB inertia rate, posture), :class:`BalanceRegulator` (the
 desired motion for balance), :class:`DesiredMotion`.
 
-Torque level: :class:`TorqueQp` (joint torques from weighted acceleration
+Torque level: :class:`TorqueBalanceController` (the whole loop of Rust's
+``rmp_control::torque_balance``: planner, regulator, hierarchy and torque QP
+in one tick), :class:`TorqueQp` (joint torques from weighted acceleration
 tasks under the floating base's Newton-Euler rows, contact wrench cones and
 effort limits), with :class:`TorqueContact`, :class:`ContactShape`,
 :class:`TorqueQpParams`, :class:`TorqueState`, :class:`TorqueTargets`,
@@ -51,6 +53,7 @@ from ._rmp import (
     StepPlanner,
     SwingShape,
     SwingTrajectory,
+    TorqueBalanceController,
     TorqueContact,
     TorqueQp,
     TorqueQpParams,
@@ -88,6 +91,7 @@ __all__ = [
     "StepPlanner",
     "SwingShape",
     "SwingTrajectory",
+    "TorqueBalanceController",
     "TorqueContact",
     "TorqueQp",
     "TorqueQpParams",

@@ -40,6 +40,7 @@ __all__ = [
     "StepPlanner",
     "SwingShape",
     "SwingTrajectory",
+    "TorqueBalanceController",
     "TorqueContact",
     "TorqueQp",
     "TorqueQpParams",
@@ -832,6 +833,42 @@ class TorqueQp:
     def contact_active(self) -> List[bool]: ...
     def set_contact_active(self, index: int, active: bool) -> None: ...
     def solve(self, state: TorqueState, targets: TorqueTargets) -> TorqueSolution: ...
+
+@final
+class TorqueBalanceController:
+    """The torque-level balance loop of Rust's ``TorqueBalanceController``."""
+
+    def __new__(
+        cls,
+        model: Model,
+        config: StepConfig,
+        *,
+        dt: float = 0.001,
+        horizon: float = 0.05,
+        capture_point_gain: float = 3.0,
+        height_stiffness: float = 100.0,
+        height_damping: float = 20.0,
+        angular_momentum_damping: float = 5.0,
+        hip_strategy: float = 1.0,
+        cop_margin: float = 0.05,
+        qp: Optional[TorqueQpParams] = None,
+        friction: float = 0.7,
+        min_normal_force: float = 5.0,
+        swing_weight: float = 100.0,
+        stepping: bool = True,
+        upright: Optional[str] = None,
+        upright_stiffness: float = 7.0,
+        upright_weight: float = 10.0,
+    ) -> Self: ...
+    def tick(self, time: float, state: TorqueState) -> TorqueSolution: ...
+    @property
+    def last_event(self) -> PlannerEvent: ...
+    @property
+    def planner(self) -> StepPlanner: ...
+    @property
+    def contact_active(self) -> List[bool]: ...
+    @property
+    def dt(self) -> float: ...
 
 # ---------------------------------------------------------------------------
 # the controller tick
