@@ -2,6 +2,7 @@
 
 use clarabel::solver::SolverStatus;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::motion::{DesiredMotion, MAX_FRAME_MOTIONS};
 use crate::qp::{Level, LevelQp};
@@ -66,7 +67,9 @@ impl Contact {
 /// Weights, gains and limits of a [`BalanceController`]. `M` is the robot's
 /// mass and `L` its RMS radius about the CoM at the zero pose (as in
 /// inertia shaping), so that every level's rows are in comparable units.
-#[derive(Debug, Clone, PartialEq)]
+/// TOML: every field optional, the defaults below.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
     /// Weight of the CoM velocity rows of level 2 (per m/s). Default 1.
     pub com_weight: f64,
@@ -101,11 +104,13 @@ pub struct ControllerConfig {
     pub velocity_limit: f64,
     /// Per-joint velocity limits, in [`Model::joint_names`] order; overrides
     /// `velocity_limit`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub velocity_limits: Option<Vec<f64>>,
     /// Distance (rad or m) kept from each position limit: a joint may not
     /// move past `limit - margin` within the tick. Default 0.01.
     pub position_margin: f64,
     /// Nominal joint vector of the posture task; `None`: the `q` of the first tick.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub nominal_q: Option<Vec<f64>>,
     /// The last level solved (2, 3 or 4; for diagnostics and tests). Default 4.
     pub last_level: usize,

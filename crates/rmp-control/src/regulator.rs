@@ -25,6 +25,7 @@
 //! returns to `xi*` without overshoot.
 
 use nalgebra::{Dim, Dyn, Matrix, Matrix3, RawStorage, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
 
 use crate::motion::{DesiredMotion, MAX_FRAME_MOTIONS};
 use rmp_core::algorithm::{
@@ -34,8 +35,10 @@ use rmp_core::algorithm::{
 use rmp_core::validate::{check_finite, check_vector};
 use rmp_core::{Model, Result, RmpError, Se3, Twist, Workspace};
 
-/// Gains of a [`BalanceRegulator`], with their units.
-#[derive(Debug, Clone, PartialEq)]
+/// Gains of a [`BalanceRegulator`], with their units (TOML: every field
+/// optional, the defaults below).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RegulatorGains {
     /// `k_xi` (1/s): rate at which the capture point returns to its target. Default 3.
     pub capture_point_gain: f64,

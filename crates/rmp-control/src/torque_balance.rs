@@ -45,6 +45,7 @@ use rmp_core::algorithm::{
 };
 use rmp_core::spatial::log_so3;
 use rmp_core::{Model, RmpError, Se3, Twist, Workspace};
+use serde::{Deserialize, Serialize};
 
 #[cfg(doc)]
 use crate::config::StepParams;
@@ -57,8 +58,12 @@ use crate::{
 };
 
 /// The settings of a [`TorqueBalanceController`] beside the feet and the
-/// stepping parameters of its [`StepConfig`].
-#[derive(Debug, Clone, PartialEq)]
+/// stepping parameters of its [`StepConfig`]. In TOML
+/// ([`TorqueBalanceSettings::from_toml`]) every field is optional, with the
+/// defaults below; `regulator`, `hierarchy` and `qp` are tables of their
+/// types' fields, `upright` a table with a `frame`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TorqueBalanceSettings {
     /// The control period (s). Default 0.001 (1 kHz).
     pub dt: f64,
@@ -87,13 +92,36 @@ pub struct TorqueBalanceSettings {
     pub stepping: bool,
     /// A frame (the torso) held at its orientation of the first tick, or
     /// `None` (the default): the posture task alone keeps the upper body.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub upright: Option<UprightTask>,
+}
+
+impl TorqueBalanceSettings {
+    /// Reads settings from TOML (a missing field takes its default; an
+    /// unknown one is an error). The values are checked by
+    /// [`TorqueBalanceController::new`].
+    ///
+    /// # Errors
+    /// [`TorqueBalanceError::Setting`] naming the TOML problem (its line and
+    /// column, the field).
+    pub fn from_toml(text: &str) -> Result<Self, TorqueBalanceError> {
+        toml::from_str(text).map_err(|e| TorqueBalanceError::Setting(format!("TOML: {e}")))
+    }
+
+    /// The settings as TOML (every field written).
+    ///
+    /// # Errors
+    /// [`TorqueBalanceError::Setting`] for a value TOML cannot hold.
+    pub fn to_toml(&self) -> Result<String, TorqueBalanceError> {
+        toml::to_string(self).map_err(|e| TorqueBalanceError::Setting(format!("TOML: {e}")))
+    }
 }
 
 /// A frame held at the orientation it had at the controller's first tick by
 /// an angular acceleration task of the torque QP (the module docs give the
-/// law).
-#[derive(Debug, Clone, PartialEq)]
+/// law). In TOML `frame` is required, the others default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct UprightTask {
     /// The frame's name (e.g. the torso link).
     pub frame: String,
@@ -101,9 +129,11 @@ pub struct UprightTask {
     /// that one value suits robots of any size; the damping is critical.
     /// Default 7: the orientation error's time constant `1 / (sqrt(7)
     /// omega0)`, about a third of the LIPM's, fast against the fall it resists.
+    #[serde(default = "UprightTask::default_stiffness")]
     pub stiffness: f64,
     /// Weight of its angular rows, per `(rad/s^2)^2`. Default 10: the CoM
     /// task's weight, below the swing foot's (the torso gives way first).
+    #[serde(default = "UprightTask::default_weight")]
     pub weight: f64,
 }
 
@@ -112,9 +142,17 @@ impl UprightTask {
     pub fn new(frame: &str) -> Self {
         Self {
             frame: frame.to_string(),
-            stiffness: 7.0,
-            weight: 10.0,
+            stiffness: Self::default_stiffness(),
+            weight: Self::default_weight(),
         }
+    }
+
+    fn default_stiffness() -> f64 {
+        7.0
+    }
+
+    fn default_weight() -> f64 {
+        10.0
     }
 }
 

@@ -342,3 +342,46 @@ fn the_upright_task_turns_a_tilted_chest_back() {
         assert!(err.to_string().contains(needle), "{err}");
     }
 }
+
+/// The settings in TOML: written and read back equal (a hierarchy with
+/// per-joint velocity limits and an upright frame included); a partial file
+/// takes the defaults for what it leaves out; a misspelt field is refused
+/// naming it; a value out of range parses and the controller refuses it.
+#[test]
+fn settings_read_and_write_toml() {
+    let model = Model::humanoid();
+    let mut settings = TorqueBalanceSettings {
+        upright: Some(UprightTask::new("chest")),
+        ..TorqueBalanceSettings::default()
+    };
+    settings.hierarchy.velocity_limits = Some(vec![4.0; model.nq()]);
+    settings.qp.gravity = Vector3::new(0.0, 0.0, -9.80665);
+    let text = settings.to_toml().unwrap();
+    assert!(
+        text.contains("[regulator]") && text.contains("[qp]") && text.contains("[upright]"),
+        "{text}"
+    );
+    assert_eq!(TorqueBalanceSettings::from_toml(&text).unwrap(), settings);
+
+    let partial = "dt = 0.002\nstepping = false\n[regulator]\nhorizon = 0.1\n[upright]\nframe = \"chest\"\n";
+    let read = TorqueBalanceSettings::from_toml(partial).unwrap();
+    let defaults = TorqueBalanceSettings::default();
+    assert_eq!((read.dt, read.stepping, read.regulator.horizon), (0.002, false, 0.1));
+    assert_eq!(read.regulator.capture_point_gain, defaults.regulator.capture_point_gain);
+    assert_eq!(
+        (read.qp.clone(), read.friction),
+        (defaults.qp.clone(), defaults.friction)
+    );
+    assert_eq!(read.upright, Some(UprightTask::new("chest")));
+
+    let err = TorqueBalanceSettings::from_toml("[qp]\ncom_wieght = 1.0\n").unwrap_err();
+    assert!(err.to_string().contains("com_wieght"), "{err}");
+    let err = TorqueBalanceSettings::from_toml("[upright]\nstiffness = 7.0\n").unwrap_err();
+    assert!(err.to_string().contains("frame"), "{err}");
+
+    let negative = TorqueBalanceSettings::from_toml("swing_weight = -1.0\n").unwrap();
+    let err = TorqueBalanceController::new(&model, &config(&model), negative)
+        .err()
+        .unwrap();
+    assert!(err.to_string().contains("swing_weight"), "{err}");
+}

@@ -45,6 +45,7 @@ use rmp_core::algorithm::{
     frame_acceleration_from_dynamics, frame_jacobian_from_kinematics, mass_matrix, InertiaFrame,
 };
 use rmp_core::{GeneralizedAcceleration, Model, RmpError, RobotState, Se3, Twist, Workspace};
+use serde::{Deserialize, Serialize};
 
 use dual::{DualFailure, DualSolver};
 
@@ -117,10 +118,13 @@ pub struct FrameAccelerationTask {
 }
 
 /// The QP's fixed parameters. Weights multiply squared residuals in SI units:
-/// a weight of 1 on the CoM task costs 1 per `(m/s^2)^2`.
-#[derive(Debug, Clone, PartialEq)]
+/// a weight of 1 on the CoM task costs 1 per `(m/s^2)^2`. TOML: every
+/// field optional, the defaults below; `gravity` an array `[x, y, z]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TorqueQpParams {
     /// Gravity in world axes (m/s^2). Default `(0, 0, -9.81)`.
+    #[serde(with = "vector3_as_array")]
     pub gravity: Vector3<f64>,
     /// CoM acceleration task weight, per `(m/s^2)^2`. Default 10: the
     /// balance task dominates.
@@ -154,6 +158,20 @@ pub struct TorqueQpParams {
     pub inertia_stiffness: f64,
     /// Damping `D_I` of the inertia task (1/s). Default 10 (critical for 25).
     pub inertia_damping: f64,
+}
+
+/// A `Vector3` as the array `[x, y, z]` in TOML.
+mod vector3_as_array {
+    use nalgebra::Vector3;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Vector3<f64>, s: S) -> Result<S::Ok, S::Error> {
+        [v.x, v.y, v.z].serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vector3<f64>, D::Error> {
+        <[f64; 3]>::deserialize(d).map(Vector3::from)
+    }
 }
 
 impl Default for TorqueQpParams {
