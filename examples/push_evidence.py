@@ -23,6 +23,8 @@ import os
 import numpy as np
 import push_recovery as pr
 from _draw import have_matplotlib
+from _humanoid_sim import Sim
+from _robots import g1_urdf
 
 import rmp
 
@@ -30,7 +32,7 @@ DIRECTIONS = [0, 45, 90, 135, 180, 225, 270, 315]
 CONTROLLERS = ["posture", "rmp"]
 
 
-def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
+def support(sim: Sim) -> tuple[list[tuple[float, float]], float]:
     """The settled robot's support polygon: the convex hull (counter-clockwise) of its floor contacts,
     and their mean height."""
     sim.reset_standing()
@@ -39,7 +41,7 @@ def support(sim: pr.Sim) -> tuple[list[tuple[float, float]], float]:
     return [tuple(p) for p in rmp.control.convex_hull(pts)], float(np.mean([c.pos[2] for c in d.contact[: d.ncon]]))
 
 
-def capture_bound(sim: pr.Sim) -> dict[int, float]:
+def capture_bound(sim: Sim) -> dict[int, float]:
     """Per direction, the largest impulse J = M omega0 d that the LIPM can capture without a step or
     angular momentum: the capture point c + J / (M omega0) u (omega0 = sqrt(g / z)) inside the convex
     hull of the floor contacts after settling, d the CoM's distance to the hull along u."""
@@ -64,7 +66,7 @@ def edge_distance(hull: list[tuple[float, float]], point: np.ndarray, u: np.ndar
     return reach
 
 
-def tipping_bound(sim: pr.Sim) -> dict[int, float]:
+def tipping_bound(sim: Sim) -> dict[int, float]:
     """Per direction, the largest push on the torso that the settled robot survives as one rigid
     body (tipping_impulse): what stiff posture holding can at best do."""
     hull, ground = support(sim)
@@ -117,7 +119,7 @@ def tipping_impulse(hull: list[tuple[float, float]], ground: float, com: np.ndar
 def one(job: tuple[str, str, float, float, float, int]) -> dict:
     model, controller, direction, seconds, step, niceness = job
     os.nice(niceness)  # a shared machine: the searches yield to interactive work
-    found = pr.search(pr.Sim(pathlib.Path(model)), controller, direction, seconds, step)
+    found = pr.search(Sim(pathlib.Path(model)), controller, direction, seconds, step)
     return {"controller": controller, **{k: v for k, v in found.items() if k != "final_qpos"}}
 
 
@@ -144,9 +146,9 @@ def main() -> None:
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/book/src/images"))
     parser.add_argument("--bounds", type=pathlib.Path, help="only write the two bounds and the support here (JSON)")
     args = parser.parse_args()
-    model = str(args.model or pr.g1_urdf())
+    model = str(args.model or g1_urdf())
     if args.bounds:
-        sim = pr.Sim(pathlib.Path(model))
+        sim = Sim(pathlib.Path(model))
         hull, ground = support(sim)
         args.bounds.write_text(json.dumps({
             "capture": capture_bound(sim), "tipping": tipping_bound(sim), "hull": hull, "ground": ground,
@@ -156,7 +158,7 @@ def main() -> None:
             for c in reversed(CONTROLLERS) for a in DIRECTIONS]
     with multiprocessing.Pool(args.jobs) as pool:
         results = pool.map(one, jobs, chunksize=1)
-    sim = pr.Sim(pathlib.Path(model))
+    sim = Sim(pathlib.Path(model))
     bound, rigid = capture_bound(sim), tipping_bound(sim)
     print(table(results, bound, rigid))
     args.out.mkdir(parents=True, exist_ok=True)

@@ -1,5 +1,5 @@
 """What turning the reaction mass can add to standing push recovery, by the flywheel LIPM
-(`rmp.control.ReactionMass`), on the settled robot of examples/push_recovery.py.
+(`rmp.control.ReactionMass`), on the settled robot of examples/push_recovery.py (_humanoid_sim.Sim).
 
 For each horizontal direction u, three bounds on the largest push on the torso (10 ms, at the torso's
 CoM, a height h above the whole-body CoM) that the robot can take without a step, the CoP anywhere in
@@ -24,8 +24,10 @@ angle. Assumed as in rmp_control::flywheel: CoM height and shape held, one direc
 
     python examples/reaction_mass_bounds.py [--model URDF] [--max-angle RAD] [--directions N] [--out DIR]
 
-Prints a markdown table; writes the figures (reaction_mass_bounds.json) and a polar plot
-(reaction_mass_bounds.png, needs matplotlib) into --out (default docs/book/src/images).
+Prints a markdown table; writes the figures (reaction_mass_bounds.json; with the hip motion's checks
+`feet_speed`, the largest foot body velocity, and `axis_error`, the base's turn off the axis, both 0 to
+rounding) and a polar plot (reaction_mass_bounds.png, needs matplotlib) into --out (default
+docs/book/src/images).
 """
 
 from __future__ import annotations
@@ -37,14 +39,14 @@ import pathlib
 
 import numpy as np
 import push_evidence as pe
-import push_recovery as pr
 from _draw import have_matplotlib
+from _humanoid_sim import Sim
 from _robots import g1_urdf
 
 from rmp import control
 
 
-def hip_pivot(sim: pr.Sim, q: np.ndarray, base: np.ndarray) -> np.ndarray:
+def hip_pivot(sim: Sim, q: np.ndarray, base: np.ndarray) -> np.ndarray:
     """The midpoint of the hip links (each `*hip_pitch_joint`'s `*_link`), else the base origin."""
     links = [n.replace("_joint", "_link") for n in sim.names if "hip_pitch" in n]
     links = [n for n in links if n in sim.robot.link_names]
@@ -53,7 +55,7 @@ def hip_pivot(sim: pr.Sim, q: np.ndarray, base: np.ndarray) -> np.ndarray:
     return np.mean([sim.robot.frame_pose(n, q, base)[:3, 3] for n in links], axis=0)
 
 
-def hip_strategy(sim: pr.Sim, q: np.ndarray, base: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, float, float]:
+def hip_strategy(sim: Sim, q: np.ndarray, base: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, float, float]:
     """The generalized velocity `[v0; qd]` of the upper body turning at 1 rad/s about the hips' line
     along `axis`, the feet still; with its `a . k_G` and its angular momentum about the hips."""
     robot, nq = sim.robot, sim.robot.nq
@@ -72,7 +74,7 @@ def hip_strategy(sim: pr.Sim, q: np.ndarray, base: np.ndarray, axis: np.ndarray)
     return v, float(axis @ k), float(axis @ about_hips)
 
 
-def reaction_mass(sim: pr.Sim, q: np.ndarray, base: np.ndarray, u: np.ndarray, max_angle: float) -> tuple[control.ReactionMass, dict]:
+def reaction_mass(sim: Sim, q: np.ndarray, base: np.ndarray, u: np.ndarray, max_angle: float) -> tuple[control.ReactionMass, dict]:
     """The reaction mass about a = e_z x u (module doc) and the figures it comes from."""
     axis = np.cross([0.0, 0.0, 1.0], u)
     v, inertia, about_hips = hip_strategy(sim, q, base, axis)
@@ -86,10 +88,14 @@ def reaction_mass(sim: pr.Sim, q: np.ndarray, base: np.ndarray, u: np.ndarray, m
     # the torque t a that pitch (about y) and roll (about x) can make together
     hip_torque = min(pitch / max(abs(axis[1]), 1e-12), roll / max(abs(axis[0]), 1e-12))
     wheel = control.ReactionMass(hip_torque * inertia / about_hips, inertia * angle)
-    return wheel, {"inertia": inertia, "inertia_about_hips": about_hips, "angle": angle, "hip_torque": hip_torque}
+    # the motion's checks: the feet's body velocities (0) and the base's turn off the axis (0)
+    feet_speed = max(float(np.abs(sim.robot.frame_jacobian(f, q, base) @ v).max()) for f in sim.soles)
+    axis_error = float(np.abs(base[:3, :3] @ v[:3] - axis).max())
+    return wheel, {"inertia": inertia, "inertia_about_hips": about_hips, "angle": angle, "hip_torque": hip_torque,
+                   "feet_speed": feet_speed, "axis_error": axis_error}
 
 
-def bounds(sim: pr.Sim, directions: list[float], max_angle: float) -> list[dict]:
+def bounds(sim: Sim, directions: list[float], max_angle: float) -> list[dict]:
     """The three bounds per direction (module doc), with the reaction mass's figures."""
     hull, ground = pe.support(sim)
     q, base, _, _ = sim.state()
@@ -143,7 +149,7 @@ def main() -> None:
     ap.add_argument("--out", type=pathlib.Path, default=pathlib.Path(__file__).resolve().parent.parent
                     / "docs/book/src/images", help="directory for the JSON and the plot")
     args = ap.parse_args()
-    sim = pr.Sim(args.model or g1_urdf())
+    sim = Sim(args.model or g1_urdf())
     rows = bounds(sim, [360.0 * i / args.directions for i in range(args.directions)], args.max_angle)
     print("| direction (deg) | LIPM (N s) | spin removed | reaction mass | reaction mass / spin removed "
           "| tau (N m) | H (kg m^2 rad) | angle (rad) |")

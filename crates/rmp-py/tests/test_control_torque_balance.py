@@ -58,7 +58,7 @@ def rnea_residual(robot, st, sol):
 def test_ticks_meet_newton_euler_and_the_contact_limits(robot):
     """At rest, then moving forward at 0.3 m/s: Pinocchio's rnea equals [0; tau] + J_c^T w to
     1e-9; the torques are within the URDF's efforts; each held sole pushes at least the least
-    normal force, inside its friction pyramid, with its CoP inside the 0.2 x 0.1 m sole."""
+    normal force, inside its friction pyramids, with its CoP inside the 0.2 x 0.1 m sole."""
     ctl = controller(robot)
     limit = efforts(robot)
     for k, speed in enumerate((0.0, 0.3)):
@@ -71,7 +71,8 @@ def test_ticks_meet_newton_euler_and_the_contact_limits(robot):
         for w, cop in zip(sol.wrenches, sol.cop):
             tau, f = w[:3], w[3:]
             assert f[2] >= MIN_FORCE * (1 - 1e-9)
-            assert abs(f[0]) <= FRICTION * f[2] + 1e-9 and abs(f[1]) <= FRICTION * f[2] + 1e-9
+            # the corner pyramids: mu / sqrt(2) per axis
+            assert max(abs(f[0]), abs(f[1])) <= FRICTION / np.sqrt(2) * f[2] + 1e-9
             # the CoP from the wrench at the frame's origin: tau_x = y f_z, tau_y = -x f_z
             x, y = -tau[1] / f[2], tau[0] / f[2]
             np.testing.assert_allclose(cop, [x, y], atol=1e-12)

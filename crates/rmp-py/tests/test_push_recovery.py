@@ -1,5 +1,5 @@
 """examples/push_recovery.py, run as a script: the G1 of example-robot-data pushed in MuJoCo,
-posture holding against rmp.control.StepBalance. Properties, not tuned figures: the unpushed
+posture holding against rmp.control.TorqueBalanceController. Properties, not tuned figures: the unpushed
 robot stands still, 10 N s topples posture, rmp's contact wrenches and torques stay within their
 limits, a run is deterministic, --search returns the lowest failing impulse of its grid, and the
 --mcap log reduces to MuJoCo's CoM; Talos (box feet) and Romeo (mesh feet) stand under the gains, pose and
@@ -54,7 +54,7 @@ def test_rmp_stands_still_unpushed(tmp_path, g1):
     """Unpushed, rmp's controller holds the settled G1 without a step: CoM within 5 mm, torso within
     3 degrees, and its QP's torques, friction and CoP inside their limits."""
     r = run(tmp_path, "--controller", "rmp", "--impulse", "0", "--seconds", "1")
-    assert not r["fell"] and r["steps"] == [] and r["unlimited_ticks"] == 0, r
+    assert not r["fell"] and r["steps"] == [] and "controller_error" not in r, r
     assert r["com_excursion"] < 5e-3 and r["max_tilt"] < np.radians(3.0), r
     within_limits(r)
 

@@ -1,59 +1,58 @@
-"""examples/reaction_mass_bounds.py: the reaction mass of the settled G1 and the three bounds on a
-push captured without a step, checked against push_evidence's independent LIPM bound (MuJoCo's CoM
-and mass), the feet held by the hip-strategy motion, and the order the flywheel LIPM proves."""
+"""examples/reaction_mass_bounds.py, run as a script on the settled G1 in the 8 main directions: its
+LIPM bound is push_evidence.py's independent one (MuJoCo's CoM and mass, from `--bounds`), its hip-strategy
+motion keeps the feet still and turns the base about the axis, and its three bounds come in the order the
+flywheel LIPM proves."""
 
 import importlib.metadata
-import math
+import json
+import os
+import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from oracle import REPO, erd_urdf
 
 pytest.importorskip("mujoco")
-sys.path.insert(0, str(REPO / "examples"))
+EXAMPLES = REPO / "examples"
 
 try:
     G1 = erd_urdf("g1")
 except (FileNotFoundError, importlib.metadata.PackageNotFoundError) as e:
     pytest.skip(f"the G1 of example-robot-data: {e}", allow_module_level=True)
 
-import push_evidence as pe  # noqa: E402
-import push_recovery as pr  # noqa: E402
-import reaction_mass_bounds as rmb  # noqa: E402
 
-DIRECTIONS = [0, 90, 180, 315]
-
-
-@pytest.fixture(scope="module")
-def sim():
-    return pr.Sim(G1)
+def script(name: str, *args: str) -> None:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "MPLBACKEND": "Agg"}
+    subprocess.run([sys.executable, str(EXAMPLES / name), *args], check=True, env=env, capture_output=True,
+                   timeout=600)
 
 
 @pytest.fixture(scope="module")
-def rows(sim):
-    return {r["direction"]: r for r in rmb.bounds(sim, DIRECTIONS, 0.5)}
+def rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reaction_mass")
+    script("reaction_mass_bounds.py", "--directions", "8", "--out", str(out))
+    return {int(r["direction"]): r for r in json.loads((out / "reaction_mass_bounds.json").read_text())}
 
 
-def test_the_lipm_bound_is_push_evidences(sim, rows):
-    reference = pe.capture_bound(sim)
-    for a in DIRECTIONS:
-        assert rows[a]["lipm"] == pytest.approx(reference[a], rel=1e-9)
+@pytest.fixture(scope="module")
+def evidence_bounds(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bounds") / "bounds.json"
+    script("push_evidence.py", "--bounds", str(out))
+    return json.loads(out.read_text())
 
 
-def test_the_hip_strategy_keeps_the_feet_still_and_turns_the_pelvis(sim):
-    sim.reset_standing()
-    q, base, _, _ = sim.state()
-    for a in DIRECTIONS:
-        u = np.array([math.cos(math.radians(a)), math.sin(math.radians(a)), 0.0])
-        axis = np.cross([0.0, 0.0, 1.0], u)
-        v, inertia, about_hips = rmb.hip_strategy(sim, q, base, axis)
-        for foot in sim.soles:
-            assert np.abs(sim.robot.frame_jacobian(foot, q, base) @ v).max() < 1e-9
-        assert np.allclose(base[:3, :3] @ v[:3], axis, atol=1e-15)
+def test_the_lipm_bound_is_push_evidences(rows, evidence_bounds):
+    assert sorted(rows) == [0, 45, 90, 135, 180, 225, 270, 315]
+    for a, r in rows.items():
+        assert r["lipm"] == pytest.approx(evidence_bounds["capture"][str(a)], rel=1e-9)
+
+
+def test_the_hip_strategy_keeps_the_feet_still_and_turns_the_base(rows):
+    for r in rows.values():
+        assert r["feet_speed"] < 1e-9 and r["axis_error"] < 1e-15
         # the upper body's inertia about the hips is positive, and its momentum about the CoM is smaller
-        assert 0.0 < inertia < about_hips
+        assert 0.0 < r["inertia"] < r["inertia_about_hips"]
 
 
 def test_turning_the_reaction_mass_beats_removing_the_spin(rows):
