@@ -7,7 +7,8 @@ the robot gets a horizontal push on its torso, NS N s in direction DEG (0 = forw
 step planner, regulator, velocity hierarchy and torque QP) on rmp's model of the same URDF text, at the
 simulation's 500 Hz, its torque applied exactly by q_ref = q + (tau + (kd dt + armature) qdd) / kp,
 qd_ref = qd (the dt term undoes MuJoCo's implicit damping); `stance` is `rmp` without steps. A run falls
-if the torso drops below half its height or tilts past 60 degrees, or if a tick's QP has no solution.
+if the torso drops below half its height or tilts past 60 degrees, or if a tick's QP has no solution
+(with the effort limits left out where they alone make it infeasible).
 
     python examples/push_recovery.py [--model URDF] [--controller posture|rmp|stance] [--impulse NS]
         [--direction DEG] [--seconds S] [--search] [--step NS] [--json OUT] [--mcap OUT]
@@ -21,9 +22,10 @@ Other humanoids of example-robot-data (_robots.talos_urdf(), romeo_urdf()), e.g.
         --controller posture --search --step 0.5 --seconds 3
 
 --json: "fell", "impulse", "direction", "max_tilt" (rad), "com_excursion" (m), "final_qpos", with --mcap
-"com_trace" (MuJoCo's CoM per logged sample); for rmp "steps" (planner events) and the QP's worst
-torque / limit ratio and excesses (N, N m) of tangential forces and CoP moments over their cones' bounds
-(0: none); a tick whose QP has no solution ends the run as a fall ("controller_error").
+"com_trace" (MuJoCo's CoM per logged sample); for rmp "steps" (planner events), "relaxed_ticks" (ticks the
+effort limits made infeasible, solved without them: the actuators clip) and, over the other ticks, the QP's
+worst torque / limit ratio and excesses (N, N m) of tangential forces and CoP moments over their cones'
+bounds (0: none); a tick whose QP has no solution even so ends the run as a fall ("controller_error").
 --search runs --step, 2 --step, ... N s until the first fall ("first_fall"; "max_impulse" the grid
 point below). Needs mujoco, example-robot-data, for mesh feet coal and for --mcap mcap-ros2-support.
 """
@@ -61,9 +63,12 @@ class Rmp:
         self.shapes = (sim.soles[left.frame], sim.soles[right.frame])
         torso = "torso_link" if "torso_link" in sim.robot.frame_names else None
         self.friction = 0.7
-        self.control = rmp.control.TorqueBalanceController(sim.robot, config, dt=DT, friction=self.friction,
+        # a tick the effort limits make infeasible is solved without them (the actuators clip)
+        qp = rmp.control.TorqueQpParams(relax_effort_limits=True)
+        self.control = rmp.control.TorqueBalanceController(sim.robot, config, dt=DT, qp=qp, friction=self.friction,
                                                            upright=torso, stepping=self.stepping)
         self.steps: list[dict] = []
+        self.relaxed_ticks = 0
         self.worst = {"torque_ratio": 0.0, "friction_excess": 0.0, "cop_excess": 0.0}
 
     def reference(self) -> tuple[np.ndarray, np.ndarray]:
@@ -75,7 +80,10 @@ class Rmp:
             step = event.step
             self.steps.append({"t": round(sim.d.time, 4), "kind": event.kind, "foot": event.foot,
                                "target": None if step is None else step.target.round(4).tolist()})
-        self.record(out)
+        if out.effort_limits_relaxed:
+            self.relaxed_ticks += 1
+        else:
+            self.record(out)  # the worst figures of the effort-limited ticks
         tau = out.tau + (sim.kd * DT + ARMATURE) * out.nu_dot[6:]
         return q + tau / sim.kp, qd
 
@@ -140,7 +148,7 @@ def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: fl
     if log:
         log.close()
     if isinstance(ctl, Rmp):
-        out.update(steps=ctl.steps, **ctl.worst)
+        out.update(steps=ctl.steps, relaxed_ticks=ctl.relaxed_ticks, **ctl.worst)
     return {**out, "final_qpos": d.qpos.tolist()}
 
 

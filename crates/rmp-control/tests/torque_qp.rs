@@ -211,6 +211,65 @@ fn an_impossible_minimum_force_is_infeasible() {
     );
 }
 
+/// The same overload with `relax_effort_limits`: solved without the effort
+/// limits and marked so; some torque is beyond its limit, and the solution
+/// still meets Newton-Euler (rmp-core's inverse dynamics), the held soles
+/// and their cones. A feasible tick is solved with the limits, unmarked.
+#[test]
+fn relaxed_effort_limits_solve_an_overload_and_say_so() {
+    let model = Model::humanoid();
+    let mut contacts = feet(&model);
+    for c in &mut contacts {
+        c.min_normal_force = 1e5;
+    }
+    let params = TorqueQpParams {
+        relax_effort_limits: true,
+        ..TorqueQpParams::default()
+    };
+    let mut qp = TorqueQp::new(&model, &contacts, params.clone()).unwrap();
+    let s = random_state(&model, 2);
+    let sol = solve_state(&mut qp, &s, Vector3::zeros()).unwrap();
+    assert!(sol.effort_limits_relaxed);
+    let over = model
+        .joints()
+        .iter()
+        .zip(sol.tau.iter())
+        .any(|(j, t)| t.abs() > j.effort);
+    assert!(over, "an overload solved within the limits: {}", sol.tau);
+    let mut ws = Workspace::new(&model);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let acceleration = GeneralizedAcceleration {
+        qddot: &sol.nu_dot.as_slice()[6..],
+        a0: Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]),
+    };
+    let id = inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g)
+        .unwrap()
+        .clone();
+    let mut applied = DVector::zeros(6 + model.nq());
+    applied.rows_mut(6, model.nq()).copy_from(&sol.tau);
+    for (c, w) in contacts.iter().zip(&sol.wrenches) {
+        assert!(w[5] >= 1e5 * (1.0 - 1e-9), "normal force {}", w[5]);
+        applied += frame_jacobian(&model, &mut ws, &s.q, &s.base, c.frame)
+            .unwrap()
+            .transpose()
+            * w;
+    }
+    let residual = (&id - &applied).norm();
+    assert!(
+        residual < 1e-9 * (1.0 + id.norm()),
+        "Newton-Euler residual {residual:e}"
+    );
+
+    let mut feasible = TorqueQp::new(&model, &feet(&model), params).unwrap();
+    let sol = solve_state(&mut feasible, &s, Vector3::zeros()).unwrap();
+    assert!(!sol.effort_limits_relaxed);
+    assert!(model
+        .joints()
+        .iter()
+        .zip(sol.tau.iter())
+        .all(|(j, t)| t.abs() <= j.effort * (1.0 + 1e-9)));
+}
+
 #[test]
 fn a_nan_state_is_an_error_naming_it() {
     let model = Model::humanoid();

@@ -144,6 +144,9 @@ impl PyTorqueContact {
 ///     posture_damping: ``kd`` (1/s).
 ///     acceleration_regularization: weight of ``|nu_dot|^2`` (> 0).
 ///     force_regularization: weight of the contact wrenches' squares (> 0).
+///     relax_effort_limits: when the effort limits leave no solution, solve
+///         without them (``TorqueSolution.effort_limits_relaxed``; the
+///         actuators then clip); default ``False``: ``rmp.UndefinedError``.
 #[pyclass(module = "rmp.control", name = "TorqueQpParams", frozen, eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyTorqueQpParams {
@@ -160,6 +163,12 @@ impl PyTorqueQpParams {
             let name: String = key.extract()?;
             if name == "gravity" {
                 p.gravity = vector3(&value, "gravity")?;
+                continue;
+            }
+            if name == "relax_effort_limits" {
+                p.relax_effort_limits = value
+                    .extract()
+                    .map_err(|_| InputError::new_err("parameter `relax_effort_limits` must be a bool"))?;
                 continue;
             }
             let slot = match name.as_str() {
@@ -229,6 +238,12 @@ impl PyTorqueQpParams {
     #[getter]
     fn force_regularization(&self) -> f64 {
         self.inner.force_regularization
+    }
+
+    /// Whether a tick the effort limits make infeasible is solved without them.
+    #[getter]
+    fn relax_effort_limits(&self) -> bool {
+        self.inner.relax_effort_limits
     }
 
     fn __repr__(&self) -> String {
@@ -450,6 +465,13 @@ impl PyTorqueSolution {
     fn wrenches<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let flat = self.inner.wrenches.iter().flat_map(|w| w.iter().copied()).collect();
         reshape2(py, flat, self.inner.wrenches.len(), 6)
+    }
+
+    /// Whether the effort limits were left out of this tick (``relax_effort_limits``):
+    /// ``tau`` may exceed them.
+    #[getter]
+    fn effort_limits_relaxed(&self) -> bool {
+        self.inner.effort_limits_relaxed
     }
 
     /// Centres of pressure (xy, m, in each contact's frame) or ``None``.

@@ -54,7 +54,7 @@ def test_rmp_stands_still_unpushed(tmp_path, g1):
     """Unpushed, rmp's controller holds the settled G1 without a step: CoM within 5 mm, torso within
     3 degrees, and its QP's torques, friction and CoP inside their limits."""
     r = run(tmp_path, "--controller", "rmp", "--impulse", "0", "--seconds", "1")
-    assert not r["fell"] and r["steps"] == [] and "controller_error" not in r, r
+    assert not r["fell"] and r["steps"] == [] and r["relaxed_ticks"] == 0, r
     assert r["com_excursion"] < 5e-3 and r["max_tilt"] < np.radians(3.0), r
     within_limits(r)
 

@@ -158,6 +158,12 @@ pub struct TorqueQpParams {
     pub inertia_stiffness: f64,
     /// Damping `D_I` of the inertia task (1/s). Default 10 (critical for 25).
     pub inertia_damping: f64,
+    /// When the effort limits leave the QP no solution, solve it again
+    /// without them and mark the solution
+    /// ([`TorqueSolution::effort_limits_relaxed`]): some torque then exceeds
+    /// its limit, which the actuators clip. Default false: such a tick is
+    /// [`TorqueQpError::Infeasible`], for the caller to decide.
+    pub relax_effort_limits: bool,
 }
 
 /// A `Vector3` as the array `[x, y, z]` in TOML.
@@ -188,6 +194,7 @@ impl Default for TorqueQpParams {
             inertia_weight: 0.0,
             inertia_stiffness: 25.0,
             inertia_damping: 10.0,
+            relax_effort_limits: false,
         }
     }
 }
@@ -278,6 +285,9 @@ pub struct TorqueSolution {
     /// Each contact's centre of pressure in its frame (x, y) (m); `None` for
     /// an inactive contact or zero normal force.
     pub cop: Vec<Option<Vector2<f64>>>,
+    /// The effort limits were left out of this tick's QP
+    /// ([`TorqueQpParams::relax_effort_limits`]): `tau` may exceed them.
+    pub effort_limits_relaxed: bool,
 }
 
 /// The torque-level whole-body QP with its buffers (see the module docs).
@@ -425,6 +435,7 @@ impl TorqueQp {
                 nu_dot: DVector::zeros(nv),
                 wrenches: vec![Vector6::zeros(); contacts.len()],
                 cop: vec![None; contacts.len()],
+                effort_limits_relaxed: false,
             },
         })
     }
@@ -489,7 +500,23 @@ impl TorqueQp {
         self.check(state, targets)?;
         self.build_dynamics(state)?;
         self.build_cost(state, targets)?;
-        self.build_constraints();
+        self.build_constraints(true);
+        let mut relaxed = false;
+        let mut result = self.solve_built();
+        if result == Err(TorqueQpError::Infeasible) && self.params.relax_effort_limits && !self.limited.is_empty() {
+            // the solver factorizes the Hessian in place: build it again
+            self.build_cost(state, targets)?;
+            self.build_constraints(false);
+            relaxed = true;
+            result = self.solve_built();
+        }
+        result?;
+        self.solution.effort_limits_relaxed = relaxed;
+        self.write_solution()
+    }
+
+    /// The dual active-set solve of the QP as built.
+    fn solve_built(&mut self) -> Result<(), TorqueQpError> {
         let result = self.solver.solve(
             &mut self.hessian,
             &self.gradient,
@@ -497,12 +524,11 @@ impl TorqueQp {
             (&self.in_rows, &self.in_rhs),
         );
         match result {
-            Ok(()) => {}
-            Err(DualFailure::NotConvex) | Err(DualFailure::NotConverged) => return Err(TorqueQpError::NotConverged),
-            Err(DualFailure::DependentEqualities) => return Err(TorqueQpError::DependentConstraints),
-            Err(DualFailure::Infeasible) => return Err(TorqueQpError::Infeasible),
+            Ok(()) => Ok(()),
+            Err(DualFailure::NotConvex) | Err(DualFailure::NotConverged) => Err(TorqueQpError::NotConverged),
+            Err(DualFailure::DependentEqualities) => Err(TorqueQpError::DependentConstraints),
+            Err(DualFailure::Infeasible) => Err(TorqueQpError::Infeasible),
         }
-        self.write_solution()
     }
 
     fn check(&self, state: &TorqueState<'_>, targets: &TorqueTargets<'_>) -> Result<(), TorqueQpError> {
@@ -670,7 +696,7 @@ impl TorqueQp {
 
     /// Equalities (Newton-Euler base rows, contacts) and inequalities (torque
     /// limits, cones).
-    fn build_constraints(&mut self) {
+    fn build_constraints(&mut self, effort_limits: bool) {
         let nv = self.nv;
         self.eq_rows.fill(0.0);
         self.eq_rhs.fill(0.0);
@@ -703,9 +729,17 @@ impl TorqueQp {
                 row += 1;
             }
         }
-        // Torque limits: tau_j = M_j nu_dot + h_j - J_c,j^T f.
+        // Torque limits: tau_j = M_j nu_dot + h_j - J_c,j^T f; without
+        // `effort_limits`, void rows (0 >= -1).
         let mut row = 0;
-        for &(j, effort) in &self.limited {
+        if !effort_limits {
+            for r in 0..2 * self.limited.len() {
+                self.in_rows.row_mut(r).fill(0.0);
+                self.in_rhs[r] = -1.0;
+            }
+            row = 2 * self.limited.len();
+        }
+        for &(j, effort) in self.limited.iter().filter(|_| effort_limits) {
             let i = self.base_dof + j;
             for col in 0..nv {
                 let m = self.mass[(i, col)];

@@ -737,6 +737,7 @@ class TorqueQpParams:
         posture_damping: float = ...,
         acceleration_regularization: float = ...,
         force_regularization: float = ...,
+        relax_effort_limits: bool = ...,
     ) -> Self: ...
     @property
     def gravity(self) -> FloatArray: ...
@@ -754,6 +755,8 @@ class TorqueQpParams:
     def acceleration_regularization(self) -> float: ...
     @property
     def force_regularization(self) -> float: ...
+    @property
+    def relax_effort_limits(self) -> bool: ...
 
 @final
 class TorqueState:
@@ -816,6 +819,9 @@ class TorqueSolution:
     @property
     def wrenches(self) -> FloatArray:
         """Contact wrenches ``[tau; f]`` in each contact's frame, ``(contacts, 6)``."""
+    @property
+    def effort_limits_relaxed(self) -> bool:
+        """Whether the effort limits were left out of this tick."""
     @property
     def cop(self) -> List[Optional[FloatArray]]:
         """Each contact's CoP (xy in its frame) or ``None``."""
