@@ -88,6 +88,34 @@ fn solve_state(qp: &mut TorqueQp, s: &State, com: Vector3<f64>) -> Result<rmp_co
     qp.solve(&state, &targets).cloned()
 }
 
+/// `|ID(q, nu, nu_dot) - ([0; tau] + sum J_c^T w)|` by rmp-core's inverse
+/// dynamics and body Jacobians, and `|ID|`.
+fn newton_euler_residual(
+    model: &Model,
+    s: &State,
+    contacts: &[TorqueContact],
+    sol: &rmp_control::TorqueSolution,
+) -> (f64, f64) {
+    let mut ws = Workspace::new(model);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let acceleration = GeneralizedAcceleration {
+        qddot: &sol.nu_dot.as_slice()[6..],
+        a0: Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]),
+    };
+    let id = inverse_dynamics(model, &mut ws, &robot_state(s), &acceleration, &g)
+        .unwrap()
+        .clone();
+    let mut applied = DVector::zeros(6 + model.nq());
+    applied.rows_mut(6, model.nq()).copy_from(&sol.tau);
+    for (c, w) in contacts.iter().zip(&sol.wrenches) {
+        applied += frame_jacobian(model, &mut ws, &s.q, &s.base, c.frame)
+            .unwrap()
+            .transpose()
+            * w;
+    }
+    ((&id - &applied).norm(), id.norm())
+}
+
 #[test]
 fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
     let model = Model::humanoid();
@@ -95,32 +123,19 @@ fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
     let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
     let mut ws = Workspace::new(&model);
     let g = Vector3::new(0.0, 0.0, -9.81);
-    let n = model.nq();
     for seed in 1..=8 {
         let s = random_state(&model, seed);
         let sol = solve_state(&mut qp, &s, Vector3::new(0.2, -0.1, 0.0)).unwrap();
         // Newton-Euler: ID(q, nu, nu_dot) = [0; tau] + sum J_c^T f.
-        let a0 = Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]);
-        let acceleration = GeneralizedAcceleration {
-            qddot: &sol.nu_dot.as_slice()[6..],
-            a0,
-        };
-        let id = inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g)
-            .unwrap()
-            .clone();
-        let mut applied = DVector::zeros(6 + n);
-        applied.rows_mut(6, n).copy_from(&sol.tau);
-        for (c, w) in contacts.iter().zip(&sol.wrenches) {
-            applied += frame_jacobian(&model, &mut ws, &s.q, &s.base, c.frame)
-                .unwrap()
-                .transpose()
-                * w;
-        }
-        let residual = (&id - &applied).norm();
+        let (residual, scale) = newton_euler_residual(&model, &s, &contacts, &sol);
         assert!(
-            residual < 1e-9 * (1.0 + id.norm()),
+            residual < 1e-9 * (1.0 + scale),
             "seed {seed}: Newton-Euler residual {residual:e}"
         );
+        let acceleration = GeneralizedAcceleration {
+            qddot: &sol.nu_dot.as_slice()[6..],
+            a0: Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]),
+        };
         // Contacts held: the soles' body accelerations are zero.
         inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g).unwrap();
         for c in &contacts {
@@ -236,29 +251,11 @@ fn relaxed_effort_limits_solve_an_overload_and_say_so() {
         .zip(sol.tau.iter())
         .any(|(j, t)| t.abs() > j.effort);
     assert!(over, "an overload solved within the limits: {}", sol.tau);
-    let mut ws = Workspace::new(&model);
-    let g = Vector3::new(0.0, 0.0, -9.81);
-    let acceleration = GeneralizedAcceleration {
-        qddot: &sol.nu_dot.as_slice()[6..],
-        a0: Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]),
-    };
-    let id = inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g)
-        .unwrap()
-        .clone();
-    let mut applied = DVector::zeros(6 + model.nq());
-    applied.rows_mut(6, model.nq()).copy_from(&sol.tau);
-    for (c, w) in contacts.iter().zip(&sol.wrenches) {
+    for w in &sol.wrenches {
         assert!(w[5] >= 1e5 * (1.0 - 1e-9), "normal force {}", w[5]);
-        applied += frame_jacobian(&model, &mut ws, &s.q, &s.base, c.frame)
-            .unwrap()
-            .transpose()
-            * w;
     }
-    let residual = (&id - &applied).norm();
-    assert!(
-        residual < 1e-9 * (1.0 + id.norm()),
-        "Newton-Euler residual {residual:e}"
-    );
+    let (residual, scale) = newton_euler_residual(&model, &s, &contacts, &sol);
+    assert!(residual < 1e-9 * (1.0 + scale), "Newton-Euler residual {residual:e}");
 
     let mut feasible = TorqueQp::new(&model, &feet(&model), params).unwrap();
     let sol = solve_state(&mut feasible, &s, Vector3::zeros()).unwrap();

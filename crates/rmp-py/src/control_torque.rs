@@ -257,10 +257,10 @@ impl PyTorqueQpParams {
 /// naming the argument), against the model's ``nq`` by :meth:`TorqueQp.solve`.
 #[pyclass(module = "rmp.control", name = "TorqueState", frozen)]
 pub struct PyTorqueState {
-    pub(crate) q: Vec<f64>,
-    pub(crate) base: Se3,
-    pub(crate) qdot: Vec<f64>,
-    pub(crate) v0: Twist,
+    q: Vec<f64>,
+    base: Se3,
+    qdot: Vec<f64>,
+    v0: Twist,
 }
 
 /// A finite 1-d float vector of any length, naming `name` on error.
@@ -277,6 +277,18 @@ fn any_vector(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
         return Err(InputError::new_err(format!("{name}[{i}] is not finite ({})", out[i])));
     }
     Ok(out)
+}
+
+impl PyTorqueState {
+    /// The state as rmp-control takes it.
+    pub(crate) fn as_state(&self) -> TorqueState<'_> {
+        TorqueState {
+            q: &self.q,
+            base: &self.base,
+            qdot: &self.qdot,
+            v0: &self.v0,
+        }
+    }
 }
 
 #[pymethods]
@@ -571,12 +583,7 @@ impl PyTorqueQp {
         }
         let qp = &mut self.inner;
         let solution = py.detach(|| {
-            let state = TorqueState {
-                q: &state.q,
-                base: &state.base,
-                qdot: &state.qdot,
-                v0: &state.v0,
-            };
+            let state = state.as_state();
             let targets = TorqueTargets {
                 com_acceleration: targets.com_acceleration,
                 angular_momentum_rate: targets.angular_momentum_rate,

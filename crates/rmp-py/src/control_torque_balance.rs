@@ -4,7 +4,7 @@
 
 use pyo3::prelude::*;
 use rmp_control::torque_balance::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, UprightTask};
-use rmp_control::{RegulatorGains, TorqueState};
+use rmp_control::RegulatorGains;
 
 use crate::control_config::{config_to_py, PyStepConfig};
 use crate::control_planner::{PyPlannerEvent, PyStepPlanner};
@@ -131,15 +131,8 @@ impl PyTorqueBalanceController {
     /// ``rmp.UndefinedError`` when the torque QP has no solution.
     fn tick(&mut self, py: Python<'_>, time: f64, state: &PyTorqueState) -> PyResult<PyTorqueSolution> {
         let controller = &mut self.inner;
-        let solution = py.detach(|| {
-            let state = TorqueState {
-                q: &state.q,
-                base: &state.base,
-                qdot: &state.qdot,
-                v0: &state.v0,
-            };
-            no_panic(|| controller.tick(time, &state).cloned().map_err(balance_to_py))
-        })?;
+        let solution =
+            py.detach(|| no_panic(|| controller.tick(time, &state.as_state()).cloned().map_err(balance_to_py)))?;
         Ok(PyTorqueSolution { inner: solution })
     }
 

@@ -460,7 +460,7 @@ pub fn state_schema() -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
+    use crate::record::test_record;
 
     /// Every field has a unit per component, the one its description ends
     /// with when it has one unit; only the flag has none.
@@ -489,36 +489,11 @@ mod tests {
         assert_eq!(unit_of("y_cop"), Some("m"));
     }
 
-    fn record() -> RmpRecord {
-        RmpRecord {
-            log_time: 7,
-            stamp: 12_000_000_345,
-            mass: 49.25,
-            com: Vector3::new(0.1, -0.2, 0.68),
-            measured_force: nalgebra::Vector3::repeat(f64::NAN),
-            measured_cop: nalgebra::Vector3::repeat(f64::NAN),
-            cop: Vector3::new(0.01, 1e-7, 0.0),
-            inertia: Matrix3::new(3.0, 0.1, 0.2, 0.1, 2.5, -0.3, 0.2, -0.3, 1.0),
-            semi_axes: Vector3::new(0.5, 0.25, 0.125),
-            axes: Matrix3::identity(),
-            orientation: UnitQuaternion::identity(),
-            moment_gap: 0.25,
-            leg_length: 0.68,
-            theta: 1.5,
-            phi: f64::NAN,
-            tilt: Vector2::new(0.07, -0.02),
-            coordinates: std::array::from_fn(|k| k as f64 * 0.5 - 1.0 / 3.0),
-            angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
-            angular_velocity: Vector3::new(0.5, -0.25, 0.0),
-            flight: true,
-        }
-    }
-
     /// The JSON writer gives the structure users plot (the names of the
     /// earlier serde structs), and every value reads back bit for bit.
     #[test]
     fn state_json_reads_back_exactly() {
-        let r = record();
+        let r = test_record();
         let mut out = Vec::new();
         write_state_json(&r, &mut out);
         let v: Value = serde_json::from_slice(&out).expect("valid JSON");
@@ -551,7 +526,7 @@ mod tests {
     #[test]
     fn schema_matches_the_message() {
         let mut out = Vec::new();
-        write_state_json(&record(), &mut out);
+        write_state_json(&test_record(), &mut out);
         let msg: Value = serde_json::from_slice(&out).unwrap();
         let schema = state_schema();
         let keys = |v: &Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
@@ -566,7 +541,7 @@ mod tests {
     #[test]
     fn csv_row_has_a_value_per_column() {
         let mut line = Vec::new();
-        write_csv_row(&record(), &mut line);
+        write_csv_row(&test_record(), &mut line);
         let line = String::from_utf8(line).unwrap();
         let cells: Vec<&str> = line.split(',').collect();
         let header = csv_header();

@@ -406,6 +406,34 @@ fn record_is_finite(r: &RmpRecord) -> bool {
         }
 }
 
+/// A record with every field set, NaN where a field may be NaN and a
+/// number that needs an exponent, for the writers' tests.
+#[cfg(test)]
+pub(crate) fn test_record() -> RmpRecord {
+    RmpRecord {
+        log_time: 7,
+        stamp: 12_000_000_345,
+        mass: 49.25,
+        com: Vector3::new(0.1, -0.2, 0.68),
+        measured_force: Vector3::repeat(f64::NAN),
+        measured_cop: Vector3::repeat(f64::NAN),
+        cop: Vector3::new(0.01, 1e-7, 0.0),
+        inertia: Matrix3::new(3.0, 0.1, 0.2, 0.1, 2.5, -0.3, 0.2, -0.3, 1.0),
+        semi_axes: Vector3::new(0.5, 0.25, 0.125),
+        axes: Matrix3::identity(),
+        orientation: UnitQuaternion::identity(),
+        moment_gap: 0.25,
+        leg_length: 0.68,
+        theta: 1.5,
+        phi: f64::NAN,
+        tilt: Vector2::new(0.07, -0.02),
+        coordinates: std::array::from_fn(|k| k as f64 * 0.5 - 1.0 / 3.0),
+        angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
+        angular_velocity: Vector3::new(0.5, -0.25, 0.0),
+        flight: true,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

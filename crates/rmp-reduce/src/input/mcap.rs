@@ -309,133 +309,103 @@ fn read_indexed(
             return Ok(report);
         }
     }
+    // the chunk after the one being reduced is decompressed on a second thread
     std::thread::scope(|scope| {
         let mut prefetcher = Prefetcher::start(scope, file, summary, filter);
-        read_indexed_events(
-            file,
-            size,
-            summary,
-            filter,
-            progress,
-            on_message,
-            &mut reader,
-            &expected_crc,
-            &mut |offset: u64| {
-                if let Some(p) = prefetcher.as_mut() {
-                    p.hand_over(offset, &prefetched);
-                }
-            },
-            report,
-        )
-    })
-}
-
-/// The event loop of [`read_indexed`]; `before_insert(offset)` runs before
-/// the compressed chunk at `offset` is handed to the reader.
-#[allow(clippy::too_many_arguments)]
-fn read_indexed_events(
-    file: &mut File,
-    size: u64,
-    summary: &mcap::Summary,
-    filter: &ReadFilter,
-    progress: Progress<'_>,
-    on_message: &mut dyn FnMut(MsgRef<'_>) -> Result<Flow>,
-    reader: &mut IndexedReader,
-    expected_crc: &AtomicU64,
-    before_insert: &mut dyn FnMut(u64),
-    mut report: ReadReport,
-) -> Result<ReadReport> {
-    let mut buffer = Vec::new();
-    while let Some(event) = reader.next_event() {
-        match event {
-            Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
-                let end = offset.checked_add(length as u64);
-                if end.is_none_or(|e| e > size) || length > RECORD_LIMIT {
-                    report.damage = Some(format!("chunk at byte {offset} runs past the end of the file"));
-                    break;
-                }
-                buffer.resize(length, 0);
-                let read = file
-                    .seek(SeekFrom::Start(offset))
-                    .and_then(|_| file.read_exact(&mut buffer));
-                if let Err(e) = read {
-                    report.damage = Some(format!("cannot read chunk at byte {offset}: {e}"));
-                    break;
-                }
-                progress(offset.saturating_add(length as u64), size);
-                let index = summary
-                    .chunk_indexes
-                    .iter()
-                    .find(|c| c.compressed_data_offset().ok() == Some(offset));
-                let mut start = offset;
-                if let Some(index) = index {
-                    start = index.chunk_start_offset;
-                    if index.uncompressed_size > RECORD_LIMIT as u64 {
-                        report.damage = Some(format!(
-                            "corrupt chunk at byte {start}: uncompressed size {} over the limit",
-                            index.uncompressed_size
-                        ));
+        let mut buffer = Vec::new();
+        while let Some(event) = reader.next_event() {
+            match event {
+                Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => {
+                    let end = offset.checked_add(length as u64);
+                    if end.is_none_or(|e| e > size) || length > RECORD_LIMIT {
+                        report.damage = Some(format!("chunk at byte {offset} runs past the end of the file"));
                         break;
                     }
-                    match stored_chunk_crc(file, index) {
-                        Ok(crc) if index.compression.is_empty() => {
-                            if let Err(e) = check_crc(crc, &buffer) {
-                                report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
+                    buffer.resize(length, 0);
+                    let read = file
+                        .seek(SeekFrom::Start(offset))
+                        .and_then(|_| file.read_exact(&mut buffer));
+                    if let Err(e) = read {
+                        report.damage = Some(format!("cannot read chunk at byte {offset}: {e}"));
+                        break;
+                    }
+                    progress(offset.saturating_add(length as u64), size);
+                    let index = summary
+                        .chunk_indexes
+                        .iter()
+                        .find(|c| c.compressed_data_offset().ok() == Some(offset));
+                    let mut start = offset;
+                    if let Some(index) = index {
+                        start = index.chunk_start_offset;
+                        if index.uncompressed_size > RECORD_LIMIT as u64 {
+                            report.damage = Some(format!(
+                                "corrupt chunk at byte {start}: uncompressed size {} over the limit",
+                                index.uncompressed_size
+                            ));
+                            break;
+                        }
+                        match stored_chunk_crc(file, index) {
+                            Ok(crc) if index.compression.is_empty() => {
+                                if let Err(e) = check_crc(crc, &buffer) {
+                                    report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
+                                    break;
+                                }
+                            }
+                            Ok(crc) => {
+                                expected_crc.store(crc.map_or(NO_CRC, u64::from), Ordering::Relaxed);
+                                if let Some(p) = prefetcher.as_mut() {
+                                    p.hand_over(offset, &prefetched);
+                                }
+                            }
+                            Err(e) => {
+                                report.damage = Some(format!("cannot read chunk at byte {start}: {e}"));
                                 break;
                             }
                         }
-                        Ok(crc) => {
-                            expected_crc.store(crc.map_or(NO_CRC, u64::from), Ordering::Relaxed);
-                            before_insert(offset);
-                        }
-                        Err(e) => {
-                            report.damage = Some(format!("cannot read chunk at byte {start}: {e}"));
-                            break;
-                        }
+                    }
+                    // compressed chunks are decompressed once, here, by a
+                    // CrcCheckingDecompressor that checks the CRC as it goes
+                    let inserted = reader.insert_chunk_record_data(offset, &buffer);
+                    expected_crc.store(NO_CRC, Ordering::Relaxed);
+                    if let Err(e) = inserted {
+                        report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
+                        break;
                     }
                 }
-                // compressed chunks are decompressed once, here, by a
-                // CrcCheckingDecompressor that checks the CRC as it goes
-                let inserted = reader.insert_chunk_record_data(offset, &buffer);
-                expected_crc.store(NO_CRC, Ordering::Relaxed);
-                if let Err(e) = inserted {
-                    report.damage = Some(format!("corrupt chunk at byte {start}: {e}"));
+                Ok(IndexedReadEvent::Message { header, data }) => {
+                    let Some(channel) = summary.channels.get(&header.channel_id) else {
+                        report.damage = Some(format!("message references unknown channel {}", header.channel_id));
+                        break;
+                    };
+                    // IndexedReader's topic filter lets everything through when
+                    // none of the requested topics is in the log: filter again
+                    if !filter.accepts(&channel.topic, header.log_time) {
+                        continue;
+                    }
+                    let schema = channel.schema.as_deref();
+                    let msg = MsgRef {
+                        topic: &channel.topic,
+                        schema_name: schema.map_or("", |s| s.name.as_str()),
+                        schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
+                        schema_data: schema.map_or(&[][..], |s| &s.data),
+                        message_encoding: &channel.message_encoding,
+                        log_time: header.log_time,
+                        data,
+                        index: report.messages,
+                    };
+                    report.messages += 1;
+                    if on_message(msg)? == Flow::Stop {
+                        return Ok(report);
+                    }
+                }
+                Err(e) => {
+                    report.damage = Some(format!("corrupt data: {e}"));
                     break;
                 }
-            }
-            Ok(IndexedReadEvent::Message { header, data }) => {
-                let Some(channel) = summary.channels.get(&header.channel_id) else {
-                    report.damage = Some(format!("message references unknown channel {}", header.channel_id));
-                    break;
-                };
-                // IndexedReader's topic filter lets everything through when
-                // none of the requested topics is in the log: filter again
-                if !filter.accepts(&channel.topic, header.log_time) {
-                    continue;
-                }
-                let schema = channel.schema.as_deref();
-                let msg = MsgRef {
-                    topic: &channel.topic,
-                    schema_name: schema.map_or("", |s| s.name.as_str()),
-                    schema_encoding: schema.map_or("", |s| s.encoding.as_str()),
-                    schema_data: schema.map_or(&[][..], |s| &s.data),
-                    message_encoding: &channel.message_encoding,
-                    log_time: header.log_time,
-                    data,
-                    index: report.messages,
-                };
-                report.messages += 1;
-                if on_message(msg)? == Flow::Stop {
-                    return Ok(report);
-                }
-            }
-            Err(e) => {
-                report.damage = Some(format!("corrupt data: {e}"));
-                break;
             }
         }
-    }
-    Ok(report)
+        Ok(report)
+    })
 }
 
 /// No CRC to check (the chunk's CRC is 0, "not computed" in the MCAP spec).

@@ -283,30 +283,14 @@ mod tests {
     use super::*;
     use prost_reflect::{DescriptorPool, DynamicMessage, Value};
 
+    /// The writers' test record, with a finite measured force, a turned
+    /// ellipsoid and a time of many varint bytes.
     fn record() -> RmpRecord {
-        use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
-        RmpRecord {
-            log_time: 7,
-            stamp: 1_700_000_000_123_456_789,
-            mass: 49.25,
-            com: Vector3::new(0.1, -0.2, 0.68),
-            measured_force: Vector3::new(1.0, 2.0, 480.0),
-            measured_cop: Vector3::repeat(f64::NAN),
-            cop: Vector3::new(0.01, 1e-7, 0.0),
-            inertia: Matrix3::new(3.0, 0.1, 0.2, 0.1, 2.5, -0.3, 0.2, -0.3, 1.0),
-            semi_axes: Vector3::new(0.5, 0.25, 0.125),
-            axes: Matrix3::identity(),
-            orientation: UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3),
-            moment_gap: 0.25,
-            leg_length: 0.68,
-            theta: 1.5,
-            phi: f64::NAN,
-            tilt: Vector2::new(0.07, -0.02),
-            coordinates: std::array::from_fn(|k| k as f64 * 0.5 - 1.0 / 3.0),
-            angular_momentum: Vector3::new(-1.5, 2.0, 1e300),
-            angular_velocity: Vector3::new(0.5, -0.25, 0.0),
-            flight: true,
-        }
+        let mut r = crate::record::test_record();
+        r.stamp = 1_700_000_000_123_456_789;
+        r.measured_force = nalgebra::Vector3::new(1.0, 2.0, 480.0);
+        r.orientation = nalgebra::UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        r
     }
 
     fn number(v: &Value) -> f64 {
