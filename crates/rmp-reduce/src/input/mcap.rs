@@ -6,7 +6,9 @@
 //! - **Indexed** when the file has a readable summary with chunk indexes: the
 //!   summary's chunk indexes skip chunks that hold none of the requested topics
 //!   or lie outside the time range, and messages come in log-time order
-//!   (`mcap::sans_io::IndexedReader`).
+//!   (`mcap::sans_io::IndexedReader`); while the messages of one chunk are
+//!   handled, the next is read, decompressed and CRC-checked on a second
+//!   thread (on Unix).
 //! - **Linear scan** otherwise (no summary, no chunk index, or a damaged
 //!   footer, as in a log cut short): records are read front to back in file
 //!   order (`mcap::sans_io::MessageReader`).
