@@ -303,7 +303,7 @@ fn read_indexed(
         let checking = CrcCheckingDecompressor {
             compression,
             expected_crc: Arc::clone(&expected_crc),
-            zstd: None,
+            decoder: ChunkDecoder::default(),
             prefetched: Arc::clone(&prefetched),
         };
         if let Err(e) = reader.add_decompressor(checking) {
@@ -417,12 +417,20 @@ const NO_CRC: u64 = u64::MAX;
 /// `IndexedReader` never reads: corrupt compressed data could otherwise decode
 /// into plausible garbage. `None` for a CRC of 0 ("not computed").
 fn stored_chunk_crc(file: &mut File, index: &mcap::records::ChunkIndex) -> std::io::Result<Option<u32>> {
-    // chunk record: opcode (1), length (8), start (8), end (8), uncompressed size (8), CRC (4), ...
     let mut crc_bytes = [0u8; 4];
-    file.seek(SeekFrom::Start(index.chunk_start_offset + 33))?;
+    file.seek(SeekFrom::Start(index.chunk_start_offset + CHUNK_CRC_AT))?;
     file.read_exact(&mut crc_bytes)?;
-    let crc = u32::from_le_bytes(crc_bytes);
-    Ok((crc != 0).then_some(crc))
+    Ok(stored_crc(crc_bytes))
+}
+
+/// Where a chunk record's CRC is, from the record's start: opcode (1),
+/// length (8), start (8), end (8), uncompressed size (8), then the CRC (4).
+const CHUNK_CRC_AT: u64 = 33;
+
+/// A stored CRC's bytes: `None` for 0 ("not computed").
+fn stored_crc(bytes: [u8; 4]) -> Option<u32> {
+    let crc = u32::from_le_bytes(bytes);
+    (crc != 0).then_some(crc)
 }
 
 /// `Err` naming both CRCs when `data`'s differs from `expected`.
@@ -454,15 +462,23 @@ enum Compression {
 struct CrcCheckingDecompressor {
     compression: Compression,
     expected_crc: Arc<AtomicU64>,
-    zstd: Option<zstd::bulk::Decompressor<'static>>,
+    decoder: ChunkDecoder,
     /// The chunk's records, decompressed and CRC-checked by the
     /// [`Prefetcher`], if it has them; the buffer stays for reuse.
     prefetched: Arc<Mutex<Prefetched>>,
 }
 
-impl CrcCheckingDecompressor {
-    fn decode(&mut self, src: &[u8], dst: &mut [u8]) -> std::result::Result<usize, String> {
-        match self.compression {
+/// Decompresses whole chunks; the zstd context is made on the first zstd
+/// chunk and kept.
+#[derive(Default)]
+struct ChunkDecoder {
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
+}
+
+impl ChunkDecoder {
+    /// Decompresses `src` (`compression`) into `dst`; the bytes written.
+    fn decode(&mut self, compression: Compression, src: &[u8], dst: &mut [u8]) -> std::result::Result<usize, String> {
+        match compression {
             Compression::Zstd => {
                 let context = match &mut self.zstd {
                     Some(context) => context,
@@ -512,7 +528,7 @@ impl Decompressor for CrcCheckingDecompressor {
                 dst.len()
             ));
         }
-        let wrote = match self.decode(src, dst) {
+        let wrote = match self.decoder.decode(self.compression, src, dst) {
             Ok(n) => n,
             Err(e) => return fail(e),
         };
@@ -629,12 +645,7 @@ impl Prefetcher {
         std::thread::Builder::new()
             .name("rmp-prefetch".into())
             .spawn_scoped(scope, move || {
-                let mut decoder = CrcCheckingDecompressor {
-                    compression: Compression::Zstd,
-                    expected_crc: Arc::new(AtomicU64::new(NO_CRC)),
-                    zstd: None,
-                    prefetched: Arc::default(),
-                };
+                let mut decoder = ChunkDecoder::default();
                 let mut compressed = Vec::new();
                 for (job, mut data) in job_rx {
                     let ok = decompress_ahead(&file, &job, &mut decoder, &mut compressed, &mut data).is_some();
@@ -690,7 +701,7 @@ impl Prefetcher {
 fn decompress_ahead(
     file: &File,
     job: &ChunkJob,
-    decoder: &mut CrcCheckingDecompressor,
+    decoder: &mut ChunkDecoder,
     compressed: &mut Vec<u8>,
     data: &mut Vec<u8>,
 ) -> Option<()> {
@@ -698,15 +709,14 @@ fn decompress_ahead(
     {
         use std::os::unix::fs::FileExt;
         let mut crc = [0u8; 4];
-        file.read_exact_at(&mut crc, job.chunk_start.checked_add(33)?).ok()?;
-        let crc = u32::from_le_bytes(crc);
+        file.read_exact_at(&mut crc, job.chunk_start.checked_add(CHUNK_CRC_AT)?)
+            .ok()?;
         compressed.resize(job.compressed, 0);
         file.read_exact_at(compressed, job.offset).ok()?;
         data.resize(job.uncompressed, 0);
-        decoder.compression = job.compression;
-        let wrote = decoder.decode(compressed, data).ok()?;
+        let wrote = decoder.decode(job.compression, compressed, data).ok()?;
         (wrote == data.len()).then_some(())?;
-        check_crc((crc != 0).then_some(crc), data).ok()
+        check_crc(stored_crc(crc), data).ok()
     }
     #[cfg(not(unix))]
     {

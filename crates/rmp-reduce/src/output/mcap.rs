@@ -248,10 +248,16 @@ impl McapSink {
             .library(format!("rmp/{}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(mcap_err("cannot start the MCAP output"))?;
-        let (schema_encoding, schema, message_encoding) = match options.state_encoding {
-            StateEncoding::Protobuf => ("protobuf", state_descriptor_set(), "protobuf"),
-            StateEncoding::Json => ("jsonschema", state_schema().to_string().into_bytes(), "json"),
-        };
+        let (schema_encoding, schema, message_encoding, encode_state): (_, _, _, fn(&RmpRecord, &mut Vec<u8>)) =
+            match options.state_encoding {
+                StateEncoding::Protobuf => ("protobuf", state_descriptor_set(), "protobuf", write_state_protobuf),
+                StateEncoding::Json => (
+                    "jsonschema",
+                    state_schema().to_string().into_bytes(),
+                    "json",
+                    write_state_json,
+                ),
+            };
         let state_schema = writer
             .add_schema(STATE_MESSAGE, schema_encoding, &schema)
             .map_err(mcap_err("writing the state schema"))?;
@@ -280,10 +286,7 @@ impl McapSink {
             writer,
             out,
             state,
-            encode_state: match options.state_encoding {
-                StateEncoding::Protobuf => write_state_protobuf,
-                StateEncoding::Json => write_state_json,
-            },
+            encode_state,
             scene,
             // at least 1 ns, so that a huge rate means every sample
             scene_period: if options.scene_rate > 0.0 {
