@@ -25,6 +25,8 @@ import glob
 import importlib.metadata
 import math
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +57,14 @@ ERD_ROBOTS = {
 # --------------------------------------------------------------------------
 # numeric checks
 # --------------------------------------------------------------------------
+def run_example(name: str, *args: str) -> None:
+    """Runs ``examples/NAME`` as a script with this suite's interpreter and rmp (its sys.path as
+    PYTHONPATH), pictures drawn off screen; it must exit 0 within 10 minutes."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "MPLBACKEND": "Agg"}
+    subprocess.run([sys.executable, str(REPO / "examples" / name), *args], check=True, env=env,
+                   capture_output=True, timeout=600)
+
+
 def rel_err(a, b) -> float:
     """``|a - b| / max(1, |b|)`` in the Frobenius norm (``b`` is the reference)."""
     a = np.asarray(a, dtype=float)

@@ -3,17 +3,13 @@ reach found another way, and the rigid-body tipping bound against MuJoCo (postur
 
 import importlib.metadata
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from oracle import REPO, erd_urdf
+from oracle import erd_urdf, run_example
 
 pytest.importorskip("mujoco")
-EXAMPLES = REPO / "examples"
 
 
 @pytest.fixture(scope="module")
@@ -23,9 +19,7 @@ def bounds(tmp_path_factory):
     except (FileNotFoundError, importlib.metadata.PackageNotFoundError) as e:
         pytest.skip(f"the G1 of example-robot-data: {e}")
     out = tmp_path_factory.mktemp("bounds") / "bounds.json"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    subprocess.run([sys.executable, str(EXAMPLES / "push_evidence.py"), "--bounds", str(out)], check=True,
-                   env=env, capture_output=True, timeout=600)
+    run_example("push_evidence.py", "--bounds", str(out))
     return json.loads(out.read_text())
 
 
@@ -52,9 +46,7 @@ def test_posture_holding_does_not_beat_the_rigid_body_bound(bounds, direction, t
     """Stiff posture holding is at best the robot as one rigid body: pushed at 1.05x the tipping bound
     it falls within 3 s."""
     out = tmp_path / "r.json"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     impulse = 1.05 * bounds["tipping"][direction]
-    subprocess.run([sys.executable, str(EXAMPLES / "push_recovery.py"), "--controller", "posture", "--impulse",
-                    str(impulse), "--direction", direction, "--seconds", "3", "--json", str(out)],
-                   check=True, env=env, capture_output=True, timeout=600)
+    run_example("push_recovery.py", "--controller", "posture", "--impulse", str(impulse), "--direction", direction,
+                "--seconds", "3", "--json", str(out))
     assert json.loads(out.read_text())["fell"]

@@ -8,18 +8,14 @@ of a few seconds are marked `slow` (`pytest -m "not slow"` leaves them out)."""
 
 import importlib.metadata
 import json
-import os
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 import rmp
-from oracle import REPO, erd_robots_dir, erd_urdf
+from oracle import erd_robots_dir, erd_urdf, run_example
 
 pytest.importorskip("mujoco")
-EXAMPLE = REPO / "examples" / "push_recovery.py"
 
 
 @pytest.fixture(scope="module")
@@ -33,9 +29,7 @@ def g1():
 def run(tmp_path, *args: str) -> dict:
     """The example's --json figures (the same interpreter and rmp as this suite)."""
     out = tmp_path / f"run{len(list(tmp_path.iterdir()))}.json"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    subprocess.run([sys.executable, str(EXAMPLE), *args, "--json", str(out)], check=True, env=env,
-                   capture_output=True, timeout=600)
+    run_example("push_recovery.py", *args, "--json", str(out))
     return json.loads(out.read_text())
 
 

@@ -5,40 +5,30 @@ flywheel LIPM proves."""
 
 import importlib.metadata
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 
-from oracle import REPO, erd_urdf
+from oracle import erd_urdf, run_example
 
 pytest.importorskip("mujoco")
-EXAMPLES = REPO / "examples"
 
 try:
-    G1 = erd_urdf("g1")
+    erd_urdf("g1")
 except (FileNotFoundError, importlib.metadata.PackageNotFoundError) as e:
     pytest.skip(f"the G1 of example-robot-data: {e}", allow_module_level=True)
-
-
-def script(name: str, *args: str) -> None:
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path), "MPLBACKEND": "Agg"}
-    subprocess.run([sys.executable, str(EXAMPLES / name), *args], check=True, env=env, capture_output=True,
-                   timeout=600)
 
 
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):
     out = tmp_path_factory.mktemp("reaction_mass")
-    script("reaction_mass_bounds.py", "--directions", "8", "--out", str(out))
+    run_example("reaction_mass_bounds.py", "--directions", "8", "--out", str(out))
     return {int(r["direction"]): r for r in json.loads((out / "reaction_mass_bounds.json").read_text())}
 
 
 @pytest.fixture(scope="module")
 def evidence_bounds(tmp_path_factory):
     out = tmp_path_factory.mktemp("bounds") / "bounds.json"
-    script("push_evidence.py", "--bounds", str(out))
+    run_example("push_evidence.py", "--bounds", str(out))
     return json.loads(out.read_text())
 
 
