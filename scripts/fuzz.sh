@@ -42,7 +42,7 @@ shift || true
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root/fuzz"
 
-all_targets=(urdf mjcf mesh osim motion control_config cdr_joint_state cdr_tf_message cdr_pose_stamped cdr_odometry cdr_string reduce db3 bag_metadata)
+all_targets=(urdf mjcf mesh osim motion control_config cdr_joint_state cdr_tf_message cdr_pose_stamped cdr_odometry cdr_string reduce reduced db3 bag_metadata)
 if [ "$#" -gt 0 ]; then targets=("$@"); else targets=("${all_targets[@]}"); fi
 
 if ! cargo +nightly --version >/dev/null 2>&1; then
