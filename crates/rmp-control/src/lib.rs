@@ -99,6 +99,7 @@
 
 pub mod config;
 mod controller;
+mod dense;
 pub mod flywheel;
 mod motion;
 pub mod planner;

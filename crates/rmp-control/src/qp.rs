@@ -21,6 +21,8 @@ use clarabel::solver::{
 };
 use nalgebra::DMatrixView;
 
+use crate::dense::{axpy, dot, two_columns};
+
 use rmp_core::{Result, RmpError};
 
 /// Tikhonov regularization `mu` of every level (in the squared task units):
@@ -520,6 +522,14 @@ impl Direct {
                 v
             };
             self.x[j] = self.current[j];
+            // Warm start: a joint that starts at a bound starts in the working set.
+            if j >= offset && !fixed[j] {
+                if self.current[j] == lo[j - offset] {
+                    self.state[j] = ColumnState::AtLower;
+                } else if self.current[j] == hi[j - offset] {
+                    self.state[j] = ColumnState::AtUpper;
+                }
+            }
         }
         for _ in 0..nx.max(ACTIVE_SET_ITERATIONS) {
             if !self.equality_solve(cost, contacts, frozen, frozen_values, m) {
@@ -640,7 +650,8 @@ impl Direct {
         for k in 0..m.min(nf) {
             let (mut best, mut col) = (-1.0, k);
             for c in k..m {
-                let s: f64 = (k..nf).map(|i| self.a[i + nf * c].powi(2)).sum();
+                let column = &self.a[nf * c + k..nf * (c + 1)];
+                let s = dot(column, column);
                 if s > best {
                     (best, col) = (s, c);
                 }
@@ -665,11 +676,9 @@ impl Direct {
             self.tau[k] = 2.0 / vtv;
             self.rdiag[k] = alpha;
             for c in k + 1..m {
-                let s: f64 = (k..nf).map(|i| self.a[i + nf * k] * self.a[i + nf * c]).sum();
-                let t = self.tau[k] * s;
-                for i in k..nf {
-                    self.a[i + nf * c] -= t * self.a[i + nf * k];
-                }
+                let (reflector, column) = two_columns(&mut self.a, nf, k, c);
+                let t = self.tau[k] * dot(&reflector[k..], &column[k..]);
+                axpy(-t, &reflector[k..], &mut column[k..]);
             }
             rank = k + 1;
         }
@@ -769,16 +778,19 @@ impl Cost<'_> {
         r[..rows].iter_mut().for_each(|v| *v = -*v);
         for (j, &xj) in x.iter().enumerate() {
             if xj != 0.0 {
-                for (v, t) in r.iter_mut().zip(self.task.column(j).iter()) {
-                    *v += t * xj;
-                }
+                axpy(xj, self.column(j), &mut r[..rows]);
             }
         }
     }
 
+    /// Column `j` of `J`.
+    fn column(&self, j: usize) -> &[f64] {
+        self.task.column(j).data.into_slice()
+    }
+
     /// Column `j` of `J` times `r`.
     fn column_dot(&self, j: usize, r: &[f64]) -> f64 {
-        self.task.column(j).iter().zip(r).map(|(t, v)| t * v).sum()
+        dot(self.column(j), r)
     }
 }
 
@@ -786,12 +798,9 @@ impl Cost<'_> {
 /// reflectors stored below the diagonal of `a` (`rows` rows, column-major).
 fn apply_reflectors(a: &[f64], tau: &[f64], rows: usize, r: usize, v: &mut [f64], forward: bool) {
     let mut apply = |k: usize| {
-        let h = &a[rows * k..rows * (k + 1)];
-        let s: f64 = (k..rows).map(|i| h[i] * v[i]).sum();
-        let t = tau[k] * s;
-        for i in k..rows {
-            v[i] -= t * h[i];
-        }
+        let h = &a[rows * k + k..rows * (k + 1)];
+        let t = tau[k] * dot(h, &v[k..rows]);
+        axpy(-t, h, &mut v[k..rows]);
     };
     if forward {
         (0..r).rev().for_each(&mut apply);
@@ -841,21 +850,8 @@ fn cholesky_solve(h: &mut [f64], d: usize, b: &mut [f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dense::Rng;
     use nalgebra::DMatrix;
-
-    /// A tiny deterministic generator (xorshift).
-    struct Rng(u64);
-    impl Rng {
-        fn uniform(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-        fn matrix(&mut self, rows: usize, cols: usize) -> DMatrix<f64> {
-            DMatrix::from_fn(rows, cols, |_, _| self.uniform())
-        }
-    }
 
     /// `|J x - e|^2 + mu |x|^2`.
     fn cost(task: &DMatrix<f64>, target: &[f64], mu: f64, x: &[f64]) -> f64 {
@@ -865,8 +861,9 @@ mod tests {
     }
 
     /// The exact solve is feasible and no worse than clarabel's optimum, on
-    /// random levels with and without active bounds, frozen rows and fixed
-    /// joints; it certifies most of them, also with active bounds.
+    /// random levels with and without active bounds, frozen rows, fixed
+    /// joints and joints starting at a bound; it certifies most of them, also
+    /// with active bounds.
     #[test]
     fn the_direct_solve_matches_the_interior_point_optimum() {
         let mut rng = Rng(0x9e3779b97f4a7c15);
@@ -879,7 +876,13 @@ mod tests {
             let contacts = rng.matrix(rc, nx);
             let task = rng.matrix(rows, nx);
             let target: Vec<f64> = (0..rows).map(|_| scale * rng.uniform()).collect();
-            let lo: Vec<f64> = (0..n).map(|_| -0.6 - 0.4 * rng.uniform()).collect();
+            let mut lo: Vec<f64> = (0..n).map(|_| -0.6 - 0.4 * rng.uniform()).collect();
+            // Joints at a bound where the solve starts (at their position
+            // limit: `lo = 0`, the start zero): they start in the working set.
+            let at_bound_start = case % 4 == 2;
+            if at_bound_start {
+                lo[..3].fill(0.0);
+            }
             let hi: Vec<f64> = (0..n).map(|_| 0.6 + 0.4 * rng.uniform()).collect();
             // Frozen rows and fixed joints from a level above: its optimum.
             let above = rng.matrix(3, nx);
@@ -927,7 +930,7 @@ mod tests {
                 frozen: frozen.as_view(),
                 frozen_values: &frozen_values,
                 fixed: &fixed,
-                values: &x0,
+                values: if at_bound_start { &zeros } else { &x0 },
             };
             let status = b.solve_interior(&level).unwrap();
             assert!(

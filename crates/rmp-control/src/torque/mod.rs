@@ -38,7 +38,7 @@ mod dual;
 
 use std::fmt;
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector2, Vector3, Vector6};
+use nalgebra::{DMatrix, DMatrixViewMut, DVector, Matrix3, Vector2, Vector3, Vector6};
 use rmp_core::algorithm::crb_inertia_jacobian::{crb_inertia_drift, crb_inertia_jacobian, Vector9};
 use rmp_core::algorithm::{
     bias_forces, centroidal_momentum_matrix_from_kinematics, centroidal_momentum_rate,
@@ -314,10 +314,9 @@ pub struct TorqueQp {
     zeros: Vec<f64>,
     hessian: DMatrix<f64>,
     gradient: DVector<f64>,
-    eq_rows: DMatrix<f64>,
     eq_rhs: DVector<f64>,
-    in_rows: DMatrix<f64>,
     in_rhs: DVector<f64>,
+    /// The dual solver, holding the constraints' normals.
     solver: DualSolver,
     solution: TorqueSolution,
 }
@@ -425,9 +424,7 @@ impl TorqueQp {
             zeros: vec![0.0; nq],
             hessian: DMatrix::zeros(n, n),
             gradient: DVector::zeros(n),
-            eq_rows: DMatrix::zeros(meq, n),
             eq_rhs: DVector::zeros(meq),
-            in_rows: DMatrix::zeros(min, n),
             in_rhs: DVector::zeros(min),
             solver: DualSolver::new(n, meq, min),
             solution: TorqueSolution {
@@ -517,12 +514,9 @@ impl TorqueQp {
 
     /// The dual active-set solve of the QP as built.
     fn solve_built(&mut self) -> Result<(), TorqueQpError> {
-        let result = self.solver.solve(
-            &mut self.hessian,
-            &self.gradient,
-            (&self.eq_rows, &self.eq_rhs),
-            (&self.in_rows, &self.in_rhs),
-        );
+        let result = self
+            .solver
+            .solve(&mut self.hessian, &self.gradient, &self.eq_rhs, &self.in_rhs);
         match result {
             Ok(()) => Ok(()),
             Err(DualFailure::NotConvex) | Err(DualFailure::NotConverged) => Err(TorqueQpError::NotConverged),
@@ -698,14 +692,16 @@ impl TorqueQp {
     /// limits, cones).
     fn build_constraints(&mut self, effort_limits: bool) {
         let nv = self.nv;
-        self.eq_rows.fill(0.0);
+        // Each constraint's normal is a column.
+        let (mut eq, mut ineq) = self.solver.normals_mut();
+        eq.fill(0.0);
         self.eq_rhs.fill(0.0);
-        self.in_rows.fill(0.0);
+        ineq.fill(0.0);
         self.in_rhs.fill(0.0);
         // Base: M_b nu_dot - J_c,b^T f = -h_b.
         for r in 0..self.base_dof {
             for col in 0..nv {
-                self.eq_rows[(r, col)] = self.mass[(r, col)];
+                eq[(col, r)] = self.mass[(r, col)];
             }
             self.eq_rhs[r] = -self.bias[r];
         }
@@ -717,14 +713,14 @@ impl TorqueQp {
                 let jr = first + i;
                 if self.active[k] {
                     for col in 0..nv {
-                        self.eq_rows[(row, col)] = self.jacobians[k][(jr, col)];
+                        eq[(col, row)] = self.jacobians[k][(jr, col)];
                     }
                     self.eq_rhs[row] = -self.contact_bias[k][jr];
                     for r in 0..self.base_dof {
-                        self.eq_rows[(r, offset + i)] = -self.jacobians[k][(jr, r)];
+                        eq[(offset + i, r)] = -self.jacobians[k][(jr, r)];
                     }
                 } else {
-                    self.eq_rows[(row, offset + i)] = 1.0;
+                    eq[(offset + i, row)] = 1.0;
                 }
                 row += 1;
             }
@@ -734,7 +730,7 @@ impl TorqueQp {
         let mut row = 0;
         if !effort_limits {
             for r in 0..2 * self.limited.len() {
-                self.in_rows.row_mut(r).fill(0.0);
+                ineq.column_mut(r).fill(0.0);
                 self.in_rhs[r] = -1.0;
             }
             row = 2 * self.limited.len();
@@ -743,15 +739,15 @@ impl TorqueQp {
             let i = self.base_dof + j;
             for col in 0..nv {
                 let m = self.mass[(i, col)];
-                self.in_rows[(row, col)] = -m;
-                self.in_rows[(row + 1, col)] = m;
+                ineq[(col, row)] = -m;
+                ineq[(col, row + 1)] = m;
             }
             for (k, c) in self.contacts.iter().enumerate() {
                 let first = 6 - c.shape.wrench_dim();
                 for w in 0..c.shape.wrench_dim() {
                     let jt = self.jacobians[k][(first + w, i)];
-                    self.in_rows[(row, self.offsets[k] + w)] = jt;
-                    self.in_rows[(row + 1, self.offsets[k] + w)] = -jt;
+                    ineq[(self.offsets[k] + w, row)] = jt;
+                    ineq[(self.offsets[k] + w, row + 1)] = -jt;
                 }
             }
             // -tau >= -effort and tau >= -effort.
@@ -762,7 +758,7 @@ impl TorqueQp {
         for (k, c) in self.contacts.iter().enumerate() {
             let rows = c.shape.cone_rows();
             if self.active[k] {
-                cone_rows(c, self.offsets[k], &mut self.in_rows, &mut self.in_rhs, row);
+                cone_rows(c, self.offsets[k], &mut ineq, &mut self.in_rhs, row);
             } else {
                 for r in row..row + rows {
                     self.in_rhs[r] = -1.0; // 0 >= -1: void
@@ -828,21 +824,27 @@ fn add_task_row<'a>(
     }
 }
 
-/// The cone of contact `c` as rows `C x >= d` from `row`; its wrench starts
-/// at `offset` in `x`.
-fn cone_rows(c: &TorqueContact, offset: usize, rows: &mut DMatrix<f64>, rhs: &mut DVector<f64>, row: usize) {
+/// The cone of contact `c` as rows `C x >= d` from `row`, written as the
+/// columns `C^T` of `normals`; its wrench starts at `offset` in `x`.
+fn cone_rows(
+    c: &TorqueContact,
+    offset: usize,
+    normals: &mut DMatrixViewMut<'_, f64>,
+    rhs: &mut DVector<f64>,
+    row: usize,
+) {
     match c.shape {
         ContactShape::Point { edges } => {
             // x = [fx, fy, fz].
-            rows[(row, offset + 2)] = 1.0;
+            normals[(offset + 2, row)] = 1.0;
             rhs[row] = c.min_normal_force;
             let face = c.friction * (std::f64::consts::PI / edges as f64).cos();
             for e in 0..edges {
                 let theta = 2.0 * std::f64::consts::PI * e as f64 / edges as f64;
                 let r = row + 1 + e;
-                rows[(r, offset)] = -theta.cos();
-                rows[(r, offset + 1)] = -theta.sin();
-                rows[(r, offset + 2)] = face;
+                normals[(offset, r)] = -theta.cos();
+                normals[(offset + 1, r)] = -theta.sin();
+                normals[(offset + 2, r)] = face;
             }
         }
         ContactShape::Rectangle {
@@ -853,7 +855,7 @@ fn cone_rows(c: &TorqueContact, offset: usize, rows: &mut DMatrix<f64>, rhs: &mu
             let mu = c.friction / std::f64::consts::SQRT_2;
             let mut put = |r: usize, coeffs: [f64; 6]| {
                 for (i, a) in coeffs.into_iter().enumerate() {
-                    rows[(row + r, offset + i)] = a;
+                    normals[(offset + i, row + r)] = a;
                 }
             };
             put(0, [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
@@ -904,9 +906,10 @@ mod tests {
             friction,
             min_normal_force: 0.0,
         };
-        let mut rows = DMatrix::zeros(17, 6);
+        let mut normals = DMatrix::zeros(6, 17);
         let mut rhs = DVector::zeros(17);
-        cone_rows(&contact, 0, &mut rows, &mut rhs, 0);
+        cone_rows(&contact, 0, &mut normals.as_view_mut(), &mut rhs, 0);
+        let rows = normals.transpose();
         let mu = friction / std::f64::consts::SQRT_2;
         let mut seed = 12345_u64;
         let mut uniform = move || {
