@@ -1,7 +1,7 @@
-"""rmp.control's stepping configuration, step planner, swing and the
-StepBalance tick on the shipped humanoid: each value recomputed another way
-(the LIPM's units by hand, the CoM and sole heights by rmp's kinematics,
-finite differences of the swing path, Newton-Euler by Pinocchio's rnea)."""
+"""rmp.control's stepping configuration, step planner and swing on the
+shipped humanoid: each value recomputed another way (the LIPM's units by
+hand, the CoM and sole heights by rmp's kinematics, finite differences of
+the swing path)."""
 
 import math
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import rmp
-from oracle import SWAP6, load_robot, pin
+from oracle import load_robot
 
 control = rmp.control
 SOLE = [(0.1, 0.05), (-0.1, 0.05), (-0.1, -0.05), (0.1, -0.05)]
@@ -191,66 +191,3 @@ def test_hull_and_inside_by_brute_force():
         assert control.inside_convex(hull, p)
     assert not control.inside_convex(hull, [2.0, 0.0])
 
-
-def balance(robot, **kw):
-    config = config_for(robot)
-    shape = control.ContactShape.Rectangle(half_length=0.1, half_width=0.05)
-    return control.StepBalance(robot.model, config, (shape, shape), np.zeros(robot.nq), 0.002, torso="torso", **kw)
-
-
-def test_step_balance_tick_meets_newton_euler_and_releases_a_foot(robot):
-    """At rest the tick keeps both soles; with 0.8 m/s forward it releases the swing foot (its
-    wrench zero); both times Pinocchio's rnea equals [0; tau] + J_c^T w."""
-    ctl = balance(robot)
-    q, base = standing(robot)
-    for v in ([0.0, 0.0, 0.0], [0.8, 0.0, 0.0]):
-        v0 = np.concatenate([np.zeros(3), v])
-        out = ctl.tick(q, base, np.zeros(robot.nq), v0, (True, True))
-        pm, pd = robot.pmodel, robot.pin_data()
-        rnea = pin.rnea(pm, pd, robot.pin_q(q, base), robot.pin_v(np.zeros(robot.nq), v0),
-                        robot.pin_v(out.nu_dot[6:], out.nu_dot[:6]))
-        force = robot.pin_columns_to_ours(np.asarray(rnea)[None, :])[0]
-        pin.computeJointJacobians(pm, pd, robot.pin_q(q, base))
-        pin.updateFramePlacements(pm, pd)
-        contact = sum(robot.pin_columns_to_ours(SWAP6 @ pin.getFrameJacobian(pm, pd, robot.pin_frame_id(s), pin.LOCAL)).T @ w
-                      for s, w in zip(("left_sole", "right_sole"), out.wrenches))
-        np.testing.assert_allclose(np.concatenate([np.zeros(6), out.tau]), force - contact,
-                                   atol=1e-9 * np.linalg.norm(force))
-    assert ctl.event.kind == "started"
-    assert np.all(out.wrenches[ctl.event.foot] == 0.0) and ctl.qp.contact_active[ctl.event.foot] is False
-
-
-def test_step_balance_swing_com_weight_has_its_own_qp_with_the_same_contacts(robot):
-    """With swing_com_weight the swing ticks use a second QP: a started step releases the foot in
-    both QPs, and the swing tick's solution is that QP's (its wrench on the released foot zero)."""
-    ctl = balance(robot, swing_com_weight=100.0)
-    assert ctl.swing_qp is not ctl.qp
-    q, base = standing(robot)
-    out = ctl.tick(q, base, np.zeros(robot.nq), np.array([0, 0, 0, 0.8, 0, 0.0]), (True, True))
-    assert ctl.event.kind == "started"
-    foot = ctl.event.foot
-    assert ctl.qp.contact_active[foot] is False and ctl.swing_qp.contact_active[foot] is False
-    assert np.all(out.wrenches[foot] == 0.0)
-    with pytest.raises(rmp.InputError, match="swing_com_weight"):
-        balance(robot, swing_com_weight=float("nan"))
-
-
-def test_step_balance_in_stance_keeps_both_soles(robot):
-    """With stepping=False the 0.8 m/s state that starts a step (above) keeps both soles held and
-    loaded; the tick still meets the floating base's Newton-Euler rows."""
-    ctl = balance(robot, stepping=False)
-    q, base = standing(robot)
-    out = ctl.tick(q, base, np.zeros(robot.nq), np.array([0, 0, 0, 0.8, 0, 0.0]), (True, True))
-    assert ctl.event is None and ctl.qp.contact_active == [True, True]
-    assert np.all(out.wrenches[:, 5] > 0.0)
-
-
-def test_step_balance_bad_inputs(robot):
-    ctl = balance(robot)
-    q, base = standing(robot)
-    with pytest.raises(rmp.InputError, match="qdot"):
-        ctl.tick(q, base, np.full(robot.nq, np.nan), np.zeros(6))
-    with pytest.raises(rmp.InputError, match="q"):
-        ctl.tick(q[:3], base, q[:3], np.zeros(6))
-    with pytest.raises(rmp.InputError, match="contacts"):
-        ctl.tick(q, base, q, np.zeros(6), (True,))

@@ -1,5 +1,5 @@
 """Typed stub of ``rmp.control``: balance control, the bindings of the Rust
-crate ``rmp-control`` with its names and shapes, and :class:`StepBalance`.
+crate ``rmp-control`` with its names and shapes.
 
 Foot 0 is the left foot, 1 the right; twists angular-first; SI units. Bad
 arguments (a wrong shape, NaN, an unknown frame or parameter) raise
@@ -32,7 +32,6 @@ __all__ = [
     "PlannedStep",
     "PlannerEvent",
     "ReactionMass",
-    "StepBalance",
     "StepConfig",
     "StepKind",
     "StepLimits",
@@ -875,56 +874,3 @@ class TorqueBalanceController:
     def contact_active(self) -> List[bool]: ...
     @property
     def dt(self) -> float: ...
-
-# ---------------------------------------------------------------------------
-# the controller tick
-# ---------------------------------------------------------------------------
-class StepBalance:
-    """The torque-level balance controller that steps (planner, swing, torque QP)."""
-
-    model: Model
-    config: StepConfig
-    dt: float
-    torso: Optional[str]
-    limits: StepLimits
-    feet: Tuple[str, str]
-    qp: TorqueQp
-    unlimited: Optional[TorqueQp]
-    swing_qp: TorqueQp
-    unlimited_ticks: int
-    planner: StepPlanner
-    nominal_q: FloatArray
-    event: Optional[PlannerEvent]
-    capture: FloatArray
-    stepping: bool
-    def __init__(
-        self,
-        model: Model,
-        config: StepConfig,
-        soles: Tuple[ContactShape, ContactShape],
-        nominal_q: ArrayLike,
-        dt: float,
-        *,
-        torso: Optional[str] = None,
-        friction: float = 0.7,
-        min_normal_force: float = 0.0,
-        params: Optional[TorqueQpParams] = None,
-        capture_point_gain: float = 0.3,
-        height_stiffness: float = 7.0,
-        angular_momentum_damping: float = 1.3,
-        swing_weight: float = 1000.0,
-        torso_stiffness: float = 7.0,
-        torso_weight: float = 10.0,
-        swing_com_weight: Optional[float] = None,
-        unlimited_model: Optional[Model] = None,
-        stepping: bool = True,
-    ) -> None: ...
-    def tick(
-        self,
-        q: ArrayLike,
-        base: ArrayLike,
-        qdot: ArrayLike,
-        v0: ArrayLike,
-        contacts: Optional[Sequence[Optional[bool]]] = None,
-    ) -> TorqueSolution:
-        """One tick at the measured state and the feet's contact sensors."""
