@@ -8,6 +8,8 @@ into --out.
 
     python examples/push_evidence.py [--model PATH] [--seconds S] [--jobs N] [--step NS] [--nice N] [--out docs/book/src/images]
     python examples/push_evidence.py --bounds OUT.json   # the bounds and the settled support only
+    python examples/push_evidence.py --controllers posture rmp rmp_no_drop rmp_undamped rmp_neither --out DIR
+        # the ablation: rmp with the CoM drop during capture steps, the held soles' damping, or both off
 """
 
 from __future__ import annotations
@@ -123,9 +125,9 @@ def one(job: tuple[str, str, float, float, float, int]) -> dict:
     return {"controller": controller, **{k: v for k, v in found.items() if k != "final_qpos"}}
 
 
-def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float]) -> str:
+def table(results: list[dict], bound: dict[int, float], rigid: dict[int, float], controllers: list[str]) -> str:
     by = {(r["controller"], r["direction"]): r["max_impulse"] for r in results}
-    others = CONTROLLERS[1:]
+    others = controllers[1:]
     lines = ["| direction (deg) | posture (N s) | " + " | ".join(f"{c} (N s) | {c} / posture" for c in others)
              + " | rigid-body tipping bound (N s) | LIPM capture bound (N s) |",
              "|---:" * (2 + 2 * len(others) + 2) + "|"]
@@ -145,7 +147,11 @@ def main() -> None:
     parser.add_argument("--nice", type=int, default=10, help="the searches' niceness")
     parser.add_argument("--out", type=pathlib.Path, default=pathlib.Path("docs/book/src/images"))
     parser.add_argument("--bounds", type=pathlib.Path, help="only write the two bounds and the support here (JSON)")
+    parser.add_argument("--controllers", nargs="+", default=CONTROLLERS, choices=sorted(pr.CONTROLLERS),
+                        help="posture first, the ratios' base (default: posture rmp)")
     args = parser.parse_args()
+    if args.controllers[0] != "posture":
+        parser.error("--controllers must start with posture (the ratios' base)")
     model = str(args.model or g1_urdf())
     if args.bounds:
         sim = Sim(pathlib.Path(model))
@@ -155,19 +161,20 @@ def main() -> None:
             "com": sim.d.subtree_com[1].tolist(), "mass": float(sim.mj.body_subtreemass[1])}))
         return
     jobs = [(model, c, float(a), args.seconds, args.step, args.nice)  # rmp first: longer
-            for c in reversed(CONTROLLERS) for a in DIRECTIONS]
+            for c in reversed(args.controllers) for a in DIRECTIONS]
     with multiprocessing.Pool(args.jobs) as pool:
         results = pool.map(one, jobs, chunksize=1)
     sim = Sim(pathlib.Path(model))
     bound, rigid = capture_bound(sim), tipping_bound(sim)
-    print(table(results, bound, rigid))
+    print(table(results, bound, rigid, args.controllers))
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "push_recovery.json").write_text(json.dumps(results, indent=1) + "\n")
     if have_matplotlib():
-        plot(results, bound, rigid, args.out / "push_recovery.png")
+        plot(results, bound, rigid, args.controllers, args.out / "push_recovery.png")
 
 
-def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], out: pathlib.Path) -> None:
+def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], controllers: list[str],
+         out: pathlib.Path) -> None:
     """The polar plot: each controller's largest survived impulse, 1.5x posture's, the rigid-body and the
     LIPM bounds."""
     import matplotlib
@@ -183,7 +190,7 @@ def plot(results: list[dict], bound: dict[int, float], rigid: dict[int, float], 
     posture = {x["direction"]: x["max_impulse"] for x in results if x["controller"] == "posture"}
     ax.plot([math.radians(a) for a in closed], [1.5 * posture[a] for a in closed], color="gray", ls="-.", lw=1,
             label="1.5x posture (the goal)")
-    for c in CONTROLLERS:
+    for c in controllers:
         r = sorted((x for x in results if x["controller"] == c), key=lambda x: x["direction"])
         theta = [math.radians(x["direction"]) for x in r] + [math.radians(r[0]["direction"])]
         imp = [x["max_impulse"] for x in r] + [r[0]["max_impulse"]]

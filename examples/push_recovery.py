@@ -6,11 +6,13 @@ the robot gets a horizontal push on its torso, NS N s in direction DEG (0 = forw
 10 ms. `posture` holds the standing pose; `rmp` runs `rmp.control.TorqueBalanceController` (rmp-control's
 step planner, regulator, velocity hierarchy and torque QP) on rmp's model of the same URDF text, at the
 simulation's 500 Hz, its torque applied exactly by q_ref = q + (tau + (kd dt + armature) qdd) / kp,
-qd_ref = qd (the dt term undoes MuJoCo's implicit damping); `stance` is `rmp` without steps. A run falls
+qd_ref = qd (the dt term undoes MuJoCo's implicit damping); `stance` is `rmp` without steps; `rmp_no_drop`,
+`rmp_undamped` and `rmp_neither` switch off the CoM's drop during a capture step, the held soles' velocity
+damping, or both (the ablation of examples/push_evidence.py --controllers). A run falls
 if the torso drops below half its height or tilts past 60 degrees, or if a tick's QP has no solution
 (with the effort limits left out where they alone make it infeasible).
 
-    python examples/push_recovery.py [--model URDF] [--controller posture|rmp|stance] [--impulse NS]
+    python examples/push_recovery.py [--model URDF] [--controller posture|rmp|stance|...] [--impulse NS]
         [--direction DEG] [--seconds S] [--search] [--step NS] [--json OUT] [--mcap OUT]
 
 Other humanoids of example-robot-data (_robots.talos_urdf(), romeo_urdf()), e.g.
@@ -51,6 +53,7 @@ class Rmp:
     torque QP) on the measured state, at the simulation's rate; its torques through the PD actuators."""
 
     stepping = True
+    ablated: dict = {}  # StepParams / TorqueQpParams switched off (the ablation's variants below)
 
     def __init__(self, sim: Sim):
         self.sim = sim
@@ -59,12 +62,14 @@ class Rmp:
                                               for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
                 for name, s in sim.soles.items()]
         left, right = sorted(feet, key=lambda f: "right" in f.frame)
-        config = rmp.control.StepConfig.from_model(sim.robot, q, base, left, right)
+        step = {k: v for k, v in self.ablated.items() if k == "swing_drop"}
+        config = rmp.control.StepConfig.from_model(sim.robot, q, base, left, right, rmp.control.StepParams(**step))
         self.shapes = (sim.soles[left.frame], sim.soles[right.frame])
         torso = "torso_link" if "torso_link" in sim.robot.frame_names else None
         self.friction = 0.7
         # a tick the effort limits make infeasible is solved without them (the actuators clip)
-        qp = rmp.control.TorqueQpParams(relax_effort_limits=True)
+        damping = {k: v for k, v in self.ablated.items() if k == "contact_damping"}
+        qp = rmp.control.TorqueQpParams(relax_effort_limits=True, **damping)
         self.control = rmp.control.TorqueBalanceController(sim.robot, config, dt=DT, qp=qp, friction=self.friction,
                                                            upright=torso, stepping=self.stepping)
         self.steps: list[dict] = []
@@ -113,7 +118,26 @@ class Stance(Rmp):
     stepping = False
 
 
-CONTROLLERS = {"posture": Posture, "rmp": Rmp, "stance": Stance}
+class RmpNoDrop(Rmp):
+    """`rmp` with the CoM kept at its height during a capture step (StepParams.swing_drop = 0)."""
+
+    ablated = {"swing_drop": 0.0}
+
+
+class RmpUndamped(Rmp):
+    """`rmp` with held soles not brought to rest (TorqueQpParams.contact_damping = 0)."""
+
+    ablated = {"contact_damping": 0.0}
+
+
+class RmpNeither(Rmp):
+    """`rmp` with neither."""
+
+    ablated = {**RmpNoDrop.ablated, **RmpUndamped.ablated}
+
+
+CONTROLLERS = {"posture": Posture, "rmp": Rmp, "stance": Stance, "rmp_no_drop": RmpNoDrop,
+               "rmp_undamped": RmpUndamped, "rmp_neither": RmpNeither}
 
 
 def run(sim: Sim, controller: str, impulse: float, direction: float, seconds: float,

@@ -115,6 +115,8 @@ pub struct BalanceRegulator {
     support: Vec<(usize, Vector3<f64>)>,
     gains: RegulatorGains,
     nominal: Option<Nominal>,
+    /// How far below its nominal height the CoM is held (m).
+    height_drop: f64,
     capture_point: Vector3<f64>,
     desired: DesiredMotion,
 }
@@ -166,6 +168,7 @@ impl BalanceRegulator {
             support: contacts.iter().map(|&c| (c, Vector3::zeros())).collect(),
             gains,
             nominal: None,
+            height_drop: 0.0,
             capture_point: Vector3::zeros(),
             desired: DesiredMotion::at_rest(Vector3::zeros()),
         })
@@ -214,6 +217,21 @@ impl BalanceRegulator {
     /// Forgets the nominal state: the next call records it anew.
     pub fn reset(&mut self) {
         self.nominal = None;
+    }
+
+    /// Holds the CoM `drop` (m, `>= 0`) below its nominal height from the next call on (0: the nominal height), as
+    /// a capture step's swing asks ([`crate::config::StepParams::swing_drop`]).
+    ///
+    /// # Errors
+    /// [`RmpError::InvalidInput`] for a negative or non-finite `drop`.
+    pub fn set_height_drop(&mut self, drop: f64) -> Result<()> {
+        if !(drop.is_finite() && drop >= 0.0) {
+            return Err(RmpError::InvalidInput(format!(
+                "the CoM height drop must be finite and >= 0 m, got {drop}"
+            )));
+        }
+        self.height_drop = drop;
+        Ok(())
     }
 
     /// The capture point of the last call (m, world; at the support points' mean height).
@@ -279,12 +297,13 @@ impl BalanceRegulator {
         let cdd = (c.xy() - cmp) * (omega * omega);
         let weight = model.total_mass() * g.gravity;
         let kd = Vector3::new(weight * (p_c.y - cmp.y), weight * (cmp.x - p_c.x), 0.0);
-        let cdd_z = g.height_stiffness * (nominal.height - z) - g.height_damping * cd.z;
+        let height = nominal.height - self.height_drop;
+        let cdd_z = g.height_stiffness * (height - z) - g.height_damping * cd.z;
 
         let h = g.horizon;
         self.capture_point = Vector3::new(xi.x, xi.y, ground);
         self.desired = DesiredMotion {
-            com: Vector3::new(target.x, target.y, ground + nominal.height),
+            com: Vector3::new(target.x, target.y, ground + height),
             com_velocity: cd + Vector3::new(cdd.x, cdd.y, cdd_z) * h,
             angular_momentum: k + (kd - k * g.angular_momentum_damping) * h,
             crb_inertia: Some(nominal.inertia),

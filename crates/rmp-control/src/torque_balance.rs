@@ -50,7 +50,7 @@ use serde::{Deserialize, Serialize};
 #[cfg(doc)]
 use crate::config::StepParams;
 use crate::config::{ConfigError, StepConfig, StepLimits};
-use crate::planner::{ActiveSwing, CentroidalState, FootState, MeasuredState, PlannerEvent, StepPlanner};
+use crate::planner::{ActiveSwing, CentroidalState, FootState, MeasuredState, PlannerEvent, StepKind, StepPlanner};
 use crate::{
     BalanceController, BalanceRegulator, Contact, ContactKind, ContactShape, ControllerConfig, DesiredMotion,
     FrameAccelerationTask, FrameMotion, RegulatorGains, TorqueContact, TorqueQp, TorqueQpError, TorqueQpParams,
@@ -280,6 +280,8 @@ pub struct TorqueBalanceController {
     upright: Option<(usize, Option<nalgebra::Matrix3<f64>>)>,
     last_time: Option<f64>,
     last_event: PlannerEvent,
+    /// The last tick's desired motion.
+    desired: DesiredMotion,
 }
 
 impl TorqueBalanceController {
@@ -394,6 +396,7 @@ impl TorqueBalanceController {
             upright,
             last_time: None,
             last_event: PlannerEvent::None,
+            desired: DesiredMotion::at_rest(Vector3::zeros()),
             settings,
         })
     }
@@ -421,6 +424,13 @@ impl TorqueBalanceController {
     /// The velocity hierarchy (its last output).
     pub fn hierarchy(&self) -> &BalanceController {
         &self.hierarchy
+    }
+
+    /// The last tick's desired motion: the regulator's (CoM, its velocity
+    /// and `k_G` one `horizon` ahead, the nominal CRB inertia), a swing
+    /// foot's path as its frame motion (at rest before the first tick).
+    pub fn desired(&self) -> &DesiredMotion {
+        &self.desired
     }
 
     /// One tick at `time` (s) on the measured state: the joint torques and
@@ -470,7 +480,13 @@ impl TorqueBalanceController {
             PlannerEvent::None | PlannerEvent::Replanned(_) => {}
         }
 
-        // 2. The regulator; the swing foot's path at level 2.
+        // 2. The regulator (the CoM lowered while a capture step swings); the
+        // swing foot's path at level 2.
+        let drop = match self.planner.swing() {
+            Some(swing) if swing.step.kind == StepKind::Capture => self.limits.swing_drop,
+            _ => 0.0,
+        };
+        self.regulator.set_height_drop(drop)?;
         let mut desired: DesiredMotion = *self.regulator.desired(state.q, state.base, state.qdot, state.v0)?;
         let swing = self.planner.swing().copied();
         let mut frame_tasks = [FrameAccelerationTask {
@@ -507,6 +523,7 @@ impl TorqueBalanceController {
         }
 
         // 4. The torque QP (the inertia task toward the regulator's nominal I_G).
+        self.desired = desired;
         self.qp.set_inertia_target(desired.crb_inertia)?;
         let horizon = self.settings.regulator.horizon;
         let targets = TorqueTargets {

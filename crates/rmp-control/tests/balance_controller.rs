@@ -501,6 +501,36 @@ fn the_regulator_damps_angular_momentum_and_holds_height() {
 }
 
 #[test]
+fn a_height_drop_lowers_the_com_target_and_commands_the_descent() {
+    let model = Model::humanoid();
+    let f = feet(&model);
+    let q = standing(&model);
+    let (base, zero) = (Se3::identity(), vec![0.0; model.nq()]);
+    let gains = RegulatorGains::default();
+    let mut regulator = BalanceRegulator::new(&model, &[f[0].frame, f[1].frame], gains.clone()).unwrap();
+    let standing_target = regulator.desired(&q, &base, &zero, &Twist::zeros()).unwrap().com;
+    // Standing still at the nominal height, 6 cm to drop: the target 6 cm
+    // lower, the command K_z (-0.06) one horizon ahead.
+    regulator.set_height_drop(0.06).unwrap();
+    let d = *regulator.desired(&q, &base, &zero, &Twist::zeros()).unwrap();
+    assert!((d.com.z - (standing_target.z - 0.06)).abs() < 1e-12);
+    let expected = -gains.height_stiffness * 0.06 * gains.horizon;
+    assert!(
+        (d.com_velocity.z - expected).abs() < 1e-12,
+        "{} vs {expected}",
+        d.com_velocity.z
+    );
+    // Back to 0: the nominal height again.
+    regulator.set_height_drop(0.0).unwrap();
+    let d = regulator.desired(&q, &base, &zero, &Twist::zeros()).unwrap();
+    assert!(d.com_velocity.z.abs() < 1e-12 && (d.com.z - standing_target.z).abs() < 1e-12);
+    for bad in [-0.01, f64::NAN, f64::INFINITY] {
+        let err = regulator.set_height_drop(bad).unwrap_err().to_string();
+        assert!(err.contains("height drop"), "{err}");
+    }
+}
+
+#[test]
 fn level_3_drives_the_crb_inertia_at_its_rate() {
     // The inertia rate along the commanded motion, by central differences of
     // the CRB inertia (independent of the CRB inertia Jacobian), is the

@@ -385,3 +385,50 @@ fn settings_read_and_write_toml() {
         .unwrap();
     assert!(err.to_string().contains("swing_weight"), "{err}");
 }
+
+/// A capture step lowers the CoM by `StepParams::swing_drop` while it
+/// swings: at the state whose 0.8 m/s forward CoM starts a capture step, the
+/// desired CoM is `drop` lower and its commanded vertical velocity `K_z drop
+/// horizon` lower than the same controller's with no drop (the horizontal
+/// command the same).
+#[test]
+fn a_capture_step_lowers_the_com_while_it_swings() {
+    use rmp_control::planner::{PlannerEvent, StepKind};
+    let model = Model::humanoid();
+    let (q, base, qd) = (vec![0.0; model.nq()], Se3::identity(), vec![0.0; model.nq()]);
+    let v0 = Twist::new(0.0, 0.0, 0.0, 0.8, 0.0, 0.0);
+    let state = TorqueState {
+        q: &q,
+        base: &base,
+        qdot: &qd,
+        v0: &v0,
+    };
+    let mut desired = Vec::new();
+    for drop in [StepParams::default().swing_drop, 0.0] {
+        let params = StepParams {
+            swing_drop: drop,
+            ..StepParams::default()
+        };
+        let config = StepConfig::from_model(&model, &q, &base, foot("left_sole"), foot("right_sole"), params).unwrap();
+        let mut controller = TorqueBalanceController::new(&model, &config, TorqueBalanceSettings::default()).unwrap();
+        controller.tick(0.0, &state).unwrap();
+        assert!(
+            matches!(controller.last_event(), PlannerEvent::Started(s) if s.kind == StepKind::Capture),
+            "{:?}",
+            controller.last_event()
+        );
+        controller.tick(controller.settings().dt, &state).unwrap();
+        assert!(controller.planner().swing().is_some());
+        desired.push((*controller.desired(), config.resolve().unwrap().swing_drop));
+    }
+    let [(with_drop, drop), (without, _)] = desired[..] else {
+        unreachable!()
+    };
+    let gains = TorqueBalanceSettings::default().regulator;
+    assert!(drop > 0.03, "the default drop {drop} m");
+    assert!((without.com.z - with_drop.com.z - drop).abs() < 1e-12);
+    let velocity = without.com_velocity.z - with_drop.com_velocity.z;
+    let expected = gains.height_stiffness * drop * gains.horizon;
+    assert!((velocity - expected).abs() < 1e-12, "{velocity} vs {expected}");
+    assert_eq!(with_drop.com_velocity.xy(), without.com_velocity.xy());
+}

@@ -120,7 +120,12 @@ fn newton_euler_residual(
 fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
     let model = Model::humanoid();
     let contacts = feet(&model);
-    let mut qp = TorqueQp::new(&model, &contacts, TorqueQpParams::default()).unwrap();
+    // Undamped contacts: held soles do not accelerate (the damped case below).
+    let params = TorqueQpParams {
+        contact_damping: 0.0,
+        ..TorqueQpParams::default()
+    };
+    let mut qp = TorqueQp::new(&model, &contacts, params).unwrap();
     let mut ws = Workspace::new(&model);
     let g = Vector3::new(0.0, 0.0, -9.81);
     for seed in 1..=8 {
@@ -173,6 +178,49 @@ fn the_solution_satisfies_newton_euler_contacts_cones_and_limits() {
                 "seed {seed}: {} tau {}",
                 joint.name,
                 sol.tau[j]
+            );
+        }
+    }
+}
+
+/// With `contact_damping` `K_c`, a held sole's body acceleration (rmp-core's
+/// inverse dynamics at the QP's `nu_dot`) is `-K_c` times its body velocity
+/// (its body Jacobian times `nu`), at random states where the soles move;
+/// Newton-Euler still holds.
+#[test]
+fn damped_contacts_decelerate_at_their_rate() {
+    let model = Model::humanoid();
+    let contacts = feet(&model);
+    let damping = 20.0;
+    let params = TorqueQpParams {
+        contact_damping: damping,
+        ..TorqueQpParams::default()
+    };
+    let mut qp = TorqueQp::new(&model, &contacts, params).unwrap();
+    let mut ws = Workspace::new(&model);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    for seed in 1..=6 {
+        let s = random_state(&model, seed);
+        let sol = solve_state(&mut qp, &s, Vector3::zeros()).unwrap();
+        let (residual, scale) = newton_euler_residual(&model, &s, &contacts, &sol);
+        assert!(
+            residual < 1e-9 * (1.0 + scale),
+            "seed {seed}: Newton-Euler {residual:e}"
+        );
+        let acceleration = GeneralizedAcceleration {
+            qddot: &sol.nu_dot.as_slice()[6..],
+            a0: Twist::from_column_slice(&sol.nu_dot.as_slice()[..6]),
+        };
+        let nu = DVector::from_iterator(6 + s.qdot.len(), s.v0.iter().chain(&s.qdot).copied());
+        for c in &contacts {
+            let velocity = frame_jacobian(&model, &mut ws, &s.q, &s.base, c.frame).unwrap() * &nu;
+            assert!(velocity.norm() > 0.05, "seed {seed}: the sole hardly moves");
+            inverse_dynamics(&model, &mut ws, &robot_state(&s), &acceleration, &g).unwrap();
+            let acc = frame_acceleration_from_dynamics(&model, &ws, c.frame, &g).unwrap();
+            let expected = -damping * velocity;
+            assert!(
+                (acc - expected).norm() < 1e-9 * (1.0 + expected.norm()),
+                "seed {seed}: contact acceleration {acc} against {expected}"
             );
         }
     }

@@ -144,6 +144,10 @@ impl PyTorqueContact {
 ///     posture_damping: ``kd`` (1/s).
 ///     acceleration_regularization: weight of ``|nu_dot|^2`` (> 0).
 ///     force_regularization: weight of the contact wrenches' squares (> 0).
+///     inertia_weight: CRB inertia rate task weight (0: off), with
+///         ``inertia_stiffness`` (1/s^2) and ``inertia_damping`` (1/s).
+///     contact_damping: ``K_c`` (1/s): a held contact's body acceleration
+///         is ``-K_c`` times its body velocity.
 ///     relax_effort_limits: when the effort limits leave no solution, solve
 ///         without them (``TorqueSolution.effort_limits_relaxed``; the
 ///         actuators then clip); default ``False``: ``rmp.UndefinedError``.
@@ -179,6 +183,10 @@ impl PyTorqueQpParams {
                 "posture_damping" => &mut p.posture_damping,
                 "acceleration_regularization" => &mut p.acceleration_regularization,
                 "force_regularization" => &mut p.force_regularization,
+                "inertia_weight" => &mut p.inertia_weight,
+                "inertia_stiffness" => &mut p.inertia_stiffness,
+                "inertia_damping" => &mut p.inertia_damping,
+                "contact_damping" => &mut p.contact_damping,
                 _ => {
                     return Err(InputError::new_err(format!(
                         "unknown parameter `{name}` of TorqueQpParams"
@@ -238,6 +246,30 @@ impl PyTorqueQpParams {
     #[getter]
     fn force_regularization(&self) -> f64 {
         self.inner.force_regularization
+    }
+
+    /// CRB inertia rate task weight (0: off).
+    #[getter]
+    fn inertia_weight(&self) -> f64 {
+        self.inner.inertia_weight
+    }
+
+    /// Inertia task stiffness (1/s^2).
+    #[getter]
+    fn inertia_stiffness(&self) -> f64 {
+        self.inner.inertia_stiffness
+    }
+
+    /// Inertia task damping (1/s).
+    #[getter]
+    fn inertia_damping(&self) -> f64 {
+        self.inner.inertia_damping
+    }
+
+    /// Held contacts' velocity damping ``K_c`` (1/s).
+    #[getter]
+    fn contact_damping(&self) -> f64 {
+        self.inner.contact_damping
     }
 
     /// Whether a tick the effort limits make infeasible is solved without them.

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 use rmp_control::torque_balance::{TorqueBalanceController, TorqueBalanceError, TorqueBalanceSettings, UprightTask};
 use rmp_control::RegulatorGains;
 
+use crate::control::PyDesiredMotion;
 use crate::control_config::{config_to_py, PyStepConfig};
 use crate::control_planner::{PyPlannerEvent, PyStepPlanner};
 use crate::control_torque::{torque_to_py, PyTorqueQpParams, PyTorqueSolution, PyTorqueState};
@@ -141,6 +142,15 @@ impl PyTorqueBalanceController {
     fn last_event(&self) -> PyPlannerEvent {
         PyPlannerEvent {
             inner: self.inner.last_event(),
+        }
+    }
+
+    /// The last tick's desired motion: the regulator's (CoM, its velocity and
+    /// ``k_G`` one ``horizon`` ahead, the nominal CRB inertia).
+    #[getter]
+    fn desired(&self) -> PyDesiredMotion {
+        PyDesiredMotion {
+            inner: *self.inner.desired(),
         }
     }
 

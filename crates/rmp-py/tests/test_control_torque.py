@@ -85,18 +85,24 @@ def test_the_solution_meets_newton_euler_by_pinocchio_rnea(robot, seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_held_soles_do_not_accelerate(robot, seed):
-    """Pinocchio's LOCAL spatial acceleration of each sole frame at (q, v, nu_dot) is zero."""
+@pytest.mark.parametrize("damping", [0.0, 20.0])
+def test_held_soles_do_not_accelerate(robot, seed, damping):
+    """Pinocchio's LOCAL spatial acceleration of each sole frame at (q, v, nu_dot) is zero, or with
+    contact_damping K_c, -K_c times the frame's LOCAL velocity (the sole brought to rest)."""
     rng = np.random.default_rng(10 + seed)
     state = random_state(robot, rng)
-    sol = qp_for(robot).solve(state, targets(robot))
+    sol = qp_for(robot, contact_damping=damping).solve(state, targets(robot))
     pm, pd = robot.pmodel, robot.pin_data()
     nu_dot = sol.nu_dot
     pin.forwardKinematics(pm, pd, robot.pin_q(state.q, state.base), robot.pin_v(state.qdot, state.v0),
                           robot.pin_v(nu_dot[6:], nu_dot[:6]))
     for s in SOLES:
-        acc = pin.getFrameAcceleration(pm, pd, robot.pin_frame_id(s), pin.LOCAL).vector
-        assert np.abs(acc).max() < 1e-9 * max(1.0, np.abs(nu_dot).max()), (s, acc)
+        frame = robot.pin_frame_id(s)
+        acc = pin.getFrameAcceleration(pm, pd, frame, pin.LOCAL).vector
+        velocity = pin.getFrameVelocity(pm, pd, frame, pin.LOCAL).vector
+        assert damping == 0.0 or np.abs(velocity).max() > 0.05, "the sole hardly moves"
+        expected = -damping * velocity
+        assert np.abs(acc - expected).max() < 1e-9 * max(1.0, np.abs(nu_dot).max()), (s, acc, expected)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -170,6 +176,11 @@ def test_shapes_and_names(robot):
     assert isinstance(shape, control.ContactShape.Rectangle)
     assert (shape.half_length, shape.half_width) == (HALF_LENGTH, HALF_WIDTH)
     assert control.ContactShape.Point(edges=4).edges == 4
+    # every keyword reads back, the others keep Rust's defaults
+    given = {"inertia_weight": 3.0, "inertia_stiffness": 16.0, "inertia_damping": 8.0, "contact_damping": 5.0}
+    params = control.TorqueQpParams(**given)
+    assert {k: getattr(params, k) for k in given} == given
+    assert control.TorqueQpParams().contact_damping == 20.0 and params.com_weight == control.TorqueQpParams().com_weight
 
 
 @pytest.mark.parametrize("make, word", [

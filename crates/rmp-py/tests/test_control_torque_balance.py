@@ -80,14 +80,22 @@ def test_ticks_meet_newton_euler_and_the_contact_limits(robot):
 
 
 def test_a_fast_com_starts_a_step_and_stance_balance_does_not(robot):
-    """After a tick at rest, 0.8 m/s forward makes the planner start a step: that foot is released
-    (its wrench zero) and the swing is the planner's; with stepping=False both soles stay held."""
+    """After a tick at rest (its desired CoM the measured one), 0.8 m/s forward makes the planner
+    start a step: that foot is released (its wrench zero), the swing is the planner's and the desired
+    CoM is the configuration's swing_drop lower; with stepping=False both soles stay held."""
     ctl = controller(robot)
     ctl.tick(0.0, state(robot))
     assert ctl.last_event.kind == "none"
+    q, base = standing(robot)
+    np.testing.assert_allclose(ctl.desired.com, robot.model.com(q, base), atol=1e-12)  # the first tick's
+    rest_height = ctl.desired.com[2]
     sol = ctl.tick(ctl.dt, state(robot, 0.8))
     event = ctl.last_event
     assert event.kind == "started" and event.foot in (0, 1)
+    # a capture step's swing holds the CoM the configuration's swing_drop lower
+    drop = control.StepConfig.from_model(robot.model, q, base, *[control.FootConfig(f, SOLE) for f in SOLES],
+                                         control.StepParams()).resolve().swing_drop
+    assert drop > 0.03 and ctl.desired.com[2] == pytest.approx(rest_height - drop, abs=1e-12)
     assert ctl.contact_active[event.foot] is False and ctl.contact_active[1 - event.foot] is True
     assert np.all(sol.wrenches[event.foot] == 0.0)
     assert ctl.planner.swing is not None and ctl.planner.swing.step.foot == event.foot

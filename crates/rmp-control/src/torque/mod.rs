@@ -13,8 +13,9 @@
 //! Equalities:
 //! - the base's Newton-Euler rows `M_b nu_dot + h_b = J_c,b^T f` (rows 0..6 of
 //!   `M nu_dot + h = [0; tau] + J_c^T f`, `h` the bias forces with gravity);
-//! - an active contact holds, `J_c nu_dot + dJ_c/dt nu = 0` (its body
-//!   acceleration is zero; the bias by
+//! - an active contact holds, `J_c nu_dot + dJ_c/dt nu = -K_c J_c nu` (its
+//!   body acceleration brings its body velocity to rest at the rate
+//!   [`TorqueQpParams::contact_damping`]; the bias by
 //!   [`frame_acceleration_from_dynamics`]); an inactive contact's wrench is 0.
 //!
 //! Inequalities:
@@ -164,6 +165,15 @@ pub struct TorqueQpParams {
     /// its limit, which the actuators clip. Default false: such a tick is
     /// [`TorqueQpError::Infeasible`], for the caller to decide.
     pub relax_effort_limits: bool,
+    /// `K_c` (1/s): a held contact's body acceleration is `-K_c` times its
+    /// body velocity (`J_c nu_dot + dJ_c/dt nu = -K_c J_c nu`), so a held
+    /// sole that slides, twists or lifts is brought back to rest instead of
+    /// drifting on at the velocity it has (the zero-acceleration rows alone
+    /// keep it). Default 20: a 50 ms time constant, 25 ticks at 500 Hz (a
+    /// joint-rate noise of 0.05 rad/s on a 0.7 m leg asks at most 0.7
+    /// m/s^2). In MuJoCo the G1's stance sole rose and twisted after a side
+    /// step with 0 (the push-recovery table of the guide's balance chapter).
+    pub contact_damping: f64,
 }
 
 /// A `Vector3` as the array `[x, y, z]` in TOML.
@@ -195,6 +205,7 @@ impl Default for TorqueQpParams {
             inertia_stiffness: 25.0,
             inertia_damping: 10.0,
             relax_effort_limits: false,
+            contact_damping: 20.0,
         }
     }
 }
@@ -374,6 +385,7 @@ impl TorqueQp {
             ("inertia_weight", params.inertia_weight),
             ("inertia_stiffness", params.inertia_stiffness),
             ("inertia_damping", params.inertia_damping),
+            ("contact_damping", params.contact_damping),
         ];
         for (name, w) in weights {
             if !(w.is_finite() && w >= 0.0) {
@@ -576,9 +588,24 @@ impl TorqueQp {
         if self.inertia_target.is_some() && self.params.inertia_weight > 0.0 {
             self.inertia_drift = crb_inertia_drift(model, ws, &self.params.gravity, InertiaFrame::Centroidal)?;
         }
+        let damping = self.params.contact_damping;
         for (k, c) in self.contacts.iter().enumerate() {
             self.contact_bias[k] = frame_acceleration_from_dynamics(model, ws, c.frame, &self.params.gravity)?;
-            self.jacobians[k].copy_from(frame_jacobian_from_kinematics(model, ws, c.frame)?);
+            let jac = frame_jacobian_from_kinematics(model, ws, c.frame)?;
+            self.jacobians[k].copy_from(jac);
+            if damping > 0.0 {
+                // + K_c J_c nu: the held contact's velocity, damped.
+                for r in 0..6 {
+                    let mut v = 0.0;
+                    for col in 0..self.base_dof {
+                        v += jac[(r, col)] * state.v0[col];
+                    }
+                    for (j, qd) in state.qdot.iter().enumerate() {
+                        v += jac[(r, self.base_dof + j)] * qd;
+                    }
+                    self.contact_bias[k][r] += damping * v;
+                }
+            }
         }
         Ok(())
     }
