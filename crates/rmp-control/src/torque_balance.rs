@@ -71,7 +71,14 @@ pub struct TorqueBalanceSettings {
     /// desired CoM velocity and `k_G` are reached. Default: the regulator's
     /// defaults with `horizon` 0.05 s (the MuJoCo harness's).
     pub regulator: RegulatorGains,
-    /// The velocity hierarchy's configuration. Default: its defaults.
+    /// The velocity hierarchy's configuration. Default: its defaults, but
+    /// without `velocity_limits` each joint's bound is the robot file's
+    /// velocity limit ([`Joint::velocity`](rmp_core::model::Joint::velocity);
+    /// `velocity_limit` for a joint without one): the hierarchy's velocities
+    /// are the posture task's targets, which the actuators can follow up to
+    /// their limits, not motor commands to keep slow. (On the G1, 20-37
+    /// rad/s instead of 5: 3 to 5 N s more on the diagonal and side pushes
+    /// of the guide's MuJoCo experiments.)
     pub hierarchy: ControllerConfig,
     /// The torque QP's weights and gains. Default: its defaults. Its
     /// inertia task's (`inertia_weight`, `inertia_stiffness`,
@@ -373,7 +380,17 @@ impl TorqueBalanceController {
         let mut support = Vec::with_capacity(2 * crate::config::MAX_SOLE_VERTICES);
         fill_support(&mut support, &feet, None);
         regulator.set_support_points(&support)?;
-        let hierarchy = BalanceController::new(model, &contacts, settings.dt, settings.hierarchy.clone())?;
+        let mut hierarchy_config = settings.hierarchy.clone();
+        if hierarchy_config.velocity_limits.is_none() {
+            // The file's limits (the velocity_limit where it has none).
+            let limit = hierarchy_config.velocity_limit;
+            let file = model
+                .joints()
+                .iter()
+                .map(|j| if j.velocity.is_finite() { j.velocity } else { limit });
+            hierarchy_config.velocity_limits = Some(file.collect());
+        }
+        let hierarchy = BalanceController::new(model, &contacts, settings.dt, hierarchy_config)?;
         let qp_params = TorqueQpParams {
             inertia_weight: limits.inertia_weight,
             inertia_stiffness: limits.inertia_stiffness,

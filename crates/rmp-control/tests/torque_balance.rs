@@ -432,3 +432,26 @@ fn a_capture_step_lowers_the_com_while_it_swings() {
     assert!((velocity - expected).abs() < 1e-12, "{velocity} vs {expected}");
     assert_eq!(with_drop.com_velocity.xy(), without.com_velocity.xy());
 }
+
+/// The velocity hierarchy of the torque-level loop bounds each joint by the
+/// robot file's velocity limit (the shipped humanoid's URDF), unless the
+/// settings give per-joint limits.
+#[test]
+fn the_hierarchy_takes_the_files_velocity_limits() {
+    let model = Model::humanoid();
+    let file: Vec<f64> = model.joints().iter().map(|j| j.velocity).collect();
+    assert!(file.iter().all(|v| v.is_finite() && *v > 0.0), "{file:?}");
+    let controller = controller(&model);
+    assert_eq!(
+        controller.hierarchy().config().velocity_limits.as_deref(),
+        Some(&file[..])
+    );
+    let given = vec![2.0; model.nq()];
+    let mut settings = TorqueBalanceSettings::default();
+    settings.hierarchy.velocity_limits = Some(given.clone());
+    let controller = TorqueBalanceController::new(&model, &config(&model), settings).unwrap();
+    assert_eq!(
+        controller.hierarchy().config().velocity_limits.as_deref(),
+        Some(&given[..])
+    );
+}

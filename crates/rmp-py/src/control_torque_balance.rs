@@ -59,7 +59,8 @@ fn balance_to_py(err: TorqueBalanceError) -> PyErr {
 ///         (critically damped).
 ///     upright_weight: the weight of its angular rows.
 ///
-/// The velocity hierarchy runs with its defaults.
+/// The velocity hierarchy runs with its defaults; :meth:`from_toml` sets
+/// every setting, the hierarchy's included.
 #[pyclass(module = "rmp.control", name = "TorqueBalanceController")]
 pub struct PyTorqueBalanceController {
     inner: TorqueBalanceController,
@@ -123,6 +124,24 @@ impl PyTorqueBalanceController {
         let model = model.get().model();
         let inner = no_panic(|| TorqueBalanceController::new(model, &config.inner, settings).map_err(balance_to_py))?;
         Ok(Self { inner })
+    }
+
+    /// The controller with every setting from TOML text (the Rust
+    /// ``TorqueBalanceSettings``: ``dt``, ``friction``, ... at the top, the
+    /// tables ``[regulator]``, ``[hierarchy]``, ``[qp]`` and ``[upright]``;
+    /// every field optional with its default, a misspelt one refused by name
+    /// as ``rmp.InputError``).
+    #[staticmethod]
+    fn from_toml(model: &Bound<'_, PyModel>, config: &PyStepConfig, text: &str) -> PyResult<Self> {
+        let settings = TorqueBalanceSettings::from_toml(text).map_err(balance_to_py)?;
+        let model = model.get().model();
+        let inner = no_panic(|| TorqueBalanceController::new(model, &config.inner, settings).map_err(balance_to_py))?;
+        Ok(Self { inner })
+    }
+
+    /// The settings as TOML text (``from_toml`` reads it back).
+    fn settings_toml(&self) -> PyResult<String> {
+        self.inner.settings().to_toml().map_err(balance_to_py)
     }
 
     /// One tick at ``time`` (s, after the last tick's) on the measured

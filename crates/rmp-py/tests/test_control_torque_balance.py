@@ -136,3 +136,26 @@ def test_bad_settings_and_states_are_named(robot):
     with pytest.raises(rmp.InputError, match=r"qdot\[2\]"):
         control.TorqueState(q, base, np.array([0, 0, np.nan] + [0.0] * (robot.nq - 3)), np.zeros(6))
     assert "TorqueBalanceController(dt=0.001, stepping=True" in repr(ctl)
+
+
+def test_settings_in_toml_set_the_hierarchy_and_read_back(robot):
+    """from_toml takes every setting (the hierarchy's velocity limit, the QP's contact damping,
+    the keywords' ones): the text read back holds them and a controller from it ticks the same
+    bits as one from the same text again; a misspelt field and a bad value are named."""
+    q, base = standing(robot)
+    config = control.StepConfig.from_model(robot.model, q, base, *[control.FootConfig(f, SOLE) for f in SOLES],
+                                           control.StepParams())
+    text = controller(robot, upright="torso").settings_toml()
+    assert "velocity_limit = 5.0" in text and 'frame = "torso"' in text
+    text = text.replace("velocity_limit = 5.0", "velocity_limit = 20.0").replace("contact_damping = 20.0",
+                                                                                 "contact_damping = 7.5")
+    a = control.TorqueBalanceController.from_toml(robot.model, config, text)
+    written = a.settings_toml()
+    assert "velocity_limit = 20.0" in written and "contact_damping = 7.5" in written and 'frame = "torso"' in written
+    b = control.TorqueBalanceController.from_toml(robot.model, config, written)
+    for k, v in enumerate((0.0, 0.4, 0.8)):
+        assert np.array_equal(a.tick(k * a.dt, state(robot, v)).tau, b.tick(k * b.dt, state(robot, v)).tau)
+    with pytest.raises(rmp.InputError, match="velocity_limt"):
+        control.TorqueBalanceController.from_toml(robot.model, config, "[hierarchy]\nvelocity_limt = 3.0\n")
+    with pytest.raises(rmp.InputError, match="contact_damping"):
+        control.TorqueBalanceController.from_toml(robot.model, config, "[qp]\ncontact_damping = -1.0\n")

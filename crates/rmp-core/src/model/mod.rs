@@ -270,6 +270,10 @@ pub struct Joint {
     /// `effort`, no limited motor, a planar joint's coordinates, OpenSim
     /// models, whose actuators are not read).
     pub effort: f64,
+    /// Velocity limit `|qdot| <= velocity` (rad/s or m/s): URDF's `<limit
+    /// velocity>`; `+inf` when unknown (no or a zero `velocity`, MJCF and
+    /// OpenSim models, which have none).
+    pub velocity: f64,
 }
 
 /// A URDF mimic joint (`<mimic joint="leader" multiplier="m" offset="o"/>`):

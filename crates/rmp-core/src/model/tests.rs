@@ -46,7 +46,19 @@ fn axis_is_normalized_and_limits_kept() {
     let b = &m.bodies()[1];
     assert_eq!(b.screw.as_slice(), &[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
     assert_eq!((m.joints()[0].lower, m.joints()[0].upper), (-1.0, 1.0));
+    assert_eq!((m.joints()[0].effort, m.joints()[0].velocity), (1.0, 1.0));
     assert_eq!(m.total_mass(), 3.0);
+    // A velocity limit as written; missing, zero or not a number: unknown.
+    for (limit, expected) in [
+        (r#"velocity="3.5""#, 3.5),
+        ("", f64::INFINITY),
+        (r#"velocity="0""#, f64::INFINITY),
+        (r#"velocity="fast""#, f64::INFINITY),
+    ] {
+        let xml = TWO_LINKS.replace(r#"velocity="1""#, limit);
+        let m = Model::from_urdf_str(&xml, BaseKind::Floating).unwrap();
+        assert_eq!(m.joints()[0].velocity, expected, "{limit}");
+    }
 }
 
 #[test]

@@ -45,7 +45,7 @@ const READ: &[(&str, Children)] = &[
             ("parent", &["link"]),
             ("child", &["link"]),
             ("axis", &["xyz"]),
-            ("limit", &["lower", "upper", "effort"]),
+            ("limit", &["lower", "upper", "effort", "velocity"]),
             ("mimic", &["joint", "multiplier", "offset"]),
         ],
     ),
@@ -65,8 +65,9 @@ type Children = &'static [(&'static str, &'static [&'static str])];
 ///   a texture without a filename, and a link whose visual or collision fails
 ///   to parse is still loaded (`parseURDF` ignores `parseLink`'s result).
 /// - Joint `<dynamics>`, `<calibration>`, `<safety_controller>` and every
-///   `<limit>` attribute but `lower`/`upper`/`effort` are dropped (rmp uses
-///   none of them; urdf-rs requires `velocity` and `k_velocity`).
+///   `<limit>` attribute but `lower`/`upper`/`effort`/`velocity` are dropped
+///   (rmp uses none of them); a `velocity` that is missing or not a number
+///   becomes 0, unknown (urdf-rs requires it).
 /// - A revolute or prismatic joint without `<limit>` gets
 ///   `lower="-inf" upper="inf"`: unlimited (urdfdom refuses the joint; urdf-rs
 ///   would read it as locked at 0). A `<limit>` element without
@@ -287,7 +288,14 @@ fn reduce(mut element: xml::Element) -> xml::Element {
         c.attributes
             .retain(|(name, ns), _| ns.is_none() && attributes.contains(&name.as_str()));
         if c.name == "limit" {
-            c.set_attribute("velocity".into(), None, "0".into());
+            // urdf-rs requires `velocity`: the file's number, else 0 (unknown).
+            let velocity = c
+                .get_attribute("velocity", None)
+                .map(str::trim)
+                .filter(|v| v.parse::<f64>().is_ok())
+                .unwrap_or("0")
+                .to_string();
+            c.set_attribute("velocity".into(), None, velocity);
         }
         if c.name == "axis" && c.get_attribute("xyz", None).is_none() {
             c.set_attribute("xyz".into(), None, "0 0 0".into());
@@ -461,9 +469,15 @@ pub(super) fn build(xml: &str, options: &LoadOptions) -> Result<Model> {
                                     warnings.push(LoadWarning { link: robot.links[link].name.clone(), message });
                                 }
                                 let (lower, upper) = range;
-                                let effort = joint.limit.effort;
-                                let effort = if effort.is_finite() && effort > 0.0 { effort } else { f64::INFINITY };
-                                joints.push(Joint { name: joint.name.clone(), body, lower, upper, effort });
+                                let positive = |v: f64| if v.is_finite() && v > 0.0 { v } else { f64::INFINITY };
+                                joints.push(Joint {
+                                    name: joint.name.clone(),
+                                    body,
+                                    lower,
+                                    upper,
+                                    effort: positive(joint.limit.effort),
+                                    velocity: positive(joint.limit.velocity),
+                                });
                                 JointCoordinate::Active(joints.len() - 1)
                             }
                         };
@@ -631,6 +645,7 @@ fn planar_chain(
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
             effort: f64::INFINITY,
+            velocity: f64::INFINITY,
         });
         bodies.push(Body {
             name: if k == 2 {

@@ -877,6 +877,11 @@ class TorqueBalanceController:
         upright_stiffness: float = 7.0,
         upright_weight: float = 10.0,
     ) -> Self: ...
+    @staticmethod
+    def from_toml(model: Model, config: StepConfig, text: str) -> TorqueBalanceController:
+        """The controller with every setting from TOML text (Rust's ``TorqueBalanceSettings``)."""
+    def settings_toml(self) -> str:
+        """The settings as TOML text."""
     def tick(self, time: float, state: TorqueState) -> TorqueSolution: ...
     @property
     def last_event(self) -> PlannerEvent: ...

@@ -139,6 +139,7 @@ pub(crate) fn spline_coupled_model() -> Model {
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
             effort: f64::INFINITY,
+            velocity: f64::INFINITY,
         },
         Joint {
             name: "ankle".into(),
@@ -146,6 +147,7 @@ pub(crate) fn spline_coupled_model() -> Model {
             lower: f64::NEG_INFINITY,
             upper: f64::INFINITY,
             effort: f64::INFINITY,
+            velocity: f64::INFINITY,
         },
     ];
     let frames = vec![

@@ -1062,6 +1062,7 @@ impl<'d> Builder<'d> {
                         lower: j.lower,
                         upper: j.upper,
                         effort: f64::INFINITY,
+                        velocity: f64::INFINITY,
                     });
                     self.bodies.push(Body {
                         name: if k == last {
@@ -1126,6 +1127,7 @@ impl<'d> Builder<'d> {
                 lower: f64::NEG_INFINITY,
                 upper: f64::INFINITY,
                 effort: f64::INFINITY,
+                velocity: f64::INFINITY,
             });
         }
         let mut body = parent;

@@ -362,6 +362,7 @@ impl<'a, 'i> Reader<'a, 'i> {
                     lower,
                     upper,
                     effort: f64::INFINITY,
+                    velocity: f64::INFINITY,
                 });
             }
         }
