@@ -4,8 +4,8 @@
 //! chain the compiler may not reorder), the updates are plain loops over
 //! equal-length slices. Their rounding differs from a sequential sum by a
 //! few ulps; a given input always gives the same bits. They are inlined
-//! into the solvers' [`multiversion`] clones (AVX2 or AVX-512 where the CPU
-//! has them; no fused multiply-adds, so the same bits on every CPU).
+//! into the dual solver's [`multiversion`] clones (AVX2 or AVX-512 where the
+//! CPU has them; no fused multiply-adds, so the same bits on every CPU).
 
 /// `a . b` (equal lengths).
 #[inline(always)]
