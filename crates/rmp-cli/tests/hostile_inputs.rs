@@ -1153,6 +1153,35 @@ fn fuzz_regressions_cdr() {
     }
 }
 
+/// The body of the `reduced` fuzz target (the reader of `rmp-cli plot`):
+/// never a panic; `invalid-descriptor-set-label-panic.mcap`, whose
+/// `/rmp/state` schema made prost-reflect panic while it labelled its error,
+/// is refused naming the schema.
+#[test]
+fn fuzz_regressions_reduced() {
+    let dir = tempfile::tempdir().unwrap();
+    let regressions = regressions("reduced");
+    assert!(!regressions.is_empty());
+    for (path, data) in regressions {
+        let file = dir.path().join("out.rmp");
+        std::fs::write(&file, &data).unwrap();
+        let columns = ["com_x", "semi_axis_z", "coord_r1", "flight"];
+        let read = rmp_reduce::input::reduced::read_columns(&file, &columns);
+        if path.ends_with("invalid-descriptor-set-label-panic.mcap") {
+            let Err(err) = read else {
+                panic!("{}: an invalid schema is refused", path.display())
+            };
+            let err = err.to_string();
+            assert!(
+                err.contains("schema is not a valid protobuf FileDescriptorSet"),
+                "{err}"
+            );
+        } else if let Ok(read) = read {
+            assert!(read.columns.iter().all(|c| c.len() == read.stamps.len()));
+        }
+    }
+}
+
 /// The body of the `reduce` fuzz target, through the binary under the memory
 /// limit (exit 0, 1 or 3; no output left behind on failure).
 #[test]

@@ -265,7 +265,16 @@ impl ProtobufSchema {
         {
             return Ok(m.clone());
         }
-        let pool = DescriptorPool::decode(data).map_err(|e| {
+        // prost-reflect 0.16 panics (an index out of bounds while labelling
+        // its error) on some invalid descriptor sets: such a schema is one
+        // more that is not a descriptor set.
+        let decoded = std::panic::catch_unwind(|| DescriptorPool::decode(data)).map_err(|_| {
+            not_rmp(
+                path,
+                format!("its {STATE_TOPIC} schema is not a valid protobuf FileDescriptorSet"),
+            )
+        })?;
+        let pool = decoded.map_err(|e| {
             not_rmp(
                 path,
                 format!("its {STATE_TOPIC} schema is not a protobuf FileDescriptorSet ({e})"),
