@@ -219,8 +219,9 @@ impl BalanceRegulator {
         self.nominal = None;
     }
 
-    /// Holds the CoM `drop` (m, `>= 0`) below its nominal height from the next call on (0: the nominal height), as
-    /// a capture step's swing asks ([`crate::config::StepParams::swing_drop`]).
+    /// Holds the CoM `drop` (m, `>= 0`) below its nominal height from the
+    /// next call on (0: the nominal height), as a capture step's swing asks
+    /// ([`crate::config::StepParams::swing_drop`]).
     ///
     /// # Errors
     /// [`RmpError::InvalidInput`] for a negative or non-finite `drop`.

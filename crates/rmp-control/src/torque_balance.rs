@@ -10,7 +10,8 @@
 //!    regulator's support; a landing holds the foot again.
 //! 2. The [`BalanceRegulator`] makes the desired motion, `horizon` ahead:
 //!    `com_velocity = cd + horizon cdd*`, `angular_momentum = k_G + horizon
-//!    dk*`. During a swing the swing foot's path
+//!    dk*`, the CoM held [`StepLimits::swing_drop`] lower while a capture
+//!    step swings. During a swing the swing foot's path
 //!    ([`ActiveSwing::trajectory`], with [`StepLimits::swing_feedback`] on
 //!    the measured pose) is a frame motion of level 2.
 //! 3. The [`BalanceController`] (the hierarchy) turns it into the commanded
@@ -77,8 +78,8 @@ pub struct TorqueBalanceSettings {
     /// `velocity_limit` for a joint without one): the hierarchy's velocities
     /// are the posture task's targets, which the actuators can follow up to
     /// their limits, not motor commands to keep slow. (On the G1, 20-37
-    /// rad/s instead of 5: 3 to 5 N s more on the diagonal and side pushes
-    /// of the guide's MuJoCo experiments.)
+    /// rad/s instead of 5: 4 to 5 N s more on the front diagonal pushes of
+    /// the guide's MuJoCo experiments, 3 on the side ones.)
     pub hierarchy: ControllerConfig,
     /// The torque QP's weights and gains. Default: its defaults. Its
     /// inertia task's (`inertia_weight`, `inertia_stiffness`,
