@@ -53,7 +53,9 @@ class Rmp:
     torque QP) on the measured state, at the simulation's rate; its torques through the PD actuators."""
 
     stepping = True
-    ablated: dict = {}  # StepParams / TorqueQpParams switched off (the ablation's variants below)
+    # StepParams and TorqueQpParams switched off (the ablation's variants below)
+    step_params: dict = {}
+    qp_params: dict = {}
 
     def __init__(self, sim: Sim):
         self.sim = sim
@@ -62,14 +64,13 @@ class Rmp:
                                               for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1))])
                 for name, s in sim.soles.items()]
         left, right = sorted(feet, key=lambda f: "right" in f.frame)
-        step = {k: v for k, v in self.ablated.items() if k == "swing_drop"}
-        config = rmp.control.StepConfig.from_model(sim.robot, q, base, left, right, rmp.control.StepParams(**step))
+        config = rmp.control.StepConfig.from_model(sim.robot, q, base, left, right,
+                                                   rmp.control.StepParams(**self.step_params))
         self.shapes = (sim.soles[left.frame], sim.soles[right.frame])
         torso = "torso_link" if "torso_link" in sim.robot.frame_names else None
         self.friction = 0.7
         # a tick the effort limits make infeasible is solved without them (the actuators clip)
-        damping = {k: v for k, v in self.ablated.items() if k == "contact_damping"}
-        qp = rmp.control.TorqueQpParams(relax_effort_limits=True, **damping)
+        qp = rmp.control.TorqueQpParams(relax_effort_limits=True, **self.qp_params)
         self.control = rmp.control.TorqueBalanceController(sim.robot, config, dt=DT, qp=qp, friction=self.friction,
                                                            upright=torso, stepping=self.stepping)
         self.steps: list[dict] = []
@@ -121,19 +122,19 @@ class Stance(Rmp):
 class RmpNoDrop(Rmp):
     """`rmp` with the CoM kept at its height during a capture step (StepParams.swing_drop = 0)."""
 
-    ablated = {"swing_drop": 0.0}
+    step_params = {"swing_drop": 0.0}
 
 
 class RmpUndamped(Rmp):
     """`rmp` with held soles not brought to rest (TorqueQpParams.contact_damping = 0)."""
 
-    ablated = {"contact_damping": 0.0}
+    qp_params = {"contact_damping": 0.0}
 
 
 class RmpNeither(Rmp):
     """`rmp` with neither."""
 
-    ablated = {**RmpNoDrop.ablated, **RmpUndamped.ablated}
+    step_params, qp_params = RmpNoDrop.step_params, RmpUndamped.qp_params
 
 
 CONTROLLERS = {"posture": Posture, "rmp": Rmp, "stance": Stance, "rmp_no_drop": RmpNoDrop,

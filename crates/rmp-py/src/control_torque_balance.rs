@@ -66,6 +66,19 @@ pub struct PyTorqueBalanceController {
     inner: TorqueBalanceController,
 }
 
+impl PyTorqueBalanceController {
+    /// The controller of `model` on `config`'s feet with `settings`.
+    fn with_settings(
+        model: &Bound<'_, PyModel>,
+        config: &PyStepConfig,
+        settings: TorqueBalanceSettings,
+    ) -> PyResult<Self> {
+        let model = model.get().model();
+        let inner = no_panic(|| TorqueBalanceController::new(model, &config.inner, settings).map_err(balance_to_py))?;
+        Ok(Self { inner })
+    }
+}
+
 #[pymethods]
 impl PyTorqueBalanceController {
     #[new]
@@ -121,9 +134,7 @@ impl PyTorqueBalanceController {
             }),
             ..defaults
         };
-        let model = model.get().model();
-        let inner = no_panic(|| TorqueBalanceController::new(model, &config.inner, settings).map_err(balance_to_py))?;
-        Ok(Self { inner })
+        Self::with_settings(model, config, settings)
     }
 
     /// The controller with every setting from TOML text (the Rust
@@ -134,9 +145,7 @@ impl PyTorqueBalanceController {
     #[staticmethod]
     fn from_toml(model: &Bound<'_, PyModel>, config: &PyStepConfig, text: &str) -> PyResult<Self> {
         let settings = TorqueBalanceSettings::from_toml(text).map_err(balance_to_py)?;
-        let model = model.get().model();
-        let inner = no_panic(|| TorqueBalanceController::new(model, &config.inner, settings).map_err(balance_to_py))?;
-        Ok(Self { inner })
+        Self::with_settings(model, config, settings)
     }
 
     /// The settings as TOML text (``from_toml`` reads it back).
